@@ -1,0 +1,1 @@
+"""dampfit fitting: identification with lmfit, diagnosis, reports and the ``dampfit`` CLI."""

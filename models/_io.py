@@ -1,0 +1,47 @@
+"""Output files are never half-written and never overwritten by accident.
+
+Every writer in dampfit goes through :func:`atomic_write`: the content goes to a temporary file
+in the target folder, is flushed to disk, and is renamed over the target in one step.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+class OutputExistsError(FileExistsError):
+    """The output exists and overwriting was not allowed (``--force``)."""
+
+
+def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
+    path = Path(path)
+    if path.exists() and not force:
+        raise OutputExistsError(f"{path}: exists already; use --force to overwrite it")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.exists():
+        raise FileNotFoundError(f"{path}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise PermissionError(f"{path}: the folder {parent} is not writable")
+    return path
+
+
+def atomic_write(path: str | os.PathLike, data: str | bytes, force: bool = False,
+                 encoding: str = "utf-8") -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file + rename)."""
+    path = check_writable(path, force)
+    raw = data.encode(encoding) if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    return path

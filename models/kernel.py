@@ -1,0 +1,513 @@
+r"""Compiled simulation core (numba).
+
+One kernel integrates every composed damper model.  The imposed displacement x(t) drives a
+series spring s(delta) (stiffness k_t in tension, k_c in compression, free play p) connected to
+the piston node x_d, which may carry a mass m.  At the piston node act, in parallel,
+
+    f_v(v_d) = sigma(t) * law(v_d) + f_c v_d / sqrt(v_d^2 + v_eps^2)      (dashpot law + seal friction)
+    f_p(x_d) = k_par x_d + f_par                                (gas spring / oil stiffness)
+
+where sigma = thermal(T) * fsd(s_f) * pos(s_p) scales the dashpot law by the valve states and
+the oil temperature.  The equations of motion are
+
+    m dv_d/dt = s(x - x_d) - f_v(v_d) - f_p(x_d) =: G,      dx_d/dt = v_d,
+
+and for m = 0 the algebraic constraint G = 0 (a stiff index-1 DAE, time constant c/k of
+1-5 ms for a yaw damper).  The output force (tension positive) is the series-spring force
+s(x - x_d), i.e. the force at the driven end.  For a rigid model (no series spring) the piston
+follows x exactly and F = f_v(dx/dt) + f_p(x), with dx/dt from a second-order backward
+difference (causal, so the co-simulation step equals the batch run).
+
+Integration: every sample interval is split into ``ceil(dt / h_max)`` equal sub-steps with x
+interpolated linearly; each sub-step is the implicit trapezoidal rule, whose unknown, the
+piston velocity at the end of the sub-step, solves one scalar monotone equation
+R(v) = 0 (dR/dv > 0 for every admissible parameter set), found by Newton's method safeguarded
+by bisection.  h_max is chosen from the model's smallest time constant (models.simulate), so the
+amplification factor of the stiff mode stays positive (no ringing).
+
+Valve and thermal states are advanced explicitly once per sub-step (they evolve on time scales
+of 10 ms to minutes):
+- FSD by-pass: the reservoir fraction emptied q grows at 1/t_open from the moment the piston
+  velocity passes v_reverse in a new direction, and is reset to 0 at the next reversal (it
+  refills at once); a reversal needs the velocity to cross the opposite threshold (hysteresis of
+  +-v_reverse, so noise around v = 0 does not count as reversals); the valve
+  opening s_f relaxes with time constant tau_valve towards 1 when q >= 1, towards 0 otherwise.
+  The law is scaled by 1 - s_f (1 - r_f).
+- position by-pass: s_p = smoothstep(|x_d|) around x_h (laws.position_valve_opening), evaluated
+  implicitly (predicted, then corrected once); the law is scaled by 1 - s_p (1 - r_p).
+- temperature: either an input channel (interpolated) or a lumped thermal mass
+  C dT/dt = f_v v_d - G_th (T - T_amb).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# ---- layout of the parameter vector p -------------------------------------------------------
+P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS = range(9)
+P_FSD, P_TOPEN, P_FSDR, P_TAUV, P_VREV = range(9, 14)
+P_POS, P_XH, P_POSR, P_XW = range(14, 18)
+P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB = range(18, 24)
+P_HINV, P_RIGID = 24, 25  # P_HINV: 1 / largest internal sub-step [1/s]
+NP = 26
+
+LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
+
+# ---- layout of the state vector ---------------------------------------------------------------
+(S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN, S_F,
+ S_N, S_DV) = range(16)
+NS = 16
+
+# columns of the optional state record returned by simulate_kernel
+REC_XD, REC_VD, REC_SF, REC_SP, REC_T, REC_Q = range(6)
+NREC = 6
+
+
+@njit(cache=True, error_model="numpy")
+def law_pwl(v, lp):
+    """Piecewise-linear dashpot law: force, slope, and the velocity interval on which this
+    linear piece is exact (every law returns one; a curved law returns the point v).  lp:
+    [n, v_1..v_n, f_1..f_n, slope_below, slope_above] (1-based positions in lp)."""
+    n = int(lp[0])
+    if v <= lp[1]:
+        s = lp[1 + 2 * n]
+        return lp[1 + n] + s * (v - lp[1]), s, -np.inf, lp[1]
+    if v >= lp[n]:
+        s = lp[2 + 2 * n]
+        return lp[2 * n] + s * (v - lp[n]), s, lp[n], np.inf
+    lo = 1
+    hi = n
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if lp[mid] <= v:
+            lo = mid
+        else:
+            hi = mid
+    s = (lp[hi + n] - lp[lo + n]) / (lp[hi] - lp[lo])
+    return lp[lo + n] + s * (v - lp[lo]), s, lp[lo], lp[hi]
+
+
+@njit(cache=True, error_model="numpy")
+def law_power(v, lp):
+    """Power law, lp = [c_rebound, n_rebound, c_compression, n_compression, v_lin]."""
+    if v >= 0.0:
+        c = lp[0]
+        ex = lp[1]
+    else:
+        c = lp[2]
+        ex = lp[3]
+    vlin = lp[4]
+    a = abs(v)
+    if a < vlin:
+        s = c * vlin ** (ex - 1.0)
+        return s * v, s, v, v
+    f = c * a ** ex
+    s = c * ex * a ** (ex - 1.0)
+    if v < 0.0:
+        f = -f
+    return f, s, v, v
+
+
+@njit(cache=True, error_model="numpy")
+def law_smooth(v, lp):
+    """Smooth bilinear, lp = [c1_r, v_knee_r, c2_r, c1_c, v_knee_c, c2_c]."""
+    if v >= 0.0:
+        c1 = lp[0]
+        vk = lp[1]
+        c2 = lp[2]
+    else:
+        c1 = lp[3]
+        vk = lp[4]
+        c2 = lp[5]
+    th = math.tanh(v / vk)
+    return c2 * v + (c1 - c2) * vk * th, c2 + (c1 - c2) * (1.0 - th * th), v, v
+
+
+LAW_FUNCTIONS = {LAW_PWL: law_pwl, LAW_POWER: law_power, LAW_SMOOTH: law_smooth}
+
+
+@njit(cache=True, error_model="numpy")
+def friction_eval(v, fc, veps):
+    """Smoothed Coulomb friction f_c v / sqrt(v^2 + v_eps^2) and its slope."""
+    q = 1.0 / math.sqrt(v * v + veps * veps)
+    return fc * v * q, fc * veps * veps * q * q * q
+
+
+@njit(cache=True, error_model="numpy")
+def spring_eval(d, kt, kc, play):
+    """Series spring force and slope at deflection d (tension positive)."""
+    if d > play:
+        return kt * (d - play), kt
+    if d < -play:
+        return kc * (d + play), kc
+    return 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def pos_opening(xd, xh, xw):
+    u = (abs(xd) - xh) / xw + 0.5
+    if u <= 0.0:
+        return 0.0
+    if u >= 1.0:
+        return 1.0
+    return u * u * (3.0 - 2.0 * u)
+
+
+@njit(cache=True, error_model="numpy")
+def _rd(law, v, m, h, v0, g0, xd0, xa, p, lp, scale):
+    """Residual R(v), its slope dR/dv, the net piston force G, the dissipative force f_v, their
+    slopes, and the velocity interval [vlo, vhi] on which R is exactly linear (the same law
+    piece and spring piece, no friction): a Newton step that stays inside it is exact."""
+    c0 = xa - xd0 - 0.5 * h * v0
+    dlt = c0 - 0.5 * h * v
+    play = p[P_PLAY]
+    if dlt > play:
+        s = p[P_KT] * (dlt - play)
+        ds = p[P_KT]
+        slo = 2.0 * (c0 - np.inf) / h
+        shi = 2.0 * (c0 - play) / h
+    elif dlt < -play:
+        s = p[P_KC] * (dlt + play)
+        ds = p[P_KC]
+        slo = 2.0 * (c0 + play) / h
+        shi = np.inf
+    else:
+        s = 0.0
+        ds = 0.0
+        slo = 2.0 * (c0 - play) / h
+        shi = 2.0 * (c0 + play) / h
+    fl, dl, llo, lhi = law(v, lp)
+    fc = p[P_FC]
+    if fc != 0.0:
+        ff, dff = friction_eval(v, fc, p[P_VEPS])
+        llo = v
+        lhi = v
+    else:
+        ff = 0.0
+        dff = 0.0
+    xd = xd0 + 0.5 * h * (v0 + v)
+    fv = scale * fl + ff
+    dfv = scale * dl + dff
+    g = s - fv - p[P_KPAR] * xd - p[P_FPAR]
+    dg = -0.5 * h * ds - dfv - 0.5 * h * p[P_KPAR]
+    vlo = llo if llo > slo else slo
+    vhi = lhi if lhi < shi else shi
+    if m > 0.0:
+        return m * (v - v0) - 0.5 * h * (g0 + g), m - 0.5 * h * dg, g, fv, dg, dfv, vlo, vhi
+    return -g, -dg, g, fv, dg, dfv, vlo, vhi
+
+
+@njit(cache=True, error_model="numpy")
+def _solve(law, vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
+    """Safeguarded Newton for the monotone scalar equation R(v) = 0.
+
+    A Newton step that stays on the same linear piece of R is exact and ends the solve (the
+    usual case for piecewise-linear laws: one residual evaluation per sub-step).  Otherwise it
+    iterates until |R| < 1e-9 N (1e-9 h N s with a mass) or the step reaches round-off, with
+    bisection whenever Newton leaves the bracket."""
+    rtol = 1e-9 if m == 0.0 else 1e-9 * h
+    v = vguess
+    lo = -np.inf
+    hi = np.inf
+    for _ in range(200):
+        r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, v, m, h, v0, g0, xd0, xa, p, lp, scale)
+        if abs(r) <= rtol:
+            return v, g, fv
+        vn = v - r / d
+        if vlo <= vn <= vhi:
+            return vn, g + dg * (vn - v), fv + dfv * (vn - v)
+        if r > 0.0:
+            if v < hi:
+                hi = v
+        else:
+            if v > lo:
+                lo = v
+        if abs(vn - v) <= 1e-15 + 1e-13 * abs(v):
+            r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, vn, m, h, v0, g0, xd0, xa, p, lp, scale)
+            return vn, g, fv
+        if (vn <= lo or vn >= hi) and lo > -np.inf and hi < np.inf:
+            vn = 0.5 * (lo + hi)  # Newton left the bracket: bisect
+        v = vn
+    return v, g, fv
+
+
+@njit(cache=True, error_model="numpy")
+def ptuple(p):
+    """Parameter vector as a tuple: values the compiler can keep in registers (an array could
+    alias the output arrays, forcing a reload after every store)."""
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24], p[25])
+
+
+@njit(cache=True, error_model="numpy")
+def st_from_array(a):
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15])
+
+
+@njit(cache=True, error_model="numpy")
+def st_to_array(st, a):
+    a[0] = st[0]
+    a[1] = st[1]
+    a[2] = st[2]
+    a[3] = st[3]
+    a[4] = st[4]
+    a[5] = st[5]
+    a[6] = st[6]
+    a[7] = st[7]
+    a[8] = st[8]
+    a[9] = st[9]
+    a[10] = st[10]
+    a[11] = st[11]
+    a[12] = st[12]
+    a[13] = st[13]
+    a[14] = st[14]
+    a[15] = st[15]
+
+
+@njit(cache=True, error_model="numpy")
+def init_state(p, lp, t0, x0, tin0, has_t):
+    """Start at rest in static equilibrium: s(x0 - x_d) = k_par x_d + f_par (closed form).
+    Returns the state tuple (see the S_* layout)."""
+    kt = p[P_KT]
+    kc = p[P_KC]
+    play = p[P_PLAY]
+    kp = p[P_KPAR]
+    fp = p[P_FPAR]
+    if p[P_RIGID] > 0.0:
+        xd = x0
+    elif kp == 0.0:
+        if fp > 0.0:
+            xd = x0 - (play + fp / kt)
+        elif fp < 0.0:
+            xd = x0 - (-play + fp / kc)
+        else:
+            xd = x0
+    else:
+        xd_t = (kt * (x0 - play) - fp) / (kt + kp)
+        xd_c = (kc * (x0 + play) - fp) / (kc + kp)
+        xd_0 = -fp / kp
+        if x0 - xd_t > play:
+            xd = xd_t
+        elif x0 - xd_c < -play:
+            xd = xd_c
+        else:
+            xd = xd_0
+    if has_t:
+        temp = tin0
+    elif p[P_THM] > 0.0:
+        temp = p[P_TAMB]
+    else:
+        temp = p[P_TREF]
+    tin = tin0 if has_t else 0.0
+    sp = pos_opening(xd, p[P_XH], p[P_XW]) if p[P_POS] > 0.0 else 0.0
+    if p[P_RIGID] > 0.0:
+        f = kp * x0 + fp
+    else:
+        f = spring_eval(x0 - xd, kt, kc, play)[0]
+    # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv)
+    return (t0, x0, t0, x0, xd, 0.0, 0.0, 0.0, 0.0, 0.0, sp, temp, tin, f, 0.0, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _scale(p, temp, sf, sp):
+    sc = 1.0
+    if p[P_KAPPA] != 0.0:
+        sc = 1.0 - p[P_KAPPA] * (temp - p[P_TREF])
+        if sc < 0.05:
+            sc = 0.05
+    if p[P_FSD] > 0.0:
+        sc *= 1.0 - sf * (1.0 - p[P_FSDR])
+    if p[P_POS] > 0.0:
+        sc *= 1.0 - sp * (1.0 - p[P_POSR])
+    return sc
+
+
+@njit(cache=True, error_model="numpy")
+def _relax(s, target, dt, tau):
+    return target + (s - target) * math.exp(-dt / tau)
+
+
+@njit(cache=True, error_model="numpy")
+def _fsd_update(p, h, decay, q0, s0, d, v0, v):
+    """Reservoir bookkeeping over one sub-step from the piston velocity going v0 -> v.
+
+    Events inside the sub-step (a reversal, the reservoir running empty) are located by linear
+    interpolation, and the valve opening is relaxed exactly on each side of the event
+    (``decay`` = exp(-h / tau_valve)).  Returns the new (q, s_f, direction)."""
+    tau = p[P_TAUV]
+    vrev = p[P_VREV]
+    if v > vrev:
+        nd = 1.0
+    elif v < -vrev:
+        nd = -1.0
+    else:
+        nd = d
+    tgt = 1.0 if q0 >= 1.0 else 0.0
+    if nd != d:
+        # reversal: the reservoir refills at once, the valve closes
+        theta = 1.0
+        if v != v0:
+            theta = (nd * vrev - v0) / (v - v0)
+            theta = min(max(theta, 0.0), 1.0)
+        s1 = _relax(s0, tgt, theta * h, tau)
+        return (1.0 - theta) * h / p[P_TOPEN], _relax(s1, 0.0, (1.0 - theta) * h, tau), nd
+    if nd != 0.0:
+        q1 = q0 + h / p[P_TOPEN]
+        if q0 < 1.0 <= q1:
+            theta = (1.0 - q0) / (q1 - q0)
+            s1 = _relax(s0, 0.0, theta * h, tau)
+            s1 = _relax(s1, 1.0, (1.0 - theta) * h, tau)
+        else:
+            s1 = tgt + (s0 - tgt) * decay
+        return (q1 if q1 < 2.0 else 2.0), s1, nd
+    return q0, tgt + (s0 - tgt) * decay, d
+
+
+@njit(cache=True, error_model="numpy")
+def _thermal(p, h, temp, v, fv):
+    """Lumped thermal mass, explicit Euler (time constant of minutes)."""
+    return temp + h * (fv * v - p[P_GTH] * (temp - p[P_TAMB])) / p[P_CTH]
+
+
+@njit(cache=True, error_model="numpy")
+def advance(law, st, p, lp, t1, x1, tin1, has_t):
+    """Advance the model from the state's time to t1 with the input moving linearly to x1.
+    ``st`` is the state tuple, ``p`` the parameter tuple.  Returns (force at t1, new state)."""
+    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, f, n, dv) = st
+    dt = t1 - t0
+    m = p[P_MASS]
+    fsd = p[P_FSD] > 0.0
+    pos = p[P_POS] > 0.0
+    thm = p[P_THM] > 0.0
+    if p[P_RIGID] > 0.0:
+        h = dt
+        if n >= 1.0:
+            h1 = t0 - tprev
+            # second-order backward difference on a non-uniform grid
+            a = (2.0 * h + h1) / (h * (h + h1))
+            b = -(h + h1) / (h * h1)
+            c = h / (h1 * (h + h1))
+            v = a * x1 + b * x0 + c * xprev
+        else:
+            v = (x1 - x0) / h
+        if has_t:
+            temp = tin1
+        if pos:
+            sp = pos_opening(x1, p[P_XH], p[P_XW])
+        if fsd:
+            q, sf, dr = _fsd_update(p, h, math.exp(-h / p[P_TAUV]), q, sf, dr, vd, v)
+        sc = _scale(p, temp, sf, sp)
+        fv = sc * law(v, lp)[0]
+        if p[P_FC] != 0.0:
+            fv += friction_eval(v, p[P_FC], p[P_VEPS])[0]
+        if thm:
+            temp = _thermal(p, h, temp, v, fv)
+        dv = v - vd
+        xd = x1
+        vd = v
+        force = fv + p[P_KPAR] * x1 + p[P_FPAR]
+    else:
+        nsub = 1
+        r = dt * p[P_HINV]
+        if r > 1.0 + 1e-9:
+            nsub = int(math.ceil(r - 1e-9))
+        h = dt if nsub == 1 else dt / nsub
+        decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
+        dx = (x1 - x0) / nsub if nsub > 1 else x1 - x0
+        for i in range(nsub):
+            xa = x1 if i == nsub - 1 else x0 + dx * (i + 1.0)
+            if has_t:
+                temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub)
+            xd0 = xd
+            v0 = vd
+            g0 = g
+            sfp = 0.0
+            if fsd:
+                tgt = 1.0 if q >= 1.0 else 0.0
+                sfp = tgt + (sf - tgt) * decay
+            spp = 0.0
+            if pos:
+                spp = pos_opening(xd0 + h * v0, p[P_XH], p[P_XW])
+            sc = _scale(p, temp, sfp, spp)
+            v, g, fv = _solve(law, v0 + dv, m, h, v0, g0, xd0, xa, p, lp, sc)
+            # corrector: valve states at the solved end of the sub-step
+            redo = False
+            if pos:
+                sp2 = pos_opening(xd0 + 0.5 * h * (v0 + v), p[P_XH], p[P_XW])
+                if abs(sp2 - spp) > 1e-12:
+                    spp = sp2
+                    redo = True
+            if fsd:
+                q, sf, dr = _fsd_update(p, h, decay, q, sf, dr, v0, v)
+                if abs(sf - sfp) > 1e-12:
+                    sfp = sf
+                    redo = True
+            if redo:
+                sc = _scale(p, temp, sfp, spp)
+                v, g, fv = _solve(law, v, m, h, v0, g0, xd0, xa, p, lp, sc)
+            sp = spp
+            xd = xd0 + 0.5 * h * (v0 + v)
+            dv = v - v0
+            vd = v
+            if thm:
+                temp = _thermal(p, h, temp, v, fv)
+        force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
+    return force, (t1, x1, t0, x0, xd, vd, g, q, sf, dr, sp, temp, tin1, force, n + 1.0, dv)
+
+
+@njit(cache=True, error_model="numpy")
+def simulate_kernel(law, t, x, tin, has_t, parr, lp, force, rec, want_rec):
+    """Batch simulation over a whole record (fills ``force`` and, if asked, ``rec``)."""
+    p = ptuple(parr)
+    st = init_state(p, lp, t[0], x[0], tin[0] if has_t else 0.0, has_t)
+    force[0] = st[S_F]
+    if want_rec:
+        _record(st, rec, 0)
+    for n in range(1, t.shape[0]):
+        fn, st = advance(law, st, p, lp, t[n], x[n], tin[n] if has_t else 0.0, has_t)
+        force[n] = fn
+        if want_rec:
+            _record(st, rec, n)
+
+
+@njit(cache=True, error_model="numpy")
+def _record(st, rec, n):
+    rec[n, REC_XD] = st[S_XD]
+    rec[n, REC_VD] = st[S_VD]
+    rec[n, REC_SF] = st[S_SF]
+    rec[n, REC_SP] = st[S_SP]
+    rec[n, REC_T] = st[S_TEMP]
+    rec[n, REC_Q] = st[S_Q]
+
+
+@njit(cache=True, error_model="numpy")
+def init_state_array(a, parr, lp, t0, x0, tin0, has_t):
+    st_to_array(init_state(ptuple(parr), lp, t0, x0, tin0, has_t), a)
+
+
+@njit(cache=True, error_model="numpy")
+def _step(law, a, parr, lp, dt, x1, tin1, has_t):
+    st = st_from_array(a)
+    fn, st = advance(law, st, ptuple(parr), lp, st[S_T] + dt, x1, tin1, has_t)
+    st_to_array(st, a)
+    return fn
+
+
+# one co-simulation entry per law, so a Python call dispatches on arrays and scalars only
+@njit(error_model="numpy")  # not cacheable: passes a dispatcher
+def step_pwl(a, parr, lp, dt, x1, tin1, has_t):
+    return _step(law_pwl, a, parr, lp, dt, x1, tin1, has_t)
+
+
+@njit(error_model="numpy")  # not cacheable: passes a dispatcher
+def step_power(a, parr, lp, dt, x1, tin1, has_t):
+    return _step(law_power, a, parr, lp, dt, x1, tin1, has_t)
+
+
+@njit(error_model="numpy")  # not cacheable: passes a dispatcher
+def step_smooth(a, parr, lp, dt, x1, tin1, has_t):
+    return _step(law_smooth, a, parr, lp, dt, x1, tin1, has_t)
+
+
+STEP_FUNCTIONS = {LAW_PWL: step_pwl, LAW_POWER: step_power, LAW_SMOOTH: step_smooth}

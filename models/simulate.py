@@ -1,0 +1,170 @@
+r"""Simulation front end: batch ``simulate`` and the co-simulation :class:`Stepper`.
+
+``simulate(model, params, t, x)`` returns the force [N] for an imposed displacement history x [m]
+at sample times t [s] (any, even non-uniform, strictly increasing).  The measurement-chain terms
+of the model (moving mass, load-cell offset, channel delay) are applied after the damper:
+
+    F_meas(t) = F_damper(t - delay) + mass * x''(t - delay) + offset
+
+The :class:`Stepper` advances the damper alone (no measurement terms: those belong to the bench,
+not to the vehicle model) one communication step at a time, with exactly the arithmetic of the
+batch run, so that ``step()`` at 1 kHz reproduces ``simulate()`` on the same samples.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from . import kernel as K
+from .compose import DamperModel, get_model
+from .elements import KernelSpec
+from .params import ModelError
+
+
+def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
+    """Largest internal sub-step [s] for a compiled model.
+
+    The stiff mode of a Maxwell element has time constant tau = c_min / k, with c_min the
+    smallest slope of the (valve- and temperature-scaled) dashpot law and k the largest series
+    plus parallel stiffness; an internal mass adds the period 2 pi sqrt(m / k).  The sub-step
+    is ``accuracy`` times tau (and at most 1/20 of that period); ``accuracy = 0.5`` halves it.
+    """
+    if spec.rigid:
+        return math.inf
+    p = spec.p
+    k = max(p[K.P_KT], p[K.P_KC]) + max(p[K.P_KPAR], 0.0)
+    tau = spec.law_min_slope * spec.min_scale / k
+    h = tau
+    if p[K.P_MASS] > 0:
+        h = min(h, 2.0 * math.pi * math.sqrt(p[K.P_MASS] / k) / 20.0)
+    return accuracy * h
+
+
+def _check_series(t, x, temperature):
+    t = np.ascontiguousarray(t, dtype=float)
+    x = np.ascontiguousarray(x, dtype=float)
+    if t.ndim != 1 or x.shape != t.shape:
+        raise ModelError(f"t and x must be 1-D of equal length (got {t.shape} and {x.shape})")
+    if len(t) < 2:
+        raise ModelError("need at least two samples to simulate")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+        bad = int(np.argmax(~(np.isfinite(t) & np.isfinite(x))))
+        raise ModelError(f"non-finite time or displacement at sample {bad}")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        bad = int(np.argmax(dt <= 0)) + 1
+        raise ModelError(f"time must increase strictly: sample {bad} at t = {t[bad]!r} s")
+    if temperature is None:
+        return t, x, np.zeros(1), False
+    T = np.ascontiguousarray(np.broadcast_to(np.asarray(temperature, dtype=float), t.shape))
+    if not np.all(np.isfinite(T)) or np.any(T <= 0):
+        raise ModelError("temperature must be finite and in kelvin (> 0)")
+    return t, x, T, True
+
+
+def derivative(t: np.ndarray, y: np.ndarray, order: int = 1) -> np.ndarray:
+    """First or second derivative on a (non-uniform) grid, second-order central differences."""
+    d = np.gradient(y, t, edge_order=2)
+    return d if order == 1 else np.gradient(d, t, edge_order=2)
+
+
+@dataclass
+class SimResult:
+    """Force and internal states of one simulation (SI units)."""
+
+    t: np.ndarray
+    force: np.ndarray            # measured force incl. measurement-chain terms [N]
+    damper_force: np.ndarray     # damper force alone [N]
+    piston_displacement: np.ndarray  # x_d [m]
+    piston_velocity: np.ndarray  # x_d' [m/s]
+    fsd_opening: np.ndarray      # FSD by-pass opening, 0 closed .. 1 open
+    position_opening: np.ndarray  # position by-pass opening, 0 .. 1
+    temperature: np.ndarray      # oil temperature used by the law [K]
+    reservoir: np.ndarray        # FSD reservoir fraction emptied (>= 1: empty)
+
+
+def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
+             temperature=None, states: bool = False, accuracy: float = 1.0):
+    """Force [N] for displacement x [m] at times t [s].
+
+    params:      parameter values by name (SI); missing ones take the model defaults.
+    temperature: optional oil temperature channel [K] (scalar or per sample) for thermal_fade.
+    states:      return a :class:`SimResult` with the internal states instead of the force.
+    accuracy:    factor on the internal sub-step (0.5 halves it; for convergence checks).
+    """
+    model = get_model(model)
+    spec = model.compile(params)
+    t, x, T, has_t = _check_series(t, x, temperature)
+    spec.p[K.P_HINV] = 1.0 / internal_step(spec, accuracy)
+    force = np.empty_like(t)
+    rec = np.empty((len(t), K.NREC)) if states else np.empty((1, K.NREC))
+    K.simulate_kernel(K.LAW_FUNCTIONS[spec.law_type], t, x, T, has_t, spec.p, spec.law_params,
+                      force, rec, states)
+    measured = apply_measurement(spec, t, x, force)
+    if not states:
+        return measured
+    return SimResult(t=t, force=measured, damper_force=force,
+                     piston_displacement=rec[:, K.REC_XD], piston_velocity=rec[:, K.REC_VD],
+                     fsd_opening=rec[:, K.REC_SF], position_opening=rec[:, K.REC_SP],
+                     temperature=rec[:, K.REC_T], reservoir=rec[:, K.REC_Q])
+
+
+def apply_measurement(spec: KernelSpec, t: np.ndarray, x: np.ndarray, force: np.ndarray):
+    """Measurement chain: moving mass, channel delay, load-cell offset."""
+    if spec.moving_mass == 0.0 and spec.delay == 0.0 and spec.offset == 0.0:
+        return force
+    out = force
+    if spec.moving_mass != 0.0:
+        out = out + spec.moving_mass * derivative(t, x, 2)
+    if spec.delay != 0.0:
+        out = np.interp(t - spec.delay, t, out)
+    return out + spec.offset
+
+
+class Stepper:
+    """Stateful damper for co-simulation: ``force = stepper.step(x, dt)``.
+
+    x [m] is the damper displacement at the end of the step, dt [s] > 0 the step length.  The
+    damper starts at rest in static equilibrium at ``x0``.  Measurement-chain terms of the
+    model are not applied (they describe the bench, not the damper).
+    """
+
+    def __init__(self, model: DamperModel | str, params: Mapping[str, float] | None = None,
+                 x0: float = 0.0, t0: float = 0.0, temperature: float | None = None,
+                 accuracy: float = 1.0) -> None:
+        self.model = get_model(model)
+        self.spec = self.model.compile(params)
+        self.spec.p[K.P_HINV] = 1.0 / internal_step(self.spec, accuracy)
+        self._step = K.STEP_FUNCTIONS[self.spec.law_type]
+        self._has_t = temperature is not None
+        self._temp = float(temperature) if self._has_t else 0.0
+        self._x0, self._t0 = float(x0), float(t0)
+        self.state = np.zeros(K.NS)
+        self.reset()
+
+    def reset(self) -> None:
+        K.init_state_array(self.state, self.spec.p, self.spec.law_params, self._t0, self._x0,
+                           self._temp, self._has_t)
+
+    def step(self, x: float, dt: float, temperature: float | None = None) -> float:
+        if not dt > 0.0:
+            raise ModelError(f"step length must be positive, got dt = {dt!r}")
+        tin = self._temp if temperature is None else float(temperature)
+        return self._step(self.state, self.spec.p, self.spec.law_params, dt, x, tin, self._has_t)
+
+    @property
+    def time(self) -> float:
+        return float(self.state[K.S_T])
+
+    @property
+    def force(self) -> float:
+        return float(self.state[K.S_F])
+
+    def states(self) -> dict[str, float]:
+        s = self.state
+        return {"piston_displacement": s[K.S_XD], "piston_velocity": s[K.S_VD],
+                "fsd_opening": s[K.S_SF], "position_opening": s[K.S_SP],
+                "temperature": s[K.S_TEMP], "reservoir": s[K.S_Q]}
