@@ -1,0 +1,231 @@
+"""Model behaviour against the physics the seed papers report, and numerical convergence."""
+import numpy as np
+import pytest
+
+import models
+from models import laws
+from models.reference import ifsd_reference, maxwell_reference
+
+from tests.helpers import nrmse, sine
+
+BIL = dict(c1_rebound=300e3, v_knee_rebound=0.04, c2_rebound=25e3,
+           c1_compression=200e3, v_knee_compression=0.02, c2_compression=15e3)
+
+
+def test_bilinear_quasi_static_reproduces_law():
+    """Very slow sine with a stiff spring: the F-v points lie on the law."""
+    p = {**BIL, "k_s": 1e9}
+    t, x = sine(0.05, 0.2, cycles=2, points_per_cycle=4000)  # 63 mm/s peak
+    force = models.simulate("maxwell", p, t, x)
+    v = np.gradient(x, t)
+    mid = slice(len(t) // 4, None)
+    err = force[mid] - laws.bilinear(v[mid], **BIL)
+    assert np.max(np.abs(err)) < 2e-3 * np.max(np.abs(force))
+
+
+def test_ifsd_opens_in_long_slow_strokes_only():
+    """Seed 000: 25 mm at 10 mm/s (7.85 s per half cycle) opens the by-pass; 2.5 mm at
+    30 mm/s (0.26 s) does not; 2.5 mm at 10 mm/s (0.79 s) does: the threshold is a time."""
+    p = {**BIL, "t_open": 0.4, "force_ratio": 0.35}
+
+    def run(A_mm, v_mms, cycles=3):
+        A = A_mm * 1e-3
+        f = v_mms * 1e-3 / (2 * np.pi * A)
+        t, x = sine(A, f, cycles=cycles, rate=1000.0)
+        r = models.simulate("ifsd", p, t, x, states=True)
+        std = models.simulate("maxwell", BIL, t, x)
+        return r, std, t >= t[-1] - 1 / f, x
+
+    for A_mm, v_mms, opens in [(25, 10, True), (2.5, 10, True), (2.5, 30, False),
+                               (9.55, 30, True), (4.78, 30, True), (2.39, 30, False),
+                               (1.59, 30, False)]:
+        r, std, last, x = run(A_mm, v_mms)
+        opened = r.fsd_opening[last].max() > 0.5
+        assert opened == opens, (A_mm, v_mms)
+        e_fsd = np.trapezoid(r.force[last], x[last])
+        e_std = np.trapezoid(std[last], x[last])
+        if opens:
+            assert e_fsd < 0.99 * e_std  # the open by-pass dissipates less
+            big = np.abs(std[last]) > 0.3 * np.abs(std[last]).max()
+            wide = (r.fsd_opening[last] > 0.9) & big
+            if wide.sum() > 20:
+                ratio = np.abs(r.force[last][wide]) / np.abs(std[last][wide])
+                assert np.median(ratio) < 0.5
+            if A_mm == 25:  # long open phase: the force settles on force_ratio
+                assert np.median(ratio) == pytest.approx(0.35, abs=0.01)
+        else:
+            assert nrmse(r.force[last], std[last]) < 2e-4  # discretisation only
+    # the reservoir runs empty t_open after it refilled at the last reversal
+    r, std, last, x = run(25, 10, cycles=2)
+    t, q = r.t, r.reservoir
+    refill = np.where(np.diff(q) < -0.5)[0] + 1
+    full = np.where((q[:-1] < 1) & (q[1:] >= 1))[0] + 1
+    gaps = [t[k] - t[refill[refill < k][-1]] for k in full if np.any(refill < k)]
+    assert len(gaps) >= 3 and np.allclose(gaps, 0.4, atol=2e-3)
+    # each refill happens while the piston velocity is within v_reverse of a reversal
+    assert np.all(np.abs(r.piston_velocity[refill]) < 2e-3)
+
+
+def test_pdyd_cuts_force_only_beyond_x_h():
+    p = {**BIL, "x_h": 0.03, "force_ratio": 0.4}
+    t, x = sine(0.05, 0.096, cycles=2, rate=500.0)  # 30 mm/s, 50 mm: seed 001 table
+    cut = models.simulate("pdyd", p, t, x, states=True)
+    std = models.simulate("maxwell", BIL, t, x)
+    # away from the port by more than the Maxwell relaxation travel (c1 / k_s x 30 mm/s)
+    inside = np.abs(cut.piston_displacement) < 0.03 - 0.005
+    outside = np.abs(cut.piston_displacement) > 0.03 + 0.005
+    settled = t > 2.0
+    assert np.allclose(cut.force[inside & settled], std[inside & settled], rtol=0.02, atol=5.0)
+    busy = np.abs(std) > 1000.0  # away from the stroke ends, where both forces pass zero
+    ratio = cut.force[outside & settled & busy] / std[outside & settled & busy]
+    assert np.all(ratio < 0.45) and np.all(ratio > 0.35)
+
+
+MODELS = ["dashpot", "maxwell", "maxwell_mass", "equivalent", "ifsd", "pdyd",
+          "maxwell+friction+gas_spring", "maxwell+backlash", "maxwell+stiffness_asymmetry",
+          "maxwell+power_law", "maxwell+smooth_bilinear", "ifsd+thermal_fade+thermal_mass",
+          "maxwell+inertia+offset+channel_delay"]
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_halving_internal_step_changes_nothing(name):
+    """Internal step halved: <= 0.1 % NRMSE, on a small fast and a large slow stroke."""
+    drives = [sine(2.5e-3, 6.37, cycles=4, rate=1000.0), sine(25e-3, 0.637, cycles=2, rate=1000.0),
+              sine(2.5e-3, 0.637, cycles=2, rate=1000.0)]
+    if name.startswith("pdyd"):
+        drives.append(sine(50e-3, 0.318, cycles=2, rate=1000.0))
+    for t, x in drives:
+        a = models.simulate(name, None, t, x)
+        b = models.simulate(name, None, t, x, accuracy=0.5)
+        assert nrmse(a, b) < 1e-3
+
+
+@pytest.mark.parametrize("name", ["maxwell", "ifsd", "pdyd", "maxwell_mass", "dashpot",
+                                  "maxwell+friction+backlash+gas_spring", "maxwell+power_law"])
+def test_step_equals_batch(name):
+    t = np.arange(0, 6.0, 1e-3)
+    x = 2.5e-3 * np.sin(2 * np.pi * 1.91 * t) + 0.02 * np.sin(2 * np.pi * 0.2 * t)
+    batch = models.simulate(name, None, t, x)
+    st = models.Stepper(name, x0=x[0], t0=t[0])
+    co = np.array([st.force] + [st.step(xi, 1e-3) for xi in x[1:]])
+    assert np.max(np.abs(co - batch)) < 1e-6 * np.max(np.abs(batch))
+
+
+def test_step_rejects_bad_dt():
+    st = models.Stepper("maxwell")
+    with pytest.raises(models.ModelError):
+        st.step(0.0, 0.0)
+
+
+def test_kernel_agrees_with_scipy_reference():
+    p = {**BIL, "k_s": 8e6}
+    t = np.arange(0, 4.0, 1e-3)
+    x = 2.5e-3 * np.sin(2 * np.pi * 1.91 * t) + 0.01 * np.sin(2 * np.pi * 0.3 * t)
+    fast = models.simulate("maxwell", p, t, x)
+    ref = maxwell_reference(p, t, x)
+    assert nrmse(fast, ref) < 5e-4
+
+
+def test_ifsd_agrees_with_pure_python_reference():
+    p = {**BIL, "k_s": 8e6, "t_open": 0.4, "force_ratio": 0.35, "tau_valve": 0.03}
+    t = np.arange(0, 3.0, 2e-3)
+    x = 5e-3 * np.sin(2 * np.pi * 0.637 * t)
+    fast = models.simulate("ifsd", p, t, x)
+    ref = ifsd_reference(p, t, x, substeps=16)
+    assert nrmse(fast, ref) < 5e-3
+
+
+def test_backlash_plateau():
+    """Free play: zero force while the rod travels 2 x play after each reversal."""
+    play = 0.3e-3
+    t, x = sine(2e-3, 1.0, cycles=3, points_per_cycle=20000)
+    r = models.simulate("maxwell+backlash", {**BIL, "play": play}, t, x, states=True)
+    last = t >= t[-1] - 1.0
+    xs, fs = x[last], r.force[last]
+    zero = np.abs(fs) < 1e-6
+    # contiguous zero-force runs; the rod moves about 2 * play during each
+    edges = np.flatnonzero(np.diff(zero.astype(int)))
+    runs = [(a + 1, b) for a, b in zip(edges[:-1], edges[1:]) if zero[a + 1]]
+    travel = [abs(xs[b] - xs[a]) for a, b in runs if b - a > 10]
+    assert len(travel) >= 1
+    assert np.allclose(travel, 2 * play, rtol=0.05)
+
+
+def test_friction_and_gas_spring_static_forces():
+    t, x = sine(0.04, 0.01, cycles=1, points_per_cycle=20000)  # 2.5 mm/s peak
+    lin = {"c": 1e3, "k_s": 1e9}
+    r = models.simulate("maxwell+linear+friction+gas_spring",
+                        {**lin, "f_c": 200.0, "f_gas": -800.0, "k_gas": 1e4}, t, x)
+    v = np.gradient(x, t)
+    expect = 1e3 * v + laws.coulomb_friction(v, 200.0) - 800.0 + 1e4 * x
+    mid = t > 5.0
+    assert np.max(np.abs(r[mid] - expect[mid])) < 2.0
+
+
+def test_thermal_fade_with_temperature_channel():
+    t, x = sine(5e-3, 1.0, cycles=4, rate=1000.0)
+    cold = models.simulate("maxwell+thermal_fade", {"kappa": 0.004}, t, x, temperature=293.15)
+    hot = models.simulate("maxwell+thermal_fade", {"kappa": 0.004}, t, x, temperature=313.15)
+    base = models.simulate("maxwell", None, t, x)
+    assert nrmse(cold, base) < 1e-9
+    last = t > 2.0
+    assert np.max(hot[last]) / np.max(base[last]) == pytest.approx(0.92, abs=0.01)
+
+
+def test_thermal_mass_heats_with_dissipated_energy():
+    t, x = sine(25e-3, 0.637, cycles=10, rate=500.0)
+    r = models.simulate("maxwell+thermal_mass", {"heat_transfer": 0.0}, t, x, states=True)
+    energy = np.trapezoid(r.force, x)  # total work done on the damper
+    assert r.temperature[-1] - r.temperature[0] == pytest.approx(energy / 5000.0, rel=0.02)
+
+
+def test_measurement_terms():
+    t, x = sine(2e-3, 10.0, cycles=6, rate=5000.0)
+    base = models.simulate("maxwell", None, t, x)
+    off = models.simulate("maxwell+offset", {"offset": 123.0}, t, x)
+    assert np.allclose(off - base, 123.0)
+    mass = models.simulate("maxwell+inertia", {"mass": 12.0}, t, x)
+    acc = -(2 * np.pi * 10.0) ** 2 * x
+    assert np.allclose((mass - base)[5:-5], 12.0 * acc[5:-5], rtol=1e-3, atol=0.5)
+    d = 2e-3
+    dl = models.simulate("maxwell+channel_delay", {"delay": d}, t, x)
+    assert np.allclose(dl[t > d + 0.01], np.interp(t[t > d + 0.01] - d, t, base), atol=1e-9)
+    m = models.get_model("maxwell+inertia+offset")
+    assert m.measurement_params.names() == ["mass", "offset"]
+    assert "offset" not in m.damper_params
+
+
+def test_non_uniform_time_base():
+    rng = np.random.default_rng(1)
+    dt = rng.uniform(0.5e-3, 1.5e-3, 6000)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    x = 2.5e-3 * np.sin(2 * np.pi * 1.91 * t)
+    f = models.simulate("maxwell", None, t, x)
+    tu = np.arange(0, t[-1], 1e-4)
+    fu = models.simulate("maxwell", None, tu, 2.5e-3 * np.sin(2 * np.pi * 1.91 * tu))
+    assert nrmse(f, np.interp(t, tu, fu)) < 2e-3
+
+
+def test_composition_and_errors():
+    m = models.get_model("maxwell+friction+gas_spring")
+    assert m.element_names() == ["series_stiffness", "bilinear", "friction", "gas_spring"]
+    assert models.get_model("maxwell+stiffness_asymmetry").params.names()[:2] == ["k_t", "k_c"]
+    both = models.get_model("ifsd+position_bypass")
+    assert "force_ratio" in both.params and "position_bypass_force_ratio" in both.params
+    assert models.get_model("equivalent").params.names() == ["k", "c", "k_c"]
+    with pytest.raises(models.ModelError, match="unknown model"):
+        models.get_model("maxwel")
+    with pytest.raises(models.ModelError, match="unknown model element"):
+        models.get_model("maxwell+fricton")
+    with pytest.raises(models.ModelError, match="already has"):
+        models.get_model("maxwell+friction+friction")
+    with pytest.raises(models.ModelError, match="series stiffness"):
+        models.get_model("dashpot+backlash")
+    with pytest.raises(models.ModelError, match="outside its physical bounds"):
+        models.simulate("maxwell", {"k_s": -1.0}, [0, 1e-3], [0, 0])
+    with pytest.raises(models.ModelError, match="unknown parameter"):
+        models.simulate("maxwell", {"ks": 1.0}, [0, 1e-3], [0, 0])
+    with pytest.raises(models.ModelError, match="increase strictly"):
+        models.simulate("maxwell", None, [0, 1e-3, 1e-3], [0, 0, 0])
+    with pytest.raises(models.ModelError, match="non-finite"):
+        models.simulate("maxwell", None, [0, 1e-3, 2e-3], [0, np.nan, 0])

@@ -1,0 +1,103 @@
+"""Simulated steady states against closed forms (linear elements)."""
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import models
+from models import frequency as Fq
+
+from tests.helpers import sine
+
+FREQS = [0.5, 1.0, 2.0, 4.0, 6.0, 10.0]
+
+
+@pytest.mark.parametrize("f", FREQS)
+def test_linear_maxwell_steady_state_equals_closed_form(f):
+    k_s, c = 8e6, 250e3  # corner frequency k_s / (2 pi c) = 5.1 Hz
+    m = models.get_model("maxwell+linear")
+    A = 2e-3
+    t, x = sine(A, f, cycles=8, points_per_cycle=500)
+    force = models.simulate(m, {"k_s": k_s, "c": c}, t, x)
+    keep = t >= t[-1] - 2 / f - 1e-12
+    h = Fq.first_harmonic(t[keep], x[keep], force[keep], f)
+    ks = Fq.maxwell_kstar(2 * np.pi * f, k_s, c)
+    assert h.force_amplitude / A == pytest.approx(abs(ks), rel=5e-3)
+    assert h.loss_angle == pytest.approx(np.angle(ks), rel=5e-3)
+    # energy per cycle: loop integral = pi A^2 K''
+    assert h.energy_per_cycle == pytest.approx(np.pi * A * A * ks.imag, rel=5e-3)
+    assert h.energy_per_cycle > 0
+    # C_e = c / (1 + (w tau)^2)
+    tau = c / k_s
+    assert h.c_e == pytest.approx(c / (1 + (2 * np.pi * f * tau) ** 2), rel=5e-3)
+
+
+def test_closed_form_energy_identity():
+    w = 2 * np.pi * np.array(FREQS)
+    ks = Fq.maxwell_kstar(w, 8e6, 250e3)
+    # K'' = w Ce and the loop work of the closed form phasor equals pi A^2 K''
+    A = 1e-3
+    for wi, k in zip(w, ks):
+        tt = np.linspace(0, 2 * np.pi / wi, 20001)
+        x = A * np.sin(wi * tt)
+        F = np.real(k * A * np.exp(1j * (wi * tt - np.pi / 2)))
+        assert np.trapezoid(F, x) == pytest.approx(np.pi * A * A * k.imag, rel=1e-6)
+
+
+@pytest.mark.parametrize("f", [0.5, 1.0, 2.0, 4.0, 10.0])
+def test_equivalent_closed_form_equals_first_harmonic(f):
+    k, k_c, c = 25e6, 4e6, 110e3  # seed 002's optimised values
+    ke, ce = Fq.equivalent_ke_ce(2 * np.pi * f, k, k_c, c)
+    h = Fq.simulated_kstar("equivalent", {"k": k, "k_c": k_c, "c": c}, [f], 2e-3)[0]
+    assert h.k_e == pytest.approx(ke, rel=5e-3)
+    assert h.c_e == pytest.approx(ce, rel=5e-3)
+    assert ce > 0
+
+
+def test_mass_maxwell_closed_form():
+    k_s, c, m_int = 10e6, 60e3, 25.0
+    model = models.get_model("maxwell_mass+linear")
+    for f in [2.0, 20.0, 60.0]:
+        h = Fq.simulated_kstar(model, {"k_s": k_s, "c": c, "m_int": m_int}, [f], 1e-4,
+                               points_per_cycle=800)[0]
+        ks = Fq.mass_maxwell_kstar(2 * np.pi * f, k_s, c, m_int)
+        assert h.k_storage == pytest.approx(ks.real, rel=5e-3, abs=1e-3 * abs(ks))
+        assert h.k_loss == pytest.approx(ks.imag, rel=5e-3)
+
+
+def test_paper_sign_form_generates_energy():
+    """Seed 002 writes k(y - y1) + k_c y1 + c y1' = 0: its periodic solution has K'' < 0."""
+    k, k_c, c = 25e6, 4e6, 110e3
+    w = 2 * np.pi * np.array([0.5, 4.0, 10.0])
+    kstar_paper, ke_printed, ce_printed = Fq.equivalent_paper_form(w, k, k_c, c)
+    assert np.all(kstar_paper.imag < 0)          # loop work pi A^2 K'' < 0
+    assert np.all(Fq.equivalent_kstar(w, k, k_c, c).imag > 0)
+    # the printed Ce (eq. 10) is negative whenever k < 2 k_c
+    _, _, ce_small_k = Fq.equivalent_paper_form(w, 6e6, 4e6, 110e3)
+    assert np.all(ce_small_k < 0)
+
+
+def test_paper_sign_form_in_time_domain():
+    """Integrating the paper's ODE: for k < k_c it settles to a loop with negative work, for
+    k > k_c it diverges (positive eigenvalue (k - k_c)/c); the correct form is dissipative."""
+    c, f, A = 110e3, 2.0, 2e-3
+    w = 2 * np.pi * f
+
+    def loop_work(k, k_c, paper, cycles=20):
+        def rhs(t, y):
+            x = A * np.sin(w * t)
+            if paper:   # k(x - y) + k_c y + c y' = 0
+                return [-(k * (x - y[0]) + k_c * y[0]) / c]
+            return [(k * (x - y[0]) - k_c * y[0]) / c]  # k(x - y) = k_c y + c y'
+        t = np.linspace(0, cycles / f, int(2000 * cycles) + 1)
+        sol = solve_ivp(rhs, (t[0], t[-1]), [0.0], t_eval=t, method="Radau", rtol=1e-10,
+                        atol=1e-14)
+        x = A * np.sin(w * t)
+        F = k * (x - sol.y[0])
+        last = t >= t[-1] - 1 / f
+        return np.trapezoid(F[last], x[last]), np.abs(sol.y[0]).max()
+
+    e_paper, _ = loop_work(2e6, 4e6, paper=True)
+    e_right, _ = loop_work(2e6, 4e6, paper=False)
+    assert e_paper < 0 < e_right
+    _, growth = loop_work(25e6, 4e6, paper=True, cycles=0.2)
+    assert growth > 1e3 * A  # unstable: the piston runs away

@@ -1,0 +1,92 @@
+"""Element laws: numpy reference definitions against the compiled kernel's evaluation."""
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import models
+from models import kernel as K
+from models import laws
+
+V = np.linspace(-0.4, 0.4, 2001)
+BIL = dict(c1_rebound=300e3, v_knee_rebound=0.04, c2_rebound=25e3,
+           c1_compression=200e3, v_knee_compression=0.02, c2_compression=15e3)
+
+
+def kernel_law(model_name, values, v):
+    spec = models.get_model(model_name).compile(values)
+    f = K.LAW_FUNCTIONS[spec.law_type]
+    return np.array([f(vi, spec.law_params)[0] for vi in v])
+
+
+def test_bilinear_values_and_knees():
+    f = laws.bilinear(V, **BIL)
+    assert laws.bilinear(0.0, **BIL) == 0.0
+    assert laws.bilinear(0.04, **BIL) == pytest.approx(300e3 * 0.04)
+    assert laws.bilinear(0.1, **BIL) == pytest.approx(300e3 * 0.04 + 25e3 * 0.06)
+    assert laws.bilinear(-0.1, **BIL) == pytest.approx(-200e3 * 0.02 - 15e3 * 0.08)
+    assert np.all(np.diff(f) > 0)
+    np.testing.assert_allclose(kernel_law("maxwell", BIL, V), f, rtol=1e-12, atol=1e-9)
+
+
+def test_smooth_bilinear_matches_kernel_and_asymptotes():
+    f = laws.smooth_bilinear(V, **BIL)
+    np.testing.assert_allclose(kernel_law("maxwell+smooth_bilinear", BIL, V), f, rtol=1e-12,
+                               atol=1e-9)
+    # slope c1 at 0, same high-speed asymptote as the bilinear law
+    h = 1e-7
+    assert (laws.smooth_bilinear(h, **BIL) - laws.smooth_bilinear(-h, **BIL)) / (2 * h) == \
+        pytest.approx(0.5 * (300e3 + 200e3), rel=1e-3)
+    assert laws.smooth_bilinear(2.0, **BIL) == pytest.approx(laws.bilinear(2.0, **BIL), rel=1e-6)
+
+
+def test_power_law_matches_kernel():
+    p = dict(c_rebound=40e3, n_rebound=0.6, c_compression=30e3, n_compression=0.4)
+    f = laws.power_law(V, **p)
+    np.testing.assert_allclose(kernel_law("maxwell+power_law", p, V), f, rtol=1e-12, atol=1e-9)
+    assert laws.power_law(0.25, **p) == pytest.approx(40e3 * 0.25 ** 0.6)
+    assert laws.power_law(-0.25, **p) == pytest.approx(-30e3 * 0.25 ** 0.4)
+
+
+def test_table_law_matches_kernel():
+    vp = np.array([-0.2, -0.05, 0.0, 0.03, 0.3])
+    fp = np.array([-9e3, -5e3, 0.0, 6e3, 11e3])
+    m = models.get_model("maxwell").extend(models.TableLaw(vp, fp))
+    spec = m.compile()
+    f = K.LAW_FUNCTIONS[spec.law_type]
+    got = np.array([f(v, spec.law_params)[0] for v in V])
+    np.testing.assert_allclose(got, laws.table(V, vp, fp), rtol=1e-12, atol=1e-9)
+    with pytest.raises(models.ModelError, match="increasing"):
+        models.TableLaw([0.0, 0.1, 0.2], [0.0, 5.0, 4.0])
+
+
+def test_series_spring_and_play():
+    d = np.array([-3e-3, -1e-3, -0.5e-3, 0.0, 0.5e-3, 1e-3, 3e-3])
+    f = laws.series_spring(d, 10e6, 6e6, play=1e-3)
+    np.testing.assert_allclose(f, [6e6 * -2e-3, 0, 0, 0, 0, 0, 10e6 * 2e-3])
+    for di, fi in zip(d, f):
+        assert K.spring_eval(di, 10e6, 6e6, 1e-3)[0] == pytest.approx(fi)
+
+
+def test_friction_gas_thermal_position():
+    assert laws.coulomb_friction(1.0, 150.0) == pytest.approx(150.0, rel=1e-5)
+    assert laws.coulomb_friction(-1.0, 150.0) == pytest.approx(-150.0, rel=1e-5)
+    assert K.friction_eval(0.3, 150.0, 1e-3)[0] == pytest.approx(laws.coulomb_friction(0.3, 150.0))
+    assert laws.gas_spring(0.01, -500.0, 2e4) == pytest.approx(-300.0)
+    assert laws.thermal_scale(313.15, 0.004, 293.15) == pytest.approx(0.92)
+    assert laws.position_valve_opening(0.0, 0.04, 0.002) == 0.0
+    assert laws.position_valve_opening(0.05, 0.04, 0.002) == 1.0
+    assert laws.position_valve_opening(-0.04, 0.04, 0.002) == pytest.approx(0.5)
+    assert K.pos_opening(0.0405, 0.04, 0.002) == pytest.approx(
+        laws.position_valve_opening(0.0405, 0.04, 0.002))
+
+
+@settings(max_examples=60, deadline=None)
+@given(c1=st.floats(1e3, 1e7), c2=st.floats(1e2, 1e6), vk=st.floats(1e-3, 0.5),
+       v=st.floats(-2.0, 2.0))
+def test_bilinear_is_dissipative_and_monotone(c1, c2, vk, v):
+    p = dict(c1_rebound=c1, v_knee_rebound=vk, c2_rebound=c2,
+             c1_compression=c1, v_knee_compression=vk, c2_compression=c2)
+    f = float(laws.bilinear(v, **p))
+    assert f * v >= 0.0
+    assert float(laws.bilinear(v + 1e-3, **p)) > f
