@@ -210,7 +210,7 @@ def pwl_table(v_points, f_points, slope_below, slope_above) -> np.ndarray:
     if np.any(np.diff(f) <= 0) or slope_below <= 0 or slope_above <= 0:
         raise ModelError("table law forces must be strictly increasing with velocity "
                          "(a dashpot dissipates)")
-    return np.concatenate([[len(v)], v, f, [slope_below, slope_above]])
+    return np.concatenate([[len(v)], v, f, [slope_below, slope_above], np.diff(f) / np.diff(v)])
 
 
 _C = dict(min=1e1, max=1e8)

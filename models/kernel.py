@@ -69,7 +69,8 @@ NREC = 6
 def law_pwl(v, lp):
     """Piecewise-linear dashpot law: force, slope, and the velocity interval on which this
     linear piece is exact (every law returns one; a curved law returns the point v).  lp:
-    [n, v_1..v_n, f_1..f_n, slope_below, slope_above] (1-based positions in lp)."""
+    [n, v_1..v_n, f_1..f_n, slope_below, slope_above, slope_1..slope_{n-1}] (1-based positions
+    in lp; slope_i is the slope between v_i and v_{i+1}, stored to avoid a division)."""
     n = int(lp[0])
     if v <= lp[1]:
         s = lp[1 + 2 * n]
@@ -85,7 +86,7 @@ def law_pwl(v, lp):
             lo = mid
         else:
             hi = mid
-    s = (lp[hi + n] - lp[lo + n]) / (lp[hi] - lp[lo])
+    s = lp[2 * n + 2 + lo]
     return lp[lo + n] + s * (v - lp[lo]), s, lp[lo], lp[hi]
 
 
@@ -156,28 +157,29 @@ def pos_opening(xd, xh, xw):
 
 
 @njit(cache=True, error_model="numpy")
-def _rd(law, v, m, h, v0, g0, xd0, xa, p, lp, scale):
+def _rd(law, v, m, h, hh, v0, g0, xd0, xa, p, lp, scale):
     """Residual R(v), its slope dR/dv, the net piston force G, the dissipative force f_v, their
     slopes, and the velocity interval [vlo, vhi] on which R is exactly linear (the same law
-    piece and spring piece, no friction): a Newton step that stays inside it is exact."""
+    piece and spring piece, no friction): a Newton step that stays inside it is exact.
+    hh = 2 / h (passed in to keep divisions out of the inner loop)."""
     c0 = xa - xd0 - 0.5 * h * v0
     dlt = c0 - 0.5 * h * v
     play = p[P_PLAY]
     if dlt > play:
         s = p[P_KT] * (dlt - play)
         ds = p[P_KT]
-        slo = 2.0 * (c0 - np.inf) / h
-        shi = 2.0 * (c0 - play) / h
+        slo = -np.inf
+        shi = hh * (c0 - play)
     elif dlt < -play:
         s = p[P_KC] * (dlt + play)
         ds = p[P_KC]
-        slo = 2.0 * (c0 + play) / h
+        slo = hh * (c0 + play)
         shi = np.inf
     else:
         s = 0.0
         ds = 0.0
-        slo = 2.0 * (c0 - play) / h
-        shi = 2.0 * (c0 + play) / h
+        slo = hh * (c0 - play)
+        shi = hh * (c0 + play)
     fl, dl, llo, lhi = law(v, lp)
     fc = p[P_FC]
     if fc != 0.0:
@@ -208,11 +210,12 @@ def _solve(law, vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
     iterates until |R| < 1e-9 N (1e-9 h N s with a mass) or the step reaches round-off, with
     bisection whenever Newton leaves the bracket."""
     rtol = 1e-9 if m == 0.0 else 1e-9 * h
+    hh = 2.0 / h
     v = vguess
     lo = -np.inf
     hi = np.inf
     for _ in range(200):
-        r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, v, m, h, v0, g0, xd0, xa, p, lp, scale)
+        r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, v, m, h, hh, v0, g0, xd0, xa, p, lp, scale)
         if abs(r) <= rtol:
             return v, g, fv
         vn = v - r / d
@@ -225,7 +228,7 @@ def _solve(law, vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
             if v > lo:
                 lo = v
         if abs(vn - v) <= 1e-15 + 1e-13 * abs(v):
-            r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, vn, m, h, v0, g0, xd0, xa, p, lp, scale)
+            r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, vn, m, h, hh, v0, g0, xd0, xa, p, lp, scale)
             return vn, g, fv
         if (vn <= lo or vn >= hi) and lo > -np.inf and hi < np.inf:
             vn = 0.5 * (lo + hi)  # Newton left the bracket: bisect

@@ -1,0 +1,94 @@
+"""Simulation throughput: compiled kernel vs plain numpy/scipy references.
+
+Prints JSON: samples per second for ``maxwell`` and ``ifsd`` on a 10^6-sample drive at 1 kHz
+(after JIT warm-up, best of 3), the per-call cost of ``Stepper.step()``, and the speed-up over
+the references of ``models.reference`` (scipy Radau for maxwell, a pure-Python backward-Euler
+loop for ifsd), timed on a shorter stretch of the same drive and scaled per sample.
+
+    python benchmarks/simulate.py [--samples N]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import models  # noqa: E402
+from models.reference import ifsd_reference, maxwell_reference  # noqa: E402
+
+PARAMS = {"k_s": 9e6, "c1_rebound": 260e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
+          "c1_compression": 240e3, "v_knee_compression": 0.033, "c2_compression": 19e3}
+FSD = {"t_open": 0.4, "force_ratio": 0.35}
+
+
+def drive(n: int, rate: float = 1000.0):
+    """A yaw-damper-like drive: small fast cycles on top of large slow strokes."""
+    t = np.arange(n) / rate
+    x = 2.5e-3 * np.sin(2 * np.pi * 1.91 * t) + 0.02 * np.sin(2 * np.pi * 0.0637 * t)
+    return t, x
+
+
+def best_of(fn, repeat=3):
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--samples", type=int, default=1_000_000)
+    ap.add_argument("--reference-samples", type=int, default=20_000)
+    args = ap.parse_args()
+    t, x = drive(args.samples)
+    out = {"benchmark": "simulate", "samples": args.samples, "sample_rate_hz": 1000.0,
+           "python": platform.python_version(), "machine": platform.machine(),
+           "cpus": os.cpu_count(), "models": {}}
+    nref = args.reference_samples
+    for name, params, ref in [("maxwell", PARAMS, maxwell_reference),
+                              ("ifsd", {**PARAMS, **FSD}, ifsd_reference)]:
+        t0 = time.perf_counter()
+        models.simulate(name, params, t[:1000], x[:1000])
+        warm = time.perf_counter() - t0
+        el = best_of(lambda: models.simulate(name, params, t, x))
+        el_ref = best_of(lambda: ref(params, t[:nref], x[:nref]), repeat=1)
+        fast_short = models.simulate(name, params, t[:nref], x[:nref])
+        ref_short = ref(params, t[:nref], x[:nref])
+        err = float(np.sqrt(np.mean((fast_short - ref_short) ** 2) / np.mean(ref_short ** 2)))
+        per_sample = el / args.samples
+        per_sample_ref = el_ref / nref
+        out["models"][name] = {
+            "samples_per_s": args.samples / el,
+            "seconds": el,
+            "first_call_s_incl_jit_or_cache_load": warm,
+            "internal_step_s": models.internal_step(models.get_model(name).compile(params)),
+            "reference": ref.__name__,
+            "reference_samples_per_s": 1.0 / per_sample_ref,
+            "speedup_vs_reference": per_sample_ref / per_sample,
+            "nrmse_vs_reference": err,
+        }
+    st = models.Stepper("maxwell", PARAMS)
+    st.step(float(x[1]), 1e-3)
+    nstep = 200_000
+    xs = [float(v) for v in x[:nstep]]
+    t0 = time.perf_counter()
+    for xi in xs:
+        st.step(xi, 1e-3)
+    out["step_us_per_call"] = (time.perf_counter() - t0) / nstep * 1e6
+    out["targets"] = {"maxwell_samples_per_s": 10e6, "ifsd_samples_per_s": 3e6,
+                      "step_us_per_call": 5.0}
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
