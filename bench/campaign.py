@@ -1,0 +1,103 @@
+"""The one data currency: a :class:`Campaign` is a list of :class:`Test`.
+
+A ``Test`` is one excitation condition with its time series in SI units (time [s],
+displacement [m], force [N], optional temperature [K] and other channels), its nominal
+excitation, where it came from, and what was done to it.  Every reader produces it; every
+fitter consumes it.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """Nominal sinusoidal excitation: amplitude [m], frequency [Hz], peak velocity [m/s],
+    mean position [m]."""
+
+    amplitude: float
+    frequency: float
+    velocity: float
+    mean: float = 0.0
+
+    def as_dict(self) -> dict:
+        return {"amplitude_mm": self.amplitude * 1e3, "frequency_hz": self.frequency,
+                "velocity_mms": self.velocity * 1e3, "mean_position_mm": self.mean * 1e3}
+
+
+@dataclass
+class Test:
+    name: str
+    t: np.ndarray                       # s
+    x: np.ndarray                       # m, + = extension
+    force: np.ndarray                   # N, + = tension
+    temperature: np.ndarray | None = None  # K
+    channels: dict[str, np.ndarray] = field(default_factory=dict)
+    nominal: Excitation | None = None
+    source: str = ""
+    start_s: float = 0.0                # start in the source record's time base
+    evaluated: tuple[float, float] | None = None  # steady-state window [s] in t
+    conditioning: list[str] = field(default_factory=list)
+    quality: list[str] = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+
+    __test__ = False  # not a pytest class
+
+    def __post_init__(self) -> None:
+        self.t = np.asarray(self.t, dtype=float)
+        self.x = np.asarray(self.x, dtype=float)
+        self.force = np.asarray(self.force, dtype=float)
+        n = len(self.t)
+        if self.x.shape != (n,) or self.force.shape != (n,):
+            raise ValueError(f"test {self.name!r}: time, displacement and force differ in length")
+        if self.temperature is not None:
+            self.temperature = np.asarray(self.temperature, dtype=float)
+            if self.temperature.shape != (n,):
+                raise ValueError(f"test {self.name!r}: temperature differs in length")
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+
+    @property
+    def sample_rate(self) -> float:
+        return float((len(self.t) - 1) / self.duration) if len(self.t) > 1 else 0.0
+
+    def window(self, a: float, b: float) -> "Test":
+        """The samples with a <= t <= b, as a new test (channels sliced alike)."""
+        sel = (self.t >= a - 1e-12) & (self.t <= b + 1e-12)
+        return Test(self.name, self.t[sel], self.x[sel], self.force[sel],
+                    None if self.temperature is None else self.temperature[sel],
+                    {k: v[sel] for k, v in self.channels.items()}, self.nominal, self.source,
+                    self.start_s, self.evaluated, list(self.conditioning), list(self.quality),
+                    dict(self.meta))
+
+    def steady(self) -> "Test":
+        """The evaluated (steady-state) cycles, or the whole test if none are marked."""
+        return self.window(*self.evaluated) if self.evaluated else self
+
+
+@dataclass
+class Campaign:
+    tests: list[Test]
+    meta: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+    def __iter__(self):
+        return iter(self.tests)
+
+    def __len__(self) -> int:
+        return len(self.tests)
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            for t in self.tests:
+                if t.name == key:
+                    return t
+            raise KeyError(key)
+        return self.tests[key]
+
+    def names(self) -> list[str]:
+        return [t.name for t in self.tests]

@@ -1,0 +1,139 @@
+"""The virtual bench: run a plan on any damper model and record like a DAQ.
+
+The whole plan is simulated as one continuous record (tests back to back with their pauses),
+so valve states and oil temperature carry from test to test as on a real rig.  The damper's
+temperature comes from a lumped thermal mass heated by the dissipated power (the model's own
+``thermal_mass`` element, added with the bench's thermal settings when the model has none), so
+a model with ``thermal_fade`` fades as the run heats it.  Bench-level terms (moving mass seen by
+the load cell, load-cell offset, force-channel delay) are added as the model's measurement
+elements.  The DAQ then adds white noise and quantises each channel.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+import models
+
+from .campaign import Campaign, Excitation, Test
+from .drive import Drive, build_drive
+from .plan import Plan
+
+KELVIN = 273.15
+
+
+@dataclass(frozen=True)
+class DAQ:
+    """How the bench records: sample rate [Hz] (None: the plan's), white-noise RMS and
+    quantisation step (LSB) per channel, SI units; seed of the noise."""
+
+    sample_rate: float | None = None
+    force_noise: float = 5.0          # N rms
+    displacement_noise: float = 2e-6  # m rms
+    temperature_noise: float = 0.05   # K rms
+    force_lsb: float = 0.5            # N
+    displacement_lsb: float = 1e-6    # m
+    temperature_lsb: float = 0.01     # K
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Thermal:
+    """The damper's thermal environment (used when the model has no thermal_mass)."""
+
+    ambient_c: float = 20.0
+    heat_capacity: float = 5000.0     # J/K
+    heat_transfer: float = 5.0        # W/K
+
+
+@dataclass(frozen=True)
+class BenchTerms:
+    """Measurement chain of the rig: not part of the damper."""
+
+    moving_mass: float = 0.0          # kg seen by the load cell
+    offset: float = 0.0               # N load-cell zero error
+    delay: float = 0.0                # s force-channel delay
+
+    def elements(self) -> dict[str, dict[str, float]]:
+        out = {}
+        if self.moving_mass:
+            out["inertia"] = {"mass": self.moving_mass}
+        if self.offset:
+            out["offset"] = {"offset": self.offset}
+        if self.delay:
+            out["channel_delay"] = {"delay": self.delay}
+        return out
+
+
+@dataclass
+class BenchRun:
+    """Result of a virtual-bench run: the continuous record, the campaign, the truth."""
+
+    drive: Drive
+    t: np.ndarray
+    x_true: np.ndarray
+    force_true: np.ndarray
+    temperature_true: np.ndarray
+    x: np.ndarray                  # recorded displacement [m]
+    force: np.ndarray              # recorded force [N]
+    temperature: np.ndarray        # recorded temperature [K]
+    campaign: Campaign
+    truth: dict = field(default_factory=dict)
+
+
+def _quantise(v: np.ndarray, lsb: float) -> np.ndarray:
+    return np.round(v / lsb) * lsb if lsb > 0 else v
+
+
+def bench_model(model, params, terms: BenchTerms, thermal: Thermal):
+    """The model the bench simulates: damper + thermal mass + measurement terms."""
+    m = models.get_model(model)
+    values = dict(params or {})
+    if not m.has("thermal_mass"):
+        m = m.extend("thermal_mass")
+        values.update(heat_capacity=thermal.heat_capacity, heat_transfer=thermal.heat_transfer,
+                      t_ambient=thermal.ambient_c + KELVIN)
+    for el, vals in terms.elements().items():
+        if not m.has(el):
+            m = m.extend(el)
+        values.update(vals)
+    return m, values
+
+
+def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms = BenchTerms(),
+             thermal: Thermal = Thermal()) -> BenchRun:
+    """Run ``plan`` on the damper ``model`` with ``params`` (the truth)."""
+    base = models.get_model(model)
+    truth_values = base.params.resolve(params)
+    m, values = bench_model(base, truth_values, terms, thermal)
+    drive = build_drive(plan, daq.sample_rate)
+    res = models.simulate(m, values, drive.t, drive.x, states=True)
+    rng = np.random.default_rng(daq.seed)
+    n = len(drive.t)
+    x_rec = _quantise(drive.x + rng.normal(0, daq.displacement_noise, n), daq.displacement_lsb)
+    f_rec = _quantise(res.force + rng.normal(0, daq.force_noise, n), daq.force_lsb)
+    T_rec = _quantise(res.temperature + rng.normal(0, daq.temperature_noise, n),
+                      daq.temperature_lsb)
+    truth = {
+        "model": base.name,
+        "params": {p.name: {"value": truth_values[p.name], "unit": p.unit} for p in base.params},
+        "bench_terms": asdict(terms),
+        "thermal": asdict(thermal),
+        "daq": asdict(daq) | {"sample_rate": daq.sample_rate or plan.sample_rate},
+    }
+    tests = []
+    for i, a, b in drive.test_windows:
+        spec = plan.tests[i]
+        sl = drive.test_slice(len(tests))
+        ev = next((s for s in drive.segments if s.test_index == i and s.phase == "evaluated"))
+        tt = drive.t[sl] - a
+        tests.append(Test(
+            name=spec.name, t=tt, x=x_rec[sl], force=f_rec[sl], temperature=T_rec[sl],
+            nominal=Excitation(spec.amplitude, spec.frequency, spec.velocity, spec.mean),
+            source=f"virtual bench: plan {plan.name}", start_s=float(drive.t[sl][0]),
+            evaluated=(ev.start - a, ev.end - a),
+            meta={"cycles": spec.cycles, "exposes": list(spec.exposes), "group": spec.group}))
+    camp = Campaign(tests, meta={"plan": plan.name, "truth": truth})
+    return BenchRun(drive, drive.t, drive.x, res.force, res.temperature, x_rec, f_rec, T_rec,
+                    camp, truth)
