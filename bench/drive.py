@@ -79,6 +79,7 @@ def build_drive(plan: Plan, sample_rate: float | None = None, tests: list[int] |
     t0 = lead_in
     for k, i in enumerate(chosen):
         test = plan.tests[i]
+        t0 = math.ceil(t0 * fs - 1e-6) / fs  # a test starts on a sample
         windows.append((i, t0, t0 + test.duration))
         for phase, a, b in test.phases():
             segments.append(Segment(i, test.name, phase, t0 + a, t0 + b))

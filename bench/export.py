@@ -98,11 +98,13 @@ def _abs_stamps(test: Test) -> np.ndarray:
 
 def _meta_de(test: Test, camp: Campaign) -> list[str]:
     n = test.nominal
-    return [f"Prüfstand;virtueller Prüfstand (dampfit)",
-            f"Datum;{(START + _dt.timedelta(seconds=test.start_s)).strftime('%d.%m.%Y %H:%M:%S')}",
-            f"Versuch;{test.name}",
-            f"Amplitude;{n.amplitude * 1e3:.3f} mm".replace(".", ","),
-            f"Frequenz;{n.frequency:.4f} Hz".replace(".", ","), ""]
+    lines = ["Prüfstand;virtueller Prüfstand (dampfit)",
+             f"Datum;{(START + _dt.timedelta(seconds=test.start_s)).strftime('%d.%m.%Y %H:%M:%S')}",
+             f"Versuch;{test.name}"]
+    if n is not None:
+        lines += [f"Amplitude;{n.amplitude * 1e3:.3f} mm".replace(".", ","),
+                  f"Frequenz;{n.frequency:.4f} Hz".replace(".", ",")]
+    return lines + [""]
 
 
 def _meta_mts(test: Test, camp: Campaign) -> list[str]:

@@ -173,7 +173,7 @@ def test_drive_amplitude_frequency_and_smooth_ramp():
         assert freqs[peak] == pytest.approx(test.frequency, rel=1e-2)
         assert 2 * np.abs(spec[peak]) / len(xs) == pytest.approx(test.amplitude, rel=1e-2)
         assert xs.max() == pytest.approx(test.amplitude, rel=1e-3)
-    assert d.t[-1] == pytest.approx(plan.duration, abs=dt)
+    assert d.t[-1] == pytest.approx(plan.duration, abs=len(plan.tests) * dt)  # starts on samples
 
 
 def test_drive_moves_between_mean_positions_smoothly():

@@ -1,0 +1,135 @@
+"""Virtual bench: records read back with third-party readers (pandas, python-can, cantools)
+to the simulated signals within quantisation."""
+import json
+
+import can
+import cantools
+import numpy as np
+import pandas as pd
+import pytest
+
+import models
+from bench import export, presets, virtual
+from bench.plan import Cycle, Plan, TestSpec
+
+DAQ = virtual.DAQ(force_noise=0.0, displacement_noise=0.0, temperature_noise=0.0)
+
+
+@pytest.fixture(scope="module")
+def run():
+    tests = (TestSpec("slow", Cycle.of(amplitude=25e-3, velocity=30e-3), cycles=1,
+                      exposes=("fsd_bypass",)),
+             TestSpec("fast", Cycle.of(amplitude=2.5e-3, frequency=6.37), cycles=3, mean=5e-3))
+    plan = Plan("mini", tests, pause=1.0, sample_rate=1000.0)
+    return virtual.run_plan(plan, "ifsd", {"t_open": 0.4}, DAQ,
+                            virtual.BenchTerms(offset=150.0, moving_mass=10.0))
+
+
+def test_truth_and_physics(run):
+    truth = run.truth
+    assert truth["model"] == "ifsd"
+    assert truth["params"]["t_open"] == {"value": 0.4, "unit": "s"}
+    assert truth["bench_terms"]["offset"] == 150.0
+    # recorded force = damper + bench terms; the damper alone matches a plain simulation
+    d = run.drive
+    plain = models.simulate("ifsd", {"t_open": 0.4}, d.t, d.x)
+    acc = np.gradient(np.gradient(d.x, d.t, edge_order=2), d.t, edge_order=2)
+    assert np.allclose(run.force_true, plain + 10.0 * acc + 150.0, atol=1e-6)
+    # heated by the dissipated energy
+    assert run.temperature_true[-1] > run.temperature_true[0]
+    cam = run.campaign
+    assert cam.names() == ["slow", "fast"]
+    fast = cam["fast"]
+    assert fast.x.mean() == pytest.approx(5e-3, abs=2e-4)
+    assert fast.nominal.frequency == 6.37
+    a, b = fast.evaluated
+    assert b - a == pytest.approx(3 / 6.37)
+
+
+def test_noise_and_quantisation():
+    plan = presets.preset("crh380b-4hz")
+    r = virtual.run_plan(plan, "maxwell", None, virtual.DAQ(force_noise=5.0, seed=3))
+    err = r.force - r.force_true
+    assert np.std(err) == pytest.approx(5.0, rel=0.05)
+    assert np.allclose(r.force / 0.5, np.round(r.force / 0.5))
+    r2 = virtual.run_plan(plan, "maxwell", None, virtual.DAQ(force_noise=5.0, seed=3))
+    assert np.array_equal(r.force, r2.force)
+
+
+@pytest.mark.parametrize("dialect", list(export.DIALECTS))
+def test_csv_dialects_read_back(tmp_path, run, dialect):
+    folder = export.write_campaign(run.campaign, tmp_path / "c", dialect,
+                                   continuous=(run.t, run.x, run.force, run.temperature))
+    man = json.loads((folder / "manifest.json").read_text())
+    assert man["dialect"] == dialect and len(man["tests"]) == 2
+    assert man["meta"]["truth"]["model"] == "ifsd"
+    d = export.DIALECTS[dialect]
+    for rec, test in zip(man["tests"], run.campaign.tests):
+        path = folder / rec["file"]
+        skip = 0
+        raw = path.read_bytes().decode(d.encoding)
+        lines = raw.splitlines()
+        while d.sep not in lines[skip] or (d.metadata and skip < len(d.metadata(test, run.campaign))):
+            skip += 1
+        df = pd.read_csv(path, sep=d.sep, decimal=d.decimal, encoding=d.encoding,
+                         skiprows=list(range(skip)) + ([skip + 1] if d.units_row else []))
+        cols = list(df.columns)
+        assert len(df) == len(test.t)
+        if dialect == "abs-time":
+            t = pd.to_datetime(df["Timestamp"])
+            tt = (t - t.iloc[0]).dt.total_seconds().to_numpy()
+            x, f = df["Displacement (mm)"].to_numpy() * 1e-3, df["Force (N)"].to_numpy()
+        else:
+            tt = df[cols[0]].to_numpy()
+            x = df[cols[1]].to_numpy() * 1e-3
+            f = df[cols[2]].to_numpy() * (1e3 if "kN" in cols[2] or dialect == "mts" else 1.0)
+        np.testing.assert_allclose(tt, test.t - test.t[0], atol=2e-6)
+        np.testing.assert_allclose(x, test.x, atol=1e-9)
+        np.testing.assert_allclose(f, test.force, atol=0.011)
+    assert (folder / f"continuous{d.suffix}").exists()
+
+
+def test_campaign_folder_not_overwritten(tmp_path, run):
+    export.write_campaign(run.campaign, tmp_path / "c")
+    before = sorted(p.name for p in (tmp_path / "c").iterdir())
+    with pytest.raises(FileExistsError):
+        export.write_campaign(run.campaign, tmp_path / "c")
+    export.write_campaign(run.campaign, tmp_path / "c", "de", force=True)
+    after = sorted(p.name for p in (tmp_path / "c").iterdir())
+    assert before == after
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+@pytest.mark.parametrize("suffix", [".blf", ".asc"])
+def test_can_log_reads_back_with_python_can_and_cantools(tmp_path, run, suffix):
+    path = tmp_path / f"log{suffix}"
+    settings = export.CanSettings(force_latency=0.003)
+    counts = export.write_can_log(run.t, run.x, run.force, run.temperature, path, settings)
+    db = cantools.database.load_file(str(export.BENCH_DBC))
+    streams = {m.name: [] for m in db.messages}
+    counters = {m.name: [] for m in db.messages}
+    t0 = None
+    for msg in can.LogReader(str(path)):
+        if msg.is_error_frame:
+            continue
+        m = db.get_message_by_frame_id(msg.arbitration_id)
+        assert m.is_extended_frame == msg.is_extended_id
+        sig = db.decode_message(msg.arbitration_id, msg.data)
+        t0 = msg.timestamp if t0 is None else t0
+        name = [k for k in sig if k != "Counter"][0]
+        streams[m.name].append((msg.timestamp - t0, sig[name]))
+        counters[m.name].append(sig["Counter"])
+    assert {k: len(v) for k, v in streams.items()} == counts
+    for name, cnt in counters.items():
+        assert np.all(np.diff(cnt) % 16 == 1)
+    disp = np.array(streams["BENCH_DISP"])
+    idx = np.round(disp[:, 0] * 1000).astype(int)
+    np.testing.assert_allclose(disp[:, 1] * 1e-3, run.x[idx], atol=0.5e-7)   # 0.1 um LSB
+    frc = np.array(streams["BENCH_FORCE"])
+    idx = np.round((frc[:, 0] - 0.003) * 1000).astype(int)
+    np.testing.assert_allclose(frc[:, 1], run.force[idx], atol=0.006)         # 0.01 N LSB
+    tmp = np.array(streams["BENCH_TEMP"])
+    idx = np.round(tmp[:, 0] * 1000).astype(int)
+    np.testing.assert_allclose(tmp[:, 1] + 273.15, run.temperature[idx], atol=0.006)
+    # different rates
+    assert counts["BENCH_FORCE"] > counts["BENCH_DISP"] > counts["BENCH_TEMP"]
