@@ -1,0 +1,395 @@
+"""Delimited text exports of bench software (CSV, TSV, MTS 793 .dat), read with no flags.
+
+Sniffed: encoding (UTF-8, UTF-8 with BOM, cp1252), delimiter (``,`` ``;`` tab ``|`` blanks) and
+decimal separator (``.`` or ``,``) by which combination parses the data lines as numbers;
+metadata lines above the header; a units row under the header; units in the header itself;
+absolute date-time or relative time; several acquisition blocks in one file (MTS), each with
+its names and units rows, read as separate records.  Columns are mapped to channels by name
+aliases, preferring engineering columns over raw volts, and converted to SI.  Overrides:
+``columns={"force": "Force (N)"}``, ``units={"force": "kN"}``, ``flip={"force"}``,
+``rate=...`` when there is no time column.
+"""
+from __future__ import annotations
+
+import io
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import units as U
+from ..record import IngestError, RawRecord
+
+CANDIDATES = [("\t", "."), ("\t", ","), (";", ","), (";", "."), (",", "."), ("|", "."),
+              (None, "."), (None, ",")]
+_NUM = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
+_STAMP = re.compile(r"^\d{4}-\d{2}-\d{2}[ T]\d{1,2}:\d{2}(:\d{2}(\.\d+)?)?|"
+                    r"^\d{1,2}\.\d{1,2}\.\d{4} \d{1,2}:\d{2}(:\d{2}([.,]\d+)?)?|"
+                    r"^\d{1,2}:\d{2}:\d{2}([.,]\d+)?$")
+_MISSING = {"", "nan", "NaN", "NAN", "na", "NA", "n/a", "N/A", "null", "-nan", "inf", "-inf"}
+
+
+@dataclass
+class Options:
+    """Reader overrides (all optional)."""
+
+    columns: dict[str, str] = field(default_factory=dict)  # channel -> column header
+    units: dict[str, str] = field(default_factory=dict)    # channel -> unit
+    flip: set[str] = field(default_factory=set)            # channels to negate
+    rate: float | None = None                              # Hz, when there is no time column
+
+
+def _split(line: str, sep: str | None) -> list[str]:
+    cells = line.split(sep) if sep is not None else line.split()
+    if sep is not None and cells and cells[-1].strip() == "":
+        cells = cells[:-1]  # trailing delimiter
+    return [c.strip().strip('"').strip() for c in cells]
+
+
+def _is_num(cell: str, dec: str) -> bool:
+    c = cell.replace(dec, ".") if dec != "." else cell
+    if dec == "," and "." in cell and "," in cell:
+        return False
+    return bool(_NUM.match(c)) or cell in _MISSING
+
+
+def _is_stamp(cell: str) -> bool:
+    return bool(_STAMP.match(cell))
+
+
+def _numeric_line(cells: list[str], dec: str) -> bool:
+    if len(cells) < 2:
+        return False
+    stamps = sum(_is_stamp(c) for c in cells)
+    if stamps > 1:
+        return False
+    ok = sum(_is_num(c, dec) or _is_stamp(c) for c in cells)
+    real = sum(_is_num(c, dec) and c not in _MISSING for c in cells)
+    return ok == len(cells) and real >= 1
+
+
+_CELL_NUM = r"[+-]?(?:\d+D?\d*|D\d+)(?:[eE][+-]?\d+)?"
+_CELL_STAMP = (r"\d{4}-\d{2}-\d{2}[ T]\d{1,2}:\d{2}(?::\d{2}(?:[.,]\d+)?)?|"
+               r"\d{1,2}\.\d{1,2}\.\d{4} \d{1,2}:\d{2}(?::\d{2}(?:[.,]\d+)?)?|"
+               r"\d{1,2}:\d{2}:\d{2}(?:[.,]\d+)?")
+_CELL_MISS = r"|nan|NaN|NAN|na|NA|n/a|N/A|null|-nan|inf|-inf"
+
+
+def line_pattern(sep: str | None, dec: str) -> re.Pattern:
+    """One regex for a whole numeric data line (faster than testing cell by cell)."""
+    num = _CELL_NUM.replace("D", re.escape(dec))
+    cell = rf'\s*"?(?:{num}|{_CELL_STAMP}{_CELL_MISS})"?\s*'
+    sp = r"\s+" if sep is None else re.escape(sep)
+    return re.compile(rf"^{cell}(?:{sp}{cell})+{re.escape(sep) if sep else ''}?\s*$")
+
+
+def _decode(raw: bytes, path: str) -> tuple[str, str]:
+    if raw.startswith(b"\xef\xbb\xbf"):
+        return raw[3:].decode("utf-8", errors="replace"), "utf-8-sig"
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        return raw.decode("utf-16"), "utf-16"
+    if b"\x00" in raw[:4096]:
+        raise IngestError(f"{path}: looks like a binary file, not a text export")
+    try:
+        return raw.decode("utf-8"), "utf-8"
+    except UnicodeDecodeError:
+        return raw.decode("cp1252", errors="replace"), "cp1252"
+
+
+def sniff(lines: list[str], path: str) -> tuple[str | None, str]:
+    """Delimiter and decimal separator that parse the most data lines as numbers."""
+    body = [ln for ln in lines if ln.strip()]
+    sample = body[-200:] if len(body) > 400 else body
+    sample = sample + body[len(body) // 2: len(body) // 2 + 50]
+    best, best_score = None, (0, 0)
+    for sep, dec in CANDIDATES:
+        counts = {}
+        for ln in sample:
+            cells = _split(ln, sep)
+            if _numeric_line(cells, dec):
+                counts[len(cells)] = counts.get(len(cells), 0) + 1
+        if not counts:
+            continue
+        n, k = max(counts.items(), key=lambda kv: kv[1])
+        score = (k, n)
+        if score > best_score:
+            best, best_score = (sep, dec), score
+    if best is None:
+        raise IngestError(f"{path}: no numeric data lines found (a header only, or not a "
+                          "delimited table of numbers)")
+    return best
+
+
+def _looks_like_units(cells: list[str]) -> bool:
+    filled = [c for c in cells if c]
+    if not filled:
+        return False
+    good = 0
+    for c in filled:
+        c2 = c.strip("[]()")
+        if U.norm_unit(c2) in U.UNITS or c2.lower() in ("-", "", "date", "time", "mm/s"):
+            good += 1
+    return good >= max(1, int(0.6 * len(filled)))
+
+
+@dataclass
+class Block:
+    header: list[str]
+    units: list[str] | None
+    first_line: int   # 1-based line number of the first data line
+    rows: list[tuple[int, str]]   # (line number, raw line)
+    meta: list[str]
+
+
+def find_blocks(lines: list[str], sep, dec, path: str) -> list[Block]:
+    n_lines = len(lines)
+    pat = line_pattern(sep, dec)
+    numeric = [bool(pat.match(ln)) if ln.strip() else None for ln in lines]
+    for i, ln in enumerate(lines):  # a line of missing values only is not data
+        if numeric[i] and not re.search(r"\d", ln):
+            numeric[i] = False
+    first = next((i for i, v in enumerate(numeric) if v), None)
+    if first is None:
+        raise IngestError(f"{path}: no numeric data lines found")
+    blocks: list[Block] = []
+    i = 0
+    meta_start = 0
+    while i < n_lines:
+        if not numeric[i]:
+            i += 1
+            continue
+        width = len(_split(lines[i], sep))
+        # header (and units row) directly above, skipping blank lines
+        j = i - 1
+        while j >= meta_start and not lines[j].strip():
+            j -= 1
+        above = []
+        while j >= meta_start and len(above) < 2 and lines[j].strip() and not numeric[j] and \
+                len(_split(lines[j], sep)) == width:
+            above.append(j)
+            j -= 1
+        if not above:
+            raise IngestError(f"{path}, line {i + 1}: data without a header row of column names "
+                              "above it")
+        if len(above) == 2 and _looks_like_units(_split(lines[above[0]], sep)):
+            hdr, unit_row = above[1], above[0]
+        elif _looks_like_units(_split(lines[above[0]], sep)) and len(above) == 2:
+            hdr, unit_row = above[1], above[0]
+        else:
+            hdr, unit_row = above[0], None
+        header = _split(lines[hdr], sep)
+        units = _split(lines[unit_row], sep) if unit_row is not None else None
+        meta = [ln for ln in lines[meta_start:hdr] if ln.strip()]
+        rows = []
+        k = i
+        while k < n_lines:
+            ln = lines[k]
+            if not ln.strip():
+                k += 1
+                # a blank line may end the block (MTS) or sit inside the data
+                nxt = next((m for m in range(k, n_lines) if lines[m].strip()), None)
+                if nxt is None or not numeric[nxt]:
+                    break
+                continue
+            if numeric[k]:
+                cells = _split(ln, sep)
+                if len(cells) == width:
+                    rows.append((k + 1, ln))
+                    k += 1
+                    continue
+            cells = _split(ln, sep)
+            numeric_cells = sum(_is_num(c, dec) or _is_stamp(c) for c in cells)
+            if numeric_cells >= max(1, len(cells) // 2):
+                bad = next((c for c, cell in enumerate(cells)
+                            if not (_is_num(cell, dec) or _is_stamp(cell))), None)
+                if len(cells) != width:
+                    raise IngestError(f"{path}, line {k + 1}: {len(cells)} fields where the "
+                                      f"header has {width}")
+                col = header[bad] if bad is not None and bad < len(header) else "?"
+                raise IngestError(f"{path}, line {k + 1}, column {bad + 1} ({col!r}): "
+                                  f"{cells[bad]!r} is not a number")
+            break  # a new header: next acquisition block
+        blocks.append(Block(header, units, i + 1, rows, meta))
+        meta_start = k
+        i = k
+    return blocks
+
+
+def _column_arrays(block: Block, sep, dec: str, path: str):
+    """Columns as float arrays (NaN for missing cells); date-time columns as Timestamps."""
+    width = len(block.header)
+    first = _split(block.rows[0][1], sep)
+    stamp_cols = [c for c in range(width) if _is_stamp(first[c])]
+    text = "\n".join(r[1] for r in block.rows)
+    df = pd.read_csv(io.StringIO(text), sep=sep if sep is not None else r"\s+", header=None,
+                     decimal=dec, names=list(range(width)), dtype={c: str for c in stamp_cols},
+                     na_values=sorted(_MISSING - {""}), keep_default_na=True, quotechar='"',
+                     engine="c" if sep is not None else "python", index_col=False)
+    out, is_time = [], []
+    for c in range(width):
+        if c in stamp_cols:
+            cells = df[c].astype(str).str.replace(",", ".", regex=False)
+            iso = bool(re.match(r"^\d{4}-", cells.iloc[0]))
+            ts = pd.to_datetime(cells, errors="coerce", dayfirst=not iso, format="mixed")
+            if ts.isna().any():
+                k = int(np.argmax(ts.isna().to_numpy()))
+                raise IngestError(f"{path}, line {block.rows[k][0]}, column {c + 1} "
+                                  f"({block.header[c]!r}): {cells.iloc[k]!r} is not a date-time")
+            out.append(ts)
+            is_time.append(True)
+        else:
+            out.append(pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float))
+            is_time.append(False)
+    return out, is_time
+
+
+def _nan_runs(v: np.ndarray) -> list[tuple[int, int]]:
+    bad = ~np.isfinite(v)
+    if not bad.any():
+        return []
+    d = np.diff(np.concatenate([[0], bad.astype(int), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1))
+
+
+def read_text(path: str | Path, options: Options | None = None) -> list[RawRecord]:
+    """Read a delimited text export; one :class:`RawRecord` per acquisition block."""
+    opts = options or Options()
+    path = Path(path)
+    p = str(path)
+    try:
+        raw = path.read_bytes()
+    except IsADirectoryError:
+        raise IngestError(f"{p}: is a folder, not a file") from None
+    except OSError as exc:
+        raise IngestError(f"{p}: cannot be read ({exc.strerror})") from None
+    if not raw.strip():
+        raise IngestError(f"{p}: the file is empty")
+    text, encoding = _decode(raw, p)
+    lines = text.splitlines()
+    sep, dec = sniff(lines, p)
+    blocks = find_blocks(lines, sep, dec, p)
+    records = []
+    for b, block in enumerate(blocks):
+        src = p if len(blocks) == 1 else f"{p}#block{b + 1}"
+        records.append(_record(block, sep, dec, encoding, src, opts))
+    return records
+
+
+def _record(block: Block, sep, dec, encoding, src: str, opts: Options) -> RawRecord:
+    if len(block.rows) < 2:
+        raise IngestError(f"{src}: a header and fewer than two data lines")
+    arrays, is_time = _column_arrays(block, sep, dec, src)
+    names, units = [], []
+    for c, h in enumerate(block.header):
+        name, unit = U.parse_header(h)
+        ru = U.norm_unit(block.units[c].strip("[]()")) if block.units and c < len(block.units) \
+            else None
+        if ru is not None and ru not in U.UNITS:
+            ru = None
+        if unit is not None and ru is not None and unit != ru:
+            raise IngestError(f"{src}: column {c + 1} ({h!r}) has unit {unit!r} in its name but "
+                              f"{block.units[c]!r} in the units row (mixed units)")
+        names.append(name)
+        units.append(unit or ru)
+    # which column is which channel
+    chosen: dict[str, int] = {}
+    notes, quality = [f"read as delimited text: encoding {encoding}, delimiter "
+                      f"{'blank' if sep is None else repr(sep)}, decimal {dec!r}"], []
+    if block.meta:
+        notes.append(f"{len(block.meta)} metadata line(s) above the header")
+    if block.units:
+        notes.append("units row under the header")
+    for ch, col in opts.columns.items():
+        idx = [i for i, h in enumerate(block.header) if h == col or names[i] == col]
+        if not idx:
+            raise IngestError(f"{src}: --column {ch}={col!r}: no such column; columns: "
+                              f"{block.header}")
+        chosen[ch] = idx[0]
+    candidates: dict[str, list[int]] = {}
+    for i, name in enumerate(names):
+        if i in chosen.values():
+            continue
+        ch = "time" if is_time[i] else U.channel_of(name)
+        if ch is not None and ch not in chosen:
+            candidates.setdefault(ch, []).append(i)
+    for ch, idx in candidates.items():
+        eng = [i for i in idx if not U.is_raw(names[i], units[i])]
+        pick = (eng or idx)[0]
+        chosen[ch] = pick
+        ignored = [block.header[i] for i in idx if i != pick]
+        if ignored:
+            notes.append(f"{ch}: used column {block.header[pick]!r}, ignored "
+                         + ", ".join(repr(x) for x in ignored)
+                         + (" (raw volts)" if eng and len(eng) < len(idx) else ""))
+    for need in ("displacement", "force"):
+        if need not in chosen:
+            raise IngestError(f"{src}: no {need} column among {block.header}; name it with "
+                              f"--column {need}=NAME")
+    if "time" not in chosen and opts.rate is None:
+        raise IngestError(f"{src}: no time column among {block.header}; name it with --column "
+                          "time=NAME or give the sample rate with --rate HZ")
+    channels, used_units, colnames = {}, {}, {}
+    start = None
+    n = len(block.rows)
+    for ch, i in chosen.items():
+        v = arrays[i]
+        colnames[ch] = block.header[i]
+        if ch == "time" and is_time[i]:
+            ts = v
+            start = ts.iloc[0].to_pydatetime()
+            v = (ts - ts.iloc[0]).dt.total_seconds().to_numpy()
+            used_units[ch] = "date-time"
+            notes.append("absolute date-time stamps: time kept relative to the first sample, "
+                         f"start {start.isoformat()}")
+        else:
+            unit = opts.units.get(ch) or units[i]
+            if unit is not None:
+                unit = U.norm_unit(unit)
+                if unit not in U.UNITS:
+                    raise IngestError(f"{src}: unknown unit {unit!r} for {ch}")
+            if unit is None:
+                unit = {"time": "s", "displacement": "mm", "force": "n", "temperature": "degc",
+                        "velocity": "mm/s"}.get(ch)
+                quality.append(f"no unit for {ch} column {block.header[i]!r}: assumed {unit}")
+            q = U.UNITS[unit][0]
+            if q == "voltage":
+                raise IngestError(f"{src}: the only {ch} column {block.header[i]!r} is in volts; "
+                                  "give an engineering column or convert it first")
+            if q != U.QUANTITY_OF_CHANNEL.get(ch, q):
+                raise IngestError(f"{src}: {ch} column {block.header[i]!r} has unit {unit!r} "
+                                  f"({q}), expected a {U.QUANTITY_OF_CHANNEL[ch]}")
+            runs = _nan_runs(v)
+            if runs:
+                a, b = runs[0]
+                where = (f"line {block.rows[a][0]}" if a == b else
+                         f"lines {block.rows[a][0]}-{block.rows[b][0]}")
+                total = sum(e - s + 1 for s, e in runs)
+                raise IngestError(f"{src}, {where}, column {i + 1} ({block.header[i]!r}): no value "
+                                  f"(empty or NaN); {total} missing value(s) in {len(runs)} "
+                                  "run(s) in this column")
+            v = U.to_si(v, unit)
+            used_units[ch] = unit
+        if ch in opts.flip:
+            v = -v
+            notes.append(f"{ch} sign flipped on request")
+        channels[ch] = np.asarray(v, dtype=float)
+    if "time" not in channels:
+        channels["time"] = np.arange(n) / opts.rate
+        notes.append(f"no time column: time from the sample rate {opts.rate:g} Hz")
+    t = channels.pop("time")
+    t = t - t[0]
+    dt = np.diff(t)
+    if np.any(dt < 0):
+        k = int(np.argmax(dt < 0)) + 1
+        raise IngestError(f"{src}, line {block.rows[k][0]}: time goes backwards "
+                          f"({t[k - 1] + 0:.6g} s, then {t[k]:.6g} s)")
+    if np.any(dt == 0):
+        k = int(np.argmax(dt == 0)) + 1
+        raise IngestError(f"{src}, line {block.rows[k][0]}: duplicated time stamp {t[k]:.6g} s "
+                          f"(same as line {block.rows[k - 1][0]}); "
+                          f"{int(np.sum(dt == 0))} duplicate(s) in all")
+    return RawRecord(source=src, t=t, channels=channels, columns=colnames, units=used_units,
+                     start=start, notes=notes, quality=quality,
+                     meta={"metadata_lines": block.meta, "encoding": encoding})

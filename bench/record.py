@@ -1,0 +1,27 @@
+"""What a reader produces: a raw record in SI units, before conditioning into tests."""
+from __future__ import annotations
+
+import datetime as _dt
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class IngestError(ValueError):
+    """Bad input: the message names the file (and the line or column) and what is wrong."""
+
+
+@dataclass
+class RawRecord:
+    source: str                         # file (and block) it came from
+    t: np.ndarray                       # s, relative to the first sample
+    channels: dict[str, np.ndarray]     # SI: displacement [m], force [N], temperature [K], ...
+    columns: dict[str, str] = field(default_factory=dict)  # channel -> source column / signal
+    units: dict[str, str] = field(default_factory=dict)    # channel -> unit as written
+    start: _dt.datetime | None = None   # absolute time of the first sample, when known
+    notes: list[str] = field(default_factory=list)         # what the reader did
+    quality: list[str] = field(default_factory=list)       # what the reader noticed
+    meta: dict = field(default_factory=dict)
+
+    def has(self, ch: str) -> bool:
+        return ch in self.channels
