@@ -15,6 +15,7 @@ import numpy as np
 
 import models
 from bench.plan import PlanError
+from bench.record import IngestError
 from models import frequency as freq
 from models._io import OutputExistsError, atomic_write
 
@@ -394,6 +395,103 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def parse_assign(items: list[str] | None, flag: str) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise UserError(f"{flag} {item!r}: expected CHANNEL=VALUE")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip().strip('"')
+    return out
+
+
+def ingest_options(args):
+    """IngestOptions from the shared ingestion flags (ingest, fit, diagnose)."""
+    from bench.condition import ConditionOptions
+    from bench.ingest import IngestOptions
+    from bench.readers.canlog import CanOptions, load_signal_map
+    from bench.readers.csvtext import Options as TextOptions
+
+    signals = load_signal_map(args.signal_map) if args.signal_map else {}
+    signals.update(parse_assign(args.signal, "--signal"))
+    shifts = {}
+    for k, v in parse_assign(args.shift, "--shift").items():
+        try:
+            shifts[k] = float(v.removesuffix("ms")) * 1e-3
+        except ValueError:
+            raise UserError(f"--shift {k}={v}: expected milliseconds, e.g. force=2.5") from None
+    chans = {"time", "displacement", "force", "temperature", "velocity"}
+    for flag, d in (("--column", parse_assign(args.column, "--column")),
+                    ("--unit", parse_assign(args.unit, "--unit"))):
+        bad = set(d) - chans
+        if bad:
+            raise UserError(f"{flag}: unknown channel {sorted(bad)[0]!r}; channels: "
+                            f"{', '.join(sorted(chans))}")
+    return IngestOptions(
+        text=TextOptions(columns=parse_assign(args.column, "--column"),
+                         units=parse_assign(args.unit, "--unit"), flip=set(args.flip or []),
+                         rate=args.sample_rate),
+        can=CanOptions(dbc=args.dbc, signals=signals, shifts=shifts),
+        condition=ConditionOptions(keep_ramps=args.keep_ramps, settle_cycles=args.settle_cycles,
+                                   sign_fix=not args.no_sign_fix,
+                                   mid=None if args.mid is None else args.mid * 1e-3,
+                                   keep_mean=args.keep_mean))
+
+
+def add_ingest_flags(p) -> None:
+    p.add_argument("data", nargs="+", help="files or campaign folders")
+    g = p.add_argument_group("reading")
+    g.add_argument("--column", action="append", metavar="CH=NAME",
+                   help="column for a channel (time, displacement, force, temperature)")
+    g.add_argument("--unit", action="append", metavar="CH=UNIT", help="unit of a channel")
+    g.add_argument("--flip", action="append", metavar="CH", help="negate a channel")
+    g.add_argument("--sample-rate", type=float, metavar="HZ", help="when there is no time column")
+    g.add_argument("--dbc", help="DBC file for CAN logs")
+    g.add_argument("--signal", action="append", metavar="CH=MSG.SIGNAL", help="CAN signal")
+    g.add_argument("--signal-map", metavar="FILE", help="saved signal mapping (JSON or TOML)")
+    g.add_argument("--shift", action="append", metavar="CH=MS",
+                   help="subtract a known latency from a CAN stream [ms]")
+    g = p.add_argument_group("conditioning")
+    g.add_argument("--keep-ramps", action="store_true", help="evaluate ramp cycles too")
+    g.add_argument("--settle-cycles", type=int, default=1, help="steady cycles not evaluated")
+    g.add_argument("--no-sign-fix", action="store_true", help="keep an inverted force sign")
+    g.add_argument("--mid", type=float, metavar="MM", help="mid-stroke position in the raw data")
+    g.add_argument("--keep-mean", action="store_true", help="no mean-position removal")
+
+
+def cmd_ingest(args) -> int:
+    from bench.ingest import ingest, summary_rows, write_conditioned
+
+    opts = ingest_options(args)
+    if args.out and Path(args.out).exists() and not args.force:
+        raise OutputExistsError(f"{args.out}: exists already; use --force to overwrite it")
+    camp = ingest(args.data, opts)
+    rows = summary_rows(camp)
+    human = args.json != "-"
+    if human:
+        print(f"{len(rows)} test(s) from {len(args.data)} input(s)")
+        print(f"{'test':<26} {'A [mm]':>7} {'f [Hz]':>7} {'v [mm/s]':>8} {'mean':>6} {'cyc':>4} "
+              f"{'F reb [kN]':>10} {'F com [kN]':>10} {'c_eq [kNs/m]':>12}  quality")
+        for r in rows:
+            fr = r["peak_force_rebound_n"]
+            fc = r["peak_force_compression_n"]
+            flags = (["sign inverted" + (", corrected" if r["sign_corrected"] else "")]
+                     if r["sign_inverted"] else []) + r["quality"]
+            print(f"{r['name'][:26]:<26} {r['amplitude_mm']:7.3f} {r['frequency_hz']:7.4g} "
+                  f"{r['velocity_mms']:8.2f} {r['mean_position_mm']:6.2f} {r['cycles']:>4} "
+                  f"{'-' if fr is None else f'{fr / 1e3:10.3f}':>10} "
+                  f"{'-' if fc is None else f'{fc / 1e3:10.3f}':>10} "
+                  f"{r['c_eq_ns_per_m'] / 1e3:12.2f}  {'; '.join(flags) or 'ok'}")
+        for w in camp.warnings:
+            print(f"warning: {w}")
+    emit_json({"tests": rows, "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table")},
+              args.json, args.force)
+    if args.out:
+        write_conditioned(camp, args.out, force=args.force)
+        _say(args, f"wrote conditioned campaign {args.out}")
+    return 0
+
+
 # ---------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
@@ -461,6 +559,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_bench)
 
+    p = sub.add_parser("ingest", help="read bench files or CAN logs into a conditioned campaign")
+    add_ingest_flags(p)
+    p.add_argument("--out", metavar="DIR", help="write the conditioned campaign")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_ingest)
+
     p = sub.add_parser("models", help="list models and elements, or describe one model")
     p.add_argument("name", nargs="?", help="model, e.g. maxwell or maxwell+friction")
     p.add_argument("--json", metavar="FILE|-", help="machine-readable description")
@@ -497,7 +602,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
-    except (UserError, models.ModelError, PlanError, OutputExistsError, FileNotFoundError,
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
+    except (UserError, models.ModelError, PlanError, IngestError, OutputExistsError,
+            FileNotFoundError,
             PermissionError, IsADirectoryError, NotADirectoryError) as exc:
         if args.debug:
             raise

@@ -1,0 +1,411 @@
+r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campaign`.
+
+1. **Pieces.** A record is cut at gaps in its time base (an interval longer than 5 median
+   sample periods): nothing is interpolated across a gap.
+2. **Cycles.** Turning points of the displacement are found with a hysteresis band (a reversal
+   counts once the signal has come back by more than h from its running extreme; h is 8 times
+   the noise, estimated from the median absolute second difference, and at least 0.1 % of the
+   stroke).  Consecutive half-cycles are half-periods of the excitation.
+3. **Tests.** Half-cycles of equal amplitude and duration (within 8 %) form a steady group; a
+   group of at least ``min_cycles`` whole cycles is a test.  The half-cycles before and after it
+   with the same duration and smaller amplitude are its ramp-in and ramp-out; up to one period of
+   the rest before the ramp is kept so that a simulation starts from rest.  Pauses, moves
+   between mean positions and anything else non-periodic are dropped and reported.
+4. **Evaluated cycles.** By default the ramps and the first ``settle_cycles`` steady cycles are
+   not evaluated (they stay in the test, so that a simulation of it starts from the right
+   state); ``keep_ramps`` evaluates the whole test.  The evaluated window always holds whole
+   cycles, from turning point to turning point.
+5. **Excitation.** Amplitude = half the median peak-to-peak of the evaluated cycles; frequency
+   by least squares of a sine refined around the half-cycle estimate; mean position likewise.
+6. **Mean position.** Displacement is referred to mid-stroke: the median of the test means of a
+   file (``mid`` overrides it).
+7. **Sign.** A passive damper dissipates: the loop work over the evaluated cycles is positive.
+   A negative one means an inverted sign convention; it is reported, and the force is flipped
+   unless ``sign_fix`` is False.
+8. **Derivatives.** Velocity and acceleration from the displacement after a zero-phase
+   Butterworth low-pass at 25 times the test frequency (at most 0.4 of the sample rate).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+from scipy.optimize import minimize_scalar
+from scipy.signal import butter, sosfiltfilt
+
+from .campaign import Campaign, Excitation, Test
+from .record import IngestError, RawRecord
+
+
+@dataclass
+class ConditionOptions:
+    keep_ramps: bool = False
+    settle_cycles: int = 1
+    min_cycles: int = 2
+    sign_fix: bool = True
+    mid: float | None = None           # mid-stroke position [m] in the raw record; None: auto
+    keep_mean: bool = False            # keep the raw displacement (no mean removal)
+    tolerance: float = 0.08            # half-cycle amplitude/duration tolerance in a group
+    gap_factor: float = 5.0            # a sample interval longer than this x median is a gap
+    names: list[str] | None = None     # test names to use, in order (e.g. from a manifest)
+
+
+@njit(cache=True)
+def turning_points(x, h):
+    """Indices of alternating extrema of x with hysteresis h (rainflow-style peak picking)."""
+    n = x.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    k = 0
+    if n < 3:
+        return out[:0]
+    imax = 0
+    imin = 0
+    direction = 0  # +1 looking for a max, -1 looking for a min
+    for i in range(1, n):
+        if direction >= 0:
+            if x[i] > x[imax]:
+                imax = i
+            if direction == 0 and x[i] < x[imin]:
+                imin = i
+            if direction == 0:
+                if x[imax] - x[imin] > h:
+                    if imax > imin:
+                        out[k] = imin
+                        k += 1
+                        direction = 1
+                    else:
+                        out[k] = imax
+                        k += 1
+                        direction = -1
+                        imin = i
+                continue
+            if x[imax] - x[i] > h:
+                out[k] = imax
+                k += 1
+                direction = -1
+                imin = i
+        else:
+            if x[i] < x[imin]:
+                imin = i
+            if x[i] - x[imin] > h:
+                out[k] = imin
+                k += 1
+                direction = 1
+                imax = i
+    return out[:k]
+
+
+def drop_small_reversals(x: np.ndarray, tp: np.ndarray, frac: float = 0.1) -> np.ndarray:
+    """Remove reversal pairs whose half-cycle is smaller than ``frac`` of the median of the
+    half-cycles around it (a stall or a glitch near a stroke end), keeping the larger
+    extreme.  The first and last half-cycles (ramps from rest) are left alone."""
+    tp = list(tp)
+    changed = True
+    while changed and len(tp) >= 4:
+        changed = False
+        amp = np.abs(np.diff(x[tp]))
+        for k in range(1, len(amp) - 1):
+            local = np.median(amp[max(0, k - 3):k + 4])
+            if amp[k] < frac * local:
+                # tp[k], tp[k+1] bound the small half-cycle; tp[k-1]..tp[k+2] alternate
+                is_max = x[tp[k]] > x[tp[k + 1]]
+                a, b = tp[k], tp[k + 2]
+                keep_first = (x[a] >= x[b]) if is_max else (x[a] <= x[b])
+                drop = {tp[k + 1], b if keep_first else a}
+                tp = [i for i in tp if i not in drop]
+                changed = True
+                break
+    return np.asarray(tp, dtype=np.int64)
+
+
+def noise_sigma(x: np.ndarray) -> float:
+    """White-noise RMS from the median absolute second difference (robust to the signal)."""
+    if len(x) < 5:
+        return 0.0
+    d2 = np.diff(x, 2)
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+
+@dataclass
+class Window:
+    """One detected test inside a record piece (sample indices into the piece)."""
+
+    start: int
+    end: int
+    steady_start: int
+    steady_end: int
+    eval_start: int
+    eval_end: int
+    ramp_in: int            # half-cycles
+    ramp_out: int
+    steady_half_cycles: int
+    dropped: list[str] = field(default_factory=list)
+
+
+def _pieces(t: np.ndarray, factor: float) -> list[slice]:
+    if len(t) < 3:
+        return [slice(0, len(t))]
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    cut = np.flatnonzero(dt > factor * med) + 1
+    bounds = [0, *cut.tolist(), len(t)]
+    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a > 2]
+
+
+def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[list[Window],
+                                                                              list[str]]:
+    """Steady sinusoidal tests in one contiguous piece; also what was dropped."""
+    notes = []
+    if len(x) < 10:
+        return [], ["piece too short"]
+    rng = float(np.percentile(x, 99.5) - np.percentile(x, 0.5))
+    h = max(8.0 * noise_sigma(x), 1e-3 * rng, 1e-9)
+    tp = drop_small_reversals(x, turning_points(np.ascontiguousarray(x), h))
+    if len(tp) < 3:
+        return [], [f"no cycles (fewer than 3 reversals larger than {h * 1e3:.3g} mm)"]
+    amp = np.abs(np.diff(x[tp])) / 2.0
+    dur = np.diff(t[tp])
+    nh = len(amp)
+    tol = opts.tolerance
+    # group consecutive half-cycles of equal amplitude and duration
+    groups = []
+    s = 0
+    for i in range(1, nh + 1):
+        if i < nh:
+            ma = np.median(amp[s:i])
+            md = np.median(dur[s:i])
+            if abs(amp[i] / ma - 1) <= tol and abs(dur[i] / md - 1) <= tol:
+                continue
+        groups.append((s, i))
+        s = i
+    windows = []
+    used_until = 0
+    min_half = 2 * opts.min_cycles
+    steady = [(a, b) for a, b in groups if b - a >= min_half]
+    for gi, (a, b) in enumerate(steady):
+        ga, gd = float(np.median(amp[a:b])), float(np.median(dur[a:b]))
+        # ramps: adjacent half-cycles with the same duration and a smaller amplitude
+        ra = a
+        while ra - 1 >= 0 and abs(dur[ra - 1] / gd - 1) <= 0.25 and amp[ra - 1] < ga * (1 + tol) \
+                and tp[ra - 1] >= used_until:
+            ra -= 1
+        rb = b
+        nxt = steady[gi + 1][0] if gi + 1 < len(steady) else nh
+        while rb < nxt and abs(dur[rb] / gd - 1) <= 0.25 and amp[rb] < ga * (1 + tol):
+            rb += 1
+        # even number of half cycles in the steady part: whole cycles
+        nsteady = b - a
+        if nsteady % 2:
+            nsteady -= 1
+        settle = opts.settle_cycles if nsteady // 2 - opts.settle_cycles >= opts.min_cycles else 0
+        ev_a = a + 2 * settle
+        ev_b = a + nsteady
+        i_start = int(tp[ra])
+        # keep up to one period of the rest before the test (the model starts at rest)
+        lead = int(np.searchsorted(t, t[i_start] - 2 * gd))
+        i_start = max(lead, used_until)
+        i_end = int(tp[rb])
+        w = Window(start=i_start, end=i_end, steady_start=int(tp[a]), steady_end=int(tp[a + nsteady]),
+                   eval_start=int(tp[ev_a]), eval_end=int(tp[ev_b]), ramp_in=a - ra,
+                   ramp_out=rb - b, steady_half_cycles=nsteady)
+        if settle:
+            w.dropped.append(f"{settle} settle cycle(s) not evaluated")
+        if ra < a:
+            w.dropped.append(f"{(a - ra) / 2:g} ramp-in cycle(s) not evaluated")
+        if rb > b:
+            w.dropped.append(f"{(rb - b) / 2:g} ramp-out cycle(s) not evaluated")
+        if opts.keep_ramps:
+            w.eval_start, w.eval_end = int(tp[ra]), int(tp[rb - ((rb - ra) % 2)])
+            w.dropped = []
+        windows.append(w)
+        used_until = i_end
+    short = [(a, b) for a, b in groups if 2 <= b - a < min_half]
+    if short:
+        notes.append(f"{len(short)} periodic stretch(es) shorter than {opts.min_cycles} cycles "
+                     "dropped")
+    return windows, notes
+
+
+def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
+    """Least-squares sine: frequency refined within +-3 % of f0, amplitude as half the
+    peak-to-peak of the fundamental fit, mean position."""
+    tt = t - t[0]
+
+    def fit(f):
+        w = 2 * np.pi * f
+        B = np.column_stack([np.ones_like(tt), np.sin(w * tt), np.cos(w * tt)])
+        c, *_ = np.linalg.lstsq(B, x, rcond=None)
+        return c, float(np.sum((B @ c - x) ** 2))
+
+    res = minimize_scalar(lambda f: fit(f)[1], bounds=(0.97 * f0, 1.03 * f0), method="bounded",
+                          options={"xatol": f0 * 1e-7})
+    f = float(res.x)
+    c, _ = fit(f)
+    return Excitation(amplitude=float(np.hypot(c[1], c[2])), frequency=f,
+                      velocity=float(2 * np.pi * f * np.hypot(c[1], c[2])), mean=float(c[0]))
+
+
+def lowpass(t: np.ndarray, y: np.ndarray, cutoff: float) -> np.ndarray:
+    """Zero-phase 4th-order Butterworth low-pass (forward-backward); no-op above 0.45 fs."""
+    fs = (len(t) - 1) / (t[-1] - t[0])
+    if cutoff >= 0.45 * fs or len(y) < 30:
+        return y.copy()
+    sos = butter(4, cutoff / (fs / 2), output="sos")
+    return sosfiltfilt(sos, y, padtype="odd", padlen=min(len(y) - 1, 3 * 27))
+
+
+def loop_work(x: np.ndarray, f: np.ndarray) -> float:
+    """Loop integral of F dx (trapezoidal) [J]."""
+    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)))
+
+
+def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[list[Test], list[str]]:
+    """Tests found in one raw record, and warnings."""
+    opts = opts or ConditionOptions()
+    t_all = rec.t
+    x_all = rec.channels["displacement"]
+    f_all = rec.channels["force"]
+    T_all = rec.channels.get("temperature")
+    warnings: list[str] = [f"{rec.source}: {q}" for q in rec.quality]
+    found = []
+    pieces = _pieces(t_all, opts.gap_factor)
+    if len(pieces) > 1:
+        warnings.append(f"{rec.source}: {len(pieces) - 1} gap(s) in the time base; the record "
+                        "is cut there (nothing interpolated across)")
+    dropped_time = 0.0
+    for sl in pieces:
+        t, x = t_all[sl], x_all[sl]
+        wins, notes = find_tests(t, x, opts)
+        for n in notes:
+            warnings.append(f"{rec.source}: {n}")
+        covered = sum(t[w.end] - t[w.start] for w in wins)
+        dropped_time += (t[-1] - t[0]) - covered
+        for w in wins:
+            found.append((sl, w))
+    if not found:
+        n_rev = 0
+        raise IngestError(f"{rec.source}: no steady sinusoidal test found (need at least "
+                          f"{opts.min_cycles} whole cycles of equal amplitude and period"
+                          f"{'' if n_rev else ''}); " + "; ".join(warnings[-2:]))
+    # excitation per window, then the file's mid-stroke position
+    exc = []
+    for sl, w in found:
+        t = t_all[sl]
+        x = x_all[sl]
+        e_sl = slice(w.eval_start, w.eval_end + 1)
+        half = np.diff(t[[w.steady_start, w.steady_end]])[0] / max(w.steady_half_cycles, 1)
+        e = estimate_excitation(t[e_sl], x[e_sl], 1.0 / (2 * half))
+        p2p = float(np.percentile(x[e_sl], 99.9) - np.percentile(x[e_sl], 0.1)) / 2
+        e = Excitation(amplitude=p2p, frequency=e.frequency,
+                       velocity=2 * np.pi * e.frequency * p2p, mean=e.mean)
+        exc.append(e)
+    if opts.keep_mean:
+        mid = 0.0
+    elif opts.mid is not None:
+        mid = opts.mid
+    else:
+        mid = float(np.median([e.mean for e in exc]))
+    tests = []
+    for k, ((sl, w), e) in enumerate(zip(found, exc)):
+        seg = slice(sl.start + w.start, sl.start + w.end + 1)
+        t = t_all[seg]
+        t0 = float(t[0])
+        x = x_all[seg] - mid
+        force = f_all[seg].copy()
+        temp = None if T_all is None else T_all[seg]
+        ev = (float(t_all[sl.start + w.eval_start] - t0), float(t_all[sl.start + w.eval_end] - t0))
+        sel = (t - t0 >= ev[0] - 1e-12) & (t - t0 <= ev[1] + 1e-12)
+        ncyc = int(round((ev[1] - ev[0]) * e.frequency))
+        work = loop_work(x[sel], force[sel])
+        inverted = work < 0
+        conditioning = list(rec.notes)
+        quality: list[str] = []
+        if inverted:
+            msg = (f"loop work {work:.4g} J over {ncyc} cycles is negative: the force sign "
+                   "convention is inverted (a passive damper dissipates)")
+            if opts.sign_fix:
+                force = -force
+                conditioning.append("force sign flipped: " + msg)
+                warnings.append(f"{rec.source}: {msg}; force flipped (turn off with "
+                                "--no-sign-fix)")
+            else:
+                quality.append("sign inverted: " + msg + "; left as recorded")
+                warnings.append(f"{rec.source}: {msg}; left as recorded (--no-sign-fix)")
+        if not opts.keep_mean:
+            conditioning.append(f"displacement referred to mid-stroke {mid * 1e3:.4g} mm")
+        cutoff = min(25.0 * e.frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
+        xs = lowpass(t, x, cutoff)
+        vel = np.gradient(xs, t, edge_order=2)
+        acc = np.gradient(lowpass(t, vel, cutoff), t, edge_order=2)
+        conditioning.append(f"velocity and acceleration from displacement, zero-phase low-pass "
+                            f"{cutoff:.4g} Hz")
+        conditioning += w.dropped
+        name = (opts.names[k] if opts.names and k < len(opts.names) else
+                f"{_stem(rec.source)}" + (f"-{k + 1}" if len(found) > 1 else ""))
+        tests.append(Test(
+            name=name, t=t - t0, x=x, force=force, temperature=temp,
+            channels={"velocity": vel, "acceleration": acc},
+            nominal=Excitation(e.amplitude, e.frequency, e.velocity, e.mean - mid),
+            source=rec.source, start_s=t0, evaluated=ev, conditioning=conditioning,
+            quality=quality,
+            meta={"cycles": ncyc, "sign_inverted": bool(inverted),
+                  "sign_corrected": bool(inverted and opts.sign_fix), "mid_position": mid,
+                  "ramp_in_half_cycles": w.ramp_in, "ramp_out_half_cycles": w.ramp_out,
+                  "start_time": None if rec.start is None else rec.start.isoformat(),
+                  "columns": dict(rec.columns), "units": dict(rec.units)}))
+    signs = {t.meta["sign_inverted"] for t in tests}
+    if len(signs) > 1:
+        warnings.append(f"{rec.source}: the force sign looks inverted in some tests and not in "
+                        "others; check the sign convention of this file")
+    if dropped_time > 0.5:
+        warnings.append(f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
+                        "ramps between tests) not used")
+    return tests, warnings
+
+
+def _stem(source: str) -> str:
+    from pathlib import Path
+
+    s = source.split("#")
+    return Path(s[0]).stem + (f"-{s[1]}" if len(s) > 1 else "")
+
+
+def resample_for_fit(test: Test, points_per_cycle: int = 200) -> Test:
+    """A copy of the test decimated to about ``points_per_cycle`` samples per cycle, after a
+    zero-phase anti-alias low-pass at 0.4 of the new sample rate: it never aliases.  A test
+    already at or below that rate is returned as it is."""
+    if test.nominal is None or len(test.t) < 10:
+        return test
+    fs = test.sample_rate
+    q = int(fs // (points_per_cycle * test.nominal.frequency))
+    if q < 2:
+        return test
+    new_fs = fs / q
+    cut = 0.4 * new_fs
+    idx = np.arange(0, len(test.t), q)
+
+    def dec(y):
+        return lowpass(test.t, y, cut)[idx]
+
+    out = Test(test.name, test.t[idx], dec(test.x), dec(test.force),
+               None if test.temperature is None else test.temperature[idx],
+               {k: dec(v) for k, v in test.channels.items()}, test.nominal, test.source,
+               test.start_s, test.evaluated, test.conditioning + [
+                   f"decimated by {q} to {new_fs:.4g} Hz after a zero-phase low-pass at "
+                   f"{cut:.4g} Hz"], list(test.quality), dict(test.meta))
+    return out
+
+
+def condition_records(records: list[RawRecord], opts: ConditionOptions | None = None) -> Campaign:
+    tests, warnings = [], []
+    for rec in records:
+        ts, ws = condition(rec, opts)
+        tests += ts
+        warnings += ws
+    names = [t.name for t in tests]
+    for i, t in enumerate(tests):  # unique names
+        if names.count(t.name) > 1:
+            t.name = f"{t.name}#{i + 1}"
+    return Campaign(tests, warnings=warnings)

@@ -1,0 +1,213 @@
+"""Ingestion: files or campaign folders in, one conditioned :class:`Campaign` out.
+
+Readers are chosen from a registry by suffix (and, for ``.csv``, by a glance at the first line:
+python-can's CSV log starts ``timestamp,arbitration_id``).  Adding a format is one module with a
+``read(path, options) -> list[RawRecord]`` and one :func:`register_reader` call.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from .campaign import Campaign
+from .characteristics import characteristics, fv_table
+from .condition import ConditionOptions, condition
+from .quality import assess
+from .readers.canlog import CAN_SUFFIXES, CanOptions, read_can
+from .readers.csvtext import Options as TextOptions
+from .readers.csvtext import read_text
+from .record import IngestError, RawRecord
+
+
+@dataclass
+class IngestOptions:
+    text: TextOptions = field(default_factory=TextOptions)
+    can: CanOptions = field(default_factory=CanOptions)
+    condition: ConditionOptions = field(default_factory=ConditionOptions)
+
+
+Reader = Callable[[Path, IngestOptions], list[RawRecord]]
+_READERS: list[tuple[str, tuple[str, ...], Reader, Callable[[Path], bool] | None]] = []
+
+
+def register_reader(name: str, suffixes: tuple[str, ...], fn: Reader,
+                    accepts: Callable[[Path], bool] | None = None) -> None:
+    """Register a reader for file suffixes; ``accepts(path)`` may refine the choice."""
+    _READERS.insert(0, (name, tuple(s.lower() for s in suffixes), fn, accepts))
+
+
+def _is_can_csv(path: Path) -> bool:
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(200).decode("utf-8", errors="replace").lower()
+    except OSError:
+        return False
+    return head.startswith("timestamp,arbitration_id")
+
+
+def _read_text(path: Path, opts: IngestOptions) -> list[RawRecord]:
+    return read_text(path, opts.text)
+
+
+def _read_can(path: Path, opts: IngestOptions) -> list[RawRecord]:
+    rec, _ = read_can(path, opts.can)
+    return [rec]
+
+
+register_reader("text", (".csv", ".txt", ".tsv", ".dat", ".prn", ""), _read_text)
+register_reader("can", CAN_SUFFIXES, _read_can)
+register_reader("can-csv", (".csv",), _read_can, _is_can_csv)
+
+
+def reader_for(path: Path) -> tuple[str, Reader]:
+    suf = path.suffix.lower()
+    for name, sufs, fn, accepts in _READERS:
+        if suf in sufs and (accepts is None or accepts(path)):
+            return name, fn
+    for name, sufs, fn, accepts in _READERS:  # unknown suffix: try as text
+        if name == "text":
+            return name, fn
+    raise IngestError(f"{path}: no reader for this file type")
+
+
+def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict | None]]:
+    """Files to read, with test names and nominal records from a campaign manifest."""
+    out = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            man = p / "manifest.json"
+            if man.is_file():
+                try:
+                    doc = json.loads(man.read_text())
+                    tests = doc["tests"]
+                except (ValueError, KeyError, TypeError) as exc:
+                    raise IngestError(f"{man}: not a readable campaign manifest ({exc})") from None
+                for rec in tests:
+                    f = p / rec["file"]
+                    if not f.is_file():
+                        raise IngestError(f"{man}: lists {rec['file']}, which is missing")
+                    out.append((f, [rec.get("name", f.stem)], rec))
+            else:
+                files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
+                if not files:
+                    raise IngestError(f"{p}: an empty folder")
+                out += [(f, None, None) for f in files]
+        elif p.is_file():
+            out.append((p, None, None))
+        else:
+            raise IngestError(f"{p}: no such file or folder")
+    return out
+
+
+def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Campaign:
+    """Read, condition and assess: the campaign of every steady test in ``paths``."""
+    opts = options or IngestOptions()
+    tests, warnings = [], []
+    for path, names, nominal in expand(paths):
+        _, fn = reader_for(path)
+        for rec in fn(path, opts):
+            copts = ConditionOptions(**{**opts.condition.__dict__, "names": names})
+            ts, ws = condition(rec, copts)
+            warnings += ws
+            for t in ts:
+                if nominal is not None and "frequency_hz" in nominal:
+                    fn_ = nominal["frequency_hz"]
+                    if abs(t.nominal.frequency / fn_ - 1) > 0.02:
+                        warnings.append(f"{t.name}: measured frequency {t.nominal.frequency:.4g} Hz"
+                                        f" differs from the manifest's {fn_:.4g} Hz")
+                    t.meta["manifest"] = nominal
+            tests += ts
+    names = [t.name for t in tests]
+    for i, t in enumerate(tests):
+        if names.count(t.name) > 1:
+            t.name = f"{t.name}#{i + 1}"
+    camp = Campaign(tests, warnings=warnings)
+    for t in camp.tests:
+        t.meta["characteristics"] = characteristics(t)
+        t.meta["quality_values"] = assess(t)
+    camp.meta["fv_table"] = fv_table(camp)
+    return camp
+
+
+def summary_rows(camp: Campaign) -> list[dict]:
+    """The per-test JSON records of ``dampfit ingest``."""
+    rows = []
+    for t in camp.tests:
+        n = t.nominal
+        c = t.meta.get("characteristics", {})
+        rows.append({
+            "name": t.name, "source": t.source, "start_s": t.start_s,
+            "end_s": t.start_s + t.duration,
+            "evaluated_s": [t.start_s + t.evaluated[0], t.start_s + t.evaluated[1]]
+            if t.evaluated else None,
+            "amplitude_mm": n.amplitude * 1e3, "frequency_hz": n.frequency,
+            "velocity_mms": n.velocity * 1e3, "mean_position_mm": n.mean * 1e3,
+            "mid_stroke_mm": t.meta.get("mid_position", 0.0) * 1e3,
+            "cycles": t.meta.get("cycles"),
+            "peak_force_rebound_n": c.get("peak_force_rebound_n"),
+            "peak_force_compression_n": c.get("peak_force_compression_n"),
+            "max_force_n": c.get("max_force_n"), "min_force_n": c.get("min_force_n"),
+            "energy_per_cycle_j": c.get("energy_per_cycle_j"),
+            "c_eq_ns_per_m": c.get("c_eq_ns_per_m"),
+            "k_storage_n_per_m": c.get("k_storage_n_per_m"),
+            "k_loss_n_per_m": c.get("k_loss_n_per_m"),
+            "loss_angle_deg": c.get("loss_angle_deg"),
+            "sign_inverted": bool(t.meta.get("sign_inverted", False)),
+            "sign_corrected": bool(t.meta.get("sign_corrected", False)),
+            "quality": list(t.quality),
+            "quality_values": t.meta.get("quality_values", {}),
+            "conditioning": list(t.conditioning),
+            "columns": t.meta.get("columns", {}),
+        })
+    return rows
+
+
+def write_conditioned(camp: Campaign, folder, force: bool = False) -> Path:
+    """The conditioned campaign: one CSV per test (time_s, displacement_mm, force_n,
+    velocity_mms[, temperature_c]) and manifest.json with the per-test summary, written all
+    or nothing (a temporary folder renamed into place)."""
+    import shutil
+    import tempfile
+
+    import numpy as np
+
+    from models._io import OutputExistsError
+
+    folder = Path(folder)
+    if folder.exists() and not force:
+        raise OutputExistsError(f"{folder}: exists already; use --force to overwrite it")
+    parent = folder.parent if str(folder.parent) else Path(".")
+    if not parent.is_dir():
+        raise FileNotFoundError(f"{folder}: the folder {parent} does not exist")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=parent))
+    try:
+        rows = summary_rows(camp)
+        for i, (t, row) in enumerate(zip(camp.tests, rows)):
+            name = f"{i + 1:02d}_{t.name.replace('/', '_').replace('#', '_')}.csv"
+            cols = [t.t, t.x * 1e3, t.force, t.channels.get("velocity", np.gradient(t.x, t.t)) * 1e3]
+            head = "time_s,displacement_mm,force_n,velocity_mms"
+            if t.temperature is not None:
+                cols.append(t.temperature - 273.15)
+                head += ",temperature_c"
+            data = np.column_stack(cols)
+            lines = [f"# dampfit conditioned test {t.name} from {t.source}", head]
+            lines += [",".join(f"{v:.9g}" for v in r) for r in data]
+            (tmp / name).write_text("\n".join(lines) + "\n")
+            row["file"] = name
+        man = {"format": "dampfit conditioned campaign", "version": 1, "tests": rows,
+               "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table", []),
+               "meta": {k: v for k, v in camp.meta.items() if k != "fv_table"}}
+        (tmp / "manifest.json").write_text(json.dumps(man, indent=2, default=float) + "\n")
+        if folder.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=parent))
+            folder.rename(old / "x")
+            tmp.rename(folder)
+            shutil.rmtree(old)
+        else:
+            tmp.rename(folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return folder
