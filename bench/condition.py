@@ -6,7 +6,8 @@ r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campai
    counts once the signal has come back by more than h from its running extreme; h is 8 times
    the noise, estimated from the median absolute second difference, and at least 0.1 % of the
    stroke).  Consecutive half-cycles are half-periods of the excitation.
-3. **Tests.** Half-cycles of equal amplitude and duration (within 8 %) form a steady group; a
+3. **Tests.** Half-cycles of equal amplitude (within 3 %) and duration (within 8 %: a crank
+   rig's speed wanders) form a steady group; a
    group of at least ``min_cycles`` whole cycles is a test.  The half-cycles before and after it
    with the same duration and smaller amplitude are its ramp-in and ramp-out; up to one period of
    the rest before the ramp is kept so that a simulation starts from rest.  Pauses, moves
@@ -47,7 +48,8 @@ class ConditionOptions:
     sign_fix: bool = True
     mid: float | None = None           # mid-stroke position [m] in the raw record; None: auto
     keep_mean: bool = False            # keep the raw displacement (no mean removal)
-    tolerance: float = 0.08            # half-cycle amplitude/duration tolerance in a group
+    tolerance: float = 0.08            # half-cycle duration tolerance in a steady group
+    amplitude_tolerance: float = 0.03  # half-cycle amplitude tolerance in a steady group
     gap_factor: float = 5.0            # a sample interval longer than this x median is a gap
     names: list[str] | None = None     # test names to use, in order (e.g. from a manifest)
 
@@ -176,7 +178,7 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
         if i < nh:
             ma = np.median(amp[s:i])
             md = np.median(dur[s:i])
-            if abs(amp[i] / ma - 1) <= tol and abs(dur[i] / md - 1) <= tol:
+            if abs(amp[i] / ma - 1) <= opts.amplitude_tolerance and abs(dur[i] / md - 1) <= tol:
                 continue
         groups.append((s, i))
         s = i

@@ -95,7 +95,16 @@ def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict |
                     raise IngestError(f"{p}: an empty folder")
                 out += [(f, None, None) for f in files]
         elif p.is_file():
-            out.append((p, None, None))
+            side = p.with_name(p.name + ".json")  # dampfit bench writes FILE.blf.json
+            names = None
+            if side.is_file():
+                try:
+                    doc = json.loads(side.read_text())
+                    if doc.get("format") == "dampfit CAN log":
+                        names = [t["name"] for t in doc.get("tests", [])]
+                except (ValueError, KeyError, TypeError, AttributeError):
+                    names = None
+            out.append((p, names, None))
         else:
             raise IngestError(f"{p}: no such file or folder")
     return out

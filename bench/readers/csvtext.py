@@ -168,6 +168,13 @@ def find_blocks(lines: list[str], sep, dec, path: str) -> list[Block]:
         above = []
         while j >= meta_start and len(above) < 2 and lines[j].strip() and not numeric[j] and \
                 len(_split(lines[j], sep)) == width:
+            cells = _split(lines[j], sep)
+            if sum(_is_num(c, dec) and c not in _MISSING for c in cells) * 2 >= len(cells):
+                # mostly numbers: a data line with a bad cell, not a header
+                bad = next(c for c, cell in enumerate(cells)
+                           if not (_is_num(cell, dec) or _is_stamp(cell)))
+                raise IngestError(f"{path}, line {j + 1}, column {bad + 1}: {cells[bad]!r} is "
+                                  "not a number")
             above.append(j)
             j -= 1
         if not above:

@@ -1,0 +1,276 @@
+"""Ingestion: real files, virtual-bench round trips in every dialect and as CAN logs, the
+bad-input catalogue, fuzzing."""
+import json
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from bench import export, virtual
+from bench.condition import resample_for_fit
+from bench.ingest import IngestOptions, ingest, summary_rows
+from bench.plan import Cycle, Plan, TestSpec
+from bench.readers.canlog import CanOptions
+from bench.readers.csvtext import read_text
+from bench.record import IngestError
+
+DBC = str(export.BENCH_DBC)
+
+
+@pytest.fixture(scope="module")
+def run():
+    tests = (TestSpec("slow", Cycle.of(amplitude=25e-3, velocity=30e-3), cycles=2),
+             TestSpec("mid", Cycle.of(amplitude=5e-3, frequency=1.0), cycles=3),
+             TestSpec("fast", Cycle.of(amplitude=1e-3, frequency=10.0), cycles=5))
+    plan = Plan("mini", tests, pause=1.0, sample_rate=1000.0)
+    return virtual.run_plan(plan, "maxwell", None, virtual.DAQ(seed=1),
+                            virtual.BenchTerms(offset=80.0))
+
+
+# --------------------------------------------------------------------------- real data
+def test_real_fsae_files_ingest_without_flags(real_data):
+    files = sorted((real_data / "fsae-dyno").glob("*.csv"))
+    assert len(files) == 7
+    camp = ingest(files)
+    assert len(camp) == 7
+    for t, f in zip(camp.tests, files):
+        n = t.nominal
+        assert n.amplitude == pytest.approx(18.6e-3, abs=0.3e-3)  # crank radius 0.75 in
+        assert 30e-3 < t.meta["mid_position"] < 33e-3              # mid-stroke near 31 mm
+        assert abs(n.mean) < 0.2e-3
+        f_expect = 0.21 if "_s1_" in f.name else 1.05
+        assert n.frequency == pytest.approx(f_expect, rel=0.03)
+        # the sign fix: after it every loop dissipates
+        s = t.steady()
+        assert np.sum(0.5 * (s.force[1:] + s.force[:-1]) * np.diff(s.x)) > 0
+        assert t.meta["sign_corrected"] == t.meta["sign_inverted"]
+        assert t.temperature is not None
+    rows = {r["source"].split("/")[-1]: r for r in summary_rows(camp)}
+    heat = [r for k, r in rows.items() if "heat_gun" in k]
+    assert all(r["quality_values"]["temperature_rise_k"] > 10 for r in heat)
+    assert any(r["sign_inverted"] for r in rows.values())
+    assert not all(r["sign_inverted"] for r in rows.values())
+
+
+@pytest.mark.parametrize("name", ["issue_1256.asc", "issue_1299.asc", "issue_1905.blf",
+                                  "test_CanMessage_V1_1.trc", "test_CanFdMessage.asc",
+                                  "logfile_errorframes.asc"])
+def test_real_can_logs_read_without_crash(real_data, name):
+    path = real_data / "can-logs" / name
+    with pytest.raises(IngestError) as exc:
+        ingest([path], IngestOptions(can=CanOptions(dbc=DBC)))
+    msg = str(exc.value)
+    assert "no DBC signal matched" in msg and "frames" in msg and name in msg
+    if name == "logfile_errorframes.asc":
+        assert "3 error" in msg and "2 remote" in msg and "29-bit" in msg
+    if name == "issue_1905.blf":
+        assert "CAN FD" in msg
+
+
+# --------------------------------------------------------------------------- round trips
+@pytest.mark.parametrize("dialect", list(export.DIALECTS))
+def test_virtual_campaign_ingests_back_in_every_dialect(tmp_path, run, dialect):
+    folder = export.write_campaign(run.campaign, tmp_path / "c", dialect)
+    camp = ingest([folder])
+    assert camp.names() == ["slow", "mid", "fast"]
+    for got, want in zip(camp.tests, run.campaign.tests):
+        assert got.nominal.amplitude == pytest.approx(want.nominal.amplitude, rel=2e-3)
+        assert got.nominal.frequency == pytest.approx(want.nominal.frequency, rel=1e-4)
+        # whole full-amplitude cycles: the half-cycles joining ramp and steady part are ramps
+        assert want.meta["cycles"] - 1 <= got.meta["cycles"] <= want.meta["cycles"]
+        # samples equal to what was recorded, within the file's resolution
+        k = np.searchsorted(want.t, got.t[0] + got.start_s - want.start_s - 1e-9)
+        n = len(got.t)
+        lsb = 1e-2 if dialect in ("de", "mts") else 1e-2  # kN with 5 decimals = 0.01 N
+        np.testing.assert_allclose(got.force, want.force[k:k + n], atol=lsb)
+        np.testing.assert_allclose(got.x + got.meta["mid_position"], want.x[k:k + n], atol=1e-9)
+        assert not got.meta["sign_inverted"]
+
+
+def test_continuous_log_is_split_into_tests(tmp_path, run):
+    folder = export.write_campaign(run.campaign, tmp_path / "c",
+                                   continuous=(run.t, run.x, run.force, run.temperature))
+    camp = ingest([folder / "continuous.csv"])
+    assert len(camp) == 3
+    for got, want in zip(camp.tests, run.campaign.tests):
+        assert got.nominal.frequency == pytest.approx(want.nominal.frequency, rel=1e-4)
+        assert got.nominal.amplitude == pytest.approx(want.nominal.amplitude, rel=2e-3)
+        assert got.start_s == pytest.approx(want.start_s, abs=2.0 / want.nominal.frequency)
+
+
+@pytest.mark.parametrize("suffix", [".blf", ".asc"])
+def test_can_log_ingests_back(tmp_path, run, suffix):
+    path = tmp_path / f"log{suffix}"
+    export.write_can_log(run.t, run.x, run.force, run.temperature, path,
+                         export.CanSettings(force_latency=0.002))
+    camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC, shifts={"force": 0.002})))
+    assert len(camp) == 3
+    for got, want in zip(camp.tests, run.campaign.tests):
+        assert got.nominal.frequency == pytest.approx(want.nominal.frequency, rel=1e-4)
+        # after removing the known latency the force lines up with the displacement
+        tt = got.t + got.start_s
+        k = np.round(tt * 1000).astype(int)
+        np.testing.assert_allclose(got.force, run.force[k], atol=0.006)
+        x = got.x + got.meta["mid_position"]
+        own = k % 2 == 0  # displacement frames at 500 Hz: exact there, interpolated between
+        np.testing.assert_allclose(x[own], run.x[k[own]], atol=1e-7)
+        np.testing.assert_allclose(x, run.x[k], atol=2e-5)
+
+
+def test_can_lost_frames_and_gaps_detected(tmp_path, run):
+    path = tmp_path / "lossy.blf"
+    export.write_can_log(run.t, run.x, run.force, run.temperature, path,
+                         drop=lambda m, k: m == "BENCH_DISP" and (k % 997 == 0 or
+                                                                  4000 <= k < 4010))
+    camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC)))
+    text = " ".join(camp.warnings)
+    lost = int(re.search(r"BENCH_DISP: (\d+) lost frames", text).group(1))
+    n_drop = sum(1 for k in range(len(run.t) // 2 + 1) if k % 997 == 0 or 4000 <= k < 4010)
+    assert lost == n_drop - 1  # the very first frame has no predecessor to miss
+    assert "gap" in text and "not interpolated" in text
+
+
+# --------------------------------------------------------------------------- derived values
+def test_characteristics_of_a_linear_dashpot(tmp_path):
+    tests = (TestSpec("a", Cycle.of(amplitude=10e-3, velocity=50e-3), cycles=3),)
+    r = virtual.run_plan(Plan("lin", tests, sample_rate=2000.0), "dashpot+linear", {"c": 40e3},
+                         virtual.DAQ(force_noise=0.0, displacement_noise=0.0))
+    export.write_campaign(r.campaign, tmp_path / "c")
+    row = summary_rows(ingest([tmp_path / "c"]))[0]
+    assert row["c_eq_ns_per_m"] == pytest.approx(40e3, rel=3e-3)
+    assert row["peak_force_rebound_n"] == pytest.approx(40e3 * 0.05, rel=5e-3)
+    assert row["peak_force_compression_n"] == pytest.approx(-40e3 * 0.05, rel=5e-3)
+    assert row["loss_angle_deg"] == pytest.approx(90.0, abs=0.5)
+    assert row["energy_per_cycle_j"] == pytest.approx(np.pi * 40e3 * 2 * np.pi * 0.05 / 0.01
+                                                      * 1e-4 / (2 * np.pi), rel=5e-3)
+
+
+def test_sign_inverted_file_is_corrected_or_kept(tmp_path, run):
+    camp = run.campaign
+    folder = export.write_campaign(camp, tmp_path / "c")
+    f = folder / json.loads((folder / "manifest.json").read_text())["tests"][1]["file"]
+    got = ingest([f], IngestOptions(text=__import__("bench.readers.csvtext", fromlist=["x"])
+                                    .Options(flip={"force"})))
+    t = got.tests[0]
+    assert t.meta["sign_inverted"] and t.meta["sign_corrected"]
+    assert any("loop work" in w for w in got.warnings)
+    from bench.condition import ConditionOptions
+    kept = ingest([f], IngestOptions(text=__import__("bench.readers.csvtext", fromlist=["x"])
+                                     .Options(flip={"force"}),
+                                     condition=ConditionOptions(sign_fix=False)))
+    assert kept.tests[0].meta["sign_inverted"] and not kept.tests[0].meta["sign_corrected"]
+    np.testing.assert_allclose(kept.tests[0].force, -t.force)
+
+
+def test_resampling_never_aliases():
+    from bench.campaign import Excitation, Test
+    fs, f = 5000.0, 1.0
+    t = np.arange(0, 6, 1 / fs)
+    x = 0.01 * np.sin(2 * np.pi * f * t)
+    # a 480 Hz disturbance would alias onto 20 Hz at 500 Hz sampling if not filtered
+    force = 1e3 * np.sin(2 * np.pi * f * t) + 100 * np.sin(2 * np.pi * 480 * t)
+    test = Test("a", t, x, force, nominal=Excitation(0.01, f, 2 * np.pi * f * 0.01),
+                evaluated=(1.0, 5.0))
+    d = resample_for_fit(test, points_per_cycle=500)
+    assert d.sample_rate == pytest.approx(500.0)
+    resid = d.force - 1e3 * np.sin(2 * np.pi * f * d.t)
+    assert np.std(resid[50:-50]) < 2.0  # the disturbance is gone, not folded to 20 Hz
+
+
+# --------------------------------------------------------------------------- bad input
+def _csv(tmp_path, text, name="bad.csv", encoding="utf-8"):
+    p = tmp_path / name
+    p.write_bytes(text.encode(encoding))
+    return p
+
+
+GOOD_ROWS = "\n".join(f"{i * 0.01:.2f},{5 * np.sin(i * 0.0628):.4f},{1000 * np.cos(i * 0.0628):.2f}"
+                      for i in range(700))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "empty"),
+    ("time_s,displacement_mm,force_n\n", "no numeric data"),
+    ("time_s,displacement_mm,temp_c\n" + GOOD_ROWS, "no force column"),
+    ("time_s,displacement_mm,force_n\n" + GOOD_ROWS.replace("1000.00", "abc", 1),
+     "is not a number"),
+    ("time_s,displacement_mm,force_n\n" + "\n".join(
+        (ln if not 100 <= i < 120 else ln.rsplit(",", 1)[0] + ",nan")
+        for i, ln in enumerate(GOOD_ROWS.splitlines())), "lines 102-121"),
+    ("time_s,displacement_mm,force_n\n" + GOOD_ROWS.replace("3.00,", "2.00,", 1),
+     "time goes backwards"),
+    ("time_s,displacement_mm,force_n\n" + GOOD_ROWS.replace("3.00,", "2.99,", 1),
+     "duplicated time stamp"),
+    ("time_s,displacement_mm,force_n\n" + "\n".join(GOOD_ROWS.splitlines()[:110]),
+     "no steady sinusoidal test"),
+    ("time,displacement,force\ns,mm,kN\n".replace("force\n", "force [N]\n") + GOOD_ROWS,
+     "mixed units"),
+])
+def test_bad_csv_gives_clear_error(tmp_path, text, message):
+    p = _csv(tmp_path, text)
+    with pytest.raises(IngestError) as exc:
+        ingest([p])
+    assert message in str(exc.value)
+    assert str(p) in str(exc.value)
+
+
+def test_bad_can_inputs(tmp_path, run):
+    path = tmp_path / "log.blf"
+    export.write_can_log(run.t, run.x, run.force, run.temperature, path)
+    cut = tmp_path / "cut.blf"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
+    with pytest.raises(IngestError, match="cut.blf"):
+        ingest([cut], IngestOptions(can=CanOptions(dbc=DBC)))
+    other = tmp_path / "other.dbc"
+    other.write_text('VERSION ""\nBS_:\nBU_: A\nBO_ 1 X: 8 A\n SG_ Force : 0|16@1+ (1,0) '
+                     '[0|1] "N" A\n SG_ Displacement : 16|16@1+ (1,0) [0|1] "mm" A\n')
+    with pytest.raises(IngestError, match="no DBC signal matched"):
+        ingest([path], IngestOptions(can=CanOptions(dbc=str(other))))
+    with pytest.raises(IngestError, match="has no signal 'Forse'"):
+        ingest([path], IngestOptions(can=CanOptions(dbc=DBC, signals={"force": "BENCH_FORCE.Forse"})))
+    with pytest.raises(IngestError, match="message 'NOPE' is not in"):
+        ingest([path], IngestOptions(can=CanOptions(dbc=DBC, signals={"force": "NOPE.Force"})))
+
+
+def test_cli_bad_input_exit_2_and_no_output(tmp_path):
+    p = _csv(tmp_path, "time_s,displacement_mm,temp_c\n" + GOOD_ROWS)
+    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(p), "--out",
+                        str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 2 and "no force column" in r.stderr and "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_ingest_json_fields(tmp_path, run):
+    folder = export.write_campaign(run.campaign, tmp_path / "c", "de")
+    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(folder), "--json", "-",
+                        "--out", str(tmp_path / "cond")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert isinstance(doc["warnings"], list) and len(doc["tests"]) == 3
+    for key in ("source", "start_s", "end_s", "amplitude_mm", "frequency_hz", "velocity_mms",
+                "mean_position_mm", "cycles", "peak_force_rebound_n", "peak_force_compression_n",
+                "c_eq_ns_per_m", "sign_inverted", "sign_corrected", "quality"):
+        assert key in doc["tests"][0]
+    again = ingest([tmp_path / "cond"])  # the conditioned campaign reads back
+    assert again.names() == ["slow", "mid", "fast"]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.one_of(st.binary(max_size=400),
+                 st.text(alphabet=st.sampled_from(list("0123456789.,;-\t e\nabc[]()NskmT")),
+                         max_size=600)))
+def test_csv_reader_fuzz(tmp_path, blob):
+    p = tmp_path / "fuzz.csv"
+    p.write_bytes(blob if isinstance(blob, bytes) else blob.encode())
+    try:
+        recs = read_text(p)
+    except IngestError as exc:
+        assert "fuzz.csv" in str(exc)
+        return
+    for r in recs:
+        assert np.all(np.diff(r.t) > 0)
+        assert {"displacement", "force"} <= set(r.channels)
