@@ -1,0 +1,139 @@
+"""Ingestion throughput and peak memory on large files.
+
+Writes (once, into --workdir) a large bench CSV and a large Vector ASC log of the bench DBC's
+frames, then ingests each in a fresh subprocess and reports rows/s or frames/s and the peak
+resident memory of that process (ru_maxrss), as JSON.
+
+    python benchmarks/ingest.py [--csv-rows 2000000] [--can-gb 1.0] [--workdir /tmp/dampfit-bench]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def make_csv(path: Path, rows: int) -> None:
+    if path.exists():
+        return
+    t = np.arange(rows) / 1000.0
+    x = 25.0 * np.sin(2 * np.pi * 0.5 * t) * np.minimum(1, t / 2)
+    f = 5000.0 * np.cos(2 * np.pi * 0.5 * t) * np.minimum(1, t / 2)
+    with open(path, "w") as fh:
+        fh.write("time_s,displacement_mm,force_n,temperature_c\n")
+        chunk = 200_000
+        for a in range(0, rows, chunk):
+            b = min(rows, a + chunk)
+            block = np.column_stack([t[a:b], x[a:b], f[a:b], np.full(b - a, 25.0)])
+            np.savetxt(fh, block, fmt=["%.3f", "%.5f", "%.2f", "%.2f"], delimiter=",")
+
+
+def make_asc(path: Path, gigabytes: float) -> int:
+    """A Vector ASC log with displacement (500 Hz) and force (1 kHz) frames of the bench DBC,
+    written in blocks with numpy formatting (python-can's writer is too slow for 1 GB)."""
+    target = int(gigabytes * 1e9)
+    if path.exists() and path.stat().st_size >= 0.95 * target:
+        return int(path.stat().st_size / 62)
+    n_frames = 0
+
+    def payload(raw: np.ndarray, counter: np.ndarray) -> list[str]:
+        # 32-bit little-endian signal at bit 0, 4-bit counter at bit 56 (see datasets/bench.dbc)
+        b = np.zeros((len(raw), 8), dtype=np.uint8)
+        b[:, :4] = raw.astype("<i4").view(np.uint8).reshape(-1, 4)
+        b[:, 7] = counter & 0xF
+        return [" ".join(f"{v:02X}" for v in row) for row in b]
+
+    with open(path, "w") as fh:
+        fh.write("date Mon Mar 2 09:00:00.000 am 2026\nbase hex  timestamps absolute\n"
+                 "internal events logged\nBegin Triggerblock Mon Mar 2 09:00:00.000 am 2026\n")
+        k = 0
+        block = 100_000  # force samples per block
+        while fh.tell() < target:
+            i = np.arange(k, k + block)
+            ts = i / 1000.0
+            x = np.round(25.0 * np.sin(2 * np.pi * 0.5 * ts) / 1e-4)
+            f = np.round(5000.0 * np.cos(2 * np.pi * 0.5 * ts) / 1e-2)
+            dp = payload(x[::2], i[::2] // 2)
+            fp = payload(f, i)
+            lines = []
+            for j in range(block):
+                if j % 2 == 0:
+                    lines.append(f"{ts[j]:.6f} 1  110             Rx   d 8 {dp[j // 2]}")
+                lines.append(f"{ts[j] + 0.002:.6f} 1  111             Rx   d 8 {fp[j]}")
+            fh.write("\n".join(lines) + "\n")
+            n_frames += len(lines)
+            k += block
+        fh.write("End TriggerBlock\n")
+    return n_frames
+
+
+CHILD = r"""
+import json, resource, sys, time
+sys.path.insert(0, {root!r})
+from bench.ingest import IngestOptions, ingest
+from bench.readers.canlog import CanOptions, read_can
+t0 = time.perf_counter()
+kind, path, dbc = sys.argv[1], sys.argv[2], sys.argv[3]
+if kind == "csv":
+    camp = ingest([path])
+    n = sum(len(t.t) for t in camp.tests)
+    extra = {{"tests": len(camp)}}
+else:
+    rec, summ = read_can(path, CanOptions(dbc=dbc))
+    n = summ.frames
+    extra = {{"samples": len(rec.t)}}
+el = time.perf_counter() - t0
+print(json.dumps({{"seconds": el, "items": n, "peak_rss_mb":
+                  resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, **extra}}))
+"""
+
+
+def measure(kind: str, path: Path) -> dict:
+    code = CHILD.format(root=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code, kind, str(path),
+                          str(ROOT / "datasets" / "bench.dbc")], capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(out.stderr)
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    r["file_mb"] = path.stat().st_size / 1e6
+    r["per_second"] = r["items"] / r["seconds"]
+    return r
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--csv-rows", type=int, default=2_000_000)
+    ap.add_argument("--can-gb", type=float, default=1.0)
+    ap.add_argument("--workdir", default="/tmp/dampfit-bench")
+    args = ap.parse_args()
+    wd = Path(args.workdir)
+    wd.mkdir(parents=True, exist_ok=True)
+    res = {"benchmark": "ingest", "cpus": os.cpu_count()}
+    csv = wd / f"bench_{args.csv_rows}.csv"
+    t0 = time.perf_counter()
+    make_csv(csv, args.csv_rows)
+    res["csv_write_s"] = time.perf_counter() - t0
+    r = measure("csv", csv)
+    r["rows_per_s"] = r.pop("per_second")
+    res["csv"] = r
+    asc = wd / f"bench_{args.can_gb:g}gb.asc"
+    t0 = time.perf_counter()
+    make_asc(asc, args.can_gb)
+    res["asc_write_s"] = time.perf_counter() - t0
+    r = measure("can", asc)
+    r["frames_per_s"] = r.pop("per_second")
+    res["can_asc"] = r
+    print(json.dumps(res, indent=2))
+
+
+if __name__ == "__main__":
+    main()
