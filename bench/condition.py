@@ -361,7 +361,7 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
     if len(signs) > 1:
         warnings.append(f"{rec.source}: the force sign looks inverted in some tests and not in "
                         "others; check the sign convention of this file")
-    if dropped_time > 0.5:
+    if dropped_time > max(1.0, 0.1 * (t_all[-1] - t_all[0])):
         warnings.append(f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
                         "ramps between tests) not used")
     return tests, warnings

@@ -16,6 +16,7 @@ import numpy as np
 import models
 from bench.plan import PlanError
 from bench.record import IngestError
+from fitting.identify import FitError
 from models import frequency as freq
 from models._io import OutputExistsError, atomic_write
 
@@ -126,6 +127,14 @@ def cmd_models(args) -> int:
 
 def cmd_simulate(args) -> int:
     params = parse_params(args.param)
+    model = args.model
+    if args.model.lower().endswith(".json") or Path(args.model).is_file():
+        from models.card import load_card
+
+        card_model, card_values = load_card(args.model).build(
+            with_measurement=args.with_measurement)
+        model = card_model
+        params = {**card_values, **params}
     if args.drive:
         t, x = read_drive(args.drive)
     elif args.sine:
@@ -139,7 +148,7 @@ def cmd_simulate(args) -> int:
         x = amp * np.sin(2 * np.pi * f * t)
     else:
         raise UserError("simulate needs --drive FILE or --sine AMPLITUDE_MM,FREQUENCY_HZ")
-    res = models.simulate(args.model, params, t, x, states=True)
+    res = models.simulate(model, params, t, x, states=True)
     cols = {"time_s": t, "displacement_m": x, "force_n": res.force}
     if args.states:
         cols.update({"piston_displacement_m": res.piston_displacement,
@@ -148,7 +157,8 @@ def cmd_simulate(args) -> int:
                      "temperature_k": res.temperature})
     header = ",".join(cols)
     body = np.column_stack(list(cols.values()))
-    lines = [f"# dampfit {tool_version()} simulate {args.model} {json.dumps(params)}", header]
+    lines = [f"# dampfit {tool_version()} simulate {models.get_model(model).name} "
+             f"{json.dumps(params)}", header]
     lines += [",".join(f"{v:.9g}" for v in row) for row in body]
     atomic_write(args.out, "\n".join(lines) + "\n", force=args.force)
     print(f"wrote {args.out}: {len(t)} samples, force {res.force.min():.1f} .. "
@@ -492,6 +502,107 @@ def cmd_ingest(args) -> int:
     return 0
 
 
+def fit_document(res, camp, elapsed: float) -> dict:
+    """The JSON of ``dampfit fit``."""
+    return {
+        "model": res.model.name,
+        "params": res.params_json(),
+        "offsets": {k: {"value": v, "unit": "N", "stderr": res.offset_stderr.get(k)}
+                    for k, v in res.offsets.items()},
+        "metrics": {"nrmse": res.metrics["nrmse"], "r2": res.metrics["r2"],
+                    "per_test": res.per_test,
+                    "residual_lag1_autocorrelation": res.metrics["residual_lag1_autocorrelation"],
+                    "stderr_inflation": res.metrics["stderr_inflation"]},
+        "correlation": {f"{a},{b}": c for (a, b), c in res.correl.items()},
+        "warnings": list(camp.warnings) + list(res.warnings),
+        "converged": res.converged,
+        "method": res.method,
+        "nfev": res.nfev,
+        "internal_step_s": res.h_max,
+        "elapsed_s": elapsed,
+    }
+
+
+def card_from_fit(res, doc: dict, data_paths: list[str]):
+    from models.card import Card, sha256
+
+    files = []
+    for p in data_paths:
+        pp = Path(p)
+        for f in ([pp] if pp.is_file() else sorted(x for x in pp.rglob("*") if x.is_file())):
+            files.append({"file": str(f), "sha256": sha256(f)})
+    offs = list(res.offsets.values())
+    meas = {"offset": {"value": float(np.mean(offs)) if offs else 0.0, "unit": "N",
+                       "stderr": None, "doc": "mean of the per-test load-cell offsets"}}
+    prov = {"tool_version": tool_version(), "data": files, "method": res.method,
+            "fit": {"nrmse": doc["metrics"]["nrmse"], "r2": doc["metrics"]["r2"],
+                    "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
+                    "offsets": {k: v["value"] for k, v in doc["offsets"].items()}}}
+    return Card.from_values(res.model, res.values, res.stderr, meas, prov)
+
+
+def cmd_fit(args) -> int:
+    import time as _time
+
+    from bench.ingest import ingest
+    from fitting.identify import identify
+
+    t0 = _time.perf_counter()
+    for dest in (args.card, args.json if args.json != "-" else None):
+        if dest and Path(dest).exists() and not args.force:
+            raise OutputExistsError(f"{dest}: exists already; use --force to overwrite it")
+    if args.report and (Path(args.report) / "report.html").exists() and not args.force:
+        raise OutputExistsError(f"{args.report}/report.html: exists already; use --force")
+    model = models.get_model(args.model)  # an unknown model fails before any reading
+    camp = ingest(args.data, ingest_options(args))
+    res = identify(camp, model, points_per_cycle=args.points_per_cycle, offsets=args.offsets,
+                   progress=not args.quiet)
+    doc = fit_document(res, camp, _time.perf_counter() - t0)
+    human = args.json != "-"
+    if human:
+        print(f"fit {res.model.name} to {len(res.tests)} test(s): NRMSE "
+              f"{100 * res.metrics['nrmse']:.2f} %, R^2 {res.metrics['r2']:.5f}, "
+              f"{'converged' if res.converged else 'NOT converged'} in {doc['elapsed_s']:.1f} s")
+        for k, v in doc["params"].items():
+            se = "" if v["stderr"] is None else f" +- {v['stderr']:.3g}"
+            print(f"  {k:<22} {v['value']:>12.6g}{se} {v['unit']}")
+        print(f"  {'test':<22} {'NRMSE':>7} {'peak err':>9} {'offset [N]':>10}")
+        for p in res.per_test:
+            print(f"  {p['name'][:22]:<22} {100 * p['nrmse']:6.2f}% {100 * p['peak_force_error']:+8.2f}%"
+                  f" {p['offset_n']:10.1f}")
+        for w in doc["warnings"]:
+            print(f"warning: {w}")
+    emit_json(doc, args.json, args.force)
+    if args.card:
+        card_from_fit(res, doc, args.data).save(args.card, force=args.force)
+        _say(args, f"wrote card {args.card}")
+    if args.report:
+        from fitting.report import write_fit_report
+
+        p = write_fit_report(res, doc, args.report, force=args.force)
+        _say(args, f"wrote report {p}")
+    return 0 if res.converged else 1
+
+
+def cmd_fit_table(args) -> int:
+    from fitting.table import fit_table, read_table
+
+    ch = read_table(args.table)
+    res = fit_table(ch, args.law, args.symmetric)
+    if args.json != "-":
+        kind = "symmetric" if args.symmetric else "asymmetric"
+        print(f"{kind} {args.law} law fitted to {args.table}: max |error| "
+              f"{res['max_abs_error_pct']:.2f} %, RMS {res['rms_error_pct']:.2f} %")
+        for k, v in res["params"].items():
+            print(f"  {k:<20} {v['value']:>12.6g} {v['unit']}")
+        print(f"  {'side':<12} {'v [mm/s]':>8} {'F [N]':>9} {'fit [N]':>9} {'error':>8}")
+        for q in res["points"]:
+            print(f"  {q['side']:<12} {q['velocity_mms']:8.4g} {q['force_n']:9.1f} "
+                  f"{q['fitted_n']:9.1f} {q['error_pct']:+7.2f}%")
+    emit_json(res, args.json, args.force)
+    return 0
+
+
 # ---------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
@@ -566,14 +677,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_ingest)
 
+    p = sub.add_parser("fit", help="identify a model from bench data (lmfit)")
+    add_ingest_flags(p)
+    p.add_argument("--model", default="maxwell", help="model to fit (default maxwell)")
+    p.add_argument("--offsets", choices=["per_test", "shared", "none"], default="per_test",
+                   help="load-cell offset per test (default), one shared, or none")
+    p.add_argument("--points-per-cycle", type=int, default=100, help="decimation for the fit")
+    p.add_argument("--card", metavar="CARD.json", help="write the damper card")
+    p.add_argument("--report", metavar="DIR", help="write the HTML report and PNGs")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_fit)
+
+    p = sub.add_parser("fit-table", help="fit a dashpot law to a peak force-velocity table")
+    p.add_argument("table", help="CSV: velocity and rebound/compression peak forces")
+    p.add_argument("--law", default="bilinear", help="linear, bilinear or power_law")
+    p.add_argument("--symmetric", action="store_true", help="same law in both directions")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--force", action="store_true")
+    p.set_defaults(func=cmd_fit_table)
+
     p = sub.add_parser("models", help="list models and elements, or describe one model")
     p.add_argument("name", nargs="?", help="model, e.g. maxwell or maxwell+friction")
     p.add_argument("--json", metavar="FILE|-", help="machine-readable description")
     p.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
     p.set_defaults(func=cmd_models)
 
-    p = sub.add_parser("simulate", help="force of a model for a displacement history")
-    p.add_argument("model", help="model name, e.g. ifsd or maxwell+friction")
+    p = sub.add_parser("simulate", help="force of a model or card for a displacement history")
+    p.add_argument("model", help="model name (ifsd, maxwell+friction) or a damper card .json")
+    p.add_argument("--with-measurement", action="store_true",
+                   help="with a card: add its bench terms (offset...), as fitted")
     p.add_argument("--param", action="append", metavar="NAME=VALUE", help="SI parameter value")
     p.add_argument("--drive", metavar="FILE", help="CSV with time [s] and displacement [m|mm]")
     p.add_argument("--sine", metavar="A_MM,F_HZ[,CYCLES]", help="sinusoidal drive instead")
@@ -605,7 +739,7 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return 0
-    except (UserError, models.ModelError, PlanError, IngestError, OutputExistsError,
+    except (UserError, models.ModelError, PlanError, IngestError, FitError, OutputExistsError,
             FileNotFoundError,
             PermissionError, IsADirectoryError, NotADirectoryError) as exc:
         if args.debug:

@@ -27,6 +27,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from . import kernel as K
+from . import laws
 from .params import ModelError, Param
 
 INF = float("inf")
@@ -267,9 +268,17 @@ class SmoothBilinearLaw(Element):
     params = _BILINEAR
 
     def apply(self, spec, g):
-        lp = np.array([g("c1_rebound"), g("v_knee_rebound"), g("c2_rebound"),
-                       g("c1_compression"), g("v_knee_compression"), g("c2_compression")])
-        _set_law(spec, K.LAW_SMOOTH, lp, min(lp[[0, 2, 3, 5]]))
+        c1r, vkr, c2r = g("c1_rebound"), g("v_knee_rebound"), g("c2_rebound")
+        c1c, vkc, c2c = g("c1_compression"), g("v_knee_compression"), g("c2_compression")
+        s = np.geomspace(1e-3, 2e3, TAB_POINTS)
+        v = np.concatenate([-vkc * s[::-1], [0.0], vkr * s])
+        f = laws.smooth_bilinear(v, c1r, vkr, c2r, c1c, vkc, c2c)
+        _set_law(spec, K.LAW_SMOOTH, pwl_table(v, f, c2c, c2r), min(c1r, c2r, c1c, c2c))
+
+
+# curved laws reach the kernel as fine tables: TAB_POINTS geometric points per side, which
+# keeps the interpolation error below 1e-5 of the force (tested in tests/models/test_laws.py)
+TAB_POINTS = 2000
 
 
 @register_element
@@ -289,13 +298,13 @@ class PowerLaw(Element):
 
     def apply(self, spec, g):
         cr, nr, cc, nc = g("c_rebound"), g("n_rebound"), g("c_compression"), g("n_compression")
-        lp = np.array([cr, nr, cc, nc, self.v_lin])
-        # slope c n v^(n-1) over v_lin <= |v| <= 1 m/s, and c v_lin^(n-1) below
-        slopes = []
-        for c, n in ((cr, nr), (cc, nc)):
-            vv = np.array([self.v_lin, 1.0])
-            slopes += list(c * n * vv ** (n - 1.0)) + [c * self.v_lin ** (n - 1.0)]
-        _set_law(spec, K.LAW_POWER, lp, min(slopes))
+        s = np.geomspace(self.v_lin, 20.0, TAB_POINTS)
+        v = np.concatenate([-s[::-1], [0.0], s])
+        f = laws.power_law(v, cr, nr, cc, nc, self.v_lin)
+        lo = cc * nc * 20.0 ** (nc - 1.0)
+        hi = cr * nr * 20.0 ** (nr - 1.0)
+        slopes = (np.diff(f) / np.diff(v))[np.abs(v[1:]) <= 1.0]  # the range a damper sees
+        _set_law(spec, K.LAW_POWER, pwl_table(v, f, lo, hi), float(slopes.min()))
 
 
 class TableLaw(Element):

@@ -90,43 +90,10 @@ def law_pwl(v, lp):
     return lp[lo + n] + s * (v - lp[lo]), s, lp[lo], lp[hi]
 
 
-@njit(cache=True, error_model="numpy")
-def law_power(v, lp):
-    """Power law, lp = [c_rebound, n_rebound, c_compression, n_compression, v_lin]."""
-    if v >= 0.0:
-        c = lp[0]
-        ex = lp[1]
-    else:
-        c = lp[2]
-        ex = lp[3]
-    vlin = lp[4]
-    a = abs(v)
-    if a < vlin:
-        s = c * vlin ** (ex - 1.0)
-        return s * v, s, v, v
-    f = c * a ** ex
-    s = c * ex * a ** (ex - 1.0)
-    if v < 0.0:
-        f = -f
-    return f, s, v, v
-
-
-@njit(cache=True, error_model="numpy")
-def law_smooth(v, lp):
-    """Smooth bilinear, lp = [c1_r, v_knee_r, c2_r, c1_c, v_knee_c, c2_c]."""
-    if v >= 0.0:
-        c1 = lp[0]
-        vk = lp[1]
-        c2 = lp[2]
-    else:
-        c1 = lp[3]
-        vk = lp[4]
-        c2 = lp[5]
-    th = math.tanh(v / vk)
-    return c2 * v + (c1 - c2) * vk * th, c2 + (c1 - c2) * (1.0 - th * th), v, v
-
-
-LAW_FUNCTIONS = {LAW_PWL: law_pwl, LAW_POWER: law_power, LAW_SMOOTH: law_smooth}
+# every law reaches the kernel as a piecewise-linear table (curved laws finely tabulated by
+# models.elements); one law function keeps the kernel free of function arguments, so that
+# numba's on-disk cache works and no curved-law code sits in the hot path
+LAW_FUNCTIONS = {LAW_PWL: law_pwl, LAW_POWER: law_pwl, LAW_SMOOTH: law_pwl}
 
 
 @njit(cache=True, error_model="numpy")
@@ -157,7 +124,7 @@ def pos_opening(xd, xh, xw):
 
 
 @njit(cache=True, error_model="numpy")
-def _rd(law, v, m, h, hh, v0, g0, xd0, xa, p, lp, scale):
+def _rd(v, m, h, hh, v0, g0, xd0, xa, p, lp, scale):
     """Residual R(v), its slope dR/dv, the net piston force G, the dissipative force f_v, their
     slopes, and the velocity interval [vlo, vhi] on which R is exactly linear (the same law
     piece and spring piece, no friction): a Newton step that stays inside it is exact.
@@ -180,7 +147,7 @@ def _rd(law, v, m, h, hh, v0, g0, xd0, xa, p, lp, scale):
         ds = 0.0
         slo = hh * (c0 - play)
         shi = hh * (c0 + play)
-    fl, dl, llo, lhi = law(v, lp)
+    fl, dl, llo, lhi = law_pwl(v, lp)
     fc = p[P_FC]
     if fc != 0.0:
         ff, dff = friction_eval(v, fc, p[P_VEPS])
@@ -202,7 +169,7 @@ def _rd(law, v, m, h, hh, v0, g0, xd0, xa, p, lp, scale):
 
 
 @njit(cache=True, error_model="numpy")
-def _solve(law, vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
+def _solve(vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
     """Safeguarded Newton for the monotone scalar equation R(v) = 0.
 
     A Newton step that stays on the same linear piece of R is exact and ends the solve (the
@@ -215,7 +182,7 @@ def _solve(law, vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
     lo = -np.inf
     hi = np.inf
     for _ in range(200):
-        r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, v, m, h, hh, v0, g0, xd0, xa, p, lp, scale)
+        r, d, g, fv, dg, dfv, vlo, vhi = _rd(v, m, h, hh, v0, g0, xd0, xa, p, lp, scale)
         if abs(r) <= rtol:
             return v, g, fv
         vn = v - r / d
@@ -228,7 +195,7 @@ def _solve(law, vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
             if v > lo:
                 lo = v
         if abs(vn - v) <= 1e-15 + 1e-13 * abs(v):
-            r, d, g, fv, dg, dfv, vlo, vhi = _rd(law, vn, m, h, hh, v0, g0, xd0, xa, p, lp, scale)
+            r, d, g, fv, dg, dfv, vlo, vhi = _rd(vn, m, h, hh, v0, g0, xd0, xa, p, lp, scale)
             return vn, g, fv
         if (vn <= lo or vn >= hi) and lo > -np.inf and hi < np.inf:
             vn = 0.5 * (lo + hi)  # Newton left the bracket: bisect
@@ -374,7 +341,7 @@ def _thermal(p, h, temp, v, fv):
 
 
 @njit(cache=True, error_model="numpy")
-def advance(law, st, p, lp, t1, x1, tin1, has_t):
+def advance(st, p, lp, t1, x1, tin1, has_t):
     """Advance the model from the state's time to t1 with the input moving linearly to x1.
     ``st`` is the state tuple, ``p`` the parameter tuple.  Returns (force at t1, new state)."""
     (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, f, n, dv) = st
@@ -401,7 +368,7 @@ def advance(law, st, p, lp, t1, x1, tin1, has_t):
         if fsd:
             q, sf, dr = _fsd_update(p, h, math.exp(-h / p[P_TAUV]), q, sf, dr, vd, v)
         sc = _scale(p, temp, sf, sp)
-        fv = sc * law(v, lp)[0]
+        fv = sc * law_pwl(v, lp)[0]
         if p[P_FC] != 0.0:
             fv += friction_eval(v, p[P_FC], p[P_VEPS])[0]
         if thm:
@@ -433,7 +400,7 @@ def advance(law, st, p, lp, t1, x1, tin1, has_t):
             if pos:
                 spp = pos_opening(xd0 + h * v0, p[P_XH], p[P_XW])
             sc = _scale(p, temp, sfp, spp)
-            v, g, fv = _solve(law, v0 + dv, m, h, v0, g0, xd0, xa, p, lp, sc)
+            v, g, fv = _solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lp, sc)
             # corrector: valve states at the solved end of the sub-step
             redo = False
             if pos:
@@ -448,7 +415,7 @@ def advance(law, st, p, lp, t1, x1, tin1, has_t):
                     redo = True
             if redo:
                 sc = _scale(p, temp, sfp, spp)
-                v, g, fv = _solve(law, v, m, h, v0, g0, xd0, xa, p, lp, sc)
+                v, g, fv = _solve(v, m, h, v0, g0, xd0, xa, p, lp, sc)
             sp = spp
             xd = xd0 + 0.5 * h * (v0 + v)
             dv = v - v0
@@ -459,8 +426,8 @@ def advance(law, st, p, lp, t1, x1, tin1, has_t):
     return force, (t1, x1, t0, x0, xd, vd, g, q, sf, dr, sp, temp, tin1, force, n + 1.0, dv)
 
 
-@njit(cache=True, error_model="numpy")
-def simulate_kernel(law, t, x, tin, has_t, parr, lp, force, rec, want_rec):
+@njit(cache=True, error_model="numpy", nogil=True)
+def simulate_kernel(t, x, tin, has_t, parr, lp, force, rec, want_rec):
     """Batch simulation over a whole record (fills ``force`` and, if asked, ``rec``)."""
     p = ptuple(parr)
     st = init_state(p, lp, t[0], x[0], tin[0] if has_t else 0.0, has_t)
@@ -468,7 +435,7 @@ def simulate_kernel(law, t, x, tin, has_t, parr, lp, force, rec, want_rec):
     if want_rec:
         _record(st, rec, 0)
     for n in range(1, t.shape[0]):
-        fn, st = advance(law, st, p, lp, t[n], x[n], tin[n] if has_t else 0.0, has_t)
+        fn, st = advance(st, p, lp, t[n], x[n], tin[n] if has_t else 0.0, has_t)
         force[n] = fn
         if want_rec:
             _record(st, rec, n)
@@ -490,27 +457,9 @@ def init_state_array(a, parr, lp, t0, x0, tin0, has_t):
 
 
 @njit(cache=True, error_model="numpy")
-def _step(law, a, parr, lp, dt, x1, tin1, has_t):
+def step_kernel(a, parr, lp, dt, x1, tin1, has_t):
+    """One co-simulation step on the state array ``a`` (see S_* layout)."""
     st = st_from_array(a)
-    fn, st = advance(law, st, ptuple(parr), lp, st[S_T] + dt, x1, tin1, has_t)
+    fn, st = advance(st, ptuple(parr), lp, st[S_T] + dt, x1, tin1, has_t)
     st_to_array(st, a)
     return fn
-
-
-# one co-simulation entry per law, so a Python call dispatches on arrays and scalars only
-@njit(error_model="numpy")  # not cacheable: passes a dispatcher
-def step_pwl(a, parr, lp, dt, x1, tin1, has_t):
-    return _step(law_pwl, a, parr, lp, dt, x1, tin1, has_t)
-
-
-@njit(error_model="numpy")  # not cacheable: passes a dispatcher
-def step_power(a, parr, lp, dt, x1, tin1, has_t):
-    return _step(law_power, a, parr, lp, dt, x1, tin1, has_t)
-
-
-@njit(error_model="numpy")  # not cacheable: passes a dispatcher
-def step_smooth(a, parr, lp, dt, x1, tin1, has_t):
-    return _step(law_smooth, a, parr, lp, dt, x1, tin1, has_t)
-
-
-STEP_FUNCTIONS = {LAW_PWL: step_pwl, LAW_POWER: step_power, LAW_SMOOTH: step_smooth}

@@ -87,22 +87,27 @@ class SimResult:
 
 
 def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
-             temperature=None, states: bool = False, accuracy: float = 1.0):
+             temperature=None, states: bool = False, accuracy: float = 1.0,
+             h_max: float | None = None):
     """Force [N] for displacement x [m] at times t [s].
 
     params:      parameter values by name (SI); missing ones take the model defaults.
     temperature: optional oil temperature channel [K] (scalar or per sample) for thermal_fade.
     states:      return a :class:`SimResult` with the internal states instead of the force.
     accuracy:    factor on the internal sub-step (0.5 halves it; for convergence checks).
+    h_max:       a fixed largest internal sub-step [s] instead of the one derived from the
+                 parameters (a fitter keeps it fixed, so that the force is a smooth function of
+                 the parameters: sub-step counts must not jump between two nearby evaluations).
+
+    The kernel releases the GIL: tests of a campaign can be simulated in parallel threads.
     """
     model = get_model(model)
     spec = model.compile(params)
     t, x, T, has_t = _check_series(t, x, temperature)
-    spec.p[K.P_HINV] = 1.0 / internal_step(spec, accuracy)
+    spec.p[K.P_HINV] = 1.0 / (internal_step(spec, accuracy) if h_max is None else h_max)
     force = np.empty_like(t)
     rec = np.empty((len(t), K.NREC)) if states else np.empty((1, K.NREC))
-    K.simulate_kernel(K.LAW_FUNCTIONS[spec.law_type], t, x, T, has_t, spec.p, spec.law_params,
-                      force, rec, states)
+    K.simulate_kernel(t, x, T, has_t, spec.p, spec.law_params, force, rec, states)
     measured = apply_measurement(spec, t, x, force)
     if not states:
         return measured
@@ -138,7 +143,7 @@ class Stepper:
         self.model = get_model(model)
         self.spec = self.model.compile(params)
         self.spec.p[K.P_HINV] = 1.0 / internal_step(self.spec, accuracy)
-        self._step = K.STEP_FUNCTIONS[self.spec.law_type]
+
         self._has_t = temperature is not None
         self._temp = float(temperature) if self._has_t else 0.0
         self._x0, self._t0 = float(x0), float(t0)
@@ -153,7 +158,8 @@ class Stepper:
         if not dt > 0.0:
             raise ModelError(f"step length must be positive, got dt = {dt!r}")
         tin = self._temp if temperature is None else float(temperature)
-        return self._step(self.state, self.spec.p, self.spec.law_params, dt, x, tin, self._has_t)
+        return K.step_kernel(self.state, self.spec.p, self.spec.law_params, dt, x, tin,
+                             self._has_t)
 
     @property
     def time(self) -> float:

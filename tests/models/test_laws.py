@@ -31,8 +31,9 @@ def test_bilinear_values_and_knees():
 
 def test_smooth_bilinear_matches_kernel_and_asymptotes():
     f = laws.smooth_bilinear(V, **BIL)
-    np.testing.assert_allclose(kernel_law("maxwell+smooth_bilinear", BIL, V), f, rtol=1e-12,
-                               atol=1e-9)
+    # tabulated for the kernel: interpolation error below 1e-5 of the force
+    np.testing.assert_allclose(kernel_law("maxwell+smooth_bilinear", BIL, V), f, rtol=1e-5,
+                               atol=1e-3)
     # slope c1 at 0, same high-speed asymptote as the bilinear law
     h = 1e-7
     assert (laws.smooth_bilinear(h, **BIL) - laws.smooth_bilinear(-h, **BIL)) / (2 * h) == \
@@ -43,7 +44,7 @@ def test_smooth_bilinear_matches_kernel_and_asymptotes():
 def test_power_law_matches_kernel():
     p = dict(c_rebound=40e3, n_rebound=0.6, c_compression=30e3, n_compression=0.4)
     f = laws.power_law(V, **p)
-    np.testing.assert_allclose(kernel_law("maxwell+power_law", p, V), f, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(kernel_law("maxwell+power_law", p, V), f, rtol=1e-5, atol=1e-3)
     assert laws.power_law(0.25, **p) == pytest.approx(40e3 * 0.25 ** 0.6)
     assert laws.power_law(-0.25, **p) == pytest.approx(-30e3 * 0.25 ** 0.4)
 

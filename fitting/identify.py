@@ -1,0 +1,486 @@
+r"""Joint identification of a damper model over a whole campaign, with lmfit.
+
+Objective.  For every test i, the model is simulated over the whole conditioned test (ramps
+included, so the state is right when the evaluated cycles start) on its decimated time base;
+the residual :math:`r_i = F_{sim} - F_{meas}` is taken on the evaluated (steady) cycles only,
+minus the test's own load-cell offset, and scaled by
+:math:`1 / (\mathrm{RMS}_i \sqrt{n_i})` with :math:`\mathrm{RMS}_i` the test's force RMS about
+its mean and :math:`n_i` its number of evaluated samples.  Every test therefore weighs the same,
+and the small fast tests that carry the series-stiffness information are not drowned by the
+large strokes.  The per-test offsets enter linearly, so they are profiled out exactly (variable
+projection: the residual is centred per test) and reported afterwards; the damper parameters
+are fitted by lmfit's ``least_squares`` (trust-region reflective with bounds).
+
+Internal step.  The simulation sub-step is fixed for a whole fit (from the starting values),
+so that the residual is a smooth function of the parameters; after the fit it is
+checked against the step the final parameters ask for, and the fit is polished once more if
+it was too coarse.
+
+Uncertainty.  Standard errors come from the Jacobian at the optimum, scaled by the residual
+variance and inflated by :math:`\sqrt{n / n_{eff}}`, with :math:`n_{eff} = n (1 - \rho)/(1 + \rho)`
+from the lag-1 autocorrelation :math:`\rho` of the residual: force samples are strongly
+autocorrelated when the model misses something, and a white-noise formula would then claim far
+too much certainty.
+"""
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import lmfit
+import numpy as np
+
+import models
+from bench.campaign import Campaign, Test
+from bench.condition import resample_for_fit
+from models.frequency import first_harmonic
+from models.simulate import internal_step
+
+from .progress import Progress
+
+
+class FitError(ValueError):
+    """A fit that cannot be set up or run (bad model for the data, no usable tests...)."""
+
+
+@dataclass
+class FitTest:
+    name: str
+    source: str
+    t: np.ndarray
+    x: np.ndarray
+    force: np.ndarray
+    temperature: np.ndarray | None
+    mask: np.ndarray          # evaluated samples
+    rms: float                # force RMS about the mean on the evaluated samples
+    weight: float             # 1 / (rms sqrt(n))
+    frequency: float
+    amplitude: float
+    velocity: float
+    test: Test                # the conditioned (decimated) test
+
+    @property
+    def n(self) -> int:
+        return int(self.mask.sum())
+
+
+def prepare(campaign: Campaign, points_per_cycle: int = 100) -> list[FitTest]:
+    out = []
+    for test in campaign.tests:
+        if test.nominal is None:
+            continue
+        d = resample_for_fit(test, points_per_cycle)
+        a, b = d.evaluated if d.evaluated else (d.t[0], d.t[-1])
+        mask = (d.t >= a - 1e-9) & (d.t <= b + 1e-9)
+        fe = d.force[mask]
+        rms = float(np.sqrt(np.mean((fe - fe.mean()) ** 2)))
+        if mask.sum() < 10 or rms <= 0:
+            continue
+        out.append(FitTest(d.name, d.source, d.t, d.x, d.force, d.temperature, mask, rms,
+                           1.0 / (rms * math.sqrt(mask.sum())), d.nominal.frequency,
+                           d.nominal.amplitude, d.nominal.velocity, d))
+    if not out:
+        raise FitError("no test with evaluated cycles to fit")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class FitResult:
+    model: models.DamperModel
+    values: dict[str, float]
+    stderr: dict[str, float | None]
+    offsets: dict[str, float]             # per test, N
+    offset_stderr: dict[str, float]
+    correl: dict[tuple[str, str], float]
+    metrics: dict
+    per_test: list[dict]
+    warnings: list[str]
+    converged: bool
+    message: str
+    method: str
+    nfev: int
+    elapsed_s: float
+    h_max: float
+    sims: list[np.ndarray] = field(repr=False, default_factory=list)
+    tests: list[FitTest] = field(repr=False, default_factory=list)
+    lmfit_result: object = field(repr=False, default=None)
+
+    def params_json(self) -> dict:
+        out = {}
+        for p in self.model.params:
+            if p.name in self.values:
+                out[p.name] = {"value": self.values[p.name], "unit": p.unit,
+                               "stderr": self.stderr.get(p.name), "vary": p.vary}
+        return out
+
+
+class Fitter:
+    """Fits ``model`` to prepared tests.  ``offsets``: "per_test" (profiled, default),
+    "shared" (one profiled offset), or "none"."""
+
+    def __init__(self, model, tests: list[FitTest], offsets: str = "per_test",
+                 fixed: dict[str, float] | None = None, threads: int = 2):
+        self.model = models.get_model(model)
+        if self.model.has("offset"):
+            raise FitError("do not add 'offset' to the fitted model: load-cell offsets are "
+                           "fitted per test (or shared with offsets='shared')")
+        self.tests = tests
+        self.offsets = offsets
+        self.fixed = dict(fixed or {})
+        self.threads = max(1, threads)
+        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        self.has_temperature = all(t.temperature is not None for t in tests)
+        self.h_max = None
+        self.nfev = 0
+
+    # -- simulation --------------------------------------------------------------------------
+    def _sim_one(self, values, ft: FitTest) -> np.ndarray:
+        T = ft.temperature if (self.has_temperature and self.model.has("thermal_fade")
+                               and not self.model.has("thermal_mass")) else None
+        return models.simulate(self.model, values, ft.t, ft.x, temperature=T, h_max=self.h_max)
+
+    def simulate_all(self, values: dict[str, float]) -> list[np.ndarray]:
+        if self._pool is None:
+            return [self._sim_one(values, ft) for ft in self.tests]
+        # longest first, so that two threads finish together
+        order = sorted(range(len(self.tests)), key=lambda i: -self.tests[i].t[-1])
+        futs = {i: self._pool.submit(self._sim_one, values, self.tests[i]) for i in order}
+        return [futs[i].result() for i in range(len(self.tests))]
+
+    def residual_parts(self, values) -> tuple[list[np.ndarray], list[np.ndarray], dict[str, float]]:
+        sims = self.simulate_all(values)
+        raw = [(s - ft.force)[ft.mask] for s, ft in zip(sims, self.tests)]
+        offs = {}
+        if self.offsets == "per_test":
+            for ft, r in zip(self.tests, raw):
+                offs[ft.name] = -float(r.mean())
+            parts = [r - r.mean() for r in raw]
+        elif self.offsets == "shared":
+            w2 = np.array([ft.weight ** 2 for ft in self.tests])
+            num = sum(w * r.sum() for w, r in zip(w2, raw))
+            den = sum(w * len(r) for w, r in zip(w2, raw))
+            o = num / den
+            offs = {ft.name: -float(o) for ft in self.tests}
+            parts = [r - o for r in raw]
+        else:
+            parts = raw
+        return sims, parts, offs
+
+    def residual(self, params: lmfit.Parameters) -> np.ndarray:
+        values = {**self.fixed, **{k: p.value for k, p in params.items()}}
+        self.nfev += 1
+        try:
+            _, parts, _ = self.residual_parts(values)
+        except models.ModelError:
+            return np.full(sum(ft.n for ft in self.tests), 1e3)
+        out = np.concatenate([p * ft.weight for p, ft in zip(parts, self.tests)])
+        if not np.all(np.isfinite(out)):
+            return np.full(len(out), 1e3)
+        if self._progress is not None:
+            self._progress.update(self.nfev, float(out @ out))
+        return out
+
+    # -- fitting -----------------------------------------------------------------------------
+    def make_params(self, start: dict[str, float]) -> lmfit.Parameters:
+        P = lmfit.Parameters()
+        for p in self.model.params:
+            if p.name in self.fixed:
+                continue
+            v = float(np.clip(start.get(p.name, p.value), p.min, p.max))
+            P.add(p.name, value=v, min=p.min, max=p.max, vary=p.vary)
+        return P
+
+    def fit(self, starts: list[dict[str, float]], method_note: str = "",
+            progress: bool = True, max_nfev: int = 400) -> FitResult:
+        t0 = time.perf_counter()
+        self._progress = Progress(f"fitting {self.model.name}") if progress else None
+        best = None
+        # the internal step is fixed for the whole fit: the most demanding start's
+        self.h_max = min(internal_step(self.model.compile(
+            {**self.model.defaults(), **s, **self.fixed})) for s in starts)
+        self.h_max = min(self.h_max, 0.005)
+        costs = []
+        for s in starts:
+            P = self.make_params(s)
+            r = self.residual(P)
+            costs.append(float(r @ r))
+        order = np.argsort(costs)
+        # the best-scoring start is fitted; the runner-up too when it scored close to it
+        runs = [starts[order[0]]]
+        if len(starts) > 1 and costs[order[1]] < 3.0 * costs[order[0]]:
+            runs.append(starts[order[1]])
+        for s in runs:
+            P = self.make_params(s)
+            res = lmfit.minimize(self.residual, P, method="least_squares",
+                                 max_nfev=max_nfev, x_scale="jac")
+            if best is None or res.chisqr < best.chisqr:
+                best = res
+        # the step the final parameters ask for
+        final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
+        need = internal_step(self.model.compile(final))
+        polished = False
+        if need < 0.7 * self.h_max:
+            self.h_max = need
+            best = lmfit.minimize(self.residual, best.params, method="least_squares",
+                                  max_nfev=max_nfev, x_scale="jac")
+            polished = True
+        if self._progress is not None:
+            self._progress.done()
+        method = (f"lmfit least_squares (trust-region reflective), {len(starts)} start(s) "
+                  f"scored, best {len(runs)} run" + (" + polish at a finer step" if polished
+                                                     else "") + (f"; {method_note}" if method_note
+                                                                 else ""))
+        return self._result(best, method, time.perf_counter() - t0)
+
+    def _result(self, res, method: str, elapsed: float) -> FitResult:
+        values = {**self.fixed, **{k: p.value for k, p in res.params.items()}}
+        sims, parts, offs = self.residual_parts(values)
+        warnings = []
+        # autocorrelation-aware standard errors
+        r_all = np.concatenate([p * ft.weight for p, ft in zip(parts, self.tests)])
+        rho = _lag1(parts)
+        infl = math.sqrt((1 + rho) / max(1 - rho, 1e-3)) if rho > 0 else 1.0
+        stderr, correl = {}, {}
+        for k, p in res.params.items():
+            stderr[k] = None if (p.stderr is None or not p.vary) else float(p.stderr) * infl
+            if p.correl:
+                for k2, c in p.correl.items():
+                    correl[tuple(sorted((k, k2)))] = float(c)
+        if not res.errorbars:
+            warnings.append("standard errors could not be estimated (singular Jacobian): some "
+                            "parameters are not identified by these tests")
+        for (a, b), c in sorted(correl.items(), key=lambda kv: -abs(kv[1])):
+            if abs(c) > 0.95:
+                warnings.append(f"{a} and {b} are correlated (rho = {c:+.3f}): not identified "
+                                f"separately by these tests; {_hint(a, b)}")
+        for k, p in res.params.items():
+            if p.vary and (math.isclose(p.value, p.min, rel_tol=1e-6, abs_tol=1e-12)
+                           or math.isclose(p.value, p.max, rel_tol=1e-6)):
+                warnings.append(f"{k} ended on its bound ({p.value:g}): the data push it out of "
+                                "the physical range, or it is not identified")
+        per_test, ss_res, ss_tot = [], 0.0, 0.0
+        off_err = {}
+        for ft, s, part in zip(self.tests, sims, parts):
+            meas = ft.force[ft.mask]
+            sim = s[ft.mask] + offs.get(ft.name, 0.0)
+            e = sim - meas
+            nr = float(np.sqrt(np.mean(e ** 2)) / ft.rms)
+            ss_res += float(e @ e)
+            ss_tot += float(((meas - meas.mean()) ** 2).sum())
+            pk_m = float(np.max(np.abs(meas)))
+            pk_s = float(np.max(np.abs(sim)))
+            xm = ft.x[ft.mask]
+            e_m = float(np.sum(0.5 * (meas[1:] + meas[:-1]) * np.diff(xm)))
+            e_s = float(np.sum(0.5 * (sim[1:] + sim[:-1]) * np.diff(xm)))
+            off_err[ft.name] = float(np.std(e) * infl / math.sqrt(len(e)))
+            per_test.append({"name": ft.name, "file": ft.source, "nrmse": nr,
+                             "peak_force_error": (pk_s - pk_m) / pk_m,
+                             "energy_error": (e_s - e_m) / e_m if e_m else None,
+                             "offset_n": offs.get(ft.name, 0.0),
+                             "frequency_hz": ft.frequency, "amplitude_mm": ft.amplitude * 1e3,
+                             "velocity_mms": ft.velocity * 1e3})
+        nrmse = float(np.sqrt(np.mean([p["nrmse"] ** 2 for p in per_test])))
+        metrics = {"nrmse": nrmse, "r2": 1.0 - ss_res / ss_tot if ss_tot else None,
+                   "cost": float(r_all @ r_all), "residual_lag1_autocorrelation": rho,
+                   "stderr_inflation": infl}
+        converged = bool(res.success) and np.isfinite(res.chisqr)
+        if not converged:
+            warnings.append(f"the fit did not converge: {res.message}")
+        warnings += identifiability_warnings(self.model, values, self.tests)
+        return FitResult(self.model, values, stderr, offs, off_err, correl, metrics, per_test,
+                         warnings, converged, str(res.message), method, self.nfev, elapsed,
+                         self.h_max, sims, self.tests, res)
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+
+
+def _lag1(parts: list[np.ndarray]) -> float:
+    num = den = 0.0
+    for r in parts:
+        if len(r) > 2:
+            num += float(r[1:] @ r[:-1])
+            den += float(r @ r)
+    return num / den if den > 0 else 0.0
+
+
+def _hint(a: str, b: str) -> str:
+    names = {a, b}
+    if names & {"k_s", "k_t", "k_c"}:
+        return ("add small-amplitude tests at frequencies around the corner frequency "
+                "k_s / (2 pi c) to separate stiffness and damping")
+    if any("knee" in n or n.startswith("c2") for n in names):
+        return "add tests at peak velocities above and below the blow-off knee"
+    if names & {"t_open", "force_ratio"}:
+        return "add slow long strokes of different duration at the same speed"
+    if "x_h" in names:
+        return "add strokes just above and below the by-pass position"
+    return "add tests that excite the two effects differently"
+
+
+def identifiability_warnings(model, values, tests) -> list[str]:
+    out = []
+    freqs = sorted({round(ft.frequency, 3) for ft in tests})
+    series = model.has("series_stiffness") or model.has("stiffness_asymmetry")
+    if series and len(freqs) < 2:
+        out.append("one test frequency only: the series stiffness is not identifiable (it "
+                   "needs tests whose frequencies bracket the corner frequency k_s / (2 pi c))")
+    elif series:
+        k = values.get("k_s", values.get("k_t", values.get("k")))
+        c = values.get("c1_rebound", values.get("c"))
+        if k and c:
+            fc = k / (2 * math.pi * c)
+            if max(freqs) < 0.1 * fc:
+                out.append(f"the fastest test ({max(freqs):g} Hz) is far below the corner "
+                           f"frequency k_s / (2 pi c1) = {fc:.3g} Hz: k_s is poorly identified")
+    if model.has("fsd_bypass"):
+        halves = [0.5 / ft.frequency for ft in tests]
+        t_open = values.get("t_open", 0.0)
+        if not (min(halves) < t_open < max(halves)):
+            out.append(f"no test has half-periods on both sides of t_open = {t_open:.3g} s: the "
+                       "by-pass threshold is not bracketed")
+    if model.has("position_bypass"):
+        amps = [ft.amplitude for ft in tests]
+        xh = values.get("x_h", 0.0)
+        if not (min(amps) < xh < max(amps)):
+            out.append(f"no tests on both sides of x_h = {xh * 1e3:.3g} mm")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# starting values from the data
+# ---------------------------------------------------------------------------------------------
+def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
+    """(peak velocity, rebound force, compression force, frequency) at mid-stroke, per test
+    (the load-cell offset is still in the forces: small against peak forces, and the fit
+    profiles it out)."""
+    out = []
+    for ft in tests:
+        m = ft.mask
+        x, f = ft.x[m], ft.force[m]
+        v = ft.test.channels.get("velocity")
+        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        near = np.abs(x - x.mean()) < 0.1 * ft.amplitude
+        reb, com = near & (v > 0), near & (v < 0)
+        if reb.any() and com.any():
+            out.append((ft.velocity, float(np.median(f[reb])), float(np.median(f[com])),
+                        ft.frequency))
+    return out
+
+
+def bilinear_start(points) -> dict[str, float]:
+    """c1, v_knee, c2 per direction from peak force vs peak velocity (lowest frequency at each
+    velocity: the most quasi-static).  Least squares of F = c1 min(v, vk) + c2 max(v - vk, 0)
+    over a grid of knee velocities."""
+    by_v = {}
+    for v, fr, fc, f in points:
+        key = round(v, 4)
+        if key not in by_v or f < by_v[key][3]:
+            by_v[key] = (v, fr, fc, f)
+    pts = sorted(by_v.values())
+    out = {}
+    for side, idx, sign in (("rebound", 1, 1.0), ("compression", 2, -1.0)):
+        v = np.array([p[0] for p in pts])
+        F = np.array([sign * p[idx] for p in pts])
+        ok = F > 0
+        v, F = v[ok], F[ok]
+        if len(v) == 0:
+            continue
+        if len(v) < 3:
+            c = float(np.sum(F * v) / np.sum(v * v))
+            out.update({f"c1_{side}": c, f"c2_{side}": 0.1 * c, f"v_knee_{side}": float(v.max())})
+            continue
+        best = None
+        for vk in np.geomspace(v.min() * 0.5, v.max(), 40):
+            A = np.column_stack([np.minimum(v, vk), np.maximum(v - vk, 0.0)])
+            coef, *_ = np.linalg.lstsq(A, F, rcond=None)
+            if np.any(coef <= 0):
+                continue
+            sse = float(np.sum((A @ coef - F) ** 2))
+            if best is None or sse < best[0]:
+                best = (sse, vk, coef)
+        if best is None:
+            c = float(np.sum(F * v) / np.sum(v * v))
+            out.update({f"c1_{side}": c, f"c2_{side}": c, f"v_knee_{side}": float(v.max())})
+        else:
+            _, vk, (c1, c2) = best
+            out.update({f"c1_{side}": float(c1), f"c2_{side}": float(c2),
+                        f"v_knee_{side}": float(vk)})
+    return out
+
+
+def stiffness_start(tests: list[FitTest]) -> float | None:
+    """k_s = 1 / Re(1/K*) of the fastest test (a Maxwell element: 1/K* = 1/k_s + 1/(i w c))."""
+    ft = max(tests, key=lambda t: t.frequency)
+    m = ft.mask
+    try:
+        h = first_harmonic(ft.t[m], ft.x[m] - ft.x[m].mean(), ft.force[m], ft.frequency)
+    except ValueError:
+        return None
+    inv = 1.0 / h.kstar
+    return 1.0 / inv.real if inv.real > 0 else None
+
+
+def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str, float]:
+    start: dict[str, float] = {}
+    pts = peak_points(tests)
+    names = set(model.params.names())
+    bil = bilinear_start(pts) if pts else {}
+    if "c1_rebound" in names:
+        start.update({k: v for k, v in bil.items() if k in names})
+    if "c" in names and pts:  # linear law: mean F / v
+        v = np.array([p[0] for p in pts])
+        F = np.array([0.5 * (p[1] - p[2]) for p in pts])
+        start["c"] = float(np.sum(F * v) / np.sum(v * v))
+    k = stiffness_start(tests)
+    if k:
+        for name in ("k_s", "k", "k_t", "k_c"):
+            if name in names and not (name == "k_c" and model.has("parallel_stiffness")):
+                start[name] = k
+    if "k" in names and "k_c" in names and model.has("parallel_stiffness"):
+        start.setdefault("k_c", 0.1 * start.get("k", 25e6))
+    for p in model.params:
+        if p.name in start:
+            start[p.name] = float(np.clip(start[p.name], p.min, p.max))
+    return start
+
+
+def valve_starts(model, base: dict[str, float]) -> list[dict[str, float]]:
+    """A small grid of starts for the valve thresholds (multi-start)."""
+    starts = [dict(base)]
+    if model.has("fsd_bypass"):
+        starts = [{**s, "t_open": t, "force_ratio": r} for s in starts
+                  for t in (0.15, 0.3, 0.6, 1.2, 2.5) for r in (0.3, 0.6)]
+    if model.has("position_bypass"):
+        starts = [{**s, "x_h": x, model_ratio_name(model, "position_bypass"): 0.5}
+                  for s in starts for x in (0.01, 0.02, 0.03, 0.04, 0.06)]
+    return starts
+
+
+def model_ratio_name(model, element: str) -> str:
+    return "force_ratio" if "position_bypass_force_ratio" not in model.params else \
+        ("position_bypass_force_ratio" if element == "position_bypass" else "force_ratio")
+
+
+def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
+             offsets: str = "per_test", start: dict[str, float] | None = None,
+             fixed: dict[str, float] | None = None, progress: bool = True,
+             threads: int = 2) -> FitResult:
+    """Fit ``model`` to every test of ``campaign`` (see module docstring)."""
+    m = models.get_model(model)
+    tests = prepare(campaign, points_per_cycle)
+    base = {**m.defaults(), **starting_values(m, tests), **(start or {})}
+    starts = valve_starts(m, base) if start is None or not (
+        {"t_open", "x_h"} & set(start)) else [base]
+    fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
+    try:
+        note = "starting values from the data (F-v points, K* of the fastest test)"
+        if len(starts) > 1:
+            note += f"; multi-start over {len(starts)} valve-threshold starts"
+        return fitter.fit(starts, note, progress=progress)
+    finally:
+        fitter.close()

@@ -1,0 +1,193 @@
+"""Damper cards: a tuned parameter set with everything needed to rebuild the model exactly.
+
+Schema ``dampfit-card/1`` (JSON, SI units, documented in docs/card-schema.md):
+
+```
+schema        "dampfit-card/1"
+model         composition of the damper, e.g. "maxwell+friction" (no measurement elements)
+params        name -> {value, unit, min, max, stderr, vary, doc}     the damper
+measurement   name -> {value, unit, stderr, doc}   bench terms fitted with it (load-cell offset,
+              moving mass, channel delay, per-test offsets): kept apart, never exported
+table_law     {v_m_per_s, f_n} when the law is a measured table
+fv_table      {velocity_m_per_s, force_rebound_n, force_compression_n}   the card's F-v law
+kstar         {frequency_hz, amplitude_m, k_storage_n_per_m, k_loss_n_per_m}  0.5-20 Hz
+provenance    {tool_version, created, data: [{file, sha256}], plan, fit: {...}, method}
+```
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._io import atomic_write
+from .compose import DamperModel, get_model
+from .elements import TableLaw
+from .params import ModelError
+
+SCHEMA = "dampfit-card/1"
+
+
+class CardError(ModelError):
+    """A card file that cannot be read or does not describe a model."""
+
+
+def sha256(path: str | Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@dataclass
+class Card:
+    model: str
+    params: dict[str, dict]
+    measurement: dict[str, dict] = field(default_factory=dict)
+    table_law: dict | None = None
+    fv_table: dict | None = None
+    kstar: dict | None = None
+    provenance: dict = field(default_factory=dict)
+
+    # -- building ----------------------------------------------------------------------------
+    @classmethod
+    def from_values(cls, model: DamperModel | str, values: dict[str, float],
+                    stderr: dict[str, float | None] | None = None,
+                    measurement: dict[str, dict] | None = None, provenance: dict | None = None,
+                    characterise: bool = True) -> "Card":
+        m = get_model(model)
+        damper = damper_model(m)
+        stderr = stderr or {}
+        vals = m.params.resolve({k: v for k, v in values.items() if k in m.params})
+        params = {p.name: {"value": vals[p.name], "unit": p.unit, "min": p.min, "max": p.max,
+                           "stderr": stderr.get(p.name), "vary": p.vary, "doc": p.doc}
+                  for p in damper.params}
+        meas = dict(measurement or {})
+        for p in m.measurement_params:
+            meas.setdefault(p.name, {"value": vals[p.name], "unit": p.unit,
+                                     "stderr": stderr.get(p.name), "doc": p.doc})
+        table = None
+        for e in damper.elements:
+            if isinstance(e, TableLaw):
+                table = {"v_m_per_s": e.v_points.tolist(), "f_n": e.f_points.tolist()}
+        card = cls(model=damper.name, params=params, measurement=meas, table_law=table,
+                   provenance=dict(provenance or {}))
+        card.provenance.setdefault("created", _dt.datetime.now(_dt.timezone.utc).isoformat(
+            timespec="seconds"))
+        if characterise:
+            card.characterise()
+        return card
+
+    def characterise(self, v_max: float = 0.3, frequencies=None, amplitude: float = 1e-3):
+        """Fill the F-v table (quasi-static law) and K', K'' over 0.5-20 Hz."""
+        from . import kernel as K
+        from .frequency import simulated_kstar
+
+        model, values = self.build()
+        spec = model.compile(values)
+        law = K.LAW_FUNCTIONS[spec.law_type]
+        v = np.concatenate([np.linspace(0, v_max, 31)[1:]])
+        fr = [law(float(vi), spec.law_params)[0] for vi in v]
+        fc = [law(-float(vi), spec.law_params)[0] for vi in v]
+        fcoul = spec.p[K.P_FC]  # friction adds f_c v / sqrt(v^2 + eps^2)
+        if fcoul:
+            eps = spec.p[K.P_VEPS]
+            fr = [a + fcoul * vi / np.hypot(vi, eps) for a, vi in zip(fr, v)]
+            fc = [a - fcoul * vi / np.hypot(vi, eps) for a, vi in zip(fc, v)]
+        self.fv_table = {"velocity_m_per_s": v.tolist(), "force_rebound_n": fr,
+                         "force_compression_n": fc,
+                         "note": "quasi-static law (valves closed, reference temperature)"}
+        freqs = frequencies or [0.5, 1, 2, 3, 5, 7, 10, 15, 20]
+        hs = simulated_kstar(model, values, freqs, amplitude, cycles=4, points_per_cycle=200)
+        self.kstar = {"frequency_hz": list(map(float, freqs)), "amplitude_m": amplitude,
+                      "k_storage_n_per_m": [h.k_storage for h in hs],
+                      "k_loss_n_per_m": [h.k_loss for h in hs]}
+        return self
+
+    # -- using -------------------------------------------------------------------------------
+    def build(self, with_measurement: bool = False) -> tuple[DamperModel, dict[str, float]]:
+        """The model and its parameter values (damper only, or with the bench terms)."""
+        try:
+            model = get_model(self.model)
+        except ModelError as exc:
+            raise CardError(f"card model {self.model!r}: {exc}") from None
+        if self.table_law:
+            model = model.extend(TableLaw(self.table_law["v_m_per_s"], self.table_law["f_n"]))
+        values = {}
+        for name, rec in self.params.items():
+            if name not in model.params:
+                raise CardError(f"card parameter {name!r} is not a parameter of {model.name}")
+            values[name] = float(rec["value"])
+        if with_measurement:
+            for name, rec in self.measurement.items():
+                el = {"offset": "offset", "mass": "inertia", "delay": "channel_delay"}.get(name)
+                if el and not model.has(el):
+                    model = model.extend(el)
+                if name in model.params:
+                    values[name] = float(rec["value"])
+        model.params.resolve(values)  # bounds check
+        return model, values
+
+    def to_dict(self) -> dict:
+        d = {"schema": SCHEMA, "model": self.model, "params": self.params,
+             "measurement": self.measurement}
+        for k in ("table_law", "fv_table", "kstar"):
+            if getattr(self, k) is not None:
+                d[k] = getattr(self, k)
+        d["provenance"] = self.provenance
+        return d
+
+    def save(self, path, force: bool = False) -> Path:
+        return atomic_write(path, json.dumps(self.to_dict(), indent=2, default=_json) + "\n",
+                            force=force)
+
+
+def _json(o):
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def damper_model(model: DamperModel) -> DamperModel:
+    """The model without its measurement-chain elements."""
+    keep = [e for e in model.elements if e.role != "measurement"]
+    if len(keep) == len(model.elements):
+        return model
+    name = "+".join([model.name.split("+")[0]] + [
+        t for t in model.name.split("+")[1:] if t not in ("inertia", "offset", "channel_delay")])
+    return DamperModel(keep, name)
+
+
+def load_card(path: str | Path) -> Card:
+    path = Path(path)
+    if not path.is_file():
+        raise CardError(f"{path}: no such card file")
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise CardError(f"{path}: not a JSON damper card ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+        raise CardError(f"{path}: not a dampfit card (expected \"schema\": \"{SCHEMA}\")")
+    for key in ("model", "params"):
+        if key not in doc:
+            raise CardError(f"{path}: the card has no {key!r}")
+    if not isinstance(doc["params"], dict) or not all(
+            isinstance(v, dict) and "value" in v for v in doc["params"].values()):
+        raise CardError(f"{path}: params must map names to {{\"value\": ...}}")
+    card = Card(model=doc["model"], params=doc["params"], measurement=doc.get("measurement", {}),
+                table_law=doc.get("table_law"), fv_table=doc.get("fv_table"),
+                kstar=doc.get("kstar"), provenance=doc.get("provenance", {}))
+    try:
+        card.build()
+    except (ModelError, TypeError, ValueError, KeyError) as exc:
+        raise CardError(f"{path}: {exc}") from None
+    return card
