@@ -61,7 +61,9 @@ def parse_floats(text: str, what: str) -> list[float]:
 def emit_json(obj, dest: str | None, force: bool) -> None:
     if dest is None:
         return
-    text = json.dumps(obj, indent=2, default=float) + "\n"
+    from models.card import _json
+
+    text = json.dumps(obj, indent=2, default=_json) + "\n"
     if dest == "-":
         sys.stdout.write(text)
     else:
@@ -509,7 +511,8 @@ def fit_document(res, camp, elapsed: float) -> dict:
         "params": res.params_json(),
         "offsets": {k: {"value": v, "unit": "N", "stderr": res.offset_stderr.get(k)}
                     for k, v in res.offsets.items()},
-        "metrics": {"nrmse": res.metrics["nrmse"], "r2": res.metrics["r2"],
+        "metrics": {"nrmse": res.metrics["nrmse"], "nrmse_std": res.metrics["nrmse_std"],
+                    "r2": res.metrics["r2"],
                     "per_test": res.per_test,
                     "residual_lag1_autocorrelation": res.metrics["residual_lag1_autocorrelation"],
                     "stderr_inflation": res.metrics["stderr_inflation"]},

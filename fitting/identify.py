@@ -4,8 +4,8 @@ Objective.  For every test i, the model is simulated over the whole conditioned 
 included, so the state is right when the evaluated cycles start) on its decimated time base;
 the residual :math:`r_i = F_{sim} - F_{meas}` is taken on the evaluated (steady) cycles only,
 minus the test's own load-cell offset, and scaled by
-:math:`1 / (\mathrm{RMS}_i \sqrt{n_i})` with :math:`\mathrm{RMS}_i` the test's force RMS about
-its mean and :math:`n_i` its number of evaluated samples.  Every test therefore weighs the same,
+:math:`1 / (\mathrm{RMS}_i \sqrt{n_i})` with :math:`\mathrm{RMS}_i` the RMS of the test's
+measured force and :math:`n_i` its number of evaluated samples.  Every test therefore weighs the same,
 and the small fast tests that carry the series-stiffness information are not drowned by the
 large strokes.  The per-test offsets enter linearly, so they are profiled out exactly (variable
 projection: the residual is centred per test) and reported afterwards; the damper parameters
@@ -54,7 +54,7 @@ class FitTest:
     force: np.ndarray
     temperature: np.ndarray | None
     mask: np.ndarray          # evaluated samples
-    rms: float                # force RMS about the mean on the evaluated samples
+    rms: float                # force RMS on the evaluated samples
     weight: float             # 1 / (rms sqrt(n))
     frequency: float
     amplitude: float
@@ -75,7 +75,7 @@ def prepare(campaign: Campaign, points_per_cycle: int = 100) -> list[FitTest]:
         a, b = d.evaluated if d.evaluated else (d.t[0], d.t[-1])
         mask = (d.t >= a - 1e-9) & (d.t <= b + 1e-9)
         fe = d.force[mask]
-        rms = float(np.sqrt(np.mean((fe - fe.mean()) ** 2)))
+        rms = float(np.sqrt(np.mean(fe ** 2)))
         if mask.sum() < 10 or rms <= 0:
             continue
         out.append(FitTest(d.name, d.source, d.t, d.x, d.force, d.temperature, mask, rms,
@@ -194,7 +194,7 @@ class Fitter:
         return P
 
     def fit(self, starts: list[dict[str, float]], method_note: str = "",
-            progress: bool = True, max_nfev: int = 400) -> FitResult:
+            progress: bool = True, max_nfev: int = 1000) -> FitResult:
         t0 = time.perf_counter()
         self._progress = Progress(f"fitting {self.model.name}") if progress else None
         best = None
@@ -267,7 +267,9 @@ class Fitter:
             meas = ft.force[ft.mask]
             sim = s[ft.mask] + offs.get(ft.name, 0.0)
             e = sim - meas
-            nr = float(np.sqrt(np.mean(e ** 2)) / ft.rms)
+            rmse = float(np.sqrt(np.mean(e ** 2)))
+            nr = rmse / ft.rms
+            nr_std = rmse / float(np.std(meas))
             ss_res += float(e @ e)
             ss_tot += float(((meas - meas.mean()) ** 2).sum())
             pk_m = float(np.max(np.abs(meas)))
@@ -277,16 +279,19 @@ class Fitter:
             e_s = float(np.sum(0.5 * (sim[1:] + sim[:-1]) * np.diff(xm)))
             off_err[ft.name] = float(np.std(e) * infl / math.sqrt(len(e)))
             per_test.append({"name": ft.name, "file": ft.source, "nrmse": nr,
+                             "nrmse_std": nr_std, "rmse_n": rmse,
                              "peak_force_error": (pk_s - pk_m) / pk_m,
                              "energy_error": (e_s - e_m) / e_m if e_m else None,
                              "offset_n": offs.get(ft.name, 0.0),
                              "frequency_hz": ft.frequency, "amplitude_mm": ft.amplitude * 1e3,
                              "velocity_mms": ft.velocity * 1e3})
         nrmse = float(np.sqrt(np.mean([p["nrmse"] ** 2 for p in per_test])))
-        metrics = {"nrmse": nrmse, "r2": 1.0 - ss_res / ss_tot if ss_tot else None,
+        metrics = {"nrmse": nrmse,
+                   "nrmse_std": float(np.sqrt(np.mean([p["nrmse_std"] ** 2 for p in per_test]))),
+                   "r2": 1.0 - ss_res / ss_tot if ss_tot else None,
                    "cost": float(r_all @ r_all), "residual_lag1_autocorrelation": rho,
                    "stderr_inflation": infl}
-        converged = bool(res.success) and np.isfinite(res.chisqr)
+        converged = bool(res.success) and bool(np.isfinite(res.chisqr))
         if not converged:
             warnings.append(f"the fit did not converge: {res.message}")
         warnings += identifiability_warnings(self.model, values, self.tests)
@@ -425,9 +430,31 @@ def stiffness_start(tests: list[FitTest]) -> float | None:
     return 1.0 / inv.real if inv.real > 0 else None
 
 
+def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float, float, float]]:
+    """A force-velocity characteristic from every evaluated sample: per test the median force
+    (about the test's mean) in velocity bins, rebound and compression; returned in the form of
+    :func:`peak_points` so that one test, which sweeps 0..v_peak, gives a whole curve."""
+    out = []
+    for ft in tests:
+        m = ft.mask
+        v = ft.test.channels.get("velocity")
+        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        f = ft.force[m] - np.median(ft.force[m])
+        edges = np.linspace(0.15, 1.0, bins + 1) * ft.velocity
+        for a, b in zip(edges[:-1], edges[1:]):
+            reb = (v >= a) & (v < b)
+            com = (v <= -a) & (v > -b)
+            if reb.sum() >= 3 and com.sum() >= 3:
+                out.append((0.5 * (a + b), float(np.median(f[reb])), float(np.median(f[com])),
+                            ft.frequency))
+    return out
+
+
 def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str, float]:
     start: dict[str, float] = {}
     pts = peak_points(tests)
+    if len({round(p[0], 4) for p in pts}) < 3:  # too few velocities: use the whole sweep
+        pts = pts + fv_samples(tests)
     names = set(model.params.names())
     bil = bilinear_start(pts) if pts else {}
     if "c1_rebound" in names:

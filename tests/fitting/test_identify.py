@@ -1,0 +1,188 @@
+"""Identification: parameter recovery on virtual-bench campaigns (noise + load-cell offset),
+real data, bad input, table fits, and the fit CLI with card and report."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import models
+from bench import export, presets, virtual
+from bench.condition import condition_records
+from bench.ingest import ingest
+from bench.plan import Plan
+from bench.record import RawRecord
+from fitting.identify import FitError, identify
+from fitting.table import fit_table, read_table
+
+TRUTH = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
+         "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
+
+
+def campaign(model, truth, plan=None, seed=3, offset=150.0):
+    plan = plan or presets.preset("yaw-damper-full")
+    r = virtual.run_plan(plan, model, truth, virtual.DAQ(seed=seed),
+                         virtual.BenchTerms(offset=offset))
+    rec = RawRecord("virtual", r.t, {"displacement": r.x, "force": r.force,
+                                     "temperature": r.temperature})
+    return condition_records([rec]), r
+
+
+def subset(names):
+    full = presets.preset("yaw-damper-full")
+    return Plan("subset", tuple(t for t in full.tests if t.name in names), pause=2.0)
+
+
+def check_recovery(res, truth, rel=0.03):
+    for k, v in truth.items():
+        got, se = res.values[k], res.stderr[k]
+        assert got == pytest.approx(v, rel=rel), k
+        assert se is not None and abs(got - v) <= 3 * se, (k, got, v, se)
+
+
+def test_maxwell_recovery():
+    camp, _ = campaign("maxwell", TRUTH)
+    res = identify(camp, "maxwell", progress=False)
+    assert res.converged
+    check_recovery(res, TRUTH)
+    offs = np.array(list(res.offsets.values()))
+    assert np.allclose(offs, 150.0, atol=5.0)
+    assert res.metrics["nrmse"] < 0.03 and res.metrics["r2"] > 0.999
+    assert not [w for w in res.warnings if "correlated" in w]
+
+
+@pytest.mark.slow
+def test_ifsd_threshold_recovery():
+    truth = {**TRUTH, "t_open": 0.45, "force_ratio": 0.4}
+    plan = subset(["small-60mms", "small-100mms", "large-10mms", "large-30mms",
+                   "speed30-0.5hz", "speed30-1hz", "speed30-2hz", "speed30-3hz",
+                   "fast-1mm-10hz"])
+    camp, _ = campaign("ifsd", truth, plan)
+    res = identify(camp, "ifsd", progress=False)
+    assert res.values["t_open"] == pytest.approx(0.45, rel=0.10)
+    assert res.values["force_ratio"] == pytest.approx(0.4, rel=0.05)
+    assert res.values["k_s"] == pytest.approx(8e6, rel=0.03)
+
+
+@pytest.mark.slow
+def test_pdyd_position_recovery():
+    truth = {**TRUTH, "x_h": 0.042, "force_ratio": 0.45}
+    plan = subset(["small-30mms", "small-100mms", "large-30mms", "stroke-50mm",
+                   "stroke-35mm", "speed30-6hz", "fast-1mm-10hz"])
+    camp, _ = campaign("pdyd", truth, plan)
+    res = identify(camp, "pdyd", progress=False)
+    assert abs(res.values["x_h"] - 0.042) < 1e-3
+    assert res.values["force_ratio"] == pytest.approx(0.45, rel=0.05)
+
+
+def test_equivalent_recovery():
+    truth = {"k": 25e6, "k_c": 4e6, "c": 110e3}
+    plan = subset(["small-10mms", "small-30mms", "small-60mms", "small-100mms", "speed30-1hz",
+                   "speed30-3hz", "speed30-6hz", "fast-1mm-10hz", "fast-0.5mm-20hz"])
+    camp, _ = campaign("equivalent", truth, plan)
+    res = identify(camp, "equivalent", progress=False)
+    for k, v in truth.items():
+        assert res.values[k] == pytest.approx(v, rel=0.02), k
+
+
+def test_single_frequency_warns_not_identifiable():
+    plan = subset(["small-30mms"])
+    camp, _ = campaign("maxwell", TRUTH, plan)
+    res = identify(camp, "maxwell", progress=False)
+    assert any("not identifiable" in w for w in res.warnings)
+
+
+def test_bad_model_and_empty_data():
+    camp, _ = campaign("maxwell", TRUTH, subset(["small-30mms", "small-100mms"]))
+    with pytest.raises(models.ModelError, match="unknown model"):
+        identify(camp, "maxwel")
+    with pytest.raises(FitError, match="offset"):
+        identify(camp, "maxwell+offset")
+    from bench.campaign import Campaign
+    with pytest.raises(FitError, match="no test"):
+        identify(Campaign([]), "maxwell")
+
+
+def test_valve_model_on_data_without_valve_says_so():
+    camp, _ = campaign("maxwell", TRUTH, subset(["small-30mms", "small-100mms", "large-30mms",
+                                                 "speed30-1hz", "speed30-3hz"]))
+    res = identify(camp, "pdyd", progress=False)
+    # a by-pass that the data do not show: it ends outside the strokes or on a bound
+    assert any(("x_h" in w) for w in res.warnings) or res.values["force_ratio"] > 0.95
+
+
+def test_real_data_maxwell_fits_every_file(real_data):
+    for f in sorted((real_data / "fsae-dyno").glob("*.csv")):
+        camp = ingest([f])
+        res = identify(camp, "maxwell", progress=False)
+        assert res.converged
+        # NRMSE = RMSE / RMS of the measured force; about the mean (nrmse_std) the slow runs,
+        # whose residual is the gas spring a Maxwell model lacks, stay near 11-13 %
+        assert res.metrics["nrmse"] < 0.10, (f.name, res.metrics["nrmse"])
+        assert res.metrics["nrmse_std"] < 0.15
+
+
+def test_characteristic_table_symmetric_vs_asymmetric():
+    ch = read_table(presets.__file__.replace("bench/presets.py", "datasets/crh380b_table1.csv"))
+    assert len(ch.velocity) == 6 and np.all(ch.compression < 0)
+    sym = fit_table(ch, "bilinear", symmetric=True)
+    asym = fit_table(ch, "bilinear", symmetric=False)
+    # the paper's symmetric model leaves 9.52 %; a symmetric law cannot go much below half the
+    # rebound/compression asymmetry of the 50 mm/s point (8896 vs 8125 N)
+    assert sym["max_abs_error_pct"] > 4.5
+    assert asym["max_abs_error_pct"] < 0.75 * sym["max_abs_error_pct"]
+    assert len(asym["points"]) == 12 and {"error_pct", "force_n"} <= set(asym["points"][0])
+
+
+def test_fit_cli_json_card_report_and_simulate(tmp_path):
+    camp_plan = subset(["small-30mms", "small-100mms", "large-30mms", "speed30-1hz",
+                        "speed30-6hz", "fast-1mm-10hz"])
+    r = virtual.run_plan(camp_plan, "maxwell", TRUTH, virtual.DAQ(seed=4),
+                         virtual.BenchTerms(offset=100.0))
+    folder = export.write_campaign(r.campaign, tmp_path / "c", "de")
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(folder), "--model",
+                        "maxwell", "--json", "-", "--card", str(tmp_path / "card.json"),
+                        "--report", str(tmp_path / "rep")], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    assert doc["model"] == "maxwell" and doc["converged"] is True
+    for k in ("k_s", "c1_rebound", "v_knee_rebound", "c2_rebound", "c1_compression",
+              "v_knee_compression", "c2_compression"):
+        assert set(doc["params"][k]) >= {"value", "unit", "stderr"}
+    assert doc["params"]["k_s"]["unit"] == "N/m"
+    assert {"nrmse", "r2", "per_test"} <= set(doc["metrics"])
+    assert {"file", "nrmse", "peak_force_error"} <= set(doc["metrics"]["per_test"][0])
+    assert isinstance(doc["warnings"], list) and doc["elapsed_s"] > 0
+    html = (tmp_path / "rep" / "report.html").read_text()
+    assert html.count("data:image/png;base64") >= len(camp_plan.tests) + 2
+    assert (tmp_path / "rep" / "residual_maps.png").exists()
+    card = json.loads((tmp_path / "card.json").read_text())
+    assert card["schema"] == "dampfit-card/1" and card["model"] == "maxwell"
+    assert card["measurement"]["offset"]["value"] == pytest.approx(100.0, abs=5.0)
+    assert all(len(d["sha256"]) == 64 for d in card["provenance"]["data"])
+    # dampfit simulate on the card reproduces the fitted forces of a test
+    test = r.campaign.tests[1]
+    drive = tmp_path / "drive.csv"
+    np.savetxt(drive, np.column_stack([test.t, test.x * 1e3]), delimiter=",",
+               header="time_s,displacement_mm", comments="")
+    out = tmp_path / "sim.csv"
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "simulate", str(tmp_path / "card.json"),
+                        "--drive", str(drive), "--out", str(out), "--with-measurement"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    sim = np.loadtxt(out, delimiter=",", skiprows=2)[:, 2]
+    ev = (test.t >= test.evaluated[0]) & (test.t <= test.evaluated[1])
+    err = np.sqrt(np.mean((sim[ev] - test.force[ev]) ** 2)) / np.std(test.force[ev])
+    assert err < 0.03
+
+
+def test_fit_cli_bad_inputs(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(tmp_path), "--model",
+                        "nosuch"], capture_output=True, text=True)
+    assert p.returncode == 2 and "unknown model" in p.stderr and "Traceback" not in p.stderr
+    bad = tmp_path / "card.json"
+    bad.write_text('{"schema": "dampfit-card/1", "model": "maxwell", "params": {"k_q": {"value": 1}}}')
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "simulate", str(bad), "--sine", "1,1",
+                        "--out", str(tmp_path / "o.csv")], capture_output=True, text=True)
+    assert p.returncode == 2 and "k_q" in p.stderr and "Traceback" not in p.stderr
