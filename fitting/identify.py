@@ -199,7 +199,8 @@ class Fitter:
         self._progress = Progress(f"fitting {self.model.name}") if progress else None
         best = None
         # the internal step is fixed for the whole fit: the most demanding start's
-        self.h_max = min(internal_step(self.model.compile(
+        # (with a margin: starting values tend to overestimate c2 and underestimate k_s)
+        self.h_max = 0.6 * min(internal_step(self.model.compile(
             {**self.model.defaults(), **s, **self.fixed})) for s in starts)
         self.h_max = min(self.h_max, 0.005)
         costs = []
@@ -210,7 +211,7 @@ class Fitter:
         order = np.argsort(costs)
         # the best-scoring start is fitted; the runner-up too when it scored close to it
         runs = [starts[order[0]]]
-        if len(starts) > 1 and costs[order[1]] < 3.0 * costs[order[0]]:
+        if len(starts) > 1 and costs[order[1]] < 1.5 * costs[order[0]]:
             runs.append(starts[order[1]])
         for s in runs:
             P = self.make_params(s)
@@ -222,7 +223,7 @@ class Fitter:
         final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
         need = internal_step(self.model.compile(final))
         polished = False
-        if need < 0.7 * self.h_max:
+        if need < 0.8 * self.h_max:
             self.h_max = need
             best = lmfit.minimize(self.residual, best.params, method="least_squares",
                                   max_nfev=max_nfev, x_scale="jac")
@@ -493,21 +494,74 @@ def model_ratio_name(model, element: str) -> str:
         ("position_bypass_force_ratio" if element == "position_bypass" else "force_ratio")
 
 
+def _valve_names(model) -> list[str]:
+    return [p.name for p in model.params if p.vary and p.name in
+            ("t_open", "x_h", "force_ratio", "position_bypass_force_ratio")]
+
+
 def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
              offsets: str = "per_test", start: dict[str, float] | None = None,
              fixed: dict[str, float] | None = None, progress: bool = True,
              threads: int = 2) -> FitResult:
-    """Fit ``model`` to every test of ``campaign`` (see module docstring)."""
+    """Fit ``model`` to every test of ``campaign`` (see module docstring).
+
+    Models with a valve (FSD or position by-pass) are fitted in stages: (a) the model without
+    its valves, from starting values read off the data; (b) the valve parameters alone, the
+    rest held, from a grid of threshold starts (each a short two-parameter fit); (c) all
+    parameters together from the best of (b)."""
     m = models.get_model(model)
     tests = prepare(campaign, points_per_cycle)
     base = {**m.defaults(), **starting_values(m, tests), **(start or {})}
-    starts = valve_starts(m, base) if start is None or not (
-        {"t_open", "x_h"} & set(start)) else [base]
+    valves = _valve_names(m)
+    t0 = time.perf_counter()
+    if not valves or (start and {"t_open", "x_h"} & set(start)):
+        fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
+        try:
+            return fitter.fit([base], "starting values from the data (F-v points, K* of the "
+                              "fastest test)", progress=progress)
+        finally:
+            fitter.close()
+    # (a) without the valves
+    plain_elems = [e for e in m.elements if e.role != "valve"]
+    plain = models.DamperModel(plain_elems, m.name.split("+")[0] + "-novalve")
+    pf = Fitter(plain, tests, offsets=offsets, fixed={k: v for k, v in (fixed or {}).items()
+                                                      if k in plain.params}, threads=threads)
+    try:
+        a = pf.fit([{k: v for k, v in base.items() if k in plain.params}], progress=progress)
+    finally:
+        pf.close()
+    stage = {**base, **a.values}
+    # (b) valve parameters alone, from a grid of starts
+    held = {k: v for k, v in stage.items() if k not in valves and k in m.params}
+    vf = Fitter(m, tests, offsets=offsets, fixed={**held, **(fixed or {})}, threads=threads)
+    best = None
+    try:
+        grid = valve_starts(m, stage)
+        vf.h_max = 0.6 * min(internal_step(m.compile({**stage, **g})) for g in grid)
+        vf._progress = None
+        scored = []
+        for g in grid:
+            P = vf.make_params(g)
+            r = vf.residual(P)
+            scored.append((float(r @ r), g))
+        scored.sort(key=lambda kv: kv[0])
+        for _, g in scored[:2]:
+            res = lmfit.minimize(vf.residual, vf.make_params(g), method="least_squares",
+                                 max_nfev=60, x_scale="jac")
+            if best is None or res.chisqr < best.chisqr:
+                best = res
+    finally:
+        vf.close()
+    stage.update({k: p.value for k, p in best.params.items()})
+    # (c) everything together
     fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
     try:
-        note = "starting values from the data (F-v points, K* of the fastest test)"
-        if len(starts) > 1:
-            note += f"; multi-start over {len(starts)} valve-threshold starts"
-        return fitter.fit(starts, note, progress=progress)
+        note = (f"staged: (a) {plain.name.replace('-novalve', '')} without valves, (b) valve "
+                f"parameters alone from {len(grid)} threshold starts, (c) joint fit; starting "
+                "values from the data")
+        out = fitter.fit([stage], note, progress=progress)
+        out.nfev += a.nfev + vf.nfev
+        out.elapsed_s = time.perf_counter() - t0
+        return out
     finally:
         fitter.close()

@@ -1,0 +1,106 @@
+"""Fit speed: ``maxwell`` and ``ifsd`` on the yaw-damper-full virtual campaign, against a
+straightforward reference in the same run.
+
+Reference: scipy ``least_squares`` (trust-region reflective, 2-point finite differences, bounds,
+x_scale="jac") over the damper parameters plus one explicit load-cell offset per test, around a
+plain single-threaded compiled simulation (``models.simulate`` one test after the other), on
+the same decimated data, the same per-test weights and the same starting values.
+
+Timed: dampfit's ``fitting.identify.identify`` (data prepared, starts from the data, fit,
+metrics) and the reference, both after a warm-up of the JIT; plus the whole ``dampfit fit``
+command (a subprocess: imports, reading 17 CSV files, conditioning, fit, JSON).
+
+    python benchmarks/fit.py
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import least_squares
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import models  # noqa: E402
+from bench import export, presets, virtual  # noqa: E402
+from bench.condition import condition_records  # noqa: E402
+from bench.record import RawRecord  # noqa: E402
+from fitting.identify import identify, prepare, starting_values  # noqa: E402
+
+TRUTH = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
+         "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
+
+
+def reference_fit(model_name: str, camp, h_max: float) -> dict:
+    model = models.get_model(model_name)
+    tests = prepare(camp, 100)
+    start = {**model.defaults(), **starting_values(model, tests)}
+    names = [p.name for p in model.params if p.vary]
+    lo = [model.params[n].min for n in names] + [-1e5] * len(tests)
+    hi = [model.params[n].max for n in names] + [1e5] * len(tests)
+    x0 = [float(np.clip(start[n], model.params[n].min, model.params[n].max)) for n in names]
+    x0 += [0.0] * len(tests)
+    fixed = {p.name: p.value for p in model.params if not p.vary}
+
+    def resid(x):
+        vals = {**fixed, **dict(zip(names, x[:len(names)]))}
+        out = []
+        for ft, off in zip(tests, x[len(names):]):
+            s = models.simulate(model, vals, ft.t, ft.x, h_max=h_max)
+            out.append((s[ft.mask] + off - ft.force[ft.mask]) * ft.weight)
+        return np.concatenate(out)
+
+    t0 = time.perf_counter()
+    r = least_squares(resid, x0, bounds=(lo, hi), method="trf", jac="2-point", x_scale="jac",
+                      max_nfev=1000)
+    el = time.perf_counter() - t0
+    vals = dict(zip(names, r.x[:len(names)]))
+    return {"seconds": el, "nfev": int(r.nfev), "cost": float(2 * r.cost),
+            "values": vals, "success": bool(r.success)}
+
+
+def main() -> None:
+    plan = presets.preset("yaw-damper-full")
+    out = {"benchmark": "fit", "cpus": os.cpu_count(), "campaign": plan.name,
+           "tests": len(plan.tests), "models": {}}
+    tmp = Path(tempfile.mkdtemp(prefix="dampfit-fit-bench-"))
+    for name, extra in (("maxwell", {}), ("ifsd", {"t_open": 0.45, "force_ratio": 0.4})):
+        truth = {**TRUTH, **extra}
+        run = virtual.run_plan(plan, name, truth, virtual.DAQ(seed=2),
+                               virtual.BenchTerms(offset=150.0))
+        rec = RawRecord("virtual", run.t, {"displacement": run.x, "force": run.force,
+                                           "temperature": run.temperature})
+        camp = condition_records([rec])
+        identify(camp, name, progress=False)  # warm-up (JIT caches, thread pool)
+        t0 = time.perf_counter()
+        res = identify(camp, name, progress=False)
+        el = time.perf_counter() - t0
+        rec_out = {"dampfit_seconds": el, "dampfit_nfev": res.nfev, "nrmse": res.metrics["nrmse"],
+                   "method": res.method,
+                   "max_rel_error_vs_truth": max(abs(res.values[k] / v - 1) for k, v in truth.items())}
+        if name == "maxwell":
+            ref = reference_fit(name, camp, res.h_max)
+            rec_out["reference"] = {k: v for k, v in ref.items() if k != "values"}
+            rec_out["reference"]["max_rel_error_vs_truth"] = max(
+                abs(ref["values"][k] / v - 1) for k, v in truth.items())
+            rec_out["speedup_vs_reference"] = ref["seconds"] / el
+            folder = export.write_campaign(run.campaign, tmp / "campaign", force=True)
+            t0 = time.perf_counter()
+            p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(folder), "--model",
+                                "maxwell", "--json", str(tmp / "fit.json"), "--force", "--quiet"],
+                               capture_output=True, text=True)
+            rec_out["whole_command_seconds"] = time.perf_counter() - t0
+            rec_out["whole_command_ok"] = p.returncode == 0
+        out["models"][name] = rec_out
+    out["targets"] = {"maxwell_speedup_vs_reference": 2.0, "ifsd_seconds": 10.0}
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
