@@ -136,18 +136,18 @@ def fit_table(ch: Characteristic, law: str = "bilinear", symmetric: bool = False
             points.append({"side": side, "velocity_mms": vi * 1e3, "force_n": float(fi),
                            "fitted_n": float(si), "error_pct": float(100 * (si - fi) / fi)})
     params = {k: {"value": float(x.value), "stderr": None if x.stderr is None else float(x.stderr),
-                  "unit": _unit(k)} for k, x in res.params.items()}
+                  "unit": _unit(k, law)} for k, x in res.params.items()}
     return {"law": law, "symmetric": symmetric, "params": params, "points": points,
             "max_abs_error_pct": max(abs(q["error_pct"]) for q in points),
             "rms_error_pct": float(np.sqrt(np.mean([q["error_pct"] ** 2 for q in points]))),
             "converged": bool(res.success), "source": ch.source}
 
 
-def _unit(name: str) -> str:
+def _unit(name: str, law: str) -> str:
     if name.startswith("v_knee"):
         return "m/s"
     if name.startswith("n_"):
         return "-"
-    if name.startswith("c_") and "power" in name:
+    if name.startswith("c_") and law == "power_law":
         return "N (s/m)^n"
     return "N s/m"

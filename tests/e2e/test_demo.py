@@ -3,19 +3,26 @@ import json
 import subprocess
 import sys
 
+import pytest
 
+
+@pytest.mark.slow
 def test_demo_runs_and_writes_outputs(tmp_path):
     out = tmp_path / "demo"
     p = subprocess.run([sys.executable, "-m", "fitting.cli", "demo", "--out", str(out)],
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
-    assert "by-pass" in p.stdout
+    assert "NRMSE" in p.stdout and "ifsd" in p.stdout
     summary = json.loads((out / "summary.json").read_text())
-    rows = {(r["amplitude_mm"], r["velocity_mms"]): r for r in summary["rows"]}
-    # seed 000: the by-pass opens in the long slow strokes, not in the short fast ones
-    assert rows[(25.0, 10)]["bypass_opened"] and not rows[(2.5, 30)]["bypass_opened"]
-    assert rows[(25.0, 10)]["peak_force_ifsd_n"] < 0.5 * rows[(25.0, 10)]["peak_force_standard_n"]
-    assert (out / "loops.png").stat().st_size > 10_000
+    assert summary["tests"] == 17
+    assert summary["ifsd"]["nrmse"] < 0.05 < summary["maxwell"]["nrmse"]
+    t_open = summary["ifsd"]["params"]["t_open"]["value"]
+    assert abs(t_open / summary["truth_hidden_from_the_fit"]["t_open"] - 1) < 0.1
+    assert summary["elapsed_s"] < 120
+    for f in ("bench.blf", "maxwell_card.json", "ifsd_card.json", "report/report.html"):
+        assert (out / f).stat().st_size > 1000, f
+    card = json.loads((out / "ifsd_card.json").read_text())
+    assert card["schema"] == "dampfit-card/1" and card["model"] == "ifsd"
     # a second run without --force refuses and leaves the outputs alone
     p2 = subprocess.run([sys.executable, "-m", "fitting.cli", "demo", "--out", str(out)],
                         capture_output=True, text=True, timeout=600)
