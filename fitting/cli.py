@@ -273,6 +273,20 @@ def _rig_from_args(args):
     return Rig(**base)
 
 
+def model_or_card(args, params: dict) -> tuple:
+    """(model, parameter values) from --model NAME or --card CARD.json (flags override)."""
+    if getattr(args, "card", None):
+        if args.model:
+            raise UserError("give --model or --card, not both")
+        from models.card import load_card
+
+        m, vals = load_card(args.card).build()
+        return m, {**vals, **params}
+    if not args.model:
+        raise UserError("which damper? give --model NAME or --card CARD.json")
+    return args.model, params
+
+
 def cmd_plan(args) -> int:
     from bench import drive as drv
     from bench import planfile
@@ -288,8 +302,8 @@ def cmd_plan(args) -> int:
     plan = _load_plan_arg(args)
     rig = _rig_from_args(args)
     peak = None
-    if args.model:
-        peak = model_peak_force(args.model, parse_params(args.param))
+    if args.model or args.card:
+        peak = model_peak_force(*model_or_card(args, parse_params(args.param)))
     elif args.peak_force_kn is not None:
         peak = args.peak_force_kn * 1e3
     elif rig is not None and rig.force_kn is not None:
@@ -382,7 +396,8 @@ def cmd_bench(args) -> int:
     for p in targets:
         if p.exists() and not args.force:
             raise OutputExistsError(f"{p}: exists already; use --force to overwrite it")
-    run = virtual.run_plan(plan, args.model, params, daq, terms)
+    model_arg, params = model_or_card(args, params)
+    run = virtual.run_plan(plan, model_arg, params, daq, terms)
     if can_out:
         settings = export.CanSettings(force_latency=args.force_latency_ms * 1e-3)
         counts = export.write_can_log(run.t, run.x, run.force, run.temperature, out, settings,
@@ -560,7 +575,20 @@ def cmd_fit(args) -> int:
     camp = ingest(args.data, ingest_options(args))
     res = identify(camp, model, points_per_cycle=args.points_per_cycle, offsets=args.offsets,
                    progress=not args.quiet)
+    ci = {}
+    if args.conf_interval:
+        try:
+            ci = res.conf_interval()
+        except Exception as exc:  # lmfit raises plain errors when a profile cannot be traced
+            res.warnings.append(f"confidence intervals could not be computed: {exc}")
     doc = fit_document(res, camp, _time.perf_counter() - t0)
+    for name, d in ci.items():
+        if name in doc["params"]:
+            doc["params"][name]["conf_interval"] = d
+    if ci:
+        doc["conf_interval_note"] = ("lmfit profile intervals from the raw chi-square: unlike "
+                                     "stderr they are not inflated for the residual's "
+                                     "autocorrelation")
     human = args.json != "-"
     if human:
         print(f"fit {res.model.name} to {len(res.tests)} test(s): NRMSE "
@@ -650,6 +678,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--piston-area-cm2", type=float, help="actuator piston area (for the flow)")
     p.add_argument("--max-frequency-hz", type=float)
     p.add_argument("--model", help="predict the peak force of each test with this model")
+    p.add_argument("--card", help="or with this damper card (JSON)")
     p.add_argument("--param", action="append", metavar="NAME=VALUE")
     p.add_argument("--peak-force-kn", type=float, help="or take this peak force for all tests")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
@@ -657,7 +686,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="run a plan on the virtual bench, record CSV or CAN")
     plan_source(p)
-    p.add_argument("--model", required=True, help="damper model (the truth)")
+    p.add_argument("--model", help="damper model (the truth)")
+    p.add_argument("--card", help="or a damper card (JSON) as the truth")
     p.add_argument("--param", action="append", metavar="NAME=VALUE")
     p.add_argument("--out", required=True, help="campaign folder, or FILE.blf / FILE.asc")
     p.add_argument("--dialect", default="plain", help="CSV dialect: plain, de, units-row, "
@@ -689,6 +719,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--card", metavar="CARD.json", help="write the damper card")
     p.add_argument("--report", metavar="DIR", help="write the HTML report and PNGs")
     p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--conf-interval", action="store_true",
+                   help="also lmfit's profile confidence intervals (1 and 2 sigma; slow)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_fit)

@@ -107,6 +107,21 @@ class FitResult:
     sims: list[np.ndarray] = field(repr=False, default_factory=list)
     tests: list[FitTest] = field(repr=False, default_factory=list)
     lmfit_result: object = field(repr=False, default=None)
+    fitter: object = field(repr=False, default=None)
+
+    def conf_interval(self, sigmas=(1, 2)) -> dict[str, dict[str, list[float]]]:
+        """lmfit's profile-likelihood confidence intervals of the fitted parameters (costly:
+        a constrained refit per parameter and bound)."""
+        ci = lmfit.conf_interval(self.fitter.minimizer, self.lmfit_result, sigmas=list(sigmas))
+        out = {}
+        for name, rows in ci.items():
+            d = {}
+            for s in sigmas:
+                ends = [v for pr, v in rows if pr and abs(pr - _prob(s)) < 1e-4]
+                if len(ends) == 2:
+                    d[f"{s}sigma"] = sorted(ends)
+            out[name] = d
+        return out
 
     def params_json(self) -> dict:
         out = {}
@@ -214,19 +229,19 @@ class Fitter:
         if len(starts) > 1 and costs[order[1]] < 1.5 * costs[order[0]]:
             runs.append(starts[order[1]])
         for s in runs:
-            P = self.make_params(s)
-            res = lmfit.minimize(self.residual, P, method="least_squares",
-                                 max_nfev=max_nfev, x_scale="jac")
+            mini = lmfit.Minimizer(self.residual, self.make_params(s))
+            res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac")
             if best is None or res.chisqr < best.chisqr:
-                best = res
+                best, self.minimizer = res, mini
         # the step the final parameters ask for
         final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
         need = internal_step(self.model.compile(final))
         polished = False
         if need < 0.8 * self.h_max:
             self.h_max = need
-            best = lmfit.minimize(self.residual, best.params, method="least_squares",
-                                  max_nfev=max_nfev, x_scale="jac")
+            self.minimizer = lmfit.Minimizer(self.residual, best.params)
+            best = self.minimizer.minimize(method="least_squares", max_nfev=max_nfev,
+                                           x_scale="jac")
             polished = True
         if self._progress is not None:
             self._progress.done()
@@ -298,11 +313,19 @@ class Fitter:
         warnings += identifiability_warnings(self.model, values, self.tests)
         return FitResult(self.model, values, stderr, offs, off_err, correl, metrics, per_test,
                          warnings, converged, str(res.message), method, self.nfev, elapsed,
-                         self.h_max, sims, self.tests, res)
+                         self.h_max, sims, self.tests, res, self)
 
     def close(self) -> None:
+        """Release the worker threads (the fitter still works, single-threaded)."""
         if self._pool is not None:
             self._pool.shutdown()
+            self._pool = None
+
+
+def _prob(sigma: float) -> float:
+    from scipy.special import erf
+
+    return float(erf(sigma / math.sqrt(2)))
 
 
 def _lag1(parts: list[np.ndarray]) -> float:

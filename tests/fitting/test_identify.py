@@ -186,3 +186,26 @@ def test_fit_cli_bad_inputs(tmp_path):
     p = subprocess.run([sys.executable, "-m", "fitting.cli", "simulate", str(bad), "--sine", "1,1",
                         "--out", str(tmp_path / "o.csv")], capture_output=True, text=True)
     assert p.returncode == 2 and "k_q" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_conf_interval_on_request():
+    camp, _ = campaign("maxwell", TRUTH, subset(["small-30mms", "small-100mms", "large-30mms",
+                                                 "speed30-1hz", "speed30-6hz"]))
+    res = identify(camp, "maxwell", progress=False)
+    ci = res.conf_interval(sigmas=(1,))
+    for k in ("k_s", "c1_rebound"):
+        lo, hi = ci[k]["1sigma"]
+        assert lo < res.values[k] < hi
+
+
+def test_bench_from_card(tmp_path):
+    from models.card import Card
+    card = Card.from_values("ifsd", {**TRUTH, "t_open": 0.5}, characterise=False)
+    card.save(tmp_path / "c.json")
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "bench", "crh380b-4hz", "--card",
+                        str(tmp_path / "c.json"), "--out", str(tmp_path / "camp")],
+                       capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    man = json.loads((tmp_path / "camp" / "manifest.json").read_text())
+    assert man["meta"]["truth"]["model"] == "ifsd"
+    assert man["meta"]["truth"]["params"]["t_open"]["value"] == 0.5
