@@ -634,6 +634,84 @@ def cmd_fit_table(args) -> int:
     return 0
 
 
+def cmd_diagnose(args) -> int:
+    import time as _time
+
+    from bench.ingest import ingest
+    from fitting.diagnose import diagnose, diagnosis_document
+
+    for dest in (args.card, args.json if args.json != "-" else None):
+        if dest and Path(dest).exists() and not args.force:
+            raise OutputExistsError(f"{dest}: exists already; use --force to overwrite it")
+    if args.report and (Path(args.report) / "report.html").exists() and not args.force:
+        raise OutputExistsError(f"{args.report}/report.html: exists already; use --force")
+    models.get_model(args.base)
+    t0 = _time.perf_counter()
+    camp = ingest(args.data, ingest_options(args))
+    d = diagnose(camp, base=args.base, max_effects=args.max_effects, folds=args.folds,
+                 progress=not args.quiet)
+    doc = diagnosis_document(d)
+    doc["warnings"] = list(camp.warnings) + doc["warnings"]
+    doc["elapsed_s"] = _time.perf_counter() - t0
+    if args.json != "-":
+        b = doc["base_metrics"]
+        print(f"base model {doc['base_model']}: NRMSE {100 * b['nrmse']:.2f} % "
+              f"(held-out {100 * b['holdout_nrmse']:.2f} %)")
+        print("what is wrong:")
+        for w in doc["wrong"]:
+            print(f"  - {w['text']}")
+        if not doc["findings"]:
+            print("no catalogue effect gives a real held-out gain: the base model stands")
+        for i, f in enumerate(doc["findings"], 1):
+            g = f["gain"]
+            pars = ", ".join(f"{k} = {v['value']:.4g} {v['unit']}" for k, v in f["params"].items())
+            print(f"finding {i}: {f['effect']} ({pars}); NRMSE {100 * g['nrmse_before']:.2f} -> "
+                  f"{100 * g['nrmse_after']:.2f} %, held-out {100 * g['holdout_nrmse_before']:.2f}"
+                  f" -> {100 * g['holdout_nrmse_after']:.2f} %"
+                  + (f"; alternatives: {', '.join(f['alternatives'])}" if f["alternatives"] else ""))
+        fm = doc["final_metrics"]
+        print(f"final model {doc['final_model']}: NRMSE {100 * fm['nrmse']:.2f} % (held-out "
+              f"{100 * fm['holdout_nrmse']:.2f} %) in {doc['elapsed_s']:.0f} s")
+        if doc["unexplained"]:
+            print(f"unexplained: {doc['unexplained']}")
+        for w in doc["warnings"]:
+            print(f"warning: {w}")
+    emit_json(doc, args.json, args.force)
+    if args.card:
+        fit_doc = fit_document(d.final_fit, camp, doc["elapsed_s"])
+        card_from_fit(d.final_fit, fit_doc, args.data).save(args.card, force=args.force)
+        _say(args, f"wrote card {args.card}")
+    if args.report:
+        from fitting.report import _table, fit_figures, residual_maps_figure, write_html, _png
+        import html as _html
+
+        figs = {"base_residual_maps.png": _png(residual_maps_figure(
+            d.base_fit.tests, d.base_fit.sims, d.base_fit.offsets))}
+        figs.update({f"final_{k}": v for k, v in fit_figures(d.final_fit).items()})
+        secs = [("Base model", f"<p>{_html.escape(doc['base_model'])}: NRMSE "
+                               f"{100 * doc['base_metrics']['nrmse']:.2f} %, held-out "
+                               f"{100 * doc['base_metrics']['holdout_nrmse']:.2f} %</p>"),
+                ("What is wrong", "<ul>" + "".join(f"<li>{_html.escape(w['text'])}</li>"
+                                                    for w in doc["wrong"]) + "</ul>"),
+                ("Findings", _table([[f["effect"], ", ".join(f"{k}={v['value']:.4g} {v['unit']}"
+                                                             for k, v in f["params"].items()),
+                                      f"{100 * f['gain']['nrmse_before']:.2f} -> "
+                                      f"{100 * f['gain']['nrmse_after']:.2f}",
+                                      f"{100 * f['gain']['holdout_nrmse_before']:.2f} -> "
+                                      f"{100 * f['gain']['holdout_nrmse_after']:.2f}",
+                                      ", ".join(f["alternatives"]) or "-", f["evidence"]]
+                                     for f in doc["findings"]],
+                                    ["effect", "parameters", "NRMSE [%]", "held-out [%]",
+                                     "alternatives", "evidence"]) if doc["findings"] else
+                 "<p>no effect accepted</p>"),
+                ("Scores", _table([[s["effect"], f"{100 * s['score']:.1f} %"]
+                                   for s in doc["scores"][0]["scores"]],
+                                  ["effect", "share of the base residual it can explain"]))]
+        p = write_html(Path(args.report), "dampfit diagnosis", secs, figs, force=args.force)
+        _say(args, f"wrote report {p}")
+    return 0
+
+
 # ---------------------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
@@ -732,6 +810,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--force", action="store_true")
     p.set_defaults(func=cmd_fit_table)
+
+    p = sub.add_parser("diagnose", help="what the model gets wrong, why, and the gain")
+    add_ingest_flags(p)
+    p.add_argument("--base", default="maxwell", help="base model (default maxwell)")
+    p.add_argument("--max-effects", type=int, default=3)
+    p.add_argument("--folds", type=int, default=3, help="held-out folds over the tests")
+    p.add_argument("--card", metavar="CARD.json", help="card of the final model")
+    p.add_argument("--report", metavar="DIR")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--force", action="store_true")
+    p.set_defaults(func=cmd_diagnose)
 
     p = sub.add_parser("models", help="list models and elements, or describe one model")
     p.add_argument("name", nargs="?", help="model, e.g. maxwell or maxwell+friction")

@@ -1,0 +1,313 @@
+"""Diagnosis: where the base model's force is wrong, which physical effect explains it, the
+extended model, and its gain on tests the fit did not see.
+
+1. **Base fit** of the base model (default ``maxwell``) over the campaign.
+2. **What is wrong**: the residual described in engineering terms - which tests, which part of
+   the cycle (just after a reversal, mid-stroke, near the stroke ends, late in a long stroke,
+   late in the run), how large (N and % of the peak force).
+3. **Why**: every catalogue effect is scored by a score test: its probes (the effect switched on
+   a little, see ``fitting.effects``) change the simulated force by a regressor; the share of
+   the residual that the best positive multiple of that regressor removes is the effect's score.
+   The best-scoring effects are refitted for real; the cause is chosen by the gain on held-out
+   tests (K-fold over the tests: fit on the others, predict the held-out), not by the in-sample
+   fit.  Effects whose held-out gain is within 20 % of the best are reported as alternatives.
+   The loop repeats while an effect improves the held-out NRMSE by more than 10 %.
+4. **Extend and measure**: the final model is refitted; NRMSE before and after, in-sample and
+   held-out, per test and overall.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import models
+from bench.campaign import Campaign
+
+from .effects import EFFECTS, Effect, candidates
+from .identify import FitResult, Fitter, identify, prepare
+from .progress import Progress
+
+MIN_SCORE = 0.05          # share of the residual an effect must be able to explain
+MIN_HOLDOUT_GAIN = 0.10   # relative held-out NRMSE improvement to accept an effect
+
+
+@dataclass
+class Finding:
+    effect: str
+    params: dict
+    alternatives: list[str]
+    gain: dict
+    evidence: str
+    score: float
+
+
+@dataclass
+class Diagnosis:
+    base_model: str
+    base_fit: FitResult
+    base_holdout: float
+    wrong: list[dict]
+    findings: list[Finding]
+    final_fit: FitResult
+    final_holdout: float
+    scores: list[dict]
+    unexplained: str | None
+    warnings: list[str]
+    elapsed_s: float
+    history: list[dict] = field(default_factory=list)
+
+
+# ---------------------------------------------------------------------------------------------
+def describe_residual(fit: FitResult) -> list[dict]:
+    """Plain-language findings about where the fitted model departs from the measurement."""
+    out = []
+    rows = []
+    for ft, s, pt in zip(fit.tests, fit.sims, fit.per_test):
+        m = ft.mask
+        r = s[m] + fit.offsets.get(ft.name, 0.0) - ft.force[m]
+        x = ft.x[m]
+        v = ft.test.channels.get("velocity")
+        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        peak = float(np.max(np.abs(ft.force[m])))
+        half = 0.5 / ft.frequency
+        # time since the last reversal
+        tsr = np.zeros_like(r)
+        last = ft.t[m][0]
+        sv = np.sign(v)
+        tt = ft.t[m]
+        for i in range(1, len(tt)):
+            if sv[i] != 0 and sv[i] != sv[i - 1]:
+                last = tt[i]
+            tsr[i] = tt[i] - last
+        parts = {
+            "just after a reversal": tsr < 0.15 * half,
+            "mid-stroke": np.abs(x - x.mean()) < 0.3 * ft.amplitude,
+            "near the stroke ends": np.abs(x - x.mean()) > 0.85 * ft.amplitude,
+            "late in the stroke": tsr > 0.6 * half,
+        }
+        worst = max(parts, key=lambda k: np.sqrt(np.mean(r[parts[k]] ** 2)) if parts[k].any()
+                    else 0)
+        rms = float(np.sqrt(np.mean(r ** 2)))
+        rows.append((ft, pt, rms, peak, worst, float(np.sqrt(np.mean(r[parts[worst]] ** 2)))))
+    rows.sort(key=lambda z: -z[1]["nrmse"])
+    overall = fit.metrics["nrmse"]
+    bad = [z for z in rows if z[1]["nrmse"] > max(1.5 * overall, 0.02)]
+    for ft, pt, rms, peak, worst, wrms in (bad or rows[:1])[:6]:
+        out.append({
+            "text": (f"{ft.name} (A = {ft.amplitude * 1e3:.3g} mm, f = {ft.frequency:.3g} Hz): "
+                     f"the simulated force is off by {rms:.0f} N RMS ({100 * rms / peak:.1f} % "
+                     f"of the peak force), most {worst} ({wrms:.0f} N RMS there)"),
+            "tests": [ft.name], "magnitude_n": rms, "percent_of_peak": 100 * rms / peak,
+            "where": worst})
+    # the run as a whole: is the residual worse late in the run?
+    if len(rows) >= 4:
+        order = sorted(rows, key=lambda z: z[0].test.start_s)
+        early = np.mean([z[1]["nrmse"] for z in order[: len(order) // 2]])
+        late = np.mean([z[1]["nrmse"] for z in order[len(order) // 2:]])
+        if late > 2 * early and late > 0.02:
+            out.append({"text": f"the residual grows late in the run (NRMSE {100 * early:.1f} % "
+                                f"in the first half of the tests, {100 * late:.1f} % in the second)",
+                        "tests": [z[0].name for z in order[len(order) // 2:]],
+                        "magnitude_n": float(np.mean([z[2] for z in order[len(order) // 2:]])),
+                        "where": "late in the run"})
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+def _parts(fitter: Fitter, values: dict) -> list[np.ndarray]:
+    _, parts, _ = fitter.residual_parts(values)
+    return [p * ft.weight for p, ft in zip(parts, fitter.tests)]
+
+
+def score_effects(camp_tests, fit: FitResult, cands: list[Effect]) -> list[dict]:
+    """Score test of every candidate effect against the residual of ``fit``."""
+    base_vals = dict(fit.values)
+    r = np.concatenate(_parts(Fitter(fit.model, camp_tests, threads=2), base_vals))
+    rr = float(r @ r)
+    scores = []
+    for eff in cands:
+        model = eff.extend(fit.model)
+        fitter = Fitter(model, camp_tests, threads=2)
+        fitter.h_max = fit.h_max
+        fitter._progress = None
+        best = (0.0, None)
+        null = {**model.defaults(), **base_vals}
+        for name in eff.params:  # effect switched off
+            if name in ("force_ratio", "position_bypass_force_ratio"):
+                null[name] = 1.0
+            elif name in ("f_c", "mass", "delay", "kappa", "play", "k_gas", "f_gas"):
+                null[name] = 0.0
+        if eff.name == "stiffness_asymmetry":
+            null["k_t"] = null["k_c"] = base_vals.get("k_s", 10e6)
+        try:
+            r0 = np.concatenate(_parts(fitter, {**null, **eff.fixed}))
+            for probe in eff.probes(base_vals):
+                vals = {**null, **probe, **eff.fixed}
+                if "force_ratio" in probe and "position_bypass_force_ratio" in model.params:
+                    vals["position_bypass_force_ratio"] = vals.pop("force_ratio")
+                d = np.concatenate(_parts(fitter, vals)) - r0
+                dd = float(d @ d)
+                if dd <= 0:
+                    continue
+                a = -float(d @ r0) / dd  # residual becomes r0 + a d
+                if a <= 0:
+                    continue
+                expl = (a * a * dd) / rr
+                if expl > best[0]:
+                    best = (min(expl, 1.0), probe)
+        except models.ModelError:
+            pass
+        finally:
+            fitter.close()
+        scores.append({"effect": eff.name, "score": best[0], "probe": best[1]})
+    scores.sort(key=lambda s: -s["score"])
+    return scores
+
+
+def folds_of(tests, k: int) -> list[list[int]]:
+    """K folds over the tests, round-robin in order of frequency (each fold spans the range)."""
+    order = sorted(range(len(tests)), key=lambda i: (tests[i].nominal.frequency,
+                                                       tests[i].nominal.amplitude))
+    k = max(2, min(k, len(tests)))
+    return [order[i::k] for i in range(k)]
+
+
+def holdout_nrmse(camp: Campaign, model, start: dict, k: int = 3,
+                  fixed: dict | None = None) -> tuple[float, dict[str, float]]:
+    """Fit on all folds but one, predict the held-out tests (their own offset profiled); the
+    RMS over tests of the held-out NRMSE, and the per-test values."""
+    per = {}
+    for fold in folds_of(camp.tests, k):
+        train = Campaign([t for i, t in enumerate(camp.tests) if i not in fold])
+        held = Campaign([camp.tests[i] for i in fold])
+        res = identify(train, model, start=start, fixed=fixed, progress=False)
+        hts = prepare(held)
+        f = Fitter(res.model, hts, threads=2)
+        f.h_max = res.h_max
+        f._progress = None
+        sims, parts, offs = f.residual_parts(res.values)
+        f.close()
+        for ft, p in zip(hts, parts):
+            per[ft.name] = float(np.sqrt(np.mean(p ** 2)) / ft.rms)
+    return float(np.sqrt(np.mean([v ** 2 for v in per.values()]))), per
+
+
+def _evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: float,
+              ho_a: float) -> str:
+    vals = ", ".join(f"{p} = {fit.values[p]:.4g} {fit.model.params[p].unit}"
+                     for p in eff.params if p in fit.values and p not in eff.fixed)
+    return (f"{eff.physics} ({vals}) removes the residual signature '{eff.signature}': NRMSE "
+            f"{100 * before:.2f} -> {100 * after:.2f} % in-sample, {100 * ho_b:.2f} -> "
+            f"{100 * ho_a:.2f} % on held-out tests")
+
+
+def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds: int = 3,
+             refit_top: int = 3, progress: bool = True) -> Diagnosis:
+    t0 = time.perf_counter()
+    prog = Progress("diagnosing") if progress else None
+    model = models.get_model(base)
+    tests = prepare(camp)
+    fit = identify(camp, model, progress=False)
+    base_fit = fit
+    wrong = describe_residual(fit)
+    ho_base, _ = holdout_nrmse(camp, model, None, folds)
+    current_ho = ho_base
+    findings: list[Finding] = []
+    all_scores = []
+    history = []
+    warnings = list(fit.warnings)
+    step = 0
+    while len(findings) < max_effects:
+        step += 1
+        cands = candidates(fit.model)
+        scores = score_effects(tests, fit, cands)
+        all_scores.append({"step": step, "scores": scores})
+        top = [s for s in scores if s["score"] >= MIN_SCORE][:refit_top]
+        if prog:
+            prog.update(step, None)
+        if not top:
+            break
+        trials = []
+        for s in top:
+            eff = EFFECTS[s["effect"]]
+            m2 = eff.extend(fit.model)
+            starts = [{**fit.values, **st} for st in eff.start(fit.values)]
+            best = None
+            for st in starts[:6]:
+                try:
+                    r2 = identify(camp, m2, start=st, fixed=eff.fixed or None, progress=False)
+                except models.ModelError:
+                    continue
+                if best is None or r2.metrics["cost"] < best.metrics["cost"]:
+                    best = r2
+            if best is not None:
+                trials.append((eff, best, s))
+        if not trials:
+            break
+        trials.sort(key=lambda z: z[1].metrics["nrmse"])
+        # held-out comparison for the best in-sample candidates
+        judged = []
+        for eff, r2, s in trials[:2]:
+            ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds, eff.fixed or None)
+            judged.append((ho, eff, r2, s))
+        judged.sort(key=lambda z: z[0])
+        ho, eff, r2, s = judged[0]
+        gain = 1.0 - ho / current_ho
+        history.append({"step": step, "candidates": [
+            {"effect": e.name, "nrmse": rr.metrics["nrmse"]} for e, rr, _ in trials],
+            "holdout": {e.name: h for h, e, _, _ in judged}, "holdout_before": current_ho})
+        if gain < MIN_HOLDOUT_GAIN or r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"]:
+            break
+        alts = [e.name for h, e, _, _ in judged[1:] if (1.0 - h / current_ho) > 0.8 * gain]
+        alts += [e.name for e, rr, _ in trials[2:]
+                 if rr.metrics["nrmse"] < r2.metrics["nrmse"] * 1.05 and e.name not in alts]
+        params = {p: {"value": r2.values[p], "unit": r2.model.params[p].unit,
+                      "stderr": r2.stderr.get(p)} for p in eff.params
+                  if p in r2.values and p not in eff.fixed}
+        findings.append(Finding(
+            effect=eff.name, params=params, alternatives=alts,
+            gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
+                  "holdout_nrmse_before": current_ho, "holdout_nrmse_after": ho},
+            evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"], current_ho,
+                               ho), score=s["score"]))
+        fit, current_ho = r2, ho
+    if prog:
+        prog.done()
+    unexplained = None
+    rho = fit.metrics.get("residual_lag1_autocorrelation", 0.0)
+    if fit.metrics["nrmse"] > 0.05 and rho > 0.9:
+        unexplained = (f"structure remains that no catalogue effect explains: NRMSE "
+                       f"{100 * fit.metrics['nrmse']:.1f} % with a smooth residual (lag-1 "
+                       f"autocorrelation {rho:.2f}); see the residual maps")
+    return Diagnosis(base, base_fit, ho_base, wrong, findings, fit, current_ho, all_scores,
+                     unexplained, warnings, time.perf_counter() - t0, history)
+
+
+def diagnosis_document(d: Diagnosis) -> dict:
+    def params_of(fit):
+        out = fit.params_json()
+        for k, v in fit.offsets.items():
+            out[f"offset[{k}]"] = {"value": v, "unit": "N", "stderr": fit.offset_stderr.get(k)}
+        return out
+
+    return {
+        "base_model": d.base_model,
+        "base_metrics": {"nrmse": d.base_fit.metrics["nrmse"], "holdout_nrmse": d.base_holdout},
+        "wrong": d.wrong,
+        "findings": [{"effect": f.effect, "params": f.params, "alternatives": f.alternatives,
+                      "gain": f.gain, "evidence": f.evidence, "score": f.score}
+                     for f in d.findings],
+        "final_model": d.final_fit.model.name,
+        "final_params": params_of(d.final_fit),
+        "final_metrics": {"nrmse": d.final_fit.metrics["nrmse"], "holdout_nrmse": d.final_holdout,
+                          "per_test": d.final_fit.per_test},
+        "scores": d.scores,
+        "unexplained": d.unexplained,
+        "warnings": d.warnings,
+        "elapsed_s": d.elapsed_s,
+    }
+
+
+__all__ = ["diagnose", "diagnosis_document", "describe_residual", "score_effects"]
