@@ -5,11 +5,11 @@
    a load-cell offset and a thermal mass, recording a CAN log with the shipped bench DBC
    (force frames 2 ms late);
 3. ingest the log (decode, align, split into tests, condition);
-4. fit the standard ``maxwell`` model, then the ``ifsd`` model, and compare;
-5. write the damper card (JSON) and the HTML report.
+4. diagnose: fit the standard ``maxwell`` model, find what it gets wrong, name the cause (it
+   must find the by-pass without being told), extend the model and measure the held-out gain;
+5. write the damper cards (JSON) and the HTML report.
 
-Diagnosis (finding the by-pass without being told) and the simulator exports (.dpr, FMU) come
-with their issues; until then the demo fits the by-pass model by name and says so.
+The simulator exports (.dpr, FMU) come with their issue.
 """
 from __future__ import annotations
 
@@ -30,13 +30,12 @@ def run_demo(out: Path, force: bool = False) -> int:
     from bench.readers.canlog import CanOptions
 
     from .cli import card_from_fit, fit_document
-    from .identify import identify
     from .report import write_fit_report
 
     t_start = time.perf_counter()
     out = Path(out)
     outputs = [out / "bench.blf", out / "bench.blf.json", out / "maxwell_card.json",
-               out / "ifsd_card.json", out / "summary.json", out / "report"]
+               out / "final_card.json", out / "summary.json", out / "report"]
     for p in outputs:
         if p.exists() and not force:
             raise OutputExistsError(f"{p}: exists already; use --force to overwrite it")
@@ -61,38 +60,37 @@ def run_demo(out: Path, force: bool = False) -> int:
                                                              shifts={"force": 0.002})))
     step(f"ingested {len(camp)} tests from the log (DBC {export.BENCH_DBC.name}, force latency "
          "2 ms removed)")
-    fits = {}
-    for name in ("maxwell", "ifsd"):
-        t0 = time.perf_counter()
-        res = identify(camp, name, progress=False)
-        doc = fit_document(res, camp, time.perf_counter() - t0)
-        fits[name] = (res, doc)
-        card_from_fit(res, doc, [str(outputs[0])]).save(
-            outputs[2] if name == "maxwell" else outputs[3], force=True)
-        step(f"fitted {name}: NRMSE {100 * res.metrics['nrmse']:.2f} % in {doc['elapsed_s']:.1f} s")
-    res_i, doc_i = fits["ifsd"]
-    write_fit_report(res_i, doc_i, outputs[5], force=True)
-    worst = sorted(fits["maxwell"][0].per_test, key=lambda p: -p["nrmse"])[:3]
-    summary = {
-        "kind": "dampfit demo", "plan": plan.name, "can_log": str(outputs[0]),
-        "tests": len(camp), "truth_hidden_from_the_fit": TRUTH,
-        "maxwell": {"nrmse": fits["maxwell"][1]["metrics"]["nrmse"],
-                    "worst_tests": [(p["name"], p["nrmse"]) for p in worst]},
-        "ifsd": {"nrmse": doc_i["metrics"]["nrmse"], "params": doc_i["params"]},
-        "elapsed_s": time.perf_counter() - t_start,
-    }
+    from .diagnose import diagnose, diagnosis_document
+
+    d = diagnose(camp, "maxwell", progress=False)
+    doc = diagnosis_document(d)
+    step(f"diagnosed: base maxwell NRMSE {100 * doc['base_metrics']['nrmse']:.2f} %, "
+         + (f"found {', '.join(f['effect'] for f in doc['findings'])}" if doc["findings"]
+            else "no effect found"))
+    fit_doc = fit_document(d.base_fit, camp, 0.0)
+    card_from_fit(d.base_fit, fit_doc, [str(outputs[0])]).save(outputs[2], force=True)
+    fin_doc = fit_document(d.final_fit, camp, 0.0)
+    card_from_fit(d.final_fit, fin_doc, [str(outputs[0])]).save(outputs[3], force=True)
+    write_fit_report(d.final_fit, fin_doc, outputs[5], force=True)
+    summary = {"kind": "dampfit demo", "plan": plan.name, "can_log": str(outputs[0]),
+               "tests": len(camp), "truth_hidden_from_the_diagnosis": TRUTH,
+               "diagnosis": doc, "elapsed_s": time.perf_counter() - t_start}
     atomic_write(outputs[4], json.dumps(summary, indent=2, default=float) + "\n", force=True)
     print()
-    print(f"{'model':<10} {'NRMSE':>8}   worst tests")
-    print(f"{'maxwell':<10} {100 * summary['maxwell']['nrmse']:7.2f} %   "
-          + ", ".join(f"{n} {100 * e:.1f} %" for n, e in summary["maxwell"]["worst_tests"]))
-    print(f"{'ifsd':<10} {100 * summary['ifsd']['nrmse']:7.2f} %   t_open = "
-          f"{res_i.values['t_open']:.3f} s (truth {TRUTH['t_open']}), force_ratio = "
-          f"{res_i.values['force_ratio']:.3f} (truth {TRUTH['force_ratio']})")
-    print("\nThe standard Maxwell model misses the long slow strokes, where the by-pass opens; "
-          "the FSD model explains them.\n(Automatic diagnosis of the cause and the .dpr/FMU "
-          "exports are being built: this demo names the by-pass model.)")
-    print(f"\noutputs in {out}: bench.blf (+ .json), maxwell_card.json, ifsd_card.json, "
+    print(f"{'':<26} {'NRMSE':>8} {'held-out':>9}")
+    print(f"{'base model maxwell':<26} {100 * doc['base_metrics']['nrmse']:7.2f} % "
+          f"{100 * doc['base_metrics']['holdout_nrmse']:8.2f} %")
+    for f in doc["findings"]:
+        pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}" for k, v in f["params"].items())
+        print(f"{'+ ' + f['effect']:<26} {100 * f['gain']['nrmse_after']:7.2f} % "
+              f"{100 * f['gain']['holdout_nrmse_after']:8.2f} %   {pars}")
+    print(f"(the hidden truth: t_open = {TRUTH['t_open']} s, force_ratio = "
+          f"{TRUTH['force_ratio']})")
+    print("\nwhat was wrong with the base model:")
+    for w in doc["wrong"][:3]:
+        print(f"  - {w['text']}")
+    print(f"\noutputs in {out}: bench.blf (+ .json), maxwell_card.json, final_card.json, "
           f"report/report.html, summary.json  ({summary['elapsed_s']:.0f} s)")
+    print("(the simulator exports .dpr/FMU are being built)")
     return 0
 

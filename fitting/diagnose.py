@@ -93,8 +93,8 @@ def describe_residual(fit: FitResult) -> list[dict]:
         rows.append((ft, pt, rms, peak, worst, float(np.sqrt(np.mean(r[parts[worst]] ** 2)))))
     rows.sort(key=lambda z: -z[1]["nrmse"])
     overall = fit.metrics["nrmse"]
-    bad = [z for z in rows if z[1]["nrmse"] > max(1.5 * overall, 0.02)]
-    for ft, pt, rms, peak, worst, wrms in (bad or rows[:1])[:6]:
+    bad = [z for z in rows if z[1]["nrmse"] > max(0.5 * overall, 0.02)]
+    for ft, pt, rms, peak, worst, wrms in (bad or rows[:1])[:5]:
         out.append({
             "text": (f"{ft.name} (A = {ft.amplitude * 1e3:.3g} mm, f = {ft.frequency:.3g} Hz): "
                      f"the simulated force is off by {rms:.0f} N RMS ({100 * rms / peak:.1f} % "

@@ -89,6 +89,7 @@ def residual_maps_figure(tests, sims, offsets):
         a.axhline(0, color="k", lw=0.6)
         a.grid(alpha=0.3)
     ax[1, 0].set_xscale("symlog", linthresh=0.05)
+    ax[1, 0].set_xlim(left=0)
     ax[0, 0].legend(fontsize=6, markerscale=4, ncol=2)
     fig.suptitle("Residual maps (simulated - measured)", fontsize=10)
     fig.tight_layout()

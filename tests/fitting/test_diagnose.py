@@ -1,0 +1,100 @@
+"""Diagnosis: a hidden effect must be found, named, measured and shown to generalise; nothing
+hidden must give no finding.  The tests know the answer only to check it."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bench import export, presets, virtual
+from bench.condition import condition_records
+from bench.record import RawRecord
+from fitting.diagnose import diagnose, diagnosis_document
+from fitting.effects import EFFECTS, candidates
+import models
+
+BASE = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
+        "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
+
+
+def hidden_campaign(model, extra, seed):
+    plan = presets.preset("yaw-damper-full")
+    rng = np.random.default_rng(seed)
+    off = float(rng.uniform(-300, 300))
+    r = virtual.run_plan(plan, model, {**BASE, **extra}, virtual.DAQ(seed=seed),
+                         virtual.BenchTerms(offset=off))
+    rec = RawRecord("virtual", r.t, {"displacement": r.x, "force": r.force,
+                                     "temperature": r.temperature})
+    return condition_records([rec])
+
+
+def test_catalogue_names_and_parameters():
+    names = {"series_stiffness", "blow_off", "asymmetry", "stiffness_asymmetry", "inertia",
+             "friction", "gas_spring", "backlash", "fsd_bypass", "position_bypass",
+             "thermal_fade", "channel_delay"}
+    assert set(EFFECTS) == names
+    expect = {"fsd_bypass": ("t_open", "force_ratio"), "position_bypass": ("x_h", "force_ratio"),
+              "friction": ("f_c",), "gas_spring": ("f_gas", "k_gas"), "backlash": ("play",),
+              "thermal_fade": ("kappa",), "stiffness_asymmetry": ("k_t", "k_c"),
+              "inertia": ("mass",), "channel_delay": ("delay",)}
+    for name, params in expect.items():
+        assert EFFECTS[name].params == params
+        m = EFFECTS[name].extend(models.get_model("maxwell"))
+        for p in params:
+            assert p in m.params
+    assert {e.name for e in candidates(models.get_model("maxwell"))} == set(expect)
+
+
+@pytest.mark.slow
+def test_hidden_fsd_bypass_is_found():
+    rng = np.random.default_rng(11)
+    t_open = float(rng.uniform(0.3, 0.7))
+    ratio = float(rng.uniform(0.3, 0.6))
+    camp = hidden_campaign("ifsd", {"t_open": t_open, "force_ratio": ratio}, seed=11)
+    d = diagnosis_document(diagnose(camp, progress=False))
+    assert d["findings"], d["scores"]
+    first = d["findings"][0]
+    assert first["effect"] == "fsd_bypass"
+    assert first["params"]["t_open"]["value"] == pytest.approx(t_open, rel=0.1)
+    assert first["params"]["force_ratio"]["value"] == pytest.approx(ratio, rel=0.1)
+    g = first["gain"]
+    assert g["holdout_nrmse_after"] < 0.5 * g["holdout_nrmse_before"]
+    assert d["final_metrics"]["nrmse"] < d["base_metrics"]["nrmse"]
+    assert d["wrong"] and all("magnitude_n" in w and "tests" in w for w in d["wrong"])
+    assert d["elapsed_s"] < 120
+
+
+@pytest.mark.slow
+def test_nothing_hidden_no_false_alarm():
+    camp = hidden_campaign("maxwell", {}, seed=12)
+    d = diagnosis_document(diagnose(camp, progress=False))
+    assert d["findings"] == []
+    assert d["final_model"] == "maxwell"
+    assert d["unexplained"] is None
+
+
+@pytest.mark.slow
+def test_diagnose_cli(tmp_path):
+    camp_plan = presets.preset("yaw-damper-full")
+    r = virtual.run_plan(camp_plan, "ifsd", {**BASE, "t_open": 0.5, "force_ratio": 0.4},
+                         virtual.DAQ(seed=3), virtual.BenchTerms(offset=50.0))
+    folder = export.write_campaign(r.campaign, tmp_path / "c")
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder), "--json",
+                        "-", "--quiet", "--report", str(tmp_path / "rep"), "--card",
+                        str(tmp_path / "card.json")], capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    for key in ("base_model", "base_metrics", "wrong", "findings", "final_model",
+                "final_params", "final_metrics", "unexplained", "warnings", "elapsed_s"):
+        assert key in doc
+    f = doc["findings"][0]
+    assert f["effect"] == "fsd_bypass"
+    assert {"effect", "params", "alternatives", "gain", "evidence"} <= set(f)
+    assert {"nrmse_before", "nrmse_after", "holdout_nrmse_before",
+            "holdout_nrmse_after"} <= set(f["gain"])
+    assert any(k.startswith("offset[") for k in doc["final_params"])
+    assert (tmp_path / "rep" / "report.html").exists()
+    card = json.loads((tmp_path / "card.json").read_text())
+    assert card["model"] == "maxwell+fsd_bypass"
