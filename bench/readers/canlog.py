@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from .. import units as U
 from ..record import IngestError, RawRecord
@@ -277,26 +278,28 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     for ch, (msg, sname) in chosen.items():
         if not val_buf[ch]:
             continue
-        tt = np.frombuffer(ts_buf[ch], dtype=float) - t_first - opts.shifts.get(ch, 0.0)
+        tt = np.frombuffer(ts_buf[ch], dtype=float) - (t_first + opts.shifts.get(ch, 0.0))
         vv = np.frombuffer(val_buf[ch], dtype=float).copy()
-        order = np.argsort(tt, kind="stable")
-        tt, vv = tt[order], vv[order]
-        keep = np.concatenate([[True], np.diff(tt) > 0])
-        stats[ch].duplicates += int((~keep).sum())
-        tt, vv = tt[keep], vv[keep]
+        ts_buf[ch] = val_buf[ch] = None  # free the raw buffers as we go
+        if not _is_sorted(tt):
+            order = np.argsort(tt, kind="stable")
+            tt, vv = tt[order], vv[order]
+        n_unique = _dedupe(tt, vv)  # in place: repeated time stamps keep their first value
+        stats[ch].duplicates += len(tt) - n_unique
+        tt, vv = tt[:n_unique], vv[:n_unique]
         unit = U.norm_unit(msg.get_signal_by_name(sname).unit or "")
         if unit is None or unit not in U.UNITS:
             unit = {"displacement": "mm", "force": "n", "temperature": "degc",
                     "velocity": "mm/s"}[ch]
         units[ch] = unit
         vv = U.to_si(vv, unit)
-        dt = np.diff(tt)
-        if len(dt):
-            med = float(np.median(dt))
+        if len(tt) > 1:
+            sample = np.diff(tt[: min(len(tt), 200_001)])
+            med = float(np.median(sample))
             stats[ch].period_s = med
-            g = dt > opts.gap_factor * med
-            stats[ch].gaps = int(g.sum())
-            stats[ch].longest_gap_s = float(dt.max()) if g.any() else 0.0
+            ngap, longest = _gaps(tt, opts.gap_factor * med)
+            stats[ch].gaps = ngap
+            stats[ch].longest_gap_s = longest if ngap else 0.0
         streams[ch] = (tt, vv)
     summary.streams = stats
     base_ch = opts.time_base if opts.time_base in streams else "force"
@@ -308,19 +311,26 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     trimmed = int((~inside).sum())
     keep = inside.copy()
     channels = {base_ch: streams[base_ch][1]}
-    for ch, (tt, vv) in streams.items():
+    names = list(streams)
+    for ch in names:
         if ch == base_ch:
             continue
+        tt, vv = streams.pop(ch)  # each stream is freed once it is aligned
         vi, ok = align(tt, vv, tb, opts.gap_factor * max(stats[ch].period_s, 1e-12))
+        del tt, vv
         summary.dropped_alignment[ch] = int((~ok & keep).sum())
         keep &= ok
         channels[ch] = vi
-    t = tb[keep]
-    channels = {k: v[keep] for k, v in channels.items()}
+    if keep.all():
+        t = tb
+    else:
+        t = tb[keep]
+        channels = {k: v[keep] for k, v in channels.items()}
+    del streams, tb, keep
     t0 = t[0]
     notes = [f"CAN log decoded with {Path(opts.dbc).name}: "
              + ", ".join(f"{ch} = {stats[ch].message}.{stats[ch].signal} "
-                         f"({stats[ch].frames} frames)" for ch in streams),
+                         f"({stats[ch].frames} frames)" for ch in names),
              f"aligned on the {base_ch} stream; time relative to the first frame"]
     for ch, s in opts.shifts.items():
         notes.append(f"{ch} stream shifted by {-s * 1e3:+.3f} ms")
@@ -345,17 +355,61 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     if trimmed:
         notes.append(f"{trimmed} {base_ch} samples at the ends of the log dropped, where not "
                      "every stream had data yet")
-    rec = RawRecord(source=p, t=t - t0, channels=channels,
-                    columns={ch: f"{stats[ch].message}.{stats[ch].signal}" for ch in streams},
+    t -= t0
+    rec = RawRecord(source=p, t=t, channels=channels,
+                    columns={ch: f"{stats[ch].message}.{stats[ch].signal}" for ch in names},
                     units=units, start=start, notes=notes, quality=quality,
                     meta={"can": summary.as_dict(), "t_offset_s": float(t0)})
     return rec, summary
 
 
-def align(tt: np.ndarray, vv: np.ndarray, tb: np.ndarray, max_gap: float):
+@njit(cache=True)
+def _is_sorted(a):
+    for i in range(1, a.shape[0]):
+        if a[i] < a[i - 1]:
+            return False
+    return True
+
+
+@njit(cache=True)
+def _dedupe(t, v):
+    """Drop samples whose time stamp repeats the previous one, in place; the new length."""
+    k = 0
+    for i in range(t.shape[0]):
+        if k == 0 or t[i] > t[k - 1]:
+            t[k] = t[i]
+            v[k] = v[i]
+            k += 1
+    return k
+
+
+@njit(cache=True)
+def _gaps(t, limit):
+    n = 0
+    longest = 0.0
+    for i in range(1, t.shape[0]):
+        d = t[i] - t[i - 1]
+        if d > limit:
+            n += 1
+        if d > longest:
+            longest = d
+    return n, longest
+
+
+def align(tt: np.ndarray, vv: np.ndarray, tb: np.ndarray, max_gap: float,
+          chunk: int = 1_000_000):
     """Values of stream (tt, vv) at base times tb by linear interpolation between two samples
     at most ``max_gap`` apart; returns (values, ok mask).  Nothing is filled across gaps or
-    beyond the ends of the stream."""
+    beyond the ends of the stream.  Works in chunks of the base, so temporaries stay small."""
+    out = np.empty(len(tb))
+    ok = np.empty(len(tb), dtype=bool)
+    for a in range(0, len(tb), chunk):
+        b = min(a + chunk, len(tb))
+        out[a:b], ok[a:b] = _align_block(tt, vv, tb[a:b], max_gap)
+    return out, ok
+
+
+def _align_block(tt, vv, tb, max_gap):
     j = np.searchsorted(tt, tb, side="right")
     ok = (j > 0) & (j < len(tt))
     jj = np.clip(j, 1, len(tt) - 1)
