@@ -25,15 +25,13 @@ from __future__ import annotations
 import datetime as _dt
 import io
 import json
-import shutil
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from models._io import OutputExistsError, atomic_write
+from models._io import OutputExistsError, atomic_folder, atomic_write
 
 from .campaign import Campaign, Test
 
@@ -180,13 +178,7 @@ def write_campaign(camp: Campaign, folder, dialect: str = "plain", force: bool =
         raise ValueError(f"unknown CSV dialect {dialect!r}; dialects: {', '.join(DIALECTS)}")
     d = DIALECTS[dialect]
     folder = Path(folder)
-    if folder.exists() and not force:
-        raise OutputExistsError(f"{folder}: exists already; use --force to overwrite it")
-    parent = folder.parent if str(folder.parent) else Path(".")
-    if not parent.is_dir():
-        raise FileNotFoundError(f"{folder}: the folder {parent} does not exist")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=parent))
-    try:
+    with atomic_folder(folder, force) as tmp:
         files = []
         for i, test in enumerate(camp.tests):
             name = f"{i + 1:02d}_{test.name}{d.suffix}"
@@ -202,16 +194,6 @@ def write_campaign(camp: Campaign, folder, dialect: str = "plain", force: bool =
         if continuous is not None:
             manifest["continuous_file"] = f"continuous{d.suffix}"
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, default=float) + "\n")
-        if folder.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=parent))
-            folder.rename(old / "x")
-            tmp.rename(folder)
-            shutil.rmtree(old)
-        else:
-            tmp.rename(folder)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return folder
 
 

@@ -177,25 +177,17 @@ def write_conditioned(camp: Campaign, folder, force: bool = False) -> Path:
     """The conditioned campaign: one CSV per test (time_s, displacement_mm, force_n,
     velocity_mms[, temperature_c]) and manifest.json with the per-test summary, written all
     or nothing (a temporary folder renamed into place)."""
-    import shutil
-    import tempfile
-
     import numpy as np
 
-    from models._io import OutputExistsError
+    from models._io import atomic_folder
 
     folder = Path(folder)
-    if folder.exists() and not force:
-        raise OutputExistsError(f"{folder}: exists already; use --force to overwrite it")
-    parent = folder.parent if str(folder.parent) else Path(".")
-    if not parent.is_dir():
-        raise FileNotFoundError(f"{folder}: the folder {parent} does not exist")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=parent))
-    try:
+    with atomic_folder(folder, force) as tmp:
         rows = summary_rows(camp)
         for i, (t, row) in enumerate(zip(camp.tests, rows)):
             name = f"{i + 1:02d}_{t.name.replace('/', '_').replace('#', '_')}.csv"
-            cols = [t.t, t.x * 1e3, t.force, t.channels.get("velocity", np.gradient(t.x, t.t)) * 1e3]
+            cols = [t.t, t.x * 1e3, t.force,
+                    t.channels.get("velocity", np.gradient(t.x, t.t)) * 1e3]
             head = "time_s,displacement_mm,force_n,velocity_mms"
             if t.temperature is not None:
                 cols.append(t.temperature - 273.15)
@@ -209,14 +201,4 @@ def write_conditioned(camp: Campaign, folder, force: bool = False) -> Path:
                "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table", []),
                "meta": {k: v for k, v in camp.meta.items() if k != "fv_table"}}
         (tmp / "manifest.json").write_text(json.dumps(man, indent=2, default=float) + "\n")
-        if folder.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=parent))
-            folder.rename(old / "x")
-            tmp.rename(folder)
-            shutil.rmtree(old)
-        else:
-            tmp.rename(folder)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return folder

@@ -8,7 +8,8 @@ extended model, and its gain on tests the fit did not see.
 3. **Why**: every catalogue effect is scored by a score test: its probes (the effect switched on
    a little, see ``fitting.effects``) change the simulated force by a regressor; the share of
    the residual that the best positive multiple of that regressor removes is the effect's score.
-   The best-scoring effects are refitted for real; the cause is chosen by the gain on held-out
+   The best-scoring effects (the leader alone when it scores three times the runner-up) are
+   refitted for real; the cause is chosen by the gain on held-out
    tests (K-fold over the tests: fit on the others, predict the held-out), not by the in-sample
    fit.  Effects whose held-out gain is within 20 % of the best are reported as alternatives.
    The loop repeats while an effect improves the held-out NRMSE by more than 10 %.
@@ -225,6 +226,9 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         scores = score_effects(tests, fit, cands)
         all_scores.append({"step": step, "scores": scores})
         top = [s for s in scores if s["score"] >= MIN_SCORE][:refit_top]
+        # a clear leader (three times the runner-up's score) is refitted alone
+        if len(top) > 1 and top[0]["score"] > 3.0 * top[1]["score"]:
+            top = top[:1]
         if prog:
             prog.update(step, None)
         if not top:
@@ -233,9 +237,12 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         for s in top:
             eff = EFFECTS[s["effect"]]
             m2 = eff.extend(fit.model)
-            starts = [{**fit.values, **st} for st in eff.start(fit.values)]
+            if {"t_open", "x_h"} & set(eff.params):
+                starts = [None]  # identify() stages valve fits over its own threshold grid
+            else:
+                starts = [{**fit.values, **st} for st in eff.start(fit.values)]
             best = None
-            for st in starts[:6]:
+            for st in starts[:3]:
                 try:
                     r2 = identify(camp, m2, start=st, fixed=eff.fixed or None, progress=False)
                 except models.ModelError:

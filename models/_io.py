@@ -6,7 +6,9 @@ in the target folder, is flushed to disk, and is renamed over the target in one 
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -45,3 +47,25 @@ def atomic_write(path: str | os.PathLike, data: str | bytes, force: bool = False
             pass
         raise
     return path
+
+
+@contextmanager
+def atomic_folder(folder: str | os.PathLike, force: bool = False):
+    """Write a whole output folder all or nothing: the body fills the yielded temporary folder
+    beside ``folder``, which then replaces ``folder`` (refused if it exists and not ``force``).
+    On an error the temporary folder is removed and ``folder`` is left as it was."""
+    folder = check_writable(folder, force)
+    parent = folder.parent if str(folder.parent) else Path(".")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=parent))
+    try:
+        yield tmp
+        if folder.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{folder.name}.old.", dir=parent))
+            folder.rename(old / "x")
+            tmp.rename(folder)
+            shutil.rmtree(old)
+        else:
+            tmp.rename(folder)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

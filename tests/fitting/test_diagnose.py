@@ -98,3 +98,33 @@ def test_diagnose_cli(tmp_path):
     assert (tmp_path / "rep" / "report.html").exists()
     card = json.loads((tmp_path / "card.json").read_text())
     assert card["model"] == "maxwell+fsd_bypass"
+
+
+HIDDEN = {  # effect -> (model, drawn truth, tolerance on each parameter)
+    "friction": ("maxwell+friction", lambda g: {"f_c": g.uniform(150, 400)}, 0.10),
+    "gas_spring": ("maxwell+gas_spring",
+                   lambda g: {"k_gas": g.uniform(1.5e4, 5e4), "f_gas": g.uniform(-600, -100)},
+                   0.10),
+    "inertia": ("maxwell+inertia", lambda g: {"mass": g.uniform(15, 40)}, 0.10),
+    "backlash": ("maxwell+backlash", lambda g: {"play": g.uniform(0.08e-3, 0.25e-3)}, 0.10),
+    "position_bypass": ("pdyd", lambda g: {"x_h": g.uniform(0.038, 0.045),
+                                           "force_ratio": g.uniform(0.35, 0.6)}, 0.10),
+    "thermal_fade": ("maxwell+thermal_fade", lambda g: {"kappa": g.uniform(0.006, 0.015)}, 0.10),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("effect", list(HIDDEN))
+def test_hidden_effect_is_found(effect):
+    model, draw, tol = HIDDEN[effect]
+    g = np.random.default_rng(sum(map(ord, effect)))  # deterministic per effect
+    truth = draw(g)
+    camp = hidden_campaign(model, truth, seed=int(g.integers(1000)))
+    d = diagnosis_document(diagnose(camp, progress=False))
+    assert d["findings"], d["scores"]
+    first = d["findings"][0]
+    assert first["effect"] == effect
+    for name, value in truth.items():
+        if name in first["params"]:
+            assert first["params"][name]["value"] == pytest.approx(value, rel=tol), name
+    assert first["gain"]["holdout_nrmse_after"] < first["gain"]["holdout_nrmse_before"]
