@@ -21,8 +21,10 @@ r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campai
 6. **Mean position.** Displacement is referred to mid-stroke: the median of the test means of a
    file (``mid`` overrides it).
 7. **Sign.** A passive damper dissipates: the loop work over the evaluated cycles is positive.
-   A negative one means an inverted sign convention; it is reported, and the force is flipped
-   unless ``sign_fix`` is False.
+   A negative one means an inverted sign convention; it is judged per file (all its tests
+   together, each normalised by its force range x stroke), reported, and the force is flipped
+   unless ``sign_fix`` is False.  A single test whose loop has the other sign than its file is
+   reported, not flipped (a nearly elastic fast test under a channel delay can do that).
 8. **Derivatives.** Velocity and acceleration from the displacement after a zero-phase
    Butterworth low-pass at 25 times the test frequency (at most 0.4 of the sample rate).
 """
@@ -309,6 +311,17 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         mid = opts.mid
     else:
         mid = float(np.median([e.mean for e in exc]))
+    # the sign convention belongs to the file: judged on the loop work per cycle of all its
+    # tests together (normalised by each test's force amplitude x stroke), so that one nearly
+    # elastic fast test whose force lags (a channel delay) is not flipped on its own
+    works = []
+    for (sl, w), e in zip(found, exc):
+        a, b = sl.start + w.eval_start, sl.start + w.eval_end + 1
+        xx, ff = x_all[a:b], f_all[a:b]
+        ncyc = max(1, int(round((t_all[b - 1] - t_all[a]) * e.frequency)))
+        scale = max(np.ptp(ff) * np.ptp(xx), 1e-300)
+        works.append(loop_work(xx, ff) / ncyc / scale)
+    file_inverted = float(np.sum(works)) < 0
     tests = []
     for k, ((sl, w), e) in enumerate(zip(found, exc)):
         seg = slice(sl.start + w.start, sl.start + w.end + 1)
@@ -321,9 +334,14 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         sel = (t - t0 >= ev[0] - 1e-12) & (t - t0 <= ev[1] + 1e-12)
         ncyc = int(round((ev[1] - ev[0]) * e.frequency))
         work = loop_work(x[sel], force[sel])
-        inverted = work < 0
+        inverted = file_inverted
         conditioning = list(rec.notes)
         quality: list[str] = []
+        if (work < 0) != file_inverted:
+            quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
+                           "the rest of the file: a nearly elastic test whose force lags the "
+                           "displacement (channel delay?), not a sign convention")
+            warnings.append(f"{rec.source}: test {k + 1}: " + quality[-1])
         if inverted:
             msg = (f"loop work {work:.4g} J over {ncyc} cycles is negative: the force sign "
                    "convention is inverted (a passive damper dissipates)")
@@ -357,10 +375,6 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
                   "ramp_in_half_cycles": w.ramp_in, "ramp_out_half_cycles": w.ramp_out,
                   "start_time": None if rec.start is None else rec.start.isoformat(),
                   "columns": dict(rec.columns), "units": dict(rec.units)}))
-    signs = {t.meta["sign_inverted"] for t in tests}
-    if len(signs) > 1:
-        warnings.append(f"{rec.source}: the force sign looks inverted in some tests and not in "
-                        "others; check the sign convention of this file")
     if dropped_time > max(1.0, 0.1 * (t_all[-1] - t_all[0])):
         warnings.append(f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
                         "ramps between tests) not used")

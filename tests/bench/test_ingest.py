@@ -274,3 +274,18 @@ def test_csv_reader_fuzz(tmp_path, blob):
     for r in recs:
         assert np.all(np.diff(r.t) > 0)
         assert {"displacement", "force"} <= set(r.channels)
+
+
+def test_sign_is_judged_per_file_not_per_test():
+    """A channel delay can make the loop of a nearly elastic fast test negative: that test is
+    reported, not flipped, when the rest of the file dissipates."""
+    from bench.condition import condition
+    tests = (TestSpec("slow", Cycle.of(amplitude=10e-3, frequency=0.5), cycles=3),
+             TestSpec("fast", Cycle.of(amplitude=0.5e-3, frequency=20.0), cycles=8))
+    r = virtual.run_plan(Plan("d", tests, pause=1.0), "maxwell+channel_delay",
+                         {"delay": 0.004}, virtual.DAQ(seed=1))
+    rec = __import__("bench.record", fromlist=["RawRecord"]).RawRecord(
+        "x", r.t, {"displacement": r.x, "force": r.force})
+    ts, ws = condition(rec)
+    assert [t.meta["sign_inverted"] for t in ts] == [False, False]
+    assert any("other sign than the rest of the file" in w for w in ws)

@@ -110,6 +110,8 @@ HIDDEN = {  # effect -> (model, drawn truth, tolerance on each parameter)
     "position_bypass": ("pdyd", lambda g: {"x_h": g.uniform(0.038, 0.045),
                                            "force_ratio": g.uniform(0.35, 0.6)}, 0.10),
     "thermal_fade": ("maxwell+thermal_fade", lambda g: {"kappa": g.uniform(0.006, 0.015)}, 0.10),
+    "channel_delay": ("maxwell+channel_delay", lambda g: {"delay": g.uniform(1.5e-3, 5e-3)},
+                      0.10),
 }
 
 
