@@ -58,6 +58,14 @@ def _num(where: str, key: str, value, integer: bool = False):
     return int(value) if integer else float(value)
 
 
+def _check_keys(table: dict, allowed: set[str], message: str) -> None:
+    """Refuse a key that is not in ``allowed``; ``message`` has a {!r} for the key."""
+    bad = set(table) - allowed
+    if bad:
+        raise PlanFileError(message.format(sorted(bad)[0]) + "; allowed: "
+                            + ", ".join(sorted(allowed)))
+
+
 def plan_from_dict(doc: dict, where: str = "plan") -> Plan:
     if not isinstance(doc, dict):
         raise PlanFileError(f"{where}: expected a table")
@@ -68,10 +76,7 @@ def plan_from_dict(doc: dict, where: str = "plan") -> Plan:
     head = doc.get("plan", {})
     if not isinstance(head, dict):
         raise PlanFileError(f"{where}: [plan] must be a table")
-    bad = set(head) - PLAN_KEYS
-    if bad:
-        raise PlanFileError(f"{where}: unknown key {sorted(bad)[0]!r} in [plan]; allowed: "
-                            f"{', '.join(sorted(PLAN_KEYS))}")
+    _check_keys(head, PLAN_KEYS, f"{where}: unknown key {{!r}} in [plan]")
     rows = doc.get("test")
     if not rows or not isinstance(rows, list):
         raise PlanFileError(f"{where}: no [[test]] entries")
@@ -81,10 +86,7 @@ def plan_from_dict(doc: dict, where: str = "plan") -> Plan:
                                      and "name" in row else "")
         if not isinstance(row, dict):
             raise PlanFileError(f"{tw}: must be a table")
-        bad = set(row) - TEST_KEYS
-        if bad:
-            raise PlanFileError(f"{tw}: unknown key {sorted(bad)[0]!r}; allowed: "
-                                f"{', '.join(sorted(TEST_KEYS))}")
+        _check_keys(row, TEST_KEYS, f"{tw}: unknown key {{!r}}")
         if "name" not in row or not isinstance(row["name"], str) or not row["name"]:
             raise PlanFileError(f"{tw}: needs a name")
         a = row.get("amplitude_mm")
