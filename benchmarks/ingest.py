@@ -37,9 +37,11 @@ def make_csv(path: Path, rows: int) -> None:
             np.savetxt(fh, block, fmt=["%.3f", "%.5f", "%.2f", "%.2f"], delimiter=",")
 
 
-def make_asc(path: Path, gigabytes: float) -> int:
+def make_asc(path: Path, gigabytes: float, traffic: int = 0) -> int:
     """A Vector ASC log with displacement (500 Hz) and force (1 kHz) frames of the bench DBC,
-    written in blocks with numpy formatting (python-can's writer is too slow for 1 GB)."""
+    written in blocks with numpy formatting (python-can's writer is too slow for 1 GB).
+    ``traffic`` other frames (ids the DBC does not know) follow every force frame: the log of a
+    vehicle bus where the damper signals are a small part."""
     target = int(gigabytes * 1e9)
     if path.exists() and path.stat().st_size >= 0.95 * target:
         return int(path.stat().st_size / 62)
@@ -69,6 +71,9 @@ def make_asc(path: Path, gigabytes: float) -> int:
                 if j % 2 == 0:
                     lines.append(f"{ts[j]:.6f} 1  110             Rx   d 8 {dp[j // 2]}")
                 lines.append(f"{ts[j] + 0.002:.6f} 1  111             Rx   d 8 {fp[j]}")
+                for q in range(traffic):
+                    lines.append(f"{ts[j] + 0.0021 + q * 1e-5:.6f} 1  {0x300 + q:X}"
+                                 f"             Rx   d 8 {fp[j]}")
             fh.write("\n".join(lines) + "\n")
             n_frames += len(lines)
             k += block
@@ -113,6 +118,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--csv-rows", type=int, default=2_000_000)
     ap.add_argument("--can-gb", type=float, default=1.0)
+    ap.add_argument("--traffic-gb", type=float, default=1.0,
+                    help="size of a second log where 9 of 10 frames are other bus traffic")
+    ap.add_argument("--scaling", action="store_true",
+                    help="also read 1/4 and 1/2 of --can-gb to show how memory scales")
     ap.add_argument("--workdir", default="/tmp/dampfit-bench")
     args = ap.parse_args()
     wd = Path(args.workdir)
@@ -132,6 +141,27 @@ def main() -> None:
     r = measure("can", asc)
     r["frames_per_s"] = r.pop("per_second")
     res["can_asc"] = r
+    if args.scaling:
+        res["can_asc_scaling"] = []
+        for frac in (0.25, 0.5):
+            p = wd / f"bench_{args.can_gb * frac:g}gb.asc"
+            make_asc(p, args.can_gb * frac)
+            q = measure("can", p)
+            q["frames_per_s"] = q.pop("per_second")
+            res["can_asc_scaling"].append(q)
+        res["can_asc_scaling"].append(r)
+        # peak memory against decoded samples: the slope is the cost of one decoded sample
+        xs = np.array([q["samples"] for q in res["can_asc_scaling"]], float)
+        ys = np.array([q["peak_rss_mb"] for q in res["can_asc_scaling"]])
+        slope, icpt = np.polyfit(xs, ys, 1)
+        res["can_bytes_per_decoded_sample"] = slope * 1024 * 1024
+        res["can_fixed_mb"] = icpt
+    if args.traffic_gb > 0:
+        p = wd / f"bench_{args.traffic_gb:g}gb_traffic.asc"
+        make_asc(p, args.traffic_gb, traffic=9)
+        r = measure("can", p)
+        r["frames_per_s"] = r.pop("per_second")
+        res["can_asc_bus_traffic"] = r
     print(json.dumps(res, indent=2))
 
 

@@ -134,7 +134,8 @@ def score_effects(camp_tests, fit: FitResult, cands: list[Effect]) -> list[dict]
         fitter.h_max = fit.h_max
         fitter._progress = None
         best = (0.0, None)
-        null = {**model.defaults(), **base_vals}
+        # the base values the extended model still has (an element may replace another)
+        null = {k: v for k, v in {**model.defaults(), **base_vals}.items() if k in model.params}
         for name in eff.params:  # effect switched off
             if name in ("force_ratio", "position_bypass_force_ratio"):
                 null[name] = 1.0
@@ -240,7 +241,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             if {"t_open", "x_h"} & set(eff.params):
                 starts = [None]  # identify() stages valve fits over its own threshold grid
             else:
-                starts = [{**fit.values, **st} for st in eff.start(fit.values)]
+                starts = [{k: v for k, v in {**fit.values, **st}.items() if k in m2.params}
+                          for st in eff.start(fit.values)]
             best = None
             for st in starts[:3]:
                 try:

@@ -61,7 +61,9 @@ register_effect(Effect(
     "stiffness_asymmetry", ("stiffness_asymmetry",), ("k_t", "k_c"),
     "series stiffness differs in tension and compression",
     "lag differs after the two reversals", "small amplitude, high frequency",
-    probes=lambda b: [{"k_t": _k(b) * 1.1, "k_c": _k(b) / 1.1}],
+    # either side may be the stiffer one: probe both
+    probes=lambda b: [{"k_t": _k(b) * 1.1, "k_c": _k(b) / 1.1},
+                      {"k_t": _k(b) / 1.1, "k_c": _k(b) * 1.1}],
     start=lambda b: [{"k_t": _k(b) * 1.2, "k_c": _k(b) / 1.2},
                      {"k_t": _k(b) / 1.2, "k_c": _k(b) * 1.2}]))
 register_effect(Effect(

@@ -262,6 +262,10 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     if t_first is not None and t_first > 1e8:  # epoch time stamps (BLF, some TRC)
         start = _dt.datetime.fromtimestamp(t_first, _dt.timezone.utc)
         summary.start = start.isoformat()
+    elif path.suffix.lower() == ".asc":  # "Begin Triggerblock Mon Mar 2 09:00:00.000 am 2026"
+        start = _asc_start(path, t_first)
+        if start is not None:
+            summary.start = start.isoformat()
     if db is None:
         raise IngestError(summary.table() + "\nno DBC given (--dbc FILE): no signal can be "
                           "decoded, so no DBC signal matched")
@@ -278,9 +282,11 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     for ch, (msg, sname) in chosen.items():
         if not val_buf[ch]:
             continue
-        tt = np.frombuffer(ts_buf[ch], dtype=float) - (t_first + opts.shifts.get(ch, 0.0))
-        vv = np.frombuffer(val_buf[ch], dtype=float).copy()
-        ts_buf[ch] = val_buf[ch] = None  # free the raw buffers as we go
+        # numpy views of the growing buffers, converted in place: no copy of the streams
+        tt = np.frombuffer(ts_buf[ch], dtype=float)
+        vv = np.frombuffer(val_buf[ch], dtype=float)
+        ts_buf[ch] = val_buf[ch] = None  # the views now own the memory
+        tt -= t_first + opts.shifts.get(ch, 0.0)
         if not _is_sorted(tt):
             order = np.argsort(tt, kind="stable")
             tt, vv = tt[order], vv[order]
@@ -292,7 +298,11 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
             unit = {"displacement": "mm", "force": "n", "temperature": "degc",
                     "velocity": "mm/s"}[ch]
         units[ch] = unit
-        vv = U.to_si(vv, unit)
+        q, factor, offset = U.UNITS[unit]
+        if factor != 1.0:
+            vv *= factor
+        if offset:
+            vv += offset
         if len(tt) > 1:
             sample = np.diff(tt[: min(len(tt), 200_001)])
             med = float(np.median(sample))
@@ -361,6 +371,32 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
                     units=units, start=start, notes=notes, quality=quality,
                     meta={"can": summary.as_dict(), "t_offset_s": float(t0)})
     return rec, summary
+
+
+def _asc_start(path: Path, t_first: float) -> _dt.datetime | None:
+    """The start of an ASC log: the ``Begin Triggerblock`` date (the measurement start; the
+    ``date`` line, its fallback, is when the file was written) plus the first frame's relative
+    time stamp.  ASC dates carry no time zone: the result is naive (the logger's local time)."""
+    import re
+
+    from can.io.asc import ASCReader
+
+    found = {}
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for _, line in zip(range(60), fh):
+            m = re.match(r"\s*(begin\s+triggerblock|date)\s+\w+\s+(.+)", line, re.I)
+            if m:
+                found.setdefault(m.group(1).split()[0].lower(), m.group(2).strip())
+    text = found.get("begin") or found.get("date")
+    if not text:
+        return None
+    try:
+        epoch_local = ASCReader._datetime_to_timestamp(text)
+    except (ValueError, OverflowError):
+        return None
+    # _datetime_to_timestamp interprets the naive date in this machine's zone; undo that
+    naive = _dt.datetime.fromtimestamp(epoch_local)
+    return naive + _dt.timedelta(seconds=float(t_first or 0.0))
 
 
 @njit(cache=True)

@@ -1,6 +1,7 @@
 """Ingestion: real files, virtual-bench round trips in every dialect and as CAN logs, the
 bad-input catalogue, fuzzing."""
 import json
+import datetime as dt
 import re
 import subprocess
 import sys
@@ -109,6 +110,9 @@ def test_can_log_ingests_back(tmp_path, run, suffix):
                          export.CanSettings(force_latency=0.002))
     camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC, shifts={"force": 0.002})))
     assert len(camp) == 3
+    # the absolute start: BLF epoch stamps (UTC), ASC "Begin Triggerblock" date (naive local)
+    first = dt.datetime.fromisoformat(camp.tests[0].meta["start_time"]).replace(tzinfo=None)
+    assert abs((first - export.START).total_seconds()) < 0.01
     for got, want in zip(camp.tests, run.campaign.tests):
         assert got.nominal.frequency == pytest.approx(want.nominal.frequency, rel=1e-4)
         # after removing the known latency the force lines up with the displacement

@@ -22,7 +22,9 @@ def hidden_campaign(model, extra, seed):
     plan = presets.preset("yaw-damper-full")
     rng = np.random.default_rng(seed)
     off = float(rng.uniform(-300, 300))
-    r = virtual.run_plan(plan, model, {**BASE, **extra}, virtual.DAQ(seed=seed),
+    known = models.get_model(model).params
+    truth = {k: v for k, v in {**BASE, **extra}.items() if k in known}
+    r = virtual.run_plan(plan, model, truth, virtual.DAQ(seed=seed),
                          virtual.BenchTerms(offset=off))
     rec = RawRecord("virtual", r.t, {"displacement": r.x, "force": r.force,
                                      "temperature": r.temperature})
@@ -101,6 +103,9 @@ def test_diagnose_cli(tmp_path):
 
 
 HIDDEN = {  # effect -> (model, drawn truth, tolerance on each parameter)
+    "stiffness_asymmetry": ("maxwell+stiffness_asymmetry",
+                            lambda g: {"k_t": g.uniform(4e6, 6e6), "k_c": g.uniform(11e6, 16e6)},
+                            0.05),
     "friction": ("maxwell+friction", lambda g: {"f_c": g.uniform(150, 400)}, 0.10),
     "gas_spring": ("maxwell+gas_spring",
                    lambda g: {"k_gas": g.uniform(1.5e4, 5e4), "f_gas": g.uniform(-600, -100)},
@@ -130,3 +135,22 @@ def test_hidden_effect_is_found(effect):
         if name in first["params"]:
             assert first["params"][name]["value"] == pytest.approx(value, rel=tol), name
     assert first["gain"]["holdout_nrmse_after"] < first["gain"]["holdout_nrmse_before"]
+
+
+@pytest.mark.slow
+def test_two_hidden_effects_are_both_found():
+    g = np.random.default_rng(2121)
+    truth = {"t_open": g.uniform(0.35, 0.65), "force_ratio": g.uniform(0.35, 0.55),
+             "f_c": g.uniform(150, 350)}
+    camp = hidden_campaign("ifsd+friction", truth, seed=21)
+    d = diagnosis_document(diagnose(camp, progress=False))
+    found = [f["effect"] for f in d["findings"]]
+    assert set(found) >= {"fsd_bypass", "friction"}, (found, d["scores"])
+    assert d["final_model"] in ("maxwell+fsd_bypass+friction", "maxwell+friction+fsd_bypass")
+    final = {k: v["value"] for k, v in d["final_params"].items()}
+    assert final["t_open"] == pytest.approx(truth["t_open"], rel=0.1)
+    assert final["force_ratio"] == pytest.approx(truth["force_ratio"], rel=0.15)
+    assert final["f_c"] == pytest.approx(truth["f_c"], rel=0.1)
+    for f in d["findings"]:
+        assert f["gain"]["holdout_nrmse_after"] < f["gain"]["holdout_nrmse_before"]
+    assert d["final_metrics"]["holdout_nrmse"] < 0.25 * d["base_metrics"]["holdout_nrmse"]
