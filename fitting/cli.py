@@ -16,6 +16,7 @@ import numpy as np
 import models
 from bench.plan import PlanError
 from bench.record import IngestError
+from fitting.diagnose import DiagnosisError
 from fitting.identify import FitError
 from models import frequency as freq
 from models._io import OutputExistsError, atomic_write
@@ -672,6 +673,10 @@ def cmd_diagnose(args) -> int:
         fm = doc["final_metrics"]
         print(f"final model {doc['final_model']}: NRMSE {100 * fm['nrmse']:.2f} % (held-out "
               f"{100 * fm['holdout_nrmse']:.2f} %) in {doc['elapsed_s']:.0f} s")
+        print(f"static force: {doc['static_force']['text']}")
+        for tr in doc["temperature"]:
+            if not tr["fade"]:
+                print(f"temperature: {tr['text']}")
         if doc["unexplained"]:
             print(f"unexplained: {doc['unexplained']}")
         for w in doc["warnings"]:
@@ -688,6 +693,15 @@ def cmd_diagnose(args) -> int:
         figs = {"base_residual_maps.png": _png(residual_maps_figure(
             d.base_fit.tests, d.base_fit.sims, d.base_fit.offsets))}
         figs.update({f"final_{k}": v for k, v in fit_figures(d.final_fit).items()})
+        from fitting.report import static_force_figure, temperature_figure
+
+        sf = static_force_figure(doc["static_force"])
+        if sf is not None:
+            figs["static_force.png"] = _png(sf)
+        if doc["temperature"]:
+            tf = temperature_figure(d.base_fit, doc["temperature"])
+            if tf is not None:
+                figs["temperature.png"] = _png(tf)
         secs = [("Base model", f"<p>{_html.escape(doc['base_model'])}: NRMSE "
                                f"{100 * doc['base_metrics']['nrmse']:.2f} %, held-out "
                                f"{100 * doc['base_metrics']['holdout_nrmse']:.2f} %</p>"),
@@ -704,6 +718,11 @@ def cmd_diagnose(args) -> int:
                                     ["effect", "parameters", "NRMSE [%]", "held-out [%]",
                                      "alternatives", "evidence"]) if doc["findings"] else
                  "<p>no effect accepted</p>"),
+                ("Static force", f"<p>{_html.escape(doc['static_force']['text'])}</p>"),
+                ("Temperature", "<ul>" + "".join(f"<li>{_html.escape(t['text'])}</li>"
+                                                 for t in doc["temperature"]) + "</ul>"
+                 if doc["temperature"] else "<p>no test changed temperature by more than "
+                                            "5 K</p>"),
                 ("Scores", _table([[s["effect"], f"{100 * s['score']:.1f} %"]
                                    for s in doc["scores"][0]["scores"]],
                                   ["effect", "share of the base residual it can explain"]))]
@@ -865,7 +884,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.close()
         return 0
     except (UserError, models.ModelError, PlanError, IngestError, FitError, OutputExistsError,
-            FileNotFoundError,
+            DiagnosisError, FileNotFoundError,
             PermissionError, IsADirectoryError, NotADirectoryError) as exc:
         if args.debug:
             raise

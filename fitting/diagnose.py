@@ -58,6 +58,7 @@ class Diagnosis:
     warnings: list[str]
     elapsed_s: float
     history: list[dict] = field(default_factory=list)
+    holdout_scheme: str = ""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -102,6 +103,7 @@ def describe_residual(fit: FitResult) -> list[dict]:
                      f"of the peak force), most {worst} ({wrms:.0f} N RMS there)"),
             "tests": [ft.name], "magnitude_n": rms, "percent_of_peak": 100 * rms / peak,
             "where": worst})
+    out += temperature_trends(fit)
     # the run as a whole: is the residual worse late in the run?
     if len(rows) >= 4:
         order = sorted(rows, key=lambda z: z[0].test.start_s)
@@ -116,16 +118,172 @@ def describe_residual(fit: FitResult) -> list[dict]:
     return out
 
 
+def cycle_energies(ft, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Loop work of every whole evaluated cycle (J) and the cycle's mean temperature (K)."""
+    idx = np.flatnonzero(ft.mask)
+    if len(idx) < 4 or ft.temperature is None:
+        return np.zeros(0), np.zeros(0)
+    t = ft.t[idx]
+    n = int(np.floor((t[-1] - t[0]) * ft.frequency + 1e-6))
+    W, T = [], []
+    for k in range(n):
+        sel = idx[(t >= t[0] + k / ft.frequency) & (t <= t[0] + (k + 1) / ft.frequency)]
+        if len(sel) < 8:
+            continue
+        x, f = ft.x[sel], force[sel]
+        W.append(float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x))))
+        T.append(float(np.mean(ft.temperature[sel])))
+    return np.array(W), np.array(T)
+
+
+def temperature_trends(fit: FitResult, everything: bool = False) -> list[dict]:
+    """Tests whose measured loop work drifts with the temperature channel while the fitted
+    model's does not: the signature of thermal fade, stated in %/K.  With ``everything``, also
+    the tests whose temperature changed by more than 5 K without such a drift (said so)."""
+    out = []
+    for ft, s in zip(fit.tests, fit.sims):
+        Wm, T = cycle_energies(ft, ft.force)
+        Ws, _ = cycle_energies(ft, s)
+        if len(T) < 6 or np.ptp(T) < 5.0 or np.any(Ws <= 0):
+            continue
+        ratio = Wm / Ws
+        slope, icpt = np.polyfit(T, ratio, 1)
+        corr = float(np.corrcoef(T, ratio)[0, 1])
+        rel = slope / float(np.mean(ratio))
+        change = rel * float(np.ptp(T))
+        if abs(change) > 0.01 and abs(corr) > 0.6:
+            out.append({
+                "text": (f"{ft.name}: the measured energy per cycle {'falls' if rel < 0 else 'rises'}"
+                         f" by {100 * abs(rel):.2f} % per kelvin of the temperature channel "
+                         f"({T.min() - 273.15:.1f} -> {T.max() - 273.15:.1f} degC, "
+                         f"{100 * change:+.1f} % relative to the model, correlation {corr:.2f}), "
+                         "which the model, blind to temperature, does not follow"),
+                "tests": [ft.name], "magnitude_n": float(abs(change) * ft.rms),
+                "where": "against temperature", "percent_per_k": 100 * rel,
+                "temperature_range_c": [float(T.min() - 273.15), float(T.max() - 273.15)],
+                "correlation": corr, "fade": True})
+        elif everything:
+            out.append({
+                "text": (f"{ft.name}: the temperature channel changed by {np.ptp(T):.1f} K "
+                         f"({T.min() - 273.15:.1f} -> {T.max() - 273.15:.1f} degC) but the "
+                         f"energy per cycle followed it by only {100 * change:+.1f} % "
+                         f"({100 * rel:+.3f} %/K, correlation {corr:.2f}): no thermal fade shows"),
+                "tests": [ft.name], "magnitude_n": float(abs(change) * ft.rms),
+                "where": "against temperature", "percent_per_k": 100 * rel,
+                "temperature_range_c": [float(T.min() - 273.15), float(T.max() - 273.15)],
+                "correlation": corr, "fade": False})
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+PRESSURE_UNITS = {"psi": 6894.757, "bar": 1e5, "kpa": 1e3, "mpa": 1e6}
+
+
+def gas_pressure_of(name: str) -> float | None:
+    """A gas pressure written in a file or test name (``..._150psi``, ``20bar``), in Pa."""
+    import re
+    from pathlib import Path as _P
+
+    m = re.findall(r"(?<![a-z])(\d+(?:[.,]\d+)?)\s*(psi|bar|kpa|mpa)(?![a-z])",
+                   _P(name).stem.lower())
+    if len(m) != 1:
+        return None
+    value, unit = m[0]
+    return float(value.replace(",", ".")) * PRESSURE_UNITS[unit]
+
+
+def static_forces(fit: FitResult) -> dict:
+    """The static (mean) force of every test that the damper model does not explain: the
+    profiled per-test offset.  It is the gas force p A_rod plus any load-cell zero error, and
+    one test cannot tell the two apart.  When the tests' names carry different gas pressures,
+    a line through static force against pressure separates them: the slope is -A_rod (the gas
+    pushes the rod out, a compressive force), the intercept the zero error."""
+    rows = []
+    for ft in fit.tests:
+        p = gas_pressure_of(ft.source or ft.name) or gas_pressure_of(ft.name)
+        rows.append({"test": ft.name, "source": ft.source,
+                     "static_force_n": float(fit.offsets.get(ft.name, 0.0)),
+                     "stderr_n": fit.offset_stderr.get(ft.name),
+                     "gas_pressure_pa": p})
+    out = {"tests": rows, "gas_fit": None}
+    withp = [r for r in rows if r["gas_pressure_pa"] is not None]
+    pressures = sorted({r["gas_pressure_pa"] for r in withp})
+    if len(pressures) >= 2:
+        pp = np.array([r["gas_pressure_pa"] for r in withp])
+        ff = np.array([r["static_force_n"] for r in withp])
+        A = np.column_stack([pp, np.ones_like(pp)])
+        coef, *_ = np.linalg.lstsq(A, ff, rcond=None)
+        slope, zero = map(float, coef)
+        res = ff - A @ coef
+        dof = len(ff) - 2
+        se = [None, None]
+        if dof > 0:
+            cov = np.linalg.inv(A.T @ A) * float(res @ res) / dof
+            se = [float(np.sqrt(cov[0, 0])), float(np.sqrt(cov[1, 1]))]
+        area = -slope
+        corr = float(np.corrcoef(pp, ff)[0, 1]) if np.ptp(ff) > 0 else 0.0
+        out["gas_fit"] = {
+            "slope_n_per_pa": slope, "slope_stderr": se[0], "zero_error_n": zero,
+            "zero_error_stderr": se[1], "area_m2": area,
+            "rod_diameter_mm": float(2e3 * np.sqrt(area / np.pi)) if area > 0 else None,
+            "correlation": corr, "pressures_pa": pressures}
+        grows = area > 0 and corr < -0.8
+        out["text"] = (
+            (f"the static force grows with the gas pressure in the names "
+             f"({', '.join(f'{p / 6894.757:.0f} psi' for p in pressures)}): "
+             f"{slope * 6894.757:+.3f} N per psi, as from a rod of {out['gas_fit']['rod_diameter_mm']:.1f} mm "
+             f"diameter (A = {area * 1e6:.1f} mm^2) pushed out by the gas; the line's intercept "
+             f"{zero:+.1f} N is the load-cell zero error (correlation {corr:.2f})")
+            if grows else
+            (f"the static force does not follow the gas pressure in the names (slope "
+             f"{slope * 6894.757:+.3f} N per psi, correlation {corr:.2f}): the gas force is "
+             "hidden by other offsets (load-cell zero drift between runs)"))
+    else:
+        f = ", ".join(f"{r['test']}: {r['static_force_n']:+.1f} N" for r in rows[:6])
+        out["text"] = (f"static force not explained by the damper model ({f}"
+                       f"{', ...' if len(rows) > 6 else ''}): it is the gas force p A_rod plus "
+                       "any load-cell zero error, which one gas pressure cannot separate; run the "
+                       "same test at two gas pressures (or zero the load cell with the damper "
+                       "unloaded) to split them")
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 def _parts(fitter: Fitter, values: dict) -> list[np.ndarray]:
     _, parts, _ = fitter.residual_parts(values)
     return [p * ft.weight for p, ft in zip(parts, fitter.tests)]
 
 
-def score_effects(camp_tests, fit: FitResult, cands: list[Effect]) -> list[dict]:
-    """Score test of every candidate effect against the residual of ``fit``."""
+def base_jacobian(fitter: Fitter, values: dict, names: list[str], r: np.ndarray) -> np.ndarray:
+    """Columns d r / d log(p) of the (offset-profiled, weighted) residual for the fitted
+    parameters, by forward differences: the directions the base model can already move in."""
+    cols = []
+    for n in names:
+        v = values[n]
+        h = 1e-4 * abs(v) if v != 0 else 1e-8
+        try:
+            rp = np.concatenate(_parts(fitter, {**values, n: v + h}))
+        except models.ModelError:
+            continue
+        cols.append((rp - r) / h * (abs(v) if v != 0 else 1.0))
+    return np.column_stack(cols) if cols else np.zeros((len(r), 0))
+
+
+def score_effects(camp_tests, fit: FitResult, cands: list[Effect],
+                  held: dict | None = None) -> list[dict]:
+    """Score test (Lagrange multiplier form) of every candidate effect against the residual of
+    ``fit``: the probe's change of the residual, projected off the directions the base model's
+    own parameters span (what a refit of the base could absorb anyway), and the share of the
+    residual that the best positive multiple of that projection removes."""
     base_vals = dict(fit.values)
-    r = np.concatenate(_parts(Fitter(fit.model, camp_tests, threads=2), base_vals))
+    f0 = Fitter(fit.model, camp_tests, threads=2)
+    f0.h_max = fit.h_max
+    f0._progress = None
+    r = np.concatenate(_parts(f0, base_vals))
+    names = [p.name for p in fit.model.params
+             if p.vary and p.name in base_vals and p.name not in (held or {})]
+    J = base_jacobian(f0, base_vals, names, r)
+    f0.close()
     rr = float(r @ r)
     scores = []
     for eff in cands:
@@ -150,6 +308,8 @@ def score_effects(camp_tests, fit: FitResult, cands: list[Effect]) -> list[dict]
                 if "force_ratio" in probe and "position_bypass_force_ratio" in model.params:
                     vals["position_bypass_force_ratio"] = vals.pop("force_ratio")
                 d = np.concatenate(_parts(fitter, vals)) - r0
+                if J.shape[1]:
+                    d = d - J @ np.linalg.lstsq(J, d, rcond=None)[0]
                 dd = float(d @ d)
                 if dd <= 0:
                     continue
@@ -176,14 +336,58 @@ def folds_of(tests, k: int) -> list[list[int]]:
     return [order[i::k] for i in range(k)]
 
 
+def cycle_blocks(test, k: int) -> list:
+    """A test cut into k contiguous blocks of whole evaluated cycles, each a copy of the test
+    whose evaluated window is that block (the simulation still runs from the test's start, so
+    the state entering each block is right).  Used for held-out data when a campaign has too
+    few tests to leave tests out: the held-out block is later in the run than the training
+    blocks, so effects that drift (heating) must extrapolate, not interpolate."""
+    import dataclasses
+
+    f = test.nominal.frequency
+    a, b = test.evaluated if test.evaluated else (float(test.t[0]), float(test.t[-1]))
+    ncyc = int(np.floor((b - a) * f + 1e-6))
+    if ncyc < 2 * k:
+        return []
+    edges = [a + round(i * ncyc / k) / f for i in range(k + 1)]
+    return [dataclasses.replace(test, name=f"{test.name}[cycles {round((edges[i] - a) * f) + 1}-"
+                                f"{round((edges[i + 1] - a) * f)}]",
+                                evaluated=(edges[i], edges[i + 1]))
+            for i in range(k)]
+
+
+def holdout_splits(camp: Campaign, k: int = 3) -> tuple[list[tuple[Campaign, Campaign]], str]:
+    """(train, held-out) campaigns: K folds over the tests when there are at least K tests,
+    otherwise K contiguous blocks of cycles within each test; and a sentence saying which."""
+    if len(camp.tests) >= max(3, k):
+        out = []
+        for fold in folds_of(camp.tests, k):
+            out.append((Campaign([t for i, t in enumerate(camp.tests) if i not in fold]),
+                        Campaign([camp.tests[i] for i in fold])))
+        return out, f"{k}-fold over the {len(camp.tests)} tests (whole tests held out)"
+    blocks = [cycle_blocks(t, k) for t in camp.tests if t.nominal is not None]
+    if not blocks or any(not b for b in blocks):
+        raise DiagnosisError(f"{len(camp.tests)} test(s) with fewer than {2 * k} evaluated "
+                             "cycles each: too little data to hold any out (give more tests or "
+                             "longer tests)")
+    out = []
+    for i in range(k):
+        out.append((Campaign([b for bl in blocks for j, b in enumerate(bl) if j != i]),
+                    Campaign([bl[i] for bl in blocks])))
+    return out, (f"{k} contiguous blocks of cycles within each of the {len(camp.tests)} test(s) "
+                 "(too few tests to hold whole tests out)")
+
+
+class DiagnosisError(ValueError):
+    """The campaign cannot be diagnosed (a user error: too little data)."""
+
+
 def holdout_nrmse(camp: Campaign, model, start: dict, k: int = 3,
                   fixed: dict | None = None) -> tuple[float, dict[str, float]]:
     """Fit on all folds but one, predict the held-out tests (their own offset profiled); the
     RMS over tests of the held-out NRMSE, and the per-test values."""
     per = {}
-    for fold in folds_of(camp.tests, k):
-        train = Campaign([t for i, t in enumerate(camp.tests) if i not in fold])
-        held = Campaign([camp.tests[i] for i in fold])
+    for train, held in holdout_splits(camp, k)[0]:
         res = identify(train, model, start=start, fixed=fixed, progress=False)
         hts = prepare(held)
         f = Fitter(res.model, hts, threads=2)
@@ -214,6 +418,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     fit = identify(camp, model, progress=False)
     base_fit = fit
     wrong = describe_residual(fit)
+    holdout_scheme = holdout_splits(camp, folds)[1]
     ho_base, _ = holdout_nrmse(camp, model, None, folds)
     current_ho = ho_base
     findings: list[Finding] = []
@@ -221,10 +426,11 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     history = []
     warnings = list(fit.warnings)
     step = 0
+    held: dict = {}  # parameters the accepted effects hold fixed (gas preload: see effects)
     while len(findings) < max_effects:
         step += 1
         cands = candidates(fit.model)
-        scores = score_effects(tests, fit, cands)
+        scores = score_effects(tests, fit, cands, held)
         all_scores.append({"step": step, "scores": scores})
         top = [s for s in scores if s["score"] >= MIN_SCORE][:refit_top]
         # a clear leader (three times the runner-up's score) is refitted alone
@@ -246,7 +452,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             best = None
             for st in starts[:3]:
                 try:
-                    r2 = identify(camp, m2, start=st, fixed=eff.fixed or None, progress=False)
+                    r2 = identify(camp, m2, start=st, fixed={**held, **eff.fixed} or None,
+                                  progress=False)
                 except models.ModelError:
                     continue
                 if best is None or r2.metrics["cost"] < best.metrics["cost"]:
@@ -259,7 +466,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         # held-out comparison for the best in-sample candidates
         judged = []
         for eff, r2, s in trials[:2]:
-            ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds, eff.fixed or None)
+            ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds,
+                                  {**held, **eff.fixed} or None)
             judged.append((ho, eff, r2, s))
         judged.sort(key=lambda z: z[0])
         ho, eff, r2, s = judged[0]
@@ -282,6 +490,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"], current_ho,
                                ho), score=s["score"]))
         fit, current_ho = r2, ho
+        held.update(eff.fixed)  # an accepted effect's held parameters stay held
     if prog:
         prog.done()
     unexplained = None
@@ -291,7 +500,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                        f"{100 * fit.metrics['nrmse']:.1f} % with a smooth residual (lag-1 "
                        f"autocorrelation {rho:.2f}); see the residual maps")
     return Diagnosis(base, base_fit, ho_base, wrong, findings, fit, current_ho, all_scores,
-                     unexplained, warnings, time.perf_counter() - t0, history)
+                     unexplained, warnings, time.perf_counter() - t0, history, holdout_scheme)
 
 
 def diagnosis_document(d: Diagnosis) -> dict:
@@ -304,6 +513,7 @@ def diagnosis_document(d: Diagnosis) -> dict:
     return {
         "base_model": d.base_model,
         "base_metrics": {"nrmse": d.base_fit.metrics["nrmse"], "holdout_nrmse": d.base_holdout},
+        "holdout": d.holdout_scheme,
         "wrong": d.wrong,
         "findings": [{"effect": f.effect, "params": f.params, "alternatives": f.alternatives,
                       "gain": f.gain, "evidence": f.evidence, "score": f.score}
@@ -313,6 +523,8 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "final_metrics": {"nrmse": d.final_fit.metrics["nrmse"], "holdout_nrmse": d.final_holdout,
                           "per_test": d.final_fit.per_test},
         "scores": d.scores,
+        "static_force": static_forces(d.final_fit),
+        "temperature": temperature_trends(d.base_fit, everything=True),
         "unexplained": d.unexplained,
         "warnings": d.warnings,
         "elapsed_s": d.elapsed_s,

@@ -242,3 +242,53 @@ def write_fit_report(res, doc: dict, folder, force: bool = False) -> Path:
     atomic_write(folder / "fit.json", json.dumps(doc, indent=2, default=float) + "\n", force=True)
     return write_html(folder, f"dampfit fit: {doc['model']}", fit_sections(res, doc), figs,
                       force=force)
+
+
+def static_force_figure(static: dict):
+    """Static force of every test against the gas pressure in its name, with the fitted line."""
+    plt = _plt()
+    rows = [r for r in static["tests"] if r.get("gas_pressure_pa") is not None]
+    if not rows:
+        return None
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    p = np.array([r["gas_pressure_pa"] for r in rows]) / 6894.757
+    f = np.array([r["static_force_n"] for r in rows])
+    ax.plot(p, f, "o", label="static force of a test")
+    g = static.get("gas_fit")
+    if g:
+        pp = np.linspace(0, p.max() * 1.05, 50)
+        ax.plot(pp, g["zero_error_n"] + g["slope_n_per_pa"] * pp * 6894.757, "-",
+                label=f"zero {g['zero_error_n']:+.1f} N, area {g['area_m2'] * 1e6:.1f} mm²")
+    ax.set_xlabel("gas pressure in the name [psi]")
+    ax.set_ylabel("static force [N] (+ tension)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def temperature_figure(fit, trends: list[dict]):
+    """Measured over simulated energy per cycle against the temperature channel."""
+    from fitting.diagnose import cycle_energies
+
+    names = {n for tr in trends for n in tr["tests"]}
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    drawn = False
+    for ft, s in zip(fit.tests, fit.sims):
+        if ft.name not in names:
+            continue
+        Wm, T = cycle_energies(ft, ft.force)
+        Ws, _ = cycle_energies(ft, s)
+        if len(T) and np.all(Ws > 0):
+            ax.plot(T - 273.15, 100 * (Wm / Ws - 1), ".", label=ft.name[:40])
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return None
+    ax.set_xlabel("temperature channel [°C]")
+    ax.set_ylabel("measured / model energy per cycle - 1 [%]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig

@@ -331,11 +331,17 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
         summary.dropped_alignment[ch] = int((~ok & keep).sum())
         keep &= ok
         channels[ch] = vi
-    if keep.all():
+    idx = np.flatnonzero(keep)
+    if len(idx) == len(keep):
         t = tb
+    elif len(idx) and idx[-1] - idx[0] + 1 == len(idx):  # only the ends trimmed: views, no copy
+        sl = slice(int(idx[0]), int(idx[-1]) + 1)
+        t = tb[sl]
+        channels = {k: v[sl] for k, v in channels.items()}
     else:
         t = tb[keep]
         channels = {k: v[keep] for k, v in channels.items()}
+    del idx
     del streams, tb, keep
     t0 = t[0]
     notes = [f"CAN log decoded with {Path(opts.dbc).name}: "
