@@ -5,7 +5,8 @@
  * thermal fade.  Output F [N]: damper force (+ = tension), piston displacement and velocity.
  * Inputs may be interpolated (canInterpolateInputs): with first derivatives set by
  * fmi2SetRealInputDerivatives the displacement moves linearly over a step (exactly as in
- * `dampfit simulate` on the same samples); without them it is held over the step. */
+ * `dampfit simulate` on the same samples); without them it is extrapolated linearly from the
+ * last two communication points (second-order accurate; the first step holds it). */
 #include <stdlib.h>
 #include <string.h>
 #include <stdio.h>
@@ -36,6 +37,8 @@ typedef struct {
     double par[DF_NPAR > 0 ? DF_NPAR : 1];
     double st[NS];
     double x, xder, temp, tder, time;
+    double xlast, templast, tlast;   /* inputs at the previous communication point */
+    int have_last, xder_set, tder_set;
     int initialized;
     fmi2CallbackFunctions cb;
     char name[256];
@@ -126,6 +129,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     df_inst *d = (df_inst *)c;
     memcpy(d->par, DF_PAR0, sizeof d->par);
     d->x = d->xder = d->tder = 0.0;
+    d->have_last = d->xder_set = d->tder_set = 0;
     d->temp = DF_P0[P_TREF];
     d->time = 0.0;
     d->initialized = 0;
@@ -153,8 +157,8 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     df_inst *d = (df_inst *)c;
     for (size_t i = 0; i < n; ++i) {
         fmi2ValueReference r = vr[i];
-        if (r == VR_X) { d->x = v[i]; d->xder = 0.0; }
-        else if (r == VR_T && DF_HAS_T) { d->temp = v[i]; d->tder = 0.0; }
+        if (r == VR_X) { d->x = v[i]; d->xder_set = 0; }
+        else if (r == VR_T && DF_HAS_T) { d->temp = v[i]; d->tder_set = 0; }
         else if (r >= VR_PAR0 && r < VR_PAR0 + DF_NPAR) {
             int j = (int)(r - VR_PAR0);
             if (d->initialized) {
@@ -248,8 +252,8 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
             df_log(d, fmi2Error, "only first input derivatives are supported");
             return fmi2Error;
         }
-        if (vr[i] == VR_X) d->xder = v[i];
-        else if (vr[i] == VR_T && DF_HAS_T) d->tder = v[i];
+        if (vr[i] == VR_X) { d->xder = v[i]; d->xder_set = 1; }
+        else if (vr[i] == VR_T && DF_HAS_T) { d->tder = v[i]; d->tder_set = 1; }
         else { df_log(d, fmi2Error, "value reference %u is not an input", vr[i]); return fmi2Error; }
     }
     return fmi2OK;
@@ -271,12 +275,19 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         df_log(d, fmi2Error, "doStep at t = %.9g but the FMU is at t = %.9g", t, d->st[S_T]);
         return fmi2Error;
     }
-    double x1 = d->x + d->xder * h;
-    double T1 = d->temp + d->tder * h;
+    /* the input over the step: the given derivative, else extrapolated from the last point */
+    double dt_last = t - d->tlast;
+    double xd = d->xder_set ? d->xder : (d->have_last && dt_last > 0.0 ? (d->x - d->xlast) / dt_last : 0.0);
+    double td = d->tder_set ? d->tder : (d->have_last && dt_last > 0.0 ? (d->temp - d->templast) / dt_last : 0.0);
+    double x1 = d->x + xd * h;
+    double T1 = d->temp + td * h;
+    if (DF_HAS_T && !(T1 > 0.0)) T1 = d->temp;
     df_advance(d->st, d->p, d->lp, t + h, x1, T1, DF_HAS_T);
     if (!isfinite(d->st[S_F])) { df_log(d, fmi2Error, "non-finite force at t = %g", t + h); return fmi2Error; }
+    d->xlast = d->x; d->templast = d->temp; d->tlast = t; d->have_last = 1;
     d->x = x1;
     d->temp = T1;
+    d->xder_set = d->tder_set = 0;  /* a derivative holds for one step */
     d->time = t + h;
     return fmi2OK;
 }

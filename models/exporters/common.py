@@ -1,0 +1,83 @@
+"""Helpers shared by the exporters: the card's curve, text sanitising, provenance lines."""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+
+def fv_curve(card) -> tuple[np.ndarray, np.ndarray]:
+    """The card's quasi-static F-v law as one ascending curve through (0, 0): velocities [m/s]
+    from the largest compression to the largest rebound speed, forces [N] (rebound positive)."""
+    if card.fv_table is None:
+        card.characterise()
+    t = card.fv_table
+    v = np.asarray(t["velocity_m_per_s"], float)
+    fr = np.asarray(t["force_rebound_n"], float)
+    fc = np.asarray(t["force_compression_n"], float)
+    vel = np.concatenate([-v[::-1], [0.0], v])
+    force = np.concatenate([fc[::-1], [0.0], fr])
+    return vel, force
+
+
+def one_line(text, limit: int = 200) -> str:
+    """Printable ASCII on one line (for comments in any format)."""
+    s = re.sub(r"[^\x20-\x7e]", "?", str(text))
+    return s[:limit]
+
+
+def c_comment(text) -> str:
+    return one_line(text).replace("*/", "* /").replace("/*", "/ *")
+
+
+def c_string(text) -> str:
+    """A C string literal: every character that is not plainly safe is an octal escape."""
+    out = []
+    for ch in str(text).encode("utf-8"):
+        c = chr(ch)
+        out.append(c if (c.isalnum() or c in " _.,:;-+=()[]/") else f"\\{ch:03o}")
+    return '"' + "".join(out) + '"'
+
+
+def value(card, name: str, default: float = 0.0) -> float:
+    rec = card.params.get(name)
+    return float(rec["value"]) if rec else default
+
+
+def series_stiffness(card) -> tuple[float | None, float | None]:
+    """(tension, compression) series stiffness [N/m], None for a rigid dashpot."""
+    if "k_s" in card.params:
+        k = value(card, "k_s")
+        return k, k
+    if "k_t" in card.params:
+        return value(card, "k_t"), value(card, "k_c")
+    return None, None
+
+
+def summary_lines(card) -> list[str]:
+    """Plain-language lines about what the card holds beyond the F-v curve."""
+    lines = [f"dampfit damper card: model {one_line(card.model)}"]
+    prov = card.provenance or {}
+    if prov.get("tool_version"):
+        lines.append(f"written by dampfit {one_line(prov['tool_version'])}, "
+                     f"{one_line(prov.get('created', ''))}")
+    kt, kc = series_stiffness(card)
+    if kt is not None:
+        if kt == kc:
+            lines.append(f"SERIES STIFFNESS k_s = {kt:.6g} N/m ({kt / 1e3:.6g} N/mm): the damper is "
+                         "a spring in series with this curve; model it as a spring/bushing in series")
+        else:
+            lines.append(f"SERIES STIFFNESS k_t = {kt:.6g} N/m in tension, k_c = {kc:.6g} N/m in "
+                         "compression, in series with this curve")
+    for name, what in (("t_open", "FSD by-pass: opens t_open s after a reversal"),
+                       ("x_h", "position by-pass: opens beyond |x| > x_h")):
+        if name in card.params:
+            lines.append(f"{what} ({name} = {value(card, name):.6g}); the curve is the closed-"
+                         "valve law and cannot hold the valve")
+    for name, unit, what in (("f_c", "N", "seal friction"), ("k_gas", "N/m", "gas stiffness"),
+                             ("f_gas", "N", "gas preload"), ("play", "m", "free play"),
+                             ("mass", "kg", "internal mass"), ("kappa", "1/K", "thermal fade")):
+        if name in card.params:
+            lines.append(f"{what} {name} = {value(card, name):.6g} {unit}"
+                         + (" (included in the curve)" if name == "f_c" else " (not in the curve)"))
+    return [one_line(x, 300) for x in lines]

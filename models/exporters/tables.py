@@ -1,0 +1,32 @@
+"""CSV tables of the card: ``fv.csv`` (the quasi-static F-v characteristic, rebound and
+compression) and ``kstar.csv`` (storage and loss stiffness K', K'' over 0.5-20 Hz at the card's
+amplitude), written together into one folder (all or nothing)."""
+from __future__ import annotations
+
+from .._io import atomic_folder
+from . import Exporter, register_exporter
+from .common import one_line
+
+
+def write(card, path, force=False):
+    if card.fv_table is None or card.kstar is None:
+        card.characterise()
+    fv = card.fv_table
+    ks = card.kstar
+    with atomic_folder(path, force=force) as tmp:
+        rows = ["# " + one_line(f"dampfit card {card.model}: quasi-static F-v law, "
+                                "rebound (extension) positive"),
+                "velocity_m_per_s,force_rebound_n,force_compression_n"]
+        rows += [f"{v:.9g},{a:.9g},{b:.9g}" for v, a, b in
+                 zip(fv["velocity_m_per_s"], fv["force_rebound_n"], fv["force_compression_n"])]
+        (tmp / "fv.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+        rows = ["# " + one_line(f"dampfit card {card.model}: equivalent stiffness at amplitude "
+                                f"{ks['amplitude_m'] * 1e3:g} mm (first harmonic)"),
+                "frequency_hz,k_storage_n_per_m,k_loss_n_per_m"]
+        rows += [f"{f:.9g},{a:.9g},{b:.9g}" for f, a, b in
+                 zip(ks["frequency_hz"], ks["k_storage_n_per_m"], ks["k_loss_n_per_m"])]
+        (tmp / "kstar.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+register_exporter(Exporter("csv", "", "folder with fv.csv and kstar.csv", write))
