@@ -274,6 +274,30 @@ def _rig_from_args(args):
     return Rig(**base)
 
 
+def cmd_export(args) -> int:
+    from models.card import load_card
+    from models.exporters import EXPORTERS, export
+
+    fmt = args.format
+    if fmt is None:
+        suffix = Path(args.out).suffix.lower()
+        by_suffix = {e.suffix: e.name for e in EXPORTERS.values() if e.suffix}
+        if suffix not in by_suffix:
+            raise UserError(f"--out {args.out}: cannot tell the format from the suffix "
+                            f"{suffix or '(none)'}; give --format "
+                            f"{{{','.join(EXPORTERS)}}}")
+        fmt = by_suffix[suffix]
+    card = load_card(args.card)
+    path = export(card, fmt, args.out, force=args.force)
+    notes = {"dpr": "F-v curve; series stiffness and valves in its comments",
+             "fmu": "FMI 2.0 co-simulation, linux64; input x [m], output F [N]",
+             "subvar": "Simpack subvars for a series spring-damper + F-v input function",
+             "modelica": "series spring + table dashpot model",
+             "csv": "fv.csv and kstar.csv", "json": "damper card"}
+    _say(args, f"wrote {fmt} {path} ({notes.get(fmt, '')})")
+    return 0
+
+
 def model_or_card(args, params: dict) -> tuple:
     """(model, parameter values) from --model NAME or --card CARD.json (flags override)."""
     if getattr(args, "card", None):
@@ -860,6 +884,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output CSV")
     p.add_argument("--force", action="store_true", help="overwrite an existing output")
     p.set_defaults(func=cmd_simulate)
+
+    from models.exporters import EXPORTERS
+
+    p = sub.add_parser("export", help="export a damper card for a simulator",
+                       description="Formats: " + "; ".join(f"{e.name}: {e.doc}"
+                                                          for e in EXPORTERS.values()))
+    p.add_argument("card", help="damper card (.json, from fit --card or diagnose --card)")
+    p.add_argument("--format", choices=list(EXPORTERS),
+                   help="output format (default: from the suffix of --out)")
+    p.add_argument("--out", required=True, help="output file (a folder for csv)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output")
+    p.set_defaults(func=cmd_export)
 
     p = sub.add_parser("kstar", help="equivalent stiffness and damping vs frequency")
     p.add_argument("model")

@@ -100,6 +100,7 @@ def _mapping(model, values: dict, names: list[str], spec):
             other.add(n)
             continue
         changed = np.flatnonzero(s2.p != base_p)
+        changed = changed[changed != K.P_HINV]  # the sub-step is recomputed in the FMU
         same_lp = (len(s2.law_params) == len(base_lp) and np.array_equal(s2.law_params, base_lp))
         if not same_lp:
             law.add(n)
