@@ -580,7 +580,11 @@ def card_from_fit(res, doc: dict, data_paths: list[str]):
     prov = {"tool_version": tool_version(), "data": files, "method": res.method,
             "fit": {"nrmse": doc["metrics"]["nrmse"], "r2": doc["metrics"]["r2"],
                     "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
-                    "offsets": {k: v["value"] for k, v in doc["offsets"].items()}}}
+                    "offsets": {k: v["value"] for k, v in doc["offsets"].items()}},
+            # the programme the card was identified from, as the tests were found in the data
+            "plan": [{"test": r["name"], "amplitude_mm": r.get("amplitude_mm"),
+                      "frequency_hz": r.get("frequency_hz"), "velocity_mms": r.get("velocity_mms")}
+                     for r in doc["metrics"]["per_test"]]}
     return Card.from_values(res.model, res.values, res.stderr, meas, prov)
 
 
