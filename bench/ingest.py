@@ -26,6 +26,8 @@ class IngestOptions:
     text: TextOptions = field(default_factory=TextOptions)
     can: CanOptions = field(default_factory=CanOptions)
     condition: ConditionOptions = field(default_factory=ConditionOptions)
+    # test names in the order the tests were run (e.g. from the plan), for files that carry none
+    names: list[str] | None = None
 
 
 Reader = Callable[[Path, IngestOptions], list[RawRecord]]
@@ -117,8 +119,12 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
     for path, names, nominal in expand(paths):
         _, fn = reader_for(path)
         for rec in fn(path, opts):
-            copts = ConditionOptions(**{**opts.condition.__dict__, "names": names})
+            copts = ConditionOptions(**{**opts.condition.__dict__,
+                                        "names": names or opts.names})
             ts, ws = condition(rec, copts)
+            if not names and opts.names and len(ts) != len(opts.names):
+                ws.append(f"{rec.source}: {len(ts)} tests found, the plan names "
+                          f"{len(opts.names)}: names given in order, check them")
             warnings += ws
             for t in ts:
                 if nominal is not None and "frequency_hz" in nominal:

@@ -203,7 +203,7 @@ def cmd_kstar(args) -> int:
 def cmd_demo(args) -> int:
     from .demo import run_demo
 
-    return run_demo(Path(args.out), force=args.force)
+    return run_demo(Path(args.out), force=args.force, fresh=args.fresh)
 
 
 def _load_plan_arg(args):
@@ -487,7 +487,16 @@ def ingest_options(args):
         condition=ConditionOptions(keep_ramps=args.keep_ramps, settle_cycles=args.settle_cycles,
                                    sign_fix=not args.no_sign_fix,
                                    mid=None if args.mid is None else args.mid * 1e-3,
-                                   keep_mean=args.keep_mean))
+                                   keep_mean=args.keep_mean),
+        names=_plan_names(args.names_from) if getattr(args, "names_from", None) else None)
+
+
+def _plan_names(ref: str) -> list[str]:
+    from bench.planfile import load_plan
+    from bench.presets import PRESETS, preset
+
+    plan = preset(ref) if ref in PRESETS else load_plan(ref)
+    return [t.name for t in plan.tests]
 
 
 def add_ingest_flags(p) -> None:
@@ -503,6 +512,9 @@ def add_ingest_flags(p) -> None:
     g.add_argument("--signal-map", metavar="FILE", help="saved signal mapping (JSON or TOML)")
     g.add_argument("--shift", action="append", metavar="CH=MS",
                    help="subtract a known latency from a CAN stream [ms]")
+    g.add_argument("--names-from", metavar="PLAN",
+                   help="name the tests found in a continuous log after a plan (preset or "
+                        "plan file), in the order they were run")
     g = p.add_argument_group("conditioning")
     g.add_argument("--keep-ramps", action="store_true", help="evaluate ramp cycles too")
     g.add_argument("--settle-cycles", type=int, default=1, help="steady cycles not evaluated")
@@ -715,46 +727,9 @@ def cmd_diagnose(args) -> int:
         card_from_fit(d.final_fit, fit_doc, args.data).save(args.card, force=args.force)
         _say(args, f"wrote card {args.card}")
     if args.report:
-        from fitting.report import _table, fit_figures, residual_maps_figure, write_html, _png
-        import html as _html
+        from fitting.report import write_diagnosis_report
 
-        figs = {"base_residual_maps.png": _png(residual_maps_figure(
-            d.base_fit.tests, d.base_fit.sims, d.base_fit.offsets))}
-        figs.update({f"final_{k}": v for k, v in fit_figures(d.final_fit).items()})
-        from fitting.report import static_force_figure, temperature_figure
-
-        sf = static_force_figure(doc["static_force"])
-        if sf is not None:
-            figs["static_force.png"] = _png(sf)
-        if doc["temperature"]:
-            tf = temperature_figure(d.base_fit, doc["temperature"])
-            if tf is not None:
-                figs["temperature.png"] = _png(tf)
-        secs = [("Base model", f"<p>{_html.escape(doc['base_model'])}: NRMSE "
-                               f"{100 * doc['base_metrics']['nrmse']:.2f} %, held-out "
-                               f"{100 * doc['base_metrics']['holdout_nrmse']:.2f} %</p>"),
-                ("What is wrong", "<ul>" + "".join(f"<li>{_html.escape(w['text'])}</li>"
-                                                    for w in doc["wrong"]) + "</ul>"),
-                ("Findings", _table([[f["effect"], ", ".join(f"{k}={v['value']:.4g} {v['unit']}"
-                                                             for k, v in f["params"].items()),
-                                      f"{100 * f['gain']['nrmse_before']:.2f} -> "
-                                      f"{100 * f['gain']['nrmse_after']:.2f}",
-                                      f"{100 * f['gain']['holdout_nrmse_before']:.2f} -> "
-                                      f"{100 * f['gain']['holdout_nrmse_after']:.2f}",
-                                      ", ".join(f["alternatives"]) or "-", f["evidence"]]
-                                     for f in doc["findings"]],
-                                    ["effect", "parameters", "NRMSE [%]", "held-out [%]",
-                                     "alternatives", "evidence"]) if doc["findings"] else
-                 "<p>no effect accepted</p>"),
-                ("Static force", f"<p>{_html.escape(doc['static_force']['text'])}</p>"),
-                ("Temperature", "<ul>" + "".join(f"<li>{_html.escape(t['text'])}</li>"
-                                                 for t in doc["temperature"]) + "</ul>"
-                 if doc["temperature"] else "<p>no test changed temperature by more than "
-                                            "5 K</p>"),
-                ("Scores", _table([[s["effect"], f"{100 * s['score']:.1f} %"]
-                                   for s in doc["scores"][0]["scores"]],
-                                  ["effect", "share of the base residual it can explain"]))]
-        p = write_html(Path(args.report), "dampfit diagnosis", secs, figs, force=args.force)
+        p = write_diagnosis_report(d, doc, Path(args.report), force=args.force)
         _say(args, f"wrote report {p}")
     return 0
 
@@ -772,6 +747,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="run the main job on shipped data")
     p.add_argument("--out", default="dampfit-demo", help="output folder (default dampfit-demo)")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.add_argument("--fresh", action="store_true",
+                   help="run the virtual bench again (datasets/demo/make_demo_data.py) instead "
+                        "of reading the shipped CAN log")
     p.set_defaults(func=cmd_demo)
 
     def plan_source(p):

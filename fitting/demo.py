@@ -1,15 +1,16 @@
-"""``dampfit demo``: the main job, end to end, on data made here and now with a fixed seed.
+"""``dampfit demo``: the main job, end to end, on the shipped data (offline, deterministic).
 
-1. plan the ``yaw-damper-full`` programme (every effect of the catalogue exposed);
-2. run it on the virtual bench on a frequency-selective (iFSD-type) yaw damper, with DAQ noise,
-   a load-cell offset and a thermal mass, recording a CAN log with the shipped bench DBC
-   (force frames 2 ms late);
-3. ingest the log (decode, align, split into tests, condition);
-4. diagnose: fit the standard ``maxwell`` model, find what it gets wrong, name the cause (it
-   must find the by-pass without being told), extend the model and measure the held-out gain;
-5. write the damper cards (JSON) and the HTML report.
-
-The simulator exports (.dpr, FMU) come with their issue.
+1. the ``yaw-damper-full`` programme (``datasets/demo/yaw-damper-full.toml``: 17 tests, every
+   effect of the catalogue exposed), checked against the example rig;
+2. its run on the virtual bench on an iFSD-type yaw damper whose valve the diagnosis is not told
+   about, recorded as a CAN log with the shipped DBC (``datasets/demo/yaw-damper-full.blf``,
+   made once by ``datasets/demo/make_demo_data.py``; ``--fresh`` runs the bench again instead);
+3. ingest the log (decode, align the 500 Hz displacement and 1 kHz force frames, remove the
+   known 2 ms force latency, split into tests, condition);
+4. fit ``maxwell`` and diagnose: what the model gets wrong, which effect explains it (it must
+   find the by-pass), the extended model and its gain on held-out tests;
+5. export the damper card as JSON, Adams ``.dpr`` and FMI 2.0 FMU (when gcc is there), and write
+   the HTML report.
 """
 from __future__ import annotations
 
@@ -19,24 +20,35 @@ from pathlib import Path
 
 from models._io import OutputExistsError, atomic_write
 
-TRUTH = {"k_s": 9e6, "c1_rebound": 260e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
-         "c1_compression": 240e3, "v_knee_compression": 0.033, "c2_compression": 19e3,
-         "t_open": 0.45, "force_ratio": 0.38}
+DATA = Path(__file__).resolve().parents[1] / "datasets" / "demo"
+LOG = DATA / "yaw-damper-full.blf"
+PLAN = DATA / "yaw-damper-full.toml"
 
 
-def run_demo(out: Path, force: bool = False) -> int:
-    from bench import export, presets, virtual
+def _outputs(out: Path) -> dict[str, Path]:
+    return {"maxwell_card": out / "maxwell_card.json", "card": out / "final_card.json",
+            "dpr": out / "final_card.dpr", "fmu": out / "final_card.fmu",
+            "diagnosis": out / "diagnosis.json", "summary": out / "summary.json",
+            "report": out / "report"}
+
+
+def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
+    from bench import export
     from bench.ingest import IngestOptions, ingest
+    from bench.limits import RIGS, check_plan
+    from bench.planfile import load_plan
     from bench.readers.canlog import CanOptions
+    from models.exporters import ExportError
+    from models.exporters import export as export_card
 
     from .cli import card_from_fit, fit_document
-    from .report import write_fit_report
+    from .diagnose import diagnose, diagnosis_document
+    from .report import write_diagnosis_report
 
     t_start = time.perf_counter()
     out = Path(out)
-    outputs = [out / "bench.blf", out / "bench.blf.json", out / "maxwell_card.json",
-               out / "final_card.json", out / "summary.json", out / "report"]
-    for p in outputs:
+    outs = _outputs(out)
+    for p in outs.values():
         if p.exists() and not force:
             raise OutputExistsError(f"{p}: exists already; use --force to overwrite it")
     out.mkdir(parents=True, exist_ok=True)
@@ -44,38 +56,62 @@ def run_demo(out: Path, force: bool = False) -> int:
     def step(msg):
         print(f"[{time.perf_counter() - t_start:5.1f} s] {msg}", flush=True)
 
-    plan = presets.preset("yaw-damper-full")
-    step(f"plan {plan.name}: {len(plan.tests)} tests, {plan.duration / 60:.1f} min of bench time")
-    run = virtual.run_plan(plan, "ifsd", TRUTH, virtual.DAQ(seed=2026),
-                           virtual.BenchTerms(offset=180.0))
-    counts = export.write_can_log(run.t, run.x, run.force, run.temperature, outputs[0],
-                                  export.CanSettings(force_latency=0.002), force_overwrite=True)
-    atomic_write(outputs[1], json.dumps({
-        "format": "dampfit CAN log", "log": outputs[0].name, "dbc": export.BENCH_DBC.name,
-        "frames": counts, "tests": [export.test_record(t) for t in run.campaign.tests]},
-        indent=2, default=float) + "\n", force=True)
-    step(f"virtual bench (a damper whose valve you are not told about): CAN log "
-         f"{outputs[0]} with {sum(counts.values())} frames")
-    camp = ingest([outputs[0]], IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC),
-                                                             shifts={"force": 0.002})))
+    plan = load_plan(PLAN)
+    rig = RIGS["mts-50kn"]
+    over = [c for c in check_plan(plan, rig) if c.margin < 0]
+    step(f"plan {PLAN.name}: {len(plan.tests)} tests, {plan.duration / 60:.1f} min of bench "
+         f"time, " + (f"within the limits of rig {rig.name}" if not over else
+                      f"{len(over)} limit(s) of rig {rig.name} exceeded"))
+    log = LOG
+    if fresh:
+        import sys
+
+        sys.path.insert(0, str(DATA))
+        from make_demo_data import make  # the same script that made the shipped data
+
+        make(out / "fresh", force=True)
+        log = out / "fresh" / LOG.name
+        step(f"virtual bench run again: {log}")
+    step(f"CAN log {log.name} ({log.stat().st_size / 1e6:.1f} MB) from the virtual bench: an "
+         "iFSD-type yaw damper whose valve the diagnosis is not told about")
+    camp = ingest([log], IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC),
+                                                      shifts={"force": 0.002}),
+                                       names=[t.name for t in plan.tests]))
     step(f"ingested {len(camp)} tests from the log (DBC {export.BENCH_DBC.name}, force latency "
          "2 ms removed)")
-    from .diagnose import diagnose, diagnosis_document
-
     d = diagnose(camp, "maxwell", progress=False)
     doc = diagnosis_document(d)
+    doc["warnings"] = list(camp.warnings) + doc["warnings"]
     step(f"diagnosed: base maxwell NRMSE {100 * doc['base_metrics']['nrmse']:.2f} %, "
          + (f"found {', '.join(f['effect'] for f in doc['findings'])}" if doc["findings"]
             else "no effect found"))
-    fit_doc = fit_document(d.base_fit, camp, 0.0)
-    card_from_fit(d.base_fit, fit_doc, [str(outputs[0])]).save(outputs[2], force=True)
-    fin_doc = fit_document(d.final_fit, camp, 0.0)
-    card_from_fit(d.final_fit, fin_doc, [str(outputs[0])]).save(outputs[3], force=True)
-    write_fit_report(d.final_fit, fin_doc, outputs[5], force=True)
-    summary = {"kind": "dampfit demo", "plan": plan.name, "can_log": str(outputs[0]),
-               "tests": len(camp), "truth_hidden_from_the_diagnosis": TRUTH,
-               "diagnosis": doc, "elapsed_s": time.perf_counter() - t_start}
-    atomic_write(outputs[4], json.dumps(summary, indent=2, default=float) + "\n", force=True)
+    card_from_fit(d.base_fit, fit_document(d.base_fit, camp, 0.0), [str(log)]).save(
+        outs["maxwell_card"], force=True)
+    card = card_from_fit(d.final_fit, fit_document(d.final_fit, camp, 0.0), [str(log)])
+    card.save(outs["card"], force=True)
+    export_card(card, "dpr", outs["dpr"], force=True)
+    exported = ["final_card.json", "final_card.dpr"]
+    try:
+        export_card(card, "fmu", outs["fmu"], force=True)
+        exported.append("final_card.fmu")
+    except ExportError as exc:
+        print(f"  FMU not written: {exc}")
+    step(f"exported the card: {', '.join(exported)}")
+    write_diagnosis_report(d, doc, outs["report"], force=True)
+    atomic_write(outs["diagnosis"], json.dumps(doc, indent=2, default=float) + "\n", force=True)
+    truth = json.loads((DATA / "truth.json").read_text())
+    summary = {"kind": "dampfit demo", "plan": plan.name, "can_log": str(log),
+               "tests": len(camp), "base_nrmse": doc["base_metrics"]["nrmse"],
+               "base_holdout_nrmse": doc["base_metrics"]["holdout_nrmse"],
+               "found": [f["effect"] for f in doc["findings"]],
+               "final_model": doc["final_model"], "final_nrmse": doc["final_metrics"]["nrmse"],
+               "final_holdout_nrmse": doc["final_metrics"]["holdout_nrmse"],
+               "exported": exported,
+               "truth_hidden_from_the_diagnosis": {"model": truth["model"],
+                                                   "params": truth["params"]},
+               "elapsed_s": time.perf_counter() - t_start}
+    atomic_write(outs["summary"], json.dumps(summary, indent=2, default=float) + "\n",
+                 force=True)
     print()
     print(f"{'':<26} {'NRMSE':>8} {'held-out':>9}")
     print(f"{'base model maxwell':<26} {100 * doc['base_metrics']['nrmse']:7.2f} % "
@@ -84,13 +120,12 @@ def run_demo(out: Path, force: bool = False) -> int:
         pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}" for k, v in f["params"].items())
         print(f"{'+ ' + f['effect']:<26} {100 * f['gain']['nrmse_after']:7.2f} % "
               f"{100 * f['gain']['holdout_nrmse_after']:8.2f} %   {pars}")
-    print(f"(the hidden truth: t_open = {TRUTH['t_open']} s, force_ratio = "
-          f"{TRUTH['force_ratio']})")
+    tp = truth["params"]
+    print(f"(the hidden truth: an {truth['model']} damper, t_open = {tp['t_open']} s, "
+          f"force_ratio = {tp['force_ratio']})")
     print("\nwhat was wrong with the base model:")
     for w in doc["wrong"][:3]:
         print(f"  - {w['text']}")
-    print(f"\noutputs in {out}: bench.blf (+ .json), maxwell_card.json, final_card.json, "
+    print(f"\noutputs in {out}: {', '.join(exported)}, maxwell_card.json, diagnosis.json, "
           f"report/report.html, summary.json  ({summary['elapsed_s']:.0f} s)")
-    print("(the simulator exports .dpr/FMU are being built)")
-    return 0
-
+    return 0 if doc["findings"] else 1

@@ -292,3 +292,50 @@ def temperature_figure(fit, trends: list[dict]):
     ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> Path:
+    """The diagnosis in words and pictures: base residual maps, what is wrong, the findings
+    with their gains, static force, temperature, the final model's loops and residuals."""
+    import html as _html
+
+    figs = {"base_residual_maps.png": _png(residual_maps_figure(
+        d.base_fit.tests, d.base_fit.sims, d.base_fit.offsets))}
+    figs.update({f"final_{k}": v for k, v in fit_figures(d.final_fit).items()})
+
+    sf = static_force_figure(doc["static_force"])
+    if sf is not None:
+        figs["static_force.png"] = _png(sf)
+    if doc["temperature"]:
+        tf = temperature_figure(d.base_fit, doc["temperature"])
+        if tf is not None:
+            figs["temperature.png"] = _png(tf)
+    secs = [("Base model", f"<p>{_html.escape(doc['base_model'])}: NRMSE "
+                           f"{100 * doc['base_metrics']['nrmse']:.2f} %, held-out "
+                           f"{100 * doc['base_metrics']['holdout_nrmse']:.2f} %</p>"),
+            ("What is wrong", "<ul>" + "".join(f"<li>{_html.escape(w['text'])}</li>"
+                                                for w in doc["wrong"]) + "</ul>"),
+            ("Findings", _table([[f["effect"], ", ".join(f"{k}={v['value']:.4g} {v['unit']}"
+                                                         for k, v in f["params"].items()),
+                                  f"{100 * f['gain']['nrmse_before']:.2f} -> "
+                                  f"{100 * f['gain']['nrmse_after']:.2f}",
+                                  f"{100 * f['gain']['holdout_nrmse_before']:.2f} -> "
+                                  f"{100 * f['gain']['holdout_nrmse_after']:.2f}",
+                                  ", ".join(f["alternatives"]) or "-", f["evidence"]]
+                                 for f in doc["findings"]],
+                                ["effect", "parameters", "NRMSE [%]", "held-out [%]",
+                                 "alternatives", "evidence"]) if doc["findings"] else
+             "<p>no effect accepted</p>"),
+            ("Static force", f"<p>{_html.escape(doc['static_force']['text'])}</p>"),
+            ("Temperature", "<ul>" + "".join(f"<li>{_html.escape(t['text'])}</li>"
+                                             for t in doc["temperature"]) + "</ul>"
+             if doc["temperature"] else "<p>no test changed temperature by more than "
+                                        "5 K</p>"),
+            ("Unexplained", "<p>" + _html.escape(doc["unexplained"] or "nothing: no structure "
+                                                 "left that the residual maps show") + "</p>"),
+            ("Scores", _table([[s["effect"], f"{100 * s['score']:.1f} %"]
+                               for s in doc["scores"][0]["scores"]],
+                              ["effect", "share of the base residual it can explain "
+                               "(score test, first step)"]) if doc["scores"] else "")]
+    p = write_html(Path(folder), "dampfit diagnosis", secs, figs, force=force)
+    return p

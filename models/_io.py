@@ -16,6 +16,12 @@ class OutputExistsError(FileExistsError):
     """The output exists and overwriting was not allowed (``--force``)."""
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
     path = Path(path)
     if path.exists() and not force:
@@ -39,6 +45,7 @@ def atomic_write(path: str | os.PathLike, data: str | bytes, force: bool = False
             fh.write(raw)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual mode
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -57,6 +64,7 @@ def atomic_folder(folder: str | os.PathLike, force: bool = False):
     folder = check_writable(folder, force)
     parent = folder.parent if str(folder.parent) else Path(".")
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=parent))
+    os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes 0700
     try:
         yield tmp
         if folder.exists():

@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import re
 
-import numpy as np
-
 from .._io import atomic_write
 from .. import kernel as K
 from . import Exporter, register_exporter
