@@ -95,6 +95,12 @@ def read_drive(path: str) -> tuple[np.ndarray, np.ndarray]:
     if bad.any():
         line = int(np.argmax(bad)) + 2
         raise UserError(f"{path}, line {line}: non-numeric time or displacement")
+    if len(t) < 2:
+        raise UserError(f"{path}: {len(t)} data row(s); a drive needs at least two samples")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        line = int(np.argmax(dt <= 0)) + 3
+        raise UserError(f"{path}, line {line}: time does not increase")
     if "mm" in xcol.lower():
         x = x * 1e-3
     if "ms" in tcol.lower().replace("time", ""):
@@ -739,7 +745,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="dampfit",
         description="Damper characterisation: plan bench tests, ingest logs, identify and "
-                    "diagnose damper models, export damper cards.")
+                    "diagnose damper models, export damper cards.",
+        epilog="exit codes: 0 done; 1 ran but found problems (a fit that did not converge, a "
+               "plan beyond the rig's limits, a demo that found no cause); 2 bad input (the "
+               "message names the file, line or flag; nothing is written).  --debug shows the "
+               "traceback of an error.")
     ap.add_argument("--version", action="version", version=f"dampfit {tool_version()}")
     ap.add_argument("--debug", action="store_true", help="show tracebacks for errors")
     sub = ap.add_subparsers(dest="command", metavar="COMMAND")
@@ -902,8 +912,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.close()
         return 0
     except (UserError, models.ModelError, PlanError, IngestError, FitError, OutputExistsError,
-            DiagnosisError, FileNotFoundError,
-            PermissionError, IsADirectoryError, NotADirectoryError) as exc:
+            DiagnosisError, OSError) as exc:  # OSError: missing, unwritable, disk full...
         if args.debug:
             raise
         print(f"dampfit {args.command}: error: {exc}", file=sys.stderr)

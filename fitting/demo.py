@@ -47,6 +47,8 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
 
     t_start = time.perf_counter()
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out}: a file, not a folder")
     outs = _outputs(out)
     for p in outs.values():
         if p.exists() and not force:

@@ -28,7 +28,13 @@ def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
         raise OutputExistsError(f"{path}: exists already; use --force to overwrite it")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.exists():
+        # a file somewhere up the path is not a folder: say which
+        for up in parent.parents:
+            if up.exists() and not up.is_dir():
+                raise NotADirectoryError(f"{path}: {up} is a file, not a folder")
         raise FileNotFoundError(f"{path}: the folder {parent} does not exist")
+    if not parent.is_dir():
+        raise NotADirectoryError(f"{path}: {parent} is a file, not a folder")
     if not os.access(parent, os.W_OK):
         raise PermissionError(f"{path}: the folder {parent} is not writable")
     return path

@@ -193,6 +193,9 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     except ValueError as exc:
         raise IngestError(f"{p}: not a CAN log format python-can reads ({exc}); suffixes: "
                           f"{', '.join(CAN_SUFFIXES)}") from None
+    except Exception as exc:  # a damaged header: python-can raises struct.error, OSError...
+        raise IngestError(f"{p}: the log's header is damaged or truncated "
+                          f"({type(exc).__name__}: {exc})") from None
     try:
         for m in reader:
             summary.frames += 1

@@ -1,0 +1,108 @@
+"""Run every benchmark (each in its own process, as a user would) and write one JSON and a
+short table.
+
+    python benchmarks/run_all.py [--quick] [--out benchmarks/results.json]
+
+``--quick`` uses small ingestion files (200 000 CSV rows, a 0.1 GB CAN log) so the whole run
+takes a few minutes; the default measures the 2 million row CSV and the 1 GB CAN logs (the
+first run writes them into /tmp/dampfit-bench, which takes a few minutes more).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def run(script: str, *args: str) -> dict:
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, str(HERE / script), *args], capture_output=True,
+                       text=True)
+    if p.returncode != 0:
+        return {"error": p.stderr.strip().splitlines()[-1:] or ["failed"],
+                "wall_s": time.perf_counter() - t0}
+    doc = json.loads(p.stdout[p.stdout.index("{"):])
+    doc["wall_s"] = time.perf_counter() - t0
+    return doc
+
+
+def table(res: dict) -> str:
+    rows = []
+
+    def add(what, value, unit, target=""):
+        rows.append(f"| {what} | {value} | {unit} | {target} |")
+
+    s = res.get("simulate", {})
+    for m in ("maxwell", "ifsd"):
+        r = s.get("models", {}).get(m)
+        if r:
+            add(f"simulate {m}", f"{r['samples_per_s'] / 1e6:.1f}", "M samples/s",
+                f"{s['targets'][m + '_samples_per_s'] / 1e6:g} M/s; {r['speedup_vs_reference']:.0f}x "
+                f"{r['reference']}")
+    if "step_us_per_call" in s:
+        add("co-simulation step()", f"{s['step_us_per_call']:.2f}", "us/call", "5 us")
+    f = res.get("fit", {}).get("models", {})
+    if "maxwell" in f:
+        add("fit maxwell (17 tests)", f"{f['maxwell']['dampfit_seconds']:.2f}", "s",
+            f"{f['maxwell']['speedup_vs_reference']:.1f}x scipy least_squares reference")
+        add("`dampfit fit` command, maxwell", f"{f['maxwell']['whole_command_seconds']:.1f}", "s", "")
+    if "ifsd" in f:
+        add("fit ifsd (staged valve fit)", f"{f['ifsd']['dampfit_seconds']:.1f}", "s", "10 s")
+    for label, c in res.get("diagnose", {}).get("cases", {}).items():
+        add(f"diagnose yaw-damper-full, {label}", f"{c['seconds']:.1f}", "s",
+            f"60 s; found {', '.join(c['findings']) or 'nothing'}")
+    i = res.get("ingest", {})
+    if "csv" in i:
+        add(f"ingest CSV ({i['csv']['items'] / 1e6:.1f} M rows)",
+            f"{i['csv']['rows_per_s'] / 1e3:.0f}", "k rows/s",
+            f"peak {i['csv']['peak_rss_mb']:.0f} MB")
+    if "can_asc" in i:
+        c = i["can_asc"]
+        add(f"ingest CAN ASC ({c['file_mb'] / 1e3:.2f} GB, {c['items'] / 1e6:.1f} M frames)",
+            f"{c['frames_per_s'] / 1e3:.0f}", "k frames/s", f"peak {c['peak_rss_mb']:.0f} MB")
+    if "can_asc_bus_traffic" in i:
+        c = i["can_asc_bus_traffic"]
+        add(f"ingest CAN ASC, 9 of 10 frames other traffic ({c['file_mb'] / 1e3:.2f} GB)",
+            f"{c['frames_per_s'] / 1e3:.0f}", "k frames/s", f"peak {c['peak_rss_mb']:.0f} MB")
+    e = res.get("export", {})
+    for name, r in e.get("formats", {}).items():
+        if "seconds" in r:
+            add(f"export {name}", f"{r['seconds']:.2f}", "s", f"{r['bytes'] / 1e3:.0f} kB")
+    if "fmu_run" in e:
+        add("FMU run (FMPy, 1 kHz)", f"{e['fmu_run']['steps_per_s'] / 1e3:.0f}", "k steps/s",
+            f"NRMSE vs simulate {100 * e['fmu_run']['nrmse_vs_simulate']:.3f} %")
+    head = ["| benchmark | value | unit | target / note |", "|---|---:|---|---|"]
+    return "\n".join(head + rows)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=str(HERE / "results.json"))
+    args = ap.parse_args()
+    res = {"created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+           "python": platform.python_version(), "cpus": os.cpu_count(),
+           "machine": platform.machine(), "quick": args.quick}
+    ingest_args = (["--csv-rows", "200000", "--can-gb", "0.1", "--traffic-gb", "0"]
+                   if args.quick else [])
+    for name, script, a in (("simulate", "simulate.py", []), ("fit", "fit.py", []),
+                            ("diagnose", "diagnose.py", []), ("export", "export.py", []),
+                            ("ingest", "ingest.py", ingest_args)):
+        print(f"running {script} ...", file=sys.stderr, flush=True)
+        res[name] = run(script, *a)
+    res["table"] = table(res)
+    Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
+    print(res["table"])
+    print(f"\n(written {args.out})")
+
+
+if __name__ == "__main__":
+    main()
