@@ -716,6 +716,8 @@ def cmd_diagnose(args) -> int:
                   f"{100 * g['nrmse_after']:.2f} %, held-out {100 * g['holdout_nrmse_before']:.2f}"
                   f" -> {100 * g['holdout_nrmse_after']:.2f} %"
                   + (f"; alternatives: {', '.join(f['alternatives'])}" if f["alternatives"] else ""))
+            for c in f.get("caveats", []):
+                print(f"    caveat: {c}")
         fm = doc["final_metrics"]
         print(f"final model {doc['final_model']}: NRMSE {100 * fm['nrmse']:.2f} % (held-out "
               f"{100 * fm['holdout_nrmse']:.2f} %) in {doc['elapsed_s']:.0f} s")

@@ -32,6 +32,12 @@ from .progress import Progress
 
 MIN_SCORE = 0.05          # share of the residual an effect must be able to explain
 MIN_HOLDOUT_GAIN = 0.10   # relative held-out NRMSE improvement to accept an effect
+CONFOUND_RHO = 0.9        # |correlation| of two parameters that the tests hardly separate
+# the effect a parameter belongs to (for alternatives named by a correlation)
+PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
+                "k_c": "stiffness_asymmetry", "mass": "inertia", "delay": "channel_delay",
+                "f_c": "friction", "k_gas": "gas_spring", "play": "backlash",
+                "kappa": "thermal_fade", "t_open": "fsd_bypass", "x_h": "position_bypass"}
 
 
 @dataclass
@@ -42,6 +48,7 @@ class Finding:
     gain: dict
     evidence: str
     score: float
+    caveats: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -480,6 +487,21 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         alts = [e.name for h, e, _, _ in judged[1:] if (1.0 - h / current_ho) > 0.8 * gain]
         alts += [e.name for e, rr, _ in trials[2:]
                  if rr.metrics["nrmse"] < r2.metrics["nrmse"] * 1.05 and e.name not in alts]
+        # hard pairs: a parameter of the effect the data cannot tell from another one
+        caveats = []
+        for (a, b), rho in r2.correl.items():
+            if abs(rho) < CONFOUND_RHO or not ({a, b} & set(eff.params)):
+                continue
+            mine, other = (a, b) if a in eff.params else (b, a)
+            if other in eff.params:
+                continue
+            caveats.append(f"{mine} is correlated with {other} (rho = {rho:+.2f}): these tests "
+                           f"hardly separate them" + (
+                               "; tests at other frequencies would" if len({round(
+                                   t.nominal.frequency, 2) for t in camp.tests}) < 3 else ""))
+            alt = PARAM_EFFECT.get(other)
+            if alt and alt != eff.name and alt not in alts:
+                alts.append(alt)
         params = {p: {"value": r2.values[p], "unit": r2.model.params[p].unit,
                       "stderr": r2.stderr.get(p)} for p in eff.params
                   if p in r2.values and p not in eff.fixed}
@@ -488,7 +510,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
                   "holdout_nrmse_before": current_ho, "holdout_nrmse_after": ho},
             evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"], current_ho,
-                               ho), score=s["score"]))
+                               ho), score=s["score"], caveats=caveats))
+        warnings += [f"{eff.name}: {c}" for c in caveats]
         fit, current_ho = r2, ho
         held.update(eff.fixed)  # an accepted effect's held parameters stay held
     if prog:
@@ -516,7 +539,8 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "holdout": d.holdout_scheme,
         "wrong": d.wrong,
         "findings": [{"effect": f.effect, "params": f.params, "alternatives": f.alternatives,
-                      "gain": f.gain, "evidence": f.evidence, "score": f.score}
+                      "gain": f.gain, "evidence": f.evidence, "score": f.score,
+                      "caveats": f.caveats}
                      for f in d.findings],
         "final_model": d.final_fit.model.name,
         "final_params": params_of(d.final_fit),

@@ -66,6 +66,11 @@ class FitTest:
         return int(self.mask.sum())
 
 
+# smallest internal sub-step a fit uses: a parameter set on its way through a region of tiny
+# damping slopes (c/k of microseconds) must not make one evaluation take minutes
+H_FLOOR = 5e-6
+
+
 def prepare(campaign: Campaign, points_per_cycle: int = 100) -> list[FitTest]:
     out = []
     for test in campaign.tests:
@@ -217,7 +222,7 @@ class Fitter:
         # (with a margin: starting values tend to overestimate c2 and underestimate k_s)
         self.h_max = 0.6 * min(internal_step(self.model.compile(
             {**self.model.defaults(), **s, **self.fixed})) for s in starts)
-        self.h_max = min(self.h_max, 0.005)
+        self.h_max = min(max(self.h_max, H_FLOOR), 0.005)
         costs = []
         for s in starts:
             P = self.make_params(s)
@@ -235,7 +240,7 @@ class Fitter:
                 best, self.minimizer = res, mini
         # the step the final parameters ask for
         final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
-        need = internal_step(self.model.compile(final))
+        need = max(internal_step(self.model.compile(final)), H_FLOOR)
         polished = False
         if need < 0.8 * self.h_max:
             self.h_max = need
@@ -401,13 +406,48 @@ def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
     return out
 
 
+def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, float]]:
+    """Points on the dashpot law from the instants of peak force, per cycle (median over the
+    cycles of each test).  At a force extremum dF/dt = 0, so the series spring does not move
+    and the piston velocity equals the driven velocity: (v(t_Fmax), F_max) lies on the law of a
+    Maxwell element at any frequency, where the force at peak velocity (mid-stroke) is far below
+    it once the loop is elastic (w c / k near 1).  Returned as (v, F_rebound, nan, f) and
+    (v, nan, F_compression, f) in the form of :func:`peak_points`."""
+    out = []
+    for ft in tests:
+        idx = np.flatnonzero(ft.mask)
+        if len(idx) < 8:
+            continue
+        t, f = ft.t[idx], ft.force[idx]
+        v = ft.test.channels.get("velocity")
+        v = np.gradient(ft.x, ft.t)[idx] if v is None else v[idx]
+        n = int(np.floor((t[-1] - t[0]) * ft.frequency + 1e-6))
+        reb, com = [], []
+        for k in range(n):
+            sel = (t >= t[0] + k / ft.frequency) & (t < t[0] + (k + 1) / ft.frequency)
+            if sel.sum() < 8:
+                continue
+            ff, vv = f[sel], v[sel]
+            i, j = int(np.argmax(ff)), int(np.argmin(ff))
+            reb.append((vv[i], ff[i]))
+            com.append((vv[j], ff[j]))
+        if reb:
+            vr, fr = np.median(np.array(reb), axis=0)
+            vc, fc = np.median(np.array(com), axis=0)
+            if vr > 0:
+                out.append((float(vr), float(fr), float("nan"), ft.frequency))
+            if vc < 0:
+                out.append((float(-vc), float("nan"), float(fc), ft.frequency))
+    return out
+
+
 def bilinear_start(points) -> dict[str, float]:
     """c1, v_knee, c2 per direction from peak force vs peak velocity (lowest frequency at each
     velocity: the most quasi-static).  Least squares of F = c1 min(v, vk) + c2 max(v - vk, 0)
     over a grid of knee velocities."""
     by_v = {}
     for v, fr, fc, f in points:
-        key = round(v, 4)
+        key = (round(v, 4), math.isnan(fr), math.isnan(fc))
         if key not in by_v or f < by_v[key][3]:
             by_v[key] = (v, fr, fc, f)
     pts = sorted(by_v.values())
@@ -415,7 +455,7 @@ def bilinear_start(points) -> dict[str, float]:
     for side, idx, sign in (("rebound", 1, 1.0), ("compression", 2, -1.0)):
         v = np.array([p[0] for p in pts])
         F = np.array([sign * p[idx] for p in pts])
-        ok = F > 0
+        ok = np.isfinite(F) & (F > 0)
         v, F = v[ok], F[ok]
         if len(v) == 0:
             continue
@@ -476,8 +516,8 @@ def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float,
 
 def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str, float]:
     start: dict[str, float] = {}
-    pts = peak_points(tests)
-    if len({round(p[0], 4) for p in pts}) < 3:  # too few velocities: use the whole sweep
+    pts = peak_force_points(tests)
+    if len({round(p[0], 4) for p in pts}) < 6:  # too few velocities: use the whole sweep
         pts = pts + fv_samples(tests)
     names = set(model.params.names())
     bil = bilinear_start(pts) if pts else {}
@@ -485,8 +525,9 @@ def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str
         start.update({k: v for k, v in bil.items() if k in names})
     if "c" in names and pts:  # linear law: mean F / v
         v = np.array([p[0] for p in pts])
-        F = np.array([0.5 * (p[1] - p[2]) for p in pts])
-        start["c"] = float(np.sum(F * v) / np.sum(v * v))
+        F = np.array([np.nanmean([p[1], -p[2]]) for p in pts])  # one side may be absent
+        ok = np.isfinite(F)
+        start["c"] = float(np.sum(F[ok] * v[ok]) / np.sum(v[ok] * v[ok]))
     k = stiffness_start(tests)
     if k:
         for name in ("k_s", "k", "k_t", "k_c"):
@@ -554,13 +595,21 @@ def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
     finally:
         pf.close()
     stage = {**base, **a.values}
+    # a valve's effect is mimicked by the plain model by running a branch onto its bound
+    # (c2 -> 0 for a by-pass): such values go back to the data's starting values
+    for k in a.values:
+        prm = plain.params[k]
+        if k in base and (math.isclose(a.values[k], prm.min, rel_tol=1e-3) or
+                          math.isclose(a.values[k], prm.max, rel_tol=1e-3)):
+            stage[k] = base[k]
     # (b) valve parameters alone, from a grid of starts
     held = {k: v for k, v in stage.items() if k not in valves and k in m.params}
     vf = Fitter(m, tests, offsets=offsets, fixed={**held, **(fixed or {})}, threads=threads)
     best = None
     try:
         grid = valve_starts(m, stage)
-        vf.h_max = 0.6 * min(internal_step(m.compile({**stage, **g})) for g in grid)
+        vf.h_max = max(0.6 * min(internal_step(m.compile({**stage, **g})) for g in grid),
+                       H_FLOOR)
         vf._progress = None
         scored = []
         for g in grid:

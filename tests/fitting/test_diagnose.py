@@ -135,6 +135,8 @@ def test_hidden_effect_is_found(effect):
         if name in first["params"]:
             assert first["params"][name]["value"] == pytest.approx(value, rel=tol), name
     assert first["gain"]["holdout_nrmse_after"] < first["gain"]["holdout_nrmse_before"]
+    # the yaw-damper programme spans 0.1-10 Hz: no effect is confounded with the stiffness
+    assert "series_stiffness" not in first["alternatives"], first["caveats"]
 
 
 @pytest.mark.slow
@@ -154,3 +156,20 @@ def test_two_hidden_effects_are_both_found():
     for f in d["findings"]:
         assert f["gain"]["holdout_nrmse_after"] < f["gain"]["holdout_nrmse_before"]
     assert d["final_metrics"]["holdout_nrmse"] < 0.25 * d["base_metrics"]["holdout_nrmse"]
+
+
+@pytest.mark.slow
+def test_hard_pair_delay_vs_stiffness_at_one_frequency_is_said():
+    """At one frequency a channel delay and the series stiffness shift the loop alike: the
+    diagnosis names the delay but says the pair is hardly separable and what would separate it."""
+    plan = presets.preset("crh380b-4hz")  # six tests, all at 4 Hz
+    r = virtual.run_plan(plan, "maxwell+channel_delay", {**BASE, "delay": 3e-3},
+                         virtual.DAQ(seed=3), virtual.BenchTerms(offset=50.0))
+    camp = condition_records([RawRecord("v", r.t, {"displacement": r.x, "force": r.force,
+                                                   "temperature": r.temperature})])
+    d = diagnosis_document(diagnose(camp, progress=False))
+    first = d["findings"][0]
+    assert first["effect"] == "channel_delay"
+    assert "series_stiffness" in first["alternatives"]
+    assert any("k_s" in c and "other frequencies" in c for c in first["caveats"])
+    assert any("channel_delay" in w and "k_s" in w for w in d["warnings"])
