@@ -214,7 +214,7 @@ class Fitter:
         return P
 
     def fit(self, starts: list[dict[str, float]], method_note: str = "",
-            progress: bool = True, max_nfev: int = 1000) -> FitResult:
+            progress: bool = True, max_nfev: int = 1000, polish: bool = True) -> FitResult:
         t0 = time.perf_counter()
         self._progress = Progress(f"fitting {self.model.name}") if progress else None
         best = None
@@ -242,7 +242,7 @@ class Fitter:
         final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
         need = max(internal_step(self.model.compile(final)), H_FLOOR)
         polished = False
-        if need < 0.8 * self.h_max:
+        if polish and need < 0.8 * self.h_max:
             self.h_max = need
             self.minimizer = lmfit.Minimizer(self.residual, best.params)
             best = self.minimizer.minimize(method="least_squares", max_nfev=max_nfev,
@@ -591,7 +591,9 @@ def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
     pf = Fitter(plain, tests, offsets=offsets, fixed={k: v for k, v in (fixed or {}).items()
                                                       if k in plain.params}, threads=threads)
     try:
-        a = pf.fit([{k: v for k, v in base.items() if k in plain.params}], progress=progress)
+        # a crutch stage: no polish at the finer step its (valve-mimicking) values may ask for
+        a = pf.fit([{k: v for k, v in base.items() if k in plain.params}], progress=progress,
+                   polish=False, max_nfev=120)
     finally:
         pf.close()
     stage = {**base, **a.values}
