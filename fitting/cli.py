@@ -695,8 +695,10 @@ def cmd_diagnose(args) -> int:
     models.get_model(args.base)
     t0 = _time.perf_counter()
     camp = ingest(args.data, ingest_options(args))
+    if not 0.0 <= args.accuracy < 100.0:
+        raise UserError(f"--accuracy {args.accuracy}: expected a percentage in [0, 100)")
     d = diagnose(camp, base=args.base, max_effects=args.max_effects, folds=args.folds,
-                 progress=not args.quiet)
+                 accuracy=args.accuracy / 100.0, progress=not args.quiet)
     doc = diagnosis_document(d)
     doc["warnings"] = list(camp.warnings) + doc["warnings"]
     doc["elapsed_s"] = _time.perf_counter() - t0
@@ -721,6 +723,8 @@ def cmd_diagnose(args) -> int:
         fm = doc["final_metrics"]
         print(f"final model {doc['final_model']}: NRMSE {100 * fm['nrmse']:.2f} % (held-out "
               f"{100 * fm['holdout_nrmse']:.2f} %) in {doc['elapsed_s']:.0f} s")
+        if doc["stopped"]:
+            print(f"stopped: {doc['stopped']}")
         print(f"static force: {doc['static_force']['text']}")
         for tr in doc["temperature"]:
             if not tr["fade"]:
@@ -853,6 +857,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--base", default="maxwell", help="base model (default maxwell)")
     p.add_argument("--max-effects", type=int, default=3)
     p.add_argument("--folds", type=int, default=3, help="held-out folds over the tests")
+    p.add_argument("--accuracy", type=float, default=0.5, metavar="PERCENT",
+                   help="force accuracy of the bench: once the held-out NRMSE is below it no "
+                        "further effect is added (default 0.5 %%)")
     p.add_argument("--card", metavar="CARD.json", help="card of the final model")
     p.add_argument("--report", metavar="DIR")
     p.add_argument("--json", metavar="FILE|-")

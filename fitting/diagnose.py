@@ -32,6 +32,7 @@ from .progress import Progress
 
 MIN_SCORE = 0.05          # share of the residual an effect must be able to explain
 MIN_HOLDOUT_GAIN = 0.10   # relative held-out NRMSE improvement to accept an effect
+ACCURACY = 0.005          # force accuracy of the bench (NRMSE): no effect is added below it
 CONFOUND_RHO = 0.9        # |correlation| of two parameters that the tests hardly separate
 # the effect a parameter belongs to (for alternatives named by a correlation)
 PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
@@ -417,6 +418,7 @@ def _evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: fl
 
 
 def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds: int = 3,
+             accuracy: float = ACCURACY,
              refit_top: int = 3, progress: bool = True) -> Diagnosis:
     t0 = time.perf_counter()
     prog = Progress("diagnosing") if progress else None
@@ -435,6 +437,11 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     step = 0
     held: dict = {}  # parameters the accepted effects hold fixed (gas preload: see effects)
     while len(findings) < max_effects:
+        if current_ho < accuracy:
+            # within the bench's force accuracy: a further effect would fit the load cell
+            history.append({"step": step + 1, "stopped": f"held-out NRMSE {100 * current_ho:.2f} "
+                            f"% is below the stated force accuracy {100 * accuracy:.2f} %"})
+            break
         step += 1
         cands = candidates(fit.model)
         scores = score_effects(tests, fit, cands, held)
@@ -547,6 +554,7 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "final_metrics": {"nrmse": d.final_fit.metrics["nrmse"], "holdout_nrmse": d.final_holdout,
                           "per_test": d.final_fit.per_test},
         "scores": d.scores,
+        "stopped": next((h["stopped"] for h in d.history if "stopped" in h), None),
         "static_force": static_forces(d.final_fit),
         "temperature": temperature_trends(d.base_fit, everything=True),
         "unexplained": d.unexplained,

@@ -173,3 +173,6 @@ def test_hard_pair_delay_vs_stiffness_at_one_frequency_is_said():
     assert "series_stiffness" in first["alternatives"]
     assert any("k_s" in c and "other frequencies" in c for c in first["caveats"])
     assert any("channel_delay" in w and "k_s" in w for w in d["warnings"])
+    # then the model is within the bench's force accuracy: nothing is stacked on top (inertia
+    # and a gas stiffness that cancel at 4 Hz could still win a little of the noise)
+    assert len(d["findings"]) == 1 and "accuracy" in d["stopped"]
