@@ -27,7 +27,7 @@ import models
 from bench.campaign import Campaign
 
 from .effects import EFFECTS, Effect, candidates
-from .identify import FitResult, Fitter, identify, prepare
+from .identify import FitResult, Fitter, identify, prepare, whole_cycles
 from .progress import Progress
 
 MIN_SCORE = 0.05          # share of the residual an effect must be able to explain
@@ -128,16 +128,10 @@ def describe_residual(fit: FitResult) -> list[dict]:
 
 def cycle_energies(ft, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Loop work of every whole evaluated cycle (J) and the cycle's mean temperature (K)."""
-    idx = np.flatnonzero(ft.mask)
-    if len(idx) < 4 or ft.temperature is None:
+    if ft.temperature is None:
         return np.zeros(0), np.zeros(0)
-    t = ft.t[idx]
-    n = int(np.floor((t[-1] - t[0]) * ft.frequency + 1e-6))
     W, T = [], []
-    for k in range(n):
-        sel = idx[(t >= t[0] + k / ft.frequency) & (t <= t[0] + (k + 1) / ft.frequency)]
-        if len(sel) < 8:
-            continue
+    for sel in whole_cycles(ft, closed=True):
         x, f = ft.x[sel], force[sel]
         W.append(float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x))))
         T.append(float(np.mean(ft.temperature[sel])))

@@ -406,6 +406,23 @@ def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
     return out
 
 
+def whole_cycles(ft: FitTest, closed: bool = False, min_samples: int = 8) -> list[np.ndarray]:
+    """Sample indices of every whole evaluated cycle of a test (``closed``: with the first
+    sample of the next cycle, so that a loop integral closes)."""
+    idx = np.flatnonzero(ft.mask)
+    if len(idx) < min_samples:
+        return []
+    t = ft.t[idx]
+    n = int(np.floor((t[-1] - t[0]) * ft.frequency + 1e-6))
+    out = []
+    for k in range(n):
+        a, b = t[0] + k / ft.frequency, t[0] + (k + 1) / ft.frequency
+        sel = idx[(t >= a) & ((t <= b) if closed else (t < b))]
+        if len(sel) >= min_samples:
+            out.append(sel)
+    return out
+
+
 def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, float]]:
     """Points on the dashpot law from the instants of peak force, per cycle (median over the
     cycles of each test).  At a force extremum dF/dt = 0, so the series spring does not move
@@ -415,19 +432,11 @@ def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, f
     (v, nan, F_compression, f) in the form of :func:`peak_points`."""
     out = []
     for ft in tests:
-        idx = np.flatnonzero(ft.mask)
-        if len(idx) < 8:
-            continue
-        t, f = ft.t[idx], ft.force[idx]
         v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t)[idx] if v is None else v[idx]
-        n = int(np.floor((t[-1] - t[0]) * ft.frequency + 1e-6))
+        v = np.gradient(ft.x, ft.t) if v is None else v
         reb, com = [], []
-        for k in range(n):
-            sel = (t >= t[0] + k / ft.frequency) & (t < t[0] + (k + 1) / ft.frequency)
-            if sel.sum() < 8:
-                continue
-            ff, vv = f[sel], v[sel]
+        for sel in whole_cycles(ft):
+            ff, vv = ft.force[sel], v[sel]
             i, j = int(np.argmax(ff)), int(np.argmin(ff))
             reb.append((vv[i], ff[i]))
             com.append((vv[j], ff[j]))

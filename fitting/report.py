@@ -244,6 +244,15 @@ def write_fit_report(res, doc: dict, folder, force: bool = False) -> Path:
                       force=force)
 
 
+def _finish(fig, ax, xlabel: str, ylabel: str, legend_size: int = 8):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=legend_size)
+    fig.tight_layout()
+    return fig
+
+
 def static_force_figure(static: dict):
     """Static force of every test against the gas pressure in its name, with the fitted line."""
     plt = _plt()
@@ -259,12 +268,7 @@ def static_force_figure(static: dict):
         pp = np.linspace(0, p.max() * 1.05, 50)
         ax.plot(pp, g["zero_error_n"] + g["slope_n_per_pa"] * pp * 6894.757, "-",
                 label=f"zero {g['zero_error_n']:+.1f} N, area {g['area_m2'] * 1e6:.1f} mm²")
-    ax.set_xlabel("gas pressure in the name [psi]")
-    ax.set_ylabel("static force [N] (+ tension)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "gas pressure in the name [psi]", "static force [N] (+ tension)", 8)
 
 
 def temperature_figure(fit, trends: list[dict]):
@@ -286,12 +290,7 @@ def temperature_figure(fit, trends: list[dict]):
     if not drawn:
         plt.close(fig)
         return None
-    ax.set_xlabel("temperature channel [°C]")
-    ax.set_ylabel("measured / model energy per cycle - 1 [%]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    return fig
+    return _finish(fig, ax, "temperature channel [°C]", "measured / model energy per cycle - 1 [%]", 7)
 
 
 def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> Path:
