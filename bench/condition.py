@@ -8,7 +8,8 @@ r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campai
    stroke).  Consecutive half-cycles are half-periods of the excitation.
 3. **Tests.** Half-cycles of equal amplitude (within 3 %) and duration (within 8 %: a crank
    rig's speed wanders) form a steady group; a
-   group of at least ``min_cycles`` whole cycles is a test.  The half-cycles before and after it
+   group of at least ``min_cycles`` whole cycles (default one: a slow test of 16 s per cycle
+   is often run for three cycles, one of them the ramp) is a test.  The half-cycles before and after it
    with the same duration and smaller amplitude are its ramp-in and ramp-out; up to one period of
    the rest before the ramp is kept so that a simulation starts from rest.  Pauses, moves
    between mean positions and anything else non-periodic are dropped and reported.
@@ -46,7 +47,7 @@ from .record import IngestError, RawRecord
 class ConditionOptions:
     keep_ramps: bool = False
     settle_cycles: int = 1
-    min_cycles: int = 2
+    min_cycles: int = 1                # whole steady cycles a test needs (after the ramp)
     sign_fix: bool = True
     mid: float | None = None           # mid-stroke position [m] in the raw record; None: auto
     keep_mean: bool = False            # keep the raw displacement (no mean removal)
@@ -148,13 +149,13 @@ class Window:
     dropped: list[str] = field(default_factory=list)
 
 
-def _pieces(t: np.ndarray, factor: float) -> list[slice]:
+def _pieces(t: np.ndarray, factor: float, cuts=()) -> list[slice]:
     if len(t) < 3:
         return [slice(0, len(t))]
     dt = np.diff(t)
     med = float(np.median(dt))
     cut = np.flatnonzero(dt > factor * med) + 1
-    bounds = [0, *cut.tolist(), len(t)]
+    bounds = [0, *sorted(set(cut.tolist()) | {c for c in cuts if 0 < c < len(t)}), len(t)]
     return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a > 2]
 
 
@@ -203,9 +204,18 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
         nsteady = b - a
         if nsteady % 2:
             nsteady -= 1
-        settle = opts.settle_cycles if nsteady // 2 - opts.settle_cycles >= opts.min_cycles else 0
-        ev_a = a + 2 * settle
-        ev_b = a + nsteady
+        # settle cycles count from the end of the ramp: the half-cycle that straddles it (the
+        # first full-amplitude reversal comes a quarter period after the ramp ends) is part of
+        # the settling time.  They are dropped only while min_cycles evaluated cycles remain.
+        settle = opts.settle_cycles
+        while True:
+            skip = max(0, 2 * settle - (1 if ra < a else 0)) if settle else 0
+            n_eval = (b - a - skip) // 2
+            if settle == 0 or n_eval >= opts.min_cycles:
+                break
+            settle -= 1
+        ev_a = a + skip
+        ev_b = ev_a + 2 * n_eval
         i_start = int(tp[ra])
         # keep up to one period of the rest before the test (the model starts at rest)
         lead = int(np.searchsorted(t, t[i_start] - 2 * gd))
@@ -233,18 +243,35 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
 
 
 def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
-    """Least-squares sine: frequency refined within +-3 % of f0, amplitude as half the
-    peak-to-peak of the fundamental fit, mean position."""
+    """Least-squares sine: frequency refined around f0, amplitude as half the peak-to-peak of
+    the fundamental fit, mean position.
+
+    The search interval is +-3 % of f0, narrowed to +-0.5 / T for a record of T seconds: the
+    sum of squares against f has a main lobe about 1/T wide and side lobes beyond it, so a
+    long record (a thousand cycles) searched over +-3 % lands on a side lobe.  f0 from the
+    reversal times of many cycles is far closer than 0.5 / T already."""
     tt = t - t[0]
+    span = max(float(tt[-1]), 1e-12)
+    rel = min(0.03, 0.5 / (span * f0))
+
+    xm = float(np.mean(x))
+    xc = x - xm
+    n = len(tt)
 
     def fit(f):
+        # normal equations of [1, sin, cos] (3 x 3): no n x 3 matrix for a long record
         w = 2 * np.pi * f
-        B = np.column_stack([np.ones_like(tt), np.sin(w * tt), np.cos(w * tt)])
-        c, *_ = np.linalg.lstsq(B, x, rcond=None)
-        return c, float(np.sum((B @ c - x) ** 2))
+        sn, cs = np.sin(w * tt), np.cos(w * tt)
+        ss, cc, sc = sn @ sn, cs @ cs, sn @ cs
+        s1, c1 = sn.sum(), cs.sum()
+        A = np.array([[n, s1, c1], [s1, ss, sc], [c1, sc, cc]])
+        rhs = np.array([0.0, sn @ xc, cs @ xc])
+        c = np.linalg.solve(A, rhs)
+        r = xc - c[0] - c[1] * sn - c[2] * cs
+        return np.array([c[0] + xm, c[1], c[2]]), float(r @ r)
 
-    res = minimize_scalar(lambda f: fit(f)[1], bounds=(0.97 * f0, 1.03 * f0), method="bounded",
-                          options={"xatol": f0 * 1e-7})
+    res = minimize_scalar(lambda f: fit(f)[1], bounds=((1 - rel) * f0, (1 + rel) * f0),
+                          method="bounded", options={"xatol": f0 * min(1e-7, rel * 1e-3)})
     f = float(res.x)
     c, _ = fit(f)
     return Excitation(amplitude=float(np.hypot(c[1], c[2])), frequency=f,
@@ -274,9 +301,9 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
     T_all = rec.channels.get("temperature")
     warnings: list[str] = [f"{rec.source}: {q}" for q in rec.quality]
     found = []
-    pieces = _pieces(t_all, opts.gap_factor)
+    pieces = _pieces(t_all, opts.gap_factor, rec.cuts)
     if len(pieces) > 1:
-        warnings.append(f"{rec.source}: {len(pieces) - 1} gap(s) in the time base; the record "
+        warnings.append(f"{rec.source}: {len(pieces) - 1} gap(s) or dropout(s); the record "
                         "is cut there (nothing interpolated across)")
     dropped_time = 0.0
     for sl in pieces:
@@ -337,6 +364,8 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         inverted = file_inverted
         conditioning = list(rec.notes)
         quality: list[str] = []
+        if ncyc == 1:
+            quality.append("1 evaluated cycle")
         if (work < 0) != file_inverted:
             quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
                            "the rest of the file: a nearly elastic test whose force lags the "

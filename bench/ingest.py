@@ -28,6 +28,8 @@ class IngestOptions:
     condition: ConditionOptions = field(default_factory=ConditionOptions)
     # test names in the order the tests were run (e.g. from the plan), for files that carry none
     names: list[str] | None = None
+    # a file that yields no test is an error, not a warning naming it
+    strict: bool = False
 
 
 Reader = Callable[[Path, IngestOptions], list[RawRecord]]
@@ -88,8 +90,7 @@ def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict |
                     raise IngestError(f"{man}: not a readable campaign manifest ({exc})") from None
                 for rec in tests:
                     f = p / rec["file"]
-                    if not f.is_file():
-                        raise IngestError(f"{man}: lists {rec['file']}, which is missing")
+                    # a listed file that is missing is skipped by ingest() with a warning
                     out.append((f, [rec.get("name", f.stem)], rec))
             else:
                 files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith("."))
@@ -115,13 +116,30 @@ def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict |
 def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Campaign:
     """Read, condition and assess: the campaign of every steady test in ``paths``."""
     opts = options or IngestOptions()
-    tests, warnings = [], []
+    tests, warnings, skipped = [], [], []
     for path, names, nominal in expand(paths):
-        _, fn = reader_for(path)
-        for rec in fn(path, opts):
+        try:
+            if not path.is_file():
+                raise IngestError(f"{path}: listed in the campaign manifest, but missing")
+            _, fn = reader_for(path)
+            records = fn(path, opts)
+        except IngestError as exc:
+            if opts.strict:
+                raise
+            skipped.append({"file": str(path), "reason": str(exc)})
+            warnings.append(f"skipped {path}: {exc}")
+            continue
+        for rec in records:
             copts = ConditionOptions(**{**opts.condition.__dict__,
                                         "names": names or opts.names})
-            ts, ws = condition(rec, copts)
+            try:
+                ts, ws = condition(rec, copts)
+            except IngestError as exc:
+                if opts.strict:
+                    raise
+                skipped.append({"file": rec.source, "reason": str(exc)})
+                warnings.append(f"skipped {rec.source}: {exc}")
+                continue
             if not names and opts.names and len(ts) != len(opts.names):
                 ws.append(f"{rec.source}: {len(ts)} tests found, the plan names "
                           f"{len(opts.names)}: names given in order, check them")
@@ -134,11 +152,17 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
                                         f" differs from the manifest's {fn_:.4g} Hz")
                     t.meta["manifest"] = nominal
             tests += ts
+    if not tests:
+        if len(skipped) == 1:
+            raise IngestError(skipped[0]["reason"])
+        raise IngestError(f"no test in any of the {len(skipped)} inputs: "
+                          + "; ".join(s["reason"] for s in skipped))
     names = [t.name for t in tests]
     for i, t in enumerate(tests):
         if names.count(t.name) > 1:
             t.name = f"{t.name}#{i + 1}"
     camp = Campaign(tests, warnings=warnings)
+    camp.meta["skipped"] = skipped
     for t in camp.tests:
         t.meta["characteristics"] = characteristics(t)
         t.meta["quality_values"] = assess(t)

@@ -22,6 +22,9 @@ class RawRecord:
     notes: list[str] = field(default_factory=list)         # what the reader did
     quality: list[str] = field(default_factory=list)       # what the reader noticed
     meta: dict = field(default_factory=dict)
+    # sample indices where the record must be cut (a dropout was removed just before them):
+    # conditioning treats them like gaps in the time base, nothing is joined across
+    cuts: list[int] = field(default_factory=list)
 
     def has(self, ch: str) -> bool:
         return ch in self.channels

@@ -494,7 +494,8 @@ def ingest_options(args):
                                    sign_fix=not args.no_sign_fix,
                                    mid=None if args.mid is None else args.mid * 1e-3,
                                    keep_mean=args.keep_mean),
-        names=_plan_names(args.names_from) if getattr(args, "names_from", None) else None)
+        names=_plan_names(args.names_from) if getattr(args, "names_from", None) else None,
+        strict=bool(getattr(args, "strict", False)))
 
 
 def _plan_names(ref: str) -> list[str]:
@@ -518,6 +519,9 @@ def add_ingest_flags(p) -> None:
     g.add_argument("--signal-map", metavar="FILE", help="saved signal mapping (JSON or TOML)")
     g.add_argument("--shift", action="append", metavar="CH=MS",
                    help="subtract a known latency from a CAN stream [ms]")
+    g.add_argument("--strict", action="store_true",
+                   help="a file that yields no test is an error (default: a warning naming it; "
+                        "exit 2 only when no test at all remains)")
     g.add_argument("--names-from", metavar="PLAN",
                    help="name the tests found in a continuous log after a plan (preset or "
                         "plan file), in the order they were run")
@@ -554,7 +558,8 @@ def cmd_ingest(args) -> int:
                   f"{r['c_eq_ns_per_m'] / 1e3:12.2f}  {'; '.join(flags) or 'ok'}")
         for w in camp.warnings:
             print(f"warning: {w}")
-    emit_json({"tests": rows, "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table")},
+    emit_json({"tests": rows, "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table"),
+               "skipped": camp.meta.get("skipped", [])},
               args.json, args.force)
     if args.out:
         write_conditioned(camp, args.out, force=args.force)

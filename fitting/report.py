@@ -336,5 +336,8 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
                                for s in doc["scores"][0]["scores"]],
                               ["effect", "share of the base residual it can explain "
                                "(score test, first step)"]) if doc["scores"] else "")]
+    if doc.get("warnings"):
+        secs.insert(1, ("Warnings", "".join(f"<div class='warn'>{_html.escape(w)}</div>"
+                                            for w in doc["warnings"])))
     p = write_html(Path(folder), "dampfit diagnosis", secs, figs, force=force)
     return p

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from .. import units as U
 from ..record import IngestError, RawRecord
@@ -138,37 +139,116 @@ def _looks_like_units(cells: list[str]) -> bool:
 class Block:
     header: list[str]
     units: list[str] | None
-    first_line: int   # 1-based line number of the first data line
-    rows: list[tuple[int, str]]   # (line number, raw line)
+    first_line: int          # 1-based line number of the first data line
+    lines: np.ndarray        # 1-based line numbers of the data rows, in order
+    span: tuple[int, int]    # byte range of the data rows in the (UTF-8 or 8-bit) body
     meta: list[str]
+    first_row: str           # the first data line (for date-time columns)
+    width: int               # fields per row (a trailing delimiter not counted)
+    trailing: bool           # rows end with a delimiter
 
 
-def find_blocks(lines: list[str], sep, dec, path: str) -> list[Block]:
-    n_lines = len(lines)
+@njit(cache=True)
+def _scan_lines(a, ok, sep):
+    """One pass over the bytes: per line its start and end, whether it holds a byte that
+    cannot occur in a numeric data line, whether it holds a digit, and its delimiters."""
+    n = 0
+    for i in range(a.shape[0]):
+        if a[i] == 10:
+            n += 1
+    if a.shape[0] and a[a.shape[0] - 1] != 10:
+        n += 1
+    starts = np.empty(n, np.int64)
+    ends = np.empty(n, np.int64)
+    flagged = np.zeros(n, np.bool_)
+    digit = np.zeros(n, np.bool_)
+    nsep = np.zeros(n, np.int64)
+    k = 0
+    s = 0
+    for i in range(a.shape[0]):
+        c = a[i]
+        if c == 10:
+            starts[k] = s
+            ends[k] = i
+            k += 1
+            s = i + 1
+            continue
+        if 48 <= c <= 57:
+            digit[k] = True
+        elif c == sep:
+            nsep[k] += 1
+        elif not ok[c]:
+            flagged[k] = True
+    if k < n:
+        starts[k] = s
+        ends[k] = a.shape[0]
+    return starts, ends, flagged, digit, nsep
+
+
+class _Lines:
+    """Line structure of a text body from one compiled pass over its bytes (no Python loop
+    over lines): where each line starts and ends, which lines need a closer look (a byte that
+    cannot occur in a numeric data line), the delimiters per line.  Only the few odd lines
+    are decoded and matched in Python; the numeric body goes to pandas' C parser in one
+    piece."""
+
+    def __init__(self, raw: bytes, encoding: str, sep: str | None, dec: str):
+        self.raw = raw
+        self.encoding = encoding
+        a = np.frombuffer(raw, dtype=np.uint8)
+        ok = np.zeros(256, dtype=np.bool_)
+        for ch in "0123456789+-.eE \t\r\n\":/T":
+            ok[ord(ch)] = True
+        for ch in (sep or "", dec):
+            for b in ch.encode():
+                ok[b] = True
+        sep_b = sep.encode()[0] if sep is not None and len(sep.encode()) == 1 else -1
+        self.starts, self.ends, self.flagged, has_digit, nsep = _scan_lines(a, ok, sep_b)
+        self.n = len(self.starts)
+        self.nsep = nsep if sep_b >= 0 else None
+        # a line without a digit is blank, or a row of empty cells: decoded to tell (few)
+        self.blank = np.zeros(self.n, dtype=bool)
+        for i in np.flatnonzero(~has_digit & ~self.flagged):
+            if self.text(i).strip():
+                self.flagged[i] = True
+            else:
+                self.blank[i] = True
+
+    def text(self, i: int) -> str:
+        return self.raw[self.starts[i]:self.ends[i]].decode(self.encoding, errors="replace")
+
+
+def find_blocks(raw: bytes, encoding: str, sep, dec, path: str) -> list[Block]:
+    """Acquisition blocks: a header (and units row) above a run of numeric data lines."""
+    L = _Lines(raw, encoding, sep, dec)
     pat = line_pattern(sep, dec)
-    numeric = [bool(pat.match(ln)) if ln.strip() else None for ln in lines]
-    for i, ln in enumerate(lines):  # a line of missing values only is not data
-        if numeric[i] and not re.search(r"\d", ln):
-            numeric[i] = False
-    first = next((i for i, v in enumerate(numeric) if v), None)
-    if first is None:
+    n_lines = L.n
+    numeric = ~L.blank & ~L.flagged
+    starts = numeric.copy()   # a block starts at a line with a number in it
+    for i in np.flatnonzero(L.flagged & ~L.blank):  # a closer look at the few odd lines
+        ln = L.text(i)
+        # a line of missing values only (a DAQ dropout) continues a block, never starts one
+        numeric[i] = bool(pat.match(ln))
+        starts[i] = numeric[i] and bool(re.search(r"\d", ln))
+    candidates = np.flatnonzero(starts)
+    if len(candidates) == 0:
         raise IngestError(f"{path}: no numeric data lines found")
     blocks: list[Block] = []
-    i = 0
     meta_start = 0
+    i = int(candidates[0])
     while i < n_lines:
-        if not numeric[i]:
-            i += 1
-            continue
-        width = len(_split(lines[i], sep))
+        first_text = L.text(i)
+        cells0 = _split(first_text, sep)
+        width = len(cells0)
+        trailing = sep is not None and first_text.rstrip().endswith(sep)
         # header (and units row) directly above, skipping blank lines
         j = i - 1
-        while j >= meta_start and not lines[j].strip():
+        while j >= meta_start and L.blank[j]:
             j -= 1
         above = []
-        while j >= meta_start and len(above) < 2 and lines[j].strip() and not numeric[j] and \
-                len(_split(lines[j], sep)) == width:
-            cells = _split(lines[j], sep)
+        while j >= meta_start and len(above) < 2 and not L.blank[j] and not numeric[j] and \
+                len(_split(L.text(j), sep)) == width:
+            cells = _split(L.text(j), sep)
             if sum(_is_num(c, dec) and c not in _MISSING for c in cells) * 2 >= len(cells):
                 # mostly numbers: a data line with a bad cell, not a header
                 bad = next(c for c, cell in enumerate(cells)
@@ -180,60 +260,76 @@ def find_blocks(lines: list[str], sep, dec, path: str) -> list[Block]:
         if not above:
             raise IngestError(f"{path}, line {i + 1}: data without a header row of column names "
                               "above it")
-        if len(above) == 2 and _looks_like_units(_split(lines[above[0]], sep)):
-            hdr, unit_row = above[1], above[0]
-        elif _looks_like_units(_split(lines[above[0]], sep)) and len(above) == 2:
+        if len(above) == 2 and _looks_like_units(_split(L.text(above[0]), sep)):
             hdr, unit_row = above[1], above[0]
         else:
             hdr, unit_row = above[0], None
-        header = _split(lines[hdr], sep)
-        units = _split(lines[unit_row], sep) if unit_row is not None else None
-        meta = [ln for ln in lines[meta_start:hdr] if ln.strip()]
-        rows = []
-        k = i
-        while k < n_lines:
-            ln = lines[k]
-            if not ln.strip():
-                k += 1
-                # a blank line may end the block (MTS) or sit inside the data
-                nxt = next((m for m in range(k, n_lines) if lines[m].strip()), None)
-                if nxt is None or not numeric[nxt]:
-                    break
-                continue
-            if numeric[k]:
-                cells = _split(ln, sep)
-                if len(cells) == width:
-                    rows.append((k + 1, ln))
-                    k += 1
-                    continue
+        header = _split(L.text(hdr), sep)
+        units = _split(L.text(unit_row), sep) if unit_row is not None else None
+        meta = [L.text(m) for m in range(meta_start, hdr) if not L.blank[m]]
+        # the block runs to the first non-blank line that is not numeric
+        stop = np.flatnonzero(~numeric[i:] & ~L.blank[i:])
+        k = i + int(stop[0]) if len(stop) else n_lines
+        # a blank line followed by a non-numeric line ends it there (MTS); trailing blanks out
+        last = k - 1
+        while last > i and L.blank[last]:
+            last -= 1
+        rows = np.arange(i, last + 1)
+        rows = rows[~L.blank[i:last + 1]]
+        if L.nsep is not None:
+            want = width - 1 + (1 if trailing else 0)
+            off = rows[L.nsep[rows] != want]
+            for r in off:  # a wrong number of delimiters: split it properly to be sure
+                cells = _split(L.text(r), sep)
+                if len(cells) != width:
+                    raise IngestError(f"{path}, line {r + 1}: {len(cells)} fields where the "
+                                      f"header has {width}")
+        if k < n_lines:
+            ln = L.text(k)
             cells = _split(ln, sep)
             numeric_cells = sum(_is_num(c, dec) or _is_stamp(c) for c in cells)
-            if numeric_cells >= max(1, len(cells) // 2):
+            if numeric_cells >= max(1, len(cells) // 2) and re.search(r"\d", ln):
                 bad = next((c for c, cell in enumerate(cells)
                             if not (_is_num(cell, dec) or _is_stamp(cell))), None)
                 if len(cells) != width:
                     raise IngestError(f"{path}, line {k + 1}: {len(cells)} fields where the "
                                       f"header has {width}")
                 col = header[bad] if bad is not None and bad < len(header) else "?"
-                raise IngestError(f"{path}, line {k + 1}, column {bad + 1} ({col!r}): "
-                                  f"{cells[bad]!r} is not a number")
-            break  # a new header: next acquisition block
-        blocks.append(Block(header, units, i + 1, rows, meta))
+                raise IngestError(f"{path}, line {k + 1}, column {(bad or 0) + 1} ({col!r}): "
+                                  f"{cells[bad or 0]!r} is not a number")
+        blocks.append(Block(header, units, i + 1, rows + 1,
+                            (int(L.starts[i]), int(L.ends[last])), meta, first_text, width,
+                            trailing))
         meta_start = k
-        i = k
+        nxt = candidates[candidates > k] if k < n_lines else candidates[:0]
+        if not len(nxt):
+            break
+        i = int(nxt[0])
     return blocks
 
 
-def _column_arrays(block: Block, sep, dec: str, path: str):
+def _column_arrays(block: Block, raw: bytes, encoding: str, sep, dec: str, path: str):
     """Columns as float arrays (NaN for missing cells); date-time columns as Timestamps."""
-    width = len(block.header)
-    first = _split(block.rows[0][1], sep)
+    width = block.width
+    first = _split(block.first_row, sep)
     stamp_cols = [c for c in range(width) if _is_stamp(first[c])]
-    text = "\n".join(r[1] for r in block.rows)
-    df = pd.read_csv(io.StringIO(text), sep=sep if sep is not None else r"\s+", header=None,
-                     decimal=dec, names=list(range(width)), dtype={c: str for c in stamp_cols},
-                     na_values=sorted(_MISSING - {""}), keep_default_na=True, quotechar='"',
-                     engine="c" if sep is not None else "python", index_col=False)
+    ncols = width + (1 if block.trailing else 0)
+    body = io.BytesIO(raw[block.span[0]:block.span[1]])
+    try:
+        df = pd.read_csv(body, sep=sep if sep is not None else r"\s+", header=None,
+                         decimal=dec, names=list(range(ncols)), usecols=list(range(width)),
+                         dtype={c: str for c in stamp_cols}, encoding=encoding,
+                         na_values=sorted(_MISSING - {""}), keep_default_na=True, quotechar='"',
+                         engine="c", index_col=False, skip_blank_lines=True, low_memory=False)
+    except (pd.errors.ParserError, ValueError) as exc:
+        m = re.search(r"line (\d+)", str(exc))
+        where = ""
+        if m and int(m.group(1)) - 1 < len(block.lines):
+            where = f", line {block.lines[int(m.group(1)) - 1]}"
+        raise IngestError(f"{path}{where}: not a table of numbers ({exc})") from None
+    if len(df) != len(block.lines):
+        raise IngestError(f"{path}, lines {block.lines[0]}-{block.lines[-1]}: {len(df)} rows "
+                          f"parsed where {len(block.lines)} lines were expected")
     out, is_time = [], []
     for c in range(width):
         if c in stamp_cols:
@@ -242,12 +338,21 @@ def _column_arrays(block: Block, sep, dec: str, path: str):
             ts = pd.to_datetime(cells, errors="coerce", dayfirst=not iso, format="mixed")
             if ts.isna().any():
                 k = int(np.argmax(ts.isna().to_numpy()))
-                raise IngestError(f"{path}, line {block.rows[k][0]}, column {c + 1} "
+                raise IngestError(f"{path}, line {block.lines[k]}, column {c + 1} "
                                   f"({block.header[c]!r}): {cells.iloc[k]!r} is not a date-time")
             out.append(ts)
             is_time.append(True)
         else:
-            out.append(pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float))
+            col = df[c]
+            if col.dtype == object:
+                v = pd.to_numeric(col, errors="coerce")
+                badrow = v.isna().to_numpy() & col.notna().to_numpy()
+                if badrow.any():
+                    k = int(np.argmax(badrow))
+                    raise IngestError(f"{path}, line {block.lines[k]}, column {c + 1} "
+                                      f"({block.header[c]!r}): {col.iloc[k]!r} is not a number")
+                col = v
+            out.append(col.to_numpy(dtype=float))
             is_time.append(False)
     return out, is_time
 
@@ -273,21 +378,42 @@ def read_text(path: str | Path, options: Options | None = None) -> list[RawRecor
         raise IngestError(f"{p}: cannot be read ({exc.strerror})") from None
     if not raw.strip():
         raise IngestError(f"{p}: the file is empty")
-    text, encoding = _decode(raw, p)
-    lines = text.splitlines()
+    # the layout is sniffed on the head, the middle and the tail: a large file is neither
+    # decoded nor split into lines as a whole in Python
+    if len(raw) > 400_000 and not raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        sample = b"\n".join([raw[:200_000], raw[len(raw) // 2:len(raw) // 2 + 20_000],
+                             raw[-50_000:]])
+        text, encoding = _decode(sample, p)
+        if encoding == "utf-8":  # the sample may cut a character: check the whole file
+            try:
+                raw.decode("utf-8")
+            except UnicodeDecodeError:
+                encoding = "cp1252"
+        lines = text.splitlines()
+        lines = lines[:-1]
+    else:
+        text, encoding = _decode(raw, p)
+        lines = text.splitlines()
     sep, dec = sniff(lines, p)
-    blocks = find_blocks(lines, sep, dec, p)
+    if encoding == "utf-8-sig":
+        raw, encoding = raw[3:], "utf-8"
+    elif encoding == "utf-16":
+        raw, encoding = text.encode("utf-8"), "utf-8"
+    elif encoding == "cp1252":
+        encoding = "cp1252"
+    del text, lines
+    blocks = find_blocks(raw, encoding, sep, dec, p)
     records = []
     for b, block in enumerate(blocks):
         src = p if len(blocks) == 1 else f"{p}#block{b + 1}"
-        records.append(_record(block, sep, dec, encoding, src, opts))
+        records.append(_record(block, raw, sep, dec, encoding, src, opts))
     return records
 
 
-def _record(block: Block, sep, dec, encoding, src: str, opts: Options) -> RawRecord:
-    if len(block.rows) < 2:
+def _record(block: Block, raw: bytes, sep, dec, encoding, src: str, opts: Options) -> RawRecord:
+    if len(block.lines) < 2:
         raise IngestError(f"{src}: a header and fewer than two data lines")
-    arrays, is_time = _column_arrays(block, sep, dec, src)
+    arrays, is_time = _column_arrays(block, raw, encoding, sep, dec, src)
     names, units = [], []
     for c, h in enumerate(block.header):
         name, unit = U.parse_header(h)
@@ -339,7 +465,7 @@ def _record(block: Block, sep, dec, encoding, src: str, opts: Options) -> RawRec
                           "time=NAME or give the sample rate with --rate HZ")
     channels, used_units, colnames = {}, {}, {}
     start = None
-    n = len(block.rows)
+    n = len(block.lines)
     for ch, i in chosen.items():
         v = arrays[i]
         colnames[ch] = block.header[i]
@@ -367,15 +493,6 @@ def _record(block: Block, sep, dec, encoding, src: str, opts: Options) -> RawRec
             if q != U.QUANTITY_OF_CHANNEL.get(ch, q):
                 raise IngestError(f"{src}: {ch} column {block.header[i]!r} has unit {unit!r} "
                                   f"({q}), expected a {U.QUANTITY_OF_CHANNEL[ch]}")
-            runs = _nan_runs(v)
-            if runs:
-                a, b = runs[0]
-                where = (f"line {block.rows[a][0]}" if a == b else
-                         f"lines {block.rows[a][0]}-{block.rows[b][0]}")
-                total = sum(e - s + 1 for s, e in runs)
-                raise IngestError(f"{src}, {where}, column {i + 1} ({block.header[i]!r}): no value "
-                                  f"(empty or NaN); {total} missing value(s) in {len(runs)} "
-                                  "run(s) in this column")
             v = U.to_si(v, unit)
             used_units[ch] = unit
         if ch in opts.flip:
@@ -385,18 +502,46 @@ def _record(block: Block, sep, dec, encoding, src: str, opts: Options) -> RawRec
     if "time" not in channels:
         channels["time"] = np.arange(n) / opts.rate
         notes.append(f"no time column: time from the sample rate {opts.rate:g} Hz")
+    lines = block.lines
+    cuts: list[int] = []
+    for ch in [c for c in channels if c not in ("time", "displacement", "force")]:
+        if not np.isfinite(channels[ch]).any():  # an empty optional column
+            quality.append(f"{ch} column {colnames[ch]!r} holds no values: not used")
+            del channels[ch]
+    bad = np.zeros(n, dtype=bool)
+    for v in channels.values():
+        bad |= ~np.isfinite(v)
+    if bad.all() or (~bad).sum() < 2:
+        raise IngestError(f"{src}: no row with every channel filled "
+                          f"({', '.join(colnames[c] for c in channels)})")
+    if bad.any():
+        runs = _nan_runs(np.where(bad, np.nan, 0.0))
+        spans = [f"line {lines[a]}" if a == b else f"lines {lines[a]}-{lines[b]}"
+                 for a, b in runs]
+        keep = ~bad
+        # the record is cut at each dropout: the index (after removal) where a piece starts
+        new_index = np.cumsum(keep) - 1
+        cuts = sorted({int(new_index[b] + 1) for a, b in runs
+                       if 0 < new_index[b] + 1 < keep.sum()})
+        quality.append(f"{int(bad.sum())} row(s) with a missing value (a channel dropout) in "
+                       f"{len(runs)} run(s): {', '.join(spans[:5])}"
+                       + (f" and {len(spans) - 5} more" if len(spans) > 5 else "")
+                       + "; the record is cut there, the cycles that touch a dropout are not "
+                       "evaluated")
+        channels = {k: v[keep] for k, v in channels.items()}
+        lines = lines[keep]
     t = channels.pop("time")
     t = t - t[0]
     dt = np.diff(t)
     if np.any(dt < 0):
         k = int(np.argmax(dt < 0)) + 1
-        raise IngestError(f"{src}, line {block.rows[k][0]}: time goes backwards "
+        raise IngestError(f"{src}, line {lines[k]}: time goes backwards "
                           f"({t[k - 1] + 0:.6g} s, then {t[k]:.6g} s)")
     if np.any(dt == 0):
         k = int(np.argmax(dt == 0)) + 1
-        raise IngestError(f"{src}, line {block.rows[k][0]}: duplicated time stamp {t[k]:.6g} s "
-                          f"(same as line {block.rows[k - 1][0]}); "
+        raise IngestError(f"{src}, line {lines[k]}: duplicated time stamp {t[k]:.6g} s "
+                          f"(same as line {lines[k - 1]}); "
                           f"{int(np.sum(dt == 0))} duplicate(s) in all")
     return RawRecord(source=src, t=t, channels=channels, columns=colnames, units=used_units,
-                     start=start, notes=notes, quality=quality,
+                     start=start, notes=notes, quality=quality, cuts=cuts,
                      meta={"metadata_lines": block.meta, "encoding": encoding})

@@ -202,9 +202,6 @@ GOOD_ROWS = "\n".join(f"{i * 0.01:.2f},{5 * np.sin(i * 0.0628):.4f},{1000 * np.c
     ("time_s,displacement_mm,temp_c\n" + GOOD_ROWS, "no force column"),
     ("time_s,displacement_mm,force_n\n" + GOOD_ROWS.replace("1000.00", "abc", 1),
      "is not a number"),
-    ("time_s,displacement_mm,force_n\n" + "\n".join(
-        (ln if not 100 <= i < 120 else ln.rsplit(",", 1)[0] + ",nan")
-        for i, ln in enumerate(GOOD_ROWS.splitlines())), "lines 102-121"),
     ("time_s,displacement_mm,force_n\n" + GOOD_ROWS.replace("3.00,", "2.00,", 1),
      "time goes backwards"),
     ("time_s,displacement_mm,force_n\n" + GOOD_ROWS.replace("3.00,", "2.99,", 1),

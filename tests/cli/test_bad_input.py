@@ -30,8 +30,6 @@ def files(tmp_path_factory):
     put("header_only.csv", HEAD)
     put("no_force.csv", "time_s,displacement_mm,temp_c\n" + GOOD_ROWS)
     put("non_numeric.csv", HEAD + GOOD_ROWS.replace("1000.00", "abc", 1))
-    put("nan_run.csv", HEAD + "\n".join((ln if not 100 <= i < 120 else ln.rsplit(",", 1)[0] + ",nan")
-                                        for i, ln in enumerate(GOOD_ROWS.splitlines())))
     put("backwards.csv", HEAD + GOOD_ROWS.replace("3.00,", "2.00,", 1))
     put("duplicated.csv", HEAD + GOOD_ROWS.replace("3.00,", "2.99,", 1))
     put("one_cycle.csv", HEAD + "\n".join(GOOD_ROWS.splitlines()[:110]))
@@ -61,7 +59,6 @@ CASES = [  # (argv with {name} placeholders, expected fragment of the error)
     (["ingest", "{header_only.csv}"], "no numeric data"),
     (["ingest", "{no_force.csv}"], "no force column"),
     (["ingest", "{non_numeric.csv}"], "is not a number"),
-    (["ingest", "{nan_run.csv}"], "lines 102-121"),
     (["ingest", "{backwards.csv}"], "time goes backwards"),
     (["ingest", "{duplicated.csv}"], "duplicated time stamp"),
     (["ingest", "{one_cycle.csv}"], "no steady sinusoidal test"),
