@@ -77,6 +77,23 @@ def main() -> None:
             "speedup_vs_reference": per_sample_ref / per_sample,
             "nrmse_vs_reference": err,
         }
+    # the cost must not depend on how stiff the damper is: a c2 of 100 N s/m (tau = 11 us)
+    # and a series stiffness of 2e9 N/m (tau = 11 us) against the typical maxwell, and a
+    # dry-friction device (a kN of friction, no viscous law to speak of)
+    stiff = {"typical": ("maxwell", PARAMS),
+             "c2_100": ("maxwell", {**PARAMS, "c2_rebound": 100.0, "c2_compression": 100.0}),
+             "k_s_2e9": ("maxwell", {**PARAMS, "k_s": 2e9}),
+             "friction_device": ("maxwell+friction", {**PARAMS, "c1_rebound": 50.0,
+                                 "c2_rebound": 50.0, "c1_compression": 50.0,
+                                 "c2_compression": 50.0, "f_c": 3000.0})}
+    out["stiffness"] = {}
+    for key, (name, params) in stiff.items():
+        models.simulate(name, params, t[:1000], x[:1000])
+        el = best_of(lambda: models.simulate(name, params, t, x))
+        out["stiffness"][key] = {"model": name, "samples_per_s": args.samples / el,
+                                 "seconds": el}
+    typ = out["stiffness"]["typical"]["seconds"]
+    out["stiffness_worst_over_typical"] = max(v["seconds"] for v in out["stiffness"].values()) / typ
     st = models.Stepper("maxwell", PARAMS)
     st.step(float(x[1]), 1e-3)
     nstep = 200_000
@@ -86,7 +103,7 @@ def main() -> None:
         st.step(xi, 1e-3)
     out["step_us_per_call"] = (time.perf_counter() - t0) / nstep * 1e6
     out["targets"] = {"maxwell_samples_per_s": 10e6, "ifsd_samples_per_s": 3e6,
-                      "step_us_per_call": 5.0}
+                      "step_us_per_call": 5.0, "stiffness_worst_over_typical": 2.0}
     print(json.dumps(out, indent=2))
 
 

@@ -45,6 +45,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .laws import FRICTION_G, FRICTION_U
+
 # ---- layout of the parameter vector p -------------------------------------------------------
 P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS = range(9)
 P_FSD, P_TOPEN, P_FSDR, P_TAUV, P_VREV = range(9, 14)
@@ -57,8 +59,10 @@ LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 
 # ---- layout of the state vector ---------------------------------------------------------------
 (S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN, S_F,
- S_N, S_DV) = range(16)
-NS = 16
+ S_N, S_DV, S_EE, S_EL) = range(18)
+NS = 18
+# S_G, S_EE, S_EL: in the exact (massless) scheme, the key b / h of the last law piece and its
+# exp(-K h / b) and K / b, reused while the piece and the step stay the same
 
 # columns of the optional state record returned by simulate_kernel
 REC_XD, REC_VD, REC_SF, REC_SP, REC_T, REC_Q = range(6)
@@ -96,11 +100,75 @@ def law_pwl(v, lp):
 LAW_FUNCTIONS = {LAW_PWL: law_pwl, LAW_POWER: law_pwl, LAW_SMOOTH: law_pwl}
 
 
+_FU = FRICTION_U
+_FG = FRICTION_G
+_FS = np.diff(FRICTION_G) / np.diff(FRICTION_U)
+_NF = len(FRICTION_U)
+
+
+@njit(cache=True, error_model="numpy")
+def friction_piece(v, dirn, fc, veps):
+    """Seal friction f_c g(v / v_eps), g the piecewise-linear sigmoid of
+    :func:`models.laws.coulomb_friction`: force, slope and the velocity interval of the linear
+    piece at v (at a breakpoint the piece on the side ``dirn`` points to)."""
+    if fc == 0.0:
+        return 0.0, 0.0, -np.inf, np.inf
+    sg = 1.0
+    u = v / veps
+    dn = dirn
+    if u < 0.0 or (u == 0.0 and dirn < 0):
+        sg = -1.0
+        u = -u
+        dn = -dirn
+    # piece j: [U_j, U_{j+1}]; the upper convention at a breakpoint unless dn < 0
+    if u >= _FU[_NF - 1] and not (u == _FU[_NF - 1] and dn < 0):
+        f, sl, lo, hi = _FG[_NF - 1], 0.0, _FU[_NF - 1], np.inf
+    else:
+        lo_i = 0
+        hi_i = _NF - 1
+        while hi_i - lo_i > 1:
+            mid = (lo_i + hi_i) >> 1
+            if _FU[mid] < u or (_FU[mid] == u and dn >= 0):
+                lo_i = mid
+            else:
+                hi_i = mid
+        sl = _FS[lo_i]
+        f = _FG[lo_i] + sl * (u - _FU[lo_i])
+        lo, hi = _FU[lo_i], _FU[hi_i]
+    sc = fc / veps
+    if sg > 0.0:
+        return fc * f, sc * sl, lo * veps, hi * veps
+    return -fc * f, sc * sl, -hi * veps, -lo * veps
+
+
 @njit(cache=True, error_model="numpy")
 def friction_eval(v, fc, veps):
-    """Smoothed Coulomb friction f_c v / sqrt(v^2 + v_eps^2) and its slope."""
-    q = 1.0 / math.sqrt(v * v + veps * veps)
-    return fc * v * q, fc * veps * veps * q * q * q
+    """Seal friction force and slope at v (see :func:`friction_piece`)."""
+    f, s, lo, hi = friction_piece(v, 1, fc, veps)
+    return f, s
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def law_piece(v, dirn, lp):
+    """The dashpot law's linear piece at v: force, slope, velocity interval (at a breakpoint,
+    the piece on the side ``dirn`` points to)."""
+    n = int(lp[0])
+    if v < lp[1] or (v == lp[1] and dirn < 0):
+        s = lp[1 + 2 * n]
+        return lp[1 + n] + s * (v - lp[1]), s, -np.inf, lp[1]
+    if v > lp[n] or (v == lp[n] and dirn >= 0):
+        s = lp[2 + 2 * n]
+        return lp[2 * n] + s * (v - lp[n]), s, lp[n], np.inf
+    lo = 1
+    hi = n
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if lp[mid] < v or (lp[mid] == v and dirn >= 0):
+            lo = mid
+        else:
+            hi = mid
+    s = lp[2 * n + 2 + lo]
+    return lp[lo + n] + s * (v - lp[lo]), s, lp[lo], lp[hi]
 
 
 @njit(cache=True, error_model="numpy")
@@ -148,14 +216,11 @@ def _rd(v, m, h, hh, v0, g0, xd0, xa, p, lp, scale):
         slo = hh * (c0 - play)
         shi = hh * (c0 + play)
     fl, dl, llo, lhi = law_pwl(v, lp)
-    fc = p[P_FC]
-    if fc != 0.0:
-        ff, dff = friction_eval(v, fc, p[P_VEPS])
-        llo = v
-        lhi = v
-    else:
-        ff = 0.0
-        dff = 0.0
+    ff, dff, flo, fhi = friction_piece(v, 1, p[P_FC], p[P_VEPS])
+    if flo > llo:
+        llo = flo
+    if fhi < lhi:
+        lhi = fhi
     xd = xd0 + 0.5 * h * (v0 + v)
     fv = scale * fl + ff
     dfv = scale * dl + dff
@@ -203,6 +268,334 @@ def _solve(vguess, m, h, v0, g0, xd0, xa, p, lp, scale):
     return v, g, fv
 
 
+# ---- exact integration of the massless Maxwell-type models -------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _fv_piece(v, dirn, sc, p, lp):
+    """Total dissipative force sc * law(v) + friction(v) on its linear piece at v: intercept a,
+    slope b (f = a + b v) and the velocity interval of the piece."""
+    fl, sl, lo, hi = law_piece(v, dirn, lp)
+    ff, sf, flo, fhi = friction_piece(v, dirn, p[P_FC], p[P_VEPS])
+    if flo > lo:
+        lo = flo
+    if fhi < hi:
+        hi = fhi
+    b = sc * sl + sf
+    return sc * fl + ff - b * v, b, lo, hi
+
+
+@njit(cache=True, error_model="numpy")
+def _invert(F, v, sc, p, lp):
+    """The piston velocity at which the dissipative force equals F (the law is monotone and
+    piecewise linear: walk from v piece by piece; exact on the piece that holds it).  Returns
+    v and that piece (a, b, lo, hi)."""
+    a, b, lo, hi = _fv_piece(v, 1, sc, p, lp)
+    for _ in range(400):
+        f = a + b * v
+        if f < F:
+            if b > 0.0:
+                vn = (F - a) / b
+                if vn <= hi:
+                    return vn, a, b, lo, hi
+            if hi == np.inf:
+                return v, a, b, lo, hi
+            v = hi
+            a, b, lo, hi = _fv_piece(v, 1, sc, p, lp)
+        elif f > F:
+            if v == lo:
+                a, b, lo, hi = _fv_piece(v, -1, sc, p, lp)
+                if a + b * v <= F:
+                    return v, a, b, lo, hi
+            if b > 0.0:
+                vn = (F - a) / b
+                if vn >= lo:
+                    return vn, a, b, lo, hi
+            if lo == -np.inf:
+                return v, a, b, lo, hi
+            v = lo
+            a, b, lo, hi = _fv_piece(v, -1, sc, p, lp)
+        else:
+            return v, a, b, lo, hi
+    return v, a, b, lo, hi
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _spring_piece(d, dird, p):
+    """Series spring piece at deflection d: stiffness k, offset delta (s = k (d - delta)) and
+    the deflection interval of the piece (at a boundary, the side ``dird`` points to)."""
+    kt = p[P_KT]
+    kc = p[P_KC]
+    play = p[P_PLAY]
+    if kt == kc and play == 0.0:
+        return kt, 0.0, -np.inf, np.inf
+    if d > play or (d == play and dird > 0):
+        return kt, play, play, np.inf
+    if d < -play or (d == -play and dird < 0):
+        return kc, -play, -np.inf, -play
+    return 0.0, 0.0, -play, play
+
+
+@njit(cache=True, error_model="numpy")
+def _closed(t, A, B, C, K, b, d0):
+    """Deflection d(t) and its rate of  b d' = A + B t + C t^2 - K d  from d(0) = d0 (exact)."""
+    if b > 0.0 and K > 0.0:
+        iK = 1.0 / K
+        lam = K / b
+        P2 = C * iK
+        P1 = (B - 2.0 * b * P2) * iK
+        P0 = (A - b * P1) * iK
+        e = (d0 - P0) * math.exp(-lam * t)
+        return P0 + (P1 + P2 * t) * t + e, P1 + 2.0 * P2 * t - lam * e
+    if b > 0.0:
+        return d0 + (A + (0.5 * B + C * t / 3.0) * t) * t / b, (A + (B + C * t) * t) / b
+    if K > 0.0:
+        return (A + (B + C * t) * t) / K, (B + 2.0 * C * t) / K
+    return d0, 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _exact_substep(h, xs, u0, u1, d, v, sc, p, lp, inv, ih, ek, ee, el):
+    r"""Advance the massless model exactly over h with x = xs + u0 t + u1 t^2 / 2.
+
+    On one linear piece of the spring, s = k (d - delta), and of the dissipative law,
+    f = a + b v_d, the constraint s(d) = f(v_d) + k_par x_d + f_par with v_d = x' - d' and
+    x_d = x - d is the linear ODE  b d' = A + B t + C t^2 - K d  (A = a + b u0 + k_par xs +
+    f_par + k delta, B = b u1 + k_par u0, C = k_par u1 / 2, K = k + k_par), solved in closed
+    form (a quadratic particular solution plus exp(-K t / b)).  Where the solution leaves the
+    piece — v_d past a breakpoint of the law, d past a spring boundary (free play,
+    tension/compression) — the crossing is located (v_d and d are each the sum of a quadratic
+    or linear term and one exponential: at most one extremum each) and the next piece taken.
+    The cost does not depend on how stiff the damper is (b / K may be nanoseconds or
+    seconds).  Returns the deflection, the piston velocity, the dissipative force at the end,
+    and the cache (key, exp(-K h / b), K / b) of the law piece."""
+    kpar = p[P_KPAR]
+    fpar = p[P_FPAR]
+    k, dl, dlo, dhi = _spring_piece(d, 1 if u0 - v >= 0.0 else -1, p)
+    if inv:
+        # the law's scale changed since v was computed (valves, temperature): the velocity
+        # at which the dissipative force balances the spring
+        Fd = k * (d - dl) - kpar * (xs - d) - fpar
+        v, a, b, vlo, vhi = _invert(Fd, v, sc, p, lp)
+        dirv = 1 if k * (u0 - v) - kpar * v >= 0.0 else -1
+        if (v == vlo and dirv < 0) or (v == vhi and dirv > 0):
+            a, b, vlo, vhi = _fv_piece(v, dirv, sc, p, lp)
+    else:
+        # the same law as at the end of the last step: v is consistent with d already
+        dirv = 1 if k * (u0 - v) - kpar * v >= 0.0 else -1
+        a, b, vlo, vhi = _fv_piece(v, dirv, sc, p, lp)
+    dird = 1 if u0 - v >= 0.0 else -1
+    if (d == dlo and dird < 0) or (d == dhi and dird > 0):
+        k, dl, dlo, dhi = _spring_piece(d, dird, p)
+    K = k + kpar
+    if dlo == -np.inf and dhi == np.inf and b > 0.0 and K > 0.0:
+        # the usual case: one spring piece and no law breakpoint crossed.  exp(-K h / b) and
+        # K / b are kept from the last step while the piece and h stay the same (they sit on
+        # the chain of dependent operations from one sample to the next)
+        key = b * ih
+        if key == ek:
+            e = ee
+            lam = el
+        else:
+            lam = K / b
+            e = math.exp(-lam * h)
+        iK = 1.0 / K
+        A = a + b * u0 + kpar * xs + fpar + k * dl
+        B = b * u1 + kpar * u0
+        P2 = 0.5 * kpar * u1 * iK
+        P1 = (B - 2.0 * b * P2) * iK
+        P0 = (A - b * P1) * iK
+        g0 = lam * (d - P0)          # v_d(t) = al + be t + g0 exp(-lam t)
+        al = u0 - P1
+        be = u1 - 2.0 * P2
+        ge = g0 * e
+        v1 = al + be * h + ge
+        # v_d over the step lies within its linear part's range widened by the exponential's
+        lin1 = al + be * h
+        wlo = (al if al < lin1 else lin1) + (ge if ge < g0 else g0)
+        whi = (al if al > lin1 else lin1) + (ge if ge > g0 else g0)
+        if vlo <= wlo and whi <= vhi:
+            d1 = P0 + (P1 + P2 * h) * h + (d - P0) * e
+            return d1, v1, a + b * v1, key, e, lam
+    d, v, fv = _exact_events(h, xs, u0, u1, d, v, sc, p, lp, k, dl, dlo, dhi, a, b, vlo, vhi,
+                             dirv, dird)
+    return d, v, fv, 0.0, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _range(tend, A, B, C, K, b, d0, u0, u1, which):
+    """Bounds of d(t) (which = 0) or v_d(t) (which = 1) over [0, tend]: the polynomial part
+    at its ends and vertex, plus the range of the exponential part (conservative, cheap)."""
+    e_lo = 0.0
+    e_hi = 0.0
+    if b > 0.0 and K > 0.0:
+        iK = 1.0 / K
+        lam = K / b
+        P2 = C * iK
+        P1 = (B - 2.0 * b * P2) * iK
+        P0 = (A - b * P1) * iK
+        if which == 0:
+            c0, c1, c2 = P0, P1, P2
+            g = d0 - P0
+        else:
+            c0, c1, c2 = u0 - P1, u1 - 2.0 * P2, 0.0
+            g = lam * (d0 - P0)
+        ge = g * math.exp(-lam * tend)
+        e_lo = g if g < ge else ge
+        e_hi = g if g > ge else ge
+    elif b > 0.0:
+        if which == 0:
+            c0, c1, c2 = d0, A / b, 0.5 * B / b
+        else:
+            c0, c1, c2 = u0 - A / b, u1 - B / b, 0.0
+    elif K > 0.0:
+        if which == 0:
+            c0, c1, c2 = A / K, B / K, C / K
+        else:
+            c0, c1, c2 = u0 - B / K, u1 - 2.0 * C / K, 0.0
+    else:
+        if which == 0:
+            c0, c1, c2 = d0, 0.0, 0.0
+        else:
+            c0, c1, c2 = u0, u1, 0.0
+    y0 = c0
+    y1 = c0 + (c1 + c2 * tend) * tend
+    lo = y0 if y0 < y1 else y1
+    hi = y0 if y0 > y1 else y1
+    if c2 != 0.0:
+        tv = -c1 / (2.0 * c2)
+        if 0.0 < tv < tend:
+            yv = c0 + (c1 + c2 * tv) * tv
+            if yv < lo:
+                lo = yv
+            if yv > hi:
+                hi = yv
+    return lo + e_lo, hi + e_hi
+
+
+@njit(cache=True, error_model="numpy")
+def _val(t, A, B, C, K, b, d0, u0, u1, which):
+    dd, ddd = _closed(t, A, B, C, K, b, d0)
+    return dd if which == 0 else u0 + u1 * t - ddd
+
+
+@njit(cache=True, error_model="numpy")
+def _exit_time(tend, A, B, C, K, b, d0, u0, u1, lo, hi, which):
+    """First time in (0, tend] at which d(t) (which = 0) or v_d(t) (which = 1) leaves
+    [lo, hi], or inf.  Each is a polynomial (degree <= 2) plus one exponential: when their
+    range (:func:`_range`) stays inside, nothing is crossed; otherwise the crossing is
+    bracketed (the end, or a point found between) and located by regula falsi (Illinois)."""
+    rlo, rhi = _range(tend, A, B, C, K, b, d0, u0, u1, which)
+    y0 = _val(0.0, A, B, C, K, b, d0, u0, u1, which)
+    ye = _val(tend, A, B, C, K, b, d0, u0, u1, which)
+    # a crossing must exceed the round-off of the closed form (which starts exactly on a
+    # boundary after an event: a spurious exit there would chatter between two pieces)
+    tol = 1e-12 * (abs(y0) + abs(ye) + (abs(lo) if lo > -np.inf else 0.0)
+                   + (abs(hi) if hi < np.inf else 0.0)) + 1e-300
+    lo -= tol
+    hi += tol
+    if lo <= rlo and rhi <= hi:
+        return np.inf
+    tout = tend
+    if lo <= ye <= hi:
+        # out and back within the interval: look for a point outside (the exponential's time
+        # scale b / K may be far shorter than tend: geometric from it, then uniform)
+        tout = -1.0
+        if b > 0.0 and K > 0.0:
+            tt = 1e-3 * b / K
+            while tt < tend:
+                y = _val(tt, A, B, C, K, b, d0, u0, u1, which)
+                if y < lo or y > hi:
+                    tout = tt
+                    break
+                tt *= 2.0
+        if tout < 0.0:
+            for j in range(1, 32):
+                tt = tend * j / 32.0
+                y = _val(tt, A, B, C, K, b, d0, u0, u1, which)
+                if y < lo or y > hi:
+                    tout = tt
+                    break
+        if tout < 0.0:
+            return np.inf
+    yo = _val(tout, A, B, C, K, b, d0, u0, u1, which)
+    bound = hi - tol if yo > hi else lo + tol
+    t_in = 0.0
+    f_in = y0 - bound
+    t_out = tout
+    f_out = yo - bound
+    side = 0
+    for _i in range(100):
+        if t_out - t_in <= 1e-15 * (1.0 + t_out):
+            break
+        if f_out != f_in:
+            tm = t_out - f_out * (t_out - t_in) / (f_out - f_in)
+        else:
+            tm = 0.5 * (t_in + t_out)
+        if not (t_in < tm < t_out):
+            tm = 0.5 * (t_in + t_out)
+        fm = _val(tm, A, B, C, K, b, d0, u0, u1, which) - bound
+        outside = fm > 0.0 if yo > hi else fm < 0.0
+        if outside:
+            t_out, f_out = tm, fm
+            if side == -1:
+                f_in *= 0.5
+            side = -1
+        else:
+            t_in, f_in = tm, fm
+            if side == 1:
+                f_out *= 0.5
+            side = 1
+        if fm == 0.0:
+            return tm
+    return t_out
+
+
+@njit(cache=True, error_model="numpy")
+def _exact_events(h, xs, u0, u1, d, v, sc, p, lp, k, dl, dlo, dhi, a, b, vlo, vhi, dirv, dird):
+    """:func:`_exact_substep` across breakpoints: event by event, each located."""
+    kpar = p[P_KPAR]
+    fpar = p[P_FPAR]
+    x = xs
+    tl = h
+    for _ in range(200):
+        K = k + kpar
+        A = a + b * u0 + kpar * x + fpar + k * dl
+        B = b * u1 + kpar * u0
+        C = 0.5 * kpar * u1
+        tv = _exit_time(tl, A, B, C, K, b, d, u0, u1, vlo, vhi, 1)
+        td = np.inf
+        if dlo > -np.inf or dhi < np.inf:
+            td = _exit_time(tl if tv == np.inf else tv, A, B, C, K, b, d, u0, u1, dlo, dhi, 0)
+        if tv == np.inf and td == np.inf:
+            d1, dd1 = _closed(tl, A, B, C, K, b, d)
+            d = d1
+            v = u0 + u1 * tl - dd1
+            break
+        te = td if td <= tv else tv
+        dn, ddn = _closed(te, A, B, C, K, b, d)
+        vn = u0 + u1 * te - ddn
+        # the bisection ends just outside the piece: the side crossed is the one passed
+        if td <= tv:
+            db = dhi if dn >= dhi else dlo
+            dird = 1 if db == dhi else -1
+            d = db
+            k, dl, dlo, dhi = _spring_piece(d, dird, p)
+            v = vn
+            if td == tv:
+                v = vhi if vn >= vhi else vlo
+                dirv = 1 if v == vhi else -1
+        else:
+            d = dn
+            v = vhi if vn >= vhi else vlo
+            dirv = 1 if v == vhi else -1
+        x += (u0 + 0.5 * u1 * te) * te
+        u0 += u1 * te
+        tl -= te
+        a, b, vlo, vhi = _fv_piece(v, dirv, sc, p, lp)
+        if tl <= 0.0:
+            break
+    return d, v, a + b * v
+
+
 @njit(cache=True, error_model="numpy")
 def ptuple(p):
     """Parameter vector as a tuple: values the compiler can keep in registers (an array could
@@ -212,7 +605,7 @@ def ptuple(p):
 
 @njit(cache=True, error_model="numpy")
 def st_from_array(a):
-    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15])
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17])
 
 
 @njit(cache=True, error_model="numpy")
@@ -233,6 +626,8 @@ def st_to_array(st, a):
     a[13] = st[13]
     a[14] = st[14]
     a[15] = st[15]
+    a[16] = st[16]
+    a[17] = st[17]
 
 
 @njit(cache=True, error_model="numpy")
@@ -275,8 +670,8 @@ def init_state(p, lp, t0, x0, tin0, has_t):
         f = kp * x0 + fp
     else:
         f = spring_eval(x0 - xd, kt, kc, play)[0]
-    # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv)
-    return (t0, x0, t0, x0, xd, 0.0, 0.0, 0.0, 0.0, 0.0, sp, temp, tin, f, 0.0, 0.0)
+    # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv, ee, el)
+    return (t0, x0, t0, x0, xd, 0.0, 0.0, 0.0, 0.0, 0.0, sp, temp, tin, f, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -344,7 +739,7 @@ def _thermal(p, h, temp, v, fv):
 def advance(st, p, lp, t1, x1, tin1, has_t):
     """Advance the model from the state's time to t1 with the input moving linearly to x1.
     ``st`` is the state tuple, ``p`` the parameter tuple.  Returns (force at t1, new state)."""
-    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, f, n, dv) = st
+    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, f, n, dv, ee, el) = st
     dt = t1 - t0
     m = p[P_MASS]
     fsd = p[P_FSD] > 0.0
@@ -377,6 +772,68 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
         xd = x1
         vd = v
         force = fv + p[P_KPAR] * x1 + p[P_FPAR]
+    elif m == 0.0:
+        nsub = 1
+        r = dt * p[P_HINV]
+        if r > 1.0 + 1e-9:
+            nsub = int(math.ceil(r - 1e-9))
+        h = dt if nsub == 1 else dt / nsub
+        decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
+        # the input over the interval: the quadratic through this and the last two samples
+        # (causal; linear on the first step), so that a stiff damper sees the velocity at the
+        # sample, not the mean velocity of the interval half a sample earlier
+        s2 = (x1 - x0) / dt
+        if n >= 1.0:
+            h1 = t0 - tprev
+            U1 = 2.0 * (s2 - (x0 - xprev) / h1) / (dt + h1)
+        else:
+            U1 = 0.0
+        U0 = s2 - 0.5 * U1 * dt
+        # a law scaled by valves or temperature: the velocity is found again each sub-step
+        scaled = fsd or pos or p[P_KAPPA] != 0.0
+        ih = 1.0 / h
+        for i in range(nsub):
+            ts = h * i
+            xs = x0 + (U0 + 0.5 * U1 * ts) * ts
+            u0 = U0 + U1 * ts
+            xa = x1 if i == nsub - 1 else x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h)
+            if has_t:
+                temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub)
+            d0 = xs - xd
+            v0 = vd
+            sfp = 0.0
+            if fsd:
+                tgt = 1.0 if q >= 1.0 else 0.0
+                sfp = tgt + (sf - tgt) * decay
+            spp = 0.0
+            if pos:
+                spp = pos_opening(xd + h * v0, p[P_XH], p[P_XW])
+            sc = _scale(p, temp, sfp, spp) if scaled else 1.0
+            d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, scaled, ih,
+                                                  g, ee, el)
+            # corrector: valve states at the end of the sub-step
+            redo = False
+            if pos:
+                sp2 = pos_opening(xa - d1, p[P_XH], p[P_XW])
+                if abs(sp2 - spp) > 1e-12:
+                    spp = sp2
+                    redo = True
+            if fsd:
+                q, sf, dr = _fsd_update(p, h, decay, q, sf, dr, v0, v)
+                if abs(sf - sfp) > 1e-12:
+                    sfp = sf
+                    redo = True
+            if redo:
+                sc = _scale(p, temp, sfp, spp)
+                d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, True, ih,
+                                                      g, ee, el)
+            sp = spp
+            xd = xa - d1
+            dv = v - v0
+            vd = v
+            if thm:
+                temp = _thermal(p, h, temp, v, fv)
+        force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
     else:
         nsub = 1
         r = dt * p[P_HINV]
@@ -423,7 +880,8 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             if thm:
                 temp = _thermal(p, h, temp, v, fv)
         force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
-    return force, (t1, x1, t0, x0, xd, vd, g, q, sf, dr, sp, temp, tin1, force, n + 1.0, dv)
+    return force, (t1, x1, t0, x0, xd, vd, g, q, sf, dr, sp, temp, tin1, force, n + 1.0, dv, ee,
+                   el)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

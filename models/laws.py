@@ -86,14 +86,35 @@ def table(v, v_points, f_points):
     return np.where(v < vp[0], lo, np.where(v > vp[-1], hi, out))
 
 
-def coulomb_friction(v, f_c, v_eps=1e-3):
-    r"""Smoothed Coulomb (seal) friction :math:`F = f_c\,v/\sqrt{v^2 + v_\epsilon^2}`.
+def _friction_table() -> tuple[np.ndarray, np.ndarray]:
+    """Points u_j >= 0 at which the sigmoid g(u) = u / sqrt(1 + u^2) is interpolated: spaced
+    so that the linear interpolation is within 0.1 % of f_c everywhere (error h^2 |g''| / 8
+    per interval), from 0 to u = 200, constant beyond (g(200) = 1 - 1.2e-5)."""
+    u = [0.0]
+    while u[-1] < 200.0:
+        a = u[-1]
+        g2 = max(abs(3 * x / (1 + x * x) ** 2.5) for x in np.linspace(a, a + 0.5 + a, 9))
+        h = min(np.sqrt(8 * 1e-3 / max(g2, 1e-12)), 0.5 * a + 0.05, 40.0)
+        u.append(min(a + h, 200.0))
+    ua = np.array(u)
+    return ua, ua / np.sqrt(1.0 + ua * ua)
 
-    f_c [N] friction level, v_eps [m/s] smoothing velocity (the force reaches 71 % of f_c at
-    v = v_eps).  The algebraic sigmoid is used instead of tanh because it costs one square
-    root in the compiled kernel."""
+
+FRICTION_U, FRICTION_G = _friction_table()
+
+
+def coulomb_friction(v, f_c, v_eps=1e-3):
+    r"""Smoothed Coulomb (seal) friction :math:`F = f_c\,g(v/v_\epsilon)`.
+
+    f_c [N] friction level, v_eps [m/s] smoothing velocity.  g is the algebraic sigmoid
+    :math:`u/\sqrt{1 + u^2}` (the force reaches 71 % of f_c at v = v_eps), interpolated
+    linearly between the fixed points ``FRICTION_U`` (within 0.1 % of f_c; constant at
+    1 - 1.2e-5 beyond u = 200).  Piecewise linear, like every dashpot law the kernel sees: a
+    Maxwell model with friction stays exactly integrable between breakpoints (a smooth sigmoid
+    would make the force a nonlinear function of the piston speed there)."""
     v = np.asarray(v, dtype=float)
-    return f_c * v / np.sqrt(v * v + v_eps * v_eps)
+    u = np.abs(v) / v_eps
+    return f_c * np.sign(v) * np.interp(u, FRICTION_U, FRICTION_G)
 
 
 def gas_spring(x, f_gas, k_gas):

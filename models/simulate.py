@@ -24,22 +24,33 @@ from .elements import KernelSpec
 from .params import ModelError
 
 
+H_EXACT = 2e-3   # largest sub-step of the exact scheme [s]: valve and thermal bookkeeping
+
+
 def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     """Largest internal sub-step [s] for a compiled model.
 
-    The stiff mode of a Maxwell element has time constant tau = c_min / k, with c_min the
-    smallest slope of the (valve- and temperature-scaled) dashpot law and k the largest series
-    plus parallel stiffness; an internal mass adds the period 2 pi sqrt(m / k).  The sub-step
-    is ``accuracy`` times tau (and at most 1/20 of that period); ``accuracy = 0.5`` halves it.
+    Massless models are integrated exactly on each linear piece of the law and the spring
+    (:func:`models.kernel._exact_substep`): their step is set by what is *not* exact — the
+    valve states, held over a sub-step and corrected at its end — never by the stiffness: at
+    most 2 ms, a tenth of the FSD valve's time constant, and a quarter of the position valve's
+    ramp width per m/s.  With an internal mass the implicit trapezoidal rule resolves the
+    mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time constant c_min / k.
+    ``accuracy = 0.5`` halves the step.
     """
     if spec.rigid:
         return math.inf
     p = spec.p
+    if p[K.P_MASS] == 0.0:
+        h = H_EXACT
+        if p[K.P_FSD] > 0:
+            h = min(h, 0.1 * p[K.P_TAUV])
+        if p[K.P_POS] > 0:
+            h = min(h, 0.25 * p[K.P_XW])
+        return accuracy * h
     k = max(p[K.P_KT], p[K.P_KC]) + max(p[K.P_KPAR], 0.0)
     tau = spec.law_min_slope * spec.min_scale / k
-    h = tau
-    if p[K.P_MASS] > 0:
-        h = min(h, 2.0 * math.pi * math.sqrt(p[K.P_MASS] / k) / 20.0)
+    h = min(tau, 2.0 * math.pi * math.sqrt(p[K.P_MASS] / k) / 20.0)
     return accuracy * h
 
 

@@ -2,7 +2,9 @@
  * Same parameter vector p[NP] and law table lp[], same state vector, same arithmetic, so that
  * an FMU built on it reproduces `dampfit simulate` sample for sample.  See models/kernel.py for
  * the equations (series spring, piston node with optional mass, dashpot law scaled by the
- * valve and thermal states, implicit trapezoidal sub-steps solved by safeguarded Newton). */
+ * valve and thermal states; massless models integrated exactly piece by piece, with a mass
+ * implicit trapezoidal sub-steps solved by safeguarded Newton).  The friction table DF_FU,
+ * DF_FG, DF_FS (DF_NF points, models/laws.FRICTION_U) is defined by the generated model.c. */
 #ifndef DAMPFIT_KERNEL_H
 #define DAMPFIT_KERNEL_H
 #include <math.h>
@@ -14,7 +16,7 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_HINV, P_RIGID, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
-       S_F, S_N, S_DV, NS };
+       S_F, S_N, S_DV, S_EE, S_EL, NS };
 
 typedef struct { double f, s, lo, hi; } df_law_t;
 
@@ -40,10 +42,59 @@ static df_law_t df_law_pwl(double v, const double *lp) {
     return r;
 }
 
+typedef struct { double f, s, lo, hi; } df_piece_t;
+
+/* kernel.friction_piece: f_c g(v / v_eps) on its linear piece (side dirn at a breakpoint) */
+static df_piece_t df_friction_piece(double v, int dirn, double fc, double veps) {
+    df_piece_t r;
+    if (fc == 0.0) { r.f = 0.0; r.s = 0.0; r.lo = -INFINITY; r.hi = INFINITY; return r; }
+    double sg = 1.0, u = v / veps, f, sl, lo, hi;
+    int dn = dirn;
+    if (u < 0.0 || (u == 0.0 && dirn < 0)) { sg = -1.0; u = -u; dn = -dirn; }
+    if (u >= DF_FU[DF_NF - 1] && !(u == DF_FU[DF_NF - 1] && dn < 0)) {
+        f = DF_FG[DF_NF - 1]; sl = 0.0; lo = DF_FU[DF_NF - 1]; hi = INFINITY;
+    } else {
+        int lo_i = 0, hi_i = DF_NF - 1;
+        while (hi_i - lo_i > 1) {
+            int mid = (lo_i + hi_i) >> 1;
+            if (DF_FU[mid] < u || (DF_FU[mid] == u && dn >= 0)) lo_i = mid; else hi_i = mid;
+        }
+        sl = DF_FS[lo_i];
+        f = DF_FG[lo_i] + sl * (u - DF_FU[lo_i]);
+        lo = DF_FU[lo_i]; hi = DF_FU[hi_i];
+    }
+    double sc = fc / veps;
+    if (sg > 0.0) { r.f = fc * f; r.s = sc * sl; r.lo = lo * veps; r.hi = hi * veps; }
+    else { r.f = -fc * f; r.s = sc * sl; r.lo = -hi * veps; r.hi = -lo * veps; }
+    return r;
+}
+
 static void df_friction(double v, double fc, double veps, double *f, double *df) {
-    double q = 1.0 / sqrt(v * v + veps * veps);
-    *f = fc * v * q;
-    *df = fc * veps * veps * q * q * q;
+    df_piece_t r = df_friction_piece(v, 1, fc, veps);
+    *f = r.f; *df = r.s;
+}
+
+/* kernel.law_piece */
+static df_piece_t df_law_piece(double v, int dirn, const double *lp) {
+    df_piece_t r;
+    int n = (int)lp[0];
+    if (v < lp[1] || (v == lp[1] && dirn < 0)) {
+        r.s = lp[1 + 2 * n]; r.f = lp[1 + n] + r.s * (v - lp[1]); r.lo = -INFINITY; r.hi = lp[1];
+        return r;
+    }
+    if (v > lp[n] || (v == lp[n] && dirn >= 0)) {
+        r.s = lp[2 + 2 * n]; r.f = lp[2 * n] + r.s * (v - lp[n]); r.lo = lp[n]; r.hi = INFINITY;
+        return r;
+    }
+    int lo = 1, hi = n;
+    while (hi - lo > 1) {
+        int mid = (lo + hi) >> 1;
+        if (lp[mid] < v || (lp[mid] == v && dirn >= 0)) lo = mid; else hi = mid;
+    }
+    r.s = lp[2 * n + 2 + lo];
+    r.f = lp[lo + n] + r.s * (v - lp[lo]);
+    r.lo = lp[lo]; r.hi = lp[hi];
+    return r;
 }
 
 static double df_spring(double d, double kt, double kc, double play) {
@@ -76,11 +127,11 @@ static df_rd_t df_rd(double v, double m, double h, double hh, double v0, double 
         s = 0.0; ds = 0.0; slo = hh * (c0 - play); shi = hh * (c0 + play);
     }
     df_law_t L = df_law_pwl(v, lp);
-    double llo = L.lo, lhi = L.hi, ff = 0.0, dff = 0.0;
-    if (p[P_FC] != 0.0) {
-        df_friction(v, p[P_FC], p[P_VEPS], &ff, &dff);
-        llo = v; lhi = v;
-    }
+    double llo = L.lo, lhi = L.hi;
+    df_piece_t Fr = df_friction_piece(v, 1, p[P_FC], p[P_VEPS]);
+    double ff = Fr.f, dff = Fr.s;
+    if (Fr.lo > llo) llo = Fr.lo;
+    if (Fr.hi < lhi) lhi = Fr.hi;
     double xd = xd0 + 0.5 * h * (v0 + v);
     double fv = scale * L.f + ff;
     double dfv = scale * L.s + dff;
@@ -118,6 +169,270 @@ static void df_solve(double vguess, double m, double h, double v0, double g0, do
         v = vn;
     }
     *vout = v; *gout = R.g; *fvout = R.fv;
+}
+
+
+/* ---- exact integration of the massless models (kernel._fv_piece ... _exact_events) ---- */
+typedef struct { double a, b, lo, hi; } df_lin_t;
+
+static df_lin_t df_fv_piece(double v, int dirn, double sc, const double *p, const double *lp) {
+    df_piece_t L = df_law_piece(v, dirn, lp);
+    df_piece_t F = df_friction_piece(v, dirn, p[P_FC], p[P_VEPS]);
+    df_lin_t r;
+    r.lo = L.lo; r.hi = L.hi;
+    if (F.lo > r.lo) r.lo = F.lo;
+    if (F.hi < r.hi) r.hi = F.hi;
+    r.b = sc * L.s + F.s;
+    r.a = sc * L.f + F.f - r.b * v;
+    return r;
+}
+
+static double df_invert(double F, double v, double sc, const double *p, const double *lp,
+                        df_lin_t *out) {
+    df_lin_t P = df_fv_piece(v, 1, sc, p, lp);
+    for (int it = 0; it < 400; ++it) {
+        double f = P.a + P.b * v;
+        if (f < F) {
+            if (P.b > 0.0) {
+                double vn = (F - P.a) / P.b;
+                if (vn <= P.hi) { *out = P; return vn; }
+            }
+            if (P.hi == INFINITY) { *out = P; return v; }
+            v = P.hi;
+            P = df_fv_piece(v, 1, sc, p, lp);
+        } else if (f > F) {
+            if (v == P.lo) {
+                P = df_fv_piece(v, -1, sc, p, lp);
+                if (P.a + P.b * v <= F) { *out = P; return v; }
+            }
+            if (P.b > 0.0) {
+                double vn = (F - P.a) / P.b;
+                if (vn >= P.lo) { *out = P; return vn; }
+            }
+            if (P.lo == -INFINITY) { *out = P; return v; }
+            v = P.lo;
+            P = df_fv_piece(v, -1, sc, p, lp);
+        } else { *out = P; return v; }
+    }
+    *out = P;
+    return v;
+}
+
+typedef struct { double k, dl, lo, hi; } df_spr_t;
+
+static df_spr_t df_spring_piece(double d, int dird, const double *p) {
+    df_spr_t r;
+    double kt = p[P_KT], kc = p[P_KC], play = p[P_PLAY];
+    if (kt == kc && play == 0.0) { r.k = kt; r.dl = 0.0; r.lo = -INFINITY; r.hi = INFINITY; }
+    else if (d > play || (d == play && dird > 0)) { r.k = kt; r.dl = play; r.lo = play; r.hi = INFINITY; }
+    else if (d < -play || (d == -play && dird < 0)) { r.k = kc; r.dl = -play; r.lo = -INFINITY; r.hi = -play; }
+    else { r.k = 0.0; r.dl = 0.0; r.lo = -play; r.hi = play; }
+    return r;
+}
+
+static void df_closed(double t, double A, double B, double C, double K, double b, double d0,
+                      double *d, double *dd) {
+    if (b > 0.0 && K > 0.0) {
+        double iK = 1.0 / K, lam = K / b;
+        double P2 = C * iK;
+        double P1 = (B - 2.0 * b * P2) * iK;
+        double P0 = (A - b * P1) * iK;
+        double e = (d0 - P0) * exp(-lam * t);
+        *d = P0 + (P1 + P2 * t) * t + e; *dd = P1 + 2.0 * P2 * t - lam * e;
+        return;
+    }
+    if (b > 0.0) {
+        *d = d0 + (A + (0.5 * B + C * t / 3.0) * t) * t / b; *dd = (A + (B + C * t) * t) / b;
+        return;
+    }
+    if (K > 0.0) { *d = (A + (B + C * t) * t) / K; *dd = (B + 2.0 * C * t) / K; return; }
+    *d = d0; *dd = 0.0;
+}
+
+static void df_range(double tend, double A, double B, double C, double K, double b, double d0,
+                     double u0, double u1, int which, double *rlo, double *rhi) {
+    double e_lo = 0.0, e_hi = 0.0, c0, c1, c2;
+    if (b > 0.0 && K > 0.0) {
+        double iK = 1.0 / K, lam = K / b;
+        double P2 = C * iK;
+        double P1 = (B - 2.0 * b * P2) * iK;
+        double P0 = (A - b * P1) * iK, g;
+        if (which == 0) { c0 = P0; c1 = P1; c2 = P2; g = d0 - P0; }
+        else { c0 = u0 - P1; c1 = u1 - 2.0 * P2; c2 = 0.0; g = lam * (d0 - P0); }
+        double ge = g * exp(-lam * tend);
+        e_lo = g < ge ? g : ge;
+        e_hi = g > ge ? g : ge;
+    } else if (b > 0.0) {
+        if (which == 0) { c0 = d0; c1 = A / b; c2 = 0.5 * B / b; }
+        else { c0 = u0 - A / b; c1 = u1 - B / b; c2 = 0.0; }
+    } else if (K > 0.0) {
+        if (which == 0) { c0 = A / K; c1 = B / K; c2 = C / K; }
+        else { c0 = u0 - B / K; c1 = u1 - 2.0 * C / K; c2 = 0.0; }
+    } else {
+        if (which == 0) { c0 = d0; c1 = 0.0; c2 = 0.0; }
+        else { c0 = u0; c1 = u1; c2 = 0.0; }
+    }
+    double y0 = c0, y1 = c0 + (c1 + c2 * tend) * tend;
+    double lo = y0 < y1 ? y0 : y1, hi = y0 > y1 ? y0 : y1;
+    if (c2 != 0.0) {
+        double tv = -c1 / (2.0 * c2);
+        if (0.0 < tv && tv < tend) {
+            double yv = c0 + (c1 + c2 * tv) * tv;
+            if (yv < lo) lo = yv;
+            if (yv > hi) hi = yv;
+        }
+    }
+    *rlo = lo + e_lo; *rhi = hi + e_hi;
+}
+
+static double df_val(double t, double A, double B, double C, double K, double b, double d0,
+                     double u0, double u1, int which) {
+    double dd, ddd;
+    df_closed(t, A, B, C, K, b, d0, &dd, &ddd);
+    return which == 0 ? dd : u0 + u1 * t - ddd;
+}
+
+static double df_exit_time(double tend, double A, double B, double C, double K, double b,
+                           double d0, double u0, double u1, double lo, double hi, int which) {
+    double rlo, rhi;
+    df_range(tend, A, B, C, K, b, d0, u0, u1, which, &rlo, &rhi);
+    double y0 = df_val(0.0, A, B, C, K, b, d0, u0, u1, which);
+    double ye = df_val(tend, A, B, C, K, b, d0, u0, u1, which), tout = tend;
+    double tol = 1e-12 * (fabs(y0) + fabs(ye) + (lo > -INFINITY ? fabs(lo) : 0.0)
+                          + (hi < INFINITY ? fabs(hi) : 0.0)) + 1e-300;
+    lo -= tol;
+    hi += tol;
+    if (lo <= rlo && rhi <= hi) return INFINITY;
+    if (lo <= ye && ye <= hi) {
+        tout = -1.0;
+        if (b > 0.0 && K > 0.0) {
+            double tt = 1e-3 * b / K;
+            while (tt < tend) {
+                double y = df_val(tt, A, B, C, K, b, d0, u0, u1, which);
+                if (y < lo || y > hi) { tout = tt; break; }
+                tt *= 2.0;
+            }
+        }
+        if (tout < 0.0) {
+            for (int j = 1; j < 32; ++j) {
+                double tt = tend * j / 32.0;
+                double y = df_val(tt, A, B, C, K, b, d0, u0, u1, which);
+                if (y < lo || y > hi) { tout = tt; break; }
+            }
+        }
+        if (tout < 0.0) return INFINITY;
+    }
+    double yo = df_val(tout, A, B, C, K, b, d0, u0, u1, which);
+    double bound = yo > hi ? hi - tol : lo + tol;
+    double t_in = 0.0, f_in = y0 - bound;
+    double t_out = tout, f_out = yo - bound;
+    int side = 0;
+    for (int i = 0; i < 100; ++i) {
+        if (t_out - t_in <= 1e-15 * (1.0 + t_out)) break;
+        double tm;
+        if (f_out != f_in) tm = t_out - f_out * (t_out - t_in) / (f_out - f_in);
+        else tm = 0.5 * (t_in + t_out);
+        if (!(t_in < tm && tm < t_out)) tm = 0.5 * (t_in + t_out);
+        double fm = df_val(tm, A, B, C, K, b, d0, u0, u1, which) - bound;
+        int outside = yo > hi ? fm > 0.0 : fm < 0.0;
+        if (outside) { t_out = tm; f_out = fm; if (side == -1) f_in *= 0.5; side = -1; }
+        else { t_in = tm; f_in = fm; if (side == 1) f_out *= 0.5; side = 1; }
+        if (fm == 0.0) return tm;
+    }
+    return t_out;
+}
+
+static void df_exact_events(double h, double xs, double u0, double u1, double d, double v,
+                            double sc, const double *p, const double *lp, df_spr_t S,
+                            df_lin_t P, int dirv, int dird, double *dout, double *vout,
+                            double *fvout) {
+    double kpar = p[P_KPAR], fpar = p[P_FPAR], x = xs, tl = h;
+    for (int it = 0; it < 200; ++it) {
+        double K = S.k + kpar;
+        double A = P.a + P.b * u0 + kpar * x + fpar + S.k * S.dl;
+        double B = P.b * u1 + kpar * u0;
+        double C = 0.5 * kpar * u1;
+        double tv = df_exit_time(tl, A, B, C, K, P.b, d, u0, u1, P.lo, P.hi, 1);
+        double td = INFINITY;
+        if (S.lo > -INFINITY || S.hi < INFINITY)
+            td = df_exit_time(tv == INFINITY ? tl : tv, A, B, C, K, P.b, d, u0, u1, S.lo, S.hi, 0);
+        if (tv == INFINITY && td == INFINITY) {
+            double d1, dd1;
+            df_closed(tl, A, B, C, K, P.b, d, &d1, &dd1);
+            d = d1;
+            v = u0 + u1 * tl - dd1;
+            break;
+        }
+        double te = td <= tv ? td : tv, dn, ddn;
+        df_closed(te, A, B, C, K, P.b, d, &dn, &ddn);
+        double vn = u0 + u1 * te - ddn;
+        if (td <= tv) {
+            double db = dn >= S.hi ? S.hi : S.lo;
+            dird = db == S.hi ? 1 : -1;
+            d = db;
+            S = df_spring_piece(d, dird, p);
+            v = vn;
+            if (td == tv) { v = vn >= P.hi ? P.hi : P.lo; dirv = v == P.hi ? 1 : -1; }
+        } else {
+            d = dn;
+            v = vn >= P.hi ? P.hi : P.lo;
+            dirv = v == P.hi ? 1 : -1;
+        }
+        x += (u0 + 0.5 * u1 * te) * te;
+        u0 += u1 * te;
+        tl -= te;
+        P = df_fv_piece(v, dirv, sc, p, lp);
+        if (tl <= 0.0) break;
+    }
+    *dout = d; *vout = v; *fvout = P.a + P.b * v;
+}
+
+/* kernel._exact_substep: returns the deflection, velocity, dissipative force; updates the
+ * cached (key, exp, K/b) of the law piece */
+static void df_exact_substep(double h, double xs, double u0, double u1, double d, double v,
+                             double sc, const double *p, const double *lp, int inv, double ih,
+                             double *ek, double *ee, double *el,
+                             double *dout, double *vout, double *fvout) {
+    double kpar = p[P_KPAR], fpar = p[P_FPAR];
+    df_spr_t S = df_spring_piece(d, u0 - v >= 0.0 ? 1 : -1, p);
+    df_lin_t P;
+    int dirv;
+    if (inv) {
+        double Fd = S.k * (d - S.dl) - kpar * (xs - d) - fpar;
+        v = df_invert(Fd, v, sc, p, lp, &P);
+        dirv = S.k * (u0 - v) - kpar * v >= 0.0 ? 1 : -1;
+        if ((v == P.lo && dirv < 0) || (v == P.hi && dirv > 0)) P = df_fv_piece(v, dirv, sc, p, lp);
+    } else {
+        dirv = S.k * (u0 - v) - kpar * v >= 0.0 ? 1 : -1;
+        P = df_fv_piece(v, dirv, sc, p, lp);
+    }
+    int dird = u0 - v >= 0.0 ? 1 : -1;
+    if ((d == S.lo && dird < 0) || (d == S.hi && dird > 0)) S = df_spring_piece(d, dird, p);
+    double K = S.k + kpar;
+    if (S.lo == -INFINITY && S.hi == INFINITY && P.b > 0.0 && K > 0.0) {
+        double key = P.b * ih, e, lam;
+        if (key == *ek) { e = *ee; lam = *el; }
+        else { lam = K / P.b; e = exp(-lam * h); }
+        double iK = 1.0 / K;
+        double A = P.a + P.b * u0 + kpar * xs + fpar + S.k * S.dl;
+        double B = P.b * u1 + kpar * u0;
+        double P2 = 0.5 * kpar * u1 * iK;
+        double P1 = (B - 2.0 * P.b * P2) * iK;
+        double P0 = (A - P.b * P1) * iK;
+        double g0 = lam * (d - P0);
+        double al = u0 - P1, be = u1 - 2.0 * P2, ge = g0 * e;
+        double v1 = al + be * h + ge;
+        double lin1 = al + be * h;
+        double wlo = (al < lin1 ? al : lin1) + (ge < g0 ? ge : g0);
+        double whi = (al > lin1 ? al : lin1) + (ge > g0 ? ge : g0);
+        if (P.lo <= wlo && whi <= P.hi) {
+            *dout = P0 + (P1 + P2 * h) * h + (d - P0) * e; *vout = v1; *fvout = P.a + P.b * v1;
+            *ek = key; *ee = e; *el = lam;
+            return;
+        }
+    }
+    df_exact_events(h, xs, u0, u1, d, v, sc, p, lp, S, P, dirv, dird, dout, vout, fvout);
+    *ek = 0.0; *ee = 0.0; *el = 0.0;
 }
 
 static void df_init_state(double *st, const double *p, double t0, double x0, double tin0,
@@ -200,7 +515,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
     double t0 = st[S_T], x0 = st[S_X], tprev = st[S_TPREV], xprev = st[S_XPREV];
     double xd = st[S_XD], vd = st[S_VD], g = st[S_G], q = st[S_Q], sf = st[S_SF];
     double dr = st[S_DIR], sp = st[S_SP], temp = st[S_TEMP], tin0 = st[S_TIN];
-    double n = st[S_N], dv = st[S_DV], force;
+    double n = st[S_N], dv = st[S_DV], ee = st[S_EE], el = st[S_EL], force;
     double dt = t1 - t0, m = p[P_MASS];
     int fsd = p[P_FSD] > 0.0, pos = p[P_POS] > 0.0, thm = p[P_THM] > 0.0;
     if (p[P_RIGID] > 0.0) {
@@ -221,6 +536,53 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         if (thm) temp = df_thermal(p, h, temp, v, fv);
         dv = v - vd; xd = x1; vd = v;
         force = fv + p[P_KPAR] * x1 + p[P_FPAR];
+    } else if (m == 0.0) {
+        int nsub = 1;
+        double r = dt * p[P_HINV];
+        if (r > 1.0 + 1e-9) nsub = (int)ceil(r - 1e-9);
+        double h = nsub == 1 ? dt : dt / nsub;
+        double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
+        double s2 = (x1 - x0) / dt, U1 = 0.0;
+        if (n >= 1.0) {
+            double h1 = t0 - tprev;
+            U1 = 2.0 * (s2 - (x0 - xprev) / h1) / (dt + h1);
+        }
+        double U0 = s2 - 0.5 * U1 * dt;
+        int scaled = fsd || pos || p[P_KAPPA] != 0.0;
+        double ih = 1.0 / h;
+        for (int i = 0; i < nsub; ++i) {
+            double ts = h * i;
+            double xs = x0 + (U0 + 0.5 * U1 * ts) * ts;
+            double u0 = U0 + U1 * ts;
+            double xa = (i == nsub - 1) ? x1 : x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h);
+            if (has_t) temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub);
+            double d0 = xs - xd, v0 = vd, sfp = 0.0, spp = 0.0, d1, v, fv;
+            if (fsd) { double tgt = q >= 1.0 ? 1.0 : 0.0; sfp = tgt + (sf - tgt) * decay; }
+            if (pos) spp = df_pos_opening(xd + h * v0, p[P_XH], p[P_XW]);
+            double sc = scaled ? df_scale(p, temp, sfp, spp) : 1.0;
+            df_exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, scaled, ih, &g, &ee, &el,
+                             &d1, &v, &fv);
+            int redo = 0;
+            if (pos) {
+                double sp2 = df_pos_opening(xa - d1, p[P_XH], p[P_XW]);
+                if (fabs(sp2 - spp) > 1e-12) { spp = sp2; redo = 1; }
+            }
+            if (fsd) {
+                df_fsd_update(p, h, decay, &q, &sf, &dr, v0, v);
+                if (fabs(sf - sfp) > 1e-12) { sfp = sf; redo = 1; }
+            }
+            if (redo) {
+                sc = df_scale(p, temp, sfp, spp);
+                df_exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, 1, ih, &g, &ee, &el,
+                                 &d1, &v, &fv);
+            }
+            sp = spp;
+            xd = xa - d1;
+            dv = v - v0;
+            vd = v;
+            if (thm) temp = df_thermal(p, h, temp, v, fv);
+        }
+        force = df_spring(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY]);
     } else {
         int nsub = 1;
         double r = dt * p[P_HINV];
@@ -260,6 +622,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
     st[S_T] = t1; st[S_X] = x1; st[S_TPREV] = t0; st[S_XPREV] = x0; st[S_XD] = xd;
     st[S_VD] = vd; st[S_G] = g; st[S_Q] = q; st[S_SF] = sf; st[S_DIR] = dr; st[S_SP] = sp;
     st[S_TEMP] = temp; st[S_TIN] = tin1; st[S_F] = force; st[S_N] = n + 1.0; st[S_DV] = dv;
+    st[S_EE] = ee; st[S_EL] = el;
     return force;
 }
 #endif

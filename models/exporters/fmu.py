@@ -39,7 +39,8 @@ import numpy as np
 
 from .. import kernel as K
 from .._io import atomic_write, check_writable
-from ..simulate import internal_step
+from ..laws import FRICTION_G, FRICTION_U
+from ..simulate import H_EXACT, internal_step
 from . import ExportError, Exporter, register_exporter
 from .common import c_comment, c_string, one_line
 
@@ -165,7 +166,13 @@ def generate(card) -> dict:
             apply.append(f"    c->p[{IDENTITY_FIELDS.get(i, i)}] = q[{j}];  /* {c_comment(n)} */")
     apply.append(f"    double cmin = {spec.law_min_slope!r};")
     apply += law_lines
-    apply += ["    if (c->p[P_RIGID] == 0.0) {  /* internal sub-step: models/simulate.internal_step */",
+    apply += ["    if (c->p[P_RIGID] == 0.0 && c->p[P_MASS] == 0.0) {  /* exact scheme: "
+              "models/simulate.internal_step */",
+              f"        double h = {H_EXACT!r};",
+              "        if (c->p[P_FSD] > 0.0) h = fmin(h, 0.1 * c->p[P_TAUV]);",
+              "        if (c->p[P_POS] > 0.0) h = fmin(h, 0.25 * c->p[P_XW]);",
+              "        c->p[P_HINV] = 1.0 / h;",
+              "    } else if (c->p[P_RIGID] == 0.0) {  /* with a mass: the trapezoidal rule */",
               "        double k = fmax(c->p[P_KT], c->p[P_KC]) + fmax(c->p[P_KPAR], 0.0);",
               "        double ms = 1.0;",
               "        if (c->p[P_FSD] > 0.0) ms *= c->p[P_FSDR];",
@@ -190,7 +197,11 @@ def generate(card) -> dict:
     }
     for k, v in rep.items():
         src = src.replace(k, v)
-    src = src.replace('#include "dampfit_kernel.h"', '#include "dampfit_kernel.h"\n' + PWL_C)
+    fric = (f"#define DF_NF {len(FRICTION_U)}\n"
+            f"static const double DF_FU[DF_NF] = {{{fmt(FRICTION_U)}}};\n"
+            f"static const double DF_FG[DF_NF] = {{{fmt(FRICTION_G)}}};\n"
+            f"static const double DF_FS[DF_NF - 1] = {{{fmt(K._FS)}}};\n")
+    src = src.replace('#include "dampfit_kernel.h"', fric + '#include "dampfit_kernel.h"\n' + PWL_C)
     xml = model_description(card, ident, guid, names, values, tunable, has_t, model)
     return {"c": src, "xml": xml, "identifier": ident, "guid": guid, "tunable":
             dict(zip(names, map(bool, tunable))), "h_max": h0}

@@ -229,3 +229,21 @@ def test_composition_and_errors():
         models.simulate("maxwell", None, [0, 1e-3, 1e-3], [0, 0, 0])
     with pytest.raises(models.ModelError, match="non-finite"):
         models.simulate("maxwell", None, [0, 1e-3, 2e-3], [0, np.nan, 0])
+
+
+@pytest.mark.parametrize("name, param, value", [
+    ("maxwell+backlash", "play", 5e-5), ("maxwell+backlash", "play", 1.13e-4),
+    ("maxwell+stiffness_asymmetry", "k_t", 5e6), ("maxwell+friction", "f_c", 300.0),
+    ("maxwell+friction+backlash+gas_spring", "play", 2e-4)])
+def test_force_is_a_smooth_function_of_the_parameters(name, param, value):
+    """The exact scheme locates every breakpoint crossing: a relative change of 1e-7 in a
+    parameter moves the force by about 1e-7, never by a missed or chattering event (which
+    would give the fitter a wrong Jacobian)."""
+    t = np.arange(0, 2, 1e-3)
+    x = 0.5e-3 * np.sin(2 * np.pi * 3 * t) + 1e-7 * np.random.default_rng(1).normal(size=len(t))
+    a = models.simulate(name, {param: value}, t, x)
+    b = models.simulate(name, {param: value * (1 + 1e-7)}, t, x)
+    c = models.simulate(name, {param: value * (1 + 2e-7)}, t, x)
+    assert nrmse(b, a) < 1e-5
+    # and the change is linear in the step (no jump hidden between the points)
+    np.testing.assert_allclose(c - b, b - a, atol=1e-6 * np.abs(a).max())

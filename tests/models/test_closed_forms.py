@@ -101,3 +101,37 @@ def test_paper_sign_form_in_time_domain():
     assert e_paper < 0 < e_right
     _, growth = loop_work(25e6, 4e6, paper=True, cycles=0.2)
     assert growth > 1e3 * A  # unstable: the piston runs away
+
+
+@pytest.mark.parametrize("k_s, c", [(1e7, 100.0), (2e9, 250e3), (2e9, 100.0), (1e4, 250e3)])
+def test_stiff_and_soft_maxwell_equal_the_closed_form_at_the_same_cost(k_s, c):
+    """tau = c / k_s from 50 ns to 25 s, sampled at 1 kHz: the exact scheme gives the closed
+    form at any stiffness (no sub-step follows tau), and costs about the same."""
+    import time
+
+    m = models.get_model("maxwell+linear")
+    f, A = 2.0, 2e-3
+    t = np.arange(0, 20 / f, 1e-3)
+    x = A * np.sin(2 * np.pi * f * t)
+    force = models.simulate(m, {"k_s": k_s, "c": c}, t, x)
+    keep = t >= t[-1] - 2 / f - 1e-12
+    h = Fq.first_harmonic(t[keep], x[keep], force[keep], f)
+    ks = Fq.maxwell_kstar(2 * np.pi * f, k_s, c)
+    if c / k_s < 1.0:  # the slow case has not reached its steady state in 10 s
+        assert h.force_amplitude / A == pytest.approx(abs(ks), rel=2e-3)
+        assert h.loss_angle == pytest.approx(np.angle(ks), abs=2e-3)
+    # halving the sample step (the drive sampled at 2 kHz) moves nothing
+    t2 = np.arange(0, 20 / f, 0.5e-3)
+    f2 = models.simulate(m, {"k_s": k_s, "c": c}, t2, A * np.sin(2 * np.pi * f * t2))
+    assert np.sqrt(np.mean((f2[::2][:len(force)] - force) ** 2) / np.mean(force ** 2)) < 1e-3
+    # cost: the same order whatever tau (an explicit or tau-limited scheme differs 1000x)
+    tl = np.arange(0, 200.0, 1e-3)
+    xl = A * np.sin(2 * np.pi * f * tl)
+    ref = {"k_s": 1e7, "c": 250e3}
+    models.simulate(m, ref, tl[:10], xl[:10])
+    times = []
+    for p in (ref, {"k_s": k_s, "c": c}):
+        t0 = time.perf_counter()
+        models.simulate(m, p, tl, xl)
+        times.append(time.perf_counter() - t0)
+    assert times[1] < 3 * times[0] + 0.02

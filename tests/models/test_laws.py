@@ -70,9 +70,22 @@ def test_series_spring_and_play():
 
 
 def test_friction_gas_thermal_position():
-    assert laws.coulomb_friction(1.0, 150.0) == pytest.approx(150.0, rel=1e-5)
-    assert laws.coulomb_friction(-1.0, 150.0) == pytest.approx(-150.0, rel=1e-5)
-    assert K.friction_eval(0.3, 150.0, 1e-3)[0] == pytest.approx(laws.coulomb_friction(0.3, 150.0))
+    assert laws.coulomb_friction(1.0, 150.0) == pytest.approx(150.0, rel=2e-5)
+    assert laws.coulomb_friction(-1.0, 150.0) == pytest.approx(-150.0, rel=2e-5)
+    # the piecewise-linear sigmoid: within 0.1 % of f_c of the smooth one, odd, monotone,
+    # and the kernel's pieces give the same force and slope
+    v = np.linspace(-0.05, 0.05, 20001)
+    f = laws.coulomb_friction(v, 150.0)
+    smooth = 150.0 * v / np.sqrt(v * v + 1e-6)
+    assert np.max(np.abs(f - smooth)) < 0.15
+    assert np.all(np.diff(f) >= 0) and np.allclose(f, -f[::-1])
+    for vi in (-0.3, -2e-3, -1e-4, 0.0, 3e-4, 1e-3, 0.3):
+        fk, sk, lo, hi = K.friction_piece(vi, 1, 150.0, 1e-3)
+        assert fk == pytest.approx(float(laws.coulomb_friction(vi, 150.0)), abs=1e-9)
+        assert lo <= vi <= hi
+        if np.isfinite(lo) and np.isfinite(hi):  # linear on its piece
+            m = 0.5 * (lo + hi)
+            assert fk + sk * (m - vi) == pytest.approx(float(laws.coulomb_friction(m, 150.0)))
     assert laws.gas_spring(0.01, -500.0, 2e4) == pytest.approx(-300.0)
     assert laws.thermal_scale(313.15, 0.004, 293.15) == pytest.approx(0.92)
     assert laws.position_valve_opening(0.0, 0.04, 0.002) == 0.0
