@@ -26,8 +26,9 @@ r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campai
    together, each normalised by its force range x stroke), reported, and the force is flipped
    unless ``sign_fix`` is False.  A single test whose loop has the other sign than its file is
    reported, not flipped (a nearly elastic fast test under a channel delay can do that).
-8. **Derivatives.** Velocity and acceleration from the displacement after a zero-phase
-   Butterworth low-pass at 25 times the test frequency (at most 0.4 of the sample rate).
+8. **Derivatives.** Velocity from the displacement after a zero-phase Butterworth low-pass at
+   25 times the test frequency (at most 0.4 of the sample rate); acceleration likewise at 6
+   times the test frequency (twice differentiated, the noise would swamp it above).
 """
 from __future__ import annotations
 
@@ -387,9 +388,13 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         cutoff = min(25.0 * e.frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
         xs = lowpass(t, x, cutoff)
         vel = np.gradient(xs, t, edge_order=2)
-        acc = np.gradient(lowpass(t, vel, cutoff), t, edge_order=2)
-        conditioning.append(f"velocity and acceleration from displacement, zero-phase low-pass "
-                            f"{cutoff:.4g} Hz")
+        # the acceleration (for a moving mass) with a lower cut-off: differentiated twice, the
+        # displacement noise grows as f^2 and would swamp it in fast small tests
+        acc_cut = min(6.0 * e.frequency, cutoff)
+        acc = np.gradient(lowpass(t, np.gradient(lowpass(t, x, acc_cut), t, edge_order=2),
+                                  acc_cut), t, edge_order=2)
+        conditioning.append(f"velocity from displacement, zero-phase low-pass {cutoff:.4g} Hz; "
+                            f"acceleration likewise at {acc_cut:.4g} Hz")
         conditioning += w.dropped
         name = (opts.names[k] if opts.names and k < len(opts.names) else
                 f"{_stem(rec.source)}" + (f"-{k + 1}" if len(found) > 1 else ""))

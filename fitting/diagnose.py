@@ -34,6 +34,8 @@ MIN_SCORE = 0.05          # share of the residual an effect must be able to expl
 MIN_HOLDOUT_GAIN = 0.10   # relative held-out NRMSE improvement to accept an effect
 ACCURACY = 0.005          # force accuracy of the bench (NRMSE): no effect is added below it
 CONFOUND_RHO = 0.9        # |correlation| of two parameters that the tests hardly separate
+DEGENERATE_KNEE = 2e-3    # m/s: a knee below this with a steep first slope is a step at v = 0
+DEGENERATE_RATIO = 10.0   # ... steep: c1 above this many times c2
 # the effect a parameter belongs to (for alternatives named by a correlation)
 PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
                 "k_c": "stiffness_asymmetry", "mass": "inertia", "delay": "channel_delay",
@@ -67,9 +69,71 @@ class Diagnosis:
     elapsed_s: float
     history: list[dict] = field(default_factory=list)
     holdout_scheme: str = ""
+    rejected: list[dict] = field(default_factory=list)   # named causes tried and not accepted
+    law_steps: list[dict] = field(default_factory=list)  # the final law, still a step?
 
 
 # ---------------------------------------------------------------------------------------------
+def law_degeneracy(fit: FitResult) -> list[dict]:
+    """Sides of a fitted bilinear law that have become a step at v = 0: a knee below 2 mm/s
+    (or below a fifth of the slowest test's peak velocity) with c1 more than ten times c2.  Physically that is no valve: it is a force of c1 v_knee
+    that appears as soon as the piston moves, whatever the speed - dry friction imitated by the
+    dashpot law."""
+    v = fit.values
+    out = []
+    # "far below the test speeds": 2 mm/s, or a fifth of the slowest test's peak velocity (a
+    # sine spends 13 % of its time below that)
+    speeds = [ft.velocity for ft in fit.tests if ft.velocity > 0]
+    knee_max = max(DEGENERATE_KNEE, 0.2 * min(speeds)) if speeds else DEGENERATE_KNEE
+    for side in ("rebound", "compression"):
+        c1, vk, c2 = (v.get(f"c1_{side}"), v.get(f"v_knee_{side}"), v.get(f"c2_{side}"))
+        if c1 is None or vk is None or c2 is None:
+            continue
+        if vk < knee_max and c1 > DEGENERATE_RATIO * max(c2, 1e-12):
+            out.append({"side": side, "step_n": float(c1 * vk), "v_knee_mms": float(vk * 1e3),
+                        "c1_ns_per_m": float(c1), "c2_ns_per_m": float(c2)})
+    return out
+
+
+def degeneracy_findings(fit: FitResult) -> list[dict]:
+    """The degenerate law in the words of ``describe_residual``."""
+    out = []
+    for d in law_degeneracy(fit):
+        out.append({
+            "text": (f"the fitted dashpot law is a step in {d['side']}: it reaches "
+                     f"{d['step_n']:.0f} N by {d['v_knee_mms']:.2g} mm/s (c1 = "
+                     f"{d['c1_ns_per_m']:.3g} N s/m, {d['c1_ns_per_m'] / max(d['c2_ns_per_m'], 1e-12):.0f}"
+                     f" times c2), a force that appears as soon as the piston moves whatever "
+                     "the speed: dry friction imitated by the dashpot law; friction is tried in "
+                     "its place"),
+            "tests": [], "magnitude_n": d["step_n"], "where": "law shape",
+            "law_step": d})
+    return out
+
+
+def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
+    """Effects that the description of the residual names as causes, with the reason and
+    starting values from what was measured: they are always refitted and their held-out gain
+    measured, whatever their score (an independent channel, or the base law's own shape, is
+    evidence the score test does not see)."""
+    out: dict[str, dict] = {}
+    steps = [w["law_step"] for w in wrong if "law_step" in w]
+    if steps:
+        f_c = float(np.mean([d["step_n"] for d in steps]))
+        law = {f"c1_{d['side']}": d["c2_ns_per_m"] for d in steps}
+        out["friction"] = {"reason": "; ".join(
+            f"the base law is a step of {d['step_n']:.0f} N in {d['side']}" for d in steps),
+            "starts": [{"f_c": f_c, **law}, {"f_c": 0.5 * f_c, **law}]}
+    fades = [w for w in wrong if w.get("fade")]
+    if fades:
+        k = -float(np.mean([w["percent_per_k"] for w in fades])) / 100.0
+        out["thermal_fade"] = {"reason": "the energy per cycle follows the temperature channel ("
+                               + ", ".join(f"{w['percent_per_k']:+.2f} %/K in {w['tests'][0]}"
+                                           for w in fades) + ")",
+                               "starts": [{"kappa": min(max(k, 1e-4), 0.05)}]}
+    return out
+
+
 def describe_residual(fit: FitResult) -> list[dict]:
     """Plain-language findings about where the fitted model departs from the measurement."""
     out = []
@@ -112,6 +176,7 @@ def describe_residual(fit: FitResult) -> list[dict]:
             "tests": [ft.name], "magnitude_n": rms, "percent_of_peak": 100 * rms / peak,
             "where": worst})
     out += temperature_trends(fit)
+    out += degeneracy_findings(fit)
     # the run as a whole: is the residual worse late in the run?
     if len(rows) >= 4:
         order = sorted(rows, key=lambda z: z[0].test.start_s)
@@ -412,8 +477,11 @@ def _evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: fl
 
 
 def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds: int = 3,
-             accuracy: float = ACCURACY,
-             refit_top: int = 3, progress: bool = True) -> Diagnosis:
+             accuracy: float = ACCURACY, refit_top: int = 3, progress: bool = True,
+             time_budget: float | None = None) -> Diagnosis:
+    """Diagnose ``camp`` against the ``base`` model (see the module docstring).
+    ``time_budget`` [s]: stop cleanly once it is spent, saying which candidates were not
+    tried (the findings so far stand; the final model is the last accepted one)."""
     t0 = time.perf_counter()
     prog = Progress("diagnosing") if progress else None
     model = models.get_model(base)
@@ -425,11 +493,18 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     ho_base, _ = holdout_nrmse(camp, model, None, folds)
     current_ho = ho_base
     findings: list[Finding] = []
+    rejected: list[dict] = []
     all_scores = []
     history = []
     warnings = list(fit.warnings)
     step = 0
     held: dict = {}  # parameters the accepted effects hold fixed (gas preload: see effects)
+    tried_named: set[str] = set()
+
+    def over_budget() -> bool:
+        return time_budget is not None and time.perf_counter() - t0 > time_budget
+
+    not_tried: list[str] = []
     while len(findings) < max_effects:
         if current_ho < accuracy:
             # within the bench's force accuracy: a further effect would fit the load cell
@@ -438,25 +513,38 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             break
         step += 1
         cands = candidates(fit.model)
+        cand_names = {e.name for e in cands}
         scores = score_effects(tests, fit, cands, held)
         all_scores.append({"step": step, "scores": scores})
         top = [s for s in scores if s["score"] >= MIN_SCORE][:refit_top]
         # a clear leader (three times the runner-up's score) is refitted alone
         if len(top) > 1 and top[0]["score"] > 3.0 * top[1]["score"]:
             top = top[:1]
+        # causes the residual description names are refitted whatever their score
+        named = {k: v for k, v in named_effects(fit, describe_residual(fit) if step > 1
+                                                else wrong).items()
+                 if k in cand_names and k not in tried_named}
+        score_of = {s["effect"]: s for s in scores}
+        for k in named:
+            if k not in {s["effect"] for s in top}:
+                top.append(score_of.get(k, {"effect": k, "score": 0.0, "probe": None}))
         if prog:
             prog.update(step, None)
         if not top:
             break
         trials = []
-        for s in top:
+        for i, s in enumerate(top):
+            if over_budget():
+                not_tried += [z["effect"] for z in top[i:]]
+                break
             eff = EFFECTS[s["effect"]]
             m2 = eff.extend(fit.model)
             if {"t_open", "x_h"} & set(eff.params):
                 starts = [None]  # identify() stages valve fits over its own threshold grid
             else:
+                extra = named.get(eff.name, {}).get("starts", [])
                 starts = [{k: v for k, v in {**fit.values, **st}.items() if k in m2.params}
-                          for st in eff.start(fit.values)]
+                          for st in extra + eff.start(fit.values)]
             best = None
             for st in starts[:3]:
                 try:
@@ -471,19 +559,41 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         if not trials:
             break
         trials.sort(key=lambda z: z[1].metrics["nrmse"])
-        # held-out comparison for the best in-sample candidates
+        # held-out comparison for the best in-sample candidates, and for every named cause
         judged = []
-        for eff, r2, s in trials[:2]:
+        for j, (eff, r2, s) in enumerate(trials):
+            if j >= 2 and eff.name not in named:
+                continue
+            if over_budget():
+                not_tried.append(eff.name + " (held-out check)")
+                continue
             ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds,
                                   {**held, **eff.fixed} or None)
             judged.append((ho, eff, r2, s))
+        tried_named |= set(named)
+        if not judged:
+            break
         judged.sort(key=lambda z: z[0])
         ho, eff, r2, s = judged[0]
         gain = 1.0 - ho / current_ho
         history.append({"step": step, "candidates": [
             {"effect": e.name, "nrmse": rr.metrics["nrmse"]} for e, rr, _ in trials],
             "holdout": {e.name: h for h, e, _, _ in judged}, "holdout_before": current_ho})
-        if gain < MIN_HOLDOUT_GAIN or r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"]:
+        accept = not (gain < MIN_HOLDOUT_GAIN or r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"])
+        for h, e, rr, _ in judged:
+            if e.name in named and not (accept and e is eff):
+                rejected.append({
+                    "effect": e.name, "reason_named": named[e.name]["reason"], "step": step,
+                    "nrmse_after": rr.metrics["nrmse"], "holdout_nrmse_before": current_ho,
+                    "holdout_nrmse_after": h, "holdout_gain": 1.0 - h / current_ho,
+                    "params": {p: rr.values[p] for p in e.params if p in rr.values},
+                    "text": (f"{e.name} was tried because {named[e.name]['reason']}: held-out "
+                             f"NRMSE {100 * current_ho:.2f} -> {100 * h:.2f} % "
+                             f"({100 * (1.0 - h / current_ho):+.1f} %), "
+                             + ("not enough to accept it" if not (accept and e is eff) and
+                                (1.0 - h / current_ho) < MIN_HOLDOUT_GAIN else
+                                f"less than {eff.name}'s"))})
+        if not accept:
             break
         alts = [e.name for h, e, _, _ in judged[1:] if (1.0 - h / current_ho) > 0.8 * gain]
         alts += [e.name for e, rr, _ in trials[2:]
@@ -511,10 +621,18 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
                   "holdout_nrmse_before": current_ho, "holdout_nrmse_after": ho},
             evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"], current_ho,
-                               ho), score=s["score"], caveats=caveats))
+                               ho) + (f"; named by the residual description: "
+                                      f"{named[eff.name]['reason']}" if eff.name in named
+                                      else ""), score=s["score"], caveats=caveats))
         warnings += [f"{eff.name}: {c}" for c in caveats]
         fit, current_ho = r2, ho
         held.update(eff.fixed)  # an accepted effect's held parameters stay held
+        if not_tried:
+            break
+    if not_tried:
+        history.append({"step": step, "stopped": (
+            f"time budget of {time_budget:g} s spent after {time.perf_counter() - t0:.0f} s: "
+            f"not tried: {', '.join(not_tried)}")})
     if prog:
         prog.done()
     unexplained = None
@@ -523,8 +641,11 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         unexplained = (f"structure remains that no catalogue effect explains: NRMSE "
                        f"{100 * fit.metrics['nrmse']:.1f} % with a smooth residual (lag-1 "
                        f"autocorrelation {rho:.2f}); see the residual maps")
-    return Diagnosis(base, base_fit, ho_base, wrong, findings, fit, current_ho, all_scores,
-                     unexplained, warnings, time.perf_counter() - t0, history, holdout_scheme)
+    d = Diagnosis(base, base_fit, ho_base, wrong, findings, fit, current_ho, all_scores,
+                  unexplained, warnings, time.perf_counter() - t0, history, holdout_scheme)
+    d.rejected = rejected
+    d.law_steps = law_degeneracy(fit)
+    return d
 
 
 def diagnosis_document(d: Diagnosis) -> dict:
@@ -552,6 +673,7 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "static_force": static_forces(d.final_fit),
         "temperature": temperature_trends(d.base_fit, everything=True),
         "unexplained": d.unexplained,
+        "rejected": d.rejected,
         "warnings": d.warnings,
         "elapsed_s": d.elapsed_s,
     }

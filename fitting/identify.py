@@ -160,7 +160,10 @@ class Fitter:
     def _sim_one(self, values, ft: FitTest) -> np.ndarray:
         T = ft.temperature if (self.has_temperature and self.model.has("thermal_fade")
                                and not self.model.has("thermal_mass")) else None
-        return models.simulate(self.model, values, ft.t, ft.x, temperature=T, h_max=self.h_max)
+        # the moving mass of the bench multiplies the conditioned (low-passed) acceleration
+        acc = ft.test.channels.get("acceleration")
+        return models.simulate(self.model, values, ft.t, ft.x, temperature=T, h_max=self.h_max,
+                               acceleration=acc)
 
     def simulate_all(self, values: dict[str, float]) -> list[np.ndarray]:
         if self._pool is None:

@@ -99,7 +99,7 @@ class SimResult:
 
 def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
              temperature=None, states: bool = False, accuracy: float = 1.0,
-             h_max: float | None = None):
+             h_max: float | None = None, acceleration=None):
     """Force [N] for displacement x [m] at times t [s].
 
     params:      parameter values by name (SI); missing ones take the model defaults.
@@ -109,6 +109,10 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
     h_max:       a fixed largest internal sub-step [s] instead of the one derived from the
                  parameters (a fitter keeps it fixed, so that the force is a smooth function of
                  the parameters: sub-step counts must not jump between two nearby evaluations).
+    acceleration: x'' [m/s^2] for the moving mass of the measurement chain, when a smoothed
+                 one is known (a measured x differentiated twice is mostly noise: a fit would
+                 then shrink the mass, as in any errors-in-variables regression); by default
+                 x differentiated twice.
 
     The kernel releases the GIL: tests of a campaign can be simulated in parallel threads.
     """
@@ -119,7 +123,7 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
     force = np.empty_like(t)
     rec = np.empty((len(t), K.NREC)) if states else np.empty((1, K.NREC))
     K.simulate_kernel(t, x, T, has_t, spec.p, spec.law_params, force, rec, states)
-    measured = apply_measurement(spec, t, x, force)
+    measured = apply_measurement(spec, t, x, force, acceleration)
     if not states:
         return measured
     return SimResult(t=t, force=measured, damper_force=force,
@@ -128,13 +132,15 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
                      temperature=rec[:, K.REC_T], reservoir=rec[:, K.REC_Q])
 
 
-def apply_measurement(spec: KernelSpec, t: np.ndarray, x: np.ndarray, force: np.ndarray):
+def apply_measurement(spec: KernelSpec, t: np.ndarray, x: np.ndarray, force: np.ndarray,
+                      acceleration=None):
     """Measurement chain: moving mass, channel delay, load-cell offset."""
     if spec.moving_mass == 0.0 and spec.delay == 0.0 and spec.offset == 0.0:
         return force
     out = force
     if spec.moving_mass != 0.0:
-        out = out + spec.moving_mass * derivative(t, x, 2)
+        acc = derivative(t, x, 2) if acceleration is None else acceleration
+        out = out + spec.moving_mass * acc
     if spec.delay != 0.0:
         out = np.interp(t - spec.delay, t, out)
     return out + spec.offset
