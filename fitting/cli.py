@@ -702,8 +702,11 @@ def cmd_diagnose(args) -> int:
     camp = ingest(args.data, ingest_options(args))
     if not 0.0 <= args.accuracy < 100.0:
         raise UserError(f"--accuracy {args.accuracy}: expected a percentage in [0, 100)")
+    if args.time_budget is not None and not args.time_budget > 0:
+        raise UserError(f"--time-budget {args.time_budget}: expected seconds > 0")
     d = diagnose(camp, base=args.base, max_effects=args.max_effects, folds=args.folds,
-                 accuracy=args.accuracy / 100.0, progress=not args.quiet)
+                 accuracy=args.accuracy / 100.0, progress=not args.quiet,
+                 time_budget=args.time_budget)
     doc = diagnosis_document(d)
     doc["warnings"] = list(camp.warnings) + doc["warnings"]
     doc["elapsed_s"] = _time.perf_counter() - t0
@@ -728,8 +731,12 @@ def cmd_diagnose(args) -> int:
         fm = doc["final_metrics"]
         print(f"final model {doc['final_model']}: NRMSE {100 * fm['nrmse']:.2f} % (held-out "
               f"{100 * fm['holdout_nrmse']:.2f} %) in {doc['elapsed_s']:.0f} s")
+        for r in doc["rejected"]:
+            print(f"rejected: {r['text']}")
         if doc["stopped"]:
             print(f"stopped: {doc['stopped']}")
+        if doc["device"]:
+            print(f"device: {doc['device']}")
         print(f"static force: {doc['static_force']['text']}")
         for tr in doc["temperature"]:
             if not tr["fade"]:
@@ -862,6 +869,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--base", default="maxwell", help="base model (default maxwell)")
     p.add_argument("--max-effects", type=int, default=3)
     p.add_argument("--folds", type=int, default=3, help="held-out folds over the tests")
+    p.add_argument("--time-budget", type=float, metavar="S",
+                   help="stop the search for effects after S seconds, saying which candidates "
+                        "were not tried (the findings so far stand)")
     p.add_argument("--accuracy", type=float, default=0.5, metavar="PERCENT",
                    help="force accuracy of the bench: once the held-out NRMSE is below it no "
                         "further effect is added (default 0.5 %%)")

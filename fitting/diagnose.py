@@ -71,6 +71,7 @@ class Diagnosis:
     holdout_scheme: str = ""
     rejected: list[dict] = field(default_factory=list)   # named causes tried and not accepted
     law_steps: list[dict] = field(default_factory=list)  # the final law, still a step?
+    device: str | None = None    # what the device is, when not a hydraulic damper
 
 
 # ---------------------------------------------------------------------------------------------
@@ -119,11 +120,22 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
     out: dict[str, dict] = {}
     steps = [w["law_step"] for w in wrong if "law_step" in w]
     if steps:
+        # friction in the step's place: the degenerate side of the law made linear (its knee
+        # held far above the test speeds, c1 its viscous slope), so that the friction element
+        # has to carry the step; accepted when the held-out error is not worse (it replaces
+        # two law parameters by one physical one, it adds nothing)
         f_c = float(np.mean([d["step_n"] for d in steps]))
-        law = {f"c1_{d['side']}": d["c2_ns_per_m"] for d in steps}
+        v_top = max([ft.velocity for ft in fit.tests] + [0.1])
+        law = {}
+        hold = {}
+        for d in steps:
+            law[f"c1_{d['side']}"] = d["c2_ns_per_m"]
+            hold[f"v_knee_{d['side']}"] = 10.0 * v_top
+            hold[f"c2_{d['side']}"] = d["c2_ns_per_m"]
         out["friction"] = {"reason": "; ".join(
             f"the base law is a step of {d['step_n']:.0f} N in {d['side']}" for d in steps),
-            "starts": [{"f_c": f_c, **law}, {"f_c": 0.5 * f_c, **law}]}
+            "starts": [{"f_c": f_c, **law}, {"f_c": 0.5 * f_c, **law}], "fixed": hold,
+            "replaces": "the dashpot law's step"}
     fades = [w for w in wrong if w.get("fade")]
     if fades:
         k = -float(np.mean([w["percent_per_k"] for w in fades])) / 100.0
@@ -403,7 +415,7 @@ def folds_of(tests, k: int) -> list[list[int]]:
     return [order[i::k] for i in range(k)]
 
 
-def cycle_blocks(test, k: int) -> list:
+def cycle_blocks(test, k: int, min_per_block: int = 2) -> list:
     """A test cut into k contiguous blocks of whole evaluated cycles, each a copy of the test
     whose evaluated window is that block (the simulation still runs from the test's start, so
     the state entering each block is right).  Used for held-out data when a campaign has too
@@ -413,10 +425,10 @@ def cycle_blocks(test, k: int) -> list:
 
     f = test.nominal.frequency
     a, b = test.evaluated if test.evaluated else (float(test.t[0]), float(test.t[-1]))
-    ncyc = int(np.floor((b - a) * f + 1e-6))
-    if ncyc < 2 * k:
+    ncyc = int(round((b - a) * f))  # the window runs from reversal to reversal
+    if ncyc < min_per_block * k:
         return []
-    edges = [a + round(i * ncyc / k) / f for i in range(k + 1)]
+    edges = [a + round(i * ncyc / k) / f for i in range(k)] + [b]
     return [dataclasses.replace(test, name=f"{test.name}[cycles {round((edges[i] - a) * f) + 1}-"
                                 f"{round((edges[i + 1] - a) * f)}]",
                                 evaluated=(edges[i], edges[i + 1]))
@@ -432,11 +444,15 @@ def holdout_splits(camp: Campaign, k: int = 3) -> tuple[list[tuple[Campaign, Cam
             out.append((Campaign([t for i, t in enumerate(camp.tests) if i not in fold]),
                         Campaign([camp.tests[i] for i in fold])))
         return out, f"{k}-fold over the {len(camp.tests)} tests (whole tests held out)"
-    blocks = [cycle_blocks(t, k) for t in camp.tests if t.nominal is not None]
+    # as many blocks as the shortest test allows (k, or down to 2 blocks of one cycle)
+    ncyc = [int(round((t.evaluated[1] - t.evaluated[0]) * t.nominal.frequency))
+            if t.evaluated else 0 for t in camp.tests if t.nominal is not None]
+    k = max(2, min(k, min(ncyc) // 2 if ncyc and min(ncyc) >= 2 * k else min(ncyc or [0])))
+    blocks = [cycle_blocks(t, k, min_per_block=1) for t in camp.tests if t.nominal is not None]
     if not blocks or any(not b for b in blocks):
-        raise DiagnosisError(f"{len(camp.tests)} test(s) with fewer than {2 * k} evaluated "
-                             "cycles each: too little data to hold any out (give more tests or "
-                             "longer tests)")
+        raise DiagnosisError(f"{len(camp.tests)} test(s) with fewer than 2 evaluated cycles "
+                             "each: too little data to hold any out (give more tests or longer "
+                             "tests)")
     out = []
     for i in range(k):
         out.append((Campaign([b for bl in blocks for j, b in enumerate(bl) if j != i]),
@@ -546,10 +562,10 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                 starts = [{k: v for k, v in {**fit.values, **st}.items() if k in m2.params}
                           for st in extra + eff.start(fit.values)]
             best = None
+            fx = {**held, **eff.fixed, **named.get(eff.name, {}).get("fixed", {})}
             for st in starts[:3]:
                 try:
-                    r2 = identify(camp, m2, start=st, fixed={**held, **eff.fixed} or None,
-                                  progress=False)
+                    r2 = identify(camp, m2, start=st, fixed=fx or None, progress=False)
                 except models.ModelError:
                     continue
                 if best is None or r2.metrics["cost"] < best.metrics["cost"]:
@@ -567,19 +583,29 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             if over_budget():
                 not_tried.append(eff.name + " (held-out check)")
                 continue
-            ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds,
-                                  {**held, **eff.fixed} or None)
+            fx = {**held, **eff.fixed, **named.get(eff.name, {}).get("fixed", {})}
+            ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds, fx or None)
             judged.append((ho, eff, r2, s))
         tried_named |= set(named)
         if not judged:
             break
+        # a replacement (a physical element in place of what the base law imitates) that
+        # predicts as well is preferred to a further effect: it removes the unphysical shape
+        repl = [z for z in judged if named.get(z[1].name, {}).get("replaces")
+                and z[0] <= 1.02 * current_ho]
         judged.sort(key=lambda z: z[0])
+        if repl and not any(1.0 - z[0] / current_ho >= MIN_HOLDOUT_GAIN and
+                            z[1].name not in named for z in judged[:1]):
+            judged.remove(repl[0])
+            judged.insert(0, repl[0])
         ho, eff, r2, s = judged[0]
         gain = 1.0 - ho / current_ho
+        replacing = bool(named.get(eff.name, {}).get("replaces")) and ho <= 1.02 * current_ho
         history.append({"step": step, "candidates": [
             {"effect": e.name, "nrmse": rr.metrics["nrmse"]} for e, rr, _ in trials],
             "holdout": {e.name: h for h, e, _, _ in judged}, "holdout_before": current_ho})
-        accept = not (gain < MIN_HOLDOUT_GAIN or r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"])
+        accept = replacing or not (gain < MIN_HOLDOUT_GAIN or
+                                   r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"])
         for h, e, rr, _ in judged:
             if e.name in named and not (accept and e is eff):
                 rejected.append({
@@ -623,10 +649,13 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"], current_ho,
                                ho) + (f"; named by the residual description: "
                                       f"{named[eff.name]['reason']}" if eff.name in named
-                                      else ""), score=s["score"], caveats=caveats))
+                                      else "") + (
+                f"; it replaces {named[eff.name]['replaces']} (the law made linear there)"
+                if replacing else ""), score=s["score"], caveats=caveats))
         warnings += [f"{eff.name}: {c}" for c in caveats]
         fit, current_ho = r2, ho
         held.update(eff.fixed)  # an accepted effect's held parameters stay held
+        held.update(named.get(eff.name, {}).get("fixed", {}))
         if not_tried:
             break
     if not_tried:
@@ -645,7 +674,36 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                   unexplained, warnings, time.perf_counter() - t0, history, holdout_scheme)
     d.rejected = rejected
     d.law_steps = law_degeneracy(fit)
+    d.device = device_summary(fit, findings)
     return d
+
+
+def device_summary(fit: FitResult, findings: list[Finding]) -> str | None:
+    """What the device is when it is not a hydraulic damper: friction found and the viscous
+    law carrying little force at the test speeds (a friction damper, a band brake)."""
+    if "f_c" not in fit.values or not any(f.effect == "friction" for f in findings):
+        return None
+    f_c = fit.values["f_c"]
+    spec = fit.model.compile(fit.values)
+    law = models.kernel.LAW_FUNCTIONS[spec.law_type]
+    lp = spec.law_params
+    v_top = max(ft.velocity for ft in fit.tests)
+    worst = max(abs(law(s * v, lp)[0]) for s in (1.0, -1.0) for v in np.linspace(0, v_top, 21))
+    offs = np.array(list(fit.offsets.values())) if fit.offsets else np.zeros(1)
+    parts = [f"dry friction f_c = {f_c / 1e3:.3g} kN"]
+    if np.ptp(offs) > 0.05 * f_c or abs(np.mean(offs)) > 0.05 * f_c:
+        parts[0] += (f" (with the per-test static force {np.mean(offs):+.0f} N: rebound "
+                     f"{(f_c + np.mean(offs)) / 1e3:.3g} kN, compression "
+                     f"{(f_c - np.mean(offs)) / 1e3:.3g} kN)")
+    if "play" in fit.values and any(f.effect == "backlash" for f in findings):
+        parts.append(f"free play {2e3 * fit.values['play']:.3g} mm in all "
+                     f"({1e3 * fit.values['play']:.3g} mm either side)")
+    if worst < 0.1 * f_c:
+        parts.append(f"no viscous law to speak of (the dashpot law carries at most {worst:.0f} N "
+                     f"up to {v_top * 1e3:.0f} mm/s, {100 * worst / f_c:.1f} % of the friction)")
+        return "not a hydraulic damper: " + ", ".join(parts)
+    parts.append(f"beside a viscous law of up to {worst / 1e3:.3g} kN at {v_top * 1e3:.0f} mm/s")
+    return ", ".join(parts)
 
 
 def diagnosis_document(d: Diagnosis) -> dict:
@@ -674,6 +732,7 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "temperature": temperature_trends(d.base_fit, everything=True),
         "unexplained": d.unexplained,
         "rejected": d.rejected,
+        "device": d.device,
         "warnings": d.warnings,
         "elapsed_s": d.elapsed_s,
     }

@@ -330,6 +330,10 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
                                              for t in doc["temperature"]) + "</ul>"
              if doc["temperature"] else "<p>no test changed temperature by more than "
                                         "5 K</p>"),
+            ("Named causes not accepted", "<ul>" + "".join(
+                f"<li>{_html.escape(r['text'])}</li>" for r in doc.get("rejected", []))
+             + "</ul>" if doc.get("rejected") else "<p>none</p>"),
+            ("Device", f"<p>{_html.escape(doc.get('device') or 'a hydraulic damper (no dry-friction device signature)')}</p>"),
             ("Unexplained", "<p>" + _html.escape(doc["unexplained"] or "nothing: no structure "
                                                  "left that the residual maps show") + "</p>"),
             ("Scores", _table([[s["effect"], f"{100 * s['score']:.1f} %"]
