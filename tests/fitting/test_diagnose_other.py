@@ -1,0 +1,129 @@
+"""Diagnosis of campaigns made differently from ours: other delays and masses, slow tests of
+three cycles, a dry-friction device with free play, a broken file among good ones; each in at
+most a minute on two cores."""
+import dataclasses
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from bench import export, presets, virtual
+from bench.condition import condition_records
+from bench.plan import Cycle, Plan, TestSpec
+from bench.record import RawRecord
+from fitting.diagnose import diagnose, diagnosis_document
+
+from tests.fitting.test_diagnose import BASE
+
+LIMIT_S = 60.0
+
+
+def _campaign(plan, model, truth, seed, offset=120.0):
+    known = __import__("models").get_model(model).params
+    r = virtual.run_plan(plan, model, {k: v for k, v in {**BASE, **truth}.items() if k in known},
+                         virtual.DAQ(seed=seed), virtual.BenchTerms(offset=offset))
+    return condition_records([RawRecord("virtual", r.t, {"displacement": r.x, "force": r.force,
+                                                         "temperature": r.temperature})])
+
+
+def _diagnose(camp):
+    t0 = time.perf_counter()
+    d = diagnosis_document(diagnose(camp, progress=False))
+    return d, time.perf_counter() - t0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("effect, model, name, lo, hi, seed", [
+    ("channel_delay", "maxwell+channel_delay", "delay", 5e-3, 15e-3, 1),
+    ("channel_delay", "maxwell+channel_delay", "delay", 5e-3, 15e-3, 2),
+    ("inertia", "maxwell+inertia", "mass", 30.0, 80.0, 3),
+    ("inertia", "maxwell+inertia", "mass", 30.0, 80.0, 4)])
+def test_effects_at_other_sizes(effect, model, name, lo, hi, seed):
+    """Delays of 5-15 ms (a CAN message every 10 ms and a filter) and masses of 30-80 kg are
+    found, each within 10 %, in under a minute."""
+    value = float(np.random.default_rng(seed).uniform(lo, hi))
+    d, el = _diagnose(_campaign(presets.preset("yaw-damper-full"), model, {name: value}, seed))
+    first = d["findings"][0]
+    assert first["effect"] == effect, [f["effect"] for f in d["findings"]]
+    assert first["params"][name]["value"] == pytest.approx(value, rel=0.10)
+    assert el < LIMIT_S
+
+
+@pytest.mark.slow
+def test_three_cycle_slow_tests_are_diagnosed():
+    """The yaw-damper programme with every slow test (below 0.35 Hz) run for 3 cycles, the
+    first a ramp: every test is evaluated (one cycle each for the slow ones) and the hidden
+    by-pass is found."""
+    plan = presets.preset("yaw-damper-full")
+    short = tuple(dataclasses.replace(t, cycles=2, ramp_cycles=1, settle_cycles=0)
+                  if t.cycle.frequency < 0.35 else t for t in plan.tests)
+    plan = dataclasses.replace(plan, tests=short)
+    camp = _campaign(plan, "ifsd", {"t_open": 0.45, "force_ratio": 0.4}, 8)
+    assert len(camp.tests) == len(plan.tests)
+    slow = [t for t in camp.tests if t.nominal.frequency < 0.35]
+    assert slow and all(t.meta["cycles"] == 1 for t in slow)
+    d, el = _diagnose(camp)
+    first = d["findings"][0]
+    assert first["effect"] == "fsd_bypass"
+    assert first["params"]["t_open"]["value"] == pytest.approx(0.45, rel=0.1)
+    assert el < LIMIT_S
+
+
+def friction_device_campaign(seed=4):
+    tests = tuple(TestSpec(f"A{a}-f{f}", Cycle.of(amplitude=a * 1e-3, frequency=f), cycles=3)
+                  for a, f in [(10, 0.5), (10, 1.0), (25, 0.2), (25, 0.5), (25, 1.0),
+                               (40, 0.1), (40, 0.5), (15, 2.0)])
+    plan = Plan("friction-device", tests, pause=1.0, sample_rate=500.0)
+    truth = {"k_s": 2e6, "c1_rebound": 200.0, "c2_rebound": 200.0, "c1_compression": 200.0,
+             "c2_compression": 200.0, "v_knee_rebound": 0.05, "v_knee_compression": 0.05,
+             "f_c": 3000.0, "play": 2e-3}
+    return _campaign(plan, "maxwell+friction+backlash", truth, seed, offset=50.0), truth
+
+
+@pytest.mark.slow
+def test_dry_friction_device_with_play_is_named():
+    """No viscous law, 3 kN of dry friction, 2 mm of play either side: the base law turns into
+    a step, which is said; friction replaces it and backlash follows, with their sizes, and
+    the device is named as what it is."""
+    camp, truth = friction_device_campaign()
+    d, el = _diagnose(camp)
+    assert any("law_step" in w and "dry friction" in w["text"] for w in d["wrong"])
+    effects = [f["effect"] for f in d["findings"]]
+    assert effects[:2] == ["friction", "backlash"], effects
+    fp = d["final_params"]
+    assert fp["f_c"]["value"] == pytest.approx(truth["f_c"], rel=0.10)
+    assert fp["play"]["value"] == pytest.approx(truth["play"], rel=0.10)
+    assert d["device"].startswith("not a hydraulic damper") and "no viscous law" in d["device"]
+    assert d["final_metrics"]["holdout_nrmse"] < 0.02
+    assert el < LIMIT_S
+
+
+@pytest.mark.slow
+def test_time_budget_stops_cleanly():
+    camp, _ = friction_device_campaign()
+    t0 = time.perf_counter()
+    d = diagnosis_document(diagnose(camp, progress=False, time_budget=1.0))
+    assert time.perf_counter() - t0 < 30
+    assert d["stopped"] and "time budget" in d["stopped"] and "not tried" in d["stopped"]
+
+
+@pytest.mark.slow
+def test_diagnose_cli_with_a_broken_file_among_good_ones(tmp_path):
+    plan = presets.preset("crh380b-4hz")
+    r = virtual.run_plan(plan, "maxwell", BASE, virtual.DAQ(seed=2), virtual.BenchTerms(offset=20))
+    folder = export.write_campaign(r.campaign, tmp_path / "c")
+    broken = tmp_path / "zz_broken.csv"
+    broken.write_text("time_s,displacement_mm,force_n\n0,0.1,2\n")
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder),
+                        str(broken), "--json", "-", "--quiet"], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads(p.stdout)
+    assert any("zz_broken.csv" in w for w in doc["warnings"])
+    p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder),
+                        str(broken), "--strict", "--quiet"], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 2 and "zz_broken.csv" in p.stderr and "Traceback" not in p.stderr
