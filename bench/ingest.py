@@ -104,12 +104,51 @@ def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict |
                 try:
                     doc = json.loads(side.read_text())
                     if doc.get("format") == "dampfit CAN log":
-                        names = [t["name"] for t in doc.get("tests", [])]
+                        names = [{"name": t["name"], "amplitude_mm": t.get("amplitude_mm"),
+                                  "frequency_hz": t.get("frequency_hz")}
+                                 for t in doc.get("tests", [])]
                 except (ValueError, KeyError, TypeError, AttributeError):
                     names = None
             out.append((p, names, None))
         else:
             raise IngestError(f"{p}: no such file or folder")
+    return out
+
+
+def assign_names(tests: list, entries: list, source: str) -> list[str]:
+    """Name the tests found in a record after the tests that were run (a plan, a manifest, a
+    CAN log's sidecar), in order.  Entries that carry their excitation (amplitude_mm,
+    frequency_hz) are matched: each test takes the next entry whose frequency is within 3 %
+    and amplitude within 10 %, so that a test lost to a damaged stretch of the log does not
+    shift the names of all that follow; the entries skipped are named in a warning."""
+    ents = [e if isinstance(e, dict) else {"name": e} for e in entries]
+    matchable = all(e.get("frequency_hz") and e.get("amplitude_mm") for e in ents)
+    out = []
+    if not matchable:
+        for t, e in zip(tests, ents):
+            t.name = e["name"]
+        if len(tests) != len(ents):
+            out.append(f"{source}: {len(tests)} tests found, the plan names {len(ents)}: names "
+                       "given in order, check them")
+        return out
+    j = 0
+    missed = []
+    for t in tests:
+        f, a = t.nominal.frequency, t.nominal.amplitude * 1e3
+        k = next((i for i in range(j, len(ents))
+                  if abs(f / ents[i]["frequency_hz"] - 1) <= 0.03
+                  and abs(a / ents[i]["amplitude_mm"] - 1) <= 0.10), None)
+        if k is None:
+            out.append(f"{source}: a test at {a:.3g} mm, {f:.4g} Hz matches no test of the plan "
+                       f"after {ents[j - 1]['name'] if j else 'the start'}: named {t.name}")
+            continue
+        missed += [e["name"] for e in ents[j:k]]
+        t.name = ents[k]["name"]
+        j = k + 1
+    missed += [e["name"] for e in ents[j:]]
+    if missed:
+        out.append(f"{source}: {len(missed)} planned test(s) not found in the record: "
+                   + ", ".join(missed))
     return out
 
 
@@ -130,8 +169,8 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
             warnings.append(f"skipped {path}: {exc}")
             continue
         for rec in records:
-            copts = ConditionOptions(**{**opts.condition.__dict__,
-                                        "names": names or opts.names})
+            entries = names or opts.names
+            copts = ConditionOptions(**{**opts.condition.__dict__, "names": None})
             try:
                 ts, ws = condition(rec, copts)
             except IngestError as exc:
@@ -140,9 +179,8 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
                 skipped.append({"file": rec.source, "reason": str(exc)})
                 warnings.append(f"skipped {rec.source}: {exc}")
                 continue
-            if not names and opts.names and len(ts) != len(opts.names):
-                ws.append(f"{rec.source}: {len(ts)} tests found, the plan names "
-                          f"{len(opts.names)}: names given in order, check them")
+            if entries:
+                ws += assign_names(ts, entries, rec.source)
             warnings += ws
             for t in ts:
                 if nominal is not None and "frequency_hz" in nominal:

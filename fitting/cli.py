@@ -503,7 +503,8 @@ def _plan_names(ref: str) -> list[str]:
     from bench.presets import PRESETS, preset
 
     plan = preset(ref) if ref in PRESETS else load_plan(ref)
-    return [t.name for t in plan.tests]
+    return [{"name": t.name, "amplitude_mm": t.cycle.amplitude * 1e3,
+             "frequency_hz": t.cycle.frequency} for t in plan.tests]
 
 
 def add_ingest_flags(p) -> None:

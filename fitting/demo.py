@@ -78,7 +78,10 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
          "iFSD-type yaw damper whose valve the diagnosis is not told about")
     camp = ingest([log], IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC),
                                                       shifts={"force": 0.002}),
-                                       names=[t.name for t in plan.tests]))
+                                       names=[{"name": t.name,
+                                               "amplitude_mm": t.cycle.amplitude * 1e3,
+                                               "frequency_hz": t.cycle.frequency}
+                                              for t in plan.tests]))
     step(f"ingested {len(camp)} tests from the log (DBC {export.BENCH_DBC.name}, force latency "
          "2 ms removed)")
     d = diagnose(camp, "maxwell", progress=False)

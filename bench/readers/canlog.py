@@ -154,6 +154,111 @@ def _counter_signal(msg, exclude: set[str]):
     return None, 0
 
 
+class _Damage(list):
+    """Damaged stretches met while reading a log: (byte offset, what, time before, after)."""
+
+
+def _resilient_blf(path: Path, damage: _Damage):
+    """A BLF reader that keeps every intact part of a damaged file.
+
+    A BLF is a file header and a row of LOG_CONTAINER objects ("LOBJ"), each holding zlib data
+    of CAN frame objects.  python-can's reader stops at the first bad byte (and refuses a file
+    whose header block is overwritten).  Here a container that cannot be read (a bad
+    signature, an impossible size, data that does not inflate or parse) is skipped and the
+    next container found again by its signature; the frames inside the good containers are
+    parsed by python-can itself.  A damaged header leaves the absolute start time unknown
+    (time stays relative).  Every skip is recorded in ``damage``."""
+    import struct
+    import zlib
+
+    from can.io import blf
+
+    raw = path.read_bytes()
+
+    class Reader(blf.BLFReader):
+        def __init__(self):  # no file: the bytes are parsed here
+            self._tail = b""
+            self._pos = 0
+            self.start_timestamp = 0.0
+            head = raw[:blf.FILE_HEADER_STRUCT.size]
+            self.pos = 0
+            ok = False
+            if len(head) == blf.FILE_HEADER_STRUCT.size:
+                h = blf.FILE_HEADER_STRUCT.unpack(head)
+                if h[0] == b"LOGG" and blf.FILE_HEADER_STRUCT.size <= h[1] < len(raw):
+                    try:
+                        self.start_timestamp = blf.systemtime_to_timestamp(h[14:22])
+                    except (ValueError, OverflowError, OSError):
+                        self.start_timestamp = 0.0
+                    self.pos = h[1]
+                    ok = True
+            if not ok:
+                damage.append((0, "the file header is damaged: start time unknown, time kept "
+                               "relative", None, None))
+                self.pos = raw.find(b"LOBJ")
+                if self.pos < 0:
+                    raise IngestError(f"{path}: no BLF object in the file (the header is "
+                                      "damaged and no container signature follows)")
+
+        def stop(self):
+            pass
+
+        def __iter__(self):
+            hdr = blf.OBJ_HEADER_BASE_STRUCT
+            pos = self.pos
+            resync = False
+            last_t = None
+            while pos + hdr.size <= len(raw):
+                sig, _, _, size, typ = hdr.unpack_from(raw, pos)
+                good = sig == b"LOBJ" and hdr.size + blf.LOG_CONTAINER_STRUCT.size <= size \
+                    <= len(raw) - pos
+                msgs = []
+                if good and typ == blf.LOG_CONTAINER:
+                    body = raw[pos + hdr.size:pos + size]
+                    try:
+                        method, _ = blf.LOG_CONTAINER_STRUCT.unpack_from(body)
+                        data = body[blf.LOG_CONTAINER_STRUCT.size:]
+                        if method == blf.ZLIB_DEFLATE:
+                            data = zlib.decompressobj().decompress(data)
+                        elif method != blf.NO_COMPRESSION:
+                            raise blf.BLFParseError(f"unknown compression {method}")
+                        if resync:  # the object stream restarts at the first signature
+                            self._tail = b""
+                            k = data.find(b"LOBJ")
+                            data = data[k:] if k >= 0 else b""
+                        msgs = list(self._parse_container(data))
+                    except (zlib.error, struct.error, blf.BLFParseError, ValueError,
+                            IndexError) as exc:
+                        good = False
+                        err = f"{type(exc).__name__}: {exc}"
+                elif good:  # another object type at the top level: skipped as python-can does
+                    pos += size + size % 4
+                    continue
+                else:
+                    err = "no container signature"
+                if good:
+                    if resync and damage and damage[-1][3] is None and msgs:
+                        off, what, before, _ = damage[-1]
+                        damage[-1] = (off, what, before, msgs[0].timestamp)
+                    resync = False
+                    for m in msgs:
+                        last_t = m.timestamp
+                        yield m
+                    pos += size + size % 4
+                    continue
+                # damaged: record it once per stretch, then find the next container
+                if not resync:
+                    damage.append((pos, f"damaged container ({err})", last_t, None))
+                resync = True
+                self._tail = b""
+                nxt = raw.find(b"LOBJ", pos + 4)
+                if nxt < 0:
+                    break
+                pos = nxt
+
+    return Reader()
+
+
 def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRecord, CanSummary]:
     """Decode a CAN log into a raw record (raises IngestError with the id summary when no DBC
     signal for displacement and force matched)."""
@@ -188,8 +293,12 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
             known[(m.frame_id, m.is_extended_frame)] = m.name
     t_first = None
     t_last = None
+    damage = _Damage()
     try:
-        reader = can.LogReader(p)
+        reader = _resilient_blf(path, damage) if path.suffix.lower() == ".blf" else \
+            can.LogReader(p)
+    except IngestError:
+        raise
     except ValueError as exc:
         raise IngestError(f"{p}: not a CAN log format python-can reads ({exc}); suffixes: "
                           f"{', '.join(CAN_SUFFIXES)}") from None
@@ -259,7 +368,8 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
                               f"frames ({type(exc).__name__}: {exc})") from None
         raise
     if summary.frames == 0:
-        raise IngestError(f"{p}: no CAN frames in the log")
+        raise IngestError(f"{p}: no CAN frames in the log"
+                          + (f" ({damage[0][1]})" if damage else ""))
     summary.duration_s = float(t_last - t_first)
     start = None
     if t_first is not None and t_first > 1e8:  # epoch time stamps (BLF, some TRC)
@@ -354,6 +464,16 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     for ch, s in opts.shifts.items():
         notes.append(f"{ch} stream shifted by {-s * 1e3:+.3f} ms")
     quality = []
+    for off, what, before, after in damage:
+        if before is None and after is None:
+            quality.append(f"byte {off}: {what}")
+            continue
+        span = (f"{before - t_first:.3f} s to {after - t_first:.3f} s" if before is not None
+                and after is not None else
+                f"after {before - t_first:.3f} s to the end" if before is not None else
+                f"the start to {after - t_first:.3f} s")
+        quality.append(f"byte {off}: {what}: the frames from {span} are lost (the rest is kept; "
+                       "nothing is interpolated across)")
     if summary.error_frames or summary.remote_frames:
         quality.append(f"dropped {summary.error_frames} error and {summary.remote_frames} remote "
                        "frames")

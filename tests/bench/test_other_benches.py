@@ -158,3 +158,69 @@ def test_long_record_gives_the_frequency_and_cycles_of_its_parts(tmp_path):
     # between them), 1 settle cycle
     assert long.meta["cycles"] == 298
     assert part.meta["cycles"] == 48
+
+
+@pytest.fixture(scope="module")
+def blf_log(tmp_path_factory, slow_run):
+    path = tmp_path_factory.mktemp("blf") / "run.blf"
+    r = slow_run
+    export.write_can_log(r.t, r.x, r.force, r.temperature, path)
+    return path
+
+
+def _blf_ingest(path):
+    from bench.readers.canlog import CanOptions
+
+    return ingest([path], IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC))))
+
+
+def test_blf_with_bit_errors_keeps_every_intact_container(tmp_path, blf_log):
+    good = _blf_ingest(blf_log)
+    raw = bytearray(blf_log.read_bytes())
+    mid = len(raw) // 2
+    for i in range(mid, mid + 300, 7):  # bit errors in the middle of the file
+        raw[i] ^= 0x5A
+    bad = tmp_path / "bits.blf"
+    bad.write_bytes(bytes(raw))
+    camp = _blf_ingest(bad)
+    lost = [w for w in camp.warnings if "damaged container" in w]
+    assert len(lost) == 1 and "are lost" in lost[0]
+    a, b = map(float, __import__("re").search(r"from ([\d.]+) s to ([\d.]+) s", lost[0]).groups())
+    assert 0 < a < b and b - a < 10.0
+    # the frames before and after the damage are kept: the tests outside the lost span are
+    # there with the same excitation as from the intact log
+    kept = [t for t in good.tests if t.start_s + t.duration < a or t.start_s > b]
+    assert len(kept) >= 3
+    for t in kept:
+        match = [u for u in camp.tests if abs(u.start_s - t.start_s) < 0.5]
+        assert match and match[0].nominal.frequency == pytest.approx(t.nominal.frequency,
+                                                                     rel=1e-3)
+    assert len(camp.tests) < len(good.tests) + 1
+
+
+def test_blf_with_an_overwritten_header_is_read(tmp_path, blf_log):
+    raw = bytearray(blf_log.read_bytes())
+    raw[:144] = b"\x00" * 144
+    bad = tmp_path / "head.blf"
+    bad.write_bytes(bytes(raw))
+    camp = _blf_ingest(bad)
+    assert len(camp.tests) == len(_blf_ingest(blf_log).tests)
+    assert any("header is damaged" in w for w in camp.warnings)
+    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(bad), "--dbc",
+                        str(export.BENCH_DBC), "--json", "-"], capture_output=True, text=True)
+    assert r.returncode == 0 and "Traceback" not in r.stderr
+
+
+def test_lost_test_does_not_shift_the_names(tmp_path, blf_log):
+    """A plan's names are matched by excitation: a test lost to damage leaves the others'
+    names right, and the lost one is named."""
+    from bench.ingest import assign_names
+
+    camp = _blf_ingest(blf_log)
+    plan = _plan_3cycle_slow()
+    entries = [{"name": t.name, "amplitude_mm": t.cycle.amplitude * 1e3,
+                "frequency_hz": t.cycle.frequency} for t in plan.tests]
+    tests = [t for i, t in enumerate(camp.tests) if i != 1]
+    notes = assign_names(tests, entries, "log")
+    assert [t.name for t in tests] == [t.name for i, t in enumerate(plan.tests) if i != 1]
+    assert any("A50-v30" in n and "not found" in n for n in notes)
