@@ -91,7 +91,25 @@ kind, path, dbc = sys.argv[1], sys.argv[2], sys.argv[3]
 if kind == "csv":
     camp = ingest([path])
     n = sum(len(t.t) for t in camp.tests)
-    extra = {{"tests": len(camp)}}
+    extra = {{"tests": len(camp), "frequency_hz": camp.tests[0].nominal.frequency,
+              "cycles": camp.tests[0].meta["cycles"]}}
+elif kind == "csv-reader":  # the reader alone (no conditioning)
+    from bench.readers.csvtext import read_text, _scan_lines
+    import numpy as np
+    import pandas
+    t0 = time.perf_counter()
+    # numba's first dispatch in a process loads its registries (~0.5 s, paid once by any
+    # command, like an import): timed apart
+    _scan_lines(np.zeros(1, np.uint8), np.zeros(256, np.bool_), -1)
+    numba_first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    n = len(read_text(path)[0].t)
+    extra = {{"numba_first_dispatch_s": numba_first}}
+elif kind == "pandas":  # the reference: pandas' C parser on the same file, nothing else
+    import pandas
+    t0 = time.perf_counter()
+    n = len(pandas.read_csv(path))
+    extra = {{}}
 else:
     rec, summ = read_can(path, CanOptions(dbc=dbc))
     n = summ.frames
@@ -134,6 +152,13 @@ def main() -> None:
     r = measure("csv", csv)
     r["rows_per_s"] = r.pop("per_second")
     res["csv"] = r
+    # the reader side by side with pandas.read_csv of the same file (imports excluded)
+    rd, pd_ = measure("csv-reader", csv), measure("pandas", csv)
+    res["csv_reader_s"] = rd["seconds"]
+    res["csv_reader_numba_first_dispatch_s"] = rd["numba_first_dispatch_s"]
+    res["csv_pandas_read_csv_s"] = pd_["seconds"]
+    res["csv_reader_over_pandas"] = rd["seconds"] / pd_["seconds"]
+    res["targets"] = {"csv_reader_over_pandas": 5.0}
     asc = wd / f"bench_{args.can_gb:g}gb.asc"
     t0 = time.perf_counter()
     make_asc(asc, args.can_gb)

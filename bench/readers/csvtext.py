@@ -146,6 +146,7 @@ class Block:
     first_row: str           # the first data line (for date-time columns)
     width: int               # fields per row (a trailing delimiter not counted)
     trailing: bool           # rows end with a delimiter
+    odd_words: set = field(default_factory=set)  # non-numeric cells of its data lines
 
 
 @njit(cache=True)
@@ -297,9 +298,13 @@ def find_blocks(raw: bytes, encoding: str, sep, dec, path: str) -> list[Block]:
                 col = header[bad] if bad is not None and bad < len(header) else "?"
                 raise IngestError(f"{path}, line {k + 1}, column {(bad or 0) + 1} ({col!r}): "
                                   f"{cells[bad or 0]!r} is not a number")
+        odd = set()
+        for r in np.flatnonzero(L.flagged[i:last + 1]) + i:
+            odd.update(c for c in _split(L.text(r), sep) if c and not _NUM.match(
+                c.replace(dec, ".") if dec != "." else c))
         blocks.append(Block(header, units, i + 1, rows + 1,
                             (int(L.starts[i]), int(L.ends[last])), meta, first_text, width,
-                            trailing))
+                            trailing, odd))
         meta_start = k
         nxt = candidates[candidates > k] if k < n_lines else candidates[:0]
         if not len(nxt):
@@ -315,12 +320,15 @@ def _column_arrays(block: Block, raw: bytes, encoding: str, sep, dec: str, path:
     stamp_cols = [c for c in range(width) if _is_stamp(first[c])]
     ncols = width + (1 if block.trailing else 0)
     body = io.BytesIO(raw[block.span[0]:block.span[1]])
+    # pandas' own missing-value words cover all but a few of ours; the extra list (which slows
+    # the parser) only when those few occur (only lines with letters can hold them)
+    na = sorted(_MISSING - {""}) if block.odd_words & {"na", "NAN", "inf", "-inf"} else None
     try:
         df = pd.read_csv(body, sep=sep if sep is not None else r"\s+", header=None,
                          decimal=dec, names=list(range(ncols)), usecols=list(range(width)),
                          dtype={c: str for c in stamp_cols}, encoding=encoding,
-                         na_values=sorted(_MISSING - {""}), keep_default_na=True, quotechar='"',
-                         engine="c", index_col=False, skip_blank_lines=True, low_memory=False)
+                         na_values=na, keep_default_na=True, quotechar='"',
+                         engine="c", index_col=False, skip_blank_lines=True)
     except (pd.errors.ParserError, ValueError) as exc:
         m = re.search(r"line (\d+)", str(exc))
         where = ""
