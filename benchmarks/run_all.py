@@ -47,6 +47,9 @@ def table(res: dict) -> str:
             add(f"simulate {m}", f"{r['samples_per_s'] / 1e6:.1f}", "M samples/s",
                 f"{s['targets'][m + '_samples_per_s'] / 1e6:g} M/s; {r['speedup_vs_reference']:.0f}x "
                 f"{r['reference']}")
+    for k, r in s.get("stiffness", {}).items():
+        add(f"simulate {r['model']}, {k.replace('_', ' ')}", f"{r['samples_per_s'] / 1e6:.1f}",
+            "M samples/s", "cost independent of stiffness: within 2x of typical")
     if "step_us_per_call" in s:
         add("co-simulation step()", f"{s['step_us_per_call']:.2f}", "us/call", "5 us")
     f = res.get("fit", {}).get("models", {})
@@ -57,13 +60,17 @@ def table(res: dict) -> str:
     if "ifsd" in f:
         add("fit ifsd (staged valve fit)", f"{f['ifsd']['dampfit_seconds']:.1f}", "s", "10 s")
     for label, c in res.get("diagnose", {}).get("cases", {}).items():
-        add(f"diagnose yaw-damper-full, {label}", f"{c['seconds']:.1f}", "s",
+        add(f"diagnose, {label}", f"{c['seconds']:.1f}", "s",
             f"60 s; found {', '.join(c['findings']) or 'nothing'}")
     i = res.get("ingest", {})
     if "csv" in i:
         add(f"ingest CSV ({i['csv']['items'] / 1e6:.1f} M rows)",
             f"{i['csv']['rows_per_s'] / 1e3:.0f}", "k rows/s",
             f"peak {i['csv']['peak_rss_mb']:.0f} MB")
+    if "csv_reader_over_pandas" in i:
+        add("CSV reader alone vs `pandas.read_csv` of the same file",
+            f"{i['csv_reader_over_pandas']:.1f}", "x", f"5x; {i['csv_reader_s']:.2f} s against "
+            f"{i['csv_pandas_read_csv_s']:.2f} s")
     if "can_asc" in i:
         c = i["can_asc"]
         add(f"ingest CAN ASC ({c['file_mb'] / 1e3:.2f} GB, {c['items'] / 1e6:.1f} M frames)",
