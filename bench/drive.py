@@ -101,9 +101,9 @@ def build_drive(plan: Plan, sample_rate: float | None = None, tests: list[int] |
 
 
 def write_drive_csv(drive: Drive, path, force: bool = False):
-    """CSV: ``time_s,displacement_mm`` with the plan named in a comment line."""
-    lines = [f"# dampfit drive for plan {drive.plan.name}: {len(drive.t)} samples at "
-             f"{1.0 / (drive.t[1] - drive.t[0]):g} Hz", "time_s,displacement_mm"]
+    """CSV: ``time_s,displacement_mm`` (no comment line: it reads with pandas.read_csv and no
+    options; the plan is saved with ``--save``)."""
+    lines = ["time_s,displacement_mm"]
     lines += [f"{a:.6f},{b * 1e3:.6f}" for a, b in zip(drive.t, drive.x)]
     return atomic_write(path, "\n".join(lines) + "\n", force=force)
 

@@ -31,13 +31,13 @@ from typing import Callable
 
 import numpy as np
 
+from dampfit_datasets import path as _shipped  # package data (importlib.resources)
 from models._io import OutputExistsError, atomic_folder, atomic_write
 
 from .campaign import Campaign, Test
 
 KELVIN = 273.15
-DATASETS = Path(__file__).resolve().parents[1] / "datasets"
-BENCH_DBC = DATASETS / "bench.dbc"
+BENCH_DBC = _shipped("bench.dbc")
 START = _dt.datetime(2026, 3, 2, 9, 0, 0)
 
 

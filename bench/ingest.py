@@ -56,8 +56,28 @@ def _read_text(path: Path, opts: IngestOptions) -> list[RawRecord]:
 
 
 def _read_can(path: Path, opts: IngestOptions) -> list[RawRecord]:
-    rec, _ = read_can(path, opts.can)
+    can = opts.can
+    if can.dbc is None and _sidecar(path).get("format") == "dampfit CAN log":
+        # a log the virtual bench wrote: its signals are in the shipped bench DBC
+        from dataclasses import replace
+
+        from .export import BENCH_DBC
+
+        can = replace(can, dbc=str(BENCH_DBC))
+    rec, _ = read_can(path, can)
     return [rec]
+
+
+def _sidecar(path: Path) -> dict:
+    """The JSON that ``dampfit bench`` writes beside a CAN log (FILE.blf.json), or {}."""
+    side = path.with_name(path.name + ".json")
+    if not side.is_file():
+        return {}
+    try:
+        doc = json.loads(side.read_text())
+    except (ValueError, OSError):
+        return {}
+    return doc if isinstance(doc, dict) else {}
 
 
 register_reader("text", (".csv", ".txt", ".tsv", ".dat", ".prn", ""), _read_text)
@@ -98,16 +118,14 @@ def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict |
                     raise IngestError(f"{p}: an empty folder")
                 out += [(f, None, None) for f in files]
         elif p.is_file():
-            side = p.with_name(p.name + ".json")  # dampfit bench writes FILE.blf.json
+            doc = _sidecar(p)  # dampfit bench writes FILE.blf.json
             names = None
-            if side.is_file():
+            if doc.get("format") == "dampfit CAN log":
                 try:
-                    doc = json.loads(side.read_text())
-                    if doc.get("format") == "dampfit CAN log":
-                        names = [{"name": t["name"], "amplitude_mm": t.get("amplitude_mm"),
-                                  "frequency_hz": t.get("frequency_hz")}
-                                 for t in doc.get("tests", [])]
-                except (ValueError, KeyError, TypeError, AttributeError):
+                    names = [{"name": t["name"], "amplitude_mm": t.get("amplitude_mm"),
+                              "frequency_hz": t.get("frequency_hz")}
+                             for t in doc.get("tests", [])]
+                except (KeyError, TypeError, AttributeError):
                     names = None
             out.append((p, names, None))
         else:
@@ -261,7 +279,7 @@ def write_conditioned(camp: Campaign, folder, force: bool = False) -> Path:
                 cols.append(t.temperature - 273.15)
                 head += ",temperature_c"
             data = np.column_stack(cols)
-            lines = [f"# dampfit conditioned test {t.name} from {t.source}", head]
+            lines = [head]  # what the test is and where it came from: manifest.json
             lines += [",".join(f"{v:.9g}" for v in r) for r in data]
             (tmp / name).write_text("\n".join(lines) + "\n")
             row["file"] = name

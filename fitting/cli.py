@@ -166,10 +166,18 @@ def cmd_simulate(args) -> int:
                      "temperature_k": res.temperature})
     header = ",".join(cols)
     body = np.column_stack(list(cols.values()))
-    lines = [f"# dampfit {tool_version()} simulate {models.get_model(model).name} "
-             f"{json.dumps(params)}", header]
+    meta = {"tool": f"dampfit {tool_version()}", "command": "simulate",
+            "model": models.get_model(model).name, "params": params,
+            "samples": len(t), "columns": list(cols)}
+    side = Path(str(args.out) + ".json")
+    if side.exists() and not args.force:
+        raise OutputExistsError(f"{side}: exists already; use --force to overwrite it")
+    # the table reads with pandas.read_csv(path) and no options: the metadata goes beside it
+    lines = ([f"# dampfit {tool_version()} simulate {models.get_model(model).name} "
+              f"{json.dumps(params)}"] if args.comment else []) + [header]
     lines += [",".join(f"{v:.9g}" for v in row) for row in body]
     atomic_write(args.out, "\n".join(lines) + "\n", force=args.force)
+    atomic_write(side, json.dumps(meta, indent=2) + "\n", force=True)
     print(f"wrote {args.out}: {len(t)} samples, force {res.force.min():.1f} .. "
           f"{res.force.max():.1f} N")
     return 0
@@ -898,6 +906,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sine", metavar="A_MM,F_HZ[,CYCLES]", help="sinusoidal drive instead")
     p.add_argument("--rate", type=float, default=1000.0, help="sample rate for --sine [Hz]")
     p.add_argument("--states", action="store_true", help="also write internal states")
+    p.add_argument("--comment", action="store_true",
+                   help="start the CSV with a '# dampfit ...' line (the metadata is always in "
+                        "OUT.json beside it; without this the CSV reads with pandas.read_csv "
+                        "and no options)")
     p.add_argument("--out", required=True, help="output CSV")
     p.add_argument("--force", action="store_true", help="overwrite an existing output")
     p.set_defaults(func=cmd_simulate)

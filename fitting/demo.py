@@ -18,11 +18,12 @@ import json
 import time
 from pathlib import Path
 
+from dampfit_datasets import path as _shipped  # package data (importlib.resources)
 from models._io import OutputExistsError, atomic_write
 
-DATA = Path(__file__).resolve().parents[1] / "datasets" / "demo"
-LOG = DATA / "yaw-damper-full.blf"
-PLAN = DATA / "yaw-damper-full.toml"
+DATA = _shipped("demo")
+LOG = _shipped("demo", "yaw-damper-full.blf")
+PLAN = _shipped("demo", "yaw-damper-full.toml")
 
 
 def _outputs(out: Path) -> dict[str, Path]:

@@ -189,7 +189,7 @@ def test_drive_files(tmp_path):
     plan = presets.preset("crh380b-4hz")
     d = drv.build_drive(plan)
     drv.write_drive_csv(d, tmp_path / "d.csv")
-    data = np.loadtxt(tmp_path / "d.csv", delimiter=",", skiprows=2)
+    data = np.loadtxt(tmp_path / "d.csv", delimiter=",", skiprows=1)  # one names row
     np.testing.assert_allclose(data[:, 1], d.x * 1e3, atol=1e-6)
     drv.write_drive_profile(d, tmp_path / "d.txt")
     lines = (tmp_path / "d.txt").read_text().splitlines()

@@ -39,14 +39,15 @@ def test_simulate_sine_writes_csv_and_refuses_overwrite(tmp_path, capsys):
             "--out", str(out)]
     assert main(args) == 0
     lines = out.read_text().splitlines()
-    assert lines[1].startswith("time_s,displacement_m,force_n,piston_displacement_m")
-    data = np.loadtxt(out, delimiter=",", skiprows=2)
+    assert lines[0].startswith("time_s,displacement_m,force_n,piston_displacement_m")
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
     assert data.shape[1] == 8 and data[:, 5].max() > 0.99  # the by-pass opened
     before = out.read_text()
     assert main(args) == 2
     assert "exists already" in capsys.readouterr().err
     assert out.read_text() == before
     assert main(args + ["--force"]) == 0
+    assert (tmp_path / "f.csv.json").is_file()
 
 
 def test_simulate_from_drive_file(tmp_path):
@@ -56,7 +57,7 @@ def test_simulate_from_drive_file(tmp_path):
                header="time_s,displacement_mm", comments="")
     out = tmp_path / "force.csv"
     assert main(["simulate", "maxwell", "--drive", str(drive), "--out", str(out)]) == 0
-    data = np.loadtxt(out, delimiter=",", skiprows=2)
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
     np.testing.assert_allclose(data[:, 1], 2.5e-3 * np.sin(2 * np.pi * 1.91 * t), atol=1e-12)
 
 
@@ -87,3 +88,30 @@ def test_kstar_matches_closed_form(capsys):
         cf = row["closed_form"]
         assert row["k_storage_n_per_m"] == pytest.approx(cf["k_storage_n_per_m"], rel=5e-3)
         assert row["k_loss_n_per_m"] == pytest.approx(cf["k_loss_n_per_m"], rel=5e-3)
+
+
+def test_output_tables_read_with_pandas_and_no_options(tmp_path):
+    """simulate --out, plan --drive and ingest --out write tables that pandas.read_csv reads
+    as they are; the metadata goes into a sidecar JSON (or a --comment line on request)."""
+    import json as _json
+
+    import pandas as pd
+
+    from fitting.cli import main
+
+    out = tmp_path / "f.csv"
+    assert main(["simulate", "maxwell", "--sine", "2.5,1.91", "--out", str(out)]) == 0
+    df = pd.read_csv(out)
+    assert list(df.columns)[:3] == ["time_s", "displacement_m", "force_n"] and len(df) > 100
+    meta = _json.loads((tmp_path / "f.csv.json").read_text())
+    assert meta["model"] == "maxwell" and meta["samples"] == len(df)
+    assert main(["simulate", "maxwell", "--sine", "2.5,1.91", "--out", str(out)]) == 2
+    assert main(["simulate", "maxwell", "--sine", "2.5,1.91", "--out", str(out), "--force",
+                 "--comment"]) == 0
+    assert out.read_text().startswith("# dampfit")
+    assert main(["plan", "crh380b-4hz", "--drive", str(tmp_path / "d.csv")]) in (0, 1)
+    assert list(pd.read_csv(tmp_path / "d.csv").columns) == ["time_s", "displacement_mm"]
+    assert main(["bench", "crh380b-4hz", "--model", "maxwell", "--out", str(tmp_path / "c")]) == 0
+    assert main(["ingest", str(tmp_path / "c"), "--out", str(tmp_path / "cond")]) == 0
+    first = sorted((tmp_path / "cond").glob("*.csv"))[0]
+    assert "force_n" in pd.read_csv(first).columns

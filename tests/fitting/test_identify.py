@@ -124,7 +124,7 @@ def test_real_data_maxwell_fits_every_file(real_data):
 
 
 def test_characteristic_table_symmetric_vs_asymmetric():
-    ch = read_table(presets.__file__.replace("bench/presets.py", "datasets/crh380b_table1.csv"))
+    ch = read_table(__import__("dampfit_datasets").path("crh380b_table1.csv"))
     assert len(ch.velocity) == 6 and np.all(ch.compression < 0)
     sym = fit_table(ch, "bilinear", symmetric=True)
     asym = fit_table(ch, "bilinear", symmetric=False)
@@ -171,7 +171,7 @@ def test_fit_cli_json_card_report_and_simulate(tmp_path):
                         "--drive", str(drive), "--out", str(out), "--with-measurement"],
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
-    sim = np.loadtxt(out, delimiter=",", skiprows=2)[:, 2]
+    sim = np.loadtxt(out, delimiter=",", skiprows=1)[:, 2]
     ev = (test.t >= test.evaluated[0]) & (test.t <= test.evaluated[1])
     err = np.sqrt(np.mean((sim[ev] - test.force[ev]) ** 2)) / np.std(test.force[ev])
     assert err < 0.03

@@ -131,8 +131,8 @@ def test_subvar_syntax_and_values(tmp_path):
 def test_csv_tables(tmp_path):
     card = card_of("maxwell")
     out = export(card, "csv", tmp_path / "tables")
-    fv = pd.read_csv(out / "fv.csv", comment="#")
-    ks = pd.read_csv(out / "kstar.csv", comment="#")
+    fv = pd.read_csv(out / "fv.csv")  # no options: no comment lines
+    ks = pd.read_csv(out / "kstar.csv")
     assert list(fv.columns) == ["velocity_m_per_s", "force_rebound_n", "force_compression_n"]
     assert (fv.force_rebound_n > 0).all() and (fv.force_compression_n < 0).all()
     assert ks.frequency_hz.min() == 0.5 and ks.frequency_hz.max() == 20
