@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -593,7 +594,9 @@ def fit_document(res, camp, elapsed: float) -> dict:
         "converged": res.converged,
         "method": res.method,
         "nfev": res.nfev,
-        "internal_step_s": res.h_max,
+        # None: one exact step per sample (a massless model without valves)
+        "internal_step_s": res.h_max if res.h_max is not None and math.isfinite(res.h_max)
+        else None,
         "elapsed_s": elapsed,
     }
 

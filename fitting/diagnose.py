@@ -34,6 +34,7 @@ MIN_SCORE = 0.05          # share of the residual an effect must be able to expl
 MIN_HOLDOUT_GAIN = 0.10   # relative held-out NRMSE improvement to accept an effect
 ACCURACY = 0.005          # force accuracy of the bench (NRMSE): no effect is added below it
 CONFOUND_RHO = 0.9        # |correlation| of two parameters that the tests hardly separate
+UNEXPLAINED_MARGIN = 0.05  # final held-out NRMSE above this: say where the structure is
 DEGENERATE_KNEE = 2e-3    # m/s: a knee below this with a steep first slope is a step at v = 0
 DEGENERATE_RATIO = 10.0   # ... steep: c1 above this many times c2
 # the effect a parameter belongs to (for alternatives named by a correlation)
@@ -142,8 +143,75 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
         out["thermal_fade"] = {"reason": "the energy per cycle follows the temperature channel ("
                                + ", ".join(f"{w['percent_per_k']:+.2f} %/K in {w['tests'][0]}"
                                            for w in fades) + ")",
-                               "starts": [{"kappa": min(max(k, 1e-4), 0.05)}]}
+                               "starts": [{"kappa": min(max(k, 1e-4), 0.05)}],
+                               # an independent channel: a held-out gain that is positive and
+                               # a kappa within a factor 2 of the channel's own estimate
+                               "corroborate": ("kappa", k)}
     return out
+
+
+def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
+    """Where the final model's residual is, when it stays large: the tests that carry it, the
+    part of the cycle and the quadrant of the F-v plane where it concentrates (with its share
+    of the residual energy), and whether the two branches of the loop part at equal speed (F-v
+    hysteresis that no element of the model produces)."""
+    tot = 0.0
+    per_test = []
+    quad = {"rebound, accelerating": 0.0, "rebound, decelerating": 0.0,
+            "compression, accelerating": 0.0, "compression, decelerating": 0.0}
+    parts = {"mid-stroke (|x| < 0.3 A)": 0.0, "between mid-stroke and the ends": 0.0,
+             "near the stroke ends (|x| > 0.85 A)": 0.0}
+    hyst = []
+    for ft, sim in zip(fit.tests, fit.sims):
+        m = ft.mask
+        r = sim[m] + fit.offsets.get(ft.name, 0.0) - ft.force[m]
+        e = float(r @ r)
+        tot += e
+        per_test.append((e, ft))
+        v = ft.test.channels.get("velocity")
+        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        a = np.gradient(v, ft.t[m])
+        x = ft.x[m] - ft.x[m].mean()
+        for key, sel in (("rebound, accelerating", (v > 0) & (a > 0)),
+                         ("rebound, decelerating", (v > 0) & (a <= 0)),
+                         ("compression, accelerating", (v <= 0) & (a < 0)),
+                         ("compression, decelerating", (v <= 0) & (a >= 0))):
+            quad[key] += float(r[sel] @ r[sel])
+        near = np.abs(x) > 0.85 * ft.amplitude
+        mid = np.abs(x) < 0.3 * ft.amplitude
+        between = ~near & ~mid
+        parts["near the stroke ends (|x| > 0.85 A)"] += float(r[near] @ r[near])
+        parts["mid-stroke (|x| < 0.3 A)"] += float(r[mid] @ r[mid])
+        parts["between mid-stroke and the ends"] += float(r[between] @ r[between])
+        # F-v hysteresis: the measured force at equal speed differs between the accelerating
+        # and decelerating halves by more than the model's
+        f = ft.force[m] - fit.offsets.get(ft.name, 0.0)
+        for sgn in (1, -1):
+            s = (np.sign(v) == sgn) & (np.abs(v) > 0.3 * ft.velocity)
+            acc, dec = s & (a * sgn > 0), s & (a * sgn <= 0)
+            if acc.sum() > 5 and dec.sum() > 5:
+                gap = float(np.mean(f[dec]) - np.mean(f[acc]))
+                gap_m = float(np.mean(sim[m][dec]) - np.mean(sim[m][acc]))
+                if abs(gap - gap_m) > 0.05 * float(np.max(np.abs(f))):
+                    hyst.append((ft.name, "rebound" if sgn > 0 else "compression",
+                                 gap - gap_m))
+    per_test.sort(key=lambda z: -z[0])
+    top = per_test[:3]
+    share = sum(e for e, _ in top) / max(tot, 1e-300)
+    q = max(quad, key=quad.get)
+    p = max(parts, key=parts.get)
+    text = (f"held-out NRMSE {100 * holdout:.1f} % (in-sample {100 * fit.metrics['nrmse']:.1f} %, "
+            f"residual lag-1 autocorrelation {rho:.2f}) is left that no catalogue effect "
+            f"explains: {100 * share:.0f} % of the residual is in "
+            + ", ".join(ft.name for _, ft in top)
+            + f"; by part of the cycle most {p} ({100 * parts[p] / max(tot, 1e-300):.0f} %); "
+            f"in the F-v plane most in {q} ({100 * quad[q] / max(tot, 1e-300):.0f} %)")
+    if hyst:
+        n, side, g = max(hyst, key=lambda z: abs(z[2]))
+        text += (f"; the loop's two branches part at equal speed in {side} ({g:+.0f} N in "
+                 f"{n}, beyond the model's): F-v hysteresis that no element of the model "
+                 "produces (a valve lag, a compliance per direction)")
+    return text
 
 
 def describe_residual(fit: FitResult) -> list[dict]:
@@ -559,6 +627,11 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                 starts = [None]  # identify() stages valve fits over its own threshold grid
             else:
                 extra = named.get(eff.name, {}).get("starts", [])
+                if eff.name == "backlash":
+                    # free play of any size: from the smallest stroke too (a linkage's play
+                    # is millimetres, a joint's a tenth of one)
+                    a_min = min(ft.amplitude for ft in tests)
+                    extra = extra + [{"play": 0.1 * a_min}]
                 starts = [{k: v for k, v in {**fit.values, **st}.items() if k in m2.params}
                           for st in extra + eff.start(fit.values)]
             best = None
@@ -590,24 +663,39 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         if not judged:
             break
         # a replacement (a physical element in place of what the base law imitates) that
-        # predicts as well is preferred to a further effect: it removes the unphysical shape
+        # predicts as well is preferred to a further effect: it removes the unphysical shape;
+        # an effect corroborated by an independent channel (its parameter as that channel
+        # says, a positive held-out gain) is accepted below the usual gain
+        def corroborated(z):
+            c = named.get(z[1].name, {}).get("corroborate")
+            if not c or 1.0 - z[0] / current_ho < 0.01:
+                return False
+            got = z[2].values.get(c[0])
+            return got is not None and c[1] > 0 and 0.5 <= got / c[1] <= 2.0
+
         repl = [z for z in judged if named.get(z[1].name, {}).get("replaces")
                 and z[0] <= 1.02 * current_ho]
         judged.sort(key=lambda z: z[0])
-        if repl and not any(1.0 - z[0] / current_ho >= MIN_HOLDOUT_GAIN and
-                            z[1].name not in named for z in judged[:1]):
-            judged.remove(repl[0])
-            judged.insert(0, repl[0])
+        regular = 1.0 - judged[0][0] / current_ho >= MIN_HOLDOUT_GAIN and \
+            judged[0][1].name not in named
+        special = repl + [z for z in judged if corroborated(z)]
+        if special and not regular:
+            judged.remove(special[0])
+            judged.insert(0, special[0])
         ho, eff, r2, s = judged[0]
         gain = 1.0 - ho / current_ho
         replacing = bool(named.get(eff.name, {}).get("replaces")) and ho <= 1.02 * current_ho
+        corrob = corroborated(judged[0])
+        # a corroborated cause beaten this step by a larger effect is tried again next step
+        retry = {z[1].name for z in judged if corroborated(z) and z[1] is not eff}
+        tried_named -= retry
         history.append({"step": step, "candidates": [
             {"effect": e.name, "nrmse": rr.metrics["nrmse"]} for e, rr, _ in trials],
             "holdout": {e.name: h for h, e, _, _ in judged}, "holdout_before": current_ho})
-        accept = replacing or not (gain < MIN_HOLDOUT_GAIN or
-                                   r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"])
+        accept = replacing or corrob or not (gain < MIN_HOLDOUT_GAIN or
+                                             r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"])
         for h, e, rr, _ in judged:
-            if e.name in named and not (accept and e is eff):
+            if e.name in named and not (accept and e is eff) and e.name not in retry:
                 rejected.append({
                     "effect": e.name, "reason_named": named[e.name]["reason"], "step": step,
                     "nrmse_after": rr.metrics["nrmse"], "holdout_nrmse_before": current_ho,
@@ -651,7 +739,11 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                                       f"{named[eff.name]['reason']}" if eff.name in named
                                       else "") + (
                 f"; it replaces {named[eff.name]['replaces']} (the law made linear there)"
-                if replacing else ""), score=s["score"], caveats=caveats))
+                if replacing else "") + (
+                f"; corroborated by an independent channel ({named[eff.name]['corroborate'][0]}"
+                f" = {r2.values[named[eff.name]['corroborate'][0]]:.4g} against "
+                f"{named[eff.name]['corroborate'][1]:.4g} from it)" if corrob else ""),
+            score=s["score"], caveats=caveats))
         warnings += [f"{eff.name}: {c}" for c in caveats]
         fit, current_ho = r2, ho
         held.update(eff.fixed)  # an accepted effect's held parameters stay held
@@ -666,10 +758,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         prog.done()
     unexplained = None
     rho = fit.metrics.get("residual_lag1_autocorrelation", 0.0)
-    if fit.metrics["nrmse"] > 0.05 and rho > 0.9:
-        unexplained = (f"structure remains that no catalogue effect explains: NRMSE "
-                       f"{100 * fit.metrics['nrmse']:.1f} % with a smooth residual (lag-1 "
-                       f"autocorrelation {rho:.2f}); see the residual maps")
+    if current_ho > UNEXPLAINED_MARGIN or (fit.metrics["nrmse"] > 0.05 and rho > 0.9):
+        unexplained = where_unexplained(fit, current_ho, rho)
     d = Diagnosis(base, base_fit, ho_base, wrong, findings, fit, current_ho, all_scores,
                   unexplained, warnings, time.perf_counter() - t0, history, holdout_scheme)
     d.rejected = rejected

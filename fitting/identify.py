@@ -36,6 +36,7 @@ import models
 from bench.campaign import Campaign, Test
 from bench.condition import resample_for_fit
 from models.frequency import first_harmonic
+from models.kernel import P_MASS as K_MASS
 from models.simulate import internal_step
 
 from .progress import Progress
@@ -76,7 +77,11 @@ def prepare(campaign: Campaign, points_per_cycle: int = 100) -> list[FitTest]:
     for test in campaign.tests:
         if test.nominal is None:
             continue
-        d = resample_for_fit(test, points_per_cycle)
+        # a long run (dozens of cycles, a heating run) carries its information many times
+        # over: half the points per cycle beyond 20 cycles (never fewer than 50)
+        ncyc = int(test.meta.get("cycles") or 0)
+        ppc = points_per_cycle if ncyc <= 20 else max(50, points_per_cycle // 2)
+        d = resample_for_fit(test, ppc)
         a, b = d.evaluated if d.evaluated else (d.t[0], d.t[-1])
         mask = (d.t >= a - 1e-9) & (d.t <= b + 1e-9)
         fe = d.force[mask]
@@ -225,7 +230,10 @@ class Fitter:
         # (with a margin: starting values tend to overestimate c2 and underestimate k_s)
         self.h_max = 0.6 * min(internal_step(self.model.compile(
             {**self.model.defaults(), **s, **self.fixed})) for s in starts)
-        self.h_max = min(max(self.h_max, H_FLOOR), 0.005)
+        if self.model.compile(self.model.defaults()).p[K_MASS] > 0.0:
+            # the trapezoidal rule of a model with an internal mass: at most 5 ms
+            self.h_max = min(max(self.h_max, H_FLOOR), 0.005)
+        # (massless models are integrated exactly: their step is the valves', or none)
         costs = []
         for s in starts:
             P = self.make_params(s)

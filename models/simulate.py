@@ -24,7 +24,7 @@ from .elements import KernelSpec
 from .params import ModelError
 
 
-H_EXACT = 2e-3   # largest sub-step of the exact scheme [s]: valve and thermal bookkeeping
+H_EXACT = math.inf  # the exact scheme needs no sub-step of its own; valves set one
 
 
 def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
@@ -32,9 +32,10 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
 
     Massless models are integrated exactly on each linear piece of the law and the spring
     (:func:`models.kernel._exact_substep`): their step is set by what is *not* exact — the
-    valve states, held over a sub-step and corrected at its end — never by the stiffness: at
-    most 2 ms, a tenth of the FSD valve's time constant, and a quarter of the position valve's
-    ramp width per m/s.  With an internal mass the implicit trapezoidal rule resolves the
+    valve states, held over a sub-step and corrected at its end — never by the stiffness: a
+    tenth of the FSD valve's time constant, a quarter of the position valve's ramp width per
+    m/s; without valves none (one step per sample: the temperature, input or thermal mass,
+    moves on time scales of seconds to minutes).  With an internal mass the implicit trapezoidal rule resolves the
     mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time constant c_min / k.
     ``accuracy = 0.5`` halves the step.
     """

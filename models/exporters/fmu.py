@@ -168,7 +168,7 @@ def generate(card) -> dict:
     apply += law_lines
     apply += ["    if (c->p[P_RIGID] == 0.0 && c->p[P_MASS] == 0.0) {  /* exact scheme: "
               "models/simulate.internal_step */",
-              f"        double h = {H_EXACT!r};",
+              "        double h = " + ("INFINITY" if math.isinf(H_EXACT) else repr(H_EXACT)) + ";",
               "        if (c->p[P_FSD] > 0.0) h = fmin(h, 0.1 * c->p[P_TAUV]);",
               "        if (c->p[P_POS] > 0.0) h = fmin(h, 0.25 * c->p[P_XW]);",
               "        c->p[P_HINV] = 1.0 / h;",
@@ -329,7 +329,9 @@ def _doc_html(card, gen) -> str:
                    for n, t in gen["tunable"].items())
     return (f"<html><body><h1>dampfit damper {escape(card.model)}</h1><p>Input x [m] "
             "(+ extension), output F [N] (+ tension). Give input derivatives for the exact "
-            f"linear input over a step. Internal sub-step {gen['h_max']:.3g} s.</p><table>"
+            "linear input over a step. Internal sub-step "
+            + (f"{gen['h_max']:.3g} s" if math.isfinite(gen['h_max']) else
+               "none (integrated exactly from sample to sample)") + ".</p><table>"
             "<tr><th>parameter</th><th>value</th><th>unit</th><th>changeable</th></tr>"
             f"{rows}</table></body></html>")
 

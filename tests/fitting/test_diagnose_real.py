@@ -48,3 +48,46 @@ def test_heat_gun_runs_against_the_temperature_channel(real_data):
     flat = ingest([real_data / "fsae-dyno" / "t1_3_3_24_24_s5_n100_100psi_with_heat_gun.csv"])
     tr = temperature_trends(identify(flat, "maxwell", progress=False), everything=True)
     assert len(tr) == 1 and not tr[0]["fade"] and "no thermal fade" in tr[0]["text"]
+
+
+@pytest.mark.slow
+def test_heat_gun_fade_is_a_finding_and_the_story_holds_together(real_data):
+    """The temperature channel is independent evidence: the heat-gun run t2 whose energy per
+    cycle falls with it gets thermal_fade as a finding, kappa as the channel says (0.1-1 %/K)
+    and a held-out gain; the heat-gun run t1, which heats without fading, gets none; a cause
+    the description names is a finding or rejected with its measured gain; in a minute."""
+    import time
+
+    for name, fades in (("t2_3_3_12_12_s5_n100_100psi_with_heat_gun.csv", True),
+                        ("t1_3_3_24_24_s5_n100_100psi_with_heat_gun.csv", False)):
+        t0 = time.perf_counter()
+        d = diagnosis_document(diagnose(ingest([real_data / "fsae-dyno" / name]),
+                                        progress=False))
+        assert time.perf_counter() - t0 < 60.0
+        fade = [f for f in d["findings"] if f["effect"] == "thermal_fade"]
+        if fades:
+            assert fade, [f["effect"] for f in d["findings"]]
+            kappa = fade[0]["params"]["kappa"]["value"]
+            assert 1e-3 < kappa < 1e-2
+            assert fade[0]["gain"]["holdout_nrmse_after"] < fade[0]["gain"]["holdout_nrmse_before"]
+            assert "corroborated" in fade[0]["evidence"]
+        else:
+            assert not fade
+        # every cause named in "what is wrong" is a finding or rejected with its gain
+        named = {"thermal_fade" for w in d["wrong"] if w.get("fade")}
+        named |= {"friction" for w in d["wrong"] if "law_step" in w}
+        decided = {f["effect"] for f in d["findings"]} | {r["effect"] for r in d["rejected"]}
+        assert named <= decided
+        assert all("holdout_nrmse_after" in r for r in d["rejected"])
+
+
+@pytest.mark.slow
+def test_four_pressure_group_is_explained_or_says_where_it_is_not(real_data):
+    files = [real_data / "fsae-dyno" / n for n in SAME_VALVING]
+    d = diagnosis_document(diagnose(ingest(files), progress=False))
+    if d["final_metrics"]["holdout_nrmse"] > 0.05:
+        u = d["unexplained"]
+        assert u and "% of the residual is in" in u and "F-v plane" in u
+    # the fitted base law imitates seal friction with a step at v = 0: said, and tried
+    assert any("law_step" in w for w in d["wrong"])
+    assert "friction" in {f["effect"] for f in d["findings"]} | {r["effect"] for r in d["rejected"]}
