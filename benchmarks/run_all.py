@@ -50,6 +50,12 @@ def table(res: dict) -> str:
     for k, r in s.get("stiffness", {}).items():
         add(f"simulate {r['model']}, {k.replace('_', ' ')}", f"{r['samples_per_s'] / 1e6:.1f}",
             "M samples/s", "cost independent of stiffness: within 2x of typical")
+    st = res.get("startup", {})
+    for k in ("help", "plan"):
+        if f"{k}_s" in st:
+            add(f"`dampfit {'--help' if k == 'help' else 'plan crh380b-4hz'}` (whole command)",
+                f"{st[f'{k}_s']:.2f}", "s", f"3x `import numpy` ({st['import_numpy_s']:.2f} s): "
+                f"{st[f'{k}_over_numpy']:.1f}x")
     if "step_us_per_call" in s:
         add("co-simulation step()", f"{s['step_us_per_call']:.2f}", "us/call", "5 us")
     f = res.get("fit", {}).get("models", {})
@@ -100,7 +106,8 @@ def main() -> None:
            "machine": platform.machine(), "quick": args.quick}
     ingest_args = (["--csv-rows", "200000", "--can-gb", "0.1", "--traffic-gb", "0"]
                    if args.quick else [])
-    for name, script, a in (("simulate", "simulate.py", []), ("fit", "fit.py", []),
+    for name, script, a in (("startup", "startup.py", []), ("simulate", "simulate.py", []),
+                            ("fit", "fit.py", []),
                             ("diagnose", "diagnose.py", []), ("export", "export.py", []),
                             ("ingest", "ingest.py", ingest_args)):
         print(f"running {script} ...", file=sys.stderr, flush=True)

@@ -14,13 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-import models
+import models  # lazy (models/__init__.py): nothing heavy is loaded until a command needs it
 from bench.plan import PlanError
 from bench.record import IngestError
-from fitting.diagnose import DiagnosisError
-from fitting.identify import FitError
-from models import frequency as freq
 from models._io import OutputExistsError, atomic_write
+from models.params import ModelError
 
 
 class UserError(Exception):
@@ -192,6 +190,8 @@ def cmd_kstar(args) -> int:
     amp = args.amplitude * 1e-3
     if amp <= 0:
         raise UserError("--amplitude must be positive")
+    from models import frequency as freq
+
     sims = freq.simulated_kstar(args.model, params, fr, amp)
     closed = freq.closed_form_kstar(args.model, params, 2 * np.pi * np.asarray(fr))
     rows = []
@@ -940,6 +940,19 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _user_errors() -> tuple:
+    """The exceptions that mean bad input (exit 2, one line, no traceback).  The fitting
+    modules' own are taken from the modules already loaded: an error can only come from a
+    module that ran, and nothing heavy is imported just to name its error class."""
+    errs = [UserError, ModelError, PlanError, IngestError, OutputExistsError,
+            OSError]  # OSError: missing, unwritable, disk full...
+    for mod, name in (("fitting.identify", "FitError"), ("fitting.diagnose", "DiagnosisError")):
+        m = sys.modules.get(mod)
+        if m is not None:
+            errs.append(getattr(m, name))
+    return tuple(errs)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
@@ -951,9 +964,8 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into head & co.
         sys.stderr.close()
         return 0
-    except (UserError, models.ModelError, PlanError, IngestError, FitError, OutputExistsError,
-            DiagnosisError, OSError) as exc:  # OSError: missing, unwritable, disk full...
-        if args.debug:
+    except Exception as exc:
+        if args.debug or not isinstance(exc, _user_errors()):
             raise
         print(f"dampfit {args.command}: error: {exc}", file=sys.stderr)
         return 2

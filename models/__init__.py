@@ -1,11 +1,24 @@
 """dampfit damper models: element laws, composed models, the compiled simulation core,
-frequency-domain characterisation.  Imports neither ``bench`` nor ``fitting``."""
-from . import laws
-from .compose import DamperModel, bilinear_values, get_model, model_doc, model_names, register_model
-from .elements import Element, TableLaw, element_class, element_names, register_element
-from .frequency import first_harmonic
-from .params import ModelError, Param, ParamSet
-from .simulate import SimResult, Stepper, internal_step, simulate
+frequency-domain characterisation.  Imports neither ``bench`` nor ``fitting``.
+
+The names below are loaded on first use (PEP 562): ``import models`` costs nothing until a
+model is built, so that commands which never simulate (``dampfit --help``, ``dampfit plan``)
+do not load numba, scipy or the kernel."""
+from __future__ import annotations
+
+import importlib
+
+_WHERE = {
+    "laws": None, "kernel": None, "frequency": None, "card": None, "exporters": None,
+    "DamperModel": "compose", "bilinear_values": "compose", "get_model": "compose",
+    "model_doc": "compose", "model_names": "compose", "register_model": "compose",
+    "Element": "elements", "TableLaw": "elements", "element_class": "elements",
+    "element_names": "elements", "register_element": "elements",
+    "first_harmonic": "frequency",
+    "ModelError": "params", "Param": "params", "ParamSet": "params",
+    "SimResult": "simulate", "Stepper": "simulate", "internal_step": "simulate",
+    "simulate": "simulate",
+}
 
 __all__ = [
     "laws", "DamperModel", "bilinear_values", "get_model", "model_doc", "model_names",
@@ -13,3 +26,21 @@ __all__ = [
     "register_element", "first_harmonic", "ModelError", "Param", "ParamSet", "SimResult",
     "Stepper", "internal_step", "simulate",
 ]
+
+
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module 'models' has no attribute {name!r}")
+    mod = _WHERE[name]
+    if mod is None:
+        value = importlib.import_module(f".{name}", __name__)
+    else:
+        # the model registry fills itself when compose is imported: load it with any name
+        importlib.import_module(".compose", __name__)
+        value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))

@@ -37,10 +37,9 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
-from .. import kernel as K
+from .. import layout as K
 from .._io import atomic_write, check_writable
 from ..laws import FRICTION_G, FRICTION_U
-from ..simulate import H_EXACT, internal_step
 from . import ExportError, Exporter, register_exporter
 from .common import c_comment, c_string, one_line
 
@@ -139,6 +138,9 @@ def _law_code(model, names: list[str]) -> tuple[list[str], set[str]]:
 
 def generate(card) -> dict:
     """The C source, the model description and the identifier of the card's FMU."""
+    from ..kernel import _FS  # the kernel (numba) is loaded when an FMU is made
+    from ..simulate import H_EXACT, internal_step
+
     model, values = card.build()
     spec = model.compile(values)
     h0 = internal_step(spec)
@@ -200,7 +202,7 @@ def generate(card) -> dict:
     fric = (f"#define DF_NF {len(FRICTION_U)}\n"
             f"static const double DF_FU[DF_NF] = {{{fmt(FRICTION_U)}}};\n"
             f"static const double DF_FG[DF_NF] = {{{fmt(FRICTION_G)}}};\n"
-            f"static const double DF_FS[DF_NF - 1] = {{{fmt(K._FS)}}};\n")
+            f"static const double DF_FS[DF_NF - 1] = {{{fmt(_FS)}}};\n")
     src = src.replace('#include "dampfit_kernel.h"', fric + '#include "dampfit_kernel.h"\n' + PWL_C)
     xml = model_description(card, ident, guid, names, values, tunable, has_t, model)
     return {"c": src, "xml": xml, "identifier": ident, "guid": guid, "tunable":

@@ -21,7 +21,7 @@ from __future__ import annotations
 import re
 
 from .._io import atomic_write
-from .. import kernel as K
+from .. import layout as K
 from . import Exporter, register_exporter
 from .common import one_line, summary_lines
 

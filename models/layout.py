@@ -1,0 +1,25 @@
+"""The layout of the compiled kernel's parameter and state vectors (models/kernel.py): plain
+constants, importable without loading numba (the exporters and the CLI need them, not the
+kernel)."""
+from __future__ import annotations
+
+# ---- layout of the parameter vector p -------------------------------------------------------
+P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS = range(9)
+P_FSD, P_TOPEN, P_FSDR, P_TAUV, P_VREV = range(9, 14)
+P_POS, P_XH, P_POSR, P_XW = range(14, 18)
+P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB = range(18, 24)
+P_HINV, P_RIGID = 24, 25  # P_HINV: 1 / largest internal sub-step [1/s]
+NP = 26
+
+LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
+
+# ---- layout of the state vector ---------------------------------------------------------------
+(S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN, S_F,
+ S_N, S_DV, S_EE, S_EL) = range(18)
+NS = 18
+# S_G, S_EE, S_EL: in the exact (massless) scheme, the key b / h of the last law piece and its
+# exp(-K h / b) and K / b, reused while the piece and the step stay the same
+
+# columns of the optional state record returned by simulate_kernel
+REC_XD, REC_VD, REC_SF, REC_SP, REC_T, REC_Q = range(6)
+NREC = 6
