@@ -9,7 +9,8 @@ r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campai
 3. **Tests.** Half-cycles of equal amplitude (within 3 %) and duration (within 8 %: a crank
    rig's speed wanders) form a steady group; a
    group of at least ``min_cycles`` whole cycles (default one: a slow test of 16 s per cycle
-   is often run for three cycles, one of them the ramp) is a test.  The half-cycles before and after it
+   is often run for three cycles, one of them the ramp) is a test.  The half-cycles before and
+   after it
    with the same duration and smaller amplitude are its ramp-in and ramp-out; up to one period of
    the rest before the ramp is kept so that a simulation starts from rest.  Pauses, moves
    between mean positions and anything else non-periodic are dropped and reported.

@@ -32,7 +32,7 @@ from typing import Callable
 import numpy as np
 
 from dampfit_datasets import path as _shipped  # package data (importlib.resources)
-from models._io import OutputExistsError, atomic_folder, atomic_write
+from models._io import OutputExistsError, atomic_folder
 
 from .campaign import Campaign, Test
 
@@ -107,7 +107,7 @@ def _meta_de(test: Test, camp: Campaign) -> list[str]:
 
 def _meta_mts(test: Test, camp: Campaign) -> list[str]:
     return ["MTS793|MPT|ENU|1|0|.|/|:|1|0|0|A", f"Data Acquisition: {test.name}",
-            f"Station Name: virtual bench", ""]
+            "Station Name: virtual bench", ""]
 
 
 DIALECTS: dict[str, Dialect] = {}

@@ -258,7 +258,6 @@ def _load_plan_arg(args):
     if getattr(args, "pause", None) is not None:
         changes["pause"] = args.pause
     if changes:
-        from dataclasses import replace
 
         from bench.plan import Plan
 

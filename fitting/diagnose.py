@@ -78,9 +78,9 @@ class Diagnosis:
 # ---------------------------------------------------------------------------------------------
 def law_degeneracy(fit: FitResult) -> list[dict]:
     """Sides of a fitted bilinear law that have become a step at v = 0: a knee below 2 mm/s
-    (or below a fifth of the slowest test's peak velocity) with c1 more than ten times c2.  Physically that is no valve: it is a force of c1 v_knee
-    that appears as soon as the piston moves, whatever the speed - dry friction imitated by the
-    dashpot law."""
+    (or below a fifth of the slowest test's peak velocity) with c1 more than ten times c2.
+    Physically that is no valve: it is a force of c1 v_knee that appears as soon as the piston
+    moves, whatever the speed - dry friction imitated by the dashpot law."""
     v = fit.values
     out = []
     # "far below the test speeds": 2 mm/s, or a fifth of the slowest test's peak velocity (a
@@ -378,7 +378,8 @@ def static_forces(fit: FitResult) -> dict:
         out["text"] = (
             (f"the static force grows with the gas pressure in the names "
              f"({', '.join(f'{p / 6894.757:.0f} psi' for p in pressures)}): "
-             f"{slope * 6894.757:+.3f} N per psi, as from a rod of {out['gas_fit']['rod_diameter_mm']:.1f} mm "
+             f"{slope * 6894.757:+.3f} N per psi, as from a rod of "
+             f"{out['gas_fit']['rod_diameter_mm']:.1f} mm "
              f"diameter (A = {area * 1e6:.1f} mm^2) pushed out by the gas; the line's intercept "
              f"{zero:+.1f} N is the load-cell zero error (correlation {corr:.2f})")
             if grows else

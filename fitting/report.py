@@ -333,7 +333,8 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
             ("Named causes not accepted", "<ul>" + "".join(
                 f"<li>{_html.escape(r['text'])}</li>" for r in doc.get("rejected", []))
              + "</ul>" if doc.get("rejected") else "<p>none</p>"),
-            ("Device", f"<p>{_html.escape(doc.get('device') or 'a hydraulic damper (no dry-friction device signature)')}</p>"),
+            ("Device", "<p>" + _html.escape(doc.get("device") or "a hydraulic damper (no "
+                                            "dry-friction device signature)") + "</p>"),
             ("Unexplained", "<p>" + _html.escape(doc["unexplained"] or "nothing: no structure "
                                                  "left that the residual maps show") + "</p>"),
             ("Scores", _table([[s["effect"], f"{100 * s['score']:.1f} %"]

@@ -4,7 +4,8 @@ One kernel integrates every composed damper model.  The imposed displacement x(t
 series spring s(delta) (stiffness k_t in tension, k_c in compression, free play p) connected to
 the piston node x_d, which may carry a mass m.  At the piston node act, in parallel,
 
-    f_v(v_d) = sigma(t) * law(v_d) + f_c v_d / sqrt(v_d^2 + v_eps^2)      (dashpot law + seal friction)
+    f_v(v_d) = sigma(t) * law(v_d) + f_c g(v_d / v_eps)    (dashpot law + seal friction, g the
+                                                          piecewise-linear sigmoid u/sqrt(1+u^2))
     f_p(x_d) = k_par x_d + f_par                                (gas spring / oil stiffness)
 
 where sigma = thermal(T) * fsd(s_f) * pos(s_p) scales the dashpot law by the valve states and
@@ -586,12 +587,15 @@ def _exact_events(h, xs, u0, u1, d, v, sc, p, lp, k, dl, dlo, dhi, a, b, vlo, vh
 def ptuple(p):
     """Parameter vector as a tuple: values the compiler can keep in registers (an array could
     alias the output arrays, forcing a reload after every store)."""
-    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24], p[25])
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
+            p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
+            p[25])
 
 
 @njit(cache=True, error_model="numpy")
 def st_from_array(a):
-    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12], a[13], a[14], a[15], a[16], a[17])
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
+            a[13], a[14], a[15], a[16], a[17])
 
 
 @njit(cache=True, error_model="numpy")

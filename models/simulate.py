@@ -35,8 +35,9 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     valve states, held over a sub-step and corrected at its end — never by the stiffness: a
     tenth of the FSD valve's time constant, a quarter of the position valve's ramp width per
     m/s; without valves none (one step per sample: the temperature, input or thermal mass,
-    moves on time scales of seconds to minutes).  With an internal mass the implicit trapezoidal rule resolves the
-    mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time constant c_min / k.
+    moves on time scales of seconds to minutes).  With an internal mass the implicit
+    trapezoidal rule resolves the mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time
+    constant c_min / k.
     ``accuracy = 0.5`` halves the step.
     """
     if spec.rigid:
