@@ -37,7 +37,7 @@ from bench.campaign import Campaign, Test
 from bench.condition import resample_for_fit
 from models.frequency import first_harmonic
 from models.kernel import P_MASS as K_MASS
-from models.simulate import internal_step
+from models.simulation import internal_step
 
 from .progress import Progress
 

@@ -16,8 +16,8 @@ _WHERE = {
     "element_names": "elements", "register_element": "elements",
     "first_harmonic": "frequency",
     "ModelError": "params", "Param": "params", "ParamSet": "params",
-    "SimResult": "simulate", "Stepper": "simulate", "internal_step": "simulate",
-    "simulate": "simulate",
+    "SimResult": "simulation", "Stepper": "simulation", "internal_step": "simulation",
+    "simulate": "simulation", "simulation": None,
 }
 
 __all__ = [

@@ -163,7 +163,7 @@ def closed_form_kstar(model, params, omega):
 def simulated_kstar(model, params, frequencies, amplitude, cycles=6, points_per_cycle=400):
     """First-harmonic K', K'' [N/m], c_eq [N s/m] and loss angle of any model, from simulated
     steady-state sines of amplitude [m] at each frequency [Hz] (the last whole cycles)."""
-    from .simulate import simulate
+    from .simulation import simulate
 
     out = []
     for f in np.atleast_1d(frequencies):

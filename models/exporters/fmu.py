@@ -139,7 +139,7 @@ def _law_code(model, names: list[str]) -> tuple[list[str], set[str]]:
 def generate(card) -> dict:
     """The C source, the model description and the identifier of the card's FMU."""
     from ..kernel import _FS  # the kernel (numba) is loaded when an FMU is made
-    from ..simulate import H_EXACT, internal_step
+    from ..simulation import H_EXACT, internal_step
 
     model, values = card.build()
     spec = model.compile(values)
@@ -169,7 +169,7 @@ def generate(card) -> dict:
     apply.append(f"    double cmin = {spec.law_min_slope!r};")
     apply += law_lines
     apply += ["    if (c->p[P_RIGID] == 0.0 && c->p[P_MASS] == 0.0) {  /* exact scheme: "
-              "models/simulate.internal_step */",
+              "models/simulation.internal_step */",
               "        double h = " + ("INFINITY" if math.isinf(H_EXACT) else repr(H_EXACT)) + ";",
               "        if (c->p[P_FSD] > 0.0) h = fmin(h, 0.1 * c->p[P_TAUV]);",
               "        if (c->p[P_POS] > 0.0) h = fmin(h, 0.25 * c->p[P_XW]);",
