@@ -190,7 +190,13 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
     windows = []
     used_until = 0
     min_half = 2 * opts.min_cycles
-    steady = [(a, b) for a, b in groups if b - a >= min_half]
+    # a test is a sine the record resolves: at least 10 samples per cycle and an amplitude of
+    # at least three hysteresis bands (quantisation or sample-and-hold noise in a pause forms
+    # "periodic" half-cycles of a few micrometres at a few samples each)
+    dt_med = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    steady = [(a, b) for a, b in groups if b - a >= min_half
+              and float(np.median(dur[a:b])) >= 5.0 * dt_med
+              and float(np.median(amp[a:b])) >= 3.0 * h]
     for gi, (a, b) in enumerate(steady):
         ga, gd = float(np.median(amp[a:b])), float(np.median(dur[a:b]))
         # ramps: adjacent half-cycles with the same duration and a smaller amplitude

@@ -542,6 +542,11 @@ def add_ingest_flags(p) -> None:
     g.add_argument("--keep-mean", action="store_true", help="no mean-position removal")
 
 
+def _kns(value) -> str:
+    """N s/m as kN s/m for a table cell ('-' when not known)."""
+    return "-" if value is None else f"{value / 1e3:.2f}"
+
+
 def cmd_ingest(args) -> int:
     from bench.ingest import ingest, summary_rows, write_conditioned
 
@@ -564,7 +569,7 @@ def cmd_ingest(args) -> int:
                   f"{r['velocity_mms']:8.2f} {r['mean_position_mm']:6.2f} {r['cycles']:>4} "
                   f"{'-' if fr is None else f'{fr / 1e3:10.3f}':>10} "
                   f"{'-' if fc is None else f'{fc / 1e3:10.3f}':>10} "
-                  f"{r['c_eq_ns_per_m'] / 1e3:12.2f}  {'; '.join(flags) or 'ok'}")
+                  f"{_kns(r['c_eq_ns_per_m']):>12}  {'; '.join(flags) or 'ok'}")
         for w in camp.warnings:
             print(f"warning: {w}")
     emit_json({"tests": rows, "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table"),

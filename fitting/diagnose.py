@@ -660,7 +660,9 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             fx = {**held, **eff.fixed, **named.get(eff.name, {}).get("fixed", {})}
             ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds, fx or None)
             judged.append((ho, eff, r2, s))
-        tried_named |= set(named)
+        # a replacement (friction for a law step) is tried again while the law stays a step:
+        # another effect (free play) may be what it needed
+        tried_named |= {k for k in named if not named[k].get("replaces")}
         if not judged:
             break
         # a replacement (a physical element in place of what the base law imitates) that

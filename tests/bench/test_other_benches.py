@@ -224,3 +224,21 @@ def test_lost_test_does_not_shift_the_names(tmp_path, blf_log):
     notes = assign_names(tests, entries, "log")
     assert [t.name for t in tests] == [t.name for i, t in enumerate(plan.tests) if i != 1]
     assert any("A50-v30" in n and "not found" in n for n in notes)
+
+
+def test_pauses_of_a_continuous_can_log_are_no_tests(tmp_path):
+    """A CAN log with pauses between tests (the displacement held between frames, quantised):
+    the noise in a pause forms 'periodic' half-cycles of a few micrometres at a few samples
+    each; with one evaluated cycle enough for a test they must still not become tests."""
+    r = subprocess.run([sys.executable, "-m", "fitting.cli", "bench", "crh380b-4hz", "--model",
+                        "maxwell", "--out", str(tmp_path / "c.blf")], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(tmp_path / "c.blf"),
+                        "--json", "-"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert [t["name"] for t in doc["tests"]] == [f"4hz-{v}mms" for v in (10, 20, 30, 40, 50, 60)]
+    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(tmp_path / "c.blf")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "Traceback" not in r.stderr
