@@ -725,6 +725,48 @@ def _thermal(p, h, temp, v, fv):
     return temp + h * (fv * v - p[P_GTH] * (temp - p[P_TAMB])) / p[P_CTH]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _substeps(dt, hinv):
+    """Number and length of the internal sub-steps of a sample interval."""
+    nsub = 1
+    r = dt * hinv
+    if r > 1.0 + 1e-9:
+        nsub = int(math.ceil(r - 1e-9))
+    return nsub, (dt if nsub == 1 else dt / nsub)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _valves_predicted(p, fsd, pos, q, sf, decay, xd_guess):
+    """Valve openings predicted for the end of a sub-step (FSD relaxing towards its target,
+    position valve at the extrapolated piston position)."""
+    sfp = 0.0
+    if fsd:
+        tgt = 1.0 if q >= 1.0 else 0.0
+        sfp = tgt + (sf - tgt) * decay
+    spp = 0.0
+    if pos:
+        spp = pos_opening(xd_guess, p[P_XH], p[P_XW])
+    return sfp, spp
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0, v, xd_end, sfp, spp):
+    """The valve states at the solved end of a sub-step; ``redo`` when they moved from the
+    prediction (the sub-step is then solved once more with them)."""
+    redo = False
+    if pos:
+        sp2 = pos_opening(xd_end, p[P_XH], p[P_XW])
+        if abs(sp2 - spp) > 1e-12:
+            spp = sp2
+            redo = True
+    if fsd:
+        q, sf, dr = _fsd_update(p, h, decay, q, sf, dr, v0, v)
+        if abs(sf - sfp) > 1e-12:
+            sfp = sf
+            redo = True
+    return q, sf, dr, sfp, spp, redo
+
+
 @njit(cache=True, error_model="numpy")
 def advance(st, p, lp, t1, x1, tin1, has_t):
     """Advance the model from the state's time to t1 with the input moving linearly to x1.
@@ -763,11 +805,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
         vd = v
         force = fv + p[P_KPAR] * x1 + p[P_FPAR]
     elif m == 0.0:
-        nsub = 1
-        r = dt * p[P_HINV]
-        if r > 1.0 + 1e-9:
-            nsub = int(math.ceil(r - 1e-9))
-        h = dt if nsub == 1 else dt / nsub
+        nsub, h = _substeps(dt, p[P_HINV])
         decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
         # the input over the interval: the quadratic through this and the last two samples
         # (causal; linear on the first step), so that a stiff damper sees the velocity at the
@@ -791,28 +829,12 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub)
             d0 = xs - xd
             v0 = vd
-            sfp = 0.0
-            if fsd:
-                tgt = 1.0 if q >= 1.0 else 0.0
-                sfp = tgt + (sf - tgt) * decay
-            spp = 0.0
-            if pos:
-                spp = pos_opening(xd + h * v0, p[P_XH], p[P_XW])
+            sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd + h * v0)
             sc = _scale(p, temp, sfp, spp) if scaled else 1.0
             d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, scaled, ih,
                                                   g, ee, el)
-            # corrector: valve states at the end of the sub-step
-            redo = False
-            if pos:
-                sp2 = pos_opening(xa - d1, p[P_XH], p[P_XW])
-                if abs(sp2 - spp) > 1e-12:
-                    spp = sp2
-                    redo = True
-            if fsd:
-                q, sf, dr = _fsd_update(p, h, decay, q, sf, dr, v0, v)
-                if abs(sf - sfp) > 1e-12:
-                    sfp = sf
-                    redo = True
+            q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
+                                                          v, xa - d1, sfp, spp)
             if redo:
                 sc = _scale(p, temp, sfp, spp)
                 d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, True, ih,
@@ -825,11 +847,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 temp = _thermal(p, h, temp, v, fv)
         force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
     else:
-        nsub = 1
-        r = dt * p[P_HINV]
-        if r > 1.0 + 1e-9:
-            nsub = int(math.ceil(r - 1e-9))
-        h = dt if nsub == 1 else dt / nsub
+        nsub, h = _substeps(dt, p[P_HINV])
         decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
         dx = (x1 - x0) / nsub if nsub > 1 else x1 - x0
         for i in range(nsub):
@@ -839,27 +857,11 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             xd0 = xd
             v0 = vd
             g0 = g
-            sfp = 0.0
-            if fsd:
-                tgt = 1.0 if q >= 1.0 else 0.0
-                sfp = tgt + (sf - tgt) * decay
-            spp = 0.0
-            if pos:
-                spp = pos_opening(xd0 + h * v0, p[P_XH], p[P_XW])
+            sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd0 + h * v0)
             sc = _scale(p, temp, sfp, spp)
             v, g, fv = _solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lp, sc)
-            # corrector: valve states at the solved end of the sub-step
-            redo = False
-            if pos:
-                sp2 = pos_opening(xd0 + 0.5 * h * (v0 + v), p[P_XH], p[P_XW])
-                if abs(sp2 - spp) > 1e-12:
-                    spp = sp2
-                    redo = True
-            if fsd:
-                q, sf, dr = _fsd_update(p, h, decay, q, sf, dr, v0, v)
-                if abs(sf - sfp) > 1e-12:
-                    sfp = sf
-                    redo = True
+            q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
+                                                          v, xd0 + 0.5 * h * (v0 + v), sfp, spp)
             if redo:
                 sc = _scale(p, temp, sfp, spp)
                 v, g, fv = _solve(v, m, h, v0, g0, xd0, xa, p, lp, sc)

@@ -508,6 +508,38 @@ static double df_thermal(const double *p, double h, double temp, double v, doubl
     return temp + h * (fv * v - p[P_GTH] * (temp - p[P_TAMB])) / p[P_CTH];
 }
 
+/* kernel._substeps, _valves_predicted, _valves_corrected */
+static int df_substeps(double dt, double hinv, double *h) {
+    int nsub = 1;
+    double r = dt * hinv;
+    if (r > 1.0 + 1e-9) nsub = (int)ceil(r - 1e-9);
+    *h = nsub == 1 ? dt : dt / nsub;
+    return nsub;
+}
+
+static void df_valves_predicted(const double *p, int fsd, int pos, double q, double sf,
+                                double decay, double xd_guess, double *sfp, double *spp) {
+    *sfp = 0.0;
+    *spp = 0.0;
+    if (fsd) { double tgt = q >= 1.0 ? 1.0 : 0.0; *sfp = tgt + (sf - tgt) * decay; }
+    if (pos) *spp = df_pos_opening(xd_guess, p[P_XH], p[P_XW]);
+}
+
+static int df_valves_corrected(const double *p, int fsd, int pos, double h, double decay,
+                               double *q, double *sf, double *dr, double v0, double v,
+                               double xd_end, double *sfp, double *spp) {
+    int redo = 0;
+    if (pos) {
+        double sp2 = df_pos_opening(xd_end, p[P_XH], p[P_XW]);
+        if (fabs(sp2 - *spp) > 1e-12) { *spp = sp2; redo = 1; }
+    }
+    if (fsd) {
+        df_fsd_update(p, h, decay, q, sf, dr, v0, v);
+        if (fabs(*sf - *sfp) > 1e-12) { *sfp = *sf; redo = 1; }
+    }
+    return redo;
+}
+
 /* Advance from the state's time to t1 with the input moving linearly to x1 (and the
  * temperature input to tin1); returns the force at t1 and updates st in place. */
 static double df_advance(double *st, const double *p, const double *lp, double t1, double x1,
@@ -537,10 +569,8 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         dv = v - vd; xd = x1; vd = v;
         force = fv + p[P_KPAR] * x1 + p[P_FPAR];
     } else if (m == 0.0) {
-        int nsub = 1;
-        double r = dt * p[P_HINV];
-        if (r > 1.0 + 1e-9) nsub = (int)ceil(r - 1e-9);
-        double h = nsub == 1 ? dt : dt / nsub;
+        double h;
+        int nsub = df_substeps(dt, p[P_HINV], &h);
         double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
         double s2 = (x1 - x0) / dt, U1 = 0.0;
         if (n >= 1.0) {
@@ -556,22 +586,13 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             double u0 = U0 + U1 * ts;
             double xa = (i == nsub - 1) ? x1 : x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h);
             if (has_t) temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub);
-            double d0 = xs - xd, v0 = vd, sfp = 0.0, spp = 0.0, d1, v, fv;
-            if (fsd) { double tgt = q >= 1.0 ? 1.0 : 0.0; sfp = tgt + (sf - tgt) * decay; }
-            if (pos) spp = df_pos_opening(xd + h * v0, p[P_XH], p[P_XW]);
+            double d0 = xs - xd, v0 = vd, sfp, spp, d1, v, fv;
+            df_valves_predicted(p, fsd, pos, q, sf, decay, xd + h * v0, &sfp, &spp);
             double sc = scaled ? df_scale(p, temp, sfp, spp) : 1.0;
             df_exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, scaled, ih, &g, &ee, &el,
                              &d1, &v, &fv);
-            int redo = 0;
-            if (pos) {
-                double sp2 = df_pos_opening(xa - d1, p[P_XH], p[P_XW]);
-                if (fabs(sp2 - spp) > 1e-12) { spp = sp2; redo = 1; }
-            }
-            if (fsd) {
-                df_fsd_update(p, h, decay, &q, &sf, &dr, v0, v);
-                if (fabs(sf - sfp) > 1e-12) { sfp = sf; redo = 1; }
-            }
-            if (redo) {
+            if (df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v, xa - d1,
+                                    &sfp, &spp)) {
                 sc = df_scale(p, temp, sfp, spp);
                 df_exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, 1, ih, &g, &ee, &el,
                                  &d1, &v, &fv);
@@ -584,30 +605,19 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         }
         force = df_spring(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY]);
     } else {
-        int nsub = 1;
-        double r = dt * p[P_HINV];
-        if (r > 1.0 + 1e-9) nsub = (int)ceil(r - 1e-9);
-        double h = nsub == 1 ? dt : dt / nsub;
+        double h;
+        int nsub = df_substeps(dt, p[P_HINV], &h);
         double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
         double dx = nsub > 1 ? (x1 - x0) / nsub : x1 - x0;
         for (int i = 0; i < nsub; ++i) {
             double xa = (i == nsub - 1) ? x1 : x0 + dx * (i + 1.0);
             if (has_t) temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub);
-            double xd0 = xd, v0 = vd, g0 = g, sfp = 0.0, spp = 0.0, v, fv;
-            if (fsd) { double tgt = q >= 1.0 ? 1.0 : 0.0; sfp = tgt + (sf - tgt) * decay; }
-            if (pos) spp = df_pos_opening(xd0 + h * v0, p[P_XH], p[P_XW]);
+            double xd0 = xd, v0 = vd, g0 = g, sfp, spp, v, fv;
+            df_valves_predicted(p, fsd, pos, q, sf, decay, xd0 + h * v0, &sfp, &spp);
             double sc = df_scale(p, temp, sfp, spp);
             df_solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lp, sc, &v, &g, &fv);
-            int redo = 0;
-            if (pos) {
-                double sp2 = df_pos_opening(xd0 + 0.5 * h * (v0 + v), p[P_XH], p[P_XW]);
-                if (fabs(sp2 - spp) > 1e-12) { spp = sp2; redo = 1; }
-            }
-            if (fsd) {
-                df_fsd_update(p, h, decay, &q, &sf, &dr, v0, v);
-                if (fabs(sf - sfp) > 1e-12) { sfp = sf; redo = 1; }
-            }
-            if (redo) {
+            if (df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v,
+                                    xd0 + 0.5 * h * (v0 + v), &sfp, &spp)) {
                 sc = df_scale(p, temp, sfp, spp);
                 df_solve(v, m, h, v0, g0, xd0, xa, p, lp, sc, &v, &g, &fv);
             }
