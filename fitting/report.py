@@ -144,8 +144,10 @@ def law_curve(model, values, v_max: float):
     law = K.LAW_FUNCTIONS[spec.law_type]
     v = np.linspace(-v_max, v_max, 401)
     f = np.array([law(float(x), spec.law_params)[0] for x in v])
-    if spec.p[K.P_FC]:
-        f = f + spec.p[K.P_FC] * v / np.hypot(v, spec.p[K.P_VEPS])
+    if spec.p[K.P_FC] or spec.p[K.P_FCC]:
+        from models.laws import coulomb_friction
+
+        f = f + coulomb_friction(v, spec.p[K.P_FC], spec.p[K.P_VEPS], spec.p[K.P_FCC])
     return v, f
 
 

@@ -94,11 +94,12 @@ class Card:
         v = np.concatenate([np.linspace(0, v_max, 31)[1:]])
         fr = [law(float(vi), spec.law_params)[0] for vi in v]
         fc = [law(-float(vi), spec.law_params)[0] for vi in v]
-        fcoul = spec.p[K.P_FC]  # friction adds f_c v / sqrt(v^2 + eps^2)
-        if fcoul:
-            eps = spec.p[K.P_VEPS]
-            fr = [a + fcoul * vi / np.hypot(vi, eps) for a, vi in zip(fr, v)]
-            fc = [a - fcoul * vi / np.hypot(vi, eps) for a, vi in zip(fc, v)]
+        if spec.p[K.P_FC] or spec.p[K.P_FCC]:  # dry friction, as the kernel has it
+            from .laws import coulomb_friction
+            fr = [a + float(coulomb_friction(vi, spec.p[K.P_FC], spec.p[K.P_VEPS]))
+                  for a, vi in zip(fr, v)]
+            fc = [a + float(coulomb_friction(-vi, spec.p[K.P_FC], spec.p[K.P_VEPS],
+                                             spec.p[K.P_FCC])) for a, vi in zip(fc, v)]
         self.fv_table = {"velocity_m_per_s": v.tolist(), "force_rebound_n": fr,
                          "force_compression_n": fc,
                          "note": "quasi-static law (valves closed, reference temperature)"}

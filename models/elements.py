@@ -342,15 +342,59 @@ _ELEMENTS[TableLaw.name] = TableLaw
 # ---------------------------------------------------------------------------------------------
 @register_element
 class Friction(Element):
-    r"""Seal friction :math:`F = f_c v / \sqrt{v^2 + v_\epsilon^2}`, v_eps = 1 mm/s."""
+    r"""Dry (seal) friction :math:`F = f_c\,g(v/v_\epsilon)`, g the piecewise-linear algebraic
+    sigmoid of :func:`models.laws.coulomb_friction` (u / sqrt(1 + u^2) within 0.1 % of f_c),
+    v_eps = 1 mm/s: +f_c in rebound, -f_c in compression, the loop work of a sine of amplitude
+    A is 4 A f_c per cycle."""
 
     name = "friction"
     role = "parallel"
-    doc = "smoothed Coulomb seal friction f_c v / sqrt(v^2 + (1 mm/s)^2)"
-    params = (Param("f_c", "N", 100.0, 0.0, 1e5, doc="Coulomb friction force"),)
+    doc = "dry (seal) friction f_c g(v / 1 mm/s), the same level in both directions"
+    params = (Param("f_c", "N", 100.0, 0.0, 1e6, doc="dry friction force"),)
 
     def apply(self, spec, g):
         spec.p[K.P_FC] += g("f_c")
+        spec.p[K.P_FCC] += g("f_c")
+
+
+@register_element
+class FrictionAsymmetry(Element):
+    r"""Dry friction of a different level in the two directions: :math:`F = f_r\,g(v/v_\epsilon)`
+    for v > 0 and :math:`F = f_c\,g(v/v_\epsilon)` (negative) for v < 0, g as in
+    :class:`Friction`.  The loop work of a sine of amplitude A is 2 A (f_r + f_c) per cycle.
+    A band brake or a seal pack pressed harder one way.  Note that with a per-test load-cell
+    offset only the free play (or a test at rest) can tell the difference f_r - f_c from the
+    offset: without one they trade against each other."""
+
+    name = "friction_asymmetry"
+    role = "parallel"
+    replaces = ("friction",)
+    doc = "dry friction of level f_c_rebound (v > 0) and f_c_compression (v < 0)"
+    params = (
+        Param("f_c_rebound", "N", 100.0, 0.0, 1e6, doc="dry friction force in rebound"),
+        Param("f_c_compression", "N", 100.0, 0.0, 1e6, doc="dry friction force in compression"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_FC] += g("f_c_rebound")
+        spec.p[K.P_FCC] += g("f_c_compression")
+
+
+@register_element
+class FrictionTransition(Element):
+    r"""The transition velocity of the dry friction: :math:`v_\epsilon` in
+    :math:`F = f_c\,g(v/v_\epsilon)` (71 % of the level at v_eps, 95 % at 3 v_eps), 1 mm/s
+    without this element.  A band or a seal whose friction builds up over a speed range (what
+    Adams calls the friction transition velocity); it goes with ``friction`` or
+    ``friction_asymmetry``."""
+
+    name = "friction_transition"
+    role = "parallel"
+    doc = "transition velocity v_eps of the dry friction (1 mm/s without it)"
+    params = (Param("v_eps", "m/s", 1e-3, 1e-5, 0.2, doc="friction transition velocity"),)
+
+    def apply(self, spec, g):
+        spec.p[K.P_VEPS] = g("v_eps")
 
 
 @register_element

@@ -8,7 +8,8 @@ flange_a, flange_b; ``f`` is the force between them, positive in tension, s_rel 
 Equations (x = s_rel - s_rel0 the damper displacement, x_d the piston):
 
     f = s(x - x_d)                                        series spring (k_t, k_c, play)
-    m der(v_d) = s(x - x_d) - sigma f_law(v_d) - f_c v_d / sqrt(v_d^2 + v_eps^2) - k_gas x_d - f_gas
+    m der(v_d) = s(x - x_d) - sigma f_law(v_d) - f_c(v_d) v_d / sqrt(v_d^2 + v_eps^2) - k_gas x_d - f_gas
+    (f_c(v_d): the rebound level for v_d >= 0, the compression level below)
     (the smooth sigmoid: dampfit's kernel and FMU interpolate it at 35 points, within 0.1 % of
     f_c, to stay exactly integrable)
     (m = 0: the algebraic balance), der(x_d) = v_d
@@ -75,7 +76,8 @@ def text(card, name: str | None = None) -> str:
     par("m_piston", p[K.P_MASS], "kg", "internal (piston) mass")
     par("k_parallel", p[K.P_KPAR], "N/m", "parallel (gas) stiffness")
     par("f_parallel", p[K.P_FPAR], "N", "parallel (gas) preload")
-    par("f_coulomb", p[K.P_FC], "N", "seal friction")
+    par("f_coulomb", p[K.P_FC], "N", "dry friction in rebound (v_d > 0)")
+    par("f_coulomb_compression", p[K.P_FCC], "N", "dry friction in compression (v_d < 0)")
     par("v_eps", p[K.P_VEPS], "m/s", "friction smoothing velocity")
     par("s_rel0", 0.0, "m", "length at which the damper displacement x is zero")
     L.append(f"  parameter Real law_v[:](each unit = \"m/s\") = {_vec(vp)} \"law table: velocity\";")
@@ -160,7 +162,8 @@ def text(card, name: str | None = None) -> str:
               "pos_u * pos_u * (3 - 2 * pos_u);"]
     L.append(f"  scale = {' * '.join(sc)};")
     L.append("  f_damp = scale * pwl(v_d, law_v, law_f, law_slope_below, law_slope_above)"
-             " + f_coulomb * v_d / sqrt(v_d * v_d + v_eps * v_eps);")
+             " + (if v_d >= 0 then f_coulomb else f_coulomb_compression)"
+             " * v_d / sqrt(v_d * v_d + v_eps * v_eps);")
     if rigid:
         L += ["  v_d = der(x);",
               "  f = f_damp + k_parallel * x + f_parallel;"]

@@ -84,7 +84,7 @@ def test_pdyd_cuts_force_only_beyond_x_h():
 MODELS = ["dashpot", "maxwell", "maxwell_mass", "equivalent", "ifsd", "pdyd",
           "maxwell+friction+gas_spring", "maxwell+backlash", "maxwell+stiffness_asymmetry",
           "maxwell+power_law", "maxwell+smooth_bilinear", "ifsd+thermal_fade+thermal_mass",
-          "maxwell+inertia+offset+channel_delay"]
+          "maxwell+inertia+offset+channel_delay", "maxwell+friction_asymmetry+backlash"]
 
 
 @pytest.mark.parametrize("name", MODELS)
@@ -101,7 +101,8 @@ def test_halving_internal_step_changes_nothing(name):
 
 
 @pytest.mark.parametrize("name", ["maxwell", "ifsd", "pdyd", "maxwell_mass", "dashpot",
-                                  "maxwell+friction+backlash+gas_spring", "maxwell+power_law"])
+                                  "maxwell+friction+backlash+gas_spring", "maxwell+power_law",
+                                  "maxwell+friction_asymmetry+backlash"])
 def test_step_equals_batch(name):
     t = np.arange(0, 6.0, 1e-3)
     x = 2.5e-3 * np.sin(2 * np.pi * 1.91 * t) + 0.02 * np.sin(2 * np.pi * 0.2 * t)
@@ -160,6 +161,48 @@ def test_friction_and_gas_spring_static_forces():
     expect = 1e3 * v + laws.coulomb_friction(v, 200.0) - 800.0 + 1e4 * x
     mid = t > 5.0
     assert np.max(np.abs(r[mid] - expect[mid])) < 2.0
+
+
+@pytest.mark.parametrize("v_eps", [1e-3, 3e-3, 1.7e-2, 0.06])
+def test_friction_transition_velocity_quasi_static(v_eps):
+    """Any transition velocity (the exact scheme walks the friction pieces in velocity, so a
+    piece's end must find the next piece however v_eps rounds): on a stiff damper driven
+    slowly the force is c v + f_c g(v / v_eps), per direction."""
+    t, x = sine(0.2, 0.05, cycles=2, points_per_cycle=8000)  # 63 mm/s peak
+    vals = {"c": 1e3, "k_s": 1e10, "f_c_rebound": 900.0, "f_c_compression": 600.0,
+            "v_eps": v_eps}
+    r = models.simulate("maxwell+linear+friction_asymmetry+friction_transition", vals, t, x)
+    v = np.gradient(x, t)
+    expect = 1e3 * v + laws.coulomb_friction(v, 900.0, v_eps, 600.0)
+    late = t > 5.0
+    assert np.max(np.abs(r[late] - expect[late])) < 5.0
+
+
+def test_friction_per_direction_levels_and_loop_work():
+    """A friction damper (dry friction of 11 kN in rebound, 8 kN in compression, a stiff
+    linkage, no viscous law to speak of): the force sits on +f_r and -f_c while sliding, and
+    the loop work of a sine of amplitude A is (f_r + f_c) (2 A - (f_r + f_c) / k) per cycle:
+    2 A (f_r + f_c) as the linkage stiffens."""
+    A = 0.025
+    t, x = sine(A, 1.0, cycles=3, points_per_cycle=4000)
+    vals = {"f_c_rebound": 11e3, "f_c_compression": 8e3, "c1_rebound": 10.0,
+            "c1_compression": 10.0, "c2_rebound": 10.0, "c2_compression": 10.0,
+            "v_knee_rebound": 1.0, "v_knee_compression": 1.0}
+    works = []
+    for k in (5e6, 5e7, 5e8):
+        f = models.simulate("maxwell+friction_asymmetry", {**vals, "k_s": k}, t, x)
+        last = t >= 2.0
+        w = float(np.sum(0.5 * (f[last][1:] + f[last][:-1]) * np.diff(x[last])))
+        # sliding: the levels (less the tiny viscous part c v)
+        v = np.gradient(x, t)
+        assert np.allclose(f[last & (v > 0.12)], 11e3, rtol=2e-3, atol=0)
+        assert np.allclose(f[last & (v < -0.12)], -8e3, rtol=2e-3, atol=0)
+        # the elasto-plastic parallelogram: height f_r + f_c, width 2 A less the spring's
+        # travel (f_r + f_c) / k while the piston sticks after each reversal
+        df = 11e3 + 8e3
+        assert w == pytest.approx(df * (2 * A - df / k), rel=6e-3)
+        works.append(w)
+    assert works[0] < works[1] < works[2]
 
 
 def test_thermal_fade_with_temperature_channel():

@@ -80,7 +80,7 @@ def test_friction_gas_thermal_position():
     assert np.max(np.abs(f - smooth)) < 0.15
     assert np.all(np.diff(f) >= 0) and np.allclose(f, -f[::-1])
     for vi in (-0.3, -2e-3, -1e-4, 0.0, 3e-4, 1e-3, 0.3):
-        fk, sk, lo, hi = K.friction_piece(vi, 1, 150.0, 1e-3)
+        fk, sk, lo, hi = K.friction_piece(vi, 1, 150.0, 150.0, 1e-3)
         assert fk == pytest.approx(float(laws.coulomb_friction(vi, 150.0)), abs=1e-9)
         assert lo <= vi <= hi
         if np.isfinite(lo) and np.isfinite(hi):  # linear on its piece
@@ -104,3 +104,29 @@ def test_bilinear_is_dissipative_and_monotone(c1, c2, vk, v):
     f = float(laws.bilinear(v, **p))
     assert f * v >= 0.0
     assert float(laws.bilinear(v + 1e-3, **p)) > f
+
+
+def test_friction_per_direction_pieces():
+    """Rebound and compression levels: each side is the symmetric sigmoid of its own level,
+    the kernel's pieces agree with laws.coulomb_friction, and the force is continuous and
+    monotone through v = 0."""
+    v = np.linspace(-0.01, 0.01, 4001)
+    f = laws.coulomb_friction(v, 200.0, 1e-3, 120.0)
+    assert np.all(np.diff(f) >= 0)
+    assert np.allclose(f[v > 0], laws.coulomb_friction(v[v > 0], 200.0))
+    assert np.allclose(f[v < 0], laws.coulomb_friction(v[v < 0], 120.0))
+    for vi in (-0.3, -2e-3, -1e-4, 0.0, 3e-4, 1e-3, 0.3):
+        for dirn in (1, -1):
+            fk, sk, lo, hi = K.friction_piece(vi, dirn, 200.0, 120.0, 1e-3)
+            assert fk == pytest.approx(float(laws.coulomb_friction(vi, 200.0, 1e-3, 120.0)),
+                                       abs=1e-9)
+            assert lo <= vi <= hi
+    # at v = 0 the piece on the compression side has the compression level's slope
+    _, s_up, _, _ = K.friction_piece(0.0, 1, 200.0, 120.0, 1e-3)
+    _, s_dn, _, _ = K.friction_piece(0.0, -1, 200.0, 120.0, 1e-3)
+    assert s_up / s_dn == pytest.approx(200.0 / 120.0)
+
+
+def test_kernel_parameter_tuple_has_every_slot():
+    p = np.arange(K.NP, dtype=float)
+    assert len(K.ptuple(p)) == K.NP
