@@ -50,6 +50,7 @@ class ConditionOptions:
     keep_ramps: bool = False
     settle_cycles: int = 1
     min_cycles: int = 1                # whole steady cycles a test needs (after the ramp)
+    keep_cycles: int = 1               # settle cycles are dropped only while this many remain
     sign_fix: bool = True
     mid: float | None = None           # mid-stroke position [m] in the raw record; None: auto
     keep_mean: bool = False            # keep the raw displacement (no mean removal)
@@ -219,7 +220,7 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
         while True:
             skip = max(0, 2 * settle - (1 if ra < a else 0)) if settle else 0
             n_eval = (b - a - skip) // 2
-            if settle == 0 or n_eval >= opts.min_cycles:
+            if settle == 0 or n_eval >= max(opts.min_cycles, opts.keep_cycles):
                 break
             settle -= 1
         ev_a = a + skip
@@ -234,6 +235,9 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
                    ramp_out=rb - b, steady_half_cycles=nsteady)
         if settle:
             w.dropped.append(f"{settle} settle cycle(s) not evaluated")
+        if settle < opts.settle_cycles:
+            w.dropped.append(f"{opts.settle_cycles - settle} settle cycle(s) evaluated all the "
+                             f"same: only {(b - a) // 2} steady cycle(s)")
         if ra < a:
             w.dropped.append(f"{(a - ra) / 2:g} ramp-in cycle(s) not evaluated")
         if rb > b:

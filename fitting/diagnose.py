@@ -37,6 +37,14 @@ CONFOUND_RHO = 0.9        # |correlation| of two parameters that the tests hardl
 UNEXPLAINED_MARGIN = 0.05  # final held-out NRMSE above this: say where the structure is
 DEGENERATE_KNEE = 2e-3    # m/s: a knee below this with a steep first slope is a step at v = 0
 DEGENERATE_RATIO = 10.0   # ... steep: c1 above this many times c2
+FLAT_KNEE = 0.4           # ... or a knee below this share of the top test speed
+FLAT_GROWTH = 0.15        # ... above which the force grows by less than this up to the top
+# a physical element in place of an unphysical law shape (friction for a step at v = 0) is
+# accepted while it predicts within this of the shape: the held-out comparison resolves what
+# an effect must gain (MIN_HOLDOUT_GAIN), and a replacement adds no freedom, it removes some
+# (the step's knee and slopes); a knee that fits a rig's ringing a little better is no
+# evidence of a valve
+REPLACE_TOLERANCE = MIN_HOLDOUT_GAIN
 # the effect a parameter belongs to (for alternatives named by a correlation)
 PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
                 "k_c": "stiffness_asymmetry", "mass": "inertia", "delay": "channel_delay",
@@ -87,13 +95,20 @@ def law_degeneracy(fit: FitResult) -> list[dict]:
     # sine spends 13 % of its time below that)
     speeds = [ft.velocity for ft in fit.tests if ft.velocity > 0]
     knee_max = max(DEGENERATE_KNEE, 0.2 * min(speeds)) if speeds else DEGENERATE_KNEE
+    v_top = max(speeds) if speeds else 0.0
     for side in ("rebound", "compression"):
         c1, vk, c2 = (v.get(f"c1_{side}"), v.get(f"v_knee_{side}"), v.get(f"c2_{side}"))
         if c1 is None or vk is None or c2 is None:
             continue
-        if vk < knee_max and c1 > DEGENERATE_RATIO * max(c2, 1e-12):
+        steep = c1 > DEGENERATE_RATIO * max(c2, 1e-12)
+        # or flat: above a knee low in the test speeds the force hardly grows any more (less
+        # than FLAT_GROWTH of the step up to the top speed) - a force independent of speed
+        growth = c2 * max(v_top - vk, 0.0) / max(c1 * vk, 1e-12)
+        flat = vk < FLAT_KNEE * v_top and growth < FLAT_GROWTH
+        if (vk < knee_max and steep) or (flat and steep):
             out.append({"side": side, "step_n": float(c1 * vk), "v_knee_mms": float(vk * 1e3),
-                        "c1_ns_per_m": float(c1), "c2_ns_per_m": float(c2)})
+                        "c1_ns_per_m": float(c1), "c2_ns_per_m": float(c2),
+                        "growth_to_top": float(growth), "v_top_mms": float(v_top * 1e3)})
     return out
 
 
@@ -105,9 +120,11 @@ def degeneracy_findings(fit: FitResult) -> list[dict]:
             "text": (f"the fitted dashpot law is a step in {d['side']}: it reaches "
                      f"{d['step_n']:.0f} N by {d['v_knee_mms']:.2g} mm/s (c1 = "
                      f"{d['c1_ns_per_m']:.3g} N s/m, {d['c1_ns_per_m'] / max(d['c2_ns_per_m'], 1e-12):.0f}"
-                     f" times c2), a force that appears as soon as the piston moves whatever "
-                     "the speed: dry friction imitated by the dashpot law; friction is tried in "
-                     "its place"),
+                     f" times c2)" + (f" and grows by only {100 * d['growth_to_top']:.0f} % "
+                                      f"more up to {d['v_top_mms']:.0f} mm/s"
+                                      if d["growth_to_top"] < FLAT_GROWTH else "")
+                     + ", a force that appears as soon as the piston moves whatever the speed: "
+                     "dry friction imitated by the dashpot law; friction is tried in its place"),
             "tests": [], "magnitude_n": d["step_n"], "where": "law shape",
             "law_step": d})
     return out
@@ -133,10 +150,30 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
             law[f"c1_{d['side']}"] = d["c2_ns_per_m"]
             hold[f"v_knee_{d['side']}"] = 10.0 * v_top
             hold[f"c2_{d['side']}"] = d["c2_ns_per_m"]
-        out["friction"] = {"reason": "; ".join(
+        side = {d["side"]: d["step_n"] for d in steps}
+        # the knee of the step is the speed over which the friction builds up: its transition
+        # velocity (half the knee: the sigmoid reaches 89 % of the level at twice v_eps)
+        v_eps = min(max(0.5 * float(np.mean([d["v_knee_mms"] for d in steps])) * 1e-3, 1e-4),
+                    0.1)
+        law["v_eps"] = v_eps
+        entry = {"reason": "; ".join(
             f"the base law is a step of {d['step_n']:.0f} N in {d['side']}" for d in steps),
             "starts": [{"f_c": f_c, **law}, {"f_c": 0.5 * f_c, **law}], "fixed": hold,
             "replaces": "the dashpot law's step"}
+        elements, params = ("friction", "friction_transition"), ("f_c", "v_eps")
+        if len(side) == 2 and abs(side["rebound"] - side["compression"]) > 0.1 * f_c:
+            # steps of different size: the friction level per direction (the free play's
+            # zero-force plateau, when there is one, tells it from the load-cell offset)
+            elements = ("friction_asymmetry", "friction_transition")
+            params = ("f_c_rebound", "f_c_compression", "v_eps")
+            entry["starts"] = [{"f_c_rebound": k * side["rebound"],
+                                "f_c_compression": k * side["compression"], **law}
+                               for k in (1.0, 0.5)]
+        import dataclasses
+
+        entry["effect"] = dataclasses.replace(EFFECTS["friction"], elements=elements,
+                                              params=params)
+        out["friction"] = entry
     fades = [w for w in wrong if w.get("fade")]
     if fades:
         k = -float(np.mean([w["percent_per_k"] for w in fades])) / 100.0
@@ -210,7 +247,11 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
         n, side, g = max(hyst, key=lambda z: abs(z[2]))
         text += (f"; the loop's two branches part at equal speed in {side} ({g:+.0f} N in "
                  f"{n}, beyond the model's): F-v hysteresis that no element of the model "
-                 "produces (a valve lag, a compliance per direction)")
+                 "produces (" + (
+                     "a breakaway: static friction above the sliding level right after the "
+                     "reversal, or the rig ringing after the stick-slip; the catalogue has "
+                     "neither" if friction_levels(fit.values) and g < 0 else
+                     "a valve lag, a compliance per direction") + ")")
     return text
 
 
@@ -449,6 +490,8 @@ def score_effects(camp_tests, fit: FitResult, cands: list[Effect],
                 null[name] = 0.0
         if eff.name == "stiffness_asymmetry":
             null["k_t"] = null["k_c"] = base_vals.get("k_s", 10e6)
+        if eff.name == "friction_asymmetry":
+            null["f_c_rebound"] = null["f_c_compression"] = base_vals.get("f_c", 0.0)
         try:
             r0 = np.concatenate(_parts(fitter, {**null, **eff.fixed}))
             for probe in eff.probes(base_vals):
@@ -598,6 +641,15 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             break
         step += 1
         cands = candidates(fit.model)
+        if friction_device(fit):
+            # the dashpot law carries next to nothing: effects that act by scaling it (valves,
+            # oil temperature) could only re-inflate it; not this device's physics
+            gone = [e.name for e in cands if e.name in LAW_SCALING]
+            cands = [e for e in cands if e.name not in LAW_SCALING]
+            if gone:
+                history.append({"step": step + 1, "not_candidates": gone, "why": (
+                    "a friction device: the dashpot law carries under 10 % of the friction, "
+                    "and these effects act by scaling it")})
         cand_names = {e.name for e in cands}
         scores = score_effects(tests, fit, cands, held)
         all_scores.append({"step": step, "scores": scores})
@@ -622,7 +674,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             if over_budget():
                 not_tried += [z["effect"] for z in top[i:]]
                 break
-            eff = EFFECTS[s["effect"]]
+            eff = named.get(s["effect"], {}).get("effect") or EFFECTS[s["effect"]]
             m2 = eff.extend(fit.model)
             if {"t_open", "x_h"} & set(eff.params):
                 starts = [None]  # identify() stages valve fits over its own threshold grid
@@ -677,7 +729,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             return got is not None and c[1] > 0 and 0.5 <= got / c[1] <= 2.0
 
         repl = [z for z in judged if named.get(z[1].name, {}).get("replaces")
-                and z[0] <= 1.02 * current_ho]
+                and z[0] <= (1.0 + REPLACE_TOLERANCE) * current_ho]
         judged.sort(key=lambda z: z[0])
         regular = 1.0 - judged[0][0] / current_ho >= MIN_HOLDOUT_GAIN and \
             judged[0][1].name not in named
@@ -687,7 +739,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             judged.insert(0, special[0])
         ho, eff, r2, s = judged[0]
         gain = 1.0 - ho / current_ho
-        replacing = bool(named.get(eff.name, {}).get("replaces")) and ho <= 1.02 * current_ho
+        replacing = bool(named.get(eff.name, {}).get("replaces")) and \
+            ho <= (1.0 + REPLACE_TOLERANCE) * current_ho
         corrob = corroborated(judged[0])
         # a corroborated cause beaten this step by a larger effect is tried again next step
         retry = {z[1].name for z in judged if corroborated(z) and z[1] is not eff}
@@ -697,8 +750,31 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             "holdout": {e.name: h for h, e, _, _ in judged}, "holdout_before": current_ho})
         accept = replacing or corrob or not (gain < MIN_HOLDOUT_GAIN or
                                              r2.metrics["nrmse"] > 0.98 * fit.metrics["nrmse"])
+        # a replacement that fails alone may need the effect that wins this step: the law's
+        # step imitated the friction *and* the corner a free play makes.  The physical element
+        # is then judged together with the winner, against the winner on the law's step.
+        pair = None
+        if accept and not replacing:
+            for z in judged:
+                if z[1] is eff or not named.get(z[1].name, {}).get("replaces") or over_budget():
+                    continue
+                peff, pres = z[1], z[2]
+                m3 = eff.extend(pres.model)
+                fx3 = {**held, **peff.fixed, **named[peff.name].get("fixed", {}), **eff.fixed}
+                st3 = {k: v for k, v in {**r2.values, **pres.values}.items() if k in m3.params}
+                try:
+                    r3 = identify(camp, m3, start=st3, fixed=fx3, progress=False)
+                    ho3, _ = holdout_nrmse(camp, r3.model, dict(r3.values), folds, fx3)
+                except models.ModelError:
+                    continue
+                history[-1]["holdout"][f"{peff.name}+{eff.name}"] = ho3
+                if ho3 <= (1.0 + REPLACE_TOLERANCE) * ho:
+                    pair = (z, r3, ho3)
+                break
+        paired = {pair[0][1].name} if pair else set()
         for h, e, rr, _ in judged:
-            if e.name in named and not (accept and e is eff) and e.name not in retry:
+            if e.name in named and not (accept and e is eff) and e.name not in retry \
+                    and e.name not in paired:
                 rejected.append({
                     "effect": e.name, "reason_named": named[e.name]["reason"], "step": step,
                     "nrmse_after": rr.metrics["nrmse"], "holdout_nrmse_before": current_ho,
@@ -712,45 +788,70 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                                 f"less than {eff.name}'s"))})
         if not accept:
             break
+
+        def add_finding(eff, r2, ho, fit, before_ho, s, extra="", alts=(), caveats=()):
+            caveats = list(caveats)
+            alts = list(alts)
+            for (a, b), rho in r2.correl.items():
+                if abs(rho) < CONFOUND_RHO or not ({a, b} & set(eff.params)):
+                    continue
+                mine, other = (a, b) if a in eff.params else (b, a)
+                if other in eff.params:
+                    continue
+                caveats.append(f"{mine} is correlated with {other} (rho = {rho:+.2f}): these "
+                               f"tests hardly separate them" + (
+                                   "; tests at other frequencies would" if len({round(
+                                       t.nominal.frequency, 2) for t in camp.tests}) < 3
+                                   else ""))
+                alt = PARAM_EFFECT.get(other)
+                if alt and alt != eff.name and alt not in alts:
+                    alts.append(alt)
+            if {"f_c_rebound", "f_c_compression"} <= set(eff.params) and \
+                    not r2.model.has("backlash"):
+                caveats.append("without a free play in the model, the difference between the "
+                               "rebound and compression friction levels trades with the "
+                               "load-cell offset (only their sum is measured)")
+            params = {p: {"value": r2.values[p], "unit": r2.model.params[p].unit,
+                          "stderr": r2.stderr.get(p)} for p in eff.params
+                      if p in r2.values and p not in eff.fixed}
+            findings.append(Finding(
+                effect=eff.name, params=params, alternatives=alts,
+                gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
+                      "holdout_nrmse_before": before_ho, "holdout_nrmse_after": ho},
+                evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"],
+                                   before_ho, ho) + (
+                    f"; named by the residual description: {named[eff.name]['reason']}"
+                    if eff.name in named else "") + extra,
+                score=s["score"], caveats=caveats))
+            warnings.extend(f"{eff.name}: {c}" for c in caveats)
+
         alts = [e.name for h, e, _, _ in judged[1:] if (1.0 - h / current_ho) > 0.8 * gain]
         alts += [e.name for e, rr, _ in trials[2:]
                  if rr.metrics["nrmse"] < r2.metrics["nrmse"] * 1.05 and e.name not in alts]
-        # hard pairs: a parameter of the effect the data cannot tell from another one
-        caveats = []
-        for (a, b), rho in r2.correl.items():
-            if abs(rho) < CONFOUND_RHO or not ({a, b} & set(eff.params)):
-                continue
-            mine, other = (a, b) if a in eff.params else (b, a)
-            if other in eff.params:
-                continue
-            caveats.append(f"{mine} is correlated with {other} (rho = {rho:+.2f}): these tests "
-                           f"hardly separate them" + (
-                               "; tests at other frequencies would" if len({round(
-                                   t.nominal.frequency, 2) for t in camp.tests}) < 3 else ""))
-            alt = PARAM_EFFECT.get(other)
-            if alt and alt != eff.name and alt not in alts:
-                alts.append(alt)
-        params = {p: {"value": r2.values[p], "unit": r2.model.params[p].unit,
-                      "stderr": r2.stderr.get(p)} for p in eff.params
-                  if p in r2.values and p not in eff.fixed}
-        findings.append(Finding(
-            effect=eff.name, params=params, alternatives=alts,
-            gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
-                  "holdout_nrmse_before": current_ho, "holdout_nrmse_after": ho},
-            evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"], current_ho,
-                               ho) + (f"; named by the residual description: "
-                                      f"{named[eff.name]['reason']}" if eff.name in named
-                                      else "") + (
+        if pair:
+            (ho_p, peff, pres, ps), r3, ho3 = pair
+            # the replacement first (it is the reading of the base law), then the winner
+            add_finding(peff, pres, ho_p, fit, current_ho, ps, extra=(
+                f"; it replaces {named[peff.name]['replaces']} (the law made linear there), "
+                f"judged together with {eff.name}: alone it predicts {100 * ho_p:.2f} % "
+                f"held-out (the law's step also imitated what {eff.name} does), with "
+                f"{eff.name} {100 * ho3:.2f} % against {100 * ho:.2f} % for {eff.name} on the "
+                "law's step"))
+            add_finding(eff, r3, ho3, pres, ho_p, s,
+                        alts=[a for a in alts if a != peff.name])
+            held.update(named[peff.name].get("fixed", {}))
+            held.update(peff.fixed)
+            fit, current_ho = r3, ho3
+        else:
+            add_finding(eff, r2, ho, fit, current_ho, s, alts=alts, extra=(
                 f"; it replaces {named[eff.name]['replaces']} (the law made linear there)"
                 if replacing else "") + (
                 f"; corroborated by an independent channel ({named[eff.name]['corroborate'][0]}"
                 f" = {r2.values[named[eff.name]['corroborate'][0]]:.4g} against "
-                f"{named[eff.name]['corroborate'][1]:.4g} from it)" if corrob else ""),
-            score=s["score"], caveats=caveats))
-        warnings += [f"{eff.name}: {c}" for c in caveats]
-        fit, current_ho = r2, ho
+                f"{named[eff.name]['corroborate'][1]:.4g} from it)" if corrob else ""))
+            fit, current_ho = r2, ho
+            held.update(named.get(eff.name, {}).get("fixed", {}))
         held.update(eff.fixed)  # an accepted effect's held parameters stay held
-        held.update(named.get(eff.name, {}).get("fixed", {}))
         if not_tried:
             break
     if not_tried:
@@ -771,23 +872,60 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     return d
 
 
-def device_summary(fit: FitResult, findings: list[Finding]) -> str | None:
-    """What the device is when it is not a hydraulic damper: friction found and the viscous
-    law carrying little force at the test speeds (a friction damper, a band brake)."""
-    if "f_c" not in fit.values or not any(f.effect == "friction" for f in findings):
-        return None
-    f_c = fit.values["f_c"]
+LAW_SCALING = ("fsd_bypass", "position_bypass", "thermal_fade")
+
+
+def _force(f: float) -> str:
+    return f"{f / 1e3:.3g} kN" if abs(f) >= 1e3 else f"{f:.3g} N"
+
+
+def law_force_max(fit: FitResult) -> tuple[float, float]:
+    """The largest force the fitted dashpot law carries up to the top test speed, and that
+    speed."""
     spec = fit.model.compile(fit.values)
     law = models.kernel.LAW_FUNCTIONS[spec.law_type]
     lp = spec.law_params
     v_top = max(ft.velocity for ft in fit.tests)
     worst = max(abs(law(s * v, lp)[0]) for s in (1.0, -1.0) for v in np.linspace(0, v_top, 21))
+    return float(worst), float(v_top)
+
+
+def friction_levels(values: dict) -> tuple[float, float] | None:
+    if "f_c_rebound" in values:
+        return values["f_c_rebound"], values["f_c_compression"]
+    if "f_c" in values:
+        return values["f_c"], values["f_c"]
+    return None
+
+
+def friction_device(fit: FitResult) -> bool:
+    """Dry friction in the model and a dashpot law that carries under a tenth of it."""
+    lv = friction_levels(fit.values)
+    if lv is None or min(lv) <= 0:
+        return False
+    return law_force_max(fit)[0] < 0.1 * min(lv)
+
+
+def device_summary(fit: FitResult, findings: list[Finding]) -> str | None:
+    """What the device is when it is not a hydraulic damper: friction found and the viscous
+    law carrying little force at the test speeds (a friction damper, a band brake)."""
+    if not any(f.effect == "friction" for f in findings):
+        return None
+    lv = friction_levels(fit.values)
+    if lv is None:
+        return None
+    f_r, f_p = lv
+    f_c = 0.5 * (f_r + f_p)
+    worst, v_top = law_force_max(fit)
     offs = np.array(list(fit.offsets.values())) if fit.offsets else np.zeros(1)
-    parts = [f"dry friction f_c = {f_c / 1e3:.3g} kN"]
-    if np.ptp(offs) > 0.05 * f_c or abs(np.mean(offs)) > 0.05 * f_c:
-        parts[0] += (f" (with the per-test static force {np.mean(offs):+.0f} N: rebound "
-                     f"{(f_c + np.mean(offs)) / 1e3:.3g} kN, compression "
-                     f"{(f_c - np.mean(offs)) / 1e3:.3g} kN)")
+    if f_r != f_p:
+        parts = [f"dry friction {_force(f_r)} in rebound, {_force(f_p)} in compression"
+                 + (f" (load-cell zero {np.mean(offs):+.0f} N)" if fit.model.has("backlash")
+                    else "")]
+    else:
+        parts = [f"dry friction f_c = {_force(f_c)}"]
+    if "v_eps" in fit.values:
+        parts[0] += f", reached by {1e3 * fit.values['v_eps']:.2g} mm/s"
     if "play" in fit.values and any(f.effect == "backlash" for f in findings):
         parts.append(f"free play {2e3 * fit.values['play']:.3g} mm in all "
                      f"({1e3 * fit.values['play']:.3g} mm either side)")
@@ -795,7 +933,7 @@ def device_summary(fit: FitResult, findings: list[Finding]) -> str | None:
         parts.append(f"no viscous law to speak of (the dashpot law carries at most {worst:.0f} N "
                      f"up to {v_top * 1e3:.0f} mm/s, {100 * worst / f_c:.1f} % of the friction)")
         return "not a hydraulic damper: " + ", ".join(parts)
-    parts.append(f"beside a viscous law of up to {worst / 1e3:.3g} kN at {v_top * 1e3:.0f} mm/s")
+    parts.append(f"beside a viscous law of up to {_force(worst)} at {v_top * 1e3:.0f} mm/s")
     return ", ".join(parts)
 
 

@@ -76,6 +76,19 @@ register_effect(Effect(
     "seal friction", "step of +-f_c at velocity reversal", "slow, large stroke",
     probes=lambda b: [{"f_c": 100.0}], start=lambda b: [{"f_c": 100.0}]))
 register_effect(Effect(
+    "friction_asymmetry", ("friction_asymmetry",), ("f_c_rebound", "f_c_compression"),
+    "dry friction of a different level in rebound and compression",
+    "the force level while sliding differs by direction beyond the load-cell offset "
+    "(seen against the zero-force plateau of a free play)", "slow, large stroke",
+    probes=lambda b: [{"f_c_rebound": b.get("f_c", 100.0) * 1.1,
+                       "f_c_compression": b.get("f_c", 100.0) / 1.1},
+                      {"f_c_rebound": b.get("f_c", 100.0) / 1.1,
+                       "f_c_compression": b.get("f_c", 100.0) * 1.1}],
+    start=lambda b: [{"f_c_rebound": b.get("f_c", 100.0) * 1.1,
+                      "f_c_compression": b.get("f_c", 100.0) / 1.1},
+                     {"f_c_rebound": b.get("f_c", 100.0) / 1.1,
+                      "f_c_compression": b.get("f_c", 100.0) * 1.1}]))
+register_effect(Effect(
     "gas_spring", ("gas_spring",), ("f_gas", "k_gas"),
     "gas preload and its stiffness", "residual linear in position, independent of speed",
     "large stroke, slow", probes=lambda b: [{"k_gas": 2e4}], start=lambda b: [{"k_gas": 1e4}],
@@ -130,6 +143,10 @@ def candidates(model: models.DamperModel) -> list[Effect]:
             continue
         if e.name == "stiffness_asymmetry" and not model.has("series_stiffness"):
             continue
+        if e.name == "friction" and model.has("friction_asymmetry"):
+            continue
+        if e.name == "friction_asymmetry" and not model.has("friction"):
+            continue  # a per-direction level refines a friction already found
         if e.name in ("fsd_bypass", "position_bypass") and (
                 model.has("fsd_bypass") or model.has("position_bypass")):
             continue  # one valve at a time (their force_ratio names would clash)

@@ -147,7 +147,8 @@ def law_curve(model, values, v_max: float):
     if spec.p[K.P_FC] or spec.p[K.P_FCC]:
         from models.laws import coulomb_friction
 
-        f = f + coulomb_friction(v, spec.p[K.P_FC], spec.p[K.P_VEPS], spec.p[K.P_FCC])
+        f = f + coulomb_friction(v, spec.p[K.P_FC], spec.p[K.P_VEPS], spec.p[K.P_FCC],
+                                 spec.p[K.P_FRAMP] > 0)
     return v, f
 
 

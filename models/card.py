@@ -96,10 +96,12 @@ class Card:
         fc = [law(-float(vi), spec.law_params)[0] for vi in v]
         if spec.p[K.P_FC] or spec.p[K.P_FCC]:  # dry friction, as the kernel has it
             from .laws import coulomb_friction
-            fr = [a + float(coulomb_friction(vi, spec.p[K.P_FC], spec.p[K.P_VEPS]))
+            fr = [a + float(coulomb_friction(vi, spec.p[K.P_FC], spec.p[K.P_VEPS],
+                                                 ramp=spec.p[K.P_FRAMP] > 0))
                   for a, vi in zip(fr, v)]
             fc = [a + float(coulomb_friction(-vi, spec.p[K.P_FC], spec.p[K.P_VEPS],
-                                             spec.p[K.P_FCC])) for a, vi in zip(fc, v)]
+                                             spec.p[K.P_FCC], spec.p[K.P_FRAMP] > 0))
+                  for a, vi in zip(fc, v)]
         self.fv_table = {"velocity_m_per_s": v.tolist(), "force_rebound_n": fr,
                          "force_compression_n": fc,
                          "note": "quasi-static law (valves closed, reference temperature)"}

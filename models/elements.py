@@ -382,19 +382,21 @@ class FrictionAsymmetry(Element):
 
 @register_element
 class FrictionTransition(Element):
-    r"""The transition velocity of the dry friction: :math:`v_\epsilon` in
-    :math:`F = f_c\,g(v/v_\epsilon)` (71 % of the level at v_eps, 95 % at 3 v_eps), 1 mm/s
-    without this element.  A band or a seal whose friction builds up over a speed range (what
-    Adams calls the friction transition velocity); it goes with ``friction`` or
-    ``friction_asymmetry``."""
+    r"""Regularised dry friction with a transition velocity: the friction rises linearly up to
+    v_eps and stays at its level beyond, :math:`F = f_c\,\mathrm{sat}(v/v_\epsilon)` (per
+    direction with ``friction_asymmetry``) - what simulators call the friction transition
+    velocity (Adams).  Without this element the friction is the sigmoid of :class:`Friction`
+    with v_eps = 1 mm/s.  A band or a seal whose friction builds up over a speed range; it goes
+    with ``friction`` or ``friction_asymmetry``."""
 
     name = "friction_transition"
     role = "parallel"
-    doc = "transition velocity v_eps of the dry friction (1 mm/s without it)"
+    doc = "friction rising linearly up to the transition velocity v_eps, then its level"
     params = (Param("v_eps", "m/s", 1e-3, 1e-5, 0.2, doc="friction transition velocity"),)
 
     def apply(self, spec, g):
         spec.p[K.P_VEPS] = g("v_eps")
+        spec.p[K.P_FRAMP] = 1.0
 
 
 @register_element

@@ -51,7 +51,7 @@ from .laws import FRICTION_G, FRICTION_U
 from .layout import (  # noqa: F401  (the layout is part of the kernel's interface)
     LAW_POWER, LAW_PWL, LAW_SMOOTH, NP, NREC, NS, P_CTH, P_FC, P_FPAR, P_FSD, P_FSDR, P_GTH,
     P_HINV, P_KAPPA, P_KC, P_KPAR, P_KT, P_LAW, P_MASS, P_PLAY, P_POS, P_POSR, P_RIGID, P_TAMB,
-    P_FCC, P_THM, P_TAUV, P_TOPEN, P_TREF, P_VEPS, P_VREV, P_XH, P_XW, REC_Q, REC_SF, REC_SP, REC_T,
+    P_FCC, P_FRAMP, P_THM, P_TAUV, P_TOPEN, P_TREF, P_VEPS, P_VREV, P_XH, P_XW, REC_Q, REC_SF, REC_SP, REC_T,
     REC_VD, REC_XD, S_DIR, S_DV, S_EE, S_EL, S_F, S_G, S_N, S_Q, S_SF, S_SP, S_T, S_TEMP,
     S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV)
 
@@ -94,11 +94,12 @@ _NF = len(FRICTION_U)
 
 
 @njit(cache=True, error_model="numpy")
-def friction_piece(v, dirn, fc, fcc, veps):
+def friction_piece(v, dirn, fc, fcc, veps, ramp):
     """Dry friction f_c g(v / v_eps) for v > 0 and fcc g(v / v_eps) for v < 0 (rebound and
     compression levels), g the piecewise-linear sigmoid of :func:`models.laws.coulomb_friction`:
     force, slope and the velocity interval of the linear piece at v (at a breakpoint the piece
-    on the side ``dirn`` points to)."""
+    on the side ``dirn`` points to).  With ``ramp`` > 0 g is the saturation min(|u|, 1) sign u
+    instead: the friction rises linearly up to v_eps and stays at its level beyond."""
     if fc == 0.0 and fcc == 0.0:
         return 0.0, 0.0, -np.inf, np.inf
     # the pieces are located in velocity (w against U_j v_eps, the same products that bound
@@ -110,6 +111,14 @@ def friction_piece(v, dirn, fc, fcc, veps):
         sg = -1.0
         w = -w
         dn = -dirn
+    if ramp > 0.0:
+        if w < veps or (w == veps and dn < 0):
+            f, sl, lo, hi = w / veps, 1.0, 0.0, veps
+        else:
+            f, sl, lo, hi = 1.0, 0.0, veps, np.inf
+        if sg > 0.0:
+            return fc * f, fc / veps * sl, lo, hi
+        return -fcc * f, fcc / veps * sl, -hi, -lo
     top = _FU[_NF - 1] * veps
     # piece j: [U_j, U_{j+1}] v_eps; the upper convention at a breakpoint unless dn < 0
     if w >= top and not (w == top and dn < 0):
@@ -134,9 +143,9 @@ def friction_piece(v, dirn, fc, fcc, veps):
 
 
 @njit(cache=True, error_model="numpy")
-def friction_eval(v, fc, fcc, veps):
+def friction_eval(v, fc, fcc, veps, ramp):
     """Dry friction force and slope at v (see :func:`friction_piece`)."""
-    f, s, lo, hi = friction_piece(v, 1, fc, fcc, veps)
+    f, s, lo, hi = friction_piece(v, 1, fc, fcc, veps, ramp)
     return f, s
 
 
@@ -208,7 +217,7 @@ def _rd(v, m, h, hh, v0, g0, xd0, xa, p, lp, scale):
         slo = hh * (c0 - play)
         shi = hh * (c0 + play)
     fl, dl, llo, lhi = law_pwl(v, lp)
-    ff, dff, flo, fhi = friction_piece(v, 1, p[P_FC], p[P_FCC], p[P_VEPS])
+    ff, dff, flo, fhi = friction_piece(v, 1, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP])
     if flo > llo:
         llo = flo
     if fhi < lhi:
@@ -266,7 +275,7 @@ def _fv_piece(v, dirn, sc, p, lp):
     """Total dissipative force sc * law(v) + friction(v) on its linear piece at v: intercept a,
     slope b (f = a + b v) and the velocity interval of the piece."""
     fl, sl, lo, hi = law_piece(v, dirn, lp)
-    ff, sf, flo, fhi = friction_piece(v, dirn, p[P_FC], p[P_FCC], p[P_VEPS])
+    ff, sf, flo, fhi = friction_piece(v, dirn, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP])
     if flo > lo:
         lo = flo
     if fhi < hi:
@@ -594,7 +603,7 @@ def ptuple(p):
     alias the output arrays, forcing a reload after every store)."""
     return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
-            p[25], p[26])
+            p[25], p[26], p[27])
 
 
 @njit(cache=True, error_model="numpy")
@@ -802,7 +811,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
         sc = _scale(p, temp, sf, sp)
         fv = sc * law_pwl(v, lp)[0]
         if p[P_FC] != 0.0 or p[P_FCC] != 0.0:
-            fv += friction_eval(v, p[P_FC], p[P_FCC], p[P_VEPS])[0]
+            fv += friction_eval(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP])[0]
         if thm:
             temp = _thermal(p, h, temp, v, fv)
         dv = v - vd

@@ -103,19 +103,23 @@ def _friction_table() -> tuple[np.ndarray, np.ndarray]:
 FRICTION_U, FRICTION_G = _friction_table()
 
 
-def coulomb_friction(v, f_c, v_eps=1e-3, f_c_compression=None):
+def coulomb_friction(v, f_c, v_eps=1e-3, f_c_compression=None, ramp=False):
     r"""Smoothed Coulomb (seal) friction :math:`F = f_c\,g(v/v_\epsilon)`.
 
     f_c [N] friction level (in rebound, v > 0, when ``f_c_compression`` [N] gives another level
-    for v < 0), v_eps [m/s] smoothing velocity.  g is the algebraic sigmoid
-    :math:`u/\sqrt{1 + u^2}` (the force reaches 71 % of f_c at v = v_eps), interpolated
-    linearly between the fixed points ``FRICTION_U`` (within 0.1 % of f_c; constant at
-    1 - 1.2e-5 beyond u = 200).  Piecewise linear, like every dashpot law the kernel sees: a
-    Maxwell model with friction stays exactly integrable between breakpoints (a smooth sigmoid
-    would make the force a nonlinear function of the piston speed there)."""
+    for v < 0), v_eps [m/s] smoothing velocity; ``ramp``: the regularised form
+    :math:`f_c\,\mathrm{sat}(v/v_\epsilon)` instead (linear up to v_eps, the level beyond).
+    Otherwise g is the algebraic sigmoid :math:`u/\sqrt{1 + u^2}` (the force reaches 71 % of
+    f_c at v = v_eps), interpolated linearly between the fixed points ``FRICTION_U`` (within
+    0.1 % of f_c; constant at 1 - 1.2e-5 beyond u = 200).  Piecewise linear, like every
+    dashpot law the kernel sees: a Maxwell model with friction stays exactly integrable between
+    breakpoints (a smooth sigmoid would make the force a nonlinear function of the piston speed
+    there)."""
     v = np.asarray(v, dtype=float)
     u = np.abs(v) / v_eps
     level = f_c if f_c_compression is None else np.where(v >= 0, f_c, f_c_compression)
+    if ramp:  # regularised Coulomb: linear up to v_eps, the level beyond
+        return level * np.sign(v) * np.minimum(u, 1.0)
     return level * np.sign(v) * np.interp(u, FRICTION_U, FRICTION_G)
 
 

@@ -10,7 +10,8 @@ P_POS, P_XH, P_POSR, P_XW = range(14, 18)
 P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB = range(18, 24)
 P_HINV, P_RIGID = 24, 25  # P_HINV: 1 / largest internal sub-step [1/s]
 P_FCC = 26  # friction level in compression (P_FC: in rebound), N
-NP = 27
+P_FRAMP = 27  # 1: friction rises linearly up to v_eps, then stays (0: the sigmoid table)
+NP = 28
 
 LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 

@@ -13,7 +13,7 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_FSD, P_TOPEN, P_FSDR, P_TAUV, P_VREV,
        P_POS, P_XH, P_POSR, P_XW,
        P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB,
-       P_HINV, P_RIGID, P_FCC, NP };
+       P_HINV, P_RIGID, P_FCC, P_FRAMP, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
        S_F, S_N, S_DV, S_EE, S_EL, NS };
@@ -45,12 +45,20 @@ static df_law_t df_law_pwl(double v, const double *lp) {
 typedef struct { double f, s, lo, hi; } df_piece_t;
 
 /* kernel.friction_piece: f_c g(v / v_eps) on its linear piece (side dirn at a breakpoint) */
-static df_piece_t df_friction_piece(double v, int dirn, double fc, double fcc, double veps) {
+static df_piece_t df_friction_piece(double v, int dirn, double fc, double fcc, double veps,
+                                     double ramp) {
     df_piece_t r;
     if (fc == 0.0 && fcc == 0.0) { r.f = 0.0; r.s = 0.0; r.lo = -INFINITY; r.hi = INFINITY; return r; }
     double sg = 1.0, w = v, f, sl, lo, hi;
     int dn = dirn;
     if (w < 0.0 || (w == 0.0 && dirn < 0)) { sg = -1.0; w = -w; dn = -dirn; }
+    if (ramp > 0.0) {
+        if (w < veps || (w == veps && dn < 0)) { f = w / veps; sl = 1.0; lo = 0.0; hi = veps; }
+        else { f = 1.0; sl = 0.0; lo = veps; hi = INFINITY; }
+        if (sg > 0.0) { r.f = fc * f; r.s = fc / veps * sl; r.lo = lo; r.hi = hi; }
+        else { r.f = -fcc * f; r.s = fcc / veps * sl; r.lo = -hi; r.hi = -lo; }
+        return r;
+    }
     double top = DF_FU[DF_NF - 1] * veps;
     if (w >= top && !(w == top && dn < 0)) {
         f = DF_FG[DF_NF - 1]; sl = 0.0; lo = top; hi = INFINITY;
@@ -70,8 +78,9 @@ static df_piece_t df_friction_piece(double v, int dirn, double fc, double fcc, d
     return r;
 }
 
-static void df_friction(double v, double fc, double fcc, double veps, double *f, double *df) {
-    df_piece_t r = df_friction_piece(v, 1, fc, fcc, veps);
+static void df_friction(double v, double fc, double fcc, double veps, double ramp, double *f,
+                        double *df) {
+    df_piece_t r = df_friction_piece(v, 1, fc, fcc, veps, ramp);
     *f = r.f; *df = r.s;
 }
 
@@ -129,7 +138,7 @@ static df_rd_t df_rd(double v, double m, double h, double hh, double v0, double 
     }
     df_law_t L = df_law_pwl(v, lp);
     double llo = L.lo, lhi = L.hi;
-    df_piece_t Fr = df_friction_piece(v, 1, p[P_FC], p[P_FCC], p[P_VEPS]);
+    df_piece_t Fr = df_friction_piece(v, 1, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP]);
     double ff = Fr.f, dff = Fr.s;
     if (Fr.lo > llo) llo = Fr.lo;
     if (Fr.hi < lhi) lhi = Fr.hi;
@@ -178,7 +187,7 @@ typedef struct { double a, b, lo, hi; } df_lin_t;
 
 static df_lin_t df_fv_piece(double v, int dirn, double sc, const double *p, const double *lp) {
     df_piece_t L = df_law_piece(v, dirn, lp);
-    df_piece_t F = df_friction_piece(v, dirn, p[P_FC], p[P_FCC], p[P_VEPS]);
+    df_piece_t F = df_friction_piece(v, dirn, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP]);
     df_lin_t r;
     r.lo = L.lo; r.hi = L.hi;
     if (F.lo > r.lo) r.lo = F.lo;
@@ -565,7 +574,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         if (fsd) df_fsd_update(p, h, exp(-h / p[P_TAUV]), &q, &sf, &dr, vd, v);
         double sc = df_scale(p, temp, sf, sp);
         double fv = sc * df_law_pwl(v, lp).f;
-        if (p[P_FC] != 0.0 || p[P_FCC] != 0.0) { double ff, dff; df_friction(v, p[P_FC], p[P_FCC], p[P_VEPS], &ff, &dff); fv += ff; }
+        if (p[P_FC] != 0.0 || p[P_FCC] != 0.0) { double ff, dff; df_friction(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff, &dff); fv += ff; }
         if (thm) temp = df_thermal(p, h, temp, v, fv);
         dv = v - vd; xd = x1; vd = v;
         force = fv + p[P_KPAR] * x1 + p[P_FPAR];

@@ -9,7 +9,8 @@ Equations (x = s_rel - s_rel0 the damper displacement, x_d the piston):
 
     f = s(x - x_d)                                        series spring (k_t, k_c, play)
     m der(v_d) = s(x - x_d) - sigma f_law(v_d) - f_c(v_d) v_d / sqrt(v_d^2 + v_eps^2) - k_gas x_d - f_gas
-    (f_c(v_d): the rebound level for v_d >= 0, the compression level below)
+    (f_c(v_d): the rebound level for v_d >= 0, the compression level below; with a
+    transition velocity the regularised f_c(v_d) max(-1, min(1, v_d / v_eps)) instead)
     (the smooth sigmoid: dampfit's kernel and FMU interpolate it at 35 points, within 0.1 % of
     f_c, to stay exactly integrable)
     (m = 0: the algebraic balance), der(x_d) = v_d
@@ -162,8 +163,9 @@ def text(card, name: str | None = None) -> str:
               "pos_u * pos_u * (3 - 2 * pos_u);"]
     L.append(f"  scale = {' * '.join(sc)};")
     L.append("  f_damp = scale * pwl(v_d, law_v, law_f, law_slope_below, law_slope_above)"
-             " + (if v_d >= 0 then f_coulomb else f_coulomb_compression)"
-             " * v_d / sqrt(v_d * v_d + v_eps * v_eps);")
+             " + (if v_d >= 0 then f_coulomb else f_coulomb_compression) * "
+             + ("max(-1, min(1, v_d / v_eps));" if p[K.P_FRAMP] > 0 else
+                "v_d / sqrt(v_d * v_d + v_eps * v_eps);"))
     if rigid:
         L += ["  v_d = der(x);",
               "  f = f_damp + k_parallel * x + f_parallel;"]

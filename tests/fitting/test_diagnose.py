@@ -33,19 +33,26 @@ def hidden_campaign(model, extra, seed):
 
 def test_catalogue_names_and_parameters():
     names = {"series_stiffness", "blow_off", "asymmetry", "stiffness_asymmetry", "inertia",
-             "friction", "gas_spring", "backlash", "fsd_bypass", "position_bypass",
-             "thermal_fade", "channel_delay"}
+             "friction", "friction_asymmetry", "gas_spring", "backlash", "fsd_bypass",
+             "position_bypass", "thermal_fade", "channel_delay"}
     assert set(EFFECTS) == names
     expect = {"fsd_bypass": ("t_open", "force_ratio"), "position_bypass": ("x_h", "force_ratio"),
               "friction": ("f_c",), "gas_spring": ("f_gas", "k_gas"), "backlash": ("play",),
               "thermal_fade": ("kappa",), "stiffness_asymmetry": ("k_t", "k_c"),
-              "inertia": ("mass",), "channel_delay": ("delay",)}
+              "inertia": ("mass",), "channel_delay": ("delay",),
+              "friction_asymmetry": ("f_c_rebound", "f_c_compression")}
     for name, params in expect.items():
         assert EFFECTS[name].params == params
         m = EFFECTS[name].extend(models.get_model("maxwell"))
         for p in params:
             assert p in m.params
-    assert {e.name for e in candidates(models.get_model("maxwell"))} == set(expect)
+    # a per-direction friction level refines a friction already found
+    assert {e.name for e in candidates(models.get_model("maxwell"))} == \
+        set(expect) - {"friction_asymmetry"}
+    with_friction = {e.name for e in candidates(models.get_model("maxwell+friction"))}
+    assert "friction_asymmetry" in with_friction and "friction" not in with_friction
+    assert "friction" not in {e.name for e in candidates(
+        models.get_model("maxwell+friction_asymmetry"))}
 
 
 @pytest.mark.slow

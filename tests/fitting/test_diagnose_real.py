@@ -24,9 +24,13 @@ def test_gas_force_grows_with_the_pressure_in_the_names(real_data):
     assert abs(g["zero_error_n"]) < 10.0
     assert "grows with the gas pressure" in d["static_force"]["text"]
     # the position-linear residual left by the per-test offsets is the gas stiffness
-    assert d["findings"] and d["findings"][0]["effect"] == "gas_spring"
-    assert d["findings"][0]["gain"]["holdout_nrmse_after"] < \
-        0.9 * d["findings"][0]["gain"]["holdout_nrmse_before"]
+    gas = [f for f in d["findings"] if f["effect"] == "gas_spring"]
+    assert gas, [f["effect"] for f in d["findings"]]
+    assert gas[0]["gain"]["holdout_nrmse_after"] < 0.9 * gas[0]["gain"]["holdout_nrmse_before"]
+    # the base law's 30 N step at v = 0 is the seal friction, found as such (tens of newtons)
+    fr = [f for f in d["findings"] if f["effect"] == "friction"]
+    assert fr and 10.0 < fr[0]["params"]["f_c"]["value"] < 40.0
+    assert "beside a viscous law" in d["device"]
 
 
 def test_single_file_static_force_is_not_split(real_data):
@@ -91,3 +95,68 @@ def test_four_pressure_group_is_explained_or_says_where_it_is_not(real_data):
     # the fitted base law imitates seal friction with a step at v = 0: said, and tried
     assert any("law_step" in w for w in d["wrong"])
     assert "friction" in {f["effect"] for f in d["findings"]} | {r["effect"] for r in d["rejected"]}
+
+
+# ---- the banded friction damper with free play (../shared/real-data/brfd-2022) -------------
+def _brfd(real_data, name):
+    """Diagnose one BRFD file the way the command does (inch and kip read from the header,
+    a settle cycle evaluated rather than leave a single cycle)."""
+    import time
+
+    from bench.ingest import IngestOptions
+
+    opts = IngestOptions()
+    opts.condition.keep_cycles = 2
+    t0 = time.perf_counter()
+    d = diagnosis_document(diagnose(ingest([real_data / "brfd-2022" / name], opts),
+                                    progress=False))
+    return d, time.perf_counter() - t0
+
+
+def _level(d):
+    p = d["final_params"]
+    if "f_c_rebound" in p:
+        return 0.5 * (p["f_c_rebound"]["value"] + p["f_c_compression"]["value"])
+    return p["f_c"]["value"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("freq", ["1Hz", "0.5Hz"])
+def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, freq):
+    """A band brake turned by the stroke, not a hydraulic damper: the base law turns into a
+    step (said), friction replaces it first and the free play follows, the device is named
+    'not a hydraulic damper' with its friction and play, the friction level rises with the
+    band tension, and each diagnosis takes well under a minute."""
+    levels = []
+    for tension in (20, 35, 80):
+        d, el = _brfd(real_data, f"{freq}{tension}lbtension.csv")
+        effects = [f["effect"] for f in d["findings"]]
+        assert effects[0] == "friction", effects
+        assert "backlash" in effects[:3], effects
+        assert any("law_step" in w for w in d["wrong"])
+        assert d["device"].startswith("not a hydraulic damper") and "no viscous law" in d["device"]
+        # free play of 1-2.5 mm either side (the loops show a zero-force plateau of 3-4 mm)
+        assert 1.0e-3 < d["final_params"]["play"]["value"] < 2.5e-3
+        # no valve or oil effect on a device whose dashpot law carries nothing
+        assert not {"fsd_bypass", "position_bypass", "thermal_fade"} & set(effects)
+        # better than the base law, on the held-out cycles
+        assert d["final_metrics"]["holdout_nrmse"] < 0.95 * d["base_metrics"]["holdout_nrmse"]
+        if d["final_metrics"]["holdout_nrmse"] > 0.05:
+            assert d["unexplained"] and "F-v plane" in d["unexplained"]
+        assert el < 30.0
+        levels.append(_level(d))
+    # 20 lb: 3-6 kN, 80 lb: 10-15 kN (the plateaus of the loops)
+    assert 3e3 < levels[0] < 6e3 and 10e3 < levels[2] < 15e3
+    assert levels[0] < levels[1] < levels[2], levels
+
+
+def test_friction_damper_rebound_and_compression_levels(real_data):
+    """1 Hz, 35 lb: the plateaus sit at about +10.8 and -9.8 kN in the raw force, and the free
+    play's zero-force plateau at about -0.5 kN: friction 11 kN in rebound, 9 kN in
+    compression, the load-cell zero -0.5 kN."""
+    d, _ = _brfd(real_data, "1Hz35lbtension.csv")
+    p = d["final_params"]
+    assert p["f_c_rebound"]["value"] == pytest.approx(10.8e3, rel=0.08)
+    assert p["f_c_compression"]["value"] == pytest.approx(8.8e3, rel=0.08)
+    assert p["offset[1Hz35lbtension]"]["value"] == pytest.approx(-470.0, abs=200.0)
+    assert "in rebound" in d["device"] and "in compression" in d["device"]

@@ -167,13 +167,13 @@ def test_friction_and_gas_spring_static_forces():
 def test_friction_transition_velocity_quasi_static(v_eps):
     """Any transition velocity (the exact scheme walks the friction pieces in velocity, so a
     piece's end must find the next piece however v_eps rounds): on a stiff damper driven
-    slowly the force is c v + f_c g(v / v_eps), per direction."""
+    slowly the force is c v + f_c sat(v / v_eps), per direction."""
     t, x = sine(0.2, 0.05, cycles=2, points_per_cycle=8000)  # 63 mm/s peak
     vals = {"c": 1e3, "k_s": 1e10, "f_c_rebound": 900.0, "f_c_compression": 600.0,
             "v_eps": v_eps}
     r = models.simulate("maxwell+linear+friction_asymmetry+friction_transition", vals, t, x)
     v = np.gradient(x, t)
-    expect = 1e3 * v + laws.coulomb_friction(v, 900.0, v_eps, 600.0)
+    expect = 1e3 * v + laws.coulomb_friction(v, 900.0, v_eps, 600.0, ramp=True)
     late = t > 5.0
     assert np.max(np.abs(r[late] - expect[late])) < 5.0
 

@@ -80,7 +80,7 @@ def test_friction_gas_thermal_position():
     assert np.max(np.abs(f - smooth)) < 0.15
     assert np.all(np.diff(f) >= 0) and np.allclose(f, -f[::-1])
     for vi in (-0.3, -2e-3, -1e-4, 0.0, 3e-4, 1e-3, 0.3):
-        fk, sk, lo, hi = K.friction_piece(vi, 1, 150.0, 150.0, 1e-3)
+        fk, sk, lo, hi = K.friction_piece(vi, 1, 150.0, 150.0, 1e-3, 0.0)
         assert fk == pytest.approx(float(laws.coulomb_friction(vi, 150.0)), abs=1e-9)
         assert lo <= vi <= hi
         if np.isfinite(lo) and np.isfinite(hi):  # linear on its piece
@@ -117,16 +117,29 @@ def test_friction_per_direction_pieces():
     assert np.allclose(f[v < 0], laws.coulomb_friction(v[v < 0], 120.0))
     for vi in (-0.3, -2e-3, -1e-4, 0.0, 3e-4, 1e-3, 0.3):
         for dirn in (1, -1):
-            fk, sk, lo, hi = K.friction_piece(vi, dirn, 200.0, 120.0, 1e-3)
+            fk, sk, lo, hi = K.friction_piece(vi, dirn, 200.0, 120.0, 1e-3, 0.0)
             assert fk == pytest.approx(float(laws.coulomb_friction(vi, 200.0, 1e-3, 120.0)),
                                        abs=1e-9)
             assert lo <= vi <= hi
     # at v = 0 the piece on the compression side has the compression level's slope
-    _, s_up, _, _ = K.friction_piece(0.0, 1, 200.0, 120.0, 1e-3)
-    _, s_dn, _, _ = K.friction_piece(0.0, -1, 200.0, 120.0, 1e-3)
+    _, s_up, _, _ = K.friction_piece(0.0, 1, 200.0, 120.0, 1e-3, 0.0)
+    _, s_dn, _, _ = K.friction_piece(0.0, -1, 200.0, 120.0, 1e-3, 0.0)
     assert s_up / s_dn == pytest.approx(200.0 / 120.0)
 
 
 def test_kernel_parameter_tuple_has_every_slot():
     p = np.arange(K.NP, dtype=float)
     assert len(K.ptuple(p)) == K.NP
+
+
+def test_regularised_friction_ramp_pieces():
+    """friction_transition: linear up to v_eps, the level beyond, per direction."""
+    for vi, want in ((0.002, 100.0), (0.01, 500.0), (0.05, 1000.0), (-0.01, -300.0),
+                     (-0.3, -600.0)):
+        fk, sk, lo, hi = K.friction_piece(vi, 1, 1000.0, 600.0, 0.02, 1.0)
+        assert fk == pytest.approx(want)
+        assert fk == pytest.approx(float(laws.coulomb_friction(vi, 1000.0, 0.02, 600.0, True)))
+        assert lo <= vi <= hi
+    # at v = v_eps the side dirn points to
+    assert K.friction_piece(0.02, 1, 1000.0, 600.0, 0.02, 1.0)[1] == 0.0
+    assert K.friction_piece(0.02, -1, 1000.0, 600.0, 0.02, 1.0)[1] == pytest.approx(5e4)
