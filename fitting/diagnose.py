@@ -18,6 +18,7 @@ extended model, and its gain on tests the fit did not see.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -169,8 +170,6 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
             entry["starts"] = [{"f_c_rebound": k * side["rebound"],
                                 "f_c_compression": k * side["compression"], **law}
                                for k in (1.0, 0.5)]
-        import dataclasses
-
         entry["effect"] = dataclasses.replace(EFFECTS["friction"], elements=elements,
                                               params=params)
         out["friction"] = entry
@@ -632,6 +631,44 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     def over_budget() -> bool:
         return time_budget is not None and time.perf_counter() - t0 > time_budget
 
+    named: dict = {}
+
+    def add_finding(eff, r2, ho, fit, before_ho, s, extra="", alts=(), caveats=()):
+        caveats = list(caveats)
+        alts = list(alts)
+        for (a, b), rho in r2.correl.items():
+            if abs(rho) < CONFOUND_RHO or not ({a, b} & set(eff.params)):
+                continue
+            mine, other = (a, b) if a in eff.params else (b, a)
+            if other in eff.params:
+                continue
+            caveats.append(f"{mine} is correlated with {other} (rho = {rho:+.2f}): these "
+                           f"tests hardly separate them" + (
+                               "; tests at other frequencies would" if len({round(
+                                   t.nominal.frequency, 2) for t in camp.tests}) < 3
+                               else ""))
+            alt = PARAM_EFFECT.get(other)
+            if alt and alt != eff.name and alt not in alts:
+                alts.append(alt)
+        if {"f_c_rebound", "f_c_compression"} <= set(eff.params) and \
+                not r2.model.has("backlash"):
+            caveats.append("without a free play in the model, the difference between the "
+                           "rebound and compression friction levels trades with the "
+                           "load-cell offset (only their sum is measured)")
+        params = {p: {"value": r2.values[p], "unit": r2.model.params[p].unit,
+                      "stderr": r2.stderr.get(p)} for p in eff.params
+                  if p in r2.values and p not in eff.fixed}
+        findings.append(Finding(
+            effect=eff.name, params=params, alternatives=alts,
+            gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
+                  "holdout_nrmse_before": before_ho, "holdout_nrmse_after": ho},
+            evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"],
+                               before_ho, ho) + (
+                f"; named by the residual description: {named[eff.name]['reason']}"
+                if eff.name in named else "") + extra,
+            score=s["score"], caveats=caveats))
+        warnings.extend(f"{eff.name}: {c}" for c in caveats)
+
     not_tried: list[str] = []
     while len(findings) < max_effects:
         if current_ho < accuracy:
@@ -788,42 +825,6 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                                 f"less than {eff.name}'s"))})
         if not accept:
             break
-
-        def add_finding(eff, r2, ho, fit, before_ho, s, extra="", alts=(), caveats=()):
-            caveats = list(caveats)
-            alts = list(alts)
-            for (a, b), rho in r2.correl.items():
-                if abs(rho) < CONFOUND_RHO or not ({a, b} & set(eff.params)):
-                    continue
-                mine, other = (a, b) if a in eff.params else (b, a)
-                if other in eff.params:
-                    continue
-                caveats.append(f"{mine} is correlated with {other} (rho = {rho:+.2f}): these "
-                               f"tests hardly separate them" + (
-                                   "; tests at other frequencies would" if len({round(
-                                       t.nominal.frequency, 2) for t in camp.tests}) < 3
-                                   else ""))
-                alt = PARAM_EFFECT.get(other)
-                if alt and alt != eff.name and alt not in alts:
-                    alts.append(alt)
-            if {"f_c_rebound", "f_c_compression"} <= set(eff.params) and \
-                    not r2.model.has("backlash"):
-                caveats.append("without a free play in the model, the difference between the "
-                               "rebound and compression friction levels trades with the "
-                               "load-cell offset (only their sum is measured)")
-            params = {p: {"value": r2.values[p], "unit": r2.model.params[p].unit,
-                          "stderr": r2.stderr.get(p)} for p in eff.params
-                      if p in r2.values and p not in eff.fixed}
-            findings.append(Finding(
-                effect=eff.name, params=params, alternatives=alts,
-                gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
-                      "holdout_nrmse_before": before_ho, "holdout_nrmse_after": ho},
-                evidence=_evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"],
-                                   before_ho, ho) + (
-                    f"; named by the residual description: {named[eff.name]['reason']}"
-                    if eff.name in named else "") + extra,
-                score=s["score"], caveats=caveats))
-            warnings.extend(f"{eff.name}: {c}" for c in caveats)
 
         alts = [e.name for h, e, _, _ in judged[1:] if (1.0 - h / current_ho) > 0.8 * gain]
         alts += [e.name for e, rr, _ in trials[2:]

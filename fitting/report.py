@@ -138,17 +138,10 @@ def fv_figure(points, law_v, law_f, title="F-v characteristic"):
 
 
 def law_curve(model, values, v_max: float):
-    from models import kernel as K
+    from models.simulation import quasi_static_force
 
-    spec = model.compile(values)
-    law = K.LAW_FUNCTIONS[spec.law_type]
     v = np.linspace(-v_max, v_max, 401)
-    f = np.array([law(float(x), spec.law_params)[0] for x in v])
-    if spec.p[K.P_FC] or spec.p[K.P_FCC]:
-        from models.laws import coulomb_friction
-
-        f = f + coulomb_friction(v, spec.p[K.P_FC], spec.p[K.P_VEPS], spec.p[K.P_FCC],
-                                 spec.p[K.P_FRAMP] > 0)
+    f = quasi_static_force(model.compile(values), v)
     return v, f
 
 

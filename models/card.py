@@ -85,23 +85,14 @@ class Card:
 
     def characterise(self, v_max: float = 0.3, frequencies=None, amplitude: float = 1e-3):
         """Fill the F-v table (quasi-static law) and K', K'' over 0.5-20 Hz."""
-        from . import kernel as K
         from .frequency import simulated_kstar
+        from .simulation import quasi_static_force
 
         model, values = self.build()
         spec = model.compile(values)
-        law = K.LAW_FUNCTIONS[spec.law_type]
-        v = np.concatenate([np.linspace(0, v_max, 31)[1:]])
-        fr = [law(float(vi), spec.law_params)[0] for vi in v]
-        fc = [law(-float(vi), spec.law_params)[0] for vi in v]
-        if spec.p[K.P_FC] or spec.p[K.P_FCC]:  # dry friction, as the kernel has it
-            from .laws import coulomb_friction
-            fr = [a + float(coulomb_friction(vi, spec.p[K.P_FC], spec.p[K.P_VEPS],
-                                                 ramp=spec.p[K.P_FRAMP] > 0))
-                  for a, vi in zip(fr, v)]
-            fc = [a + float(coulomb_friction(-vi, spec.p[K.P_FC], spec.p[K.P_VEPS],
-                                             spec.p[K.P_FCC], spec.p[K.P_FRAMP] > 0))
-                  for a, vi in zip(fc, v)]
+        v = np.linspace(0, v_max, 31)[1:]
+        fr = quasi_static_force(spec, v).tolist()
+        fc = quasi_static_force(spec, -v).tolist()
         self.fv_table = {"velocity_m_per_s": v.tolist(), "force_rebound_n": fr,
                          "force_compression_n": fc,
                          "note": "quasi-static law (valves closed, reference temperature)"}

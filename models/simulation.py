@@ -27,6 +27,21 @@ from .params import ModelError
 H_EXACT = math.inf  # the exact scheme needs no sub-step of its own; valves set one
 
 
+def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
+    """The dissipative force [N] at piston velocities v [m/s] with the valves closed and at the
+    reference temperature: the dashpot law plus the dry friction, exactly as the kernel has
+    them (law table, friction sigmoid or ramp, a level per direction)."""
+    from .laws import coulomb_friction
+
+    v = np.asarray(v, dtype=float)
+    law = K.LAW_FUNCTIONS[spec.law_type]
+    f = np.array([law(float(x), spec.law_params)[0] for x in v.ravel()]).reshape(v.shape)
+    p = spec.p
+    if p[K.P_FC] or p[K.P_FCC]:
+        f = f + coulomb_friction(v, p[K.P_FC], p[K.P_VEPS], p[K.P_FCC], p[K.P_FRAMP] > 0)
+    return f
+
+
 def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     """Largest internal sub-step [s] for a compiled model.
 
