@@ -113,6 +113,94 @@ def law_degeneracy(fit: FitResult) -> list[dict]:
     return out
 
 
+def law_shape_evidence(fit: FitResult) -> dict | None:
+    """Does the fitted law miss the shape of the measured characteristic?  The instants of
+    peak force put (v, F) on the law at any frequency (``peak_force_points``); a digressive
+    power law F = c |v|^n is fitted to them per direction and compared with the fitted base
+    law at the same points.  Evidence when the power law follows the points at least twice as
+    closely and the base law misses them by more than 2 % RMS."""
+    from models.simulation import quasi_static_force
+
+    from .identify import peak_force_points
+    from .table import Characteristic, fit_table
+
+    if not (fit.model.has("bilinear") or fit.model.has("smooth_bilinear")):
+        return None
+    pts = peak_force_points(fit.tests)
+    spec = fit.model.compile(fit.values)
+    start, base_err, pw_err = {}, [], []
+    for side, col, sgn in (("rebound", 1, 1.0), ("compression", 2, -1.0)):
+        rows = sorted((p[0], p[col]) for p in pts if not np.isnan(p[col]))
+        if len({round(v, 4) for v, _ in rows}) < 4:
+            return None
+        v = np.array([r[0] for r in rows])
+        f = np.array([r[1] for r in rows])
+        ch = Characteristic(v, f if sgn > 0 else None, f if sgn < 0 else None)
+        pw = fit_table(ch, "power_law")
+        start[f"c_{side}"] = pw["params"][f"c_{side}"]["value"]
+        start[f"n_{side}"] = pw["params"][f"n_{side}"]["value"]
+        pw_err += [q["error_pct"] for q in pw["points"]]
+        base_err += list(100 * (quasi_static_force(spec, sgn * v) - f) / f)
+    b = float(np.sqrt(np.mean(np.square(base_err))))
+    w = float(np.sqrt(np.mean(np.square(pw_err))))
+    if b < 2.0 or w > 0.5 * b:
+        return None
+    reason = (f"the peak-force points (on the law at any frequency) follow a digressive curve "
+              f"F = c |v|^n (n = {start['n_rebound']:.2f} rebound, {start['n_compression']:.2f} "
+              f"compression) within {w:.1f} % RMS, which the fitted bilinear law misses by "
+              f"{b:.1f} % RMS")
+    return {"reason": reason, "start": start, "base_rms_pct": b, "power_rms_pct": w}
+
+
+def base_law_questions(fit: FitResult) -> list[dict]:
+    """Fitted values that say something about the physics rather than fit it: a law
+    coefficient on its bound, a series stiffness the tests cannot measure; in the words of
+    ``describe_residual``."""
+    out = []
+    v = fit.values
+    steps = {d["side"] for d in law_degeneracy(fit)}
+    speeds = [ft.velocity for ft in fit.tests]
+    for side in ("rebound", "compression"):
+        if side in steps:
+            continue  # said as a step
+        for name in (f"c1_{side}", f"v_knee_{side}", f"c2_{side}"):
+            if name not in v or not fit.model.params[name].vary:
+                continue
+            prm = fit.model.params[name]
+            low = np.isclose(v[name], prm.min, rtol=1e-3)
+            high = np.isclose(v[name], prm.max, rtol=1e-3)
+            if not (low or high):
+                continue
+            if name.startswith("c2") and low:
+                text = (f"{name} is at its lower bound ({prm.min:g} {prm.unit}): above the knee "
+                        f"at {1e3 * v[f'v_knee_{side}']:.3g} mm/s the {side} force does not grow "
+                        "with speed at all - a relief valve that holds its pressure, or a dry "
+                        "force; the bilinear law cannot say which")
+            elif name.startswith("v_knee") and high:
+                text = (f"{name} is at its upper bound ({prm.max:g} m/s): no knee within the "
+                        f"test speeds (up to {1e3 * max(speeds):.0f} mm/s), the {side} law is "
+                        "linear here and c2 is not measured")
+            else:
+                text = (f"{name} is at its {'lower' if low else 'upper'} bound ({v[name]:g} "
+                        f"{prm.unit}): the {side} law the data ask for is outside what a "
+                        "bilinear law with physical values gives")
+            out.append({"text": text, "tests": [], "magnitude_n": 0.0, "where": "law shape",
+                        "bound": name})
+    series = "k_s" in v or "k_t" in v
+    freqs = sorted({round(ft.frequency, 3) for ft in fit.tests})
+    if series and len(freqs) < 2:
+        k = v.get("k_s", v.get("k_t"))
+        se = fit.stderr.get("k_s", fit.stderr.get("k_t"))
+        out.append({"text": (f"the series stiffness ({k:.3g} N/m"
+                             + (f" +- {se:.2g}" if se else "") + ") is not measured by these "
+                             f"tests: all run at {freqs[0]:g} Hz, and only tests whose "
+                             "frequencies bracket k_s / (2 pi c) separate stiffness from "
+                             "damping; the card carries the value the fit ended at"),
+                    "tests": [], "magnitude_n": 0.0, "where": "identifiability",
+                    "unidentified": "k_s"})
+    return out
+
+
 def degeneracy_findings(fit: FitResult) -> list[dict]:
     """The degenerate law in the words of ``describe_residual``."""
     out = []
@@ -173,6 +261,10 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
         entry["effect"] = dataclasses.replace(EFFECTS["friction"], elements=elements,
                                               params=params)
         out["friction"] = entry
+    shape = [w["law_shape"] for w in wrong if "law_shape" in w]
+    if shape and not steps:
+        d = shape[0]
+        out["law_shape"] = {"reason": d["reason"], "starts": [d["start"]]}
     fades = [w for w in wrong if w.get("fade")]
     if fades:
         k = -float(np.mean([w["percent_per_k"] for w in fades])) / 100.0
@@ -297,6 +389,12 @@ def describe_residual(fit: FitResult) -> list[dict]:
             "where": worst})
     out += temperature_trends(fit)
     out += degeneracy_findings(fit)
+    out += base_law_questions(fit)
+    shape = law_shape_evidence(fit) if not law_degeneracy(fit) else None
+    if shape:
+        out.append({"text": shape["reason"] + ": the law's shape is questioned; a digressive "
+                    "law (law_shape) is tried in its place",
+                    "tests": [], "magnitude_n": 0.0, "where": "law shape", "law_shape": shape})
     # the run as a whole: is the residual worse late in the run?
     if len(rows) >= 4:
         order = sorted(rows, key=lambda z: z[0].test.start_s)
@@ -475,6 +573,11 @@ def score_effects(camp_tests, fit: FitResult, cands: list[Effect],
     rr = float(r @ r)
     scores = []
     for eff in cands:
+        if not eff.probes(base_vals):
+            # no small setting of it means "almost absent" (a law in place of another):
+            # tried only when the description names it
+            scores.append({"effect": eff.name, "score": 0.0, "probe": None})
+            continue
         model = eff.extend(fit.model)
         fitter = Fitter(model, camp_tests, threads=2)
         fitter.h_max = fit.h_max
@@ -592,6 +695,15 @@ def holdout_nrmse(camp: Campaign, model, start: dict, k: int = 3,
         for ft, p in zip(hts, parts):
             per[ft.name] = float(np.sqrt(np.mean(p ** 2)) / ft.rms)
     return float(np.sqrt(np.mean([v ** 2 for v in per.values()]))), per
+
+
+def _fixed_for(model, *held: dict) -> dict:
+    """The held parameter values that ``model`` has (a law replaced by another drops its
+    own)."""
+    out = {}
+    for h in held:
+        out.update({k: v for k, v in h.items() if k in model.params})
+    return out
 
 
 def _evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: float,
@@ -725,7 +837,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                 starts = [{k: v for k, v in {**fit.values, **st}.items() if k in m2.params}
                           for st in extra + eff.start(fit.values)]
             best = None
-            fx = {**held, **eff.fixed, **named.get(eff.name, {}).get("fixed", {})}
+            fx = _fixed_for(m2, held, eff.fixed, named.get(eff.name, {}).get("fixed", {}))
             for st in starts[:3]:
                 try:
                     r2 = identify(camp, m2, start=st, fixed=fx or None, progress=False)
@@ -746,7 +858,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             if over_budget():
                 not_tried.append(eff.name + " (held-out check)")
                 continue
-            fx = {**held, **eff.fixed, **named.get(eff.name, {}).get("fixed", {})}
+            fx = _fixed_for(r2.model, held, eff.fixed, named.get(eff.name, {}).get("fixed", {}))
             ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds, fx or None)
             judged.append((ho, eff, r2, s))
         # a replacement (friction for a law step) is tried again while the law stays a step:
@@ -797,7 +909,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                     continue
                 peff, pres = z[1], z[2]
                 m3 = eff.extend(pres.model)
-                fx3 = {**held, **peff.fixed, **named[peff.name].get("fixed", {}), **eff.fixed}
+                fx3 = _fixed_for(m3, held, peff.fixed, named[peff.name].get("fixed", {}),
+                                 eff.fixed)
                 st3 = {k: v for k, v in {**r2.values, **pres.values}.items() if k in m3.params}
                 try:
                     r3 = identify(camp, m3, start=st3, fixed=fx3, progress=False)
@@ -873,7 +986,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     return d
 
 
-LAW_SCALING = ("fsd_bypass", "position_bypass", "thermal_fade")
+LAW_SCALING = ("fsd_bypass", "position_bypass", "thermal_fade", "law_shape")
 
 
 def _force(f: float) -> str:

@@ -120,6 +120,12 @@ register_effect(Effect(
     "long runs, temperature channel", probes=lambda b: [{"kappa": 0.002}],
     start=lambda b: [{"kappa": 0.002}]))
 register_effect(Effect(
+    "law_shape", ("power_law",), ("c_rebound", "n_rebound", "c_compression", "n_compression"),
+    "the dashpot law's shape: a smooth digressive characteristic F = c |v|^n per direction "
+    "in place of the bilinear knee",
+    "peak forces that bend away from the bilinear law between and beyond its knee",
+    "a peak-velocity ladder (four speeds or more)"))
+register_effect(Effect(
     "channel_delay", ("channel_delay",), ("delay",),
     "force channel lags displacement (DAQ, CAN latency)",
     "uniform phase lag proportional to frequency, also in the blow-off region",
@@ -143,6 +149,9 @@ def candidates(model: models.DamperModel) -> list[Effect]:
             continue
         if e.name == "stiffness_asymmetry" and not model.has("series_stiffness"):
             continue
+        if e.name == "law_shape" and not (model.has("bilinear") or
+                                          model.has("smooth_bilinear")):
+            continue  # it replaces the bilinear law
         if e.name == "friction" and model.has("friction_asymmetry"):
             continue
         if e.name == "friction_asymmetry" and not model.has("friction"):

@@ -87,6 +87,13 @@ def law_pwl(v, lp):
 LAW_FUNCTIONS = {LAW_PWL: law_pwl, LAW_POWER: law_pwl, LAW_SMOOTH: law_pwl}
 
 
+# the piece walks (inversion of the law, events within a sub-step) cross every piece between
+# two states: a finely tabulated law (power law: 2000 points a side) may be crossed from end to
+# end in one coarse sample step.  A safety bound only, never reached by a monotone law.
+MAX_PIECES = 1 << 22
+# events of zero duration in a row after which the state is taken to be held on a boundary
+STALL_EVENTS = 16
+
 _FU = FRICTION_U
 _FG = FRICTION_G
 _FS = np.diff(FRICTION_G) / np.diff(FRICTION_U)
@@ -290,7 +297,7 @@ def _invert(F, v, sc, p, lp):
     piecewise linear: walk from v piece by piece; exact on the piece that holds it).  Returns
     v and that piece (a, b, lo, hi)."""
     a, b, lo, hi = _fv_piece(v, 1, sc, p, lp)
-    for _ in range(400):
+    for _ in range(MAX_PIECES):
         f = a + b * v
         if f < F:
             if b > 0.0:
@@ -557,7 +564,8 @@ def _exact_events(h, xs, u0, u1, d, v, sc, p, lp, k, dl, dlo, dhi, a, b, vlo, vh
     fpar = p[P_FPAR]
     x = xs
     tl = h
-    for _ in range(200):
+    stall = 0
+    for _ in range(MAX_PIECES):
         K = k + kpar
         A = a + b * u0 + kpar * x + fpar + k * dl
         B = b * u1 + kpar * u0
@@ -572,6 +580,15 @@ def _exact_events(h, xs, u0, u1, d, v, sc, p, lp, k, dl, dlo, dhi, a, b, vlo, vh
             v = u0 + u1 * tl - dd1
             break
         te = td if td <= tv else tv
+        stall = stall + 1 if te <= 1e-12 * h else 0
+        if stall > STALL_EVENTS:
+            # the state sits on a boundary that both sides push it back onto (the edge of
+            # the free play at a reversal, where the force is zero on both sides): the rest
+            # of the step on this piece, without further events
+            d1, dd1 = _closed(tl, A, B, C, K, b, d)
+            d = d1
+            v = u0 + u1 * tl - dd1
+            break
         dn, ddn = _closed(te, A, B, C, K, b, d)
         vn = u0 + u1 * te - ddn
         # the bisection ends just outside the piece: the side crossed is the one passed

@@ -18,6 +18,11 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
        S_F, S_N, S_DV, S_EE, S_EL, NS };
 
+/* kernel.MAX_PIECES: a safety bound on the piece walks, never reached by a monotone law */
+#define DF_MAX_PIECES (1L << 22)
+/* kernel.STALL_EVENTS */
+#define DF_STALL_EVENTS 16
+
 typedef struct { double f, s, lo, hi; } df_law_t;
 
 static df_law_t df_law_pwl(double v, const double *lp) {
@@ -200,7 +205,7 @@ static df_lin_t df_fv_piece(double v, int dirn, double sc, const double *p, cons
 static double df_invert(double F, double v, double sc, const double *p, const double *lp,
                         df_lin_t *out) {
     df_lin_t P = df_fv_piece(v, 1, sc, p, lp);
-    for (int it = 0; it < 400; ++it) {
+    for (long it = 0; it < DF_MAX_PIECES; ++it) {
         double f = P.a + P.b * v;
         if (f < F) {
             if (P.b > 0.0) {
@@ -357,7 +362,8 @@ static void df_exact_events(double h, double xs, double u0, double u1, double d,
                             df_lin_t P, int dirv, int dird, double *dout, double *vout,
                             double *fvout) {
     double kpar = p[P_KPAR], fpar = p[P_FPAR], x = xs, tl = h;
-    for (int it = 0; it < 200; ++it) {
+    int stall = 0;
+    for (long it = 0; it < DF_MAX_PIECES; ++it) {
         double K = S.k + kpar;
         double A = P.a + P.b * u0 + kpar * x + fpar + S.k * S.dl;
         double B = P.b * u1 + kpar * u0;
@@ -374,6 +380,14 @@ static void df_exact_events(double h, double xs, double u0, double u1, double d,
             break;
         }
         double te = td <= tv ? td : tv, dn, ddn;
+        stall = te <= 1e-12 * h ? stall + 1 : 0;
+        if (stall > DF_STALL_EVENTS) {  /* held on a boundary: the rest on this piece */
+            double d1, dd1;
+            df_closed(tl, A, B, C, K, P.b, d, &d1, &dd1);
+            d = d1;
+            v = u0 + u1 * tl - dd1;
+            break;
+        }
         df_closed(te, A, B, C, K, P.b, d, &dn, &ddn);
         double vn = u0 + u1 * te - ddn;
         if (td <= tv) {

@@ -34,13 +34,14 @@ def hidden_campaign(model, extra, seed):
 def test_catalogue_names_and_parameters():
     names = {"series_stiffness", "blow_off", "asymmetry", "stiffness_asymmetry", "inertia",
              "friction", "friction_asymmetry", "gas_spring", "backlash", "fsd_bypass",
-             "position_bypass", "thermal_fade", "channel_delay"}
+             "position_bypass", "thermal_fade", "channel_delay", "law_shape"}
     assert set(EFFECTS) == names
     expect = {"fsd_bypass": ("t_open", "force_ratio"), "position_bypass": ("x_h", "force_ratio"),
               "friction": ("f_c",), "gas_spring": ("f_gas", "k_gas"), "backlash": ("play",),
               "thermal_fade": ("kappa",), "stiffness_asymmetry": ("k_t", "k_c"),
               "inertia": ("mass",), "channel_delay": ("delay",),
-              "friction_asymmetry": ("f_c_rebound", "f_c_compression")}
+              "friction_asymmetry": ("f_c_rebound", "f_c_compression"),
+              "law_shape": ("c_rebound", "n_rebound", "c_compression", "n_compression")}
     for name, params in expect.items():
         assert EFFECTS[name].params == params
         m = EFFECTS[name].extend(models.get_model("maxwell"))
@@ -124,6 +125,12 @@ HIDDEN = {  # effect -> (model, drawn truth, tolerance on each parameter)
     "thermal_fade": ("maxwell+thermal_fade", lambda g: {"kappa": g.uniform(0.006, 0.015)}, 0.10),
     "channel_delay": ("maxwell+channel_delay", lambda g: {"delay": g.uniform(1.5e-3, 5e-3)},
                       0.10),
+    # a digressive law, not a bilinear one: found as the law's shape (before: friction and
+    # thermal fade bent the bilinear law into it)
+    "law_shape": ("maxwell+power_law",
+                  lambda g: {"c_rebound": g.uniform(18e3, 24e3), "n_rebound": g.uniform(0.3, 0.5),
+                             "c_compression": g.uniform(16e3, 22e3),
+                             "n_compression": g.uniform(0.3, 0.5)}, 0.05),
 }
 
 

@@ -100,6 +100,21 @@ def test_halving_internal_step_changes_nothing(name):
         assert nrmse(a, b) < 1e-3
 
 
+@pytest.mark.parametrize("name", ["maxwell+power_law", "maxwell+smooth_bilinear",
+                                  "maxwell+friction+friction_transition"])
+def test_coarse_samples_of_a_curved_law_change_nothing(name):
+    """The exact scheme crosses every piece of a finely tabulated law (power law: 2000 points
+    per side) whatever the sample step: the same sine at 50 and at 1600 samples per cycle
+    gives the same force at the common samples."""
+    A, f = 25e-3, 0.955
+    fine_t, fine_x = sine(A, f, cycles=3, points_per_cycle=1600)
+    coarse_t, coarse_x = fine_t[::32], fine_x[::32]
+    fine = models.simulate(name, None, fine_t, fine_x)[::32]
+    coarse = models.simulate(name, None, coarse_t, coarse_x)
+    late = coarse_t > 1.0 / f
+    assert nrmse(coarse[late], fine[late]) < 5e-3
+
+
 @pytest.mark.parametrize("name", ["maxwell", "ifsd", "pdyd", "maxwell_mass", "dashpot",
                                   "maxwell+friction+backlash+gas_spring", "maxwell+power_law",
                                   "maxwell+friction_asymmetry+backlash"])
@@ -290,3 +305,36 @@ def test_force_is_a_smooth_function_of_the_parameters(name, param, value):
     assert nrmse(b, a) < 1e-5
     # and the change is linear in the step (no jump hidden between the points)
     np.testing.assert_allclose(c - b, b - a, atol=1e-6 * np.abs(a).max())
+
+
+def test_a_vanishing_free_play_neither_stalls_nor_changes_the_force():
+    """A fit passing through a play of 2.4e-10 m (the demo's yaw damper with its FSD valve, the
+    fastest test as the fitter decimates it): at a reversal the deflection sat on the edge of
+    the play, both sides pushing it back, and the event walk alternated between the two
+    pieces with no time passing - 3.4 s for 2267 samples.  Now the step ends on its piece:
+    the force is that of no play at all, at the cost of no play at all."""
+    import time
+
+    from bench.ingest import IngestOptions, ingest
+    from bench.readers.canlog import CanOptions
+    from bench import export
+    import dampfit_datasets
+    from fitting.identify import prepare
+
+    camp = ingest([dampfit_datasets.path("demo/yaw-damper-full.blf")],
+                  IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC),
+                                               shifts={"force": 0.002})))
+    ft = [t for t in prepare(camp) if t.name.endswith("-17")][0]
+    vals = {"k_s": 9010440.177585302, "play": 2.350531940083608e-10,
+            "c1_rebound": 259911.17342126893, "v_knee_rebound": 0.03509530138974368,
+            "c2_rebound": 21764.260962691074, "c1_compression": 239975.43901340393,
+            "v_knee_compression": 0.03294786064780905, "c2_compression": 19050.72468518418,
+            "t_open": 0.4499253651113999, "force_ratio": 0.3798908265899658}
+    m = "maxwell+fsd_bypass+backlash"
+    models.simulate(m, vals, ft.t[:50], ft.x[:50], h_max=0.0018)
+    t0 = time.perf_counter()
+    a = models.simulate(m, vals, ft.t, ft.x, h_max=0.0018)
+    el = time.perf_counter() - t0
+    b = models.simulate(m, {**vals, "play": 0.0}, ft.t, ft.x, h_max=0.0018)
+    assert nrmse(a, b) < 1e-3
+    assert el < 0.5
