@@ -46,6 +46,7 @@ FLAT_GROWTH = 0.15        # ... above which the force grows by less than this up
 # (the step's knee and slopes); a knee that fits a rig's ringing a little better is no
 # evidence of a valve
 REPLACE_TOLERANCE = MIN_HOLDOUT_GAIN
+SHAPE_FOLLOWS_PCT = 3.0   # % RMS: a power law within this of the peak-force points follows them
 # the effect a parameter belongs to (for alternatives named by a correlation)
 PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
                 "k_c": "stiffness_asymmetry", "mass": "inertia", "delay": "channel_delay",
@@ -117,8 +118,10 @@ def law_shape_evidence(fit: FitResult) -> dict | None:
     """Does the fitted law miss the shape of the measured characteristic?  The instants of
     peak force put (v, F) on the law at any frequency (``peak_force_points``); a digressive
     power law F = c |v|^n is fitted to them per direction and compared with the fitted base
-    law at the same points.  Evidence when the power law follows the points at least twice as
-    closely and the base law misses them by more than 2 % RMS."""
+    law at the same points.  Evidence when the power law follows the points (within 3 % RMS,
+    about their scatter), at least twice as closely as the base law, which misses them by
+    more than 2 % RMS.  (A valve that opens spreads the points: no law follows them, and the
+    valve is the cause to look for, not the law.)"""
     from models.simulation import quasi_static_force
 
     from .identify import peak_force_points
@@ -143,7 +146,7 @@ def law_shape_evidence(fit: FitResult) -> dict | None:
         base_err += list(100 * (quasi_static_force(spec, sgn * v) - f) / f)
     b = float(np.sqrt(np.mean(np.square(base_err))))
     w = float(np.sqrt(np.mean(np.square(pw_err))))
-    if b < 2.0 or w > 0.5 * b:
+    if b < 2.0 or w > 0.5 * b or w > SHAPE_FOLLOWS_PCT:
         return None
     reason = (f"the peak-force points (on the law at any frequency) follow a digressive curve "
               f"F = c |v|^n (n = {start['n_rebound']:.2f} rebound, {start['n_compression']:.2f} "
