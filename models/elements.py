@@ -486,6 +486,38 @@ class PositionBypass(Element):
 # thermal
 # ---------------------------------------------------------------------------------------------
 @register_element
+class ValveLag(Element):
+    r"""Lag of the main valve: the valve reaches the opening the law asks for with a time
+    constant :math:`\tau_{lag}` [s] (spring-loaded shims and the oil volume behind them).
+
+    The valve answers the pressure: with :math:`c_F(F) = F / F_{law}^{-1}(F)` the law's secant
+    coefficient [N s/m] at the force F (its slope at v = 0 for F = 0), the damping coefficient
+    c of the valve follows
+
+    .. math:: \tau_{lag} \dot c = c_F(c\, v_d) - c, \qquad F_{dashpot} = \sigma\, c\, v_d
+
+    (sigma the valve and temperature scaling); settled, :math:`c v_d = F_{law}(v_d)`.  While
+    the speed rises past the knee the valve is still too closed (force above the law), while it
+    falls still too open (force below): the two branches of the F-v loop part above the knee,
+    and only there; a linear law has a constant secant and shows no lag.  Under a constant
+    force F the coefficient relaxes as
+    :math:`c(t) = c_F(F) + (c_0 - c_F(F)) e^{-t/\tau_{lag}}` (the piston speed F / c(t)).
+    It needs a series stiffness: the pressure lives in the compressible oil.
+    """
+
+    name = "valve_lag"
+    role = "valve"
+    doc = "lag of the main valve: the law's coefficient reached with time constant tau_lag"
+    params = (Param("tau_lag", "s", 0.01, 1e-4, 1.0, doc="main-valve time constant"),)
+
+    def apply(self, spec, g):
+        if spec.rigid:
+            raise ModelError("valve_lag needs a series stiffness (the valve answers the "
+                             "pressure, which the compressible oil carries)")
+        spec.p[K.P_TAUL] = g("tau_lag")
+
+
+@register_element
 class ThermalFade(Element):
     r"""Damping falls with oil temperature: law scaled by max(1 - kappa (T - t_ref), 0.05).
     T comes from a temperature channel or from the ``thermal_mass`` element."""

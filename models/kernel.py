@@ -36,6 +36,13 @@ of 10 ms to minutes):
   The law is scaled by 1 - s_f (1 - r_f).
 - position by-pass: s_p = smoothstep(|x_d|) around x_h (laws.position_valve_opening), evaluated
   implicitly (predicted, then corrected once); the law is scaled by 1 - s_p (1 - r_p).
+- valve lag: the main valve reaches the opening its pressure asks for with a time constant
+  tau_lag.  The dashpot force is sc * c * v_d with c the valve's coefficient, relaxing as
+  tau_lag c' = c_F(c v_d) - c, where c_F(F) = F / law^-1(F) is the law's secant coefficient at
+  the force F (the valve responds to the pressure, not to the speed).  Exact relaxation for a
+  target moving linearly over the sub-step (predicted at its start, corrected once at its
+  end); the sub-step uses the coefficient's mean.  A linear law has a constant secant: no lag.
+  Needs a series spring (the pressure lives in the compressible oil).
 - temperature: either an input channel (interpolated) or a lumped thermal mass
   C dT/dt = f_v v_d - G_th (T - T_amb).
 """
@@ -51,9 +58,10 @@ from .laws import FRICTION_G, FRICTION_U
 from .layout import (  # noqa: F401  (the layout is part of the kernel's interface)
     LAW_POWER, LAW_PWL, LAW_SMOOTH, NP, NREC, NS, P_CTH, P_FC, P_FPAR, P_FSD, P_FSDR, P_GTH,
     P_HINV, P_KAPPA, P_KC, P_KPAR, P_KT, P_LAW, P_MASS, P_PLAY, P_POS, P_POSR, P_RIGID, P_TAMB,
-    P_FCC, P_FRAMP, P_THM, P_TAUV, P_TOPEN, P_TREF, P_VEPS, P_VREV, P_XH, P_XW, REC_Q, REC_SF, REC_SP, REC_T,
+    P_FCC, P_FRAMP, P_TAUL, P_THM, P_TAUV, P_TOPEN, P_TREF, P_VEPS, P_VREV, P_XH, P_XW, REC_Q,
+    REC_SF, REC_SP, REC_T,
     REC_VD, REC_XD, S_DIR, S_DV, S_EE, S_EL, S_F, S_G, S_N, S_Q, S_SF, S_SP, S_T, S_TEMP,
-    S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV)
+    S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV, S_CL)
 
 
 @njit(cache=True, error_model="numpy")
@@ -620,13 +628,13 @@ def ptuple(p):
     alias the output arrays, forcing a reload after every store)."""
     return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
-            p[25], p[26], p[27])
+            p[25], p[26], p[27], p[28])
 
 
 @njit(cache=True, error_model="numpy")
 def st_from_array(a):
     return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
-            a[13], a[14], a[15], a[16], a[17])
+            a[13], a[14], a[15], a[16], a[17], a[18])
 
 
 @njit(cache=True, error_model="numpy")
@@ -649,6 +657,7 @@ def st_to_array(st, a):
     a[15] = st[15]
     a[16] = st[16]
     a[17] = st[17]
+    a[18] = st[18]
 
 
 @njit(cache=True, error_model="numpy")
@@ -691,8 +700,9 @@ def init_state(p, lp, t0, x0, tin0, has_t):
         f = kp * x0 + fp
     else:
         f = spring_eval(x0 - xd, kt, kc, play)[0]
-    # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv, ee, el)
-    return (t0, x0, t0, x0, xd, 0.0, 0.0, 0.0, 0.0, 0.0, sp, temp, tin, f, 0.0, 0.0, 0.0, 0.0)
+    # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv, ee, el, cl)
+    return (t0, x0, t0, x0, xd, 0.0, 0.0, 0.0, 0.0, 0.0, sp, temp, tin, f, 0.0, 0.0, 0.0, 0.0,
+            secant(0.0, lp))
 
 
 @njit(cache=True, error_model="numpy")
@@ -712,6 +722,69 @@ def _scale(p, temp, sf, sp):
 @njit(cache=True, error_model="numpy")
 def _relax(s, target, dt, tau):
     return target + (s - target) * math.exp(-dt / tau)
+
+
+# the unit linear law f = v: with the valve lag the dashpot is sc * c_lag * v on a sub-step
+_LPU = np.array([1.0, 0.0, 0.0, 1.0, 1.0])
+
+
+@njit(cache=True, error_model="numpy")
+def secant(v, lp):
+    """The law's secant coefficient law(v) / v [N s/m] (its slope at v = 0 there): the damping
+    coefficient of the valve when it has settled at the speed v."""
+    if abs(v) < 1e-9:
+        return law_piece(0.0, 1 if v >= 0.0 else -1, lp)[1]
+    return law_pwl(v, lp)[0] / v
+
+
+@njit(cache=True, error_model="numpy")
+def law_inverse(F, v, lp):
+    """The velocity at which the (monotone, piecewise-linear) law gives the force F, walked
+    piece by piece from the guess v."""
+    fl, s, lo, hi = law_piece(v, 1, lp)
+    for _ in range(MAX_PIECES):
+        if s <= 0.0:
+            return v
+        w = v + (F - fl) / s
+        if w > hi:
+            v = hi
+            fl, s, lo, hi = law_piece(v, 1, lp)
+        elif w < lo:
+            v = lo
+            fl, s, lo, hi = law_piece(v, -1, lp)
+        else:
+            return w
+    return v
+
+
+@njit(cache=True, error_model="numpy")
+def lag_target(F, v, lp):
+    """The coefficient the main valve settles at under its present pressure: the law's secant
+    at the speed where the law gives the force F the valve now carries (v: a guess)."""
+    w = law_inverse(F, v, lp)
+    if abs(w) < 1e-9:
+        return secant(w, lp)
+    return F / w
+
+
+@njit(cache=True, error_model="numpy")
+def _lag(c0, tgt0, tgt1, h, tau):
+    """First-order lag tau c' = T(t) - c over h, exact for a target T moving linearly from tgt0
+    to tgt1.  Returns c at the end and its mean over h (the coefficient the sub-step uses)."""
+    r = h / tau
+    em = -math.expm1(-r)          # 1 - e^-r
+    e = 1.0 - em
+    if r > 1e-3:
+        w = em / r                # (1 - e^-r) / r
+        u = (1.0 - w) / r
+    else:                         # their series (no cancellation)
+        w = 1.0 - r * (0.5 - r * (1.0 / 6.0 - r / 24.0))
+        u = 0.5 - r * (1.0 / 6.0 - r / 24.0)
+    dT = tgt1 - tgt0
+    c1 = tgt1 + (c0 - tgt0) * e - dT * w
+    # mean of c over the step: the mean target plus the mean of the decaying parts
+    cm = 0.5 * (tgt0 + tgt1) + (c0 - tgt0) * w - dT * u
+    return c1, cm
 
 
 @njit(cache=True, error_model="numpy")
@@ -802,9 +875,13 @@ def _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0, v, xd_end, sfp, spp)
 def advance(st, p, lp, t1, x1, tin1, has_t):
     """Advance the model from the state's time to t1 with the input moving linearly to x1.
     ``st`` is the state tuple, ``p`` the parameter tuple.  Returns (force at t1, new state)."""
-    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, f, n, dv, ee, el) = st
+    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, f, n, dv, ee, el, cl) = st
     dt = t1 - t0
     m = p[P_MASS]
+    lag = p[P_TAUL] > 0.0
+    tau_l = p[P_TAUL]
+    # with the valve lag the dashpot is sc * c_lag * v: the unit law scaled by the coefficient
+    lpk = _LPU if lag else lp
     fsd = p[P_FSD] > 0.0
     pos = p[P_POS] > 0.0
     thm = p[P_THM] > 0.0
@@ -849,7 +926,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             U1 = 0.0
         U0 = s2 - 0.5 * U1 * dt
         # a law scaled by valves or temperature: the velocity is found again each sub-step
-        scaled = fsd or pos or p[P_KAPPA] != 0.0
+        scaled = fsd or pos or p[P_KAPPA] != 0.0 or lag
         ih = 1.0 / h
         for i in range(nsub):
             ts = h * i
@@ -862,14 +939,30 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             v0 = vd
             sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd + h * v0)
             sc = _scale(p, temp, sfp, spp) if scaled else 1.0
-            d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, scaled, ih,
-                                                  g, ee, el)
+            cm = 1.0
+            if lag:  # predicted: the coefficient relaxing towards the target of the force now
+                # (the dashpot's share of the spring force, per unit of valve scaling)
+                fd0 = (spring_eval(d0, p[P_KT], p[P_KC], p[P_PLAY])[0] - p[P_KPAR] * xd
+                       - p[P_FPAR] - friction_eval(v0, p[P_FC], p[P_FCC], p[P_VEPS],
+                                                   p[P_FRAMP])[0]) / sc
+                tl0 = lag_target(fd0, v0, lp)
+                cm = _lag(cl, tl0, tl0, h, tau_l)[1]
+            d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled,
+                                                  ih, g, ee, el)
             q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
                                                           v, xa - d1, sfp, spp)
+            if lag:  # corrected: the target moving to the one of the solved force
+                fd1 = (fv - friction_eval(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP])[0]) / sc
+                cl1, cm1 = _lag(cl, tl0, lag_target(fd1, v, lp), h, tau_l)
+                if abs(cm1 - cm) > 1e-12 * abs(cm):
+                    redo = True
+                cm = cm1
             if redo:
                 sc = _scale(p, temp, sfp, spp)
-                d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, True, ih,
-                                                      g, ee, el)
+                d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk,
+                                                      True, ih, g, ee, el)
+            if lag:
+                cl = cl1
             sp = spp
             xd = xa - d1
             dv = v - v0
@@ -890,12 +983,24 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             g0 = g
             sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd0 + h * v0)
             sc = _scale(p, temp, sfp, spp)
-            v, g, fv = _solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lp, sc)
+            cm = 1.0
+            if lag:  # the piston speed is a state here: the valve's force is c v0
+                tl0 = lag_target(cl * v0, v0, lp)
+                cm = _lag(cl, tl0, tl0, h, tau_l)[1]
+            v, g, fv = _solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lpk, sc * cm)
             q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
                                                           v, xd0 + 0.5 * h * (v0 + v), sfp, spp)
+            if lag:
+                cp = _lag(cl, tl0, tl0, h, tau_l)[0]
+                cl1, cm1 = _lag(cl, tl0, lag_target(cp * v, v, lp), h, tau_l)
+                if abs(cm1 - cm) > 1e-12 * abs(cm):
+                    redo = True
+                cm = cm1
             if redo:
                 sc = _scale(p, temp, sfp, spp)
-                v, g, fv = _solve(v, m, h, v0, g0, xd0, xa, p, lp, sc)
+                v, g, fv = _solve(v, m, h, v0, g0, xd0, xa, p, lpk, sc * cm)
+            if lag:
+                cl = cl1
             sp = spp
             xd = xd0 + 0.5 * h * (v0 + v)
             dv = v - v0
@@ -904,7 +1009,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 temp = _thermal(p, h, temp, v, fv)
         force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
     return force, (t1, x1, t0, x0, xd, vd, g, q, sf, dr, sp, temp, tin1, force, n + 1.0, dv, ee,
-                   el)
+                   el, cl)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

@@ -76,7 +76,8 @@ def summary_lines(card) -> list[str]:
                          "valve law and cannot hold the valve")
     for name, unit, what in (("f_c", "N", "seal friction"), ("k_gas", "N/m", "gas stiffness"),
                              ("f_gas", "N", "gas preload"), ("play", "m", "free play"),
-                             ("mass", "kg", "internal mass"), ("kappa", "1/K", "thermal fade")):
+                             ("mass", "kg", "internal mass"), ("kappa", "1/K", "thermal fade"),
+                             ("tau_lag", "s", "main-valve lag")):
         if name in card.params:
             lines.append(f"{what} {name} = {value(card, name):.6g} {unit}"
                          + (" (included in the curve)" if name == "f_c" else " (not in the curve)"))

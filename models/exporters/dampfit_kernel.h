@@ -13,10 +13,10 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_FSD, P_TOPEN, P_FSDR, P_TAUV, P_VREV,
        P_POS, P_XH, P_POSR, P_XW,
        P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB,
-       P_HINV, P_RIGID, P_FCC, P_FRAMP, NP };
+       P_HINV, P_RIGID, P_FCC, P_FRAMP, P_TAUL, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
-       S_F, S_N, S_DV, S_EE, S_EL, NS };
+       S_F, S_N, S_DV, S_EE, S_EL, S_CL, NS };
 
 /* kernel.MAX_PIECES: a safety bound on the piece walks, never reached by a monotone law */
 #define DF_MAX_PIECES (1L << 22)
@@ -459,8 +459,47 @@ static void df_exact_substep(double h, double xs, double u0, double u1, double d
     *ek = 0.0; *ee = 0.0; *el = 0.0;
 }
 
-static void df_init_state(double *st, const double *p, double t0, double x0, double tin0,
-                          int has_t) {
+/* kernel._LPU, secant, law_inverse, lag_target, _lag (valve lag) */
+static const double DF_LPU[5] = {1.0, 0.0, 0.0, 1.0, 1.0};
+
+static double df_secant(double v, const double *lp) {
+    if (fabs(v) < 1e-9) return df_law_piece(0.0, v >= 0.0 ? 1 : -1, lp).s;
+    return df_law_pwl(v, lp).f / v;
+}
+
+static double df_law_inverse(double F, double v, const double *lp) {
+    df_piece_t r = df_law_piece(v, 1, lp);
+    for (long i = 0; i < DF_MAX_PIECES; ++i) {
+        if (r.s <= 0.0) return v;
+        double w = v + (F - r.f) / r.s;
+        if (w > r.hi) { v = r.hi; r = df_law_piece(v, 1, lp); }
+        else if (w < r.lo) { v = r.lo; r = df_law_piece(v, -1, lp); }
+        else return w;
+    }
+    return v;
+}
+
+static double df_lag_target(double F, double v, const double *lp) {
+    double w = df_law_inverse(F, v, lp);
+    if (fabs(w) < 1e-9) return df_secant(w, lp);
+    return F / w;
+}
+
+static void df_lag(double c0, double tgt0, double tgt1, double h, double tau, double *c1,
+                   double *cm) {
+    double r = h / tau, em = -expm1(-r), e = 1.0 - em, w, u;
+    if (r > 1e-3) { w = em / r; u = (1.0 - w) / r; }
+    else {
+        w = 1.0 - r * (0.5 - r * (1.0 / 6.0 - r / 24.0));
+        u = 0.5 - r * (1.0 / 6.0 - r / 24.0);
+    }
+    double dT = tgt1 - tgt0;
+    *c1 = tgt1 + (c0 - tgt0) * e - dT * w;
+    *cm = 0.5 * (tgt0 + tgt1) + (c0 - tgt0) * w - dT * u;
+}
+
+static void df_init_state(double *st, const double *p, const double *lp, double t0, double x0,
+                          double tin0, int has_t) {
     double kt = p[P_KT], kc = p[P_KC], play = p[P_PLAY], kp = p[P_KPAR], fp = p[P_FPAR], xd;
     if (p[P_RIGID] > 0.0) xd = x0;
     else if (kp == 0.0) {
@@ -481,6 +520,7 @@ static void df_init_state(double *st, const double *p, double t0, double x0, dou
     st[S_SP] = p[P_POS] > 0.0 ? df_pos_opening(xd, p[P_XH], p[P_XW]) : 0.0;
     st[S_TEMP] = temp; st[S_TIN] = has_t ? tin0 : 0.0;
     st[S_F] = p[P_RIGID] > 0.0 ? kp * x0 + fp : df_spring(x0 - xd, kt, kc, play);
+    st[S_CL] = df_secant(0.0, lp);
 }
 
 static double df_scale(const double *p, double temp, double sf, double sp) {
@@ -571,8 +611,11 @@ static double df_advance(double *st, const double *p, const double *lp, double t
     double t0 = st[S_T], x0 = st[S_X], tprev = st[S_TPREV], xprev = st[S_XPREV];
     double xd = st[S_XD], vd = st[S_VD], g = st[S_G], q = st[S_Q], sf = st[S_SF];
     double dr = st[S_DIR], sp = st[S_SP], temp = st[S_TEMP], tin0 = st[S_TIN];
-    double n = st[S_N], dv = st[S_DV], ee = st[S_EE], el = st[S_EL], force;
+    double n = st[S_N], dv = st[S_DV], ee = st[S_EE], el = st[S_EL], cl = st[S_CL], force;
     double dt = t1 - t0, m = p[P_MASS];
+    int lag = p[P_TAUL] > 0.0;
+    double tau_l = p[P_TAUL];
+    const double *lpk = lag ? DF_LPU : lp;
     int fsd = p[P_FSD] > 0.0, pos = p[P_POS] > 0.0, thm = p[P_THM] > 0.0;
     if (p[P_RIGID] > 0.0) {
         double h = dt, v;
@@ -602,7 +645,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             U1 = 2.0 * (s2 - (x0 - xprev) / h1) / (dt + h1);
         }
         double U0 = s2 - 0.5 * U1 * dt;
-        int scaled = fsd || pos || p[P_KAPPA] != 0.0;
+        int scaled = fsd || pos || p[P_KAPPA] != 0.0 || lag;
         double ih = 1.0 / h;
         for (int i = 0; i < nsub; ++i) {
             double ts = h * i;
@@ -613,14 +656,33 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             double d0 = xs - xd, v0 = vd, sfp, spp, d1, v, fv;
             df_valves_predicted(p, fsd, pos, q, sf, decay, xd + h * v0, &sfp, &spp);
             double sc = scaled ? df_scale(p, temp, sfp, spp) : 1.0;
-            df_exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, scaled, ih, &g, &ee, &el,
+            double cm = 1.0, tl0 = 0.0, cl1 = 0.0, cm1 = 0.0, cx;
+            if (lag) {
+                double ff0, dff0;
+                df_friction(v0, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff0, &dff0);
+                double fd0 = (df_spring(d0, p[P_KT], p[P_KC], p[P_PLAY]) - p[P_KPAR] * xd
+                              - p[P_FPAR] - ff0) / sc;
+                tl0 = df_lag_target(fd0, v0, lp);
+                df_lag(cl, tl0, tl0, h, tau_l, &cx, &cm);
+            }
+            df_exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled, ih, &g, &ee, &el,
                              &d1, &v, &fv);
-            if (df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v, xa - d1,
-                                    &sfp, &spp)) {
+            int redo = df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v, xa - d1,
+                                           &sfp, &spp);
+            if (lag) {
+                double ff1, dff1;
+                df_friction(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff1, &dff1);
+                double fd1 = (fv - ff1) / sc;
+                df_lag(cl, tl0, df_lag_target(fd1, v, lp), h, tau_l, &cl1, &cm1);
+                if (fabs(cm1 - cm) > 1e-12 * fabs(cm)) redo = 1;
+                cm = cm1;
+            }
+            if (redo) {
                 sc = df_scale(p, temp, sfp, spp);
-                df_exact_substep(h, xs, u0, U1, d0, v0, sc, p, lp, 1, ih, &g, &ee, &el,
+                df_exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, 1, ih, &g, &ee, &el,
                                  &d1, &v, &fv);
             }
+            if (lag) cl = cl1;
             sp = spp;
             xd = xa - d1;
             dv = v - v0;
@@ -639,12 +701,26 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             double xd0 = xd, v0 = vd, g0 = g, sfp, spp, v, fv;
             df_valves_predicted(p, fsd, pos, q, sf, decay, xd0 + h * v0, &sfp, &spp);
             double sc = df_scale(p, temp, sfp, spp);
-            df_solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lp, sc, &v, &g, &fv);
-            if (df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v,
-                                    xd0 + 0.5 * h * (v0 + v), &sfp, &spp)) {
-                sc = df_scale(p, temp, sfp, spp);
-                df_solve(v, m, h, v0, g0, xd0, xa, p, lp, sc, &v, &g, &fv);
+            double cm = 1.0, tl0 = 0.0, cl1 = 0.0, cm1 = 0.0, cx;
+            if (lag) {
+                tl0 = df_lag_target(cl * v0, v0, lp);
+                df_lag(cl, tl0, tl0, h, tau_l, &cx, &cm);
             }
+            df_solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lpk, sc * cm, &v, &g, &fv);
+            int redo = df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v,
+                                           xd0 + 0.5 * h * (v0 + v), &sfp, &spp);
+            if (lag) {
+                double cp;
+                df_lag(cl, tl0, tl0, h, tau_l, &cp, &cx);
+                df_lag(cl, tl0, df_lag_target(cp * v, v, lp), h, tau_l, &cl1, &cm1);
+                if (fabs(cm1 - cm) > 1e-12 * fabs(cm)) redo = 1;
+                cm = cm1;
+            }
+            if (redo) {
+                sc = df_scale(p, temp, sfp, spp);
+                df_solve(v, m, h, v0, g0, xd0, xa, p, lpk, sc * cm, &v, &g, &fv);
+            }
+            if (lag) cl = cl1;
             sp = spp;
             xd = xd0 + 0.5 * h * (v0 + v);
             dv = v - v0;
@@ -656,7 +732,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
     st[S_T] = t1; st[S_X] = x1; st[S_TPREV] = t0; st[S_XPREV] = x0; st[S_XD] = xd;
     st[S_VD] = vd; st[S_G] = g; st[S_Q] = q; st[S_SF] = sf; st[S_DIR] = dr; st[S_SP] = sp;
     st[S_TEMP] = temp; st[S_TIN] = tin1; st[S_F] = force; st[S_N] = n + 1.0; st[S_DV] = dv;
-    st[S_EE] = ee; st[S_EL] = el;
+    st[S_EE] = ee; st[S_EL] = el; st[S_CL] = cl;
     return force;
 }
 #endif

@@ -97,7 +97,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     memcpy(c->par, DF_PAR0, sizeof c->par);
     c->temp = DF_P0[P_TREF];
     df_apply(c);
-    df_init_state(c->st, c->p, 0.0, 0.0, c->temp, DF_HAS_T);
+    df_init_state(c->st, c->p, c->lp, 0.0, 0.0, c->temp, DF_HAS_T);
     return c;
 }
 
@@ -118,7 +118,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     df_inst *d = (df_inst *)c;
     df_apply(d);
-    df_init_state(d->st, d->p, d->time, d->x, d->temp, DF_HAS_T);
+    df_init_state(d->st, d->p, d->lp, d->time, d->x, d->temp, DF_HAS_T);
     d->initialized = 1;
     return fmi2OK;
 }
@@ -134,7 +134,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
     d->time = 0.0;
     d->initialized = 0;
     df_apply(d);
-    df_init_state(d->st, d->p, 0.0, 0.0, d->temp, DF_HAS_T);
+    df_init_state(d->st, d->p, d->lp, 0.0, 0.0, d->temp, DF_HAS_T);
     return fmi2OK;
 }
 

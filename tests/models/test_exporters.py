@@ -22,7 +22,8 @@ PARAMS = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound"
           "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
 CARDS = {"maxwell": ("maxwell", {}),
          "ifsd": ("ifsd", {"t_open": 0.45, "force_ratio": 0.38}),
-         "pdyd": ("pdyd", {"x_h": 0.04, "force_ratio": 0.5})}
+         "pdyd": ("pdyd", {"x_h": 0.04, "force_ratio": 0.5}),
+         "lag": ("maxwell+valve_lag", {"tau_lag": 0.008})}
 
 
 def card_of(name, characterise=True):
@@ -177,6 +178,9 @@ def test_modelica_model(tmp_path, name):
         assert 'parameter Real t_open(unit = "s") = 0.45' in text
     if name == "pdyd":
         assert "pos_s = if pos_u <= 0" in text
+    if name == "lag":
+        assert "der(c_lag) =" in text and "f_damp = scale * c_lag * v_d" in text
+        assert 'parameter Real lag_tau(unit = "s") = 0.008' in text
 
 
 # ------------------------------------------------------------------------------- the FMU
