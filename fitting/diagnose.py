@@ -51,7 +51,11 @@ SHAPE_FOLLOWS_PCT = 3.0   # % RMS: a power law within this of the peak-force poi
 PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
                 "k_c": "stiffness_asymmetry", "mass": "inertia", "delay": "channel_delay",
                 "f_c": "friction", "k_gas": "gas_spring", "play": "backlash",
-                "kappa": "thermal_fade", "t_open": "fsd_bypass", "x_h": "position_bypass"}
+                "kappa": "thermal_fade", "t_open": "fsd_bypass", "x_h": "position_bypass",
+                "tau_lag": "valve_lag"}
+HYSTERESIS_SHARE = 0.05   # loop branches parting at equal speed by this share of the peak force
+# what the catalogue has that parts the loop's two branches at equal speed
+HYSTERESIS_EFFECTS = ("valve_lag", "stiffness_asymmetry", "inertia", "channel_delay")
 
 
 @dataclass
@@ -268,6 +272,11 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
     if shape and not steps:
         d = shape[0]
         out["law_shape"] = {"reason": d["reason"], "starts": [d["start"]]}
+    hyst = [w["hysteresis"] for w in wrong if "hysteresis" in w]
+    if hyst and not steps:
+        reason = "; ".join(f"the loop's branches part at equal speed in {h['side']} "
+                           f"({h['gap_n']:+.0f} N beyond the model's)" for h in hyst)
+        out["valve_lag"] = {"reason": reason, "starts": []}
     fades = [w for w in wrong if w.get("fade")]
     if fades:
         k = -float(np.mean([w["percent_per_k"] for w in fades])) / 100.0
@@ -278,6 +287,31 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
                                # an independent channel: a held-out gain that is positive and
                                # a kappa within a factor 2 of the channel's own estimate
                                "corroborate": ("kappa", k)}
+    return out
+
+
+def loop_parting(fit: FitResult) -> list[tuple[str, str, float, float]]:
+    """F-v hysteresis the model does not reproduce: per test and direction, the mean measured
+    force on the decelerating half minus that on the accelerating half (above 0.3 of the
+    test's peak speed), less the same for the simulation.  Returns (test, side, gap beyond
+    the model's [N], peak force [N]) where it exceeds HYSTERESIS_SHARE of the peak force."""
+    out = []
+    for ft, sim in zip(fit.tests, fit.sims):
+        m = ft.mask
+        v = ft.test.channels.get("velocity")
+        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        a = np.gradient(v, ft.t[m])
+        f = ft.force[m] - fit.offsets.get(ft.name, 0.0)
+        peak = float(np.max(np.abs(f)))
+        for sgn in (1, -1):
+            s = (np.sign(v) == sgn) & (np.abs(v) > 0.3 * ft.velocity)
+            acc, dec = s & (a * sgn > 0), s & (a * sgn <= 0)
+            if acc.sum() > 5 and dec.sum() > 5:
+                gap = float(np.mean(f[dec]) - np.mean(f[acc]))
+                gap_m = float(np.mean(sim[m][dec]) - np.mean(sim[m][acc]))
+                if abs(gap - gap_m) > HYSTERESIS_SHARE * peak:
+                    out.append((ft.name, "rebound" if sgn > 0 else "compression",
+                                gap - gap_m, peak))
     return out
 
 
@@ -292,7 +326,7 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
             "compression, accelerating": 0.0, "compression, decelerating": 0.0}
     parts = {"mid-stroke (|x| < 0.3 A)": 0.0, "between mid-stroke and the ends": 0.0,
              "near the stroke ends (|x| > 0.85 A)": 0.0}
-    hyst = []
+    hyst = loop_parting(fit)
     for ft, sim in zip(fit.tests, fit.sims):
         m = ft.mask
         r = sim[m] + fit.offsets.get(ft.name, 0.0) - ft.force[m]
@@ -314,18 +348,6 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
         parts["near the stroke ends (|x| > 0.85 A)"] += float(r[near] @ r[near])
         parts["mid-stroke (|x| < 0.3 A)"] += float(r[mid] @ r[mid])
         parts["between mid-stroke and the ends"] += float(r[between] @ r[between])
-        # F-v hysteresis: the measured force at equal speed differs between the accelerating
-        # and decelerating halves by more than the model's
-        f = ft.force[m] - fit.offsets.get(ft.name, 0.0)
-        for sgn in (1, -1):
-            s = (np.sign(v) == sgn) & (np.abs(v) > 0.3 * ft.velocity)
-            acc, dec = s & (a * sgn > 0), s & (a * sgn <= 0)
-            if acc.sum() > 5 and dec.sum() > 5:
-                gap = float(np.mean(f[dec]) - np.mean(f[acc]))
-                gap_m = float(np.mean(sim[m][dec]) - np.mean(sim[m][acc]))
-                if abs(gap - gap_m) > 0.05 * float(np.max(np.abs(f))):
-                    hyst.append((ft.name, "rebound" if sgn > 0 else "compression",
-                                 gap - gap_m))
     per_test.sort(key=lambda z: -z[0])
     top = per_test[:3]
     share = sum(e for e, _ in top) / max(tot, 1e-300)
@@ -338,14 +360,15 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
             + f"; by part of the cycle most {p} ({100 * parts[p] / max(tot, 1e-300):.0f} %); "
             f"in the F-v plane most in {q} ({100 * quad[q] / max(tot, 1e-300):.0f} %)")
     if hyst:
-        n, side, g = max(hyst, key=lambda z: abs(z[2]))
+        n, side, g, _ = max(hyst, key=lambda z: abs(z[2]))
         text += (f"; the loop's two branches part at equal speed in {side} ({g:+.0f} N in "
                  f"{n}, beyond the model's): F-v hysteresis that no element of the model "
                  "produces (" + (
                      "a breakaway: static friction above the sliding level right after the "
                      "reversal, or the rig ringing after the stick-slip; the catalogue has "
                      "neither" if friction_levels(fit.values) and g < 0 else
-                     "a valve lag, a compliance per direction") + ")")
+                     "of the catalogue's " + ", ".join(HYSTERESIS_EFFECTS) + ", none that "
+                     "applies took it up: see 'rejected' and 'scores'") + ")")
     return text
 
 
@@ -393,6 +416,22 @@ def describe_residual(fit: FitResult) -> list[dict]:
     out += temperature_trends(fit)
     out += degeneracy_findings(fit)
     out += base_law_questions(fit)
+    hyst = loop_parting(fit)
+    if hyst:
+        by_side: dict[str, list] = {}
+        for z in hyst:
+            by_side.setdefault(z[1], []).append(z)
+        for side, zs in by_side.items():
+            n, _, g, peak = max(zs, key=lambda z: abs(z[2]))
+            out.append({
+                "text": (f"the loop's two branches part at equal speed in {side} beyond the "
+                         f"model's ({g:+.0f} N, {100 * abs(g) / peak:.0f} % of the peak force, "
+                         f"in {n}; {len(zs)} test(s)): F-v hysteresis, which "
+                         + ", ".join(HYSTERESIS_EFFECTS) + " produce; a valve lag is tried "
+                         "whatever its score (its probes are far from linear in tau_lag), "
+                         "the others as their scores rank them"),
+                "tests": [z[0] for z in zs], "magnitude_n": abs(g), "where": f"F-v, {side}",
+                "hysteresis": {"side": side, "gap_n": g, "tests": [z[0] for z in zs]}})
     shape = law_shape_evidence(fit) if not law_degeneracy(fit) else None
     if shape:
         out.append({"text": shape["reason"] + ": the law's shape is questioned; a digressive "
@@ -700,6 +739,23 @@ def holdout_nrmse(camp: Campaign, model, start: dict, k: int = 3,
     return float(np.sqrt(np.mean([v ** 2 for v in per.values()]))), per
 
 
+def _screen(camp: Campaign, fit: FitResult, m2, eff: Effect, starts: list[dict],
+            fixed: dict) -> FitResult | None:
+    """The effect's own parameters fitted with everything else held at ``fit``'s values (a
+    one- or two-parameter fit: a fraction of a full refit's cost)."""
+    hold = {**{k: v for k, v in fit.values.items() if k in m2.params and k not in eff.params},
+            **fixed}
+    best = None
+    for st in starts:
+        try:
+            r = identify(camp, m2, start=st, fixed=hold, progress=False)
+        except models.ModelError:
+            continue
+        if best is None or r.metrics["cost"] < best.metrics["cost"]:
+            best = r
+    return best
+
+
 def _fixed_for(model, *held: dict) -> dict:
     """The held parameter values that ``model`` has (a law replaced by another drops its
     own)."""
@@ -742,6 +798,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     step = 0
     held: dict = {}  # parameters the accepted effects hold fixed (gas preload: see effects)
     tried_named: set[str] = set()
+    screened_out: set[str] = set()
 
     def over_budget() -> bool:
         return time_budget is not None and time.perf_counter() - t0 > time_budget
@@ -802,20 +859,59 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                 history.append({"step": step + 1, "not_candidates": gone, "why": (
                     "a friction device: the dashpot law carries under 10 % of the friction, "
                     "and these effects act by scaling it")})
+        cands = [e for e in cands if e.name not in screened_out]
         cand_names = {e.name for e in cands}
         scores = score_effects(tests, fit, cands, held)
         all_scores.append({"step": step, "scores": scores})
-        top = [s for s in scores if s["score"] >= MIN_SCORE][:refit_top]
-        # a clear leader (three times the runner-up's score) is refitted alone
-        if len(top) > 1 and top[0]["score"] > 3.0 * top[1]["score"]:
-            top = top[:1]
         # causes the residual description names are refitted whatever their score
         named = {k: v for k, v in named_effects(fit, describe_residual(fit) if step > 1
                                                 else wrong).items()
                  if k in cand_names and k not in tried_named}
+        screened: dict[str, FitResult] = {}
+
+        def passes(name: str) -> bool:
+            """A screened effect (see Effect.screen) passes when its own parameters, the
+            model held, gain half of what an effect must; otherwise said and dropped."""
+            eff = EFFECTS[name]
+            if not eff.screen:
+                return True
+            m2 = eff.extend(fit.model)
+            fx = _fixed_for(m2, held, eff.fixed)
+            st = [{k: v for k, v in {**fit.values, **x}.items() if k in m2.params}
+                  for x in eff.start(fit.values)]
+            scr = _screen(camp, fit, m2, eff, st[:1], fx)
+            gain = 0.0 if scr is None else 1.0 - scr.metrics["nrmse"] / fit.metrics["nrmse"]
+            if gain >= 0.5 * MIN_HOLDOUT_GAIN:
+                screened[name] = scr
+                return True
+            note = (f"{name} alone (the model held) moves the in-sample NRMSE by "
+                    f"{100 * gain:+.1f} %, under half the {100 * MIN_HOLDOUT_GAIN:.0f} % an "
+                    "effect must gain: not refitted in full")
+            history.append({"step": step, "screened_out": name, "why": note})
+            screened_out.add(name)  # not screened again in later steps
+            if name in named:
+                rejected.append({
+                    "effect": name, "reason_named": named[name]["reason"], "step": step,
+                    "nrmse_after": None if scr is None else scr.metrics["nrmse"],
+                    "holdout_nrmse_before": current_ho, "holdout_nrmse_after": None,
+                    "holdout_gain": None, "in_sample_gain": gain,
+                    "params": {} if scr is None else
+                    {p: scr.values[p] for p in eff.params if p in scr.values},
+                    "text": f"{name} was tried because {named[name]['reason']}: {note}"})
+            return False
+
+        top = []
+        for s in scores:
+            if s["score"] < MIN_SCORE or len(top) >= refit_top:
+                break
+            if passes(s["effect"]):
+                top.append(s)
+        # a clear leader (three times the runner-up's score) is refitted alone
+        if len(top) > 1 and top[0]["score"] > 3.0 * top[1]["score"]:
+            top = top[:1]
         score_of = {s["effect"]: s for s in scores}
-        for k in named:
-            if k not in {s["effect"] for s in top}:
+        for k in list(named):
+            if k not in {s["effect"] for s in top} and k not in screened_out and passes(k):
                 top.append(score_of.get(k, {"effect": k, "score": 0.0, "probe": None}))
         if prog:
             prog.update(step, None)
@@ -841,6 +937,9 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                           for st in extra + eff.start(fit.values)]
             best = None
             fx = _fixed_for(m2, held, eff.fixed, named.get(eff.name, {}).get("fixed", {}))
+            if eff.name in screened:  # from where its screen ended
+                scr = screened[eff.name]
+                starts = [dict(st, **{p: scr.values[p] for p in eff.params}) for st in starts[:1]]
             for st in starts[:3]:
                 try:
                     r2 = identify(camp, m2, start=st, fixed=fx or None, progress=False)
@@ -861,7 +960,25 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             if over_budget():
                 not_tried.append(eff.name + " (held-out check)")
                 continue
-            fx = _fixed_for(r2.model, held, eff.fixed, named.get(eff.name, {}).get("fixed", {}))
+            nm = named.get(eff.name, {})
+            in_gain = 1.0 - r2.metrics["nrmse"] / fit.metrics["nrmse"]
+            if eff.name in named and not nm.get("replaces") and not nm.get("corroborate") \
+                    and in_gain < 0.5 * MIN_HOLDOUT_GAIN:
+                # a named cause that does not even gain in-sample what the held-out test asks
+                # of it: its gain is said, the held-out fits are spared
+                rejected.append({
+                    "effect": eff.name, "reason_named": nm["reason"], "step": step,
+                    "nrmse_after": r2.metrics["nrmse"], "holdout_nrmse_before": current_ho,
+                    "holdout_nrmse_after": None, "holdout_gain": None,
+                    "in_sample_gain": in_gain,
+                    "params": {p: r2.values[p] for p in eff.params if p in r2.values},
+                    "text": (f"{eff.name} was tried because {nm['reason']}: in-sample NRMSE "
+                             f"{100 * fit.metrics['nrmse']:.2f} -> {100 * r2.metrics['nrmse']:.2f}"
+                             f" % ({100 * in_gain:+.1f} %), under half the "
+                             f"{100 * MIN_HOLDOUT_GAIN:.0f} % an effect must gain on held-out "
+                             "data: not accepted (held-out fits not run)")})
+                continue
+            fx = _fixed_for(r2.model, held, eff.fixed, nm.get("fixed", {}))
             ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds, fx or None)
             judged.append((ho, eff, r2, s))
         # a replacement (friction for a law step) is tried again while the law stays a step:
@@ -989,7 +1106,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     return d
 
 
-LAW_SCALING = ("fsd_bypass", "position_bypass", "thermal_fade", "law_shape")
+LAW_SCALING = ("fsd_bypass", "position_bypass", "thermal_fade", "law_shape", "valve_lag")
 
 
 def _force(f: float) -> str:

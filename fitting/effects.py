@@ -26,6 +26,10 @@ class Effect:
     start: Callable[[dict], list[dict]] = field(default=lambda base: [{}])
     fixed: dict = field(default_factory=dict)  # parameters held during its fits
     measurement: bool = False          # belongs to the bench, not to the damper
+    # its parameters alone are fitted first, the model held (its probes are far from linear:
+    # the score test under-rates it, a full refit is dear); refitted in full only when that
+    # gains what an effect must
+    screen: bool = False
 
     def extend(self, model: models.DamperModel) -> models.DamperModel:
         new = [e for e in self.elements if e and not model.has(e)]
@@ -126,6 +130,14 @@ register_effect(Effect(
     "peak forces that bend away from the bilinear law between and beyond its knee",
     "a peak-velocity ladder (four speeds or more)"))
 register_effect(Effect(
+    "valve_lag", ("valve_lag",), ("tau_lag",),
+    "the main valve reaches the opening its pressure asks for with a time constant",
+    "F-v hysteresis above the knee only: the force stays above the law while the speed rises "
+    "(valve still closed), below it while the speed falls (still open)",
+    "fast strokes past the knee (high frequency at moderate amplitude)",
+    probes=lambda b: [{"tau_lag": t} for t in (0.002, 0.006, 0.015)],
+    start=lambda b: [{"tau_lag": 0.005}], screen=True))
+register_effect(Effect(
     "channel_delay", ("channel_delay",), ("delay",),
     "force channel lags displacement (DAQ, CAN latency)",
     "uniform phase lag proportional to frequency, also in the blow-off region",
@@ -149,6 +161,8 @@ def candidates(model: models.DamperModel) -> list[Effect]:
             continue
         if e.name == "stiffness_asymmetry" and not model.has("series_stiffness"):
             continue
+        if e.name == "valve_lag" and (model.rigid or model.has("linear")):
+            continue  # the pressure lives in the series spring; a linear law has no lag
         if e.name == "law_shape" and not (model.has("bilinear") or
                                           model.has("smooth_bilinear")):
             continue  # it replaces the bilinear law

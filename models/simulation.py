@@ -65,13 +65,13 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
         if p[K.P_POS] > 0:
             h = min(h, 0.25 * p[K.P_XW])
         if p[K.P_TAUL] > 0:
-            h = min(h, 0.1 * p[K.P_TAUL])
+            h = min(h, p[K.P_TAUL] / 3.0)
         return accuracy * h
     k = max(p[K.P_KT], p[K.P_KC]) + max(p[K.P_KPAR], 0.0)
     tau = spec.law_min_slope * spec.min_scale / k
     h = min(tau, 2.0 * math.pi * math.sqrt(p[K.P_MASS] / k) / 20.0)
     if p[K.P_TAUL] > 0:
-        h = min(h, 0.1 * p[K.P_TAUL])
+        h = min(h, p[K.P_TAUL] / 3.0)
     return accuracy * h
 
 

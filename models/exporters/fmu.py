@@ -173,7 +173,7 @@ def generate(card) -> dict:
               "        double h = " + ("INFINITY" if math.isinf(H_EXACT) else repr(H_EXACT)) + ";",
               "        if (c->p[P_FSD] > 0.0) h = fmin(h, 0.1 * c->p[P_TAUV]);",
               "        if (c->p[P_POS] > 0.0) h = fmin(h, 0.25 * c->p[P_XW]);",
-              "        if (c->p[P_TAUL] > 0.0) h = fmin(h, 0.1 * c->p[P_TAUL]);",
+              "        if (c->p[P_TAUL] > 0.0) h = fmin(h, c->p[P_TAUL] / 3.0);",
               "        c->p[P_HINV] = 1.0 / h;",
               "    } else if (c->p[P_RIGID] == 0.0) {  /* with a mass: the trapezoidal rule */",
               "        double k = fmax(c->p[P_KT], c->p[P_KC]) + fmax(c->p[P_KPAR], 0.0);",
@@ -183,7 +183,7 @@ def generate(card) -> dict:
               "        if (c->p[P_KAPPA] != 0.0) ms *= fmax(1.0 - c->p[P_KAPPA] * 60.0, 0.05);",
               "        double h = cmin * ms / k;",
               "        if (c->p[P_MASS] > 0.0) h = fmin(h, 2.0 * M_PI * sqrt(c->p[P_MASS] / k) / 20.0);",
-              "        if (c->p[P_TAUL] > 0.0) h = fmin(h, 0.1 * c->p[P_TAUL]);",
+              "        if (c->p[P_TAUL] > 0.0) h = fmin(h, c->p[P_TAUL] / 3.0);",
               "        c->p[P_HINV] = 1.0 / h;",
               "    }"]
     lp = spec.law_params

@@ -34,14 +34,15 @@ def hidden_campaign(model, extra, seed):
 def test_catalogue_names_and_parameters():
     names = {"series_stiffness", "blow_off", "asymmetry", "stiffness_asymmetry", "inertia",
              "friction", "friction_asymmetry", "gas_spring", "backlash", "fsd_bypass",
-             "position_bypass", "thermal_fade", "channel_delay", "law_shape"}
+             "position_bypass", "thermal_fade", "channel_delay", "law_shape", "valve_lag"}
     assert set(EFFECTS) == names
     expect = {"fsd_bypass": ("t_open", "force_ratio"), "position_bypass": ("x_h", "force_ratio"),
               "friction": ("f_c",), "gas_spring": ("f_gas", "k_gas"), "backlash": ("play",),
               "thermal_fade": ("kappa",), "stiffness_asymmetry": ("k_t", "k_c"),
               "inertia": ("mass",), "channel_delay": ("delay",),
               "friction_asymmetry": ("f_c_rebound", "f_c_compression"),
-              "law_shape": ("c_rebound", "n_rebound", "c_compression", "n_compression")}
+              "law_shape": ("c_rebound", "n_rebound", "c_compression", "n_compression"),
+              "valve_lag": ("tau_lag",)}
     for name, params in expect.items():
         assert EFFECTS[name].params == params
         m = EFFECTS[name].extend(models.get_model("maxwell"))
@@ -54,6 +55,9 @@ def test_catalogue_names_and_parameters():
     assert "friction_asymmetry" in with_friction and "friction" not in with_friction
     assert "friction" not in {e.name for e in candidates(
         models.get_model("maxwell+friction_asymmetry"))}
+    # the valve answers a pressure the series spring carries; a linear law shows no lag
+    assert "valve_lag" not in {e.name for e in candidates(models.get_model("dashpot"))}
+    assert "valve_lag" not in {e.name for e in candidates(models.get_model("maxwell+linear"))}
 
 
 @pytest.mark.slow
@@ -125,6 +129,8 @@ HIDDEN = {  # effect -> (model, drawn truth, tolerance on each parameter)
     "thermal_fade": ("maxwell+thermal_fade", lambda g: {"kappa": g.uniform(0.006, 0.015)}, 0.10),
     "channel_delay": ("maxwell+channel_delay", lambda g: {"delay": g.uniform(1.5e-3, 5e-3)},
                       0.10),
+    # the main valve's time constant (before: inertia or stiffness asymmetry took its loops)
+    "valve_lag": ("maxwell+valve_lag", lambda g: {"tau_lag": g.uniform(0.004, 0.012)}, 0.10),
     # a digressive law, not a bilinear one: found as the law's shape (before: friction and
     # thermal fade bent the bilinear law into it)
     "law_shape": ("maxwell+power_law",
