@@ -61,7 +61,7 @@ def _read_can(path: Path, opts: IngestOptions) -> list[RawRecord]:
         # a log the virtual bench wrote: its signals are in the shipped bench DBC
         from dataclasses import replace
 
-        from .export import BENCH_DBC
+        from .writers import BENCH_DBC
 
         can = replace(can, dbc=str(BENCH_DBC))
     rec, _ = read_can(path, can)

@@ -8,7 +8,9 @@ the same decimated data, the same per-test weights and the same starting values.
 
 Timed: dampfit's ``fitting.identify.identify`` (data prepared, starts from the data, fit,
 metrics) and the reference, both after a warm-up of the JIT; plus the whole ``dampfit fit``
-command (a subprocess: imports, reading 17 CSV files, conditioning, fit, JSON).
+command (a subprocess: imports, reading 17 CSV files, conditioning, fit, JSON) side by side
+with the whole reference script (``reference_fit_script.py``: pandas reading, the same fit with
+scipy) on the same folder.
 
     python benchmarks/fit.py
 """
@@ -28,7 +30,7 @@ from scipy.optimize import least_squares
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import models  # noqa: E402
-from bench import export, presets, virtual  # noqa: E402
+from bench import writers, presets, virtual  # noqa: E402
 from bench.condition import condition_records  # noqa: E402
 from bench.record import RawRecord  # noqa: E402
 from fitting.identify import identify, prepare, starting_values  # noqa: E402
@@ -90,15 +92,27 @@ def main() -> None:
             rec_out["reference"]["max_rel_error_vs_truth"] = max(
                 abs(ref["values"][k] / v - 1) for k, v in truth.items())
             rec_out["speedup_vs_reference"] = ref["seconds"] / el
-            folder = export.write_campaign(run.campaign, tmp / "campaign", force=True)
+            folder = writers.write_campaign(run.campaign, tmp / "campaign", force=True)
             t0 = time.perf_counter()
             p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(folder), "--model",
                                 "maxwell", "--json", str(tmp / "fit.json"), "--force", "--quiet"],
                                capture_output=True, text=True)
             rec_out["whole_command_seconds"] = time.perf_counter() - t0
             rec_out["whole_command_ok"] = p.returncode == 0
+            # the whole reference script on the same folder (start-up, reading, fit)
+            t0 = time.perf_counter()
+            q = subprocess.run([sys.executable, str(Path(__file__).with_name(
+                "reference_fit_script.py")), str(folder)], capture_output=True, text=True)
+            rec_out["reference_script_seconds"] = time.perf_counter() - t0
+            if q.returncode == 0:
+                got = json.loads(q.stdout)["params"]
+                rec_out["reference_script_max_rel_error_vs_truth"] = max(
+                    abs(got[k] / v - 1) for k, v in truth.items())
+            rec_out["whole_command_over_reference_script"] = (
+                rec_out["whole_command_seconds"] / rec_out["reference_script_seconds"])
         out["models"][name] = rec_out
-    out["targets"] = {"maxwell_speedup_vs_reference": 2.0, "ifsd_seconds": 10.0}
+    out["targets"] = {"maxwell_speedup_vs_reference": 2.0, "ifsd_seconds": 10.0,
+                      "whole_command_over_reference_script": 0.5}
     print(json.dumps(out, indent=2))
 
 

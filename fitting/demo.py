@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from dampfit_datasets import path as _shipped  # package data (importlib.resources)
-from models._io import OutputExistsError, atomic_write
+from models._io import atomic_write, refuse_existing
 
 DATA = _shipped("demo")
 LOG = _shipped("demo", "yaw-damper-full.blf")
@@ -34,7 +34,7 @@ def _outputs(out: Path) -> dict[str, Path]:
 
 
 def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
-    from bench import export
+    from bench import writers
     from bench.ingest import IngestOptions, ingest
     from bench.limits import RIGS, check_plan
     from bench.planfile import load_plan
@@ -42,8 +42,7 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
     from models.exporters import ExportError
     from models.exporters import export as export_card
 
-    from .cli import card_from_fit, fit_document
-    from .diagnose import diagnose, diagnosis_document
+    from .diagnose import diagnose
     from .report import write_diagnosis_report
 
     t_start = time.perf_counter()
@@ -51,9 +50,7 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
     if out.exists() and not out.is_dir():
         raise NotADirectoryError(f"--out {out}: a file, not a folder")
     outs = _outputs(out)
-    for p in outs.values():
-        if p.exists() and not force:
-            raise OutputExistsError(f"{p}: exists already; use --force to overwrite it")
+    refuse_existing(*outs.values(), force=force)
     out.mkdir(parents=True, exist_ok=True)
 
     def step(msg):
@@ -77,23 +74,23 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
         step(f"virtual bench run again: {log}")
     step(f"CAN log {log.name} ({log.stat().st_size / 1e6:.1f} MB) from the virtual bench: an "
          "iFSD-type yaw damper whose valve the diagnosis is not told about")
-    camp = ingest([log], IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC),
+    camp = ingest([log], IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC),
                                                       shifts={"force": 0.002}),
                                        names=[{"name": t.name,
                                                "amplitude_mm": t.cycle.amplitude * 1e3,
                                                "frequency_hz": t.cycle.frequency}
                                               for t in plan.tests]))
-    step(f"ingested {len(camp)} tests from the log (DBC {export.BENCH_DBC.name}, force latency "
+    step(f"ingested {len(camp)} tests from the log (DBC {writers.BENCH_DBC.name}, force latency "
          "2 ms removed)")
     d = diagnose(camp, "maxwell", progress=False)
-    doc = diagnosis_document(d)
+    doc = d.to_dict()
     doc["warnings"] = list(camp.warnings) + doc["warnings"]
     step(f"diagnosed: base maxwell NRMSE {100 * doc['base_metrics']['nrmse']:.2f} %, "
          + (f"found {', '.join(f['effect'] for f in doc['findings'])}" if doc["findings"]
             else "no effect found"))
-    card_from_fit(d.base_fit, fit_document(d.base_fit, camp, 0.0), [str(log)]).save(
+    d.base_fit.card([str(log)], d.base_fit.to_dict(camp.warnings, 0.0)).save(
         outs["maxwell_card"], force=True)
-    card = card_from_fit(d.final_fit, fit_document(d.final_fit, camp, 0.0), [str(log)])
+    card = d.final_fit.card([str(log)], d.final_fit.to_dict(camp.warnings, 0.0))
     card.save(outs["card"], force=True)
     export_card(card, "dpr", outs["dpr"], force=True)
     exported = ["final_card.json", "final_card.dpr"]

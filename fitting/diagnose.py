@@ -88,6 +88,45 @@ class Diagnosis:
     law_steps: list[dict] = field(default_factory=list)  # the final law, still a step?
     device: str | None = None    # what the device is, when not a hydraulic damper
 
+    # -- the result reports itself --------------------------------------------------------
+    def to_dict(self) -> dict:
+        """The JSON of ``dampfit diagnose`` (see :func:`diagnosis_document`)."""
+        return diagnosis_document(self)
+
+    def report(self, doc: dict | None = None) -> str:
+        """The text ``dampfit diagnose`` prints."""
+        doc = doc or self.to_dict()
+        b = doc["base_metrics"]
+        L = [f"base model {doc['base_model']}: NRMSE {100 * b['nrmse']:.2f} % "
+             f"(held-out {100 * b['holdout_nrmse']:.2f} %)", "what is wrong:"]
+        L += [f"  - {w['text']}" for w in doc["wrong"]]
+        if not doc["findings"]:
+            L.append("no catalogue effect gives a real held-out gain: the base model stands")
+        for i, f in enumerate(doc["findings"], 1):
+            g = f["gain"]
+            pars = ", ".join(f"{k} = {v['value']:.4g} {v['unit']}" for k, v in f["params"].items())
+            L.append(f"finding {i}: {f['effect']} ({pars}); NRMSE {100 * g['nrmse_before']:.2f}"
+                     f" -> {100 * g['nrmse_after']:.2f} %, held-out "
+                     f"{100 * g['holdout_nrmse_before']:.2f} -> "
+                     f"{100 * g['holdout_nrmse_after']:.2f} %"
+                     + (f"; alternatives: {', '.join(f['alternatives'])}"
+                        if f["alternatives"] else ""))
+            L += [f"    caveat: {c}" for c in f.get("caveats", [])]
+        fm = doc["final_metrics"]
+        L.append(f"final model {doc['final_model']}: NRMSE {100 * fm['nrmse']:.2f} % (held-out "
+                 f"{100 * fm['holdout_nrmse']:.2f} %) in {doc['elapsed_s']:.0f} s")
+        L += [f"rejected: {r['text']}" for r in doc["rejected"]]
+        if doc["stopped"]:
+            L.append(f"stopped: {doc['stopped']}")
+        if doc["device"]:
+            L.append(f"device: {doc['device']}")
+        L.append(f"static force: {doc['static_force']['text']}")
+        L += [f"temperature: {tr['text']}" for tr in doc["temperature"] if not tr["fade"]]
+        if doc["unexplained"]:
+            L.append(f"unexplained: {doc['unexplained']}")
+        L += [f"warning: {w}" for w in doc["warnings"]]
+        return "\n".join(L)
+
 
 # ---------------------------------------------------------------------------------------------
 def law_degeneracy(fit: FitResult) -> list[dict]:
@@ -604,14 +643,11 @@ def score_effects(camp_tests, fit: FitResult, cands: list[Effect],
     own parameters span (what a refit of the base could absorb anyway), and the share of the
     residual that the best positive multiple of that projection removes."""
     base_vals = dict(fit.values)
-    f0 = Fitter(fit.model, camp_tests, threads=2)
-    f0.h_max = fit.h_max
-    f0._progress = None
-    r = np.concatenate(_parts(f0, base_vals))
-    names = [p.name for p in fit.model.params
-             if p.vary and p.name in base_vals and p.name not in (held or {})]
-    J = base_jacobian(f0, base_vals, names, r)
-    f0.close()
+    with Fitter(fit.model, camp_tests, threads=2, h_max=fit.h_max) as f0:
+        r = np.concatenate(_parts(f0, base_vals))
+        names = [p.name for p in fit.model.params
+                 if p.vary and p.name in base_vals and p.name not in (held or {})]
+        J = base_jacobian(f0, base_vals, names, r)
     rr = float(r @ r)
     scores = []
     for eff in cands:
@@ -621,9 +657,7 @@ def score_effects(camp_tests, fit: FitResult, cands: list[Effect],
             scores.append({"effect": eff.name, "score": 0.0, "probe": None})
             continue
         model = eff.extend(fit.model)
-        fitter = Fitter(model, camp_tests, threads=2)
-        fitter.h_max = fit.h_max
-        fitter._progress = None
+        fitter = Fitter(model, camp_tests, threads=2, h_max=fit.h_max)
         best = (0.0, None)
         # the base values the extended model still has (an element may replace another)
         null = {k: v for k, v in {**model.defaults(), **base_vals}.items() if k in model.params}
@@ -729,11 +763,8 @@ def holdout_nrmse(camp: Campaign, model, start: dict, k: int = 3,
     for train, held in holdout_splits(camp, k)[0]:
         res = identify(train, model, start=start, fixed=fixed, progress=False)
         hts = prepare(held)
-        f = Fitter(res.model, hts, threads=2)
-        f.h_max = res.h_max
-        f._progress = None
-        sims, parts, offs = f.residual_parts(res.values)
-        f.close()
+        with Fitter(res.model, hts, threads=2, h_max=res.h_max) as f:
+            sims, parts, offs = f.residual_parts(res.values)
         for ft, p in zip(hts, parts):
             per[ft.name] = float(np.sqrt(np.mean(p ** 2)) / ft.rms)
     return float(np.sqrt(np.mean([v ** 2 for v in per.values()]))), per

@@ -117,12 +117,17 @@ class FitResult:
     sims: list[np.ndarray] = field(repr=False, default_factory=list)
     tests: list[FitTest] = field(repr=False, default_factory=list)
     lmfit_result: object = field(repr=False, default=None)
-    fitter: object = field(repr=False, default=None)
+    # how it was fitted (enough to rebuild a fitter: the result keeps no live one)
+    offsets_mode: str = "per_test"
+    fixed: dict = field(default_factory=dict)
 
     def conf_interval(self, sigmas=(1, 2)) -> dict[str, dict[str, list[float]]]:
         """lmfit's profile-likelihood confidence intervals of the fitted parameters (costly:
-        a constrained refit per parameter and bound)."""
-        ci = lmfit.conf_interval(self.fitter.minimizer, self.lmfit_result, sigmas=list(sigmas))
+        a constrained refit per parameter and bound), on a fitter rebuilt for the purpose."""
+        with Fitter(self.model, self.tests, offsets=self.offsets_mode, fixed=self.fixed,
+                    h_max=self.h_max) as f:
+            mini = lmfit.Minimizer(f.residual, self.lmfit_result.params)
+            ci = lmfit.conf_interval(mini, self.lmfit_result, sigmas=list(sigmas))
         out = {}
         for name, rows in ci.items():
             d = {}
@@ -132,6 +137,76 @@ class FitResult:
                     d[f"{s}sigma"] = sorted(ends)
             out[name] = d
         return out
+
+    # -- the result reports itself --------------------------------------------------------
+    def to_dict(self, warnings_before=(), elapsed_s: float | None = None) -> dict:
+        """The JSON of ``dampfit fit`` (``warnings_before``: the campaign's, listed first)."""
+        return {
+            "model": self.model.name,
+            "params": self.params_json(),
+            "offsets": {k: {"value": v, "unit": "N", "stderr": self.offset_stderr.get(k)}
+                        for k, v in self.offsets.items()},
+            "metrics": {"nrmse": self.metrics["nrmse"], "nrmse_std": self.metrics["nrmse_std"],
+                        "r2": self.metrics["r2"],
+                        "per_test": self.per_test,
+                        "residual_lag1_autocorrelation":
+                            self.metrics["residual_lag1_autocorrelation"],
+                        "stderr_inflation": self.metrics["stderr_inflation"]},
+            "correlation": {f"{a},{b}": c for (a, b), c in self.correl.items()},
+            "warnings": list(warnings_before) + list(self.warnings),
+            "converged": self.converged,
+            "method": self.method,
+            "nfev": self.nfev,
+            # None: one exact step per sample (a massless model without valves)
+            "internal_step_s": self.h_max if self.h_max is not None and
+            math.isfinite(self.h_max) else None,
+            "elapsed_s": self.elapsed_s if elapsed_s is None else elapsed_s,
+        }
+
+    def report(self, doc: dict | None = None) -> str:
+        """The text ``dampfit fit`` prints: metrics, parameters, per-test errors, warnings."""
+        doc = doc or self.to_dict()
+        lines = [f"fit {self.model.name} to {len(self.tests)} test(s): NRMSE "
+                 f"{100 * self.metrics['nrmse']:.2f} %, R^2 {self.metrics['r2']:.5f}, "
+                 f"{'converged' if self.converged else 'NOT converged'} in "
+                 f"{doc['elapsed_s']:.1f} s"]
+        for k, v in doc["params"].items():
+            se = "" if v["stderr"] is None else f" +- {v['stderr']:.3g}"
+            lines.append(f"  {k:<22} {v['value']:>12.6g}{se} {v['unit']}")
+        lines.append(f"  {'test':<22} {'NRMSE':>7} {'peak err':>9} {'offset [N]':>10}")
+        for p in self.per_test:
+            lines.append(f"  {p['name'][:22]:<22} {100 * p['nrmse']:6.2f}% "
+                         f"{100 * p['peak_force_error']:+8.2f}% {p['offset_n']:10.1f}")
+        lines += [f"warning: {w}" for w in doc["warnings"]]
+        return "\n".join(lines)
+
+    def card(self, data_paths, doc: dict | None = None):
+        """The damper card of this fit, with its provenance (the data files and their
+        hashes, the method, the fit's metrics and the programme as found in the data)."""
+        from pathlib import Path
+
+        from models.card import Card, sha256
+        from models.cliutil import tool_version
+
+        doc = doc or self.to_dict()
+        files = []
+        for p in data_paths:
+            pp = Path(p)
+            for f in ([pp] if pp.is_file() else sorted(x for x in pp.rglob("*") if x.is_file())):
+                files.append({"file": str(f), "sha256": sha256(f)})
+        offs = list(self.offsets.values())
+        meas = {"offset": {"value": float(np.mean(offs)) if offs else 0.0, "unit": "N",
+                           "stderr": None, "doc": "mean of the per-test load-cell offsets"}}
+        prov = {"tool_version": tool_version(), "data": files, "method": self.method,
+                "fit": {"nrmse": doc["metrics"]["nrmse"], "r2": doc["metrics"]["r2"],
+                        "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
+                        "offsets": {k: v["value"] for k, v in doc["offsets"].items()}},
+                # the programme the card was identified from, as found in the data
+                "plan": [{"test": r["name"], "amplitude_mm": r.get("amplitude_mm"),
+                          "frequency_hz": r.get("frequency_hz"),
+                          "velocity_mms": r.get("velocity_mms")}
+                         for r in doc["metrics"]["per_test"]]}
+        return Card.from_values(self.model, self.values, self.stderr, meas, prov)
 
     def params_json(self) -> dict:
         out = {}
@@ -147,7 +222,12 @@ class Fitter:
     "shared" (one profiled offset), or "none"."""
 
     def __init__(self, model, tests: list[FitTest], offsets: str = "per_test",
-                 fixed: dict[str, float] | None = None, threads: int = 2):
+                 fixed: dict[str, float] | None = None, threads: int = 2,
+                 h_max: float | None = None, progress=None):
+        """``h_max``: a fixed internal step [s] for every simulation (None: :meth:`fit`
+        chooses it from its starts); ``progress``: a :class:`Progress` the residual reports
+        to outside :meth:`fit` (which makes its own when asked).  A context manager: leaving
+        it releases the worker threads."""
         self.model = models.get_model(model)
         if self.model.has("offset"):
             raise FitError("do not add 'offset' to the fitted model: load-cell offsets are "
@@ -158,8 +238,16 @@ class Fitter:
         self.threads = max(1, threads)
         self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
         self.has_temperature = all(t.temperature is not None for t in tests)
-        self.h_max = None
+        self.h_max = h_max
+        self._given_h = h_max is not None
+        self._progress = progress
         self.nfev = 0
+
+    def __enter__(self) -> "Fitter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     # -- simulation --------------------------------------------------------------------------
     def _sim_one(self, values, ft: FitTest) -> np.ndarray:
@@ -228,11 +316,12 @@ class Fitter:
         best = None
         # the internal step is fixed for the whole fit: the most demanding start's
         # (with a margin: starting values tend to overestimate c2 and underestimate k_s)
-        self.h_max = 0.6 * min(internal_step(self.model.compile(
-            {**self.model.defaults(), **s, **self.fixed})) for s in starts)
-        if self.model.compile(self.model.defaults()).p[K_MASS] > 0.0:
-            # the trapezoidal rule of a model with an internal mass: at most 5 ms
-            self.h_max = min(max(self.h_max, H_FLOOR), 0.005)
+        if not self._given_h:
+            self.h_max = 0.6 * min(internal_step(self.model.compile(
+                {**self.model.defaults(), **s, **self.fixed})) for s in starts)
+            if self.model.compile(self.model.defaults()).p[K_MASS] > 0.0:
+                # the trapezoidal rule of a model with an internal mass: at most 5 ms
+                self.h_max = min(max(self.h_max, H_FLOOR), 0.005)
         # (massless models are integrated exactly: their step is the valves', or none)
         costs = []
         for s in starts:
@@ -253,7 +342,7 @@ class Fitter:
         final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
         need = max(internal_step(self.model.compile(final)), H_FLOOR)
         polished = False
-        if polish and need < 0.8 * self.h_max:
+        if polish and not self._given_h and need < 0.8 * self.h_max:
             self.h_max = need
             self.minimizer = lmfit.Minimizer(self.residual, best.params)
             best = self.minimizer.minimize(method="least_squares", max_nfev=max_nfev,
@@ -329,7 +418,7 @@ class Fitter:
         warnings += identifiability_warnings(self.model, values, self.tests)
         return FitResult(self.model, values, stderr, offs, off_err, correl, metrics, per_test,
                          warnings, converged, str(res.message), method, self.nfev, elapsed,
-                         self.h_max, sims, self.tests, res, self)
+                         self.h_max, sims, self.tests, res, self.offsets, dict(self.fixed))
 
     def close(self) -> None:
         """Release the worker threads (the fitter still works, single-threaded)."""
@@ -626,13 +715,12 @@ def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
             stage[k] = base[k]
     # (b) valve parameters alone, from a grid of starts
     held = {k: v for k, v in stage.items() if k not in valves and k in m.params}
-    vf = Fitter(m, tests, offsets=offsets, fixed={**held, **(fixed or {})}, threads=threads)
+    grid = valve_starts(m, stage)
+    vf = Fitter(m, tests, offsets=offsets, fixed={**held, **(fixed or {})}, threads=threads,
+                h_max=max(0.6 * min(internal_step(m.compile({**stage, **g})) for g in grid),
+                          H_FLOOR))
     best = None
-    try:
-        grid = valve_starts(m, stage)
-        vf.h_max = max(0.6 * min(internal_step(m.compile({**stage, **g})) for g in grid),
-                       H_FLOOR)
-        vf._progress = None
+    with vf:
         scored = []
         for g in grid:
             P = vf.make_params(g)
@@ -644,8 +732,6 @@ def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
                                  max_nfev=60, x_scale="jac")
             if best is None or res.chisqr < best.chisqr:
                 best = res
-    finally:
-        vf.close()
     stage.update({k: p.value for k, p in best.params.items()})
     # (c) everything together
     fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)

@@ -22,6 +22,16 @@ def _umask() -> int:
     return mask
 
 
+def refuse_existing(*paths, force: bool = False) -> None:
+    """Before any long work: refuse outputs that exist already (None entries and '-' for
+    stdout are skipped), so that nothing is computed only to be refused at the end."""
+    for p in paths:
+        if p is None or str(p) == "-":
+            continue
+        if Path(p).exists() and not force:
+            raise OutputExistsError(f"{p}: exists already; use --force to overwrite it")
+
+
 def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
     path = Path(path)
     if path.exists() and not force:

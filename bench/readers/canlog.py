@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .. import units as U
+from models import units as U
 from ..record import IngestError, RawRecord
 
 CAN_SUFFIXES = (".asc", ".blf", ".trc", ".log", ".db", ".mf4", ".mf4z")

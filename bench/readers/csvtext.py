@@ -20,7 +20,7 @@ import numpy as np
 import pandas as pd
 from numba import njit
 
-from .. import units as U
+from models import units as U
 from ..record import IngestError, RawRecord
 
 CANDIDATES = [("\t", "."), ("\t", ","), (";", ","), (";", "."), (",", "."), ("|", "."),

@@ -32,7 +32,7 @@ FORCE_LATENCY_S = 0.002
 
 
 def make(out: Path, force: bool = False) -> dict:
-    from bench import export, presets, virtual
+    from bench import writers, presets, virtual
     from bench.planfile import save_plan
 
     out.mkdir(parents=True, exist_ok=True)
@@ -40,13 +40,13 @@ def make(out: Path, force: bool = False) -> dict:
     save_plan(plan, out / "yaw-damper-full.toml", force=force)
     run = virtual.run_plan(plan, TRUTH_MODEL, TRUTH, virtual.DAQ(seed=SEED),
                            virtual.BenchTerms(offset=OFFSET_N))
-    counts = export.write_can_log(run.t, run.x, run.force, run.temperature,
+    counts = writers.write_can_log(run.t, run.x, run.force, run.temperature,
                                   out / "yaw-damper-full.blf",
-                                  export.CanSettings(force_latency=FORCE_LATENCY_S),
+                                  writers.CanSettings(force_latency=FORCE_LATENCY_S),
                                   force_overwrite=force)
     truth = {"model": TRUTH_MODEL, "params": TRUTH, "seed": SEED, "load_cell_offset_n": OFFSET_N,
              "force_latency_s": FORCE_LATENCY_S, "dbc": "datasets/bench.dbc",
-             "frames": counts, "tests": [export.test_record(t) for t in run.campaign.tests],
+             "frames": counts, "tests": [writers.test_record(t) for t in run.campaign.tests],
              "made_by": "datasets/demo/make_demo_data.py"}
     from models._io import atomic_write
 

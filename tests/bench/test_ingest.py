@@ -11,7 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bench import export, virtual
+from bench import writers, virtual
 from bench.condition import resample_for_fit
 from bench.ingest import IngestOptions, ingest, summary_rows
 from bench.plan import Cycle, Plan, TestSpec
@@ -19,7 +19,7 @@ from bench.readers.canlog import CanOptions
 from bench.readers.csvtext import read_text
 from bench.record import IngestError
 
-DBC = str(export.BENCH_DBC)
+DBC = str(writers.BENCH_DBC)
 
 
 @pytest.fixture(scope="module")
@@ -73,9 +73,9 @@ def test_real_can_logs_read_without_crash(real_data, name):
 
 
 # --------------------------------------------------------------------------- round trips
-@pytest.mark.parametrize("dialect", list(export.DIALECTS))
+@pytest.mark.parametrize("dialect", list(writers.DIALECTS))
 def test_virtual_campaign_ingests_back_in_every_dialect(tmp_path, run, dialect):
-    folder = export.write_campaign(run.campaign, tmp_path / "c", dialect)
+    folder = writers.write_campaign(run.campaign, tmp_path / "c", dialect)
     camp = ingest([folder])
     assert camp.names() == ["slow", "mid", "fast"]
     for got, want in zip(camp.tests, run.campaign.tests):
@@ -93,7 +93,7 @@ def test_virtual_campaign_ingests_back_in_every_dialect(tmp_path, run, dialect):
 
 
 def test_continuous_log_is_split_into_tests(tmp_path, run):
-    folder = export.write_campaign(run.campaign, tmp_path / "c",
+    folder = writers.write_campaign(run.campaign, tmp_path / "c",
                                    continuous=(run.t, run.x, run.force, run.temperature))
     camp = ingest([folder / "continuous.csv"])
     assert len(camp) == 3
@@ -106,13 +106,13 @@ def test_continuous_log_is_split_into_tests(tmp_path, run):
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_can_log_ingests_back(tmp_path, run, suffix):
     path = tmp_path / f"log{suffix}"
-    export.write_can_log(run.t, run.x, run.force, run.temperature, path,
-                         export.CanSettings(force_latency=0.002))
+    writers.write_can_log(run.t, run.x, run.force, run.temperature, path,
+                         writers.CanSettings(force_latency=0.002))
     camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC, shifts={"force": 0.002})))
     assert len(camp) == 3
     # the absolute start: BLF epoch stamps (UTC), ASC "Begin Triggerblock" date (naive local)
     first = dt.datetime.fromisoformat(camp.tests[0].meta["start_time"]).replace(tzinfo=None)
-    assert abs((first - export.START).total_seconds()) < 0.01
+    assert abs((first - writers.START).total_seconds()) < 0.01
     for got, want in zip(camp.tests, run.campaign.tests):
         assert got.nominal.frequency == pytest.approx(want.nominal.frequency, rel=1e-4)
         # after removing the known latency the force lines up with the displacement
@@ -127,7 +127,7 @@ def test_can_log_ingests_back(tmp_path, run, suffix):
 
 def test_can_lost_frames_and_gaps_detected(tmp_path, run):
     path = tmp_path / "lossy.blf"
-    export.write_can_log(run.t, run.x, run.force, run.temperature, path,
+    writers.write_can_log(run.t, run.x, run.force, run.temperature, path,
                          drop=lambda m, k: m == "BENCH_DISP" and (k % 997 == 0 or
                                                                   4000 <= k < 4010))
     camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC)))
@@ -143,7 +143,7 @@ def test_characteristics_of_a_linear_dashpot(tmp_path):
     tests = (TestSpec("a", Cycle.of(amplitude=10e-3, velocity=50e-3), cycles=3),)
     r = virtual.run_plan(Plan("lin", tests, sample_rate=2000.0), "dashpot+linear", {"c": 40e3},
                          virtual.DAQ(force_noise=0.0, displacement_noise=0.0))
-    export.write_campaign(r.campaign, tmp_path / "c")
+    writers.write_campaign(r.campaign, tmp_path / "c")
     row = summary_rows(ingest([tmp_path / "c"]))[0]
     assert row["c_eq_ns_per_m"] == pytest.approx(40e3, rel=3e-3)
     assert row["peak_force_rebound_n"] == pytest.approx(40e3 * 0.05, rel=5e-3)
@@ -155,7 +155,7 @@ def test_characteristics_of_a_linear_dashpot(tmp_path):
 
 def test_sign_inverted_file_is_corrected_or_kept(tmp_path, run):
     camp = run.campaign
-    folder = export.write_campaign(camp, tmp_path / "c")
+    folder = writers.write_campaign(camp, tmp_path / "c")
     f = folder / json.loads((folder / "manifest.json").read_text())["tests"][1]["file"]
     got = ingest([f], IngestOptions(text=__import__("bench.readers.csvtext", fromlist=["x"])
                                     .Options(flip={"force"})))
@@ -221,7 +221,7 @@ def test_bad_csv_gives_clear_error(tmp_path, text, message):
 
 def test_bad_can_inputs(tmp_path, run):
     path = tmp_path / "log.blf"
-    export.write_can_log(run.t, run.x, run.force, run.temperature, path)
+    writers.write_can_log(run.t, run.x, run.force, run.temperature, path)
     cut = tmp_path / "cut.blf"
     cut.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
     with pytest.raises(IngestError, match="cut.blf"):
@@ -246,7 +246,7 @@ def test_cli_bad_input_exit_2_and_no_output(tmp_path):
 
 
 def test_cli_ingest_json_fields(tmp_path, run):
-    folder = export.write_campaign(run.campaign, tmp_path / "c", "de")
+    folder = writers.write_campaign(run.campaign, tmp_path / "c", "de")
     r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(folder), "--json", "-",
                         "--out", str(tmp_path / "cond")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from bench import export, virtual
+from bench import writers, virtual
 from bench.ingest import IngestOptions, ingest
 from bench.plan import Cycle, Plan, TestSpec
 from bench.record import IngestError
@@ -32,7 +32,7 @@ def slow_run():
 
 
 def test_three_cycle_slow_tests_are_evaluated(tmp_path, slow_run):
-    folder = export.write_campaign(slow_run.campaign, tmp_path / "c", "de", continuous=(
+    folder = writers.write_campaign(slow_run.campaign, tmp_path / "c", "de", continuous=(
         slow_run.t, slow_run.x, slow_run.force, slow_run.temperature))
     camp = ingest([folder])
     assert [t.name for t in camp.tests] == [t.name for t in slow_run.campaign.tests]
@@ -106,7 +106,7 @@ def test_dropout_through_the_cli(tmp_path):
 
 
 def test_one_bad_file_does_not_sink_the_campaign(tmp_path, slow_run):
-    folder = export.write_campaign(slow_run.campaign, tmp_path / "c", "plain")
+    folder = writers.write_campaign(slow_run.campaign, tmp_path / "c", "plain")
     files = sorted(folder.glob("*.csv"))
     (folder / "zz_empty.csv").write_text("")
     broken = folder / "zz_broken.csv"
@@ -125,7 +125,7 @@ def test_one_bad_file_does_not_sink_the_campaign(tmp_path, slow_run):
 
 
 def test_bad_file_in_a_folder_through_the_cli(tmp_path, slow_run):
-    folder = export.write_campaign(slow_run.campaign, tmp_path / "c", "plain")
+    folder = writers.write_campaign(slow_run.campaign, tmp_path / "c", "plain")
     (folder / "manifest.json").unlink()
     (folder / "notes.txt").write_text("operator: the rig stopped twice\n")
     cmd = [sys.executable, "-m", "fitting.cli", "ingest", str(folder)]
@@ -164,14 +164,14 @@ def test_long_record_gives_the_frequency_and_cycles_of_its_parts(tmp_path):
 def blf_log(tmp_path_factory, slow_run):
     path = tmp_path_factory.mktemp("blf") / "run.blf"
     r = slow_run
-    export.write_can_log(r.t, r.x, r.force, r.temperature, path)
+    writers.write_can_log(r.t, r.x, r.force, r.temperature, path)
     return path
 
 
 def _blf_ingest(path):
     from bench.readers.canlog import CanOptions
 
-    return ingest([path], IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC))))
+    return ingest([path], IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC))))
 
 
 def test_blf_with_bit_errors_keeps_every_intact_container(tmp_path, blf_log):
@@ -207,7 +207,7 @@ def test_blf_with_an_overwritten_header_is_read(tmp_path, blf_log):
     assert len(camp.tests) == len(_blf_ingest(blf_log).tests)
     assert any("header is damaged" in w for w in camp.warnings)
     r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(bad), "--dbc",
-                        str(export.BENCH_DBC), "--json", "-"], capture_output=True, text=True)
+                        str(writers.BENCH_DBC), "--json", "-"], capture_output=True, text=True)
     assert r.returncode == 0 and "Traceback" not in r.stderr
 
 

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 import models
-from bench import export, presets, virtual
+from bench import writers, presets, virtual
 from bench.plan import Cycle, Plan, TestSpec
 
 DAQ = virtual.DAQ(force_noise=0.0, displacement_noise=0.0, temperature_noise=0.0)
@@ -56,14 +56,14 @@ def test_noise_and_quantisation():
     assert np.array_equal(r.force, r2.force)
 
 
-@pytest.mark.parametrize("dialect", list(export.DIALECTS))
+@pytest.mark.parametrize("dialect", list(writers.DIALECTS))
 def test_csv_dialects_read_back(tmp_path, run, dialect):
-    folder = export.write_campaign(run.campaign, tmp_path / "c", dialect,
+    folder = writers.write_campaign(run.campaign, tmp_path / "c", dialect,
                                    continuous=(run.t, run.x, run.force, run.temperature))
     man = json.loads((folder / "manifest.json").read_text())
     assert man["dialect"] == dialect and len(man["tests"]) == 2
     assert man["meta"]["truth"]["model"] == "ifsd"
-    d = export.DIALECTS[dialect]
+    d = writers.DIALECTS[dialect]
     for rec, test in zip(man["tests"], run.campaign.tests):
         path = folder / rec["file"]
         skip = 0
@@ -90,11 +90,11 @@ def test_csv_dialects_read_back(tmp_path, run, dialect):
 
 
 def test_campaign_folder_not_overwritten(tmp_path, run):
-    export.write_campaign(run.campaign, tmp_path / "c")
+    writers.write_campaign(run.campaign, tmp_path / "c")
     before = sorted(p.name for p in (tmp_path / "c").iterdir())
     with pytest.raises(FileExistsError):
-        export.write_campaign(run.campaign, tmp_path / "c")
-    export.write_campaign(run.campaign, tmp_path / "c", "de", force=True)
+        writers.write_campaign(run.campaign, tmp_path / "c")
+    writers.write_campaign(run.campaign, tmp_path / "c", "de", force=True)
     after = sorted(p.name for p in (tmp_path / "c").iterdir())
     assert before == after
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
@@ -103,9 +103,9 @@ def test_campaign_folder_not_overwritten(tmp_path, run):
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_can_log_reads_back_with_python_can_and_cantools(tmp_path, run, suffix):
     path = tmp_path / f"log{suffix}"
-    settings = export.CanSettings(force_latency=0.003)
-    counts = export.write_can_log(run.t, run.x, run.force, run.temperature, path, settings)
-    db = cantools.database.load_file(str(export.BENCH_DBC))
+    settings = writers.CanSettings(force_latency=0.003)
+    counts = writers.write_can_log(run.t, run.x, run.force, run.temperature, path, settings)
+    db = cantools.database.load_file(str(writers.BENCH_DBC))
     streams = {m.name: [] for m in db.messages}
     counters = {m.name: [] for m in db.messages}
     t0 = None

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-from bench import export
+from bench import writers
 from fitting.cli import main
 from models.card import Card
 
@@ -63,7 +63,7 @@ CASES = [  # (argv with {name} placeholders, expected fragment of the error)
     (["ingest", "{duplicated.csv}"], "duplicated time stamp"),
     (["ingest", "{one_cycle.csv}"], "no steady sinusoidal test"),
     (["ingest", "{mixed_units.csv}"], "mixed units"),
-    (["ingest", "{truncated.blf}", "--dbc", str(export.BENCH_DBC)], "truncated.blf"),
+    (["ingest", "{truncated.blf}", "--dbc", str(writers.BENCH_DBC)], "truncated.blf"),
     (["ingest", "{dir}/missing.csv"], "no such file"),
     (["ingest", "{no_force.csv}", "--column", "speed=x"], "unknown channel"),
     (["ingest", "{no_force.csv}", "--shift", "force=abc"], "milliseconds"),

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from bench import export, presets, virtual
+from bench import writers, presets, virtual
 from bench.condition import condition_records
 from bench.record import RawRecord
 from fitting.diagnose import diagnose, diagnosis_document
@@ -93,7 +93,7 @@ def test_diagnose_cli(tmp_path):
     camp_plan = presets.preset("yaw-damper-full")
     r = virtual.run_plan(camp_plan, "ifsd", {**BASE, "t_open": 0.5, "force_ratio": 0.4},
                          virtual.DAQ(seed=3), virtual.BenchTerms(offset=50.0))
-    folder = export.write_campaign(r.campaign, tmp_path / "c")
+    folder = writers.write_campaign(r.campaign, tmp_path / "c")
     p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder), "--json",
                         "-", "--quiet", "--report", str(tmp_path / "rep"), "--card",
                         str(tmp_path / "card.json")], capture_output=True, text=True,

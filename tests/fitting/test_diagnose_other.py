@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from bench import export, presets, virtual
+from bench import writers, presets, virtual
 from bench.condition import condition_records
 from bench.plan import Cycle, Plan, TestSpec
 from bench.record import RawRecord
@@ -114,7 +114,7 @@ def test_time_budget_stops_cleanly():
 def test_diagnose_cli_with_a_broken_file_among_good_ones(tmp_path):
     plan = presets.preset("crh380b-4hz")
     r = virtual.run_plan(plan, "maxwell", BASE, virtual.DAQ(seed=2), virtual.BenchTerms(offset=20))
-    folder = export.write_campaign(r.campaign, tmp_path / "c")
+    folder = writers.write_campaign(r.campaign, tmp_path / "c")
     broken = tmp_path / "zz_broken.csv"
     broken.write_text("time_s,displacement_mm,force_n\n0,0.1,2\n")
     p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder),

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import models
-from bench import export, presets, virtual
+from bench import writers, presets, virtual
 from bench.condition import condition_records
 from bench.ingest import ingest
 from bench.plan import Plan
@@ -140,7 +140,7 @@ def test_fit_cli_json_card_report_and_simulate(tmp_path):
                         "speed30-6hz", "fast-1mm-10hz"])
     r = virtual.run_plan(camp_plan, "maxwell", TRUTH, virtual.DAQ(seed=4),
                          virtual.BenchTerms(offset=100.0))
-    folder = export.write_campaign(r.campaign, tmp_path / "c", "de")
+    folder = writers.write_campaign(r.campaign, tmp_path / "c", "de")
     p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(folder), "--model",
                         "maxwell", "--json", "-", "--card", str(tmp_path / "card.json"),
                         "--report", str(tmp_path / "rep")], capture_output=True, text=True)

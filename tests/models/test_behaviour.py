@@ -317,12 +317,12 @@ def test_a_vanishing_free_play_neither_stalls_nor_changes_the_force():
 
     from bench.ingest import IngestOptions, ingest
     from bench.readers.canlog import CanOptions
-    from bench import export
+    from bench import writers
     import dampfit_datasets
     from fitting.identify import prepare
 
     camp = ingest([dampfit_datasets.path("demo/yaw-damper-full.blf")],
-                  IngestOptions(can=CanOptions(dbc=str(export.BENCH_DBC),
+                  IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC),
                                                shifts={"force": 0.002})))
     ft = [t for t in prepare(camp) if t.name.endswith("-17")][0]
     vals = {"k_s": 9010440.177585302, "play": 2.350531940083608e-10,

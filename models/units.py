@@ -1,4 +1,5 @@
-"""Units and column names of bench exports.
+"""Units and column names of bench exports (shared by every reader: bench files, drive files,
+characteristic tables).
 
 ``parse_header`` splits a column header into a name and a unit (``force [kN]``, ``Force (N)``,
 ``Kraft/kN``, ``force_kn``, ``Weg in mm``); ``to_si`` converts a channel to SI; ``channel_of``
