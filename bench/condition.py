@@ -41,6 +41,8 @@ from numba import njit
 from scipy.optimize import minimize_scalar
 from scipy.signal import butter, sosfiltfilt
 
+from models.signals import loop_work
+
 from .campaign import Campaign, Excitation, Test
 from .record import IngestError, RawRecord
 
@@ -299,9 +301,6 @@ def lowpass(t: np.ndarray, y: np.ndarray, cutoff: float) -> np.ndarray:
     return sosfiltfilt(sos, y, padtype="odd", padlen=min(len(y) - 1, 3 * 27))
 
 
-def loop_work(x: np.ndarray, f: np.ndarray) -> float:
-    """Loop integral of F dx (trapezoidal) [J]."""
-    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(x)))
 
 
 def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[list[Test], list[str]]:

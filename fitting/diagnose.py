@@ -26,6 +26,7 @@ import numpy as np
 
 import models
 from bench.campaign import Campaign
+from models.signals import time_since_reversal
 
 from .effects import EFFECTS, Effect, candidates
 from .identify import FitResult, Fitter, identify, prepare, whole_cycles
@@ -337,8 +338,7 @@ def loop_parting(fit: FitResult) -> list[tuple[str, str, float, float]]:
     out = []
     for ft, sim in zip(fit.tests, fit.sims):
         m = ft.mask
-        v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        v = ft.dxdt()[m]
         a = np.gradient(v, ft.t[m])
         f = ft.force[m] - fit.offsets.get(ft.name, 0.0)
         peak = float(np.max(np.abs(f)))
@@ -372,8 +372,7 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
         e = float(r @ r)
         tot += e
         per_test.append((e, ft))
-        v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        v = ft.dxdt()[m]
         a = np.gradient(v, ft.t[m])
         x = ft.x[m] - ft.x[m].mean()
         for key, sel in (("rebound, accelerating", (v > 0) & (a > 0)),
@@ -419,19 +418,10 @@ def describe_residual(fit: FitResult) -> list[dict]:
         m = ft.mask
         r = s[m] + fit.offsets.get(ft.name, 0.0) - ft.force[m]
         x = ft.x[m]
-        v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        v = ft.dxdt()[m]
         peak = float(np.max(np.abs(ft.force[m])))
         half = 0.5 / ft.frequency
-        # time since the last reversal
-        tsr = np.zeros_like(r)
-        last = ft.t[m][0]
-        sv = np.sign(v)
-        tt = ft.t[m]
-        for i in range(1, len(tt)):
-            if sv[i] != 0 and sv[i] != sv[i - 1]:
-                last = tt[i]
-            tsr[i] = tt[i] - last
+        tsr = time_since_reversal(ft.t[m], v)
         parts = {
             "just after a reversal": tsr < 0.15 * half,
             "mid-stroke": np.abs(x - x.mean()) < 0.3 * ft.amplitude,

@@ -37,6 +37,7 @@ from bench.campaign import Campaign, Test
 from bench.condition import resample_for_fit
 from models.frequency import first_harmonic
 from models.kernel import P_MASS as K_MASS
+from models.signals import loop_work
 from models.simulation import internal_step
 
 from .progress import Progress
@@ -65,6 +66,12 @@ class FitTest:
     @property
     def n(self) -> int:
         return int(self.mask.sum())
+
+    def dxdt(self) -> np.ndarray:
+        """dx/dt over the whole record [m/s]: the conditioned velocity channel where the test
+        has one, else the gradient of the displacement."""
+        v = self.test.channels.get("velocity")
+        return np.gradient(self.x, self.t) if v is None else v
 
 
 # smallest internal sub-step a fit uses: a parameter set on its way through a region of tiny
@@ -396,8 +403,8 @@ class Fitter:
             pk_m = float(np.max(np.abs(meas)))
             pk_s = float(np.max(np.abs(sim)))
             xm = ft.x[ft.mask]
-            e_m = float(np.sum(0.5 * (meas[1:] + meas[:-1]) * np.diff(xm)))
-            e_s = float(np.sum(0.5 * (sim[1:] + sim[:-1]) * np.diff(xm)))
+            e_m = loop_work(xm, meas)
+            e_s = loop_work(xm, sim)
             off_err[ft.name] = float(np.std(e) * infl / math.sqrt(len(e)))
             per_test.append({"name": ft.name, "file": ft.source, "nrmse": nr,
                              "nrmse_std": nr_std, "rmse_n": rmse,
@@ -496,8 +503,7 @@ def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
     for ft in tests:
         m = ft.mask
         x, f = ft.x[m], ft.force[m]
-        v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        v = ft.dxdt()[m]
         near = np.abs(x - x.mean()) < 0.1 * ft.amplitude
         reb, com = near & (v > 0), near & (v < 0)
         if reb.any() and com.any():
@@ -532,8 +538,7 @@ def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, f
     (v, nan, F_compression, f) in the form of :func:`peak_points`."""
     out = []
     for ft in tests:
-        v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t) if v is None else v
+        v = ft.dxdt()
         reb, com = [], []
         for sel in whole_cycles(ft):
             ff, vv = ft.force[sel], v[sel]
@@ -610,8 +615,7 @@ def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float,
     out = []
     for ft in tests:
         m = ft.mask
-        v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t)[m] if v is None else v[m]
+        v = ft.dxdt()[m]
         f = ft.force[m] - np.median(ft.force[m])
         edges = np.linspace(0.15, 1.0, bins + 1) * ft.velocity
         for a, b in zip(edges[:-1], edges[1:]):

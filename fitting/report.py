@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from models._io import atomic_write
+from models.signals import time_since_reversal
 
 
 def _plt():
@@ -35,22 +36,10 @@ def _png(fig) -> bytes:
     return buf.getvalue()
 
 
-def time_since_reversal(t: np.ndarray, v: np.ndarray) -> np.ndarray:
-    out = np.zeros_like(t)
-    last = t[0]
-    s = np.sign(v)
-    for i in range(1, len(t)):
-        if s[i] != 0 and s[i] != s[i - 1]:
-            last = t[i]
-        out[i] = t[i] - last
-    return out
-
-
 def loops_figure(ft, sim, offset: float, title: str = ""):
     plt = _plt()
     m = ft.mask
-    v = ft.test.channels.get("velocity")
-    v = np.gradient(ft.x, ft.t) if v is None else v
+    v = ft.dxdt()
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
     ax[0].plot(ft.x[m] * 1e3, ft.force[m] / 1e3, ".", ms=2, color="0.45", label="measured")
     ax[0].plot(ft.x[m] * 1e3, (sim[m] + offset) / 1e3, "-", lw=1.2, color="C3", label="simulated")
@@ -73,8 +62,7 @@ def residual_maps_figure(tests, sims, offsets):
     for k, (ft, s) in enumerate(zip(tests, sims)):
         m = ft.mask
         r = (s[m] + offsets.get(ft.name, 0.0) - ft.force[m]) / ft.rms * 100
-        v = ft.test.channels.get("velocity")
-        v = np.gradient(ft.x, ft.t) if v is None else v
+        v = ft.dxdt()
         tsr = time_since_reversal(ft.t, v)[m]
         c = f"C{k % 10}"
         kw = dict(s=2, color=c, alpha=0.5, label=ft.name if k < 20 else None)

@@ -45,17 +45,26 @@ def read_table(path) -> Characteristic:
     vcol = next((cols[c] for c in cols if c.startswith("velocity") or c in ("v", "speed")), None)
     if vcol is None:
         raise FitError(f"{p}: no velocity column among {list(df.columns)}")
-    v = df[vcol].to_numpy(float)
-    if "mm" in vcol.lower():
-        v = v * 1e-3
+    from models import units as U
+
+    def si(col: str, quantity: str, default: str, fallback: tuple[str, str]) -> np.ndarray:
+        """The column in SI, its unit from the header (models.units), else ``fallback``
+        (a unit named anywhere in the name: velocity_mm_per_s, rebound_test_kn)."""
+        _, unit = U.parse_header(col)
+        if unit is None:
+            unit = fallback[1] if fallback[0] in col.lower() else default
+        if U.unit_quantity(unit) != quantity:
+            raise FitError(f"{p}: column {col!r} has the unit {unit!r}, not a {quantity}")
+        return U.to_si(df[col].to_numpy(float), unit)
+
+    v = si(vcol, "velocity", "m/s", ("mm", "mm/s"))
 
     def pick(word):
         cand = [c for c in df.columns if word in c.lower() and "error" not in c.lower()]
         cand.sort(key=lambda c: 0 if "test" in c.lower() or "meas" in c.lower() else 1)
         if not cand:
             return None
-        f = df[cand[0]].to_numpy(float)
-        return f * (1e3 if "kn" in cand[0].lower() else 1.0)
+        return si(cand[0], "force", "n", ("kn", "kn"))
 
     reb, com = pick("rebound"), pick("compression")
     if reb is None and com is None:

@@ -31,6 +31,7 @@ import numpy as np
 
 from . import kernel as K
 from .compose import get_model
+from .signals import loop_work
 
 
 def dashpot_kstar(omega, c):
@@ -122,7 +123,7 @@ def first_harmonic(t, x, force, frequency: float) -> Harmonic:
     F1 = complex(cf[2], -cf[1])
     kstar = F1 / X1
     A = abs(X1)
-    E = float(np.trapezoid(fs, xs)) / ncyc
+    E = loop_work(xs, fs) / ncyc
     return Harmonic(frequency=frequency, amplitude=A, force_amplitude=abs(F1),
                     k_storage=kstar.real, k_loss=kstar.imag, energy_per_cycle=E,
                     c_eq=E / (np.pi * w * A * A), loss_angle=float(np.arctan2(kstar.imag, kstar.real)),
