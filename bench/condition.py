@@ -39,7 +39,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 from scipy.optimize import minimize_scalar
-from scipy.signal import butter, sosfiltfilt
 
 from models.signals import loop_work
 
@@ -292,13 +291,75 @@ def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
                       velocity=float(2 * np.pi * f * np.hypot(c[1], c[2])), mean=float(c[0]))
 
 
+def butter_lowpass_sos(order: int, wn: float) -> np.ndarray:
+    """Digital Butterworth low-pass as second-order sections, ``wn`` the cutoff over the
+    Nyquist frequency: the analog prototype's poles exp(i pi (2k + N - 1) / 2N), the cutoff
+    pre-warped to 4 tan(pi wn / 2), the bilinear transform at fs = 2 (zeros at z = -1), the
+    gain in the first section — scipy.signal.butter(order, wn, output="sos") (checked against
+    it in the tests; scipy.signal itself costs 0.6 s to import, paid by every command that
+    reads bench data)."""
+    if order % 2:
+        raise ValueError("even orders only")
+    k = np.arange(1, order + 1)
+    p = np.exp(1j * np.pi * (2 * k + order - 1) / (2 * order)) * 4.0 * math.tan(math.pi * wn / 2)
+    pz = (4.0 + p) / (4.0 - p)
+    gain = float(np.real(np.prod(4.0 * math.tan(math.pi * wn / 2) / (4.0 - p))))
+    upper = pz[pz.imag > 0]
+    upper = upper[np.argsort(np.abs(upper))]  # the poles nearest the unit circle last
+    sos = np.zeros((len(upper), 6))
+    for i, q in enumerate(upper):
+        sos[i] = [1.0, 2.0, 1.0, 1.0, -2.0 * q.real, abs(q) ** 2]
+    sos[0, :3] *= gain
+    return sos
+
+
+@njit(cache=True)
+def _sosfilt(sos, x, zi):
+    """Second-order sections, direct form II transposed, from the initial states ``zi``."""
+    z = zi.copy()
+    y = np.empty_like(x)
+    for n in range(x.shape[0]):
+        v = x[n]
+        for s in range(sos.shape[0]):
+            w = sos[s, 0] * v + z[s, 0]
+            z[s, 0] = sos[s, 1] * v - sos[s, 4] * w + z[s, 1]
+            z[s, 1] = sos[s, 2] * v - sos[s, 5] * w
+            v = w
+        y[n] = v
+    return y
+
+
+def _sos_zi(sos: np.ndarray) -> np.ndarray:
+    """Steady-state initial states of the cascade for a unit step (scipy's sosfilt_zi)."""
+    zi = np.empty((len(sos), 2))
+    scale = 1.0
+    for i, (b0, b1, b2, _, a1, a2) in enumerate(sos):
+        # (I - A^T) z = b[1:] - a[1:] b0, A the companion matrix of [1, a1, a2]
+        m = np.array([[1.0 + a1, -1.0], [a2, 1.0]])
+        zi[i] = scale * np.linalg.solve(m, [b1 - a1 * b0, b2 - a2 * b0])
+        scale *= (b0 + b1 + b2) / (1.0 + a1 + a2)
+    return zi
+
+
+def sosfiltfilt_odd(sos: np.ndarray, y: np.ndarray, padlen: int) -> np.ndarray:
+    """Forward-backward filtering with an odd extension of ``padlen`` samples at each end and
+    steady-state initial conditions (scipy.signal.sosfiltfilt with padtype="odd")."""
+    y = np.asarray(y, dtype=float)
+    n = padlen
+    ext = np.concatenate((2 * y[0] - y[n:0:-1], y, 2 * y[-1] - y[-2:-(n + 2):-1]))
+    zi = _sos_zi(sos)
+    f = _sosfilt(sos, ext, zi * ext[0])
+    b = _sosfilt(sos, f[::-1].copy(), zi * f[-1])[::-1]
+    return b[n:len(b) - n].copy() if n > 0 else b.copy()
+
+
 def lowpass(t: np.ndarray, y: np.ndarray, cutoff: float) -> np.ndarray:
     """Zero-phase 4th-order Butterworth low-pass (forward-backward); no-op above 0.45 fs."""
     fs = (len(t) - 1) / (t[-1] - t[0])
     if cutoff >= 0.45 * fs or len(y) < 30:
         return y.copy()
-    sos = butter(4, cutoff / (fs / 2), output="sos")
-    return sosfiltfilt(sos, y, padtype="odd", padlen=min(len(y) - 1, 3 * 27))
+    sos = butter_lowpass_sos(4, cutoff / (fs / 2))
+    return sosfiltfilt_odd(sos, y, padlen=min(len(y) - 1, 3 * 27))
 
 
 
