@@ -33,6 +33,29 @@ def _outputs(out: Path) -> dict[str, Path]:
             "report": out / "report"}
 
 
+def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
+    """What the diagnosis changed on the vehicle: coach-003's critical speed and the yaw
+    damper's force through a curve transition, for the base and the final card."""
+    import numpy as np
+
+    from models import vehicle as V
+    from models.card import damper_model
+
+    veh = V.load_vehicle("coach-003")
+    rows = []
+    for label, fit in (("base maxwell card", d.base_fit), ("final card", d.final_fit)):
+        model = damper_model(fit.model)
+        damper = V.yaw_damper(model, {k: v for k, v in fit.values.items()
+                                      if k in model.params}, label)
+        st = V.stability(veh, damper, np.arange(20.0, 250.0, 2.0))
+        cv = V.curve_transition(veh, damper, *curve)
+        rows.append({"card": label, "critical_speed_ms": st.critical_speed,
+                     "hunting_frequency_hz": st.frequency,
+                     "mean_force_n": cv["mean_force_n"], "end_force_n": cv["end_force_n"],
+                     "peak_force_n": cv["peak_force_n"]})
+    return {"vehicle": veh.name, "conicity": veh.conicity, "curve": list(curve), "cards": rows}
+
+
 def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
     from bench import writers
     from bench.ingest import IngestOptions, ingest
@@ -100,6 +123,12 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
     except ExportError as exc:
         print(f"  FMU not written: {exc}")
     step(f"exported the card: {', '.join(exported)}")
+    veh = vehicle_lines(d)
+    step(f"on the vehicle ({veh['vehicle']}, conicity {veh['conicity']:g}): hunting at "
+         + " -> ".join((f"{r['critical_speed_ms']:.0f} m/s" if r["critical_speed_ms"] else
+                         "stable to 250 m/s") + f" ({r['card']})" for r in veh["cards"])
+         + f"; yaw damper force through a {veh['curve'][0]:.0f} m curve transition (mean "
+         + " -> ".join(f"{r['mean_force_n'] / 1e3:.2f} kN" for r in veh["cards"]) + ")")
     write_diagnosis_report(d, doc, outs["report"], force=True)
     atomic_write(outs["diagnosis"], json.dumps(doc, indent=2, default=float) + "\n", force=True)
     truth = json.loads((DATA / "truth.json").read_text())
@@ -109,7 +138,7 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
                "found": [f["effect"] for f in doc["findings"]],
                "final_model": doc["final_model"], "final_nrmse": doc["final_metrics"]["nrmse"],
                "final_holdout_nrmse": doc["final_metrics"]["holdout_nrmse"],
-               "exported": exported,
+               "exported": exported, "vehicle": veh,
                "truth_hidden_from_the_diagnosis": {"model": truth["model"],
                                                    "params": truth["params"]},
                "elapsed_s": time.perf_counter() - t_start}

@@ -213,7 +213,8 @@ class FitResult:
                           "frequency_hz": r.get("frequency_hz"),
                           "velocity_mms": r.get("velocity_mms")}
                          for r in doc["metrics"]["per_test"]]}
-        return Card.from_values(self.model, self.values, self.stderr, meas, prov)
+        return Card.from_values(self.model, self.values, self.stderr, meas, prov,
+                                correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
 
     def params_json(self) -> dict:
         out = {}

@@ -10,30 +10,15 @@ from __future__ import annotations
 
 import base64
 import html
-import io
 import json
 from pathlib import Path
 
 import numpy as np
 
 from models._io import atomic_write
+from models.plotting import png as _png
+from models.plotting import pyplot as _plt
 from models.signals import time_since_reversal
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    _plt().close(fig)
-    return buf.getvalue()
 
 
 def loops_figure(ft, sim, offset: float, title: str = ""):

@@ -53,13 +53,15 @@ class Card:
     fv_table: dict | None = None
     kstar: dict | None = None
     provenance: dict = field(default_factory=dict)
+    # correlation of the fitted parameters, "a,b" -> rho (with stderr: their covariance)
+    correlation: dict = field(default_factory=dict)
 
     # -- building ----------------------------------------------------------------------------
     @classmethod
     def from_values(cls, model: DamperModel | str, values: dict[str, float],
                     stderr: dict[str, float | None] | None = None,
                     measurement: dict[str, dict] | None = None, provenance: dict | None = None,
-                    characterise: bool = True) -> "Card":
+                    characterise: bool = True, correlation: dict | None = None) -> "Card":
         m = get_model(model)
         damper = damper_model(m)
         stderr = stderr or {}
@@ -76,7 +78,9 @@ class Card:
             if isinstance(e, TableLaw):
                 table = {"v_m_per_s": e.v_points.tolist(), "f_n": e.f_points.tolist()}
         card = cls(model=damper.name, params=params, measurement=meas, table_law=table,
-                   provenance=dict(provenance or {}))
+                   provenance=dict(provenance or {}),
+                   correlation={k: float(v) for k, v in (correlation or {}).items()
+                                if all(n in params for n in k.split(","))})
         card.provenance.setdefault("created", _dt.datetime.now(_dt.timezone.utc).isoformat(
             timespec="seconds"))
         if characterise:
@@ -133,6 +137,8 @@ class Card:
         for k in ("table_law", "fv_table", "kstar"):
             if getattr(self, k) is not None:
                 d[k] = getattr(self, k)
+        if self.correlation:
+            d["correlation"] = self.correlation
         d["provenance"] = self.provenance
         return d
 
@@ -179,7 +185,8 @@ def load_card(path: str | Path) -> Card:
         raise CardError(f"{path}: params must map names to {{\"value\": ...}}")
     card = Card(model=doc["model"], params=doc["params"], measurement=doc.get("measurement", {}),
                 table_law=doc.get("table_law"), fv_table=doc.get("fv_table"),
-                kstar=doc.get("kstar"), provenance=doc.get("provenance", {}))
+                kstar=doc.get("kstar"), provenance=doc.get("provenance", {}),
+                correlation=doc.get("correlation") or {})
     try:
         card.build()
     except (ModelError, TypeError, ValueError, KeyError) as exc:

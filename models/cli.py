@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import OutputExistsError, atomic_write
+from ._io import OutputExistsError, atomic_write, refuse_existing
 from .cliutil import UserError, emit_json, parse_floats, parse_params, say, tool_version
 
 
@@ -192,6 +192,137 @@ def cmd_export(args) -> int:
     return 0
 
 
+def _speeds(text: str) -> np.ndarray:
+    try:
+        a, b, c = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise UserError(f"--speeds {text!r}: expected START:STOP:STEP in m/s, e.g. 20:160:1")\
+            from None
+    if not (0 < a < b and c > 0) or (b - a) / c > 5000:
+        raise UserError(f"--speeds {text!r}: expected 0 < START < STOP and a STEP giving at "
+                        "most 5000 speeds")
+    return np.arange(a, b + 0.5 * c, c)
+
+
+def _vehicle_damper(ref: str, params: dict):
+    """(label, YawDamper or None, stderr, correlation, varying parameter names)."""
+    from . import vehicle as veh_mod
+    from .compose import get_model
+
+    if ref.lower() == "none":
+        return "none", None, {}, {}, []
+    if ref.lower().endswith(".json") or Path(ref).is_file():
+        from .card import load_card
+
+        card = load_card(ref)
+        model, values = card.build()
+        values = {**values, **{k: v for k, v in params.items() if k in model.params}}
+        stderr = {k: r.get("stderr") for k, r in card.params.items()}
+        names = [k for k, r in card.params.items() if r.get("vary", True)]
+        return (Path(ref).stem, veh_mod.yaw_damper(model, values, Path(ref).stem), stderr,
+                card.correlation, names)
+    m = get_model(ref)
+    names = [p.name for p in m.params if p.vary and p.name not in m.measurement_params]
+    return ref, veh_mod.yaw_damper(m, {k: v for k, v in params.items() if k in m.params}, ref), \
+        {}, {}, names
+
+
+def cmd_vehicle(args) -> int:
+    import time as _time
+
+    from . import vehicle as V
+
+    t0 = _time.perf_counter()
+    refuse_existing(args.json, args.report and Path(args.report) / "report.html",
+                    force=args.force)
+    veh = V.override(V.load_vehicle(args.vehicle), args.conicity)
+    speeds = _speeds(args.speeds)
+    amp = None if args.amplitude is None else args.amplitude * 1e-3
+    curve = None
+    if args.curve:
+        vals = parse_floats(args.curve, "--curve")
+        if len(vals) != 3:
+            raise UserError("--curve: expected R_M,TRANSITION_M,SPEED_MS")
+        curve = vals
+    params = parse_params(args.param)
+    f11, f22, how = veh.creep()
+    cards, histories, used = [], {}, set()
+    for ref in args.cards:
+        tc = _time.perf_counter()
+        label, damper, stderr, correl, names = _vehicle_damper(ref, params)
+        st = V.stability(veh, damper, speeds, amp)
+        row = {"card": label, "model": damper.model.name if damper else "none",
+               "critical_speed_ms": st.critical_speed, "hunting_frequency_hz": st.frequency,
+               "mode": st.mode, "mode_energy_shares": st.shares,
+               "c_eq_ns_per_m": st.c_eq,
+               "series_stiffness_n_per_m": None if damper is None else damper.k_s,
+               "damping_ratio": st.zeta, "roots": st.roots, "sensitivity": {},
+               "critical_speed_band_ms": None, "curving": None}
+        notes = []
+        if damper is not None and "t_open" in damper.values and st.frequency:
+            half = 0.5 / st.frequency
+            t_open = damper.values["t_open"]
+            notes.append(f"FSD by-pass closed at hunting: half period {half:.3f} s < t_open "
+                         f"{t_open:.3g} s" if half < t_open else
+                         f"FSD by-pass WOULD OPEN at hunting (half period {half:.3f} s >= t_open "
+                         f"{t_open:.3g} s): the closed-valve result overstates the damping")
+        if damper is not None and "x_h" in damper.values:
+            notes.append(f"position by-pass taken closed: hunting strokes stay below x_h = "
+                         f"{1e3 * damper.values['x_h']:.3g} mm")
+        row["valves"] = notes
+        if damper is not None and st.critical_speed:
+            row["sensitivity"] = V.sensitivity(veh, damper, st.critical_speed, names, amp)
+            row["critical_speed_band_ms"] = V.speed_band(st.critical_speed, row["sensitivity"],
+                                                         damper, stderr, correl)
+        if damper is not None and curve:
+            cv = V.curve_transition(veh, damper, *curve)
+            histories[label] = cv.pop("history")
+            row["curving"] = cv
+        row["elapsed_s"] = _time.perf_counter() - tc
+        if damper is not None:
+            used |= set(params) & set(damper.model.params.names())
+        cards.append(row)
+    if set(params) - used:
+        raise UserError(f"--param {sorted(set(params) - used)[0]}: not a parameter of any of "
+                        "the cards given")
+    doc = {"vehicle": veh.name, "source": veh.source,
+           "assumptions": {**veh.assumptions, "conicity_used": veh.conicity,
+                           "amplitude_m": amp,
+                           "linearisation": ("describing function of the card's law at the "
+                                             f"wheelset amplitude {args.amplitude} mm"
+                                             if amp else "the law's slope at rest "
+                                             "(small amplitude)"),
+                           "creep": {"f11_n": f11, "f22_n": f22, **how}},
+           "cards": cards, "elapsed_s": _time.perf_counter() - t0}
+    if args.json != "-":
+        print(f"vehicle {veh.name}: conicity {veh.conicity:g}, creep f11 = {f11 / 1e6:.2f} MN, "
+              f"f22 = {f22 / 1e6:.2f} MN; speeds {speeds[0]:g}-{speeds[-1]:g} m/s"
+              + (f"; linearised at {args.amplitude:g} mm wheelset amplitude" if amp else ""))
+        print(f"{'card':<24} {'V_crit [m/s]':>12} {'f [Hz]':>7} {'mode':<14} {'band [m/s]':>15}"
+              + ("  curve: peak/mean/end [kN], stroke [mm]" if curve else ""))
+        for c in cards:
+            vc = "stable" if c["critical_speed_ms"] is None else f"{c['critical_speed_ms']:.1f}"
+            fr = "-" if c["hunting_frequency_hz"] is None else f"{c['hunting_frequency_hz']:.2f}"
+            band = ("-" if not c["critical_speed_band_ms"] else
+                    "{:.1f}-{:.1f}".format(*c["critical_speed_band_ms"]))
+            cv = c["curving"]
+            tail = (f"  {cv['peak_force_n'] / 1e3:.2f} / {cv['mean_force_n'] / 1e3:.2f} / "
+                    f"{cv['end_force_n'] / 1e3:.2f}, {cv['peak_stroke_m'] * 1e3:.1f}" if cv else "")
+            print(f"{c['card'][:24]:<24} {vc:>12} {fr:>7} {c['mode'] or '-':<14} {band:>15}{tail}")
+            for n in c["valves"]:
+                print(f"    {n}")
+            if c["sensitivity"]:
+                top = sorted(c["sensitivity"].items(), key=lambda kv: -abs(kv[1]))[:3]
+                print("    sensitivity (p/V dV/dp): " + ", ".join(f"{k} {v:+.3f}" for k, v in top))
+    emit_json(doc, args.json, args.force)
+    if args.report:
+        from .vehicle_report import write_report
+
+        p = write_report(doc, histories, args.report, force=args.force)
+        say(args, f"wrote report {p}")
+    return 0
+
+
 # ---------------------------------------------------------------------------------------------
 def register(sub) -> None:
     """Add this package's commands to the ``dampfit`` subparsers."""
@@ -230,6 +361,26 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, help="output file (a folder for csv)")
     p.add_argument("--force", action="store_true", help="overwrite an existing output")
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("vehicle", help="hunting stability and curving force of damper cards "
+                       "on a vehicle")
+    p.add_argument("cards", nargs="+", metavar="CARD",
+                   help="damper card (.json), a model name with --param, or 'none'")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="parameter of a model given by name (SI)")
+    p.add_argument("--vehicle", default="coach-003", help="preset or vehicle TOML file")
+    p.add_argument("--conicity", type=float, help="equivalent conicity (default: the vehicle's)")
+    p.add_argument("--speeds", default="20:160:1", metavar="START:STOP:STEP",
+                   help="speed sweep [m/s]")
+    p.add_argument("--amplitude", type=float, metavar="MM",
+                   help="linearise the card's law at this wheelset hunting amplitude "
+                        "(describing function; default: its slope at rest)")
+    p.add_argument("--curve", metavar="R_M,TRANSITION_M,SPEED_MS",
+                   help="damper force through a transition into a curve")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--report", metavar="DIR", help="HTML report with the pictures")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_vehicle)
 
     p = sub.add_parser("kstar", help="equivalent stiffness and damping vs frequency")
     p.add_argument("model")

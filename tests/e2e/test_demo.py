@@ -40,6 +40,11 @@ def test_readme_demo_command_runs_and_writes_outputs(tmp_path):
     assert abs(first["params"]["force_ratio"]["value"] / truth["force_ratio"] - 1) < 0.1
     assert summary["final_nrmse"] < 0.05 < summary["base_nrmse"]
     assert summary["elapsed_s"] < 120
+    # what the diagnosis changed on the vehicle: the closed-valve law of the iFSD card damps
+    # hunting more than the compromise Maxwell law, and its by-pass softens the curve
+    base, final = summary["vehicle"]["cards"]
+    assert final["critical_speed_ms"] > base["critical_speed_ms"]
+    assert final["end_force_n"] < base["end_force_n"]
     for f in ("maxwell_card.json", "final_card.json", "final_card.dpr", "report/report.html"):
         assert (out / f).stat().st_size > 1000, f
     card = json.loads((out / "final_card.json").read_text())

@@ -1,0 +1,79 @@
+"""The pictures and the HTML page of ``dampfit vehicle --report DIR``: damping ratio against
+speed, the root locus of the least damped mode, and the damper's stroke and force through the
+curve transition, one curve per card."""
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+from ._io import atomic_folder
+from .plotting import png as _png
+from .plotting import pyplot as _plt
+
+
+def figures(doc: dict, histories: dict) -> dict[str, bytes]:
+    plt = _plt()
+    out = {}
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    for c in doc["cards"]:
+        z = c["damping_ratio"]
+        ax[0].plot([p[0] for p in z], [100 * p[1] for p in z], label=c["card"])
+        r = c["roots"]
+        ax[1].plot([p[1] for p in r], [p[2] / 6.283185307179586 for p in r], ".-", ms=2,
+                   label=c["card"])
+        if c["critical_speed_ms"]:
+            ax[0].axvline(c["critical_speed_ms"], ls=":", lw=0.8, color="grey")
+    ax[0].axhline(0, color="k", lw=0.8)
+    ax[0].set(xlabel="speed [m/s]", ylabel="damping ratio of the least damped mode [%]",
+              title="stability against speed")
+    ax[1].axvline(0, color="k", lw=0.8)
+    ax[1].set(xlabel="Re(lambda) [1/s]", ylabel="frequency [Hz]",
+              title="root locus of the least damped mode")
+    ax[0].legend(fontsize=8)
+    fig.tight_layout()
+    out["stability.png"] = _png(fig)
+    if histories:
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+        for name, h in histories.items():
+            ax[0].plot(h["t_s"], 1e3 * h["stroke_m"], label=name)
+            ax[1].plot(h["t_s"], h["force_n"] / 1e3, label=name)
+        ax[0].set(xlabel="time [s]", ylabel="damper stroke [mm]", title="curve transition")
+        ax[1].set(xlabel="time [s]", ylabel="damper force [kN]", title="yaw damper force")
+        ax[1].legend(fontsize=8)
+        fig.tight_layout()
+        out["curving.png"] = _png(fig)
+    return out
+
+
+def write_report(doc: dict, histories: dict, folder, force: bool = False) -> Path:
+    figs = figures(doc, histories)
+    def num(v, scale=1.0, fmt="{:.2f}"):
+        return "-" if v is None else fmt.format(v / scale)
+
+    rows = ""
+    for c in doc["cards"]:
+        cv = c.get("curving") or {}
+        rows += (f"<tr><td>{html.escape(c['card'])}</td><td>{html.escape(c['model'])}</td>"
+                 f"<td>{num(c['critical_speed_ms'], fmt='{:.1f}')}</td>"
+                 f"<td>{num(c['hunting_frequency_hz'])}</td>"
+                 f"<td>{html.escape(c['mode'] or '-')}</td>"
+                 f"<td>{num(cv.get('peak_force_n'), 1e3)}</td>"
+                 f"<td>{num(cv.get('mean_force_n'), 1e3)}</td>"
+                 f"<td>{num(cv.get('end_force_n'), 1e3)}</td></tr>")
+    assum = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(str(v))}</li>"
+                    for k, v in doc["assumptions"].items())
+    imgs = "".join(f'<h2>{html.escape(n[:-4])}</h2><img src="data:image/png;base64,'
+                   f'{base64.b64encode(b).decode()}">' for n, b in figs.items())
+    page = (f"<!doctype html><meta charset='utf-8'><title>dampfit vehicle: "
+            f"{html.escape(doc['vehicle'])}</title><h1>{html.escape(doc['vehicle'])}</h1>"
+            "<table border=1 cellpadding=4><tr><th>card</th><th>model</th><th>critical speed "
+            "[m/s]</th><th>frequency [Hz]</th><th>mode</th><th>curve peak [kN]</th><th>mean"
+            "</th><th>end</th></tr>" + rows + "</table>" + imgs +
+            f"<h2>assumptions</h2><ul>{assum}</ul>")
+    folder = Path(folder)
+    with atomic_folder(folder, force=force) as tmp:
+        (tmp / "report.html").write_text(page, encoding="utf-8")
+        for n, b in figs.items():
+            (tmp / n).write_bytes(b)
+    return folder / "report.html"

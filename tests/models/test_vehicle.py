@@ -1,0 +1,171 @@
+"""What a card means for the vehicle (models/vehicle.py, `dampfit vehicle`): the linear lateral
+stability of seed 003's coach against closed forms and the paper, the damper's own dynamics,
+and the curve transition through the nonlinear kernel."""
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from models import vehicle as V
+
+SPEEDS = np.arange(20.0, 250.0, 2.0)
+BIL = {"c1_rebound": 200e3, "v_knee_rebound": 0.1, "c2_rebound": 20e3,
+       "c1_compression": 200e3, "v_knee_compression": 0.1, "c2_compression": 20e3}
+
+
+@pytest.fixture(scope="module")
+def coach():
+    return V.load_vehicle("coach-003")
+
+
+def linear(c, k_s=30e6):
+    return V.yaw_damper("maxwell+linear", {"k_s": k_s, "c": c})
+
+
+def vcrit(veh, damper, amplitude=None):
+    return V.stability(veh, damper, SPEEDS, amplitude).critical_speed
+
+
+@pytest.mark.parametrize("conicity", [0.05, 0.15, 0.3])
+def test_free_wheelset_runs_at_klingels_wavelength(coach, conicity):
+    veh = V.override(coach, conicity)
+    for speed in (2.0, 5.0):
+        lam = np.linalg.eigvals(V.free_wheelset_matrix(veh, speed))
+        f = lam[lam.imag > 1e-9].imag.min() / (2 * np.pi)   # the kinematic oscillation
+        assert speed / f == pytest.approx(2 * np.pi * np.sqrt(veh.b * veh.r0 / conicity),
+                                          rel=0.01)
+
+
+def test_coach_without_yaw_dampers_hunts_near_the_papers_speed(coach):
+    st = V.stability(coach, None, SPEEDS)
+    assert st.critical_speed == pytest.approx(61.7, rel=0.15)   # seed 003, straight track
+    assert st.mode == "bogie hunting"
+    assert 2.5 < st.frequency < 4.5
+    assert st.shares["carbody"] < 0.2
+
+
+def test_yaw_dampers_raise_the_critical_speed_in_order(coach):
+    v0 = vcrit(coach, None)
+    v20 = vcrit(coach, linear(20e3))
+    v200 = vcrit(coach, linear(200e3))
+    assert v0 < v20 < v200
+    # seed 003 reaches 118.4 m/s with its nonlinear contact and flexible track; the linear
+    # model with rigid track and the assumed layout gets to about 77 m/s (said in the README)
+    assert v200 > 1.25 * v0
+
+
+def test_series_stiffness_acts_as_the_physics_says(coach):
+    # the series spring adds a dynamic yaw stiffness k'(w) = k (w tau)^2 / (1 + (w tau)^2) at
+    # the hunting frequency, which stabilises the bogie: a rigid rod (no spring) gives less;
+    # a very soft spring transmits little of the damper and falls back towards no damper
+    rigid = vcrit(coach, V.yaw_damper("dashpot", {**BIL, "v_knee_rebound": 2.0,
+                                                  "v_knee_compression": 2.0}))
+    k30 = vcrit(coach, linear(200e3, 30e6))
+    k10 = vcrit(coach, linear(200e3, 10e6))
+    soft = vcrit(coach, linear(200e3, 0.2e6))
+    none = vcrit(coach, None)
+    assert rigid < k30 < k10
+    assert none < soft < k10
+    assert soft - none < 0.5 * (k10 - none)
+
+
+def test_degressive_and_linear_coincide_at_small_amplitude_and_part_at_large(coach):
+    lin = linear(200e3)
+    deg = V.yaw_damper("maxwell", {"k_s": 30e6, **BIL})
+    assert vcrit(coach, deg) == pytest.approx(vcrit(coach, lin), rel=1e-3)
+    # at the hunting amplitude the law is linearised by its describing function: below the
+    # knee (0.1 m/s) the two are the same damper; beyond it the degressive one damps less
+    assert vcrit(coach, deg, 0.007) == pytest.approx(vcrit(coach, lin, 0.007), rel=0.01)
+    big_l, big_d = vcrit(coach, lin, 0.03), vcrit(coach, deg, 0.03)
+    assert big_d < 0.95 * big_l
+    assert big_l == pytest.approx(vcrit(coach, lin), rel=1e-3)  # a linear law: no amplitude
+
+
+def test_describing_function_of_a_bilinear_law():
+    d = V.yaw_damper("maxwell", {"k_s": 30e6, **BIL})
+    assert d.c_eq(0.05) == pytest.approx(200e3, rel=1e-6)      # below the knee
+    # far above the knee: c2 + (c1 - c2) * (4 / pi) v_k / v_a, less a small correction
+    va = 2.0
+    approx = 20e3 + 180e3 * 0.1 * 4 / (np.pi * va)
+    assert d.c_eq(va) == pytest.approx(approx, rel=0.01)
+
+
+def test_sensitivity_and_band_follow_the_card(coach):
+    d = linear(200e3)
+    vc = vcrit(coach, d)
+    sens = V.sensitivity(coach, d, vc, ["c", "k_s"])
+    assert sens["c"] > 0            # more damping, more speed
+    assert sens["k_s"] < 0          # a stiffer rod, less (see the test above)
+    band = V.speed_band(vc, sens, d, {"c": 0.05 * 200e3})
+    assert band[0] < vc < band[1]
+    assert band[1] - vc == pytest.approx(abs(sens["c"]) * 0.05 * vc, rel=1e-6)
+
+
+def test_ifsd_card_lowers_the_curve_force_at_the_same_critical_speed(coach):
+    vals = {"k_s": 30e6, **{**BIL, "v_knee_rebound": 0.03, "v_knee_compression": 0.03},
+            "t_open": 0.45, "force_ratio": 0.35}
+    ifsd = V.yaw_damper("ifsd", vals)
+    closed = V.yaw_damper("ifsd", {**vals, "force_ratio": 1.0})
+    assert vcrit(coach, ifsd) == pytest.approx(vcrit(coach, closed), rel=0.02)
+    a = V.curve_transition(coach, ifsd, 1500.0, 80.0, 30.0)
+    b = V.curve_transition(coach, closed, 1500.0, 80.0, 30.0)
+    assert a["mean_force_n"] < 0.9 * b["mean_force_n"]
+    assert a["end_force_n"] < 0.6 * b["end_force_n"]
+    assert a["peak_stroke_m"] == pytest.approx(coach.dy * coach.lc / 1500.0)
+    assert a["peak_yaw_moment_nm"] == pytest.approx(
+        coach.n_dampers * coach.dy * a["peak_force_n"])
+
+
+def test_pdyd_card_lowers_the_curve_force_once_the_stroke_passes_x_h(coach):
+    vals = {"k_s": 30e6, **BIL, "x_h": 0.004, "force_ratio": 0.4}
+    pdyd = V.yaw_damper("pdyd", vals)
+    closed = V.yaw_damper("pdyd", {**vals, "force_ratio": 1.0})
+    a = V.curve_transition(coach, pdyd, 1500.0, 80.0, 30.0)   # stroke 8.2 mm > x_h
+    b = V.curve_transition(coach, closed, 1500.0, 80.0, 30.0)
+    assert a["end_force_n"] < 0.6 * b["end_force_n"]
+    c = V.curve_transition(coach, pdyd, 6000.0, 80.0, 30.0)   # stroke 2 mm < x_h
+    d = V.curve_transition(coach, closed, 6000.0, 80.0, 30.0)
+    assert c["end_force_n"] == pytest.approx(d["end_force_n"], rel=0.02)
+
+
+def test_vehicle_file_errors_are_clear(tmp_path):
+    bad = tmp_path / "v.toml"
+    bad.write_text("name = 'x'\n[carbody]\nmass = 3\n")
+    with pytest.raises(V.VehicleError, match="mass: unknown key"):
+        V.load_vehicle(str(bad))
+    with pytest.raises(V.VehicleError, match="neither a vehicle preset"):
+        V.load_vehicle(str(tmp_path / "nope.toml"))
+
+
+def test_vehicle_command(tmp_path):
+    card = tmp_path / "c.json"
+    from models.card import Card
+
+    Card.from_values("maxwell", {"k_s": 30e6, **BIL}, stderr={"c1_rebound": 4e3},
+                     characterise=False).save(card)
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", "none", str(card),
+                        "maxwell+linear", "--param", "c=200e3", "--param", "k_s=30e6",
+                        "--curve", "1500,80,30", "--json", "-", "--report", str(tmp_path / "r")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert doc["vehicle"] == "coach-003" and "half_bogie_distance_m" in doc["assumptions"]
+    rows = {c["card"]: c for c in doc["cards"]}
+    assert rows["none"]["curving"] is None
+    c = rows["c"]
+    for key in ("critical_speed_ms", "hunting_frequency_hz", "mode", "damping_ratio",
+                "sensitivity", "critical_speed_band_ms", "curving"):
+        assert key in c
+    assert c["critical_speed_band_ms"][0] < c["critical_speed_ms"] < c["critical_speed_band_ms"][1]
+    assert set(c["curving"]) >= {"peak_force_n", "mean_force_n", "end_force_n",
+                                 "peak_stroke_m", "peak_yaw_moment_nm"}
+    assert all(row["elapsed_s"] < 10 for row in doc["cards"])
+    assert (tmp_path / "r" / "report.html").exists() and (tmp_path / "r" / "curving.png").exists()
+    assert time.perf_counter() - t0 < 40
+    bad = subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", "none", "--speeds",
+                          "100:20:1"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--speeds" in bad.stderr and "Traceback" not in bad.stderr
