@@ -20,9 +20,15 @@ def _load_plan_arg(args):
 
     src = getattr(args, "plan", None)
     lists = [getattr(args, k, None) for k in ("amplitude", "frequency", "velocity")]
-    if src and any(lists):
-        raise UserError("give a preset/plan file or --amplitude/--frequency/--velocity, not both")
-    if src:
+    spec = getattr(args, "spec", None)
+    if sum(map(bool, (src, any(lists), spec))) > 1:
+        raise UserError("give a preset/plan file, --amplitude/--frequency/--velocity, or --spec; "
+                        "one of them")
+    if spec:
+        from .accept import load_spec, plan_for
+
+        plan = plan_for(load_spec(spec))
+    elif src:
         if src in presets.PRESETS:
             plan = presets.preset(src)
         elif Path(src).suffix.lower() == ".toml" or Path(src).exists():
@@ -44,7 +50,8 @@ def _load_plan_arg(args):
         plan = presets.from_lists(a, f, v, **kw)
     else:
         raise UserError("which plan? give a preset (" + ", ".join(presets.PRESETS) +
-                        "), a plan file, or --amplitude/--frequency/--velocity lists")
+                        "), a plan file, --amplitude/--frequency/--velocity lists, or --spec "
+                        "SPEC.toml")
     changes = {}
     if getattr(args, "rate", None):
         changes["sample_rate"] = args.rate
@@ -319,6 +326,31 @@ def cmd_ingest(args) -> int:
     return 0
 
 
+def cmd_accept(args) -> int:
+    from .accept import accept, load_spec, report_text, write_report
+    from .ingest import ingest
+
+    refuse_existing(args.json, args.report and Path(args.report) / "report.html",
+                    force=args.force)
+    spec = load_spec(args.spec)
+    card = None
+    if args.card:
+        from models.card import load_card
+
+        card = load_card(args.card)
+    camp = ingest(args.data, ingest_options(args))
+    doc = accept(camp, spec, card)
+    doc["warnings"] = list(camp.warnings)
+    if args.json != "-":
+        print(report_text(doc))
+        for w in camp.warnings:
+            print(f"warning: {w}")
+    emit_json(doc, args.json, args.force)
+    if args.report:
+        say(args, f"wrote report {write_report(doc, camp, args.report, force=args.force)}")
+    return 0 if doc["verdict"] == "pass" else 1
+
+
 # ---------------------------------------------------------------------------------------------
 def plan_source(p) -> None:
     p.add_argument("plan", nargs="?", help="preset name or plan file (.toml)")
@@ -337,6 +369,8 @@ def register(sub) -> None:
     """Add this package's commands to the ``dampfit`` subparsers."""
     p = sub.add_parser("plan", help="plan a test programme: table, limits, drive files")
     plan_source(p)
+    p.add_argument("--spec", metavar="SPEC.toml",
+                   help="plan exactly the tests an acceptance specification needs")
     p.add_argument("--list", action="store_true", help="list the presets")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--save", metavar="PLAN.toml", help="write the plan file")
@@ -383,4 +417,15 @@ def register(sub) -> None:
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_ingest)
+
+    p = sub.add_parser("accept", help="accept a damper against a specification (pass/fail)")
+    add_ingest_flags(p)
+    p.add_argument("--spec", required=True, metavar="SPEC.toml", help="the specification")
+    p.add_argument("--card", metavar="CARD.json",
+                   help="a damper card: gives the points no test covers (marked simulated) "
+                        "and is checked against the spec's card limits")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--report", metavar="DIR", help="F-v plot with the tolerance band (HTML)")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_accept)
 

@@ -69,6 +69,22 @@ def crh380b_4hz() -> Plan:
                 source="seed 002, Table 1", printed=printed)
 
 
+def en13802_routine() -> Plan:
+    """A routine acceptance test in the manner of EN 13802: the peak-velocity ladder at one
+    stroke (25 mm: 10 to 300 mm/s, rebound and compression read at mid-stroke) and two
+    small-amplitude dynamic-stiffness points (1 mm at 2 and 6 Hz)."""
+    ladder = (10, 30, 60, 100, 150, 200, 300)
+    tests = [_t(f"ladder-{v}mms", A_mm=25, v_mms=float(v), group="velocity ladder, 25 mm",
+                exposes=("blow_off", "asymmetry"), cycles=3, ramp_cycles=0.5) for v in ladder]
+    tests += [_t(f"stiffness-{f}hz", A_mm=1, f=float(f), group="dynamic stiffness, 1 mm",
+                 exposes=("series_stiffness",), cycles=5) for f in (2, 6)]
+    return Plan("en13802-routine", tuple(tests), pause=2.0,
+                description="routine acceptance: velocity ladder at 25 mm + dynamic stiffness "
+                            "at 1 mm",
+                source="dampfit routine in the manner of EN 13802 (characteristic at peak "
+                       "velocity, mid-stroke reading)")
+
+
 def yaw_damper_full() -> Plan:
     """A campaign that exposes every effect of the catalogue (ARCHITECTURE.md section 5)."""
     T = []
@@ -114,6 +130,7 @@ PRESETS = {
     "pdyd-paper": pdyd_paper,
     "crh380b-4hz": crh380b_4hz,
     "yaw-damper-full": yaw_damper_full,
+    "en13802-routine": en13802_routine,
 }
 
 

@@ -49,7 +49,8 @@ def _user_errors() -> tuple:
     module that ran, and nothing heavy is imported just to name its error class."""
     errs = [UserError, ModelError, PlanError, IngestError, OutputExistsError,
             OSError]  # OSError: missing, unwritable, disk full...
-    for mod, name in (("fitting.identify", "FitError"), ("fitting.diagnose", "DiagnosisError")):
+    for mod, name in (("fitting.identify", "FitError"), ("fitting.diagnose", "DiagnosisError"),
+                      ("fitting.batch", "BatchError")):
         m = sys.modules.get(mod)
         if m is not None:
             errs.append(getattr(m, name))
