@@ -137,3 +137,34 @@ def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms
     camp = Campaign(tests, meta={"plan": plan.name, "truth": truth})
     return BenchRun(drive, drive.t, drive.x, res.force, res.temperature, x_rec, f_rec, T_rec,
                     camp, truth)
+
+
+def make_lot(folder, n: int, model: str, nominal: dict, scatter_pct: float = 3.0,
+             plan: Plan | None = None, seed: int = 0, deviants: dict | None = None,
+             dialect: str = "plain") -> dict:
+    """A virtual production lot: ``n`` dampers of ``model``, each parameter of ``nominal``
+    drawn with a normal scatter of ``scatter_pct`` %, each run on ``plan`` (default
+    en13802-routine) and written as one campaign folder per serial (``D0001``, ...) under
+    ``folder``.  ``deviants`` maps a serial to factors on its parameters (a damper made 30 %
+    too stiff in rebound: {"D0003": {"c1_rebound": 1.3, "c2_rebound": 1.3}}).  Returns the
+    truth per serial."""
+    from pathlib import Path
+
+    from . import presets, writers
+
+    plan = plan or presets.preset("en13802-routine")
+    rng = np.random.default_rng(seed)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    truth = {}
+    for i in range(1, n + 1):
+        serial = f"D{i:04d}"
+        vals = {k: float(v * (1 + scatter_pct / 100 * rng.standard_normal()))
+                for k, v in nominal.items()}
+        for k, f in (deviants or {}).get(serial, {}).items():
+            vals[k] *= f
+        run = run_plan(plan, model, vals, DAQ(seed=seed * 1000 + i),
+                       BenchTerms(offset=float(rng.uniform(-200, 200))))
+        writers.write_campaign(run.campaign, folder / serial, dialect, force=True)
+        truth[serial] = vals
+    return truth

@@ -119,6 +119,21 @@ def cmd_diagnose(args) -> int:
     return 0
 
 
+def cmd_batch(args) -> int:
+    from .batch import run_batch
+
+    if args.workers < 0:
+        raise UserError(f"--workers {args.workers}: expected 0 (no Dask) or more")
+    s = run_batch(args.root, args.spec, model=args.model, out=args.out, workers=args.workers,
+                  scheduler=args.scheduler, progress=not args.quiet)
+    print(f"batch of {s['dampers']} dampers on {s['where']}: {s['processed']} processed, "
+          f"{s['skipped']} unchanged (skipped); pass {s['passed']}, failed "
+          f"{s['dampers'] - s['passed'] - s['failed']}, errors {s['failed']}; outliers: "
+          f"{', '.join(s['outliers']) or 'none'}; {s['elapsed_s']:.1f} s")
+    print(f"wrote {s['out']}/fleet.parquet, fleet.csv, cards/, report/report.html")
+    return 0 if s["failed"] == 0 and s["passed"] == s["dampers"] else 1
+
+
 def register(sub) -> None:
     """Add this package's commands to the ``dampfit`` subparsers."""
     p = sub.add_parser("demo", help="run the main job on shipped data")
@@ -170,3 +185,16 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true")
     p.set_defaults(func=cmd_diagnose)
 
+    p = sub.add_parser("batch", help="a lot of dampers: ingest, fit, card and acceptance each, "
+                       "on Dask")
+    p.add_argument("root", help="folder with one campaign (folder or log file) per damper")
+    p.add_argument("--spec", required=True, metavar="SPEC.toml", help="the specification")
+    p.add_argument("--model", default="maxwell", help="model to fit (default maxwell)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default ROOT/batch)")
+    p.add_argument("--workers", type=int, default=2,
+                   help="local Dask worker processes (default 2; 0: in this process, no Dask)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask cluster, e.g. tcp://10.0.0.5:8786 (the workers must "
+                        "see ROOT)")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=cmd_batch)
