@@ -317,8 +317,25 @@ class Fitter:
             P.add(p.name, value=v, min=p.min, max=p.max, vary=p.vary)
         return P
 
+    def _at_bound(self, params) -> list[str]:
+        """Varied dashpot-law parameters that ended on a bound (within 0.1 %)."""
+        law = {n for e in self.model.elements if e.role == "law" for n in
+               self.model.params.names()}
+        out = []
+        for k, p in params.items():
+            if not p.vary or k not in law or not k.startswith(("c1", "c2", "v_knee", "c_", "n_")):
+                continue
+            if math.isclose(p.value, p.min, rel_tol=1e-3) or math.isclose(p.value, p.max,
+                                                                          rel_tol=1e-3):
+                out.append(k)
+        return out
+
     def fit(self, starts: list[dict[str, float]], method_note: str = "",
-            progress: bool = True, max_nfev: int = 1000, polish: bool = True) -> FitResult:
+            progress: bool = True, max_nfev: int = 1000, polish: bool = True,
+            bound_restarts: bool = False) -> FitResult:
+        """Fit from the best of ``starts``.  ``bound_restarts``: when a law coefficient ends
+        on its bound, start again with it three times larger and smaller (for starts read off
+        the data, which may sit on the wrong side of a valley)."""
         t0 = time.perf_counter()
         self._progress = Progress(f"fitting {self.model.name}") if progress else None
         best = None
@@ -345,7 +362,21 @@ class Fitter:
             mini = lmfit.Minimizer(self.residual, self.make_params(s))
             res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac")
             if best is None or res.chisqr < best.chisqr:
+                best, self.minimizer, best_start = res, mini, s
+        # a law coefficient driven onto its bound is often a valley the path fell into, not
+        # the data's answer (on the FSAE dyno the same start, the data changed in their 14th
+        # digit, found 9.1 % on one side and 10.5 % with c2 on its bound on the other): the
+        # start again with those parameters three times larger and smaller, the best kept
+        onb = self._at_bound(best.params) if bound_restarts else []
+        for factor in ((3.0, 1.0 / 3.0) if onb else ()):
+            s2 = {**best_start, **{k: best_start.get(k, self.model.params[k].value) * factor
+                                   for k in onb}}
+            mini = lmfit.Minimizer(self.residual, self.make_params(s2))
+            res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac")
+            if res.chisqr < best.chisqr:
                 best, self.minimizer = res, mini
+                method_note = (method_note + "; " if method_note else "") + (
+                    f"restarted with {', '.join(onb)} x{factor:.3g} (it had ended on its bound)")
         # the step the final parameters ask for
         final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
         need = max(internal_step(self.model.compile(final)), H_FLOOR)
@@ -696,7 +727,7 @@ def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
         fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
         try:
             return fitter.fit([base], "starting values from the data (F-v points, K* of the "
-                              "fastest test)", progress=progress)
+                              "fastest test)", progress=progress, bound_restarts=not start)
         finally:
             fitter.close()
     # (a) without the valves

@@ -148,3 +148,16 @@ def test_batch_on_dask_equals_sequential_and_reruns_do_nothing(lot, tmp_path):
     again = run_batch(root / "lot", spec, out=tmp_path / "par", workers=2, progress=False)
     assert again["processed"] == 0 and again["skipped"] == 13
     assert pd.read_csv(tmp_path / "par" / "fleet.csv").equals(t2)
+
+
+@pytest.mark.slow
+def test_batch_on_an_existing_cluster_by_its_address(lot, tmp_path):
+    from dask.distributed import LocalCluster
+
+    root, _, spec = lot
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        s = run_batch(root / "lot", spec, out=tmp_path / "ext", scheduler=cluster.scheduler_address,
+                      progress=False)
+    assert s["where"] == f"the Dask cluster at {cluster.scheduler_address}"
+    assert s["dampers"] == 13 and s["failed"] == 1 and s["passed"] == 11
