@@ -1083,6 +1083,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         alts = [e.name for h, e, _, _ in judged[1:] if (1.0 - h / current_ho) > 0.8 * gain]
         alts += [e.name for e, rr, _ in trials[2:]
                  if rr.metrics["nrmse"] < r2.metrics["nrmse"] * 1.05 and e.name not in alts]
+        alts = [a for a in alts if a != eff.name]  # (a named cause may be tried twice)
         if pair:
             (ho_p, peff, pres, ps), r3, ho3 = pair
             # the replacement first (it is the reading of the base law), then the winner
