@@ -57,7 +57,11 @@ def dampers(root: Path, exclude: Path | None = None) -> list[tuple[str, Path]]:
 def input_hash(path: Path, spec_text: str, model: str, version: str) -> str:
     h = hashlib.sha256()
     h.update(f"{model}\0{version}\0{spec_text}\0".encode())
-    files = [path] if path.is_file() else sorted(x for x in path.rglob("*") if x.is_file())
+    if path.is_file():  # a log and its sidecar (the CAN log's manifest: DBC, plan)
+        side = path.with_name(path.name + ".json")
+        files = [path] + ([side] if side.is_file() else [])
+    else:
+        files = sorted(x for x in path.rglob("*") if x.is_file())
     for f in files:
         h.update(str(f.relative_to(path.parent)).encode() + b"\0")
         with open(f, "rb") as fh:
