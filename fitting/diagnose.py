@@ -330,6 +330,41 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
     return out
 
 
+SCALE_SPREAD = 1.5  # the force scale that fits each test alone spreads beyond this ratio
+
+
+def test_scales(fit: FitResult) -> dict | None:
+    """Whether the tests share one damper: the factor k_i that best scales the simulated force
+    of each test onto its measurement (k = s.f / s.s over the evaluated cycles, offsets
+    removed).  Asked of the final model only, when a residual is left: one damper has k near 1
+    everywhere; factors spreading by more than 1.5 between tests mean the campaign holds
+    several settings (band tensions, valves, dampers), which no single card describes (on the
+    base model an unmodelled valve spreads them too: the iFSD demo's Maxwell fit runs from
+    0.71 to 1.82)."""
+    ks = []
+    for ft, sim in zip(fit.tests, fit.sims):
+        m = ft.mask
+        s_ = sim[m] - np.mean(sim[m])
+        f_ = ft.force[m] - np.mean(ft.force[m])
+        den = float(s_ @ s_)
+        if den > 0:
+            ks.append((float(s_ @ f_) / den, ft.name))
+    if len(ks) < 3:
+        return None
+    ks.sort()
+    lo, hi = ks[0], ks[-1]
+    if lo[0] <= 0 or hi[0] / lo[0] < SCALE_SPREAD:
+        return None
+    return {"text": (f"the tests do not share one damper: the force scale that fits each test "
+                     f"alone runs from {lo[0]:.2f} ({lo[1]}) to {hi[0]:.2f} ({hi[1]}), "
+                     f"{hi[0] / lo[0]:.1f} times; a campaign of several settings (band "
+                     "tension, valve setting, another damper) is diagnosed one setting at a "
+                     "time — no single card describes it"),
+            "tests": [lo[1], hi[1]], "magnitude_n": 0.0, "where": "between tests",
+            "scale_spread": {"min": lo[0], "max": hi[0],
+                             "per_test": {n: k for k, n in ks}}}
+
+
 def loop_parting(fit: FitResult) -> list[tuple[str, str, float, float]]:
     """F-v hysteresis the model does not reproduce: per test and direction, the mean measured
     force on the decelerating half minus that on the accelerating half (above 0.3 of the
@@ -397,6 +432,10 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
             + ", ".join(ft.name for _, ft in top)
             + f"; by part of the cycle most {p} ({100 * parts[p] / max(tot, 1e-300):.0f} %); "
             f"in the F-v plane most in {q} ({100 * quad[q] / max(tot, 1e-300):.0f} %)")
+    sc = test_scales(fit)
+    if sc:
+        # on the final model (a valve the base model lacked also moves the scale per test)
+        text += "; " + sc["text"]
     if hyst:
         n, side, g, _ = max(hyst, key=lambda z: abs(z[2]))
         text += (f"; the loop's two branches part at equal speed in {side} ({g:+.0f} N in "

@@ -42,6 +42,8 @@ def test_readme_demo_command_runs_and_writes_outputs(tmp_path):
     assert summary["elapsed_s"] < 120
     # what the diagnosis changed on the vehicle: the closed-valve law of the iFSD card damps
     # hunting more than the compromise Maxwell law, and its by-pass softens the curve
+    diag = json.loads((out / "diagnosis.json").read_text())
+    assert "do not share one damper" not in (diag["unexplained"] or "")  # one damper: iFSD
     base, final = summary["vehicle"]["cards"]
     assert final["critical_speed_ms"] > base["critical_speed_ms"]
     assert final["end_force_n"] < base["end_force_n"]

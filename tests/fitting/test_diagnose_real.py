@@ -160,3 +160,12 @@ def test_friction_damper_rebound_and_compression_levels(real_data):
     assert p["f_c_compression"]["value"] == pytest.approx(8.8e3, rel=0.08)
     assert p["offset[1Hz35lbtension]"]["value"] == pytest.approx(-470.0, abs=200.0)
     assert "in rebound" in d["device"] and "in compression" in d["device"]
+
+
+@pytest.mark.slow
+def test_all_friction_damper_files_together_are_not_one_damper(real_data):
+    """Twelve band tensions in one campaign: no single friction level fits them, and the
+    diagnosis says so instead of settling on a compromise card."""
+    d = diagnosis_document(diagnose(ingest([real_data / "brfd-2022"]), progress=False))
+    assert d["unexplained"] and "do not share one damper" in d["unexplained"]
+    assert "lbtension" in d["unexplained"]
