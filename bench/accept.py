@@ -92,6 +92,17 @@ _STIFF_KEYS = {"frequency_hz", "amplitude_mm", "kstar_kn_per_mm", "kstar_toleran
                "k_loss_kn_per_mm"}
 
 
+def _tables(p: Path, doc: dict, name: str, keys: set):
+    """(where, table) of each [[name]], refusing keys it does not know."""
+    for i, t in enumerate(doc.get(name, []), 1):
+        where = f"{p}: [[{name}]] {i}"
+        bad = set(t) - keys
+        if bad:
+            raise SpecError(f"{where}: unknown key {sorted(bad)[0]!r}; keys: "
+                            f"{', '.join(sorted(keys))}")
+        yield where, t
+
+
 def load_spec(path) -> Spec:
     p = Path(path)
     if not p.is_file():
@@ -101,12 +112,7 @@ def load_spec(path) -> Spec:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SpecError(f"{p}: not valid TOML ({exc})") from None
     pts = []
-    for i, t in enumerate(doc.get("point", []), 1):
-        where = f"{p}: [[point]] {i}"
-        bad = set(t) - _POINT_KEYS
-        if bad:
-            raise SpecError(f"{where}: unknown key {sorted(bad)[0]!r}; keys: "
-                            f"{', '.join(sorted(_POINT_KEYS))}")
+    for where, t in _tables(p, doc, "point", _POINT_KEYS):
         reb = _num(where, t, "rebound_kn", False)
         com = _num(where, t, "compression_kn", False)
         if reb is None and com is None:
@@ -118,12 +124,7 @@ def load_spec(path) -> Spec:
                          _num(where, t, "tolerance_pct", False, 10.0),
                          _num(where, t, "tolerance_floor_kn", False, 0.0, positive=False) * 1e3))
     stiff = []
-    for i, t in enumerate(doc.get("stiffness", []), 1):
-        where = f"{p}: [[stiffness]] {i}"
-        bad = set(t) - _STIFF_KEYS
-        if bad:
-            raise SpecError(f"{where}: unknown key {sorted(bad)[0]!r}; keys: "
-                            f"{', '.join(sorted(_STIFF_KEYS))}")
+    for where, t in _tables(p, doc, "stiffness", _STIFF_KEYS):
         k = _num(where, t, "kstar_kn_per_mm", False)
         ks = _num(where, t, "k_storage_kn_per_mm", False)
         kl = _num(where, t, "k_loss_kn_per_mm", False)

@@ -176,9 +176,8 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     t0 = time.perf_counter()
     root = Path(root)
     out = Path(out) if out is not None else root / "batch"
-    spec_text = Path(spec_path).read_text(encoding="utf-8") if Path(spec_path).is_file() \
-        else None
     spec = load_spec(spec_path)  # a bad spec fails here, before any work
+    spec_text = Path(spec_path).read_text(encoding="utf-8")
     models.get_model(model)
     out.mkdir(parents=True, exist_ok=True)
     (out / "cards").mkdir(exist_ok=True)

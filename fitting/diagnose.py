@@ -816,6 +816,22 @@ def _screen(camp: Campaign, fit: FitResult, m2, eff: Effect, starts: list[dict],
     return best
 
 
+def _rejection(eff: Effect, reason: str, step: int, res: FitResult | None, ho_before: float,
+               ho_after: float | None, what: str, in_sample_gain: float | None = None) -> dict:
+    """A named cause tried and not accepted, with its measured gain (held-out, or in-sample
+    when the held-out fits were spared: then ``holdout_nrmse_after`` is None)."""
+    out = {"effect": eff.name, "reason_named": reason, "step": step,
+           "nrmse_after": None if res is None else res.metrics["nrmse"],
+           "holdout_nrmse_before": ho_before, "holdout_nrmse_after": ho_after,
+           "holdout_gain": None if ho_after is None else 1.0 - ho_after / ho_before,
+           "params": {} if res is None else
+           {p: res.values[p] for p in eff.params if p in res.values},
+           "text": f"{eff.name} was tried because {reason}: {what}"}
+    if in_sample_gain is not None:
+        out["in_sample_gain"] = in_sample_gain
+    return out
+
+
 def _fixed_for(model, *held: dict) -> dict:
     """The held parameter values that ``model`` has (a law replaced by another drops its
     own)."""
@@ -950,14 +966,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
             history.append({"step": step, "screened_out": name, "why": note})
             screened_out.add(name)  # not screened again in later steps
             if name in named:
-                rejected.append({
-                    "effect": name, "reason_named": named[name]["reason"], "step": step,
-                    "nrmse_after": None if scr is None else scr.metrics["nrmse"],
-                    "holdout_nrmse_before": current_ho, "holdout_nrmse_after": None,
-                    "holdout_gain": None, "in_sample_gain": gain,
-                    "params": {} if scr is None else
-                    {p: scr.values[p] for p in eff.params if p in scr.values},
-                    "text": f"{name} was tried because {named[name]['reason']}: {note}"})
+                rejected.append(_rejection(eff, named[name]["reason"], step, scr, current_ho,
+                                           None, note, in_sample_gain=gain))
             return False
 
         top = []
@@ -1026,17 +1036,12 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                     and in_gain < 0.5 * MIN_HOLDOUT_GAIN:
                 # a named cause that does not even gain in-sample what the held-out test asks
                 # of it: its gain is said, the held-out fits are spared
-                rejected.append({
-                    "effect": eff.name, "reason_named": nm["reason"], "step": step,
-                    "nrmse_after": r2.metrics["nrmse"], "holdout_nrmse_before": current_ho,
-                    "holdout_nrmse_after": None, "holdout_gain": None,
-                    "in_sample_gain": in_gain,
-                    "params": {p: r2.values[p] for p in eff.params if p in r2.values},
-                    "text": (f"{eff.name} was tried because {nm['reason']}: in-sample NRMSE "
-                             f"{100 * fit.metrics['nrmse']:.2f} -> {100 * r2.metrics['nrmse']:.2f}"
-                             f" % ({100 * in_gain:+.1f} %), under half the "
-                             f"{100 * MIN_HOLDOUT_GAIN:.0f} % an effect must gain on held-out "
-                             "data: not accepted (held-out fits not run)")})
+                rejected.append(_rejection(
+                    eff, nm["reason"], step, r2, current_ho, None,
+                    f"in-sample NRMSE {100 * fit.metrics['nrmse']:.2f} -> "
+                    f"{100 * r2.metrics['nrmse']:.2f} % ({100 * in_gain:+.1f} %), under half the "
+                    f"{100 * MIN_HOLDOUT_GAIN:.0f} % an effect must gain on held-out data: not "
+                    "accepted (held-out fits not run)", in_sample_gain=in_gain))
                 continue
             fx = _fixed_for(r2.model, held, eff.fixed, nm.get("fixed", {}))
             ho, _ = holdout_nrmse(camp, r2.model, dict(r2.values), folds, fx or None)
@@ -1105,17 +1110,13 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         for h, e, rr, _ in judged:
             if e.name in named and not (accept and e is eff) and e.name not in retry \
                     and e.name not in paired:
-                rejected.append({
-                    "effect": e.name, "reason_named": named[e.name]["reason"], "step": step,
-                    "nrmse_after": rr.metrics["nrmse"], "holdout_nrmse_before": current_ho,
-                    "holdout_nrmse_after": h, "holdout_gain": 1.0 - h / current_ho,
-                    "params": {p: rr.values[p] for p in e.params if p in rr.values},
-                    "text": (f"{e.name} was tried because {named[e.name]['reason']}: held-out "
-                             f"NRMSE {100 * current_ho:.2f} -> {100 * h:.2f} % "
-                             f"({100 * (1.0 - h / current_ho):+.1f} %), "
-                             + ("not enough to accept it" if not (accept and e is eff) and
-                                (1.0 - h / current_ho) < MIN_HOLDOUT_GAIN else
-                                f"less than {eff.name}'s"))})
+                rejected.append(_rejection(
+                    e, named[e.name]["reason"], step, rr, current_ho, h,
+                    f"held-out NRMSE {100 * current_ho:.2f} -> {100 * h:.2f} % "
+                    f"({100 * (1.0 - h / current_ho):+.1f} %), "
+                    + ("not enough to accept it" if not (accept and e is eff) and
+                       (1.0 - h / current_ho) < MIN_HOLDOUT_GAIN else
+                       f"less than {eff.name}'s")))
         if not accept:
             break
 

@@ -319,11 +319,10 @@ class Fitter:
 
     def _at_bound(self, params) -> list[str]:
         """Varied dashpot-law parameters that ended on a bound (within 0.1 %)."""
-        law = {n for e in self.model.elements if e.role == "law" for n in
-               self.model.params.names()}
+        law = set(self.model.role_params("law"))
         out = []
         for k, p in params.items():
-            if not p.vary or k not in law or not k.startswith(("c1", "c2", "v_knee", "c_", "n_")):
+            if not p.vary or k not in law:
                 continue
             if math.isclose(p.value, p.min, rel_tol=1e-3) or math.isclose(p.value, p.max,
                                                                           rel_tol=1e-3):

@@ -118,6 +118,11 @@ class DamperModel:
     def element_names(self) -> list[str]:
         return [e.name for e in self.elements]
 
+    def role_params(self, role: str) -> list[str]:
+        """The public names of the parameters of the elements in ``role`` (e.g. "law")."""
+        return [pub for e, names in zip(self.elements, self._public) if e.role == role
+                for pub in names.values()]
+
     def has(self, element: str) -> bool:
         return element in self.element_names()
 

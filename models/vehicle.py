@@ -233,10 +233,9 @@ def yaw_damper(model=None, values: dict | None = None, name: str = "") -> YawDam
     def law(v):
         return quasi_static_force(spec, np.asarray(v, dtype=float))
 
-    h = 1e-6
+    # slope at rest (across a friction ramp or sigmoid: over +-0.1 mm/s)
+    h = 1e-4 if (p[K.P_FC] or p[K.P_FCC]) else 1e-6
     c0 = float((law(np.array([h]))[0] - law(np.array([-h]))[0]) / (2 * h))
-    if p[K.P_FC] or p[K.P_FCC]:
-        c0 = float((law(np.array([1e-4]))[0] - law(np.array([-1e-4]))[0]) / 2e-4)
     return YawDamper(name or m.name, k_s, c0, law, m, vals)
 
 
@@ -352,7 +351,7 @@ def _least_damped(A: np.ndarray):
     return lam[i], vec[:, i]
 
 
-def mode_shares(veh: Vehicle, lam: complex, v: np.ndarray) -> dict:
+def mode_shares(veh: Vehicle, v: np.ndarray) -> dict:
     """Kinetic-energy shares of the carbody, the bogie frames and the wheelsets in a mode."""
     q = v[:NQ]
     M = np.diag(_mck(veh)[0])
@@ -437,14 +436,10 @@ def stability(veh: Vehicle, damper: YawDamper | None, speeds: np.ndarray,
     if crit is None:
         return Stability(None, None, None, {}, zeta, roots, None)
     re, lam, v, c = max_real(veh, crit, damper, amplitude, creep)
-    sh = mode_shares(veh, lam, v)
+    sh = mode_shares(veh, v)
     mode = "body hunting" if sh["carbody"] > 0.5 else "bogie hunting"
     return Stability(crit, float(lam.imag / (2 * np.pi)), mode, sh, zeta, roots,
                      c if c is not None else (damper.c0 if damper else None))
-
-
-def critical_speed(veh, damper, lo=5.0, hi=250.0, amplitude=None) -> float | None:
-    return stability(veh, damper, np.linspace(lo, hi, 50), amplitude).critical_speed
 
 
 def with_values(damper: YawDamper, values: dict) -> YawDamper:
