@@ -874,7 +874,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     step = 0
     held: dict = {}  # parameters the accepted effects hold fixed (gas preload: see effects)
     tried_named: set[str] = set()
-    screened_out: set[str] = set()
+    screened_out: dict[str, tuple] = {}  # name -> (screen fit, note, gain, step)
 
     def over_budget() -> bool:
         return time_budget is not None and time.perf_counter() - t0 > time_budget
@@ -940,9 +940,15 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         scores = score_effects(tests, fit, cands, held)
         all_scores.append({"step": step, "scores": scores})
         # causes the residual description names are refitted whatever their score
-        named = {k: v for k, v in named_effects(fit, describe_residual(fit) if step > 1
-                                                else wrong).items()
-                 if k in cand_names and k not in tried_named}
+        raw_named = named_effects(fit, describe_residual(fit) if step > 1 else wrong)
+        named = {k: v for k, v in raw_named.items() if k in cand_names and k not in tried_named}
+        # a cause named now that an earlier step screened out: rejected with that measurement
+        for k, v in raw_named.items():
+            if k in screened_out and k not in {r["effect"] for r in rejected}:
+                scr, note, gain, at = screened_out[k]
+                rejected.append(_rejection(EFFECTS[k], v["reason"], step, scr, current_ho, None,
+                                           f"screened at step {at}: {note}",
+                                           in_sample_gain=gain))
         screened: dict[str, FitResult] = {}
 
         def passes(name: str) -> bool:
@@ -964,7 +970,7 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
                     f"{100 * gain:+.1f} %, under half the {100 * MIN_HOLDOUT_GAIN:.0f} % an "
                     "effect must gain: not refitted in full")
             history.append({"step": step, "screened_out": name, "why": note})
-            screened_out.add(name)  # not screened again in later steps
+            screened_out[name] = (scr, note, gain, step)  # not screened again later
             if name in named:
                 rejected.append(_rejection(eff, named[name]["reason"], step, scr, current_ho,
                                            None, note, in_sample_gain=gain))

@@ -95,6 +95,12 @@ def test_four_pressure_group_is_explained_or_says_where_it_is_not(real_data):
     # the fitted base law imitates seal friction with a step at v = 0: said, and tried
     assert any("law_step" in w for w in d["wrong"])
     assert "friction" in {f["effect"] for f in d["findings"]} | {r["effect"] for r in d["rejected"]}
+    # the F-v hysteresis the description names: the valve lag is a finding or rejected with
+    # its measured gain
+    assert any("hysteresis" in w for w in d["wrong"])
+    lag = [r for r in d["rejected"] if r["effect"] == "valve_lag"]
+    assert lag or "valve_lag" in {f["effect"] for f in d["findings"]}
+    assert not lag or lag[0]["in_sample_gain"] is not None or lag[0]["holdout_gain"] is not None
 
 
 # ---- the banded friction damper with free play (../shared/real-data/brfd-2022) -------------
