@@ -67,6 +67,11 @@ def reference_fit(model_name: str, camp, h_max: float) -> dict:
             "values": vals, "success": bool(r.success)}
 
 
+FLOOR = ("import numpy as np, pandas, scipy.optimize, models; m = models.get_model('maxwell'); "
+         "t = np.linspace(0.0, 1.0, 200); "
+         "models.simulate(m, m.defaults(), t, 0.01 * np.sin(6.0 * t))")
+
+
 def main() -> None:
     plan = presets.preset("yaw-damper-full")
     out = {"benchmark": "fit", "cpus": os.cpu_count(), "campaign": plan.name,
@@ -110,6 +115,18 @@ def main() -> None:
                     abs(got[k] / v - 1) for k, v in truth.items())
             rec_out["whole_command_over_reference_script"] = (
                 rec_out["whole_command_seconds"] / rec_out["reference_script_seconds"])
+            # what any program around the same compiled simulation pays before its first fit
+            # step: the interpreter, the imports the reference needs too (numpy, pandas,
+            # scipy.optimize, numba) and the first call of the simulation (numba's target
+            # initialisation and the cached kernel).  A whole command cannot take less.
+            floors = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                subprocess.run([sys.executable, "-c", FLOOR], check=True)
+                floors.append(time.perf_counter() - t0)
+            rec_out["shared_floor_seconds"] = min(floors)
+            rec_out["shared_floor_over_reference_script"] = (
+                min(floors) / rec_out["reference_script_seconds"])
         out["models"][name] = rec_out
     out["targets"] = {"maxwell_speedup_vs_reference": 2.0, "ifsd_seconds": 10.0,
                       "whole_command_over_reference_script": 0.5}
