@@ -409,8 +409,12 @@ class Fitter:
                 for k2, c in p.correl.items():
                     correl[tuple(sorted((k, k2)))] = float(c)
         if not res.errorbars:
-            warnings.append("standard errors could not be estimated (singular Jacobian): some "
-                            "parameters are not identified by these tests")
+            names = unidentified(res)
+            warnings.append("standard errors could not be estimated (singular Jacobian): "
+                            + (f"{', '.join(names)} not identified by these tests (the "
+                               "directions of parameter space the residual does not see)"
+                               if names else
+                               "some parameters are not identified by these tests"))
         for (a, b), c in sorted(correl.items(), key=lambda kv: -abs(kv[1])):
             if abs(c) > 0.95:
                 warnings.append(f"{a} and {b} are correlated (rho = {c:+.3f}): not identified "
@@ -494,8 +498,43 @@ def _hint(a: str, b: str) -> str:
     return "add tests that excite the two effects differently"
 
 
+def unidentified(res, rel: float = 1e-7) -> list[str]:
+    """The fitted parameters the residual does not see at the solution: those that make up
+    the near-null right singular vectors of the Jacobian, each column scaled by its
+    parameter's value (relative sensitivities, so units do not matter).  A singular value
+    under ``rel`` times the largest counts as null; a parameter is named when it carries
+    more than a tenth of such a vector.  Empty when the Jacobian is not known."""
+    jac = getattr(res, "jac", None)
+    names = list(getattr(res, "var_names", []) or [])
+    if jac is None or not names or np.ndim(jac) != 2 or np.shape(jac)[1] != len(names):
+        return []
+    scale = np.array([max(abs(res.params[n].value), 1e-12) if n in res.params else 1.0
+                      for n in names])
+    J = np.asarray(jac, dtype=float) * scale
+    if not np.all(np.isfinite(J)):
+        return []
+    _, sv, vt = np.linalg.svd(J, full_matrices=False)
+    if not len(sv) or sv[0] <= 0.0:
+        return list(names)
+    out: list[str] = []
+    for k in np.flatnonzero(sv < rel * sv[0]):
+        for i in np.flatnonzero(vt[k] ** 2 > 0.1):
+            if names[i] not in out:
+                out.append(names[i])
+    # a column of zeros (a parameter with no effect at all) has a zero singular value too
+    return out
+
+
 def identifiability_warnings(model, values, tests) -> list[str]:
     out = []
+    # a knee beyond the fastest test: the slope above it sees no data
+    vmax = max((ft.velocity for ft in tests), default=0.0)
+    for side in ("rebound", "compression"):
+        vk = values.get(f"v_knee_{side}")
+        if vk is not None and vmax > 0.0 and vk > vmax and f"c2_{side}" in values:
+            out.append(f"v_knee_{side} = {vk * 1e3:.4g} mm/s is beyond the fastest test's peak "
+                       f"speed ({vmax * 1e3:.4g} mm/s): c2_{side} is not identified by these "
+                       "tests (it is the slope above the knee)")
     freqs = sorted({round(ft.frequency, 3) for ft in tests})
     series = model.has("series_stiffness") or model.has("stiffness_asymmetry")
     if series and len(freqs) < 2:

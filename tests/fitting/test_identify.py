@@ -209,3 +209,27 @@ def test_bench_from_card(tmp_path):
     man = json.loads((tmp_path / "camp" / "manifest.json").read_text())
     assert man["meta"]["truth"]["model"] == "ifsd"
     assert man["meta"]["truth"]["params"]["t_open"]["value"] == 0.5
+
+
+def test_unidentified_parameters_are_named():
+    """A knee above every test's dashpot speed: the slope above it sees no data, and the
+    warning names the parameters of the null direction (not just 'some parameters')."""
+    tr = {**TRUTH, "v_knee_rebound": 0.3, "v_knee_compression": 0.3}
+    camp, _ = campaign("maxwell", tr, subset(["small-10mms", "small-30mms", "small-100mms",
+                                              "large-30mms", "speed30-1hz", "speed30-3hz"]))
+    res = identify(camp, "maxwell", progress=False)
+    sing = [w for w in res.warnings if "singular Jacobian" in w]
+    assert sing and "c2_rebound" in sing[0] and "k_s" not in sing[0]
+    # the data it does see are still met
+    assert res.metrics["nrmse"] < 0.01
+
+
+def test_knee_beyond_fastest_test_is_said():
+    from fitting.identify import identifiability_warnings, prepare
+
+    camp, _ = campaign("maxwell", TRUTH, subset(["small-30mms", "speed30-1hz", "speed30-3hz"]))
+    tests = prepare(camp, 100)
+    vals = {**TRUTH, "v_knee_rebound": 0.5}
+    w = identifiability_warnings(models.get_model("maxwell"), vals, tests)
+    assert any("v_knee_rebound = 500 mm/s is beyond" in x and "c2_rebound" in x for x in w)
+    assert not any("v_knee_compression" in x for x in w)
