@@ -209,6 +209,12 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
             if t.temperature is not None:
                 temps[t.name] = float(np.mean(t.temperature))
     out_pts, notes = [], []
+    rng = card.fitted_speed_range() if card is not None else None
+
+    def beyond(v: float) -> bool:
+        """A speed outside the tests the card was identified from (5 % margin)."""
+        return rng is not None and not (rng[0] / 1.05 <= v <= rng[1] * 1.05)
+
     for pt in spec.points:
         r = _match(rows, pt.velocity, pt.stroke)
         source = "measured"
@@ -237,6 +243,8 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                    "high_kn": hi / 1e3, "measured_kn": None if meas is None else meas / 1e3,
                    "margin_kn": None if margin is None else margin / 1e3, "pass": bool(ok),
                    "source": source, "test": r["name"] if r else None}
+            if source == "simulated" and beyond(pt.velocity):
+                rec["extrapolated"] = True
             if r is not None and spec.temperature is not None and r["name"] in temps:
                 dT = temps[r["name"]] - spec.temperature
                 rec["temperature_c"] = temps[r["name"]] - 273.15
@@ -283,6 +291,8 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                       "source": source, "test": r.get("name") if r and source == "measured"
                       else None, "checks": checks,
                       "pass": bool(checks) and all(c["pass"] for c in checks)})
+        if source == "simulated" and beyond(2 * math.pi * sp.frequency * sp.amplitude):
+            stiff[-1]["extrapolated"] = True
     limits = []
     if spec.card_limits:
         if card is None:
@@ -295,11 +305,22 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                 ok = val is not None and (lo is None or val >= lo) and (hi is None or val <= hi)
                 limits.append({"param": name, "min": lo, "max": hi, "value": val,
                                "pass": bool(ok)})
-    for p in out_pts:
-        if p["source"] == "simulated":
-            notes.append(f"{p['velocity_mms']:g} mm/s: no test at this point; the card's "
-                         "simulation gives it (marked simulated)")
-            break
+    sim = sorted({p["velocity_mms"] for p in out_pts if p["source"] == "simulated"})
+    if sim:
+        notes.append(f"{', '.join(f'{v:g}' for v in sim)} mm/s: no test at "
+                     f"{'this point' if len(sim) == 1 else 'these points'}; the card's "
+                     "simulation gives them (marked simulated)")
+    ext = sorted({p["velocity_mms"] for p in out_pts if p.get("extrapolated")}
+                 | {2e3 * math.pi * s["frequency_hz"] * s["amplitude_mm"] * 1e-3
+                    for s in stiff if s.get("extrapolated")})
+    if ext:
+        notes.append(f"{', '.join(f'{v:.4g}' for v in ext)} mm/s: outside the tests the card "
+                     f"was identified from ({rng[0] * 1e3:.4g} to {rng[1] * 1e3:.4g} mm/s): "
+                     "extrapolated from its law (marked extrapolated)")
+    if card is not None:
+        for w in (card.provenance.get("fit") or {}).get("warnings") or []:
+            if "not identified" in w:
+                notes.append(f"the card's fit: {w}")
     allp = [p["pass"] for p in out_pts] + [s["pass"] for s in stiff] + [c["pass"] for c in limits]
     return {"spec": spec.name, "verdict": "pass" if allp and all(allp) else "fail",
             "points": out_pts, "stiffness": stiff, "card_limits": limits, "notes": notes,
@@ -345,13 +366,15 @@ def report_text(doc: dict) -> str:
                  f"{p['direction']:<11} {p['nominal_kn']:8.3f} {p['low_kn']:7.3f} "
                  f"{p['high_kn']:7.3f} {f(p['measured_kn']):>7} {f(p['margin_kn']):>7}        "
                  f"{'pass' if p['pass'] else 'FAIL':<8} {p['source']}"
+                 + (", extrapolated" if p.get("extrapolated") else "")
                  + (f"  ({p['reason']})" if p.get("reason") else ""))
     for s in doc["stiffness"]:
         for c in s["checks"] or [{"quantity": "-", "pass": False}]:
             L.append(f"stiffness {s['frequency_hz']:g} Hz, {s['amplitude_mm']:g} mm: "
                      f"{c['quantity']}" + (f" {c['measured']:.4g} in [{c['low']:.4g}, "
                                            f"{c['high']:.4g}]" if "measured" in c else "")
-                     + f"  {'pass' if c['pass'] else 'FAIL'}  {s['source']}")
+                     + f"  {'pass' if c['pass'] else 'FAIL'}  {s['source']}"
+                     + (", extrapolated" if s.get("extrapolated") else ""))
     for c in doc["card_limits"]:
         L.append(f"card {c['param']} = {c['value']:.4g} in [{c['min']}, {c['max']}]: "
                  f"{'pass' if c['pass'] else 'FAIL'}")

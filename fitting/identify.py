@@ -207,7 +207,9 @@ class FitResult:
         prov = {"tool_version": tool_version(), "data": files, "method": self.method,
                 "fit": {"nrmse": doc["metrics"]["nrmse"], "r2": doc["metrics"]["r2"],
                         "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
-                        "offsets": {k: v["value"] for k, v in doc["offsets"].items()}},
+                        "offsets": {k: v["value"] for k, v in doc["offsets"].items()},
+                        # what the fit said of itself (not identified, on a bound, ...)
+                        "warnings": list(self.warnings)},
                 # the programme the card was identified from, as found in the data
                 "plan": [{"test": r["name"], "amplitude_mm": r.get("amplitude_mm"),
                           "frequency_hz": r.get("frequency_hz"),

@@ -100,12 +100,26 @@ class Card:
         self.fv_table = {"velocity_m_per_s": v.tolist(), "force_rebound_n": fr,
                          "force_compression_n": fc,
                          "note": "quasi-static law (valves closed, reference temperature)"}
+        rng = self.fitted_speed_range()
+        if rng is not None:
+            self.fv_table["fitted_range_m_per_s"] = [rng[0], rng[1]]
+            if v_max > rng[1]:
+                self.fv_table["note"] += (f"; above {rng[1]:.3g} m/s, the fastest test "
+                                          "fitted, the law is extrapolated")
         freqs = frequencies or [0.5, 1, 2, 3, 5, 7, 10, 15, 20]
         hs = simulated_kstar(model, values, freqs, amplitude, cycles=4, points_per_cycle=200)
         self.kstar = {"frequency_hz": list(map(float, freqs)), "amplitude_m": amplitude,
                       "k_storage_n_per_m": [h.k_storage for h in hs],
                       "k_loss_n_per_m": [h.k_loss for h in hs]}
         return self
+
+    def fitted_speed_range(self) -> tuple[float, float] | None:
+        """(slowest, fastest) peak rod speed [m/s] of the tests the card was identified from
+        (``provenance.plan``); None when the card does not say.  Beyond it, whatever the card
+        gives is extrapolated from its law."""
+        v = [float(r["velocity_mms"]) * 1e-3 for r in self.provenance.get("plan") or []
+             if r.get("velocity_mms")]
+        return (min(v), max(v)) if v else None
 
     # -- using -------------------------------------------------------------------------------
     def build(self, with_measurement: bool = False) -> tuple[DamperModel, dict[str, float]]:

@@ -222,6 +222,11 @@ def test_unidentified_parameters_are_named():
     assert sing and "c2_rebound" in sing[0] and "k_s" not in sing[0]
     # the data it does see are still met
     assert res.metrics["nrmse"] < 0.01
+    # the card carries what the fit said of itself, and where its F-v table is extrapolated
+    card = res.card([])
+    assert sing[0] in card.provenance["fit"]["warnings"]
+    lo, hi = card.fv_table["fitted_range_m_per_s"]
+    assert hi == pytest.approx(0.1, rel=0.05) and "extrapolated" in card.fv_table["note"]
 
 
 def test_knee_beyond_fastest_test_is_said():
