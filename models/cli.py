@@ -186,7 +186,7 @@ def cmd_export(args) -> int:
     notes = {"dpr": "F-v curve; series stiffness and valves in its comments",
              "fmu": "FMI 2.0 co-simulation, linux64; input x [m], output F [N]",
              "subvar": "Simpack subvars for a series spring-damper + F-v input function",
-             "modelica": "series spring + table dashpot model",
+             "modelica": "the card's whole model: series spring, law table, friction, play, gas, valves",
              "csv": "fv.csv and kstar.csv", "json": "damper card"}
     say(args, f"wrote {fmt} {path} ({notes.get(fmt, '')})")
     return 0

@@ -13,7 +13,7 @@ json        the card itself (schema dampfit-card/1, docs/card-schema.md)
 dpr         Adams/Car, VI-Rail damper property file (TeimOrbit), F-v curve
 subvar      Simpack subvar file: series stiffness, damping, F-v input-function table
 csv         folder with fv.csv (F-v characteristic) and kstar.csv (K', K'' over f)
-modelica    Modelica model: series spring + table dashpot (+ valve logic)
+modelica    Modelica model of the whole card: series spring, law table, friction, play, gas, valves
 fmu         FMI 2.0 co-simulation FMU (C code compiled with gcc, linux64)
 ==========  =========================================================================
 

@@ -54,8 +54,10 @@ def series_stiffness(card) -> tuple[float | None, float | None]:
     return None, None
 
 
-def summary_lines(card) -> list[str]:
-    """Plain-language lines about what the card holds beyond the F-v curve."""
+def summary_lines(card, whole_model: bool = False) -> list[str]:
+    """Plain-language lines about what the card holds beyond the F-v curve.  ``whole_model``:
+    the export is the card's whole model (Modelica, FMU), not a curve, and the lines say that
+    each part is in it instead of how to add it around the curve."""
     lines = [f"dampfit damper card: model {one_line(card.model)}"]
     prov = card.provenance or {}
     if prov.get("tool_version"):
@@ -63,22 +65,32 @@ def summary_lines(card) -> list[str]:
                      f"{one_line(prov.get('created', ''))}")
     kt, kc = series_stiffness(card)
     if kt is not None:
+        where = ("in series with the dashpot in this model" if whole_model else
+                 "the damper is a spring in series with this curve; model it as a "
+                 "spring/bushing in series")
         if kt == kc:
-            lines.append(f"SERIES STIFFNESS k_s = {kt:.6g} N/m ({kt / 1e3:.6g} N/mm): the damper is "
-                         "a spring in series with this curve; model it as a spring/bushing in series")
+            lines.append(f"SERIES STIFFNESS k_s = {kt:.6g} N/m ({kt / 1e3:.6g} N/mm): {where}")
         else:
             lines.append(f"SERIES STIFFNESS k_t = {kt:.6g} N/m in tension, k_c = {kc:.6g} N/m in "
-                         "compression, in series with this curve")
+                         f"compression: {where}")
     for name, what in (("t_open", "FSD by-pass: opens t_open s after a reversal"),
                        ("x_h", "position by-pass: opens beyond |x| > x_h")):
         if name in card.params:
-            lines.append(f"{what} ({name} = {value(card, name):.6g}); the curve is the closed-"
-                         "valve law and cannot hold the valve")
-    for name, unit, what in (("f_c", "N", "seal friction"), ("k_gas", "N/m", "gas stiffness"),
+            lines.append(f"{what} ({name} = {value(card, name):.6g})" + (
+                "; in this model" if whole_model else
+                "; the curve is the closed-valve law and cannot hold the valve"))
+    in_curve = {"f_c", "f_c_rebound", "f_c_compression", "v_eps"}  # the F-v table holds them
+    for name, unit, what in (("f_c", "N", "seal friction"),
+                             ("f_c_rebound", "N", "dry friction in rebound"),
+                             ("f_c_compression", "N", "dry friction in compression"),
+                             ("v_eps", "m/s", "friction transition velocity"),
+                             ("k_gas", "N/m", "gas stiffness"),
                              ("f_gas", "N", "gas preload"), ("play", "m", "free play"),
-                             ("mass", "kg", "internal mass"), ("kappa", "1/K", "thermal fade"),
+                             ("m_int", "kg", "internal mass"), ("kappa", "1/K", "thermal fade"),
                              ("tau_lag", "s", "main-valve lag")):
         if name in card.params:
             lines.append(f"{what} {name} = {value(card, name):.6g} {unit}"
-                         + (" (included in the curve)" if name == "f_c" else " (not in the curve)"))
+                         + (" (in this model)" if whole_model else
+                            " (included in the curve)" if name in in_curve else
+                            " (not in the curve)"))
     return [one_line(x, 300) for x in lines]

@@ -23,7 +23,11 @@ PARAMS = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound"
 CARDS = {"maxwell": ("maxwell", {}),
          "ifsd": ("ifsd", {"t_open": 0.45, "force_ratio": 0.38}),
          "pdyd": ("pdyd", {"x_h": 0.04, "force_ratio": 0.5}),
-         "lag": ("maxwell+valve_lag", {"tau_lag": 0.008})}
+         "lag": ("maxwell+valve_lag", {"tau_lag": 0.008}),
+         # the composition the diagnosis builds on real friction dampers and car dampers
+         "dry": ("maxwell+friction_asymmetry+friction_transition+backlash+gas_spring",
+                 {"f_c_rebound": 900.0, "f_c_compression": 700.0, "v_eps": 0.008,
+                  "play": 0.0015, "f_gas": 120.0, "k_gas": 2e3})}
 
 
 def card_of(name, characterise=True):
@@ -161,6 +165,23 @@ def modelica_ok(text):
         if stmt.count("(") == stmt.count(")") and stmt.count("{") == stmt.count("}"):
             assert stmt.rstrip().endswith(";"), stmt
             stmt = ""
+    # names: every top-level declaration once, every name the equations use declared
+    # (PartialCompliant gives s_rel, f, flange_a, flange_b)
+    top = body.split("\nprotected", 1)[0]
+    decl = re.findall(r"^  (?:parameter |discrete )?(?:Real|Integer|Boolean|"
+                      r"Modelica\.Blocks\.Interfaces\.RealInput) (\w+)", top, flags=re.M)
+    dupes = {n for n in decl if decl.count(n) > 1}
+    assert not dupes, f"declared twice: {sorted(dupes)}"
+    funcs = re.findall(r"^  function (\w+)", body, flags=re.M)
+    known = set(decl) | set(funcs) | {
+        "s_rel", "f", "flange_a", "flange_b", "der", "max", "min", "sqrt", "abs", "exp", "tanh",
+        "if", "then", "else", "elseif", "elsewhen", "and", "or", "not", "time", "pre", "edge", "when",
+        "end", "noEvent", "smooth", "sign", "initial", "reinit", "sample", "true", "false",
+        "div", "size", "each", "e"}
+    eqs = re.sub(r"(?<![\w.])\d+\.?\d*(?:[eE][+-]?\d+)?", " ", body.split("\nequation", 1)[1])
+    eqs = re.sub(r"\bend \w+;", " ", eqs)
+    unknown = set(re.findall(r"[A-Za-z_]\w*", eqs)) - known
+    assert not unknown, f"used but not declared: {sorted(unknown)}"
     return name
 
 
