@@ -269,6 +269,16 @@ def cmd_vehicle(args) -> int:
         if damper is not None and "x_h" in damper.values:
             notes.append(f"position by-pass taken closed: hunting strokes stay below x_h = "
                          f"{1e3 * damper.values['x_h']:.3g} mm")
+        if damper is not None and damper.play > 0.0:
+            row["series_stiffness_linearised_n_per_m"] = st.k_eq
+            notes.append(
+                f"free play {damper.play * 1e3:.3g} mm either side: " + (
+                    "at small amplitude the damper carries no force, so this is the vehicle "
+                    "without yaw dampers; give --amplitude to see it engage" if amp is None else
+                    f"at {args.amplitude:g} mm wheelset amplitude the spring with its play "
+                    f"acts as {(st.k_eq or 0.0) / 1e6:.3g} MN/m of k_s = "
+                    f"{damper.k_s / 1e6:.3g} MN/m" if st.critical_speed else
+                    "the spring with its play is linearised at the given amplitude"))
         row["valves"] = notes
         if damper is not None and st.critical_speed:
             row["sensitivity"] = V.sensitivity(veh, damper, st.critical_speed, names, amp)
@@ -311,7 +321,7 @@ def cmd_vehicle(args) -> int:
             print(f"{c['card'][:24]:<24} {vc:>12} {fr:>7} {c['mode'] or '-':<14} {band:>15}{tail}")
             for n in c["valves"]:
                 print(f"    {n}")
-            if c["sensitivity"]:
+            if any(abs(v) >= 5e-4 for v in c["sensitivity"].values()):
                 top = sorted(c["sensitivity"].items(), key=lambda kv: -abs(kv[1]))[:3]
                 print("    sensitivity (p/V dV/dp): " + ", ".join(f"{k} {v:+.3f}" for k, v in top))
     emit_json(doc, args.json, args.force)

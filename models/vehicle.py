@@ -28,7 +28,15 @@ at the hunting amplitude,
 .. math:: c_{eq}(v_a) = \frac{1}{\pi v_a}\int_0^{2\pi} F_{law}(v_a \sin\theta)\sin\theta\,d\theta,
 
 v_a the dashpot's velocity amplitude when the least damped mode is scaled to the given wheelset
-amplitude (iterated to a fixed point).  Valves are closed at hunting frequencies (the FSD
+amplitude (iterated to a fixed point).  **Free play** (the card's ``play``, half-width delta,
+in series with k_s) is a dead zone: below it the damper carries no force, so at rest (small
+amplitude) the vehicle runs as without yaw dampers; at an amplitude the spring-with-play enters
+with its describing function, X the amplitude of the stroke across spring and play,
+
+.. math:: k_{eq}(X) = k_s\left[1 - \frac{2}{\pi}\left(\arcsin\frac{\delta}{X}
+          + \frac{\delta}{X}\sqrt{1 - \delta^2/X^2}\right)\right],\quad X > \delta,
+
+and 0 for X <= delta (iterated with c_eq).  Valves are closed at hunting frequencies (the FSD
 by-pass needs a half period longer than t_open; the position by-pass a stroke beyond x_h).
 
 **Stability.**  The eigenvalues of the first-order system against speed; the critical speed is
@@ -206,6 +214,17 @@ class YawDamper:
     law: object = None              # v -> force (law + friction), None: linear c0
     model: object = None
     values: dict = field(default_factory=dict)
+    play: float = 0.0               # free play, half-width [m] (in series with k_s)
+
+    def k_eq(self, X: float | None) -> float:
+        """Describing function of the series spring with its free play at the stroke
+        amplitude X across them [m] (the spring alone when there is no play)."""
+        if self.k_s is None or self.play <= 0.0:
+            return self.k_s or 0.0
+        if X is None or X <= self.play:
+            return 0.0
+        r = self.play / X
+        return float(self.k_s * (1.0 - 2.0 / np.pi * (np.arcsin(r) + r * np.sqrt(1.0 - r * r))))
 
     def c_eq(self, v_a: float | None) -> float:
         if self.law is None or not v_a or v_a <= 0:
@@ -236,7 +255,8 @@ def yaw_damper(model=None, values: dict | None = None, name: str = "") -> YawDam
     # slope at rest (across a friction ramp or sigmoid: over +-0.1 mm/s)
     h = 1e-4 if (p[K.P_FC] or p[K.P_FCC]) else 1e-6
     c0 = float((law(np.array([h]))[0] - law(np.array([-h]))[0]) / (2 * h))
-    return YawDamper(name or m.name, k_s, c0, law, m, vals)
+    # (a model refuses a free play without a series stiffness to sit in)
+    return YawDamper(name or m.name, k_s, c0, law, m, vals, float(p[K.P_PLAY]))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -306,9 +326,11 @@ def _creep(veh: Vehicle, V: float, f11: float, f22: float):
 
 
 def system_matrix(veh: Vehicle, V: float, damper: YawDamper | None, c_eq: float | None = None,
-                  creep: tuple[float, float] | None = None) -> np.ndarray:
+                  creep: tuple[float, float] | None = None,
+                  k_eq: float | None = None) -> np.ndarray:
     """The first-order system x' = A x, x = [q, q', theta_1, theta_2] (theta: the Maxwell
-    dampers' internal yaw states, present when the card has a series stiffness)."""
+    dampers' internal yaw states, present when the card has a series stiffness).  ``k_eq``:
+    the series stiffness as linearised (free play), the card's k_s when None."""
     M, K, C = _mck(veh)
     f11, f22 = creep or veh.creep()[:2]
     Kc, Cc = _creep(veh, V, f11, f22)
@@ -326,7 +348,7 @@ def system_matrix(veh: Vehicle, V: float, damper: YawDamper | None, c_eq: float 
             g = np.zeros(NQ)
             g[_ipb(j)], g[IPC] = 1.0, -1.0
             if maxwell:
-                k_r = veh.n_dampers * veh.dy ** 2 * damper.k_s
+                k_r = veh.n_dampers * veh.dy ** 2 * (damper.k_s if k_eq is None else k_eq)
                 K = K + k_r * np.outer(g, g)
                 # generalized force +k_r theta g; theta' = (k_r / c_r)(g.q - theta)
                 A[NQ:2 * NQ, 2 * NQ + j] = Minv @ (k_r * g)
@@ -362,37 +384,47 @@ def mode_shares(veh: Vehicle, v: np.ndarray) -> dict:
 
 
 def _amplitude_ceq(veh, V, damper, amplitude, creep):
-    """c_eq at the hunting amplitude: the least damped mode scaled to the wheelset amplitude,
-    the dashpot's velocity amplitude from it, iterated to a fixed point."""
+    """(c_eq, k_eq) at the hunting amplitude: the least damped mode scaled to the wheelset
+    amplitude, the dashpot's velocity amplitude (and the stroke across the spring and its
+    play) from it, iterated to a fixed point."""
     c = damper.c0
-    for _ in range(30):
-        A = system_matrix(veh, V, damper, c, creep)
+    k = damper.k_s
+    for _ in range(60):
+        A = system_matrix(veh, V, damper, c, creep, k)
         lam, v = _least_damped(A)
         yw = np.abs(v[[_iyw(i) for i in range(4)]]).max()
         if yw == 0:
             break
         scale = amplitude / yw
+        dpsi = v[[_ipb(0), _ipb(1)]] - v[IPC]
         if damper.k_s is not None:
             th = v[2 * NQ:2 * NQ + 2]
             va = abs(lam) * veh.dy * np.abs(th).max() * scale
+            k_new = damper.k_eq(veh.dy * np.abs(dpsi - th).max() * scale)
         else:
-            dpsi = np.abs(v[[_ipb(0), _ipb(1)]] - v[IPC]).max()
-            va = abs(lam) * veh.dy * dpsi * scale
+            va = abs(lam) * veh.dy * np.abs(dpsi).max() * scale
+            k_new = k
         c_new = damper.c_eq(va)
-        if abs(c_new - c) <= 1e-6 * abs(c):
-            c = c_new
+        if abs(c_new - c) <= 1e-6 * abs(c) and (k is None or abs(k_new - k) <= 1e-6 * (
+                damper.k_s or 1.0)):
+            c, k = c_new, k_new
             break
         c = 0.5 * (c + c_new)
-    return c
+        k = None if k is None else 0.5 * (k + k_new)
+    return c, k
 
 
 def max_real(veh: Vehicle, V: float, damper: YawDamper | None, amplitude: float | None = None,
              creep=None) -> tuple[float, complex, np.ndarray, float | None]:
-    """The least damped oscillatory mode at speed V: (Re lambda, lambda, vector, c_eq)."""
-    c = None
+    """The least damped oscillatory mode at speed V: (Re lambda, lambda, vector, c_eq).  A
+    damper with free play carries nothing at small amplitude (none given): the vehicle's
+    own mode."""
+    c, k = None, None
     if damper is not None and amplitude:
-        c = _amplitude_ceq(veh, V, damper, amplitude, creep)
-    A = system_matrix(veh, V, damper, c, creep)
+        c, k = _amplitude_ceq(veh, V, damper, amplitude, creep)
+    elif damper is not None and damper.play > 0.0:
+        k = 0.0
+    A = system_matrix(veh, V, damper, c, creep, k)
     lam, v = _least_damped(A)
     return float(lam.real), lam, v, c
 
@@ -406,6 +438,7 @@ class Stability:
     zeta: list                          # [[V, zeta_min], ...]
     roots: list                         # [[V, re, im], ...] of the least damped mode
     c_eq: float | None                  # the damper's c_eq at the critical speed
+    k_eq: float | None = None           # its series stiffness as linearised (free play)
 
 
 def stability(veh: Vehicle, damper: YawDamper | None, speeds: np.ndarray,
@@ -438,8 +471,11 @@ def stability(veh: Vehicle, damper: YawDamper | None, speeds: np.ndarray,
     re, lam, v, c = max_real(veh, crit, damper, amplitude, creep)
     sh = mode_shares(veh, v)
     mode = "body hunting" if sh["carbody"] > 0.5 else "bogie hunting"
+    k = None
+    if damper is not None and damper.play > 0.0:
+        k = _amplitude_ceq(veh, crit, damper, amplitude, creep)[1] if amplitude else 0.0
     return Stability(crit, float(lam.imag / (2 * np.pi)), mode, sh, zeta, roots,
-                     c if c is not None else (damper.c0 if damper else None))
+                     c if c is not None else (damper.c0 if damper else None), k)
 
 
 def with_values(damper: YawDamper, values: dict) -> YawDamper:

@@ -93,6 +93,31 @@ def test_describing_function_of_a_bilinear_law():
     assert d.c_eq(va) == pytest.approx(approx, rel=0.01)
 
 
+def test_free_play_is_a_dead_zone_in_series(coach):
+    """The spring with its play: the dead-zone describing function (against the first
+    harmonic computed by quadrature), nothing carried at rest, engaging with amplitude
+    towards the same card without play."""
+    d = V.yaw_damper("maxwell+linear+backlash", {"k_s": 30e6, "c": 200e3, "play": 1e-3})
+    assert d.play == pytest.approx(1e-3)
+    th = (np.arange(4096) + 0.5) * (2 * np.pi / 4096)
+    for X in (1.2e-3, 2e-3, 5e-3, 50e-3):
+        x = X * np.sin(th)
+        f = 30e6 * np.sign(x) * np.maximum(np.abs(x) - 1e-3, 0.0)
+        assert d.k_eq(X) == pytest.approx(np.mean(f * np.sin(th)) * 2 / X, rel=1e-4)
+    assert d.k_eq(0.9e-3) == 0.0 and d.k_eq(2e-3) == pytest.approx(0.391 * 30e6, rel=1e-3)
+    v0 = vcrit(coach, None)
+    assert vcrit(coach, d) == pytest.approx(v0, abs=0.05)      # at rest: disconnected
+    nop = linear(200e3)
+    v_big = vcrit(coach, d, amplitude=0.2)
+    # partly engaged, the play acts as a softer spring (k_eq between 0 and k_s), and a softer
+    # series spring raises this coach's critical speed (as 10 MN/m does against 30 MN/m)
+    st = V.stability(coach, d, SPEEDS, 0.01)
+    assert 0.0 < st.k_eq < 30e6 and st.critical_speed > v0
+    assert v_big == pytest.approx(vcrit(coach, nop, amplitude=0.2), rel=0.03)
+    with pytest.raises(V.ModelError, match="needs a series stiffness"):
+        V.yaw_damper("dashpot+backlash", {"play": 1e-3})
+
+
 def test_sensitivity_and_band_follow_the_card(coach):
     d = linear(200e3)
     vc = vcrit(coach, d)
