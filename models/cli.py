@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -28,22 +29,32 @@ def read_drive(path: str) -> tuple[np.ndarray, np.ndarray]:
         df = pd.read_csv(p, sep=None, engine="python", comment="#")
     except Exception as exc:  # pandas raises many types for unreadable text
         raise UserError(f"{path}: cannot be read as a CSV table ({exc})") from None
-    found: dict[str, tuple[str, str | None]] = {}
+    # per channel, the first column of its name whose unit is of the channel's quantity (a
+    # rig that logs "Displacement (V)" beside "Displacement (mm)" means the second)
+    cands: dict[str, list[tuple[str, str | None]]] = {"time": [], "displacement": []}
     for col in df.columns:
         name, unit = U.parse_header(col)
         ch = U.channel_of(name)
-        if ch in ("time", "displacement") and ch not in found:
-            found[ch] = (col, unit)
-    if "time" not in found or "displacement" not in found:
+        if ch in cands:
+            cands[ch].append((col, unit))
+    if not cands["time"] or not cands["displacement"]:
         raise UserError(f"{path}: needs a time column and a displacement column; found "
                         f"{list(df.columns)}")
     out = {}
-    for ch, (col, unit) in found.items():
+    for ch, cols in cands.items():
         want = U.QUANTITY_OF_CHANNEL[ch]
-        if unit is not None and U.unit_quantity(unit) != want:
+        ok = [(c, u) for c, u in cols if u is None or U.unit_quantity(u) == want]
+        if not ok:
+            col, unit = cols[0]
             raise UserError(f"{path}: column {col!r} has the unit {unit!r}, not a {want}")
+        col, unit = ok[0]
         out[ch] = (col, unit or ("s" if ch == "time" else "m"))
     t = pd.to_numeric(df[out["time"][0]], errors="coerce").to_numpy(float)
+    if len(t) and not np.isfinite(t).any():  # absolute date-times: seconds from the start
+        stamp = pd.to_datetime(df[out["time"][0]], errors="coerce")
+        if stamp.notna().all():
+            t = (stamp - stamp.iloc[0]).dt.total_seconds().to_numpy(float)
+            out["time"] = (out["time"][0], "s")
     x = pd.to_numeric(df[out["displacement"][0]], errors="coerce").to_numpy(float)
     bad = ~(np.isfinite(t) & np.isfinite(x))
     if bad.any():
@@ -96,8 +107,22 @@ def cmd_simulate(args) -> int:
             with_measurement=args.with_measurement)
         model = card_model
         params = {**card_values, **params}
+    notes = []
     if args.drive:
         t, x = read_drive(args.drive)
+        if args.mid is not None:
+            x = x - args.mid * 1e-3
+            notes.append(f"displacement referred to the mid position {args.mid:g} mm")
+        else:
+            # the model's x is referred to mid-stroke: a gas spring or a position by-pass
+            # acts on it, and a raw rig position would put them elsewhere
+            mid, half = 0.5 * (x.max() + x.min()), 0.5 * (x.max() - x.min())
+            m = models.get_model(model)
+            if abs(mid) > 0.2 * max(half, 1e-9) and (m.has("gas_spring")
+                                                     or m.has("position_bypass")):
+                notes.append(f"warning: the drive is centred on {mid * 1e3:.4g} mm; "
+                             f"{m.name} acts on the displacement from mid-stroke (its gas "
+                             "spring, its position by-pass): give --mid MM if that is not it")
     elif args.sine:
         vals = parse_floats(args.sine, "--sine")
         if len(vals) not in (2, 3) or vals[0] <= 0 or vals[1] <= 0:
@@ -120,7 +145,7 @@ def cmd_simulate(args) -> int:
     body = np.column_stack(list(cols.values()))
     meta = {"tool": f"dampfit {tool_version()}", "command": "simulate",
             "model": models.get_model(model).name, "params": params,
-            "samples": len(t), "columns": list(cols)}
+            "samples": len(t), "columns": list(cols), "notes": notes}
     side = Path(str(args.out) + ".json")
     if side.exists() and not args.force:
         raise OutputExistsError(f"{side}: exists already; use --force to overwrite it")
@@ -130,6 +155,8 @@ def cmd_simulate(args) -> int:
     lines += [",".join(f"{v:.9g}" for v in row) for row in body]
     atomic_write(args.out, "\n".join(lines) + "\n", force=args.force)
     atomic_write(side, json.dumps(meta, indent=2) + "\n", force=True)
+    for n in notes:
+        print(n, file=sys.stderr if n.startswith("warning") else sys.stdout)
     print(f"wrote {args.out}: {len(t)} samples, force {res.force.min():.1f} .. "
           f"{res.force.max():.1f} N")
     return 0
@@ -349,6 +376,9 @@ def register(sub) -> None:
     p.add_argument("--param", action="append", metavar="NAME=VALUE", help="SI parameter value")
     p.add_argument("--drive", metavar="FILE", help="CSV with a time and a displacement column, "
                    "units in the header (time_s, displacement_mm, x [m]...)")
+    p.add_argument("--mid", type=float, metavar="MM",
+                   help="with --drive: the mid-stroke position of the drive's displacement "
+                        "(subtracted; the model's x is referred to mid-stroke)")
     p.add_argument("--sine", metavar="A_MM,F_HZ[,CYCLES]", help="sinusoidal drive instead")
     p.add_argument("--rate", type=float, default=1000.0, help="sample rate for --sine [Hz]")
     p.add_argument("--states", action="store_true", help="also write internal states")

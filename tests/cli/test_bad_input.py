@@ -158,3 +158,28 @@ def test_debug_shows_the_traceback():
 def test_no_command_prints_help_and_exit_2(capsys):
     assert main([]) == 2
     assert "usage" in capsys.readouterr().out.lower()
+
+
+def test_drive_from_a_rig_log_of_another_lab(tmp_path, capsys):
+    """A drive as the FSAE dyno writes it: absolute date-times, a raw-voltage column of the
+    same name before the engineering one, the stroke around 31 mm."""
+    import numpy as np
+    import pandas as pd
+
+    t = np.arange(0, 2.0, 1 / 300)
+    x_mm = 31.0 + 18.6 * np.sin(2 * np.pi * 1.05 * t)
+    stamp = pd.Timestamp("2025-11-14 19:15:18.706515") + pd.to_timedelta(t, unit="s")
+    p = tmp_path / "dyno.csv"
+    pd.DataFrame({"Timestamp": stamp.astype(str), "Displacement (V)": x_mm / 10.0,
+                  "Displacement (mm)": x_mm}).to_csv(p, index=False)
+    out = tmp_path / "s.csv"
+    args = ["simulate", "maxwell+gas_spring", "--param", "f_gas=100", "--param", "k_gas=2000",
+            "--drive", str(p), "--out", str(out)]
+    assert main(args) == 0
+    got = pd.read_csv(out)
+    assert got["time_s"].iloc[1] == pytest.approx(1 / 300, rel=1e-4)
+    assert got["displacement_m"].max() == pytest.approx(49.6e-3, rel=1e-3)   # the mm column
+    assert "centred on 31" in capsys.readouterr().err
+    assert main(args + ["--mid", "31", "--force"]) == 0
+    assert pd.read_csv(out)["displacement_m"].max() == pytest.approx(18.6e-3, rel=1e-3)
+    assert "centred" not in capsys.readouterr().err
