@@ -160,7 +160,10 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_fit)
 
     p = sub.add_parser("fit-table", help="fit a dashpot law to a peak force-velocity table")
-    p.add_argument("table", help="CSV: velocity and rebound/compression peak forces")
+    p.add_argument("table", help="CSV (any delimiter and decimal separator, units in the "
+                                 "header): velocity and rebound/compression peak forces "
+                                 "(Zug/Druck, extension/bump too), or signed velocity and "
+                                 "one force column")
     p.add_argument("--law", default="bilinear", help="linear, bilinear or power_law")
     p.add_argument("--symmetric", action="store_true", help="same law in both directions")
     p.add_argument("--json", metavar="FILE|-")

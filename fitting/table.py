@@ -28,47 +28,89 @@ class Characteristic:
     source: str = ""
 
 
+# the words a column name uses for each side, and for measured (rather than model) values
+REBOUND_WORDS = ("rebound", "extension", "tension", "zug")
+COMPRESSION_WORDS = ("compression", "bump", "druck")
+MEASURED_WORDS = ("test", "meas", "gemessen", "messung", "versuch", "exp")
+
+
 def read_table(path) -> Characteristic:
-    """CSV with a velocity column (``velocity_mms`` or ``velocity_m_per_s``) and rebound and
-    compression force columns (names containing 'rebound'/'compression', preferring 'test'
-    columns over 'model' ones; unit N, or kN when the name says so)."""
+    """A force-velocity characteristic table, as a dyno, a lab sheet or a paper gives it: any
+    delimiter and decimal separator (sniffed like a bench export), units in the header (see
+    :mod:`models.units`: ``velocity_mms``, ``Speed [in/s]``, ``Kraft in kN``).
+
+    Layouts: a positive velocity column with a rebound and a compression force column (names
+    containing rebound/extension/tension/Zug and compression/bump/Druck; test or measured
+    columns preferred over model ones; compression read as negative whatever its printed
+    sign), or one signed velocity column with one force column (rebound rows v > 0)."""
     import pandas as pd
+
+    from bench.readers.csvtext import sniff_file
+    from bench.record import IngestError
+    from models import units as U
 
     p = Path(path)
     if not p.is_file():
         raise FitError(f"{p}: no such table")
     try:
-        df = pd.read_csv(p, comment="#")
+        enc, sep, dec = sniff_file(p)
+        df = pd.read_csv(p, comment="#", sep=sep if sep is not None else r"\s+",
+                         decimal=dec, encoding=enc, engine="python")
+    except IngestError as exc:
+        raise FitError(str(exc)) from None
     except Exception as exc:
         raise FitError(f"{p}: not a CSV table ({exc})") from None
-    cols = {c.lower(): c for c in df.columns}
-    vcol = next((cols[c] for c in cols if c.startswith("velocity") or c in ("v", "speed")), None)
+    names = {c: U.parse_header(c) for c in df.columns}
+
+    def channel(c):
+        name, _ = names[c]
+        low = str(c).lower()
+        return "velocity" if low.startswith("velocity") else U.channel_of(name)
+
+    vcol = next((c for c in df.columns if channel(c) == "velocity"), None)
     if vcol is None:
         raise FitError(f"{p}: no velocity column among {list(df.columns)}")
-    from models import units as U
 
     def si(col: str, quantity: str, default: str, fallback: tuple[str, str]) -> np.ndarray:
         """The column in SI, its unit from the header (models.units), else ``fallback``
         (a unit named anywhere in the name: velocity_mm_per_s, rebound_test_kn)."""
-        _, unit = U.parse_header(col)
+        unit = names[col][1]
         if unit is None:
-            unit = fallback[1] if fallback[0] in col.lower() else default
+            unit = fallback[1] if fallback[0] in str(col).lower() else default
         if U.unit_quantity(unit) != quantity:
             raise FitError(f"{p}: column {col!r} has the unit {unit!r}, not a {quantity}")
-        return U.to_si(df[col].to_numpy(float), unit)
+        vals = pd.to_numeric(df[col], errors="coerce").to_numpy(float)
+        bad = ~np.isfinite(vals)
+        if bad.any():
+            raise FitError(f"{p}: column {col!r}, row {int(np.argmax(bad)) + 1}: "
+                           f"{df[col].iloc[int(np.argmax(bad))]!r} is not a number")
+        return U.to_si(vals, unit)
 
     v = si(vcol, "velocity", "m/s", ("mm", "mm/s"))
 
-    def pick(word):
-        cand = [c for c in df.columns if word in c.lower() and "error" not in c.lower()]
-        cand.sort(key=lambda c: 0 if "test" in c.lower() or "meas" in c.lower() else 1)
+    def pick(words):
+        cand = [c for c in df.columns if c != vcol and "error" not in str(c).lower()
+                and any(w in str(c).lower() for w in words)]
+        cand.sort(key=lambda c: 0 if any(w in str(c).lower() for w in MEASURED_WORDS) else 1)
         if not cand:
             return None
         return si(cand[0], "force", "n", ("kn", "kn"))
 
-    reb, com = pick("rebound"), pick("compression")
+    reb, com = pick(REBOUND_WORDS), pick(COMPRESSION_WORDS)
     if reb is None and com is None:
-        raise FitError(f"{p}: no rebound or compression force column")
+        force = [c for c in df.columns if c != vcol and channel(c) == "force"]
+        if len(force) == 1 and np.any(v > 0) and np.any(v < 0):
+            # one signed characteristic: rebound where the velocity is positive
+            f = si(force[0], "force", "n", ("kn", "kn"))
+            pos, neg = v > 0, v < 0
+            vr, vc = v[pos], -v[neg]
+            if len(vr) != len(vc) or not np.allclose(np.sort(vr), np.sort(vc), rtol=1e-6):
+                raise FitError(f"{p}: a signed characteristic needs the same speeds in both "
+                               "directions (one row at +v and one at -v)")
+            o_r, o_c = np.argsort(vr), np.argsort(vc)
+            return Characteristic(vr[o_r], np.abs(f[pos][o_r]), -np.abs(f[neg][o_c]), str(p))
+        raise FitError(f"{p}: no rebound or compression force column among "
+                       f"{list(df.columns)} (or one force column with signed velocities)")
     if com is not None:
         com = -np.abs(com)  # compression forces are negative in dampfit
     if reb is not None:

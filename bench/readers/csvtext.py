@@ -373,6 +373,21 @@ def _nan_runs(v: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1))
 
 
+def sniff_file(path: str | Path) -> tuple[str, str | None, str]:
+    """(encoding, delimiter, decimal separator) of a small delimited text table, as
+    :func:`read_text` would find them (for tables that are not time records: characteristic
+    tables, drives)."""
+    p = str(path)
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise IngestError(f"{p}: cannot be read ({exc.strerror})") from None
+    text, encoding = _decode(raw, p)
+    lines = [ln for ln in text.splitlines() if not ln.lstrip().startswith("#")]
+    sep, dec = sniff(lines, p)
+    return encoding, sep, dec
+
+
 def read_text(path: str | Path, options: Options | None = None) -> list[RawRecord]:
     """Read a delimited text export; one :class:`RawRecord` per acquisition block."""
     opts = options or Options()

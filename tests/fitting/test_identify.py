@@ -238,3 +238,29 @@ def test_knee_beyond_fastest_test_is_said():
     w = identifiability_warnings(models.get_model("maxwell"), vals, tests)
     assert any("v_knee_rebound = 500 mm/s is beyond" in x and "c2_rebound" in x for x in w)
     assert not any("v_knee_compression" in x for x in w)
+
+
+def test_tables_of_other_labs(tmp_path):
+    """A German lab sheet (semicolons, decimal commas, in/s and lbf, Zug/Druck, compression
+    printed positive) and a signed single-column characteristic read as the same points."""
+    de = tmp_path / "kennlinie.csv"
+    de.write_text("Geschwindigkeit [in/s];Zugkraft [lbf];Druckkraft [lbf]\n"
+                  "0,4;450,5;470,2\n1,2;1350,0;1410,7\n2,4;2100,3;2200,9\n")
+    ch = read_table(de)
+    assert ch.velocity == pytest.approx([0.01016, 0.03048, 0.06096])
+    assert ch.rebound[0] == pytest.approx(450.5 * 4.4482216, rel=1e-6)
+    assert ch.compression[2] == pytest.approx(-2200.9 * 4.4482216, rel=1e-6)
+    signed = tmp_path / "signed.csv"
+    signed.write_text("v [mm/s],F [kN]\n-60.96,-9.79\n-10.16,-2.09\n10.16,2.00\n60.96,9.34\n")
+    ch2 = read_table(signed)
+    assert ch2.velocity == pytest.approx([0.01016, 0.06096])
+    assert ch2.rebound == pytest.approx([2000.0, 9340.0])
+    assert ch2.compression == pytest.approx([-2090.0, -9790.0])
+    bad = tmp_path / "bad.csv"
+    bad.write_text("velocity_mms,rebound_n\n10,1000\n20,abc\n")
+    with pytest.raises(FitError, match=r"'rebound_n', row 2: 'abc' is not a number"):
+        read_table(bad)
+    uneven = tmp_path / "uneven.csv"
+    uneven.write_text("v [mm/s],F [N]\n-10,-100\n20,200\n")
+    with pytest.raises(FitError, match="same speeds in both directions"):
+        read_table(uneven)
