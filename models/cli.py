@@ -27,6 +27,11 @@ def read_drive(path: str) -> tuple[np.ndarray, np.ndarray]:
         raise UserError(f"{path}: no such drive file")
     try:
         df = pd.read_csv(p, sep=None, engine="python", comment="#")
+        # a decimal comma (German and French exports: ';' between the cells)
+        text = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
+        if len(df) and any(df[c].iloc[:20].astype(str).str.fullmatch(
+                r"\s*[-+]?\d+,\d*\s*").all() for c in text):
+            df = pd.read_csv(p, sep=None, engine="python", comment="#", decimal=",")
     except Exception as exc:  # pandas raises many types for unreadable text
         raise UserError(f"{path}: cannot be read as a CSV table ({exc})") from None
     # per channel, the first column of its name whose unit is of the channel's quantity (a
@@ -50,8 +55,10 @@ def read_drive(path: str) -> tuple[np.ndarray, np.ndarray]:
         col, unit = ok[0]
         out[ch] = (col, unit or ("s" if ch == "time" else "m"))
     t = pd.to_numeric(df[out["time"][0]], errors="coerce").to_numpy(float)
-    if len(t) and not np.isfinite(t).any():  # absolute date-times: seconds from the start
-        stamp = pd.to_datetime(df[out["time"][0]], errors="coerce")
+    col = df[out["time"][0]].astype(str)
+    if len(t) and not np.isfinite(t).any() and col.str.contains(r"\d[-:/]\d").all():
+        # absolute date-times: seconds from the first sample
+        stamp = pd.to_datetime(col, errors="coerce", format="mixed")
         if stamp.notna().all():
             t = (stamp - stamp.iloc[0]).dt.total_seconds().to_numpy(float)
             out["time"] = (out["time"][0], "s")

@@ -183,3 +183,8 @@ def test_drive_from_a_rig_log_of_another_lab(tmp_path, capsys):
     assert main(args + ["--mid", "31", "--force"]) == 0
     assert pd.read_csv(out)["displacement_m"].max() == pytest.approx(18.6e-3, rel=1e-3)
     assert "centred" not in capsys.readouterr().err
+    # a German export: semicolons, decimal commas
+    de = tmp_path / "de.csv"
+    de.write_text("Zeit [s];Weg [mm]\n0,000;0,00\n0,001;0,16\n0,002;0,31\n")
+    assert main(["simulate", "maxwell", "--drive", str(de), "--out", str(out), "--force"]) == 0
+    assert pd.read_csv(out)["displacement_m"].tolist() == pytest.approx([0.0, 1.6e-4, 3.1e-4])
