@@ -11,12 +11,26 @@ from .campaign import Test
 from .condition import noise_sigma
 
 
-def _flat_run(y: np.ndarray, value: float) -> int:
+def clip_run(y: np.ndarray, value: float) -> tuple[int, bool]:
+    """The longest run of samples at ``value`` (an extreme of y), and whether the signal
+    *arrives* at it like a clipped one: a saturated channel reaches its limit with a step of
+    several quanta (the signal would have gone on), a smooth extreme recorded with a coarse
+    quantum (a flat-topped damper force on a CAN signal of 10 N per bit) only with one or two.
+    The quantum is the smallest step of the channel."""
     eq = np.isclose(y, value, rtol=0, atol=1e-12 * max(1.0, abs(value)))
     if not eq.any():
-        return 0
+        return 0, False
     d = np.diff(np.concatenate([[0], eq.astype(int), [0]]))
-    return int((np.flatnonzero(d == -1) - np.flatnonzero(d == 1)).max())
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    runs = ends - starts
+    steps = np.abs(np.diff(y))
+    steps = steps[steps > 1e-12 * max(1.0, abs(value))]
+    quantum = float(steps.min()) if len(steps) else 0.0
+    long = runs >= 5
+    into = [abs(y[i] - value) for a, b in zip(starts[long], ends[long])
+            for i in (a - 1, b) if 0 <= i < len(y)]
+    arrives = bool(into) and float(np.median(into)) > 2.0 * quantum
+    return int(runs.max()), arrives
 
 
 def assess(test: Test) -> dict:
@@ -41,8 +55,8 @@ def assess(test: Test) -> dict:
     for ch, y, unit, scale in (("force", test.force, "N", 1.0),
                                ("displacement", test.x, "mm", 1e3)):
         for name, val in (("max", y.max()), ("min", y.min())):
-            run = _flat_run(y, val)
-            if run >= 5:
+            run, arrives = clip_run(y, val)
+            if run >= 5 and arrives:
                 notes.append(f"{ch} clipped at its {name} {val * scale:.4g} {unit} "
                              f"({run} samples in a row): saturation?")
                 q[f"{ch}_clipped"] = True

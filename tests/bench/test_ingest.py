@@ -290,3 +290,30 @@ def test_sign_is_judged_per_file_not_per_test():
     ts, ws = condition(rec)
     assert [t.meta["sign_inverted"] for t in ts] == [False, False]
     assert any("other sign than the rest of the file" in w for w in ws)
+
+
+def test_saturation_is_told_from_a_flat_top_on_a_coarse_quantum():
+    """A load cell that saturates is flagged; a damper force whose top is flat because the
+    law is (above its knee) and the channel has 10 N per bit (a CAN signal) is not."""
+    import models
+    from bench.condition import condition_records
+    from bench.quality import assess
+    from bench.record import RawRecord
+
+    t = np.arange(0, 10.0, 1 / 400)
+    x = 0.02 * np.clip(t * 0.5, 0, 1) * np.clip((10.0 - t) * 0.5, 0, 1) * np.sin(np.pi * t)
+    clean = models.simulate("maxwell", None, t, x)
+
+    def quality(force):
+        tests = condition_records([RawRecord("r", t, {"displacement": x, "force": force})]).tests
+        for test in tests:
+            assess(test)
+        return [q for test in tests for q in test.quality]
+
+    noisy = clean + np.random.default_rng(3).normal(0, 5.0, len(t))
+    limit = 0.9 * np.abs(clean).max()
+    clipped = quality(np.clip(noisy, -limit, limit))
+    assert any("force clipped at its max" in q and "saturation?" in q for q in clipped)
+    assert any("force clipped at its min" in q for q in clipped)
+    coarse = quality(np.round(clean / 10.0) * 10.0)
+    assert not any("clipped" in q for q in coarse), coarse
