@@ -20,13 +20,19 @@ r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campai
    cycles, from turning point to turning point.
 5. **Excitation.** Amplitude = half the median peak-to-peak of the evaluated cycles; frequency
    by least squares of a sine refined around the half-cycle estimate; mean position likewise.
+   The test's velocity is 2 pi f A, unless the median speed at mid-stroke (where the F-v
+   reading is taken) differs from it by more than 3 %: a stroke that is not a sine (a dyno's
+   constant-velocity triangles, a crank), whose measured speed is then used, and said.
 6. **Mean position.** Displacement is referred to mid-stroke: the median of the test means of a
    file (``mid`` overrides it).
 7. **Sign.** A passive damper dissipates: the loop work over the evaluated cycles is positive.
    A negative one means an inverted sign convention; it is judged per file (all its tests
    together, each normalised by its force range x stroke), reported, and the force is flipped
    unless ``sign_fix`` is False.  A single test whose loop has the other sign than its file is
-   reported, not flipped (a nearly elastic fast test under a channel delay can do that).
+   reported, not flipped (a nearly elastic fast test under a channel delay can do that).  A
+   file that dissipates almost nothing (mean loop work under 1 % of force range x stroke per
+   cycle, a loss angle under 0.7 deg: a spring, the rig's calibration) is not judged: its sign
+   is left as recorded, and said.
 8. **Derivatives.** Velocity from the displacement after a zero-phase Butterworth low-pass at
    25 times the test frequency (at most 0.4 of the sample rate); acceleration likewise at 6
    times the test frequency (twice differentiated, the noise would swamp it above).
@@ -44,6 +50,11 @@ from models.signals import loop_work
 
 from .campaign import Campaign, Excitation, Test
 from .record import IngestError, RawRecord
+
+# below this mean loop work per cycle (over force range x stroke) a file's sign is not judged
+SIGN_MIN_WORK = 0.01
+# a mid-stroke speed this far (relative) from 2 pi f A: not a sinusoidal stroke
+NON_SINE = 0.03
 
 
 @dataclass
@@ -420,7 +431,16 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         ncyc = max(1, int(round((t_all[b - 1] - t_all[a]) * e.frequency)))
         scale = max(np.ptp(ff) * np.ptp(xx), 1e-300)
         works.append(loop_work(xx, ff) / ncyc / scale)
-    file_inverted = float(np.sum(works)) < 0
+    # a loop work near zero says nothing of the sign: an elastic element (a spring, a
+    # bushing, the rig's calibration) dissipates too little to tell it from the noise.  The
+    # mean normalised work is pi/4 sin(loss angle): under 0.01 (0.7 deg) it is not judged.
+    mean_work = float(np.mean(works)) if works else 0.0
+    judged = abs(mean_work) >= SIGN_MIN_WORK
+    file_inverted = judged and mean_work < 0
+    if works and not judged:
+        warnings.append(f"{rec.source}: loop work {mean_work:+.2g} of the force range x stroke "
+                        "per cycle: too little dissipation to judge the force sign convention "
+                        "(an elastic element?); left as recorded")
     tests = []
     for k, ((sl, w), e) in enumerate(zip(found, exc)):
         seg = slice(sl.start + w.start, sl.start + w.end + 1)
@@ -438,7 +458,7 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         quality: list[str] = []
         if ncyc == 1:
             quality.append("1 evaluated cycle")
-        if (work < 0) != file_inverted:
+        if judged and (work < 0) != file_inverted:
             quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
                            "the rest of the file: a nearly elastic test whose force lags the "
                            "displacement (channel delay?), not a sign convention")
@@ -467,12 +487,25 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         conditioning.append(f"velocity from displacement, zero-phase low-pass {cutoff:.4g} Hz; "
                             f"acceleration likewise at {acc_cut:.4g} Hz")
         conditioning += w.dropped
+        # the speed the piston has at mid-stroke, where the F-v reading is taken: that of a
+        # sine (2 pi f A) unless the stroke is not one (constant-velocity triangles of a
+        # dyno, a crank's stroke): then the measured one, said
+        v_peak = e.velocity
+        near = sel & (np.abs(x - (e.mean - mid)) < 0.1 * e.amplitude)
+        if near.any():
+            v_mid = float(np.median(np.abs(vel[near])))
+            if abs(v_mid / e.velocity - 1.0) > NON_SINE:
+                v_peak = v_mid
+                quality.append(f"the speed at mid-stroke is {v_mid * 1e3:.4g} mm/s, not the "
+                               f"{e.velocity * 1e3:.4g} mm/s of a sine of this amplitude and "
+                               "frequency (not a sinusoidal stroke): the test's velocity is "
+                               "the measured one")
         name = (opts.names[k] if opts.names and k < len(opts.names) else
                 f"{_stem(rec.source)}" + (f"-{k + 1}" if len(found) > 1 else ""))
         tests.append(Test(
             name=name, t=t - t0, x=x, force=force, temperature=temp,
             channels={"velocity": vel, "acceleration": acc},
-            nominal=Excitation(e.amplitude, e.frequency, e.velocity, e.mean - mid),
+            nominal=Excitation(e.amplitude, e.frequency, v_peak, e.mean - mid),
             source=rec.source, start_s=t0, evaluated=ev, conditioning=conditioning,
             quality=quality,
             meta={"cycles": ncyc, "sign_inverted": bool(inverted),

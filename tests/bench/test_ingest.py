@@ -317,3 +317,50 @@ def test_saturation_is_told_from_a_flat_top_on_a_coarse_quantum():
     assert any("force clipped at its min" in q for q in clipped)
     coarse = quality(np.round(clean / 10.0) * 10.0)
     assert not any("clipped" in q for q in coarse), coarse
+
+
+def test_an_elastic_element_keeps_its_sign(tmp_path):
+    """A spring on the rig dissipates nothing: noise alone would decide a loop-work sign, and
+    flipping the force would make its stiffness negative.  Its sign is left as recorded and
+    said; a damper in the same conditions is still judged."""
+    import pandas as pd
+
+    rng = np.random.default_rng(11)
+    for seed_file in range(4):
+        t = np.arange(0, 8.0, 1e-3)
+        x = 0.01 * np.sin(2 * np.pi * 0.5 * t)
+        f = 1e6 * x + rng.normal(0, 5.0, len(t))
+        pd.DataFrame({"time_s": t, "displacement_mm": x * 1e3, "force_n": f}).to_csv(
+            tmp_path / f"spring{seed_file}.csv", index=False)
+    camp = ingest([tmp_path])
+    for test in camp.tests:
+        k = np.polyfit(test.x, test.force, 1)[0]
+        assert k == pytest.approx(1e6, rel=0.01), test.name
+        assert not test.meta["sign_corrected"]
+    assert sum("too little dissipation to judge" in w for w in camp.warnings) == 4
+
+
+def test_a_constant_velocity_stroke_reads_its_own_speed():
+    """A dyno's triangle stroke (constant velocity 4 A f): the F-v reading pairs the force at
+    mid-stroke with the speed there, not with the 2 pi f A of a sine; a sine keeps 2 pi f A."""
+    import models
+    from bench.characteristics import fv_table
+    from bench.condition import condition_records
+    from bench.record import RawRecord
+
+    t = np.arange(0, 24.0, 1e-3)
+    ph = (0.25 * t + 0.25) % 1.0
+    x = 0.02 * (4 * np.abs(ph - 0.5) - 1)          # triangle, 20 mm, 0.25 Hz: 20 mm/s
+    f = models.simulate("maxwell", None, t, x) + np.random.default_rng(5).normal(0, 5, len(t))
+    camp = condition_records([RawRecord("tri", t, {"displacement": x, "force": f})])
+    (test,) = camp.tests
+    assert test.nominal.velocity == pytest.approx(0.02, rel=0.01)
+    assert any("not a sinusoidal stroke" in q for q in test.quality)
+    row = fv_table(camp)[0]
+    assert row["velocity_mms"] == pytest.approx(20.0, rel=0.01)
+    assert row["force_rebound_n"] == pytest.approx(250e3 * 0.02, rel=0.01)   # below the knee
+    xs = 0.02 * np.sin(2 * np.pi * 0.25 * t)
+    fs = models.simulate("maxwell", None, t, xs)
+    (sine,) = condition_records([RawRecord("sine", t, {"displacement": xs, "force": fs})]).tests
+    assert sine.nominal.velocity == pytest.approx(2 * np.pi * 0.25 * sine.nominal.amplitude)
+    assert not any("sinusoidal" in q for q in sine.quality)
