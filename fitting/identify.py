@@ -451,6 +451,17 @@ class Fitter:
                              "frequency_hz": ft.frequency, "amplitude_mm": ft.amplitude * 1e3,
                              "velocity_mms": ft.velocity * 1e3})
         nrmse = float(np.sqrt(np.mean([p["nrmse"] ** 2 for p in per_test])))
+        # one test the model meets far worse than the others: another damper, another setting
+        # or a bad file among good ones (the campaign is fitted as one damper)
+        if len(per_test) >= 3:
+            med = float(np.median([p["nrmse"] for p in per_test]))
+            for p in sorted(per_test, key=lambda r: -r["nrmse"]):   # the worst first
+                if p["nrmse"] > max(3.0 * med, 0.05):
+                    warnings.append(
+                        f"{p['name']} is met far worse than the other tests (NRMSE "
+                        f"{100 * p['nrmse']:.3g} % against a median {100 * med:.3g} %): another "
+                        f"damper or setting, a bad file ({p['file']}), or an effect only it "
+                        "shows; the parameters are a compromise with it")
         metrics = {"nrmse": nrmse,
                    "nrmse_std": float(np.sqrt(np.mean([p["nrmse_std"] ** 2 for p in per_test]))),
                    "r2": 1.0 - ss_res / ss_tot if ss_tot else None,

@@ -264,3 +264,22 @@ def test_tables_of_other_labs(tmp_path):
     uneven.write_text("v [mm/s],F [N]\n-10,-100\n20,200\n")
     with pytest.raises(FitError, match="same speeds in both directions"):
         read_table(uneven)
+
+
+def test_a_test_of_another_damper_is_named():
+    """One test recorded on another damper (60 % more damping) among a good campaign: the
+    fit names it, and the others still fit well."""
+    from bench.campaign import Campaign
+
+    names = ["small-30mms", "small-100mms", "large-30mms", "speed30-1hz", "speed30-3hz"]
+    good, _ = campaign("maxwell", TRUTH, subset(names))
+    other = {**TRUTH, "c1_rebound": 1.6 * TRUTH["c1_rebound"],
+             "c1_compression": 1.6 * TRUTH["c1_compression"]}
+    bad, _ = campaign("maxwell", other, subset(["large-100mms"]), seed=4)
+    res = identify(Campaign(list(good.tests) + list(bad.tests)), "maxwell", progress=False)
+    named = [w for w in res.warnings if "is met far worse than the other tests" in w]
+    # the foreign test first; it drags the fit, so the other 100 mm/s test may be named too
+    assert named and named[0].startswith(bad.tests[0].name + " is met")
+    assert len(named) <= 2
+    clean = identify(good, "maxwell", progress=False)
+    assert not any("far worse" in w for w in clean.warnings)
