@@ -99,9 +99,11 @@ class Diagnosis:
         doc = doc or self.to_dict()
         b = doc["base_metrics"]
         L = [f"base model {doc['base_model']}: NRMSE {100 * b['nrmse']:.2f} % "
-             f"(held-out {100 * b['holdout_nrmse']:.2f} %)", "what is wrong:"]
+             f"(held-out {100 * b['holdout_nrmse']:.2f} %)"]
+        if doc["wrong"]:
+            L.append("what is wrong:")
         L += [f"  - {w['text']}" for w in doc["wrong"]]
-        if not doc["findings"]:
+        if not doc["findings"] and doc["final_model"] == doc["base_model"]:
             L.append("no catalogue effect gives a real held-out gain: the base model stands")
         for i, f in enumerate(doc["findings"], 1):
             g = f["gain"]
@@ -634,6 +636,12 @@ def static_forces(fit: FitResult) -> dict:
             (f"the static force does not follow the gas pressure in the names (slope "
              f"{slope * 6894.757:+.3f} N per psi, correlation {corr:.2f}): the gas force is "
              "hidden by other offsets (load-cell zero drift between runs)"))
+    elif rows and all(r["stderr_n"] and abs(r["static_force_n"]) <= 3.0 * r["stderr_n"]
+                      for r in rows):
+        big = max(abs(r["static_force_n"]) for r in rows)
+        out["text"] = (f"no static force beyond its uncertainty (at most {big:.2g} N, within "
+                       "three standard errors in every test): no gas force and no load-cell "
+                       "zero error to speak of")
     else:
         f = ", ".join(f"{r['test']}: {r['static_force_n']:+.1f} N" for r in rows[:6])
         out["text"] = (f"static force not explained by the damper model ({f}"
@@ -862,9 +870,28 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     tests = prepare(camp)
     fit = identify(camp, model, progress=False)
     base_fit = fit
-    wrong = describe_residual(fit)
     holdout_scheme = holdout_splits(camp, folds)[1]
     ho_base, _ = holdout_nrmse(camp, model, None, folds)
+    elastic = elastic_summary(camp)
+    if elastic is not None:
+        # nothing dissipates: a damper model can only lock its dashpot, and friction or a
+        # steep law would "explain" the lock.  No damper effect is looked for; the final model
+        # is what the device is, a spring (with the damping it does not show at its floor)
+        spring = models.get_model(ELASTIC_MODEL)
+        sfit = identify(camp, spring, progress=False)
+        ho_s, _ = holdout_nrmse(camp, spring, None, folds)
+        if prog:
+            prog.done()
+        d = Diagnosis(base, base_fit, ho_base, [], [], sfit, ho_s, [], None,
+                      list(sfit.warnings), time.perf_counter() - t0,
+                      [{"step": 0, "stopped": f"an elastic element: no damper effect is "
+                                              f"diagnosed; fitted as {ELASTIC_MODEL}"}],
+                      holdout_scheme)
+        d.device = elastic + (f"; as a spring: k = {sfit.values['k_gas'] / 1e6:.4g} MN/m, "
+                              f"c = {sfit.values['c']:.3g} N s/m, NRMSE "
+                              f"{100 * sfit.metrics['nrmse']:.2f} %")
+        return d
+    wrong = describe_residual(fit)
     current_ho = ho_base
     findings: list[Finding] = []
     rejected: list[dict] = []
@@ -1206,6 +1233,37 @@ def friction_device(fit: FitResult) -> bool:
     if lv is None or min(lv) <= 0:
         return False
     return law_force_max(fit)[0] < 0.1 * min(lv)
+
+
+ELASTIC_LOSS_DEG = 2.0   # every test's loss angle under this: an elastic element
+ELASTIC_MODEL = "dashpot+linear+gas_spring"   # what an elastic element is fitted as
+
+
+def elastic_summary(camp) -> str | None:
+    """What the device is when nothing in it dissipates (a spring, the rig's own stiffness, a
+    bushing without loss): every test's first-harmonic loss angle under 2 deg.  None when any
+    test dissipates, or a test has no first harmonic."""
+    from bench.characteristics import characteristics
+
+    rows = [characteristics(t) for t in camp.tests]
+    if not rows or any(r.get("k_storage_n_per_m") is None for r in rows):
+        return None
+    ks = np.array([r["k_storage_n_per_m"] for r in rows])
+    kl = np.array([r["k_loss_n_per_m"] for r in rows])
+    loss = np.degrees(np.arctan2(np.abs(kl), np.abs(ks)))
+    if loss.max() >= ELASTIC_LOSS_DEG:
+        return None
+    fr = [t.nominal.frequency for t in camp.tests]
+    txt = (f"not a damper: an elastic element; every loop encloses almost no area (loss angle "
+           f"{loss.min():.2g} to {loss.max():.2g} deg over {min(fr):.3g} to {max(fr):.3g} Hz) "
+           f"and the force follows the displacement with a stiffness of "
+           f"{np.abs(ks).min() / 1e6:.4g} to {np.abs(ks).max() / 1e6:.4g} MN/m; there is no "
+           "dissipation for a damper model to describe (a Maxwell fit locks its dashpot and "
+           "reads the spring as its series stiffness), so no damper effect is diagnosed")
+    if np.all(ks < 0):
+        txt += ("; the force is in antiphase with the displacement: its sign convention is "
+                "inverted (a dissipation-free file cannot show it), or this is a mass")
+    return txt
 
 
 def device_summary(fit: FitResult, findings: list[Finding]) -> str | None:

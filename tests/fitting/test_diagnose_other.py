@@ -127,3 +127,29 @@ def test_diagnose_cli_with_a_broken_file_among_good_ones(tmp_path):
                         str(broken), "--strict", "--quiet"], capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 2 and "zz_broken.csv" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_an_elastic_element_is_said_and_fitted_as_a_spring():
+    """A spring on the rig (the rig's calibration, a bushing without loss), recorded with an
+    offset and noise: nothing dissipates, so friction or a locked dashpot would "explain"
+    it.  The diagnosis says what it is, fits it as a spring, and looks for no damper effect."""
+    t = np.arange(0, 24.0, 1e-3)
+    rng = np.random.default_rng(8)
+    pieces = []
+    for A, f, t0 in ((10e-3, 0.5, 0.0), (5e-3, 2.0, 8.0), (2e-3, 5.0, 16.0)):
+        sel = (t >= t0) & (t < t0 + 8.0)
+        pieces.append(np.where(sel, A * np.sin(2 * np.pi * f * (t - t0)), 0.0))
+    x = np.sum(pieces, axis=0)
+    force = 2.5e6 * x + 40.0 + rng.normal(0, 5.0, len(t))
+    camp = condition_records([RawRecord("spring", t, {"displacement": x, "force": force})])
+    assert len(camp.tests) == 3
+    d, el = _diagnose(camp)
+    assert d["device"].startswith("not a damper: an elastic element")
+    assert d["findings"] == [] and "elastic element" in d["stopped"]
+    assert d["final_model"] == "dashpot+linear+gas_spring"
+    assert d["final_params"]["k_gas"]["value"] == pytest.approx(2.5e6, rel=0.01)
+    assert el < LIMIT_S
+    # a damper with a little loss is not taken for one: the loops enclose area
+    damped = _campaign(presets.preset("yaw-damper-full"), "maxwell", {}, seed=2)
+    from fitting.diagnose import elastic_summary
+    assert elastic_summary(damped) is None
