@@ -508,7 +508,16 @@ def _record(block: Block, raw: bytes, sep, dec, encoding, src: str, opts: Option
             if unit is None:
                 unit = {"time": "s", "displacement": "mm", "force": "n", "temperature": "degc",
                         "velocity": "mm/s"}.get(ch)
-                quality.append(f"no unit for {ch} column {block.header[i]!r}: assumed {unit}")
+                msg = f"no unit for {ch} column {block.header[i]!r}: assumed {unit}"
+                if ch == "time":
+                    # say what seconds imply: a logger counting milliseconds reads as a 1 Hz
+                    # record of 17-minute cycles
+                    dt = np.diff(np.asarray(v, dtype=float)[:2000])
+                    dt = dt[np.isfinite(dt) & (dt > 0)]
+                    if len(dt) and float(np.median(dt)) >= 0.05:
+                        msg += (f" (a sample every {float(np.median(dt)):.3g} s: if the "
+                                "column counts milliseconds, give --unit time=ms)")
+                quality.append(msg)
             q = U.UNITS[unit][0]
             if q == "voltage":
                 raise IngestError(f"{src}: the only {ch} column {block.header[i]!r} is in volts; "

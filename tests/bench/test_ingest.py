@@ -364,3 +364,19 @@ def test_a_constant_velocity_stroke_reads_its_own_speed():
     (sine,) = condition_records([RawRecord("sine", t, {"displacement": xs, "force": fs})]).tests
     assert sine.nominal.velocity == pytest.approx(2 * np.pi * 0.25 * sine.nominal.amplitude)
     assert not any("sinusoidal" in q for q in sine.quality)
+
+
+def test_a_time_without_unit_in_milliseconds_is_pointed_at(tmp_path):
+    t = np.arange(0, 8.0, 1e-3)
+    x = 0.01 * np.sin(2 * np.pi * t)
+    p = tmp_path / "ms.csv"
+    p.write_text("time,position_mm,force_n\n" + "\n".join(
+        f"{a * 1e3:.0f},{b * 1e3:.6f},{2e5 * c:.3f}" for a, b, c in
+        zip(t, x, np.gradient(x, t))) + "\n")
+    camp = ingest([p])
+    assert any("give --unit time=ms" in w for w in camp.warnings)
+    from bench.readers.csvtext import Options as TextOptions
+
+    again = ingest([p], IngestOptions(text=TextOptions(units={"time": "ms"})))
+    assert not any("time column" in w for w in again.warnings)
+    assert again.tests[0].nominal.frequency == pytest.approx(1.0, rel=1e-3)
