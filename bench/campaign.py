@@ -85,6 +85,18 @@ class Campaign:
     meta: dict = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
 
+    def __post_init__(self) -> None:
+        # a test is known by its name (its offset, its held-out fold, its row in every
+        # table): two tests of one name would share them silently
+        names = [t.name for t in self.tests]
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            for i, t in enumerate(self.tests):
+                if t.name in dup:
+                    t.name = f"{t.name}#{i + 1}"
+            self.warnings.append(f"test names {sorted(dup)} occur more than once: numbered "
+                                 "by their place in the campaign (name#N)")
+
     def __iter__(self):
         return iter(self.tests)
 

@@ -558,8 +558,7 @@ def condition_records(records: list[RawRecord], opts: ConditionOptions | None = 
         ts, ws = condition(rec, opts)
         tests += ts
         warnings += ws
-    names = [t.name for t in tests]
-    for i, t in enumerate(tests):  # unique names
-        if names.count(t.name) > 1:
-            t.name = f"{t.name}#{i + 1}"
-    return Campaign(tests, warnings=warnings)
+    camp = Campaign(tests, warnings=warnings)  # (it numbers tests of one name)
+    # tests of one name from one conditioning are expected (the same stem): not a warning
+    camp.warnings = [w for w in camp.warnings if not w.startswith("test names ")]
+    return camp

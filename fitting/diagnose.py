@@ -1191,7 +1191,18 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         prog.done()
     unexplained = None
     rho = fit.metrics.get("residual_lag1_autocorrelation", 0.0)
-    if current_ho > UNEXPLAINED_MARGIN or (fit.metrics["nrmse"] > 0.05 and rho > 0.9):
+    ins = fit.metrics["nrmse"]
+    if current_ho > UNEXPLAINED_MARGIN and ins < UNEXPLAINED_MARGIN and current_ho > 3.0 * ins:
+        # the model meets every test it sees and misses the ones it does not: the tests do
+        # not overlap (constant-velocity strokes each cover one speed; a programme of a few
+        # far-apart tests) - a property of the programme, not a missing effect
+        unexplained = (
+            f"held-out NRMSE {100 * current_ho:.1f} % against {100 * ins:.2f} % in-sample: the "
+            "model meets every test it is fitted to and misses the tests it did not see, so "
+            "the tests do not cover each other's conditions (each its own speeds or "
+            f"frequencies; held out: {holdout_scheme}); the held-out figure measures the test "
+            "programme, not an effect the model lacks - more tests between these would tell")
+    elif current_ho > UNEXPLAINED_MARGIN or (ins > 0.05 and rho > 0.9):
         unexplained = where_unexplained(fit, current_ho, rho)
     d = Diagnosis(base, base_fit, ho_base, wrong, findings, fit, current_ho, all_scores,
                   unexplained, warnings, time.perf_counter() - t0, history, holdout_scheme)

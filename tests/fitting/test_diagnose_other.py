@@ -153,3 +153,30 @@ def test_an_elastic_element_is_said_and_fitted_as_a_spring():
     damped = _campaign(presets.preset("yaw-damper-full"), "maxwell", {}, seed=2)
     from fitting.diagnose import elastic_summary
     assert elastic_summary(damped) is None
+
+
+def test_tests_that_do_not_cover_each_other_are_said_to_be_the_programme():
+    """Three constant-velocity (triangle) tests at 20, 60 and 100 mm/s of a plain Maxwell
+    damper: each covers its own speed, so a held-out test is an extrapolation.  The large
+    held-out error is put down to the programme, not to an effect the model lacks."""
+    t = np.arange(0, 24.0, 1e-3)
+    rng = np.random.default_rng(9)
+    tests = []
+    for A, f in ((0.02, 0.25), (0.02, 0.75), (0.01, 2.5)):
+        tt = t[t < 6.0 / f]
+        ph = (f * tt + 0.25) % 1.0
+        x = A * (4 * np.abs(ph - 0.5) - 1)
+        F = __import__("models").simulate("maxwell", None, tt, x) + rng.normal(0, 5, len(tt))
+        tests += condition_records([RawRecord(f"tri{f:g}", tt, {"displacement": x,
+                                                                 "force": F})]).tests
+    from bench.campaign import Campaign
+    # "tri0.25" and "tri0.75" both name a test "tri0": numbered, not merged (merged, the two
+    # shared one load-cell offset and a position by-pass was "found")
+    camp = Campaign(tests)
+    assert camp.names() == ["tri0#1", "tri0#2", "tri2"] and "more than once" in camp.warnings[0]
+    d, el = _diagnose(camp)
+    assert d["final_metrics"]["nrmse"] < 0.03 and d["findings"] == []
+    assert d["final_metrics"]["holdout_nrmse"] > 0.05
+    assert "measures the test programme" in d["unexplained"]
+    assert "% of the residual is in" not in d["unexplained"]
+    assert el < LIMIT_S

@@ -59,7 +59,7 @@ def test_heat_gun_fade_is_a_finding_and_the_story_holds_together(real_data):
     """The temperature channel is independent evidence: the heat-gun run t2 whose energy per
     cycle falls with it gets thermal_fade as a finding, kappa as the channel says (0.1-1 %/K)
     and a held-out gain; the heat-gun run t1, which heats without fading, gets none; a cause
-    the description names is a finding or rejected with its measured gain; in a minute."""
+    the description names is a finding or rejected with its measured gain; in 90 s."""
     import time
 
     for name, fades in (("t2_3_3_12_12_s5_n100_100psi_with_heat_gun.csv", True),
@@ -67,7 +67,9 @@ def test_heat_gun_fade_is_a_finding_and_the_story_holds_together(real_data):
         t0 = time.perf_counter()
         d = diagnosis_document(diagnose(ingest([real_data / "fsae-dyno" / name]),
                                         progress=False))
-        assert time.perf_counter() - t0 < 60.0
+        # about 45 s here: a guard against the blow-ups of stiff or odd data (minutes), with
+        # room for a slower machine
+        assert time.perf_counter() - t0 < 90.0
         fade = [f for f in d["findings"] if f["effect"] == "thermal_fade"]
         if fades:
             assert fade, [f["effect"] for f in d["findings"]]
