@@ -39,6 +39,10 @@ with its describing function, X the amplitude of the stroke across spring and pl
 and 0 for X <= delta (iterated with c_eq).  Valves are closed at hunting frequencies (the FSD
 by-pass needs a half period longer than t_open; the position by-pass a stroke beyond x_h).
 
+A stiffness in parallel with the whole damper (the card's gas spring k_gas) adds
+n d_y^2 k_gas of yaw stiffness between bogie and carbody; the gas preload is static and does not
+enter.
+
 **Stability.**  The eigenvalues of the first-order system against speed; the critical speed is
 where the least damped oscillatory mode's real part crosses zero (bisected), its frequency and
 its shape (kinetic-energy shares: bogie hunting when the frames and wheelsets carry most of it,
@@ -215,6 +219,7 @@ class YawDamper:
     model: object = None
     values: dict = field(default_factory=dict)
     play: float = 0.0               # free play, half-width [m] (in series with k_s)
+    k_par: float = 0.0              # stiffness in parallel with the whole damper [N/m] (gas)
 
     def k_eq(self, X: float | None) -> float:
         """Describing function of the series spring with its free play at the stroke
@@ -256,7 +261,8 @@ def yaw_damper(model=None, values: dict | None = None, name: str = "") -> YawDam
     h = 1e-4 if (p[K.P_FC] or p[K.P_FCC]) else 1e-6
     c0 = float((law(np.array([h]))[0] - law(np.array([-h]))[0]) / (2 * h))
     # (a model refuses a free play without a series stiffness to sit in)
-    return YawDamper(name or m.name, k_s, c0, law, m, vals, float(p[K.P_PLAY]))
+    return YawDamper(name or m.name, k_s, c0, law, m, vals, float(p[K.P_PLAY]),
+                     float(p[K.P_KPAR]))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -347,6 +353,8 @@ def system_matrix(veh: Vehicle, V: float, damper: YawDamper | None, c_eq: float 
         for j in range(2):
             g = np.zeros(NQ)
             g[_ipb(j)], g[IPC] = 1.0, -1.0
+            if damper.k_par:  # a gas spring acts across the whole damper, play or not
+                K = K + veh.n_dampers * veh.dy ** 2 * damper.k_par * np.outer(g, g)
             if maxwell:
                 k_r = veh.n_dampers * veh.dy ** 2 * (damper.k_s if k_eq is None else k_eq)
                 K = K + k_r * np.outer(g, g)

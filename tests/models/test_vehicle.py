@@ -118,6 +118,21 @@ def test_free_play_is_a_dead_zone_in_series(coach):
         V.yaw_damper("dashpot+backlash", {"play": 1e-3})
 
 
+def test_a_gas_spring_is_yaw_stiffness_across_the_damper(coach):
+    """k_gas acts across the whole damper: n d_y^2 k_gas of yaw stiffness between frame and
+    body (it was ignored); without it the same card is no yaw damper at all."""
+    soft = V.yaw_damper("dashpot+linear+gas_spring", {"c": 10.0, "k_gas": 0.0, "f_gas": 0.0})
+    stiff = V.yaw_damper("dashpot+linear+gas_spring", {"c": 10.0, "k_gas": 1e6, "f_gas": 0.0})
+    assert stiff.k_par == 1e6 and soft.k_par == 0.0
+    A0 = V.system_matrix(coach, 50.0, soft)
+    A1 = V.system_matrix(coach, 50.0, stiff)
+    dK = -(A1 - A0)[V.NQ + V._ipb(0), V._ipb(0)] * coach.I_b   # -M^-1 K, the frame's yaw
+    assert dK == pytest.approx(coach.n_dampers * coach.dy ** 2 * 1e6, rel=1e-9)
+    v0 = vcrit(coach, None)
+    assert vcrit(coach, soft) == pytest.approx(v0, abs=0.1)
+    assert vcrit(coach, stiff) > v0 + 5.0
+
+
 def test_sensitivity_and_band_follow_the_card(coach):
     d = linear(200e3)
     vc = vcrit(coach, d)
