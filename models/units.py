@@ -21,8 +21,10 @@ UNITS: dict[str, tuple[str, float, float]] = {
     "n": ("force", 1.0, 0.0), "kn": ("force", 1e3, 0.0), "dan": ("force", 10.0, 0.0),
     "lbf": ("force", 4.4482216152605, 0.0), "lb": ("force", 4.4482216152605, 0.0),
     "kip": ("force", 4448.2216152605, 0.0), "kgf": ("force", 9.80665, 0.0),
+    "kp": ("force", 9.80665, 0.0),  # kilopond (older German rigs)
     # time
     "s": ("time", 1.0, 0.0), "sec": ("time", 1.0, 0.0), "ms": ("time", 1e-3, 0.0),
+    "us": ("time", 1e-6, 0.0), "µs": ("time", 1e-6, 0.0),
     "min": ("time", 60.0, 0.0),
     # temperature
     "k": ("temperature", 1.0, 0.0), "c": ("temperature", 1.0, 273.15),
@@ -31,7 +33,7 @@ UNITS: dict[str, tuple[str, float, float]] = {
     "°f": ("temperature", 5 / 9, 255.3722222222222), "degf": ("temperature", 5 / 9,
                                                                255.3722222222222),
     # velocity
-    "m/s": ("velocity", 1.0, 0.0), "mm/s": ("velocity", 1e-3, 0.0),
+    "m/s": ("velocity", 1.0, 0.0), "mm/s": ("velocity", 1e-3, 0.0), "cm/s": ("velocity", 1e-2, 0.0),
     "in/s": ("velocity", 0.0254, 0.0), "ips": ("velocity", 0.0254, 0.0),
     # electrical (raw transducer outputs)
     "v": ("voltage", 1.0, 0.0), "mv": ("voltage", 1e-3, 0.0),
