@@ -62,7 +62,11 @@ def table(res: dict) -> str:
     if "maxwell" in f:
         add("fit maxwell (17 tests)", f"{f['maxwell']['dampfit_seconds']:.2f}", "s",
             f"{f['maxwell']['speedup_vs_reference']:.1f}x scipy least_squares reference")
-        add("`dampfit fit` command, maxwell", f"{f['maxwell']['whole_command_seconds']:.1f}", "s", "")
+        m = f["maxwell"]
+        add("`dampfit fit` command, maxwell", f"{m['whole_command_seconds']:.2f}", "s",
+            f"0.5x the reference script ({m['reference_script_seconds']:.2f} s): "
+            f"{m['whole_command_over_reference_script']:.2f}x; the floor any script on these "
+            f"libraries pays: {m.get('shared_floor_over_reference_script', float('nan')):.2f}x")
     if "ifsd" in f:
         add("fit ifsd (staged valve fit)", f"{f['ifsd']['dampfit_seconds']:.1f}", "s", "10 s")
     for label, c in res.get("diagnose", {}).get("cases", {}).items():
