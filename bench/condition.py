@@ -491,11 +491,12 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         # sine (2 pi f A) unless the stroke is not one (constant-velocity triangles of a
         # dyno, a crank's stroke): then the measured one, said
         v_peak = e.velocity
+        non_sine = False
         near = sel & (np.abs(x - (e.mean - mid)) < 0.1 * e.amplitude)
         if near.any():
             v_mid = float(np.median(np.abs(vel[near])))
             if abs(v_mid / e.velocity - 1.0) > NON_SINE:
-                v_peak = v_mid
+                v_peak, non_sine = v_mid, True
                 quality.append(f"the speed at mid-stroke is {v_mid * 1e3:.4g} mm/s, not the "
                                f"{e.velocity * 1e3:.4g} mm/s of a sine of this amplitude and "
                                "frequency (not a sinusoidal stroke): the test's velocity is "
@@ -508,7 +509,7 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
             nominal=Excitation(e.amplitude, e.frequency, v_peak, e.mean - mid),
             source=rec.source, start_s=t0, evaluated=ev, conditioning=conditioning,
             quality=quality,
-            meta={"cycles": ncyc, "sign_inverted": bool(inverted),
+            meta={"cycles": ncyc, "sign_inverted": bool(inverted), "non_sine": non_sine,
                   "sign_corrected": bool(inverted and opts.sign_fix), "mid_position": mid,
                   "ramp_in_half_cycles": w.ramp_in, "ramp_out_half_cycles": w.ramp_out,
                   "start_time": None if rec.start is None else rec.start.isoformat(),

@@ -88,6 +88,10 @@ def prepare(campaign: Campaign, points_per_cycle: int = 100) -> list[FitTest]:
         # over: half the points per cycle beyond 20 cycles (never fewer than 50)
         ncyc = int(test.meta.get("cycles") or 0)
         ppc = points_per_cycle if ncyc <= 20 else max(50, points_per_cycle // 2)
+        if test.meta.get("non_sine"):
+            # a stroke with corners (constant-velocity triangles reverse in a few ms): four
+            # times the points, or the decimation's low-pass rounds the reversals off
+            ppc *= 4
         d = resample_for_fit(test, ppc)
         a, b = d.evaluated if d.evaluated else (d.t[0], d.t[-1])
         mask = (d.t >= a - 1e-9) & (d.t <= b + 1e-9)

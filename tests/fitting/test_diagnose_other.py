@@ -175,7 +175,8 @@ def test_tests_that_do_not_cover_each_other_are_said_to_be_the_programme():
     camp = Campaign(tests)
     assert camp.names() == ["tri0#1", "tri0#2", "tri2"] and "more than once" in camp.warnings[0]
     d, el = _diagnose(camp)
-    assert d["final_metrics"]["nrmse"] < 0.03 and d["findings"] == []
+    # the strokes' corners resolved (four times the points per cycle: 1.5 % -> 0.15 %)
+    assert d["final_metrics"]["nrmse"] < 0.005 and d["findings"] == []
     assert d["final_metrics"]["holdout_nrmse"] > 0.05
     assert "measures the test programme" in d["unexplained"]
     assert "% of the residual is in" not in d["unexplained"]
