@@ -210,6 +210,7 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                 temps[t.name] = float(np.mean(t.temperature))
     out_pts, notes = [], []
     rng = card.fitted_speed_range() if card is not None else None
+    ext = set()  # speeds [mm/s] of the simulated points beyond that range
 
     def beyond(v: float) -> bool:
         """A speed outside the tests the card was identified from (5 % margin)."""
@@ -245,6 +246,7 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                    "source": source, "test": r["name"] if r else None}
             if source == "simulated" and beyond(pt.velocity):
                 rec["extrapolated"] = True
+                ext.add(pt.velocity * 1e3)
             if r is not None and spec.temperature is not None and r["name"] in temps:
                 dT = temps[r["name"]] - spec.temperature
                 rec["temperature_c"] = temps[r["name"]] - 273.15
@@ -291,8 +293,10 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                       "source": source, "test": r.get("name") if r and source == "measured"
                       else None, "checks": checks,
                       "pass": bool(checks) and all(c["pass"] for c in checks)})
-        if source == "simulated" and beyond(2 * math.pi * sp.frequency * sp.amplitude):
+        v_sp = 2 * math.pi * sp.frequency * sp.amplitude
+        if source == "simulated" and beyond(v_sp):
             stiff[-1]["extrapolated"] = True
+            ext.add(v_sp * 1e3)
     limits = []
     if spec.card_limits:
         if card is None:
@@ -310,11 +314,8 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
         notes.append(f"{', '.join(f'{v:g}' for v in sim)} mm/s: no test at "
                      f"{'this point' if len(sim) == 1 else 'these points'}; the card's "
                      "simulation gives them (marked simulated)")
-    ext = sorted({p["velocity_mms"] for p in out_pts if p.get("extrapolated")}
-                 | {2e3 * math.pi * s["frequency_hz"] * s["amplitude_mm"] * 1e-3
-                    for s in stiff if s.get("extrapolated")})
     if ext:
-        notes.append(f"{', '.join(f'{v:.4g}' for v in ext)} mm/s: outside the tests the card "
+        notes.append(f"{', '.join(f'{v:.4g}' for v in sorted(ext))} mm/s: outside the tests the card "
                      f"was identified from ({rng[0] * 1e3:.4g} to {rng[1] * 1e3:.4g} mm/s): "
                      "extrapolated from its law (marked extrapolated)")
     if card is not None:

@@ -79,6 +79,18 @@ class Test:
         return self.window(*self.evaluated) if self.evaluated else self
 
 
+def number_duplicates(tests: list[Test]) -> set[str]:
+    """Number the tests that share a name by their place (name#N), in place; the names that
+    were shared.  A test is known by its name (its offset, its held-out fold, its row in every
+    table): two tests of one name would share them silently."""
+    names = [t.name for t in tests]
+    dup = {n for n in names if names.count(n) > 1}
+    for i, t in enumerate(tests):
+        if t.name in dup:
+            t.name = f"{t.name}#{i + 1}"
+    return dup
+
+
 @dataclass
 class Campaign:
     tests: list[Test]
@@ -86,14 +98,8 @@ class Campaign:
     warnings: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        # a test is known by its name (its offset, its held-out fold, its row in every
-        # table): two tests of one name would share them silently
-        names = [t.name for t in self.tests]
-        dup = {n for n in names if names.count(n) > 1}
+        dup = number_duplicates(self.tests)
         if dup:
-            for i, t in enumerate(self.tests):
-                if t.name in dup:
-                    t.name = f"{t.name}#{i + 1}"
             self.warnings.append(f"test names {sorted(dup)} occur more than once: numbered "
                                  "by their place in the campaign (name#N)")
 

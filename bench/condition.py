@@ -48,7 +48,7 @@ from scipy.optimize import minimize_scalar
 
 from models.signals import loop_work
 
-from .campaign import Campaign, Excitation, Test
+from .campaign import Campaign, Excitation, Test, number_duplicates
 from .record import IngestError, RawRecord
 
 # below this mean loop work per cycle (over force range x stroke) a file's sign is not judged
@@ -559,7 +559,6 @@ def condition_records(records: list[RawRecord], opts: ConditionOptions | None = 
         ts, ws = condition(rec, opts)
         tests += ts
         warnings += ws
-    camp = Campaign(tests, warnings=warnings)  # (it numbers tests of one name)
-    # tests of one name from one conditioning are expected (the same stem): not a warning
-    camp.warnings = [w for w in camp.warnings if not w.startswith("test names ")]
-    return camp
+    # tests of one name from one conditioning are expected (one file stem): numbered, no warning
+    number_duplicates(tests)
+    return Campaign(tests, warnings=warnings)
