@@ -14,10 +14,10 @@ import tempfile
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from bench.ingest import ingest  # noqa: E402
-from fitting.diagnose import diagnose, diagnosis_document  # noqa: E402
+from dampfit.bench.ingest import ingest  # noqa: E402
+from dampfit.fitting.diagnose import diagnose, diagnosis_document  # noqa: E402
 from tests.fitting import independent as ind  # noqa: E402
 from tests.fitting.test_diagnose_pairs import PAIRS  # noqa: E402
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "src"))
 
 PARAMS = {"k_s": 9e6, "c1_rebound": 260e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
           "c1_compression": 240e3, "v_knee_compression": 0.033, "c2_compression": 19e3,
@@ -24,11 +24,11 @@ PARAMS = {"k_s": 9e6, "c1_rebound": 260e3, "v_knee_rebound": 0.035, "c2_rebound"
 
 
 def main() -> None:
-    import models
-    from bench import presets
-    from bench.drive import build_drive
-    from models.card import Card
-    from models.exporters import EXPORTERS, export
+    from dampfit import models
+    from dampfit.bench import presets
+    from dampfit.bench.drive import build_drive
+    from dampfit.models.card import Card
+    from dampfit.models.exporters import EXPORTERS, export
 
     out = {"benchmark": "export", "cpus": os.cpu_count(), "card": "ifsd", "formats": {}}
     card = Card.from_values("ifsd", PARAMS)

@@ -27,13 +27,13 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-import models  # noqa: E402
-from bench import writers, presets, virtual  # noqa: E402
-from bench.condition import condition_records  # noqa: E402
-from bench.record import RawRecord  # noqa: E402
-from fitting.identify import identify, prepare, starting_values  # noqa: E402
+from dampfit import models  # noqa: E402
+from dampfit.bench import writers, presets, virtual  # noqa: E402
+from dampfit.bench.condition import condition_records  # noqa: E402
+from dampfit.bench.record import RawRecord  # noqa: E402
+from dampfit.fitting.identify import identify, prepare, starting_values  # noqa: E402
 
 TRUTH = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
          "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
@@ -67,7 +67,8 @@ def reference_fit(model_name: str, camp, h_max: float) -> dict:
             "values": vals, "success": bool(r.success)}
 
 
-FLOOR = ("import numpy as np, pandas, scipy.optimize, models; m = models.get_model('maxwell'); "
+FLOOR = ("import numpy as np, pandas, scipy.optimize; from dampfit import models; "
+         "m = models.get_model('maxwell'); "
          "t = np.linspace(0.0, 1.0, 200); "
          "models.simulate(m, m.defaults(), t, 0.01 * np.sin(6.0 * t))")
 
@@ -99,7 +100,7 @@ def main() -> None:
             rec_out["speedup_vs_reference"] = ref["seconds"] / el
             folder = writers.write_campaign(run.campaign, tmp / "campaign", force=True)
             t0 = time.perf_counter()
-            p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(folder), "--model",
+            p = subprocess.run([sys.executable, "-m", "dampfit", "fit", str(folder), "--model",
                                 "maxwell", "--json", str(tmp / "fit.json"), "--force", "--quiet"],
                                capture_output=True, text=True)
             rec_out["whole_command_seconds"] = time.perf_counter() - t0

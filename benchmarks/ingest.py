@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "src"))
 
 
 def make_csv(path: Path, rows: int) -> None:
@@ -94,8 +94,8 @@ CHILD = r"""
 import json, resource, sys, time
 t_start = time.perf_counter()
 sys.path.insert(0, {root!r})
-from bench.ingest import IngestOptions, ingest
-from bench.readers.canlog import CanOptions, read_can
+from dampfit.bench.ingest import IngestOptions, ingest
+from dampfit.bench.readers.canlog import CanOptions, read_can
 t0 = time.perf_counter()
 kind, path, dbc = sys.argv[1], sys.argv[2], sys.argv[3]
 if kind == "csv":
@@ -104,7 +104,7 @@ if kind == "csv":
     extra = {{"tests": len(camp), "frequency_hz": camp.tests[0].nominal.frequency,
               "cycles": camp.tests[0].meta["cycles"]}}
 elif kind == "csv-reader":  # the reader alone (no conditioning)
-    from bench.readers.csvtext import read_text, _scan_lines
+    from dampfit.bench.readers.csvtext import read_text, _scan_lines
     import numpy as np
     import pandas
     t0 = time.perf_counter()
@@ -117,13 +117,13 @@ elif kind == "csv-reader":  # the reader alone (no conditioning)
     extra = {{"numba_first_dispatch_s": numba_first}}
 elif kind == "phases":  # where the whole command's time goes, in one process
     import numpy as np
-    from bench.readers.csvtext import _scan_lines
-    from bench.readers.csvtext import read_text
-    from bench.condition import condition
-    from bench.characteristics import characteristics, fv_table
-    from bench.quality import assess
-    from bench.campaign import Campaign
-    import fitting.cli  # noqa: F401  (what the command imports besides)
+    from dampfit.bench.readers.csvtext import _scan_lines
+    from dampfit.bench.readers.csvtext import read_text
+    from dampfit.bench.condition import condition
+    from dampfit.bench.characteristics import characteristics, fv_table
+    from dampfit.bench.quality import assess
+    from dampfit.bench.campaign import Campaign
+    import dampfit.cli.main  # noqa: F401  (what the command imports besides)
     ph = {{"imports_s": time.perf_counter() - t_start}}
     t1 = time.perf_counter()
     _scan_lines(np.zeros(1, np.uint8), np.zeros(256, np.bool_), -1)
@@ -186,9 +186,10 @@ def best_of(kind: str, path: Path, repeat: int) -> dict:
 
 
 def measure(kind: str, path: Path) -> dict:
-    code = CHILD.format(root=str(ROOT))
+    code = CHILD.format(root=str(ROOT / "src"))
     out = subprocess.run([sys.executable, "-c", code, kind, str(path),
-                          str(ROOT / "datasets" / "bench.dbc")], capture_output=True, text=True)
+                          str(ROOT / "src" / "dampfit" / "datasets" / "bench.dbc")],
+                         capture_output=True, text=True)
     if out.returncode != 0:
         raise SystemExit(out.stderr)
     r = json.loads(out.stdout.strip().splitlines()[-1])
@@ -227,7 +228,7 @@ def main() -> None:
     res["csv_reader_over_pandas"] = rd["seconds"] / pd_["seconds"]
     # the whole command, as a user runs it, against pandas.read_csv alone
     out = wd / "ingest.json"
-    cmd = wall([sys.executable, "-m", "fitting.cli", "ingest", str(csv), "--json", str(out),
+    cmd = wall([sys.executable, "-m", "dampfit", "ingest", str(csv), "--json", str(out),
                 "--force"], args.repeat)
     pd_cmd = wall([sys.executable, "-c", f"import pandas; pandas.read_csv({str(csv)!r})"],
                   args.repeat)

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
-import models  # noqa: E402
+from dampfit import models  # noqa: E402
 
 NAMES = ["k_s", "c1_rebound", "v_knee_rebound", "c2_rebound", "c1_compression",
          "v_knee_compression", "c2_compression"]

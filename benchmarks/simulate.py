@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-import models  # noqa: E402
-from models.reference import ifsd_reference, maxwell_reference  # noqa: E402
+from dampfit import models  # noqa: E402
+from dampfit.models.reference import ifsd_reference, maxwell_reference  # noqa: E402
 
 PARAMS = {"k_s": 9e6, "c1_rebound": 260e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
           "c1_compression": 240e3, "v_knee_compression": 0.033, "c2_compression": 19e3}

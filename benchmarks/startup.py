@@ -23,7 +23,7 @@ def best(cmd: list[str], n: int = 5) -> float:
 
 def main() -> None:
     py = sys.executable
-    cli = [py, "-m", "fitting.cli"]
+    cli = [py, "-m", "dampfit"]
     ref = best([py, "-c", "import numpy"])
     res = {"benchmark": "startup", "cpus": os.cpu_count(), "import_numpy_s": ref}
     for label, args in (("help", ["--help"]), ("plan", ["plan", "crh380b-4hz"]),

@@ -1,6 +1,6 @@
-"""The layering is a checked contract (import-linter: fitting -> bench -> models, models
-imports neither, bench never imports fitting) and the code passes ruff; both configured in
-pyproject.toml.  Skipped (not failed) where the tools are not installed."""
+"""The layering is a checked contract (import-linter: cli -> acceptance, vehicle -> fitting ->
+bench -> models -> common) and the code passes ruff; both configured in pyproject.toml.
+Skipped (not failed) where the tools are not installed."""
 import shutil
 import subprocess
 import sys
@@ -25,6 +25,6 @@ def test_import_layers_are_kept():
 
 
 def test_ruff_finds_nothing():
-    r = subprocess.run([_tool("ruff"), "check", "bench", "models", "fitting", "datasets"],
+    r = subprocess.run([_tool("ruff"), "check", "src", "tests", "benchmarks"],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr

@@ -6,11 +6,11 @@ import sys
 import can
 import pytest
 
-from fitting.cli import main
+from dampfit.cli.main import main
 
 
 def run(*args, cwd=None):
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", *args], capture_output=True,
+    p = subprocess.run([sys.executable, "-m", "dampfit", *args], capture_output=True,
                        text=True, cwd=cwd, timeout=300)
     return p.returncode, p.stdout, p.stderr
 

@@ -7,10 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from bench.campaign import control_from_name, parse_control
-from bench.condition import ConditionOptions
-from bench.ingest import IngestOptions, ingest
-from bench.readers.csvtext import Options as TextOptions
+from dampfit.bench.campaign import control_from_name, parse_control
+from dampfit.bench.condition import ConditionOptions
+from dampfit.bench.ingest import IngestOptions, ingest
+from dampfit.bench.readers.csvtext import Options as TextOptions
 
 
 def write(path, header, current=None, seconds=6.0, fs=500.0):
@@ -46,7 +46,7 @@ def test_control_channel_from_the_header(tmp_path, name, quantity, scale):
     assert "control" in test.channels and len(test.channels["control"]) == len(test.t)
     assert any("operating point 0.8" in c for c in test.conditioning)
     # the operating point survives windows and the fitter's decimation
-    from bench.condition import resample_for_fit
+    from dampfit.bench.condition import resample_for_fit
     assert test.steady().control == op and resample_for_fit(test, 50).control == op
 
 
@@ -99,7 +99,7 @@ def test_names_and_values():
 
 def test_cli_refuses_a_bad_control_flag(tmp_path):
     p = write(tmp_path / "run.csv", BASE)
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(p), "--control",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(p), "--control",
                         "0.87"], capture_output=True, text=True)
     assert r.returncode == 2
     assert "--control 0.87:" in r.stderr and "expected a current or a voltage" in r.stderr
@@ -107,7 +107,7 @@ def test_cli_refuses_a_bad_control_flag(tmp_path):
 
 
 def test_conditioned_campaign_keeps_the_control_channel(tmp_path):
-    from bench.ingest import write_conditioned
+    from dampfit.bench.ingest import write_conditioned
 
     rng = np.random.default_rng(4)
     p = write(tmp_path / "run.csv", f"{BASE},voltage [V]",
@@ -118,6 +118,6 @@ def test_conditioned_campaign_keeps_the_control_channel(tmp_path):
     assert back.control.quantity == "voltage"
     # (the conditioned test is cut again: its evaluated window moves by a cycle or so)
     assert back.control.value == pytest.approx(camp.tests[0].control.value, rel=1e-4)
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(p)],
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(p)],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "at 1.98 V" in r.stdout

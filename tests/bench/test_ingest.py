@@ -11,13 +11,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from bench import writers, virtual
-from bench.condition import resample_for_fit
-from bench.ingest import IngestOptions, ingest, summary_rows
-from bench.plan import Cycle, Plan, TestSpec
-from bench.readers.canlog import CanOptions
-from bench.readers.csvtext import read_text
-from bench.record import IngestError
+from dampfit.bench import writers, virtual
+from dampfit.bench.condition import resample_for_fit
+from dampfit.bench.ingest import IngestOptions, ingest, summary_rows
+from dampfit.bench.plan import Cycle, Plan, TestSpec
+from dampfit.bench.readers.canlog import CanOptions
+from dampfit.bench.readers.csvtext import read_text
+from dampfit.bench.record import IngestError
 
 DBC = str(writers.BENCH_DBC)
 
@@ -157,13 +157,13 @@ def test_sign_inverted_file_is_corrected_or_kept(tmp_path, run):
     camp = run.campaign
     folder = writers.write_campaign(camp, tmp_path / "c")
     f = folder / json.loads((folder / "manifest.json").read_text())["tests"][1]["file"]
-    got = ingest([f], IngestOptions(text=__import__("bench.readers.csvtext", fromlist=["x"])
+    got = ingest([f], IngestOptions(text=__import__("dampfit.bench.readers.csvtext", fromlist=["x"])
                                     .Options(flip={"force"})))
     t = got.tests[0]
     assert t.meta["sign_inverted"] and t.meta["sign_corrected"]
     assert any("loop work" in w for w in got.warnings)
-    from bench.condition import ConditionOptions
-    kept = ingest([f], IngestOptions(text=__import__("bench.readers.csvtext", fromlist=["x"])
+    from dampfit.bench.condition import ConditionOptions
+    kept = ingest([f], IngestOptions(text=__import__("dampfit.bench.readers.csvtext", fromlist=["x"])
                                      .Options(flip={"force"}),
                                      condition=ConditionOptions(sign_fix=False)))
     assert kept.tests[0].meta["sign_inverted"] and not kept.tests[0].meta["sign_corrected"]
@@ -171,7 +171,7 @@ def test_sign_inverted_file_is_corrected_or_kept(tmp_path, run):
 
 
 def test_resampling_never_aliases():
-    from bench.campaign import Excitation, Test
+    from dampfit.bench.campaign import Excitation, Test
     fs, f = 5000.0, 1.0
     t = np.arange(0, 6, 1 / fs)
     x = 0.01 * np.sin(2 * np.pi * f * t)
@@ -239,7 +239,7 @@ def test_bad_can_inputs(tmp_path, run):
 
 def test_cli_bad_input_exit_2_and_no_output(tmp_path):
     p = _csv(tmp_path, "time_s,displacement_mm,temp_c\n" + GOOD_ROWS)
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(p), "--out",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(p), "--out",
                         str(tmp_path / "out")], capture_output=True, text=True)
     assert r.returncode == 2 and "no force column" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
@@ -247,7 +247,7 @@ def test_cli_bad_input_exit_2_and_no_output(tmp_path):
 
 def test_cli_ingest_json_fields(tmp_path, run):
     folder = writers.write_campaign(run.campaign, tmp_path / "c", "de")
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(folder), "--json", "-",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(folder), "--json", "-",
                         "--out", str(tmp_path / "cond")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
@@ -280,12 +280,12 @@ def test_csv_reader_fuzz(tmp_path, blob):
 def test_sign_is_judged_per_file_not_per_test():
     """A channel delay can make the loop of a nearly elastic fast test negative: that test is
     reported, not flipped, when the rest of the file dissipates."""
-    from bench.condition import condition
+    from dampfit.bench.condition import condition
     tests = (TestSpec("slow", Cycle.of(amplitude=10e-3, frequency=0.5), cycles=3),
              TestSpec("fast", Cycle.of(amplitude=0.5e-3, frequency=20.0), cycles=8))
     r = virtual.run_plan(Plan("d", tests, pause=1.0), "maxwell+channel_delay",
                          {"delay": 0.004}, virtual.DAQ(seed=1))
-    rec = __import__("bench.record", fromlist=["RawRecord"]).RawRecord(
+    rec = __import__("dampfit.bench.record", fromlist=["RawRecord"]).RawRecord(
         "x", r.t, {"displacement": r.x, "force": r.force})
     ts, ws = condition(rec)
     assert [t.meta["sign_inverted"] for t in ts] == [False, False]
@@ -300,8 +300,8 @@ def test_a_file_whose_force_lags_past_a_quarter_period_is_not_flipped(phase_deg,
     the loop work is negative but the force is in phase with the displacement.  An inverted
     sign mirrors the whole complex stiffness (phase 60 -> 240 deg): only then is it flipped.
     (A lag beyond 180 deg from the velocity cannot be told from an inversion by one file.)"""
-    from bench.condition import condition
-    from bench.record import RawRecord
+    from dampfit.bench.condition import condition
+    from dampfit.bench.record import RawRecord
 
     f, A = 15.0, 0.6e-3
     t = np.arange(0, 0.5 + 6 / f + 0.5, 1 / 2500)
@@ -319,10 +319,10 @@ def test_a_file_whose_force_lags_past_a_quarter_period_is_not_flipped(phase_deg,
 def test_saturation_is_told_from_a_flat_top_on_a_coarse_quantum():
     """A load cell that saturates is flagged; a damper force whose top is flat because the
     law is (above its knee) and the channel has 10 N per bit (a CAN signal) is not."""
-    import models
-    from bench.condition import condition_records
-    from bench.quality import assess
-    from bench.record import RawRecord
+    from dampfit import models
+    from dampfit.bench.condition import condition_records
+    from dampfit.bench.quality import assess
+    from dampfit.bench.record import RawRecord
 
     t = np.arange(0, 10.0, 1 / 400)
     x = 0.02 * np.clip(t * 0.5, 0, 1) * np.clip((10.0 - t) * 0.5, 0, 1) * np.sin(np.pi * t)
@@ -367,10 +367,10 @@ def test_an_elastic_element_keeps_its_sign(tmp_path):
 def test_a_constant_velocity_stroke_reads_its_own_speed():
     """A dyno's triangle stroke (constant velocity 4 A f): the F-v reading pairs the force at
     mid-stroke with the speed there, not with the 2 pi f A of a sine; a sine keeps 2 pi f A."""
-    import models
-    from bench.characteristics import fv_table
-    from bench.condition import condition_records
-    from bench.record import RawRecord
+    from dampfit import models
+    from dampfit.bench.characteristics import fv_table
+    from dampfit.bench.condition import condition_records
+    from dampfit.bench.record import RawRecord
 
     t = np.arange(0, 24.0, 1e-3)
     ph = (0.25 * t + 0.25) % 1.0
@@ -399,7 +399,7 @@ def test_a_time_without_unit_in_milliseconds_is_pointed_at(tmp_path):
         zip(t, x, np.gradient(x, t))) + "\n")
     camp = ingest([p])
     assert any("give --unit time=ms" in w for w in camp.warnings)
-    from bench.readers.csvtext import Options as TextOptions
+    from dampfit.bench.readers.csvtext import Options as TextOptions
 
     again = ingest([p], IngestOptions(text=TextOptions(units={"time": "ms"})))
     assert not any("time column" in w for w in again.warnings)

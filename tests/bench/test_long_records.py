@@ -5,10 +5,10 @@ is not clean still goes line by line and says where."""
 import numpy as np
 import pytest
 
-from bench.condition import _local_medians, fminbound, gradient_of
-from bench.readers import csvtext as C
-from bench.readers.columns import Options
-from bench.record import IngestError
+from dampfit.bench.condition import _local_medians, fminbound, gradient_of
+from dampfit.bench.readers import csvtext as C
+from dampfit.bench.readers.columns import Options
+from dampfit.bench.record import IngestError
 
 
 def _long_csv(path, n=40_000, bad=None, sep=",", dec="."):

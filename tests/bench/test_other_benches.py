@@ -7,10 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from bench import writers, virtual
-from bench.ingest import IngestOptions, ingest
-from bench.plan import Cycle, Plan, TestSpec
-from bench.record import IngestError
+from dampfit.bench import writers, virtual
+from dampfit.bench.ingest import IngestOptions, ingest
+from dampfit.bench.plan import Cycle, Plan, TestSpec
+from dampfit.bench.record import IngestError
 
 
 def _plan_3cycle_slow():
@@ -97,7 +97,7 @@ def test_dropout_rows_cut_the_record_and_are_named(tmp_path):
 
 def test_dropout_through_the_cli(tmp_path):
     p = _dropout_file(tmp_path / "drop.csv", n_bad=5, where=7000)
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(p), "--json", "-"],
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(p), "--json", "-"],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr
@@ -128,7 +128,7 @@ def test_bad_file_in_a_folder_through_the_cli(tmp_path, slow_run):
     folder = writers.write_campaign(slow_run.campaign, tmp_path / "c", "plain")
     (folder / "manifest.json").unlink()
     (folder / "notes.txt").write_text("operator: the rig stopped twice\n")
-    cmd = [sys.executable, "-m", "fitting.cli", "ingest", str(folder)]
+    cmd = [sys.executable, "-m", "dampfit", "ingest", str(folder)]
     r = subprocess.run(cmd + ["--json", "-"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
@@ -169,7 +169,7 @@ def blf_log(tmp_path_factory, slow_run):
 
 
 def _blf_ingest(path):
-    from bench.readers.canlog import CanOptions
+    from dampfit.bench.readers.canlog import CanOptions
 
     return ingest([path], IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC))))
 
@@ -206,7 +206,7 @@ def test_blf_with_an_overwritten_header_is_read(tmp_path, blf_log):
     camp = _blf_ingest(bad)
     assert len(camp.tests) == len(_blf_ingest(blf_log).tests)
     assert any("header is damaged" in w for w in camp.warnings)
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(bad), "--dbc",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(bad), "--dbc",
                         str(writers.BENCH_DBC), "--json", "-"], capture_output=True, text=True)
     assert r.returncode == 0 and "Traceback" not in r.stderr
 
@@ -214,7 +214,7 @@ def test_blf_with_an_overwritten_header_is_read(tmp_path, blf_log):
 def test_lost_test_does_not_shift_the_names(tmp_path, blf_log):
     """A plan's names are matched by excitation: a test lost to damage leaves the others'
     names right, and the lost one is named."""
-    from bench.ingest import assign_names
+    from dampfit.bench.ingest import assign_names
 
     camp = _blf_ingest(blf_log)
     plan = _plan_3cycle_slow()
@@ -230,15 +230,15 @@ def test_pauses_of_a_continuous_can_log_are_no_tests(tmp_path):
     """A CAN log with pauses between tests (the displacement held between frames, quantised):
     the noise in a pause forms 'periodic' half-cycles of a few micrometres at a few samples
     each; with one evaluated cycle enough for a test they must still not become tests."""
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "bench", "crh380b-4hz", "--model",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "bench", "crh380b-4hz", "--model",
                         "maxwell", "--out", str(tmp_path / "c.blf")], capture_output=True,
                        text=True)
     assert r.returncode == 0, r.stderr
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(tmp_path / "c.blf"),
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(tmp_path / "c.blf"),
                         "--json", "-"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert [t["name"] for t in doc["tests"]] == [f"4hz-{v}mms" for v in (10, 20, 30, 40, 50, 60)]
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "ingest", str(tmp_path / "c.blf")],
+    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(tmp_path / "c.blf")],
                        capture_output=True, text=True)
     assert r.returncode == 0 and "Traceback" not in r.stderr

@@ -6,11 +6,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bench import drive as drv
-from bench import planfile, presets
-from bench.limits import RIGS, Rig, check_plan, model_peak_force
-from bench.plan import Cycle, Plan, PlanError, TestSpec
-from bench.presets import round_as_printed
+from dampfit.bench import drive as drv
+from dampfit.bench import planfile, presets
+from dampfit.bench.limits import RIGS, Rig, check_plan, model_peak_force
+from dampfit.bench.plan import Cycle, Plan, PlanError, TestSpec
+from dampfit.bench.presets import round_as_printed
 
 
 @settings(max_examples=100, deadline=None)

@@ -10,12 +10,12 @@ import sys
 import numpy as np
 import pytest
 
-from bench import virtual
-from bench.ingest import IngestOptions, ingest, reader_for
-from bench.plan import Cycle, Plan, TestSpec
-from bench.readers.columns import Options as TextOptions
-from bench.readers.csvtext import read_text
-from bench.record import IngestError
+from dampfit.bench import virtual
+from dampfit.bench.ingest import IngestOptions, ingest, reader_for
+from dampfit.bench.plan import Cycle, Plan, TestSpec
+from dampfit.bench.readers.columns import Options as TextOptions
+from dampfit.bench.readers.csvtext import read_text
+from dampfit.bench.record import IngestError
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +79,7 @@ def test_headerless_ascii_needs_positions_and_says_which(tmp_path, run):
 def test_headerless_ascii_through_the_cli(tmp_path, run):
     f = tmp_path / "f.txt"
     _save_ascii(f, run)
-    cmd = [sys.executable, "-m", "fitting.cli", "ingest", str(f), "--json", "-"]
+    cmd = [sys.executable, "-m", "dampfit", "ingest", str(f), "--json", "-"]
     bad = subprocess.run(cmd, capture_output=True, text=True)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert "--column time=1" in bad.stderr
@@ -150,7 +150,7 @@ def test_mat_v5_vectors_struct_fields_and_units(tmp_path, run):
 
 
 def ingest_records(f, **kw):
-    from bench.ingest import reader_for as rf
+    from dampfit.bench.ingest import reader_for as rf
     return rf(f)[1](f, IngestOptions(text=TextOptions(**kw)))
 
 

@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import models
-from bench import writers, presets, virtual
-from bench.plan import Cycle, Plan, TestSpec
+from dampfit import models
+from dampfit.bench import writers, presets, virtual
+from dampfit.bench.plan import Cycle, Plan, TestSpec
 
 DAQ = virtual.DAQ(force_noise=0.0, displacement_noise=0.0, temperature_noise=0.0)
 

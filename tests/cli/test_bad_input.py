@@ -6,9 +6,9 @@ import sys
 import numpy as np
 import pytest
 
-from bench import writers
-from fitting.cli import main
-from models.card import Card
+from dampfit.bench import writers
+from dampfit.cli.main import main
+from dampfit.models.card import Card
 
 GOOD_ROWS = "\n".join(f"{i * 0.01:.2f},{5 * np.sin(i * 0.0628):.4f},{1000 * np.cos(i * 0.0628):.2f}"
                       for i in range(700))
@@ -157,10 +157,10 @@ def test_existing_outputs_are_not_overwritten(files, tmp_path, capsys):
 
 
 def test_debug_shows_the_traceback():
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "--debug", "models", "nosuch"],
+    r = subprocess.run([sys.executable, "-m", "dampfit", "--debug", "models", "nosuch"],
                        capture_output=True, text=True)
     assert r.returncode != 0 and "Traceback" in r.stderr and "unknown model" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "models", "nosuch"],
+    r = subprocess.run([sys.executable, "-m", "dampfit", "models", "nosuch"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr
 

@@ -22,11 +22,11 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from bench import virtual
-from bench.presets import from_lists
-from fitting.cli import main
-from models.card import Card
-from models.elements import TableLaw
+from dampfit.bench import virtual
+from dampfit.bench.presets import from_lists
+from dampfit.cli.main import main
+from dampfit.models.card import Card
+from dampfit.models.elements import TableLaw
 
 DEEP = "__DEEP__"           # replaced in the text by arrays nested 100,000 levels deep
 DEEP_TEXT = "[" * 100_000 + "]" * 100_000
@@ -44,7 +44,7 @@ def _base_cards() -> list[dict]:
                          correlation={"k_s,c1_rebound": 0.4},
                          measurement={"offset": {"value": 12.0, "unit": "N", "stderr": None,
                                                  "doc": "load-cell offset"}})
-    m = __import__("models").get_model("maxwell").extend(
+    m = __import__("dampfit.models", fromlist=["x"]).get_model("maxwell").extend(
         TableLaw([0.0, 0.05, 0.1, 0.3], [0.0, 2000.0, 3000.0, 5000.0]))
     b = Card.from_values(m, {}, characterise=True)
     return [json.loads(json.dumps(c.to_dict())) for c in (a, b)]
@@ -110,7 +110,7 @@ def damaged_cards(draw):
 def world(tmp_path_factory):
     d = tmp_path_factory.mktemp("fuzz")
     run = virtual.run_plan(from_lists([25.0], None, [30.0, 60.0], cycles=2), "maxwell")
-    from bench import writers
+    from dampfit.bench import writers
 
     writers.write_campaign(run.campaign, d / "camp", "plain")
     (d / "lot").mkdir()
@@ -358,7 +358,7 @@ def test_no_traceback_reaches_stderr(tmp_path, argv):
     card = _card_file(tmp_path, lambda d: d.__setitem__("kstar", DEEP))
     out = tmp_path / "out"
     out.mkdir()
-    r = subprocess.run([sys.executable, "-m", "fitting.cli"]
+    r = subprocess.run([sys.executable, "-m", "dampfit"]
                        + [a.format(card=card, out=out) for a in argv],
                        capture_output=True, text=True)
     assert r.returncode == 2

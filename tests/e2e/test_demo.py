@@ -20,7 +20,7 @@ def readme_demo_command() -> list[str]:
     cmd = shlex.split(first.split("&&")[-1])
     assert cmd[0] == "dampfit" and cmd[1] == "demo", first
     exe = shutil.which("dampfit")
-    return ([exe] if exe else [sys.executable, "-m", "fitting.cli"]) + cmd[1:]
+    return ([exe] if exe else [sys.executable, "-m", "dampfit"]) + cmd[1:]
 
 
 @pytest.mark.slow
@@ -60,7 +60,7 @@ def test_readme_demo_command_runs_and_writes_outputs(tmp_path):
     assert "fsd_bypass" in html and "What is wrong" in html
     # the tests carry the plan's names
     assert {w["tests"][0] for w in diag["wrong"]} <= {t["name"] for t in json.loads(
-        (ROOT / "datasets" / "demo" / "truth.json").read_text())["tests"]}
+        (ROOT / "src" / "dampfit" / "datasets" / "demo" / "truth.json").read_text())["tests"]}
     # a second run without --force refuses and leaves the outputs alone
     before = (out / "final_card.json").read_bytes()
     p2 = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600)
@@ -70,11 +70,11 @@ def test_readme_demo_command_runs_and_writes_outputs(tmp_path):
 
 @pytest.mark.slow
 def test_shipped_demo_data_is_what_its_script_makes(tmp_path):
-    sys.path.insert(0, str(ROOT / "datasets" / "demo"))
+    sys.path.insert(0, str(ROOT / "src" / "dampfit" / "datasets" / "demo"))
     from make_demo_data import make
 
     truth = make(tmp_path)
-    shipped = ROOT / "datasets" / "demo"
+    shipped = ROOT / "src" / "dampfit" / "datasets" / "demo"
     assert truth["params"] == json.loads((shipped / "truth.json").read_text())["params"]
     assert (tmp_path / "yaw-damper-full.toml").read_text() == \
         (shipped / "yaw-damper-full.toml").read_text()

@@ -9,11 +9,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from bench import accept as A
-from bench import virtual
-from bench.ingest import ingest
-from fitting.batch import run_batch
-from models.card import Card
+from dampfit.acceptance import spec as A
+from dampfit.bench import virtual
+from dampfit.bench.ingest import ingest
+from dampfit.acceptance.fleet import run_batch
+from dampfit.models.card import Card
 
 NOMINAL = {"k_s": 10e6, "c1_rebound": 250e3, "v_knee_rebound": 0.03, "c2_rebound": 20e3,
            "c1_compression": 250e3, "v_knee_compression": 0.03, "c2_compression": 20e3}
@@ -108,7 +108,7 @@ def test_accept_one_damper_and_a_point_outside_the_tests(lot, tmp_path):
 
 def test_accept_command_exit_codes(lot, tmp_path):
     root, truth, spec = lot
-    run = [sys.executable, "-m", "fitting.cli", "accept", "--spec", str(spec), "--json", "-"]
+    run = [sys.executable, "-m", "dampfit", "accept", "--spec", str(spec), "--json", "-"]
     ok = subprocess.run(run + [str(root / "lot" / "D0001")], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     bad = subprocess.run(run + [str(root / "lot" / STIFF), "--report", str(tmp_path / "r")],
@@ -197,7 +197,7 @@ def _kill_multiprocessing_children(jsonl, stop, killed):
     while not stop.is_set():
         if jsonl.is_file() and jsonl.read_text().count("\n") >= 1:
             cluster = [p for p in psutil.Process().children()
-                       if "fitting.batch --cluster" in " ".join(p.cmdline())]
+                       if "dampfit.acceptance.fleet --cluster" in " ".join(p.cmdline())]
             for p in cluster[0].children(recursive=True):
                 try:
                     if "multiprocessing" in " ".join(p.cmdline()):
@@ -216,7 +216,7 @@ def test_a_batch_that_loses_its_workers_says_so_in_one_line(lot, sequential, tmp
     every semaphore it no longer knows: they go to the cluster's log, not to the terminal)."""
     import threading
 
-    from fitting.cli import main
+    from dampfit.cli.main import main
 
     root, _, spec = lot
     out = tmp_path / "b"
@@ -247,7 +247,7 @@ def kills_its_worker(serial, path, spec_text, model, digest):
     import os
     import signal
 
-    from fitting.batch import process_damper
+    from dampfit.acceptance.fleet import process_damper
 
     if serial == "D0002":
         os.kill(os.getpid(), signal.SIGKILL)
@@ -258,7 +258,7 @@ def kills_its_worker(serial, path, spec_text, model, digest):
 def test_a_damper_that_kills_every_worker_is_an_error_row(lot, tmp_path, monkeypatch):
     import shutil
 
-    import fitting.batch as B
+    import dampfit.acceptance.fleet as B
 
     root, _, spec = lot
     small = tmp_path / "small"

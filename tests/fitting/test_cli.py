@@ -6,11 +6,11 @@ import sys
 import numpy as np
 import pytest
 
-from fitting.cli import main
+from dampfit.cli.main import main
 
 
 def run(*args, cwd=None):
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", *args], capture_output=True,
+    p = subprocess.run([sys.executable, "-m", "dampfit", *args], capture_output=True,
                        text=True, cwd=cwd, timeout=300)
     return p.returncode, p.stdout, p.stderr
 
@@ -97,7 +97,7 @@ def test_output_tables_read_with_pandas_and_no_options(tmp_path):
 
     import pandas as pd
 
-    from fitting.cli import main
+    from dampfit.cli.main import main
 
     out = tmp_path / "f.csv"
     assert main(["simulate", "maxwell", "--sine", "2.5,1.91", "--out", str(out)]) == 0

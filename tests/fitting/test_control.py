@@ -9,14 +9,14 @@ import sys
 import numpy as np
 import pytest
 
-from bench.campaign import Campaign
-from bench.plan import Plan
-from bench.presets import from_lists
-from bench.virtual import DAQ, run_control_plan
-from fitting.control import fit_by_control, fit_law, group_by_control
-from fitting.identify import FitError
-from models.card import load_card
-from models.control import ControlLaw, ParamLaw
+from dampfit.bench.campaign import Campaign
+from dampfit.bench.plan import Plan
+from dampfit.bench.presets import from_lists
+from dampfit.bench.virtual import DAQ, run_control_plan
+from dampfit.fitting.control import fit_by_control, fit_law, group_by_control
+from dampfit.fitting.identify import FitError
+from dampfit.models.card import load_card
+from dampfit.models.control import ControlLaw, ParamLaw
 
 # f_c(I) saturating (the MR fluid's yield stress with the field), c0(I) rising linearly
 TRUTH = ControlLaw("current", {"f_c": ParamLaw("polynomial", [80.0, 900.0, -150.0]),
@@ -99,11 +99,11 @@ def test_tests_without_an_operating_point_are_refused(run):
 
 @pytest.mark.slow
 def test_cli_fit_by_control_card_and_simulate(run, tmp_path):
-    from bench.writers import write_campaign
+    from dampfit.bench.writers import write_campaign
 
     folder = write_campaign(run.campaign, tmp_path / "mr")  # the current in the file names
     card, js, png = tmp_path / "mr.json", tmp_path / "fit.json", tmp_path / "law.png"
-    cmd = [sys.executable, "-m", "fitting.cli", "fit", str(folder), "--model", "bingham",
+    cmd = [sys.executable, "-m", "dampfit", "fit", str(folder), "--model", "bingham",
            "--by-control", "--control-law", "polynomial-2", "--card", str(card), "--json",
            str(js), "--plot", str(png), "--quiet"]
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -117,12 +117,12 @@ def test_cli_fit_by_control_card_and_simulate(run, tmp_path):
     _, at12 = c.build(control="1.2A")
     assert at12["f_c"] == pytest.approx(TRUTH.laws["f_c"](1.2), rel=0.03)
     out = tmp_path / "sim.csv"
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "simulate", str(card), "--control",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(card), "--control",
                         "2.5A", "--sine", "10,1", "--out", str(out)], capture_output=True,
                        text=True)
     assert r.returncode == 0, r.stderr
     assert "outside the currents the card was identified over" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "simulate", str(card), "--control",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(card), "--control",
                         "0.8V", "--sine", "10,1", "--out", str(tmp_path / "s2.csv")],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "the card's input is a current" in r.stderr
@@ -153,22 +153,22 @@ def test_bouc_wen_device_recovers_yield_force_and_damping():
 
 @pytest.mark.slow
 def test_cli_bench_runs_a_control_card_at_its_operating_points(tmp_path):
-    from models.card import Card
+    from dampfit.models.card import Card
 
     card = Card.from_values("bingham", TRUTH.values_at(1.0), control=TRUTH, characterise=False)
     path = card.save(tmp_path / "truth.json")
     out = tmp_path / "camp"
     small = ["--amplitude", "10", "--frequency", "0.5,1"]
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "bench", *small, "--card", str(path),
+    r = subprocess.run([sys.executable, "-m", "dampfit", "bench", *small, "--card", str(path),
                         "--control", "0,1,2A", "--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "at 3 operating points (0, 1, 2 A)" in r.stdout
-    from bench.ingest import ingest
+    from dampfit.bench.ingest import ingest
 
     camp = ingest([out])
     assert sorted({round(t.control.value, 3) for t in camp.tests}) == [0.0, 1.0, 2.0]
     assert all(t.control.source.startswith("file name") for t in camp.tests)
-    bad = subprocess.run([sys.executable, "-m", "fitting.cli", "bench", *small,
+    bad = subprocess.run([sys.executable, "-m", "dampfit", "bench", *small,
                           "--card", str(path), "--control", "0,1,2V", "--out",
                           str(tmp_path / "x")], capture_output=True, text=True)
     assert bad.returncode == 2 and "the card's input is a current" in bad.stderr
@@ -179,7 +179,7 @@ def test_diagnosis_groups_the_tests_by_the_current(run, tmp_path):
     """A campaign at five coil currents is diagnosed at one operating point (the search needs
     one device), and the final model is then fitted at every current: the JSON's 'control'
     holds each parameter against the current, the text says where the search ran."""
-    from fitting.diagnose import diagnose
+    from dampfit.fitting.diagnose import diagnose
 
     d = diagnose(run.campaign, base="bingham", progress=False)
     doc = d.to_dict()
@@ -194,7 +194,7 @@ def test_diagnosis_groups_the_tests_by_the_current(run, tmp_path):
             TRUTH.values_at(r["input"])["f_c"], rel=0.05)
     assert "control input: the search ran at" in d.report(doc)
     json.dumps(doc)  # the document is JSON as it stands
-    from fitting.report import write_diagnosis_report
+    from dampfit.fitting.report import write_diagnosis_report
 
     page = write_diagnosis_report(d, doc, tmp_path / "rep")
     assert (tmp_path / "rep" / "control.png").stat().st_size > 1000

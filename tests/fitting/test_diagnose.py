@@ -7,12 +7,12 @@ import sys
 import numpy as np
 import pytest
 
-from bench import writers, presets, virtual
-from bench.condition import condition_records
-from bench.record import RawRecord
-from fitting.diagnose import diagnose, diagnosis_document
-from fitting.effects import EFFECTS, candidates
-import models
+from dampfit.bench import writers, presets, virtual
+from dampfit.bench.condition import condition_records
+from dampfit.bench.record import RawRecord
+from dampfit.fitting.diagnose import diagnose, diagnosis_document
+from dampfit.fitting.effects import EFFECTS, candidates
+from dampfit import models
 
 BASE = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
         "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
@@ -94,7 +94,7 @@ def test_diagnose_cli(tmp_path):
     r = virtual.run_plan(camp_plan, "ifsd", {**BASE, "t_open": 0.5, "force_ratio": 0.4},
                          virtual.DAQ(seed=3), virtual.BenchTerms(offset=50.0))
     folder = writers.write_campaign(r.campaign, tmp_path / "c")
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder), "--json",
+    p = subprocess.run([sys.executable, "-m", "dampfit", "diagnose", str(folder), "--json",
                         "-", "--quiet", "--report", str(tmp_path / "rep"), "--card",
                         str(tmp_path / "card.json")], capture_output=True, text=True,
                        timeout=600)

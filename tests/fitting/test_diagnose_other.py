@@ -10,11 +10,11 @@ import time
 import numpy as np
 import pytest
 
-from bench import writers, presets, virtual
-from bench.condition import condition_records
-from bench.plan import Cycle, Plan, TestSpec
-from bench.record import RawRecord
-from fitting.diagnose import diagnose, diagnosis_document
+from dampfit.bench import writers, presets, virtual
+from dampfit.bench.condition import condition_records
+from dampfit.bench.plan import Cycle, Plan, TestSpec
+from dampfit.bench.record import RawRecord
+from dampfit.fitting.diagnose import diagnose, diagnosis_document
 
 from tests.fitting.test_diagnose import BASE
 
@@ -22,7 +22,7 @@ LIMIT_S = 60.0
 
 
 def _campaign(plan, model, truth, seed, offset=120.0):
-    known = __import__("models").get_model(model).params
+    known = __import__("dampfit.models", fromlist=["x"]).get_model(model).params
     r = virtual.run_plan(plan, model, {k: v for k, v in {**BASE, **truth}.items() if k in known},
                          virtual.DAQ(seed=seed), virtual.BenchTerms(offset=offset))
     return condition_records([RawRecord("virtual", r.t, {"displacement": r.x, "force": r.force,
@@ -117,13 +117,13 @@ def test_diagnose_cli_with_a_broken_file_among_good_ones(tmp_path):
     folder = writers.write_campaign(r.campaign, tmp_path / "c")
     broken = tmp_path / "zz_broken.csv"
     broken.write_text("time_s,displacement_mm,force_n\n0,0.1,2\n")
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder),
+    p = subprocess.run([sys.executable, "-m", "dampfit", "diagnose", str(folder),
                         str(broken), "--json", "-", "--quiet"], capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 0, p.stderr
     doc = json.loads(p.stdout)
     assert any("zz_broken.csv" in w for w in doc["warnings"])
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "diagnose", str(folder),
+    p = subprocess.run([sys.executable, "-m", "dampfit", "diagnose", str(folder),
                         str(broken), "--strict", "--quiet"], capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 2 and "zz_broken.csv" in p.stderr and "Traceback" not in p.stderr
@@ -151,7 +151,7 @@ def test_an_elastic_element_is_said_and_fitted_as_a_spring():
     assert el < LIMIT_S
     # a damper with a little loss is not taken for one: the loops enclose area
     damped = _campaign(presets.preset("yaw-damper-full"), "maxwell", {}, seed=2)
-    from fitting.diagnose import elastic_summary
+    from dampfit.fitting.diagnose import elastic_summary
     assert elastic_summary(damped) is None
 
 
@@ -166,10 +166,11 @@ def test_tests_that_do_not_cover_each_other_are_said_to_be_the_programme():
         tt = t[t < 6.0 / f]
         ph = (f * tt + 0.25) % 1.0
         x = A * (4 * np.abs(ph - 0.5) - 1)
-        F = __import__("models").simulate("maxwell", None, tt, x) + rng.normal(0, 5, len(tt))
+        F = (__import__("dampfit.models", fromlist=["x"]).simulate("maxwell", None, tt, x)
+             + rng.normal(0, 5, len(tt)))
         tests += condition_records([RawRecord(f"tri{f:g}", tt, {"displacement": x,
                                                                  "force": F})]).tests
-    from bench.campaign import Campaign
+    from dampfit.bench.campaign import Campaign
     # "tri0.25" and "tri0.75" both name a test "tri0": numbered, not merged (merged, the two
     # shared one load-cell offset and a position by-pass was "found")
     camp = Campaign(tests)

@@ -12,8 +12,8 @@ import time
 import numpy as np
 import pytest
 
-from bench.ingest import ingest
-from fitting.diagnose import diagnose, diagnosis_document
+from dampfit.bench.ingest import ingest
+from dampfit.fitting.diagnose import diagnose, diagnosis_document
 
 from tests.fitting import independent as ind
 

@@ -5,9 +5,9 @@ the temperature channel while the other heat-gun run, whose energy per cycle doe
 is reported without one."""
 import pytest
 
-from bench.ingest import ingest
-from fitting.diagnose import diagnose, diagnosis_document, temperature_trends
-from fitting.identify import identify
+from dampfit.bench.ingest import ingest
+from dampfit.fitting.diagnose import diagnose, diagnosis_document, temperature_trends
+from dampfit.fitting.identify import identify
 
 SAME_VALVING = ["t1_1_1_18_18_s1_n10_100psi.csv", "t1_1_1_18_18_s1_n10_150psi.csv",
                 "t1_1_1_18_18_s5_n10_150psi.csv", "t1_1_1_18_18_s5_n10_50psi.csv"]
@@ -35,7 +35,7 @@ def test_gas_force_grows_with_the_pressure_in_the_names(real_data):
 
 def test_single_file_static_force_is_not_split(real_data):
     camp = ingest([real_data / "fsae-dyno" / "t1_1_1_18_18_s5_n10_150psi.csv"])
-    from fitting.diagnose import static_forces
+    from dampfit.fitting.diagnose import static_forces
 
     s = static_forces(identify(camp, "maxwell", progress=False))
     assert s["gas_fit"] is None
@@ -111,7 +111,7 @@ def _brfd(real_data, name):
     a settle cycle evaluated rather than leave a single cycle)."""
     import time
 
-    from bench.ingest import IngestOptions
+    from dampfit.bench.ingest import IngestOptions
 
     opts = IngestOptions()
     opts.condition.keep_cycles = 2

@@ -7,14 +7,14 @@ import sys
 import numpy as np
 import pytest
 
-import models
-from bench import writers, presets, virtual
-from bench.condition import condition_records
-from bench.ingest import ingest
-from bench.plan import Plan
-from bench.record import RawRecord
-from fitting.identify import FitError, identify
-from fitting.table import fit_table, read_table
+from dampfit import models
+from dampfit.bench import writers, presets, virtual
+from dampfit.bench.condition import condition_records
+from dampfit.bench.ingest import ingest
+from dampfit.bench.plan import Plan
+from dampfit.bench.record import RawRecord
+from dampfit.fitting.identify import FitError, identify
+from dampfit.fitting.table import fit_table, read_table
 
 TRUTH = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
          "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
@@ -99,7 +99,7 @@ def test_bad_model_and_empty_data():
         identify(camp, "maxwel")
     with pytest.raises(FitError, match="offset"):
         identify(camp, "maxwell+offset")
-    from bench.campaign import Campaign
+    from dampfit.bench.campaign import Campaign
     with pytest.raises(FitError, match="no test"):
         identify(Campaign([]), "maxwell")
 
@@ -124,7 +124,7 @@ def test_real_data_maxwell_fits_every_file(real_data):
 
 
 def test_characteristic_table_symmetric_vs_asymmetric():
-    ch = read_table(__import__("dampfit_datasets").path("crh380b_table1.csv"))
+    ch = read_table(__import__("dampfit.datasets", fromlist=["x"]).path("crh380b_table1.csv"))
     assert len(ch.velocity) == 6 and np.all(ch.compression < 0)
     sym = fit_table(ch, "bilinear", symmetric=True)
     asym = fit_table(ch, "bilinear", symmetric=False)
@@ -141,7 +141,7 @@ def test_fit_cli_json_card_report_and_simulate(tmp_path):
     r = virtual.run_plan(camp_plan, "maxwell", TRUTH, virtual.DAQ(seed=4),
                          virtual.BenchTerms(offset=100.0))
     folder = writers.write_campaign(r.campaign, tmp_path / "c", "de")
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(folder), "--model",
+    p = subprocess.run([sys.executable, "-m", "dampfit", "fit", str(folder), "--model",
                         "maxwell", "--json", "-", "--card", str(tmp_path / "card.json"),
                         "--report", str(tmp_path / "rep")], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
@@ -167,7 +167,7 @@ def test_fit_cli_json_card_report_and_simulate(tmp_path):
     np.savetxt(drive, np.column_stack([test.t, test.x * 1e3]), delimiter=",",
                header="time_s,displacement_mm", comments="")
     out = tmp_path / "sim.csv"
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "simulate", str(tmp_path / "card.json"),
+    p = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(tmp_path / "card.json"),
                         "--drive", str(drive), "--out", str(out), "--with-measurement"],
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
@@ -178,12 +178,12 @@ def test_fit_cli_json_card_report_and_simulate(tmp_path):
 
 
 def test_fit_cli_bad_inputs(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "fit", str(tmp_path), "--model",
+    p = subprocess.run([sys.executable, "-m", "dampfit", "fit", str(tmp_path), "--model",
                         "nosuch"], capture_output=True, text=True)
     assert p.returncode == 2 and "unknown model" in p.stderr and "Traceback" not in p.stderr
     bad = tmp_path / "card.json"
     bad.write_text('{"schema": "dampfit-card/1", "model": "maxwell", "params": {"k_q": {"value": 1}}}')
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "simulate", str(bad), "--sine", "1,1",
+    p = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(bad), "--sine", "1,1",
                         "--out", str(tmp_path / "o.csv")], capture_output=True, text=True)
     assert p.returncode == 2 and "k_q" in p.stderr and "Traceback" not in p.stderr
 
@@ -199,10 +199,10 @@ def test_conf_interval_on_request():
 
 
 def test_bench_from_card(tmp_path):
-    from models.card import Card
+    from dampfit.models.card import Card
     card = Card.from_values("ifsd", {**TRUTH, "t_open": 0.5}, characterise=False)
     card.save(tmp_path / "c.json")
-    p = subprocess.run([sys.executable, "-m", "fitting.cli", "bench", "crh380b-4hz", "--card",
+    p = subprocess.run([sys.executable, "-m", "dampfit", "bench", "crh380b-4hz", "--card",
                         str(tmp_path / "c.json"), "--out", str(tmp_path / "camp")],
                        capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
@@ -230,7 +230,7 @@ def test_unidentified_parameters_are_named():
 
 
 def test_knee_beyond_fastest_test_is_said():
-    from fitting.identify import identifiability_warnings, prepare
+    from dampfit.fitting.identify import identifiability_warnings, prepare
 
     camp, _ = campaign("maxwell", TRUTH, subset(["small-30mms", "speed30-1hz", "speed30-3hz"]))
     tests = prepare(camp, 100)
@@ -269,7 +269,7 @@ def test_tables_of_other_labs(tmp_path):
 def test_a_test_of_another_damper_is_named():
     """One test recorded on another damper (60 % more damping) among a good campaign: the
     fit names it, and the others still fit well."""
-    from bench.campaign import Campaign
+    from dampfit.bench.campaign import Campaign
 
     names = ["small-30mms", "small-100mms", "large-30mms", "speed30-1hz", "speed30-3hz"]
     good, _ = campaign("maxwell", TRUTH, subset(names))

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-import models
-from models import laws
-from models.reference import ifsd_reference, maxwell_reference
+from dampfit import models
+from dampfit.models import laws
+from dampfit.models.reference import ifsd_reference, maxwell_reference
 
 from tests.helpers import nrmse, sine
 
@@ -315,11 +315,11 @@ def test_a_vanishing_free_play_neither_stalls_nor_changes_the_force():
     the force is that of no play at all, at the cost of no play at all."""
     import time
 
-    from bench.ingest import IngestOptions, ingest
-    from bench.readers.canlog import CanOptions
-    from bench import writers
-    import dampfit_datasets
-    from fitting.identify import prepare
+    from dampfit.bench.ingest import IngestOptions, ingest
+    from dampfit.bench.readers.canlog import CanOptions
+    from dampfit.bench import writers
+    from dampfit import datasets as dampfit_datasets
+    from dampfit.fitting.identify import prepare
 
     camp = ingest([dampfit_datasets.path("demo/yaw-damper-full.blf")],
                   IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC),

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import models
-from models.card import Card, load_card
-from models.exporters import export
-from models.params import ModelError
+from dampfit import models
+from dampfit.models.card import Card, load_card
+from dampfit.models.exporters import export
+from dampfit.models.params import ModelError
 
 MR = {"c0": 1500.0, "k_bw": 2e5, "alpha_bw": 0.03, "beta_bw": 3e3, "gamma_ratio_bw": 1 / 3}
 

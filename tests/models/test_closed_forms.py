@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import models
-from models import frequency as Fq
+from dampfit import models
+from dampfit.models import frequency as Fq
 
 from tests.helpers import sine
 

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-import models
-from models.card import Card, CardError, load_card
-from models.control import ControlLaw, ParamLaw, parse_input
-from models.params import ModelError
+from dampfit import models
+from dampfit.models.card import Card, CardError, load_card
+from dampfit.models.control import ControlLaw, ParamLaw, parse_input
+from dampfit.models.params import ModelError
 
 LAW = ControlLaw("current", {"f_c": ParamLaw("polynomial", [80.0, 900.0, -150.0],
                                              [1.0, 5.0, 2.0]),
@@ -75,7 +75,7 @@ def test_bad_law_objects():
 
 
 def test_exports_say_they_hold_one_operating_point(tmp_path):
-    from models.exporters import export
+    from dampfit.models.exporters import export
 
     card = Card.from_values("bingham", LAW.values_at(1.0), control=LAW,
                             provenance={"control_reference": {"value": 1.0, "unit": "A"}})

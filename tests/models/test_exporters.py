@@ -13,10 +13,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-import models
-from models.card import Card, load_card
-from models.exporters import EXPORTERS, ExportError, export
-from models.exporters.common import fv_curve
+from dampfit import models
+from dampfit.models.card import Card, load_card
+from dampfit.models.exporters import EXPORTERS, ExportError, export
+from dampfit.models.exporters.common import fv_curve
 
 PARAMS = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
           "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
@@ -206,8 +206,8 @@ def test_modelica_model(tmp_path, name):
 
 # ------------------------------------------------------------------------------- the FMU
 def _drive(seconds=None):
-    from bench import presets
-    from bench.drive import build_drive
+    from dampfit.bench import presets
+    from dampfit.bench.drive import build_drive
 
     d = build_drive(presets.preset("yaw-damper-full"), sample_rate=1000.0)
     if seconds is None:
@@ -343,7 +343,7 @@ def test_odd_text_cannot_break_the_c_or_the_xml(tmp_path):
 
 
 def test_missing_gcc_is_said_clearly(tmp_path, monkeypatch):
-    import models.exporters.fmu as fmu
+    import dampfit.models.exporters.fmu as fmu
 
     monkeypatch.setattr(fmu.shutil, "which", lambda name: None)
     with pytest.raises(ExportError, match="gcc"):
@@ -357,7 +357,7 @@ def test_export_cli(tmp_path):
     card.save(cp)
 
     def run(*a):
-        return subprocess.run([sys.executable, "-m", "fitting.cli", "export", str(cp), *a],
+        return subprocess.run([sys.executable, "-m", "dampfit", "export", str(cp), *a],
                               capture_output=True, text=True)
 
     r = run("--out", str(tmp_path / "yaw.dpr"))
@@ -374,6 +374,6 @@ def test_export_cli(tmp_path):
     assert r.returncode == 0 and (tmp_path / "tables" / "fv.csv").exists()
     r = run("--out", str(tmp_path / "missing" / "yaw.mo"))
     assert r.returncode == 2 and "does not exist" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "export", str(tmp_path / "no.json"),
+    r = subprocess.run([sys.executable, "-m", "dampfit", "export", str(tmp_path / "no.json"),
                         "--out", str(tmp_path / "a.dpr")], capture_output=True, text=True)
     assert r.returncode == 2 and "no such card" in r.stderr

@@ -4,9 +4,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import models
-from models import kernel as K
-from models import laws
+from dampfit import models
+from dampfit.models import kernel as K
+from dampfit.models import laws
 
 V = np.linspace(-0.4, 0.4, 2001)
 BIL = dict(c1_rebound=300e3, v_knee_rebound=0.04, c2_rebound=25e3,

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from models import units as U
+from dampfit.models import units as U
 
 
 @pytest.mark.parametrize("header, name, unit, si_of_one", [

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import models
-from models.params import ModelError
+from dampfit import models
+from dampfit.models.params import ModelError
 
 from tests.helpers import sine
 

@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from models import vehicle as V
+from dampfit.vehicle import stability as V
 
 SPEEDS = np.arange(20.0, 250.0, 2.0)
 BIL = {"c1_rebound": 200e3, "v_knee_rebound": 0.1, "c2_rebound": 20e3,
@@ -45,8 +45,8 @@ def test_coach_without_yaw_dampers_hunts_near_the_papers_speed(coach):
     # swapped (55.6 m/s); with them right and no gravitational stiffness the coach hunts at
     # 54.6 m/s; the preset's assumed circular-arc contact (gravitational stiffness less the
     # spin creep's offset) brings it to 61.5 m/s (61.8 with the arcs' roll taken as lambda y / b
-    # and a 0.37 m tread; the arcs' own roll is delta0 y / (b - delta0 r0)).  The agreement rests on that assumption
-    # (see the sensitivity table), not on the model alone.
+    # and a 0.37 m tread; the arcs' own roll is delta0 y / (b - delta0 r0)).  The agreement rests
+    # on that assumption (see the sensitivity table), not on the model alone.
     st = V.stability(coach, None, SPEEDS)
     assert st.critical_speed == pytest.approx(61.7, rel=0.15)
     assert st.mode == "bogie hunting"
@@ -198,12 +198,12 @@ def test_vehicle_file_errors_are_clear(tmp_path):
 
 def test_vehicle_command(tmp_path):
     card = tmp_path / "c.json"
-    from models.card import Card
+    from dampfit.models.card import Card
 
     Card.from_values("maxwell", {"k_s": 30e6, **BIL}, stderr={"c1_rebound": 4e3},
                      characterise=False).save(card)
     t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", "none", str(card),
+    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", str(card),
                         "maxwell+linear", "--param", "c=200e3", "--param", "k_s=30e6",
                         "--curve", "1500,80,30", "--json", "-", "--report", str(tmp_path / "r")],
                        capture_output=True, text=True)
@@ -222,6 +222,6 @@ def test_vehicle_command(tmp_path):
     assert all(row["elapsed_s"] < 10 for row in doc["cards"])
     assert (tmp_path / "r" / "report.html").exists() and (tmp_path / "r" / "curving.png").exists()
     assert time.perf_counter() - t0 < 40
-    bad = subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", "none", "--speeds",
+    bad = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--speeds",
                           "100:20:1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--speeds" in bad.stderr and "Traceback" not in bad.stderr

@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from models import vehicle as V
+from dampfit.vehicle import stability as V
 
 
 @pytest.fixture(scope="module")
@@ -180,8 +180,8 @@ def test_wheel_rail_forces_summed_wheel_by_wheel(coach):
     """The 2x2 stiffness and damping of the wheelset against the forces written per wheel,
     differentiated numerically: creepages of the left (+b) and right (-b) wheels,
     xi_x = -+(b psi'/V + lam y / r0), xi_y = y'/V - psi, spin phi = psi'/V -+ (delta - roll)/r0
-    with delta_L,R = delta0 +- eps_g y and the arcs' roll = delta0 y / (b - delta0 r0); Kalker's F_x = -f11 xi_x,
-    F_y = -f22 xi_y - f23 phi, M_z = f23 xi_y; the normal load's lateral part -N sin(delta)
+    with delta_L,R = delta0 +- eps_g y and the arcs' roll = delta0 y / (b - delta0 r0); Kalker's
+    F_x = -f11 xi_x, F_y = -f22 xi_y - f23 phi, M_z = f23 xi_y; the normal load's lateral part -N sin(delta)
     toward the track centre on each wheel (small angles, as the linear theory: cos delta0 =
     1 - 3e-4 is taken as 1)."""
     ct = coach.contact()
@@ -322,7 +322,7 @@ def test_every_unstable_range_is_reported(coach):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", *args],
+    return subprocess.run([sys.executable, "-m", "dampfit", "vehicle", *args],
                           capture_output=True, text=True)
 
 
@@ -343,7 +343,7 @@ def test_amplitude_beyond_the_flange_clearance_is_refused_and_the_speed_labelled
 
 
 def test_band_says_what_it_covers_and_the_vehicle_table_is_there(tmp_path):
-    from models.card import Card
+    from dampfit.models.card import Card
 
     card = tmp_path / "lin.json"
     Card.from_values("maxwell+linear", {"k_s": 30e6, "c": 200e3}, stderr={"c": 4e3},
@@ -374,7 +374,7 @@ def _arc_tables(R_w, R_r, delta0, r0, b):
     the track centre, at the contact angle delta0: the wheel arc's centre R_w sin(delta0)
     outside the taping line, the rail's R_r sin(delta0) outside the contact, and the gauge
     chosen so that the rail's gauge point (14 mm down the flank) puts it there."""
-    from models import wheelrail as W
+    from dampfit.vehicle import wheelrail as W
     from tests.models.test_wheelrail import FLANK, rail_arc, wheel_arc
 
     back = 1.360

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from models import vehicle as V
-from models import wheelrail as W
+from dampfit.vehicle import stability as V
+from dampfit.vehicle import wheelrail as W
 
 R0 = 0.46
 
@@ -316,7 +316,7 @@ def test_preset_with_profiles_takes_the_tables(s1002_60e1, tmp_path):
     assert v.flange_clearance == pytest.approx(s1002_60e1.flange_clearance)
     assert v.r0 == pytest.approx(s1002_60e1.centred()["rolling_radius_m"])
     bad = tmp_path / "veh.toml"
-    text = (Path(V.__file__).parent / "vehicles" / "coach-003-s1002.toml").read_text()
+    text = (Path(V.__file__).parent / "presets" / "coach-003-s1002.toml").read_text()
     bad.write_text(text.replace('rail = "60e1"', 'rails = "60e1"'))
     with pytest.raises(V.VehicleError, match=r"\[profiles\] rails: unknown key"):
         V.load_vehicle(str(bad))
@@ -332,7 +332,7 @@ def test_preset_with_profiles_takes_the_tables(s1002_60e1, tmp_path):
 @pytest.mark.slow
 def test_vehicle_command_with_profiles(tmp_path):
     out = tmp_path / "v.json"
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", "none", "--profiles",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--profiles",
                         "s1002", "60e1", "--speeds", "40:80:4", "--json", str(out),
                         "--report", str(tmp_path / "rep")], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -346,7 +346,7 @@ def test_vehicle_command_with_profiles(tmp_path):
     assert doc["cards"][0]["critical_speed_ms"] is not None
     # --conicity still overrides the profiles' lambda_eq
     out2 = tmp_path / "v2.json"
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", "none", "--profiles",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--profiles",
                         "s1002", "60e1", "--conicity", "0.3", "--speeds", "40:80:4",
                         "--json", str(out2)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -354,7 +354,7 @@ def test_vehicle_command_with_profiles(tmp_path):
     assert d2["conicity_used"] == 0.3 and d2["contact_geometry"]["conicity_flag_overrides"]
     bad = tmp_path / "rail.txt"
     bad.write_text("0 0\n1 x\n")
-    r = subprocess.run([sys.executable, "-m", "fitting.cli", "vehicle", "none", "--profiles",
+    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--profiles",
                         "s1002", str(bad), "--json", str(tmp_path / "v3.json")],
                        capture_output=True, text=True)
     assert r.returncode == 2

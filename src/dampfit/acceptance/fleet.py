@@ -1,0 +1,569 @@
+"""A lot of dampers in one batch, on Dask: ingest, fit, card and acceptance per damper.
+
+``ROOT`` holds one campaign per damper — a folder or a log file per serial number (its name).
+Each damper is one task (:func:`process_damper`, a pure function of its inputs: it reads the
+damper's files, which the workers must see, and returns its row, its card and its acceptance).
+The client keeps no per-damper state: it submits a sliding window of tasks, and writes each
+result as it arrives (the card, one JSON line of ``fleet.jsonl``); a damper whose task fails is
+a row with its error, never the end of the batch.  A re-run skips the dampers whose input hash
+(their files, the specification, the model, the tool version) is unchanged.  At the end
+``fleet.parquet`` and ``fleet.csv`` (one row per damper) are written from ``fleet.jsonl``, with
+the outliers (robust z-score of the fitted parameters) and the fleet report.
+
+Local cluster by default (``workers`` processes, one thread each), an existing cluster with
+``scheduler="tcp://host:8786"``; ``workers=0`` runs in this process without Dask (the reference
+the tests compare the cluster's table with).
+
+The local cluster runs in a process of its own (:class:`_ClusterProcess`), its output in
+``OUT/dask.log``.  A worker that dies mid-batch is restarted by its nanny and its tasks go to
+the others (the table is the one of a clean run); the batch reads the scheduler's events and
+says so in one line.  What used to reach the terminal then were KeyError tracebacks of
+multiprocessing's resource tracker: they come from the tracker itself being killed (it is the
+first ``python -c "from multiprocessing..."`` process of the batch, so killing the workers by
+name kills it too; a worker's death alone prints nothing).  The tracker is relaunched empty and
+prints a traceback for every semaphore of the nannies' queues it is then asked to forget.  That
+cannot be prevented from outside multiprocessing (the semaphores of a spawned process are
+always registered); it is now part of the cluster's log, not of the batch's output.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from dampfit.common.output import atomic_write
+
+DATA_SUFFIXES = {".csv", ".txt", ".dat", ".tsv", ".blf", ".asc", ".mf4", ".xlsx"}
+OUTLIER_Z = 3.5        # robust z-score (0.6745 (x - median) / MAD) beyond which a damper is
+                       # an outlier of the fleet, raised so that a whole fleet of normal
+                       # dampers has a 1 % chance of one false alarm over all its parameters
+FALSE_ALARM = 0.01
+
+
+class BatchError(ValueError):
+    """A batch that cannot start (root, spec, output folder)."""
+
+
+def dampers(root: Path, exclude: Path | None = None) -> list[tuple[str, Path]]:
+    """(serial, path): every folder and every data file directly in ``root``."""
+    root = Path(root)
+    if not root.is_dir():
+        raise BatchError(f"{root}: not a folder of damper campaigns")
+    out = []
+    for p in sorted(root.iterdir()):
+        if p.name.startswith(".") or (exclude is not None and p.resolve() == exclude.resolve()):
+            continue
+        if p.is_dir() or p.suffix.lower() in DATA_SUFFIXES:
+            out.append((p.stem if p.is_file() else p.name, p))
+    if not out:
+        raise BatchError(f"{root}: no damper campaign in it (folders or data files)")
+    return out
+
+
+def input_hash(path: Path, spec_text: str, model: str, version: str) -> str:
+    h = hashlib.sha256()
+    h.update(f"{model}\0{version}\0{spec_text}\0".encode())
+    if path.is_file():  # a log and its sidecar (the CAN log's manifest: DBC, plan)
+        side = path.with_name(path.name + ".json")
+        files = [path] + ([side] if side.is_file() else [])
+    else:
+        files = sorted(x for x in path.rglob("*") if x.is_file())
+    for f in files:
+        h.update(str(f.relative_to(path.parent)).encode() + b"\0")
+        with open(f, "rb") as fh:
+            for chunk in iter(lambda: fh.read(1 << 20), b""):
+                h.update(chunk)
+    return h.hexdigest()
+
+
+def process_damper(serial: str, path: str, spec_text: str, model: str, digest: str) -> dict:
+    """One damper: ingest, fit, card, acceptance.  Never raises: an error is a row."""
+    import tempfile
+
+    t0 = time.perf_counter()
+    try:
+        from dampfit.acceptance.spec import accept, load_spec
+        from dampfit.bench.ingest import ingest
+
+        from dampfit.fitting.identify import identify
+
+        with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
+            fh.write(spec_text)
+        try:
+            spec = load_spec(fh.name)
+        finally:
+            Path(fh.name).unlink(missing_ok=True)
+        camp = ingest([path])
+        res = identify(camp, model, progress=False)
+        card = res.card([path])
+        acc = accept(camp, spec, card)
+        row = {"serial": serial, "verdict": acc["verdict"], "error": None,
+               "tests": len(camp), "nrmse": res.metrics["nrmse"],
+               "converged": res.converged, "failed_checks": acc["failed"]}
+        for name, v in res.values.items():
+            if res.model.params[name].vary:
+                row[name] = v
+                row[f"{name}_stderr"] = res.stderr.get(name)
+        for p in acc["points"]:
+            row[f"{p['direction']}_{p['velocity_mms']:g}mms_kn"] = p["measured_kn"]
+        temps = [float(np.mean(t.temperature)) for t in camp.tests if t.temperature is not None]
+        row["temperature_c"] = float(np.mean(temps)) - 273.15 if temps else None
+        row["test_date"] = _test_date(Path(path))
+        row["warnings"] = "; ".join(list(camp.warnings) + list(res.warnings))
+        out = {"row": row, "card": card.to_dict(), "accept": acc}
+    except Exception as exc:  # recorded, never the end of the batch
+        out = {"row": {"serial": serial, "verdict": "error",
+                       "error": f"{type(exc).__name__}: {exc}", "warnings": ""}}
+    out["row"]["hash"] = digest
+    out["row"]["elapsed_s"] = time.perf_counter() - t0
+    return out
+
+
+def _test_date(path: Path) -> str | None:
+    """The campaign's date: its manifest's, else the newest data file's modification time."""
+    import datetime as _dt
+
+    man = path / "manifest.json" if path.is_dir() else None
+    if man is not None and man.is_file():
+        try:
+            meta = json.loads(man.read_text()).get("meta", {})
+            for k in ("date", "start", "started"):
+                if meta.get(k):
+                    return str(meta[k])
+        except ValueError:
+            pass
+    files = [path] if path.is_file() else [x for x in path.rglob("*") if x.is_file()]
+    if not files:
+        return None
+    ts = max(f.stat().st_mtime for f in files)
+    return _dt.datetime.fromtimestamp(ts, _dt.timezone.utc).isoformat(timespec="seconds")
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.done, self.failed, self.t0 = total, 0, 0, time.perf_counter()
+        self.enabled = enabled
+
+    def update(self, failed: bool) -> None:
+        self.done += 1
+        self.failed += int(failed)
+        if not self.enabled:
+            return
+        el = time.perf_counter() - self.t0
+        left = (self.total - self.done) * el / max(self.done, 1)
+        sys.stderr.write(f"\rbatch: {self.done}/{self.total} done, {self.failed} failed, "
+                         f"{self.total - self.done} remaining, {left:5.0f} s left   ")
+        sys.stderr.flush()
+        if self.done == self.total:
+            sys.stderr.write("\n")
+
+
+def _previous(jsonl: Path) -> dict[str, dict]:
+    rows = {}
+    if jsonl.is_file():
+        for line in jsonl.read_text(encoding="utf-8").splitlines():
+            try:
+                r = json.loads(line)
+            except ValueError:
+                continue  # a line cut by a killed run
+            rows[r["serial"]] = r
+    return rows
+
+
+def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 2,
+              scheduler: str | None = None, progress: bool = True, window: int | None = None
+              ) -> dict:
+    """The whole batch (see the module docstring); returns the summary."""
+    from dampfit.acceptance.spec import load_spec
+    from dampfit.models.card import dumps as card_dumps
+    from dampfit.common.version import tool_version
+
+    from dampfit import models
+
+    t0 = time.perf_counter()
+    root = Path(root)
+    out = Path(out) if out is not None else root / "batch"
+    spec = load_spec(spec_path)  # a bad spec fails here, before any work
+    spec_text = Path(spec_path).read_text(encoding="utf-8")
+    models.get_model(model)
+    items = dampers(root, exclude=out)  # before anything is written
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "cards").mkdir(exist_ok=True)
+    version = tool_version()
+    jsonl = out / "fleet.jsonl"
+    prev = _previous(jsonl)
+    todo, kept = [], {}
+    for serial, path in items:
+        h = input_hash(path, spec_text, model, version)
+        old = prev.get(serial)
+        # unchanged inputs give the same result: skipped, a failed damper too (its error is
+        # its data's); a card deleted by hand is made again
+        if old is not None and old.get("hash") == h and (
+                old.get("verdict") == "error" or (out / "cards" / f"{serial}.json").is_file()):
+            kept[serial] = old
+        else:
+            todo.append((serial, str(path), h))
+    # the kept rows first, then each new result as it arrives
+    with open(jsonl, "w", encoding="utf-8") as fh:
+        for r in kept.values():
+            fh.write(json.dumps(r, default=_plain) + "\n")
+    prog = _Progress(len(todo), progress and bool(todo))
+
+    def write(result: dict) -> None:
+        row = result["row"]
+        if "card" in result:
+            atomic_write(out / "cards" / f"{row['serial']}.json", card_dumps(result["card"]),
+                         force=True)
+            atomic_write(out / "cards" / f"{row['serial']}.accept.json",
+                         json.dumps(result["accept"], indent=2, default=_plain) + "\n",
+                         force=True)
+        with open(jsonl, "a", encoding="utf-8") as fh:
+            fh.write(json.dumps(row, default=_plain) + "\n")
+        prog.update(row["verdict"] == "error")
+
+    lost: list[dict] = []
+    cluster_ended, helper = False, None
+    if workers == 0 and scheduler is None:
+        for serial, path, h in todo:
+            write(process_damper(serial, path, spec_text, model, h))
+        where = "this process (no Dask)"
+    elif todo:
+        from dask.distributed import Client, as_completed
+
+        if scheduler:
+            client = Client(scheduler)
+            where = f"the Dask cluster at {scheduler}"
+        else:
+            helper = _ClusterProcess(workers, out / "dask.log")
+            client = Client(helper.address)
+            where = f"a local Dask cluster of {workers} worker(s)"
+        t_start = time.time()
+        key_serial: dict[str, str] = {}
+        # our cluster's process ending is said below in one line, not by the client's log
+        client_log = logging.getLogger("distributed.client")
+        level = client_log.level
+        if helper is not None:
+            client_log.setLevel(logging.CRITICAL)
+        try:
+            n = window or 4 * max(len(client.scheduler_info().get("workers", {})), 1)
+            pending = iter(todo)
+            ac = as_completed()
+
+            def submit(item) -> None:
+                fut = client.submit(process_damper, item[0], item[1], spec_text, model,
+                                    item[2], pure=False)
+                key_serial[fut.key] = item[0]
+                ac.add(fut)
+
+            for item in (next(pending, None) for _ in range(n)):
+                if item is not None:
+                    submit(item)
+            for fut in ac:
+                try:
+                    result = fut.result()
+                except Exception as exc:  # the task never ran to its end: its worker died
+                    # (KilledWorker, after the scheduler's allowed failures) or the cluster
+                    # went away; a row with the error, no hash: a re-run tries it again
+                    serial = key_serial[fut.key]
+                    result = {"row": {"serial": serial, "verdict": "error",
+                                      "error": f"{type(exc).__name__}: "
+                                               + " ".join(str(exc).split()), "warnings": "",
+                                      "hash": None, "elapsed_s": None}}
+                write(result)
+                fut.release()
+                nxt = next(pending, None)
+                if nxt is not None:
+                    submit(nxt)
+            cluster_ended = helper is not None and helper.proc.poll() is not None
+            if not cluster_ended:
+                lost = _lost_workers(client, t_start, key_serial)
+        finally:
+            client.close()
+            if helper is not None:
+                helper.stop()
+            client_log.setLevel(level)
+    else:
+        where = "nothing to do"
+    rows = list(_previous(jsonl).values())
+    serials = {s for s, _ in items}
+    rows = sorted((r for r in rows if r["serial"] in serials), key=lambda r: r["serial"])
+    try:
+        table = fleet_table(rows)
+        _write_tables(table, out)
+        report = write_fleet_report(table, spec, out / "report")
+    finally:
+        if helper is not None:
+            helper.close()
+    return {"dampers": len(items), "processed": len(todo), "skipped": len(kept),
+            "failed": sum(1 for r in rows if r["verdict"] == "error"),
+            "passed": sum(1 for r in rows if r["verdict"] == "pass"),
+            "outliers": [r["serial"] for r in table if r.get("outlier")],
+            "where": where, "out": str(out), "report": str(report), "lost_workers": lost,
+            "cluster_ended": cluster_ended,
+            "cluster_log": None if helper is None else str(helper.log),
+            "elapsed_s": time.perf_counter() - t0}
+
+
+class _ClusterProcess:
+    """The local Dask cluster of a batch (scheduler, one nanny and one worker process per
+    worker) in a process of its own, ``python -m dampfit.acceptance.fleet --cluster N``, whose output
+    goes to ``log``: the cluster's own diagnostics (a worker that died and was restarted,
+    multiprocessing's resource tracker relaunched after it was killed and the KeyError
+    tracebacks it then prints for every semaphore it no longer knows) stay in the log, and the
+    batch says what they mean in one line (:func:`_lost_workers`).  The process ends when its
+    standard input closes: :meth:`close`, or this process ending in any way."""
+
+    def __init__(self, workers: int, log: Path, timeout: float = 120.0):
+        import subprocess
+        import threading
+
+        self.log = log
+        with open(log, "wb") as fh:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-m", "dampfit.acceptance.fleet", "--cluster", str(workers)],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=fh)
+        got: list[bytes] = []
+        reader = threading.Thread(target=lambda: got.append(self.proc.stdout.readline()),
+                                  daemon=True)
+        reader.start()
+        reader.join(timeout)
+        line = got[0].decode(errors="replace").strip() if got else ""
+        if not line.startswith(("tcp://", "inproc://")):
+            self.close()
+            tail = log.read_text(errors="replace").strip().splitlines()[-1:] or ["no output"]
+            raise BatchError(f"the local Dask cluster did not start ({tail[0]}; see {log})")
+        self.address = line
+
+    def stop(self) -> None:
+        """Ask the cluster to close its workers and end (it takes about a second: the batch
+        writes its tables meanwhile, then :meth:`close` waits)."""
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+
+    def close(self) -> None:
+        import subprocess
+
+        self.stop()
+        try:
+            self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self.proc.stdout.close()
+
+
+def _cluster_main(workers: int) -> None:
+    """The body of :class:`_ClusterProcess`: start the cluster, print its address, hold it
+    until standard input closes."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None, silence_logs=logging.WARNING) as cluster:
+        sys.stdout.write(cluster.scheduler_address + "\n")
+        sys.stdout.flush()
+        sys.stdin.buffer.read()
+
+
+def _lost_workers(client, since: float, key_serial: dict) -> list[dict]:
+    """The workers the scheduler lost without being asked to (killed, crashed, out of
+    memory) since ``since``: {worker, dampers} with the dampers it had been given (the
+    scheduler gave them to another worker)."""
+    out = []
+    try:
+        events = client.get_events("all")
+    except Exception:  # an old or foreign scheduler: nothing to say
+        return out
+    for t, msg in events:
+        if t < since or not isinstance(msg, dict) or msg.get("action") != "remove-worker" \
+                or msg.get("expected"):
+            continue
+        out.append({"worker": msg.get("worker"),
+                    "dampers": sorted({key_serial[k] for k in msg.get("processing-tasks") or ()
+                                       if k in key_serial})})
+    return out
+
+
+def _plain(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON: {type(o).__name__}")
+
+
+def fitted_columns(rows: list[dict]) -> list[str]:
+    skip = {"serial", "verdict", "error", "tests", "nrmse", "converged", "failed_checks",
+            "temperature_c", "test_date", "warnings", "hash", "elapsed_s", "outlier",
+            "outlier_z", "outlier_params"}
+    cols = []
+    for r in rows:
+        for k in r:
+            if k not in skip and not k.endswith("_stderr") and not k.endswith("mms_kn") \
+                    and k not in cols:
+                cols.append(k)
+    return cols
+
+
+def outlier_threshold(n: int, p: int) -> float:
+    """The robust z beyond which a damper is an outlier: 3.5 (Iglewicz and Hoaglin), or the
+    normal quantile that keeps the chance of any false alarm among n dampers and p parameters
+    at FALSE_ALARM, whichever is larger."""
+    from scipy.special import ndtri
+
+    return max(OUTLIER_Z, float(ndtri(1.0 - 0.5 * FALSE_ALARM / max(n * p, 1))))
+
+
+def fleet_table(rows: list[dict]) -> list[dict]:
+    """The rows with ``outlier``: a fitted parameter whose robust z-score (median and MAD of
+    the fleet, the MAD corrected for a small fleet by n / (n - 0.8)) is beyond
+    :func:`outlier_threshold`."""
+    cols = fitted_columns(rows)
+    ok = [r for r in rows if r["verdict"] != "error"]
+    for r in rows:
+        r["outlier"] = False
+        r["outlier_z"] = None
+        r["outlier_params"] = ""
+    if len(ok) >= 5:
+        zc = outlier_threshold(len(ok), len(cols))
+        for c in cols:
+            x = np.array([r.get(c, np.nan) for r in ok], dtype=float)
+            med = np.nanmedian(x)
+            n = int(np.isfinite(x).sum())
+            mad = np.nanmedian(np.abs(x - med)) * n / max(n - 0.8, 1.0)
+            if not mad > 0:
+                continue
+            z = 0.6745 * (x - med) / mad
+            for r, zi in zip(ok, z):
+                if np.isfinite(zi) and abs(zi) > zc:
+                    r["outlier"] = True
+                    r["outlier_params"] = (r["outlier_params"] + " " + c).strip()
+                    if r["outlier_z"] is None or abs(zi) > abs(r["outlier_z"]):
+                        r["outlier_z"] = float(zi)
+    return rows
+
+
+def _write_tables(rows: list[dict], out: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    keys = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+    cols = {}
+    for k in keys:
+        vals = [r.get(k) for r in rows]
+        if all(v is None or isinstance(v, (int, float)) and not isinstance(v, bool)
+               for v in vals):
+            cols[k] = pa.array([None if v is None or (isinstance(v, float) and math.isnan(v))
+                                else float(v) for v in vals], pa.float64())
+        elif all(v is None or isinstance(v, bool) for v in vals):
+            cols[k] = pa.array(vals, pa.bool_())
+        else:
+            cols[k] = pa.array([None if v is None else str(v) for v in vals], pa.string())
+    table = pa.table(cols)
+    for name, writer in (("fleet.parquet", pq.write_table), ("fleet.csv", pacsv.write_csv)):
+        tmp = out / f".{name}.part"
+        writer(table, str(tmp))
+        tmp.replace(out / name)
+
+
+def write_fleet_report(rows: list[dict], spec, folder: Path) -> Path:
+    """Parameter distributions, every damper's characteristic in the tolerance bands, the
+    outliers, and the correlation of each parameter with test temperature and date."""
+    import base64
+    import html
+
+    from dampfit.common.output import atomic_folder
+    from dampfit.common.figures import png, pyplot
+
+    plt = pyplot()
+    ok = [r for r in rows if r["verdict"] != "error"]
+    cols = fitted_columns(rows)
+    figs = {}
+    if ok and cols:
+        n = len(cols)
+        fig, axs = plt.subplots(1, n, figsize=(3.2 * n, 3), squeeze=False)
+        for ax, c in zip(axs[0], cols):
+            x = np.array([r.get(c, np.nan) for r in ok], float)
+            ax.hist(x[np.isfinite(x)], bins=min(20, max(5, len(x) // 3)))
+            out_x = [r[c] for r in ok if r["outlier"] and c in r["outlier_params"].split()]
+            for v in out_x:
+                ax.axvline(v, color="tab:red")
+            ax.set(title=c, xlabel="value (SI)")
+        fig.tight_layout()
+        figs["parameters.png"] = png(fig)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for pt in spec.points:
+        for sgn, nom in ((1, pt.rebound), (-1, pt.compression)):
+            if nom is None:
+                continue
+            tol = max(nom * pt.tolerance_pct / 100, pt.floor)
+            v = sgn * pt.velocity * 1e3
+            ax.plot([v, v], [sgn * (nom - tol) / 1e3, sgn * (nom + tol) / 1e3], color="tab:green",
+                    lw=8, alpha=0.35, solid_capstyle="butt")
+            key = f"{'rebound' if sgn > 0 else 'compression'}_{pt.velocity * 1e3:g}mms_kn"
+            for r in ok:
+                if r.get(key) is not None:
+                    ax.plot(v, sgn * r[key], ".", color="tab:red" if r["verdict"] == "fail"
+                            else "tab:blue", ms=5)
+    ax.set(xlabel="peak velocity [mm/s] (compression negative)", ylabel="force [kN]",
+           title="every damper against the tolerance bands (red: fails)")
+    fig.tight_layout()
+    figs["fleet_bands.png"] = png(fig)
+    corr = []
+    for c in cols:
+        for against in ("temperature_c", "test_date"):
+            pairs = [(r.get(c), r.get(against)) for r in ok if r.get(c) is not None
+                     and r.get(against) is not None]
+            if len(pairs) >= 5:
+                x = np.array([p[0] for p in pairs], float)
+                y = np.array([p[1] for p in pairs]) if against == "temperature_c" else \
+                    np.array([np.datetime64(str(p[1])[:19]).astype("datetime64[s]").astype(float)
+                              for p in pairs])
+                rx, ry = np.argsort(np.argsort(x)), np.argsort(np.argsort(y))
+                if np.std(rx) > 0 and np.std(ry) > 0:
+                    corr.append((c, against, float(np.corrcoef(rx, ry)[0, 1])))
+    outl = [r for r in rows if r["outlier"]]
+    page = ["<!doctype html><meta charset='utf-8'><title>fleet</title>",
+            f"<h1>fleet: {len(rows)} dampers against {html.escape(spec.name)}</h1>",
+            f"<p>pass {sum(r['verdict'] == 'pass' for r in rows)}, fail "
+            f"{sum(r['verdict'] == 'fail' for r in rows)}, error "
+            f"{sum(r['verdict'] == 'error' for r in rows)}; outliers (robust z-score of a "
+            f"fitted parameter beyond {outlier_threshold(len(ok), len(cols)):.2f}): "
+            + (", ".join(html.escape(f"{r['serial']} ({r['outlier_params']}, z = "
+                                     f"{r['outlier_z']:+.1f})") for r in outl) or "none")
+            + "</p>"]
+    errs = [r for r in rows if r["verdict"] == "error"]
+    if errs:
+        page.append("<h2>errors</h2><ul>" + "".join(
+            f"<li>{html.escape(r['serial'])}: {html.escape(str(r['error']))}</li>" for r in errs)
+            + "</ul>")
+    for name, b in figs.items():
+        page.append(f"<h2>{name[:-4].replace('_', ' ')}</h2><img src='data:image/png;base64,"
+                    f"{base64.b64encode(b).decode()}'>")
+    page.append("<h2>correlation with test temperature and date (Spearman)</h2><ul>" + "".join(
+        f"<li>{html.escape(c)} against {a}: rho = {rho:+.2f}</li>" for c, a, rho in corr)
+        + "</ul>" if corr else "<p>no correlation computed (fewer than 5 dampers with it)</p>")
+    with atomic_folder(folder, force=True) as tmp:
+        (tmp / "report.html").write_text("\n".join(page), encoding="utf-8")
+        for n, b in figs.items():
+            (tmp / n).write_bytes(b)
+    return folder / "report.html"
+
+
+if __name__ == "__main__":  # the local cluster of a batch (_ClusterProcess)
+    if len(sys.argv) == 3 and sys.argv[1] == "--cluster":
+        _cluster_main(int(sys.argv[2]))
+    else:
+        sys.exit("usage: python -m dampfit.acceptance.fleet --cluster WORKERS (started by run_batch)")

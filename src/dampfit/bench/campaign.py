@@ -1,0 +1,184 @@
+"""The one data currency: a :class:`Campaign` is a list of :class:`Test`.
+
+A ``Test`` is one excitation condition with its time series in SI units (time [s],
+displacement [m], force [N], optional temperature [K] and other channels), its nominal
+excitation, where it came from, and what was done to it.  A device with a control input (the
+coil current of an MR damper, a command voltage) carries its operating point
+(:class:`OperatingPoint`: the channel's mean over the evaluated window with its spread, or the
+value the file name or the --control flag states) and, when measured, the ``control``
+channel.  Every reader produces it; every
+fitter consumes it.
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """Nominal sinusoidal excitation: amplitude [m], frequency [Hz], peak velocity [m/s],
+    mean position [m]."""
+
+    amplitude: float
+    frequency: float
+    velocity: float
+    mean: float = 0.0
+
+    def as_dict(self) -> dict:
+        return {"amplitude_mm": self.amplitude * 1e3, "frequency_hz": self.frequency,
+                "velocity_mms": self.velocity * 1e3, "mean_position_mm": self.mean * 1e3}
+
+
+# ---- the control input (coil current, command voltage) -----------------------------------------
+CONTROL_UNITS = {"a": ("current", "A", 1.0), "ma": ("current", "A", 1e-3),
+                 "v": ("voltage", "V", 1.0), "mv": ("voltage", "V", 1e-3)}
+# in a file name: a number with A/mA/V/mV as a token of its own (mr_0.87V_..., ..._0.5A_...,
+# the virtual bench's test@0.5A)
+_NAME_RE = re.compile(r"(?:^|(?<=[_\-\s@]))(\d+(?:[.,p]\d+)?)(mA|mV|A|V)(?=$|[_\-\s.])")
+
+
+def parse_control(text: str) -> tuple[float, str]:
+    """'0.87V' -> (0.87, 'voltage'); '500mA' -> (0.5, 'current'): SI value and quantity
+    (:func:`models.control.parse_input`; a ValueError when it is not one)."""
+    from dampfit.models.control import parse_input
+
+    return parse_input(text)
+
+
+def control_from_name(source: str) -> tuple[float, str, str] | None:
+    """The control input a file name states (``mr_0.87V_ensaio1.1_...``, ``run_0.5A_3``):
+    (SI value, quantity, the token), or None when it states none or two different ones."""
+    from pathlib import Path
+
+    stem = re.sub(r"\.[A-Za-z][A-Za-z0-9]{0,4}$", "", Path(str(source).split("#")[0]).name)
+    found = {}
+    for m in _NAME_RE.finditer(stem):
+        q, _, f = CONTROL_UNITS[m.group(2).lower()]
+        found[(round(float(m.group(1).replace(",", ".").replace("p", ".")) * f, 12), q)] = \
+            m.group(0)
+    if len(found) != 1:
+        return None
+    (v, q), tok = next(iter(found.items()))
+    return v, q, tok
+
+
+@dataclass(frozen=True)
+class OperatingPoint:
+    """The control input of a test (a test at constant current is one operating point):
+    value in SI (A for a coil current, V for a command voltage), its standard deviation over
+    the evaluated window (0 when it was stated rather than measured), and where it came from
+    (a channel, the file name, the --control flag)."""
+
+    value: float
+    quantity: str        # "current" | "voltage"
+    spread: float = 0.0
+    source: str = ""
+
+    @property
+    def unit(self) -> str:
+        return "A" if self.quantity == "current" else "V"
+
+    def label(self) -> str:
+        return f"{self.value:.4g} {self.unit}"
+
+    def as_dict(self) -> dict:
+        return {"value": self.value, "unit": self.unit, "quantity": self.quantity,
+                "spread": self.spread, "source": self.source}
+
+
+@dataclass
+class Test:
+    name: str
+    t: np.ndarray                       # s
+    x: np.ndarray                       # m, + = extension
+    force: np.ndarray                   # N, + = tension
+    temperature: np.ndarray | None = None  # K
+    channels: dict[str, np.ndarray] = field(default_factory=dict)
+    nominal: Excitation | None = None
+    source: str = ""
+    start_s: float = 0.0                # start in the source record's time base
+    evaluated: tuple[float, float] | None = None  # steady-state window [s] in t
+    conditioning: list[str] = field(default_factory=list)
+    quality: list[str] = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+    control: OperatingPoint | None = None  # the control input (MR damper current, voltage)
+
+    __test__ = False  # not a pytest class
+
+    def __post_init__(self) -> None:
+        self.t = np.asarray(self.t, dtype=float)
+        self.x = np.asarray(self.x, dtype=float)
+        self.force = np.asarray(self.force, dtype=float)
+        n = len(self.t)
+        if self.x.shape != (n,) or self.force.shape != (n,):
+            raise ValueError(f"test {self.name!r}: time, displacement and force differ in length")
+        if self.temperature is not None:
+            self.temperature = np.asarray(self.temperature, dtype=float)
+            if self.temperature.shape != (n,):
+                raise ValueError(f"test {self.name!r}: temperature differs in length")
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+
+    @property
+    def sample_rate(self) -> float:
+        return float((len(self.t) - 1) / self.duration) if len(self.t) > 1 else 0.0
+
+    def window(self, a: float, b: float) -> "Test":
+        """The samples with a <= t <= b, as a new test (channels sliced alike)."""
+        sel = (self.t >= a - 1e-12) & (self.t <= b + 1e-12)
+        return Test(self.name, self.t[sel], self.x[sel], self.force[sel],
+                    None if self.temperature is None else self.temperature[sel],
+                    {k: v[sel] for k, v in self.channels.items()}, self.nominal, self.source,
+                    self.start_s, self.evaluated, list(self.conditioning), list(self.quality),
+                    dict(self.meta), self.control)
+
+    def steady(self) -> "Test":
+        """The evaluated (steady-state) cycles, or the whole test if none are marked."""
+        return self.window(*self.evaluated) if self.evaluated else self
+
+
+def number_duplicates(tests: list[Test]) -> set[str]:
+    """Number the tests that share a name by their place (name#N), in place; the names that
+    were shared.  A test is known by its name (its offset, its held-out fold, its row in every
+    table): two tests of one name would share them silently."""
+    names = [t.name for t in tests]
+    dup = {n for n in names if names.count(n) > 1}
+    for i, t in enumerate(tests):
+        if t.name in dup:
+            t.name = f"{t.name}#{i + 1}"
+    return dup
+
+
+@dataclass
+class Campaign:
+    tests: list[Test]
+    meta: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        dup = number_duplicates(self.tests)
+        if dup:
+            self.warnings.append(f"test names {sorted(dup)} occur more than once: numbered "
+                                 "by their place in the campaign (name#N)")
+
+    def __iter__(self):
+        return iter(self.tests)
+
+    def __len__(self) -> int:
+        return len(self.tests)
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            for t in self.tests:
+                if t.name == key:
+                    return t
+            raise KeyError(key)
+        return self.tests[key]
+
+    def names(self) -> list[str]:
+        return [t.name for t in self.tests]

@@ -1,0 +1,785 @@
+r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campaign`.
+
+1. **Pieces.** A record is cut at gaps in its time base (an interval longer than 5 median
+   sample periods): nothing is interpolated across a gap.
+2. **Cycles.** Turning points of the displacement are found with a hysteresis band (a reversal
+   counts once the signal has come back by more than h from its running extreme; h is 8 times
+   the noise, estimated from the median absolute second difference, and at least 0.1 % of the
+   stroke).  Consecutive half-cycles are half-periods of the excitation.
+3. **Tests.** Half-cycles of equal amplitude (within 3 %) and duration (within 8 %: a crank
+   rig's speed wanders) form a steady group; a
+   group of at least ``min_cycles`` whole cycles (default one: a slow test of 16 s per cycle
+   is often run for three cycles, one of them the ramp) is a test.  The half-cycles before and
+   after it
+   with the same duration and smaller amplitude are its ramp-in and ramp-out; up to one period of
+   the rest before the ramp is kept so that a simulation starts from rest.  Pauses, moves
+   between mean positions and anything else non-periodic are dropped and reported.
+4. **Evaluated cycles.** By default the ramps and the first ``settle_cycles`` steady cycles are
+   not evaluated (they stay in the test, so that a simulation of it starts from the right
+   state); ``keep_ramps`` evaluates the whole test.  The evaluated window always holds whole
+   cycles, from turning point to turning point.
+5. **Excitation.** Amplitude = half the median peak-to-peak of the evaluated cycles; frequency
+   by least squares of a sine refined around the half-cycle estimate; mean position likewise.
+   The test's velocity is 2 pi f A, unless the median speed at mid-stroke (where the F-v
+   reading is taken) differs from it by more than 3 %: a stroke that is not a sine (a dyno's
+   constant-velocity triangles, a crank), whose measured speed is then used, and said.
+6. **Mean position.** Displacement is referred to mid-stroke: the median of the test means of a
+   file (``mid`` overrides it).
+7. **Sign.** A passive damper dissipates: the loop work over the evaluated cycles is positive.
+   A negative one means an inverted sign convention; it is judged per file (all its tests
+   together, each normalised by its force range x stroke), reported, and the force is flipped
+   unless ``sign_fix`` is False.  A single test whose loop has the other sign than its file is
+   reported, not flipped (a nearly elastic fast test under a channel delay can do that).  An
+   inverted sign mirrors the whole complex stiffness, storage part included: a file whose loop
+   work is negative while its force is in phase with the displacement (a positive storage
+   part) lags by more than a quarter period - a delay or filter in the force channel on top of
+   the series spring's lag, as in fast tests - and is left as recorded, and said.  A
+   file that dissipates almost nothing (mean loop work under 1 % of force range x stroke per
+   cycle, a loss angle under 0.7 deg: a spring, the rig's calibration) is not judged: its sign
+   is left as recorded, and said.
+8. **Derivatives.** Velocity from the displacement after a zero-phase Butterworth low-pass at
+   25 times the test frequency (at most 0.4 of the sample rate); acceleration likewise at 6
+   times the test frequency (twice differentiated, the noise would swamp it above).
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from dampfit.models import units as U
+from dampfit.models.signals import loop_work
+
+from dampfit.bench.campaign import (Campaign, Excitation, OperatingPoint, Test, control_from_name,
+                       number_duplicates, parse_control)
+from dampfit.bench.record import IngestError, RawRecord
+
+# below this mean loop work per cycle (over force range x stroke) a file's sign is not judged
+SIGN_MIN_WORK = 0.01
+# a mid-stroke speed this far (relative) from 2 pi f A: not a sinusoidal stroke
+NON_SINE = 0.03
+
+
+@dataclass
+class ConditionOptions:
+    keep_ramps: bool = False
+    settle_cycles: int = 1
+    min_cycles: int = 1                # whole steady cycles a test needs (after the ramp)
+    keep_cycles: int = 1               # settle cycles are dropped only while this many remain
+    sign_fix: bool = True
+    mid: float | None = None           # mid-stroke position [m] in the raw record; None: auto
+    keep_mean: bool = False            # keep the raw displacement (no mean removal)
+    tolerance: float = 0.08            # half-cycle duration tolerance in a steady group
+    amplitude_tolerance: float = 0.03  # half-cycle amplitude tolerance in a steady group
+    gap_factor: float = 5.0            # a sample interval longer than this x median is a gap
+    names: list[str] | None = None     # test names to use, in order (e.g. from a manifest)
+    control: str | None = None         # the control input stated for every test ("0.87V")
+
+
+# a control channel varying by more than this (std / |mean|) over a test: not one operating point
+CONTROL_SPREAD = 0.05
+
+
+def stated_control(rec: RawRecord, opts: ConditionOptions) -> tuple[OperatingPoint | None, str]:
+    """The control input of a record without a control channel: the --control flag, else
+    what the file name states (mr_0.87V_...); and a note saying where it came from."""
+    named = control_from_name(rec.source)
+    if opts.control is not None:
+        v, q = parse_control(opts.control)
+        note = f"control input {opts.control} for every test (--control)"
+        if named is not None and not math.isclose(named[0], v, rel_tol=1e-3):
+            note += f"; the file name says {named[2]}"
+        return OperatingPoint(v, q, 0.0, "--control"), note
+    if named is not None:
+        v, q, tok = named
+        op = OperatingPoint(v, q, 0.0, f"file name ({tok})")
+        return op, (f"control input {op.label()} from the file name ({tok!r}); no control "
+                    "channel")
+    return None, ""
+
+
+@njit(cache=True)
+def turning_points(x, h):
+    """Indices of alternating extrema of x with hysteresis h (rainflow-style peak picking)."""
+    n = x.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    k = 0
+    if n < 3:
+        return out[:0]
+    imax = 0
+    imin = 0
+    direction = 0  # +1 looking for a max, -1 looking for a min
+    for i in range(1, n):
+        if direction >= 0:
+            if x[i] > x[imax]:
+                imax = i
+            if direction == 0 and x[i] < x[imin]:
+                imin = i
+            if direction == 0:
+                if x[imax] - x[imin] > h:
+                    if imax > imin:
+                        out[k] = imin
+                        k += 1
+                        direction = 1
+                    else:
+                        out[k] = imax
+                        k += 1
+                        direction = -1
+                        imin = i
+                continue
+            if x[imax] - x[i] > h:
+                out[k] = imax
+                k += 1
+                direction = -1
+                imin = i
+        else:
+            if x[i] < x[imin]:
+                imin = i
+            if x[i] - x[imin] > h:
+                out[k] = imin
+                k += 1
+                direction = 1
+                imax = i
+    return out[:k]
+
+
+def drop_small_reversals(x: np.ndarray, tp: np.ndarray, frac: float = 0.1) -> np.ndarray:
+    """Remove reversal pairs whose half-cycle is smaller than ``frac`` of the median of the
+    half-cycles around it (a stall or a glitch near a stroke end), keeping the larger
+    extreme.  The first and last half-cycles (ramps from rest) are left alone."""
+    tp = list(tp)
+    changed = True
+    while changed and len(tp) >= 4:
+        changed = False
+        amp = np.abs(np.diff(x[tp]))
+        local = _local_medians(amp)
+        small = np.flatnonzero(amp[1:len(amp) - 1] < frac * local[1:len(amp) - 1]) + 1
+        for k in small[:1]:  # the first small half-cycle of this pass
+                # tp[k], tp[k+1] bound the small half-cycle; tp[k-1]..tp[k+2] alternate
+                is_max = x[tp[k]] > x[tp[k + 1]]
+                a, b = tp[k], tp[k + 2]
+                keep_first = (x[a] >= x[b]) if is_max else (x[a] <= x[b])
+                drop = {tp[k + 1], b if keep_first else a}
+                tp = [i for i in tp if i not in drop]
+                changed = True
+                break
+    return np.asarray(tp, dtype=np.int64)
+
+
+def _local_medians(amp: np.ndarray) -> np.ndarray:
+    """median(amp[max(0, k - 3):k + 4]) for every k, the full windows of seven at once (the
+    4th smallest of seven: the same number np.median gives window by window)."""
+    n = len(amp)
+    out = np.empty(n)
+    if n >= 7:
+        out[3:n - 3] = np.median(np.lib.stride_tricks.sliding_window_view(amp, 7), axis=1)
+    for k in [*range(min(3, n)), *range(max(3, n - 3), n)]:
+        out[k] = np.median(amp[max(0, k - 3):k + 4])
+    return out
+
+
+def _median_sorted(v: list) -> float:
+    """np.median of the values in the sorted list v (the middle one, or the mean of the two
+    middle ones, as np.median computes it)."""
+    n = len(v)
+    return v[n // 2] if n % 2 else (v[n // 2 - 1] + v[n // 2]) / 2.0
+
+
+def gradient_of(t: np.ndarray):
+    """``np.gradient(y, t, edge_order=2)`` for many y on one time base: the weights of the
+    non-uniform three-point formula computed once, the arithmetic as numpy does it (so the
+    same numbers).  Interior: y'_i = a y_{i-1} + b y_i + c y_{i+1} with
+    a = -h2 / (h1 (h1 + h2)), b = (h2 - h1) / (h1 h2), c = h1 / (h2 (h1 + h2)),
+    h1 = t_i - t_{i-1}, h2 = t_{i+1} - t_i; one-sided second order at the ends."""
+    dx = np.diff(t)
+    if len(t) < 3 or (np.diff(dx) == 0).all():  # uniform: numpy's scalar formula is fast
+        return lambda y: np.gradient(y, t, edge_order=2)
+    dx1, dx2 = dx[:-1], dx[1:]
+    a = -(dx2) / (dx1 * (dx1 + dx2))
+    b = (dx2 - dx1) / (dx1 * dx2)
+    c = dx1 / (dx2 * (dx1 + dx2))
+    h1, h2 = dx[0], dx[1]
+    e0 = (-(2. * h1 + h2) / (h1 * (h1 + h2)), (h1 + h2) / (h1 * h2), - h1 / (h2 * (h1 + h2)))
+    h1, h2 = dx[-2], dx[-1]
+    e1 = ((h2) / (h1 * (h1 + h2)), - (h2 + h1) / (h1 * h2), (2. * h2 + h1) / (h2 * (h1 + h2)))
+
+    def grad(y):
+        y = np.asarray(y, dtype=float)
+        out = np.empty_like(y)
+        out[1:-1] = a * y[:-2] + b * y[1:-1] + c * y[2:]
+        out[0] = e0[0] * y[0] + e0[1] * y[1] + e0[2] * y[2]
+        out[-1] = e1[0] * y[-3] + e1[1] * y[-2] + e1[2] * y[-1]
+        return out
+    return grad
+
+
+def noise_sigma(x: np.ndarray) -> float:
+    """White-noise RMS from the median absolute second difference (robust to the signal)."""
+    if len(x) < 5:
+        return 0.0
+    d2 = np.diff(x, 2)
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+
+@dataclass
+class Window:
+    """One detected test inside a record piece (sample indices into the piece)."""
+
+    start: int
+    end: int
+    steady_start: int
+    steady_end: int
+    eval_start: int
+    eval_end: int
+    ramp_in: int            # half-cycles
+    ramp_out: int
+    steady_half_cycles: int
+    dropped: list[str] = field(default_factory=list)
+
+
+def _pieces(t: np.ndarray, factor: float, cuts=()) -> list[slice]:
+    if len(t) < 3:
+        return [slice(0, len(t))]
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    cut = np.flatnonzero(dt > factor * med) + 1
+    bounds = [0, *sorted(set(cut.tolist()) | {c for c in cuts if 0 < c < len(t)}), len(t)]
+    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a > 2]
+
+
+def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[list[Window],
+                                                                              list[str]]:
+    """Steady sinusoidal tests in one contiguous piece; also what was dropped."""
+    notes = []
+    if len(x) < 10:
+        return [], ["piece too short"]
+    hi, lo = np.percentile(x, [99.5, 0.5])  # one partition for both (the same numbers)
+    rng = float(hi - lo)
+    h = max(8.0 * noise_sigma(x), 1e-3 * rng, 1e-9)
+    tp = drop_small_reversals(x, turning_points(np.ascontiguousarray(x), h))
+    if len(tp) < 3:
+        return [], [f"no cycles (fewer than 3 reversals larger than {h * 1e3:.3g} mm)"]
+    amp = np.abs(np.diff(x[tp])) / 2.0
+    dur = np.diff(t[tp])
+    nh = len(amp)
+    tol = opts.tolerance
+    # group consecutive half-cycles of equal amplitude and duration
+    # (the medians of the growing group from sorted lists: np.median of amp[s:i] and dur[s:i]
+    # for every i was the hot spot of a long record, quadratic in its half-cycles)
+    groups = []
+    s = 0
+    amps, durs = amp.tolist(), dur.tolist()
+    sa, sd = [amps[0]], [durs[0]]
+    for i in range(1, nh + 1):
+        if i < nh:
+            ma = _median_sorted(sa)
+            md = _median_sorted(sd)
+            if abs(amps[i] / ma - 1) <= opts.amplitude_tolerance and \
+                    abs(durs[i] / md - 1) <= tol:
+                bisect.insort(sa, amps[i])
+                bisect.insort(sd, durs[i])
+                continue
+        groups.append((s, i))
+        s = i
+        if i < nh:
+            sa, sd = [amps[i]], [durs[i]]
+    windows = []
+    used_until = 0
+    min_half = 2 * opts.min_cycles
+    # a test is a sine the record resolves: at least 10 samples per cycle and an amplitude of
+    # at least three hysteresis bands (quantisation or sample-and-hold noise in a pause forms
+    # "periodic" half-cycles of a few micrometres at a few samples each)
+    dt_med = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    steady = [(a, b) for a, b in groups if b - a >= min_half
+              and float(np.median(dur[a:b])) >= 5.0 * dt_med
+              and float(np.median(amp[a:b])) >= 3.0 * h]
+    for gi, (a, b) in enumerate(steady):
+        ga, gd = float(np.median(amp[a:b])), float(np.median(dur[a:b]))
+        # ramps: adjacent half-cycles with the same duration and a smaller amplitude
+        ra = a
+        while ra - 1 >= 0 and abs(dur[ra - 1] / gd - 1) <= 0.25 and amp[ra - 1] < ga * (1 + tol) \
+                and tp[ra - 1] >= used_until:
+            ra -= 1
+        rb = b
+        nxt = steady[gi + 1][0] if gi + 1 < len(steady) else nh
+        while rb < nxt and abs(dur[rb] / gd - 1) <= 0.25 and amp[rb] < ga * (1 + tol):
+            rb += 1
+        # even number of half cycles in the steady part: whole cycles
+        nsteady = b - a
+        if nsteady % 2:
+            nsteady -= 1
+        # settle cycles count from the end of the ramp: the half-cycle that straddles it (the
+        # first full-amplitude reversal comes a quarter period after the ramp ends) is part of
+        # the settling time.  They are dropped only while min_cycles evaluated cycles remain.
+        settle = opts.settle_cycles
+        while True:
+            skip = max(0, 2 * settle - (1 if ra < a else 0)) if settle else 0
+            n_eval = (b - a - skip) // 2
+            if settle == 0 or n_eval >= max(opts.min_cycles, opts.keep_cycles):
+                break
+            settle -= 1
+        ev_a = a + skip
+        ev_b = ev_a + 2 * n_eval
+        i_start = int(tp[ra])
+        # keep up to one period of the rest before the test (the model starts at rest)
+        lead = int(np.searchsorted(t, t[i_start] - 2 * gd))
+        i_start = max(lead, used_until)
+        i_end = int(tp[rb])
+        w = Window(start=i_start, end=i_end, steady_start=int(tp[a]), steady_end=int(tp[a + nsteady]),
+                   eval_start=int(tp[ev_a]), eval_end=int(tp[ev_b]), ramp_in=a - ra,
+                   ramp_out=rb - b, steady_half_cycles=nsteady)
+        if settle:
+            w.dropped.append(f"{settle} settle cycle(s) not evaluated")
+        if settle < opts.settle_cycles:
+            w.dropped.append(f"{opts.settle_cycles - settle} settle cycle(s) evaluated all the "
+                             f"same: only {(b - a) // 2} steady cycle(s)")
+        if ra < a:
+            w.dropped.append(f"{(a - ra) / 2:g} ramp-in cycle(s) not evaluated")
+        if rb > b:
+            w.dropped.append(f"{(rb - b) / 2:g} ramp-out cycle(s) not evaluated")
+        if opts.keep_ramps:
+            w.eval_start, w.eval_end = int(tp[ra]), int(tp[rb - ((rb - ra) % 2)])
+            w.dropped = []
+        windows.append(w)
+        used_until = i_end
+    short = [(a, b) for a, b in groups if 2 <= b - a < min_half]
+    if short:
+        notes.append(f"{len(short)} periodic stretch(es) shorter than {opts.min_cycles} cycles "
+                     "dropped")
+    return windows, notes
+
+
+def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
+    """Least-squares sine: frequency refined around f0, amplitude as half the peak-to-peak of
+    the fundamental fit, mean position.
+
+    The search interval is +-3 % of f0, narrowed to +-0.5 / T for a record of T seconds: the
+    sum of squares against f has a main lobe about 1/T wide and side lobes beyond it, so a
+    long record (a thousand cycles) searched over +-3 % lands on a side lobe.  f0 from the
+    reversal times of many cycles is far closer than 0.5 / T already."""
+    tt = t - t[0]
+    span = max(float(tt[-1]), 1e-12)
+    rel = min(0.03, 0.5 / (span * f0))
+
+    xm = float(np.mean(x))
+    xc = x - xm
+    n = len(tt)
+
+    # work arrays for every evaluation (a long record: no fresh 16 MB arrays per frequency)
+    sn, cs, res = np.empty(n), np.empty(n), np.empty(n)
+
+    def fit(f):
+        # normal equations of [1, sin, cos] (3 x 3): no n x 3 matrix for a long record
+        w = 2 * np.pi * f
+        np.multiply(w, tt, out=sn)  # the phase w t, then its cosine and sine
+        np.cos(sn, out=cs)
+        np.sin(sn, out=sn)
+        ss, cc, sc = sn @ sn, cs @ cs, sn @ cs
+        s1, c1 = sn.sum(), cs.sum()
+        A = np.array([[n, s1, c1], [s1, ss, sc], [c1, sc, cc]])
+        rhs = np.array([0.0, sn @ xc, cs @ xc])
+        c = np.linalg.solve(A, rhs)
+        # r = xc - c0 - c1 sin - c2 cos, in place (the same operations in the same order)
+        np.subtract(xc, c[0], out=res)
+        np.multiply(sn, c[1], out=sn)
+        np.subtract(res, sn, out=res)
+        np.multiply(cs, c[2], out=cs)
+        np.subtract(res, cs, out=res)
+        out = np.array([c[0] + xm, c[1], c[2]]), float(res @ res)
+        seen[f] = out[0]
+        return out
+
+    seen: dict[float, np.ndarray] = {}  # the coefficients at each frequency tried
+    f = fminbound(lambda f: fit(f)[1], (1 - rel) * f0, (1 + rel) * f0,
+                  xatol=f0 * min(1e-7, rel * 1e-3))
+    c = seen[f] if f in seen else fit(f)[0]
+    return Excitation(amplitude=float(np.hypot(c[1], c[2])), frequency=f,
+                      velocity=float(2 * np.pi * f * np.hypot(c[1], c[2])), mean=float(c[0]))
+
+
+def fminbound(func, x1: float, x2: float, xatol: float = 1e-5, maxiter: int = 500) -> float:
+    """Minimum of a scalar function on [x1, x2]: Brent's bounded method, golden-section steps
+    with parabolic interpolation, step for step as scipy.optimize.minimize_scalar(
+    method="bounded") does it (BSD-licensed SciPy, _minimize_scalar_bounded), so the same
+    points are evaluated and the same minimum returned (checked against it in the tests;
+    scipy.optimize costs 0.4-0.6 s to import, paid by every command that reads bench data)."""
+    sqrt_eps = math.sqrt(2.2e-16)
+    golden_mean = 0.5 * (3.0 - math.sqrt(5.0))
+    a, b = x1, x2
+    fulc = a + golden_mean * (b - a)
+    nfc, xf = fulc, fulc
+    rat = e = 0.0
+    x = xf
+    fx = func(x)
+    num = 1
+    ffulc = fnfc = fx
+    xm = 0.5 * (a + b)
+    tol1 = sqrt_eps * abs(xf) + xatol / 3.0
+    tol2 = 2.0 * tol1
+    while abs(xf - xm) > (tol2 - 0.5 * (b - a)):
+        golden = True
+        if abs(e) > tol1:  # a parabola through the three best points
+            golden = False
+            r = (xf - nfc) * (fx - ffulc)
+            q = (xf - fulc) * (fx - fnfc)
+            p = (xf - fulc) * q - (xf - nfc) * r
+            q = 2.0 * (q - r)
+            if q > 0.0:
+                p = -p
+            q = abs(q)
+            r = e
+            e = rat
+            if abs(p) < abs(0.5 * q * r) and p > q * (a - xf) and p < q * (b - xf):
+                rat = (p + 0.0) / q
+                x = xf + rat
+                if (x - a) < tol2 or (b - x) < tol2:
+                    rat = tol1 * (-1.0 if xm - xf < 0 else 1.0)
+            else:
+                golden = True
+        if golden:
+            e = (a - xf) if xf >= xm else (b - xf)
+            rat = golden_mean * e
+        x = xf + (-1.0 if rat < 0 else 1.0) * max(abs(rat), tol1)
+        fu = func(x)
+        num += 1
+        if fu <= fx:
+            if x >= xf:
+                a = xf
+            else:
+                b = xf
+            fulc, ffulc = nfc, fnfc
+            nfc, fnfc = xf, fx
+            xf, fx = x, fu
+        else:
+            if x < xf:
+                a = x
+            else:
+                b = x
+            if fu <= fnfc or nfc == xf:
+                fulc, ffulc = nfc, fnfc
+                nfc, fnfc = x, fu
+            elif fu <= ffulc or fulc == xf or fulc == nfc:
+                fulc, ffulc = x, fu
+        xm = 0.5 * (a + b)
+        tol1 = sqrt_eps * abs(xf) + xatol / 3.0
+        tol2 = 2.0 * tol1
+        if num >= maxiter:
+            break
+    return float(xf)
+
+
+def butter_lowpass_sos(order: int, wn: float) -> np.ndarray:
+    """Digital Butterworth low-pass as second-order sections, ``wn`` the cutoff over the
+    Nyquist frequency: the analog prototype's poles exp(i pi (2k + N - 1) / 2N), the cutoff
+    pre-warped to 4 tan(pi wn / 2), the bilinear transform at fs = 2 (zeros at z = -1), the
+    gain in the first section — scipy.signal.butter(order, wn, output="sos") (checked against
+    it in the tests; scipy.signal itself costs 0.6 s to import, paid by every command that
+    reads bench data)."""
+    if order % 2:
+        raise ValueError("even orders only")
+    k = np.arange(1, order + 1)
+    p = np.exp(1j * np.pi * (2 * k + order - 1) / (2 * order)) * 4.0 * math.tan(math.pi * wn / 2)
+    pz = (4.0 + p) / (4.0 - p)
+    gain = float(np.real(np.prod(4.0 * math.tan(math.pi * wn / 2) / (4.0 - p))))
+    upper = pz[pz.imag > 0]
+    upper = upper[np.argsort(np.abs(upper))]  # the poles nearest the unit circle last
+    sos = np.zeros((len(upper), 6))
+    for i, q in enumerate(upper):
+        sos[i] = [1.0, 2.0, 1.0, 1.0, -2.0 * q.real, abs(q) ** 2]
+    sos[0, :3] *= gain
+    return sos
+
+
+@njit(cache=True)
+def _sosfilt(sos, x, zi):
+    """Second-order sections, direct form II transposed, from the initial states ``zi``."""
+    z = zi.copy()
+    y = np.empty_like(x)
+    for n in range(x.shape[0]):
+        v = x[n]
+        for s in range(sos.shape[0]):
+            w = sos[s, 0] * v + z[s, 0]
+            z[s, 0] = sos[s, 1] * v - sos[s, 4] * w + z[s, 1]
+            z[s, 1] = sos[s, 2] * v - sos[s, 5] * w
+            v = w
+        y[n] = v
+    return y
+
+
+def _sos_zi(sos: np.ndarray) -> np.ndarray:
+    """Steady-state initial states of the cascade for a unit step (scipy's sosfilt_zi)."""
+    zi = np.empty((len(sos), 2))
+    scale = 1.0
+    for i, (b0, b1, b2, _, a1, a2) in enumerate(sos):
+        # (I - A^T) z = b[1:] - a[1:] b0, A the companion matrix of [1, a1, a2]
+        m = np.array([[1.0 + a1, -1.0], [a2, 1.0]])
+        zi[i] = scale * np.linalg.solve(m, [b1 - a1 * b0, b2 - a2 * b0])
+        scale *= (b0 + b1 + b2) / (1.0 + a1 + a2)
+    return zi
+
+
+def sosfiltfilt_odd(sos: np.ndarray, y: np.ndarray, padlen: int) -> np.ndarray:
+    """Forward-backward filtering with an odd extension of ``padlen`` samples at each end and
+    steady-state initial conditions (scipy.signal.sosfiltfilt with padtype="odd")."""
+    y = np.asarray(y, dtype=float)
+    n = padlen
+    ext = np.concatenate((2 * y[0] - y[n:0:-1], y, 2 * y[-1] - y[-2:-(n + 2):-1]))
+    zi = _sos_zi(sos)
+    f = _sosfilt(sos, ext, zi * ext[0])
+    b = _sosfilt(sos, f[::-1].copy(), zi * f[-1])[::-1]
+    return b[n:len(b) - n].copy() if n > 0 else b.copy()
+
+
+def lowpass(t: np.ndarray, y: np.ndarray, cutoff: float) -> np.ndarray:
+    """Zero-phase 4th-order Butterworth low-pass (forward-backward); no-op above 0.45 fs."""
+    fs = (len(t) - 1) / (t[-1] - t[0])
+    if cutoff >= 0.45 * fs or len(y) < 30:
+        return y.copy()
+    sos = butter_lowpass_sos(4, cutoff / (fs / 2))
+    return sosfiltfilt_odd(sos, y, padlen=min(len(y) - 1, 3 * 27))
+
+
+
+
+def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[list[Test], list[str]]:
+    """Tests found in one raw record, and warnings."""
+    opts = opts or ConditionOptions()
+    t_all = rec.t
+    x_all = rec.channels["displacement"]
+    f_all = rec.channels["force"]
+    T_all = rec.channels.get("temperature")
+    C_all = rec.channels.get("control")
+    warnings: list[str] = [f"{rec.source}: {q}" for q in rec.quality]
+    rec_notes = list(rec.notes)  # the record's notes and where its control input came from
+    if C_all is None:
+        op_stated, note = stated_control(rec, opts)
+        if note:
+            rec_notes.append(note)
+    else:
+        op_stated = None
+        c_unit = rec.units.get("control")
+        c_q = U.unit_quantity(c_unit) or "current"
+        c_col = rec.columns.get("control", "control")
+        rec_notes.append(f"control input from the channel {c_col!r} ({c_q}): per test its mean "
+                         "over the evaluated cycles")
+        if opts.control is not None:
+            v, q = parse_control(opts.control)
+            if q != c_q or not math.isclose(float(np.nanmean(C_all)), v, rel_tol=0.05):
+                warnings.append(f"{rec.source}: --control {opts.control} ignored: the file has a "
+                                f"control channel {c_col!r} (mean {float(np.nanmean(C_all)):.4g})")
+    found = []
+    pieces = _pieces(t_all, opts.gap_factor, rec.cuts)
+    if len(pieces) > 1:
+        warnings.append(f"{rec.source}: {len(pieces) - 1} gap(s) or dropout(s); the record "
+                        "is cut there (nothing interpolated across)")
+    dropped_time = 0.0
+    for sl in pieces:
+        t, x = t_all[sl], x_all[sl]
+        wins, notes = find_tests(t, x, opts)
+        for n in notes:
+            warnings.append(f"{rec.source}: {n}")
+        covered = sum(t[w.end] - t[w.start] for w in wins)
+        dropped_time += (t[-1] - t[0]) - covered
+        for w in wins:
+            found.append((sl, w))
+    if not found:
+        n_rev = 0
+        raise IngestError(f"{rec.source}: no steady sinusoidal test found (need at least "
+                          f"{opts.min_cycles} whole cycles of equal amplitude and period"
+                          f"{'' if n_rev else ''}); " + "; ".join(warnings[-2:]))
+    # excitation per window, then the file's mid-stroke position
+    exc = []
+    for sl, w in found:
+        t = t_all[sl]
+        x = x_all[sl]
+        e_sl = slice(w.eval_start, w.eval_end + 1)
+        half = np.diff(t[[w.steady_start, w.steady_end]])[0] / max(w.steady_half_cycles, 1)
+        e = estimate_excitation(t[e_sl], x[e_sl], 1.0 / (2 * half))
+        hi, lo = np.percentile(x[e_sl], [99.9, 0.1])
+        p2p = float(hi - lo) / 2
+        e = Excitation(amplitude=p2p, frequency=e.frequency,
+                       velocity=2 * np.pi * e.frequency * p2p, mean=e.mean)
+        exc.append(e)
+    if opts.keep_mean:
+        mid = 0.0
+    elif opts.mid is not None:
+        mid = opts.mid
+    else:
+        mid = float(np.median([e.mean for e in exc]))
+    # the sign convention belongs to the file: judged on the loop work per cycle of all its
+    # tests together (normalised by each test's force amplitude x stroke), so that one nearly
+    # elastic fast test whose force lags (a channel delay) is not flipped on its own
+    works, storage = [], []
+    for (sl, w), e in zip(found, exc):
+        a, b = sl.start + w.eval_start, sl.start + w.eval_end + 1
+        xx, ff = x_all[a:b], f_all[a:b]
+        ncyc = max(1, int(round((t_all[b - 1] - t_all[a]) * e.frequency)))
+        scale = max(np.ptp(ff) * np.ptp(xx), 1e-300)
+        works.append(loop_work(xx, ff) / ncyc / scale)
+        # the in-phase part of the force (the cosine of its phase to the displacement): the
+        # storage stiffness's sign
+        xc, fc = xx - xx.mean(), ff - ff.mean()
+        storage.append(float(xc @ fc) / max(float(np.sqrt((xc @ xc) * (fc @ fc))), 1e-300))
+    # a loop work near zero says nothing of the sign: an elastic element (a spring, a
+    # bushing, the rig's calibration) dissipates too little to tell it from the noise.  The
+    # mean normalised work is pi/4 sin(loss angle): under 0.01 (0.7 deg) it is not judged.
+    mean_work = float(np.mean(works)) if works else 0.0
+    judged = abs(mean_work) >= SIGN_MIN_WORK
+    # an inverted sign mirrors the whole complex stiffness: the loss *and* the storage part
+    # turn negative.  A negative loss with a positive storage part is a force that lags the
+    # displacement by more than a quarter period (a channel delay or a filter on top of the
+    # series spring's lag, in fast tests): not a sign convention, and flipping it would turn a
+    # delay into a damper that generates energy at the other end
+    lagging = judged and mean_work < 0 and float(np.mean(storage)) > 0
+    file_inverted = judged and mean_work < 0 and not lagging
+    if works and not judged:
+        warnings.append(f"{rec.source}: loop work {mean_work:+.2g} of the force range x stroke "
+                        "per cycle: too little dissipation to judge the force sign convention "
+                        "(an elastic element?); left as recorded")
+    if lagging:
+        phase = float(np.degrees(np.arctan2(np.mean(works) * 4 / np.pi, np.mean(storage))))
+        warnings.append(f"{rec.source}: the loop work is negative but the force is in phase "
+                        f"with the displacement (phase {phase:+.0f} deg): the force lags the "
+                        "displacement by more than a quarter period (a delay or filter in the "
+                        "force channel, on top of the series spring's lag), not an inverted "
+                        "sign convention; left as recorded")
+    tests = []
+    for k, ((sl, w), e) in enumerate(zip(found, exc)):
+        seg = slice(sl.start + w.start, sl.start + w.end + 1)
+        t = t_all[seg]
+        t0 = float(t[0])
+        x = x_all[seg] - mid
+        force = f_all[seg].copy()
+        temp = None if T_all is None else T_all[seg]
+        ev = (float(t_all[sl.start + w.eval_start] - t0), float(t_all[sl.start + w.eval_end] - t0))
+        sel = (t - t0 >= ev[0] - 1e-12) & (t - t0 <= ev[1] + 1e-12)
+        ncyc = int(round((ev[1] - ev[0]) * e.frequency))
+        work = loop_work(x[sel], force[sel])
+        inverted = file_inverted
+        conditioning = list(rec_notes)
+        quality: list[str] = []
+        if ncyc == 1:
+            quality.append("1 evaluated cycle")
+        if judged and (work < 0) != file_inverted and not lagging:
+            quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
+                           "the rest of the file: a nearly elastic test whose force lags the "
+                           "displacement (channel delay?), not a sign convention")
+            warnings.append(f"{rec.source}: test {k + 1}: " + quality[-1])
+        if inverted:
+            msg = (f"loop work {work:.4g} J over {ncyc} cycles is negative: the force sign "
+                   "convention is inverted (a passive damper dissipates)")
+            if opts.sign_fix:
+                force = -force
+                conditioning.append("force sign flipped: " + msg)
+                warnings.append(f"{rec.source}: {msg}; force flipped (turn off with "
+                                "--no-sign-fix)")
+            else:
+                quality.append("sign inverted: " + msg + "; left as recorded")
+                warnings.append(f"{rec.source}: {msg}; left as recorded (--no-sign-fix)")
+        if not opts.keep_mean:
+            conditioning.append(f"displacement referred to mid-stroke {mid * 1e3:.4g} mm")
+        cutoff = min(25.0 * e.frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
+        xs = lowpass(t, x, cutoff)
+        grad = gradient_of(t)
+        vel = grad(xs)
+        # the acceleration (for a moving mass) with a lower cut-off: differentiated twice, the
+        # displacement noise grows as f^2 and would swamp it in fast small tests
+        acc_cut = min(6.0 * e.frequency, cutoff)
+        acc = grad(lowpass(t, grad(lowpass(t, x, acc_cut)), acc_cut))
+        conditioning.append(f"velocity from displacement, zero-phase low-pass {cutoff:.4g} Hz; "
+                            f"acceleration likewise at {acc_cut:.4g} Hz")
+        conditioning += w.dropped
+        # the speed the piston has at mid-stroke, where the F-v reading is taken: that of a
+        # sine (2 pi f A) unless the stroke is not one (constant-velocity triangles of a
+        # dyno, a crank's stroke): then the measured one, said
+        v_peak = e.velocity
+        non_sine = False
+        near = sel & (np.abs(x - (e.mean - mid)) < 0.1 * e.amplitude)
+        if near.any():
+            v_mid = float(np.median(np.abs(vel[near])))
+            if abs(v_mid / e.velocity - 1.0) > NON_SINE:
+                v_peak, non_sine = v_mid, True
+                quality.append(f"the speed at mid-stroke is {v_mid * 1e3:.4g} mm/s, not the "
+                               f"{e.velocity * 1e3:.4g} mm/s of a sine of this amplitude and "
+                               "frequency (not a sinusoidal stroke): the test's velocity is "
+                               "the measured one")
+        name = (opts.names[k] if opts.names and k < len(opts.names) else
+                f"{_stem(rec.source)}" + (f"-{k + 1}" if len(found) > 1 else ""))
+        channels = {"velocity": vel, "acceleration": acc}
+        op = op_stated
+        if C_all is not None:
+            c = C_all[seg]
+            ce = c[sel]
+            op = OperatingPoint(float(np.mean(ce)), c_q, float(np.std(ce)), f"channel {c_col!r}")
+            channels["control"] = np.asarray(c, dtype=float)
+            if op.spread > CONTROL_SPREAD * max(abs(op.value), 1e-12):
+                quality.append(f"the control input varies over the evaluated cycles "
+                               f"({op.label()}, standard deviation {op.spread:.3g} {op.unit}): "
+                               "not one operating point")
+        if op is not None:
+            conditioning.append(f"operating point {op.label()}"
+                                + (f" +- {op.spread:.3g} {op.unit}" if op.spread else "")
+                                + f" ({op.source})")
+        tests.append(Test(
+            name=name, t=t - t0, x=x, force=force, temperature=temp,
+            channels=channels,
+            nominal=Excitation(e.amplitude, e.frequency, v_peak, e.mean - mid),
+            source=rec.source, start_s=t0, evaluated=ev, conditioning=conditioning,
+            quality=quality,
+            meta={"cycles": ncyc, "sign_inverted": bool(inverted), "non_sine": non_sine,
+                  "sign_corrected": bool(inverted and opts.sign_fix), "mid_position": mid,
+                  "ramp_in_half_cycles": w.ramp_in, "ramp_out_half_cycles": w.ramp_out,
+                  "start_time": None if rec.start is None else rec.start.isoformat(),
+                  "columns": dict(rec.columns), "units": dict(rec.units)},
+            control=op))
+    if dropped_time > max(1.0, 0.1 * (t_all[-1] - t_all[0])):
+        warnings.append(f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
+                        "ramps between tests) not used")
+    return tests, warnings
+
+
+def _stem(source: str) -> str:
+    from pathlib import Path
+
+    s = source.split("#")
+    return Path(s[0]).stem + (f"-{s[1]}" if len(s) > 1 else "")
+
+
+def resample_for_fit(test: Test, points_per_cycle: int = 200) -> Test:
+    """A copy of the test decimated to about ``points_per_cycle`` samples per cycle, after a
+    zero-phase anti-alias low-pass at 0.4 of the new sample rate: it never aliases.  A test
+    already at or below that rate is returned as it is."""
+    if test.nominal is None or len(test.t) < 10:
+        return test
+    fs = test.sample_rate
+    q = int(fs // (points_per_cycle * test.nominal.frequency))
+    if q < 2:
+        return test
+    new_fs = fs / q
+    cut = 0.4 * new_fs
+    idx = np.arange(0, len(test.t), q)
+
+    def dec(y):
+        return lowpass(test.t, y, cut)[idx]
+
+    out = Test(test.name, test.t[idx], dec(test.x), dec(test.force),
+               None if test.temperature is None else test.temperature[idx],
+               {k: dec(v) for k, v in test.channels.items()}, test.nominal, test.source,
+               test.start_s, test.evaluated, test.conditioning + [
+                   f"decimated by {q} to {new_fs:.4g} Hz after a zero-phase low-pass at "
+                   f"{cut:.4g} Hz"], list(test.quality), dict(test.meta), test.control)
+    return out
+
+
+def condition_records(records: list[RawRecord], opts: ConditionOptions | None = None) -> Campaign:
+    tests, warnings = [], []
+    for rec in records:
+        ts, ws = condition(rec, opts)
+        tests += ts
+        warnings += ws
+    # tests of one name from one conditioning are expected (one file stem): numbered, no warning
+    number_duplicates(tests)
+    return Campaign(tests, warnings=warnings)

@@ -1,0 +1,332 @@
+"""Ingestion: files or campaign folders in, one conditioned :class:`Campaign` out.
+
+Readers are chosen from a registry by suffix (and, for ``.csv``, by a glance at the first line:
+python-can's CSV log starts ``timestamp,arbitration_id``; for ``.mf4``, by its channels: CAN
+bus frames go to the CAN reader, analog channels to the MDF reader).  The MATLAB, TDMS and
+MDF readers import their libraries (scipy.io/h5py, npTDMS, asammdf) only when such a file is
+read.  Adding a format is one module with a
+``read(path, options) -> list[RawRecord]`` and one :func:`register_reader` call.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from dampfit.bench.campaign import Campaign
+from dampfit.bench.characteristics import characteristics, fv_table
+from dampfit.bench.condition import ConditionOptions, condition
+from dampfit.bench.quality import assess
+from dampfit.bench.readers.canlog import CAN_SUFFIXES, CanOptions, read_can
+from dampfit.bench.readers.csvtext import Options as TextOptions
+from dampfit.bench.readers.columns import is_column_map
+from dampfit.bench.readers.csvtext import read_text
+from dampfit.bench.record import IngestError, RawRecord
+
+
+@dataclass
+class IngestOptions:
+    text: TextOptions = field(default_factory=TextOptions)
+    can: CanOptions = field(default_factory=CanOptions)
+    condition: ConditionOptions = field(default_factory=ConditionOptions)
+    # test names in the order the tests were run (e.g. from the plan), for files that carry none
+    names: list[str] | None = None
+    # a file that yields no test is an error, not a warning naming it
+    strict: bool = False
+
+
+Reader = Callable[[Path, IngestOptions], list[RawRecord]]
+_READERS: list[tuple[str, tuple[str, ...], Reader, Callable[[Path], bool] | None]] = []
+
+
+def register_reader(name: str, suffixes: tuple[str, ...], fn: Reader,
+                    accepts: Callable[[Path], bool] | None = None) -> None:
+    """Register a reader for file suffixes; ``accepts(path)`` may refine the choice."""
+    _READERS.insert(0, (name, tuple(s.lower() for s in suffixes), fn, accepts))
+
+
+def _is_can_csv(path: Path) -> bool:
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(200).decode("utf-8", errors="replace").lower()
+    except OSError:
+        return False
+    return head.startswith("timestamp,arbitration_id")
+
+
+def _read_text(path: Path, opts: IngestOptions) -> list[RawRecord]:
+    return read_text(path, opts.text)
+
+
+def _read_can(path: Path, opts: IngestOptions) -> list[RawRecord]:
+    can = opts.can
+    if can.dbc is None and _sidecar(path).get("format") == "dampfit CAN log":
+        # a log the virtual bench wrote: its signals are in the shipped bench DBC
+        from dataclasses import replace
+
+        from dampfit.bench.writers import BENCH_DBC
+
+        can = replace(can, dbc=str(BENCH_DBC))
+    rec, _ = read_can(path, can)
+    return [rec]
+
+
+def _sidecar(path: Path) -> dict:
+    """The JSON that ``dampfit bench`` writes beside a CAN log (FILE.blf.json), or {}."""
+    side = path.with_name(path.name + ".json")
+    if not side.is_file():
+        return {}
+    try:
+        doc = json.loads(side.read_text())
+    except (ValueError, OSError):
+        return {}
+    return doc if isinstance(doc, dict) else {}
+
+
+def _read_mat(path: Path, opts: IngestOptions) -> list[RawRecord]:
+    from dampfit.bench.readers.matfile import read_mat  # scipy.io / h5py only when such a file is read
+
+    return read_mat(path, opts.text)
+
+
+def _read_tdms(path: Path, opts: IngestOptions) -> list[RawRecord]:
+    from dampfit.bench.readers.tdms import read_tdms  # npTDMS only when such a file is read
+
+    return read_tdms(path, opts.text)
+
+
+def _read_mdf(path: Path, opts: IngestOptions) -> list[RawRecord]:
+    from dampfit.bench.readers.mdf import read_mdf  # asammdf only when such a file is read
+
+    return read_mdf(path, opts.text)
+
+
+def _is_analog_mdf(path: Path) -> bool:
+    """An MDF file for the analog reader, not a bus log of CAN frames (decided by content:
+    ASAM bus-logging channels CAN_DataFrame and no analog displacement and force channel go
+    to the CAN reader)."""
+    from dampfit.bench.readers.mdf import holds_bus_frames
+
+    return not holds_bus_frames(path)
+
+
+register_reader("text", (".csv", ".txt", ".tsv", ".dat", ".prn", ""), _read_text)
+register_reader("can", CAN_SUFFIXES, _read_can)
+register_reader("can-csv", (".csv",), _read_can, _is_can_csv)
+register_reader("mat", (".mat",), _read_mat)
+register_reader("tdms", (".tdms",), _read_tdms)
+register_reader("mdf", (".mf4", ".mdf", ".mf3"), _read_mdf, _is_analog_mdf)
+
+
+def reader_for(path: Path) -> tuple[str, Reader]:
+    suf = path.suffix.lower()
+    for name, sufs, fn, accepts in _READERS:
+        if suf in sufs and (accepts is None or accepts(path)):
+            return name, fn
+    for name, sufs, fn, accepts in _READERS:  # unknown suffix: try as text
+        if name == "text":
+            return name, fn
+    raise IngestError(f"{path}: no reader for this file type")
+
+
+def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict | None]]:
+    """Files to read, with test names and nominal records from a campaign manifest."""
+    out = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            man = p / "manifest.json"
+            if man.is_file():
+                try:
+                    doc = json.loads(man.read_text())
+                    tests = doc["tests"]
+                except (ValueError, KeyError, TypeError) as exc:
+                    raise IngestError(f"{man}: not a readable campaign manifest ({exc})") from None
+                for rec in tests:
+                    f = p / rec["file"]
+                    # a listed file that is missing is skipped by ingest() with a warning
+                    out.append((f, [rec.get("name", f.stem)], rec))
+            else:
+                # a column map (FILE.columns.json) describes its neighbour, it is not data
+                files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith(".")
+                               and not is_column_map(f))
+                if not files:
+                    raise IngestError(f"{p}: an empty folder")
+                out += [(f, None, None) for f in files]
+        elif p.is_file():
+            doc = _sidecar(p)  # dampfit bench writes FILE.blf.json
+            names = None
+            if doc.get("format") == "dampfit CAN log":
+                try:
+                    names = [{"name": t["name"], "amplitude_mm": t.get("amplitude_mm"),
+                              "frequency_hz": t.get("frequency_hz")}
+                             for t in doc.get("tests", [])]
+                except (KeyError, TypeError, AttributeError):
+                    names = None
+            out.append((p, names, None))
+        else:
+            raise IngestError(f"{p}: no such file or folder")
+    return out
+
+
+def assign_names(tests: list, entries: list, source: str) -> list[str]:
+    """Name the tests found in a record after the tests that were run (a plan, a manifest, a
+    CAN log's sidecar), in order.  Entries that carry their excitation (amplitude_mm,
+    frequency_hz) are matched: each test takes the next entry whose frequency is within 3 %
+    and amplitude within 10 %, so that a test lost to a damaged stretch of the log does not
+    shift the names of all that follow; the entries skipped are named in a warning."""
+    ents = [e if isinstance(e, dict) else {"name": e} for e in entries]
+    matchable = all(e.get("frequency_hz") and e.get("amplitude_mm") for e in ents)
+    out = []
+    if not matchable:
+        for t, e in zip(tests, ents):
+            t.name = e["name"]
+        if len(tests) != len(ents):
+            out.append(f"{source}: {len(tests)} tests found, the plan names {len(ents)}: names "
+                       "given in order, check them")
+        return out
+    j = 0
+    missed = []
+    for t in tests:
+        f, a = t.nominal.frequency, t.nominal.amplitude * 1e3
+        k = next((i for i in range(j, len(ents))
+                  if abs(f / ents[i]["frequency_hz"] - 1) <= 0.03
+                  and abs(a / ents[i]["amplitude_mm"] - 1) <= 0.10), None)
+        if k is None:
+            out.append(f"{source}: a test at {a:.3g} mm, {f:.4g} Hz matches no test of the plan "
+                       f"after {ents[j - 1]['name'] if j else 'the start'}: named {t.name}")
+            continue
+        missed += [e["name"] for e in ents[j:k]]
+        t.name = ents[k]["name"]
+        j = k + 1
+    missed += [e["name"] for e in ents[j:]]
+    if missed:
+        out.append(f"{source}: {len(missed)} planned test(s) not found in the record: "
+                   + ", ".join(missed))
+    return out
+
+
+def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Campaign:
+    """Read, condition and assess: the campaign of every steady test in ``paths``."""
+    opts = options or IngestOptions()
+    tests, warnings, skipped = [], [], []
+    for path, names, nominal in expand(paths):
+        try:
+            if not path.is_file():
+                raise IngestError(f"{path}: listed in the campaign manifest, but missing")
+            _, fn = reader_for(path)
+            records = fn(path, opts)
+        except IngestError as exc:
+            if opts.strict:
+                raise
+            skipped.append({"file": str(path), "reason": str(exc)})
+            warnings.append(f"skipped {path}: {exc}")
+            continue
+        for rec in records:
+            entries = names or opts.names
+            copts = ConditionOptions(**{**opts.condition.__dict__, "names": None})
+            try:
+                ts, ws = condition(rec, copts)
+            except IngestError as exc:
+                if opts.strict:
+                    raise
+                skipped.append({"file": rec.source, "reason": str(exc)})
+                warnings.append(f"skipped {rec.source}: {exc}")
+                continue
+            if entries:
+                ws += assign_names(ts, entries, rec.source)
+            warnings += ws
+            for t in ts:
+                if nominal is not None and "frequency_hz" in nominal:
+                    fn_ = nominal["frequency_hz"]
+                    if abs(t.nominal.frequency / fn_ - 1) > 0.02:
+                        warnings.append(f"{t.name}: measured frequency {t.nominal.frequency:.4g} Hz"
+                                        f" differs from the manifest's {fn_:.4g} Hz")
+                    t.meta["manifest"] = nominal
+            tests += ts
+    if not tests:
+        if len(skipped) == 1:
+            raise IngestError(skipped[0]["reason"])
+        raise IngestError(f"no test in any of the {len(skipped)} inputs: "
+                          + "; ".join(s["reason"] for s in skipped))
+    names = [t.name for t in tests]
+    for i, t in enumerate(tests):
+        if names.count(t.name) > 1:
+            t.name = f"{t.name}#{i + 1}"
+    camp = Campaign(tests, warnings=warnings)
+    camp.meta["skipped"] = skipped
+    for t in camp.tests:
+        t.meta["characteristics"] = characteristics(t)
+        t.meta["quality_values"] = assess(t)
+    camp.meta["fv_table"] = fv_table(camp)
+    return camp
+
+
+def summary_rows(camp: Campaign) -> list[dict]:
+    """The per-test JSON records of ``dampfit ingest``."""
+    rows = []
+    for t in camp.tests:
+        n = t.nominal
+        c = t.meta.get("characteristics", {})
+        rows.append({
+            "name": t.name, "source": t.source, "start_s": t.start_s,
+            "end_s": t.start_s + t.duration,
+            "evaluated_s": [t.start_s + t.evaluated[0], t.start_s + t.evaluated[1]]
+            if t.evaluated else None,
+            "amplitude_mm": n.amplitude * 1e3, "frequency_hz": n.frequency,
+            "velocity_mms": n.velocity * 1e3, "mean_position_mm": n.mean * 1e3,
+            "mid_stroke_mm": t.meta.get("mid_position", 0.0) * 1e3,
+            "cycles": t.meta.get("cycles"),
+            "peak_force_rebound_n": c.get("peak_force_rebound_n"),
+            "peak_force_compression_n": c.get("peak_force_compression_n"),
+            "max_force_n": c.get("max_force_n"), "min_force_n": c.get("min_force_n"),
+            "energy_per_cycle_j": c.get("energy_per_cycle_j"),
+            "c_eq_ns_per_m": c.get("c_eq_ns_per_m"),
+            "k_storage_n_per_m": c.get("k_storage_n_per_m"),
+            "k_loss_n_per_m": c.get("k_loss_n_per_m"),
+            "loss_angle_deg": c.get("loss_angle_deg"),
+            "sign_inverted": bool(t.meta.get("sign_inverted", False)),
+            "sign_corrected": bool(t.meta.get("sign_corrected", False)),
+            "quality": list(t.quality),
+            "quality_values": t.meta.get("quality_values", {}),
+            "conditioning": list(t.conditioning),
+            "columns": t.meta.get("columns", {}),
+            "control": None if t.control is None else t.control.as_dict(),
+        })
+    return rows
+
+
+def write_conditioned(camp: Campaign, folder, force: bool = False) -> Path:
+    """The conditioned campaign: one CSV per test (time_s, displacement_mm, force_n,
+    velocity_mms[, temperature_c][, current_a or voltage_v]) and manifest.json with the
+    per-test summary, written all or nothing (a temporary folder renamed into place)."""
+    import numpy as np
+
+    from dampfit.common.output import atomic_folder
+
+    folder = Path(folder)
+    with atomic_folder(folder, force) as tmp:
+        rows = summary_rows(camp)
+        for i, (t, row) in enumerate(zip(camp.tests, rows)):
+            name = f"{i + 1:02d}_{t.name.replace('/', '_').replace('#', '_')}.csv"
+            cols = [t.t, t.x * 1e3, t.force,
+                    (t.channels["velocity"] if "velocity" in t.channels
+                     else np.gradient(t.x, t.t)) * 1e3]
+            head = "time_s,displacement_mm,force_n,velocity_mms"
+            if t.temperature is not None:
+                cols.append(t.temperature - 273.15)
+                head += ",temperature_c"
+            if "control" in t.channels and t.control is not None:
+                # read back as the control channel (current_a / voltage_v: name_unit)
+                cols.append(t.channels["control"])
+                head += ",current_a" if t.control.quantity == "current" else ",voltage_v"
+            data = np.column_stack(cols)
+            lines = [head]  # what the test is and where it came from: manifest.json
+            lines += [",".join(f"{v:.9g}" for v in r) for r in data]
+            (tmp / name).write_text("\n".join(lines) + "\n")
+            row["file"] = name
+        man = {"format": "dampfit conditioned campaign", "version": 1, "tests": rows,
+               "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table", []),
+               "meta": {k: v for k, v in camp.meta.items() if k != "fv_table"}}
+        (tmp / "manifest.json").write_text(json.dumps(man, indent=2, default=float) + "\n")
+    return folder

@@ -1,0 +1,89 @@
+"""Data-quality checks of a conditioned test: what a test engineer looks at before trusting it.
+
+Each check adds a plain sentence to ``test.quality`` when it finds something, and a number to
+the returned dict in any case.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from dampfit.bench.campaign import Test
+from dampfit.bench.condition import noise_sigma
+
+
+def clip_run(y: np.ndarray, value: float) -> tuple[int, bool]:
+    """The longest run of samples at ``value`` (an extreme of y), and whether the signal
+    *arrives* at it like a clipped one: a saturated channel reaches its limit with a step of
+    several quanta (the signal would have gone on), a smooth extreme recorded with a coarse
+    quantum (a flat-topped damper force on a CAN signal of 10 N per bit) only with one or two.
+    The quantum is the smallest step of the channel."""
+    eq = np.isclose(y, value, rtol=0, atol=1e-12 * max(1.0, abs(value)))
+    if not eq.any():
+        return 0, False
+    d = np.diff(np.concatenate([[0], eq.astype(int), [0]]))
+    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    runs = ends - starts
+    steps = np.abs(np.diff(y))
+    steps = steps[steps > 1e-12 * max(1.0, abs(value))]
+    quantum = float(steps.min()) if len(steps) else 0.0
+    long = runs >= 5
+    into = [abs(y[i] - value) for a, b in zip(starts[long], ends[long])
+            for i in (a - 1, b) if 0 <= i < len(y)]
+    arrives = bool(into) and float(np.median(into)) > 2.0 * quantum
+    return int(runs.max()), arrives
+
+
+def assess(test: Test) -> dict:
+    q: dict = {}
+    notes = test.quality
+    t = test.t
+    dt = np.diff(t)
+    med = float(np.median(dt))
+    q["sample_rate_hz"] = 1.0 / med
+    jitter = float(np.std(dt) / med)
+    q["sample_jitter_pct"] = 100 * jitter
+    if jitter > 0.01:
+        notes.append(f"sample-rate jitter {100 * jitter:.1f} % of the period")
+    gaps = dt > 2.5 * med
+    q["gaps"] = int(gaps.sum())
+    q["longest_gap_s"] = float(dt.max()) if gaps.any() else 0.0
+    if gaps.any():
+        notes.append(f"{int(gaps.sum())} dropout(s) in the time base, longest "
+                     f"{dt.max() * 1e3:.1f} ms")
+    s = test.steady()
+    amp_f = 0.5 * float(np.percentile(s.force, 99.5) - np.percentile(s.force, 0.5))
+    for ch, y, unit, scale in (("force", test.force, "N", 1.0),
+                               ("displacement", test.x, "mm", 1e3)):
+        for name, val in (("max", y.max()), ("min", y.min())):
+            run, arrives = clip_run(y, val)
+            if run >= 5 and arrives:
+                notes.append(f"{ch} clipped at its {name} {val * scale:.4g} {unit} "
+                             f"({run} samples in a row): saturation?")
+                q[f"{ch}_clipped"] = True
+    nf = noise_sigma(test.force)
+    nx = noise_sigma(test.x)
+    q["force_noise_n"] = nf
+    q["displacement_noise_mm"] = nx * 1e3
+    if amp_f > 0 and nf > 0.05 * amp_f:
+        notes.append(f"force noise {nf:.3g} N is {100 * nf / amp_f:.0f} % of the force amplitude")
+    # drift: mean force and position of the first and last evaluated cycle
+    if test.nominal is not None and len(s.t) > 10:
+        T = 1.0 / test.nominal.frequency
+        first = s.t <= s.t[0] + T
+        last = s.t >= s.t[-1] - T
+        dF = float(s.force[last].mean() - s.force[first].mean())
+        dX = float(s.x[last].mean() - s.x[first].mean())
+        q["force_drift_n"] = dF
+        q["position_drift_mm"] = dX * 1e3
+        if amp_f > 0 and abs(dF) > 0.02 * amp_f:
+            notes.append(f"mean force drifts by {dF:+.3g} N over the evaluated cycles "
+                         f"({100 * dF / amp_f:+.1f} % of the amplitude)")
+        if abs(dX) > 0.02 * test.nominal.amplitude:
+            notes.append(f"mean position drifts by {dX * 1e3:+.3g} mm over the evaluated cycles")
+        if test.temperature is not None:
+            dT = float(s.temperature[last].mean() - s.temperature[first].mean())
+            q["temperature_rise_k"] = dT
+            if abs(dT) > 2.0:
+                notes.append(f"temperature changes by {dT:+.1f} K over the evaluated cycles")
+    q["sign_inverted"] = bool(test.meta.get("sign_inverted", False))
+    return q

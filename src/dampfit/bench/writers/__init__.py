@@ -1,0 +1,8 @@
+"""Writers of recorded data, beside the readers (:mod:`bench.readers`): campaign folders in
+realistic CSV dialects (:mod:`.campaign`) and CAN logs (:mod:`.canlog`)."""
+from dampfit.bench.writers.campaign import (DIALECTS, START, Dialect, register_dialect, test_record,
+                                            write_campaign)
+from dampfit.bench.writers.canlog import BENCH_DBC, CanSettings, write_can_log
+
+__all__ = ["BENCH_DBC", "CanSettings", "DIALECTS", "Dialect", "START", "register_dialect",
+           "test_record", "write_campaign", "write_can_log"]

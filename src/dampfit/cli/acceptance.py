@@ -1,0 +1,90 @@
+"""The commands of the acceptance desk: ``accept`` (one damper against a specification) and
+``batch`` (a lot of dampers on Dask).  ``register(subparsers)`` adds them to the ``dampfit``
+program (:mod:`dampfit.cli.main`)."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from dampfit.cli.bench import add_ingest_flags, ingest_options
+from dampfit.cli.util import UserError, emit_json, say
+from dampfit.common.output import refuse_existing
+
+
+def cmd_accept(args) -> int:
+    from dampfit.acceptance.spec import accept, load_spec, report_text, write_report
+    from dampfit.bench.ingest import ingest
+
+    refuse_existing(args.json, args.report and Path(args.report) / "report.html",
+                    force=args.force)
+    spec = load_spec(args.spec)
+    card = None
+    if args.card:
+        from dampfit.models.card import load_card
+
+        card = load_card(args.card)
+    camp = ingest(args.data, ingest_options(args))
+    doc = accept(camp, spec, card)
+    doc["warnings"] = list(camp.warnings)
+    if args.json != "-":
+        print(report_text(doc))
+        for w in camp.warnings:
+            print(f"warning: {w}")
+    emit_json(doc, args.json, args.force)
+    if args.report:
+        say(args, f"wrote report {write_report(doc, camp, args.report, force=args.force)}")
+    return 0 if doc["verdict"] == "pass" else 1
+
+
+def cmd_batch(args) -> int:
+    from dampfit.bench.batch import run_batch
+
+    if args.workers < 0:
+        raise UserError(f"--workers {args.workers}: expected 0 (no Dask) or more")
+    s = run_batch(args.root, args.spec, model=args.model, out=args.out, workers=args.workers,
+                  scheduler=args.scheduler, progress=not args.quiet)
+    if s["lost_workers"]:  # one line: what happened, what it cost, where the details are
+        n = len(s["lost_workers"])
+        moved = sorted({d for w in s["lost_workers"] for d in w["dampers"]})
+        print(f"warning: {n} Dask worker{'s' if n > 1 else ''} lost mid-batch (killed or "
+              f"crashed): " + (f"{', '.join(moved)} ran again on the other workers"
+                               if moved else "no damper was running on it")
+              + (f"; the cluster's log: {s['cluster_log']}" if s["cluster_log"] else ""),
+              file=sys.stderr)
+    if s["cluster_ended"]:
+        print(f"warning: the local Dask cluster ended mid-batch (killed?): the dampers it had "
+              f"not finished are error rows; run the batch again to do them (its log: "
+              f"{s['cluster_log']})", file=sys.stderr)
+    print(f"batch of {s['dampers']} dampers on {s['where']}: {s['processed']} processed, "
+          f"{s['skipped']} unchanged (skipped); pass {s['passed']}, failed "
+          f"{s['dampers'] - s['passed'] - s['failed']}, errors {s['failed']}; outliers: "
+          f"{', '.join(s['outliers']) or 'none'}; {s['elapsed_s']:.1f} s")
+    print(f"wrote {s['out']}/fleet.parquet, fleet.csv, cards/, report/report.html")
+    return 0 if s["failed"] == 0 and s["passed"] == s["dampers"] else 1
+
+
+def register(sub) -> None:
+    """Add this group's commands to the ``dampfit`` subparsers."""
+    p = sub.add_parser("accept", help="accept a damper against a specification (pass/fail)")
+    add_ingest_flags(p)
+    p.add_argument("--spec", required=True, metavar="SPEC.toml", help="the specification")
+    p.add_argument("--card", metavar="CARD.json",
+                   help="a damper card: gives the points no test covers (marked simulated) "
+                        "and is checked against the spec's card limits")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--report", metavar="DIR", help="F-v plot with the tolerance band (HTML)")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_accept)
+    p = sub.add_parser("batch", help="a lot of dampers: ingest, fit, card and acceptance each, "
+                       "on Dask")
+    p.add_argument("root", help="folder with one campaign (folder or log file) per damper")
+    p.add_argument("--spec", required=True, metavar="SPEC.toml", help="the specification")
+    p.add_argument("--model", default="maxwell", help="model to fit (default maxwell)")
+    p.add_argument("--out", metavar="DIR", help="output folder (default ROOT/batch)")
+    p.add_argument("--workers", type=int, default=2,
+                   help="local Dask worker processes (default 2; 0: in this process, no Dask)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="an existing Dask cluster, e.g. tcp://10.0.0.5:8786 (the workers must "
+                        "see ROOT)")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.set_defaults(func=cmd_batch)

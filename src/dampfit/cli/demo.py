@@ -1,0 +1,163 @@
+"""``dampfit demo``: the main job, end to end, on the shipped data (offline, deterministic).
+
+1. the ``yaw-damper-full`` programme (``datasets/demo/yaw-damper-full.toml``: 17 tests, every
+   effect of the catalogue exposed), checked against the example rig;
+2. its run on the virtual bench on an iFSD-type yaw damper whose valve the diagnosis is not told
+   about, recorded as a CAN log with the shipped DBC (``datasets/demo/yaw-damper-full.blf``,
+   made once by ``datasets/demo/make_demo_data.py``; ``--fresh`` runs the bench again instead);
+3. ingest the log (decode, align the 500 Hz displacement and 1 kHz force frames, remove the
+   known 2 ms force latency, split into tests, condition);
+4. fit ``maxwell`` and diagnose: what the model gets wrong, which effect explains it (it must
+   find the by-pass), the extended model and its gain on held-out tests;
+5. export the damper card as JSON, Adams ``.dpr`` and FMI 2.0 FMU (when gcc is there), and write
+   the HTML report.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from dampfit.datasets import path as _shipped  # package data (importlib.resources)
+from dampfit.common.output import atomic_write, refuse_existing
+
+DATA = _shipped("demo")
+LOG = _shipped("demo", "yaw-damper-full.blf")
+PLAN = _shipped("demo", "yaw-damper-full.toml")
+
+
+def _outputs(out: Path) -> dict[str, Path]:
+    return {"maxwell_card": out / "maxwell_card.json", "card": out / "final_card.json",
+            "dpr": out / "final_card.dpr", "fmu": out / "final_card.fmu",
+            "diagnosis": out / "diagnosis.json", "summary": out / "summary.json",
+            "report": out / "report"}
+
+
+def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
+    """What the diagnosis changed on the vehicle: coach-003's critical speed and the yaw
+    damper's force through a curve transition, for the base and the final card."""
+    import numpy as np
+
+    from dampfit.vehicle import stability as V
+    from dampfit.models.card import damper_model
+
+    veh = V.load_vehicle("coach-003")
+    rows = []
+    for label, fit in (("base maxwell card", d.base_fit), ("final card", d.final_fit)):
+        model = damper_model(fit.model)
+        damper = V.yaw_damper(model, {k: v for k, v in fit.values.items()
+                                      if k in model.params}, label)
+        st = V.stability(veh, damper, np.arange(20.0, 250.0, 2.0))
+        cv = V.curve_transition(veh, damper, *curve)
+        rows.append({"card": label, "critical_speed_ms": st.critical_speed,
+                     "hunting_frequency_hz": st.frequency,
+                     "mean_force_n": cv["mean_force_n"], "end_force_n": cv["end_force_n"],
+                     "peak_force_n": cv["peak_force_n"]})
+    return {"vehicle": veh.name, "conicity": veh.conicity, "curve": list(curve), "cards": rows}
+
+
+def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
+    from dampfit.bench import writers
+    from dampfit.bench.ingest import IngestOptions, ingest
+    from dampfit.bench.limits import RIGS, check_plan
+    from dampfit.bench.planfile import load_plan
+    from dampfit.bench.readers.canlog import CanOptions
+    from dampfit.models.exporters import ExportError
+    from dampfit.models.exporters import export as export_card
+
+    from dampfit.fitting.diagnose import diagnose
+    from dampfit.fitting.report import write_diagnosis_report
+
+    t_start = time.perf_counter()
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"--out {out}: a file, not a folder")
+    outs = _outputs(out)
+    refuse_existing(*outs.values(), force=force)
+    out.mkdir(parents=True, exist_ok=True)
+
+    def step(msg):
+        print(f"[{time.perf_counter() - t_start:5.1f} s] {msg}", flush=True)
+
+    plan = load_plan(PLAN)
+    rig = RIGS["mts-50kn"]
+    over = [c for c in check_plan(plan, rig) if c.margin < 0]
+    step(f"plan {PLAN.name}: {len(plan.tests)} tests, {plan.duration / 60:.1f} min of bench "
+         f"time, " + (f"within the limits of rig {rig.name}" if not over else
+                      f"{len(over)} limit(s) of rig {rig.name} exceeded"))
+    log = LOG
+    if fresh:
+        import sys
+
+        sys.path.insert(0, str(DATA))
+        from make_demo_data import make  # the same script that made the shipped data
+
+        make(out / "fresh", force=True)
+        log = out / "fresh" / LOG.name
+        step(f"virtual bench run again: {log}")
+    step(f"CAN log {log.name} ({log.stat().st_size / 1e6:.1f} MB) from the virtual bench: an "
+         "iFSD-type yaw damper whose valve the diagnosis is not told about")
+    camp = ingest([log], IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC),
+                                                      shifts={"force": 0.002}),
+                                       names=[{"name": t.name,
+                                               "amplitude_mm": t.cycle.amplitude * 1e3,
+                                               "frequency_hz": t.cycle.frequency}
+                                              for t in plan.tests]))
+    step(f"ingested {len(camp)} tests from the log (DBC {writers.BENCH_DBC.name}, force latency "
+         "2 ms removed)")
+    d = diagnose(camp, "maxwell", progress=False)
+    doc = d.to_dict()
+    doc["warnings"] = list(camp.warnings) + doc["warnings"]
+    step(f"diagnosed: base maxwell NRMSE {100 * doc['base_metrics']['nrmse']:.2f} %, "
+         + (f"found {', '.join(f['effect'] for f in doc['findings'])}" if doc["findings"]
+            else "no effect found"))
+    d.base_fit.card([str(log)], d.base_fit.to_dict(camp.warnings, 0.0)).save(
+        outs["maxwell_card"], force=True)
+    card = d.final_fit.card([str(log)], d.final_fit.to_dict(camp.warnings, 0.0))
+    card.save(outs["card"], force=True)
+    export_card(card, "dpr", outs["dpr"], force=True)
+    exported = ["final_card.json", "final_card.dpr"]
+    try:
+        export_card(card, "fmu", outs["fmu"], force=True)
+        exported.append("final_card.fmu")
+    except ExportError as exc:
+        print(f"  FMU not written: {exc}")
+    step(f"exported the card: {', '.join(exported)}")
+    veh = vehicle_lines(d)
+    step(f"on the vehicle ({veh['vehicle']}, conicity {veh['conicity']:g}): hunting at "
+         + " -> ".join((f"{r['critical_speed_ms']:.0f} m/s" if r["critical_speed_ms"] else
+                         "stable to 250 m/s") + f" ({r['card']})" for r in veh["cards"])
+         + f"; yaw damper force through a {veh['curve'][0]:.0f} m curve transition (mean "
+         + " -> ".join(f"{r['mean_force_n'] / 1e3:.2f} kN" for r in veh["cards"]) + ")")
+    write_diagnosis_report(d, doc, outs["report"], force=True)
+    atomic_write(outs["diagnosis"], json.dumps(doc, indent=2, default=float) + "\n", force=True)
+    truth = json.loads((DATA / "truth.json").read_text())
+    summary = {"kind": "dampfit demo", "plan": plan.name, "can_log": str(log),
+               "tests": len(camp), "base_nrmse": doc["base_metrics"]["nrmse"],
+               "base_holdout_nrmse": doc["base_metrics"]["holdout_nrmse"],
+               "found": [f["effect"] for f in doc["findings"]],
+               "final_model": doc["final_model"], "final_nrmse": doc["final_metrics"]["nrmse"],
+               "final_holdout_nrmse": doc["final_metrics"]["holdout_nrmse"],
+               "exported": exported, "vehicle": veh,
+               "truth_hidden_from_the_diagnosis": {"model": truth["model"],
+                                                   "params": truth["params"]},
+               "elapsed_s": time.perf_counter() - t_start}
+    atomic_write(outs["summary"], json.dumps(summary, indent=2, default=float) + "\n",
+                 force=True)
+    print()
+    print(f"{'':<26} {'NRMSE':>8} {'held-out':>9}")
+    print(f"{'base model maxwell':<26} {100 * doc['base_metrics']['nrmse']:7.2f} % "
+          f"{100 * doc['base_metrics']['holdout_nrmse']:8.2f} %")
+    for f in doc["findings"]:
+        pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}" for k, v in f["params"].items())
+        print(f"{'+ ' + f['effect']:<26} {100 * f['gain']['nrmse_after']:7.2f} % "
+              f"{100 * f['gain']['holdout_nrmse_after']:8.2f} %   {pars}")
+    tp = truth["params"]
+    print(f"(the hidden truth: an {truth['model']} damper, t_open = {tp['t_open']} s, "
+          f"force_ratio = {tp['force_ratio']})")
+    print("\nwhat was wrong with the base model:")
+    for w in doc["wrong"][:3]:
+        print(f"  - {w['text']}")
+    print(f"\noutputs in {out}: {', '.join(exported)}, maxwell_card.json, diagnosis.json, "
+          f"report/report.html, summary.json  ({summary['elapsed_s']:.0f} s)")
+    return 0 if doc["findings"] else 1

@@ -1,0 +1,295 @@
+"""The commands of the damper models: ``models``, ``simulate``, ``kstar``, ``export``.
+
+``register(subparsers)`` adds them to the ``dampfit`` program (:mod:`dampfit.cli.main`)."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from dampfit.common.output import OutputExistsError, atomic_write
+from dampfit.cli.util import (UserError, emit_json, parse_floats, parse_params, resolve_damper, say,
+                      tool_version)
+
+
+def read_drive(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """A drive file: CSV with a time column and a displacement column, their units from the
+    header as bench exports write them (``time_s``, ``t [ms]``, ``displacement_mm``,
+    ``x [m]``, ``Weg in mm``; see :mod:`models.units`).  A displacement without a unit is
+    metres, a time without one seconds."""
+    import pandas as pd
+
+    from dampfit.models import units as U
+
+    p = Path(path)
+    if not p.is_file():
+        raise UserError(f"{path}: no such drive file")
+    try:
+        df = pd.read_csv(p, sep=None, engine="python", comment="#")
+        # a decimal comma (German and French exports: ';' between the cells)
+        text = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
+        if len(df) and any(df[c].iloc[:20].astype(str).str.fullmatch(
+                r"\s*[-+]?\d+,\d*\s*").all() for c in text):
+            df = pd.read_csv(p, sep=None, engine="python", comment="#", decimal=",")
+    except Exception as exc:  # pandas raises many types for unreadable text
+        raise UserError(f"{path}: cannot be read as a CSV table ({exc})") from None
+    # per channel, the first column of its name whose unit is of the channel's quantity (a
+    # rig that logs "Displacement (V)" beside "Displacement (mm)" means the second)
+    cands: dict[str, list[tuple[str, str | None]]] = {"time": [], "displacement": []}
+    for col in df.columns:
+        name, unit = U.parse_header(col)
+        ch = U.channel_of(name)
+        if ch in cands:
+            cands[ch].append((col, unit))
+    if not cands["time"] or not cands["displacement"]:
+        raise UserError(f"{path}: needs a time column and a displacement column; found "
+                        f"{list(df.columns)}")
+    out = {}
+    for ch, cols in cands.items():
+        want = U.QUANTITY_OF_CHANNEL[ch]
+        ok = [(c, u) for c, u in cols if u is None or U.unit_quantity(u) == want]
+        if not ok:
+            col, unit = cols[0]
+            raise UserError(f"{path}: column {col!r} has the unit {unit!r}, not a {want}")
+        col, unit = ok[0]
+        out[ch] = (col, unit or ("s" if ch == "time" else "m"))
+    t = pd.to_numeric(df[out["time"][0]], errors="coerce").to_numpy(float)
+    col = df[out["time"][0]].astype(str)
+    if len(t) and not np.isfinite(t).any() and col.str.contains(r"\d[-:/]\d").all():
+        # absolute date-times: seconds from the first sample
+        stamp = pd.to_datetime(col, errors="coerce", format="mixed")
+        if stamp.notna().all():
+            t = (stamp - stamp.iloc[0]).dt.total_seconds().to_numpy(float)
+            out["time"] = (out["time"][0], "s")
+    x = pd.to_numeric(df[out["displacement"][0]], errors="coerce").to_numpy(float)
+    bad = ~(np.isfinite(t) & np.isfinite(x))
+    if bad.any():
+        line = int(np.argmax(bad)) + 2
+        raise UserError(f"{path}, line {line}: non-numeric time or displacement")
+    if len(t) < 2:
+        raise UserError(f"{path}: {len(t)} data row(s); a drive needs at least two samples")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        line = int(np.argmax(dt <= 0)) + 3
+        raise UserError(f"{path}, line {line}: time does not increase")
+    return U.to_si(t, out["time"][1]), U.to_si(x, out["displacement"][1])
+
+
+# ---------------------------------------------------------------------------------------------
+def cmd_models(args) -> int:
+    from dampfit import models
+
+    if args.name:
+        m = models.get_model(args.name)
+        if args.json:
+            emit_json({"model": m.name, "elements": m.element_names(),
+                       "params": {p.name: {"value": p.value, "unit": p.unit, "min": p.min,
+                                           "max": p.max, "vary": p.vary, "doc": p.doc,
+                                           "measurement": p.name in m.measurement_params}
+                                  for p in m.params}}, args.json, args.force)
+        else:
+            print(m.describe())
+        return 0
+    print("models (extend with '+element', e.g. maxwell+friction+gas_spring):")
+    for n in models.model_names():
+        print(f"  {n:<14} {models.model_doc(n)}")
+    print("elements:")
+    for n in models.element_names():
+        cls = models.element_class(n)
+        pars = ", ".join(f"{p.name} [{p.unit}]" for p in cls.params)
+        print(f"  {n:<20} {cls.role:<12} {cls.doc}  ({pars})")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from dampfit import models
+
+    d = resolve_damper(args.model, parse_params(args.param),
+                       with_measurement=args.with_measurement, control=args.control)
+    model, params, card = d.model, d.values, d.card
+    notes = []
+    if args.control is not None:
+        law = card.control_law()
+        from dampfit.models.control import parse_input
+
+        uval = parse_input(args.control)[0]
+        notes.append(f"parameters at the operating point {args.control} of the card's "
+                     f"{law.quantity} law")
+        if law.outside(uval):
+            how = ", ".join(sorted({"tables held at their end values" if q.kind == "table" else
+                                    "polynomials extrapolated" for q in law.laws.values()}))
+            notes.append(f"warning: {args.control} lies outside the {law.quantity}s the card "
+                         f"was identified over ({law.range[0]:.4g}..{law.range[1]:.4g} "
+                         f"{law.unit}): {how}")
+    if args.drive:
+        t, x = read_drive(args.drive)
+        if args.mid is not None:
+            x = x - args.mid * 1e-3
+            notes.append(f"displacement referred to the mid position {args.mid:g} mm")
+        else:
+            # the model's x is referred to mid-stroke: a gas spring or a position by-pass
+            # acts on it, and a raw rig position would put them elsewhere
+            mid, half = 0.5 * (x.max() + x.min()), 0.5 * (x.max() - x.min())
+            m = models.get_model(model)
+            if abs(mid) > 0.2 * max(half, 1e-9) and (m.has("gas_spring")
+                                                     or m.has("position_bypass")):
+                notes.append(f"warning: the drive is centred on {mid * 1e3:.4g} mm; "
+                             f"{m.name} acts on the displacement from mid-stroke (its gas "
+                             "spring, its position by-pass): give --mid MM if that is not it")
+    elif args.sine:
+        vals = parse_floats(args.sine, "--sine")
+        if len(vals) not in (2, 3) or vals[0] <= 0 or vals[1] <= 0:
+            raise UserError("--sine: expected AMPLITUDE_MM,FREQUENCY_HZ[,CYCLES], all positive")
+        amp, f = vals[0] * 1e-3, vals[1]
+        cycles = vals[2] if len(vals) == 3 else 5
+        n = int(round(cycles * args.rate / f))
+        t = np.arange(n + 1) / args.rate
+        x = amp * np.sin(2 * np.pi * f * t)
+    else:
+        raise UserError("simulate needs --drive FILE or --sine AMPLITUDE_MM,FREQUENCY_HZ")
+    res = models.simulate(model, params, t, x, states=True)
+    cols = {"time_s": t, "displacement_m": x, "force_n": res.force}
+    if args.states:
+        cols.update({"piston_displacement_m": res.piston_displacement,
+                     "piston_velocity_m_per_s": res.piston_velocity,
+                     "fsd_opening": res.fsd_opening, "position_opening": res.position_opening,
+                     "temperature_k": res.temperature})
+    header = ",".join(cols)
+    body = np.column_stack(list(cols.values()))
+    meta = {"tool": f"dampfit {tool_version()}", "command": "simulate",
+            "model": models.get_model(model).name, "params": params,
+            "samples": len(t), "columns": list(cols), "notes": notes}
+    side = Path(str(args.out) + ".json")
+    if side.exists() and not args.force:
+        raise OutputExistsError(f"{side}: exists already; use --force to overwrite it")
+    # the table reads with pandas.read_csv(path) and no options: the metadata goes beside it
+    lines = ([f"# dampfit {tool_version()} simulate {models.get_model(model).name} "
+              f"{json.dumps(params)}"] if args.comment else []) + [header]
+    lines += [",".join(f"{v:.9g}" for v in row) for row in body]
+    atomic_write(args.out, "\n".join(lines) + "\n", force=args.force)
+    atomic_write(side, json.dumps(meta, indent=2) + "\n", force=True)
+    for n in notes:
+        print(n, file=sys.stderr if n.startswith("warning") else sys.stdout)
+    print(f"wrote {args.out}: {len(t)} samples, force {res.force.min():.1f} .. "
+          f"{res.force.max():.1f} N")
+    return 0
+
+
+def cmd_kstar(args) -> int:
+    fr = parse_floats(args.freq, "--freq")
+    if any(f <= 0 for f in fr):
+        raise UserError("--freq: frequencies must be positive")
+    amp = args.amplitude * 1e-3
+    if not amp > 0:
+        raise UserError("--amplitude must be positive")
+    d = resolve_damper(args.model, parse_params(args.param))
+    model, params = d.model, d.values
+    from dampfit.models import frequency as freq
+
+    sims = freq.simulated_kstar(model, params, fr, amp)
+    closed = freq.closed_form_kstar(model, params, 2 * np.pi * np.asarray(fr))
+    rows = []
+    what = model.name if d.card is None else f"{args.model} ({model.name})"
+    # the table on stdout, unless the JSON goes there
+    out = sys.stderr if args.json == "-" else sys.stdout
+    print(f"{what}: first harmonic at amplitude {args.amplitude:g} mm", file=out)
+    print(f"{'f [Hz]':>8} {'K_e [MN/m]':>11} {'C_e [kN s/m]':>13} {'loss [deg]':>10} "
+          f"{'E/cycle [J]':>11}" + ("  closed form K_e, C_e" if closed is not None else ""),
+          file=out)
+    for i, (f, h) in enumerate(zip(fr, sims)):
+        row = {"frequency_hz": f, "k_storage_n_per_m": h.k_storage, "k_loss_n_per_m": h.k_loss,
+               "c_eq_ns_per_m": h.c_eq, "c_e_ns_per_m": h.c_e,
+               "loss_angle_deg": np.degrees(h.loss_angle), "energy_per_cycle_j": h.energy_per_cycle}
+        extra = ""
+        if closed is not None:
+            ks = closed[i]
+            row["closed_form"] = {"k_storage_n_per_m": ks.real, "k_loss_n_per_m": ks.imag}
+            extra = f"  {ks.real / 1e6:9.4f} {ks.imag / (2 * np.pi * f) / 1e3:10.3f}"
+        rows.append(row)
+        print(f"{f:8.3g} {h.k_storage / 1e6:11.4f} {h.c_e / 1e3:13.3f} "
+              f"{np.degrees(h.loss_angle):10.2f} {h.energy_per_cycle:11.3f}{extra}", file=out)
+    emit_json({"model": model.name, "card": None if d.card is None else str(args.model),
+               "amplitude_m": amp, "params": params, "rows": rows}, args.json, args.force)
+    return 0
+
+
+def cmd_export(args) -> int:
+    from dampfit.models.card import load_card
+    from dampfit.models.exporters import EXPORTERS, export
+
+    fmt = args.format
+    if fmt is None:
+        suffix = Path(args.out).suffix.lower()
+        by_suffix = {e.suffix: e.name for e in EXPORTERS.values() if e.suffix}
+        if suffix not in by_suffix:
+            raise UserError(f"--out {args.out}: cannot tell the format from the suffix "
+                            f"{suffix or '(none)'}; give --format "
+                            f"{{{','.join(EXPORTERS)}}}")
+        fmt = by_suffix[suffix]
+    card = load_card(args.card)
+    path = export(card, fmt, args.out, force=args.force)
+    notes = {"dpr": "F-v curve; series stiffness and valves in its comments",
+             "fmu": "FMI 2.0 co-simulation, linux64; input x [m], output F [N]",
+             "subvar": "Simpack subvars for a series spring-damper + F-v input function",
+             "modelica": "the card's whole model: series spring, law table, friction, play, gas, valves",
+             "csv": "fv.csv and kstar.csv", "json": "damper card"}
+    say(args, f"wrote {fmt} {path} ({notes.get(fmt, '')})")
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+def register(sub) -> None:
+    """Add this package's commands to the ``dampfit`` subparsers."""
+    p = sub.add_parser("models", help="list models and elements, or describe one model")
+    p.add_argument("name", nargs="?", help="model, e.g. maxwell or maxwell+friction")
+    p.add_argument("--json", metavar="FILE|-", help="machine-readable description")
+    p.add_argument("--force", action="store_true", help="overwrite an existing JSON file")
+    p.set_defaults(func=cmd_models)
+
+    p = sub.add_parser("simulate", help="force of a model or card for a displacement history")
+    p.add_argument("model", help="model name (ifsd, maxwell+friction) or a damper card .json")
+    p.add_argument("--with-measurement", action="store_true",
+                   help="with a card: add its bench terms (offset...), as fitted")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE", help="SI parameter value")
+    p.add_argument("--control", metavar="VALUE",
+                   help="operating point of a card whose parameters follow a control input "
+                        "(MR damper current), e.g. 1.2A or 0.87V")
+    p.add_argument("--drive", metavar="FILE", help="CSV with a time and a displacement column, "
+                   "units in the header (time_s, displacement_mm, x [m]...)")
+    p.add_argument("--mid", type=float, metavar="MM",
+                   help="with --drive: the mid-stroke position of the drive's displacement "
+                        "(subtracted; the model's x is referred to mid-stroke)")
+    p.add_argument("--sine", metavar="A_MM,F_HZ[,CYCLES]", help="sinusoidal drive instead")
+    p.add_argument("--rate", type=float, default=1000.0, help="sample rate for --sine [Hz]")
+    p.add_argument("--states", action="store_true", help="also write internal states")
+    p.add_argument("--comment", action="store_true",
+                   help="start the CSV with a '# dampfit ...' line (the metadata is always in "
+                        "OUT.json beside it; without this the CSV reads with pandas.read_csv "
+                        "and no options)")
+    p.add_argument("--out", required=True, help="output CSV")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output")
+    p.set_defaults(func=cmd_simulate)
+
+    from dampfit.models.exporters import EXPORTERS
+
+    p = sub.add_parser("export", help="export a damper card for a simulator",
+                       description="Formats: " + "; ".join(f"{e.name}: {e.doc}"
+                                                          for e in EXPORTERS.values()))
+    p.add_argument("card", help="damper card (.json, from fit --card or diagnose --card)")
+    p.add_argument("--format", choices=list(EXPORTERS),
+                   help="output format (default: from the suffix of --out)")
+    p.add_argument("--out", required=True, help="output file (a folder for csv)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output")
+    p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("kstar", help="equivalent stiffness and damping vs frequency")
+    p.add_argument("model", help="model name (ifsd, maxwell+friction) or a damper card .json")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="SI parameter value (overrides the card's)")
+    p.add_argument("--freq", default="0.5,1,2,4,6,10,20", help="frequencies [Hz]")
+    p.add_argument("--amplitude", type=float, default=1.0, help="amplitude [mm] (default 1)")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--force", action="store_true")
+    p.set_defaults(func=cmd_kstar)

@@ -1,0 +1,268 @@
+"""The ``vehicle`` command: hunting stability and curving force of damper cards on a railway
+vehicle.  ``register(subparsers)`` adds it to the ``dampfit`` program
+(:mod:`dampfit.cli.main`)."""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from dampfit.cli.util import UserError, emit_json, parse_floats, parse_params, resolve_damper, say
+from dampfit.common.output import refuse_existing
+
+
+def _speeds(text: str) -> np.ndarray:
+    try:
+        a, b, c = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise UserError(f"--speeds {text!r}: expected START:STOP:STEP in m/s, e.g. 20:160:1")\
+            from None
+    if not (0 < a < b and c > 0) or (b - a) / c > 5000:
+        raise UserError(f"--speeds {text!r}: expected 0 < START < STOP and a STEP giving at "
+                        "most 5000 speeds")
+    return np.arange(a, b + 0.5 * c, c)
+
+
+def _vehicle_damper(ref: str, params: dict):
+    """(label, YawDamper or None, stderr, correlation, varying parameter names)."""
+    from dampfit.vehicle import stability as veh_mod
+
+    if ref.lower() == "none":
+        return "none", None, {}, {}, []
+    d = resolve_damper(ref)
+    m, card = d.model, d.card
+    values = {**d.values, **{k: v for k, v in params.items() if k in m.params}}
+    if card is not None:
+        stderr = {k: r.get("stderr") for k, r in card.params.items()}
+        names = [k for k, r in card.params.items() if r.get("vary", True)]
+        correl = card.correlation
+    else:
+        stderr, correl = {}, {}
+        names = [p.name for p in m.params if p.vary and p.name not in m.measurement_params]
+    return d.label, veh_mod.yaw_damper(m, values, d.label), stderr, correl, names
+
+
+def cmd_vehicle(args) -> int:
+    import time as _time
+
+    from dampfit.vehicle import stability as V
+
+    t0 = _time.perf_counter()
+    refuse_existing(args.json, args.report and Path(args.report) / "report.html",
+                    force=args.force)
+    try:
+        veh = V.load_vehicle(args.vehicle)
+    except RecursionError:  # the TOML parser recurses into nested arrays
+        raise UserError(f"{args.vehicle}: not a vehicle file: arrays or tables nested too "
+                        "deeply") from None
+    amp = None if args.amplitude is None else args.amplitude * 1e-3
+    tables = None
+    if args.profiles or veh.profiles:
+        try:
+            veh, tables = V.with_profiles(veh, *(args.profiles or (None, None)),
+                                          amplitude=amp)
+        except V.VehicleError as exc:
+            raise UserError(f"--profiles: {exc}") from None
+    veh = V.override(veh, args.conicity)
+    if args.creep_factor is not None:
+        if not 0 < args.creep_factor <= 2:
+            raise UserError(f"--creep-factor {args.creep_factor:g}: expected a factor on "
+                            "Kalker's coefficients between 0 and 2 (0.6-1.0 is usual)")
+        veh = replace(veh, creep_factor=args.creep_factor)
+    speeds = _speeds(args.speeds)
+    try:
+        V.check_amplitude(veh, amp)
+    except V.VehicleError as exc:
+        raise UserError(f"--{exc}") from None
+    curve = None
+    if args.curve:
+        vals = parse_floats(args.curve, "--curve")
+        if len(vals) != 3:
+            raise UserError("--curve: expected R_M,TRANSITION_M,SPEED_MS")
+        curve = vals
+    params = parse_params(args.param)
+    f11, f22, how = veh.creep()
+    kind = ("linear critical speed: the least damped mode's real part crosses zero, the card's "
+            "law linearised by its slope at rest (small amplitude)" if amp is None else
+            f"harmonic-balance limit-cycle speed: the speed at which a hunting motion of "
+            f"{args.amplitude:g} mm wheelset amplitude is neutrally stable with the yaw "
+            "damper's law replaced by its describing function at that amplitude (the damper's "
+            "nonlinearity alone; contact and suspension linear); not the linear critical speed")
+    cards, histories, used = [], {}, set()
+    for ref in args.cards:
+        tc = _time.perf_counter()
+        label, damper, stderr, correl, names = _vehicle_damper(ref, params)
+        st = V.stability(veh, damper, speeds, amp)
+        row = {"card": label, "model": damper.model.name if damper else "none",
+               "critical_speed_ms": st.critical_speed, "hunting_frequency_hz": st.frequency,
+               "mode": st.mode, "mode_energy_shares": st.shares,
+               "c_eq_ns_per_m": st.c_eq,
+               "series_stiffness_n_per_m": None if damper is None else damper.k_s,
+               "critical_speed_kind": kind, "unstable_ranges": st.ranges,
+               "damping_ratio": st.zeta, "roots": st.roots, "sensitivity": {},
+               "critical_speed_band_ms": None,
+               "critical_speed_band_covers": None, "vehicle_sensitivity": [],
+               "curving": None}
+        notes = []
+        if damper is not None and "t_open" in damper.values and st.frequency:
+            half = 0.5 / st.frequency
+            t_open = damper.values["t_open"]
+            notes.append(f"FSD by-pass closed at hunting: half period {half:.3f} s < t_open "
+                         f"{t_open:.3g} s" if half < t_open else
+                         f"FSD by-pass WOULD OPEN at hunting (half period {half:.3f} s >= t_open "
+                         f"{t_open:.3g} s): the closed-valve result overstates the damping")
+        if damper is not None and "x_h" in damper.values:
+            notes.append(f"position by-pass taken closed: hunting strokes stay below x_h = "
+                         f"{1e3 * damper.values['x_h']:.3g} mm")
+        if damper is not None and damper.play > 0.0:
+            row["series_stiffness_linearised_n_per_m"] = st.k_eq
+            notes.append(
+                f"free play {damper.play * 1e3:.3g} mm either side: " + (
+                    "at small amplitude the damper carries no force, so this is the vehicle "
+                    "without yaw dampers; give --amplitude to see it engage" if amp is None else
+                    f"at {args.amplitude:g} mm wheelset amplitude the spring with its play "
+                    f"acts as {(st.k_eq or 0.0) / 1e6:.3g} MN/m of k_s = "
+                    f"{damper.k_s / 1e6:.3g} MN/m" if st.critical_speed else
+                    "the spring with its play is linearised at the given amplitude"))
+        row["valves"] = notes
+        if damper is not None and st.critical_speed:
+            row["sensitivity"] = V.sensitivity(veh, damper, st.critical_speed, names, amp)
+            row["critical_speed_band_ms"] = V.speed_band(st.critical_speed, row["sensitivity"],
+                                                         damper, stderr, correl)
+            if row["critical_speed_band_ms"]:
+                row["critical_speed_band_covers"] = (
+                    "+-1 sigma of the card's standard errors only (linear propagation with its "
+                    "correlations): " + ", ".join(n for n in row["sensitivity"] if stderr.get(n))
+                    + "; the vehicle-side assumptions (creep, conicity, contact angles, d_y, "
+                    "series stiffness) are not in it: see vehicle_sensitivity")
+        if st.critical_speed:
+            row["vehicle_sensitivity"] = V.vehicle_sensitivity(veh, damper, st.critical_speed,
+                                                               amp)
+        if damper is not None and curve:
+            cv = V.curve_transition(veh, damper, *curve)
+            histories[label] = cv.pop("history")
+            row["curving"] = cv
+        row["elapsed_s"] = _time.perf_counter() - tc
+        if damper is not None:
+            used |= set(params) & set(damper.model.params.names())
+        cards.append(row)
+    if set(params) - used:
+        raise UserError(f"--param {sorted(set(params) - used)[0]}: not a parameter of any of "
+                        "the cards given")
+    doc = {"vehicle": veh.name, "source": veh.source,
+           "assumptions": {**veh.assumptions, "conicity_used": veh.conicity,
+                           "amplitude_m": amp,
+                           "linearisation": ("describing function of the card's law at the "
+                                             f"wheelset amplitude {args.amplitude} mm"
+                                             if amp else "the law's slope at rest "
+                                             "(small amplitude)"),
+                           "creep": {"f11_n": f11, "f22_n": f22, **how}},
+           "cards": cards, "elapsed_s": _time.perf_counter() - t0}
+    if veh.profile_geometry:
+        g = veh.profile_geometry
+        doc["assumptions"]["contact_geometry"] = {
+            **g, "replaces": "the equivalent circular-arc contact (wheel_profile_radius_m) "
+                             "and the vehicle's conicity, r0, b and flange clearance",
+            "conicity_from_profiles": g["conicity"],
+            "conicity_flag_overrides": args.conicity is not None}
+        doc["contact_tables"] = tables.as_dict() if tables is not None else None
+    if args.json != "-":
+        print(f"vehicle {veh.name}: conicity {veh.conicity:g}, creep f11 = {f11 / 1e6:.2f} MN, "
+              f"f22 = {f22 / 1e6:.2f} MN; speeds {speeds[0]:g}-{speeds[-1]:g} m/s"
+              + (f"; linearised at {args.amplitude:g} mm wheelset amplitude" if amp else ""))
+        if veh.profile_geometry:
+            g = veh.profile_geometry
+            print(f"contact from the profiles: {g['on_profiles']}: lambda_eq "
+                  f"{g['conicity']:.4f}" + (f" (--conicity {args.conicity:g} used)"
+                                            if args.conicity is not None else "")
+                  + f", eps_g {g['eps_g_per_m']:.2f} 1/m, K_g "
+                  f"{g['gravitational_stiffness_n_per_m'] / 1e6:.2f} MN/m, r0 "
+                  f"{g['rolling_radius_m'] * 1e3:.2f} mm, flange clearance "
+                  + ("-" if g["flange_clearance_m"] is None else
+                     f"{g['flange_clearance_m'] * 1e3:.2f} mm"))
+        if amp is not None:
+            print(f"V_lc: {kind}")
+        print(f"{'card':<24} {('V_crit' if amp is None else 'V_lc') + ' [m/s]':>12} "
+              f"{'f [Hz]':>7} {'mode':<14} {'band* [m/s]':>15}"
+              + ("  curve: peak/mean/end [kN], stroke [mm]" if curve else ""))
+        for c in cards:
+            vc = "stable" if c["critical_speed_ms"] is None else f"{c['critical_speed_ms']:.1f}"
+            fr = "-" if c["hunting_frequency_hz"] is None else f"{c['hunting_frequency_hz']:.2f}"
+            band = ("-" if not c["critical_speed_band_ms"] else
+                    "{:.1f}-{:.1f}".format(*c["critical_speed_band_ms"]))
+            cv = c["curving"]
+            tail = (f"  {cv['peak_force_n'] / 1e3:.2f} / {cv['mean_force_n'] / 1e3:.2f} / "
+                    f"{cv['end_force_n'] / 1e3:.2f}, {cv['peak_stroke_m'] * 1e3:.1f}" if cv else "")
+            print(f"{c['card'][:24]:<24} {vc:>12} {fr:>7} {c['mode'] or '-':<14} {band:>15}{tail}")
+            rngs = c["unstable_ranges"]
+            if len(rngs) > 1 or (rngs and rngs[0]["to_ms"] is not None):
+                print("    unstable: " + "; ".join(
+                    (f"from {r['from_ms']:.1f} m/s on" if r["to_ms"] is None else
+                     f"{r['from_ms']:.1f}-{r['to_ms']:.1f} m/s") +
+                    f" ({r['mode']}, {r['frequency_hz']:.2f} Hz)" for r in rngs) +
+                    ("; stable again above {:.1f} m/s".format(rngs[-1]["to_ms"])
+                     if rngs[-1]["to_ms"] is not None else ""))
+            for n in c["valves"]:
+                print(f"    {n}")
+            if any(abs(v) >= 5e-4 for v in c["sensitivity"].values()):
+                top = sorted(c["sensitivity"].items(), key=lambda kv: -abs(kv[1]))[:3]
+                print("    card sensitivity (p/V dV/dp): " +
+                      ", ".join(f"{k} {v:+.3f}" for k, v in top))
+            for r in c["vehicle_sensitivity"]:
+                def _v(x, unit):
+                    if x is None:
+                        return "none"
+                    return f"{x / 1e6:.3g} M" + unit if abs(x) >= 1e4 else f"{x:.3g}"
+                sens = "-" if r["sensitivity"] is None else f"{r['sensitivity']:+.3f}"
+                ends = ("" if not r["range"] else
+                        "  at " + " / ".join(_v(e, "N/m") for e in r["range"]) + ": " +
+                        " / ".join("stable" if v is None else f"{v:.1f}"
+                                   for v in r["critical_speed_ms"]) + " m/s")
+                print(f"    vehicle: {r['name']:<21} {_v(r['value'], 'N/m'):>9}  "
+                      f"p/V dV/dp {sens:>7}{ends}")
+    if args.json != "-":
+        print("* band: the card's standard errors only; the 'vehicle:' lines are the "
+              "vehicle-side assumptions (their ranges move the answer far more)")
+    emit_json(doc, args.json, args.force)
+    if args.report:
+        from dampfit.vehicle.report import write_report
+
+        p = write_report(doc, histories, args.report, force=args.force)
+        say(args, f"wrote report {p}")
+    return 0
+
+
+def register(sub) -> None:
+    """Add this group's commands to the ``dampfit`` subparsers."""
+    p = sub.add_parser("vehicle", help="hunting stability and curving force of damper cards "
+                       "on a vehicle")
+    p.add_argument("cards", nargs="+", metavar="CARD",
+                   help="damper card (.json), a model name with --param, or 'none'")
+    p.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="parameter of a model given by name (SI)")
+    p.add_argument("--vehicle", default="coach-003", help="preset or vehicle TOML file")
+    p.add_argument("--conicity", type=float, help="equivalent conicity (default: the vehicle's, "
+                   "or the profiles'; overrides the profiles' lambda_eq)")
+    p.add_argument("--profiles", nargs=2, metavar=("WHEEL", "RAIL"),
+                   help="wheel/rail geometry from profiles: s1002, 60e1 or (y, z) point files "
+                        "in mm (rail 1:40, gauge 1435 mm, flange backs 1360 mm, or the "
+                        "vehicle file's [profiles]); conicity, contact angles, rolling radius "
+                        "and flange clearance from the contact tables at --amplitude "
+                        "(default 3 mm)")
+    p.add_argument("--creep-factor", type=float, metavar="F",
+                   help="factor on Kalker's creep coefficients (default: the vehicle's, 1.0 "
+                        "for coach-003)")
+    p.add_argument("--speeds", default="20:160:1", metavar="START:STOP:STEP",
+                   help="speed sweep [m/s]")
+    p.add_argument("--amplitude", type=float, metavar="MM",
+                   help="linearise the card's law at this wheelset hunting amplitude "
+                        "(describing function; default: its slope at rest); the speed given "
+                        "is then that of a neutrally stable limit cycle of this amplitude "
+                        "(harmonic balance of the damper alone), within the flange clearance")
+    p.add_argument("--curve", metavar="R_M,TRANSITION_M,SPEED_MS",
+                   help="damper force through a transition into a curve")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--report", metavar="DIR", help="HTML report with the pictures")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_vehicle)

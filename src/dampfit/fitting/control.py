@@ -1,0 +1,322 @@
+r"""Fitting a device with a control input (MR damper: coil current I or command voltage u)
+operating point by operating point, then each parameter against the input.
+
+1. **Groups.** The campaign's tests are grouped by their operating point
+   (:attr:`bench.campaign.Test.control`): inputs within 2 % of each other (and within 0.1 % of
+   the largest input near zero) are one operating point, its value the mean of its tests'.
+2. **Per group.** The model (``bingham``: F = f_c sign(x') + c0 x' + f0, the offset f0 fitted
+   per test; ``bouc_wen``: F = alpha k x + (1 - alpha) k z + c0 x') is identified on the
+   group's tests by :func:`fitting.identify.identify` (same objective, autocorrelation-aware
+   standard errors), from starting values read off the group's F-v data.
+3. **Against the input.** Each varied parameter p_g of the G groups is fitted by a polynomial
+   :math:`p(u) = \sum_{j \le m} a_j u^j`, m = min(order, G - 1) <= 2, by weighted least squares
+   with weights :math:`1 / \sigma_g^2` (the group fits' standard errors); the coefficient
+   covariance is :math:`(V^T W V)^{-1}` scaled by the Birge ratio
+   :math:`\max(1, \chi^2 / (G - m - 1))` when the points scatter more than their errors say.
+   ``law="table"`` keeps the group values as a table instead.
+
+The result reports itself (text table, JSON, a matplotlib plot of each parameter against the
+input) and makes a damper card with a ``control`` section (docs/card-schema.md).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from dampfit import models
+from dampfit.bench.campaign import Campaign, Test
+from dampfit.models.control import QUANTITY_UNIT, ControlLaw, ParamLaw
+
+from dampfit.fitting.identify import FitError, FitResult, identify
+
+REL_TOL = 0.02
+
+
+@dataclass
+class GroupFit:
+    """One operating point: its input (SI), its tests, and the model fitted to them."""
+
+    value: float
+    spread: float               # largest within-test standard deviation of the input
+    tests: list[str]
+    result: FitResult
+
+    @property
+    def nrmse(self) -> float:
+        return float(self.result.metrics["nrmse"])
+
+
+def group_by_control(campaign: Campaign, rel_tol: float = REL_TOL
+                     ) -> tuple[str, list[tuple[float, list[Test]]]]:
+    """The input quantity and the operating points of a campaign: (value, tests), ascending."""
+    missing = [t.name for t in campaign.tests if t.control is None]
+    if missing:
+        raise FitError(f"{len(missing)} test(s) have no control input ({', '.join(missing[:4])}"
+                       f"{' ...' if len(missing) > 4 else ''}): give a current/voltage column, "
+                       "a file name that states it (mr_0.87V_...) or --control")
+    qs = {t.control.quantity for t in campaign.tests}
+    if len(qs) > 1:
+        raise FitError(f"the tests mix control inputs ({', '.join(sorted(qs))}): one device is "
+                       "driven by a current or by a voltage, not both")
+    tests = sorted(campaign.tests, key=lambda t: t.control.value)
+    top = max(abs(t.control.value) for t in tests)
+    groups: list[list[Test]] = []
+    for t in tests:
+        if groups:
+            ref = float(np.mean([g.control.value for g in groups[-1]]))
+            if abs(t.control.value - ref) <= max(rel_tol * abs(ref), 1e-3 * top, 1e-12):
+                groups[-1].append(t)
+                continue
+        groups.append([t])
+    return qs.pop(), [(float(np.mean([t.control.value for t in g])), g) for g in groups]
+
+
+def bingham_start(tests: list[Test]) -> dict[str, float]:
+    """f_c and c0 from the steady cycles: F - median(F) regressed on [sign(v), v] where the
+    rod moves faster than 30 % of its peak speed (away from the pre-yield corners)."""
+    rows, rhs = [], []
+    for t in tests:
+        s = t.steady()
+        v = s.channels.get("velocity")
+        if v is None:
+            v = np.gradient(s.x, s.t)
+        f = s.force - np.median(s.force)
+        m = np.abs(v) > 0.3 * np.abs(v).max()
+        rows.append(np.column_stack([np.sign(v[m]), v[m]]))
+        rhs.append(f[m])
+    A, b = np.vstack(rows), np.concatenate(rhs)
+    (fc, c0), *_ = np.linalg.lstsq(A, b, rcond=None)
+    return {"f_c": float(max(fc, 1.0)), "c0": float(max(c0, 20.0))}
+
+
+def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, float]:
+    """Starting values for the Bingham or Bouc-Wen parameters from the group's data."""
+    b = bingham_start(tests)
+    names = set(model.params.names())
+    out = {k: v for k, v in b.items() if k in names}
+    if "k_bw" in names:
+        # a yield displacement z_y = 1 / (beta + gamma) of 3 % of the smallest amplitude,
+        # alpha 2 %, gamma = beta / 3
+        amp = min(t.nominal.amplitude for t in tests if t.nominal is not None)
+        zy = max(0.03 * amp, 1e-5)
+        out.update({"alpha_bw": 0.02, "beta_bw": 0.75 / zy, "gamma_ratio_bw": 1.0 / 3.0,
+                    "k_bw": b["f_c"] / zy / 0.98})
+    return out
+
+
+def fit_law(u, y, s, order: int) -> ParamLaw:
+    """Weighted polynomial fit of y(u) (errors s, None where unknown) of order <= order."""
+    u, y = np.asarray(u, float), np.asarray(y, float)
+    m = min(order, len(u) - 1)
+    V = np.vander(u, m + 1, increasing=True)
+    sig = np.array([np.nan if v is None else v for v in s], dtype=float)
+    weighted = bool(np.all(np.isfinite(sig) & (sig > 0)))
+    w = 1.0 / sig ** 2 if weighted else np.ones(len(u))
+    N = V.T @ (w[:, None] * V)
+    try:
+        Ninv = np.linalg.inv(N)
+    except np.linalg.LinAlgError:
+        raise FitError("the control law cannot be fitted: the operating points coincide") from None
+    a = Ninv @ (V.T @ (w * y))
+    r = y - V @ a
+    dof = len(u) - m - 1
+    cov = None
+    if weighted:
+        chi2 = float(r @ (w * r))
+        cov = Ninv * (max(1.0, chi2 / dof) if dof > 0 else 1.0)
+    elif dof > 0:
+        cov = Ninv * float(r @ r) / dof
+    se = [None] * (m + 1) if cov is None else [float(math.sqrt(max(c, 0.0)))
+                                               for c in np.diag(cov)]
+    return ParamLaw("polynomial", list(map(float, a)), se,
+                    None if cov is None else cov.tolist())
+
+
+def monotonic(y) -> str:
+    d = np.diff(np.asarray(y, float))
+    if len(d) == 0:
+        return "one point"
+    if np.all(d > 0):
+        return "rising"
+    if np.all(d < 0):
+        return "falling"
+    return "not monotonic"
+
+
+@dataclass
+class ControlFit:
+    model: models.DamperModel
+    quantity: str
+    groups: list[GroupFit]
+    law: ControlLaw
+    order: int
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def unit(self) -> str:
+        return QUANTITY_UNIT[self.quantity]
+
+    def varied(self) -> list[str]:
+        """The damper parameters fitted per group (the ones the law describes)."""
+        return list(self.law.laws)
+
+    def to_dict(self) -> dict:
+        g_rows = []
+        for g in self.groups:
+            r = g.result
+            g_rows.append({"input": g.value, "unit": self.unit, "input_spread": g.spread,
+                           "tests": g.tests, "nrmse": g.nrmse, "converged": r.converged,
+                           "params": {k: {"value": r.values[k], "stderr": r.stderr.get(k),
+                                          "unit": self.model.params[k].unit}
+                                      for k in self.varied()},
+                           "offsets_n": dict(r.offsets), "warnings": list(r.warnings),
+                           # Bouc-Wen's parameters trade against each other: said here
+                           "correlation": {f"{a},{b}": c for (a, b), c in r.correl.items()
+                                           if abs(c) > 0.9}})
+        return {"model": self.model.name, "input": self.quantity, "unit": self.unit,
+                "order": self.order, "groups": g_rows, "control": self.law.to_dict(),
+                "monotonic": {k: monotonic([g.result.values[k] for g in self.groups])
+                              for k in self.varied()},
+                "nrmse": float(np.sqrt(np.mean([g.nrmse ** 2 for g in self.groups]))),
+                "warnings": list(self.warnings)}
+
+    def report(self, doc: dict | None = None) -> str:
+        doc = doc or self.to_dict()
+        u = self.unit
+        names = self.varied()
+        lines = [f"fit {self.model.name} per operating point: {len(self.groups)} {self.quantity} "
+                 f"level(s), {sum(len(g.tests) for g in self.groups)} test(s); NRMSE "
+                 f"{100 * doc['nrmse']:.2f} % overall"]
+        head = f"  {'input [' + u + ']':>12} {'tests':>5} {'NRMSE':>7}"
+        for k in names:
+            head += f" {k + ' [' + self.model.params[k].unit + ']':>24}"
+        lines.append(head)
+        for g in self.groups:
+            row = f"  {g.value:12.4g} {len(g.tests):5d} {100 * g.nrmse:6.2f}%"
+            for k in names:
+                v, s = g.result.values[k], g.result.stderr.get(k)
+                row += f" {v:>12.5g} +- {s if s is not None else float('nan'):<8.2g}"
+            lines.append(row)
+        lines.append(f"  law against the {self.quantity} u [{u}]:")
+        for k, law in self.law.laws.items():
+            if law.kind == "polynomial":
+                terms = " + ".join(
+                    f"({a:.5g} +- {se:.2g}) u^{j}" if se is not None else f"{a:.5g} u^{j}"
+                    for j, (a, se) in enumerate(zip(law.coefficients, law.stderr or
+                                                    [None] * len(law.coefficients))))
+                lines.append(f"    {k} = {terms.replace(' u^0', '')}")
+            else:
+                lines.append(f"    {k}: table at {len(law.points)} inputs")
+            lines.append(f"      {doc['monotonic'][k]} with the {self.quantity}")
+        lines += [f"warning: {w}" for w in doc["warnings"]]
+        return "\n".join(lines)
+
+    def plot(self, path, force: bool = False) -> Path:
+        """Each parameter against the input: the group values with their standard errors and
+        the fitted law (PNG), written atomically to ``path``."""
+        from dampfit.common.output import atomic_write
+
+        return atomic_write(path, self.figure_png(), force=force)
+
+    def figure_png(self) -> bytes:
+        """The picture of :meth:`plot` as PNG bytes (for a report page)."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        names = self.varied()
+        fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.4), squeeze=False)
+        u = np.array([g.value for g in self.groups])
+        uu = np.linspace(u.min(), u.max(), 200) if len(u) > 1 else u
+        for ax, k in zip(axes[0], names):
+            y = [g.result.values[k] for g in self.groups]
+            e = [g.result.stderr.get(k) or 0.0 for g in self.groups]
+            ax.errorbar(u, y, yerr=e, fmt="o", capsize=3, label="per operating point")
+            law = self.law.laws[k]
+            ax.plot(uu, [law(x) for x in uu], "-", label=law.kind)
+            ax.set_xlabel(f"{self.quantity} [{self.unit}]")
+            ax.set_ylabel(f"{k} [{self.model.params[k].unit}]")
+            ax.grid(alpha=0.3)
+        axes[0][0].legend(fontsize=8)
+        fig.suptitle(f"{self.model.name}: parameters against the {self.quantity}")
+        fig.tight_layout()
+        import io
+
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=110)
+        plt.close(fig)
+        return buf.getvalue()
+
+    def card(self, data_paths=(), reference: float | None = None):
+        """A damper card: the parameters at ``reference`` (default the highest operating
+        point's), the control section with the laws and the inputs' range."""
+        from dampfit.models.card import Card, sha256
+        from dampfit.common.version import tool_version
+
+        g = self.groups[-1] if reference is None else min(
+            self.groups, key=lambda q: abs(q.value - reference))
+        values = self.law.values_at(g.value, dict(g.result.values))
+        files = []
+        for p in data_paths:
+            pp = Path(p)
+            for f in ([pp] if pp.is_file() else sorted(x for x in pp.rglob("*") if x.is_file())):
+                files.append({"file": str(f), "sha256": sha256(f)})
+        doc = self.to_dict()
+        prov = {"tool_version": tool_version(), "data": files,
+                "method": f"fitted per operating point ({len(self.groups)} {self.quantity} "
+                          f"levels), each parameter against the {self.quantity} "
+                          f"({'table' if self.order < 0 else 'polynomial of order <= ' + str(self.order)})",
+                "fit": {"nrmse": doc["nrmse"], "groups": doc["groups"],
+                        "warnings": list(self.warnings)},
+                "control_reference": {"value": g.value, "unit": self.unit}}
+        offs = [v for q in self.groups for v in q.result.offsets.values()]
+        meas = {"offset": {"value": float(np.mean(offs)) if offs else 0.0, "unit": "N",
+                           "stderr": None, "doc": "mean of the per-test load-cell offsets"}}
+        stderr = {k: self.law.laws[k].std(g.value) for k in self.law.laws}
+        return Card.from_values(self.model, values, stderr, meas, prov, control=self.law)
+
+
+def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str = "polynomial",
+                   points_per_cycle: int = 100, offsets: str = "per_test",
+                   progress: bool = False, threads: int = 2,
+                   fixed: dict[str, float] | None = None) -> ControlFit:
+    """Group by operating point, fit ``model`` per group, fit each varied parameter against
+    the input (``law`` "polynomial" of ``order`` <= 2, or "table")."""
+    if law not in ("polynomial", "table"):
+        raise FitError(f"law {law!r}: expected polynomial or table")
+    if law == "polynomial" and not 0 <= order <= 2:
+        raise FitError(f"control law order {order}: expected 0, 1 or 2 (a low-order polynomial)")
+    m = models.get_model(model)
+    quantity, groups = group_by_control(campaign)
+    warnings = []
+    if len(groups) < 2:
+        warnings.append(f"one operating point only ({groups[0][0]:.4g} "
+                        f"{QUANTITY_UNIT[quantity]}): the parameters are constant in the law")
+    fits = []
+    for u, tests in groups:
+        sub = Campaign(list(tests))
+        start = start_values(m, tests)
+        res = identify(sub, m, points_per_cycle=points_per_cycle, offsets=offsets,
+                       start=start, fixed=fixed, progress=progress, threads=threads)
+        spread = max(t.control.spread for t in tests)
+        fits.append(GroupFit(u, spread, [t.name for t in tests], res))
+        for w in res.warnings:
+            warnings.append(f"at {u:.4g} {QUANTITY_UNIT[quantity]}: {w}")
+    names = [p.name for p in m.damper_params if p.vary and p.name not in (fixed or {})]
+    us = [g.value for g in fits]
+    laws = {}
+    for k in names:
+        y = [g.result.values[k] for g in fits]
+        if law == "table":
+            laws[k] = ParamLaw("table", points=us, values=y, unit=m.params[k].unit)
+        else:
+            pl = fit_law(us, y, [g.result.stderr.get(k) for g in fits], order)
+            pl.unit = m.params[k].unit
+            laws[k] = pl
+    ctl = ControlLaw(quantity, laws, (min(us), max(us)),
+                     note=f"fitted per operating point at {len(us)} {quantity} level(s)")
+    return ControlFit(m, quantity, fits, ctl, order if law == "polynomial" else -1, warnings)

@@ -1,0 +1,838 @@
+r"""Joint identification of a damper model over a whole campaign, with lmfit.
+
+Objective.  For every test i, the model is simulated over the whole conditioned test (ramps
+included, so the state is right when the evaluated cycles start) on its decimated time base;
+the residual :math:`r_i = F_{sim} - F_{meas}` is taken on the evaluated (steady) cycles only,
+minus the test's own load-cell offset, and scaled by
+:math:`1 / (\mathrm{RMS}_i \sqrt{n_i})` with :math:`\mathrm{RMS}_i` the RMS of the test's
+measured force and :math:`n_i` its number of evaluated samples.  Every test therefore weighs the same,
+and the small fast tests that carry the series-stiffness information are not drowned by the
+large strokes.  The per-test offsets enter linearly, so they are profiled out exactly (variable
+projection: the residual is centred per test) and reported afterwards; the damper parameters
+are fitted by lmfit's ``least_squares`` (trust-region reflective with bounds).
+
+Internal step.  The simulation sub-step is fixed for a whole fit (from the starting values),
+so that the residual is a smooth function of the parameters; after the fit it is
+checked against the step the final parameters ask for, and the fit is polished once more if
+it was too coarse.
+
+Uncertainty.  Standard errors come from the Jacobian at the optimum, scaled by the residual
+variance and inflated by :math:`\sqrt{n / n_{eff}}`, with :math:`n_{eff} = n (1 - \rho)/(1 + \rho)`
+from the lag-1 autocorrelation :math:`\rho` of the residual: force samples are strongly
+autocorrelated when the model misses something, and a white-noise formula would then claim far
+too much certainty.
+"""
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import lmfit
+import numpy as np
+
+from dampfit import models
+from dampfit.bench.campaign import Campaign, Test
+from dampfit.bench.condition import resample_for_fit
+from dampfit.models.frequency import first_harmonic
+from dampfit.models.kernel import P_MASS as K_MASS
+from dampfit.models.signals import loop_work
+from dampfit.models.simulation import internal_step
+
+from dampfit.common.progress import Progress
+
+
+class FitError(ValueError):
+    """A fit that cannot be set up or run (bad model for the data, no usable tests...)."""
+
+
+@dataclass
+class FitTest:
+    name: str
+    source: str
+    t: np.ndarray
+    x: np.ndarray
+    force: np.ndarray
+    temperature: np.ndarray | None
+    mask: np.ndarray          # evaluated samples
+    rms: float                # force RMS on the evaluated samples
+    weight: float             # 1 / (rms sqrt(n))
+    frequency: float
+    amplitude: float
+    velocity: float
+    test: Test                # the conditioned (decimated) test
+
+    @property
+    def n(self) -> int:
+        return int(self.mask.sum())
+
+    def dxdt(self) -> np.ndarray:
+        """dx/dt over the whole record [m/s]: the conditioned velocity channel where the test
+        has one, else the gradient of the displacement."""
+        v = self.test.channels.get("velocity")
+        return np.gradient(self.x, self.t) if v is None else v
+
+
+# smallest internal sub-step a fit uses: a parameter set on its way through a region of tiny
+# damping slopes (c/k of microseconds) must not make one evaluation take minutes
+H_FLOOR = 5e-6
+
+
+def prepare(campaign: Campaign, points_per_cycle: int = 100) -> list[FitTest]:
+    out = []
+    for test in campaign.tests:
+        if test.nominal is None:
+            continue
+        # a long run (dozens of cycles, a heating run) carries its information many times
+        # over: half the points per cycle beyond 20 cycles (never fewer than 50)
+        ncyc = int(test.meta.get("cycles") or 0)
+        ppc = points_per_cycle if ncyc <= 20 else max(50, points_per_cycle // 2)
+        if test.meta.get("non_sine"):
+            # a stroke with corners (constant-velocity triangles reverse in a few ms): four
+            # times the points, or the decimation's low-pass rounds the reversals off
+            ppc *= 4
+        d = resample_for_fit(test, ppc)
+        a, b = d.evaluated if d.evaluated else (d.t[0], d.t[-1])
+        mask = (d.t >= a - 1e-9) & (d.t <= b + 1e-9)
+        fe = d.force[mask]
+        rms = float(np.sqrt(np.mean(fe ** 2)))
+        if mask.sum() < 10 or rms <= 0:
+            continue
+        out.append(FitTest(d.name, d.source, d.t, d.x, d.force, d.temperature, mask, rms,
+                           1.0 / (rms * math.sqrt(mask.sum())), d.nominal.frequency,
+                           d.nominal.amplitude, d.nominal.velocity, d))
+    if not out:
+        raise FitError("no test with evaluated cycles to fit")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class FitResult:
+    model: models.DamperModel
+    values: dict[str, float]
+    stderr: dict[str, float | None]
+    offsets: dict[str, float]             # per test, N
+    offset_stderr: dict[str, float]
+    correl: dict[tuple[str, str], float]
+    metrics: dict
+    per_test: list[dict]
+    warnings: list[str]
+    converged: bool
+    message: str
+    method: str
+    nfev: int
+    elapsed_s: float
+    h_max: float
+    sims: list[np.ndarray] = field(repr=False, default_factory=list)
+    tests: list[FitTest] = field(repr=False, default_factory=list)
+    lmfit_result: object = field(repr=False, default=None)
+    # how it was fitted (enough to rebuild a fitter: the result keeps no live one)
+    offsets_mode: str = "per_test"
+    fixed: dict = field(default_factory=dict)
+
+    def conf_interval(self, sigmas=(1, 2)) -> dict[str, dict[str, list[float]]]:
+        """lmfit's profile-likelihood confidence intervals of the fitted parameters (costly:
+        a constrained refit per parameter and bound), on a fitter rebuilt for the purpose."""
+        with Fitter(self.model, self.tests, offsets=self.offsets_mode, fixed=self.fixed,
+                    h_max=self.h_max) as f:
+            mini = lmfit.Minimizer(f.residual, self.lmfit_result.params)
+            ci = lmfit.conf_interval(mini, self.lmfit_result, sigmas=list(sigmas))
+        out = {}
+        for name, rows in ci.items():
+            d = {}
+            for s in sigmas:
+                ends = [v for pr, v in rows if pr and abs(pr - _prob(s)) < 1e-4]
+                if len(ends) == 2:
+                    d[f"{s}sigma"] = sorted(ends)
+            out[name] = d
+        return out
+
+    # -- the result reports itself --------------------------------------------------------
+    def to_dict(self, warnings_before=(), elapsed_s: float | None = None) -> dict:
+        """The JSON of ``dampfit fit`` (``warnings_before``: the campaign's, listed first)."""
+        return {
+            "model": self.model.name,
+            "params": self.params_json(),
+            "offsets": {k: {"value": v, "unit": "N", "stderr": self.offset_stderr.get(k)}
+                        for k, v in self.offsets.items()},
+            "metrics": {"nrmse": self.metrics["nrmse"], "nrmse_std": self.metrics["nrmse_std"],
+                        "r2": self.metrics["r2"],
+                        "per_test": self.per_test,
+                        "residual_lag1_autocorrelation":
+                            self.metrics["residual_lag1_autocorrelation"],
+                        "stderr_inflation": self.metrics["stderr_inflation"]},
+            "correlation": {f"{a},{b}": c for (a, b), c in self.correl.items()},
+            "warnings": list(warnings_before) + list(self.warnings),
+            "converged": self.converged,
+            "method": self.method,
+            "nfev": self.nfev,
+            # None: one exact step per sample (a massless model without valves)
+            "internal_step_s": self.h_max if self.h_max is not None and
+            math.isfinite(self.h_max) else None,
+            "elapsed_s": self.elapsed_s if elapsed_s is None else elapsed_s,
+        }
+
+    def report(self, doc: dict | None = None) -> str:
+        """The text ``dampfit fit`` prints: metrics, parameters, per-test errors, warnings."""
+        doc = doc or self.to_dict()
+        lines = [f"fit {self.model.name} to {len(self.tests)} test(s): NRMSE "
+                 f"{100 * self.metrics['nrmse']:.2f} %, R^2 {self.metrics['r2']:.5f}, "
+                 f"{'converged' if self.converged else 'NOT converged'} in "
+                 f"{doc['elapsed_s']:.1f} s"]
+        for k, v in doc["params"].items():
+            se = "" if v["stderr"] is None else f" +- {v['stderr']:.3g}"
+            lines.append(f"  {k:<22} {v['value']:>12.6g}{se} {v['unit']}")
+        lines.append(f"  {'test':<22} {'NRMSE':>7} {'peak err':>9} {'offset [N]':>10}")
+        for p in self.per_test:
+            lines.append(f"  {p['name'][:22]:<22} {100 * p['nrmse']:6.2f}% "
+                         f"{100 * p['peak_force_error']:+8.2f}% {p['offset_n']:10.1f}")
+        lines += [f"warning: {w}" for w in doc["warnings"]]
+        return "\n".join(lines)
+
+    def card(self, data_paths, doc: dict | None = None):
+        """The damper card of this fit, with its provenance (the data files and their
+        hashes, the method, the fit's metrics and the programme as found in the data)."""
+        from pathlib import Path
+
+        from dampfit.models.card import Card, sha256
+        from dampfit.common.version import tool_version
+
+        doc = doc or self.to_dict()
+        files = []
+        for p in data_paths:
+            pp = Path(p)
+            for f in ([pp] if pp.is_file() else sorted(x for x in pp.rglob("*") if x.is_file())):
+                files.append({"file": str(f), "sha256": sha256(f)})
+        offs = list(self.offsets.values())
+        meas = {"offset": {"value": float(np.mean(offs)) if offs else 0.0, "unit": "N",
+                           "stderr": None, "doc": "mean of the per-test load-cell offsets"}}
+        prov = {"tool_version": tool_version(), "data": files, "method": self.method,
+                "fit": {"nrmse": doc["metrics"]["nrmse"], "r2": doc["metrics"]["r2"],
+                        "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
+                        "offsets": {k: v["value"] for k, v in doc["offsets"].items()},
+                        # what the fit said of itself (not identified, on a bound, ...)
+                        "warnings": list(self.warnings)},
+                # the programme the card was identified from, as found in the data
+                "plan": [{"test": r["name"], "amplitude_mm": r.get("amplitude_mm"),
+                          "frequency_hz": r.get("frequency_hz"),
+                          "velocity_mms": r.get("velocity_mms")}
+                         for r in doc["metrics"]["per_test"]]}
+        return Card.from_values(self.model, self.values, self.stderr, meas, prov,
+                                correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
+
+    def params_json(self) -> dict:
+        out = {}
+        for p in self.model.params:
+            if p.name in self.values:
+                out[p.name] = {"value": self.values[p.name], "unit": p.unit,
+                               "stderr": self.stderr.get(p.name), "vary": p.vary}
+        return out
+
+
+class Fitter:
+    """Fits ``model`` to prepared tests.  ``offsets``: "per_test" (profiled, default),
+    "shared" (one profiled offset), or "none"."""
+
+    def __init__(self, model, tests: list[FitTest], offsets: str = "per_test",
+                 fixed: dict[str, float] | None = None, threads: int = 2,
+                 h_max: float | None = None, progress=None):
+        """``h_max``: a fixed internal step [s] for every simulation (None: :meth:`fit`
+        chooses it from its starts); ``progress``: a :class:`Progress` the residual reports
+        to outside :meth:`fit` (which makes its own when asked).  A context manager: leaving
+        it releases the worker threads."""
+        self.model = models.get_model(model)
+        if self.model.has("offset"):
+            raise FitError("do not add 'offset' to the fitted model: load-cell offsets are "
+                           "fitted per test (or shared with offsets='shared')")
+        self.tests = tests
+        self.offsets = offsets
+        self.fixed = dict(fixed or {})
+        self.threads = max(1, threads)
+        self._pool = ThreadPoolExecutor(self.threads) if self.threads > 1 else None
+        self.has_temperature = all(t.temperature is not None for t in tests)
+        self.h_max = h_max
+        self._given_h = h_max is not None
+        self._progress = progress
+        self.nfev = 0
+
+    def __enter__(self) -> "Fitter":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- simulation --------------------------------------------------------------------------
+    def _sim_one(self, values, ft: FitTest) -> np.ndarray:
+        T = ft.temperature if (self.has_temperature and self.model.has("thermal_fade")
+                               and not self.model.has("thermal_mass")) else None
+        # the moving mass of the bench multiplies the conditioned (low-passed) acceleration
+        acc = ft.test.channels.get("acceleration")
+        return models.simulate(self.model, values, ft.t, ft.x, temperature=T, h_max=self.h_max,
+                               acceleration=acc)
+
+    def simulate_all(self, values: dict[str, float]) -> list[np.ndarray]:
+        if self._pool is None:
+            return [self._sim_one(values, ft) for ft in self.tests]
+        # longest first, so that two threads finish together
+        order = sorted(range(len(self.tests)), key=lambda i: -self.tests[i].t[-1])
+        futs = {i: self._pool.submit(self._sim_one, values, self.tests[i]) for i in order}
+        return [futs[i].result() for i in range(len(self.tests))]
+
+    def residual_parts(self, values) -> tuple[list[np.ndarray], list[np.ndarray], dict[str, float]]:
+        sims = self.simulate_all(values)
+        raw = [(s - ft.force)[ft.mask] for s, ft in zip(sims, self.tests)]
+        offs = {}
+        if self.offsets == "per_test":
+            for ft, r in zip(self.tests, raw):
+                offs[ft.name] = -float(r.mean())
+            parts = [r - r.mean() for r in raw]
+        elif self.offsets == "shared":
+            w2 = np.array([ft.weight ** 2 for ft in self.tests])
+            num = sum(w * r.sum() for w, r in zip(w2, raw))
+            den = sum(w * len(r) for w, r in zip(w2, raw))
+            o = num / den
+            offs = {ft.name: -float(o) for ft in self.tests}
+            parts = [r - o for r in raw]
+        else:
+            parts = raw
+        return sims, parts, offs
+
+    def residual(self, params: lmfit.Parameters) -> np.ndarray:
+        values = {**self.fixed, **{k: p.value for k, p in params.items()}}
+        self.nfev += 1
+        try:
+            _, parts, _ = self.residual_parts(values)
+        except models.ModelError:
+            return np.full(sum(ft.n for ft in self.tests), 1e3)
+        out = np.concatenate([p * ft.weight for p, ft in zip(parts, self.tests)])
+        if not np.all(np.isfinite(out)):
+            return np.full(len(out), 1e3)
+        if self._progress is not None:
+            self._progress.update(self.nfev, float(out @ out))
+        return out
+
+    # -- fitting -----------------------------------------------------------------------------
+    def make_params(self, start: dict[str, float]) -> lmfit.Parameters:
+        P = lmfit.Parameters()
+        for p in self.model.params:
+            if p.name in self.fixed:
+                continue
+            v = float(np.clip(start.get(p.name, p.value), p.min, p.max))
+            P.add(p.name, value=v, min=p.min, max=p.max, vary=p.vary)
+        return P
+
+    def _at_bound(self, params) -> list[str]:
+        """Varied dashpot-law parameters that ended on a bound (within 0.1 %)."""
+        law = set(self.model.role_params("law"))
+        out = []
+        for k, p in params.items():
+            if not p.vary or k not in law:
+                continue
+            if math.isclose(p.value, p.min, rel_tol=1e-3) or math.isclose(p.value, p.max,
+                                                                          rel_tol=1e-3):
+                out.append(k)
+        return out
+
+    def fit(self, starts: list[dict[str, float]], method_note: str = "",
+            progress: bool = True, max_nfev: int = 1000, polish: bool = True,
+            bound_restarts: bool = False) -> FitResult:
+        """Fit from the best of ``starts``.  ``bound_restarts``: when a law coefficient ends
+        on its bound, start again with it three times larger and smaller (for starts read off
+        the data, which may sit on the wrong side of a valley)."""
+        t0 = time.perf_counter()
+        self._progress = Progress(f"fitting {self.model.name}") if progress else None
+        best = None
+        # the internal step is fixed for the whole fit: the most demanding start's
+        # (with a margin: starting values tend to overestimate c2 and underestimate k_s)
+        if not self._given_h:
+            self.h_max = 0.6 * min(internal_step(self.model.compile(
+                {**self.model.defaults(), **s, **self.fixed})) for s in starts)
+            if self.model.compile(self.model.defaults()).p[K_MASS] > 0.0:
+                # the trapezoidal rule of a model with an internal mass: at most 5 ms
+                self.h_max = min(max(self.h_max, H_FLOOR), 0.005)
+        # (massless models are integrated exactly: their step is the valves', or none)
+        costs = []
+        for s in starts:
+            P = self.make_params(s)
+            r = self.residual(P)
+            costs.append(float(r @ r))
+        order = np.argsort(costs)
+        # the best-scoring start is fitted; the runner-up too when it scored close to it
+        runs = [starts[order[0]]]
+        if len(starts) > 1 and costs[order[1]] < 1.5 * costs[order[0]]:
+            runs.append(starts[order[1]])
+        for s in runs:
+            mini = lmfit.Minimizer(self.residual, self.make_params(s))
+            res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac")
+            if best is None or res.chisqr < best.chisqr:
+                best, self.minimizer, best_start = res, mini, s
+        # a law coefficient driven onto its bound is often a valley the path fell into, not
+        # the data's answer (on the FSAE dyno the same start, the data changed in their 14th
+        # digit, found 9.1 % on one side and 10.5 % with c2 on its bound on the other): the
+        # start again with those parameters three times larger and smaller, the best kept
+        onb = self._at_bound(best.params) if bound_restarts else []
+        for factor in ((3.0, 1.0 / 3.0) if onb else ()):
+            s2 = {**best_start, **{k: best_start.get(k, self.model.params[k].value) * factor
+                                   for k in onb}}
+            mini = lmfit.Minimizer(self.residual, self.make_params(s2))
+            res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac")
+            if res.chisqr < best.chisqr:
+                best, self.minimizer = res, mini
+                method_note = (method_note + "; " if method_note else "") + (
+                    f"restarted with {', '.join(onb)} x{factor:.3g} (it had ended on its bound)")
+        # the step the final parameters ask for
+        final = {**self.fixed, **{k: p.value for k, p in best.params.items()}}
+        need = max(internal_step(self.model.compile(final)), H_FLOOR)
+        polished = False
+        if polish and not self._given_h and need < 0.8 * self.h_max:
+            self.h_max = need
+            self.minimizer = lmfit.Minimizer(self.residual, best.params)
+            best = self.minimizer.minimize(method="least_squares", max_nfev=max_nfev,
+                                           x_scale="jac")
+            polished = True
+        if self._progress is not None:
+            self._progress.done()
+        method = (f"lmfit least_squares (trust-region reflective), {len(starts)} start(s) "
+                  f"scored, best {len(runs)} run" + (" + polish at a finer step" if polished
+                                                     else "") + (f"; {method_note}" if method_note
+                                                                 else ""))
+        return self._result(best, method, time.perf_counter() - t0)
+
+    def _result(self, res, method: str, elapsed: float) -> FitResult:
+        values = {**self.fixed, **{k: p.value for k, p in res.params.items()}}
+        sims, parts, offs = self.residual_parts(values)
+        warnings = []
+        # autocorrelation-aware standard errors
+        r_all = np.concatenate([p * ft.weight for p, ft in zip(parts, self.tests)])
+        rho = _lag1(parts)
+        infl = math.sqrt((1 + rho) / max(1 - rho, 1e-3)) if rho > 0 else 1.0
+        stderr, correl = {}, {}
+        for k, p in res.params.items():
+            stderr[k] = None if (p.stderr is None or not p.vary) else float(p.stderr) * infl
+            if p.correl:
+                for k2, c in p.correl.items():
+                    correl[tuple(sorted((k, k2)))] = float(c)
+        if not res.errorbars:
+            names = unidentified(res)
+            warnings.append("standard errors could not be estimated (singular Jacobian): "
+                            + (f"{', '.join(names)} not identified by these tests (the "
+                               "directions of parameter space the residual does not see)"
+                               if names else
+                               "some parameters are not identified by these tests"))
+        for (a, b), c in sorted(correl.items(), key=lambda kv: -abs(kv[1])):
+            if abs(c) > 0.95:
+                warnings.append(f"{a} and {b} are correlated (rho = {c:+.3f}): not identified "
+                                f"separately by these tests; {_hint(a, b)}")
+        for k, p in res.params.items():
+            if p.vary and (math.isclose(p.value, p.min, rel_tol=1e-6, abs_tol=1e-12)
+                           or math.isclose(p.value, p.max, rel_tol=1e-6)):
+                warnings.append(f"{k} ended on its bound ({p.value:g}): the data push it out of "
+                                "the physical range, or it is not identified")
+        per_test, ss_res, ss_tot = [], 0.0, 0.0
+        off_err = {}
+        for ft, s, part in zip(self.tests, sims, parts):
+            meas = ft.force[ft.mask]
+            sim = s[ft.mask] + offs.get(ft.name, 0.0)
+            e = sim - meas
+            rmse = float(np.sqrt(np.mean(e ** 2)))
+            nr = rmse / ft.rms
+            nr_std = rmse / float(np.std(meas))
+            ss_res += float(e @ e)
+            ss_tot += float(((meas - meas.mean()) ** 2).sum())
+            pk_m = float(np.max(np.abs(meas)))
+            pk_s = float(np.max(np.abs(sim)))
+            xm = ft.x[ft.mask]
+            e_m = loop_work(xm, meas)
+            e_s = loop_work(xm, sim)
+            off_err[ft.name] = float(np.std(e) * infl / math.sqrt(len(e)))
+            per_test.append({"name": ft.name, "file": ft.source, "nrmse": nr,
+                             "nrmse_std": nr_std, "rmse_n": rmse,
+                             "peak_force_error": (pk_s - pk_m) / pk_m,
+                             "energy_error": (e_s - e_m) / e_m if e_m else None,
+                             "offset_n": offs.get(ft.name, 0.0),
+                             "frequency_hz": ft.frequency, "amplitude_mm": ft.amplitude * 1e3,
+                             "velocity_mms": ft.velocity * 1e3})
+        nrmse = float(np.sqrt(np.mean([p["nrmse"] ** 2 for p in per_test])))
+        # one test the model meets far worse than the others: another damper, another setting
+        # or a bad file among good ones (the campaign is fitted as one damper)
+        if len(per_test) >= 3:
+            med = float(np.median([p["nrmse"] for p in per_test]))
+            for p in sorted(per_test, key=lambda r: -r["nrmse"]):   # the worst first
+                if p["nrmse"] > max(3.0 * med, 0.05):
+                    warnings.append(
+                        f"{p['name']} is met far worse than the other tests (NRMSE "
+                        f"{100 * p['nrmse']:.3g} % against a median {100 * med:.3g} %): another "
+                        f"damper or setting, a bad file ({p['file']}), or an effect only it "
+                        "shows; the parameters are a compromise with it")
+        metrics = {"nrmse": nrmse,
+                   "nrmse_std": float(np.sqrt(np.mean([p["nrmse_std"] ** 2 for p in per_test]))),
+                   "r2": 1.0 - ss_res / ss_tot if ss_tot else None,
+                   "cost": float(r_all @ r_all), "residual_lag1_autocorrelation": rho,
+                   "stderr_inflation": infl}
+        converged = bool(res.success) and bool(np.isfinite(res.chisqr))
+        if not converged:
+            warnings.append(f"the fit did not converge: {res.message}")
+        warnings += identifiability_warnings(self.model, values, self.tests)
+        return FitResult(self.model, values, stderr, offs, off_err, correl, metrics, per_test,
+                         warnings, converged, str(res.message), method, self.nfev, elapsed,
+                         self.h_max, sims, self.tests, res, self.offsets, dict(self.fixed))
+
+    def close(self) -> None:
+        """Release the worker threads (the fitter still works, single-threaded)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+
+def _prob(sigma: float) -> float:
+    from scipy.special import erf
+
+    return float(erf(sigma / math.sqrt(2)))
+
+
+def _lag1(parts: list[np.ndarray]) -> float:
+    num = den = 0.0
+    for r in parts:
+        if len(r) > 2:
+            num += float(r[1:] @ r[:-1])
+            den += float(r @ r)
+    return num / den if den > 0 else 0.0
+
+
+def _hint(a: str, b: str) -> str:
+    names = {a, b}
+    if names & {"k_s", "k_t", "k_c"}:
+        return ("add small-amplitude tests at frequencies around the corner frequency "
+                "k_s / (2 pi c) to separate stiffness and damping")
+    if any("knee" in n or n.startswith("c2") for n in names):
+        return "add tests at peak velocities above and below the blow-off knee"
+    if names & {"t_open", "force_ratio"}:
+        return "add slow long strokes of different duration at the same speed"
+    if "x_h" in names:
+        return "add strokes just above and below the by-pass position"
+    return "add tests that excite the two effects differently"
+
+
+def unidentified(res, rel: float = 1e-7) -> list[str]:
+    """The fitted parameters the residual does not see at the solution: those that make up
+    the near-null right singular vectors of the Jacobian, each column scaled by its
+    parameter's value (relative sensitivities, so units do not matter).  A singular value
+    under ``rel`` times the largest counts as null; a parameter is named when it carries
+    more than a tenth of such a vector.  Empty when the Jacobian is not known."""
+    jac = getattr(res, "jac", None)
+    names = list(getattr(res, "var_names", []) or [])
+    if jac is None or not names or np.ndim(jac) != 2 or np.shape(jac)[1] != len(names):
+        return []
+    scale = np.array([max(abs(res.params[n].value), 1e-12) if n in res.params else 1.0
+                      for n in names])
+    J = np.asarray(jac, dtype=float) * scale
+    if not np.all(np.isfinite(J)):
+        return []
+    _, sv, vt = np.linalg.svd(J, full_matrices=False)
+    if not len(sv) or sv[0] <= 0.0:
+        return list(names)
+    out: list[str] = []
+    for k in np.flatnonzero(sv < rel * sv[0]):
+        for i in np.flatnonzero(vt[k] ** 2 > 0.1):
+            if names[i] not in out:
+                out.append(names[i])
+    # a column of zeros (a parameter with no effect at all) has a zero singular value too
+    return out
+
+
+def identifiability_warnings(model, values, tests) -> list[str]:
+    out = []
+    # a knee beyond the fastest test: the slope above it sees no data
+    vmax = max((ft.velocity for ft in tests), default=0.0)
+    for side in ("rebound", "compression"):
+        vk = values.get(f"v_knee_{side}")
+        if vk is not None and vmax > 0.0 and vk > vmax and f"c2_{side}" in values:
+            out.append(f"v_knee_{side} = {vk * 1e3:.4g} mm/s is beyond the fastest test's peak "
+                       f"speed ({vmax * 1e3:.4g} mm/s): c2_{side} is not identified by these "
+                       "tests (it is the slope above the knee)")
+    freqs = sorted({round(ft.frequency, 3) for ft in tests})
+    series = model.has("series_stiffness") or model.has("stiffness_asymmetry")
+    if series and len(freqs) < 2:
+        out.append("one test frequency only: the series stiffness is not identifiable (it "
+                   "needs tests whose frequencies bracket the corner frequency k_s / (2 pi c))")
+    elif series:
+        k = values.get("k_s", values.get("k_t", values.get("k")))
+        c = values.get("c1_rebound", values.get("c"))
+        if k and c:
+            fc = k / (2 * math.pi * c)
+            if max(freqs) < 0.1 * fc:
+                out.append(f"the fastest test ({max(freqs):g} Hz) is far below the corner "
+                           f"frequency k_s / (2 pi c1) = {fc:.3g} Hz: k_s is poorly identified")
+    if model.has("fsd_bypass"):
+        halves = [0.5 / ft.frequency for ft in tests]
+        t_open = values.get("t_open", 0.0)
+        if not (min(halves) < t_open < max(halves)):
+            out.append(f"no test has half-periods on both sides of t_open = {t_open:.3g} s: the "
+                       "by-pass threshold is not bracketed")
+    if model.has("position_bypass"):
+        amps = [ft.amplitude for ft in tests]
+        xh = values.get("x_h", 0.0)
+        if not (min(amps) < xh < max(amps)):
+            out.append(f"no tests on both sides of x_h = {xh * 1e3:.3g} mm")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# starting values from the data
+# ---------------------------------------------------------------------------------------------
+def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
+    """(peak velocity, rebound force, compression force, frequency) at mid-stroke, per test
+    (the load-cell offset is still in the forces: small against peak forces, and the fit
+    profiles it out)."""
+    out = []
+    for ft in tests:
+        m = ft.mask
+        x, f = ft.x[m], ft.force[m]
+        v = ft.dxdt()[m]
+        near = np.abs(x - x.mean()) < 0.1 * ft.amplitude
+        reb, com = near & (v > 0), near & (v < 0)
+        if reb.any() and com.any():
+            out.append((ft.velocity, float(np.median(f[reb])), float(np.median(f[com])),
+                        ft.frequency))
+    return out
+
+
+def whole_cycles(ft: FitTest, closed: bool = False, min_samples: int = 8) -> list[np.ndarray]:
+    """Sample indices of every whole evaluated cycle of a test (``closed``: with the first
+    sample of the next cycle, so that a loop integral closes)."""
+    idx = np.flatnonzero(ft.mask)
+    if len(idx) < min_samples:
+        return []
+    t = ft.t[idx]
+    n = int(np.floor((t[-1] - t[0]) * ft.frequency + 1e-6))
+    out = []
+    for k in range(n):
+        a, b = t[0] + k / ft.frequency, t[0] + (k + 1) / ft.frequency
+        sel = idx[(t >= a) & ((t <= b) if closed else (t < b))]
+        if len(sel) >= min_samples:
+            out.append(sel)
+    return out
+
+
+def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, float]]:
+    """Points on the dashpot law from the instants of peak force, per cycle (median over the
+    cycles of each test).  At a force extremum dF/dt = 0, so the series spring does not move
+    and the piston velocity equals the driven velocity: (v(t_Fmax), F_max) lies on the law of a
+    Maxwell element at any frequency, where the force at peak velocity (mid-stroke) is far below
+    it once the loop is elastic (w c / k near 1).  Returned as (v, F_rebound, nan, f) and
+    (v, nan, F_compression, f) in the form of :func:`peak_points`."""
+    out = []
+    for ft in tests:
+        v = ft.dxdt()
+        reb, com = [], []
+        for sel in whole_cycles(ft):
+            ff, vv = ft.force[sel], v[sel]
+            i, j = int(np.argmax(ff)), int(np.argmin(ff))
+            reb.append((vv[i], ff[i]))
+            com.append((vv[j], ff[j]))
+        if reb:
+            vr, fr = np.median(np.array(reb), axis=0)
+            vc, fc = np.median(np.array(com), axis=0)
+            if vr > 0:
+                out.append((float(vr), float(fr), float("nan"), ft.frequency))
+            if vc < 0:
+                out.append((float(-vc), float("nan"), float(fc), ft.frequency))
+    return out
+
+
+def bilinear_start(points) -> dict[str, float]:
+    """c1, v_knee, c2 per direction from peak force vs peak velocity (lowest frequency at each
+    velocity: the most quasi-static).  Least squares of F = c1 min(v, vk) + c2 max(v - vk, 0)
+    over a grid of knee velocities."""
+    by_v = {}
+    for v, fr, fc, f in points:
+        key = (round(v, 4), math.isnan(fr), math.isnan(fc))
+        if key not in by_v or f < by_v[key][3]:
+            by_v[key] = (v, fr, fc, f)
+    pts = sorted(by_v.values())
+    out = {}
+    for side, idx, sign in (("rebound", 1, 1.0), ("compression", 2, -1.0)):
+        v = np.array([p[0] for p in pts])
+        F = np.array([sign * p[idx] for p in pts])
+        ok = np.isfinite(F) & (F > 0)
+        v, F = v[ok], F[ok]
+        if len(v) == 0:
+            continue
+        if len(v) < 3:
+            c = float(np.sum(F * v) / np.sum(v * v))
+            out.update({f"c1_{side}": c, f"c2_{side}": 0.1 * c, f"v_knee_{side}": float(v.max())})
+            continue
+        best = None
+        for vk in np.geomspace(v.min() * 0.5, v.max(), 40):
+            A = np.column_stack([np.minimum(v, vk), np.maximum(v - vk, 0.0)])
+            coef, *_ = np.linalg.lstsq(A, F, rcond=None)
+            if np.any(coef <= 0):
+                continue
+            sse = float(np.sum((A @ coef - F) ** 2))
+            if best is None or sse < best[0]:
+                best = (sse, vk, coef)
+        if best is None:
+            c = float(np.sum(F * v) / np.sum(v * v))
+            out.update({f"c1_{side}": c, f"c2_{side}": c, f"v_knee_{side}": float(v.max())})
+        else:
+            _, vk, (c1, c2) = best
+            out.update({f"c1_{side}": float(c1), f"c2_{side}": float(c2),
+                        f"v_knee_{side}": float(vk)})
+    return out
+
+
+def stiffness_start(tests: list[FitTest]) -> float | None:
+    """k_s = 1 / Re(1/K*) of the fastest test (a Maxwell element: 1/K* = 1/k_s + 1/(i w c))."""
+    ft = max(tests, key=lambda t: t.frequency)
+    m = ft.mask
+    try:
+        h = first_harmonic(ft.t[m], ft.x[m] - ft.x[m].mean(), ft.force[m], ft.frequency)
+    except ValueError:
+        return None
+    inv = 1.0 / h.kstar
+    return 1.0 / inv.real if inv.real > 0 else None
+
+
+def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float, float, float]]:
+    """A force-velocity characteristic from every evaluated sample: per test the median force
+    (about the test's mean) in velocity bins, rebound and compression; returned in the form of
+    :func:`peak_points` so that one test, which sweeps 0..v_peak, gives a whole curve."""
+    out = []
+    for ft in tests:
+        m = ft.mask
+        v = ft.dxdt()[m]
+        f = ft.force[m] - np.median(ft.force[m])
+        edges = np.linspace(0.15, 1.0, bins + 1) * ft.velocity
+        for a, b in zip(edges[:-1], edges[1:]):
+            reb = (v >= a) & (v < b)
+            com = (v <= -a) & (v > -b)
+            if reb.sum() >= 3 and com.sum() >= 3:
+                out.append((0.5 * (a + b), float(np.median(f[reb])), float(np.median(f[com])),
+                            ft.frequency))
+    return out
+
+
+def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str, float]:
+    start: dict[str, float] = {}
+    pts = peak_force_points(tests)
+    if len({round(p[0], 4) for p in pts}) < 6:  # too few velocities: use the whole sweep
+        pts = pts + fv_samples(tests)
+    names = set(model.params.names())
+    bil = bilinear_start(pts) if pts else {}
+    if "c1_rebound" in names:
+        start.update({k: v for k, v in bil.items() if k in names})
+    if "c" in names and pts:  # linear law: mean F / v
+        v = np.array([p[0] for p in pts])
+        F = np.array([np.nanmean([p[1], -p[2]]) for p in pts])  # one side may be absent
+        ok = np.isfinite(F)
+        start["c"] = float(np.sum(F[ok] * v[ok]) / np.sum(v[ok] * v[ok]))
+    k = stiffness_start(tests)
+    if k:
+        for name in ("k_s", "k", "k_t", "k_c"):
+            if name in names and not (name == "k_c" and model.has("parallel_stiffness")):
+                start[name] = k
+    if "k" in names and "k_c" in names and model.has("parallel_stiffness"):
+        start.setdefault("k_c", 0.1 * start.get("k", 25e6))
+    for p in model.params:
+        if p.name in start:
+            start[p.name] = float(np.clip(start[p.name], p.min, p.max))
+    return start
+
+
+def valve_starts(model, base: dict[str, float]) -> list[dict[str, float]]:
+    """A small grid of starts for the valve thresholds (multi-start)."""
+    starts = [dict(base)]
+    if model.has("fsd_bypass"):
+        starts = [{**s, "t_open": t, "force_ratio": r} for s in starts
+                  for t in (0.15, 0.3, 0.6, 1.2, 2.5) for r in (0.3, 0.6)]
+    if model.has("position_bypass"):
+        starts = [{**s, "x_h": x, model_ratio_name(model, "position_bypass"): 0.5}
+                  for s in starts for x in (0.01, 0.02, 0.03, 0.04, 0.06)]
+    return starts
+
+
+def model_ratio_name(model, element: str) -> str:
+    return "force_ratio" if "position_bypass_force_ratio" not in model.params else \
+        ("position_bypass_force_ratio" if element == "position_bypass" else "force_ratio")
+
+
+def _valve_names(model) -> list[str]:
+    return [p.name for p in model.params if p.vary and p.name in
+            ("t_open", "x_h", "force_ratio", "position_bypass_force_ratio")]
+
+
+def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
+             offsets: str = "per_test", start: dict[str, float] | None = None,
+             fixed: dict[str, float] | None = None, progress: bool = True,
+             threads: int = 2) -> FitResult:
+    """Fit ``model`` to every test of ``campaign`` (see module docstring).
+
+    Models with a valve (FSD or position by-pass) are fitted in stages: (a) the model without
+    its valves, from starting values read off the data; (b) the valve parameters alone, the
+    rest held, from a grid of threshold starts (each a short two-parameter fit); (c) all
+    parameters together from the best of (b)."""
+    m = models.get_model(model)
+    tests = prepare(campaign, points_per_cycle)
+    base = {**m.defaults(), **starting_values(m, tests), **(start or {})}
+    valves = _valve_names(m)
+    t0 = time.perf_counter()
+    if not valves or (start and {"t_open", "x_h"} & set(start)):
+        fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
+        try:
+            return fitter.fit([base], "starting values from the data (F-v points, K* of the "
+                              "fastest test)", progress=progress, bound_restarts=not start)
+        finally:
+            fitter.close()
+    # (a) without the valves
+    plain_elems = [e for e in m.elements if e.role != "valve"]
+    plain = models.DamperModel(plain_elems, m.name.split("+")[0] + "-novalve")
+    pf = Fitter(plain, tests, offsets=offsets, fixed={k: v for k, v in (fixed or {}).items()
+                                                      if k in plain.params}, threads=threads)
+    try:
+        # a crutch stage: no polish at the finer step its (valve-mimicking) values may ask for
+        a = pf.fit([{k: v for k, v in base.items() if k in plain.params}], progress=progress,
+                   polish=False, max_nfev=120)
+    finally:
+        pf.close()
+    stage = {**base, **a.values}
+    # a valve's effect is mimicked by the plain model by running a branch onto its bound
+    # (c2 -> 0 for a by-pass): such values go back to the data's starting values
+    for k in a.values:
+        prm = plain.params[k]
+        if k in base and (math.isclose(a.values[k], prm.min, rel_tol=1e-3) or
+                          math.isclose(a.values[k], prm.max, rel_tol=1e-3)):
+            stage[k] = base[k]
+    # (b) valve parameters alone, from a grid of starts
+    held = {k: v for k, v in stage.items() if k not in valves and k in m.params}
+    grid = valve_starts(m, stage)
+    vf = Fitter(m, tests, offsets=offsets, fixed={**held, **(fixed or {})}, threads=threads,
+                h_max=max(0.6 * min(internal_step(m.compile({**stage, **g})) for g in grid),
+                          H_FLOOR))
+    best = None
+    with vf:
+        scored = []
+        for g in grid:
+            P = vf.make_params(g)
+            r = vf.residual(P)
+            scored.append((float(r @ r), g))
+        scored.sort(key=lambda kv: kv[0])
+        for _, g in scored[:2]:
+            res = lmfit.minimize(vf.residual, vf.make_params(g), method="least_squares",
+                                 max_nfev=60, x_scale="jac")
+            if best is None or res.chisqr < best.chisqr:
+                best = res
+    stage.update({k: p.value for k, p in best.params.items()})
+    # (c) everything together
+    fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
+    try:
+        note = (f"staged: (a) {plain.name.replace('-novalve', '')} without valves, (b) valve "
+                f"parameters alone from {len(grid)} threshold starts, (c) joint fit; starting "
+                "values from the data")
+        out = fitter.fit([stage], note, progress=progress)
+        out.nfev += a.nfev + vf.nfev
+        out.elapsed_s = time.perf_counter() - t0
+        return out
+    finally:
+        fitter.close()

@@ -1,0 +1,211 @@
+r"""Composed damper models and the registry of named models.
+
+A :class:`DamperModel` is an ordered list of :mod:`models.elements` with their public parameter
+names.  Named models (``maxwell``, ``ifsd``...) are recipes; any model can be extended by element
+names, as in ``get_model("maxwell+friction+gas_spring")``.
+
+Named models
+------------
+``dashpot``       rigid asymmetric bilinear dashpot:  F = f_d(x')
+``maxwell``       series stiffness + asymmetric bilinear dashpot:  F = k_s (x - x_d) = f_d(x_d')
+``maxwell_mass``  2-DOF (seed 000): m x_d'' = k_s (x - x_d) - f_d(x_d'),  F = k_s (x - x_d)
+``equivalent``    three-element model of seed 002, with the correct physics:
+                  k (y - y1) = k_c y1 + c y1',  F = k (y - y1)
+                  (the paper writes k (y - y1) + k_c y1 + c y1' = 0, which generates energy;
+                  see models.frequency.equivalent_paper_form)
+``ifsd``          maxwell + frequency-selective by-pass (seed 000)
+``pdyd``          maxwell + position-dependent by-pass beyond |x| > x_h (seed 001)
+``bingham``       MR / friction device: F = f_c sign(x') + c0 x' (+ f0, the offset)
+``bouc_wen``      MR device with pre-yield hysteresis: F = alpha k x + (1 - alpha) k z + c0 x'
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+from dampfit.models import elements as E
+from dampfit.models.kernel import P_RIGID
+from dampfit.models.params import ModelError, ParamSet
+
+
+@dataclass(frozen=True)
+class Recipe:
+    name: str
+    parts: tuple[tuple[str, dict, dict], ...]  # (element name, renames, defaults)
+    doc: str
+
+
+_MODELS: dict[str, Recipe] = {}
+
+
+def register_model(name: str, parts, doc: str) -> None:
+    if name in _MODELS or "+" in name:
+        raise ModelError(f"model name {name!r} registered twice or contains '+'")
+    norm = []
+    for part in parts:
+        if isinstance(part, str):
+            part = (part, {}, {})
+        norm.append((part[0], dict(part[1]), dict(part[2])))
+    _MODELS[name] = Recipe(name, tuple(norm), doc)
+
+
+register_model("dashpot", ["bilinear"], "rigid asymmetric bilinear dashpot (no series spring)")
+register_model("maxwell", ["series_stiffness", "bilinear"],
+               "series stiffness + asymmetric bilinear dashpot")
+register_model("maxwell_mass", ["series_stiffness", "internal_mass", "bilinear"],
+               "2-DOF Maxwell: internal mass between series spring and dashpot (seed 000)")
+register_model(
+    "equivalent",
+    [("series_stiffness", {"k_s": "k"}, {"k_s": 25e6}),
+     ("linear", {}, {"c": 110e3}),
+     ("parallel_stiffness", {}, {"k_c": 4e6})],
+    "equivalent-parameter model (seed 002): joint stiffness k in series with (k_c || c)",
+)
+register_model("ifsd", ["series_stiffness", "bilinear", "fsd_bypass"],
+               "Maxwell + frequency-selective (FSD) by-pass (seed 000)")
+register_model("pdyd", ["series_stiffness", "bilinear", "position_bypass"],
+               "Maxwell + position-dependent by-pass beyond |x| > x_h (seed 001)")
+register_model("bingham", [("linear", {"c": "c0"}, {"c": 2e3}), ("friction", {}, {"f_c": 100.0})],
+               "Bingham model of an MR or friction device: F = f_c sign(x') + c0 x' (+ the "
+               "offset f0, fitted per test as the load-cell offset)")
+register_model("bouc_wen", [("linear", {"c": "c0"}, {"c": 2e3}), "bouc_wen"],
+               "Bouc-Wen model (standard form): F = alpha k x + (1 - alpha) k z + c0 x', "
+               "z' = A x' - beta |x'| |z|^(n-1) z - gamma x' |z|^n")
+
+
+def model_names() -> list[str]:
+    return list(_MODELS)
+
+
+def model_doc(name: str) -> str:
+    return _MODELS[name].doc
+
+
+class DamperModel:
+    """A composed damper model: elements, their public parameters, and the kernel spec."""
+
+    def __init__(self, elements: list[E.Element], name: str) -> None:
+        self.name = name
+        self.elements = list(elements)
+        roles = [e.role for e in self.elements]
+        if roles.count("law") != 1:
+            raise ModelError(f"model {name!r} needs exactly one dashpot law, has {roles.count('law')}")
+        for single in ("series", "play", "mass"):
+            if roles.count(single) > 1:
+                raise ModelError(f"model {name!r} has more than one {single} element")
+        names = [e.name for e in self.elements]
+        if len(set(names)) != len(names):
+            raise ModelError(f"model {name!r} repeats an element: {names}")
+        self.damper_params = ParamSet()
+        self.measurement_params = ParamSet()
+        self._public: list[dict[str, str]] = []
+        taken: set[str] = set()
+        for e in self.elements:
+            mapping = {}
+            target = self.measurement_params if e.role == "measurement" else self.damper_params
+            for p in e.public_params():
+                canon = next(c for c, pub in e.names.items() if pub == p.name)
+                pub = p.name if p.name not in taken else f"{e.name}_{p.name}"
+                if pub in taken:
+                    raise ModelError(f"parameter name clash on {pub!r} in model {name!r}")
+                taken.add(pub)
+                target.add(p.renamed(pub))
+                mapping[canon] = pub
+            self._public.append(mapping)
+        self.compile()  # validates the composition with the defaults
+
+    # -- parameters --------------------------------------------------------------------------
+    @property
+    def params(self) -> ParamSet:
+        """All parameters: damper first, then measurement-chain terms."""
+        return ParamSet.of(list(self.damper_params) + list(self.measurement_params))
+
+    def defaults(self) -> dict[str, float]:
+        return self.params.values()
+
+    def element_names(self) -> list[str]:
+        return [e.name for e in self.elements]
+
+    def role_params(self, role: str) -> list[str]:
+        """The public names of the parameters of the elements in ``role`` (e.g. "law")."""
+        return [pub for e, names in zip(self.elements, self._public) if e.role == role
+                for pub in names.values()]
+
+    def has(self, element: str) -> bool:
+        return element in self.element_names()
+
+    @property
+    def rigid(self) -> bool:
+        return not any(e.role == "series" for e in self.elements)
+
+    # -- composition -------------------------------------------------------------------------
+    def extend(self, *names: str, **kwargs) -> "DamperModel":
+        """A new model with further elements (by registry name or as Element instances)."""
+        elems = list(self.elements)
+        label = self.name
+        for n in names:
+            el = n if isinstance(n, E.Element) else E.element_class(n)(**kwargs.get(n, {}))
+            if any(x.name == el.name for x in elems):
+                raise ModelError(f"model {label!r} already has element {el.name!r}")
+            drop = set(el.replaces)
+            if el.role in ("law", "series"):
+                drop |= {x.name for x in elems if x.role == el.role}
+            elems = [x for x in elems if x.name not in drop]
+            # keep the series path first, the law before parallel terms
+            elems.append(el)
+            label = f"{label}+{el.name}"
+        order = {"series": 0, "play": 1, "mass": 2, "law": 3, "parallel": 4, "valve": 5,
+                 "thermal": 6, "measurement": 7}
+        elems.sort(key=lambda x: order[x.role])
+        return DamperModel(elems, label)
+
+    # -- kernel ------------------------------------------------------------------------------
+    def compile(self, values: Mapping[str, float] | None = None) -> E.KernelSpec:
+        vals = self.params.resolve(values)
+        spec = E.KernelSpec()
+        for e, mapping in zip(self.elements, self._public):
+            e.apply(spec, lambda canon, m=mapping: vals[m[canon]])
+        if spec.law_type < 0:
+            raise ModelError(f"model {self.name!r} has no dashpot law")
+        spec.p[P_RIGID] = 1.0 if spec.rigid else 0.0
+        return spec
+
+    def describe(self) -> str:
+        lines = [f"model {self.name}: " + ", ".join(e.doc for e in self.elements)]
+        for p in self.params:
+            fixed = "" if p.vary else " (fixed)"
+            lines.append(f"  {p.name:<22} {p.value:>12.6g} {p.unit:<10} [{p.min:g}, {p.max:g}]"
+                         f"{fixed}  {p.doc}")
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"DamperModel({self.name!r}, params={self.params.names()})"
+
+
+def get_model(spec: str | DamperModel) -> DamperModel:
+    """Model by name, optionally extended with element names: ``"maxwell+friction"``."""
+    if isinstance(spec, DamperModel):
+        return spec
+    tokens = [t.strip() for t in str(spec).split("+") if t.strip()]
+    if not tokens:
+        raise ModelError("empty model name")
+    base = tokens[0]
+    if base not in _MODELS:
+        raise ModelError(
+            f"unknown model {base!r}; known models: {', '.join(_MODELS)}; elements that can be "
+            f"added with '+': {', '.join(E.element_names())}"
+        )
+    r = _MODELS[base]
+    elems = [E.element_class(n)(names=ren, **dfl) for n, ren, dfl in r.parts]
+    model = DamperModel(elems, base)
+    if len(tokens) > 1:
+        model = model.extend(*tokens[1:])
+    return model
+
+
+def bilinear_values(c1: float, v_knee: float, c2: float) -> dict[str, float]:
+    """Symmetric bilinear parameter set (same law in rebound and compression)."""
+    return {"c1_rebound": c1, "v_knee_rebound": v_knee, "c2_rebound": c2,
+            "c1_compression": c1, "v_knee_compression": v_knee, "c2_compression": c2}
+
+

@@ -1,0 +1,644 @@
+r"""Model elements: small building blocks composed into damper models.
+
+Every element declares its parameters (name, SI unit, bounds, meaning) and how it fills the
+slots of the compiled kernel (:mod:`models.kernel`).  Elements come in roles:
+
+============  ===========================================================================
+role          meaning
+============  ===========================================================================
+series        the spring between the driven end and the piston (at most one)
+play          free play in the joints, in series with the spring
+mass          internal mass at the piston node (2-DOF model of the iFSD paper)
+law           the dashpot force-velocity law (exactly one)
+parallel      forces at the piston node in parallel with the dashpot (friction, gas, k_c)
+valve         states that scale the dashpot law (FSD by-pass, position by-pass)
+thermal       temperature dependence of the law, and an optional lumped thermal mass
+measurement   bench-level terms of the measurement chain (not part of the damper)
+============  ===========================================================================
+
+New elements register themselves with :func:`register_element`; see README "Adding a model
+element".
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+from dampfit.models import kernel as K
+from dampfit.models import laws
+from dampfit.models.params import ModelError, Param
+
+INF = float("inf")
+
+
+@dataclass
+class KernelSpec:
+    """Everything the kernel needs, filled in by the elements of a model."""
+
+    p: np.ndarray = field(default_factory=lambda: np.zeros(K.NP))
+    law_type: int = -1
+    law_params: np.ndarray | None = None
+    law_min_slope: float = INF  # smallest slope of the law over 0 <= |v| <= 1 m/s, N s/m
+    min_scale: float = 1.0      # smallest factor the valves can apply to the law
+    rigid: bool = True
+    # measurement chain
+    moving_mass: float = 0.0
+    offset: float = 0.0
+    delay: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.p[K.P_VEPS] = 1e-3
+        self.p[K.P_TAUV] = 0.03
+        self.p[K.P_VREV] = 1e-3
+        self.p[K.P_XW] = 2e-3
+        self.p[K.P_TREF] = 293.15
+        self.p[K.P_TAMB] = 293.15
+        self.p[K.P_CTH] = 1.0
+
+
+Getter = Callable[[str], float]
+
+
+class Element:
+    """Base class.  ``params`` holds canonical parameter definitions; a model may rename them
+    (``names`` maps canonical -> public name) to avoid clashes or follow a paper's notation."""
+
+    name: str = ""
+    role: str = ""
+    params: tuple[Param, ...] = ()
+    doc: str = ""
+    replaces: tuple[str, ...] = ()  # element names this one supersedes when composed
+
+    def __init__(self, names: Mapping[str, str] | None = None, **defaults: float) -> None:
+        self.names = {p.name: p.name for p in self.params}
+        for canon, public in (names or {}).items():
+            if canon not in self.names:
+                raise ModelError(f"element {self.name} has no parameter {canon!r}")
+            self.names[canon] = public
+        self.defaults = dict(defaults)
+        for k in self.defaults:
+            if k not in self.names:
+                raise ModelError(f"element {self.name} has no parameter {k!r}")
+
+    def public_params(self) -> list[Param]:
+        out = []
+        for p in self.params:
+            q = p.renamed(self.names[p.name])
+            if p.name in self.defaults:
+                q = q.with_value(self.defaults[p.name])
+            out.append(q)
+        return out
+
+    def apply(self, spec: KernelSpec, g: Getter) -> None:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        return self.doc
+
+
+_ELEMENTS: dict[str, type[Element]] = {}
+
+
+def register_element(cls: type[Element]) -> type[Element]:
+    if not cls.name or cls.name in _ELEMENTS:
+        raise ModelError(f"element name {cls.name!r} empty or registered twice")
+    _ELEMENTS[cls.name] = cls
+    return cls
+
+
+def element_class(name: str) -> type[Element]:
+    try:
+        return _ELEMENTS[name]
+    except KeyError:
+        raise ModelError(
+            f"unknown model element {name!r}; known elements: {', '.join(sorted(_ELEMENTS))}"
+        ) from None
+
+
+def element_names() -> list[str]:
+    return sorted(_ELEMENTS)
+
+
+# ---------------------------------------------------------------------------------------------
+# series path
+# ---------------------------------------------------------------------------------------------
+@register_element
+class SeriesStiffness(Element):
+    r"""Series stiffness :math:`F = k_s (x - x_d)`: rod, oil compressibility and end bushings."""
+
+    name = "series_stiffness"
+    role = "series"
+    doc = "spring in series with the dashpot, F = k_s (x - x_d)"
+    params = (Param("k_s", "N/m", 10e6, 1e4, 1e10, doc="series stiffness (bushings + oil)"),)
+
+    def apply(self, spec, g):
+        spec.p[K.P_KT] = spec.p[K.P_KC] = g("k_s")
+        spec.rigid = False
+
+
+@register_element
+class StiffnessAsymmetry(Element):
+    r"""Asymmetric series stiffness: k_t for a stretched spring (F > 0), k_c for a compressed one."""
+
+    name = "stiffness_asymmetry"
+    role = "series"
+    replaces = ("series_stiffness",)
+    doc = "series stiffness differing in tension (k_t) and compression (k_c)"
+    params = (
+        Param("k_t", "N/m", 10e6, 1e4, 1e10, doc="series stiffness in tension"),
+        Param("k_c", "N/m", 10e6, 1e4, 1e10, doc="series stiffness in compression"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_KT] = g("k_t")
+        spec.p[K.P_KC] = g("k_c")
+        spec.rigid = False
+
+
+@register_element
+class Backlash(Element):
+    r"""Free play of half-width p in the joints: zero force while |x - x_d| <= p."""
+
+    name = "backlash"
+    role = "play"
+    doc = "free play in the joints (zero-force plateau of half-width play)"
+    params = (Param("play", "m", 0.2e-3, 0.0, 0.02, doc="half-width of the free play"),)
+
+    def apply(self, spec, g):
+        if spec.rigid:
+            raise ModelError("backlash needs a series stiffness (it sits in the series path)")
+        spec.p[K.P_PLAY] = g("play")
+
+
+@register_element
+class InternalMass(Element):
+    r"""Concentrated mass between series spring and dashpot:
+    :math:`m \ddot x_d = k_s (x - x_d) - f_d(\dot x_d)` (iFSD paper, seed 000)."""
+
+    name = "internal_mass"
+    role = "mass"
+    doc = "internal (piston + oil column) mass between series spring and dashpot"
+    params = (Param("m_int", "kg", 5.0, 0.0, 1e4, doc="internal moving mass"),)
+
+    def apply(self, spec, g):
+        if spec.rigid:
+            raise ModelError("internal_mass needs a series stiffness to sit behind")
+        spec.p[K.P_MASS] = g("m_int")
+
+
+# ---------------------------------------------------------------------------------------------
+# dashpot laws
+# ---------------------------------------------------------------------------------------------
+def _set_law(spec: KernelSpec, law_type: int, lp: np.ndarray, min_slope: float) -> None:
+    if spec.law_type != -1:
+        raise ModelError("a model has exactly one dashpot law")
+    spec.law_type = law_type
+    spec.law_params = np.ascontiguousarray(lp, dtype=float)
+    spec.law_min_slope = float(min_slope)
+    spec.p[K.P_LAW] = law_type
+
+
+def pwl_table(v_points, f_points, slope_below, slope_above) -> np.ndarray:
+    """Kernel layout of a piecewise-linear law."""
+    v = np.asarray(v_points, dtype=float)
+    f = np.asarray(f_points, dtype=float)
+    if v.ndim != 1 or v.shape != f.shape or len(v) < 2:
+        raise ModelError("a table law needs at least two (v, F) points")
+    if np.any(np.diff(v) <= 0):
+        raise ModelError("table law velocities must be strictly ascending")
+    if np.any(np.diff(f) <= 0) or slope_below <= 0 or slope_above <= 0:
+        raise ModelError("table law forces must be strictly increasing with velocity "
+                         "(a dashpot dissipates)")
+    return np.concatenate([[len(v)], v, f, [slope_below, slope_above], np.diff(f) / np.diff(v)])
+
+
+_C = dict(min=1e1, max=1e8)
+
+
+@register_element
+class LinearLaw(Element):
+    r"""Linear dashpot :math:`F = c\,v`."""
+
+    name = "linear"
+    role = "law"
+    doc = "linear dashpot F = c v"
+    params = (Param("c", "N s/m", 100e3, 1e1, 1e9, doc="damping coefficient"),)
+
+    def apply(self, spec, g):
+        c = g("c")
+        _set_law(spec, K.LAW_PWL, pwl_table([-1.0, 1.0], [-c, c], c, c), c)
+
+
+_BILINEAR = (
+    Param("c1_rebound", "N s/m", 250e3, **_C, doc="rebound damping below the knee"),
+    Param("v_knee_rebound", "m/s", 0.03, 1e-4, 2.0, doc="rebound blow-off (knee) velocity"),
+    Param("c2_rebound", "N s/m", 20e3, **_C, doc="rebound damping above the knee"),
+    Param("c1_compression", "N s/m", 250e3, **_C, doc="compression damping below the knee"),
+    Param("v_knee_compression", "m/s", 0.03, 1e-4, 2.0,
+          doc="compression blow-off (knee) velocity, as a positive number"),
+    Param("c2_compression", "N s/m", 20e3, **_C, doc="compression damping above the knee"),
+)
+
+
+@register_element
+class BilinearLaw(Element):
+    r"""Asymmetric bilinear dashpot with blow-off (see :func:`models.laws.bilinear`)."""
+
+    name = "bilinear"
+    role = "law"
+    doc = "bilinear dashpot with blow-off knee, separate rebound/compression branches"
+    params = _BILINEAR
+
+    def apply(self, spec, g):
+        c1r, vkr, c2r = g("c1_rebound"), g("v_knee_rebound"), g("c2_rebound")
+        c1c, vkc, c2c = g("c1_compression"), g("v_knee_compression"), g("c2_compression")
+        lp = pwl_table([-vkc, 0.0, vkr], [-c1c * vkc, 0.0, c1r * vkr], c2c, c2r)
+        _set_law(spec, K.LAW_PWL, lp, min(c1r, c2r, c1c, c2c))
+
+
+@register_element
+class SmoothBilinearLaw(Element):
+    r"""Differentiable bilinear variant :math:`F = c_2 v + (c_1 - c_2) v_k \tanh(v/v_k)`."""
+
+    name = "smooth_bilinear"
+    role = "law"
+    doc = "smooth (tanh-blended) bilinear dashpot, same parameters as bilinear"
+    params = _BILINEAR
+
+    def apply(self, spec, g):
+        c1r, vkr, c2r = g("c1_rebound"), g("v_knee_rebound"), g("c2_rebound")
+        c1c, vkc, c2c = g("c1_compression"), g("v_knee_compression"), g("c2_compression")
+        s = np.geomspace(1e-3, 2e3, TAB_POINTS)
+        v = np.concatenate([-vkc * s[::-1], [0.0], vkr * s])
+        f = laws.smooth_bilinear(v, c1r, vkr, c2r, c1c, vkc, c2c)
+        _set_law(spec, K.LAW_SMOOTH, pwl_table(v, f, c2c, c2r), min(c1r, c2r, c1c, c2c))
+
+
+# curved laws reach the kernel as fine tables: TAB_POINTS geometric points per side, which
+# keeps the interpolation error below 1e-5 of the force (tested in tests/models/test_laws.py)
+TAB_POINTS = 2000
+
+
+@register_element
+class PowerLaw(Element):
+    r"""Power-law dashpot :math:`F = \mathrm{sign}(v)\,c\,|v|^n` (linear below 1 mm/s)."""
+
+    name = "power_law"
+    role = "law"
+    doc = "power-law dashpot F = sign(v) c |v|^n per direction"
+    params = (
+        Param("c_rebound", "N (s/m)^n", 40e3, 1.0, 1e9, doc="rebound coefficient"),
+        Param("n_rebound", "-", 0.5, 0.05, 3.0, doc="rebound exponent"),
+        Param("c_compression", "N (s/m)^n", 40e3, 1.0, 1e9, doc="compression coefficient"),
+        Param("n_compression", "-", 0.5, 0.05, 3.0, doc="compression exponent"),
+    )
+    v_lin = 1e-3
+
+    def apply(self, spec, g):
+        cr, nr, cc, nc = g("c_rebound"), g("n_rebound"), g("c_compression"), g("n_compression")
+        s = np.geomspace(self.v_lin, 20.0, TAB_POINTS)
+        v = np.concatenate([-s[::-1], [0.0], s])
+        f = laws.power_law(v, cr, nr, cc, nc, self.v_lin)
+        lo = cc * nc * 20.0 ** (nc - 1.0)
+        hi = cr * nr * 20.0 ** (nr - 1.0)
+        slopes = (np.diff(f) / np.diff(v))[np.abs(v[1:]) <= 1.0]  # the range a damper sees
+        _set_law(spec, K.LAW_POWER, pwl_table(v, f, lo, hi), float(slopes.min()))
+
+
+class TableLaw(Element):
+    r"""Piecewise-linear dashpot through a measured F–v characteristic, scaled by ``table_scale``.
+    Built in code or from a card: ``TableLaw(v_points, f_points)``."""
+
+    name = "table"
+    role = "law"
+    doc = "piecewise-linear dashpot through a measured F-v table"
+    params = (Param("table_scale", "-", 1.0, 0.01, 100.0, doc="factor on the table forces"),)
+
+    def __init__(self, v_points=None, f_points=None, names=None, **defaults):
+        super().__init__(names, **defaults)
+        if v_points is None or f_points is None:
+            raise ModelError("the table law needs a measured characteristic: "
+                             "TableLaw(v_points [m/s], f_points [N])")
+        self.v_points = np.asarray(v_points, dtype=float)
+        self.f_points = np.asarray(f_points, dtype=float)
+        pwl_table(self.v_points, self.f_points, 1.0, 1.0)  # validate now
+        self._s_lo = (self.f_points[1] - self.f_points[0]) / (self.v_points[1] - self.v_points[0])
+        self._s_hi = (self.f_points[-1] - self.f_points[-2]) / (self.v_points[-1] - self.v_points[-2])
+
+    def apply(self, spec, g):
+        s = g("table_scale")
+        lp = pwl_table(self.v_points, s * self.f_points, s * self._s_lo, s * self._s_hi)
+        slopes = s * np.diff(self.f_points) / np.diff(self.v_points)
+        _set_law(spec, K.LAW_PWL, lp, float(slopes.min()))
+
+
+_ELEMENTS[TableLaw.name] = TableLaw
+
+
+# ---------------------------------------------------------------------------------------------
+# parallel elements at the piston node
+# ---------------------------------------------------------------------------------------------
+@register_element
+class Friction(Element):
+    r"""Dry (seal) friction :math:`F = f_c\,g(v/v_\epsilon)`, g the piecewise-linear algebraic
+    sigmoid of :func:`models.laws.coulomb_friction` (u / sqrt(1 + u^2) within 0.1 % of f_c),
+    v_eps = 1 mm/s: +f_c in rebound, -f_c in compression, the loop work of a sine of amplitude
+    A is 4 A f_c per cycle."""
+
+    name = "friction"
+    role = "parallel"
+    doc = "dry (seal) friction f_c g(v / 1 mm/s), the same level in both directions"
+    params = (Param("f_c", "N", 100.0, 0.0, 1e6, doc="dry friction force"),)
+
+    def apply(self, spec, g):
+        spec.p[K.P_FC] += g("f_c")
+        spec.p[K.P_FCC] += g("f_c")
+
+
+@register_element
+class FrictionAsymmetry(Element):
+    r"""Dry friction of a different level in the two directions: :math:`F = f_r\,g(v/v_\epsilon)`
+    for v > 0 and :math:`F = f_c\,g(v/v_\epsilon)` (negative) for v < 0, g as in
+    :class:`Friction`.  The loop work of a sine of amplitude A is 2 A (f_r + f_c) per cycle.
+    A band brake or a seal pack pressed harder one way.  Note that with a per-test load-cell
+    offset only the free play (or a test at rest) can tell the difference f_r - f_c from the
+    offset: without one they trade against each other."""
+
+    name = "friction_asymmetry"
+    role = "parallel"
+    replaces = ("friction",)
+    doc = "dry friction of level f_c_rebound (v > 0) and f_c_compression (v < 0)"
+    params = (
+        Param("f_c_rebound", "N", 100.0, 0.0, 1e6, doc="dry friction force in rebound"),
+        Param("f_c_compression", "N", 100.0, 0.0, 1e6, doc="dry friction force in compression"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_FC] += g("f_c_rebound")
+        spec.p[K.P_FCC] += g("f_c_compression")
+
+
+@register_element
+class FrictionTransition(Element):
+    r"""Regularised dry friction with a transition velocity: the friction rises linearly up to
+    v_eps and stays at its level beyond, :math:`F = f_c\,\mathrm{sat}(v/v_\epsilon)` (per
+    direction with ``friction_asymmetry``) - what simulators call the friction transition
+    velocity (Adams).  Without this element the friction is the sigmoid of :class:`Friction`
+    with v_eps = 1 mm/s.  A band or a seal whose friction builds up over a speed range; it goes
+    with ``friction`` or ``friction_asymmetry``."""
+
+    name = "friction_transition"
+    role = "parallel"
+    doc = "friction rising linearly up to the transition velocity v_eps, then its level"
+    params = (Param("v_eps", "m/s", 1e-3, 1e-5, 0.2, doc="friction transition velocity"),)
+
+    def apply(self, spec, g):
+        spec.p[K.P_VEPS] = g("v_eps")
+        spec.p[K.P_FRAMP] = 1.0
+
+
+@register_element
+class BoucWen(Element):
+    r"""Bouc-Wen hysteresis, the pre-yield branch of MR and friction devices (standard form):
+
+    .. math:: F_h = \alpha k x + (1 - \alpha) k z, \qquad
+              \dot z = A \dot x - \beta |\dot x| |z|^{n-1} z - \gamma \dot x |z|^n
+
+    x [m] the rod displacement, z [m] the hysteretic displacement, k [N/m] the pre-yield
+    stiffness, alpha [-] its elastic share, A [-], beta and gamma [1/m^n], n [-].  With the
+    dashpot law (``linear``: c x') it is the model F = alpha k x + (1 - alpha) k z + c x'.
+    z is a function of the path of x (rate-independent): under a monotone stroke it tends to
+    z_y = (A / (beta + gamma))^(1/n) (the yield displacement), so the hysteretic force saturates
+    at (1 - alpha) k z_y, the yield force a Bingham model calls its dry friction.  The loop is
+    dissipative and z bounded for beta >= |gamma| and beta + gamma > 0: gamma is therefore
+    given as the ratio ``gamma_ratio_bw`` = gamma / beta in [-0.99, 1], a box a fitter can
+    search without meeting the edge of the valid set.  A and k trade against each other
+    through the scaling of z, so A is fixed at 1 by default.  Rigid models only (no series
+    stiffness): z is driven by the rod's travel, which a series spring would share."""
+
+    name = "bouc_wen"
+    role = "parallel"
+    doc = "Bouc-Wen hysteresis alpha k x + (1 - alpha) k z (pre-yield branch of MR dampers)"
+    params = (
+        Param("k_bw", "N/m", 1e5, 0.0, 1e10, doc="pre-yield stiffness of the hysteretic element"),
+        Param("alpha_bw", "-", 0.05, 0.0, 1.0, doc="share of k acting as a plain spring (post-yield "
+              "stiffness / k)"),
+        Param("a_bw", "-", 1.0, 1e-3, 1e3, vary=False, doc="Bouc-Wen A (scales z; fixed at 1)"),
+        Param("beta_bw", "1/m^n", 1e3, 1.0, 1e12, doc="Bouc-Wen beta (loop shape, with gamma)"),
+        Param("gamma_ratio_bw", "-", 0.5, -0.99, 1.0,
+              doc="Bouc-Wen gamma / beta (gamma = gamma_ratio_bw beta, |gamma| <= beta)"),
+        Param("n_bw", "-", 1.0, 1.0, 4.0, vary=False, doc="Bouc-Wen exponent (sharpness of yield)"),
+    )
+
+    def apply(self, spec, g):
+        if not spec.rigid:
+            raise ModelError("bouc_wen needs a rigid model (no series stiffness): its z is "
+                             "driven by the rod's travel; use bingham or dashpot-type models")
+        spec.p[K.P_BW] = 1.0
+        spec.p[K.P_BWK] = g("k_bw")
+        spec.p[K.P_BWAL] = g("alpha_bw")
+        spec.p[K.P_BWA] = g("a_bw")
+        spec.p[K.P_BWB] = g("beta_bw")
+        spec.p[K.P_BWG] = g("gamma_ratio_bw")  # the kernel takes gamma = ratio * beta
+        spec.p[K.P_BWN] = g("n_bw")
+
+
+@register_element
+class GasSpring(Element):
+    r"""Gas spring :math:`F = f_{gas} + k_{gas} x_d` (preload at mid position + stiffness)."""
+
+    name = "gas_spring"
+    role = "parallel"
+    doc = "gas preload f_gas (at mid position) and gas stiffness k_gas"
+    params = (
+        Param("f_gas", "N", 0.0, -1e6, 1e6, doc="gas force at mid position (tension positive)"),
+        Param("k_gas", "N/m", 0.0, -1e7, 1e7, doc="gas spring stiffness"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_FPAR] += g("f_gas")
+        spec.p[K.P_KPAR] += g("k_gas")
+
+
+@register_element
+class ParallelStiffness(Element):
+    r"""Oil ("additional") stiffness k_c in parallel with the dashpot (equivalent-parameter model)."""
+
+    name = "parallel_stiffness"
+    role = "parallel"
+    doc = "stiffness k_c in parallel with the dashpot (oil stiffness)"
+    params = (Param("k_c", "N/m", 4e6, 0.0, 1e10, doc="stiffness parallel to the dashpot"),)
+
+    def apply(self, spec, g):
+        spec.p[K.P_KPAR] += g("k_c")
+
+
+# ---------------------------------------------------------------------------------------------
+# valves
+# ---------------------------------------------------------------------------------------------
+@register_element
+class FsdBypass(Element):
+    r"""Frequency-selective (FSD) by-pass (iFSD paper, seed 000).
+
+    A reservoir chamber empties while the piston keeps one direction and refills at once when
+    it reverses: q' = 1/t_open while sign(v_d) is unchanged, q = 0 at a reversal.  When empty
+    (q >= 1) the by-pass opens with time constant tau_valve and the dashpot law is scaled to
+    ``force_ratio`` of its closed-valve value.  Opening is governed by time, as observed: the
+    same 5 mm travel opens at 10 mm/s (0.79 s per half cycle) but not at 30 mm/s (0.26 s).
+    """
+
+    name = "fsd_bypass"
+    role = "valve"
+    doc = "frequency-selective by-pass opening t_open after a reversal in monotonic strokes"
+    params = (
+        Param("t_open", "s", 0.4, 0.01, 100.0, doc="monotonic-stroke time that empties the reservoir"),
+        Param("force_ratio", "-", 0.35, 0.01, 1.0, doc="open-valve force / closed-valve force"),
+        Param("tau_valve", "s", 0.03, 1e-3, 5.0, vary=False, doc="valve opening time constant"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_FSD] = 1.0
+        spec.p[K.P_TOPEN] = g("t_open")
+        spec.p[K.P_FSDR] = g("force_ratio")
+        spec.p[K.P_TAUV] = g("tau_valve")
+        spec.min_scale *= g("force_ratio")
+
+
+@register_element
+class PositionBypass(Element):
+    r"""Position-dependent by-pass (PDYD, seed 001): beyond |x_d| > x_h the by-pass opens (over a
+    port width x_width, smoothstep) and the dashpot law falls to ``force_ratio`` of its value."""
+
+    name = "position_bypass"
+    role = "valve"
+    doc = "position-dependent by-pass cutting the force beyond |x| > x_h"
+    params = (
+        Param("x_h", "m", 0.04, 0.0, 1.0, doc="cutting position (mid-stroke = 0)"),
+        Param("force_ratio", "-", 0.4, 0.01, 1.0, doc="open-valve force / closed-valve force"),
+        Param("x_width", "m", 2e-3, 1e-5, 0.1, vary=False, doc="by-pass port width"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_POS] = 1.0
+        spec.p[K.P_XH] = g("x_h")
+        spec.p[K.P_POSR] = g("force_ratio")
+        spec.p[K.P_XW] = g("x_width")
+        spec.min_scale *= g("force_ratio")
+
+
+# ---------------------------------------------------------------------------------------------
+# thermal
+# ---------------------------------------------------------------------------------------------
+@register_element
+class ValveLag(Element):
+    r"""Lag of the main valve: the valve reaches the opening the law asks for with a time
+    constant :math:`\tau_{lag}` [s] (spring-loaded shims and the oil volume behind them).
+
+    The valve answers the pressure: with :math:`c_F(F) = F / F_{law}^{-1}(F)` the law's secant
+    coefficient [N s/m] at the force F (its slope at v = 0 for F = 0), the damping coefficient
+    c of the valve follows
+
+    .. math:: \tau_{lag} \dot c = c_F(c\, v_d) - c, \qquad F_{dashpot} = \sigma\, c\, v_d
+
+    (sigma the valve and temperature scaling); settled, :math:`c v_d = F_{law}(v_d)`.  While
+    the speed rises past the knee the valve is still too closed (force above the law), while it
+    falls still too open (force below): the two branches of the F-v loop part above the knee,
+    and only there; a linear law has a constant secant and shows no lag.  Under a constant
+    force F the coefficient relaxes as
+    :math:`c(t) = c_F(F) + (c_0 - c_F(F)) e^{-t/\tau_{lag}}` (the piston speed F / c(t)).
+    It needs a series stiffness: the pressure lives in the compressible oil.
+    """
+
+    name = "valve_lag"
+    role = "valve"
+    doc = "lag of the main valve: the law's coefficient reached with time constant tau_lag"
+    params = (Param("tau_lag", "s", 0.01, 1e-4, 1.0, doc="main-valve time constant"),)
+
+    def apply(self, spec, g):
+        if spec.rigid:
+            raise ModelError("valve_lag needs a series stiffness (the valve answers the "
+                             "pressure, which the compressible oil carries)")
+        spec.p[K.P_TAUL] = g("tau_lag")
+
+
+@register_element
+class ThermalFade(Element):
+    r"""Damping falls with oil temperature: law scaled by max(1 - kappa (T - t_ref), 0.05).
+    T comes from a temperature channel or from the ``thermal_mass`` element."""
+
+    name = "thermal_fade"
+    role = "thermal"
+    doc = "damping falls by kappa per kelvin of oil temperature above t_ref"
+    params = (
+        Param("kappa", "1/K", 0.005, 0.0, 0.1, doc="relative loss of damping per kelvin"),
+        Param("t_ref", "K", 293.15, 150.0, 500.0, vary=False, doc="reference temperature"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_KAPPA] = g("kappa")
+        spec.p[K.P_TREF] = g("t_ref")
+        spec.min_scale *= max(1.0 - g("kappa") * 60.0, 0.05)  # up to 60 K of heating
+
+
+@register_element
+class ThermalMass(Element):
+    r"""Lumped thermal model of the damper: C dT/dt = P - G_th (T - T_amb), P = f_v v_d."""
+
+    name = "thermal_mass"
+    role = "thermal"
+    doc = "lumped heat capacity heated by the dissipated power, cooled to ambient"
+    params = (
+        Param("heat_capacity", "J/K", 5000.0, 1.0, 1e8, vary=False, doc="heat capacity"),
+        Param("heat_transfer", "W/K", 5.0, 0.0, 1e6, vary=False, doc="conductance to ambient"),
+        Param("t_ambient", "K", 293.15, 150.0, 500.0, vary=False, doc="ambient temperature"),
+    )
+
+    def apply(self, spec, g):
+        spec.p[K.P_THM] = 1.0
+        spec.p[K.P_CTH] = g("heat_capacity")
+        spec.p[K.P_GTH] = g("heat_transfer")
+        spec.p[K.P_TAMB] = g("t_ambient")
+
+
+# ---------------------------------------------------------------------------------------------
+# measurement chain (bench-level, not part of the damper)
+# ---------------------------------------------------------------------------------------------
+@register_element
+class Inertia(Element):
+    r"""Moving mass between actuator and load cell: F_meas = F + mass * d2x/dt2."""
+
+    name = "inertia"
+    role = "measurement"
+    doc = "moving mass seen by the load cell (fixture, rod eye)"
+    params = (Param("mass", "kg", 0.0, -1e3, 1e4, doc="moving mass seen by the load cell"),)
+
+    def apply(self, spec, g):
+        spec.moving_mass = g("mass")
+
+
+@register_element
+class Offset(Element):
+    r"""Load-cell zero error: F_meas = F + offset."""
+
+    name = "offset"
+    role = "measurement"
+    doc = "load-cell offset"
+    params = (Param("offset", "N", 0.0, -1e6, 1e6, doc="load-cell zero offset"),)
+
+    def apply(self, spec, g):
+        spec.offset = g("offset")
+
+
+@register_element
+class ChannelDelay(Element):
+    r"""Force channel lags displacement: F_meas(t) = F(t - delay) (DAQ filters, CAN latency)."""
+
+    name = "channel_delay"
+    role = "measurement"
+    doc = "delay of the force channel against the displacement channel"
+    params = (Param("delay", "s", 0.0, 0.0, 0.5, doc="force channel delay"),)
+
+    def apply(self, spec, g):
+        spec.delay = g("delay")

@@ -1,0 +1,11 @@
+"""The card itself as JSON (schema dampfit-card/1)."""
+from __future__ import annotations
+
+from dampfit.models.exporters import Exporter, register_exporter
+
+
+def write(card, path, force=False):
+    return card.save(path, force=force)
+
+
+register_exporter(Exporter("json", ".json", "the damper card (dampfit-card/1)", write))

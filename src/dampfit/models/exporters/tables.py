@@ -1,0 +1,37 @@
+"""CSV tables of the card: ``fv.csv`` (the quasi-static F-v characteristic, rebound and
+compression) and ``kstar.csv`` (storage and loss stiffness K', K'' over 0.5-20 Hz at the card's
+amplitude), written together into one folder (all or nothing) with ``tables.json`` saying what
+they are."""
+from __future__ import annotations
+
+import json
+
+from dampfit.common.output import atomic_folder
+from dampfit.models.exporters import Exporter, register_exporter
+from dampfit.models.exporters.common import one_line
+
+
+def write(card, path, force=False):
+    if card.fv_table is None or card.kstar is None:
+        card.characterise()
+    fv = card.fv_table
+    ks = card.kstar
+    with atomic_folder(path, force=force) as tmp:
+        # the tables read with pandas.read_csv(path) and no options; what they are: tables.json
+        meta = {"card_model": card.model,
+                "fv.csv": "quasi-static F-v law, rebound (extension) positive",
+                "kstar.csv": one_line(f"equivalent stiffness at amplitude "
+                                      f"{ks['amplitude_m'] * 1e3:g} mm (first harmonic)")}
+        (tmp / "tables.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+        rows = ["velocity_m_per_s,force_rebound_n,force_compression_n"]
+        rows += [f"{v:.9g},{a:.9g},{b:.9g}" for v, a, b in
+                 zip(fv["velocity_m_per_s"], fv["force_rebound_n"], fv["force_compression_n"])]
+        (tmp / "fv.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+        rows = ["frequency_hz,k_storage_n_per_m,k_loss_n_per_m"]
+        rows += [f"{f:.9g},{a:.9g},{b:.9g}" for f, a, b in
+                 zip(ks["frequency_hz"], ks["k_storage_n_per_m"], ks["k_loss_n_per_m"])]
+        (tmp / "kstar.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return path
+
+
+register_exporter(Exporter("csv", "", "folder with fv.csv and kstar.csv", write))

@@ -1,0 +1,176 @@
+r"""Frequency-domain characterisation: closed forms and the same quantities from a record.
+
+Complex stiffness :math:`K^*(\omega) = K' + i K''` relates the first harmonics of force and
+displacement, :math:`F_1 = K^* X_1`.  Equivalent stiffness and damping are
+:math:`K_e = K'` [N/m] and :math:`C_e = K''/\omega` [N s/m]; the energy dissipated per cycle at
+amplitude A is :math:`E = \pi A^2 K''` [J]; the loss angle is :math:`\arctan(K''/K')`.
+
+Closed forms (linear elements):
+
+- dashpot:    :math:`K^* = i\omega c`
+- Maxwell:    :math:`K^* = \dfrac{i\omega c\,k_s}{k_s + i\omega c}`,
+  :math:`C_e = \dfrac{c}{1 + (\omega\tau)^2}`, :math:`\tau = c/k_s`
+- equivalent (seed 002, correct physics :math:`k(y - y_1) = k_c y_1 + c\dot y_1`):
+  :math:`K^* = \dfrac{k (k_c + i\omega c)}{k + k_c + i\omega c}`,
+  :math:`K_e = k\dfrac{k_c(k + k_c) + \omega^2 c^2}{(k + k_c)^2 + \omega^2c^2}`,
+  :math:`C_e = \dfrac{k^2 c}{(k + k_c)^2 + \omega^2 c^2}`.
+
+The seed paper writes :math:`k(y - y_1) + k_c y_1 + c\dot y_1 = 0` instead.  Its periodic
+solution has :math:`K^* = -k(k_c + i\omega c)/(k - k_c - i\omega c)`, whose imaginary part is
+:math:`-k^2\omega c/[(k-k_c)^2 + \omega^2 c^2] < 0` for every positive k, k_c, c: a damper that
+generates energy (:math:`\oint F\,dx < 0`).  Its homogeneous solution grows as
+:math:`e^{(k - k_c)t/c}`, so for k > k_c it cannot even be integrated forward in time.  The
+paper's printed C_e (its eq. 10) is negative whenever k < 2 k_c.  dampfit implements the
+correct form; :func:`equivalent_paper_form` exists only to document and test the discrepancy.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dampfit.models import kernel as K
+from dampfit.models.compose import get_model
+from dampfit.models.signals import loop_work
+
+
+def dashpot_kstar(omega, c):
+    return 1j * np.asarray(omega, dtype=float) * c
+
+
+def maxwell_kstar(omega, k_s, c):
+    w = np.asarray(omega, dtype=float)
+    return 1j * w * c * k_s / (k_s + 1j * w * c)
+
+
+def equivalent_kstar(omega, k, k_c, c):
+    w = np.asarray(omega, dtype=float)
+    return k * (k_c + 1j * w * c) / (k + k_c + 1j * w * c)
+
+
+def equivalent_ke_ce(omega, k, k_c, c):
+    """Closed-form K_e [N/m] and C_e [N s/m] of the (correct) equivalent-parameter model."""
+    w = np.asarray(omega, dtype=float)
+    den = (k + k_c) ** 2 + (w * c) ** 2
+    return k * (k_c * (k + k_c) + (w * c) ** 2) / den, k * k * c / den
+
+
+def equivalent_paper_form(omega, k, k_c, c):
+    """The seed paper's sign form: periodic-solution K* and its printed (eq. 9, 10) K_e, C_e.
+    Returned only to demonstrate that it is not dissipative; never used for simulation."""
+    w = np.asarray(omega, dtype=float)
+    kstar = -k * (k_c + 1j * w * c) / (k - k_c - 1j * w * c)
+    den = (k - k_c) ** 2 + (c * w) ** 2
+    ke_printed = k * ((c * w) ** 2 + k_c * (k - k_c)) / den
+    ce_printed = c * (k * (k - k_c) - k * k_c) / den
+    return kstar, ke_printed, ce_printed
+
+
+def energy_per_cycle_closed(kstar, amplitude):
+    """E = pi A^2 K'' [J] for a sine of amplitude A [m]."""
+    return np.pi * amplitude ** 2 * np.imag(kstar)
+
+
+@dataclass
+class Harmonic:
+    """First-harmonic description of a steady periodic record."""
+
+    frequency: float       # Hz
+    amplitude: float       # displacement amplitude A [m]
+    force_amplitude: float  # |F1| [N]
+    k_storage: float       # K' [N/m]
+    k_loss: float          # K'' [N/m]
+    energy_per_cycle: float  # mean loop work over the whole cycles, J (> 0 for a damper)
+    c_eq: float            # E / (pi omega A^2) [N s/m]
+    loss_angle: float      # rad
+    cycles: int
+
+    @property
+    def kstar(self) -> complex:
+        return complex(self.k_storage, self.k_loss)
+
+    @property
+    def k_e(self) -> float:
+        return self.k_storage
+
+    @property
+    def c_e(self) -> float:
+        return self.k_loss / (2 * np.pi * self.frequency)
+
+
+def first_harmonic(t, x, force, frequency: float) -> Harmonic:
+    """K', K'', energy per cycle, c_eq and loss angle from a record at a known frequency [Hz].
+
+    Uses the largest whole number of cycles at the end of the record (steady state).  The
+    harmonics are least-squares projections on [1, sin, cos]; the energy is the trapezoidal
+    loop integral of F dx over those cycles, divided by their number.
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    f = np.asarray(force, dtype=float)
+    period = 1.0 / frequency
+    ncyc = int(np.floor((t[-1] - t[0]) / period + 1e-9))
+    if ncyc < 1:
+        raise ValueError("record shorter than one period")
+    sel = t >= t[-1] - ncyc * period - 1e-12
+    ts, xs, fs = t[sel], x[sel], f[sel]
+    w = 2 * np.pi * frequency
+    basis = np.column_stack([np.ones_like(ts), np.sin(w * ts), np.cos(w * ts)])
+    cx, *_ = np.linalg.lstsq(basis, xs, rcond=None)
+    cf, *_ = np.linalg.lstsq(basis, fs, rcond=None)
+    # phasors: a sin(wt) + b cos(wt) = Re((b - i a) e^{iwt})
+    X1 = complex(cx[2], -cx[1])
+    F1 = complex(cf[2], -cf[1])
+    kstar = F1 / X1
+    A = abs(X1)
+    E = loop_work(xs, fs) / ncyc
+    return Harmonic(frequency=frequency, amplitude=A, force_amplitude=abs(F1),
+                    k_storage=kstar.real, k_loss=kstar.imag, energy_per_cycle=E,
+                    c_eq=E / (np.pi * w * A * A), loss_angle=float(np.arctan2(kstar.imag, kstar.real)),
+                    cycles=ncyc)
+
+
+def mass_maxwell_kstar(omega, k_s, c, m):
+    """2-DOF linear Maxwell with internal mass m between spring and dashpot:
+    K* = k_s (i w c - w^2 m) / (k_s + i w c - w^2 m)."""
+    w = np.asarray(omega, dtype=float)
+    z = 1j * w * c - w * w * m
+    return k_s * z / (k_s + z)
+
+
+def closed_form_kstar(model, params, omega):
+    """Closed-form K*(omega) of a composed model made only of linear elements, or None.
+
+    Covered: linear dashpot; series stiffness + linear dashpot (Maxwell); with a parallel
+    stiffness (equivalent-parameter model); with an internal mass."""
+    model = get_model(model)
+    vals = model.params.resolve(params)
+    names = set(model.element_names()) - {"offset"}
+    spec = model.compile(vals)
+    if "linear" not in names or not names <= {"linear", "series_stiffness", "parallel_stiffness",
+                                               "internal_mass"}:
+        return None
+    c = float(spec.law_params[2 + 2 * int(spec.law_params[0])])  # slope of the linear law
+    k = spec.p[K.P_KT]
+    kc = spec.p[K.P_KPAR]
+    m = spec.p[K.P_MASS]
+    w = np.asarray(omega, dtype=float)
+    if "series_stiffness" not in names:
+        return kc + dashpot_kstar(w, c)
+    z = 1j * w * c - w * w * m + kc
+    return k * z / (k + z)
+
+
+def simulated_kstar(model, params, frequencies, amplitude, cycles=6, points_per_cycle=400):
+    """First-harmonic K', K'' [N/m], c_eq [N s/m] and loss angle of any model, from simulated
+    steady-state sines of amplitude [m] at each frequency [Hz] (the last whole cycles)."""
+    from dampfit.models.simulation import simulate
+
+    out = []
+    for f in np.atleast_1d(frequencies):
+        t = np.arange(int(cycles * points_per_cycle) + 1) / (points_per_cycle * f)
+        x = amplitude * np.sin(2 * np.pi * f * t)
+        force = simulate(model, params, t, x)
+        keep = t >= t[-1] - 2.0 / f - 1e-12
+        out.append(first_harmonic(t[keep], x[keep], force[keep], f))
+    return out

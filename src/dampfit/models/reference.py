@@ -1,0 +1,87 @@
+r"""Plain, obviously-correct reference implementations (numpy/scipy, no numba).
+
+They exist to check the compiled kernel and to measure its speed-up (benchmarks/simulate.py);
+they are not used for work.
+
+``maxwell_reference``: the massless Maxwell model written as an ODE for the piston position,
+
+    x_d' = f_d^{-1}( k_s (x(t) - x_d) ),
+
+with the exact inverse of the bilinear law, integrated by scipy's stiff ``Radau`` solver with
+tight tolerances on the linearly interpolated drive.
+
+``ifsd_reference``: a pure-Python loop, backward Euler with many sub-steps per sample and
+``scipy.optimize.brentq`` for the implicit equation; the FSD valve follows the same rules as the
+kernel (reservoir time since the last reversal, first-order opening).
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from dampfit.models import laws
+
+
+def bilinear_inverse(f, c1r, vkr, c2r, c1c, vkc, c2c):
+    """Velocity at which the bilinear law gives force f (exact inverse)."""
+    fr = c1r * vkr
+    fc = -c1c * vkc
+    if f >= 0.0:
+        return f / c1r if f <= fr else vkr + (f - fr) / c2r
+    return f / c1c if f >= fc else -vkc + (f - fc) / c2c
+
+
+def _law_args(params):
+    return (params["c1_rebound"], params["v_knee_rebound"], params["c2_rebound"],
+            params["c1_compression"], params["v_knee_compression"], params["c2_compression"])
+
+
+def maxwell_reference(params, t, x, rtol=1e-9, atol=1e-13):
+    """Force of the bilinear Maxwell model by solve_ivp(Radau) (see module docstring)."""
+    k = params["k_s"]
+    args = _law_args(params)
+
+    def rhs(tt, y):
+        xi = np.interp(tt, t, x)
+        return [bilinear_inverse(k * (xi - y[0]), *args)]
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), [x[0]], method="Radau", t_eval=t, rtol=rtol, atol=atol,
+                    max_step=float(np.min(np.diff(t))))
+    return k * (x - sol.y[0])
+
+
+def ifsd_reference(params, t, x, substeps=8, v_reverse=1e-3):
+    """Force of the ``ifsd`` model by backward Euler + brentq in pure Python."""
+    k = params["k_s"]
+    args = _law_args(params)
+    t_open, ratio = params["t_open"], params["force_ratio"]
+    tau = params.get("tau_valve", 0.03)
+    xd, v, q, s, d = x[0], 0.0, 0.0, 0.0, 0.0
+    out = np.empty(len(t))
+    out[0] = 0.0
+    for n in range(1, len(t)):
+        h = (t[n] - t[n - 1]) / substeps
+        for i in range(1, substeps + 1):
+            xa = x[n - 1] + (x[n] - x[n - 1]) * i / substeps
+            target = 1.0 if q >= 1.0 else 0.0
+            s = target + (s - target) * np.exp(-h / tau)
+            scale = 1.0 - s * (1.0 - ratio)
+
+            def resid(vv):
+                return scale * laws.bilinear(vv, *args) - k * (xa - (xd + h * vv))
+
+            lo, hi = -1.0, 1.0
+            while resid(lo) > 0:
+                lo *= 2
+            while resid(hi) < 0:
+                hi *= 2
+            v = brentq(resid, lo, hi, xtol=1e-14)
+            xd = xd + h * v
+            nd = 1.0 if v > v_reverse else (-1.0 if v < -v_reverse else d)
+            if nd != d:
+                q, d = 0.0, nd
+            elif d != 0.0:
+                q += h / t_open
+        out[n] = k * (x[n] - xd)
+    return out

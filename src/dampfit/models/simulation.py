@@ -1,0 +1,229 @@
+r"""Simulation front end: batch ``simulate`` and the co-simulation :class:`Stepper`.
+
+``simulate(model, params, t, x)`` returns the force [N] for an imposed displacement history x [m]
+at sample times t [s] (any, even non-uniform, strictly increasing).  The measurement-chain terms
+of the model (moving mass, load-cell offset, channel delay) are applied after the damper:
+
+    F_meas(t) = F_damper(t - delay) + mass * x''(t - delay) + offset
+
+The :class:`Stepper` advances the damper alone (no measurement terms: those belong to the bench,
+not to the vehicle model) one communication step at a time, with exactly the arithmetic of the
+batch run, so that ``step()`` at 1 kHz reproduces ``simulate()`` on the same samples.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from dampfit.models import kernel as K
+from dampfit.models.compose import DamperModel, get_model
+from dampfit.models.elements import KernelSpec
+from dampfit.models.params import ModelError
+
+
+H_EXACT = math.inf  # the exact scheme needs no sub-step of its own; valves set one
+
+
+def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
+    """The dissipative force [N] at piston velocities v [m/s] with the valves closed and at the
+    reference temperature: the dashpot law plus the dry friction, exactly as the kernel has
+    them (law table, friction sigmoid or ramp, a level per direction); a Bouc-Wen element adds
+    its yield force (its level in a long stroke through mid-position)."""
+    from dampfit.models.laws import coulomb_friction
+
+    v = np.asarray(v, dtype=float)
+    law = K.LAW_FUNCTIONS[spec.law_type]
+    f = np.array([law(float(x), spec.law_params)[0] for x in v.ravel()]).reshape(v.shape)
+    p = spec.p
+    if p[K.P_FC] or p[K.P_FCC]:
+        f = f + coulomb_friction(v, p[K.P_FC], p[K.P_VEPS], p[K.P_FCC], p[K.P_FRAMP] > 0)
+    if p[K.P_BW] > 0:
+        f = f + np.sign(v) * bouc_wen_yield_force(spec)
+    return f
+
+
+def bouc_wen_yield_force(spec: KernelSpec) -> float:
+    """The force [N] the Bouc-Wen element settles at in a long monotone stroke through x = 0:
+    (1 - alpha) k z_y with z_y = (A / (beta + gamma))^(1/n) (0 without the element)."""
+    p = spec.p
+    if not p[K.P_BW] > 0:
+        return 0.0
+    zy = (p[K.P_BWA] / (p[K.P_BWB] * (1.0 + p[K.P_BWG]))) ** (1.0 / p[K.P_BWN])  # P_BWG: gamma/beta
+    return float((1.0 - p[K.P_BWAL]) * p[K.P_BWK] * zy)
+
+
+def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
+    """Largest internal sub-step [s] for a compiled model.
+
+    Massless models are integrated exactly on each linear piece of the law and the spring
+    (:func:`models.kernel._exact_substep`): their step is set by what is *not* exact — the
+    valve states, held over a sub-step and corrected at its end — never by the stiffness: a
+    tenth of the FSD valve's time constant, a quarter of the position valve's ramp width per
+    m/s; without valves none (one step per sample: the temperature, input or thermal mass,
+    moves on time scales of seconds to minutes).  With an internal mass the implicit
+    trapezoidal rule resolves the mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time
+    constant c_min / k.
+    ``accuracy = 0.5`` halves the step.
+    """
+    if spec.rigid:
+        return math.inf
+    p = spec.p
+    if p[K.P_MASS] == 0.0:
+        h = H_EXACT
+        if p[K.P_FSD] > 0:
+            h = min(h, 0.1 * p[K.P_TAUV])
+        if p[K.P_POS] > 0:
+            h = min(h, 0.25 * p[K.P_XW])
+        if p[K.P_TAUL] > 0:
+            h = min(h, p[K.P_TAUL] / 3.0)
+        return accuracy * h
+    k = max(p[K.P_KT], p[K.P_KC]) + max(p[K.P_KPAR], 0.0)
+    tau = spec.law_min_slope * spec.min_scale / k
+    h = min(tau, 2.0 * math.pi * math.sqrt(p[K.P_MASS] / k) / 20.0)
+    if p[K.P_TAUL] > 0:
+        h = min(h, p[K.P_TAUL] / 3.0)
+    return accuracy * h
+
+
+def _check_series(t, x, temperature):
+    t = np.ascontiguousarray(t, dtype=float)
+    x = np.ascontiguousarray(x, dtype=float)
+    if t.ndim != 1 or x.shape != t.shape:
+        raise ModelError(f"t and x must be 1-D of equal length (got {t.shape} and {x.shape})")
+    if len(t) < 2:
+        raise ModelError("need at least two samples to simulate")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(x))):
+        bad = int(np.argmax(~(np.isfinite(t) & np.isfinite(x))))
+        raise ModelError(f"non-finite time or displacement at sample {bad}")
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        bad = int(np.argmax(dt <= 0)) + 1
+        raise ModelError(f"time must increase strictly: sample {bad} at t = {t[bad]!r} s")
+    if temperature is None:
+        return t, x, np.zeros(1), False
+    T = np.ascontiguousarray(np.broadcast_to(np.asarray(temperature, dtype=float), t.shape))
+    if not np.all(np.isfinite(T)) or np.any(T <= 0):
+        raise ModelError("temperature must be finite and in kelvin (> 0)")
+    return t, x, T, True
+
+
+def derivative(t: np.ndarray, y: np.ndarray, order: int = 1) -> np.ndarray:
+    """First or second derivative on a (non-uniform) grid, second-order central differences."""
+    d = np.gradient(y, t, edge_order=2)
+    return d if order == 1 else np.gradient(d, t, edge_order=2)
+
+
+@dataclass
+class SimResult:
+    """Force and internal states of one simulation (SI units)."""
+
+    t: np.ndarray
+    force: np.ndarray            # measured force incl. measurement-chain terms [N]
+    damper_force: np.ndarray     # damper force alone [N]
+    piston_displacement: np.ndarray  # x_d [m]
+    piston_velocity: np.ndarray  # x_d' [m/s]
+    fsd_opening: np.ndarray      # FSD by-pass opening, 0 closed .. 1 open
+    position_opening: np.ndarray  # position by-pass opening, 0 .. 1
+    temperature: np.ndarray      # oil temperature used by the law [K]
+    reservoir: np.ndarray        # FSD reservoir fraction emptied (>= 1: empty)
+    hysteretic: np.ndarray | None = None  # Bouc-Wen z [m] (zero without bouc_wen)
+
+
+def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
+             temperature=None, states: bool = False, accuracy: float = 1.0,
+             h_max: float | None = None, acceleration=None):
+    """Force [N] for displacement x [m] at times t [s].
+
+    params:      parameter values by name (SI); missing ones take the model defaults.
+    temperature: optional oil temperature channel [K] (scalar or per sample) for thermal_fade.
+    states:      return a :class:`SimResult` with the internal states instead of the force.
+    accuracy:    factor on the internal sub-step (0.5 halves it; for convergence checks).
+    h_max:       a fixed largest internal sub-step [s] instead of the one derived from the
+                 parameters (a fitter keeps it fixed, so that the force is a smooth function of
+                 the parameters: sub-step counts must not jump between two nearby evaluations).
+    acceleration: x'' [m/s^2] for the moving mass of the measurement chain, when a smoothed
+                 one is known (a measured x differentiated twice is mostly noise: a fit would
+                 then shrink the mass, as in any errors-in-variables regression); by default
+                 x differentiated twice.
+
+    The kernel releases the GIL: tests of a campaign can be simulated in parallel threads.
+    """
+    model = get_model(model)
+    spec = model.compile(params)
+    t, x, T, has_t = _check_series(t, x, temperature)
+    spec.p[K.P_HINV] = 1.0 / (internal_step(spec, accuracy) if h_max is None else h_max)
+    force = np.empty_like(t)
+    rec = np.empty((len(t), K.NREC)) if states else np.empty((1, K.NREC))
+    K.simulate_kernel(t, x, T, has_t, spec.p, spec.law_params, force, rec, states)
+    measured = apply_measurement(spec, t, x, force, acceleration)
+    if not states:
+        return measured
+    return SimResult(t=t, force=measured, damper_force=force,
+                     piston_displacement=rec[:, K.REC_XD], piston_velocity=rec[:, K.REC_VD],
+                     fsd_opening=rec[:, K.REC_SF], position_opening=rec[:, K.REC_SP],
+                     temperature=rec[:, K.REC_T], reservoir=rec[:, K.REC_Q],
+                     hysteretic=rec[:, K.REC_Z])
+
+
+def apply_measurement(spec: KernelSpec, t: np.ndarray, x: np.ndarray, force: np.ndarray,
+                      acceleration=None):
+    """Measurement chain: moving mass, channel delay, load-cell offset."""
+    if spec.moving_mass == 0.0 and spec.delay == 0.0 and spec.offset == 0.0:
+        return force
+    out = force
+    if spec.moving_mass != 0.0:
+        acc = derivative(t, x, 2) if acceleration is None else acceleration
+        out = out + spec.moving_mass * acc
+    if spec.delay != 0.0:
+        out = np.interp(t - spec.delay, t, out)
+    return out + spec.offset
+
+
+class Stepper:
+    """Stateful damper for co-simulation: ``force = stepper.step(x, dt)``.
+
+    x [m] is the damper displacement at the end of the step, dt [s] > 0 the step length.  The
+    damper starts at rest in static equilibrium at ``x0``.  Measurement-chain terms of the
+    model are not applied (they describe the bench, not the damper).
+    """
+
+    def __init__(self, model: DamperModel | str, params: Mapping[str, float] | None = None,
+                 x0: float = 0.0, t0: float = 0.0, temperature: float | None = None,
+                 accuracy: float = 1.0) -> None:
+        self.model = get_model(model)
+        self.spec = self.model.compile(params)
+        self.spec.p[K.P_HINV] = 1.0 / internal_step(self.spec, accuracy)
+
+        self._has_t = temperature is not None
+        self._temp = float(temperature) if self._has_t else 0.0
+        self._x0, self._t0 = float(x0), float(t0)
+        self.state = np.zeros(K.NS)
+        self.reset()
+
+    def reset(self) -> None:
+        K.init_state_array(self.state, self.spec.p, self.spec.law_params, self._t0, self._x0,
+                           self._temp, self._has_t)
+
+    def step(self, x: float, dt: float, temperature: float | None = None) -> float:
+        if not dt > 0.0:
+            raise ModelError(f"step length must be positive, got dt = {dt!r}")
+        tin = self._temp if temperature is None else float(temperature)
+        return K.step_kernel(self.state, self.spec.p, self.spec.law_params, dt, x, tin,
+                             self._has_t)
+
+    @property
+    def time(self) -> float:
+        return float(self.state[K.S_T])
+
+    @property
+    def force(self) -> float:
+        return float(self.state[K.S_F])
+
+    def states(self) -> dict[str, float]:
+        s = self.state
+        return {"piston_displacement": s[K.S_XD], "piston_velocity": s[K.S_VD],
+                "fsd_opening": s[K.S_SF], "position_opening": s[K.S_SP],
+                "temperature": s[K.S_TEMP], "reservoir": s[K.S_Q], "hysteretic": s[K.S_Z]}

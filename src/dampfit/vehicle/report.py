@@ -1,0 +1,146 @@
+"""The pictures and the HTML page of ``dampfit vehicle --report DIR``: damping ratio against
+speed, the root locus of the least damped mode, and the damper's stroke and force through the
+curve transition, one curve per card."""
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+from dampfit.common.output import atomic_folder
+from dampfit.common.figures import png as _png
+from dampfit.common.figures import pyplot as _plt
+
+
+def figures(doc: dict, histories: dict) -> dict[str, bytes]:
+    plt = _plt()
+    out = {}
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+    for c in doc["cards"]:
+        z = c["damping_ratio"]
+        ax[0].plot([p[0] for p in z], [100 * p[1] for p in z], label=c["card"])
+        r = c["roots"]
+        ax[1].plot([p[1] for p in r], [p[2] / 6.283185307179586 for p in r], ".-", ms=2,
+                   label=c["card"])
+        if c["critical_speed_ms"]:
+            ax[0].axvline(c["critical_speed_ms"], ls=":", lw=0.8, color="grey")
+    ax[0].axhline(0, color="k", lw=0.8)
+    ax[0].set(xlabel="speed [m/s]", ylabel="damping ratio of the least damped mode [%]",
+              title="stability against speed")
+    ax[1].axvline(0, color="k", lw=0.8)
+    ax[1].set(xlabel="Re(lambda) [1/s]", ylabel="frequency [Hz]",
+              title="root locus of the least damped mode")
+    ax[0].legend(fontsize=8)
+    fig.tight_layout()
+    out["stability.png"] = _png(fig)
+    if histories:
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
+        for name, h in histories.items():
+            ax[0].plot(h["t_s"], 1e3 * h["stroke_m"], label=name)
+            ax[1].plot(h["t_s"], h["force_n"] / 1e3, label=name)
+        ax[0].set(xlabel="time [s]", ylabel="damper stroke [mm]", title="curve transition")
+        ax[1].set(xlabel="time [s]", ylabel="damper force [kN]", title="yaw damper force")
+        ax[1].legend(fontsize=8)
+        fig.tight_layout()
+        out["curving.png"] = _png(fig)
+    tab = doc.get("contact_tables")
+    if tab:
+        out["contact_geometry.png"] = _contact_figure(plt, tab)
+    return out
+
+
+def _contact_figure(plt, tab: dict) -> bytes:
+    """The contact tables of the profiles: rolling-radius difference, contact angles and
+    contact positions against the lateral displacement, and the equivalent conicity
+    function."""
+    y = [1e3 * v for v in tab["y_m"]]
+    fig, ax = plt.subplots(2, 2, figsize=(11, 7.5))
+    ax[0, 0].plot(y, [1e3 * v for v in tab["delta_r_m"]])
+    ax[0, 0].set(xlabel="lateral displacement y [mm]", ylabel="r_L - r_R [mm]",
+                 title=f"rolling-radius difference, {tab['wheel']} on {tab['rail']}")
+    ax[0, 1].plot(y, tab["tan_gamma_left"], label="left wheel")
+    ax[0, 1].plot(y, tab["tan_gamma_right"], label="right wheel")
+    ax[0, 1].set(xlabel="lateral displacement y [mm]", ylabel="tan(contact angle)",
+                 title="contact angles", yscale="log")
+    ax[0, 1].legend(fontsize=8)
+    ax[1, 0].plot(y, [1e3 * v for v in tab["wheel_contact_left_m"]], label="on the wheel "
+                  "(from its taping line)")
+    ax[1, 0].plot(y, [1e3 * v for v in tab["rail_contact_left_m"]], label="on the rail "
+                  "(from its head centre)")
+    ax[1, 0].set(xlabel="lateral displacement y [mm]", ylabel="left contact position [mm]",
+                 title="contact points (left wheel; + field side)")
+    ax[1, 0].legend(fontsize=8)
+    cf = tab["conicity_function"]
+    ax[1, 1].plot([1e3 * a for a in cf["amplitude_m"]], cf["conicity"])
+    ax[1, 1].set(xlabel="wheelset amplitude A [mm]", ylabel="lambda_eq",
+                 title="equivalent conicity (EN 15302 harmonic linearisation)")
+    for a in ax.flat:
+        if tab.get("flange_clearance_m") and a is not ax[1, 1]:
+            fc = 1e3 * tab["flange_clearance_m"]
+            a.axvline(fc, ls=":", lw=0.8, color="grey")
+            a.axvline(-fc, ls=":", lw=0.8, color="grey")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def write_report(doc: dict, histories: dict, folder, force: bool = False) -> Path:
+    figs = figures(doc, histories)
+    def num(v, scale=1.0, fmt="{:.2f}"):
+        return "-" if v is None else fmt.format(v / scale)
+
+    def ranges(c):
+        out = []
+        for r in c.get("unstable_ranges") or []:
+            hi = "end of sweep" if r["to_ms"] is None else f"{r['to_ms']:.1f}"
+            out.append(f"{r['from_ms']:.1f}-{hi} ({r['mode']}, {r['frequency_hz']:.2f} Hz)")
+        return html.escape("; ".join(out) or "stable over the sweep")
+
+    rows = ""
+    sens = ""
+    for c in doc["cards"]:
+        cv = c.get("curving") or {}
+        band = c.get("critical_speed_band_ms")
+        card_s = ", ".join(f"{k} {v:+.3f}" for k, v in (c.get("sensitivity") or {}).items())
+        sens += (f"<h3>{html.escape(c['card'])}</h3><p>card (p/V dV/dp): "
+                 f"{html.escape(card_s or '-')}; band "
+                 + ("-" if not band else "{:.1f}-{:.1f} m/s".format(*band))
+                 + f" ({html.escape(c.get('critical_speed_band_covers') or 'no standard errors')})"
+                 "</p><table border=1 cellpadding=3><tr><th>vehicle assumption</th><th>value"
+                 "</th><th>p/V dV/dp</th><th>range</th><th>critical speed at its ends "
+                 "[m/s]</th></tr>")
+        for r in c.get("vehicle_sensitivity") or []:
+            sv = "-" if r["sensitivity"] is None else f"{r['sensitivity']:+.3f}"
+            rg = " / ".join("none" if e is None else f"{e:.4g}" for e in (r["range"] or []))
+            vs = " / ".join("stable" if v is None else f"{v:.1f}"
+                            for v in (r["critical_speed_ms"] or []))
+            sens += (f"<tr><td>{html.escape(r['what'])} [{html.escape(r['unit'])}]</td>"
+                     f"<td>{'none' if r['value'] is None else format(r['value'], '.4g')}</td>"
+                     f"<td>{sv}</td><td>{rg}</td><td>{vs}</td></tr>")
+        sens += "</table>"
+        rows += (f"<tr><td>{html.escape(c['card'])}</td><td>{html.escape(c['model'])}</td>"
+                 f"<td>{num(c['critical_speed_ms'], fmt='{:.1f}')}</td>"
+                 f"<td>{ranges(c)}</td>"
+                 f"<td>{num(c['hunting_frequency_hz'])}</td>"
+                 f"<td>{html.escape(c['mode'] or '-')}</td>"
+                 f"<td>{num(cv.get('peak_force_n'), 1e3)}</td>"
+                 f"<td>{num(cv.get('mean_force_n'), 1e3)}</td>"
+                 f"<td>{num(cv.get('end_force_n'), 1e3)}</td></tr>")
+    assum = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(str(v))}</li>"
+                    for k, v in doc["assumptions"].items())
+    imgs = "".join(f'<h2>{html.escape(n[:-4])}</h2><img src="data:image/png;base64,'
+                   f'{base64.b64encode(b).decode()}">' for n, b in figs.items())
+    page = (f"<!doctype html><meta charset='utf-8'><title>dampfit vehicle: "
+            f"{html.escape(doc['vehicle'])}</title><h1>{html.escape(doc['vehicle'])}</h1>"
+            "<table border=1 cellpadding=4><tr><th>card</th><th>model</th><th>critical speed "
+            "[m/s]</th><th>unstable ranges [m/s]</th><th>frequency [Hz]</th><th>mode</th>"
+            "<th>curve peak [kN]</th><th>mean</th><th>end</th></tr>" + rows + "</table>"
+            + "<p>" + html.escape(doc["cards"][0].get("critical_speed_kind", "")
+                                  if doc["cards"] else "") + "</p>"
+            "<h2>sensitivity</h2>" + sens + imgs +
+            f"<h2>assumptions</h2><ul>{assum}</ul>")
+    folder = Path(folder)
+    with atomic_folder(folder, force=force) as tmp:
+        (tmp / "report.html").write_text(page, encoding="utf-8")
+        for n, b in figs.items():
+            (tmp / n).write_bytes(b)
+    return folder / "report.html"
