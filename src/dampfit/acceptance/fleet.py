@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from dampfit.common.output import atomic_write
+from dampfit.common.progress import Progress
 
 DATA_SUFFIXES = {".csv", ".txt", ".dat", ".tsv", ".blf", ".asc", ".mf4", ".xlsx"}
 OUTLIER_Z = 3.5        # robust z-score (0.6745 (x - median) / MAD) beyond which a damper is
@@ -145,25 +146,6 @@ def _test_date(path: Path) -> str | None:
     return _dt.datetime.fromtimestamp(ts, _dt.timezone.utc).isoformat(timespec="seconds")
 
 
-class _Progress:
-    def __init__(self, total: int, enabled: bool):
-        self.total, self.done, self.failed, self.t0 = total, 0, 0, time.perf_counter()
-        self.enabled = enabled
-
-    def update(self, failed: bool) -> None:
-        self.done += 1
-        self.failed += int(failed)
-        if not self.enabled:
-            return
-        el = time.perf_counter() - self.t0
-        left = (self.total - self.done) * el / max(self.done, 1)
-        sys.stderr.write(f"\rbatch: {self.done}/{self.total} done, {self.failed} failed, "
-                         f"{self.total - self.done} remaining, {left:5.0f} s left   ")
-        sys.stderr.flush()
-        if self.done == self.total:
-            sys.stderr.write("\n")
-
-
 def _previous(jsonl: Path) -> dict[str, dict]:
     rows = {}
     if jsonl.is_file():
@@ -213,7 +195,8 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     with open(jsonl, "w", encoding="utf-8") as fh:
         for r in kept.values():
             fh.write(json.dumps(r, default=_plain) + "\n")
-    prog = _Progress(len(todo), progress and bool(todo))
+    prog = Progress("batch", total=len(todo), after_s=0.0, enabled=progress and bool(todo))
+    counts = {"done": 0, "failed": 0}
 
     def write(result: dict) -> None:
         row = result["row"]
@@ -225,7 +208,9 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
                          force=True)
         with open(jsonl, "a", encoding="utf-8") as fh:
             fh.write(json.dumps(row, default=_plain) + "\n")
-        prog.update(row["verdict"] == "error")
+        counts["done"] += 1
+        counts["failed"] += row["verdict"] == "error"
+        prog.update(counts["done"], detail=f"{counts['failed']} failed")
 
     lost: list[dict] = []
     cluster_ended, helper = False, None
@@ -290,6 +275,7 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
             client_log.setLevel(level)
     else:
         where = "nothing to do"
+    prog.done()
     rows = list(_previous(jsonl).values())
     serials = {s for s, _ in items}
     rows = sorted((r for r in rows if r["serial"] in serials), key=lambda r: r["serial"])
@@ -481,10 +467,7 @@ def _write_tables(rows: list[dict], out: Path) -> None:
 def write_fleet_report(rows: list[dict], spec, folder: Path) -> Path:
     """Parameter distributions, every damper's characteristic in the tolerance bands, the
     outliers, and the correlation of each parameter with test temperature and date."""
-    import base64
-    import html
-
-    from dampfit.common.output import atomic_folder
+    from dampfit.common import html as H
     from dampfit.common.figures import png, pyplot
 
     plt = pyplot()
@@ -535,31 +518,22 @@ def write_fleet_report(rows: list[dict], spec, folder: Path) -> Path:
                 if np.std(rx) > 0 and np.std(ry) > 0:
                     corr.append((c, against, float(np.corrcoef(rx, ry)[0, 1])))
     outl = [r for r in rows if r["outlier"]]
-    page = ["<!doctype html><meta charset='utf-8'><title>fleet</title>",
-            f"<h1>fleet: {len(rows)} dampers against {html.escape(spec.name)}</h1>",
-            f"<p>pass {sum(r['verdict'] == 'pass' for r in rows)}, fail "
-            f"{sum(r['verdict'] == 'fail' for r in rows)}, error "
-            f"{sum(r['verdict'] == 'error' for r in rows)}; outliers (robust z-score of a "
-            f"fitted parameter beyond {outlier_threshold(len(ok), len(cols)):.2f}): "
-            + (", ".join(html.escape(f"{r['serial']} ({r['outlier_params']}, z = "
-                                     f"{r['outlier_z']:+.1f})") for r in outl) or "none")
-            + "</p>"]
+    summary = (f"<p>pass {sum(r['verdict'] == 'pass' for r in rows)}, fail "
+               f"{sum(r['verdict'] == 'fail' for r in rows)}, error "
+               f"{sum(r['verdict'] == 'error' for r in rows)}; outliers (robust z-score of a "
+               f"fitted parameter beyond {outlier_threshold(len(ok), len(cols)):.2f}): "
+               + (", ".join(H.esc(f"{r['serial']} ({r['outlier_params']}, z = "
+                                  f"{r['outlier_z']:+.1f})") for r in outl) or "none")
+               + "</p>")
+    sections = [("", summary)]
     errs = [r for r in rows if r["verdict"] == "error"]
     if errs:
-        page.append("<h2>errors</h2><ul>" + "".join(
-            f"<li>{html.escape(r['serial'])}: {html.escape(str(r['error']))}</li>" for r in errs)
-            + "</ul>")
-    for name, b in figs.items():
-        page.append(f"<h2>{name[:-4].replace('_', ' ')}</h2><img src='data:image/png;base64,"
-                    f"{base64.b64encode(b).decode()}'>")
-    page.append("<h2>correlation with test temperature and date (Spearman)</h2><ul>" + "".join(
-        f"<li>{html.escape(c)} against {a}: rho = {rho:+.2f}</li>" for c, a, rho in corr)
-        + "</ul>" if corr else "<p>no correlation computed (fewer than 5 dampers with it)</p>")
-    with atomic_folder(folder, force=True) as tmp:
-        (tmp / "report.html").write_text("\n".join(page), encoding="utf-8")
-        for n, b in figs.items():
-            (tmp / n).write_bytes(b)
-    return folder / "report.html"
+        sections.append(("errors", H.bullets(f"{r['serial']}: {r['error']}" for r in errs)))
+    sections.append(("correlation with test temperature and date (Spearman)",
+                     H.bullets(f"{c} against {a}: rho = {rho:+.2f}" for c, a, rho in corr)
+                     if corr else "<p>no correlation computed (fewer than 5 dampers with it)</p>"))
+    return H.write_report(folder, f"fleet: {len(rows)} dampers against {spec.name}", sections,
+                          figs, force=True, figures_heading="parameters and bands")
 
 
 if __name__ == "__main__":  # the local cluster of a batch (_ClusterProcess)

@@ -467,10 +467,7 @@ def report_text(doc: dict) -> str:
 def write_report(doc: dict, camp: Campaign | None, folder, force: bool = False) -> Path:
     """The F-v plot with the tolerance band of every point and the measured characteristic,
     and the table, as an HTML page."""
-    import base64
-    import html
-
-    from dampfit.common.output import atomic_folder
+    from dampfit.common import html as H
     from dampfit.common.figures import png, pyplot
 
     plt = pyplot()
@@ -491,11 +488,6 @@ def write_report(doc: dict, camp: Campaign | None, folder, force: bool = False) 
                  "square simulated; red: fail)")
     fig.tight_layout()
     img = png(fig)
-    page = ("<!doctype html><meta charset='utf-8'><title>acceptance</title>"
-            f"<h1>{html.escape(doc['spec'])}: {doc['verdict']}</h1>"
-            f"<img src='data:image/png;base64,{base64.b64encode(img).decode()}'>"
-            f"<pre>{html.escape(report_text(doc))}</pre>")
-    with atomic_folder(Path(folder), force=force) as tmp:
-        (tmp / "report.html").write_text(page, encoding="utf-8")
-        (tmp / "fv_band.png").write_bytes(img)
-    return Path(folder) / "report.html"
+    return H.write_report(folder, f"{doc['spec']}: {doc['verdict']}",
+                          [("Verdict", H.preformatted(report_text(doc)))],
+                          {"fv_band.png": img}, force=force, figures_heading="F-v against the band")

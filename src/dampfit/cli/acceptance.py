@@ -37,7 +37,7 @@ def cmd_accept(args) -> int:
 
 
 def cmd_batch(args) -> int:
-    from dampfit.bench.batch import run_batch
+    from dampfit.acceptance.fleet import run_batch
 
     if args.workers < 0:
         raise UserError(f"--workers {args.workers}: expected 0 (no Dask) or more")

@@ -8,13 +8,12 @@ peak forces and the fitted law).  PNGs are written beside ``report.html``, which
 """
 from __future__ import annotations
 
-import base64
-import html
 import json
 from pathlib import Path
 
 import numpy as np
 
+from dampfit.common import html as H
 from dampfit.common.output import atomic_write
 from dampfit.common.figures import png as _png
 from dampfit.common.figures import pyplot as _plt
@@ -146,59 +145,25 @@ def _safe(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)[:60]
 
 
-def _table(rows: list[list], head: list[str]) -> str:
-    h = "".join(f"<th>{html.escape(str(c))}</th>" for c in head)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in r) + "</tr>"
-                   for r in rows)
-    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
-
-
-CSS = """body{font-family:system-ui,sans-serif;margin:2em;max-width:1200px;color:#222}
-table{border-collapse:collapse;margin:1em 0;font-size:13px}td,th{border:1px solid #ccc;
-padding:3px 8px;text-align:right}th{background:#f0f0f0}td:first-child{text-align:left}
-.warn{background:#fff4e0;border-left:4px solid #e90;padding:.5em 1em;margin:.3em 0}
-img{max-width:100%;border:1px solid #eee;margin:.5em 0}h2{border-bottom:1px solid #ddd}"""
-
-
-def write_html(folder: Path, title: str, sections: list[tuple[str, str]],
-               figures: dict[str, bytes], force: bool = False) -> Path:
-    """report.html with ``sections`` (heading, html) and the figures embedded; PNGs beside."""
-    folder.mkdir(parents=True, exist_ok=True)
-    for name, data in figures.items():
-        atomic_write(folder / name, data, force=True)
-    parts = [f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
-             f"</title><style>{CSS}</style></head><body><h1>{html.escape(title)}</h1>"]
-    for head, body in sections:
-        parts.append(f"<h2>{html.escape(head)}</h2>{body}")
-    parts.append("<h2>Figures</h2>")
-    for name, data in figures.items():
-        b64 = base64.b64encode(data).decode()
-        parts.append(f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,{b64}'>"
-                     f"<figcaption>{html.escape(name)}</figcaption></figure>")
-    parts.append("</body></html>")
-    return atomic_write(folder / "report.html", "\n".join(parts), force=force)
-
-
 def fit_sections(res, doc: dict) -> list[tuple[str, str]]:
     rows = [[k, f"{v['value']:.6g}", v["unit"],
              "-" if v["stderr"] is None else f"{v['stderr']:.3g}",
              "-" if not v["stderr"] else f"{100 * v['stderr'] / abs(v['value']):.2g} %"]
             for k, v in doc["params"].items()]
-    s = [("Result", f"<p>model <b>{html.escape(doc['model'])}</b>, overall NRMSE "
+    s = [("Result", f"<p>model <b>{H.esc(doc['model'])}</b>, overall NRMSE "
                     f"<b>{100 * doc['metrics']['nrmse']:.2f} %</b>, R² "
                     f"{doc['metrics']['r2']:.5f}, converged: {doc['converged']}, "
-                    f"{doc['elapsed_s']:.1f} s. Method: {html.escape(doc['method'])}</p>"),
-         ("Parameters (SI)", _table(rows, ["parameter", "value", "unit", "std. error",
+                    f"{doc['elapsed_s']:.1f} s. Method: {H.esc(doc['method'])}</p>"),
+         ("Parameters (SI)", H.table(rows, ["parameter", "value", "unit", "std. error",
                                            "relative"]))]
     if doc["warnings"]:
-        s.append(("Warnings", "".join(f"<div class='warn'>{html.escape(w)}</div>"
-                                      for w in doc["warnings"])))
+        s.append(("Warnings", H.notes(doc["warnings"])))
     pt = [[p["name"], f"{p['amplitude_mm']:.3g}", f"{p['frequency_hz']:.4g}",
            f"{p['velocity_mms']:.4g}", f"{100 * p['nrmse']:.2f}",
            f"{100 * p['peak_force_error']:+.2f}",
            "-" if p["energy_error"] is None else f"{100 * p['energy_error']:+.2f}",
            f"{p['offset_n']:.1f}"] for p in doc["metrics"]["per_test"]]
-    s.append(("Per test", _table(pt, ["test", "A [mm]", "f [Hz]", "v [mm/s]", "NRMSE [%]",
+    s.append(("Per test", H.table(pt, ["test", "A [mm]", "f [Hz]", "v [mm/s]", "NRMSE [%]",
                                       "peak force error [%]", "energy error [%]",
                                       "offset [N]"])))
     return s
@@ -209,8 +174,8 @@ def write_fit_report(res, doc: dict, folder, force: bool = False) -> Path:
     figs = fit_figures(res)
     (folder).mkdir(parents=True, exist_ok=True)
     atomic_write(folder / "fit.json", json.dumps(doc, indent=2, default=float) + "\n", force=True)
-    return write_html(folder, f"dampfit fit: {doc['model']}", fit_sections(res, doc), figs,
-                      force=force)
+    return H.write_report(folder, f"dampfit fit: {doc['model']}", fit_sections(res, doc), figs,
+                          force=force)
 
 
 def _finish(fig, ax, xlabel: str, ylabel: str, legend_size: int = 8):
@@ -265,7 +230,6 @@ def temperature_figure(fit, trends: list[dict]):
 def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> Path:
     """The diagnosis in words and pictures: base residual maps, what is wrong, the findings
     with their gains, static force, temperature, the final model's loops and residuals."""
-    import html as _html
 
     figs = {"base_residual_maps.png": _png(residual_maps_figure(
         d.base_fit.tests, d.base_fit.sims, d.base_fit.offsets))}
@@ -278,12 +242,12 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
         tf = temperature_figure(d.base_fit, doc["temperature"])
         if tf is not None:
             figs["temperature.png"] = _png(tf)
-    secs = [("Base model", f"<p>{_html.escape(doc['base_model'])}: NRMSE "
+    secs = [("Base model", f"<p>{H.esc(doc['base_model'])}: NRMSE "
                            f"{100 * doc['base_metrics']['nrmse']:.2f} %, held-out "
                            f"{100 * doc['base_metrics']['holdout_nrmse']:.2f} %</p>"),
-            ("What is wrong", "<ul>" + "".join(f"<li>{_html.escape(w['text'])}</li>"
+            ("What is wrong", "<ul>" + "".join(f"<li>{H.esc(w['text'])}</li>"
                                                 for w in doc["wrong"]) + "</ul>"),
-            ("Findings", _table([[f["effect"], ", ".join(f"{k}={v['value']:.4g} {v['unit']}"
+            ("Findings", H.table([[f["effect"], ", ".join(f"{k}={v['value']:.4g} {v['unit']}"
                                                          for k, v in f["params"].items()),
                                   f"{100 * f['gain']['nrmse_before']:.2f} -> "
                                   f"{100 * f['gain']['nrmse_after']:.2f}",
@@ -294,19 +258,19 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
                                 ["effect", "parameters", "NRMSE [%]", "held-out [%]",
                                  "alternatives", "evidence"]) if doc["findings"] else
              "<p>no effect accepted</p>"),
-            ("Static force", f"<p>{_html.escape(doc['static_force']['text'])}</p>"),
-            ("Temperature", "<ul>" + "".join(f"<li>{_html.escape(t['text'])}</li>"
+            ("Static force", f"<p>{H.esc(doc['static_force']['text'])}</p>"),
+            ("Temperature", "<ul>" + "".join(f"<li>{H.esc(t['text'])}</li>"
                                              for t in doc["temperature"]) + "</ul>"
              if doc["temperature"] else "<p>no test changed temperature by more than "
                                         "5 K</p>"),
             ("Named causes not accepted", "<ul>" + "".join(
-                f"<li>{_html.escape(r['text'])}</li>" for r in doc.get("rejected", []))
+                f"<li>{H.esc(r['text'])}</li>" for r in doc.get("rejected", []))
              + "</ul>" if doc.get("rejected") else "<p>none</p>"),
-            ("Device", "<p>" + _html.escape(doc.get("device") or "a hydraulic damper (no "
+            ("Device", "<p>" + H.esc(doc.get("device") or "a hydraulic damper (no "
                                             "dry-friction device signature)") + "</p>"),
-            ("Unexplained", "<p>" + _html.escape(doc["unexplained"] or "nothing: no structure "
+            ("Unexplained", "<p>" + H.esc(doc["unexplained"] or "nothing: no structure "
                                                  "left that the residual maps show") + "</p>"),
-            ("Scores", _table([[s["effect"], f"{100 * s['score']:.1f} %"]
+            ("Scores", H.table([[s["effect"], f"{100 * s['score']:.1f} %"]
                                for s in doc["scores"][0]["scores"]],
                               ["effect", "share of the base residual it can explain "
                                "(score test, first step)"]) if doc["scores"] else "")]
@@ -316,9 +280,8 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
         secs.append(("Control input", f"<p>effects searched at {ref['input']:.4g} {ref['unit']} "
                      f"({ref['tests']} tests); the final model fitted at each of the "
                      f"{ref['operating_points']} operating points:</p><pre>"
-                     + _html.escape(d.control.report()) + "</pre>"))
+                     + H.esc(d.control.report()) + "</pre>"))
     if doc.get("warnings"):
-        secs.insert(1, ("Warnings", "".join(f"<div class='warn'>{_html.escape(w)}</div>"
-                                            for w in doc["warnings"])))
-    p = write_html(Path(folder), "dampfit diagnosis", secs, figs, force=force)
+        secs.insert(1, ("Warnings", H.notes(doc["warnings"])))
+    p = H.write_report(Path(folder), "dampfit diagnosis", secs, figs, force=force)
     return p

@@ -3,11 +3,10 @@ speed, the root locus of the least damped mode, and the damper's stroke and forc
 curve transition, one curve per card."""
 from __future__ import annotations
 
-import base64
 import html
 from pathlib import Path
 
-from dampfit.common.output import atomic_folder
+from dampfit.common import html as H
 from dampfit.common.figures import png as _png
 from dampfit.common.figures import pyplot as _plt
 
@@ -105,7 +104,7 @@ def write_report(doc: dict, histories: dict, folder, force: bool = False) -> Pat
                  f"{html.escape(card_s or '-')}; band "
                  + ("-" if not band else "{:.1f}-{:.1f} m/s".format(*band))
                  + f" ({html.escape(c.get('critical_speed_band_covers') or 'no standard errors')})"
-                 "</p><table border=1 cellpadding=3><tr><th>vehicle assumption</th><th>value"
+                 "</p><table><tr><th>vehicle assumption</th><th>value"
                  "</th><th>p/V dV/dp</th><th>range</th><th>critical speed at its ends "
                  "[m/s]</th></tr>")
         for r in c.get("vehicle_sensitivity") or []:
@@ -127,20 +126,11 @@ def write_report(doc: dict, histories: dict, folder, force: bool = False) -> Pat
                  f"<td>{num(cv.get('end_force_n'), 1e3)}</td></tr>")
     assum = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(str(v))}</li>"
                     for k, v in doc["assumptions"].items())
-    imgs = "".join(f'<h2>{html.escape(n[:-4])}</h2><img src="data:image/png;base64,'
-                   f'{base64.b64encode(b).decode()}">' for n, b in figs.items())
-    page = (f"<!doctype html><meta charset='utf-8'><title>dampfit vehicle: "
-            f"{html.escape(doc['vehicle'])}</title><h1>{html.escape(doc['vehicle'])}</h1>"
-            "<table border=1 cellpadding=4><tr><th>card</th><th>model</th><th>critical speed "
-            "[m/s]</th><th>unstable ranges [m/s]</th><th>frequency [Hz]</th><th>mode</th>"
-            "<th>curve peak [kN]</th><th>mean</th><th>end</th></tr>" + rows + "</table>"
-            + "<p>" + html.escape(doc["cards"][0].get("critical_speed_kind", "")
-                                  if doc["cards"] else "") + "</p>"
-            "<h2>sensitivity</h2>" + sens + imgs +
-            f"<h2>assumptions</h2><ul>{assum}</ul>")
-    folder = Path(folder)
-    with atomic_folder(folder, force=force) as tmp:
-        (tmp / "report.html").write_text(page, encoding="utf-8")
-        for n, b in figs.items():
-            (tmp / n).write_bytes(b)
-    return folder / "report.html"
+    summary = H.table([], ["card", "model", "critical speed [m/s]", "unstable ranges [m/s]",
+                           "frequency [Hz]", "mode", "curve peak [kN]", "mean", "end"])
+    summary = summary.replace("<tbody></tbody>", f"<tbody>{rows}</tbody>")
+    kind = doc["cards"][0].get("critical_speed_kind", "") if doc["cards"] else ""
+    sections = [("", summary + f"<p>{html.escape(kind)}</p>"), ("sensitivity", sens),
+                ("assumptions", f"<ul>{assum}</ul>")]
+    return H.write_report(folder, f"dampfit vehicle: {doc['vehicle']}", sections, figs,
+                          force=force)
