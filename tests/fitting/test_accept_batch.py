@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from dampfit.acceptance import spec as A
+from dampfit import acceptance as A
 from dampfit.bench import virtual
 from dampfit.bench.ingest import ingest
 from dampfit.acceptance.fleet import run_batch

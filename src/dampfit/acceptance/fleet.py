@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dampfit.common.errors import InputError
 from dampfit.common.output import atomic_write
 from dampfit.common.progress import Progress
 
@@ -47,7 +48,7 @@ OUTLIER_Z = 3.5        # robust z-score (0.6745 (x - median) / MAD) beyond which
 FALSE_ALARM = 0.01
 
 
-class BatchError(ValueError):
+class BatchError(InputError):
     """A batch that cannot start (root, spec, output folder)."""
 
 
@@ -89,7 +90,7 @@ def process_damper(serial: str, path: str, spec_text: str, model: str, digest: s
 
     t0 = time.perf_counter()
     try:
-        from dampfit.acceptance.spec import accept, load_spec
+        from dampfit.acceptance import accept, load_spec
         from dampfit.bench.ingest import ingest
 
         from dampfit.fitting.identify import identify

@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dampfit.common.notes import Note
+
 
 @dataclass(frozen=True)
 class Excitation:
@@ -163,8 +165,8 @@ class Campaign:
     def __post_init__(self) -> None:
         dup = number_duplicates(self.tests)
         if dup:
-            self.warnings.append(f"test names {sorted(dup)} occur more than once: numbered "
-                                 "by their place in the campaign (name#N)")
+            self.warnings.append(Note("ingest.names", f"test names {sorted(dup)} occur more than "
+                                      "once: numbered by their place in the campaign (name#N)"))
 
     def __iter__(self):
         return iter(self.tests)

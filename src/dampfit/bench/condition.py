@@ -51,6 +51,7 @@ import numpy as np
 from numba import njit
 
 from dampfit.models import units as U
+from dampfit.common.notes import Note, kind_of
 from dampfit.models.signals import loop_work
 
 from dampfit.bench.campaign import (Campaign, Excitation, OperatingPoint, Test, control_from_name,
@@ -568,19 +569,22 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         if opts.control is not None:
             v, q = parse_control(opts.control)
             if q != c_q or not math.isclose(float(np.nanmean(C_all)), v, rel_tol=0.05):
-                warnings.append(f"{rec.source}: --control {opts.control} ignored: the file has a "
-                                f"control channel {c_col!r} (mean {float(np.nanmean(C_all)):.4g})")
+                warnings.append(Note("ingest.control",
+                                    f"{rec.source}: --control {opts.control} ignored: the file has a "
+                                f"control channel {c_col!r} (mean {float(np.nanmean(C_all)):.4g})"))
     found = []
     pieces = _pieces(t_all, opts.gap_factor, rec.cuts)
     if len(pieces) > 1:
-        warnings.append(f"{rec.source}: {len(pieces) - 1} gap(s) or dropout(s); the record "
-                        "is cut there (nothing interpolated across)")
+        warnings.append(Note("ingest.gaps",
+                            f"{rec.source}: {len(pieces) - 1} gap(s) or dropout(s); the record "
+                        "is cut there (nothing interpolated across)"))
     dropped_time = 0.0
     for sl in pieces:
         t, x = t_all[sl], x_all[sl]
         wins, notes = find_tests(t, x, opts)
         for n in notes:
-            warnings.append(f"{rec.source}: {n}")
+            warnings.append(Note(kind_of(n) if kind_of(n) != "other" else "ingest.reader",
+                                 f"{rec.source}: {n}"))
         covered = sum(t[w.end] - t[w.start] for w in wins)
         dropped_time += (t[-1] - t[0]) - covered
         for w in wins:
@@ -636,16 +640,18 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
     lagging = judged and mean_work < 0 and float(np.mean(storage)) > 0
     file_inverted = judged and mean_work < 0 and not lagging
     if works and not judged:
-        warnings.append(f"{rec.source}: loop work {mean_work:+.2g} of the force range x stroke "
+        warnings.append(Note("ingest.sign",
+                            f"{rec.source}: loop work {mean_work:+.2g} of the force range x stroke "
                         "per cycle: too little dissipation to judge the force sign convention "
-                        "(an elastic element?); left as recorded")
+                        "(an elastic element?); left as recorded"))
     if lagging:
         phase = float(np.degrees(np.arctan2(np.mean(works) * 4 / np.pi, np.mean(storage))))
-        warnings.append(f"{rec.source}: the loop work is negative but the force is in phase "
+        warnings.append(Note("ingest.sign",
+                            f"{rec.source}: the loop work is negative but the force is in phase "
                         f"with the displacement (phase {phase:+.0f} deg): the force lags the "
                         "displacement by more than a quarter period (a delay or filter in the "
                         "force channel, on top of the series spring's lag), not an inverted "
-                        "sign convention; left as recorded")
+                        "sign convention; left as recorded"))
     tests = []
     for k, ((sl, w), e) in enumerate(zip(found, exc)):
         seg = slice(sl.start + w.start, sl.start + w.end + 1)
@@ -667,18 +673,19 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
             quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
                            "the rest of the file: a nearly elastic test whose force lags the "
                            "displacement (channel delay?), not a sign convention")
-            warnings.append(f"{rec.source}: test {k + 1}: " + quality[-1])
+            warnings.append(Note("ingest.sign", f"{rec.source}: test {k + 1}: " + quality[-1]))
         if inverted:
             msg = (f"loop work {work:.4g} J over {ncyc} cycles is negative: the force sign "
                    "convention is inverted (a passive damper dissipates)")
             if opts.sign_fix:
                 force = -force
                 conditioning.append("force sign flipped: " + msg)
-                warnings.append(f"{rec.source}: {msg}; force flipped (turn off with "
-                                "--no-sign-fix)")
+                warnings.append(Note("ingest.sign", f"{rec.source}: {msg}; force flipped (turn off with "
+                                "--no-sign-fix)"))
             else:
                 quality.append("sign inverted: " + msg + "; left as recorded")
-                warnings.append(f"{rec.source}: {msg}; left as recorded (--no-sign-fix)")
+                warnings.append(Note("ingest.sign", f"{rec.source}: {msg}; left as recorded "
+                                     "(--no-sign-fix)"))
         if not opts.keep_mean:
             conditioning.append(f"displacement referred to mid-stroke {mid * 1e3:.4g} mm")
         cutoff = min(25.0 * e.frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
@@ -736,8 +743,9 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
                   "columns": dict(rec.columns), "units": dict(rec.units)},
             control=op))
     if dropped_time > max(1.0, 0.1 * (t_all[-1] - t_all[0])):
-        warnings.append(f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
-                        "ramps between tests) not used")
+        warnings.append(Note("ingest.unused_time",
+                            f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
+                        "ramps between tests) not used"))
     return tests, warnings
 
 

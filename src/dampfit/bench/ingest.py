@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+from dampfit.common.notes import Note
 from dampfit.bench.campaign import Campaign
 from dampfit.bench.characteristics import characteristics, fv_table
 from dampfit.bench.condition import ConditionOptions, condition
@@ -220,7 +221,7 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
             if opts.strict:
                 raise
             skipped.append({"file": str(path), "reason": str(exc)})
-            warnings.append(f"skipped {path}: {exc}")
+            warnings.append(Note("ingest.skipped", f"skipped {path}: {exc}"))
             continue
         for rec in records:
             entries = names or opts.names
@@ -231,7 +232,7 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
                 if opts.strict:
                     raise
                 skipped.append({"file": rec.source, "reason": str(exc)})
-                warnings.append(f"skipped {rec.source}: {exc}")
+                warnings.append(Note("ingest.skipped", f"skipped {rec.source}: {exc}"))
                 continue
             if entries:
                 ws += assign_names(ts, entries, rec.source)
@@ -240,8 +241,9 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
                 if nominal is not None and "frequency_hz" in nominal:
                     fn_ = nominal["frequency_hz"]
                     if abs(t.nominal.frequency / fn_ - 1) > 0.02:
-                        warnings.append(f"{t.name}: measured frequency {t.nominal.frequency:.4g} Hz"
-                                        f" differs from the manifest's {fn_:.4g} Hz")
+                        warnings.append(Note("ingest.names", f"{t.name}: measured frequency "
+                                             f"{t.nominal.frequency:.4g} Hz differs from the "
+                                             f"manifest's {fn_:.4g} Hz"))
                     t.meta["manifest"] = nominal
             tests += ts
     if not tests:

@@ -11,11 +11,13 @@ envelope and its slope are continuous: the drive never steps in velocity.
 """
 from __future__ import annotations
 
+from dampfit.common.errors import InputError
+
 import math
 from dataclasses import dataclass, field, replace
 
 
-class PlanError(ValueError):
+class PlanError(InputError):
     """A test or plan is not physically meaningful (message names the test and the field)."""
 
 

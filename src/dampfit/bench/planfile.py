@@ -24,20 +24,14 @@ Errors name the file, the test and the key.
 """
 from __future__ import annotations
 
-import math
-import sys
 from pathlib import Path
 
 import tomli_w
 
+from dampfit.common import tomlcheck
 from dampfit.common.output import atomic_write
 
 from dampfit.bench.plan import Cycle, Plan, PlanError, TestSpec
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 PLAN_KEYS = {"name", "sample_rate_hz", "pause_s", "description", "source"}
 TEST_KEYS = {"name", "amplitude_mm", "frequency_hz", "velocity_mms", "cycles", "ramp_cycles",
@@ -49,13 +43,7 @@ class PlanFileError(PlanError):
 
 
 def _num(where: str, key: str, value, integer: bool = False):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise PlanFileError(f"{where}: {key} must be a number, got {value!r}")
-    if integer and not float(value).is_integer():
-        raise PlanFileError(f"{where}: {key} must be a whole number, got {value!r}")
-    if not math.isfinite(value):
-        raise PlanFileError(f"{where}: {key} must be finite")
-    return int(value) if integer else float(value)
+    return tomlcheck.number(value, where, key, PlanFileError, integer=integer)
 
 
 def _check_keys(table: dict, allowed: set[str], message: str) -> None:
@@ -164,15 +152,7 @@ def plan_to_dict(plan: Plan) -> dict:
 
 
 def load_plan(path: str | Path) -> Plan:
-    path = Path(path)
-    if not path.is_file():
-        raise PlanFileError(f"{path}: no such plan file")
-    try:
-        doc = tomllib.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise PlanFileError(f"{path}: not a UTF-8 text file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise PlanFileError(f"{path}: not valid TOML: {exc}") from None
+    doc = tomlcheck.read(path, PlanFileError, "plan file")
     return plan_from_dict(doc, where=str(path))
 
 

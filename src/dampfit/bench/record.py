@@ -1,13 +1,15 @@
 """What a reader produces: a raw record in SI units, before conditioning into tests."""
 from __future__ import annotations
 
+from dampfit.common.errors import InputError
+
 import datetime as _dt
 from dataclasses import dataclass, field
 
 import numpy as np
 
 
-class IngestError(ValueError):
+class IngestError(InputError):
     """Bad input: the message names the file (and the line or column) and what is wrong."""
 
 

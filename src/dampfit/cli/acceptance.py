@@ -12,7 +12,7 @@ from dampfit.common.output import refuse_existing
 
 
 def cmd_accept(args) -> int:
-    from dampfit.acceptance.spec import accept, load_spec, report_text, write_report
+    from dampfit.acceptance import accept, load_spec, report_text, write_report
     from dampfit.bench.ingest import ingest
 
     refuse_existing(args.json, args.report and Path(args.report) / "report.html",

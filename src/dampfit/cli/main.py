@@ -15,16 +15,13 @@ import argparse
 import gc
 import sys
 
-from dampfit.bench.plan import PlanError
-from dampfit.bench.record import IngestError
 from dampfit.cli import acceptance as acceptance_cli
 from dampfit.cli import bench as bench_cli
 from dampfit.cli import fitting as fitting_cli
 from dampfit.cli import models as models_cli
 from dampfit.cli import vehicle as vehicle_cli
-from dampfit.cli.util import UserError, tool_version
-from dampfit.common.output import OutputExistsError
-from dampfit.models.params import ModelError
+from dampfit.cli.util import tool_version
+from dampfit.common.errors import InputError
 
 # the packages whose commands make up the command line, in the order of `dampfit --help`
 PACKAGES = (fitting_cli, acceptance_cli, bench_cli, models_cli, vehicle_cli)
@@ -48,14 +45,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _user_errors() -> tuple:
-    """The exceptions that mean bad input (exit 2, one line, no traceback).  The fitting
-    modules' own are taken from the modules already loaded: an error can only come from a
-    module that ran, and nothing heavy is imported just to name its error class."""
-    errs = [UserError, ModelError, PlanError, IngestError, OutputExistsError,
-            OSError]  # OSError: missing, unwritable, disk full...
+    """The exceptions that mean bad input (exit 2, one line, no traceback): every subclass of
+    :class:`dampfit.common.errors.InputError`, and OSError (missing, unwritable, disk full).
+    The fitting modules' own are taken from the modules already loaded (nothing heavy is
+    imported just to name an error class) until they too derive from InputError."""
+    errs = [InputError, OSError]
     for mod, name in (("dampfit.fitting.identify", "FitError"),
-                      ("dampfit.fitting.diagnose", "DiagnosisError"),
-                      ("dampfit.acceptance.fleet", "BatchError")):
+                      ("dampfit.fitting.diagnose", "DiagnosisError")):
         m = sys.modules.get(mod)
         if m is not None:
             errs.append(getattr(m, name))

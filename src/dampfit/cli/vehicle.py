@@ -51,11 +51,7 @@ def cmd_vehicle(args) -> int:
     t0 = _time.perf_counter()
     refuse_existing(args.json, args.report and Path(args.report) / "report.html",
                     force=args.force)
-    try:
-        veh = V.load_vehicle(args.vehicle)
-    except RecursionError:  # the TOML parser recurses into nested arrays
-        raise UserError(f"{args.vehicle}: not a vehicle file: arrays or tables nested too "
-                        "deeply") from None
+    veh = V.load_vehicle(args.vehicle)
     amp = None if args.amplitude is None else args.amplitude * 1e-3
     tables = None
     if args.profiles or veh.profiles:

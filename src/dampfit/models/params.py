@@ -6,11 +6,13 @@ vary it, and a one-line physical meaning.  Values are always SI inside the code.
 """
 from __future__ import annotations
 
+from dampfit.common.errors import InputError
+
 from dataclasses import dataclass, field, replace
 from typing import Iterable, Mapping
 
 
-class ModelError(ValueError):
+class ModelError(InputError):
     """A model was asked for something it cannot do (unknown name, bad parameter...)."""
 
 

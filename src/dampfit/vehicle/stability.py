@@ -399,30 +399,24 @@ PRESETS = {"coach-003": "coach-003.toml", "coach-003-s1002": "coach-003-s1002.to
 
 def load_vehicle(ref: str) -> Vehicle:
     """A preset name (``coach-003``) or a vehicle TOML file (units in the key names, as the
-    preset in models/vehicles/ shows)."""
-    import sys
+    presets in ``dampfit/vehicle/presets/`` show)."""
     from pathlib import Path
 
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # pragma: no cover
-        import tomli as tomllib
+    from dampfit.common import tomlcheck
+
     if ref in PRESETS:
         from importlib.resources import files
 
-        text = files("dampfit.vehicle").joinpath("presets", PRESETS[ref]).read_text(encoding="utf-8")
+        text = files("dampfit.vehicle").joinpath("presets", PRESETS[ref]).read_text("utf-8")
         where = f"preset {ref}"
+        doc = tomlcheck.loads(text, where, VehicleError)
     else:
         p = Path(ref)
         if not p.is_file():
             raise VehicleError(f"{ref}: neither a vehicle preset ({', '.join(PRESETS)}) nor a "
                                "file")
-        text = p.read_text(encoding="utf-8")
         where = str(p)
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise VehicleError(f"{where}: not valid TOML ({exc})") from None
+        doc = tomlcheck.read(p, VehicleError, "vehicle file")
     vals: dict = {}
     known = {s for s, _ in _KEYS} | {"assumptions", "profiles"}
     for sec in doc:
@@ -431,10 +425,8 @@ def load_vehicle(ref: str) -> Vehicle:
                                f"{', '.join(sorted(known))}")
     for (sec, key), name in _KEYS.items():
         if key in doc.get(sec, {}):
-            v = doc[sec][key]
-            if not isinstance(v, (int, float)) or isinstance(v, bool):
-                raise VehicleError(f"{where}: [{sec}] {key} = {v!r}: expected a number")
-            vals[name] = v
+            vals[name] = tomlcheck.number(doc[sec][key], f"{where}: [{sec}]", key, VehicleError,
+                                          nonnegative=True)
     for sec, table in doc.items():
         if isinstance(table, dict) and sec == "profiles":
             for key, v in table.items():
@@ -442,12 +434,11 @@ def load_vehicle(ref: str) -> Vehicle:
                 if want is None:
                     raise VehicleError(f"{where}: [profiles] {key}: unknown key; keys: "
                                        f"{', '.join(_PROFILE_KEYS)}")
-                ok = isinstance(v, str) if want is str else (
-                    isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0)
-                if not ok:
-                    raise VehicleError(f"{where}: [profiles] {key} = {v!r}: expected "
-                                       + ("a profile name or file" if want is str else
-                                          "a positive number"))
+                if want is not str:
+                    tomlcheck.number(v, f"{where}: [profiles]", key, VehicleError, positive=True)
+                elif not isinstance(v, str):
+                    raise VehicleError(f"{where}: [profiles] {key} = {tomlcheck.show(v)}: "
+                                       "expected a profile name or file")
             if not {"wheel", "rail"} <= set(table):
                 raise VehicleError(f"{where}: [profiles] needs both wheel and rail")
         elif isinstance(table, dict) and sec != "assumptions":

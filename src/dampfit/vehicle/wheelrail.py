@@ -71,6 +71,8 @@ Published definitions used (format facts, not copied code):
 """
 from __future__ import annotations
 
+from dampfit.common.errors import InputError
+
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -83,7 +85,7 @@ JUMP = 1e-3                  # a contact point moving more than this between row
 JUMP_TOL = 1e-7              # the jumps are located to this [m]
 
 
-class ProfileError(ValueError):
+class ProfileError(InputError):
     """A profile (name or point file) or a track setting that cannot be used."""
 
 

@@ -1,0 +1,81 @@
+"""Warnings and remarks as records: a :class:`Note` is the sentence a person reads *and* a
+``kind`` that code tests, so no code has to search prose for a phrase.
+
+A Note is a ``str`` (the sentence): it prints, joins, compares and serialises to JSON exactly
+as the plain strings it replaces, so every JSON document keeps its lists of sentences; the
+kinds go beside them where a machine needs them (``warning_kinds`` of a card's fit
+provenance).  Kinds are short stable identifiers, ``area.what`` (``fit.not_identified``,
+``ingest.skipped``); :data:`KINDS` lists those the code emits with what each means."""
+from __future__ import annotations
+
+KINDS = {
+    # fits
+    "fit.not_identified": "a parameter (or a pair) the tests cannot identify",
+    "fit.on_bound": "a parameter ended on its bound",
+    "fit.not_converged": "the optimiser stopped without converging",
+    "fit.singular": "the Jacobian is singular at the solution",
+    "fit.test_outlier": "one test is met far worse than the others",
+    "fit.single_frequency": "one frequency only: a time constant is not identifiable",
+    "fit.control": "remarks of a fit per operating point of a control input",
+    # reading and conditioning
+    "ingest.skipped": "a file or record was skipped (its reason follows)",
+    "ingest.reader": "what a reader said of a file (lines dropped, a unit guessed)",
+    "ingest.gaps": "gaps or dropouts: the record is cut there",
+    "ingest.sign": "the force sign convention (flipped, left, or not judged)",
+    "ingest.quality": "a test's quality remark",
+    "ingest.unused_time": "time outside any test, not used",
+    "ingest.control": "a control input given and found in the file disagree",
+    "ingest.names": "test names: duplicates numbered, or a manifest that differs",
+    # diagnosis
+    "diagnosis.note": "a remark of the diagnosis",
+    "other": "not classified",
+}
+
+
+class Note(str):
+    """A sentence with a kind.
+
+    Parameters
+    ----------
+    kind : str
+        What it is about (a key of :data:`KINDS`, or another ``area.what`` identifier).
+    text : str
+        The sentence a person reads.
+
+    Examples
+    --------
+    >>> n = Note("fit.not_identified", "tau not identified by these tests")
+    >>> n == "tau not identified by these tests", n.kind
+    (True, 'fit.not_identified')
+    """
+
+    kind: str
+
+    def __new__(cls, kind: str, text: str):
+        obj = super().__new__(cls, text)
+        obj.kind = kind
+        return obj
+
+    def __reduce__(self):  # pickled for Dask workers: kind and text both travel
+        return (Note, (self.kind, str(self)))
+
+    def __repr__(self) -> str:
+        return f"Note({self.kind!r}, {str(self)!r})"
+
+    def prefixed(self, prefix: str) -> Note:
+        """The same note with ``prefix`` before its sentence (a file name, a test)."""
+        return Note(self.kind, prefix + str(self))
+
+    def to_dict(self) -> dict:
+        """``{"kind": ..., "text": ...}``."""
+        return {"kind": self.kind, "text": str(self)}
+
+
+def kind_of(text) -> str:
+    """The kind of a note; ``"other"`` for a plain string (written by an older version)."""
+    return getattr(text, "kind", "other")
+
+
+def note(kind: str, text: str) -> Note:
+    """A :class:`Note` (for brevity at the call sites)."""
+    return Note(kind, text)

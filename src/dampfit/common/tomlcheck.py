@@ -1,0 +1,129 @@
+"""The one reader and number check of the TOML files a user writes: plan files, acceptance
+specifications, vehicle files, column and signal maps.
+
+Every message names the file, the table and the key, shows the value (short, whatever it is)
+and says what was expected; the caller gives its own error class, which the command line
+turns into one line and exit code 2.  A file is refused when it is not UTF-8, not TOML, or
+nested so deeply that the parser would recurse out of the stack; a number when it is a
+boolean, a string, a date, an array, or not finite (``nan``, ``inf``, ``1e999``)."""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+TOMLDecodeError = tomllib.TOMLDecodeError
+
+
+def show(v) -> str:
+    """A TOML value in a message: short, whatever it is (a table, a long array, a date)."""
+    if isinstance(v, bool):
+        return f"{str(v).lower()} (a boolean)"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return repr(v) if len(v) <= 40 else repr(v[:37] + "...")
+    if isinstance(v, dict):
+        return "a table"
+    if isinstance(v, list):
+        return f"an array of {len(v)}"
+    return f"{v} (a {type(v).__name__})"
+
+
+def loads(text: str, where: str, error: type[Exception]) -> dict:
+    """Parse TOML ``text``; a syntax error or runaway nesting becomes ``error`` naming
+    ``where``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{where}: not valid TOML ({exc})") from None
+    except RecursionError:  # the parser recurses into nested arrays and inline tables
+        raise error(f"{where}: arrays or tables nested too deeply") from None
+
+
+def read(path, error: type[Exception], what: str = "file") -> dict:
+    """Read and parse the TOML file ``path``.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    error : type of Exception
+        Raised (with the file named) when the file is missing, not UTF-8 text or not TOML.
+    what : str
+        What the file should be, for the message of a missing file (``"plan file"``).
+
+    Returns
+    -------
+    dict
+        The document.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise error(f"{p}: no such {what}")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise error(f"{p}: not a UTF-8 text file") from None
+    return loads(text, str(p), error)
+
+
+def number(value, where: str, key: str, error: type[Exception], *, integer: bool = False,
+           positive: bool = False, nonnegative: bool = False, above: float | None = None,
+           maximum: float | None = None, beyond: str = "") -> float:
+    """``value`` as a float (an int with ``integer``), or ``error`` saying why not.
+
+    Parameters
+    ----------
+    value
+        What the TOML file holds under ``key``.
+    where : str
+        The file and table, e.g. ``"spec.toml: [[point]] 2"``.
+    key : str
+        The key, with its unit in the name (``velocity_mms``).
+    error : type of Exception
+        The caller's error class.
+    integer : bool
+        A whole number is required (``3`` or ``3.0``).
+    positive, nonnegative : bool
+        ``> 0`` or ``>= 0`` is required.
+    above : float, optional
+        The value must be greater than this (e.g. -273.15 for a temperature in deg C).
+    maximum : float, optional
+        The largest value accepted; ``beyond`` says why (``"beyond any damper test"``).
+
+    Returns
+    -------
+    float or int
+    """
+    head = f"{where}: {key} = {show(value)}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise error(f"{head}: expected a number")
+    if not math.isfinite(value):
+        raise error(f"{head}: expected a finite number")
+    if integer and not float(value).is_integer():
+        raise error(f"{head}: expected a whole number")
+    if positive and value <= 0:
+        raise error(f"{head}: must be positive")
+    if nonnegative and value < 0:
+        raise error(f"{head}: must not be negative")
+    if above is not None and value <= above:
+        raise error(f"{head}: must be above {above:g}")
+    if maximum is not None and value > maximum:
+        raise error(f"{head}: more than {maximum:g}" + (f", {beyond}" if beyond else ""))
+    return int(value) if integer else float(value)
+
+
+def check_keys(table: dict, allowed, where: str, error: type[Exception],
+               hint: str = "") -> None:
+    """Refuse the first key of ``table`` that is not ``allowed``, listing the allowed ones
+    (and ``hint``, e.g. where the units go)."""
+    bad = sorted(set(table) - set(allowed))
+    if bad:
+        raise error(f"{where}: unknown key {bad[0]!r}" + (f" ({hint})" if hint else "")
+                    + f"; keys: {', '.join(sorted(allowed))}")

@@ -1,0 +1,36 @@
+"""Warnings as records (dampfit.common.notes): a sentence that is also a kind."""
+import json
+import pickle
+
+from dampfit.common.notes import KINDS, Note, kind_of
+
+
+def test_a_note_is_its_sentence_everywhere_a_string_goes():
+    n = Note("fit.not_identified", "tau not identified by these tests")
+    assert n == "tau not identified by these tests" and n.kind == "fit.not_identified"
+    assert json.dumps({"warnings": [n]}) == '{"warnings": ["tau not identified by these tests"]}'
+    assert f"warning: {n}" == "warning: tau not identified by these tests"
+    back = pickle.loads(pickle.dumps(n))  # to and from Dask workers
+    assert back == n and back.kind == n.kind
+    assert n.prefixed("a.csv: ").kind == n.kind and n.prefixed("a.csv: ").startswith("a.csv: tau")
+    assert n.to_dict() == {"kind": "fit.not_identified", "text": str(n)}
+    assert kind_of("a plain sentence") == "other" and kind_of(n) in KINDS
+
+
+def test_conditioning_warnings_carry_their_kind(tmp_path):
+    """The campaign's warnings are records: code tells a sign warning from a gap by kind."""
+    import numpy as np
+
+    from dampfit.bench.condition import condition_records
+    from dampfit.bench.record import RawRecord
+
+    t = np.arange(0, 12, 1e-3)
+    x = 0.01 * np.sin(2 * np.pi * 1.0 * t)
+    v = np.gradient(x, t)
+    f = -(2e5 * v)  # an inverted sign convention: flipped, and said so
+    keep = (t < 5.5) | (t > 6.5)  # a dropout in the middle
+    rec = RawRecord("bench.csv", t[keep], {"displacement": x[keep], "force": f[keep]})
+    camp = condition_records([rec])
+    kinds = {kind_of(w) for w in camp.warnings}
+    assert "ingest.sign" in kinds and "ingest.gaps" in kinds, camp.warnings
+    assert all(k in KINDS for k in kinds)
