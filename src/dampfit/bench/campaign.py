@@ -12,7 +12,7 @@ fitter consumes it.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field
 
 import numpy as np
 
@@ -97,6 +97,7 @@ class Test:
     t: np.ndarray                       # s
     x: np.ndarray                       # m, + = extension
     force: np.ndarray                   # N, + = tension
+    _: KW_ONLY                          # the rest by keyword only
     temperature: np.ndarray | None = None  # K
     channels: dict[str, np.ndarray] = field(default_factory=dict)
     nominal: Excitation | None = None
@@ -133,11 +134,20 @@ class Test:
     def window(self, a: float, b: float) -> "Test":
         """The samples with a <= t <= b, as a new test (channels sliced alike)."""
         sel = (self.t >= a - 1e-12) & (self.t <= b + 1e-12)
-        return Test(self.name, self.t[sel], self.x[sel], self.force[sel],
-                    None if self.temperature is None else self.temperature[sel],
-                    {k: v[sel] for k, v in self.channels.items()}, self.nominal, self.source,
-                    self.start_s, self.evaluated, list(self.conditioning), list(self.quality),
-                    dict(self.meta), self.control)
+        return self.resampled(sel, lambda y: y[sel])
+
+    def resampled(self, index, channel, note: str | None = None) -> "Test":
+        """A new test at the samples ``index`` of this one (a slice, a mask or indices), every
+        signal passed through ``channel`` (``lambda y: y[index]``, or a filter then the
+        index); ``note`` is added to its conditioning.  Name, excitation, source, window,
+        notes and control input are kept (lists and dicts copied)."""
+        return Test(self.name, self.t[index], channel(self.x), channel(self.force),
+                    temperature=None if self.temperature is None else channel(self.temperature),
+                    channels={k: channel(v) for k, v in self.channels.items()},
+                    nominal=self.nominal, source=self.source, start_s=self.start_s,
+                    evaluated=self.evaluated,
+                    conditioning=list(self.conditioning) + ([note] if note else []),
+                    quality=list(self.quality), meta=dict(self.meta), control=self.control)
 
     def steady(self) -> "Test":
         """The evaluated (steady-state) cycles, or the whole test if none are marked."""

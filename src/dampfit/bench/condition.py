@@ -773,12 +773,11 @@ def resample_for_fit(test: Test, points_per_cycle: int = 200) -> Test:
     def dec(y):
         return lowpass(test.t, y, cut)[idx]
 
-    out = Test(test.name, test.t[idx], dec(test.x), dec(test.force),
-               None if test.temperature is None else test.temperature[idx],
-               {k: dec(v) for k, v in test.channels.items()}, test.nominal, test.source,
-               test.start_s, test.evaluated, test.conditioning + [
-                   f"decimated by {q} to {new_fs:.4g} Hz after a zero-phase low-pass at "
-                   f"{cut:.4g} Hz"], list(test.quality), dict(test.meta), test.control)
+    # the temperature is decimated alone (a slow channel: no low-pass needed), as before
+    out = test.resampled(idx, dec, note=f"decimated by {q} to {new_fs:.4g} Hz after a "
+                                        f"zero-phase low-pass at {cut:.4g} Hz")
+    if test.temperature is not None:
+        out.temperature = test.temperature[idx]
     return out
 
 

@@ -135,8 +135,9 @@ def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms
             evaluated=(ev.start - a, ev.end - a),
             meta={"cycles": spec.cycles, "exposes": list(spec.exposes), "group": spec.group}))
     camp = Campaign(tests, meta={"plan": plan.name, "truth": truth})
-    return BenchRun(drive, drive.t, drive.x, res.force, res.temperature, x_rec, f_rec, T_rec,
-                    camp, truth)
+    return BenchRun(drive=drive, t=drive.t, x_true=drive.x, force_true=res.force,
+                    temperature_true=res.temperature, x=x_rec, force=f_rec, temperature=T_rec,
+                    campaign=camp, truth=truth)
 
 
 def make_lot(folder, n: int, model: str, nominal: dict, scatter_pct: float = 3.0,

@@ -180,7 +180,7 @@ def write_campaign(camp: Campaign, folder, dialect: str = "plain", force: bool =
             files.append(name)
         if continuous is not None:
             t, x, F, T = continuous
-            whole = Test("continuous", t, x, F, T, start_s=0.0)
+            whole = Test("continuous", t, x, F, temperature=T, start_s=0.0)
             (tmp / f"continuous{d.suffix}").write_bytes(d.render(whole, camp))
         manifest = {"format": "dampfit campaign", "version": 1, "dialect": dialect,
                     "encoding": d.encoding, "meta": camp.meta,
