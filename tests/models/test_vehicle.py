@@ -10,7 +10,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from dampfit.vehicle import stability as V
+from dampfit import vehicle as V
+from dampfit.vehicle import hunting as VS
 
 SPEEDS = np.arange(20.0, 250.0, 2.0)
 BIL = {"c1_rebound": 200e3, "v_knee_rebound": 0.1, "c2_rebound": 20e3,
@@ -130,7 +131,7 @@ def test_free_play_is_a_dead_zone_in_series(coach):
     st = V.stability(coach, d, SPEEDS, 0.01)
     assert 0.0 < st.k_eq < 30e6 and st.critical_speed > v0
     assert v_big == pytest.approx(vcrit(coach, nop, amplitude=0.2), rel=0.03)
-    with pytest.raises(V.ModelError, match="needs a series stiffness"):
+    with pytest.raises(VS.ModelError, match="needs a series stiffness"):
         V.yaw_damper("dashpot+backlash", {"play": 1e-3})
 
 
@@ -142,7 +143,7 @@ def test_a_gas_spring_is_yaw_stiffness_across_the_damper(coach):
     assert stiff.k_par == 1e6 and soft.k_par == 0.0
     A0 = V.system_matrix(coach, 50.0, soft)
     A1 = V.system_matrix(coach, 50.0, stiff)
-    dK = -(A1 - A0)[V.NQ + V._ipb(0), V._ipb(0)] * coach.I_b   # -M^-1 K, the frame's yaw
+    dK = -(A1 - A0)[VS.NQ + VS._ipb(0), VS._ipb(0)] * coach.I_b   # -M^-1 K, the frame's yaw
     assert dK == pytest.approx(coach.n_dampers * coach.dy ** 2 * 1e6, rel=1e-9)
     v0 = vcrit(coach, None)
     assert vcrit(coach, soft) == pytest.approx(v0, abs=0.1)

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from dampfit.vehicle import stability as V
+from dampfit import vehicle as V
+from dampfit.vehicle import hunting as VS
 from dampfit.vehicle import wheelrail as W
 
 R0 = 0.46
@@ -316,7 +317,7 @@ def test_preset_with_profiles_takes_the_tables(s1002_60e1, tmp_path):
     assert v.flange_clearance == pytest.approx(s1002_60e1.flange_clearance)
     assert v.r0 == pytest.approx(s1002_60e1.centred()["rolling_radius_m"])
     bad = tmp_path / "veh.toml"
-    text = (Path(V.__file__).parent / "presets" / "coach-003-s1002.toml").read_text()
+    text = (Path(VS.__file__).parent / "presets" / "coach-003-s1002.toml").read_text()
     bad.write_text(text.replace('rail = "60e1"', 'rails = "60e1"'))
     with pytest.raises(V.VehicleError, match=r"\[profiles\] rails: unknown key"):
         V.load_vehicle(str(bad))

@@ -38,7 +38,7 @@ def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
     damper's force through a curve transition, for the base and the final card."""
     import numpy as np
 
-    from dampfit.vehicle import stability as V
+    from dampfit import vehicle as V
     from dampfit.models.card import damper_model
 
     veh = V.load_vehicle("coach-003")

@@ -26,7 +26,7 @@ def _speeds(text: str) -> np.ndarray:
 
 def _vehicle_damper(ref: str, params: dict):
     """(label, YawDamper or None, stderr, correlation, varying parameter names)."""
-    from dampfit.vehicle import stability as veh_mod
+    from dampfit import vehicle as veh_mod
 
     if ref.lower() == "none":
         return "none", None, {}, {}, []
@@ -46,7 +46,7 @@ def _vehicle_damper(ref: str, params: dict):
 def cmd_vehicle(args) -> int:
     import time as _time
 
-    from dampfit.vehicle import stability as V
+    from dampfit import vehicle as V
 
     t0 = _time.perf_counter()
     refuse_existing(args.json, args.report and Path(args.report) / "report.html",

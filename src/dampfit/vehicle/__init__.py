@@ -1,5 +1,32 @@
-"""The railway vehicle that consumes damper cards: linear hunting stability of a bogie
-vehicle (:mod:`~dampfit.vehicle.stability`), wheel/rail contact geometry from profiles
-(:mod:`~dampfit.vehicle.wheelrail`), the damper force through a curve transition, the presets
-(``presets/*.toml``) and the HTML report (:mod:`~dampfit.vehicle.report`).  Sits above
-:mod:`dampfit.fitting`; uses the damper models and cards of :mod:`dampfit.models`."""
+"""The railway vehicle that consumes damper cards, a layer above :mod:`dampfit.fitting`:
+
+- :mod:`~dampfit.vehicle.contact`: Kalker's linear creep coefficients and the Hertz contact
+- :mod:`~dampfit.vehicle.wheelrail`: contact geometry from wheel and rail profiles (S1002,
+  60E1 or point files): conicity, contact angles, rolling radii, flange clearance
+- :mod:`~dampfit.vehicle.model`: the vehicle (presets in ``presets/*.toml`` or a TOML file)
+  and the yaw damper a card becomes
+- :mod:`~dampfit.vehicle.hunting`: linear hunting stability of the 14-DOF vehicle, the
+  critical speed, its sensitivity to the card and to the vehicle's assumptions
+- :mod:`~dampfit.vehicle.curving`: the damper's stroke and force through a curve transition
+- :mod:`~dampfit.vehicle.report`: the HTML report of ``dampfit vehicle --report``
+
+The names below are the public API (``from dampfit import vehicle as V``)."""
+from __future__ import annotations
+
+from dampfit.vehicle.contact import (G_ACC, Contact, VehicleError, hertz_ellipse,
+                                     kalker_coefficients)
+from dampfit.vehicle.curving import curve_transition
+from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, with_profiles,
+                                   yaw_damper)
+from dampfit.vehicle.hunting import (VEHICLE_ASSUMPTIONS, Stability, check_amplitude,
+                                       free_wheelset_matrix, klingel_wavelength, max_real,
+                                       mode_shares, override, sensitivity, speed_band,
+                                       stability, system_matrix, vehicle_sensitivity,
+                                       wheelset_matrix, wheelset_terms, with_values)
+
+__all__ = ["G_ACC", "PRESETS", "VEHICLE_ASSUMPTIONS", "Contact", "Stability", "Vehicle",
+           "VehicleError", "YawDamper", "check_amplitude", "curve_transition",
+           "free_wheelset_matrix", "hertz_ellipse", "kalker_coefficients", "klingel_wavelength",
+           "load_vehicle", "max_real", "mode_shares", "override", "sensitivity", "speed_band",
+           "stability", "system_matrix", "vehicle_sensitivity", "wheelset_matrix",
+           "wheelset_terms", "with_profiles", "with_values", "yaw_damper"]

@@ -1,0 +1,571 @@
+r"""What a damper card means for the vehicle: linear lateral stability (hunting) and the yaw
+damper's force through a curve transition.
+
+**Model.**  A 4-axle vehicle on straight, rigid track: the carbody, two bogie frames and four
+wheelsets, each in lateral displacement y and yaw psi (14 degrees of freedom; no roll).  Per
+wheelset, linear Kalker creep with spin and the gravitational stiffness of the wheel loads
+(V the speed, b the half distance of the rolling circles, r0 the rolling radius, lambda the
+equivalent conicity, W the axle load; :func:`wheelset_terms`):
+
+.. math::
+
+    F_y = -2 f_{22} (\dot y / V - \psi) - 2 f_{23} (\dot\psi / V - \varepsilon_s y / r_0)
+          - W \varepsilon_g y, \qquad
+    M_z = -2 f_{11} b\,(b \dot\psi / V + \lambda y / r_0) + 2 f_{23} (\dot y / V - \psi)
+
+(Garg & Dukkipati, Dynamics of Railway Vehicle Systems 1984; Wickens, Fundamentals of
+Rail Vehicle Dynamics 2003), with f11 = G ab C11, f22 = G ab C22, f23 = G (ab)^1.5 C23
+(times the vehicle's creep factor), a and b the semi-axes of the Hertz ellipse from the wheel
+load (:func:`hertz_ellipse`; rolling radius and rail head radius), C_ij from Kalker's table at
+that a/b and Poisson's ratio (:func:`kalker_coefficients`).  eps_g and eps_s are the
+contact-angle parameters of equivalent circular-arc profiles (:meth:`Vehicle.contact_geometry`,
+from the conicity and the wheel tread and rail head radii): eps_g = (delta_L - delta_R)/(2y) in
+the track frame (gravitational stiffness W eps_g), eps_s = eps_g - phi/y relative to the
+wheelset (spin), phi/y = delta0 / (b - delta0 r0) the roll of the arcs.  Primary suspension
+per wheelset: 2 k_1y laterally between the wheelset and the frame at the axle's position
+(+-a), 2 k_1x d_1^2 in yaw; secondary per bogie: 2 k_2y and 2 c_2y laterally between the frame
+and the carbody at +-l (half the bogie-centre distance), 2 k_2x d_2^2 in yaw.
+
+**The yaw dampers enter with their own dynamics from the card.**  Per bogie, ``n`` dampers
+at a lateral half-spacing d_y, stroke s = d_y (psi_bogie - psi_body).  A card with a series
+stiffness k_s (k_t, k_c averaged) is a Maxwell element: in yaw, the torque
+T = k_r (dpsi - theta) = c_r theta' with k_r = n d_y^2 k_s, c_r = n d_y^2 c_eq and theta an
+internal state per bogie; a card without one is a dashpot, T = c_r dpsi'.  c_eq is the
+card's law (with its dry friction) linearised: its slope at rest, or its describing function
+at the hunting amplitude,
+
+.. math:: c_{eq}(v_a) = \frac{1}{\pi v_a}\int_0^{2\pi} F_{law}(v_a \sin\theta)\sin\theta\,d\theta,
+
+v_a the dashpot's velocity amplitude when the least damped mode is scaled to the given wheelset
+amplitude (iterated to a fixed point).  The speed found so is that at which a limit cycle of
+that amplitude is neutrally stable by harmonic balance of the damper's law alone (contact and
+suspension stay linear), not the linear critical speed; amplitudes beyond the flange
+clearance (:func:`check_amplitude`) mean flange contact, which this model does not have.
+**Free play** (the card's ``play``, half-width delta,
+in series with k_s) is a dead zone: below it the damper carries no force, so at rest (small
+amplitude) the vehicle runs as without yaw dampers; at an amplitude the spring-with-play enters
+with its describing function, X the amplitude of the stroke across spring and play,
+
+.. math:: k_{eq}(X) = k_s\left[1 - \frac{2}{\pi}\left(\arcsin\frac{\delta}{X}
+          + \frac{\delta}{X}\sqrt{1 - \delta^2/X^2}\right)\right],\quad X > \delta,
+
+and 0 for X <= delta (iterated with c_eq).  Valves are closed at hunting frequencies (the FSD
+by-pass needs a half period longer than t_open; the position by-pass a stroke beyond x_h).
+
+A stiffness at the piston node (the equivalent-parameter card's oil stiffness k_c, a gas
+spring k_gas) sits where the kernel has it: across the dashpot, in series with k_s,
+k_r (dpsi - theta) = c_r theta' + k_p,r theta with k_p,r = n d_y^2 k_par; on a rigid card it is
+n d_y^2 k_par of yaw stiffness across the whole damper.  The gas preload is static and does
+not enter.
+
+**Stability.**  The eigenvalues of the first-order system against speed; every crossing of
+zero by the least damped oscillatory mode's real part is bisected, so all the unstable speed
+ranges are found (a carbody mode may hunt over a band and be stable again above it); the
+critical speed is the first onset, with its frequency and its shape (kinetic-energy shares:
+bogie hunting when the frames and wheelsets carry most of it, body hunting when the carbody
+does); damping ratio zeta = -Re(lambda) / |lambda|.
+
+**Curving** (:func:`curve_transition`): entering a curve of radius R, the bogie turns against
+the carbody by l / R; over a transition of length L at speed V that relative yaw ramps in
+L / V, and each damper is driven with the stroke d_y psi(t) through the card's **nonlinear**
+kernel (so FSD and position by-passes act); peak, mean and end force, peak stroke, and the
+bogie yaw moment n d_y F.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from dampfit.vehicle.contact import Contact, VehicleError
+from dampfit.vehicle.model import Vehicle, YawDamper, yaw_damper
+
+from dampfit.models.params import ModelError
+
+# ---------------------------------------------------------------------------------------------
+# the linear model
+# ---------------------------------------------------------------------------------------------
+NQ = 14  # y_c, psi_c, (y_b, psi_b) x 2, y_w x 4, psi_w x 4
+IYC, IPC = 0, 1
+
+
+def _iyb(j):
+    return 2 + 2 * j
+
+
+def _ipb(j):
+    return 3 + 2 * j
+
+
+def _iyw(i):
+    return 6 + i
+
+
+def _ipw(i):
+    return 10 + i
+
+
+def _mck(veh: Vehicle):
+    """Mass matrix, and the speed-independent stiffness and damping of the suspension."""
+    M = np.diag([veh.m_c, veh.I_c, veh.m_b, veh.I_b, veh.m_b, veh.I_b] + [veh.m_w] * 4 +
+                [veh.I_w] * 4)
+    K = np.zeros((NQ, NQ))
+    C = np.zeros((NQ, NQ))
+
+    def add(mat, k, g):
+        mat += k * np.outer(g, g)
+
+    for j, lj in enumerate((veh.lc, -veh.lc)):
+        # secondary lateral (2 per bogie) and yaw
+        g = np.zeros(NQ)
+        g[_iyb(j)], g[IYC], g[IPC] = 1.0, -1.0, -lj
+        add(K, 2 * veh.k2y, g)
+        add(C, 2 * veh.c2y, g)
+        g = np.zeros(NQ)
+        g[_ipb(j)], g[IPC] = 1.0, -1.0
+        add(K, 2 * veh.k2x * veh.d2 ** 2, g)
+        for w, aw in enumerate((veh.a, -veh.a)):
+            i = 2 * j + w
+            g = np.zeros(NQ)
+            g[_iyw(i)], g[_iyb(j)], g[_ipb(j)] = 1.0, -1.0, -aw
+            add(K, 2 * veh.k1y, g)
+            g = np.zeros(NQ)
+            g[_ipw(i)], g[_ipb(j)] = 1.0, -1.0
+            add(K, 2 * veh.k1x * veh.d1 ** 2, g)
+    return M, K, C
+
+
+def wheelset_terms(veh: Vehicle, V: float, ct: Contact) -> tuple[np.ndarray, np.ndarray]:
+    r"""The wheel-rail forces on one wheelset, q = [y, psi], as stiffness and damping
+    (F = -K q - C q'): Kalker's linear creep with spin (F_y = -f22 xi_y - f23 phi,
+    M_z = f23 xi_y - f33 phi per wheel; Kalker 1967), the creepages of the two wheels
+    xi_x = -+(b psi'/V + lambda y / r0), xi_y = y'/V - psi, phi_L,R = psi'/V -+ eps_s y / r0,
+    and the gravitational stiffness of the wheel loads' lateral components:
+
+    .. math::
+
+        F_y = -2 f_{22} (\dot y / V - \psi) - 2 f_{23} (\dot\psi / V - \varepsilon_s y / r_0)
+              - W \varepsilon_g y
+
+        M_z = -2 f_{11} b\,(b \dot\psi / V + \lambda y / r_0) + 2 f_{23} (\dot y / V - \psi)
+
+    (Garg & Dukkipati, Dynamics of Railway Vehicle Systems 1984; Wickens,
+    Fundamentals of Rail Vehicle Dynamics 2003).  Left out: f33 (Kalker's table as
+    published in CONTACT has no C33; its moment is O((ab)/b^2) of the f11 b^2 term), the
+    roll-rate creepage (Garg & Dukkipati's (1 + sigma)), the gravitational yaw stiffness
+    W b delta0 psi (1e-4 of the primary yaw stiffness here) and the load transfer between
+    the wheels (delta0 / (b eps_g), 2 % for the preset)."""
+    f11, f22, f23 = ct.f11, ct.f22, ct.f23
+    K = np.array([[ct.k_grav - 2 * f23 * ct.eps_s / veh.r0, -2 * f22],
+                  [2 * f11 * veh.b * veh.conicity / veh.r0, 2 * f23]])
+    C = np.array([[2 * f22 / V, 2 * f23 / V],
+                  [-2 * f23 / V, 2 * f11 * veh.b ** 2 / V]])
+    return K, C
+
+
+def _creep(veh: Vehicle, V: float, ct: Contact):
+    """The wheel-rail terms of the four wheelsets in the 14-DOF matrices."""
+    K = np.zeros((NQ, NQ))
+    C = np.zeros((NQ, NQ))
+    Kw, Cw = wheelset_terms(veh, V, ct)
+    for i in range(4):
+        ix = [_iyw(i), _ipw(i)]
+        K[np.ix_(ix, ix)] += Kw
+        C[np.ix_(ix, ix)] += Cw
+    return K, C
+
+
+def _as_contact(veh: Vehicle, creep) -> Contact:
+    if creep is None:
+        return veh.contact()
+    if isinstance(creep, Contact):
+        return creep
+    f11, f22 = creep[:2]   # (f11, f22[, f23]) given: the vehicle's geometry
+    f23 = creep[2] if len(creep) > 2 else 0.0
+    return replace(veh.contact(), f11=f11, f22=f22, f23=f23)
+
+
+def system_matrix(veh: Vehicle, V: float, damper: YawDamper | None, c_eq: float | None = None,
+                  creep: Contact | tuple | None = None,
+                  k_eq: float | None = None) -> np.ndarray:
+    r"""The first-order system x' = A x, x = [q, q', theta_1, theta_2] (theta: the Maxwell
+    dampers' internal yaw states, present when the card has a series stiffness).  ``k_eq``:
+    the series stiffness as linearised (free play), the card's k_s when None.
+
+    Per bogie, with dpsi = psi_bogie - psi_body, k_r = n d_y^2 k_s, c_r = n d_y^2 c_eq and
+    k_p,r = n d_y^2 k_par (the card's stiffness at the piston node: oil stiffness k_c of the
+    equivalent-parameter model, gas spring), as the kernel has it:
+
+    .. math:: T = k_r (\Delta\psi - \theta) = c_r \dot\theta + k_{p,r}\,\theta
+
+    T the yaw moment on the frame (minus on the body).  A rigid card (no series spring) is
+    T = c_r dpsi' + k_p,r dpsi: its parallel stiffness acts across the whole damper."""
+    M, K, C = _mck(veh)
+    Kc, Cc = _creep(veh, V, _as_contact(veh, creep))
+    K = K + Kc
+    C = C + Cc
+    maxwell = damper is not None and damper.k_s is not None
+    nth = 2 if maxwell else 0
+    n = 2 * NQ + nth
+    A = np.zeros((n, n))
+    A[:NQ, NQ:2 * NQ] = np.eye(NQ)
+    Minv = np.diag(1.0 / np.diag(M))
+    if damper is not None:
+        s = veh.n_dampers * veh.dy ** 2
+        c_r = s * (damper.c0 if c_eq is None else c_eq)
+        kp_r = s * damper.k_par
+        for j in range(2):
+            g = np.zeros(NQ)
+            g[_ipb(j)], g[IPC] = 1.0, -1.0
+            if maxwell:
+                if c_r <= 0:
+                    raise VehicleError(f"{damper.name}: the damper's linearised damping is "
+                                       f"{c_r / s:.3g} N s/m; a Maxwell element needs it positive")
+                k_r = s * (damper.k_s if k_eq is None else k_eq)
+                K = K + k_r * np.outer(g, g)
+                # generalized force +k_r theta g; c_r theta' = k_r (g.q - theta) - k_p,r theta
+                A[NQ:2 * NQ, 2 * NQ + j] = Minv @ (k_r * g)
+                A[2 * NQ + j, :NQ] = (k_r / c_r) * g
+                A[2 * NQ + j, 2 * NQ + j] = -(k_r + kp_r) / c_r
+            else:
+                C = C + c_r * np.outer(g, g)
+                K = K + kp_r * np.outer(g, g)
+    A[NQ:2 * NQ, :NQ] = -Minv @ K
+    A[NQ:2 * NQ, NQ:2 * NQ] = -Minv @ C
+    return A
+
+
+def _modes(A: np.ndarray):
+    lam, vec = np.linalg.eig(A)
+    osc = lam.imag > 1e-6
+    return lam[osc], vec[:, osc]
+
+
+def _least_damped(A: np.ndarray):
+    lam, vec = _modes(A)
+    i = int(np.argmax(lam.real))
+    return lam[i], vec[:, i]
+
+
+def mode_shares(veh: Vehicle, v: np.ndarray) -> dict:
+    """Kinetic-energy shares of the carbody, the bogie frames and the wheelsets in a mode."""
+    q = v[:NQ]
+    M = np.diag(_mck(veh)[0])
+    e = M * np.abs(q) ** 2
+    tot = e.sum() or 1.0
+    return {"carbody": float(e[:2].sum() / tot), "bogies": float(e[2:6].sum() / tot),
+            "wheelsets": float(e[6:].sum() / tot)}
+
+
+def _fixed_point(veh, V, damper, amplitude, creep, lam0):
+    """(c_eq, k_eq, lambda, vector) of the mode that starts at the eigenvalue lam0, followed
+    (nearest eigenvalue) while its own amplitude linearises the damper."""
+    c = damper.c0
+    k = damper.k_s
+    target = lam0
+    lam = v = prev = None
+    for _ in range(60):
+        A = system_matrix(veh, V, damper, c, creep, k)
+        lams, vecs = _modes(A)
+        i = int(np.argmin(np.abs(lams - target)))
+        lam, v = lams[i], vecs[:, i]
+        target = lam
+        yw = np.abs(v[[_iyw(i) for i in range(4)]]).max()
+        if yw == 0:
+            break
+        scale = amplitude / yw
+        dpsi = v[[_ipb(0), _ipb(1)]] - v[IPC]
+        if damper.k_s is not None:
+            th = v[2 * NQ:2 * NQ + 2]
+            va = abs(lam) * veh.dy * np.abs(th).max() * scale
+            k_new = damper.k_eq(veh.dy * np.abs(dpsi - th).max() * scale)
+        else:
+            va = abs(lam) * veh.dy * np.abs(dpsi).max() * scale
+            k_new = k
+        c_new = damper.c_eq(va)
+        if abs(c_new - c) <= 1e-6 * abs(c) and (k is None or abs(k_new - k) <= 1e-6 * (
+                damper.k_s or 1.0)):
+            c, k = c_new, k_new
+            A = system_matrix(veh, V, damper, c, creep, k)
+            lams, vecs = _modes(A)
+            i = int(np.argmin(np.abs(lams - target)))
+            lam, v = lams[i], vecs[:, i]
+            break
+        h = c_new - c                   # the residual of c = c_eq(c)
+        if damper.play <= 0.0 and prev is not None and h != prev[1]:
+            # secant on the residual (no play: c is the only unknown)
+            c_next = c - h * (c - prev[0]) / (h - prev[1])
+            prev = (c, h)
+            c = c_next if c_next > 0 else 0.5 * (c + c_new)
+        else:
+            prev = (c, h)
+            c = 0.5 * (c + c_new)
+        k = None if k is None else 0.5 * (k + k_new)
+    return c, k, lam, v
+
+
+def _amplitude_modes(veh, V, damper, amplitude, creep, n_modes: int = 3):
+    """(c_eq, k_eq, lambda, vector) at the hunting amplitude: each of the ``n_modes`` least
+    damped modes at rest is scaled to the wheelset amplitude, the dashpot's velocity
+    amplitude (and the stroke across the spring and its play) taken from it and the damper
+    linearised there, iterated to a fixed point for that mode; the least stable of these
+    limit-cycle candidates is returned (a carbody mode with a small wheelset motion can be
+    the least damped at rest while a bogie mode, whose amplitude softens the damper, is the
+    one that hunts)."""
+    k0 = 0.0 if (damper.play > 0.0 and damper.k_s is not None) else None
+    lams = _modes(system_matrix(veh, V, damper, None, creep, k0))[0]
+    best = None
+    for lam0 in lams[np.argsort(-lams.real)][:n_modes]:
+        out = _fixed_point(veh, V, damper, amplitude, creep, lam0)
+        if out[2] is not None and (best is None or out[2].real > best[2].real):
+            best = out
+    return best
+
+
+def _amplitude_ceq(veh, V, damper, amplitude, creep):
+    """(c_eq, k_eq) of the least stable limit-cycle candidate (:func:`_amplitude_modes`)."""
+    return _amplitude_modes(veh, V, damper, amplitude, creep)[:2]
+
+
+def check_amplitude(veh: Vehicle, amplitude: float | None) -> None:
+    """Refuse a wheelset amplitude [m] the linear contact cannot stand for: beyond the flange
+    clearance the flange is in contact."""
+    if amplitude is None:
+        return
+    if veh.flange_clearance is None:
+        raise VehicleError(f"amplitude: the vehicle {veh.name} gives no [wheelset] "
+                           "flange_clearance_m, which bounds the amplitudes a linear contact "
+                           "can stand for")
+    if not 0 < amplitude <= veh.flange_clearance:
+        raise VehicleError(f"amplitude {amplitude * 1e3:g} mm: expected a wheelset amplitude "
+                           f"above 0 and within the flange clearance of {veh.name} "
+                           f"({veh.flange_clearance * 1e3:g} mm either side, [wheelset] "
+                           "flange_clearance_m); beyond it the flange is in contact and the "
+                           "linear wheel-rail model does not hold")
+
+
+def max_real(veh: Vehicle, V: float, damper: YawDamper | None, amplitude: float | None = None,
+             creep=None) -> tuple[float, complex, np.ndarray, float | None]:
+    """The least damped oscillatory mode at speed V: (Re lambda, lambda, vector, c_eq).  A
+    damper with free play carries nothing at small amplitude (none given): the vehicle's
+    own mode."""
+    c, k = None, None
+    if damper is not None and amplitude:
+        c, k, lam, v = _amplitude_modes(veh, V, damper, amplitude, creep)
+        return float(lam.real), lam, v, c
+    if damper is not None and damper.play > 0.0:
+        k = 0.0
+    A = system_matrix(veh, V, damper, c, creep, k)
+    lam, v = _least_damped(A)
+    return float(lam.real), lam, v, c
+
+
+@dataclass
+class Stability:
+    critical_speed: float | None       # m/s (None: stable over the whole sweep)
+    frequency: float | None             # Hz at the critical speed
+    mode: str | None
+    shares: dict
+    zeta: list                          # [[V, zeta_min], ...]
+    roots: list                         # [[V, re, im], ...] of the least damped mode
+    c_eq: float | None                  # the damper's c_eq at the critical speed
+    k_eq: float | None = None           # its series stiffness as linearised (free play)
+    ranges: list = field(default_factory=list)   # every unstable speed range (see stability)
+
+
+def stability(veh: Vehicle, damper: YawDamper | None, speeds: np.ndarray,
+              amplitude: float | None = None, contact: Contact | None = None) -> Stability:
+    """Sweep the speeds and bisect every crossing of the least damped mode: all the unstable
+    speed ranges (``ranges``: from, to (None: still unstable at the sweep's end), the mode
+    and frequency at its onset); ``critical_speed`` is the first onset."""
+    creep = contact or veh.contact()
+    zeta, roots, res = [], [], []
+    for V in speeds:
+        re, lam, v, c = max_real(veh, float(V), damper, amplitude, creep)
+        zeta.append([float(V), float(-lam.real / abs(lam))])
+        roots.append([float(V), float(lam.real), float(lam.imag)])
+        res.append(re)
+
+    def bisect(lo, hi, rising):
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            unstable = max_real(veh, mid, damper, amplitude, creep)[0] >= 0
+            if unstable == rising:
+                hi = mid
+            else:
+                lo = mid
+            if hi - lo < 1e-4:
+                break
+        return 0.5 * (lo + hi)
+
+    ranges = []
+    start = float(speeds[0]) if res and res[0] >= 0 else None
+    for i in range(1, len(res)):
+        lo, hi = float(speeds[i - 1]), float(speeds[i])
+        if res[i - 1] < 0 <= res[i]:
+            start = bisect(lo, hi, True)
+        elif res[i - 1] >= 0 > res[i] and start is not None:
+            ranges.append([start, bisect(lo, hi, False)])
+            start = None
+    if start is not None:
+        ranges.append([start, None])
+    if not ranges:
+        return Stability(None, None, None, {}, zeta, roots, None)
+    out = []
+    for lo, hi in ranges:
+        re, lam, v, c = max_real(veh, lo, damper, amplitude, creep)
+        sh = mode_shares(veh, v)
+        out.append({"from_ms": lo, "to_ms": hi,
+                    "from_sweep_start": lo == float(speeds[0]) and res[0] >= 0,
+                    "mode": "body hunting" if sh["carbody"] > 0.5 else "bogie hunting",
+                    "frequency_hz": float(lam.imag / (2 * np.pi)), "shares": sh})
+    crit = out[0]["from_ms"]
+    re, lam, v, c = max_real(veh, crit, damper, amplitude, creep)
+    k = None
+    if damper is not None and damper.play > 0.0:
+        k = _amplitude_ceq(veh, crit, damper, amplitude, creep)[1] if amplitude else 0.0
+    return Stability(crit, out[0]["frequency_hz"], out[0]["mode"], out[0]["shares"], zeta,
+                     roots, c if c is not None else (damper.c0 if damper else None), k, out)
+
+
+def with_values(damper: YawDamper, values: dict) -> YawDamper:
+    return yaw_damper(damper.model, {**damper.values, **values}, damper.name)
+
+
+def sensitivity(veh: Vehicle, damper: YawDamper, vc: float, params: list[str],
+                amplitude: float | None = None, rel: float = 0.02,
+                contact: Contact | None = None) -> dict:
+    """Relative sensitivity (p / Vc) dVc/dp of the critical speed, central differences of
+    +-2 % (+-1 % of the bracket around vc for the searches)."""
+    out = {}
+    speeds = np.linspace(0.6 * vc, 1.6 * vc, 21)
+    for name in params:
+        p0 = damper.values.get(name)
+        if not p0:
+            continue
+        vs = []
+        for s in (1 + rel, 1 - rel):
+            try:
+                d2 = with_values(damper, {name: p0 * s})
+            except ModelError:
+                vs = []
+                break
+            vs.append(stability(veh, d2, speeds, amplitude, contact).critical_speed)
+        if len(vs) == 2 and None not in vs:
+            out[name] = float((vs[0] - vs[1]) / (2 * rel * vc))
+    return out
+
+
+# the vehicle-side assumptions of the sensitivity table: (name, what, unit, range)
+# range: (low, high) values, or ("x", f_lo, f_hi) factors of the value in use
+VEHICLE_ASSUMPTIONS = (
+    ("creep_factor", "creep factor on Kalker's coefficients", "-", (0.6, 1.0)),
+    ("conicity", "equivalent conicity", "-", (0.10, 0.25)),
+    ("wheel_profile_radius", "equivalent tread radius (gravitational stiffness, spin; "
+     "'none': coned wheels on knife-edge rails)", "m", (None, 0.34)),
+    ("dy", "yaw damper half-spacing d_y", "m", ("x", 0.9, 1.1)),
+    ("k_s", "yaw damper series stiffness (seed 003's k_2x)", "N/m", ("x", 0.5, 2.0)),
+    ("k2x", "secondary longitudinal stiffness per side", "N/m", ("x", 0.5, 2.0)),
+)
+
+
+def _with_assumption(veh: Vehicle, damper: YawDamper | None, name: str, value):
+    if name == "k_s":
+        return veh, replace(damper, k_s=value)
+    return replace(veh, **{name: value}), damper
+
+
+def vehicle_sensitivity(veh: Vehicle, damper: YawDamper | None, vc: float,
+                        amplitude: float | None = None, rel: float = 0.05) -> list[dict]:
+    """The critical speed against the vehicle-side assumptions (not the card's): for each of
+    :data:`VEHICLE_ASSUMPTIONS` the relative sensitivity (p / Vc) dVc/dp (central
+    differences of +-``rel``) and the critical speed at the two ends of a plausible range
+    (None: stable up to three times vc)."""
+    near = np.linspace(0.8 * vc, 1.25 * vc, 10)
+    wide = np.linspace(0.3 * vc, 3.0 * vc, 28)
+    out = []
+    for name, what, unit, rng in VEHICLE_ASSUMPTIONS:
+        if name in ("dy", "k_s") and (damper is None or (name == "k_s" and damper.k_s is None)):
+            continue
+        p0 = damper.k_s if name == "k_s" else getattr(veh, name)
+        p0 = None if p0 is None else float(p0)
+        row = {"name": name, "what": what, "unit": unit, "value": p0,
+               "sensitivity": None, "range": None, "critical_speed_ms": None}
+        if name == "wheel_profile_radius" and veh.profile_geometry:
+            row["what"] += " (not used: the contact angles are the profiles')"
+            row["value"] = None
+            out.append(row)
+            continue
+        if name == "creep_factor" and veh.f11 and veh.f22:
+            row["what"] += " (not used: the vehicle gives f11, f22)"
+            out.append(row)
+            continue
+        if p0:
+            vs = []
+            for fac in (1 + rel, 1 - rel):
+                v2, d2 = _with_assumption(veh, damper, name, p0 * fac)
+                vs.append(stability(v2, d2, near, amplitude).critical_speed)
+            if None not in vs:
+                row["sensitivity"] = float((vs[0] - vs[1]) / (2 * rel * vc))
+        ends = [p0 * rng[1], p0 * rng[2]] if rng[0] == "x" and p0 else list(rng)
+        if rng[0] == "x" and not p0:
+            continue
+        row["range"] = ends
+        row["critical_speed_ms"] = [
+            stability(*_with_assumption(veh, damper, name, e), wide, amplitude).critical_speed
+            for e in ends]
+        out.append(row)
+    return out
+
+
+def speed_band(vc: float, sens: dict, damper: YawDamper, stderr: dict,
+               correlation: dict | None = None) -> list[float] | None:
+    """Critical-speed band +-1 sigma over the card's standard errors (linear propagation with
+    the card's correlations when it has them)."""
+    names = [n for n in sens if stderr.get(n)]
+    if not names:
+        return None
+    g = np.array([sens[n] * vc / damper.values[n] for n in names])
+    s = np.array([float(stderr[n]) for n in names])
+    R = np.eye(len(names))
+    for i, a in enumerate(names):
+        for j, b in enumerate(names):
+            if i != j and correlation:
+                R[i, j] = correlation.get(f"{a},{b}", correlation.get(f"{b},{a}", 0.0))
+    var = float(g @ (R * np.outer(s, s)) @ g)
+    sd = math.sqrt(max(var, 0.0))
+    return [vc - sd, vc + sd]
+
+
+
+def override(veh: Vehicle, conicity: float | None = None) -> Vehicle:
+    return veh if conicity is None else replace(veh, conicity=conicity)
+
+
+def wheelset_matrix(veh: Vehicle, V: float, k_y: float = 0.0, k_psi: float = 0.0,
+                    contact: Contact | None = None) -> np.ndarray:
+    """One wheelset on the track held by a lateral stiffness k_y [N/m] and a yaw stiffness
+    k_psi [N m/rad] to a frame running straight at V: x = [y, psi, y', psi'], the wheel-rail
+    terms of :func:`wheelset_terms` (the same the 14-DOF model uses)."""
+    ct = contact or veh.contact()
+    Kw, Cw = wheelset_terms(veh, V, ct)
+    M = np.diag([veh.m_w, veh.I_w])
+    K = Kw + np.diag([k_y, k_psi])
+    A = np.zeros((4, 4))
+    A[:2, 2:] = np.eye(2)
+    A[2:, :2] = -np.linalg.solve(M, K)
+    A[2:, 2:] = -np.linalg.solve(M, Cw)
+    return A
+
+
+def free_wheelset_matrix(veh: Vehicle, V: float) -> np.ndarray:
+    """A single wheelset on the track, no suspension: x = [y, psi, y', psi'] (the kinematic
+    oscillation of Klingel, wavelength 2 pi sqrt(b r0 / lambda), at low speed, where the
+    creep forces, growing as 1/V, outweigh the gravitational stiffness)."""
+    return wheelset_matrix(veh, V)
+
+
+def klingel_wavelength(veh: Vehicle) -> float:
+    return 2 * math.pi * math.sqrt(veh.b * veh.r0 / veh.conicity)
+
