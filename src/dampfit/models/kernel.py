@@ -15,19 +15,39 @@ the oil temperature.  The equations of motion are
 
 and for m = 0 the algebraic constraint G = 0 (a stiff index-1 DAE, time constant c/k of
 1-5 ms for a yaw damper).  The output force (tension positive) is the series-spring force
-s(x - x_d), i.e. the force at the driven end.  For a rigid model (no series spring) the piston
-follows x exactly and F = f_v(dx/dt) + f_p(x), with dx/dt from a second-order backward
-difference (causal, so the co-simulation step equals the batch run).
+s(x - x_d), i.e. the force at the driven end.
 
-Integration: every sample interval is split into ``ceil(dt / h_max)`` equal sub-steps with x
-interpolated linearly; each sub-step is the implicit trapezoidal rule, whose unknown, the
-piston velocity at the end of the sub-step, solves one scalar monotone equation
-R(v) = 0 (dR/dv > 0 for every admissible parameter set), found by Newton's method safeguarded
-by bisection.  h_max is chosen from the model's smallest time constant (models.simulate), so the
-amplification factor of the stiff mode stays positive (no ringing).
+Integration: three schemes, chosen by the compiled model (see :func:`advance`).
 
-Valve and thermal states are advanced explicitly once per sub-step (they evolve on time scales
-of 10 ms to minutes):
+- Massless models with a series spring (maxwell, ifsd, pdyd, equivalent, ...): integrated
+  *exactly*, with no step size set by the stiffness.  Over a sample interval the input is the
+  causal quadratic through this sample and the last two (linear on the first step), so that a
+  stiff damper sees the velocity at the sample rather than the interval's mean velocity half a
+  sample earlier.  Every law reaches the kernel as a piecewise-linear table (curved laws finely
+  tabulated by models.elements, the friction sigmoid interpolated at fixed points).  On one
+  linear piece of the spring, s = k (d - delta), and of the dissipative force,
+  f = a + b v_d, the constraint with d = x - x_d is the linear ODE
+  b d' = A + B t + C t^2 - K d, solved in closed form (:func:`_exact_substep`: a quadratic
+  particular solution plus exp(-K t / b)).  Where the solution leaves the piece (a law
+  breakpoint, the free play, the tension/compression switch of the spring) the crossing time
+  is located and the next piece taken, every piece the interval crosses
+  (:func:`_exact_events`).  The cost therefore does not depend on b / K, which may be
+  nanoseconds or seconds.  Without valves there is one sub-step per sample; valve states
+  set a sub-step (models.simulation.internal_step: a tenth of tau_valve, a quarter of the
+  position ramp width, tau_lag / 3).
+- Models with an internal mass (maxwell_mass): every sample interval is split into
+  ``ceil(dt / h_max)`` equal sub-steps with x interpolated linearly; each sub-step is the
+  implicit trapezoidal rule, whose unknown, the piston velocity at the end of the sub-step,
+  solves one scalar monotone equation R(v) = 0 (dR/dv > 0 for every admissible parameter set),
+  found by Newton's method safeguarded by bisection (:func:`_solve`).  h_max resolves the
+  mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time constant c_min / k.
+- Rigid models (no series spring: dashpot, bingham, bouc_wen): the piston follows x exactly
+  and F = f_v(dx/dt) + f_p(x), with dx/dt from a second-order backward difference on the
+  (possibly non-uniform) sample grid (causal, so the co-simulation step equals the batch run).
+
+Valve and thermal states are held over a sub-step (they evolve on time scales of 10 ms to
+minutes): predicted at its start, corrected at its end, and the sub-step solved once more with
+the corrected openings when they changed (:func:`_valves_predicted`, :func:`_valves_corrected`):
 - FSD by-pass: the reservoir fraction emptied q grows at 1/t_open from the moment the piston
   velocity passes v_reverse in a new direction, and is reset to 0 at the next reversal (it
   refills at once); a reversal needs the velocity to cross the opposite threshold (hysteresis of
