@@ -36,6 +36,18 @@ __all__ = ["SCHEMA", "Card", "CardError", "damper_model", "dumps", "load_card", 
 
 
 def sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes, read in 1 MiB chunks (for a card's provenance).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    str
+        The hexadecimal digest (64 characters).
+    """
     h = hashlib.sha256()
     with open(path, "rb") as fh:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
@@ -45,6 +57,36 @@ def sha256(path: str | Path) -> str:
 
 @dataclass
 class Card:
+    """A damper card: everything needed to rebuild a tuned damper model, with its provenance.
+
+    The fields are the sections of the ``dampfit-card/1`` JSON document (docs/card-schema.md);
+    all values are SI (m, s, N, kg, K).
+
+    Parameters
+    ----------
+    model : str
+        Model name as :func:`dampfit.models.get_model` reads it (``"maxwell+friction"``).
+    params : dict
+        Damper parameters by name, each a record ``{"value", "unit", "min", "max", "stderr",
+        "vary", "doc"}`` (SI values).
+    measurement : dict, optional
+        Measurement-chain terms (load-cell offset, moving mass, channel delay), kept apart
+        from the damper.
+    table_law : dict or None
+        The measured F-v table of a ``+table`` law: ``{"v_m_per_s": [...], "f_n": [...]}``.
+    fv_table : dict or None
+        The quasi-static F-v characteristic of the card (velocity [m/s], rebound and
+        compression force [N]).
+    kstar : dict or None
+        First-harmonic dynamic stiffness K', K'' [N/m] against frequency [Hz] at one
+        amplitude [m].
+    provenance : dict
+        Data files with their SHA-256, plan, fit settings and warnings.
+    correlation : dict
+        Correlation of fitted parameters, ``"a,b" -> rho``.
+    control : dict or None
+        Parameters as functions of a control input (:meth:`ControlLaw.to_dict`).
+    """
     model: str
     params: dict[str, dict]
     measurement: dict[str, dict] = field(default_factory=dict)
@@ -184,6 +226,13 @@ class Card:
         return model, values
 
     def to_dict(self) -> dict:
+        """The card as its JSON document (``schema`` first, empty optional sections left out).
+
+        Returns
+        -------
+        dict
+            The ``dampfit-card/1`` document, ready for :func:`dumps`.
+        """
         d = {"schema": SCHEMA, "model": self.model, "params": self.params,
              "measurement": self.measurement}
         for k in ("table_law", "fv_table", "kstar"):
@@ -197,6 +246,20 @@ class Card:
         return d
 
     def save(self, path, force: bool = False) -> Path:
+        """Write the card as strict JSON, atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file.
+        force : bool
+            Overwrite an existing file (refused otherwise).
+
+        Returns
+        -------
+        Path
+            The path written.
+        """
         return atomic_write(path, dumps(self.to_dict()), force=force)
 
 

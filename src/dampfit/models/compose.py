@@ -30,6 +30,18 @@ from dampfit.models.params import ModelError, ParamSet
 
 @dataclass(frozen=True)
 class Recipe:
+    """A named model's recipe: the elements it is built from.
+
+    Parameters
+    ----------
+    name : str
+        Model name (``"maxwell"``).
+    parts : tuple of (str, dict, dict)
+        Per element: its registry name, parameter renames (canonical -> public name) and
+        default values (SI) overriding the element's.
+    doc : str
+        One-line description shown by ``dampfit models``.
+    """
     name: str
     parts: tuple[tuple[str, dict, dict], ...]  # (element name, renames, defaults)
     doc: str
@@ -39,6 +51,23 @@ _MODELS: dict[str, Recipe] = {}
 
 
 def register_model(name: str, parts, doc: str) -> None:
+    """Register a named model built from elements.
+
+    Parameters
+    ----------
+    name : str
+        The model's name; must be new and contain no ``+``.
+    parts : iterable
+        Element registry names, or ``(name, renames, defaults)`` tuples (renames map the
+        element's canonical parameter names to public ones, defaults are SI values).
+    doc : str
+        One-line description.
+
+    Raises
+    ------
+    ModelError
+        If the name is taken or contains ``+``.
+    """
     if name in _MODELS or "+" in name:
         raise ModelError(f"model name {name!r} registered twice or contains '+'")
     norm = []
@@ -74,10 +103,27 @@ register_model("bouc_wen", [("linear", {"c": "c0"}, {"c": 2e3}), "bouc_wen"],
 
 
 def model_names() -> list[str]:
+    """Names of the registered models, in registration order.
+
+    Returns
+    -------
+    list of str
+    """
     return list(_MODELS)
 
 
 def model_doc(name: str) -> str:
+    """The one-line description of a registered model.
+
+    Parameters
+    ----------
+    name : str
+        A registered model name.
+
+    Returns
+    -------
+    str
+    """
     return _MODELS[name].doc
 
 
@@ -121,9 +167,22 @@ class DamperModel:
         return ParamSet.of(list(self.damper_params) + list(self.measurement_params))
 
     def defaults(self) -> dict[str, float]:
+        """Default values of all parameters.
+
+        Returns
+        -------
+        dict of str to float
+            Parameter name -> default value (SI), damper first, then measurement terms.
+        """
         return self.params.values()
 
     def element_names(self) -> list[str]:
+        """Registry names of the model's elements, in composition order.
+
+        Returns
+        -------
+        list of str
+        """
         return [e.name for e in self.elements]
 
     def role_params(self, role: str) -> list[str]:
@@ -132,10 +191,27 @@ class DamperModel:
                 for pub in names.values()]
 
     def has(self, element: str) -> bool:
+        """Whether the model contains an element.
+
+        Parameters
+        ----------
+        element : str
+            Element registry name (``"friction"``).
+
+        Returns
+        -------
+        bool
+        """
         return element in self.element_names()
 
     @property
     def rigid(self) -> bool:
+        """True when the model has no series stiffness (the piston follows the input exactly).
+
+        Returns
+        -------
+        bool
+        """
         return not any(e.role == "series" for e in self.elements)
 
     # -- composition -------------------------------------------------------------------------
@@ -161,6 +237,24 @@ class DamperModel:
 
     # -- kernel ------------------------------------------------------------------------------
     def compile(self, values: Mapping[str, float] | None = None) -> E.KernelSpec:
+        """Compile the model for the kernel with the given parameter values.
+
+        Parameters
+        ----------
+        values : mapping of str to float, optional
+            Parameter values by public name (SI); missing ones take their defaults.  Values are
+            checked against the parameters' bounds.
+
+        Returns
+        -------
+        KernelSpec
+            The kernel's parameter vector, law table and measurement terms.
+
+        Raises
+        ------
+        ModelError
+            On an unknown name, a value out of bounds, or a model without a dashpot law.
+        """
         vals = self.params.resolve(values)
         spec = E.KernelSpec()
         for e, mapping in zip(self.elements, self._public):
@@ -171,6 +265,13 @@ class DamperModel:
         return spec
 
     def describe(self) -> str:
+        """A text table of the model: its elements, and every parameter with default, unit, bounds.
+
+        Returns
+        -------
+        str
+            What ``dampfit models NAME`` prints.
+        """
         lines = [f"model {self.name}: " + ", ".join(e.doc for e in self.elements)]
         for p in self.params:
             fixed = "" if p.vary else " (fixed)"

@@ -66,6 +66,14 @@ class ParamLaw:
         return float(np.sqrt(max(g @ np.asarray(self.covariance) @ g, 0.0)))
 
     def to_dict(self) -> dict:
+        """The law as the JSON of a card's ``control.params.NAME``.
+
+        Returns
+        -------
+        dict
+            ``{"kind": "polynomial", "coefficients", "stderr"[, "covariance"], "unit"}`` or
+            ``{"kind": "table", "points", "values", "unit"}``.
+        """
         if self.kind == "polynomial":
             d = {"kind": "polynomial", "coefficients": [float(c) for c in self.coefficients],
                  "stderr": [None if s is None else float(s) for s in self.stderr]}
@@ -79,6 +87,22 @@ class ParamLaw:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ParamLaw":
+        """A law from its card JSON (:meth:`to_dict`).
+
+        Parameters
+        ----------
+        d : dict
+            The law's document; needs ``kind``.
+
+        Returns
+        -------
+        ParamLaw
+
+        Raises
+        ------
+        ModelError
+            If ``d`` is not a document with a ``kind``.
+        """
         if not isinstance(d, dict) or "kind" not in d:
             raise ModelError("a control law needs a 'kind' (polynomial or table)")
         return cls(kind=d["kind"], coefficients=list(d.get("coefficients") or []),
@@ -102,6 +126,12 @@ class ControlLaw:
 
     @property
     def unit(self) -> str:
+        """SI unit of the control input: ``"A"`` for a current, ``"V"`` for a voltage.
+
+        Returns
+        -------
+        str
+        """
         return QUANTITY_UNIT[self.quantity]
 
     def values_at(self, u: float, base: dict[str, float] | None = None) -> dict[str, float]:
@@ -119,6 +149,14 @@ class ControlLaw:
         return u < lo - 1e-9 * max(abs(lo), 1.0) or u > hi + 1e-9 * max(abs(hi), 1.0)
 
     def to_dict(self) -> dict:
+        """The card's ``control`` section.
+
+        Returns
+        -------
+        dict
+            ``{"input", "unit", "params": {name: law}}`` plus ``range`` [lowest, highest input]
+            and ``note`` when known.
+        """
         d = {"input": self.quantity, "unit": self.unit,
              "params": {k: v.to_dict() for k, v in self.laws.items()}}
         if self.range is not None:
@@ -129,6 +167,23 @@ class ControlLaw:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ControlLaw":
+        """The control law from a card's ``control`` section, checked.
+
+        Parameters
+        ----------
+        d : dict
+            The section: ``input`` (``"current"`` or ``"voltage"``), ``unit`` (SI), ``params``
+            (parameter name -> law), optional ``range`` and ``note``.
+
+        Returns
+        -------
+        ControlLaw
+
+        Raises
+        ------
+        ModelError
+            Naming the key that is missing or wrong.
+        """
         if not isinstance(d, dict):
             raise ModelError("the control section must be an object")
         q = d.get("input")

@@ -16,8 +16,8 @@ thermal       temperature dependence of the law, and an optional lumped thermal 
 measurement   bench-level terms of the measurement chain (not part of the damper)
 ============  ===========================================================================
 
-New elements register themselves with :func:`register_element`; see README "Adding a model
-element".
+New elements register themselves with :func:`register_element`; see docs/development.md ("A model
+element").
 """
 from __future__ import annotations
 
@@ -83,6 +83,13 @@ class Element:
                 raise ModelError(f"element {self.name} has no parameter {k!r}")
 
     def public_params(self) -> list[Param]:
+        """The element's parameters under their public names, with the model's defaults.
+
+        Returns
+        -------
+        list of Param
+            One per canonical parameter, renamed by ``names`` and with ``defaults`` applied.
+        """
         out = []
         for p in self.params:
             q = p.renamed(self.names[p.name])
@@ -92,9 +99,24 @@ class Element:
         return out
 
     def apply(self, spec: KernelSpec, g: Getter) -> None:  # pragma: no cover - interface
+        """Write the element's values into the kernel slots of ``spec`` (each element has its own).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         raise NotImplementedError
 
     def describe(self) -> str:
+        """One-line description of the element (its ``doc``).
+
+        Returns
+        -------
+        str
+        """
         return self.doc
 
 
@@ -102,6 +124,23 @@ _ELEMENTS: dict[str, type[Element]] = {}
 
 
 def register_element(cls: type[Element]) -> type[Element]:
+    """Class decorator: register an element class under its ``name``.
+
+    Parameters
+    ----------
+    cls : type of Element
+        The element class; its ``name`` must be non-empty and new.
+
+    Returns
+    -------
+    type of Element
+        ``cls`` itself, so that it can be used as a decorator.
+
+    Raises
+    ------
+    ModelError
+        If the name is empty or taken.
+    """
     if not cls.name or cls.name in _ELEMENTS:
         raise ModelError(f"element name {cls.name!r} empty or registered twice")
     _ELEMENTS[cls.name] = cls
@@ -109,6 +148,22 @@ def register_element(cls: type[Element]) -> type[Element]:
 
 
 def element_class(name: str) -> type[Element]:
+    """The element class registered under a name.
+
+    Parameters
+    ----------
+    name : str
+        Registry name (``"friction"``).
+
+    Returns
+    -------
+    type of Element
+
+    Raises
+    ------
+    ModelError
+        For an unknown name, listing the known elements.
+    """
     try:
         return _ELEMENTS[name]
     except KeyError:
@@ -118,6 +173,12 @@ def element_class(name: str) -> type[Element]:
 
 
 def element_names() -> list[str]:
+    """Registry names of all elements, sorted.
+
+    Returns
+    -------
+    list of str
+    """
     return sorted(_ELEMENTS)
 
 
@@ -134,6 +195,15 @@ class SeriesStiffness(Element):
     params = (Param("k_s", "N/m", 10e6, 1e4, 1e10, doc="series stiffness (bushings + oil)"),)
 
     def apply(self, spec, g):
+        """Set the tension and compression stiffness to k_s [N/m]; the model is no longer rigid.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_KT] = spec.p[K.P_KC] = g("k_s")
         spec.rigid = False
 
@@ -152,6 +222,16 @@ class StiffnessAsymmetry(Element):
     )
 
     def apply(self, spec, g):
+        """Set the tension stiffness k_t and the compression stiffness k_c [N/m]; the model is no
+        longer rigid.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_KT] = g("k_t")
         spec.p[K.P_KC] = g("k_c")
         spec.rigid = False
@@ -167,6 +247,20 @@ class Backlash(Element):
     params = (Param("play", "m", 0.2e-3, 0.0, 0.02, doc="half-width of the free play"),)
 
     def apply(self, spec, g):
+        """Set the half-width of the free play [m] in the series path.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+
+        Raises
+        ------
+        ModelError
+            If the model has no series stiffness (the play sits in the series path).
+        """
         if spec.rigid:
             raise ModelError("backlash needs a series stiffness (it sits in the series path)")
         spec.p[K.P_PLAY] = g("play")
@@ -183,6 +277,21 @@ class InternalMass(Element):
     params = (Param("m_int", "kg", 5.0, 0.0, 1e4, doc="internal moving mass"),)
 
     def apply(self, spec, g):
+        """Set the internal mass m_int [kg] at the piston node (the kernel then integrates the 2-DOF
+        model by the trapezoidal rule).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+
+        Raises
+        ------
+        ModelError
+            If the model has no series stiffness.
+        """
         if spec.rigid:
             raise ModelError("internal_mass needs a series stiffness to sit behind")
         spec.p[K.P_MASS] = g("m_int")
@@ -227,6 +336,20 @@ class LinearLaw(Element):
     params = (Param("c", "N s/m", 100e3, 1e1, 1e9, doc="damping coefficient"),)
 
     def apply(self, spec, g):
+        """Set the law to the two-point table of F = c v (c [N s/m]), extrapolated with slope c.
+
+        Raises
+        ------
+        ModelError
+            If the model has a dashpot law already.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         c = g("c")
         _set_law(spec, K.LAW_PWL, pwl_table([-1.0, 1.0], [-c, c], c, c), c)
 
@@ -252,6 +375,21 @@ class BilinearLaw(Element):
     params = _BILINEAR
 
     def apply(self, spec, g):
+        """Set the law to the piecewise-linear table of the asymmetric bilinear dashpot: slopes c1 up
+        to the knee velocities and c2 beyond them [N s/m], knees v_knee [m/s] per direction.
+
+        Raises
+        ------
+        ModelError
+            If the model has a dashpot law already.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         c1r, vkr, c2r = g("c1_rebound"), g("v_knee_rebound"), g("c2_rebound")
         c1c, vkc, c2c = g("c1_compression"), g("v_knee_compression"), g("c2_compression")
         lp = pwl_table([-vkc, 0.0, vkr], [-c1c * vkc, 0.0, c1r * vkr], c2c, c2r)
@@ -268,6 +406,21 @@ class SmoothBilinearLaw(Element):
     params = _BILINEAR
 
     def apply(self, spec, g):
+        """Set the law to a fine table (TAB_POINTS geometric points a side) of the smooth bilinear law
+        F = c2 v + (c1 - c2) v_k tanh(v / v_k) per direction.
+
+        Raises
+        ------
+        ModelError
+            If the model has a dashpot law already.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         c1r, vkr, c2r = g("c1_rebound"), g("v_knee_rebound"), g("c2_rebound")
         c1c, vkc, c2c = g("c1_compression"), g("v_knee_compression"), g("c2_compression")
         s = np.geomspace(1e-3, 2e3, TAB_POINTS)
@@ -297,6 +450,21 @@ class PowerLaw(Element):
     v_lin = 1e-3
 
     def apply(self, spec, g):
+        """Set the law to a fine table (TAB_POINTS geometric points a side, 1 mm/s to 20 m/s) of
+        F = sign(v) c |v|^n per direction, linear below 1 mm/s; c in N (s/m)^n.
+
+        Raises
+        ------
+        ModelError
+            If the model has a dashpot law already.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         cr, nr, cc, nc = g("c_rebound"), g("n_rebound"), g("c_compression"), g("n_compression")
         s = np.geomspace(self.v_lin, 20.0, TAB_POINTS)
         v = np.concatenate([-s[::-1], [0.0], s])
@@ -328,6 +496,21 @@ class TableLaw(Element):
         self._s_hi = (self.f_points[-1] - self.f_points[-2]) / (self.v_points[-1] - self.v_points[-2])
 
     def apply(self, spec, g):
+        """Set the law to the measured table with its forces scaled by ``table_scale`` [-],
+        extrapolated with the end slopes.
+
+        Raises
+        ------
+        ModelError
+            If the model has a dashpot law already.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         s = g("table_scale")
         lp = pwl_table(self.v_points, s * self.f_points, s * self._s_lo, s * self._s_hi)
         slopes = s * np.diff(self.f_points) / np.diff(self.v_points)
@@ -353,6 +536,15 @@ class Friction(Element):
     params = (Param("f_c", "N", 100.0, 0.0, 1e6, doc="dry friction force"),)
 
     def apply(self, spec, g):
+        """Add the dry friction level f_c [N] to both directions (rebound and compression slots).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_FC] += g("f_c")
         spec.p[K.P_FCC] += g("f_c")
 
@@ -376,6 +568,15 @@ class FrictionAsymmetry(Element):
     )
 
     def apply(self, spec, g):
+        """Add the dry friction levels f_c_rebound and f_c_compression [N] to their direction's slot.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_FC] += g("f_c_rebound")
         spec.p[K.P_FCC] += g("f_c_compression")
 
@@ -395,6 +596,16 @@ class FrictionTransition(Element):
     params = (Param("v_eps", "m/s", 1e-3, 1e-5, 0.2, doc="friction transition velocity"),)
 
     def apply(self, spec, g):
+        """Set the transition velocity v_eps [m/s] and switch the friction to the linear ramp
+        f_c sat(v / v_eps).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_VEPS] = g("v_eps")
         spec.p[K.P_FRAMP] = 1.0
 
@@ -433,6 +644,21 @@ class BoucWen(Element):
     )
 
     def apply(self, spec, g):
+        """Switch the Bouc-Wen element on and set k_bw [N/m], alpha_bw, a_bw [-], beta_bw [1/m^n],
+        gamma_ratio_bw (the kernel takes gamma = gamma_ratio_bw beta) and n_bw [-].
+
+        Raises
+        ------
+        ModelError
+            If the model has a series stiffness (z is driven by the rod's travel).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         if not spec.rigid:
             raise ModelError("bouc_wen needs a rigid model (no series stiffness): its z is "
                              "driven by the rod's travel; use bingham or dashpot-type models")
@@ -458,6 +684,16 @@ class GasSpring(Element):
     )
 
     def apply(self, spec, g):
+        """Add the gas preload f_gas [N] and the gas stiffness k_gas [N/m] to the parallel force
+        k_par x_d + f_par at the piston node.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_FPAR] += g("f_gas")
         spec.p[K.P_KPAR] += g("k_gas")
 
@@ -472,6 +708,15 @@ class ParallelStiffness(Element):
     params = (Param("k_c", "N/m", 4e6, 0.0, 1e10, doc="stiffness parallel to the dashpot"),)
 
     def apply(self, spec, g):
+        """Add the oil stiffness k_c [N/m] to the parallel stiffness k_par at the piston node.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_KPAR] += g("k_c")
 
 
@@ -499,6 +744,16 @@ class FsdBypass(Element):
     )
 
     def apply(self, spec, g):
+        """Switch the FSD by-pass on and set t_open [s], force_ratio [-] and tau_valve [s]; the
+        smallest scaling of the law becomes force_ratio times the previous one.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_FSD] = 1.0
         spec.p[K.P_TOPEN] = g("t_open")
         spec.p[K.P_FSDR] = g("force_ratio")
@@ -521,6 +776,16 @@ class PositionBypass(Element):
     )
 
     def apply(self, spec, g):
+        """Switch the position by-pass on and set x_h [m], force_ratio [-] and x_width [m]; the
+        smallest scaling of the law becomes force_ratio times the previous one.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_POS] = 1.0
         spec.p[K.P_XH] = g("x_h")
         spec.p[K.P_POSR] = g("force_ratio")
@@ -557,6 +822,21 @@ class ValveLag(Element):
     params = (Param("tau_lag", "s", 0.01, 1e-4, 1.0, doc="main-valve time constant"),)
 
     def apply(self, spec, g):
+        """Set the main valve's time constant tau_lag [s].
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+
+        Raises
+        ------
+        ModelError
+            If the model has no series stiffness (the valve answers the pressure, which the
+            compressible oil carries).
+        """
         if spec.rigid:
             raise ModelError("valve_lag needs a series stiffness (the valve answers the "
                              "pressure, which the compressible oil carries)")
@@ -577,6 +857,16 @@ class ThermalFade(Element):
     )
 
     def apply(self, spec, g):
+        """Set kappa [1/K] and t_ref [K]; the smallest scaling of the law assumes up to 60 K of heating,
+        max(1 - 60 kappa, 0.05).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_KAPPA] = g("kappa")
         spec.p[K.P_TREF] = g("t_ref")
         spec.min_scale *= max(1.0 - g("kappa") * 60.0, 0.05)  # up to 60 K of heating
@@ -596,6 +886,16 @@ class ThermalMass(Element):
     )
 
     def apply(self, spec, g):
+        """Switch the lumped thermal mass on and set heat_capacity [J/K], heat_transfer [W/K] and
+        t_ambient [K].
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.p[K.P_THM] = 1.0
         spec.p[K.P_CTH] = g("heat_capacity")
         spec.p[K.P_GTH] = g("heat_transfer")
@@ -615,6 +915,15 @@ class Inertia(Element):
     params = (Param("mass", "kg", 0.0, -1e3, 1e4, doc="moving mass seen by the load cell"),)
 
     def apply(self, spec, g):
+        """Set the moving mass [kg] of the measurement chain (applied after the damper).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.moving_mass = g("mass")
 
 
@@ -628,6 +937,15 @@ class Offset(Element):
     params = (Param("offset", "N", 0.0, -1e6, 1e6, doc="load-cell zero offset"),)
 
     def apply(self, spec, g):
+        """Set the load-cell offset [N] of the measurement chain (applied after the damper).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.offset = g("offset")
 
 
@@ -641,4 +959,13 @@ class ChannelDelay(Element):
     params = (Param("delay", "s", 0.0, 0.0, 0.5, doc="force channel delay"),)
 
     def apply(self, spec, g):
+        """Set the force channel's delay [s] of the measurement chain (applied after the damper).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
         spec.delay = g("delay")

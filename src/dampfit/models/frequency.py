@@ -35,15 +35,67 @@ from dampfit.models.signals import loop_work
 
 
 def dashpot_kstar(omega, c):
+    """Complex dynamic stiffness of a linear dashpot, K*(omega) = i omega c.
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Angular frequency [rad/s].
+    c : float
+        Damping coefficient [N s/m].
+
+    Returns
+    -------
+    complex ndarray
+        K* [N/m]: K' = 0, K'' = omega c.
+    """
     return 1j * np.asarray(omega, dtype=float) * c
 
 
 def maxwell_kstar(omega, k_s, c):
+    """Complex dynamic stiffness of a linear Maxwell element (spring k_s in series with dashpot c).
+
+    K*(omega) = i omega c k_s / (k_s + i omega c).
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Angular frequency [rad/s].
+    k_s : float
+        Series stiffness [N/m].
+    c : float
+        Damping coefficient [N s/m].
+
+    Returns
+    -------
+    complex ndarray
+        K* [N/m].
+    """
     w = np.asarray(omega, dtype=float)
     return 1j * w * c * k_s / (k_s + 1j * w * c)
 
 
 def equivalent_kstar(omega, k, k_c, c):
+    """Complex dynamic stiffness of the equivalent-parameter model (k in series with k_c || c).
+
+    K*(omega) = k (k_c + i omega c) / (k + k_c + i omega c), the correct-sign form of seed 002.
+
+    Parameters
+    ----------
+    omega : float or array_like
+        Angular frequency [rad/s].
+    k : float
+        Joint (series) stiffness [N/m].
+    k_c : float
+        Oil stiffness in parallel with the dashpot [N/m].
+    c : float
+        Damping coefficient [N s/m].
+
+    Returns
+    -------
+    complex ndarray
+        K* [N/m].
+    """
     w = np.asarray(omega, dtype=float)
     return k * (k_c + 1j * w * c) / (k + k_c + 1j * w * c)
 
@@ -87,14 +139,32 @@ class Harmonic:
 
     @property
     def kstar(self) -> complex:
+        """The first-harmonic complex stiffness K' + i K'' [N/m].
+
+        Returns
+        -------
+        complex
+        """
         return complex(self.k_storage, self.k_loss)
 
     @property
     def k_e(self) -> float:
+        """Equivalent stiffness K_e = K' [N/m].
+
+        Returns
+        -------
+        float
+        """
         return self.k_storage
 
     @property
     def c_e(self) -> float:
+        """Equivalent damping C_e = K'' / omega [N s/m].
+
+        Returns
+        -------
+        float
+        """
         return self.k_loss / (2 * np.pi * self.frequency)
 
 

@@ -228,6 +228,25 @@ def spring_eval(d, kt, kc, play):
 
 @njit(cache=True, error_model="numpy")
 def pos_opening(xd, xh, xw):
+    """Opening of the position by-pass at piston displacement xd (0 closed .. 1 open).
+
+    A smoothstep u^2 (3 - 2u) of u = (|xd| - xh) / xw + 1/2: closed for |xd| <= xh - xw/2,
+    open for |xd| >= xh + xw/2.
+
+    Parameters
+    ----------
+    xd : float
+        Piston displacement from mid-stroke [m].
+    xh : float
+        Cutting position x_h [m].
+    xw : float
+        Port width [m].
+
+    Returns
+    -------
+    float
+        The opening s_p [-].
+    """
     u = (abs(xd) - xh) / xw + 0.5
     if u <= 0.0:
         return 0.0
@@ -662,12 +681,33 @@ def ptuple(p):
 
 @njit(cache=True, error_model="numpy")
 def st_from_array(a):
+    """The state tuple from the co-simulation state array (layout S_* of models.layout).
+
+    Parameters
+    ----------
+    a : ndarray
+        State array of length NS.
+
+    Returns
+    -------
+    tuple
+        The 20 state values :func:`advance` takes.
+    """
     return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
             a[13], a[14], a[15], a[16], a[17], a[18], a[19])
 
 
 @njit(cache=True, error_model="numpy")
 def st_to_array(st, a):
+    """Store a state tuple into the co-simulation state array (in place).
+
+    Parameters
+    ----------
+    st : tuple
+        State tuple as :func:`advance` returns it.
+    a : ndarray
+        State array of length NS, overwritten.
+    """
     a[0] = st[0]
     a[1] = st[1]
     a[2] = st[2]
@@ -1149,6 +1189,25 @@ def _record(st, rec, n):
 
 @njit(cache=True, error_model="numpy")
 def init_state_array(a, parr, lp, t0, x0, tin0, has_t):
+    """Fill the state array with the model at rest in static equilibrium (see :func:`init_state`).
+
+    Parameters
+    ----------
+    a : ndarray
+        State array of length NS, overwritten.
+    parr : ndarray
+        Kernel parameter vector (P_* slots).
+    lp : ndarray
+        Law table (:func:`law_pwl` layout).
+    t0 : float
+        Start time [s].
+    x0 : float
+        Start displacement [m].
+    tin0 : float
+        Start temperature [K] when ``has_t``.
+    has_t : bool
+        Whether a temperature input is given.
+    """
     st_to_array(init_state(ptuple(parr), lp, t0, x0, tin0, has_t), a)
 
 

@@ -42,9 +42,31 @@ class Param:
             )
 
     def renamed(self, name: str) -> "Param":
+        """A copy under another name.
+
+        Parameters
+        ----------
+        name : str
+            The new (public) name.
+
+        Returns
+        -------
+        Param
+        """
         return replace(self, name=name)
 
     def with_value(self, value: float) -> "Param":
+        """A copy with another default value.
+
+        Parameters
+        ----------
+        value : float
+            The new default, in the parameter's SI unit (checked against the bounds).
+
+        Returns
+        -------
+        Param
+        """
         return replace(self, value=float(value))
 
 
@@ -56,12 +78,40 @@ class ParamSet:
 
     @classmethod
     def of(cls, params: Iterable[Param]) -> "ParamSet":
+        """A set built from parameters, in their order.
+
+        Parameters
+        ----------
+        params : iterable of Param
+            The parameters; names must be unique.
+
+        Returns
+        -------
+        ParamSet
+
+        Raises
+        ------
+        ModelError
+            On a duplicate name.
+        """
         out = cls()
         for p in params:
             out.add(p)
         return out
 
     def add(self, p: Param) -> None:
+        """Append a parameter.
+
+        Parameters
+        ----------
+        p : Param
+            The parameter; its name must be new.
+
+        Raises
+        ------
+        ModelError
+            On a duplicate name.
+        """
         if p.name in self.params:
             raise ModelError(f"duplicate parameter name {p.name!r}")
         self.params[p.name] = p
@@ -84,9 +134,22 @@ class ParamSet:
             ) from None
 
     def names(self) -> list[str]:
+        """The parameter names, in order.
+
+        Returns
+        -------
+        list of str
+        """
         return list(self.params)
 
     def values(self) -> dict[str, float]:
+        """The default values by name.
+
+        Returns
+        -------
+        dict of str to float
+            Name -> default value (SI).
+        """
         return {n: p.value for n, p in self.params.items()}
 
     def resolve(self, values: Mapping[str, float] | None) -> dict[str, float]:

@@ -204,10 +204,33 @@ class Stepper:
         self.reset()
 
     def reset(self) -> None:
+        """Return to rest in static equilibrium at the start displacement and time."""
         K.init_state_array(self.state, self.spec.p, self.spec.law_params, self._t0, self._x0,
                            self._temp, self._has_t)
 
     def step(self, x: float, dt: float, temperature: float | None = None) -> float:
+        """Advance the damper by one communication step.
+
+        Parameters
+        ----------
+        x : float
+            Damper displacement at the end of the step [m] (+ extension).
+        dt : float
+            Step length [s], > 0.
+        temperature : float, optional
+            Oil temperature at the end of the step [K] (when the stepper was made with one; by
+            default the last value).
+
+        Returns
+        -------
+        float
+            The damper force at the end of the step [N] (+ tension).
+
+        Raises
+        ------
+        ModelError
+            If ``dt`` is not positive.
+        """
         if not dt > 0.0:
             raise ModelError(f"step length must be positive, got dt = {dt!r}")
         tin = self._temp if temperature is None else float(temperature)
@@ -216,13 +239,34 @@ class Stepper:
 
     @property
     def time(self) -> float:
+        """Time of the current state [s].
+
+        Returns
+        -------
+        float
+        """
         return float(self.state[K.S_T])
 
     @property
     def force(self) -> float:
+        """Damper force of the current state [N].
+
+        Returns
+        -------
+        float
+        """
         return float(self.state[K.S_F])
 
     def states(self) -> dict[str, float]:
+        """Internal states of the current step.
+
+        Returns
+        -------
+        dict of str to float
+            ``piston_displacement`` [m], ``piston_velocity`` [m/s], ``fsd_opening`` and
+            ``position_opening`` [0..1], ``temperature`` [K], ``reservoir`` (FSD fraction emptied)
+            and ``hysteretic`` (Bouc-Wen z [m]).
+        """
         s = self.state
         return {"piston_displacement": s[K.S_XD], "piston_velocity": s[K.S_VD],
                 "fsd_opening": s[K.S_SF], "position_opening": s[K.S_SP],

@@ -72,6 +72,20 @@ _UNIT_PATTERNS = [
 
 
 def norm_unit(u: str | None) -> str | None:
+    """A unit string in the normal form the unit table uses (lower case, common spellings mapped).
+
+    ``"Newton"`` -> ``"n"``, ``"millimetre"`` -> ``"mm"``, ``"ºC"`` -> ``"°c"`` (one degree
+    sign), ``"celsius"`` -> ``"degc"``, ``"μm"`` -> ``"µm"``; an empty string is None.
+
+    Parameters
+    ----------
+    u : str or None
+        The unit as written in a header.
+
+    Returns
+    -------
+    str or None
+    """
     if u is None:
         return None
     u = u.strip().replace("°", "°").replace("º", "°").replace("μ", "µ")
@@ -103,6 +117,17 @@ def parse_header(h: str) -> tuple[str, str | None]:
 
 
 def name_key(name: str) -> str:
+    """A header name reduced for alias lookup: lower case, only letters, digits and spaces.
+
+    Parameters
+    ----------
+    name : str
+        Header name (without its unit).
+
+    Returns
+    -------
+    str
+    """
     return re.sub(r"[^a-z0-9 ]", "", name.lower()).strip()
 
 
@@ -139,9 +164,35 @@ def is_raw(name: str, unit: str | None) -> bool:
 
 
 def to_si(values: np.ndarray, unit: str) -> np.ndarray:
+    """Values converted to SI: ``values * factor + offset`` of the unit (e.g. kN -> N, degC -> K).
+
+    Parameters
+    ----------
+    values : ndarray
+        Values in ``unit``.
+    unit : str
+        A normalised unit known to the unit table (:func:`norm_unit`).
+
+    Returns
+    -------
+    ndarray
+        The values in the SI unit of their quantity.
+    """
     q, factor, offset = UNITS[unit]
     return values * factor + offset
 
 
 def unit_quantity(unit: str | None) -> str | None:
+    """The quantity a unit measures (``"force"``, ``"length"``, ``"voltage"``, ...).
+
+    Parameters
+    ----------
+    unit : str or None
+        A normalised unit.
+
+    Returns
+    -------
+    str or None
+        None for no unit or an unknown one.
+    """
     return None if unit is None else UNITS.get(unit, (None,))[0]

@@ -35,6 +35,20 @@ class ExportError(ModelError):
 
 @dataclass(frozen=True)
 class Exporter:
+    """A simulator format a card can be exported to.
+
+    Parameters
+    ----------
+    name : str
+        Format name for ``dampfit export --format`` (``"dpr"``).
+    suffix : str
+        Conventional file suffix (``".dpr"``; ``""`` for a folder).
+    doc : str
+        One-line description.
+    write : callable
+        ``write(card, path: Path, force: bool) -> Path``: writes the damper of the card
+        atomically and returns the path written.
+    """
     name: str
     suffix: str          # conventional suffix ("" for a folder)
     doc: str
@@ -45,6 +59,23 @@ EXPORTERS: dict[str, Exporter] = {}
 
 
 def register_exporter(e: Exporter) -> Exporter:
+    """Register an export format.
+
+    Parameters
+    ----------
+    e : Exporter
+        The format; its name must be new.
+
+    Returns
+    -------
+    Exporter
+        ``e`` itself.
+
+    Raises
+    ------
+    ValueError
+        If the name is registered already.
+    """
     if e.name in EXPORTERS:
         raise ValueError(f"exporter {e.name!r} registered twice")
     EXPORTERS[e.name] = e

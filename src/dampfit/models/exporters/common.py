@@ -27,6 +27,17 @@ def one_line(text, limit: int = 200) -> str:
 
 
 def c_comment(text) -> str:
+    """Text made safe inside a C block comment: printable ASCII on one line, no ``/*`` or ``*/``.
+
+    Parameters
+    ----------
+    text : object
+        Anything printable.
+
+    Returns
+    -------
+    str
+    """
     return one_line(text).replace("*/", "* /").replace("/*", "/ *")
 
 
@@ -40,6 +51,22 @@ def c_string(text) -> str:
 
 
 def value(card, name: str, default: float = 0.0) -> float:
+    """A parameter's value from a card, or a default when the card lacks it.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    name : str
+        Parameter name.
+    default : float
+        Value when ``name`` is not among the card's parameters.
+
+    Returns
+    -------
+    float
+        The value in SI units.
+    """
     rec = card.params.get(name)
     return float(rec["value"]) if rec else default
 

@@ -14,6 +14,21 @@ from dampfit.models.exporters.common import fv_curve, one_line, summary_lines
 
 
 def text(card) -> str:
+    """The card as an Adams/VI-Rail damper property file (TeimOrbit ``.dpr``).
+
+    Holds the quasi-static F-v curve (velocity in mm/s, force in N, rebound positive); what the
+    curve cannot carry (series stiffness, valves, friction) is said in its comments.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+
+    Returns
+    -------
+    str
+        The file's ASCII text.
+    """
     vel, force = fv_curve(card)
     notes = summary_lines(card)
     out = ["$" + "-" * 69 + "MDI_HEADER",
@@ -41,6 +56,22 @@ def text(card) -> str:
 
 
 def write(card, path, force=False):
+    """Write the ``.dpr`` file atomically.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    path : Path
+        Output file.
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     return atomic_write(path, text(card), force=force, encoding="ascii")
 
 

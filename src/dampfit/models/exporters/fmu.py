@@ -66,6 +66,18 @@ def fmi_headers() -> Path:
 
 
 def find_gcc() -> str:
+    """The C compiler that builds the FMU (``gcc``, else ``cc``, on the PATH).
+
+    Returns
+    -------
+    str
+        Path of the compiler.
+
+    Raises
+    ------
+    ExportError
+        When neither is found (the message says how to install gcc).
+    """
     gcc = shutil.which("gcc") or shutil.which("cc")
     if gcc is None:
         raise ExportError("no C compiler found: the FMU is compiled with gcc "
@@ -74,6 +86,19 @@ def find_gcc() -> str:
 
 
 def model_identifier(card) -> str:
+    """The FMU's model identifier: ``dampfit_<model>_<hash>``.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+
+    Returns
+    -------
+    str
+        A C identifier: the model name with non-word characters replaced (at most 40), and the
+        first 8 hex digits of the SHA-1 of the card's parameters.
+    """
     import re
 
     base = re.sub(r"\W", "_", card.model)[:40]
@@ -227,6 +252,37 @@ static void df_pwl_table(double *lp, int n, const double *v, const double *f, do
 
 
 def model_description(card, ident, guid, names, values, tunable, has_t, model) -> str:
+    """The FMI 2.0 ``modelDescription.xml`` of the card's co-simulation FMU.
+
+    Variables: input x [m] (value reference 0), output F [N] (1), the optional input temperature
+    [K] (2), outputs piston displacement [m] (3) and velocity [m/s] (4), and the card's
+    parameters from value reference 100 on (units and meanings from the card).
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    ident : str
+        Model identifier (:func:`model_identifier`).
+    guid : str
+        The FMU's GUID.
+    names : list of str
+        Parameter names, in value-reference order.
+    values : dict
+        Parameter values (SI).
+    tunable : sequence of bool
+        Per parameter, in the order of ``names``: whether it can be changed at run time
+        (parameters compiled into the law table cannot).
+    has_t : bool
+        Whether the model takes a temperature input.
+    model : DamperModel
+        The card's model (units and meanings of the parameters are read from the card).
+
+    Returns
+    -------
+    str
+        The XML text.
+    """
     units = {"m", "N", "m/s"} | ({"K"} if has_t else set())
     var = []
 
@@ -296,6 +352,30 @@ def model_description(card, ident, guid, names, values, tunable, has_t, model) -
 
 
 def build(card, path: Path, force: bool = False) -> Path:
+    """Generate, compile (gcc) and package the card's FMI 2.0 co-simulation FMU (linux64).
+
+    The archive holds the model description, the shared library, its C sources, the card and
+    an HTML page; it is written atomically.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    path : Path
+        Output ``.fmu`` file.
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    ExportError
+        Without a C compiler or FMPy's FMI headers, or when gcc fails.
+    """
     path = check_writable(path, force)
     gen = generate(card)
     ident = gen["identifier"]

@@ -5,6 +5,22 @@ from dampfit.models.exporters import Exporter, register_exporter
 
 
 def write(card, path, force=False):
+    """Write the card itself (``dampfit-card/1`` JSON) atomically.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    path : Path
+        Output file.
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     return card.save(path, force=force)
 
 

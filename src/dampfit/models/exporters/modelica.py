@@ -71,6 +71,23 @@ def _slope_at_zero(vp, fp, s_lo, s_hi, side: int) -> float:
 
 
 def text(card, name: str | None = None) -> str:
+    """The card as a Modelica model of the whole damper.
+
+    Series spring (with free play), the dashpot law as its table, friction, gas spring and the
+    valve states, in SI units; input the displacement x [m], output the force F [N].
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    name : str, optional
+        Model name in the file (from the file name when written).
+
+    Returns
+    -------
+    str
+        The ``.mo`` text.
+    """
     model, values = card.build()
     spec = model.compile(values)
     p = spec.p
@@ -270,6 +287,22 @@ def text(card, name: str | None = None) -> str:
 
 
 def write(card, path, force=False):
+    """Write the ``.mo`` file atomically, the model named after the file's stem.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    path : Path
+        Output file.
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     return atomic_write(path, text(card, name=path.stem), force=force, encoding="utf-8")
 
 

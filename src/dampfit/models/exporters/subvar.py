@@ -33,6 +33,21 @@ def _line(name: str, val: float, comment: str) -> str:
 
 
 def text(card) -> str:
+    """The card as a Simpack subvar file for a series spring-damper (force element 86).
+
+    Series stiffness in tension and compression [N/m], the damping at zero velocity [N s/m],
+    every card parameter, and the F-v input function as velocity [m/s] -> force [N] points.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+
+    Returns
+    -------
+    str
+        The file's ASCII text.
+    """
     vel, force = fv_curve(card)
     out = [FIRST_LINE, "", "!" + "*" * 78]
     out += [f"! {n}" for n in summary_lines(card)]
@@ -60,6 +75,22 @@ def text(card) -> str:
 
 
 def write(card, path, force=False):
+    """Write the ``.subvar`` file atomically.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    path : Path
+        Output file.
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     return atomic_write(path, text(card), force=force, encoding="ascii")
 
 

@@ -12,6 +12,26 @@ from dampfit.models.exporters.common import one_line
 
 
 def write(card, path, force=False):
+    """Write the folder ``fv.csv``, ``kstar.csv`` and ``tables.json``, all or nothing.
+
+    ``fv.csv``: velocity [m/s], rebound force [N], compression force [N]; ``kstar.csv``:
+    frequency [Hz], K' and K'' [N/m] at the card's amplitude.  The card is characterised first
+    when it lacks these tables.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    path : Path
+        Output folder.
+    force : bool
+        Replace an existing folder.
+
+    Returns
+    -------
+    Path
+        The folder written.
+    """
     if card.fv_table is None or card.kstar is None:
         card.characterise()
     fv = card.fv_table
