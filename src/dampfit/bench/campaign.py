@@ -28,6 +28,13 @@ class Excitation:
     mean: float = 0.0
 
     def as_dict(self) -> dict:
+        """The excitation in the units of the tables and JSON.
+
+        Returns
+        -------
+        dict
+            ``amplitude_mm``, ``frequency_hz``, ``velocity_mms``, ``mean_position_mm``.
+        """
         return {"amplitude_mm": self.amplitude * 1e3, "frequency_hz": self.frequency,
                 "velocity_mms": self.velocity * 1e3, "mean_position_mm": self.mean * 1e3}
 
@@ -79,18 +86,76 @@ class OperatingPoint:
 
     @property
     def unit(self) -> str:
+        """SI unit of the input: ``"A"`` for a current, ``"V"`` for a voltage.
+
+        Returns
+        -------
+        str
+        """
         return "A" if self.quantity == "current" else "V"
 
     def label(self) -> str:
+        """The operating point as printed, e.g. ``"0.87 V"`` (4 significant digits).
+
+        Returns
+        -------
+        str
+        """
         return f"{self.value:.4g} {self.unit}"
 
     def as_dict(self) -> dict:
+        """The operating point for the JSON outputs.
+
+        Returns
+        -------
+        dict
+            ``value`` (SI), ``unit``, ``quantity``, ``spread`` (standard deviation, SI) and
+            ``source``.
+        """
         return {"value": self.value, "unit": self.unit, "quantity": self.quantity,
                 "spread": self.spread, "source": self.source}
 
 
 @dataclass
 class Test:
+    """One bench test: a record of time, displacement and force, conditioned or not.
+
+    Parameters
+    ----------
+    name : str
+        Test name (from the plan, or the file).
+    t : ndarray
+        Sample times [s].
+    x : ndarray
+        Displacement [m], + = extension.
+    force : ndarray
+        Force [N], + = tension.
+    temperature : ndarray, optional
+        Oil or surface temperature [K], per sample.
+    channels : dict of str to ndarray
+        Further channels per sample (a control input, raw volts ...).
+    nominal : Excitation, optional
+        The test's nominal excitation (planned, or measured by the conditioning).
+    source : str
+        The file (and record) it came from.
+    start_s : float
+        Its start in the source record's time base [s].
+    evaluated : tuple of float, optional
+        The steady-state window [s] in ``t`` on which residuals and characteristics are taken.
+    conditioning : list of str
+        What the conditioning did, in words.
+    quality : list of str
+        Quality findings (noise, clipping, dropouts ...).
+    meta : dict
+        Further facts about the test.
+    control : OperatingPoint, optional
+        The control input (MR damper current or voltage), if any.
+
+    Raises
+    ------
+    ValueError
+        If time, displacement, force (or temperature) differ in length.
+    """
     name: str
     t: np.ndarray                       # s
     x: np.ndarray                       # m, + = extension
@@ -122,10 +187,22 @@ class Test:
 
     @property
     def duration(self) -> float:
+        """Length of the record [s] (0 for an empty one).
+
+        Returns
+        -------
+        float
+        """
         return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
 
     @property
     def sample_rate(self) -> float:
+        """Mean sample rate [Hz] (0 for fewer than two samples).
+
+        Returns
+        -------
+        float
+        """
         return float((len(self.t) - 1) / self.duration) if len(self.t) > 1 else 0.0
 
     def window(self, a: float, b: float) -> "Test":
@@ -156,6 +233,22 @@ def number_duplicates(tests: list[Test]) -> set[str]:
 
 @dataclass
 class Campaign:
+    """The tests of one campaign, in order; tests sharing a name are numbered ``name#N``.
+
+    Parameters
+    ----------
+    tests : list of Test
+        The tests.
+    meta : dict
+        Facts about the campaign (source, reader, options).
+    warnings : list of str
+        What the reading and conditioning said, in words (a line about numbered names added).
+
+    Notes
+    -----
+    Iterates over its tests; ``campaign["name"]`` finds a test by name, ``campaign[i]`` by
+    position.
+    """
     tests: list[Test]
     meta: dict = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
@@ -181,4 +274,10 @@ class Campaign:
         return self.tests[key]
 
     def names(self) -> list[str]:
+        """The test names, in order.
+
+        Returns
+        -------
+        list of str
+        """
         return [t.name for t in self.tests]

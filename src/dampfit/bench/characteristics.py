@@ -20,6 +20,25 @@ from dampfit.bench.condition import loop_work
 
 
 def characteristics(test: Test) -> dict:
+    """The engineering characteristics of a test's evaluated (steady) cycles.
+
+    The forces at peak velocity are the medians of the force where the piston passes
+    mid-stroke (within 10 % of the amplitude of the mean position), per direction.
+
+    Parameters
+    ----------
+    test : Test
+        A conditioned test with its nominal excitation.
+
+    Returns
+    -------
+    dict
+        ``peak_force_rebound_n``, ``peak_force_compression_n`` (None when that direction has no
+        sample near mid-stroke), ``max_force_n``, ``min_force_n`` [N], ``energy_per_cycle_j``
+        [J], ``c_eq_ns_per_m`` = E / (pi omega A^2) [N s/m], and when the first harmonic can be
+        fitted ``k_storage_n_per_m``, ``k_loss_n_per_m`` [N/m] and ``loss_angle_deg``.  Empty
+        for a test without a nominal excitation or with fewer than 10 samples.
+    """
     s = test.steady()
     n = test.nominal
     if n is None or len(s.t) < 10:

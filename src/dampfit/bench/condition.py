@@ -65,6 +65,35 @@ NON_SINE = 0.03
 
 @dataclass
 class ConditionOptions:
+    """How raw records are cut into tests and conditioned (``dampfit ingest`` flags).
+
+    Parameters
+    ----------
+    keep_ramps : bool
+        Keep the ramps at the start and end of a test.
+    settle_cycles : int
+        Cycles after the ramp dropped as settling.
+    min_cycles : int
+        Whole steady cycles a test needs after its ramp.
+    keep_cycles : int
+        Settle cycles are dropped only while this many remain.
+    sign_fix : bool
+        Flip the force of a file whose loop work is negative (an inverted convention).
+    mid : float, optional
+        Mid-stroke position [m] in the raw record; None: found from the record.
+    keep_mean : bool
+        Keep the raw displacement (no mean removal).
+    tolerance : float
+        Relative tolerance of half-cycle durations within one steady group.
+    amplitude_tolerance : float
+        Relative tolerance of half-cycle amplitudes within one steady group.
+    gap_factor : float
+        A sample interval longer than this times the median one is a gap.
+    names : list of str, optional
+        Test names to use, in order (from a plan or manifest).
+    control : str, optional
+        The control input stated for every test (``"0.87V"``).
+    """
     keep_ramps: bool = False
     settle_cycles: int = 1
     min_cycles: int = 1                # whole steady cycles a test needs (after the ramp)
@@ -775,6 +804,21 @@ def resample_for_fit(test: Test, points_per_cycle: int = 200) -> Test:
 
 
 def condition_records(records: list[RawRecord], opts: ConditionOptions | None = None) -> Campaign:
+    """Condition raw records into one campaign of tests.
+
+    Parameters
+    ----------
+    records : list of RawRecord
+        What the readers returned.
+    opts : ConditionOptions, optional
+        Conditioning options (defaults when None).
+
+    Returns
+    -------
+    Campaign
+        The tests of all records, names shared by one file's tests numbered, and the
+        conditioning's warnings.
+    """
     tests, warnings = [], []
     for rec in records:
         ts, ws = condition(rec, opts)

@@ -64,6 +64,18 @@ class Drive:
     test_windows: list[tuple[int, float, float]]  # (test index, start, end) [s]
 
     def test_slice(self, i: int) -> slice:
+        """The samples of one test of the plan.
+
+        Parameters
+        ----------
+        i : int
+            Position of the test in ``test_windows``.
+
+        Returns
+        -------
+        slice
+            Into ``t`` and ``x``: the samples from the test's start to its end [s], both included.
+        """
         _, a, b = self.test_windows[i]
         ia = int(np.searchsorted(self.t, a - 1e-9))
         ib = int(np.searchsorted(self.t, b + 1e-9, side="right"))
@@ -116,6 +128,20 @@ def write_drive_profile(drive: Drive, path, force: bool = False):
 
 
 def segment_table(drive: Drive) -> list[dict]:
+    """The drive's segments as table rows, one per phase of each test (ramp_in, settle,
+    evaluated, ramp_out).
+
+    Parameters
+    ----------
+    drive : Drive
+        A sampled drive.
+
+    Returns
+    -------
+    list of dict
+        ``test``, ``phase``, ``start_s``, ``end_s`` [s], and the test's ``amplitude_mm``,
+        ``frequency_hz``, ``velocity_mms`` and ``mean_mm``.
+    """
     rows = []
     for s in drive.segments:
         test = drive.plan.tests[s.test_index]
@@ -127,6 +153,22 @@ def segment_table(drive: Drive) -> list[dict]:
 
 
 def write_segment_table(drive: Drive, path, force: bool = False):
+    """Write the segment table (:func:`segment_table`) as CSV, atomically.
+
+    Parameters
+    ----------
+    drive : Drive
+        A sampled drive.
+    path : str or Path
+        Output file (``plan --segments``).
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     rows = segment_table(drive)
     cols = list(rows[0])
     lines = [",".join(cols)] + [",".join(f"{r[c]}" if not isinstance(r[c], float) else

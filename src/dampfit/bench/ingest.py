@@ -27,6 +27,22 @@ from dampfit.bench.record import IngestError, RawRecord
 
 @dataclass
 class IngestOptions:
+    """Everything ``ingest`` needs besides the paths: one option set per stage.
+
+    Parameters
+    ----------
+    text : TextOptions
+        Delimited-text and table reading (columns, units, maps).
+    can : CanOptions
+        CAN log decoding (DBC, signals, latency shifts).
+    condition : ConditionOptions
+        Cutting records into tests and conditioning them.
+    names : list of str, optional
+        Test names in the order the tests were run (e.g. from the plan), for files that carry
+        none.
+    strict : bool
+        A file that yields no test is an error, not a warning naming it.
+    """
     text: TextOptions = field(default_factory=TextOptions)
     can: CanOptions = field(default_factory=CanOptions)
     condition: ConditionOptions = field(default_factory=ConditionOptions)
@@ -120,6 +136,25 @@ register_reader("mdf", (".mf4", ".mdf", ".mf3"), _read_mdf, _is_analog_mdf)
 
 
 def reader_for(path: Path) -> tuple[str, Reader]:
+    """The registered reader for a file, chosen by suffix (and its ``accepts`` check).
+
+    A file of an unknown suffix is read as delimited text.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    tuple of (str, callable)
+        The reader's name and function ``fn(path, options) -> list[RawRecord]``.
+
+    Raises
+    ------
+    IngestError
+        If no reader takes the file.
+    """
     suf = path.suffix.lower()
     for name, sufs, fn, accepts in _READERS:
         if suf in sufs and (accepts is None or accepts(path)):

@@ -45,6 +45,22 @@ RIGS = {
 
 @dataclass(frozen=True)
 class Check:
+    """One test's demand against one limit of the rig.
+
+    Parameters
+    ----------
+    test : str
+        Test name.
+    quantity : str
+        What is checked (``stroke_mm``, ``velocity_mms``, ``acceleration_ms2``,
+        ``frequency_hz``, ``force_kn``, ...).
+    value : float
+        The test's peak demand, in ``unit``.
+    limit : float
+        The rig's limit, in ``unit``.
+    unit : str
+        Unit of both.
+    """
     test: str
     quantity: str
     value: float
@@ -58,10 +74,22 @@ class Check:
 
     @property
     def margin_pct(self) -> float:
+        """The margin as a percentage of the limit (negative: the limit is exceeded).
+
+        Returns
+        -------
+        float
+        """
         return 100.0 * self.margin / self.limit
 
     @property
     def ok(self) -> bool:
+        """Whether the demand is within the limit (to a relative 1e-12).
+
+        Returns
+        -------
+        bool
+        """
         return self.value <= self.limit * (1 + 1e-12)
 
 

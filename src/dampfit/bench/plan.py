@@ -34,6 +34,29 @@ class Cycle:
     @classmethod
     def of(cls, amplitude: float | None = None, frequency: float | None = None,
            velocity: float | None = None, where: str = "cycle") -> "Cycle":
+        """A sine cycle from any two of amplitude, frequency and peak velocity (v = 2 pi f A).
+
+        Parameters
+        ----------
+        amplitude : float, optional
+            Amplitude A [m] (half of peak-to-peak).
+        frequency : float, optional
+            Frequency f [Hz].
+        velocity : float, optional
+            Peak velocity v [m/s].
+        where : str
+            What to name in an error message (the test, the plan file's table).
+
+        Returns
+        -------
+        Cycle
+            With the third quantity computed and ``defined_by`` naming the two given.
+
+        Raises
+        ------
+        PlanError
+            Unless exactly two are given, each finite and positive.
+        """
         given = {k: v for k, v in (("amplitude", amplitude), ("frequency", frequency),
                                    ("velocity", velocity)) if v is not None}
         if len(given) != 2:
@@ -56,6 +79,12 @@ class Cycle:
 
     @property
     def period(self) -> float:
+        """The period 1/f [s].
+
+        Returns
+        -------
+        float
+        """
         return 1.0 / self.frequency
 
     @property
@@ -95,18 +124,42 @@ class TestSpec:
 
     @property
     def amplitude(self) -> float:
+        """Amplitude A [m] of the test's cycle.
+
+        Returns
+        -------
+        float
+        """
         return self.cycle.amplitude
 
     @property
     def frequency(self) -> float:
+        """Frequency f [Hz] of the test's cycle.
+
+        Returns
+        -------
+        float
+        """
         return self.cycle.frequency
 
     @property
     def velocity(self) -> float:
+        """Peak velocity 2 pi f A [m/s] of the test's cycle.
+
+        Returns
+        -------
+        float
+        """
         return self.cycle.velocity
 
     @property
     def total_cycles(self) -> float:
+        """All cycles the test runs: two ramps, the settle cycles and the evaluated ones.
+
+        Returns
+        -------
+        float
+        """
         return 2 * self.ramp_cycles + self.settle_cycles + self.cycles
 
     @property
@@ -126,6 +179,17 @@ class TestSpec:
         return out
 
     def with_(self, **kw) -> "TestSpec":
+        """A copy with some fields replaced (``dataclasses.replace``).
+
+        Parameters
+        ----------
+        **kw
+            Field names and their new values.
+
+        Returns
+        -------
+        TestSpec
+        """
         return replace(self, **kw)
 
 

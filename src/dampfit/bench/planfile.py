@@ -45,6 +45,7 @@ TEST_KEYS = {"name", "amplitude_mm", "frequency_hz", "velocity_mms", "cycles", "
 
 
 class PlanFileError(PlanError):
+    """A plan file that cannot be read: the message names the file, the table and the key."""
     pass
 
 
@@ -67,6 +68,28 @@ def _check_keys(table: dict, allowed: set[str], message: str) -> None:
 
 
 def plan_from_dict(doc: dict, where: str = "plan") -> Plan:
+    """A plan from the parsed TOML of a plan file (units in the key names).
+
+    Parameters
+    ----------
+    doc : dict
+        ``{"plan": {name, sample_rate_hz, pause_s, description, source}, "test": [...]}``, each
+        test with two of ``amplitude_mm``, ``frequency_hz``, ``velocity_mms`` and optional
+        ``cycles``, ``ramp_cycles``, ``settle_cycles``, ``mean_mm``, ``exposes``, ``group``,
+        ``note``.
+    where : str
+        What to name in error messages (the file).
+
+    Returns
+    -------
+    Plan
+        In SI units.
+
+    Raises
+    ------
+    PlanFileError
+        On an unknown key, a value of the wrong type or a non-finite number.
+    """
     if not isinstance(doc, dict):
         raise PlanFileError(f"{where}: expected a table")
     unknown = set(doc) - {"plan", "test"}
@@ -137,6 +160,19 @@ def _user(v: float) -> float:
 
 
 def plan_to_dict(plan: Plan) -> dict:
+    """The plan as a plan file's document: each test with the two quantities it was defined by.
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan.
+
+    Returns
+    -------
+    dict
+        ``{"plan": {...}, "test": [...]}`` in the file's units (mm, Hz, mm/s), 12 significant
+        digits, so that it parses back to the same plan.
+    """
     head = {"name": plan.name, "sample_rate_hz": plan.sample_rate, "pause_s": plan.pause}
     if plan.description:
         head["description"] = plan.description
@@ -164,6 +200,22 @@ def plan_to_dict(plan: Plan) -> dict:
 
 
 def load_plan(path: str | Path) -> Plan:
+    """Read a TOML plan file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The plan file.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    PlanFileError
+        For a missing file, one that is not UTF-8 or not TOML, or a bad plan.
+    """
     path = Path(path)
     if not path.is_file():
         raise PlanFileError(f"{path}: no such plan file")
@@ -177,10 +229,37 @@ def load_plan(path: str | Path) -> Plan:
 
 
 def dumps_plan(plan: Plan) -> str:
+    """The plan as TOML text, with a header comment on its units.
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan.
+
+    Returns
+    -------
+    str
+    """
     header = (f"# dampfit plan file: {plan.name}\n# units are in the key names; give any two of "
               "amplitude_mm, frequency_hz, velocity_mms per test\n")
     return header + tomli_w.dumps(plan_to_dict(plan))
 
 
 def save_plan(plan: Plan, path: str | Path, force: bool = False) -> Path:
+    """Write the plan as a TOML plan file, atomically.
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan.
+    path : str or Path
+        Output file (``plan --save``).
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
     return atomic_write(path, dumps_plan(plan), force=force)

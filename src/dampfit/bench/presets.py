@@ -135,6 +135,23 @@ PRESETS = {
 
 
 def preset(name: str) -> Plan:
+    """A preset plan by name (``dampfit plan --list``).
+
+    Parameters
+    ----------
+    name : str
+        ``ifsd-paper``, ``pdyd-paper``, ``crh380b-4hz``, ``yaw-damper-full`` or
+        ``en13802-routine``.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    PlanError
+        For an unknown name, listing the presets.
+    """
     try:
         return PRESETS[name]()
     except KeyError:
@@ -169,10 +186,34 @@ def _fmt(v: float) -> str:
 
 
 def printed_decimals(s: str) -> int:
+    """Number of decimals a value is printed with in a paper's table (``"0.637"`` -> 3).
+
+    Parameters
+    ----------
+    s : str
+        The value as printed.
+
+    Returns
+    -------
+    int
+    """
     return len(s.split(".")[1]) if "." in s else 0
 
 
 def round_as_printed(value: float, printed: str) -> float:
+    """A computed value rounded to the decimals of its printed counterpart.
+
+    Parameters
+    ----------
+    value : float
+        The computed value (in the table's unit).
+    printed : str
+        The value as the paper prints it.
+
+    Returns
+    -------
+    float
+    """
     return round(value, printed_decimals(printed))
 
 

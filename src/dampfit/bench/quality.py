@@ -34,6 +34,27 @@ def clip_run(y: np.ndarray, value: float) -> tuple[int, bool]:
 
 
 def assess(test: Test) -> dict:
+    """Data-quality checks of a test; findings in words are appended to ``test.quality``.
+
+    Checks the time base (sample-rate jitter over 1 %, dropouts longer than 2.5 sample
+    periods), clipping of force and displacement (a flat run of 5 samples or more at an extreme
+    that the signal arrives at in steps larger than two quanta), the noise of force and
+    displacement, and over the evaluated cycles the drift of mean force, mean position and
+    temperature.
+
+    Parameters
+    ----------
+    test : Test
+        A conditioned test (changed in place: ``quality`` notes).
+
+    Returns
+    -------
+    dict
+        ``sample_rate_hz``, ``sample_jitter_pct``, ``gaps``, ``longest_gap_s``,
+        ``force_noise_n``, ``displacement_noise_mm``, ``sign_inverted``, and when they apply
+        ``force_clipped``, ``displacement_clipped``, ``force_drift_n``, ``position_drift_mm``,
+        ``temperature_rise_k``.
+    """
     q: dict = {}
     notes = test.quality
     t = test.t

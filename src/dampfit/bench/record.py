@@ -13,6 +13,32 @@ class IngestError(ValueError):
 
 @dataclass
 class RawRecord:
+    """What a reader produces: one record in SI units, before it is cut into tests.
+
+    Parameters
+    ----------
+    source : str
+        The file (and block) it came from.
+    t : ndarray
+        Time [s] relative to the first sample.
+    channels : dict of str to ndarray
+        SI values per sample: ``displacement`` [m], ``force`` [N], ``temperature`` [K], ...
+    columns : dict of str to str
+        Channel -> the source column or CAN signal.
+    units : dict of str to str
+        Channel -> unit as written in the file.
+    start : datetime, optional
+        Absolute time of the first sample, when known.
+    notes : list of str
+        What the reader did.
+    quality : list of str
+        What the reader noticed.
+    meta : dict
+        Further facts (reader name, CAN summary ...).
+    cuts : list of int
+        Sample indices where the record must be cut (a dropout was removed just before them);
+        nothing is joined across them.
+    """
     source: str                         # file (and block) it came from
     t: np.ndarray                       # s, relative to the first sample
     channels: dict[str, np.ndarray]     # SI: displacement [m], force [N], temperature [K], ...
@@ -27,4 +53,15 @@ class RawRecord:
     cuts: list[int] = field(default_factory=list)
 
     def has(self, ch: str) -> bool:
+        """Whether the record has a channel.
+
+        Parameters
+        ----------
+        ch : str
+            Channel name (``"temperature"``).
+
+        Returns
+        -------
+        bool
+        """
         return ch in self.channels

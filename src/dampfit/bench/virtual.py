@@ -56,6 +56,14 @@ class BenchTerms:
     delay: float = 0.0                # s force-channel delay
 
     def elements(self) -> dict[str, dict[str, float]]:
+        """The measurement-chain elements these terms add to a model, with their values.
+
+        Returns
+        -------
+        dict
+            Element name -> ``{parameter: value}`` (SI): ``inertia`` (``mass`` [kg]), ``offset``
+            (``offset`` [N]), ``channel_delay`` (``delay`` [s]); only the non-zero ones.
+        """
         out = {}
         if self.moving_mass:
             out["inertia"] = {"mass": self.moving_mass}

@@ -32,6 +32,23 @@ COUNTER_NAMES = ("counter", "cnt", "rollingcounter", "alivecounter", "msgcounter
 
 @dataclass
 class CanOptions:
+    """How a CAN log is decoded.
+
+    Parameters
+    ----------
+    dbc : str, optional
+        The DBC file (``--dbc``).
+    signals : dict of str to str
+        Channel -> ``"Message.Signal"`` (``--signal``, ``--signal-map``); channels not named
+        are found by signal name and unit.
+    shifts : dict of str to float
+        Channel -> latency [s] subtracted from its time stamps (``--shift``, given in ms).
+    time_base : str
+        The channel whose time stamps the others are aligned on.
+    gap_factor : float
+        An interval longer than this times a stream's median period is a gap: no interpolation
+        across it.
+    """
     dbc: str | None = None
     signals: dict[str, str] = field(default_factory=dict)   # channel -> "Message.Signal"
     shifts: dict[str, float] = field(default_factory=dict)  # channel -> seconds to subtract
@@ -41,6 +58,25 @@ class CanOptions:
 
 @dataclass
 class StreamStats:
+    """What one decoded signal stream looked like.
+
+    Parameters
+    ----------
+    message, signal : str
+        The DBC message and signal.
+    frames : int
+        Frames decoded.
+    lost_frames : int
+        Frames missing by the message's rolling counter.
+    duplicates : int
+        Frames whose counter did not advance.
+    gaps : int
+        Intervals longer than ``gap_factor`` times the median period.
+    longest_gap_s : float
+        The longest interval [s].
+    period_s : float
+        The median period [s].
+    """
     message: str
     signal: str
     frames: int = 0
@@ -53,6 +89,29 @@ class StreamStats:
 
 @dataclass
 class CanSummary:
+    """What a CAN log held: frame counts, ids, streams and what alignment dropped.
+
+    Parameters
+    ----------
+    path : str
+        The log.
+    frames, error_frames, remote_frames, fd_frames : int
+        Frame counts (error and remote frames are not decoded).
+    ids : dict
+        ``"0x123"`` -> ``{count, extended, fd, message}``.
+    undecodable : int
+        Frames of a DBC id that could not be decoded (truncated), with an example.
+    undecodable_example : str
+        One such frame, for the message.
+    start : str, optional
+        The absolute start time, when the format records it.
+    duration_s : float
+        Time from the first to the last frame [s].
+    streams : dict of str to StreamStats
+        Per channel.
+    dropped_alignment : dict of str to int
+        Per channel, base samples dropped because they fell in a gap of that stream.
+    """
     path: str
     frames: int = 0
     error_frames: int = 0
@@ -67,6 +126,12 @@ class CanSummary:
     dropped_alignment: dict[str, int] = field(default_factory=dict)
 
     def table(self) -> str:
+        """The summary as text: a head line and one line per id, most frequent first (at most 40).
+
+        Returns
+        -------
+        str
+        """
         rows = [f"  {k:>11} {v['count']:>8} {'29-bit' if v['extended'] else '11-bit'}"
                 f"{' FD' if v['fd'] else '   '}  {v.get('message') or '(not in DBC)'}"
                 for k, v in sorted(self.ids.items(), key=lambda kv: -kv[1]["count"])]
@@ -77,6 +142,12 @@ class CanSummary:
                                                 if len(rows) > 40 else []))
 
     def as_dict(self) -> dict:
+        """The summary for the JSON outputs (streams as dicts).
+
+        Returns
+        -------
+        dict
+        """
         d = {k: v for k, v in self.__dict__.items() if k != "streams"}
         d["streams"] = {k: v.__dict__ for k, v in self.streams.items()}
         return d

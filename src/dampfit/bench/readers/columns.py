@@ -50,6 +50,23 @@ class Options:
 
 @dataclass
 class Column:
+    """One column of a table as a reader found it, before it is assigned to a channel.
+
+    Parameters
+    ----------
+    header : str
+        As written in the file (or a made-up label, ``"column 3"``).
+    name : str
+        The name the channel aliases are matched against (unit stripped).
+    unit : str or None
+        Normalised unit (:func:`dampfit.models.units.norm_unit`), None when none is written.
+    values : ndarray or pandas.Series
+        Float values, or date-time stamps when ``is_time``.
+    is_time : bool
+        Whether the column holds date-time stamps.
+    position : int, optional
+        1-based position for ``--column CH=N`` (None: not addressable by position).
+    """
     header: str                # as written in the file (or a made-up label: "column 3")
     name: str                  # name for the aliases (unit stripped)
     unit: str | None           # normalised unit, or None
@@ -131,6 +148,18 @@ def sidecar_map(path: Path) -> Path | None:
 
 
 def is_column_map(path: Path) -> bool:
+    """Whether a file is a column map by its name (``*.columns.json``, ``.toml`` or ``.csv``), so
+    that a map in a campaign folder is not read as data.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+
+    Returns
+    -------
+    bool
+    """
     return path.name.lower().endswith(MAP_SUFFIXES)
 
 

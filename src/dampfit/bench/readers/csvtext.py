@@ -133,6 +133,33 @@ def _looks_like_units(cells: list[str]) -> bool:
 
 @dataclass
 class Block:
+    """One block of data rows in a delimited-text file, as the sniffer found it.
+
+    Parameters
+    ----------
+    header : list of str
+        Column names (made-up labels for a headerless block).
+    units : list of str, optional
+        A units row below the header, if any.
+    first_line : int
+        1-based line number of the first data line.
+    lines : ndarray
+        1-based line numbers of the data rows, in order.
+    span : tuple of int
+        Byte range of the data rows in the body.
+    meta : list of str
+        Metadata lines above the header.
+    first_row : str
+        The first data line (to parse date-time columns).
+    width : int
+        Fields per row (a trailing delimiter not counted).
+    trailing : bool
+        Whether rows end with a delimiter.
+    odd_words : set
+        Non-numeric cells of its data lines.
+    headerless : bool
+        No header row above the data: columns known by position only.
+    """
     header: list[str]
     units: list[str] | None
     first_line: int          # 1-based line number of the first data line

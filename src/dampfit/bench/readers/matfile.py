@@ -39,6 +39,17 @@ RATE_KEYS = {"fs": 1.0, "rate": 1.0, "samplerate": 1.0, "sample_rate": 1.0, "sam
 
 
 def is_v73(head: bytes) -> bool:
+    """Whether the first bytes of a ``.mat`` file say MATLAB v7.3 (an HDF5 file, read with h5py).
+
+    Parameters
+    ----------
+    head : bytes
+        The file's first 520 bytes or more.
+
+    Returns
+    -------
+    bool
+    """
     return b"MATLAB 7.3" in head[:128] or head[512:520] == b"\x89HDF\r\n\x1a\n"
 
 

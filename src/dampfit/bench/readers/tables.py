@@ -13,6 +13,25 @@ from dampfit.bench.readers.columns import Column, Options, assemble
 
 @dataclass
 class Table:
+    """A table of equal-length columns found in a structured file (MATLAB, TDMS, MDF4).
+
+    Parameters
+    ----------
+    label : str
+        Where in the file it is: a variable, a struct, a group.
+    columns : list of Column
+        Its columns.
+    headerless : bool
+        A plain matrix: columns known by position only.
+    rate : float, optional
+        Sample rate [Hz] from the file (a sample-rate variable), if any.
+    time_default : int, optional
+        Index of the time column the format gives (``wf_increment``, the master channel).
+    notes : list of str
+        What the reader did (transposed, interpolated ...).
+    start : datetime, optional
+        Absolute time of the first sample, when the file gives it.
+    """
     label: str                  # where in the file: a variable, a struct, a group
     columns: list[Column]
     headerless: bool = False    # a plain matrix: columns known by position only

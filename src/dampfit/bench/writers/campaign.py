@@ -37,6 +37,17 @@ START = _dt.datetime(2026, 3, 2, 9, 0, 0)
 
 @dataclass(frozen=True)
 class Column:
+    """One column a CSV dialect writes.
+
+    Parameters
+    ----------
+    header : str
+        Its header cell, as the dialect's lab would write it (``"Kraft [kN]"``).
+    get : callable
+        ``get(test) -> ndarray``: the column's values from a test, in the column's unit.
+    fmt : str
+        Format of one value (``"{:.6f}"``); the decimal separator is replaced afterwards.
+    """
     header: str
     get: Callable[[Test], np.ndarray]
     fmt: str = "{:.6f}"
@@ -52,6 +63,29 @@ def _volts(v: np.ndarray, full_scale: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Dialect:
+    """A CSV dialect of the virtual bench, as a lab's software would write its exports.
+
+    Parameters
+    ----------
+    name : str
+        Dialect name for ``dampfit bench --dialect``.
+    sep : str
+        Field separator.
+    decimal : str
+        Decimal separator.
+    encoding : str
+        Text encoding (``"cp1252"``, ``"utf-8-sig"`` ...).
+    suffix : str
+        File suffix (``".csv"``, ``".dat"``).
+    columns : tuple of Column
+        The columns, in order.
+    units_row : tuple of str, optional
+        A units row written below the header.
+    metadata : callable, optional
+        ``metadata(test, campaign) -> list[str]``: lines written above the header.
+    doc : str
+        One-line description.
+    """
     name: str
     sep: str
     decimal: str
@@ -63,6 +97,20 @@ class Dialect:
     doc: str = ""
 
     def render(self, test: Test, camp: Campaign) -> bytes:
+        """One test as the bytes of a file in this dialect.
+
+        Parameters
+        ----------
+        test : Test
+            The test to write.
+        camp : Campaign
+            Its campaign (for the metadata lines).
+
+        Returns
+        -------
+        bytes
+            The file's content in the dialect's encoding.
+        """
         out = io.StringIO()
         if self.metadata:
             for line in self.metadata(test, camp):
@@ -108,6 +156,13 @@ DIALECTS: dict[str, Dialect] = {}
 
 
 def register_dialect(d: Dialect) -> None:
+    """Register a CSV dialect for the virtual bench (a name registered again is replaced).
+
+    Parameters
+    ----------
+    d : Dialect
+        The dialect.
+    """
     DIALECTS[d.name] = d
 
 
@@ -148,6 +203,19 @@ register_dialect(Dialect(
 
 
 def test_record(test: Test) -> dict:
+    """A test's entry in a campaign's ``manifest.json``.
+
+    Parameters
+    ----------
+    test : Test
+        The test.
+
+    Returns
+    -------
+    dict
+        ``name``, ``start_s``, ``samples``, ``duration_s``, the nominal excitation
+        (:meth:`Excitation.as_dict`), ``evaluated_s`` when marked, and the test's ``meta``.
+    """
     n = test.nominal
     rec = {"name": test.name, "start_s": test.start_s, "samples": len(test.t),
            "duration_s": test.duration}

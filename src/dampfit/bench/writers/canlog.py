@@ -20,6 +20,21 @@ BENCH_DBC = _shipped("bench.dbc")
 
 @dataclass(frozen=True)
 class CanSettings:
+    """How the virtual bench's logger puts the channels on the bus.
+
+    Parameters
+    ----------
+    displacement_rate : float
+        Frame rate of the displacement message [Hz].
+    force_rate : float
+        Frame rate of the force message [Hz].
+    temperature_rate : float
+        Frame rate of the temperature message [Hz].
+    force_latency : float
+        Time between a force sample and its frame on the bus [s].
+    channel : int
+        The CAN channel number written in the log.
+    """
     displacement_rate: float = 500.0   # Hz
     force_rate: float = 1000.0         # Hz
     temperature_rate: float = 10.0     # Hz
