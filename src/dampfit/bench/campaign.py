@@ -49,7 +49,7 @@ _NAME_RE = re.compile(r"(?:^|(?<=[_\-\s@]))(\d+(?:[.,p]\d+)?)(mA|mV|A|V)(?=$|[_\
 
 def parse_control(text: str) -> tuple[float, str]:
     """'0.87V' -> (0.87, 'voltage'); '500mA' -> (0.5, 'current'): SI value and quantity
-    (:func:`models.control.parse_input`; a ValueError when it is not one)."""
+    (:func:`dampfit.models.control.parse_input`; a ValueError when it is not one)."""
     from dampfit.models.control import parse_input
 
     return parse_input(text)

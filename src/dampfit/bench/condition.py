@@ -1,4 +1,4 @@
-r"""Conditioning: raw records into the tests of a :class:`~bench.campaign.Campaign`.
+r"""Conditioning: raw records into the tests of a :class:`~dampfit.bench.campaign.Campaign`.
 
 1. **Pieces.** A record is cut at gaps in its time base (an interval longer than 5 median
    sample periods): nothing is interpolated across a gap.

@@ -194,7 +194,7 @@ def run_control_plan(plan: Plan, model, law, inputs, params=None, daq: DAQ = DAQ
                      control_noise: float = 0.0, offsets=None) -> ControlRun:
     """A virtual MR damper (or any device whose parameters follow a control input): ``plan``
     run once per value of ``inputs`` (SI: A for a current, V for a voltage) on ``model`` with
-    the parameters ``law.values_at(u, params)`` (``law`` a :class:`models.control.ControlLaw`,
+    the parameters ``law.values_at(u, params)`` (``law`` a :class:`dampfit.models.control.ControlLaw`,
     the truth).  Each test records a ``control`` channel (the input plus white noise of RMS
     ``control_noise``) and carries its operating point; test names get ``@<input>``.
     ``offsets``: a load-cell offset [N] per operating point (the zero drifting between runs),

@@ -100,7 +100,7 @@ class Card:
     control: dict | None = None
 
     def control_law(self):
-        """The card's :class:`models.control.ControlLaw`, or None."""
+        """The card's :class:`dampfit.models.control.ControlLaw`, or None."""
         if self.control is None:
             return None
         from dampfit.models.control import ControlLaw
@@ -114,7 +114,7 @@ class Card:
                     measurement: dict[str, dict] | None = None, provenance: dict | None = None,
                     characterise: bool = True, correlation: dict | None = None,
                     control=None) -> "Card":
-        """``control``: a :class:`models.control.ControlLaw` (or its dict) for a device whose
+        """``control``: a :class:`dampfit.models.control.ControlLaw` (or its dict) for a device whose
         parameters follow a control input; ``values`` are then those of one operating point
         (the F-v table and K* are characterised there)."""
         m = get_model(model)
@@ -302,7 +302,7 @@ def damper_model(model: DamperModel) -> DamperModel:
 
 
 def load_card(path: str | Path) -> Card:
-    """The card in ``path``, checked against ``dampfit-card/1`` (:mod:`models.cardschema`):
+    """The card in ``path``, checked against ``dampfit-card/1`` (:mod:`dampfit.models.cardschema`):
     a CardError naming the file and the part when it does not match."""
     doc = read_card_json(path)
     check_card(doc, str(path))

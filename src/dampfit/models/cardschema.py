@@ -1,7 +1,7 @@
 """Reading and checking a damper card against its schema ``dampfit-card/1``
 (docs/card-schema.md), once, where it is loaded: every command that takes a card
 (simulate, export, vehicle, kstar, accept, plan, bench) gets it through
-:func:`models.card.load_card`, which calls :func:`read_card_json` and :func:`check_card`.
+:func:`dampfit.models.card.load_card`, which calls :func:`read_card_json` and :func:`check_card`.
 
 A card that does not match is refused with one line naming the file and the part, e.g.
 ``card.json: fv_table: expected an object with 'velocity_m_per_s', 'force_rebound_n' and

@@ -1,6 +1,6 @@
 r"""Composed damper models and the registry of named models.
 
-A :class:`DamperModel` is an ordered list of :mod:`models.elements` with their public parameter
+A :class:`DamperModel` is an ordered list of :mod:`dampfit.models.elements` with their public parameter
 names.  Named models (``maxwell``, ``ifsd``...) are recipes; any model can be extended by element
 names, as in ``get_model("maxwell+friction+gas_spring")``.
 

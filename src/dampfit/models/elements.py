@@ -1,7 +1,7 @@
 r"""Model elements: small building blocks composed into damper models.
 
 Every element declares its parameters (name, SI unit, bounds, meaning) and how it fills the
-slots of the compiled kernel (:mod:`models.kernel`).  Elements come in roles:
+slots of the compiled kernel (:mod:`dampfit.models.kernel`).  Elements come in roles:
 
 ============  ===========================================================================
 role          meaning
@@ -367,7 +367,7 @@ _BILINEAR = (
 
 @register_element
 class BilinearLaw(Element):
-    r"""Asymmetric bilinear dashpot with blow-off (see :func:`models.laws.bilinear`)."""
+    r"""Asymmetric bilinear dashpot with blow-off (see :func:`dampfit.models.laws.bilinear`)."""
 
     name = "bilinear"
     role = "law"
@@ -526,7 +526,7 @@ _ELEMENTS[TableLaw.name] = TableLaw
 @register_element
 class Friction(Element):
     r"""Dry (seal) friction :math:`F = f_c\,g(v/v_\epsilon)`, g the piecewise-linear algebraic
-    sigmoid of :func:`models.laws.coulomb_friction` (u / sqrt(1 + u^2) within 0.1 % of f_c),
+    sigmoid of :func:`dampfit.models.laws.coulomb_friction` (u / sqrt(1 + u^2) within 0.1 % of f_c),
     v_eps = 1 mm/s: +f_c in rebound, -f_c in compression, the loop work of a sine of amplitude
     A is 4 A f_c per cycle."""
 

@@ -140,7 +140,7 @@ _NF = len(FRICTION_U)
 @njit(cache=True, error_model="numpy")
 def friction_piece(v, dirn, fc, fcc, veps, ramp):
     """Dry friction f_c g(v / v_eps) for v > 0 and fcc g(v / v_eps) for v < 0 (rebound and
-    compression levels), g the piecewise-linear sigmoid of :func:`models.laws.coulomb_friction`:
+    compression levels), g the piecewise-linear sigmoid of :func:`dampfit.models.laws.coulomb_friction`:
     force, slope and the velocity interval of the linear piece at v (at a breakpoint the piece
     on the side ``dirn`` points to).  With ``ramp`` > 0 g is the saturation min(|u|, 1) sign u
     instead: the friction rises linearly up to v_eps and stays at its level beyond."""

@@ -4,7 +4,7 @@ Sign convention (ARCHITECTURE.md §3): positive velocity = rebound (extension), 
 tension.  Every dashpot law is odd-ish: F(0) = 0, F > 0 for v > 0, strictly increasing.
 
 These numpy functions are the reference definitions.  The simulation kernel
-(:mod:`models.kernel`) evaluates the same laws in compiled scalar form; the tests check that
+(:mod:`dampfit.models.kernel`) evaluates the same laws in compiled scalar form; the tests check that
 the two agree.
 
 Units: v [m/s], F [N], c [N s/m], k [N/m], x, delta, play [m], T [K], kappa [1/K].

@@ -59,7 +59,7 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     """Largest internal sub-step [s] for a compiled model.
 
     Massless models are integrated exactly on each linear piece of the law and the spring
-    (:func:`models.kernel._exact_substep`): their step is set by what is *not* exact — the
+    (:func:`dampfit.models.kernel._exact_substep`): their step is set by what is *not* exact — the
     valve states, held over a sub-step and corrected at its end — never by the stiffness: a
     tenth of the FSD valve's time constant, a quarter of the position valve's ramp width per
     m/s; without valves none (one step per sample: the temperature, input or thermal mass,

@@ -3,7 +3,7 @@
 A reader hands over its columns (header as written, name and unit parsed from it or from the
 file's own unit property, values) and :func:`assemble` decides which column is which channel
 (``--column`` by name or by 1-based position, else the English/German name aliases of
-:mod:`models.units`, engineering columns before raw volts), converts to SI and checks the time
+:mod:`dampfit.models.units`, engineering columns before raw volts), converts to SI and checks the time
 base.  Column maps (``--column-map FILE``, or ``FILE.columns.json|toml|csv`` beside a data
 file) name the columns of files that carry no names, the way ``--signal-map`` names CAN
 signals::

@@ -9,7 +9,7 @@ aliases, preferring engineering columns over raw volts, and converted to SI.  Ov
 ``columns={"force": "Force (N)"}``, ``units={"force": "kN"}``, ``flip={"force"}``,
 ``rate=...`` when there is no time column.  A file without a header row (MATLAB
 ``save -ascii``) is read with its columns named by 1-based position (``columns={"force": "4"}``)
-or by a column map beside it (see :mod:`bench.readers.columns`); without either, the error
+or by a column map beside it (see :mod:`dampfit.bench.readers.columns`); without either, the error
 shows its first rows and the flags to pass.
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Writers of recorded data, beside the readers (:mod:`bench.readers`): campaign folders in
+"""Writers of recorded data, beside the readers (:mod:`dampfit.bench.readers`): campaign folders in
 realistic CSV dialects (:mod:`.campaign`) and CAN logs (:mod:`.canlog`)."""
 from dampfit.bench.writers.campaign import (DIALECTS, START, Dialect, register_dialect, test_record,
                                             write_campaign)
