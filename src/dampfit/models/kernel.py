@@ -15,19 +15,39 @@ the oil temperature.  The equations of motion are
 
 and for m = 0 the algebraic constraint G = 0 (a stiff index-1 DAE, time constant c/k of
 1-5 ms for a yaw damper).  The output force (tension positive) is the series-spring force
-s(x - x_d), i.e. the force at the driven end.  For a rigid model (no series spring) the piston
-follows x exactly and F = f_v(dx/dt) + f_p(x), with dx/dt from a second-order backward
-difference (causal, so the co-simulation step equals the batch run).
+s(x - x_d), i.e. the force at the driven end.
 
-Integration: every sample interval is split into ``ceil(dt / h_max)`` equal sub-steps with x
-interpolated linearly; each sub-step is the implicit trapezoidal rule, whose unknown, the
-piston velocity at the end of the sub-step, solves one scalar monotone equation
-R(v) = 0 (dR/dv > 0 for every admissible parameter set), found by Newton's method safeguarded
-by bisection.  h_max is chosen from the model's smallest time constant (models.simulate), so the
-amplification factor of the stiff mode stays positive (no ringing).
+Integration: three schemes, chosen by the compiled model (see :func:`advance`).
 
-Valve and thermal states are advanced explicitly once per sub-step (they evolve on time scales
-of 10 ms to minutes):
+- Massless models with a series spring (maxwell, ifsd, pdyd, equivalent, ...): integrated
+  *exactly*, with no step size set by the stiffness.  Over a sample interval the input is the
+  causal quadratic through this sample and the last two (linear on the first step), so that a
+  stiff damper sees the velocity at the sample rather than the interval's mean velocity half a
+  sample earlier.  Every law reaches the kernel as a piecewise-linear table (curved laws finely
+  tabulated by models.elements, the friction sigmoid interpolated at fixed points).  On one
+  linear piece of the spring, s = k (d - delta), and of the dissipative force,
+  f = a + b v_d, the constraint with d = x - x_d is the linear ODE
+  b d' = A + B t + C t^2 - K d, solved in closed form (:func:`_exact_substep`: a quadratic
+  particular solution plus exp(-K t / b)).  Where the solution leaves the piece (a law
+  breakpoint, the free play, the tension/compression switch of the spring) the crossing time
+  is located and the next piece taken, every piece the interval crosses
+  (:func:`_exact_events`).  The cost therefore does not depend on b / K, which may be
+  nanoseconds or seconds.  Without valves there is one sub-step per sample; valve states
+  set a sub-step (models.simulation.internal_step: a tenth of tau_valve, a quarter of the
+  position ramp width, tau_lag / 3).
+- Models with an internal mass (maxwell_mass): every sample interval is split into
+  ``ceil(dt / h_max)`` equal sub-steps with x interpolated linearly; each sub-step is the
+  implicit trapezoidal rule, whose unknown, the piston velocity at the end of the sub-step,
+  solves one scalar monotone equation R(v) = 0 (dR/dv > 0 for every admissible parameter set),
+  found by Newton's method safeguarded by bisection (:func:`_solve`).  h_max resolves the
+  mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time constant c_min / k.
+- Rigid models (no series spring: dashpot, bingham, bouc_wen): the piston follows x exactly
+  and F = f_v(dx/dt) + f_p(x), with dx/dt from a second-order backward difference on the
+  (possibly non-uniform) sample grid (causal, so the co-simulation step equals the batch run).
+
+Valve and thermal states are held over a sub-step (they evolve on time scales of 10 ms to
+minutes): predicted at its start, corrected at its end, and the sub-step solved once more with
+the corrected openings when they changed (:func:`_valves_predicted`, :func:`_valves_corrected`):
 - FSD by-pass: the reservoir fraction emptied q grows at 1/t_open from the moment the piston
   velocity passes v_reverse in a new direction, and is reset to 0 at the next reversal (it
   refills at once); a reversal needs the velocity to cross the opposite threshold (hysteresis of
@@ -120,7 +140,7 @@ _NF = len(FRICTION_U)
 @njit(cache=True, error_model="numpy")
 def friction_piece(v, dirn, fc, fcc, veps, ramp):
     """Dry friction f_c g(v / v_eps) for v > 0 and fcc g(v / v_eps) for v < 0 (rebound and
-    compression levels), g the piecewise-linear sigmoid of :func:`models.laws.coulomb_friction`:
+    compression levels), g the piecewise-linear sigmoid of :func:`dampfit.models.laws.coulomb_friction`:
     force, slope and the velocity interval of the linear piece at v (at a breakpoint the piece
     on the side ``dirn`` points to).  With ``ramp`` > 0 g is the saturation min(|u|, 1) sign u
     instead: the friction rises linearly up to v_eps and stays at its level beyond."""
@@ -208,6 +228,25 @@ def spring_eval(d, kt, kc, play):
 
 @njit(cache=True, error_model="numpy")
 def pos_opening(xd, xh, xw):
+    """Opening of the position by-pass at piston displacement xd (0 closed .. 1 open).
+
+    A smoothstep u^2 (3 - 2u) of u = (|xd| - xh) / xw + 1/2: closed for |xd| <= xh - xw/2,
+    open for |xd| >= xh + xw/2.
+
+    Parameters
+    ----------
+    xd : float
+        Piston displacement from mid-stroke [m].
+    xh : float
+        Cutting position x_h [m].
+    xw : float
+        Port width [m].
+
+    Returns
+    -------
+    float
+        The opening s_p [-].
+    """
     u = (abs(xd) - xh) / xw + 0.5
     if u <= 0.0:
         return 0.0
@@ -642,12 +681,33 @@ def ptuple(p):
 
 @njit(cache=True, error_model="numpy")
 def st_from_array(a):
+    """The state tuple from the co-simulation state array (layout S_* of models.layout).
+
+    Parameters
+    ----------
+    a : ndarray
+        State array of length NS.
+
+    Returns
+    -------
+    tuple
+        The 20 state values :func:`advance` takes.
+    """
     return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
             a[13], a[14], a[15], a[16], a[17], a[18], a[19])
 
 
 @njit(cache=True, error_model="numpy")
 def st_to_array(st, a):
+    """Store a state tuple into the co-simulation state array (in place).
+
+    Parameters
+    ----------
+    st : tuple
+        State tuple as :func:`advance` returns it.
+    a : ndarray
+        State array of length NS, overwritten.
+    """
     a[0] = st[0]
     a[1] = st[1]
     a[2] = st[2]
@@ -1129,6 +1189,25 @@ def _record(st, rec, n):
 
 @njit(cache=True, error_model="numpy")
 def init_state_array(a, parr, lp, t0, x0, tin0, has_t):
+    """Fill the state array with the model at rest in static equilibrium (see :func:`init_state`).
+
+    Parameters
+    ----------
+    a : ndarray
+        State array of length NS, overwritten.
+    parr : ndarray
+        Kernel parameter vector (P_* slots).
+    lp : ndarray
+        Law table (:func:`law_pwl` layout).
+    t0 : float
+        Start time [s].
+    x0 : float
+        Start displacement [m].
+    tin0 : float
+        Start temperature [K] when ``has_t``.
+    has_t : bool
+        Whether a temperature input is given.
+    """
     st_to_array(init_state(ptuple(parr), lp, t0, x0, tin0, has_t), a)
 
 
