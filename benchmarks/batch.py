@@ -17,8 +17,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from dampfit.bench.virtual import make_lot  # noqa: E402
-from dampfit.acceptance.fleet import run_batch  # noqa: E402
+from dampfit.bench.virtual import make_lot
+from dampfit.acceptance.fleet import run_batch
 
 NOMINAL = {"k_s": 10e6, "c1_rebound": 250e3, "v_knee_rebound": 0.03, "c2_rebound": 20e3,
            "c1_compression": 250e3, "v_knee_compression": 0.03, "c2_compression": 20e3}

@@ -29,11 +29,11 @@ from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from dampfit import models  # noqa: E402
-from dampfit.bench import writers, presets, virtual  # noqa: E402
-from dampfit.bench.condition import condition_records  # noqa: E402
-from dampfit.bench.record import RawRecord  # noqa: E402
-from dampfit.fitting.identify import identify, prepare, starting_values  # noqa: E402
+from dampfit import models
+from dampfit.bench import writers, presets, virtual
+from dampfit.bench.condition import condition_records
+from dampfit.bench.record import RawRecord
+from dampfit.fitting.identify import identify, prepare, starting_values
 
 TRUTH = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
          "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}

@@ -21,8 +21,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-from dampfit import models  # noqa: E402
-from dampfit.models.reference import ifsd_reference, maxwell_reference  # noqa: E402
+from dampfit import models
+from dampfit.models.reference import ifsd_reference, maxwell_reference
 
 PARAMS = {"k_s": 9e6, "c1_rebound": 260e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
           "c1_compression": 240e3, "v_knee_compression": 0.033, "c2_compression": 19e3}
@@ -60,7 +60,7 @@ def main() -> None:
         t0 = time.perf_counter()
         models.simulate(name, params, t[:1000], x[:1000])
         warm = time.perf_counter() - t0
-        el = best_of(lambda: models.simulate(name, params, t, x))
+        el = best_of(lambda name=name, params=params: models.simulate(name, params, t, x))
         # the reference once: timed and kept (it is the slow part of this script)
         t0 = time.perf_counter()
         ref_short = ref(params, t[:nref], x[:nref])
@@ -91,7 +91,7 @@ def main() -> None:
     out["stiffness"] = {}
     for key, (name, params) in stiff.items():
         models.simulate(name, params, t[:1000], x[:1000])
-        el = best_of(lambda: models.simulate(name, params, t, x))
+        el = best_of(lambda name=name, params=params: models.simulate(name, params, t, x))
         out["stiffness"][key] = {"model": name, "samples_per_s": args.samples / el,
                                  "seconds": el}
     typ = out["stiffness"]["typical"]["seconds"]

@@ -208,12 +208,12 @@ class Test:
         """
         return float((len(self.t) - 1) / self.duration) if len(self.t) > 1 else 0.0
 
-    def window(self, a: float, b: float) -> "Test":
+    def window(self, a: float, b: float) -> Test:
         """The samples with a <= t <= b, as a new test (channels sliced alike)."""
         sel = (self.t >= a - 1e-12) & (self.t <= b + 1e-12)
         return self.resampled(sel, lambda y: y[sel])
 
-    def resampled(self, index, channel, note: str | None = None) -> "Test":
+    def resampled(self, index, channel, note: str | None = None) -> Test:
         """A new test at the samples ``index`` of this one (a slice, a mask or indices), every
         signal passed through ``channel`` (``lambda y: y[index]``, or a filter then the
         index); ``note`` is added to its conditioning.  Name, excitation, source, window,
@@ -226,7 +226,7 @@ class Test:
                     conditioning=list(self.conditioning) + ([note] if note else []),
                     quality=list(self.quality), meta=dict(self.meta), control=self.control)
 
-    def steady(self) -> "Test":
+    def steady(self) -> Test:
         """The evaluated (steady-state) cycles, or the whole test if none are marked."""
         return self.window(*self.evaluated) if self.evaluated else self
 

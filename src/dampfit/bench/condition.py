@@ -57,6 +57,7 @@ from dampfit.models.signals import loop_work
 from dampfit.bench.campaign import (Campaign, Excitation, OperatingPoint, Test, control_from_name,
                        number_duplicates, parse_control)
 from dampfit.bench.record import IngestError, RawRecord
+import itertools
 
 # below this mean loop work per cycle (over force range x stroke) a file's sign is not judged
 SIGN_MIN_WORK = 0.01
@@ -277,7 +278,7 @@ def _pieces(t: np.ndarray, factor: float, cuts=()) -> list[slice]:
     med = float(np.median(dt))
     cut = np.flatnonzero(dt > factor * med) + 1
     bounds = [0, *sorted(set(cut.tolist()) | {c for c in cuts if 0 < c < len(t)}), len(t)]
-    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b - a > 2]
+    return [slice(a, b) for a, b in itertools.pairwise(bounds) if b - a > 2]
 
 
 def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[list[Window],
@@ -619,10 +620,9 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         for w in wins:
             found.append((sl, w))
     if not found:
-        n_rev = 0
         raise IngestError(f"{rec.source}: no steady sinusoidal test found (need at least "
-                          f"{opts.min_cycles} whole cycles of equal amplitude and period"
-                          f"{'' if n_rev else ''}); " + "; ".join(warnings[-2:]))
+                          f"{opts.min_cycles} whole cycles of equal amplitude and period); "
+                          + "; ".join(warnings[-2:]))
     # excitation per window, then the file's mid-stroke position
     exc = []
     for sl, w in found:

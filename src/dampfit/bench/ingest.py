@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 from dampfit.common.notes import Note
 from dampfit.bench.campaign import Campaign
@@ -160,7 +160,7 @@ def reader_for(path: Path) -> tuple[str, Reader]:
     for name, sufs, fn, accepts in _READERS:
         if suf in sufs and (accepts is None or accepts(path)):
             return name, fn
-    for name, sufs, fn, accepts in _READERS:  # unknown suffix: try as text
+    for name, _sufs, fn, _accepts in _READERS:  # unknown suffix: try as text
         if name == "text":
             return name, fn
     raise IngestError(f"{path}: no reader for this file type")

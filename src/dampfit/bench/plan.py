@@ -35,7 +35,7 @@ class Cycle:
 
     @classmethod
     def of(cls, amplitude: float | None = None, frequency: float | None = None,
-           velocity: float | None = None, where: str = "cycle") -> "Cycle":
+           velocity: float | None = None, where: str = "cycle") -> Cycle:
         """A sine cycle from any two of amplitude, frequency and peak velocity (v = 2 pi f A).
 
         Parameters
@@ -180,7 +180,7 @@ class TestSpec:
                 t += n * T
         return out
 
-    def with_(self, **kw) -> "TestSpec":
+    def with_(self, **kw) -> TestSpec:
         """A copy with some fields replaced (``dataclasses.replace``).
 
         Parameters

@@ -49,10 +49,10 @@ def pdyd_paper() -> Plan:
         ("100", "50", "0.318", "2.5", "6.37"),
     )
     tests = []
-    for v, a_hi, f_hi, a_lo, f_lo in printed:
+    for v, a_hi, f_hi, _a_lo, _f_lo in printed:
         tests.append(_t(f"high-{v}mms", A_mm=float(a_hi), f=float(f_hi), group="high amplitude",
                         exposes=("position_bypass",)))
-    for v, a_hi, f_hi, a_lo, f_lo in printed:
+    for v, _a_hi, _f_hi, a_lo, f_lo in printed:
         tests.append(_t(f"low-{v}mms", A_mm=float(a_lo), f=float(f_lo), group="low amplitude"))
     return Plan("pdyd-paper", tuple(tests), pause=5.0,
                 description="PDYD paper characterisation cycles (x_H = 40 mm)",
@@ -217,4 +217,4 @@ def round_as_printed(value: float, printed: str) -> float:
     return round(value, printed_decimals(printed))
 
 
-__all__ = ["PRESETS", "preset", "from_lists", "round_as_printed"]
+__all__ = ["PRESETS", "from_lists", "preset", "round_as_printed"]

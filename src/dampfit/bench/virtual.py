@@ -131,10 +131,10 @@ def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms
         "daq": asdict(daq) | {"sample_rate": daq.sample_rate or plan.sample_rate},
     }
     tests = []
-    for i, a, b in drive.test_windows:
+    for i, a, _b in drive.test_windows:
         spec = plan.tests[i]
         sl = drive.test_slice(len(tests))
-        ev = next((s for s in drive.segments if s.test_index == i and s.phase == "evaluated"))
+        ev = next(s for s in drive.segments if s.test_index == i and s.phase == "evaluated")
         tt = drive.t[sl] - a
         tests.append(Test(
             name=spec.name, t=tt, x=x_rec[sl], force=f_rec[sl], temperature=T_rec[sl],

@@ -21,10 +21,26 @@ _WHERE = {
 }
 
 __all__ = [
-    "laws", "DamperModel", "bilinear_values", "get_model", "model_doc", "model_names",
-    "register_model", "Element", "TableLaw", "element_class", "element_names",
-    "register_element", "first_harmonic", "ModelError", "Param", "ParamSet", "SimResult",
-    "Stepper", "internal_step", "simulate",
+    "DamperModel",
+    "Element",
+    "ModelError",
+    "Param",
+    "ParamSet",
+    "SimResult",
+    "Stepper",
+    "TableLaw",
+    "bilinear_values",
+    "element_class",
+    "element_names",
+    "first_harmonic",
+    "get_model",
+    "internal_step",
+    "laws",
+    "model_doc",
+    "model_names",
+    "register_element",
+    "register_model",
+    "simulate",
 ]
 
 

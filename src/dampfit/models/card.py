@@ -113,7 +113,7 @@ class Card:
                     stderr: dict[str, float | None] | None = None,
                     measurement: dict[str, dict] | None = None, provenance: dict | None = None,
                     characterise: bool = True, correlation: dict | None = None,
-                    control=None) -> "Card":
+                    control=None) -> Card:
         """``control``: a :class:`dampfit.models.control.ControlLaw` (or its dict) for a device whose
         parameters follow a control input; ``values`` are then those of one operating point
         (the F-v table and K* are characterised there)."""

@@ -21,7 +21,7 @@ Named models
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
+from collections.abc import Mapping
 
 from dampfit.models import elements as E
 from dampfit.models.kernel import P_RIGID
@@ -215,7 +215,7 @@ class DamperModel:
         return not any(e.role == "series" for e in self.elements)
 
     # -- composition -------------------------------------------------------------------------
-    def extend(self, *names: str, **kwargs) -> "DamperModel":
+    def extend(self, *names: str, **kwargs) -> DamperModel:
         """A new model with further elements (by registry name or as Element instances)."""
         elems = list(self.elements)
         label = self.name

@@ -86,7 +86,7 @@ class ParamLaw:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "ParamLaw":
+    def from_dict(cls, d: dict) -> ParamLaw:
         """A law from its card JSON (:meth:`to_dict`).
 
         Parameters
@@ -166,7 +166,7 @@ class ControlLaw:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "ControlLaw":
+    def from_dict(cls, d: dict) -> ControlLaw:
         """The control law from a card's ``control`` section, checked.
 
         Parameters

@@ -189,7 +189,7 @@ def friction_piece(v, dirn, fc, fcc, veps, ramp):
 @njit(cache=True, error_model="numpy")
 def friction_eval(v, fc, fcc, veps, ramp):
     """Dry friction force and slope at v (see :func:`friction_piece`)."""
-    f, s, lo, hi = friction_piece(v, 1, fc, fcc, veps, ramp)
+    f, s, _lo, _hi = friction_piece(v, 1, fc, fcc, veps, ramp)
     return f, s
 
 
@@ -1021,7 +1021,7 @@ def _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0, v, xd_end, sfp, spp)
 def advance(st, p, lp, t1, x1, tin1, has_t):
     """Advance the model from the state's time to t1 with the input moving linearly to x1.
     ``st`` is the state tuple, ``p`` the parameter tuple.  Returns (force at t1, new state)."""
-    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, f, n, dv, ee, el, cl, z) = st
+    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, _f, n, dv, ee, el, cl, z) = st
     dt = t1 - t0
     m = p[P_MASS]
     lag = p[P_TAUL] > 0.0

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dampfit.common.errors import InputError
 
 from dataclasses import dataclass, field, replace
-from typing import Iterable, Mapping
+from collections.abc import Iterable, Mapping
 
 
 class ModelError(InputError):
@@ -43,7 +43,7 @@ class Param:
                 f"default of {self.name} = {self.value} {self.unit} outside [{self.min}, {self.max}]"
             )
 
-    def renamed(self, name: str) -> "Param":
+    def renamed(self, name: str) -> Param:
         """A copy under another name.
 
         Parameters
@@ -57,7 +57,7 @@ class Param:
         """
         return replace(self, name=name)
 
-    def with_value(self, value: float) -> "Param":
+    def with_value(self, value: float) -> Param:
         """A copy with another default value.
 
         Parameters
@@ -79,7 +79,7 @@ class ParamSet:
     params: dict[str, Param] = field(default_factory=dict)
 
     @classmethod
-    def of(cls, params: Iterable[Param]) -> "ParamSet":
+    def of(cls, params: Iterable[Param]) -> ParamSet:
         """A set built from parameters, in their order.
 
         Parameters

@@ -68,7 +68,7 @@ def ifsd_reference(params, t, x, substeps=8, v_reverse=1e-3):
             s = target + (s - target) * np.exp(-h / tau)
             scale = 1.0 - s * (1.0 - ratio)
 
-            def resid(vv):
+            def resid(vv, scale=scale, xa=xa, xd=xd, h=h):  # bound now (used in this step)
                 return scale * laws.bilinear(vv, *args) - k * (xa - (xd + h * vv))
 
             lo, hi = -1.0, 1.0

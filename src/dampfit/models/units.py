@@ -178,7 +178,7 @@ def to_si(values: np.ndarray, unit: str) -> np.ndarray:
     ndarray
         The values in the SI unit of their quantity.
     """
-    q, factor, offset = UNITS[unit]
+    _q, factor, offset = UNITS[unit]
     return values * factor + offset
 
 

@@ -475,7 +475,7 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
             unit = {"displacement": "mm", "force": "n", "temperature": "degc",
                     "velocity": "mm/s", "control": "a"}[ch]
         units[ch] = unit
-        q, factor, offset = U.UNITS[unit]
+        _q, factor, offset = U.UNITS[unit]
         if factor != 1.0:
             vv *= factor
         if offset:

@@ -27,7 +27,7 @@ from dampfit.models import units as U
 from dampfit.bench.record import IngestError, RawRecord
 from dampfit.bench.readers.columns import Column, Options, assemble, with_map
 
-__all__ = ["Options", "read_text", "sniff", "sniff_file", "find_blocks"]
+__all__ = ["Options", "find_blocks", "read_text", "sniff", "sniff_file"]
 
 CANDIDATES = [("\t", "."), ("\t", ","), (";", ","), (";", "."), (",", "."), ("|", "."),
               (None, "."), (None, ",")]

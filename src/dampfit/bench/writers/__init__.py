@@ -4,5 +4,14 @@ from dampfit.bench.writers.campaign import (DIALECTS, START, Dialect, register_d
                                             write_campaign)
 from dampfit.bench.writers.canlog import BENCH_DBC, CanSettings, write_can_log
 
-__all__ = ["BENCH_DBC", "CanSettings", "DIALECTS", "Dialect", "START", "register_dialect",
-           "test_record", "write_campaign", "write_can_log"]
+__all__ = [
+                                            "BENCH_DBC",
+                                            "DIALECTS",
+                                            "START",
+                                            "CanSettings",
+                                            "Dialect",
+                                            "register_dialect",
+                                            "test_record",
+                                            "write_campaign",
+                                            "write_can_log",
+]

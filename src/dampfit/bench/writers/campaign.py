@@ -23,7 +23,7 @@ import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -144,7 +144,7 @@ def _meta_de(test: Test, camp: Campaign) -> list[str]:
     if n is not None:
         lines += [f"Amplitude;{n.amplitude * 1e3:.3f} mm".replace(".", ","),
                   f"Frequenz;{n.frequency:.4f} Hz".replace(".", ",")]
-    return lines + [""]
+    return [*lines, ""]
 
 
 def _meta_mts(test: Test, camp: Campaign) -> list[str]:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
 from dampfit.models.params import ModelError
 
@@ -91,4 +91,4 @@ def export(card, fmt: str, out, force: bool = False) -> Path:
 
 from dampfit.models.exporters import jsoncard, dpr, subvar, tables, modelica, fmu  # noqa: E402,F401  (registration)
 
-__all__ = ["EXPORTERS", "Exporter", "ExportError", "export", "register_exporter"]
+__all__ = ["EXPORTERS", "ExportError", "Exporter", "export", "register_exporter"]
