@@ -7,5 +7,9 @@ from __future__ import annotations
 
 
 class InputError(ValueError):
-    """Bad input: the message names the file, line, column, key or flag and says what was
-    expected."""
+    """Bad input: a file, a flag, a card or a specification that cannot be used.
+
+    The message is one line that names the file, line, column, key or flag and says what was
+    expected; the command line prints it and exits with code 2.  Raised as
+    ``InputError(message)``, like any ``ValueError``.
+    """

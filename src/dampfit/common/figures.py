@@ -5,7 +5,13 @@ import io
 
 
 def pyplot():
-    """matplotlib.pyplot with the non-interactive Agg backend."""
+    """Import matplotlib.pyplot with the non-interactive Agg backend.
+
+    Returns
+    -------
+    module
+        ``matplotlib.pyplot``, its backend set to ``"Agg"`` (no display needed).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -15,7 +21,18 @@ def pyplot():
 
 
 def png(fig) -> bytes:
-    """The figure as PNG bytes (the figure is closed)."""
+    """Render a figure as PNG bytes at 100 dpi and close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure; it is closed afterwards.
+
+    Returns
+    -------
+    bytes
+        The PNG image.
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
     pyplot().close(fig)

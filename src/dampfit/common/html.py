@@ -25,7 +25,18 @@ img{max-width:100%;border:1px solid #eee;margin:.5em 0}h2{border-bottom:1px soli
 
 
 def esc(text) -> str:
-    """``text`` (any object, through ``str``) escaped for HTML."""
+    """Escape a text for HTML.
+
+    Parameters
+    ----------
+    text : object
+        Anything; it is turned into text with ``str``.
+
+    Returns
+    -------
+    str
+        The text with ``<``, ``>``, ``&`` and quotes escaped.
+    """
     return _html.escape(str(text))
 
 
@@ -53,23 +64,75 @@ def table(rows, head, raw: bool = False) -> str:
 
 
 def notes(items, kind: str = "warn") -> str:
-    """Boxed sentences (warnings: ``kind="warn"``, remarks: ``kind="note"``), escaped."""
+    """Boxed sentences, one box each, escaped.
+
+    Parameters
+    ----------
+    items : iterable of str
+        The sentences (warnings or remarks).
+    kind : str
+        The box style: ``"warn"`` (orange, warnings) or ``"note"`` (blue, remarks).
+
+    Returns
+    -------
+    str
+        One ``<div>`` per item.
+    """
     return "".join(f"<div class='{kind}'>{esc(w)}</div>" for w in items)
 
 
 def bullets(items, raw: bool = False) -> str:
-    """An unordered list of the items (escaped unless ``raw``)."""
+    """An unordered list of the items.
+
+    Parameters
+    ----------
+    items : iterable
+        The entries (shown with ``str``).
+    raw : bool
+        The entries are HTML already and are not escaped.
+
+    Returns
+    -------
+    str
+        ``<ul>…</ul>``.
+    """
     cell = (lambda c: str(c)) if raw else esc
     return "<ul>" + "".join(f"<li>{cell(i)}</li>" for i in items) + "</ul>"
 
 
 def preformatted(text: str) -> str:
-    """A text report kept as it prints (fixed width), escaped."""
+    """A text report kept as it prints (fixed width), escaped.
+
+    Parameters
+    ----------
+    text : str
+        The text, line breaks and spacing kept.
+
+    Returns
+    -------
+    str
+        ``<pre>…</pre>``.
+    """
     return f"<pre>{esc(text)}</pre>"
 
 
 def figure(name: str, png: bytes, caption: str | None = None) -> str:
-    """A PNG embedded in the page (base64) with its caption (default: the file name)."""
+    """A PNG embedded in the page (base64 data URI) with its caption.
+
+    Parameters
+    ----------
+    name : str
+        The file name of the figure (the image's ``alt`` text).
+    png : bytes
+        The PNG image.
+    caption : str, optional
+        The caption; the file name when not given.
+
+    Returns
+    -------
+    str
+        ``<figure>…</figure>``.
+    """
     b64 = base64.b64encode(png).decode()
     return (f"<figure><img alt='{esc(name)}' src='data:image/png;base64,{b64}'>"
             f"<figcaption>{esc(caption or name)}</figcaption></figure>")
@@ -77,7 +140,7 @@ def figure(name: str, png: bytes, caption: str | None = None) -> str:
 
 def page(title: str, sections, figures: dict[str, bytes] | None = None,
          figures_heading: str = "Figures") -> str:
-    """The whole page.
+    """The whole HTML page of a report.
 
     Parameters
     ----------
@@ -87,6 +150,8 @@ def page(title: str, sections, figures: dict[str, bytes] | None = None,
         (heading, HTML body) pairs, in order; a heading of ``""`` adds the body without one.
     figures : dict of str to bytes, optional
         PNG files by name, embedded after the sections under ``figures_heading``.
+    figures_heading : str
+        The heading above the figures.
 
     Returns
     -------
@@ -108,15 +173,31 @@ def write_report(folder, title: str, sections, figures: dict[str, bytes] | None 
                  force: bool = False, figures_heading: str = "Figures") -> Path:
     """Write ``folder/report.html`` (see :func:`page`) with each figure as a PNG beside it.
 
-    The folder (and its parents) are made if missing.  An existing
-    ``report.html`` is refused unless ``force``; every file is written atomically, the page
-    last, so a page on disk always has its figures.  Other files in the folder are left alone
-    (a report may go into a folder that holds other work).
+    The folder (and its parents) are made if missing.  An existing ``report.html`` is refused
+    unless ``force``; every file is written atomically, the page last, so a page on disk always
+    has its figures.  Other files in the folder are left alone (a report may go into a folder
+    that holds other work); PNGs of the same names are overwritten.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        The report folder.
+    title, sections, figures, figures_heading
+        As for :func:`page`; ``figures`` are also written as files named by their keys.
+    force : bool
+        Overwrite an existing ``report.html``.
 
     Returns
     -------
     pathlib.Path
         The path of ``report.html``.
+
+    Raises
+    ------
+    OutputExistsError
+        ``report.html`` exists and ``force`` is false.
+    NotADirectoryError
+        ``folder`` is a file.
     """
     folder = Path(folder)
     target = folder / "report.html"

@@ -63,19 +63,60 @@ class Note(str):
         return f"Note({self.kind!r}, {str(self)!r})"
 
     def prefixed(self, prefix: str) -> Note:
-        """The same note with ``prefix`` before its sentence (a file name, a test)."""
+        """The same note with ``prefix`` put before its sentence.
+
+        Parameters
+        ----------
+        prefix : str
+            What to put first (a file name, a test name, with its separator).
+
+        Returns
+        -------
+        Note
+            A new note of the same kind.
+        """
         return Note(self.kind, prefix + str(self))
 
     def to_dict(self) -> dict:
-        """``{"kind": ..., "text": ...}``."""
+        """The note as a JSON record.
+
+        Returns
+        -------
+        dict
+            ``{"kind": ..., "text": ...}``.
+        """
         return {"kind": self.kind, "text": str(self)}
 
 
 def kind_of(text) -> str:
-    """The kind of a note; ``"other"`` for a plain string (written by an older version)."""
+    """The kind of a note.
+
+    Parameters
+    ----------
+    text : Note or str
+        A note, or a plain string (as written by an older version).
+
+    Returns
+    -------
+    str
+        Its ``kind``; ``"other"`` for a plain string.
+    """
     return getattr(text, "kind", "other")
 
 
 def note(kind: str, text: str) -> Note:
-    """A :class:`Note` (for brevity at the call sites)."""
+    """Make a :class:`Note` (short to write at the call sites).
+
+    Parameters
+    ----------
+    kind : str
+        The kind, ``area.what`` (a key of :data:`KINDS`).
+    text : str
+        The sentence.
+
+    Returns
+    -------
+    Note
+        ``Note(kind, text)``.
+    """
     return Note(kind, text)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 
 class OutputExistsError(FileExistsError):
-    """The output exists and overwriting was not allowed (``--force``)."""
+    """An output exists already and overwriting it was not allowed (no ``--force``)."""
 
 
 def _umask() -> int:
@@ -23,8 +23,22 @@ def _umask() -> int:
 
 
 def refuse_existing(*paths, force: bool = False) -> None:
-    """Before any long work: refuse outputs that exist already (None entries and '-' for
-    stdout are skipped), so that nothing is computed only to be refused at the end."""
+    """Refuse outputs that exist already, before any long work starts.
+
+    Checking first means nothing is computed only to be refused at the end.
+
+    Parameters
+    ----------
+    *paths : str, os.PathLike or None
+        The outputs; ``None`` and ``"-"`` (standard output) are skipped.
+    force : bool
+        Allow overwriting: nothing is refused.
+
+    Raises
+    ------
+    OutputExistsError
+        One of the paths exists and ``force`` is false.
+    """
     for p in paths:
         if p is None or str(p) == "-":
             continue
@@ -33,6 +47,31 @@ def refuse_existing(*paths, force: bool = False) -> None:
 
 
 def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
+    """Check that a file or folder can be written at ``path``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output to be written.
+    force : bool
+        Allow overwriting an existing ``path``.
+
+    Returns
+    -------
+    Path
+        ``path`` as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    OutputExistsError
+        ``path`` exists and ``force`` is false.
+    NotADirectoryError
+        The parent, or a folder above it, is a file.
+    FileNotFoundError
+        The parent folder does not exist.
+    PermissionError
+        The parent folder is not writable.
+    """
     path = Path(path)
     if path.exists() and not force:
         raise OutputExistsError(f"{path}: exists already; use --force to overwrite it")
@@ -52,7 +91,35 @@ def check_writable(path: str | os.PathLike, force: bool = False) -> Path:
 
 def atomic_write(path: str | os.PathLike, data: str | bytes, force: bool = False,
                  encoding: str = "utf-8") -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file + rename)."""
+    """Write ``data`` to ``path`` atomically: temporary file, fsync, then rename over ``path``.
+
+    The temporary file is made in the target folder and removed on any error, so ``path`` is
+    either its old content or the complete new content, never a part.  The file gets the usual
+    mode (0666 less the umask).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file.
+    data : str or bytes
+        The content; a ``str`` is encoded with ``encoding``.
+    force : bool
+        Allow overwriting an existing ``path``.
+    encoding : str
+        Text encoding of a ``str`` ``data``.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Raises
+    ------
+    OutputExistsError
+        ``path`` exists and ``force`` is false.
+    OSError
+        The folder is missing, not a folder or not writable (see :func:`check_writable`).
+    """
     path = check_writable(path, force)
     raw = data.encode(encoding) if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent or ".")
@@ -74,9 +141,31 @@ def atomic_write(path: str | os.PathLike, data: str | bytes, force: bool = False
 
 @contextmanager
 def atomic_folder(folder: str | os.PathLike, force: bool = False):
-    """Write a whole output folder all or nothing: the body fills the yielded temporary folder
-    beside ``folder``, which then replaces ``folder`` (refused if it exists and not ``force``).
-    On an error the temporary folder is removed and ``folder`` is left as it was."""
+    """Write a whole output folder all or nothing (a context manager).
+
+    The body fills the yielded temporary folder made beside ``folder``; on a normal exit it
+    replaces ``folder`` (an existing one is moved aside first, then deleted).  On an error the
+    temporary folder is removed and ``folder`` is left as it was.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The output folder.
+    force : bool
+        Allow replacing an existing ``folder``.
+
+    Yields
+    ------
+    Path
+        The temporary folder to write into.
+
+    Raises
+    ------
+    OutputExistsError
+        ``folder`` exists and ``force`` is false.
+    OSError
+        The parent folder is missing, not a folder or not writable.
+    """
     folder = check_writable(folder, force)
     parent = folder.parent if str(folder.parent) else Path(".")
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=parent))

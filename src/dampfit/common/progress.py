@@ -43,8 +43,27 @@ class Progress:
 
     def line(self, n: int, cost: float | None = None, total: int | None = None,
              detail: str | None = None, now: float | None = None) -> str:
-        """The text shown after ``n`` steps (``cost``: the objective, for a fit; ``detail``:
-        anything else, e.g. ``"2 failed"``)."""
+        """The text of the progress line after ``n`` steps.
+
+        Parameters
+        ----------
+        n : int
+            Steps done.
+        cost : float, optional
+            The objective (for a fit), shown as ``cost ...``.
+        total : int, optional
+            The number of steps, overriding the one given at construction; with it a 30-character
+            bar, ``n/total`` and the time left (linear extrapolation) are shown.
+        detail : str, optional
+            Anything else to show (``"2 failed"``).
+        now : float, optional
+            Elapsed time [s]; the time since construction when not given.
+
+        Returns
+        -------
+        str
+            The line, without a newline.
+        """
         total = total if total is not None else self.total
         now = time.perf_counter() - self.t0 if now is None else now
         parts = [f"{self.label}:"]
@@ -65,7 +84,22 @@ class Progress:
 
     def update(self, n: int, cost: float | None = None, total: int | None = None,
                detail: str | None = None) -> None:
-        """Report ``n`` steps done (shown if it is time to)."""
+        """Report ``n`` steps done; the line is written only if it is time to.
+
+        Nothing is written while disabled, before ``after_s`` has elapsed, or sooner than 0.2 s
+        (terminal, redrawn in place) or 5 s (file or pipe, one line each) after the last line.
+
+        Parameters
+        ----------
+        n : int
+            Steps done.
+        cost : float, optional
+            The objective (for a fit).
+        total : int, optional
+            The number of steps, when it became known later.
+        detail : str, optional
+            Anything else to show.
+        """
         if not self.enabled:
             return
         now = time.perf_counter() - self.t0
@@ -81,7 +115,10 @@ class Progress:
         self.shown = True
 
     def done(self) -> None:
-        """The work is over: a terminal line is cleared (the command prints its result)."""
+        """End the progress line: a line shown on a terminal is cleared.
+
+        The command then prints its result on a clean line; into a file or pipe nothing is written.
+        """
         if self.shown and self.tty:
             self.stream.write("\r" + " " * WIDTH + "\r")
             self.stream.flush()

@@ -21,7 +21,19 @@ TOMLDecodeError = tomllib.TOMLDecodeError
 
 
 def show(v) -> str:
-    """A TOML value in a message: short, whatever it is (a table, a long array, a date)."""
+    """A TOML value as it appears in a message: short, whatever it is.
+
+    Parameters
+    ----------
+    v : object
+        A value read from TOML (number, boolean, string, table, array, date).
+
+    Returns
+    -------
+    str
+        Numbers by ``repr``, strings cut to 40 characters, ``"a table"``, ``"an array of n"``,
+        booleans and other types named (``"true (a boolean)"``).
+    """
     if isinstance(v, bool):
         return f"{str(v).lower()} (a boolean)"
     if isinstance(v, (int, float)):
@@ -36,8 +48,28 @@ def show(v) -> str:
 
 
 def loads(text: str, where: str, error: type[Exception]) -> dict:
-    """Parse TOML ``text``; a syntax error or runaway nesting becomes ``error`` naming
-    ``where``."""
+    """Parse a TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    where : str
+        What the text is (usually the file name), put first in a message.
+    error : type of Exception
+        The caller's error class.
+
+    Returns
+    -------
+    dict
+        The document.
+
+    Raises
+    ------
+    error
+        The text is not valid TOML, or its arrays or tables are nested so deeply that the parser
+        runs out of recursion.
+    """
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -62,6 +94,11 @@ def read(path, error: type[Exception], what: str = "file") -> dict:
     -------
     dict
         The document.
+
+    Raises
+    ------
+    error
+        The file is missing, not UTF-8 or not valid TOML (see :func:`loads`).
     """
     p = Path(path)
     if not p.is_file():
@@ -95,11 +132,22 @@ def number(value, where: str, key: str, error: type[Exception], *, integer: bool
     above : float, optional
         The value must be greater than this (e.g. -273.15 for a temperature in deg C).
     maximum : float, optional
-        The largest value accepted; ``beyond`` says why (``"beyond any damper test"``).
+        The largest value accepted.
+    beyond : str
+        Why values above ``maximum`` are refused (``"beyond any damper test"``), added to the
+        message.
 
     Returns
     -------
     float or int
+        The value, an ``int`` when ``integer``.
+
+    Raises
+    ------
+    error
+        The value is a boolean or not a number (string, date, array, table), not finite, not
+        whole when ``integer``, or outside the bounds asked for; the message is
+        ``"<where>: <key> = <value>: <what was expected>"``.
     """
     head = f"{where}: {key} = {show(value)}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -121,8 +169,26 @@ def number(value, where: str, key: str, error: type[Exception], *, integer: bool
 
 def check_keys(table: dict, allowed, where: str, error: type[Exception],
                hint: str = "") -> None:
-    """Refuse the first key of ``table`` that is not ``allowed``, listing the allowed ones
-    (and ``hint``, e.g. where the units go)."""
+    """Refuse a table that holds a key not allowed.
+
+    Parameters
+    ----------
+    table : dict
+        The TOML table.
+    allowed : iterable of str
+        The keys it may have.
+    where : str
+        The file and table, for the message.
+    error : type of Exception
+        The caller's error class.
+    hint : str
+        Added to the message in parentheses (e.g. where the units go).
+
+    Raises
+    ------
+    error
+        The first unknown key (in sorted order), with the allowed keys listed.
+    """
     bad = sorted(set(table) - set(allowed))
     if bad:
         raise error(f"{where}: unknown key {bad[0]!r}" + (f" ({hint})" if hint else "")

@@ -5,8 +5,14 @@ from importlib.metadata import PackageNotFoundError, version
 
 
 def tool_version() -> str:
-    """The version of the installed distribution, ``0+unknown`` when run from a tree that
-    was never installed."""
+    """Version of the installed dampfit distribution.
+
+    Returns
+    -------
+    str
+        The version from the package metadata, or ``"0+unknown"`` when run from a source tree
+        that was never installed.
+    """
     try:
         return version("dampfit")
     except PackageNotFoundError:  # running from a source tree without install
