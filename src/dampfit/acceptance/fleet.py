@@ -49,11 +49,32 @@ FALSE_ALARM = 0.01
 
 
 class BatchError(InputError):
-    """A batch that cannot start (root, spec, output folder)."""
+    """A batch that cannot start: the root folder, the specification or the output folder is unusable."""
 
 
 def dampers(root: Path, exclude: Path | None = None) -> list[tuple[str, Path]]:
-    """(serial, path): every folder and every data file directly in ``root``."""
+    """The dampers of a batch: every folder and every data file directly in ``root``.
+
+    Hidden entries and the output folder ``exclude`` are skipped; a data file is one with a
+    suffix of ``DATA_SUFFIXES``.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        The folder of campaigns, one per damper.
+    exclude : pathlib.Path, optional
+        A folder inside ``root`` to leave out (the batch's output).
+
+    Returns
+    -------
+    list of (str, pathlib.Path)
+        ``(serial, path)`` sorted by name; the serial is the folder's name or the file's stem.
+
+    Raises
+    ------
+    BatchError
+        ``root`` is not a folder, or holds no campaign.
+    """
     root = Path(root)
     if not root.is_dir():
         raise BatchError(f"{root}: not a folder of damper campaigns")
@@ -69,6 +90,26 @@ def dampers(root: Path, exclude: Path | None = None) -> list[tuple[str, Path]]:
 
 
 def input_hash(path: Path, spec_text: str, model: str, version: str) -> str:
+    """The hash of everything a damper's result depends on, for skipping it on a re-run.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The damper's folder (every file in it, recursively) or log file (with its ``.json``
+        sidecar when there is one).
+    spec_text : str
+        The specification file's text.
+    model : str
+        The model name.
+    version : str
+        The tool version.
+
+    Returns
+    -------
+    str
+        SHA-256 (hexadecimal) of the model, version, specification, and of each file's path
+        (relative to the parent of ``path``) and bytes.
+    """
     h = hashlib.sha256()
     h.update(f"{model}\0{version}\0{spec_text}\0".encode())
     if path.is_file():  # a log and its sidecar (the CAN log's manifest: DBC, plan)
@@ -85,7 +126,32 @@ def input_hash(path: Path, spec_text: str, model: str, version: str) -> str:
 
 
 def process_damper(serial: str, path: str, spec_text: str, model: str, digest: str) -> dict:
-    """One damper: ingest, fit, card, acceptance.  Never raises: an error is a row."""
+    """One damper of a batch: ingest, fit, card and acceptance (one Dask task).
+
+    A pure function of its inputs apart from reading the damper's files; it never raises: an
+    error becomes a row with ``"verdict": "error"`` and the exception's type and message.
+
+    Parameters
+    ----------
+    serial : str
+        The damper's serial number.
+    path : str
+        Its campaign (folder or log file).
+    spec_text : str
+        The specification's TOML text (parsed here, so the task carries no objects).
+    model : str
+        The damper model to fit.
+    digest : str
+        Its :func:`input_hash`, stored in the row.
+
+    Returns
+    -------
+    dict
+        ``row`` (serial, verdict, fitted parameters and their standard errors, measured forces
+        [kN], mean temperature [degC], test date, warnings, hash, ``elapsed_s`` [s]), and, when
+        it succeeded, ``card`` (the card's JSON document) and ``accept`` (the verdict of
+        :func:`dampfit.acceptance.accept`).
+    """
     import tempfile
 
     t0 = time.perf_counter()
@@ -162,7 +228,47 @@ def _previous(jsonl: Path) -> dict[str, dict]:
 def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 2,
               scheduler: str | None = None, progress: bool = True, window: int | None = None
               ) -> dict:
-    """The whole batch (see the module docstring); returns the summary."""
+    """Run a whole batch (see the module docstring).
+
+    Writes into ``out``: ``cards/<serial>.json`` and ``cards/<serial>.accept.json``,
+    ``fleet.jsonl`` (one row per damper, as results arrive), ``fleet.parquet``, ``fleet.csv``
+    and ``report/``; with the local cluster, ``dask.log``.
+
+    Parameters
+    ----------
+    root : str or pathlib.Path
+        The folder of damper campaigns (see :func:`dampers`).
+    spec_path : str or pathlib.Path
+        The specification file.
+    model : str
+        The damper model fitted to each damper.
+    out : str or pathlib.Path, optional
+        The output folder; default ``root/batch``.
+    workers : int
+        Worker processes of the local cluster; 0 runs in this process without Dask.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:8786``) instead of a local cluster.
+    progress : bool
+        Show the progress line on stderr.
+    window : int, optional
+        Tasks in flight at once; default four per worker.
+
+    Returns
+    -------
+    dict
+        ``dampers``, ``processed``, ``skipped`` (unchanged since the last run), ``failed``,
+        ``passed``, ``outliers`` (serials), ``where`` (what ran it), ``out``, ``report``,
+        ``lost_workers``, ``cluster_ended``, ``cluster_log`` and ``elapsed_s`` [s].
+
+    Raises
+    ------
+    SpecError
+        The specification cannot be used (before any work).
+    ModelError
+        The model name is unknown.
+    BatchError
+        ``root`` holds no campaign, or the local cluster did not start.
+    """
     from dampfit.acceptance.spec import load_spec
     from dampfit.models.card import dumps as card_dumps
     from dampfit.common.version import tool_version
@@ -389,6 +495,19 @@ def _plain(o):
 
 
 def fitted_columns(rows: list[dict]) -> list[str]:
+    """The fitted-parameter columns of the fleet rows, in the order they first appear.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The fleet rows.
+
+    Returns
+    -------
+    list of str
+        Every key that is not bookkeeping (serial, verdict, metrics, outlier flags), not a
+        standard error (``*_stderr``) and not a measured force (``*mms_kn``).
+    """
     skip = {"serial", "verdict", "error", "tests", "nrmse", "converged", "failed_checks",
             "temperature_c", "test_date", "warnings", "hash", "elapsed_s", "outlier",
             "outlier_z", "outlier_params"}
@@ -402,18 +521,48 @@ def fitted_columns(rows: list[dict]) -> list[str]:
 
 
 def outlier_threshold(n: int, p: int) -> float:
-    """The robust z beyond which a damper is an outlier: 3.5 (Iglewicz and Hoaglin), or the
-    normal quantile that keeps the chance of any false alarm among n dampers and p parameters
-    at FALSE_ALARM, whichever is larger."""
+    """The robust z-score beyond which a damper is an outlier of its fleet.
+
+    It is 3.5 (Iglewicz and Hoaglin), or the two-sided normal quantile
+    ``Phi^-1(1 - FALSE_ALARM / (2 n p))`` that keeps the chance of any false alarm among ``n``
+    dampers and ``p`` parameters at ``FALSE_ALARM`` (1 %), whichever is larger.
+
+    Parameters
+    ----------
+    n : int
+        Dampers in the fleet.
+    p : int
+        Fitted parameters per damper.
+
+    Returns
+    -------
+    float
+        The threshold on ``|z|``.
+    """
     from scipy.special import ndtri
 
     return max(OUTLIER_Z, float(ndtri(1.0 - 0.5 * FALSE_ALARM / max(n * p, 1))))
 
 
 def fleet_table(rows: list[dict]) -> list[dict]:
-    """The rows with ``outlier``: a fitted parameter whose robust z-score (median and MAD of
-    the fleet, the MAD corrected for a small fleet by n / (n - 0.8)) is beyond
-    :func:`outlier_threshold`."""
+    """Flag the outliers of a fleet, in place.
+
+    For each fitted parameter ``x`` the robust z-score is ``z = 0.6745 (x - median) / MAD``
+    over the dampers without error, the MAD scaled by ``n / (n - 0.8)`` for a small fleet; a
+    damper with ``|z|`` beyond :func:`outlier_threshold` in any parameter is an outlier.
+    Nothing is flagged in a fleet of fewer than 5 good dampers.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The fleet rows.
+
+    Returns
+    -------
+    list of dict
+        The same rows, each with ``outlier`` (bool), ``outlier_z`` (the largest ``|z|``, signed,
+        or ``None``) and ``outlier_params`` (the parameters beyond, space-separated).
+    """
     cols = fitted_columns(rows)
     ok = [r for r in rows if r["verdict"] != "error"]
     for r in rows:
@@ -466,8 +615,26 @@ def _write_tables(rows: list[dict], out: Path) -> None:
 
 
 def write_fleet_report(rows: list[dict], spec, folder: Path) -> Path:
-    """Parameter distributions, every damper's characteristic in the tolerance bands, the
-    outliers, and the correlation of each parameter with test temperature and date."""
+    """Write the fleet's HTML report.
+
+    Histograms of the fitted parameters (outliers marked), every damper's measured forces in
+    the specification's tolerance bands, the outliers, the errors, and the Spearman rank
+    correlation of each parameter with test temperature and test date (with 5 dampers or more).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of :func:`fleet_table`.
+    spec : Spec
+        The specification.
+    folder : pathlib.Path
+        The report folder (overwritten).
+
+    Returns
+    -------
+    pathlib.Path
+        The path of ``report.html``.
+    """
     from dampfit.common import html as H
     from dampfit.common.figures import png, pyplot
 

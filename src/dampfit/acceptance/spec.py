@@ -22,11 +22,35 @@ DEFAULT_STROKE_MM = 25.0  # stroke of a planned or simulated point that gives no
 
 
 class SpecError(InputError):
-    """A specification file that cannot be used (file, key and what was expected)."""
+    """A specification file that cannot be used.
+
+    The message names the file, the table and the key, and says what was expected.
+    """
 
 
 @dataclass(frozen=True)
 class Point:
+    """One characteristic point of a specification: the nominal force at a peak velocity.
+
+    The file's ``[[point]]`` table, read in SI (``velocity_mms`` and ``stroke_mm`` divided by
+    1000, ``*_kn`` times 1000).  The band of a nominal force ``F`` is
+    ``F +- max(|F| tolerance_pct / 100, floor)``.
+
+    Parameters
+    ----------
+    velocity : float
+        Peak piston velocity [m/s].
+    stroke : float or None
+        Sine amplitude [m]; ``None``: a test of any stroke matches.
+    rebound : float or None
+        Nominal rebound force [N] (positive); ``None``: not specified.
+    compression : float or None
+        Nominal compression force [N] (its magnitude); ``None``: not specified.
+    tolerance_pct : float
+        Tolerance [%] of the nominal force.
+    floor : float
+        Smallest half-width of the band [N].
+    """
     velocity: float                 # m/s
     stroke: float | None            # m (amplitude); None: any
     rebound: float | None           # N (nominal, positive)
@@ -37,6 +61,31 @@ class Point:
 
 @dataclass(frozen=True)
 class StiffnessPoint:
+    """One dynamic-stiffness point of a specification (a ``[[stiffness]]`` table, in SI).
+
+    The complex stiffness of the first harmonic is ``K* = K' + i K''``; the loss angle is
+    ``atan(K''/K')``.  ``kstar``, ``k_storage`` and ``k_loss`` share the band
+    ``+- kstar_tol_pct`` %; the loss angle has a band of ``+- loss_angle_tol`` degrees.
+
+    Parameters
+    ----------
+    frequency : float
+        Test frequency [Hz].
+    amplitude : float
+        Sine amplitude [m].
+    kstar : float or None
+        Nominal ``|K*|`` [N/m].
+    kstar_tol_pct : float
+        Tolerance [%] of ``|K*|``, ``K'`` and ``K''``.
+    loss_angle : float or None
+        Nominal loss angle [deg].
+    loss_angle_tol : float
+        Tolerance of the loss angle [deg].
+    k_storage : float or None
+        Nominal storage stiffness ``K'`` [N/m].
+    k_loss : float or None
+        Nominal loss stiffness ``K''`` [N/m].
+    """
     frequency: float                # Hz
     amplitude: float                # m
     kstar: float | None = None      # |K*| N/m
@@ -49,6 +98,26 @@ class StiffnessPoint:
 
 @dataclass(frozen=True)
 class Spec:
+    """A purchaser's specification of a damper, as :func:`load_spec` reads it (SI units).
+
+    Parameters
+    ----------
+    name : str
+        Its name (the file's ``name``, else the file's stem).
+    points : tuple of Point
+        The characteristic points.
+    stiffness : tuple of StiffnessPoint
+        The dynamic-stiffness points.
+    card_limits : dict
+        Parameter name -> ``(min, max)`` [SI] allowed for the fitted card; either may be
+        ``None`` (no bound).
+    temperature : float or None
+        Nominal test temperature [K]; ``None``: not checked.
+    temperature_band : float
+        Allowed deviation of a test's mean temperature from ``temperature`` [K].
+    source : str
+        The file it was read from.
+    """
     name: str
     points: tuple[Point, ...]
     stiffness: tuple[StiffnessPoint, ...] = ()
@@ -118,9 +187,31 @@ def _tables(p: Path, doc: dict, name: str, keys: set):
 
 
 def load_spec(path) -> Spec:
-    """The specification in ``path`` (docs/spec.md), or a SpecError naming the file, the
-    table and the key: not TOML, nested too deep, an unknown key, a value that is not a
-    finite number where one is expected, a band that is empty."""
+    """Read a specification file (TOML, units in the key names; docs/spec.md).
+
+    Keys in ``mm``, ``mm/s``, ``kN`` and ``kN/mm`` are converted to SI; the temperature in
+    degrees Celsius to kelvin.  Defaults: ``tolerance_pct`` 10, ``tolerance_floor_kn`` 0,
+    ``kstar_tolerance_pct`` 20, ``loss_angle_tolerance_deg`` 10, ``band_k`` 5.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The specification file.
+
+    Returns
+    -------
+    Spec
+        The specification.
+
+    Raises
+    ------
+    SpecError
+        Naming the file, the table and the key: the file is missing, not UTF-8, not TOML or
+        nested too deeply; a key is unknown; a value is not a finite number, not positive, or
+        beyond any damper test; a point has neither rebound nor compression force; a stiffness
+        point has no quantity; there is no point at all; a ``[card]`` key is not
+        ``NAME_min``/``NAME_max`` or its band is empty.
+    """
     p = Path(path)
     doc = tomlcheck.read(p, SpecError, "specification file")
     _unknown(str(p), doc, _TOP_KEYS)
@@ -185,8 +276,29 @@ def load_spec(path) -> Spec:
 
 
 def plan_for(spec: Spec, cycles: int = 5):
-    """The test programme a specification needs: one sine per characteristic point (its stroke,
-    or 25 mm) and per stiffness point (its amplitude and frequency)."""
+    """The test programme a specification needs.
+
+    One sine per distinct (stroke, peak velocity) of the characteristic points, of the point's
+    stroke or ``DEFAULT_STROKE_MM`` (25 mm), and one per stiffness point at its amplitude and
+    frequency.
+
+    Parameters
+    ----------
+    spec : Spec
+        The specification.
+    cycles : int
+        Cycles of each test.
+
+    Returns
+    -------
+    dampfit.bench.plan.Plan
+        The plan, named ``spec:<name>``.
+
+    Raises
+    ------
+    SpecError
+        A test the bench cannot run (its rate, its frequency), with the specification named.
+    """
     try:
         return _plan_for(spec, cycles)
     except PlanError as exc:  # a test the bench cannot run (its rate, its frequency...)

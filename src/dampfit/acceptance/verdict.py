@@ -39,8 +39,28 @@ def _match(rows, velocity, stroke):
 
 
 def simulated_characteristics(card, velocity: float, stroke: float) -> dict:
-    """The card's characteristic values of a sine test (5 cycles, 200 points each; the last
-    two read as the bench reads them)."""
+    """The characteristic values a damper card predicts for a sine test.
+
+    The card's model is simulated over 5 cycles of ``x = stroke sin(2 pi f t)``,
+    ``f = velocity / (2 pi stroke)`` (200 points a cycle); the last two cycles are read as the
+    bench reads them: the median force where ``|x| < 0.1 stroke`` per direction, and the first
+    harmonic.
+
+    Parameters
+    ----------
+    card : dampfit.models.card.Card
+        The damper card.
+    velocity : float
+        Peak velocity [m/s].
+    stroke : float
+        Amplitude [m].
+
+    Returns
+    -------
+    dict
+        ``peak_force_rebound_n``, ``peak_force_compression_n`` [N] (compression negative),
+        ``k_storage_n_per_m``, ``k_loss_n_per_m`` [N/m] and ``loss_angle_deg`` [deg].
+    """
     from dampfit.models.frequency import first_harmonic
     from dampfit.models.simulation import simulate
 
@@ -60,8 +80,31 @@ def simulated_characteristics(card, velocity: float, stroke: float) -> dict:
 
 
 def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
-    """The acceptance document: every point per direction with its band, measured (or
-    simulated) value, margin and pass; stiffness points; card limits; the verdict."""
+    """The verdict of one damper against a specification.
+
+    Each characteristic point is matched to the test closest to it within 5 % in peak velocity
+    and 10 % in stroke (``V_MATCH``, ``A_MATCH``), each stiffness point within 5 % in frequency
+    and 10 % in amplitude; a point without a test is simulated from ``card``
+    (``"source": "simulated"``, ``"extrapolated"`` outside the speeds the card was fitted
+    from) or else ``"untested"`` and failed.  A matched test whose mean temperature is outside
+    the specification's band fails.
+
+    Parameters
+    ----------
+    camp : dampfit.bench.campaign.Campaign or None
+        The damper's conditioned tests; ``None``: no measurement (everything from the card).
+    spec : Spec
+        The specification.
+    card : dampfit.models.card.Card, optional
+        The fitted card, for the points no test matches and the ``[card]`` limits.
+
+    Returns
+    -------
+    dict
+        ``spec``, ``verdict`` (``"pass"`` or ``"fail"``), ``points`` (per point and direction:
+        band, measured or simulated value and margin [kN], pass, source, test), ``stiffness``,
+        ``card_limits``, ``notes`` and ``failed`` (the number of failed checks).
+    """
     from dampfit.bench.ingest import summary_rows
 
     rows = summary_rows(camp) if camp is not None else []
@@ -191,7 +234,19 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
 
 
 def report_text(doc: dict) -> str:
-    """The table ``dampfit accept`` prints."""
+    """The verdict table that ``dampfit accept`` prints.
+
+    Parameters
+    ----------
+    doc : dict
+        The document of :func:`accept`.
+
+    Returns
+    -------
+    str
+        The verdict line, one line per point and direction [kN], per stiffness check and per
+        card limit, then the notes.
+    """
     L = [f"specification {doc['spec']}: {doc['verdict'].upper()}"
          + (f" ({doc['failed']} check(s) failed)" if doc["failed"] else "")]
     L.append(f"{'v [mm/s]':>8} {'A [mm]':>6} {'direction':<11} {'nominal':>8} {'low':>7} "
@@ -224,8 +279,32 @@ def report_text(doc: dict) -> str:
 
 
 def write_report(doc: dict, camp: Campaign | None, folder, force: bool = False) -> Path:
-    """The F-v plot with the tolerance band of every point and the measured characteristic,
-    and the table, as an HTML page."""
+    """Write the verdict's HTML report: the table and the F-v plot against the bands.
+
+    The plot shows each point's band and its measured (circle) or simulated (square) value,
+    red when it fails.
+
+    Parameters
+    ----------
+    doc : dict
+        The document of :func:`accept`.
+    camp : dampfit.bench.campaign.Campaign or None
+        The tests (not drawn: the plot uses the values in ``doc``).
+    folder : str or pathlib.Path
+        The report folder (``report.html`` and ``fv_band.png``).
+    force : bool
+        Overwrite an existing report.
+
+    Returns
+    -------
+    pathlib.Path
+        The path of ``report.html``.
+
+    Raises
+    ------
+    OutputExistsError
+        The report exists and ``force`` is false.
+    """
     from dampfit.common import html as H
     from dampfit.common.figures import png, pyplot
 
