@@ -14,7 +14,7 @@ G_ACC = 9.80665
 
 
 class VehicleError(ModelError):
-    """A vehicle file or option that cannot be used."""
+    """A vehicle file, a vehicle option or a contact input that cannot be used."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -55,10 +55,30 @@ KALKER_TABLE = {
 
 
 def kalker_coefficients(a_over_b: float, nu: float) -> dict:
-    """Kalker's C11, C22, C23 [-] at the contact's semi-axis ratio a/b (a along the rolling
-    direction) and Poisson's ratio: linear in g = min(a/b, b/a) between the table's rows and
-    linear in nu between its columns (0, 0.25, 0.5).  Outside 0.1 <= g and 0 <= nu <= 0.5 the
-    table does not reach: refused."""
+    """Kalker's creepage and spin coefficients C11, C22, C23 of an elliptical contact.
+
+    Interpolated in Table E.3 (``KALKER_TABLE``): linearly in g = min(a/b, b/a) between its rows
+    (0.1 to 1.0) and linearly in nu between its columns (0, 0.25, 0.5), in the half of the table
+    (a < b or a > b) the ratio falls in.
+
+    Parameters
+    ----------
+    a_over_b : float
+        Semi-axis ratio a/b of the contact ellipse, a along the rolling direction [-].
+    nu : float
+        Poisson's ratio [-].
+
+    Returns
+    -------
+    dict
+        ``{"C11": ..., "C22": ..., "C23": ...}`` [-].
+
+    Raises
+    ------
+    VehicleError
+        ``a_over_b`` not a positive finite number or outside 0.1 to 10, or ``nu`` outside 0 to
+        0.5: the table does not reach there.
+    """
     if not (a_over_b > 0 and math.isfinite(a_over_b)):
         raise VehicleError(f"contact semi-axis ratio a/b = {a_over_b}: expected a positive number")
     if not 0.0 <= nu <= 0.5:
@@ -82,17 +102,40 @@ def _ellip(m: float) -> tuple[float, float]:
 
 
 def hertz_ellipse(N: float, A: float, B: float, E_star: float) -> tuple[float, float]:
-    r"""Semi-axes (a, b) [m] of the Hertz contact ellipse, a along the rolling direction (x),
-    for the normal load N [N], the relative curvatures A (x) and B (y) [1/m] (Johnson,
-    Contact Mechanics 1985, §4.2: A + B = (1/R'_x + 1/R''_x + 1/R'_y + 1/R''_y) / 2) and the
-    contact modulus E* [Pa] (1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2).  With the major semi-axis
-    along the smaller curvature, e^2 = 1 - (minor/major)^2 solves
+    r"""Semi-axes (a, b) of the Hertz contact ellipse, a along the rolling direction (x).
+
+    The relative curvatures are those of Johnson, Contact Mechanics 1985, §4.2:
+    A + B = (1/R'_x + 1/R''_x + 1/R'_y + 1/R''_y) / 2, and the contact modulus
+    1/E* = (1 - nu1^2)/E1 + (1 - nu2^2)/E2.  With the major semi-axis along the smaller
+    curvature, e^2 = 1 - (minor/major)^2 solves
 
     .. math:: \frac{B_{max}}{A_{min}} = \frac{E(e)/(1-e^2) - K(e)}{K(e) - E(e)},
               \qquad a_{major}^3 = \frac{3 N (K(e) - E(e))}{2\pi e^2 E^* A_{min}}
 
-    (K, E complete elliptic integrals of parameter e^2); the circle (A = B) is
-    a^3 = 3 N R / (4 E*), R = 1 / (2A)."""
+    (K, E complete elliptic integrals of parameter e^2, solved by Brent's method); the circle
+    (A = B) is a^3 = 3 N R / (4 E*), R = 1 / (2A).
+
+    Parameters
+    ----------
+    N : float
+        Normal load [N].
+    A : float
+        Relative curvature in the rolling direction x [1/m].
+    B : float
+        Relative curvature in the lateral direction y [1/m].
+    E_star : float
+        Contact modulus E* [Pa].
+
+    Returns
+    -------
+    tuple of float
+        ``(a, b)`` [m]: the semi-axis along x, then along y.
+
+    Raises
+    ------
+    VehicleError
+        A load, curvature or modulus that is not positive.
+    """
     from scipy.optimize import brentq
 
     if N <= 0 or A <= 0 or B <= 0 or E_star <= 0:
@@ -117,8 +160,29 @@ def hertz_ellipse(N: float, A: float, B: float, E_star: float) -> tuple[float, f
 
 @dataclass(frozen=True)
 class Contact:
-    """The linearised wheel-rail contact of one wheel (creep coefficients) and of one
-    wheelset (gravitational stiffness, spin coupling)."""
+    """The linearised wheel-rail contact: creep coefficients and contact-angle parameters.
+
+    The creep coefficients are those of one wheel; the gravitational stiffness and the spin
+    coupling those of one wheelset.  Built by :meth:`dampfit.vehicle.model.Vehicle.contact`;
+    the symbols are those of :mod:`dampfit.vehicle.hunting`.
+
+    Parameters
+    ----------
+    f11 : float
+        Longitudinal creep coefficient [N].
+    f22 : float
+        Lateral creep coefficient [N].
+    f23 : float
+        Lateral/spin creep coefficient [N m].
+    eps_g : float
+        Contact-angle parameter in the track frame, (delta_L - delta_R) / (2 y) [1/m].
+    eps_s : float
+        The same relative to the wheelset, the spin creepage's [1/m].
+    axle_load : float
+        W, the static load of one wheelset on the rails [N].
+    info : dict
+        How the values were obtained (Hertz semi-axes, Kalker coefficients, geometry).
+    """
     f11: float            # longitudinal creep coefficient [N]
     f22: float            # lateral creep coefficient [N]
     f23: float            # lateral/spin creep coefficient [N m]
@@ -133,7 +197,18 @@ class Contact:
         return self.axle_load * self.eps_g
 
     def scaled(self, factor: float) -> "Contact":
-        """The creep coefficients times ``factor`` (the geometry unchanged)."""
+        """The contact with its creep coefficients f11, f22, f23 times ``factor``.
+
+        Parameters
+        ----------
+        factor : float
+            The factor [-] (a creep factor below 1: contamination, roughness).
+
+        Returns
+        -------
+        Contact
+            A copy; the geometry (eps_g, eps_s, axle load) unchanged.
+        """
         return replace(self, f11=self.f11 * factor, f22=self.f22 * factor,
                        f23=self.f23 * factor)
 

@@ -15,10 +15,43 @@ from dampfit.vehicle.model import Vehicle, YawDamper
 # ---------------------------------------------------------------------------------------------
 def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: float,
                      speed: float, rate: float = 1000.0, hold: float | None = None) -> dict:
-    """The damper driven through a transition into a curve (quasi-static kinematics): the
-    relative yaw l / R ramps over L / V, then holds (``hold`` seconds, default as long as the
-    transition); each damper's stroke is d_y psi(t), its force from the card's nonlinear
-    kernel."""
+    """Drive the yaw damper through a transition into a curve (quasi-static kinematics).
+
+    The bogie's yaw relative to the carbody, psi(t) = (l / R) min(t / T, 1) with T = L / V,
+    ramps over the transition and then holds for ``hold`` seconds; each damper's stroke is
+    d_y psi(t) and its force comes from the card's nonlinear kernel
+    (:func:`dampfit.models.simulation.simulate`), so by-pass valves and friction act.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle (l = ``veh.lc``, d_y = ``veh.dy``, n = ``veh.n_dampers``).
+    damper : YawDamper
+        The card's damper (its model and values are simulated).
+    radius : float
+        Curve radius R [m].
+    length : float
+        Transition length L [m].
+    speed : float
+        Vehicle speed V [m/s].
+    rate : float
+        Sampling rate of the simulation [Hz].
+    hold : float, optional
+        Time spent in the full curve after the transition [s]; default T.
+
+    Returns
+    -------
+    dict
+        ``radius_m``, ``transition_m``, ``speed_ms``, ``transition_s`` (T), ``relative_yaw_rad``
+        (l / R), ``peak_force_n``, ``mean_force_n`` (mean of ``|F|`` over the transition),
+        ``end_force_n`` (at its end), ``peak_stroke_m``, ``peak_yaw_moment_nm`` (n d_y max
+        ``|F|``) and ``history`` (``t_s``, ``stroke_m``, ``force_n`` arrays).
+
+    Raises
+    ------
+    VehicleError
+        A radius, length or speed that is not positive.
+    """
     from dampfit.models.simulation import simulate
 
     if radius <= 0 or length <= 0 or speed <= 0:

@@ -137,11 +137,12 @@ def _mck(veh: Vehicle):
 
 
 def wheelset_terms(veh: Vehicle, V: float, ct: Contact) -> tuple[np.ndarray, np.ndarray]:
-    r"""The wheel-rail forces on one wheelset, q = [y, psi], as stiffness and damping
-    (F = -K q - C q'): Kalker's linear creep with spin (F_y = -f22 xi_y - f23 phi,
-    M_z = f23 xi_y - f33 phi per wheel; Kalker 1967), the creepages of the two wheels
-    xi_x = -+(b psi'/V + lambda y / r0), xi_y = y'/V - psi, phi_L,R = psi'/V -+ eps_s y / r0,
-    and the gravitational stiffness of the wheel loads' lateral components:
+    r"""The wheel-rail forces on one wheelset, q = [y, psi], as stiffness and damping (F = -K q - C q').
+
+    Kalker's linear creep with spin (F_y = -f22 xi_y - f23 phi, M_z = f23 xi_y - f33 phi per
+    wheel; Kalker 1967), the creepages of the two wheels xi_x = -+(b psi'/V + lambda y / r0),
+    xi_y = y'/V - psi, phi_L,R = psi'/V -+ eps_s y / r0, and the gravitational stiffness of the
+    wheel loads' lateral components:
 
     .. math::
 
@@ -150,12 +151,29 @@ def wheelset_terms(veh: Vehicle, V: float, ct: Contact) -> tuple[np.ndarray, np.
 
         M_z = -2 f_{11} b\,(b \dot\psi / V + \lambda y / r_0) + 2 f_{23} (\dot y / V - \psi)
 
-    (Garg & Dukkipati, Dynamics of Railway Vehicle Systems 1984; Wickens,
-    Fundamentals of Rail Vehicle Dynamics 2003).  Left out: f33 (Kalker's table as
-    published in CONTACT has no C33; its moment is O((ab)/b^2) of the f11 b^2 term), the
-    roll-rate creepage (Garg & Dukkipati's (1 + sigma)), the gravitational yaw stiffness
-    W b delta0 psi (1e-4 of the primary yaw stiffness here) and the load transfer between
-    the wheels (delta0 / (b eps_g), 2 % for the preset)."""
+    (Garg & Dukkipati, Dynamics of Railway Vehicle Systems 1984; Wickens, Fundamentals of Rail
+    Vehicle Dynamics 2003).  Left out: f33 (Kalker's table as published in CONTACT has no C33;
+    its moment is O((ab)/b^2) of the f11 b^2 term), the roll-rate creepage (Garg & Dukkipati's
+    (1 + sigma)), the gravitational yaw stiffness W b delta0 psi (1e-4 of the primary yaw
+    stiffness here) and the load transfer between the wheels (delta0 / (b eps_g), 2 % for the
+    preset).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle (b, r0 and the conicity lambda).
+    V : float
+        Speed [m/s], positive.
+    ct : Contact
+        The creep coefficients f11, f22 [N], f23 [N m], eps_g, eps_s [1/m] and W [N].
+
+    Returns
+    -------
+    K : ndarray, shape (2, 2)
+        Stiffness on (y, psi) [N/m, N/rad; N m/m, N m/rad].
+    C : ndarray, shape (2, 2)
+        Damping on (y', psi') [N s/m ...], each term proportional to 1/V.
+    """
     f11, f22, f23 = ct.f11, ct.f22, ct.f23
     K = np.array([[ct.k_grav - 2 * f23 * ct.eps_s / veh.r0, -2 * f22],
                   [2 * f11 * veh.b * veh.conicity / veh.r0, 2 * f23]])
@@ -189,18 +207,46 @@ def _as_contact(veh: Vehicle, creep) -> Contact:
 def system_matrix(veh: Vehicle, V: float, damper: YawDamper | None, c_eq: float | None = None,
                   creep: Contact | tuple | None = None,
                   k_eq: float | None = None) -> np.ndarray:
-    r"""The first-order system x' = A x, x = [q, q', theta_1, theta_2] (theta: the Maxwell
-    dampers' internal yaw states, present when the card has a series stiffness).  ``k_eq``:
-    the series stiffness as linearised (free play), the card's k_s when None.
+    r"""The first-order system x' = A x of the 14-DOF vehicle at speed V.
 
-    Per bogie, with dpsi = psi_bogie - psi_body, k_r = n d_y^2 k_s, c_r = n d_y^2 c_eq and
-    k_p,r = n d_y^2 k_par (the card's stiffness at the piston node: oil stiffness k_c of the
-    equivalent-parameter model, gas spring), as the kernel has it:
+    x = [q, q', theta_1, theta_2], q the 14 coordinates (carbody y, psi; each bogie frame y,
+    psi; the four wheelsets' y, then their psi), theta the Maxwell dampers' internal yaw states
+    (present when the card has a series stiffness).  Per bogie, with dpsi = psi_bogie -
+    psi_body, k_r = n d_y^2 k_s, c_r = n d_y^2 c_eq and k_p,r = n d_y^2 k_par (the card's
+    stiffness at the piston node: oil stiffness k_c of the equivalent-parameter model, gas
+    spring), as the kernel has it:
 
     .. math:: T = k_r (\Delta\psi - \theta) = c_r \dot\theta + k_{p,r}\,\theta
 
     T the yaw moment on the frame (minus on the body).  A rigid card (no series spring) is
-    T = c_r dpsi' + k_p,r dpsi: its parallel stiffness acts across the whole damper."""
+    T = c_r dpsi' + k_p,r dpsi: its parallel stiffness acts across the whole damper.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    V : float
+        Speed [m/s].
+    damper : YawDamper or None
+        The yaw damper; ``None``: none fitted.
+    c_eq : float, optional
+        The damper's linearised damping [N s/m]; default its slope at rest ``c0``.
+    creep : Contact or tuple, optional
+        The contact; a tuple ``(f11, f22[, f23])`` replaces the vehicle's creep coefficients
+        (f23 0 when not given); default :meth:`Vehicle.contact`.
+    k_eq : float, optional
+        The series stiffness as linearised (free play) [N/m]; default the card's k_s.
+
+    Returns
+    -------
+    ndarray, shape (28, 28) or (30, 30)
+        A [1/s and 1/s^2 blocks]; 30 with the two Maxwell states.
+
+    Raises
+    ------
+    VehicleError
+        A Maxwell damper whose linearised damping is not positive.
+    """
     M, K, C = _mck(veh)
     Kc, Cc = _creep(veh, V, _as_contact(veh, creep))
     K = K + Kc
@@ -249,7 +295,22 @@ def _least_damped(A: np.ndarray):
 
 
 def mode_shares(veh: Vehicle, v: np.ndarray) -> dict:
-    """Kinetic-energy shares of the carbody, the bogie frames and the wheelsets in a mode."""
+    """Kinetic-energy shares of the carbody, the bogie frames and the wheelsets in a mode.
+
+    Each coordinate's share is its mass (or inertia) times ``|v_i|^2`` over the sum.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle (its mass matrix).
+    v : ndarray
+        An eigenvector of :func:`system_matrix` (its first 14 entries, the coordinates, are used).
+
+    Returns
+    -------
+    dict
+        ``{"carbody": ..., "bogies": ..., "wheelsets": ...}``, fractions summing to 1.
+    """
     q = v[:NQ]
     M = np.diag(_mck(veh)[0])
     e = M * np.abs(q) ** 2
@@ -329,8 +390,23 @@ def _amplitude_ceq(veh, V, damper, amplitude, creep):
 
 
 def check_amplitude(veh: Vehicle, amplitude: float | None) -> None:
-    """Refuse a wheelset amplitude [m] the linear contact cannot stand for: beyond the flange
-    clearance the flange is in contact."""
+    """Refuse a wheelset amplitude the linear contact cannot stand for.
+
+    Beyond the flange clearance the flange is in contact, which the linear wheel-rail model
+    does not have.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle (its ``flange_clearance`` [m]).
+    amplitude : float or None
+        The wheelset's lateral amplitude [m]; ``None``: nothing to check.
+
+    Raises
+    ------
+    VehicleError
+        The vehicle gives no flange clearance, or the amplitude is not in (0, clearance].
+    """
     if amplitude is None:
         return
     if veh.flange_clearance is None:
@@ -347,9 +423,32 @@ def check_amplitude(veh: Vehicle, amplitude: float | None) -> None:
 
 def max_real(veh: Vehicle, V: float, damper: YawDamper | None, amplitude: float | None = None,
              creep=None) -> tuple[float, complex, np.ndarray, float | None]:
-    """The least damped oscillatory mode at speed V: (Re lambda, lambda, vector, c_eq).  A
-    damper with free play carries nothing at small amplitude (none given): the vehicle's
-    own mode."""
+    """The least damped oscillatory mode of the vehicle at speed V.
+
+    Without an amplitude the damper is linearised at rest (its slope ``c0``; a damper with free
+    play carries nothing, so the vehicle's own mode); with one, the damper is linearised at the
+    limit cycle of that wheelset amplitude (describing functions c_eq and k_eq iterated to a
+    fixed point for each of the three least damped modes, the least stable kept).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    V : float
+        Speed [m/s].
+    damper : YawDamper or None
+        The yaw damper; ``None``: none fitted.
+    amplitude : float, optional
+        Wheelset lateral amplitude [m] for the harmonic linearisation.
+    creep : Contact or tuple, optional
+        The contact (see :func:`system_matrix`).
+
+    Returns
+    -------
+    tuple
+        ``(Re lambda [1/s], lambda [1/s], eigenvector, c_eq [N s/m] or None)``; c_eq is
+        ``None`` when the damper was linearised at rest.
+    """
     c, k = None, None
     if damper is not None and amplitude:
         c, k, lam, v = _amplitude_modes(veh, V, damper, amplitude, creep)
@@ -363,6 +462,31 @@ def max_real(veh: Vehicle, V: float, damper: YawDamper | None, amplitude: float 
 
 @dataclass
 class Stability:
+    """The result of a stability sweep (:func:`stability`).
+
+    Parameters
+    ----------
+    critical_speed : float or None
+        The first onset of instability [m/s]; ``None``: stable over the whole sweep.
+    frequency : float or None
+        Frequency of the unstable mode at the critical speed [Hz].
+    mode : str or None
+        ``"bogie hunting"`` or ``"body hunting"`` (carbody share of the kinetic energy above 0.5).
+    shares : dict
+        Kinetic-energy shares of that mode (:func:`mode_shares`).
+    zeta : list
+        ``[V, zeta]`` per sweep speed [m/s, -], zeta = -Re(lambda) / |lambda| of the least damped
+        mode.
+    roots : list
+        ``[V, Re lambda, Im lambda]`` per sweep speed [m/s, 1/s, rad/s] of that mode.
+    c_eq : float or None
+        The damper's linearised damping at the critical speed [N s/m].
+    k_eq : float or None
+        Its series stiffness as linearised (free play) [N/m].
+    ranges : list of dict
+        Every unstable speed range: ``from_ms``, ``to_ms`` (``None``: still unstable at the
+        sweep's end), ``from_sweep_start``, ``mode``, ``frequency_hz``, ``shares``.
+    """
     critical_speed: float | None       # m/s (None: stable over the whole sweep)
     frequency: float | None             # Hz at the critical speed
     mode: str | None
@@ -376,9 +500,31 @@ class Stability:
 
 def stability(veh: Vehicle, damper: YawDamper | None, speeds: np.ndarray,
               amplitude: float | None = None, contact: Contact | None = None) -> Stability:
-    """Sweep the speeds and bisect every crossing of the least damped mode: all the unstable
-    speed ranges (``ranges``: from, to (None: still unstable at the sweep's end), the mode
-    and frequency at its onset); ``critical_speed`` is the first onset."""
+    """Sweep the speeds and find every unstable speed range of the vehicle.
+
+    At each speed the least damped mode is found (:func:`max_real`); every sign change of its
+    real part between two sweep speeds is bisected to 1e-4 m/s, so a mode that is unstable over
+    a band and stable again above it is found too.  The critical speed is the first onset.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    damper : YawDamper or None
+        The yaw damper; ``None``: none fitted.
+    speeds : ndarray
+        Sweep speeds [m/s], increasing.
+    amplitude : float, optional
+        Wheelset amplitude [m] at which the damper is linearised (default: at rest).
+    contact : Contact, optional
+        The contact; default :meth:`Vehicle.contact`.
+
+    Returns
+    -------
+    Stability
+        Critical speed, its frequency, mode and shares, the damping ratio and root locus over the
+        sweep, c_eq and k_eq at the critical speed, and the unstable ranges.
+    """
     creep = contact or veh.contact()
     zeta, roots, res = [], [], []
     for V in speeds:
@@ -430,14 +576,60 @@ def stability(veh: Vehicle, damper: YawDamper | None, speeds: np.ndarray,
 
 
 def with_values(damper: YawDamper, values: dict) -> YawDamper:
+    """The yaw damper rebuilt from its model with some parameter values changed.
+
+    Parameters
+    ----------
+    damper : YawDamper
+        The damper.
+    values : dict
+        Parameter name -> new value [SI]; the others are kept.
+
+    Returns
+    -------
+    YawDamper
+        The new damper (see :func:`~dampfit.vehicle.model.yaw_damper`).
+
+    Raises
+    ------
+    ModelError
+        The model refuses the values.
+    """
     return yaw_damper(damper.model, {**damper.values, **values}, damper.name)
 
 
 def sensitivity(veh: Vehicle, damper: YawDamper, vc: float, params: list[str],
                 amplitude: float | None = None, rel: float = 0.02,
                 contact: Contact | None = None) -> dict:
-    """Relative sensitivity (p / Vc) dVc/dp of the critical speed, central differences of
-    +-2 % (+-1 % of the bracket around vc for the searches)."""
+    """Relative sensitivity (p / Vc) dVc/dp of the critical speed to the card's parameters.
+
+    Central differences: each parameter times 1 +- ``rel``, the critical speed found each time
+    by :func:`stability` over 21 speeds from 0.6 Vc to 1.6 Vc.  A parameter is left out when it
+    is zero or absent, when the model refuses a changed value, or when either search finds the
+    vehicle stable.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    damper : YawDamper
+        The card's damper.
+    vc : float
+        The critical speed with the card as it is [m/s].
+    params : list of str
+        The parameter names.
+    amplitude : float, optional
+        Wheelset amplitude [m] of the linearisation.
+    rel : float
+        Relative step [-].
+    contact : Contact, optional
+        The contact; default the vehicle's.
+
+    Returns
+    -------
+    dict
+        Parameter name -> (p / Vc) dVc/dp [-].
+    """
     out = {}
     speeds = np.linspace(0.6 * vc, 1.6 * vc, 21)
     for name in params:
@@ -478,10 +670,34 @@ def _with_assumption(veh: Vehicle, damper: YawDamper | None, name: str, value):
 
 def vehicle_sensitivity(veh: Vehicle, damper: YawDamper | None, vc: float,
                         amplitude: float | None = None, rel: float = 0.05) -> list[dict]:
-    """The critical speed against the vehicle-side assumptions (not the card's): for each of
-    :data:`VEHICLE_ASSUMPTIONS` the relative sensitivity (p / Vc) dVc/dp (central
-    differences of +-``rel``) and the critical speed at the two ends of a plausible range
-    (None: stable up to three times vc)."""
+    """The critical speed against the vehicle-side assumptions (not the card's).
+
+    For each of :data:`VEHICLE_ASSUMPTIONS`: the relative sensitivity (p / Vc) dVc/dp by central
+    differences of +-``rel`` (10 speeds from 0.8 Vc to 1.25 Vc), and the critical speed at the two
+    ends of a plausible range (28 speeds from 0.3 Vc to 3 Vc).  The damper rows are left out
+    without a damper (k_s also without a series stiffness); the tread radius and the creep factor
+    are listed as not used when the profiles or given f11, f22 replace them.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    damper : YawDamper or None
+        The yaw damper.
+    vc : float
+        The critical speed as the vehicle is [m/s].
+    amplitude : float, optional
+        Wheelset amplitude [m] of the linearisation.
+    rel : float
+        Relative step [-].
+
+    Returns
+    -------
+    list of dict
+        ``name``, ``what``, ``unit``, ``value`` (in use), ``sensitivity`` [-] (``None`` when a
+        search finds the vehicle stable), ``range`` (the two ends) and ``critical_speed_ms`` at
+        them (``None``: stable up to 3 Vc).
+    """
     near = np.linspace(0.8 * vc, 1.25 * vc, 10)
     wide = np.linspace(0.3 * vc, 3.0 * vc, 28)
     out = []
@@ -521,8 +737,31 @@ def vehicle_sensitivity(veh: Vehicle, damper: YawDamper | None, vc: float,
 
 def speed_band(vc: float, sens: dict, damper: YawDamper, stderr: dict,
                correlation: dict | None = None) -> list[float] | None:
-    """Critical-speed band +-1 sigma over the card's standard errors (linear propagation with
-    the card's correlations when it has them)."""
+    """Critical-speed band of +-1 sigma over the card's standard errors.
+
+    Linear propagation: with g_i = dVc/dp_i = S_i Vc / p_i (S the relative sensitivities) and
+    s_i the standard errors, sigma^2 = g^T (R o s s^T) g, R the card's correlation matrix
+    (identity without one).
+
+    Parameters
+    ----------
+    vc : float
+        The critical speed [m/s].
+    sens : dict
+        Relative sensitivities (p / Vc) dVc/dp by parameter (:func:`sensitivity`).
+    damper : YawDamper
+        The damper (its parameter values p).
+    stderr : dict
+        Standard error of each parameter [SI].
+    correlation : dict, optional
+        Correlation coefficients keyed ``"a,b"`` (either order).
+
+    Returns
+    -------
+    list of float or None
+        ``[Vc - sigma, Vc + sigma]`` [m/s]; ``None`` when no parameter has both a sensitivity
+        and a standard error.
+    """
     names = [n for n in sens if stderr.get(n)]
     if not names:
         return None
@@ -540,14 +779,48 @@ def speed_band(vc: float, sens: dict, damper: YawDamper, stderr: dict,
 
 
 def override(veh: Vehicle, conicity: float | None = None) -> Vehicle:
+    """The vehicle with its equivalent conicity replaced (``--conicity``).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    conicity : float, optional
+        The equivalent conicity lambda [-]; ``None``: the vehicle unchanged.
+
+    Returns
+    -------
+    Vehicle
+        The vehicle, a copy when changed.
+    """
     return veh if conicity is None else replace(veh, conicity=conicity)
 
 
 def wheelset_matrix(veh: Vehicle, V: float, k_y: float = 0.0, k_psi: float = 0.0,
                     contact: Contact | None = None) -> np.ndarray:
-    """One wheelset on the track held by a lateral stiffness k_y [N/m] and a yaw stiffness
-    k_psi [N m/rad] to a frame running straight at V: x = [y, psi, y', psi'], the wheel-rail
-    terms of :func:`wheelset_terms` (the same the 14-DOF model uses)."""
+    """One wheelset on the track, held to a frame running straight at V.
+
+    The wheel-rail terms are those of :func:`wheelset_terms` (the same the 14-DOF model uses),
+    the suspension a lateral stiffness k_y and a yaw stiffness k_psi.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle (wheelset mass and yaw inertia, contact).
+    V : float
+        Speed [m/s].
+    k_y : float
+        Lateral stiffness to the frame [N/m].
+    k_psi : float
+        Yaw stiffness to the frame [N m/rad].
+    contact : Contact, optional
+        The contact; default the vehicle's.
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        A of x' = A x, x = [y, psi, y', psi'].
+    """
     ct = contact or veh.contact()
     Kw, Cw = wheelset_terms(veh, V, ct)
     M = np.diag([veh.m_w, veh.I_w])
@@ -560,12 +833,39 @@ def wheelset_matrix(veh: Vehicle, V: float, k_y: float = 0.0, k_psi: float = 0.0
 
 
 def free_wheelset_matrix(veh: Vehicle, V: float) -> np.ndarray:
-    """A single wheelset on the track, no suspension: x = [y, psi, y', psi'] (the kinematic
-    oscillation of Klingel, wavelength 2 pi sqrt(b r0 / lambda), at low speed, where the
-    creep forces, growing as 1/V, outweigh the gravitational stiffness)."""
+    """A single wheelset on the track without suspension: x = [y, psi, y', psi'].
+
+    At low speed, where the creep forces (growing as 1/V) outweigh the gravitational stiffness,
+    its motion is Klingel's kinematic oscillation of wavelength 2 pi sqrt(b r0 / lambda)
+    (:func:`klingel_wavelength`).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    V : float
+        Speed [m/s].
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+        A of x' = A x.
+    """
     return wheelset_matrix(veh, V)
 
 
 def klingel_wavelength(veh: Vehicle) -> float:
+    """Klingel's kinematic wavelength of a coned wheelset, 2 pi sqrt(b r0 / lambda).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle (b, r0 [m] and the conicity lambda [-]).
+
+    Returns
+    -------
+    float
+        The wavelength [m].
+    """
     return 2 * math.pi * math.sqrt(veh.b * veh.r0 / veh.conicity)
 

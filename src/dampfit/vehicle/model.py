@@ -18,6 +18,73 @@ from dampfit.models.params import ModelError
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Vehicle:
+    """A 4-axle railway vehicle for the linear hunting model (:mod:`dampfit.vehicle.hunting`).
+
+    Read by :func:`load_vehicle` from a preset or a TOML file (units in the key names); all
+    fields in SI.  Symbols as in :mod:`dampfit.vehicle.hunting`.
+
+    Parameters
+    ----------
+    name : str
+        The vehicle's name.
+    m_c, I_c : float
+        Carbody mass [kg] and yaw inertia [kg m^2].
+    m_b, I_b : float
+        Bogie frame mass [kg] and yaw inertia [kg m^2].
+    a : float
+        Half wheelbase [m].
+    lc : float
+        Half bogie-centre distance l [m].
+    m_w, I_w : float
+        Wheelset mass [kg] and yaw inertia [kg m^2].
+    r0 : float
+        Rolling radius [m].
+    b : float
+        Half distance of the rolling circles [m].
+    k1x, k1y : float
+        Primary longitudinal and lateral stiffness per axle box [N/m].
+    d1 : float
+        Primary half-spacing [m].
+    k2x, k2y : float
+        Secondary longitudinal and lateral stiffness per side [N/m].
+    c2y : float
+        Secondary lateral damping per side [N s/m].
+    d2 : float
+        Secondary half-spacing [m].
+    n_dampers : int
+        Yaw dampers per bogie n.
+    dy : float
+        Yaw damper half-spacing d_y [m].
+    conicity : float
+        Equivalent conicity lambda [-].
+    rail_radius : float
+        Rail head radius R_r [m] (Hertz ellipse, equivalent arcs).
+    G : float
+        Shear modulus of wheel and rail [Pa].
+    nu : float
+        Poisson's ratio [-].
+    c11, c22, c23 : float or None
+        Kalker coefficients [-] given; ``None``: from the table at a/b and nu.
+    f11, f22 : float or None
+        Creep coefficients given [N]; ``None``: from Hertz and Kalker.
+    f23 : float or None
+        Lateral/spin creep coefficient given [N m].
+    wheel_profile_radius : float or None
+        Equivalent circular-arc tread radius R_w [m]; ``None``: coned wheels on knife-edge rails.
+    creep_factor : float
+        Factor on the computed creep coefficients [-] (contamination, roughness).
+    flange_clearance : float or None
+        Lateral play to flange contact [m].
+    profiles : dict or None
+        The file's ``[profiles]`` table (wheel, rail, amplitude_mm, gauge_mm, back_to_back_mm,
+        inclination).
+    profile_geometry : dict or None
+        The contact geometry from the profiles' contact tables (:func:`with_profiles`).
+    source : str
+        Where the data come from.
+    assumptions : dict
+        The file's ``[assumptions]`` (text by name), shown in the report.
+    """
     name: str
     m_c: float            # carbody mass [kg]
     I_c: float            # carbody yaw inertia [kg m^2]
@@ -58,7 +125,7 @@ class Vehicle:
 
     @property
     def wheel_load(self) -> float:
-        """Static wheel load [N]: the whole vehicle over eight wheels."""
+        """Static wheel load [N]: the whole vehicle's weight over eight wheels."""
         return (self.m_c + 2 * self.m_b + 4 * self.m_w) * G_ACC / 8.0
 
     def contact_geometry(self) -> dict:
@@ -96,8 +163,8 @@ class Vehicle:
         gravitational stiffness W eps_g), eps_s [1/m] relative to the wheelset.  The roll is
         delta_0 / (b - delta_0 r0), not lambda / b: the wheelset rolls with the arc centres,
         not with the rolling-radius difference (about 6 times less for the preset).  These
-        are checked against the exact contact search of models.wheelrail on two arc profiles
-        (tests/models/test_vehicle_contact.py).
+        are checked against the exact contact search of :mod:`dampfit.vehicle.wheelrail` on two
+        arc profiles (tests/models/test_vehicle_contact.py).
 
         The arcs are one consistent geometry: the vehicle's conicity lambda is the arcs'
         own, and delta_0 follows from it (the positive root of
@@ -107,7 +174,21 @@ class Vehicle:
 
         With profiles (:func:`with_profiles`) eps_g and eps_s are those of the profiles'
         contact tables, harmonically linearised at the amplitude given
-        (:mod:`models.wheelrail`), and the equivalent arcs are not used."""
+        (:mod:`dampfit.vehicle.wheelrail`), and the equivalent arcs are not used.
+
+        Returns
+        -------
+        dict
+            ``profile`` (which geometry), ``eps_g_per_m``, ``eps_s_per_m`` [1/m],
+            ``delta0_rad`` [rad], ``roll_per_m`` (phi/y) [rad/m] and, except for coned
+            wheels, ``formula``.
+
+        Raises
+        ------
+        VehicleError
+            A tread radius not above the rail head radius, or a conicity that no small
+            centred contact angle of these arcs gives.
+        """
         if self.profile_geometry:
             g = self.profile_geometry
             return {"profile": g["on_profiles"], "eps_g_per_m": g["eps_g_per_m"],
@@ -141,7 +222,25 @@ class Vehicle:
                            "eps_s (delta0 solved from lambda)"}
 
     def contact(self) -> Contact:
-        """Creep coefficients (Hertz ellipse + Kalker's table) and the contact geometry."""
+        """The creep coefficients (Hertz ellipse and Kalker's table) and the contact geometry.
+
+        The Hertz ellipse is that of the wheel load N with A = 1/(2 r0), B = 1/(2 R_rail) and
+        E* = E / (2 (1 - nu^2)), E = 2 G (1 + nu) (two steel bodies); then f11 = G a b C11,
+        f22 = G a b C22, f23 = G (a b)^1.5 C23, times the creep factor, unless the vehicle gives
+        them.
+
+        Returns
+        -------
+        Contact
+            f11, f22 [N], f23 [N m], eps_g, eps_s [1/m] (:meth:`contact_geometry`), the axle load
+            2 N [N] and ``info`` (how each was obtained).
+
+        Raises
+        ------
+        VehicleError
+            The contact ellipse or the geometry cannot be formed (see :func:`hertz_ellipse`,
+            :func:`kalker_coefficients`, :meth:`contact_geometry`).
+        """
         N = self.wheel_load
         geo = self.contact_geometry()
         E = 2 * self.G * (1 + self.nu)
@@ -168,7 +267,14 @@ class Vehicle:
         return Contact(f11, f22, f23, geo["eps_g_per_m"], geo["eps_s_per_m"], 2 * N, info)
 
     def creep(self) -> tuple[float, float, dict]:
-        """(f11, f22) [N] and how they were obtained (with f23 and the geometry)."""
+        """The creep coefficients f11, f22 and how they were obtained.
+
+        Returns
+        -------
+        tuple
+            ``(f11 [N], f22 [N], info)``, ``info`` the contact's with ``f23_nm`` [N m] and
+            ``gravitational_stiffness_n_per_m`` [N/m] added.
+        """
         ct = self.contact()
         return ct.f11, ct.f22, {**ct.info, "f23_nm": ct.f23,
                                 "gravitational_stiffness_n_per_m": ct.k_grav}
@@ -203,8 +309,30 @@ PRESETS = {"coach-003": "coach-003.toml", "coach-003-s1002": "coach-003-s1002.to
 
 
 def load_vehicle(ref: str) -> Vehicle:
-    """A preset name (``coach-003``) or a vehicle TOML file (units in the key names, as the
-    presets in ``dampfit/vehicle/presets/`` show)."""
+    """Load a vehicle: a preset name or a vehicle TOML file.
+
+    A file has units in its key names, as the presets in ``dampfit/vehicle/presets/`` show;
+    with a ``[profiles]`` table the contact geometry comes from the wheel and rail profiles
+    (:func:`with_profiles`).
+
+    Parameters
+    ----------
+    ref : str
+        A name of :data:`PRESETS` (``coach-003``) or the path of a file.
+
+    Returns
+    -------
+    Vehicle
+        The vehicle.
+
+    Raises
+    ------
+    VehicleError
+        Naming the file, section and key: neither a preset nor a file; not TOML; an unknown
+        section or key; a value that is not a finite number, negative, or zero where it must be
+        positive; a missing key; a ``[profiles]`` table without wheel and rail or whose profiles
+        cannot be used.
+    """
     from pathlib import Path
 
     from dampfit.common import tomlcheck
@@ -286,12 +414,38 @@ def _tables(wheel: str, rail: str, gauge: float, b2b: float, inclination: float,
 
 def with_profiles(veh: Vehicle, wheel: str | None = None, rail: str | None = None,
                   amplitude: float | None = None, step: float = 1e-4):
-    """The vehicle with its wheel/rail geometry from the profiles (built-in names or point
-    files; default the vehicle file's [profiles]) at the wheelset amplitude [m] (default the
-    file's amplitude_mm, else 3 mm): the equivalent conicity, the contact-angle parameters
-    eps_g and eps_s, the centred rolling radius r0 and half contact distance b, and the flange
-    clearance replace the vehicle's (its equivalent-arc tread radius is no longer used).
-    Returns (vehicle, contact tables)."""
+    """The vehicle with its wheel/rail geometry from the profiles.
+
+    The contact tables of the profiles (:func:`dampfit.vehicle.wheelrail.contact_tables`,
+    cached) are linearised at the wheelset amplitude; the equivalent conicity, the
+    contact-angle parameters eps_g and eps_s, the centred rolling radius r0, the half contact
+    distance b and the flange clearance replace the vehicle's (its equivalent-arc tread radius
+    is no longer used).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    wheel, rail : str, optional
+        Built-in profile names (``s1002``, ``60e1``) or point files; default the vehicle's
+        ``[profiles]``.
+    amplitude : float, optional
+        Wheelset amplitude [m]; default the file's ``amplitude_mm``, else 3 mm.
+    step : float
+        Spacing of the contact tables [m].
+
+    Returns
+    -------
+    tuple
+        ``(vehicle, contact tables)``: the new :class:`Vehicle` and the
+        :class:`~dampfit.vehicle.wheelrail.ContactTables` it was linearised from.
+
+    Raises
+    ------
+    VehicleError
+        No wheel or no rail profile, a profile or track setting that cannot be used, or an
+        amplitude beyond the flange clearance.
+    """
     spec = dict(veh.profiles or {})
     if wheel is not None:
         spec["wheel"] = wheel
@@ -340,8 +494,32 @@ def with_profiles(veh: Vehicle, wheel: str | None = None, rail: str | None = Non
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class YawDamper:
-    """The card as the linear model sees it: series stiffness (None: a rigid rod) and the
-    law's equivalent damping c_eq(v_a)."""
+    """A damper card as the linear vehicle model sees it.
+
+    Built by :func:`yaw_damper`.  The series stiffness k_s, its free play and the parallel
+    stiffness enter :func:`dampfit.vehicle.hunting.system_matrix`; the law enters through
+    its equivalent damping :meth:`c_eq`.
+
+    Parameters
+    ----------
+    name : str
+        The card's name.
+    k_s : float or None
+        Series stiffness [N/m] (the card's k_t and k_c averaged); ``None``: a rigid rod.
+    c0 : float
+        Slope of the force-velocity law at rest [N s/m].
+    law : callable, optional
+        Quasi-static force [N] of a velocity [m/s] (law and friction); ``None``: linear c0.
+    model : DamperModel, optional
+        The card's model (for the nonlinear simulation of the curve transition).
+    values : dict
+        Its parameter values [SI].
+    play : float
+        Free play, half-width delta [m], in series with k_s.
+    k_par : float
+        Stiffness at the piston node [N/m] (gas spring k_gas, oil stiffness k_c): across the
+        dashpot behind k_s, across the whole damper on a rigid card.
+    """
     name: str
     k_s: float | None
     c0: float                       # slope at rest [N s/m]
@@ -353,8 +531,23 @@ class YawDamper:
     #                                 across the dashpot behind k_s, across all of a rigid card
 
     def k_eq(self, X: float | None) -> float:
-        """Describing function of the series spring with its free play at the stroke
-        amplitude X across them [m] (the spring alone when there is no play)."""
+        r"""Describing function of the series spring with its free play.
+
+        .. math:: k_{eq}(X) = k_s\left[1 - \frac{2}{\pi}\left(\arcsin\frac{\delta}{X}
+                  + \frac{\delta}{X}\sqrt{1 - \delta^2/X^2}\right)\right],\quad X > \delta,
+
+        and 0 for X <= delta.
+
+        Parameters
+        ----------
+        X : float or None
+            Stroke amplitude across the spring and its play [m]; ``None``: at rest.
+
+        Returns
+        -------
+        float
+            k_eq [N/m]; k_s when there is no play, 0 without a series spring.
+        """
         if self.k_s is None or self.play <= 0.0:
             return self.k_s or 0.0
         if X is None or X <= self.play:
@@ -363,6 +556,22 @@ class YawDamper:
         return float(self.k_s * (1.0 - 2.0 / np.pi * (np.arcsin(r) + r * np.sqrt(1.0 - r * r))))
 
     def c_eq(self, v_a: float | None) -> float:
+        r"""Equivalent damping of the law at a velocity amplitude (describing function).
+
+        .. math:: c_{eq}(v_a) = \frac{1}{\pi v_a}\int_0^{2\pi} F_{law}(v_a \sin\theta)\sin\theta\,d\theta
+
+        evaluated by the midpoint rule over 128 points.
+
+        Parameters
+        ----------
+        v_a : float or None
+            Velocity amplitude of the dashpot [m/s].
+
+        Returns
+        -------
+        float
+            c_eq [N s/m]; ``c0`` without a law or for ``v_a`` None or not positive.
+        """
         if self.law is None or not v_a or v_a <= 0:
             return self.c0
         th = (np.arange(128) + 0.5) * (2 * np.pi / 128)
@@ -371,7 +580,30 @@ class YawDamper:
 
 
 def yaw_damper(model=None, values: dict | None = None, name: str = "") -> YawDamper | None:
-    """The yaw damper of a card's model and values (None for 'no damper')."""
+    """The yaw damper of a card's model and values.
+
+    k_s is the mean of the model's k_t and k_c (``None`` for a rigid model); c0 is the central
+    difference of the quasi-static law over +-1e-6 m/s (+-1e-4 m/s across a friction ramp).
+
+    Parameters
+    ----------
+    model : str or None
+        The model name (:func:`dampfit.models.get_model`); ``None``: no damper.
+    values : dict, optional
+        Parameter values [SI]; the model's defaults for the others.
+    name : str
+        The damper's name; default the model's.
+
+    Returns
+    -------
+    YawDamper or None
+        The damper, ``None`` when ``model`` is ``None``.
+
+    Raises
+    ------
+    ModelError
+        An unknown model, or values the model refuses (a free play without a series stiffness).
+    """
     if model is None:
         return None
     from dampfit.models.compose import get_model

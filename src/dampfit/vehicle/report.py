@@ -12,6 +12,23 @@ from dampfit.common.figures import pyplot as _plt
 
 
 def figures(doc: dict, histories: dict) -> dict[str, bytes]:
+    """The figures of the vehicle report.
+
+    Parameters
+    ----------
+    doc : dict
+        The JSON document of ``dampfit vehicle`` (its ``cards`` with ``damping_ratio``,
+        ``roots``, ``critical_speed_ms``; ``contact_tables`` when the profiles were used).
+    histories : dict
+        Card name -> the ``history`` of :func:`dampfit.vehicle.curve_transition`.
+
+    Returns
+    -------
+    dict of str to bytes
+        PNGs by file name: ``stability.png`` (damping ratio against speed, root locus),
+        ``curving.png`` (stroke and force through the curve transition, with histories) and
+        ``contact_geometry.png`` (with contact tables).
+    """
     plt = _plt()
     out = {}
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -83,6 +100,32 @@ def _contact_figure(plt, tab: dict) -> bytes:
 
 
 def write_report(doc: dict, histories: dict, folder, force: bool = False) -> Path:
+    """Write the HTML report of ``dampfit vehicle --report DIR``.
+
+    A table per card (critical speed, unstable ranges, frequency, mode, curve forces [kN]), the
+    sensitivity tables (card and vehicle assumptions), the assumptions, and :func:`figures`.
+
+    Parameters
+    ----------
+    doc : dict
+        The JSON document of ``dampfit vehicle``.
+    histories : dict
+        Card name -> curve-transition history.
+    folder : str or pathlib.Path
+        The report folder.
+    force : bool
+        Overwrite an existing ``report.html``.
+
+    Returns
+    -------
+    pathlib.Path
+        The path of ``report.html``.
+
+    Raises
+    ------
+    OutputExistsError
+        The report exists and ``force`` is false.
+    """
     figs = figures(doc, histories)
     def num(v, scale=1.0, fmt="{:.2f}"):
         return "-" if v is None else fmt.format(v / scale)

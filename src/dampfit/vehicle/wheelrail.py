@@ -91,8 +91,22 @@ class ProfileError(InputError):
 
 @dataclass(frozen=True)
 class Profile:
-    """A wheel or rail profile: lateral coordinate and height [m], the lateral strictly
-    increasing (see the module docstring for the frames)."""
+    """A wheel or rail profile (frames in the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        The profile's name (``S1002``, ``60E1``, a file's stem).
+    kind : str
+        ``"wheel"`` or ``"rail"``.
+    y : ndarray
+        Lateral coordinate [m], strictly increasing: s from the taping line for a wheel, u from
+        the head's centre line for a rail, positive towards the field side.
+    z : ndarray
+        Height of the surface [m], positive upward.
+    source : str
+        Where it comes from.
+    """
     name: str
     kind: str                 # "wheel" or "rail"
     y: np.ndarray
@@ -101,10 +115,22 @@ class Profile:
 
     @property
     def flange_back(self) -> float:
-        """Wheel: the s of the flange's back face (the profile's smallest s) [m]."""
+        """Wheel: the s of the flange's back face, the profile's smallest s [m]."""
         return float(self.y[0])
 
     def height(self, s) -> np.ndarray:
+        """The profile's height at a lateral coordinate, linearly interpolated.
+
+        Parameters
+        ----------
+        s : float or array_like
+            Lateral coordinate [m].
+
+        Returns
+        -------
+        ndarray
+            Height z [m] (the end values outside the profile).
+        """
         return np.interp(s, self.y, self.z)
 
 
@@ -122,7 +148,23 @@ _S1002_C = (-4.320221063e+03, -1.038384026e+03, -1.065501873e+02, -6.051367875,
 
 
 def s1002_F(s_mm) -> np.ndarray:
-    """S1002's F(s) [mm] at s [mm] (-70 <= s <= 60): the radius above the taping line's."""
+    """S1002's F(s): the radius above the taping line's, section by section (A to H).
+
+    Parameters
+    ----------
+    s_mm : float or array_like
+        Lateral coordinate s [mm], -70 <= s <= 60.
+
+    Returns
+    -------
+    ndarray
+        F(s) [mm], the shape of ``s_mm`` (positive on the flange).
+
+    Raises
+    ------
+    ProfileError
+        An s outside -70 to 60 mm.
+    """
     s0 = np.asarray(s_mm, dtype=float)
     s = np.atleast_1d(s0)
     if np.any(s < -70.0 - 1e-9) or np.any(s > 60.0 + 1e-9):
@@ -151,6 +193,18 @@ def s1002_F(s_mm) -> np.ndarray:
 
 
 def s1002(step_mm: float = 0.02) -> Profile:
+    """The S1002 wheel profile (EN 13715), z = -F(s).
+
+    Parameters
+    ----------
+    step_mm : float
+        Spacing of the points [mm].
+
+    Returns
+    -------
+    Profile
+        The wheel profile from s = -70 mm (flange back) to +60 mm [m].
+    """
     s = np.linspace(-70.0, 60.0, int(round(130.0 / step_mm)) + 1)
     return Profile("S1002", "wheel", s * 1e-3, -s1002_F(s) * 1e-3,
                    "EN 13715 S1002, sections A-H (coefficients as in H. Netter's S1002 "
@@ -192,6 +246,19 @@ def _rail_60e1_half(step_mm: float, depth_mm: float = 40.0) -> tuple[np.ndarray,
 
 
 def rail_60e1(step_mm: float = 0.02) -> Profile:
+    """The 60E1 rail head (EN 13674-1), both halves.
+
+    Parameters
+    ----------
+    step_mm : float
+        Spacing of the points along the arcs and flanks [mm].
+
+    Returns
+    -------
+    Profile
+        The rail profile: R300, R80 and R13 arcs, then the 1:20 flanks down to 40 mm below the
+        crown, symmetric about u = 0 [m].
+    """
     u, v = _rail_60e1_half(step_mm)
     uu = np.concatenate([u[::-1], -u[1:]])
     vv = np.concatenate([v[::-1], v[1:]])
@@ -204,9 +271,32 @@ BUILTIN = {"s1002": ("wheel", s1002), "60e1": ("rail", rail_60e1)}
 
 
 def read_points(path, kind: str, name: str | None = None) -> Profile:
-    """A profile from a text file of (y, z) points in mm, one a line, separated by spaces,
-    tabs, commas or semicolons; '#' starts a comment.  The lateral coordinate must increase
-    strictly (frames in the module docstring)."""
+    """Read a profile from a text file of (y, z) points in mm.
+
+    One point a line, separated by spaces, tabs, commas or semicolons; ``#`` starts a comment.
+    The lateral coordinate must increase strictly (frames in the module docstring).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The file.
+    kind : str
+        ``"wheel"`` or ``"rail"``.
+    name : str, optional
+        The profile's name; default the file's stem.
+
+    Returns
+    -------
+    Profile
+        The profile in metres.
+
+    Raises
+    ------
+    ProfileError
+        Naming the file and line: unreadable or not UTF-8, a line that is not two finite numbers,
+        y not increasing, fewer than 10 points, or a wheel profile whose y does not run from
+        below 0 (flange back) to above 0.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -241,7 +331,26 @@ def read_points(path, kind: str, name: str | None = None) -> Profile:
 
 
 def get_profile(ref: str, kind: str) -> Profile:
-    """A built-in profile by name (``s1002``, ``60e1``) or a (y, z) point file."""
+    """A built-in profile by name (``s1002``, ``60e1``) or a profile point file.
+
+    Parameters
+    ----------
+    ref : str
+        The name (any case) or the file's path.
+    kind : str
+        ``"wheel"`` or ``"rail"``: what the caller needs.
+
+    Returns
+    -------
+    Profile
+        The profile.
+
+    Raises
+    ------
+    ProfileError
+        A built-in profile of the other kind, neither a name nor a file, or a file that cannot
+        be read (:func:`read_points`).
+    """
     key = str(ref).lower()
     if key in BUILTIN:
         k, make = BUILTIN[key]
@@ -260,6 +369,19 @@ def get_profile(ref: str, kind: str) -> Profile:
 # ---------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Track:
+    """The track and the wheelset's setting on it.
+
+    Parameters
+    ----------
+    gauge : float
+        Track gauge between the gauge points [m].
+    back_to_back : float
+        Flange-back spacing of the wheelset [m].
+    inclination : float
+        Rail inclination 1:n [-]; 0: upright rails.
+    r0 : float
+        Rolling radius at the taping line [m].
+    """
     gauge: float = 1.435            # between the gauge points [m]
     back_to_back: float = 1.360     # flange-back spacing of the wheelset [m]
     inclination: float = 40.0       # rail inclination 1:n (0: upright)
@@ -268,8 +390,30 @@ class Track:
 
 @dataclass
 class Setup:
-    """One side of the symmetric wheelset (the left one; the right is its mirror image):
-    the wheel profile in the wheelset frame and the rail in the track frame."""
+    """One side of the symmetric wheelset, as :func:`place` builds it.
+
+    The left side; the right is its mirror image: the wheel profile in the wheelset frame and
+    the rail in the track frame.
+
+    Parameters
+    ----------
+    wY, wZ : ndarray
+        The wheel surface in the wheelset frame, origin at the axle's centre [m].
+    rY, rZ : ndarray
+        The rail surface in the track frame, Z = 0 at the top of rail [m].
+    rslope : ndarray
+        dZ/dY of the rail [-].
+    s_offset : float
+        Wheelset-frame Y of the taping line [m].
+    wheel, rail : Profile
+        The profiles.
+    track : Track
+        The track.
+    rail_offset : float
+        Track Y of the rail profile's u = 0 [m].
+    rail_top : float
+        Height of the inclined rail's top in its own frame [m].
+    """
     wY: np.ndarray      # wheel surface, wheelset frame (origin at the axle's centre)
     wZ: np.ndarray
     rY: np.ndarray      # rail surface, track frame
@@ -284,7 +428,33 @@ class Setup:
 
 
 def place(wheel: Profile, rail: Profile, track: Track) -> Setup:
-    """The left wheel on the axle and the left rail in the track (module docstring)."""
+    """Place the left wheel on the axle and the left rail in the track (module docstring).
+
+    The rail is inclined by 1:n about its crown and shifted so that its gauge point (the
+    innermost point down to 14 mm below the top) is at half the gauge; the wheel's flange back
+    is at half the flange-back spacing.
+
+    Parameters
+    ----------
+    wheel : Profile
+        The wheel profile.
+    rail : Profile
+        The rail profile.
+    track : Track
+        The track.
+
+    Returns
+    -------
+    Setup
+        The placed profiles.
+
+    Raises
+    ------
+    ProfileError
+        Profiles of the wrong kinds; a gauge or flange-back spacing outside 1000 < spacing <
+        gauge < 2000 mm; a rail not single-valued once inclined, or whose gauge side does not
+        reach 14 mm below its top.
+    """
     if wheel.kind != "wheel" or rail.kind != "rail":
         raise ProfileError("place(wheel, rail): a wheel profile and a rail profile expected")
     if not (1.0 < track.gauge < 2.0 and 1.0 < track.back_to_back < track.gauge):
@@ -340,7 +510,26 @@ def _gap(st: Setup, ys: float, phi: float):
 
 
 def solve_position(st: Setup, y: float) -> dict:
-    """The wheelset at lateral displacement y on its rails: roll, both contacts."""
+    """The wheelset at a lateral displacement on its rails: its roll and both contacts.
+
+    The roll phi [rad] solves d_L(phi) = d_R(phi) (Brent, in +-0.05 rad), the smallest vertical
+    gaps of the two wheels; each contact is where its gap is smallest.
+
+    Parameters
+    ----------
+    st : Setup
+        The placed profiles.
+    y : float
+        Lateral displacement of the axle's centre [m], positive to the left.
+
+    Returns
+    -------
+    dict
+        ``y``, ``phi`` and per side ``"L"``, ``"R"``: ``r`` rolling radius [m], ``tan_gamma``,
+        ``gamma`` contact angle [rad], ``s_wheel`` contact on the wheel from its taping line
+        [m], ``Y_rail`` track Y of the contact [m], ``u_rail`` on the rail from its head centre
+        [m] and ``z`` the axle centre's height [m].
+    """
     from scipy.optimize import brentq
 
     def f(phi):
@@ -368,8 +557,35 @@ def solve_position(st: Setup, y: float) -> dict:
 
 @dataclass
 class ContactTables:
-    """The contact tables of a wheelset on its track over the lateral displacement y [m]
-    (symmetric profiles: computed for y >= 0, mirrored)."""
+    """The contact tables of a wheelset on its track over the lateral displacement y.
+
+    Symmetric profiles: computed for y >= 0 and mirrored.  Built by :func:`contact_tables`.
+
+    Parameters
+    ----------
+    wheel, rail : str
+        The profiles' names.
+    track : Track
+        The track.
+    y : ndarray
+        Lateral displacement [m], increasing, symmetric about 0.
+    r_left, r_right : ndarray
+        Rolling radii [m].
+    tan_left, tan_right : ndarray
+        Tangents of the contact angles gamma_L, gamma_R [-].
+    phi : ndarray
+        Roll of the wheelset [rad].
+    s_left, s_right : ndarray
+        Contact position on each wheel from its taping line [m].
+    u_left, u_right : ndarray
+        Contact position on each rail from its head centre [m] (positive to the field side).
+    flange_clearance : float or None
+        The smallest y at which the left contact angle reaches 45 degrees [m].
+    step : float
+        Spacing of the table [m].
+    info : dict
+        Sources, criteria, contact jumps and the lateral radii at the centred contact.
+    """
     wheel: str
     rail: str
     track: Track
@@ -389,15 +605,39 @@ class ContactTables:
 
     @property
     def delta_r(self) -> np.ndarray:
+        """Rolling-radius difference r_L - r_R [m] over y."""
         return self.r_left - self.r_right
 
     @property
     def delta_tan(self) -> np.ndarray:
+        """Difference of the contact angles' tangents, tan gamma_L - tan gamma_R [-], over y."""
         return self.tan_left - self.tan_right
 
     def harmonic(self, values: np.ndarray, A: float, n: int = 4096) -> float:
-        r"""H_A[f] = (1/(pi A)) int_0^{2pi} f(A sin theta) sin theta d theta, f the table
-        linearly interpolated (midpoint rule, exact for a trigonometric polynomial)."""
+        """First-harmonic gain of a table over y = A sin(theta).
+
+        H_A[f] = (1/(pi A)) int_0^{2pi} f(A sin theta) sin theta d theta, f the table linearly
+        interpolated (midpoint rule, exact for a trigonometric polynomial).
+
+        Parameters
+        ----------
+        values : ndarray
+            The table f(y), on :attr:`y`.
+        A : float
+            Amplitude [m].
+        n : int
+            Points of the midpoint rule.
+
+        Returns
+        -------
+        float
+            H_A[f] (the unit of f per metre).
+
+        Raises
+        ------
+        ProfileError
+            An amplitude not positive or beyond the tables.
+        """
         if not 0 < A <= self.y[-1]:
             raise ProfileError(f"amplitude {A * 1e3:g} mm: the tables reach "
                                f"{self.y[-1] * 1e3:g} mm")
@@ -407,23 +647,76 @@ class ContactTables:
         return float(np.sum(f * sn) * (2 * np.pi / n) / (np.pi * A))
 
     def conicity(self, A: float) -> float:
-        """lambda_eq(A) = H_A[Delta r] / 2 (EN 15302 harmonic linearisation)."""
+        """Equivalent conicity lambda_eq(A) = H_A[Delta r] / 2 (EN 15302 harmonic linearisation).
+
+        Parameters
+        ----------
+        A : float
+            Wheelset amplitude [m].
+
+        Returns
+        -------
+        float
+            lambda_eq [-].
+        """
         return 0.5 * self.harmonic(self.delta_r, A)
 
     def eps_g(self, A: float) -> float:
-        """Gravitational contact-angle parameter H_A[tan g_L - tan g_R] / 2 [1/m]."""
+        """Gravitational contact-angle parameter eps_g(A) = H_A[tan g_L - tan g_R] / 2.
+
+        Parameters
+        ----------
+        A : float
+            Wheelset amplitude [m].
+
+        Returns
+        -------
+        float
+            eps_g [1/m].
+        """
         return 0.5 * self.harmonic(self.delta_tan, A)
 
     def roll(self, A: float) -> float:
-        """Roll per lateral displacement H_A[phi] [rad/m]."""
+        """Roll per lateral displacement sigma(A) = H_A[phi].
+
+        Parameters
+        ----------
+        A : float
+            Wheelset amplitude [m].
+
+        Returns
+        -------
+        float
+            [rad/m].
+        """
         return self.harmonic(self.phi, A)
 
     def eps_s(self, A: float) -> float:
-        """Spin contact-angle parameter H_A[(g_L - g_R)/2 - phi] [1/m]."""
+        """Spin contact-angle parameter eps_s(A) = H_A[(g_L - g_R)/2 - phi].
+
+        Parameters
+        ----------
+        A : float
+            Wheelset amplitude [m].
+
+        Returns
+        -------
+        float
+            eps_s [1/m].
+        """
         d = 0.5 * (np.arctan(self.tan_left) - np.arctan(self.tan_right)) - self.phi
         return self.harmonic(d, A)
 
     def centred(self) -> dict:
+        """The contact of the centred wheelset (the row nearest y = 0).
+
+        Returns
+        -------
+        dict
+            ``rolling_radius_m``, ``contact_angle_rad``, ``wheel_contact_from_taping_line_m``,
+            ``rail_contact_from_head_centre_m``, ``half_contact_distance_m`` (b) and the lateral
+            radii ``wheel_lateral_radius_m``, ``rail_lateral_radius_m`` [m].
+        """
         i = int(np.argmin(np.abs(self.y)))
         return {"rolling_radius_m": float(0.5 * (self.r_left[i] + self.r_right[i])),
                 "contact_angle_rad": float(math.atan(0.5 * (self.tan_left[i] +
@@ -436,7 +729,27 @@ class ContactTables:
                 "rail_lateral_radius_m": self.info.get("centred_rail_lateral_radius_m")}
 
     def linear(self, A: float, axle_load: float | None = None) -> dict:
-        """What the linear model needs at amplitude A [m]."""
+        """What the linear hunting model needs at a wheelset amplitude.
+
+        Parameters
+        ----------
+        A : float
+            Wheelset amplitude [m].
+        axle_load : float, optional
+            W [N]; with it the gravitational stiffness W eps_g is added.
+
+        Returns
+        -------
+        dict
+            ``amplitude_m``, ``conicity``, ``eps_g_per_m``, ``eps_s_per_m``, ``roll_per_m``,
+            ``flange_clearance_m``, the :meth:`centred` values and, with ``axle_load``,
+            ``gravitational_stiffness_n_per_m``.
+
+        Raises
+        ------
+        ProfileError
+            An amplitude beyond the tables.
+        """
         out = {"amplitude_m": A, "conicity": self.conicity(A), "eps_g_per_m": self.eps_g(A),
                "eps_s_per_m": self.eps_s(A), "roll_per_m": self.roll(A),
                "flange_clearance_m": self.flange_clearance, **self.centred()}
@@ -445,12 +758,37 @@ class ContactTables:
         return out
 
     def conicity_function(self, n: int = 40) -> tuple[np.ndarray, np.ndarray]:
-        """lambda_eq(A) for A from 0.25 mm to the flange clearance (or the tables' end)."""
+        """The equivalent conicity against the amplitude.
+
+        Amplitudes from 0.25 mm to the flange clearance (or the tables' end).
+
+        Parameters
+        ----------
+        n : int
+            Number of amplitudes.
+
+        Returns
+        -------
+        A : ndarray
+            Amplitudes [m].
+        conicity : ndarray
+            lambda_eq(A) [-].
+        """
         top = self.flange_clearance or float(self.y[-1])
         A = np.linspace(2.5e-4, top, n)
         return A, np.array([self.conicity(a) for a in A])
 
     def as_dict(self) -> dict:
+        """The tables as a JSON-ready document (for the vehicle's JSON and report).
+
+        Returns
+        -------
+        dict
+            ``wheel``, ``rail``, ``flange_clearance_m``, ``conicity_function`` (``amplitude_m``,
+            ``conicity``), and the tables as lists: ``y_m``, ``r_left_m``, ``r_right_m``,
+            ``delta_r_m``, ``tan_gamma_left``, ``tan_gamma_right``, ``roll_rad``,
+            ``wheel_contact_left_m``, ``rail_contact_left_m``.
+        """
         A, lam = self.conicity_function()
         return {"wheel": self.wheel, "rail": self.rail,
                 "flange_clearance_m": self.flange_clearance,
@@ -465,8 +803,37 @@ class ContactTables:
 
 def contact_tables(wheel: Profile, rail: Profile, track: Track = Track(),
                    y_max: float = 0.010, step: float = 1e-4) -> ContactTables:
-    """The contact tables for 0 <= y <= y_max at spacing ``step`` [m], mirrored to
-    negative y (the same profile on both sides), and the flange clearance."""
+    """The contact tables of a wheelset on its track, and its flange clearance.
+
+    Computed for 0 <= y <= y_max at spacing ``step`` and mirrored to negative y (the same
+    profile on both sides).  Where the contact point jumps across a profile between two rows,
+    the jump is bisected to ``JUMP_TOL`` and both sides of it enter the table; the flange
+    clearance (left contact angle reaching 45 degrees) is bisected between rows.
+
+    Parameters
+    ----------
+    wheel : Profile
+        The wheel profile.
+    rail : Profile
+        The rail profile.
+    track : Track
+        The track.
+    y_max : float
+        Largest lateral displacement [m].
+    step : float
+        Spacing of the table [m].
+
+    Returns
+    -------
+    ContactTables
+        The tables.
+
+    Raises
+    ------
+    ProfileError
+        A step above 1 mm or not below ``y_max``, a range above 30 mm, or profiles that cannot be
+        placed (:func:`place`).
+    """
     if not (0 < step <= 1e-3 and step < y_max <= 0.03):
         raise ProfileError(f"contact tables: step {step * 1e3:g} mm up to {y_max * 1e3:g} mm; "
                            "expected a step of at most 1 mm and a range of at most 30 mm")
