@@ -12,6 +12,24 @@ from dampfit.common.output import refuse_existing
 
 
 def cmd_accept(args) -> int:
+    """``dampfit accept``: one damper's bench data against a specification.
+
+    Reads the data (the ingestion flags) and the specification, and the card of ``--card`` if
+    given; prints the verdict table (:func:`dampfit.acceptance.report_text`) and the reading's
+    warnings unless ``--json -``, writes the document to ``--json`` and the report to
+    ``--report DIR``.  Outputs that exist are refused before any work unless ``--force``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0 when the damper passes, 1 when it fails; bad input raises a user error
+        (exit 2 through :func:`dampfit.cli.main.main`).
+    """
     from dampfit.acceptance import accept, load_spec, report_text, write_report
     from dampfit.bench.ingest import ingest
 
@@ -37,6 +55,25 @@ def cmd_accept(args) -> int:
 
 
 def cmd_batch(args) -> int:
+    """``dampfit batch``: a lot of dampers ingested, fitted, carded and accepted on Dask.
+
+    Runs :func:`dampfit.acceptance.fleet.run_batch` into ``--out`` (default ``ROOT/batch``:
+    ``fleet.parquet``, ``fleet.csv``, ``fleet.jsonl``, ``cards/``, ``report/``); prints one
+    summary line (dampers, processed, unchanged, pass, failed, errors, outliers, time) and what
+    was written, and on stderr one warning line for workers lost or a cluster that ended
+    mid-batch.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0 when every damper passed, 1 when one failed or had an error; bad input
+        (root, specification, ``--workers`` below 0) raises a user error (exit 2).
+    """
     from dampfit.acceptance.fleet import run_batch
 
     if args.workers < 0:
@@ -64,7 +101,7 @@ def cmd_batch(args) -> int:
 
 
 def register(sub) -> None:
-    """Add this group's commands to the ``dampfit`` subparsers."""
+    """Add ``accept`` and ``batch`` to the ``dampfit`` subparsers ``sub``."""
     p = sub.add_parser("accept", help="accept a damper against a specification (pass/fail)")
     add_ingest_flags(p)
     p.add_argument("--spec", required=True, metavar="SPEC.toml", help="the specification")

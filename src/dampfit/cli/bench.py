@@ -89,6 +89,26 @@ def _rig_from_args(args):
 
 
 def cmd_plan(args) -> int:
+    """``dampfit plan``: a test programme, its table, its rig limits and its drive files.
+
+    The plan comes from a preset, a plan file, ``--amplitude/--frequency/--velocity`` lists or
+    ``--spec``; ``--list`` prints the presets instead.  Prints the table of tests (amplitude
+    [mm], frequency [Hz], peak velocity [mm/s], cycles, time [s], peak force [kN] with
+    ``--model``, ``--card`` or ``--peak-force-kn``) and the limit violations or the tightest
+    margin on the rig (``--rig`` and the limit flags); writes ``--json``, ``--save`` (plan
+    file), ``--drive`` (CSV), ``--profile`` and ``--segments``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0, or 1 when a test exceeds a rig limit; bad input raises a user error
+        (exit 2).
+    """
     from dampfit.bench import drive as drv
     from dampfit.bench import planfile
     from dampfit.bench.limits import check_plan, model_peak_force
@@ -178,6 +198,25 @@ def cmd_plan(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    """``dampfit bench``: run a plan on the virtual bench and record it.
+
+    The damper (``--model`` or ``--card``, the truth) is simulated with the DAQ's noise and the
+    bench terms (offset, moving mass, delay); the record is a campaign folder of CSV files in
+    ``--dialect`` with its ``manifest.json``, or a CAN log (``.blf``, ``.asc``) with its
+    ``.json`` manifest; ``--control`` runs the plan at each operating point of an MR card.
+    Prints what was written, then the samples, the peak force [kN] and the temperature rise [K].
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0; bad input or an existing output without ``--force`` raises a user error
+        (exit 2), before the simulation.
+    """
     from dampfit.bench import virtual, writers
 
     plan = _load_plan_arg(args)
@@ -220,8 +259,26 @@ def cmd_bench(args) -> int:
 
 
 def control_inputs(text: str) -> tuple[list[float], str]:
-    """'0,0.5,1A' or '0A,500mA,1A' -> ([0, 0.5, 1], 'current'): one unit for all (the last
-    value's when the others have none)."""
+    """Parse the operating points of ``--control`` (``"0,0.5,1A"`` or ``"0A,500mA,1A"``).
+
+    A value without a unit takes the last value's, which must have one.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value.
+
+    Returns
+    -------
+    tuple
+        ``(values, quantity)``: the values in A or V and ``"current"`` or ``"voltage"``.
+
+    Raises
+    ------
+    UserError
+        No value, no unit on the last value, a value that cannot be read, or currents and
+        voltages mixed.
+    """
     from dampfit.models.control import parse_input
 
     parts = [p.strip() for p in str(text).split(",") if p.strip()]
@@ -273,7 +330,31 @@ def _bench_control(args, plan, model_arg, params, daq, terms, out, can_out) -> i
 
 
 def ingest_options(args):
-    """IngestOptions from the shared ingestion flags (ingest, fit, diagnose)."""
+    """The :class:`~dampfit.bench.ingest.IngestOptions` of the shared ingestion flags.
+
+    Used by ``ingest``, ``fit``, ``diagnose`` and ``accept``: reading (columns, units, flips,
+    sample rate, column map, DBC, signals, latency shifts in ms), conditioning (ramps, settle
+    cycles, sign fix, mid position in mm, mean, tolerances in %, control input) and test names
+    from a plan.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the flags of :func:`add_ingest_flags`).
+
+    Returns
+    -------
+    IngestOptions
+        The options for :func:`dampfit.bench.ingest.ingest`.
+
+    Raises
+    ------
+    UserError
+        A shift that is not in milliseconds, an unknown channel in ``--column`` or ``--unit``,
+        a tolerance outside (0, 50) %, or a ``--control`` value that cannot be read.
+    InputError
+        A column map, signal map or plan that cannot be read.
+    """
     from dampfit.bench.condition import ConditionOptions
     from dampfit.bench.ingest import IngestOptions
     from dampfit.bench.readers.canlog import CanOptions, load_signal_map
@@ -351,6 +432,15 @@ def _plan_names(ref: str) -> list[str]:
 
 
 def add_ingest_flags(p) -> None:
+    """Add the ingestion flags to a subparser.
+
+    The ``data`` arguments, the reading flags and the conditioning flags.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subparser (of ``ingest``, ``fit``, ``diagnose``, ``accept``).
+    """
     p.add_argument("data", nargs="+", help="files or campaign folders")
     g = p.add_argument_group("reading")
     g.add_argument("--column", action="append", metavar="CH=NAME|N",
@@ -398,6 +488,23 @@ def _kns(value) -> str:
 
 
 def cmd_ingest(args) -> int:
+    """``dampfit ingest``: read bench files or CAN logs into a conditioned campaign.
+
+    Prints one line per test (amplitude [mm], frequency [Hz], peak velocity [mm/s], mean
+    position [mm], cycles, rebound and compression force [kN], c_eq [kN s/m], quality) and the
+    warnings unless ``--json -``; writes ``--json`` (tests, warnings, F-v table, skipped files)
+    and the conditioned campaign to ``--out``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0; unreadable input or no test found raises a user error (exit 2).
+    """
     from dampfit.bench.ingest import ingest, summary_rows, write_conditioned
 
     opts = ingest_options(args)
@@ -434,6 +541,15 @@ def cmd_ingest(args) -> int:
 
 # ---------------------------------------------------------------------------------------------
 def plan_source(p) -> None:
+    """Add the flags that give a plan to a subparser.
+
+    A preset or plan file, or lists of amplitudes [mm], frequencies [Hz] or velocities [mm/s].
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subparser (of ``plan``, ``bench``).
+    """
     p.add_argument("plan", nargs="?", help="preset name or plan file (.toml)")
     p.add_argument("--amplitude", metavar="MM,...", help="amplitudes [mm]")
     p.add_argument("--frequency", metavar="HZ,...", help="frequencies [Hz]")
@@ -447,7 +563,7 @@ def plan_source(p) -> None:
 
 
 def register(sub) -> None:
-    """Add this package's commands to the ``dampfit`` subparsers."""
+    """Add ``plan``, ``bench`` and ``ingest`` to the ``dampfit`` subparsers ``sub``."""
     p = sub.add_parser("plan", help="plan a test programme: table, limits, drive files")
     plan_source(p)
     p.add_argument("--spec", metavar="SPEC.toml",

@@ -34,8 +34,24 @@ def _outputs(out: Path) -> dict[str, Path]:
 
 
 def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
-    """What the diagnosis changed on the vehicle: coach-003's critical speed and the yaw
-    damper's force through a curve transition, for the base and the final card."""
+    """What the diagnosis changed on the vehicle, for the base and the final card.
+
+    coach-003's critical speed (swept from 20 to 250 m/s) and the yaw damper's force through a
+    curve transition.
+
+    Parameters
+    ----------
+    d : Diagnosis
+        The diagnosis (its ``base_fit`` and ``final_fit``).
+    curve : tuple of float
+        Radius [m], transition length [m] and speed [m/s] of the curve transition.
+
+    Returns
+    -------
+    dict
+        ``vehicle``, ``conicity``, ``curve`` and ``cards``: per card its critical speed [m/s],
+        hunting frequency [Hz] and mean, end and peak force [N] in the transition.
+    """
     import numpy as np
 
     from dampfit import vehicle as V
@@ -57,6 +73,34 @@ def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
 
 
 def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
+    """Run the demo (the module docstring's five steps) into a folder.
+
+    Prints a timed line per step, then the NRMSE table of the base model and each effect
+    found, the hidden truth and what was wrong with the base model.  Writes
+    ``maxwell_card.json``, ``final_card.json``, ``final_card.dpr``, ``final_card.fmu`` (when it
+    can be built), ``diagnosis.json``, ``summary.json`` and ``report/``.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder (made if missing).
+    force : bool
+        Overwrite existing outputs (refused before any work otherwise).
+    fresh : bool
+        Run the virtual bench again instead of reading the shipped CAN log.
+
+    Returns
+    -------
+    int
+        Exit code 0 when the diagnosis found an effect, 1 when it found none.
+
+    Raises
+    ------
+    OutputExistsError
+        An output exists and ``force`` is false.
+    NotADirectoryError
+        ``out`` is a file.
+    """
     from dampfit.bench import writers
     from dampfit.bench.ingest import IngestOptions, ingest
     from dampfit.bench.limits import RIGS, check_plan

@@ -14,12 +14,46 @@ from dampfit.cli.util import UserError, emit_json, say
 
 
 def cmd_demo(args) -> int:
+    """``dampfit demo``: the main job end to end on the shipped data.
+
+    See :func:`dampfit.cli.demo.run_demo` for what it prints and writes.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``out``, ``force``, ``fresh``).
+
+    Returns
+    -------
+    int
+        Exit code 0 when the diagnosis found the effect, 1 otherwise; an existing output without
+        ``--force`` raises a user error (exit 2).
+    """
     from dampfit.cli.demo import run_demo
 
     return run_demo(Path(args.out), force=args.force, fresh=args.fresh)
 
 
 def cmd_fit(args) -> int:
+    """``dampfit fit``: identify a damper model from bench data (lmfit).
+
+    Reads the data (the ingestion flags), fits ``--model`` and prints the fit report unless
+    ``--json -``; writes ``--json``, the damper card ``--card`` and the HTML ``--report``;
+    ``--conf-interval`` adds lmfit's profile intervals.  ``--by-control`` fits per operating
+    point and each parameter against the control input (table, ``--plot``, ``--card`` with a
+    control section).  Existing outputs are refused before any work unless ``--force``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0 when the fit (every operating point's) converged, 1 when not; bad input
+        raises a user error (exit 2).
+    """
     import time as _time
 
     from dampfit.bench.ingest import ingest
@@ -95,6 +129,21 @@ def _fit_by_control(args, camp, model, t0) -> int:
 
 
 def cmd_fit_table(args) -> int:
+    """``dampfit fit-table``: fit a dashpot law to a peak force-velocity table.
+
+    Prints the law's parameters and, per point, velocity [mm/s], force and fitted force [N] and
+    error [%], unless ``--json -``; writes ``--json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``table``, ``law``, ``symmetric``, ``json``, ``force``).
+
+    Returns
+    -------
+    int
+        Exit code 0; a table that cannot be read raises a user error (exit 2).
+    """
     from dampfit.fitting.table import fit_table, read_table
 
     ch = read_table(args.table)
@@ -114,6 +163,23 @@ def cmd_fit_table(args) -> int:
 
 
 def cmd_diagnose(args) -> int:
+    """``dampfit diagnose``: what the base model gets wrong, which effect explains it, the gain.
+
+    Reads the data (two cycles kept per test for the held-out checks), runs the diagnosis from
+    ``--base`` and prints its report unless ``--json -``; writes ``--json``, the final model's
+    card ``--card`` and the HTML ``--report``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0; bad input (a model, ``--accuracy`` outside [0, 100) %, a
+        ``--time-budget`` not positive) raises a user error (exit 2).
+    """
     import time as _time
 
     from dampfit.bench.ingest import ingest
@@ -154,7 +220,7 @@ def cmd_diagnose(args) -> int:
 
 
 def register(sub) -> None:
-    """Add this package's commands to the ``dampfit`` subparsers."""
+    """Add ``demo``, ``fit``, ``fit-table`` and ``diagnose`` to the ``dampfit`` subparsers ``sub``."""
     p = sub.add_parser("demo", help="run the main job on shipped data")
     p.add_argument("--out", default="dampfit-demo", help="output folder (default dampfit-demo)")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")

@@ -28,6 +28,14 @@ PACKAGES = (fitting_cli, acceptance_cli, bench_cli, models_cli, vehicle_cli)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``dampfit`` program, with every group's subcommands.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        ``--version``, ``--debug`` and the subcommands of :data:`PACKAGES`, each with its
+        ``func``.
+    """
     ap = argparse.ArgumentParser(
         prog="dampfit",
         description="Damper characterisation: plan bench tests, ingest logs, identify and "
@@ -59,6 +67,23 @@ def _user_errors() -> tuple:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``dampfit`` program on a command line.
+
+    A user error (a subclass of :class:`~dampfit.common.errors.InputError`, an ``OSError``) is
+    printed as ``dampfit COMMAND: error: MESSAGE`` on stderr without a traceback (``--debug``
+    raises it); other exceptions propagate.  A broken pipe (output into ``head``) ends quietly.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code: the command's (0 done, 1 ran but found problems), 2 for a user error or no
+        command given (the help is printed), 0 after a broken pipe.
+    """
     ap = build_parser()
     args = ap.parse_args(argv)
     if not getattr(args, "func", None):
@@ -77,11 +102,18 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def run() -> None:
-    """The console entry point: :func:`main`, then the process ends.  Everything the command
-    made is moved out of the garbage collector's reach first (``gc.freeze``): the collection
-    the interpreter runs on the way out would only walk the objects of every module loaded
-    (0.15 s of a 2 s ``dampfit fit``, measured), to free memory the process is about to give
-    back anyway.  Files, atexit handlers and threads end as usual."""
+    """The console entry point: :func:`main`, then the process ends with its exit code.
+
+    Everything the command made is moved out of the garbage collector's reach first
+    (``gc.freeze``): the collection the interpreter runs on the way out would only walk the
+    objects of every module loaded (0.15 s of a 2 s ``dampfit fit``, measured), to free memory
+    the process is about to give back anyway.  Files, atexit handlers and threads end as usual.
+
+    Raises
+    ------
+    SystemExit
+        Always, with the code of :func:`main`.
+    """
     code = main()
     gc.freeze()
     sys.exit(code)

@@ -15,10 +15,30 @@ from dampfit.cli.util import (UserError, emit_json, parse_floats, parse_params, 
 
 
 def read_drive(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """A drive file: CSV with a time column and a displacement column, their units from the
-    header as bench exports write them (``time_s``, ``t [ms]``, ``displacement_mm``,
-    ``x [m]``, ``Weg in mm``; see :mod:`models.units`).  A displacement without a unit is
-    metres, a time without one seconds."""
+    """Read a drive file: a CSV table with a time column and a displacement column.
+
+    The units come from the headers as bench exports write them (``time_s``, ``t [ms]``,
+    ``displacement_mm``, ``x [m]``, ``Weg in mm``; see :mod:`dampfit.models.units`); a
+    displacement without a unit is metres, a time without one seconds.  A decimal comma and
+    absolute date-times (seconds from the first sample) are recognised.
+
+    Parameters
+    ----------
+    path : str
+        The file.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(t, x)``: time [s] and displacement [m].
+
+    Raises
+    ------
+    UserError
+        Naming the file (and line): missing, not a CSV table, no time or displacement column, a
+        column whose unit is of another quantity, a non-numeric value, fewer than two samples,
+        or a time that does not increase.
+    """
     import pandas as pd
 
     from dampfit.models import units as U
@@ -79,6 +99,21 @@ def read_drive(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 # ---------------------------------------------------------------------------------------------
 def cmd_models(args) -> int:
+    """``dampfit models``: list the models and elements, or describe one model.
+
+    Without a name prints every model and element with its parameters [units]; with one prints
+    its description, or writes its parameters as JSON to ``--json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``name``, ``json``, ``force``).
+
+    Returns
+    -------
+    int
+        Exit code 0; an unknown model raises a user error (exit 2).
+    """
     from dampfit import models
 
     if args.name:
@@ -104,6 +139,25 @@ def cmd_models(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    """``dampfit simulate``: the force of a model or card for a displacement history.
+
+    The history is a drive file (``--drive``, referred to ``--mid`` mm when given) or a sine
+    (``--sine AMPLITUDE_MM,FREQUENCY_HZ[,CYCLES]`` at ``--rate`` Hz).  Writes the CSV ``--out``
+    (time [s], displacement [m], force [N], with ``--states`` the internal states) and
+    ``OUT.json`` beside it (tool, model, parameters, notes); prints the notes (warnings on
+    stderr) and the force range [N].
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0; bad input or an existing output without ``--force`` raises a user error
+        (exit 2).
+    """
     from dampfit import models
 
     d = resolve_damper(args.model, parse_params(args.param),
@@ -178,6 +232,22 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_kstar(args) -> int:
+    """``dampfit kstar``: equivalent stiffness and damping of a model or card against frequency.
+
+    Prints, per frequency of ``--freq`` [Hz] at ``--amplitude`` [mm], the first-harmonic K_e
+    [MN/m], C_e [kN s/m], loss angle [deg] and energy per cycle [J] (with the closed form when
+    the model has one), on stderr when the JSON goes to stdout; writes ``--json``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0; a frequency or amplitude that is not positive raises a user error (exit 2).
+    """
     fr = parse_floats(args.freq, "--freq")
     if any(f <= 0 for f in fr):
         raise UserError("--freq: frequencies must be positive")
@@ -216,6 +286,22 @@ def cmd_kstar(args) -> int:
 
 
 def cmd_export(args) -> int:
+    """``dampfit export``: write a damper card for a simulator.
+
+    The format is ``--format`` or the suffix of ``--out`` (dpr, fmu, subvar, modelica, csv,
+    json); prints what was written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``card``, ``format``, ``out``, ``force``).
+
+    Returns
+    -------
+    int
+        Exit code 0; a card that cannot be read, a format that cannot be told or an existing
+        output without ``--force`` raises a user error (exit 2).
+    """
     from dampfit.models.card import load_card
     from dampfit.models.exporters import EXPORTERS, export
 
@@ -241,7 +327,7 @@ def cmd_export(args) -> int:
 
 # ---------------------------------------------------------------------------------------------
 def register(sub) -> None:
-    """Add this package's commands to the ``dampfit`` subparsers."""
+    """Add ``models``, ``simulate``, ``export`` and ``kstar`` to the ``dampfit`` subparsers ``sub``."""
     p = sub.add_parser("models", help="list models and elements, or describe one model")
     p.add_argument("name", nargs="?", help="model, e.g. maxwell or maxwell+friction")
     p.add_argument("--json", metavar="FILE|-", help="machine-readable description")

@@ -13,10 +13,30 @@ from dampfit.models.resolve import Damper, is_card_ref, resolve_damper  # noqa: 
 
 
 class UserError(InputError):
-    """Bad input from the user: printed as one paragraph, exit code 2."""
+    """Bad input from the user: a flag, its value, a combination of flags.
+
+    Printed as one line, exit code 2.
+    """
 
 
 def parse_params(items: list[str] | None) -> dict[str, float]:
+    """Parse ``--param NAME=VALUE`` flags.
+
+    Parameters
+    ----------
+    items : list of str or None
+        The flags' values, e.g. ``["k_s=8e6", "c=2e5"]`` (SI units).
+
+    Returns
+    -------
+    dict of str to float
+        Value by name; a name given twice keeps the last value.
+
+    Raises
+    ------
+    UserError
+        An item without ``=`` or whose value is not a number.
+    """
     out = {}
     for item in items or []:
         if "=" not in item:
@@ -30,6 +50,25 @@ def parse_params(items: list[str] | None) -> dict[str, float]:
 
 
 def parse_floats(text: str, what: str) -> list[float]:
+    """Parse a comma-separated list of numbers (``"1,2.5,4"``); empty items are skipped.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value.
+    what : str
+        The flag, for the message (``"--freq"``).
+
+    Returns
+    -------
+    list of float
+        The numbers, in the units the flag names.
+
+    Raises
+    ------
+    UserError
+        An item that is not a number, or no number at all.
+    """
     try:
         vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
@@ -40,6 +79,25 @@ def parse_floats(text: str, what: str) -> list[float]:
 
 
 def parse_assign(items: list[str] | None, flag: str) -> dict[str, str]:
+    """Parse ``CHANNEL=VALUE`` flags (``--column``, ``--unit``, ``--signal``, ``--shift``).
+
+    Parameters
+    ----------
+    items : list of str or None
+        The flags' values.
+    flag : str
+        The flag, for the message.
+
+    Returns
+    -------
+    dict of str to str
+        Value by channel, both stripped (and the value of its double quotes).
+
+    Raises
+    ------
+    UserError
+        An item without ``=``.
+    """
     out = {}
     for item in items or []:
         if "=" not in item:
@@ -50,8 +108,22 @@ def parse_assign(items: list[str] | None, flag: str) -> dict[str, str]:
 
 
 def emit_json(obj, dest: str | None, force: bool) -> None:
-    """``obj`` as JSON to ``dest`` (written atomically, refused if it exists without
-    ``force``), to stdout for '-', nowhere for None."""
+    """Write a JSON document, indented (numpy scalars and arrays as plain numbers and lists).
+
+    Parameters
+    ----------
+    obj : object
+        The document.
+    dest : str or None
+        A file (written atomically), ``"-"`` for standard output, ``None`` for nowhere.
+    force : bool
+        Overwrite an existing file.
+
+    Raises
+    ------
+    OutputExistsError
+        The file exists and ``force`` is false.
+    """
     if dest is None:
         return
     from dampfit.models.card import _json
@@ -64,12 +136,42 @@ def emit_json(obj, dest: str | None, force: bool) -> None:
 
 
 def say(args, text: str) -> None:
-    """A progress line: on stderr when the JSON goes to stdout."""
+    """Print a line about what was written.
+
+    On stderr when the JSON goes to stdout (``--json -``), else on stdout.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's arguments (its ``json``).
+    text : str
+        The line.
+    """
     print(text, file=sys.stderr if getattr(args, "json", None) == "-" else sys.stdout)
 
 
 def model_or_card(args, params: dict) -> tuple:
-    """(model, parameter values) from --model NAME or --card CARD.json (flags override)."""
+    """The damper of ``--model NAME`` or ``--card CARD.json``, with the ``--param`` values.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's arguments (``model``, ``card``).
+    params : dict
+        Parameter values [SI] from ``--param``; they override a card's.
+
+    Returns
+    -------
+    tuple
+        ``(model, values)``: the model name or the card's model, and the parameter values.
+
+    Raises
+    ------
+    UserError
+        Both or neither of ``--model`` and ``--card`` given.
+    InputError
+        The card cannot be read (:func:`dampfit.models.resolve.resolve_damper`).
+    """
     if getattr(args, "card", None):
         if args.model:
             raise UserError("give --model or --card, not both")

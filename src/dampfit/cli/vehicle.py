@@ -44,6 +44,26 @@ def _vehicle_damper(ref: str, params: dict):
 
 
 def cmd_vehicle(args) -> int:
+    """``dampfit vehicle``: hunting stability and curving force of damper cards on a vehicle.
+
+    For each card (or model with ``--param``, or ``none``): the critical speed over
+    ``--speeds`` [m/s] (linear, or the limit-cycle speed at ``--amplitude`` mm), its frequency
+    and mode, the unstable ranges, the valve and play notes, the sensitivities to the card and to
+    the vehicle's assumptions, the band over the card's standard errors, and with ``--curve
+    R_M,TRANSITION_M,SPEED_MS`` the force through a curve transition.  Prints a table unless
+    ``--json -``; writes ``--json`` and the HTML ``--report``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        Exit code 0; bad input (a vehicle, profiles, a flag value, an amplitude beyond the flange
+        clearance, a ``--param`` no card has) raises a user error (exit 2).
+    """
     import time as _time
 
     from dampfit import vehicle as V
@@ -230,7 +250,7 @@ def cmd_vehicle(args) -> int:
 
 
 def register(sub) -> None:
-    """Add this group's commands to the ``dampfit`` subparsers."""
+    """Add ``vehicle`` to the ``dampfit`` subparsers ``sub``."""
     p = sub.add_parser("vehicle", help="hunting stability and curving force of damper cards "
                        "on a vehicle")
     p.add_argument("cards", nargs="+", metavar="CARD",
