@@ -1,10 +1,15 @@
-"""Every public function, class, method and property of dampfit.models and dampfit.bench has a
-docstring (read from the source with ast: nothing is imported, so the check costs nothing)."""
+"""Every public function, class, method and property of dampfit.models, bench, common,
+acceptance, vehicle and cli has a docstring, and in common, acceptance, vehicle and cli every
+public function that takes arguments documents them in a numpydoc ``Parameters`` section (read
+from the source with ast: nothing is imported, so the check costs nothing).  dampfit.fitting
+is not checked yet."""
 import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CHECKED = ("models", "bench")
+CHECKED = ("models", "bench", "common", "acceptance", "vehicle", "cli")
+# the packages whose functions also document their arguments (numpydoc ``Parameters``)
+WITH_PARAMETERS = ("common", "acceptance", "vehicle", "cli")
 
 
 def missing_docstrings(source: str, where: str = "") -> list[str]:
@@ -24,6 +29,37 @@ def missing_docstrings(source: str, where: str = "") -> list[str]:
                 out.append(f"{where}:{node.lineno}: {prefix}{node.name}")
             if isinstance(node, ast.ClassDef):
                 visit(node.body, f"{prefix}{node.name}.")
+
+    visit(ast.parse(source).body, "")
+    return out
+
+
+def missing_parameters(source: str, where: str = "") -> list[str]:
+    """Public functions and methods (of public classes) that take arguments besides
+    ``self``/``cls`` but whose docstring has no numpydoc ``Parameters`` section.  Properties
+    take none; a command group's ``register(sub)`` is one line by convention."""
+    out: list[str] = []
+
+    def visit(body, prefix: str) -> None:
+        for node in body:
+            if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                continue
+            if node.name.startswith("_"):
+                continue
+            if isinstance(node, ast.ClassDef):
+                visit(node.body, f"{prefix}{node.name}.")
+                continue
+            a = node.args
+            names = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs
+                     if x.arg not in ("self", "cls")]
+            names += [x.arg for x in (a.vararg, a.kwarg) if x is not None]
+            prop = any(isinstance(d, ast.Name) and d.id == "property"
+                       for d in node.decorator_list)
+            if not names or prop or node.name == "register":
+                continue
+            doc = ast.get_docstring(node) or ""
+            if "\nParameters\n---" not in "\n" + doc:
+                out.append(f"{where}:{node.lineno}: {prefix}{node.name}")
 
     visit(ast.parse(source).body, "")
     return out
@@ -55,10 +91,48 @@ class _Hidden:
     assert missing_docstrings(src, "m.py") == ["m.py:4: bare", "m.py:8: Thing.method"]
 
 
-def test_models_and_bench_have_a_docstring_on_every_public_callable():
+def test_the_checker_finds_undocumented_parameters():
+    src = '''
+def documented(x):
+    """Yes.
+
+    Parameters
+    ----------
+    x : float
+        A length [m].
+    """
+def bare(x):
+    """No section."""
+def no_args():
+    """Nothing to document."""
+def register(sub):
+    """One line."""
+class Thing:
+    """A thing."""
+    def method(self, y):
+        """No section."""
+    @property
+    def size(self):
+        """Its size."""
+    def _private(self, z):
+        """Not public."""
+'''
+    assert missing_parameters(src, "m.py") == ["m.py:10: bare", "m.py:18: Thing.method"]
+
+
+def test_every_public_callable_has_a_docstring():
     files = [p for name in CHECKED for p in package_files(name)]
-    assert len(files) > 30  # the packages were found
+    assert len(files) > 55  # the packages were found
     missing = [m for p in files
                for m in missing_docstrings(p.read_text(), str(p.relative_to(ROOT)))]
     assert not missing, f"{len(missing)} public callables without a docstring:\n" + \
+        "\n".join(missing)
+
+
+def test_common_acceptance_vehicle_cli_document_their_parameters():
+    files = [p for name in WITH_PARAMETERS for p in package_files(name)]
+    assert len(files) > 25  # the packages were found
+    missing = [m for p in files
+               for m in missing_parameters(p.read_text(), str(p.relative_to(ROOT)))]
+    assert not missing, f"{len(missing)} public functions without a Parameters section:\n" + \
         "\n".join(missing)
