@@ -101,7 +101,7 @@ def cmd_fit(args) -> int:
 
 def _fit_by_control(args, camp, model, t0) -> int:
     """``dampfit fit --by-control``: per operating point, then each parameter against the
-    control input (fitting.control)."""
+    control input (:mod:`dampfit.fitting.control`)."""
     import time as _time
 
     from dampfit.fitting.control import fit_by_control
