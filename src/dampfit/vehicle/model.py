@@ -196,7 +196,7 @@ class Vehicle:
                     "roll_per_m": g.get("roll_per_m"),
                     "formula": "eps_g = H_A[tan g_L - tan g_R]/2, eps_s = H_A[(g_L - g_R)/2 - "
                                "phi], H_A the first-harmonic gain at the amplitude A "
-                               "(models/wheelrail.py)"}
+                               "(dampfit/vehicle/wheelrail.py)"}
         R_w, R_r = self.wheel_profile_radius, self.rail_radius
         lam, b, r0 = self.conicity, self.b, self.r0
         if not R_w:
