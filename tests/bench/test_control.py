@@ -1,8 +1,6 @@
 """The control input of a device (MR damper coil current, command voltage): recognised from
 the header, named with --column current=..., stated by the file name or --control; one
 operating point per test (the channel's mean over the evaluated window, with its spread)."""
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,6 +9,8 @@ from dampfit.bench.campaign import control_from_name, parse_control
 from dampfit.bench.condition import ConditionOptions
 from dampfit.bench.ingest import IngestOptions, ingest
 from dampfit.bench.readers.csvtext import Options as TextOptions
+
+from tests.helpers import run_cli
 
 
 def write(path, header, current=None, seconds=6.0, fs=500.0):
@@ -99,8 +99,8 @@ def test_names_and_values():
 
 def test_cli_refuses_a_bad_control_flag(tmp_path):
     p = write(tmp_path / "run.csv", BASE)
-    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(p), "--control",
-                        "0.87"], capture_output=True, text=True)
+    r = run_cli(["ingest", str(p), "--control",
+                 "0.87"])
     assert r.returncode == 2
     assert "--control 0.87:" in r.stderr and "expected a current or a voltage" in r.stderr
     assert "Traceback" not in r.stderr
@@ -118,6 +118,5 @@ def test_conditioned_campaign_keeps_the_control_channel(tmp_path):
     assert back.control.quantity == "voltage"
     # (the conditioned test is cut again: its evaluated window moves by a cycle or so)
     assert back.control.value == pytest.approx(camp.tests[0].control.value, rel=1e-4)
-    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(p)],
-                       capture_output=True, text=True)
+    r = run_cli(["ingest", str(p)])
     assert r.returncode == 0 and "at 1.98 V" in r.stdout

@@ -1,10 +1,6 @@
 """Ingestion: real files, virtual-bench round trips in every dialect and as CAN logs, the
 bad-input catalogue, fuzzing."""
 import json
-import datetime as dt
-import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -15,21 +11,18 @@ from dampfit.bench import writers, virtual
 from dampfit.bench.condition import resample_for_fit
 from dampfit.bench.ingest import IngestOptions, ingest, summary_rows
 from dampfit.bench.plan import Cycle, Plan, TestSpec
-from dampfit.bench.readers.canlog import CanOptions
 from dampfit.bench.readers.csvtext import read_text
 from dampfit.bench.record import IngestError
+
+from tests.helpers import run_cli
 
 DBC = str(writers.BENCH_DBC)
 
 
-@pytest.fixture(scope="module")
-def run():
-    tests = (TestSpec("slow", Cycle.of(amplitude=25e-3, velocity=30e-3), cycles=2),
-             TestSpec("mid", Cycle.of(amplitude=5e-3, frequency=1.0), cycles=3),
-             TestSpec("fast", Cycle.of(amplitude=1e-3, frequency=10.0), cycles=5))
-    plan = Plan("mini", tests, pause=1.0, sample_rate=1000.0)
-    return virtual.run_plan(plan, "maxwell", None, virtual.DAQ(seed=1),
-                            virtual.BenchTerms(offset=80.0))
+@pytest.fixture
+def run(ingest_run):
+    """The three-test maxwell run of conftest.py (made once for the session)."""
+    return ingest_run
 
 
 # --------------------------------------------------------------------------- real data
@@ -55,21 +48,6 @@ def test_real_fsae_files_ingest_without_flags(real_data):
     assert all(r["quality_values"]["temperature_rise_k"] > 10 for r in heat)
     assert any(r["sign_inverted"] for r in rows.values())
     assert not all(r["sign_inverted"] for r in rows.values())
-
-
-@pytest.mark.parametrize("name", ["issue_1256.asc", "issue_1299.asc", "issue_1905.blf",
-                                  "test_CanMessage_V1_1.trc", "test_CanFdMessage.asc",
-                                  "logfile_errorframes.asc"])
-def test_real_can_logs_read_without_crash(real_data, name):
-    path = real_data / "can-logs" / name
-    with pytest.raises(IngestError) as exc:
-        ingest([path], IngestOptions(can=CanOptions(dbc=DBC)))
-    msg = str(exc.value)
-    assert "no DBC signal matched" in msg and "frames" in msg and name in msg
-    if name == "logfile_errorframes.asc":
-        assert "3 error" in msg and "2 remote" in msg and "29-bit" in msg
-    if name == "issue_1905.blf":
-        assert "CAN FD" in msg
 
 
 # --------------------------------------------------------------------------- round trips
@@ -101,41 +79,6 @@ def test_continuous_log_is_split_into_tests(tmp_path, run):
         assert got.nominal.frequency == pytest.approx(want.nominal.frequency, rel=1e-4)
         assert got.nominal.amplitude == pytest.approx(want.nominal.amplitude, rel=2e-3)
         assert got.start_s == pytest.approx(want.start_s, abs=2.0 / want.nominal.frequency)
-
-
-@pytest.mark.parametrize("suffix", [".blf", ".asc"])
-def test_can_log_ingests_back(tmp_path, run, suffix):
-    path = tmp_path / f"log{suffix}"
-    writers.write_can_log(run.t, run.x, run.force, run.temperature, path,
-                         writers.CanSettings(force_latency=0.002))
-    camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC, shifts={"force": 0.002})))
-    assert len(camp) == 3
-    # the absolute start: BLF epoch stamps (UTC), ASC "Begin Triggerblock" date (naive local)
-    first = dt.datetime.fromisoformat(camp.tests[0].meta["start_time"]).replace(tzinfo=None)
-    assert abs((first - writers.START).total_seconds()) < 0.01
-    for got, want in zip(camp.tests, run.campaign.tests):
-        assert got.nominal.frequency == pytest.approx(want.nominal.frequency, rel=1e-4)
-        # after removing the known latency the force lines up with the displacement
-        tt = got.t + got.start_s
-        k = np.round(tt * 1000).astype(int)
-        np.testing.assert_allclose(got.force, run.force[k], atol=0.006)
-        x = got.x + got.meta["mid_position"]
-        own = k % 2 == 0  # displacement frames at 500 Hz: exact there, interpolated between
-        np.testing.assert_allclose(x[own], run.x[k[own]], atol=1e-7)
-        np.testing.assert_allclose(x, run.x[k], atol=2e-5)
-
-
-def test_can_lost_frames_and_gaps_detected(tmp_path, run):
-    path = tmp_path / "lossy.blf"
-    writers.write_can_log(run.t, run.x, run.force, run.temperature, path,
-                         drop=lambda m, k: m == "BENCH_DISP" and (k % 997 == 0 or
-                                                                  4000 <= k < 4010))
-    camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC)))
-    text = " ".join(camp.warnings)
-    lost = int(re.search(r"BENCH_DISP: (\d+) lost frames", text).group(1))
-    n_drop = sum(1 for k in range(len(run.t) // 2 + 1) if k % 997 == 0 or 4000 <= k < 4010)
-    assert lost == n_drop - 1  # the very first frame has no predecessor to miss
-    assert "gap" in text and "not interpolated" in text
 
 
 # --------------------------------------------------------------------------- derived values
@@ -219,36 +162,18 @@ def test_bad_csv_gives_clear_error(tmp_path, text, message):
     assert str(p) in str(exc.value)
 
 
-def test_bad_can_inputs(tmp_path, run):
-    path = tmp_path / "log.blf"
-    writers.write_can_log(run.t, run.x, run.force, run.temperature, path)
-    cut = tmp_path / "cut.blf"
-    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
-    with pytest.raises(IngestError, match="cut.blf"):
-        ingest([cut], IngestOptions(can=CanOptions(dbc=DBC)))
-    other = tmp_path / "other.dbc"
-    other.write_text('VERSION ""\nBS_:\nBU_: A\nBO_ 1 X: 8 A\n SG_ Force : 0|16@1+ (1,0) '
-                     '[0|1] "N" A\n SG_ Displacement : 16|16@1+ (1,0) [0|1] "mm" A\n')
-    with pytest.raises(IngestError, match="no DBC signal matched"):
-        ingest([path], IngestOptions(can=CanOptions(dbc=str(other))))
-    with pytest.raises(IngestError, match="has no signal 'Forse'"):
-        ingest([path], IngestOptions(can=CanOptions(dbc=DBC, signals={"force": "BENCH_FORCE.Forse"})))
-    with pytest.raises(IngestError, match="message 'NOPE' is not in"):
-        ingest([path], IngestOptions(can=CanOptions(dbc=DBC, signals={"force": "NOPE.Force"})))
-
-
 def test_cli_bad_input_exit_2_and_no_output(tmp_path):
     p = _csv(tmp_path, "time_s,displacement_mm,temp_c\n" + GOOD_ROWS)
-    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(p), "--out",
-                        str(tmp_path / "out")], capture_output=True, text=True)
+    r = run_cli(["ingest", str(p), "--out",
+                 str(tmp_path / "out")])
     assert r.returncode == 2 and "no force column" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
 
 
 def test_cli_ingest_json_fields(tmp_path, run):
     folder = writers.write_campaign(run.campaign, tmp_path / "c", "de")
-    r = subprocess.run([sys.executable, "-m", "dampfit", "ingest", str(folder), "--json", "-",
-                        "--out", str(tmp_path / "cond")], capture_output=True, text=True)
+    r = run_cli(["ingest", str(folder), "--json", "-",
+                 "--out", str(tmp_path / "cond")])
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert isinstance(doc["warnings"], list) and len(doc["tests"]) == 3

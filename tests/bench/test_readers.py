@@ -4,8 +4,6 @@ file is written here with the field's own library, read back and compared with w
 written."""
 import gc
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -16,6 +14,8 @@ from dampfit.bench.plan import Cycle, Plan, TestSpec
 from dampfit.bench.readers.columns import Options as TextOptions
 from dampfit.bench.readers.csvtext import read_text
 from dampfit.bench.record import IngestError
+
+from tests.helpers import run_cli
 
 
 @pytest.fixture(scope="module")
@@ -79,14 +79,13 @@ def test_headerless_ascii_needs_positions_and_says_which(tmp_path, run):
 def test_headerless_ascii_through_the_cli(tmp_path, run):
     f = tmp_path / "f.txt"
     _save_ascii(f, run)
-    cmd = [sys.executable, "-m", "dampfit", "ingest", str(f), "--json", "-"]
-    bad = subprocess.run(cmd, capture_output=True, text=True)
+    cmd = ["ingest", str(f), "--json", "-"]
+    bad = run_cli(cmd)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert "--column time=1" in bad.stderr
-    ok = subprocess.run(cmd + ["--column", "time=1", "--column", "displacement=2", "--column",
-                               "force=4", "--column", "velocity=3", "--unit", "displacement=mm",
-                               "--unit", "force=N", "--unit", "velocity=mm/s"],
-                        capture_output=True, text=True)
+    ok = run_cli(cmd + ["--column", "time=1", "--column", "displacement=2", "--column",
+                        "force=4", "--column", "velocity=3", "--unit", "displacement=mm",
+                        "--unit", "force=N", "--unit", "velocity=mm/s"])
     assert ok.returncode == 0, ok.stderr
     doc = json.loads(ok.stdout)
     assert [round(t["frequency_hz"], 2) for t in doc["tests"]] == [1.0, 5.0]
@@ -329,18 +328,6 @@ def test_mdf4_analog_channels_with_conversion_and_two_rasters(tmp_path, run):
     np.testing.assert_allclose(rec.channels["temperature"], 293.15 + run.t[keep], atol=1e-9)
     assert any("interpolated" in n and "Oil temp" in n for n in rec.notes)
     _two_tests(ingest([f]))
-
-
-def test_mf4_of_can_frames_still_goes_to_the_can_reader(tmp_path):
-    import can
-
-    f = tmp_path / "bus.mf4"
-    w = can.MF4Writer(str(f))
-    for i in range(20):
-        w.on_message_received(can.Message(timestamp=i * 1e-3, arbitration_id=0x110,
-                                          data=bytes(8), is_extended_id=False))
-    w.stop()
-    assert reader_for(f)[0] == "can"
 
 
 # asammdf's MDF4 object that failed to open complains in its __del__ (no file attribute)

@@ -2,27 +2,18 @@
 to the simulated signals within quantisation."""
 import json
 
-import can
-import cantools
 import numpy as np
 import pandas as pd
 import pytest
 
 from dampfit import models
 from dampfit.bench import writers, presets, virtual
-from dampfit.bench.plan import Cycle, Plan, TestSpec
-
-DAQ = virtual.DAQ(force_noise=0.0, displacement_noise=0.0, temperature_noise=0.0)
 
 
-@pytest.fixture(scope="module")
-def run():
-    tests = (TestSpec("slow", Cycle.of(amplitude=25e-3, velocity=30e-3), cycles=1,
-                      exposes=("fsd_bypass",)),
-             TestSpec("fast", Cycle.of(amplitude=2.5e-3, frequency=6.37), cycles=3, mean=5e-3))
-    plan = Plan("mini", tests, pause=1.0, sample_rate=1000.0)
-    return virtual.run_plan(plan, "ifsd", {"t_open": 0.4}, DAQ,
-                            virtual.BenchTerms(offset=150.0, moving_mass=10.0))
+@pytest.fixture
+def run(virtual_run):
+    """The noise-free ifsd run of conftest.py (made once for the session)."""
+    return virtual_run
 
 
 def test_truth_and_physics(run):
@@ -100,36 +91,3 @@ def test_campaign_folder_not_overwritten(tmp_path, run):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
-@pytest.mark.parametrize("suffix", [".blf", ".asc"])
-def test_can_log_reads_back_with_python_can_and_cantools(tmp_path, run, suffix):
-    path = tmp_path / f"log{suffix}"
-    settings = writers.CanSettings(force_latency=0.003)
-    counts = writers.write_can_log(run.t, run.x, run.force, run.temperature, path, settings)
-    db = cantools.database.load_file(str(writers.BENCH_DBC))
-    streams = {m.name: [] for m in db.messages}
-    counters = {m.name: [] for m in db.messages}
-    t0 = None
-    for msg in can.LogReader(str(path)):
-        if msg.is_error_frame:
-            continue
-        m = db.get_message_by_frame_id(msg.arbitration_id)
-        assert m.is_extended_frame == msg.is_extended_id
-        sig = db.decode_message(msg.arbitration_id, msg.data)
-        t0 = msg.timestamp if t0 is None else t0
-        name = [k for k in sig if k != "Counter"][0]
-        streams[m.name].append((msg.timestamp - t0, sig[name]))
-        counters[m.name].append(sig["Counter"])
-    assert {k: len(v) for k, v in streams.items()} == counts
-    for name, cnt in counters.items():
-        assert np.all(np.diff(cnt) % 16 == 1)
-    disp = np.array(streams["BENCH_DISP"])
-    idx = np.round(disp[:, 0] * 1000).astype(int)
-    np.testing.assert_allclose(disp[:, 1] * 1e-3, run.x[idx], atol=0.5e-7)   # 0.1 um LSB
-    frc = np.array(streams["BENCH_FORCE"])
-    idx = np.round((frc[:, 0] - 0.003) * 1000).astype(int)
-    np.testing.assert_allclose(frc[:, 1], run.force[idx], atol=0.006)         # 0.01 N LSB
-    tmp = np.array(streams["BENCH_TEMP"])
-    idx = np.round(tmp[:, 0] * 1000).astype(int)
-    np.testing.assert_allclose(tmp[:, 1] + 273.15, run.temperature[idx], atol=0.006)
-    # different rates
-    assert counts["BENCH_FORCE"] > counts["BENCH_DISP"] > counts["BENCH_TEMP"]

@@ -5,9 +5,10 @@ with one line naming the file and the part, exit code 2, no traceback, nothing w
 The cards and specs are valid ones mutated by hypothesis: a key dropped, a value replaced by
 null, a boolean, text, a number as text, an empty or a huge list, NaN, +-Infinity, 1e999, a
 number too large for a double, arrays nested 40 or 100,000 deep, the text cut or not UTF-8.
-The commands run in this process through ``fitting.cli.main`` (an exception that is not a
-user error propagates and fails the test with its traceback); two run as subprocesses to see
-that nothing reaches stderr but the one line."""
+The commands run in this process through ``tests.helpers.run_cli`` (``dampfit.cli.main.main``
+with stdout and stderr captured; an exception that is not a user error propagates and fails the
+test with its traceback); two run as subprocesses to see that nothing reaches stderr but the one
+line."""
 import copy
 import json
 import math
@@ -27,6 +28,8 @@ from dampfit.bench.presets import from_lists
 from dampfit.cli.main import main
 from dampfit.models.card import Card
 from dampfit.models.elements import TableLaw
+
+from tests.helpers import run_cli
 
 DEEP = "__DEEP__"           # replaced in the text by arrays nested 100,000 levels deep
 DEEP_TEXT = "[" * 100_000 + "]" * 100_000
@@ -209,10 +212,9 @@ def check_outputs(out: Path) -> None:
             assert p.stat().st_size > 0, p
 
 
-def run_one(argv: list[str], src: Path, out: Path, capsys, part: str | None) -> int:
-    capsys.readouterr()
-    code = main(argv)
-    err = capsys.readouterr().err
+def run_one(argv: list[str], src: Path, out: Path, part: str | None) -> int:
+    r = run_cli(argv)
+    code, err = r.returncode, r.stderr
     event(f"exit {code}")  # pytest --hypothesis-show-statistics: how many ran, how many refused
     assert "Traceback" not in err, err
     if code == 2:
@@ -239,7 +241,7 @@ FUZZ = settings(max_examples=N_FUZZ or 120, deadline=None, derandomize=not N_FUZ
 @FUZZ
 @given(damaged=damaged_cards(), which=st.sampled_from(sorted(card_commands("", Path(),
                                                                           Path()))))
-def test_damaged_cards_are_refused_in_one_line(world, capsys, damaged, which):
+def test_damaged_cards_are_refused_in_one_line(world, damaged, which):
     text, path = damaged
     with tempfile.TemporaryDirectory() as tmp:
         card = Path(tmp) / "card.json"
@@ -248,20 +250,20 @@ def test_damaged_cards_are_refused_in_one_line(world, capsys, damaged, which):
         out.mkdir()
         # the section the damage is in must be named (a changed model can show anywhere)
         part = None if path[0] in ("text", "model", "schema") else str(path[0])
-        run_one(card_commands(str(card), world, out)[which], card, out, capsys, part)
+        run_one(card_commands(str(card), world, out)[which], card, out, part)
 
 
 @pytest.mark.slow
 @settings(FUZZ, max_examples=N_FUZZ or 60)
 @given(text=damaged_specs(), which=st.sampled_from(["plan", "accept", "accept --card",
                                                      "batch"]))
-def test_damaged_specs_are_refused_in_one_line(world, capsys, text, which):
+def test_damaged_specs_are_refused_in_one_line(world, text, which):
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "spec.toml"
         spec.write_text(text)
         out = Path(tmp) / "out"
         out.mkdir()
-        run_one(spec_commands(str(spec), world, out)[which], spec, out, capsys, None)
+        run_one(spec_commands(str(spec), world, out)[which], spec, out, None)
 
 
 # -- the cases of the issue, one by one ---------------------------------------------------------

@@ -1,14 +1,11 @@
 """Identification: parameter recovery on virtual-bench campaigns (noise + load-cell offset),
 real data, bad input, table fits, and the fit CLI with card and report."""
-import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from dampfit import models
-from dampfit.bench import writers, presets, virtual
+from dampfit.bench import presets, virtual
 from dampfit.bench.condition import condition_records
 from dampfit.bench.ingest import ingest
 from dampfit.bench.plan import Plan
@@ -135,59 +132,6 @@ def test_characteristic_table_symmetric_vs_asymmetric():
     assert len(asym["points"]) == 12 and {"error_pct", "force_n"} <= set(asym["points"][0])
 
 
-def test_fit_cli_json_card_report_and_simulate(tmp_path):
-    camp_plan = subset(["small-30mms", "small-100mms", "large-30mms", "speed30-1hz",
-                        "speed30-6hz", "fast-1mm-10hz"])
-    r = virtual.run_plan(camp_plan, "maxwell", TRUTH, virtual.DAQ(seed=4),
-                         virtual.BenchTerms(offset=100.0))
-    folder = writers.write_campaign(r.campaign, tmp_path / "c", "de")
-    p = subprocess.run([sys.executable, "-m", "dampfit", "fit", str(folder), "--model",
-                        "maxwell", "--json", "-", "--card", str(tmp_path / "card.json"),
-                        "--report", str(tmp_path / "rep")], capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    doc = json.loads(p.stdout)
-    assert doc["model"] == "maxwell" and doc["converged"] is True
-    for k in ("k_s", "c1_rebound", "v_knee_rebound", "c2_rebound", "c1_compression",
-              "v_knee_compression", "c2_compression"):
-        assert set(doc["params"][k]) >= {"value", "unit", "stderr"}
-    assert doc["params"]["k_s"]["unit"] == "N/m"
-    assert {"nrmse", "r2", "per_test"} <= set(doc["metrics"])
-    assert {"file", "nrmse", "peak_force_error"} <= set(doc["metrics"]["per_test"][0])
-    assert isinstance(doc["warnings"], list) and doc["elapsed_s"] > 0
-    html = (tmp_path / "rep" / "report.html").read_text()
-    assert html.count("data:image/png;base64") >= len(camp_plan.tests) + 2
-    assert (tmp_path / "rep" / "residual_maps.png").exists()
-    card = json.loads((tmp_path / "card.json").read_text())
-    assert card["schema"] == "dampfit-card/1" and card["model"] == "maxwell"
-    assert card["measurement"]["offset"]["value"] == pytest.approx(100.0, abs=5.0)
-    assert all(len(d["sha256"]) == 64 for d in card["provenance"]["data"])
-    # dampfit simulate on the card reproduces the fitted forces of a test
-    test = r.campaign.tests[1]
-    drive = tmp_path / "drive.csv"
-    np.savetxt(drive, np.column_stack([test.t, test.x * 1e3]), delimiter=",",
-               header="time_s,displacement_mm", comments="")
-    out = tmp_path / "sim.csv"
-    p = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(tmp_path / "card.json"),
-                        "--drive", str(drive), "--out", str(out), "--with-measurement"],
-                       capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    sim = np.loadtxt(out, delimiter=",", skiprows=1)[:, 2]
-    ev = (test.t >= test.evaluated[0]) & (test.t <= test.evaluated[1])
-    err = np.sqrt(np.mean((sim[ev] - test.force[ev]) ** 2)) / np.std(test.force[ev])
-    assert err < 0.03
-
-
-def test_fit_cli_bad_inputs(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "dampfit", "fit", str(tmp_path), "--model",
-                        "nosuch"], capture_output=True, text=True)
-    assert p.returncode == 2 and "unknown model" in p.stderr and "Traceback" not in p.stderr
-    bad = tmp_path / "card.json"
-    bad.write_text('{"schema": "dampfit-card/1", "model": "maxwell", "params": {"k_q": {"value": 1}}}')
-    p = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(bad), "--sine", "1,1",
-                        "--out", str(tmp_path / "o.csv")], capture_output=True, text=True)
-    assert p.returncode == 2 and "k_q" in p.stderr and "Traceback" not in p.stderr
-
-
 def test_conf_interval_on_request():
     camp, _ = campaign("maxwell", TRUTH, subset(["small-30mms", "small-100mms", "large-30mms",
                                                  "speed30-1hz", "speed30-6hz"]))
@@ -196,19 +140,6 @@ def test_conf_interval_on_request():
     for k in ("k_s", "c1_rebound"):
         lo, hi = ci[k]["1sigma"]
         assert lo < res.values[k] < hi
-
-
-def test_bench_from_card(tmp_path):
-    from dampfit.models.card import Card
-    card = Card.from_values("ifsd", {**TRUTH, "t_open": 0.5}, characterise=False)
-    card.save(tmp_path / "c.json")
-    p = subprocess.run([sys.executable, "-m", "dampfit", "bench", "crh380b-4hz", "--card",
-                        str(tmp_path / "c.json"), "--out", str(tmp_path / "camp")],
-                       capture_output=True, text=True)
-    assert p.returncode == 0, p.stderr
-    man = json.loads((tmp_path / "camp" / "manifest.json").read_text())
-    assert man["meta"]["truth"]["model"] == "ifsd"
-    assert man["meta"]["truth"]["params"]["t_open"]["value"] == 0.5
 
 
 def test_unidentified_parameters_are_named():

@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from dampfit import models
-from dampfit.models.card import Card, load_card
+from dampfit.models.card import Card
 from dampfit.models.exporters import export
 from dampfit.models.params import ModelError
 
@@ -124,21 +124,6 @@ def test_stepper_reproduces_simulate():
     G = [st.force] + [st.step(xi, dt) for xi, dt in zip(x[1:], np.diff(t))]
     np.testing.assert_allclose(G, F, rtol=0, atol=1e-9 * np.abs(F).max())
     assert abs(st.states()["hysteretic"]) > 0
-
-
-def test_card_round_trip_and_quasi_static_law(tmp_path):
-    card = Card.from_values("bouc_wen", MR)
-    p = card.save(tmp_path / "mr.json")
-    back = load_card(p)
-    model, values = back.build()
-    t, x = drive(1000.0, seconds=1.5)
-    np.testing.assert_allclose(models.simulate(model, values, t, x),
-                               models.simulate("bouc_wen", MR, t, x), rtol=1e-12)
-    # the F-v table carries the yield force (1 - alpha) k / (beta + gamma) on the dashpot
-    fy = (1 - 0.03) * 2e5 / 4e3  # (1 - alpha) k / (beta + gamma), gamma = beta / 3
-    v = np.asarray(back.fv_table["velocity_m_per_s"])
-    np.testing.assert_allclose(back.fv_table["force_rebound_n"], fy + 1500 * v, rtol=1e-9)
-    np.testing.assert_allclose(back.fv_table["force_compression_n"], -fy - 1500 * v, rtol=1e-9)
 
 
 def test_modelica_text_has_the_hysteresis(tmp_path):

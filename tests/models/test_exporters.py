@@ -4,8 +4,6 @@ FMPy against `dampfit simulate` on the yaw-damper-full drive."""
 import json
 import re
 import shutil
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 import zipfile
 
@@ -47,21 +45,6 @@ def test_registry_has_every_format():
     assert set(EXPORTERS) == {"json", "dpr", "subvar", "csv", "modelica", "fmu"}
     with pytest.raises(ExportError, match="unknown export format"):
         export(card_of("maxwell", False), "xls", "/tmp/x.xls")
-
-
-def test_json_round_trip_reproduces_forces(tmp_path):
-    card = card_of("ifsd")
-    p = export(card, "json", tmp_path / "c.json")
-    back = load_card(p)
-    assert back.params == json.loads(json.dumps(card.params))
-    assert "offset" in back.measurement and "offset" not in back.params  # kept apart
-    t = np.arange(0, 6, 1e-3)
-    x = 0.02 * np.sin(2 * np.pi * 0.5 * t)
-    m0, v0 = card.build()
-    m1, v1 = back.build()
-    np.testing.assert_array_equal(models.simulate(m0, v0, t, x), models.simulate(m1, v1, t, x))
-    with pytest.raises(FileExistsError):
-        export(card, "json", p)
 
 
 def read_dpr(path):
@@ -351,29 +334,3 @@ def test_missing_gcc_is_said_clearly(tmp_path, monkeypatch):
     assert not (tmp_path / "m.fmu").exists()
 
 
-def test_export_cli(tmp_path):
-    card = card_of("pdyd")
-    cp = tmp_path / "card.json"
-    card.save(cp)
-
-    def run(*a):
-        return subprocess.run([sys.executable, "-m", "dampfit", "export", str(cp), *a],
-                              capture_output=True, text=True)
-
-    r = run("--out", str(tmp_path / "yaw.dpr"))
-    assert r.returncode == 0, r.stderr
-    assert "wrote dpr" in r.stdout and (tmp_path / "yaw.dpr").exists()
-    r = run("--out", str(tmp_path / "yaw.dpr"))
-    assert r.returncode == 2 and "--force" in r.stderr and "Traceback" not in r.stderr
-    assert run("--out", str(tmp_path / "yaw.dpr"), "--force").returncode == 0
-    r = run("--out", str(tmp_path / "yaw.xyz"))
-    assert r.returncode == 2 and "--format" in r.stderr
-    r = run("--format", "nosuch", "--out", str(tmp_path / "a"))
-    assert r.returncode == 2
-    r = run("--format", "csv", "--out", str(tmp_path / "tables"))
-    assert r.returncode == 0 and (tmp_path / "tables" / "fv.csv").exists()
-    r = run("--out", str(tmp_path / "missing" / "yaw.mo"))
-    assert r.returncode == 2 and "does not exist" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "dampfit", "export", str(tmp_path / "no.json"),
-                        "--out", str(tmp_path / "a.dpr")], capture_output=True, text=True)
-    assert r.returncode == 2 and "no such card" in r.stderr

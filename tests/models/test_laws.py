@@ -127,11 +127,6 @@ def test_friction_per_direction_pieces():
     assert s_up / s_dn == pytest.approx(200.0 / 120.0)
 
 
-def test_kernel_parameter_tuple_has_every_slot():
-    p = np.arange(K.NP, dtype=float)
-    assert len(K.ptuple(p)) == K.NP
-
-
 def test_regularised_friction_ramp_pieces():
     """friction_transition: linear up to v_eps, the level beyond, per direction."""
     for vi, want in ((0.002, 100.0), (0.01, 500.0), (0.05, 1000.0), (-0.01, -300.0),

@@ -1,18 +1,18 @@
-"""The dampfit command as a user runs it: exit codes, messages, outputs."""
+"""The dampfit command as a user runs it (in this process: tests/helpers.run_cli): exit codes,
+messages, outputs."""
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
 from dampfit.cli.main import main
 
+from tests.helpers import run_cli
+
 
 def run(*args, cwd=None):
-    p = subprocess.run([sys.executable, "-m", "dampfit", *args], capture_output=True,
-                       text=True, cwd=cwd, timeout=300)
-    return p.returncode, p.stdout, p.stderr
+    r = run_cli(args, cwd=cwd)
+    return r.returncode, r.stdout, r.stderr
 
 
 def test_help_and_version():

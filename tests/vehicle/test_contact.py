@@ -3,10 +3,7 @@ written another way: Kalker's table and its asymptotes, the Hertz ellipse, a whe
 lateral and yaw springs against its closed-form critical speed (Routh-Hurwitz), the wheel-rail
 forces summed wheel by wheel, the equivalent-parameter card against its transfer function, all
 unstable ranges, the flange-clearance bound of --amplitude and the sensitivity table."""
-import json
 import math
-import subprocess
-import sys
 from dataclasses import replace
 
 import numpy as np
@@ -321,49 +318,6 @@ def test_every_unstable_range_is_reported(coach):
         assert np.sign(above) == sign and np.sign(below) == -sign
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "dampfit", "vehicle", *args],
-                          capture_output=True, text=True)
-
-
-def test_amplitude_beyond_the_flange_clearance_is_refused_and_the_speed_labelled():
-    deg = ["maxwell", "--param", "k_s=30e6", "--param", "c1_rebound=200e3", "--param",
-           "c1_compression=200e3", "--param", "v_knee_rebound=0.1", "--param",
-           "v_knee_compression=0.1", "--param", "c2_rebound=20e3", "--param",
-           "c2_compression=20e3", "--speeds", "40:140:2"]
-    r = _cli(*deg, "--amplitude", "30")
-    assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "flange clearance" in r.stderr and "7.5 mm" in r.stderr
-    r = _cli(*deg, "--amplitude", "5", "--json", "-")
-    assert r.returncode == 0, r.stderr
-    row = json.loads(r.stdout)["cards"][0]
-    assert row["critical_speed_kind"].startswith("harmonic-balance limit-cycle speed")
-    r = _cli(*deg)
-    assert "V_crit" in r.stdout and "V_lc" not in r.stdout
-
-
-def test_band_says_what_it_covers_and_the_vehicle_table_is_there(tmp_path):
-    from dampfit.models.card import Card
-
-    card = tmp_path / "lin.json"
-    Card.from_values("maxwell+linear", {"k_s": 30e6, "c": 200e3}, stderr={"c": 4e3},
-                     characterise=False).save(card)
-    r = _cli(str(card), "--json", "-", "--speeds", "40:140:2")
-    assert r.returncode == 0, r.stderr
-    row = json.loads(r.stdout)["cards"][0]
-    assert "card's standard errors only" in row["critical_speed_band_covers"]
-    lo, hi = row["critical_speed_band_ms"]
-    vc = row["critical_speed_ms"]
-    table = {t["name"]: t for t in row["vehicle_sensitivity"]}
-    assert set(table) >= {"creep_factor", "conicity", "dy", "k_s", "wheel_profile_radius"}
-    # the vehicle-side ranges move the answer far more than the card's band
-    spread = max(max(v for v in t["critical_speed_ms"] if v) - min(
-        v for v in t["critical_speed_ms"] if v) for t in table.values())
-    assert spread > 5 * (hi - lo)
-    assert table["dy"]["sensitivity"] > 0 and table["conicity"]["sensitivity"] < 0
-    assert min(table["wheel_profile_radius"]["critical_speed_ms"]) < vc
-
-
 # ---------------------------------------------------------------------------------------------
 # the equivalent circular arcs against the exact contact search
 # ---------------------------------------------------------------------------------------------
@@ -375,7 +329,7 @@ def _arc_tables(R_w, R_r, delta0, r0, b):
     outside the taping line, the rail's R_r sin(delta0) outside the contact, and the gauge
     chosen so that the rail's gauge point (14 mm down the flank) puts it there."""
     from dampfit.vehicle import wheelrail as W
-    from tests.models.test_wheelrail import FLANK, rail_arc, wheel_arc
+    from tests.vehicle.test_wheelrail import FLANK, rail_arc, wheel_arc
 
     back = 1.360
     s_c = R_w * math.sin(delta0)

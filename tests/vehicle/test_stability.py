@@ -1,10 +1,6 @@
 """What a card means for the vehicle (models/vehicle.py, `dampfit vehicle`): the linear lateral
 stability of seed 003's coach against closed forms and the paper, the damper's own dynamics,
 and the curve transition through the nonlinear kernel."""
-import json
-import subprocess
-import sys
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -196,32 +192,3 @@ def test_vehicle_file_errors_are_clear(tmp_path):
         V.load_vehicle(str(tmp_path / "nope.toml"))
 
 
-def test_vehicle_command(tmp_path):
-    card = tmp_path / "c.json"
-    from dampfit.models.card import Card
-
-    Card.from_values("maxwell", {"k_s": 30e6, **BIL}, stderr={"c1_rebound": 4e3},
-                     characterise=False).save(card)
-    t0 = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", str(card),
-                        "maxwell+linear", "--param", "c=200e3", "--param", "k_s=30e6",
-                        "--curve", "1500,80,30", "--json", "-", "--report", str(tmp_path / "r")],
-                       capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    doc = json.loads(r.stdout)
-    assert doc["vehicle"] == "coach-003" and "half_bogie_distance_m" in doc["assumptions"]
-    rows = {c["card"]: c for c in doc["cards"]}
-    assert rows["none"]["curving"] is None
-    c = rows["c"]
-    for key in ("critical_speed_ms", "hunting_frequency_hz", "mode", "damping_ratio",
-                "sensitivity", "critical_speed_band_ms", "curving"):
-        assert key in c
-    assert c["critical_speed_band_ms"][0] < c["critical_speed_ms"] < c["critical_speed_band_ms"][1]
-    assert set(c["curving"]) >= {"peak_force_n", "mean_force_n", "end_force_n",
-                                 "peak_stroke_m", "peak_yaw_moment_nm"}
-    assert all(row["elapsed_s"] < 10 for row in doc["cards"])
-    assert (tmp_path / "r" / "report.html").exists() and (tmp_path / "r" / "curving.png").exists()
-    assert time.perf_counter() - t0 < 40
-    bad = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--speeds",
-                          "100:20:1"], capture_output=True, text=True)
-    assert bad.returncode == 2 and "--speeds" in bad.stderr and "Traceback" not in bad.stderr

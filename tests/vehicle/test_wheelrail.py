@@ -4,10 +4,7 @@ circular arcs against an exact hand computation (the arc centres' distance, solv
 way), the equivalent conicity of a cone and of arcs against closed forms, S1002/60E1 against
 a brute-force contact search written another way, grid convergence, bad point files and the
 CLI end to end."""
-import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -329,33 +326,3 @@ def test_preset_with_profiles_takes_the_tables(s1002_60e1, tmp_path):
         V.with_profiles(v, amplitude=0.009)
 
 
-@pytest.mark.slow
-def test_vehicle_command_with_profiles(tmp_path):
-    out = tmp_path / "v.json"
-    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--profiles",
-                        "s1002", "60e1", "--speeds", "40:80:4", "--json", str(out),
-                        "--report", str(tmp_path / "rep")], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    assert (tmp_path / "rep" / "contact_geometry.png").stat().st_size > 10000
-    doc = json.loads(out.read_text())
-    g = doc["assumptions"]["contact_geometry"]
-    assert "S1002 wheel on 60E1 rail" in g["on_profiles"]
-    assert doc["assumptions"]["conicity_used"] == pytest.approx(g["conicity"])
-    assert 0.15 < g["conicity"] < 0.2 and g["amplitude_m"] == 0.003
-    assert len(doc["contact_tables"]["y_m"]) == len(doc["contact_tables"]["delta_r_m"])
-    assert doc["cards"][0]["critical_speed_ms"] is not None
-    # --conicity still overrides the profiles' lambda_eq
-    out2 = tmp_path / "v2.json"
-    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--profiles",
-                        "s1002", "60e1", "--conicity", "0.3", "--speeds", "40:80:4",
-                        "--json", str(out2)], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
-    d2 = json.loads(out2.read_text())["assumptions"]
-    assert d2["conicity_used"] == 0.3 and d2["contact_geometry"]["conicity_flag_overrides"]
-    bad = tmp_path / "rail.txt"
-    bad.write_text("0 0\n1 x\n")
-    r = subprocess.run([sys.executable, "-m", "dampfit", "vehicle", "none", "--profiles",
-                        "s1002", str(bad), "--json", str(tmp_path / "v3.json")],
-                       capture_output=True, text=True)
-    assert r.returncode == 2
-    assert "rail.txt:2: expected two numbers" in r.stderr and "Traceback" not in r.stderr

@@ -1,18 +1,17 @@
-"""dampfit plan and dampfit bench, run as a user runs them."""
+"""dampfit plan and dampfit bench, run as a user runs them (in this process: tests/helpers.run_cli)."""
 import json
-import subprocess
-import sys
 
 import can
 import pytest
 
 from dampfit.cli.main import main
 
+from tests.helpers import run_cli
+
 
 def run(*args, cwd=None):
-    p = subprocess.run([sys.executable, "-m", "dampfit", *args], capture_output=True,
-                       text=True, cwd=cwd, timeout=300)
-    return p.returncode, p.stdout, p.stderr
+    r = run_cli(args, cwd=cwd)
+    return r.returncode, r.stdout, r.stderr
 
 
 def test_plan_preset_json(capsys):

@@ -1,0 +1,86 @@
+"""The compiled simulation core (models/kernel.py, through models.simulate and models.Stepper):
+convergence on halving the internal step, coarse samples of a curved law, the co-simulation
+step against the batch run, the scipy and pure-python references, the parameter tuple."""
+import numpy as np
+import pytest
+
+from dampfit import models
+from dampfit.models import kernel as K
+from dampfit.models.reference import ifsd_reference, maxwell_reference
+
+from tests.helpers import nrmse, sine
+from tests.models.test_behaviour import BIL
+
+MODELS = ["dashpot", "maxwell", "maxwell_mass", "equivalent", "ifsd", "pdyd",
+          "maxwell+friction+gas_spring", "maxwell+backlash", "maxwell+stiffness_asymmetry",
+          "maxwell+power_law", "maxwell+smooth_bilinear", "ifsd+thermal_fade+thermal_mass",
+          "maxwell+inertia+offset+channel_delay", "maxwell+friction_asymmetry+backlash"]
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_halving_internal_step_changes_nothing(name):
+    """Internal step halved: <= 0.1 % NRMSE, on a small fast and a large slow stroke."""
+    drives = [sine(2.5e-3, 6.37, cycles=4, rate=1000.0), sine(25e-3, 0.637, cycles=2, rate=1000.0),
+              sine(2.5e-3, 0.637, cycles=2, rate=1000.0)]
+    if name.startswith("pdyd"):
+        drives.append(sine(50e-3, 0.318, cycles=2, rate=1000.0))
+    for t, x in drives:
+        a = models.simulate(name, None, t, x)
+        b = models.simulate(name, None, t, x, accuracy=0.5)
+        assert nrmse(a, b) < 1e-3
+
+
+@pytest.mark.parametrize("name", ["maxwell+power_law", "maxwell+smooth_bilinear",
+                                  "maxwell+friction+friction_transition"])
+def test_coarse_samples_of_a_curved_law_change_nothing(name):
+    """The exact scheme crosses every piece of a finely tabulated law (power law: 2000 points
+    per side) whatever the sample step: the same sine at 50 and at 1600 samples per cycle
+    gives the same force at the common samples."""
+    A, f = 25e-3, 0.955
+    fine_t, fine_x = sine(A, f, cycles=3, points_per_cycle=1600)
+    coarse_t, coarse_x = fine_t[::32], fine_x[::32]
+    fine = models.simulate(name, None, fine_t, fine_x)[::32]
+    coarse = models.simulate(name, None, coarse_t, coarse_x)
+    late = coarse_t > 1.0 / f
+    assert nrmse(coarse[late], fine[late]) < 5e-3
+
+
+@pytest.mark.parametrize("name", ["maxwell", "ifsd", "pdyd", "maxwell_mass", "dashpot",
+                                  "maxwell+friction+backlash+gas_spring", "maxwell+power_law",
+                                  "maxwell+friction_asymmetry+backlash"])
+def test_step_equals_batch(name):
+    t = np.arange(0, 6.0, 1e-3)
+    x = 2.5e-3 * np.sin(2 * np.pi * 1.91 * t) + 0.02 * np.sin(2 * np.pi * 0.2 * t)
+    batch = models.simulate(name, None, t, x)
+    st = models.Stepper(name, x0=x[0], t0=t[0])
+    co = np.array([st.force] + [st.step(xi, 1e-3) for xi in x[1:]])
+    assert np.max(np.abs(co - batch)) < 1e-6 * np.max(np.abs(batch))
+
+
+def test_step_rejects_bad_dt():
+    st = models.Stepper("maxwell")
+    with pytest.raises(models.ModelError):
+        st.step(0.0, 0.0)
+
+
+def test_kernel_agrees_with_scipy_reference():
+    p = {**BIL, "k_s": 8e6}
+    t = np.arange(0, 4.0, 1e-3)
+    x = 2.5e-3 * np.sin(2 * np.pi * 1.91 * t) + 0.01 * np.sin(2 * np.pi * 0.3 * t)
+    fast = models.simulate("maxwell", p, t, x)
+    ref = maxwell_reference(p, t, x)
+    assert nrmse(fast, ref) < 5e-4
+
+
+def test_ifsd_agrees_with_pure_python_reference():
+    p = {**BIL, "k_s": 8e6, "t_open": 0.4, "force_ratio": 0.35, "tau_valve": 0.03}
+    t = np.arange(0, 3.0, 2e-3)
+    x = 5e-3 * np.sin(2 * np.pi * 0.637 * t)
+    fast = models.simulate("ifsd", p, t, x)
+    ref = ifsd_reference(p, t, x, substeps=16)
+    assert nrmse(fast, ref) < 5e-3
+
+
+def test_kernel_parameter_tuple_has_every_slot():
+    p = np.arange(K.NP, dtype=float)
+    assert len(K.ptuple(p)) == K.NP
