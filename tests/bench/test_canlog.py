@@ -178,8 +178,7 @@ def test_blf_with_an_overwritten_header_is_read(tmp_path, blf_log):
     camp = _blf_ingest(bad)
     assert len(camp.tests) == len(_blf_ingest(blf_log).tests)
     assert any("header is damaged" in w for w in camp.warnings)
-    r = run_cli(["ingest", str(bad), "--dbc",
-                 str(writers.BENCH_DBC), "--json", "-"])
+    r = run_cli(["ingest", str(bad), "--dbc", str(writers.BENCH_DBC), "--json", "-"])
     assert r.returncode == 0 and "Traceback" not in r.stderr
 
 
@@ -202,11 +201,9 @@ def test_pauses_of_a_continuous_can_log_are_no_tests(tmp_path):
     """A CAN log with pauses between tests (the displacement held between frames, quantised):
     the noise in a pause forms 'periodic' half-cycles of a few micrometres at a few samples
     each; with one evaluated cycle enough for a test they must still not become tests."""
-    r = run_cli(["bench", "crh380b-4hz", "--model",
-                 "maxwell", "--out", str(tmp_path / "c.blf")])
+    r = run_cli(["bench", "crh380b-4hz", "--model", "maxwell", "--out", str(tmp_path / "c.blf")])
     assert r.returncode == 0, r.stderr
-    r = run_cli(["ingest", str(tmp_path / "c.blf"),
-                 "--json", "-"])
+    r = run_cli(["ingest", str(tmp_path / "c.blf"), "--json", "-"])
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert [t["name"] for t in doc["tests"]] == [f"4hz-{v}mms" for v in (10, 20, 30, 40, 50, 60)]

@@ -99,8 +99,7 @@ def test_names_and_values():
 
 def test_cli_refuses_a_bad_control_flag(tmp_path):
     p = write(tmp_path / "run.csv", BASE)
-    r = run_cli(["ingest", str(p), "--control",
-                 "0.87"])
+    r = run_cli(["ingest", str(p), "--control", "0.87"])
     assert r.returncode == 2
     assert "--control 0.87:" in r.stderr and "expected a current or a voltage" in r.stderr
     assert "Traceback" not in r.stderr

@@ -164,16 +164,14 @@ def test_bad_csv_gives_clear_error(tmp_path, text, message):
 
 def test_cli_bad_input_exit_2_and_no_output(tmp_path):
     p = _csv(tmp_path, "time_s,displacement_mm,temp_c\n" + GOOD_ROWS)
-    r = run_cli(["ingest", str(p), "--out",
-                 str(tmp_path / "out")])
+    r = run_cli(["ingest", str(p), "--out", str(tmp_path / "out")])
     assert r.returncode == 2 and "no force column" in r.stderr and "Traceback" not in r.stderr
     assert not (tmp_path / "out").exists()
 
 
 def test_cli_ingest_json_fields(tmp_path, run):
     folder = writers.write_campaign(run.campaign, tmp_path / "c", "de")
-    r = run_cli(["ingest", str(folder), "--json", "-",
-                 "--out", str(tmp_path / "cond")])
+    r = run_cli(["ingest", str(folder), "--json", "-", "--out", str(tmp_path / "cond")])
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert isinstance(doc["warnings"], list) and len(doc["tests"]) == 3

@@ -25,6 +25,5 @@ def test_export_cli(tmp_path):
     assert r.returncode == 0 and (tmp_path / "tables" / "fv.csv").exists()
     r = run("--out", str(tmp_path / "missing" / "yaw.mo"))
     assert r.returncode == 2 and "does not exist" in r.stderr
-    r = run_cli(["export", str(tmp_path / "no.json"),
-                 "--out", str(tmp_path / "a.dpr")])
+    r = run_cli(["export", str(tmp_path / "no.json"), "--out", str(tmp_path / "a.dpr")])
     assert r.returncode == 2 and "no such card" in r.stderr

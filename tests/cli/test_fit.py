@@ -53,13 +53,11 @@ def test_fit_cli_json_card_report_and_simulate(tmp_path):
 
 
 def test_fit_cli_bad_inputs(tmp_path):
-    p = run_cli(["fit", str(tmp_path), "--model",
-                 "nosuch"])
+    p = run_cli(["fit", str(tmp_path), "--model", "nosuch"])
     assert p.returncode == 2 and "unknown model" in p.stderr and "Traceback" not in p.stderr
     bad = tmp_path / "card.json"
     bad.write_text('{"schema": "dampfit-card/1", "model": "maxwell", "params": {"k_q": {"value": 1}}}')
-    p = run_cli(["simulate", str(bad), "--sine", "1,1",
-                 "--out", str(tmp_path / "o.csv")])
+    p = run_cli(["simulate", str(bad), "--sine", "1,1", "--out", str(tmp_path / "o.csv")])
     assert p.returncode == 2 and "k_q" in p.stderr and "Traceback" not in p.stderr
 
 
