@@ -146,8 +146,14 @@ def _blf_ingest(path):
     return ingest([path], IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC))))
 
 
-def test_blf_with_bit_errors_keeps_every_intact_container(tmp_path, blf_log):
-    good = _blf_ingest(blf_log)
+@pytest.fixture(scope="module")
+def blf_camp(blf_log):
+    """The intact log ingested once: what the damaged copies are compared with."""
+    return _blf_ingest(blf_log)
+
+
+def test_blf_with_bit_errors_keeps_every_intact_container(tmp_path, blf_log, blf_camp):
+    good = blf_camp
     raw = bytearray(blf_log.read_bytes())
     mid = len(raw) // 2
     for i in range(mid, mid + 300, 7):  # bit errors in the middle of the file
@@ -170,24 +176,28 @@ def test_blf_with_bit_errors_keeps_every_intact_container(tmp_path, blf_log):
     assert len(camp.tests) < len(good.tests) + 1
 
 
-def test_blf_with_an_overwritten_header_is_read(tmp_path, blf_log):
+def test_blf_with_an_overwritten_header_is_read(tmp_path, blf_log, blf_camp):
     raw = bytearray(blf_log.read_bytes())
     raw[:144] = b"\x00" * 144
     bad = tmp_path / "head.blf"
     bad.write_bytes(bytes(raw))
-    camp = _blf_ingest(bad)
-    assert len(camp.tests) == len(_blf_ingest(blf_log).tests)
-    assert any("header is damaged" in w for w in camp.warnings)
+    # the damaged log read once, by the command: its JSON holds the campaign's tests and
+    # warnings (camp.warnings as they are)
     r = run_cli(["ingest", str(bad), "--dbc", str(writers.BENCH_DBC), "--json", "-"])
     assert r.returncode == 0 and "Traceback" not in r.stderr
+    camp = json.loads(r.stdout)
+    assert len(camp["tests"]) == len(blf_camp.tests)
+    assert any("header is damaged" in w for w in camp["warnings"])
 
 
-def test_lost_test_does_not_shift_the_names(tmp_path, blf_log):
+def test_lost_test_does_not_shift_the_names(tmp_path, blf_camp):
     """A plan's names are matched by excitation: a test lost to damage leaves the others'
     names right, and the lost one is named."""
+    import copy
+
     from dampfit.bench.ingest import assign_names
 
-    camp = _blf_ingest(blf_log)
+    camp = copy.deepcopy(blf_camp)  # assign_names renames the tests in place
     plan = _plan_3cycle_slow()
     entries = [{"name": t.name, "amplitude_mm": t.cycle.amplitude * 1e3,
                 "frequency_hz": t.cycle.frequency} for t in plan.tests]
