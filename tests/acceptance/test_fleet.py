@@ -61,13 +61,21 @@ def test_batch_on_dask_equals_sequential_and_reruns_do_nothing(lot, sequential, 
 def test_batch_on_an_existing_cluster_by_its_address(lot, tmp_path):
     from dask.distributed import LocalCluster
 
+    import shutil
+
     root, _, spec = lot
+    # three dampers of the lot, one of each row kind (a pass, the stiff one's fail, the broken
+    # campaign's error): what this test is about is the cluster found by its address; the
+    # whole lot on a cluster is test_batch_on_dask_equals_sequential_and_reruns_do_nothing
+    small = tmp_path / "small"
+    for serial in ("D0001", STIFF, "D0099"):
+        shutil.copytree(root / "lot" / serial, small / serial)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster:
-        s = run_batch(root / "lot", spec, out=tmp_path / "ext", scheduler=cluster.scheduler_address,
+        s = run_batch(small, spec, out=tmp_path / "ext", scheduler=cluster.scheduler_address,
                       progress=False)
     assert s["where"] == f"the Dask cluster at {cluster.scheduler_address}"
-    assert s["dampers"] == 13 and s["failed"] == 1 and s["passed"] == 11
+    assert s["dampers"] == 3 and s["failed"] == 1 and s["passed"] == 1
 
 
 def _kill_multiprocessing_children(jsonl, stop, killed):

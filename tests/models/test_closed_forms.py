@@ -82,7 +82,9 @@ def test_paper_sign_form_in_time_domain():
     c, f, A = 110e3, 2.0, 2e-3
     w = 2 * np.pi * f
 
-    def loop_work(k, k_c, paper, cycles=20):
+    # 4 cycles: the transients decay at (k_c - k)/c = 18 /s (paper form) and (k + k_c)/c =
+    # 55 /s (the correct one), e^-27 or less by the last cycle; 20 cycles gave the same signs
+    def loop_work(k, k_c, paper, cycles=4):
         def rhs(t, y):
             x = A * np.sin(w * t)
             if paper:   # k(x - y) + k_c y + c y' = 0
