@@ -7,6 +7,9 @@
   and the yaw damper a card becomes
 - :mod:`~dampfit.vehicle.hunting`: linear hunting stability of the 14-DOF vehicle, the
   critical speed, its sensitivity to the card and to the vehicle's assumptions
+- :mod:`~dampfit.vehicle.nonlinear`: time integration with the nonlinear contact, saturated
+  creep, flange contact and the yaw dampers' kernels; the bifurcation diagram and the
+  nonlinear critical speed (decreasing-speed method)
 - :mod:`~dampfit.vehicle.curving`: the damper's stroke and force through a curve transition
 - :mod:`~dampfit.vehicle.report`: the HTML report of ``dampfit vehicle --report``
 
@@ -18,14 +21,18 @@ from dampfit.vehicle.contact import (G_ACC, Contact, VehicleError, hertz_ellipse
 from dampfit.vehicle.curving import curve_transition
 from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, with_profiles,
                                    yaw_damper)
+from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, VehicleSimulation,
+                                       bifurcation, contact_functions, growth_rate)
 from dampfit.vehicle.hunting import (VEHICLE_ASSUMPTIONS, Stability, check_amplitude,
                                        free_wheelset_matrix, klingel_wavelength, max_real,
                                        mode_shares, override, sensitivity, speed_band,
                                        stability, system_matrix, vehicle_sensitivity,
                                        wheelset_matrix, wheelset_terms, with_values)
 
-__all__ = ["G_ACC", "PRESETS", "VEHICLE_ASSUMPTIONS", "Contact", "Stability", "Vehicle",
-           "VehicleError", "YawDamper", "check_amplitude", "curve_transition",
+__all__ = ["G_ACC", "PRESETS", "VEHICLE_ASSUMPTIONS", "Bifurcation", "Contact",
+           "ContactFunctions", "Stability", "Vehicle", "VehicleError", "VehicleSimulation",
+           "YawDamper", "bifurcation", "check_amplitude", "contact_functions",
+           "curve_transition", "growth_rate",
            "free_wheelset_matrix", "hertz_ellipse", "kalker_coefficients", "klingel_wavelength",
            "load_vehicle", "max_real", "mode_shares", "override", "sensitivity", "speed_band",
            "stability", "system_matrix", "vehicle_sensitivity", "wheelset_matrix",

@@ -1,0 +1,692 @@
+r"""Nonlinear hunting: time integration of the 14-DOF vehicle with the nonlinear wheel/rail
+contact, saturated creep, flange contact and every yaw damper through the card's own kernel,
+and the bifurcation diagram by the decreasing-speed method (the nonlinear critical speed v_n).
+
+**Vehicle.**  The coordinates, masses and the (linear) primary and secondary suspension are
+those of :mod:`dampfit.vehicle.hunting` (carbody, two bogie frames and four wheelsets, each in
+lateral displacement y [m] and yaw psi [rad]; no roll; rigid straight track):
+
+.. math:: M\ddot q + C_s \dot q + K_s q = F_c(q, \dot q, V) + F_d
+
+with M, K_s, C_s from ``hunting._mck`` and the yaw dampers *not* in K_s: they are in F_d,
+through their kernel.
+
+**Wheel/rail geometry** of each wheelset as functions of its lateral displacement y, from
+the profiles' contact tables (:class:`~dampfit.vehicle.wheelrail.ContactTables`) when the
+vehicle has profiles, else the linear terms of the vehicle's equivalent geometry
+(:meth:`~dampfit.vehicle.model.Vehicle.contact_geometry`):
+
+* rolling radii r_L,R(y) = r0 + Delta r_L,R(y) (linear: +-lambda y);
+* the contact angles gamma_L,R(y) (positive when the normal points to the track centre),
+  through tan gamma_L,R (gravitational force) and the angle of each contact normal relative
+  to the wheelset, delta_L = gamma_L - phi, delta_R = gamma_R + phi (phi the roll; linear:
+  delta_L,R = delta_0 +- eps_s y, tan gamma_L,R = tan delta_0 +- eps_g y).
+
+The tables are held at their values beyond the flange clearance y_f (there the flange
+spring below takes over).
+
+**Creep** per wheel (Kalker's linear coefficients f11, f22 [N], f23 [N m] of
+:meth:`~dampfit.vehicle.model.Vehicle.contact`), creepages with the upper sign for the left
+wheel:
+
+.. math::
+
+    \xi_x = \mp \frac{b\dot\psi}{V} - \frac{\Delta r_{L,R}(y)}{r_0},\qquad
+    \xi_y = \frac{\dot y}{V} - \psi,\qquad
+    \varphi = \frac{\dot\psi}{V} \mp \frac{\delta_{L,R}(y)}{r_0}
+
+    F_x = -f_{11}\xi_x,\quad F_y = -f_{22}\xi_y - f_{23}\varphi,\quad M_z = f_{23}\xi_y
+
+(the spin moment's f33 term left out, as in the linear model), then **saturated by the
+Shen-Hedrick-Elkins law** (Z.Y. Shen, J.K. Hedrick, J.A. Elkins, "A comparison of alternative
+creep force models for rail vehicle dynamic analysis", Proc. 8th IAVSD Symposium, Cambridge MA
+1983, Swets & Zeitlinger 1984, pp. 591-605): with the resultant of the linear forces
+F_r = sqrt(F_x^2 + F_y^2), the normal load N = (W/2) / cos gamma [N] and the friction
+coefficient mu,
+
+.. math:: \beta = \frac{F_r}{\mu N},\qquad
+          \varepsilon = \begin{cases}1 - \beta/3 + \beta^2/27 & \beta \le 3\\
+          1/\beta & \beta > 3\end{cases}
+
+and F_x, F_y, M_z are all scaled by eps (so the resultant is
+mu N (beta - beta^2/3 + beta^3/27), mu N beyond beta = 3).  ``friction=None`` keeps the
+creep linear.  The static spin delta_0 / r0 of the two wheels (opposite, cancelling in the
+linear model) enters the saturation.
+
+**Wheelset forces** (W the axle load [N]):
+
+.. math::
+
+    F_y^{ws} = F_{y,L} + F_{y,R} - \frac{W}{2}(\tan\gamma_L - \tan\gamma_R)
+               - k_f\,\mathrm{sign}(y)\max(|y| - y_f, 0),\qquad
+    M_z^{ws} = -b (F_{x,L} - F_{x,R}) + M_{z,L} + M_{z,R}.
+
+At small y with linear creep these are exactly :func:`~dampfit.vehicle.hunting.wheelset_terms`
+(tested: the onset of growth in the time integration is the eigenvalue crossing).  **Flange
+contact** is a stiff lateral spring beyond the flange clearance, k_f = 14.6 MN/m (the rail's
+lateral stiffness of Cooperrider, "The hunting behavior of conventional railway trucks", ASME
+J. Eng. Industry 94 (1972) 752-762, used since by True and co-workers), not a second contact
+point with its own creep; an acceptable model for the limit-cycle amplitude, not for flange
+forces or Y/Q.
+
+**Yaw dampers.**  Each of the ``n`` dampers of each bogie is its own
+:class:`~dampfit.models.simulation.Stepper` of the card's model (so series stiffness, free
+play, friction, FSD and position by-passes act as the kernel has them), alternately on the
+left and the right side (s = +1, -1) at the half-spacing d_y.  Its stroke (extension) and the
+yaw moment on the bogie frame j (minus on the carbody) are
+
+.. math:: x_k = s_k d_y (\psi_{b,j} - \psi_c),\qquad T_j = -d_y \sum_{k \in j} s_k F_k
+
+(F_k + in tension), the virtual work of the damper forces; for a linear dashpot this is
+-n d_y^2 c (psi_b - psi_c)', the linear model's.
+
+**Integrator (co-simulation).**  The vehicle part is advanced by the classical fixed-step
+Runge-Kutta method (RK4) with the damper moments interpolated linearly over the step, the
+dampers by their kernels (each one step of ``dt`` per vehicle step, the kernel sub-stepping
+inside as its valves need).  Per step, a predictor-corrector: (1) the vehicle is advanced
+with the damper moments held at their start values; (2) each damper is stepped to its stroke
+at the predicted end on a copy of its state, giving the end forces; (3) the vehicle step is
+redone with the moments going linearly from the start to those end values; (4) each damper
+is stepped, from its saved state, to the corrected end stroke.  The held-force coupling alone
+acts as a delay of about dt/2 on the stiff series spring (negative damping k_r dt / 2, several
+per cent of the damper's at 1 ms); the correction makes it second order.  RK4 rather than an
+implicit or adaptive solver (scipy's solve_ivp): the system is mildly stiff only (the fastest
+wheel/rail rates, 2 f22 / (m_w V) and 2 f11 b^2 / (I_w V), are about 500 1/s at 20 m/s, the
+flange spring and the series spring of the yaw damper about 100-200 rad/s), well inside RK4's
+stability (|lambda| dt < 2.8) at dt = 1 ms; the dampers' forces change every communication
+step, which defeats an adaptive solver's error control; and a fixed step makes the step check
+a plain halving.  The whole loop is compiled with numba (vehicle and kernels), about 10
+microseconds a step.  **Step check**: halving dt moves v_n by less than 0.5 %
+(tests/vehicle/test_nonlinear.py).
+
+**Decreasing-speed method** (Zboinski & Dusza, Eur. J. Mech. A/Solids 29 (2010) 190-203;
+seed 003: the speed is held at each value until the motion is stationary or periodic): the
+vehicle starts at the highest speed with the leading wheelset displaced laterally by y_0 and
+at rest; at each speed the motion is integrated for ``t_stage`` seconds, continuing from the
+state the previous (higher) speed ended in; the amplitude of the leading wheelset is max |y|
+over the stage's last second.  A limit cycle persists while that amplitude neither falls
+below ``a_floor`` nor, once below a quarter of the flange clearance, decays
+exponentially (six successive 1 s windows shrinking by the same ratio); a stage still
+shrinking at a larger amplitude (converging to a smaller cycle, or falling off one whose fold
+is passed) is held longer, up to 12 s more; still shrinking then, it has not settled on a
+limit cycle and counts as dying out.
+The first speed at which the motion dies out is bisected against the lowest persisting one,
+continuing from the latter's saved state, to ``tol`` [m/s]: v_n is the lowest speed at which a
+limit cycle persists.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from dampfit.models import kernel as KN
+from dampfit.models.simulation import Stepper
+from dampfit.vehicle.contact import VehicleError
+from dampfit.vehicle.hunting import NQ, _mck
+from dampfit.vehicle.model import Vehicle, YawDamper
+
+FLANGE_STIFFNESS = 14.6e6   # N/m, Cooperrider 1972 (rail lateral stiffness at the flange)
+FRICTION = 0.4              # wheel/rail friction coefficient, dry rail (an assumption)
+DT = 1e-3                   # s, the co-simulation step
+WINDOW = 1.0                # s, the amplitude window
+
+
+# ---------------------------------------------------------------------------------------------
+# the contact functions
+# ---------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ContactFunctions:
+    """The wheel/rail geometry of a wheelset as tables over its lateral displacement.
+
+    Parameters
+    ----------
+    y : ndarray
+        Lateral displacement [m], increasing.
+    dr_left, dr_right : ndarray
+        r_L - r0 and r_R - r0 [m].
+    tan_left, tan_right : ndarray
+        tan gamma_L, tan gamma_R [-].
+    delta_left, delta_right : ndarray
+        The contact normals' angles relative to the wheelset, gamma_L - phi and gamma_R + phi
+        [rad].
+    r0 : float
+        Centred rolling radius [m].
+    flange_clearance : float or None
+        y_f [m]; the tables are held beyond it.
+    source : str
+        Where they come from.
+    """
+    y: np.ndarray
+    dr_left: np.ndarray
+    dr_right: np.ndarray
+    tan_left: np.ndarray
+    tan_right: np.ndarray
+    delta_left: np.ndarray
+    delta_right: np.ndarray
+    r0: float
+    flange_clearance: float | None
+    source: str
+
+    def array(self) -> np.ndarray:
+        """The tables as one (7, n) array: y, dr_L, dr_R, tan_L, tan_R, delta_L, delta_R."""
+        return np.ascontiguousarray(np.vstack([self.y, self.dr_left, self.dr_right,
+                                               self.tan_left, self.tan_right,
+                                               self.delta_left, self.delta_right]))
+
+
+def contact_functions(veh: Vehicle, tables=None) -> ContactFunctions:
+    """The contact geometry the time integration uses.
+
+    From the profiles' contact tables when the vehicle has profiles (``tables`` or those of
+    :func:`~dampfit.vehicle.model.with_profiles`), held beyond the flange clearance; else the
+    linear terms of the vehicle's equivalent geometry, Delta r_L,R = +-lambda y,
+    tan gamma_L,R = tan delta_0 +- eps_g y, delta_L,R = delta_0 +- eps_s y, over +-y_f (50 mm
+    without a flange clearance).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    tables : ContactTables, optional
+        The profiles' contact tables.
+
+    Returns
+    -------
+    ContactFunctions
+        The tables.
+    """
+    fc = veh.flange_clearance
+    if tables is None and veh.profiles:
+        from dampfit.vehicle.model import with_profiles
+
+        tables = with_profiles(veh)[1]
+    if tables is not None:
+        fc = tables.flange_clearance
+        y = np.asarray(tables.y, dtype=float)
+        keep = np.abs(y) <= fc if fc else np.ones(len(y), bool)
+        y = y[keep]
+        r0 = veh.r0
+        gl, gr = np.arctan(tables.tan_left[keep]), np.arctan(tables.tan_right[keep])
+        phi = tables.phi[keep]
+        return ContactFunctions(y, tables.r_left[keep] - r0, tables.r_right[keep] - r0,
+                                tables.tan_left[keep].copy(), tables.tan_right[keep].copy(),
+                                gl - phi, gr + phi, r0, fc,
+                                f"contact tables of {tables.wheel} on {tables.rail}, held "
+                                f"beyond the flange clearance {fc * 1e3:.2f} mm" if fc else
+                                f"contact tables of {tables.wheel} on {tables.rail}")
+    geo = veh.contact_geometry()
+    d0, eg, es = geo["delta0_rad"], geo["eps_g_per_m"], geo["eps_s_per_m"]
+    ym = fc or 0.05
+    y = np.linspace(-ym, ym, 3)
+    lam = veh.conicity
+    return ContactFunctions(y, lam * y, -lam * y, math.tan(d0) + eg * y, math.tan(d0) - eg * y,
+                            d0 + es * y, d0 - es * y, veh.r0, fc,
+                            "linear equivalent geometry (conicity, eps_g, eps_s, delta0) of "
+                            + geo["profile"])
+
+
+# ---------------------------------------------------------------------------------------------
+# the compiled vehicle
+# ---------------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _deriv(x, V, minv, K, C, tab, par, T, dx):
+    """dx/dt of x = [q, q'] with the yaw moments T[j] on bogie j (minus on the carbody)."""
+    nq = 14
+    r0, b, f11, f22, f23, W, mu, fc, kfl = (par[0], par[1], par[2], par[3], par[4], par[5],
+                                            par[6], par[7], par[8])
+    F = np.empty(nq)
+    for i in range(nq):
+        s = 0.0
+        for j in range(nq):
+            s += K[i, j] * x[j] + C[i, j] * x[nq + j]
+        F[i] = -s
+    ty = tab[0]
+    for w in range(4):
+        iy = 6 + w
+        ip = 10 + w
+        y = x[iy]
+        psi = x[ip]
+        yd = x[nq + iy]
+        pd = x[nq + ip]
+        drl = np.interp(y, ty, tab[1])
+        drr = np.interp(y, ty, tab[2])
+        tl = np.interp(y, ty, tab[3])
+        tr = np.interp(y, ty, tab[4])
+        dl = np.interp(y, ty, tab[5])
+        dr = np.interp(y, ty, tab[6])
+        xy = yd / V - psi
+        xxl = -b * pd / V - drl / r0
+        xxr = b * pd / V - drr / r0
+        phl = pd / V - dl / r0
+        phr = pd / V + dr / r0
+        fxl = -f11 * xxl
+        fyl = -f22 * xy - f23 * phl
+        mzl = f23 * xy
+        fxr = -f11 * xxr
+        fyr = -f22 * xy - f23 * phr
+        mzr = f23 * xy
+        if mu > 0.0:
+            for side in range(2):
+                if side == 0:
+                    fx, fy, nn = fxl, fyl, 0.5 * W * math.sqrt(1.0 + tl * tl)
+                else:
+                    fx, fy, nn = fxr, fyr, 0.5 * W * math.sqrt(1.0 + tr * tr)
+                beta = math.sqrt(fx * fx + fy * fy) / (mu * nn)
+                eps = 1.0 - beta / 3.0 + beta * beta / 27.0 if beta <= 3.0 else 1.0 / beta
+                if side == 0:
+                    fxl *= eps
+                    fyl *= eps
+                    mzl *= eps
+                else:
+                    fxr *= eps
+                    fyr *= eps
+                    mzr *= eps
+        fy = fyl + fyr - 0.5 * W * (tl - tr)
+        if fc > 0.0:
+            if y > fc:
+                fy -= kfl * (y - fc)
+            elif y < -fc:
+                fy -= kfl * (y + fc)
+        F[iy] += fy
+        F[ip] += -b * (fxl - fxr) + mzl + mzr
+    F[3] += T[0]
+    F[5] += T[1]
+    F[1] -= T[0] + T[1]
+    for i in range(nq):
+        dx[i] = x[nq + i]
+        dx[nq + i] = F[i] * minv[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, out):
+    n = x.shape[0]
+    k1 = np.empty(n)
+    k2 = np.empty(n)
+    k3 = np.empty(n)
+    k4 = np.empty(n)
+    Tm = 0.5 * (Ta + Tb)
+    _deriv(x, V, minv, K, C, tab, par, Ta, k1)
+    _deriv(x + 0.5 * dt * k1, V, minv, K, C, tab, par, Tm, k2)
+    _deriv(x + 0.5 * dt * k2, V, minv, K, C, tab, par, Tm, k3)
+    _deriv(x + dt * k3, V, minv, K, C, tab, par, Tb, k4)
+    for i in range(n):
+        out[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, error_model="numpy")
+def _moments(F, side, bog, dy):
+    T = np.zeros(2)
+    for k in range(F.shape[0]):
+        T[bog[k]] -= dy * side[k] * F[k]
+    return T
+
+
+@njit(cache=True, error_model="numpy")
+def _advance(x, V, dt, nsteps, minv, K, C, tab, par, states, parr, lp, side, bog, dy, Fd,
+             rec):
+    """nsteps co-simulation steps (module docstring); x, states and Fd are updated in place;
+    rec[n] the leading wheelset's y after step n.  Returns the steps done (fewer when the
+    motion leaves 0.1 m: diverged)."""
+    nd = Fd.shape[0]
+    xp = np.empty_like(x)
+    xn = np.empty_like(x)
+    Fp = np.empty(nd)
+    for n in range(nsteps):
+        Ta = _moments(Fd, side, bog, dy)
+        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Ta, xp)
+        for k in range(nd):
+            tmp = states[k].copy()
+            s = side[k] * dy * (xp[3 + 2 * bog[k]] - xp[1])
+            Fp[k] = KN.step_kernel(tmp, parr, lp, dt, s, 0.0, False)
+        Tb = _moments(Fp, side, bog, dy)
+        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, xn)
+        for k in range(nd):
+            s = side[k] * dy * (xn[3 + 2 * bog[k]] - xn[1])
+            Fd[k] = KN.step_kernel(states[k], parr, lp, dt, s, 0.0, False)
+        for i in range(x.shape[0]):
+            x[i] = xn[i]
+        rec[n] = x[6]
+        if not abs(x[6]) < 0.1:
+            return n + 1
+    return nsteps
+
+
+class VehicleSimulation:
+    """The 14-DOF vehicle with the nonlinear contact and its yaw dampers' kernels.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    damper : YawDamper or None
+        The card's damper (its model and values run in ``veh.n_dampers`` Steppers per bogie);
+        ``None``: none fitted.
+    tables : ContactTables, optional
+        The profiles' contact tables (default: the vehicle's, when it has profiles).
+    friction : float or None
+        Wheel/rail friction coefficient mu [-] of the creep saturation; ``None``: linear creep.
+    flange_stiffness : float
+        k_f [N/m] beyond the flange clearance.
+    dt : float
+        Co-simulation step [s].
+    """
+
+    def __init__(self, veh: Vehicle, damper: YawDamper | None, tables=None,
+                 friction: float | None = FRICTION, flange_stiffness: float = FLANGE_STIFFNESS,
+                 dt: float = DT) -> None:
+        if not dt > 0:
+            raise VehicleError(f"time step {dt!r} s: expected a positive step")
+        if friction is not None and not friction > 0:
+            raise VehicleError(f"friction coefficient {friction!r}: expected a positive value")
+        self.veh, self.damper, self.dt = veh, damper, float(dt)
+        M, Ks, Cs = _mck(veh)
+        self.minv = 1.0 / np.diag(M)
+        self.K, self.C = np.ascontiguousarray(Ks), np.ascontiguousarray(Cs)
+        self.contact = contact_functions(veh, tables)
+        self.tab = self.contact.array()
+        ct = veh.contact()
+        fc = self.contact.flange_clearance
+        self.par = np.array([veh.r0, veh.b, ct.f11, ct.f22, ct.f23, ct.axle_load,
+                             friction or 0.0, fc or 0.0, flange_stiffness])
+        self.friction = friction
+        self.flange_stiffness = flange_stiffness
+        n = veh.n_dampers if damper is not None else 0
+        self.steppers = [Stepper(damper.model, damper.values) for _ in range(2 * n)]
+        if self.steppers:
+            spec = self.steppers[0].spec
+            self._parr, self._lp = spec.p, spec.law_params
+        else:   # typed placeholders (no damper is stepped)
+            spec = Stepper("maxwell+linear").spec
+            self._parr, self._lp = spec.p, spec.law_params
+        self.side = np.array([1.0 if k % 2 == 0 else -1.0 for k in range(n)] * 2)
+        self.bog = np.array([0] * n + [1] * n, dtype=np.int64)
+        self.x = np.zeros(2 * NQ)
+        self.Fd = np.zeros(2 * n)
+        self.t = 0.0
+        self.undecided: list[float] = []   # speeds whose stage ended still shrinking
+
+    def start(self, y0: float) -> None:
+        """Put the vehicle at rest with the leading wheelset displaced laterally by y0 [m]
+        and every damper at rest.
+
+        Parameters
+        ----------
+        y0 : float
+            Lateral offset of the leading wheelset [m].
+        """
+        self.x[:] = 0.0
+        self.x[6] = y0
+        for s in self.steppers:
+            s.reset()
+        self.Fd[:] = 0.0
+        self.t = 0.0
+
+    def snapshot(self):
+        """The state (vehicle, dampers, time), for :meth:`restore`."""
+        return (self.x.copy(), self.Fd.copy(), [s.state.copy() for s in self.steppers], self.t)
+
+    def restore(self, snap) -> None:
+        """Return to a :meth:`snapshot`.
+
+        Parameters
+        ----------
+        snap : tuple
+            What :meth:`snapshot` returned.
+        """
+        x, Fd, states, t = snap
+        self.x[:] = x
+        self.Fd[:] = Fd
+        for s, a in zip(self.steppers, states, strict=True):
+            s.state[:] = a
+        self.t = t
+
+    def run(self, V: float, duration: float) -> np.ndarray:
+        """Integrate at speed V for ``duration`` seconds from the current state.
+
+        Parameters
+        ----------
+        V : float
+            Speed [m/s], positive.
+        duration : float
+            [s].
+
+        Returns
+        -------
+        ndarray
+            The leading wheelset's lateral displacement [m] at each step.
+
+        Raises
+        ------
+        VehicleError
+            The motion diverged (the leading wheelset beyond 0.1 m).
+        """
+        n = int(round(duration / self.dt))
+        rec = np.empty(n)
+        states = (np.ascontiguousarray(np.array([s.state for s in self.steppers]))
+                  if self.steppers else np.zeros((0, KN.NS)))
+        done = _advance(self.x, float(V), self.dt, n, self.minv, self.K, self.C, self.tab,
+                        self.par, states, self._parr, self._lp, self.side, self.bog,
+                        float(self.veh.dy), self.Fd, rec)
+        for s, a in zip(self.steppers, states, strict=True):
+            s.state[:] = a
+        self.t += done * self.dt
+        if done < n:
+            raise VehicleError(f"nonlinear hunting at {V:g} m/s: the leading wheelset left "
+                               "0.1 m (the integration diverged; try a smaller time step)")
+        return rec
+
+    def damper_forces(self) -> np.ndarray:
+        """The dampers' forces at the current state [N] (bogie 1's first, then bogie 2's)."""
+        return self.Fd.copy()
+
+
+# ---------------------------------------------------------------------------------------------
+# the decreasing-speed method
+# ---------------------------------------------------------------------------------------------
+def _windows(rec: np.ndarray, dt: float, k: int = 3) -> list[float]:
+    """max |y| over the last k windows of WINDOW seconds (oldest first)."""
+    m = int(round(WINDOW / dt))
+    return [float(np.max(np.abs(rec[len(rec) - (k - i) * m:len(rec) - (k - i - 1) * m])))
+            for i in range(k)]
+
+
+def _stage(sim: VehicleSimulation, V: float, t_stage: float, a_floor: float,
+           a_linear: float, max_extra: int = 12, tol: float = 0.02) -> tuple[bool, float]:
+    """Hold the speed V (module docstring): (a limit cycle persists, its amplitude [m]).
+
+    Dead: the amplitude below ``a_floor``, or below ``a_linear`` (a quarter of the flange
+    clearance, 1 mm without one: where the motion is nearly linear) and shrinking by a steady
+    ratio over six windows (an exponential decay of the linearised motion).  Alive: the
+    last window no smaller than the one before (to ``tol``).
+    Otherwise (still shrinking at a large amplitude: converging to a smaller cycle, or slowly
+    leaving one) the speed is held one window longer, up to ``max_extra`` windows; a motion
+    still shrinking then is counted as a limit cycle (the ``undecided`` stages in the info).
+    """
+    rec = sim.run(V, t_stage)
+    for _ in range(max_extra + 1):
+        a = _windows(rec, sim.dt, min(6, int(round(len(rec) * sim.dt / WINDOW))))
+        if a[-1] < a_floor:
+            return False, a[-1]
+        r = [a[i + 1] / a[i] for i in range(len(a) - 1)]
+        if r[-1] >= 1.0 - tol:
+            return True, a[-1]
+        if (len(r) == 5 and a[-1] < a_linear and max(r) < 1.0 - tol
+                and max(r) - min(r) < tol):
+            return False, a[-1]
+        rec = np.concatenate([rec, sim.run(V, WINDOW)])
+    sim.undecided.append(V)
+    return False, _windows(rec, sim.dt)[-1]
+
+
+@dataclass
+class Bifurcation:
+    """The bifurcation diagram of :func:`bifurcation`.
+
+    Parameters
+    ----------
+    critical_speed : float or None
+        v_n [m/s], the lowest speed at which a limit cycle persists; ``None``: none at the
+        start speed (no limit cycle found).
+    limit_cycle : list
+        ``[speed, amplitude]`` pairs [m/s, m] in the order run (decreasing speed, then the
+        bisection); amplitude 0 where the motion died out.
+    amplitude_at_vn : float or None
+        The leading wheelset's amplitude at v_n [m].
+    info : dict
+        The settings and the cost.
+    """
+    critical_speed: float | None
+    limit_cycle: list
+    amplitude_at_vn: float | None
+    info: dict = field(default_factory=dict)
+
+
+def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: float,
+                dv: float = 5.0, y0: float = 5e-3, tables=None,
+                friction: float | None = FRICTION, dt: float = DT, t_stage: float = 4.0,
+                t_first: float = 6.0, a_floor: float = 5e-5, tol: float = 0.1,
+                flange_stiffness: float = FLANGE_STIFFNESS) -> Bifurcation:
+    """The limit-cycle amplitude of the leading wheelset against speed, decreasing speed.
+
+    From ``v_start`` down by ``dv`` to ``v_stop`` (module docstring), then the speed at which
+    the motion dies out bisected to ``tol``.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    damper : YawDamper or None
+        The card's yaw damper.
+    v_start, v_stop : float
+        Highest and lowest speed [m/s].
+    dv : float
+        Speed decrement [m/s].
+    y0 : float
+        Start offset of the leading wheelset [m] (held within the flange clearance).
+    tables : ContactTables, optional
+        The profiles' contact tables.
+    friction : float or None
+        Friction coefficient [-]; ``None``: linear creep.
+    dt : float
+        Co-simulation step [s].
+    t_stage, t_first : float
+        Time held at each speed, and at the first [s].
+    a_floor : float
+        Amplitude below which the motion has died out [m].
+    tol : float
+        Resolution of v_n [m/s].
+    flange_stiffness : float
+        k_f [N/m].
+
+    Returns
+    -------
+    Bifurcation
+        v_n, the diagram, the amplitude at v_n and ``info``.
+
+    Raises
+    ------
+    VehicleError
+        Speeds not 0 < v_stop < v_start, a step not positive, or a diverging integration.
+    """
+    if not (0 < v_stop < v_start and dv > 0 and tol > 0):
+        raise VehicleError(f"nonlinear speeds {v_start:g}:{v_stop:g}:{dv:g}: expected "
+                           "HIGH > LOW > 0 and a positive step")
+    t0 = time.perf_counter()
+    sim = VehicleSimulation(veh, damper, tables, friction, flange_stiffness, dt)
+    fc = sim.contact.flange_clearance
+    y0 = min(y0, 0.95 * fc) if fc else y0
+    a_lin = 0.25 * fc if fc else 1e-3
+    sim.start(y0)
+    points = []
+    V = float(v_start)
+    last = None          # (speed, amplitude, snapshot) of the lowest persisting speed
+    dead = None
+    first = True
+    while V >= v_stop - 1e-9:
+        ok, amp = _stage(sim, V, t_first if first else t_stage, a_floor, a_lin)
+        first = False
+        points.append([V, amp if ok else 0.0])
+        if not ok:
+            dead = V
+            break
+        last = (V, amp, sim.snapshot())
+        V -= dv
+    if last is not None and dead is not None:
+        lo, hi = dead, last[0]
+        while hi - lo > tol:
+            mid = 0.5 * (lo + hi)
+            sim.restore(last[2])
+            ok, amp = _stage(sim, mid, t_stage, a_floor, a_lin)
+            points.append([mid, amp if ok else 0.0])
+            if ok:
+                hi = mid
+                last = (mid, amp, sim.snapshot())
+            else:
+                lo = mid
+    vn = None if last is None else last[0]
+    info = {"method": "decreasing speed: each speed held, continuing from the previous "
+                      "state; v_n the lowest speed at which a limit cycle persists",
+            "start_offset_m": y0, "speeds_ms": [v_start, v_stop, dv], "resolution_ms": tol,
+            "time_step_s": dt, "time_per_speed_s": t_stage, "amplitude_floor_m": a_floor,
+            "integrator": "co-simulation: RK4 on the vehicle with the damper moments "
+                          "interpolated over the step, predictor-corrector with each damper's "
+                          "kernel (one Stepper per damper)",
+            "creep": ("Shen-Hedrick-Elkins saturation, mu = "
+                      f"{friction:g}" if friction else "linear Kalker creep (no saturation)"),
+            "flange": f"lateral spring {flange_stiffness / 1e6:g} MN/m beyond "
+                      + (f"{fc * 1e3:.2f} mm" if fc else "(no flange clearance: none)"),
+            "contact": sim.contact.source,
+            "dampers": len(sim.steppers),
+            "undecided_speeds_ms": sim.undecided,
+            "stopped_at_ms": dead if dead is not None else (None if last is None else V),
+            "simulated_s": sim.t, "elapsed_s": time.perf_counter() - t0}
+    if dead is None and last is not None:
+        info["note"] = "a limit cycle persisted down to the lowest speed: v_n is at or below it"
+    return Bifurcation(vn, points, None if last is None else last[1], info)
+
+
+def growth_rate(veh: Vehicle, damper: YawDamper | None, V: float, y0: float = 1e-5,
+                duration: float = 20.0, tables=None, friction: float | None = None,
+                dt: float = DT) -> float:
+    """The rate at which a small motion grows (> 0) or decays (< 0) at speed V.
+
+    The leading wheelset is started at y0; the envelope max |y| over 1 s windows in the second
+    half of the run (the other modes, some decaying at a few tenths per second only, have
+    died out by then) is fitted by a straight line in log: its slope.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    damper : YawDamper or None
+        The card's yaw damper.
+    V : float
+        Speed [m/s].
+    y0 : float
+        Start offset of the leading wheelset [m].
+    duration : float
+        [s].
+    tables : ContactTables, optional
+        The profiles' contact tables.
+    friction : float or None
+        Friction coefficient; ``None`` (default): linear creep.
+    dt : float
+        Co-simulation step [s].
+
+    Returns
+    -------
+    float
+        The envelope's growth rate [1/s].
+    """
+    sim = VehicleSimulation(veh, damper, tables, friction, dt=dt)
+    sim.start(y0)
+    rec = sim.run(V, duration)
+    m = int(round(WINDOW / dt))
+    k = int(len(rec) // m)
+    env = np.array([np.max(np.abs(rec[i * m:(i + 1) * m])) for i in range(k // 2, k)])
+    t = (np.arange(k // 2, k) + 0.5) * WINDOW
+    return float(np.polyfit(t, np.log(env), 1)[0])
