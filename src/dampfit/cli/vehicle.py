@@ -24,6 +24,20 @@ def _speeds(text: str) -> np.ndarray:
     return np.arange(a, b + 0.5 * c, c)
 
 
+def _nonlinear_speeds(text: str | None, speeds: np.ndarray) -> tuple[float, float, float]:
+    if text is None:
+        return float(speeds[-1]), float(speeds[0]), 5.0
+    try:
+        hi, lo, step = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise UserError(f"--nonlinear-speeds {text!r}: expected HIGH:LOW:STEP in m/s, e.g. "
+                        "160:20:5") from None
+    if not (0 < lo < hi and step > 0) or (hi - lo) / step > 200:
+        raise UserError(f"--nonlinear-speeds {text!r}: expected HIGH > LOW > 0 and a STEP "
+                        "giving at most 200 speeds")
+    return hi, lo, step
+
+
 def _vehicle_damper(ref: str, params: dict):
     """(label, YawDamper or None, stderr, correlation, varying parameter names)."""
     from dampfit import vehicle as veh_mod
@@ -87,6 +101,9 @@ def cmd_vehicle(args) -> int:
                             "Kalker's coefficients between 0 and 2 (0.6-1.0 is usual)")
         veh = replace(veh, creep_factor=args.creep_factor)
     speeds = _speeds(args.speeds)
+    nl_speeds = _nonlinear_speeds(args.nonlinear_speeds, speeds) if args.nonlinear else None
+    if args.nonlinear_speeds and not args.nonlinear:
+        raise UserError("--nonlinear-speeds: give --nonlinear too")
     try:
         V.check_amplitude(veh, amp)
     except V.VehicleError as exc:
@@ -155,6 +172,16 @@ def cmd_vehicle(args) -> int:
         if st.critical_speed:
             row["vehicle_sensitivity"] = V.vehicle_sensitivity(veh, damper, st.critical_speed,
                                                                amp)
+        row["linear_critical_speed_m_per_s"] = (
+            st.critical_speed if amp is None else V.stability(veh, damper, speeds).critical_speed)
+        row["nonlinear_critical_speed_m_per_s"] = None
+        row["limit_cycle"] = None
+        row["nonlinear"] = None
+        if nl_speeds is not None:
+            bf = V.bifurcation(veh, damper, *nl_speeds, tables=tables)
+            row["nonlinear_critical_speed_m_per_s"] = bf.critical_speed
+            row["limit_cycle"] = bf.limit_cycle
+            row["nonlinear"] = {**bf.info, "amplitude_at_vn_m": bf.amplitude_at_vn}
         if damper is not None and curve:
             cv = V.curve_transition(veh, damper, *curve)
             histories[label] = cv.pop("history")
@@ -219,6 +246,14 @@ def cmd_vehicle(args) -> int:
                     f" ({r['mode']}, {r['frequency_hz']:.2f} Hz)" for r in rngs) +
                     ("; stable again above {:.1f} m/s".format(rngs[-1]["to_ms"])
                      if rngs[-1]["to_ms"] is not None else ""))
+            if c["nonlinear"] is not None:
+                vn = c["nonlinear_critical_speed_m_per_s"]
+                nl = c["nonlinear"]
+                print("    nonlinear (decreasing speed, time integration): v_n = "
+                      + ("no limit cycle at the start speed" if vn is None else
+                         f"{vn:.1f} m/s, leading wheelset amplitude "
+                         f"{nl['amplitude_at_vn_m'] * 1e3:.2f} mm")
+                      + f" ({nl['elapsed_s']:.1f} s)")
             for n in c["valves"]:
                 print(f"    {n}")
             if any(abs(v) >= 5e-4 for v in c["sensitivity"].values()):
@@ -276,6 +311,15 @@ def register(sub) -> None:
                         "(describing function; default: its slope at rest); the speed given "
                         "is then that of a neutrally stable limit cycle of this amplitude "
                         "(harmonic balance of the damper alone), within the flange clearance")
+    p.add_argument("--nonlinear", action="store_true",
+                   help="also the nonlinear critical speed v_n and the bifurcation diagram: "
+                        "time integration with the contact tables, saturated creep, flange "
+                        "contact and each yaw damper through the card's kernel, by decreasing "
+                        "speed (seconds per card)")
+    p.add_argument("--nonlinear-speeds", metavar="HIGH:LOW:STEP",
+                   help="speeds of the decreasing-speed method [m/s] (default: from the top "
+                        "of --speeds down to its bottom in 5 m/s steps; v_n then bisected to "
+                        "0.1 m/s)")
     p.add_argument("--curve", metavar="R_M,TRANSITION_M,SPEED_MS",
                    help="damper force through a transition into a curve")
     p.add_argument("--json", metavar="FILE|-")

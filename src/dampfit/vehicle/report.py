@@ -26,7 +26,8 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
     -------
     dict of str to bytes
         PNGs by file name: ``stability.png`` (damping ratio against speed, root locus),
-        ``curving.png`` (stroke and force through the curve transition, with histories) and
+        ``curving.png`` (stroke and force through the curve transition, with histories),
+        ``limit_cycle.png`` (the bifurcation diagrams of ``dampfit vehicle --nonlinear``) and
         ``contact_geometry.png`` (with contact tables).
     """
     plt = _plt()
@@ -59,10 +60,35 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
         ax[1].legend(fontsize=8)
         fig.tight_layout()
         out["curving.png"] = _png(fig)
+    if any(c.get("limit_cycle") for c in doc["cards"]):
+        out["limit_cycle.png"] = _bifurcation_figure(plt, doc)
     tab = doc.get("contact_tables")
     if tab:
         out["contact_geometry.png"] = _contact_figure(plt, tab)
     return out
+
+
+def _bifurcation_figure(plt, doc: dict) -> bytes:
+    """The limit-cycle amplitude of the leading wheelset against speed per card (decreasing
+    speed), the linear critical speed dashed and the nonlinear one v_n solid."""
+    fig, ax = plt.subplots(figsize=(8, 4.8))
+    for c in doc["cards"]:
+        pts = sorted(c.get("limit_cycle") or [])
+        if not pts:
+            continue
+        line, = ax.plot([p[0] for p in pts], [1e3 * p[1] for p in pts], "o-", ms=3,
+                        label=c["card"])
+        col = line.get_color()
+        if c.get("linear_critical_speed_m_per_s"):
+            ax.axvline(c["linear_critical_speed_m_per_s"], ls="--", lw=0.9, color=col)
+        if c.get("nonlinear_critical_speed_m_per_s"):
+            ax.axvline(c["nonlinear_critical_speed_m_per_s"], ls="-", lw=0.9, color=col)
+    ax.set(xlabel="speed [m/s]", ylabel="leading wheelset amplitude max |y| [mm]",
+           title="bifurcation diagram (decreasing speed): linear critical speed dashed, "
+                 "v_n solid")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _png(fig)
 
 
 def _contact_figure(plt, tab: dict) -> bytes:
@@ -164,15 +190,22 @@ def write_report(doc: dict, histories: dict, folder, force: bool = False) -> Pat
                  f"<td>{ranges(c)}</td>"
                  f"<td>{num(c['hunting_frequency_hz'])}</td>"
                  f"<td>{html.escape(c['mode'] or '-')}</td>"
+                 f"<td>{num(c.get('nonlinear_critical_speed_m_per_s'), fmt='{:.1f}')}</td>"
                  f"<td>{num(cv.get('peak_force_n'), 1e3)}</td>"
                  f"<td>{num(cv.get('mean_force_n'), 1e3)}</td>"
                  f"<td>{num(cv.get('end_force_n'), 1e3)}</td></tr>")
     assum = "".join(f"<li><b>{html.escape(k)}</b>: {html.escape(str(v))}</li>"
                     for k, v in doc["assumptions"].items())
     summary = H.table([], ["card", "model", "critical speed [m/s]", "unstable ranges [m/s]",
-                           "frequency [Hz]", "mode", "curve peak [kN]", "mean", "end"])
+                           "frequency [Hz]", "mode", "v_n nonlinear [m/s]",
+                           "curve peak [kN]", "mean", "end"])
     summary = summary.replace("<tbody></tbody>", f"<tbody>{rows}</tbody>")
     kind = doc["cards"][0].get("critical_speed_kind", "") if doc["cards"] else ""
+    nl = next((c["nonlinear"] for c in doc["cards"] if c.get("nonlinear")), None)
+    if nl:
+        kind += (" v_n: the lowest speed at which a limit cycle persists, by decreasing speed ("
+                 f"{nl['integrator']}, step {nl['time_step_s'] * 1e3:g} ms; {nl['creep']}; "
+                 f"flange: {nl['flange']}; contact: {nl['contact']}).")
     sections = [("", summary + f"<p>{html.escape(kind)}</p>"), ("sensitivity", sens),
                 ("assumptions", f"<ul>{assum}</ul>")]
     return H.write_report(folder, f"dampfit vehicle: {doc['vehicle']}", sections, figs,
