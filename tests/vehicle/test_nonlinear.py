@@ -126,3 +126,28 @@ def test_seed_003_ordering(coach, vn_none, vn_linear):
         sim.run(bd.critical_speed + 10.0, 0.005)
         vmax = max(vmax, max(abs(s.states()["piston_velocity"]) for s in sim.steppers))
     assert 0.01 < vmax < 0.1
+
+
+def test_cli_nonlinear_json_and_report(tmp_path, capsys):
+    """``dampfit vehicle --nonlinear``: the three keys beside every existing one, the
+    linear value the existing one, v_n the diagram's lowest persisting speed, the plot."""
+    from dampfit.cli.main import main
+
+    out, rep = tmp_path / "v.json", tmp_path / "rep"
+    base = ["vehicle", "none", "--speeds", "40:80:2", "--json", str(out)]
+    assert main(base) == 0
+    plain = __import__("json").loads(out.read_text())["cards"][0]
+    assert plain["nonlinear_critical_speed_m_per_s"] is None and plain["limit_cycle"] is None
+    assert main(base + ["--nonlinear", "--nonlinear-speeds", "70:50:5", "--report", str(rep),
+                        "--force"]) == 0
+    c = __import__("json").loads(out.read_text())["cards"][0]
+    assert set(plain) <= set(c)
+    assert c["linear_critical_speed_m_per_s"] == c["critical_speed_ms"]
+    alive = [v for v, a in c["limit_cycle"] if a > 0]
+    assert c["nonlinear_critical_speed_m_per_s"] == min(alive)
+    assert all(a == 0 for v, a in c["limit_cycle"] if v < min(alive))
+    assert (rep / "limit_cycle.png").stat().st_size > 1000
+    capsys.readouterr()
+    assert main(["vehicle", "none", "--nonlinear-speeds", "70:50:5"]) == 2
+    assert main(["vehicle", "none", "--nonlinear", "--nonlinear-speeds", "50:70:5"]) == 2
+    assert "HIGH > LOW > 0" in capsys.readouterr().err
