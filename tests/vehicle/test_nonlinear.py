@@ -103,6 +103,21 @@ def test_free_play_acts_through_the_kernel(coach, vn_none, vn_linear):
 
 
 @pytest.mark.slow
+def test_a_low_knee_relief_acts_through_the_kernel(coach, vn_linear):
+    """(c) A degressive law whose knee (0.03 m/s) the hunting dashpot passes: linearised at
+    rest it is the linear 200 kN s/m card (the same slope, the same linear critical speed);
+    through its kernel the relief lets the large limit cycle live down to a lower speed (80.0
+    against 90.1 m/s measured), below the linear critical speed: the limit cycle is
+    subcritical, as in seed 003."""
+    relief = V.yaw_damper("maxwell", {"k_s": 30e6, **BIL, "v_knee_rebound": 0.03,
+                                      "v_knee_compression": 0.03})
+    vl = V.stability(coach, linear(), SPEEDS).critical_speed
+    assert V.stability(coach, relief, SPEEDS).critical_speed == pytest.approx(vl, rel=1e-6)
+    br = V.bifurcation(coach, relief, 110.0, 60.0, 5.0)
+    assert br.critical_speed < min(vl, vn_linear.critical_speed) - 5.0
+
+
+@pytest.mark.slow
 def test_seed_003_ordering(coach, vn_none, vn_linear):
     """(d) Seed 003 (Dusza 2022, Table 2, straight track): v_n = 61.7 m/s without anti-yaw
     dampers, 107.9 with the degressive (200 -> 20 kN s/m at 0.1 m/s) and 118.4 with the
