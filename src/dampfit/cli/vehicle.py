@@ -182,6 +182,9 @@ def cmd_vehicle(args) -> int:
             row["nonlinear_critical_speed_m_per_s"] = bf.critical_speed
             row["limit_cycle"] = bf.limit_cycle
             row["nonlinear"] = {**bf.info, "amplitude_at_vn_m": bf.amplitude_at_vn}
+            if args.conicity is not None and (tables is not None or veh.profiles):
+                row["nonlinear"]["conicity_flag"] = ("--conicity not used: the time "
+                                                     "integration takes the contact tables")
         if damper is not None and curve:
             cv = V.curve_transition(veh, damper, *curve)
             histories[label] = cv.pop("history")
@@ -254,6 +257,8 @@ def cmd_vehicle(args) -> int:
                          f"{vn:.1f} m/s, leading wheelset amplitude "
                          f"{nl['amplitude_at_vn_m'] * 1e3:.2f} mm")
                       + f" ({nl['elapsed_s']:.1f} s)")
+                if nl.get("note"):
+                    print(f"    {nl['note']}")
             for n in c["valves"]:
                 print(f"    {n}")
             if any(abs(v) >= 5e-4 for v in c["sensitivity"].values()):

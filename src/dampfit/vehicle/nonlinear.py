@@ -642,7 +642,7 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
             "contact": sim.contact.source,
             "dampers": len(sim.steppers),
             "undecided_speeds_ms": sim.undecided,
-            "stopped_at_ms": dead if dead is not None else (None if last is None else V),
+            "stopped_at_ms": dead if dead is not None else (None if last is None else last[0]),
             "simulated_s": sim.t, "elapsed_s": time.perf_counter() - t0}
     if dead is None and last is not None:
         info["note"] = "a limit cycle persisted down to the lowest speed: v_n is at or below it"
