@@ -118,6 +118,22 @@ def test_a_low_knee_relief_acts_through_the_kernel(coach, vn_linear):
 
 
 @pytest.mark.slow
+def test_profiles_small_limit_cycle_is_the_harmonic_balance_of_the_tables():
+    """S1002 on 60E1: the contact tables jump near 0.4 mm (the equivalent conicity 0.11 at
+    0.2 mm, 0.65 at 0.43 mm), so the coach without dampers keeps a small limit cycle.  Its
+    lowest speed in the time integration is where the coach with the tables harmonically
+    linearised at the limit cycle's own amplitude (EN 15302, an independent route through
+    hunting.py) is neutrally stable: 53.2 against 52.9 m/s measured (3 % allowed; the
+    time integration also has the creep saturation, the one-harmonic balance does not)."""
+    veh = V.load_vehicle("coach-003-s1002")
+    b = V.bifurcation(veh, None, 60.0, 45.0, 5.0)
+    assert 2e-4 < b.amplitude_at_vn < 1e-3
+    hb = V.with_profiles(veh, amplitude=b.amplitude_at_vn)[0]
+    assert b.critical_speed == pytest.approx(V.stability(hb, None, SPEEDS).critical_speed,
+                                             rel=0.03)
+
+
+@pytest.mark.slow
 def test_seed_003_ordering(coach, vn_none, vn_linear):
     """(d) Seed 003 (Dusza 2022, Table 2, straight track): v_n = 61.7 m/s without anti-yaw
     dampers, 107.9 with the degressive (200 -> 20 kN s/m at 0.1 m/s) and 118.4 with the
