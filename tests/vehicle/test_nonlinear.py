@@ -123,7 +123,7 @@ def test_profiles_small_limit_cycle_is_the_harmonic_balance_of_the_tables():
     0.2 mm, 0.65 at 0.43 mm), so the coach without dampers keeps a small limit cycle.  Its
     lowest speed in the time integration is where the coach with the tables harmonically
     linearised at the limit cycle's own amplitude (EN 15302, an independent route through
-    hunting.py) is neutrally stable: 53.2 against 52.9 m/s measured (3 % allowed; the
+    hunting.py) is neutrally stable: 53.2 against 53.0 m/s measured (3 % allowed; the
     time integration also has the creep saturation, the one-harmonic balance does not)."""
     veh = V.load_vehicle("coach-003-s1002")
     b = V.bifurcation(veh, None, 60.0, 45.0, 5.0)
