@@ -107,7 +107,7 @@ def test_a_low_knee_relief_acts_through_the_kernel(coach, vn_linear):
     """(c) A degressive law whose knee (0.03 m/s) the hunting dashpot passes: linearised at
     rest it is the linear 200 kN s/m card (the same slope, the same linear critical speed);
     through its kernel the relief lets the large limit cycle live down to a lower speed (80.0
-    against 90.1 m/s measured), below the linear critical speed: the limit cycle is
+    against 89.1 m/s measured), below the linear critical speed: the limit cycle is
     subcritical, as in seed 003."""
     relief = V.yaw_damper("maxwell", {"k_s": 30e6, **BIL, "v_knee_rebound": 0.03,
                                       "v_knee_compression": 0.03})
@@ -139,7 +139,7 @@ def test_seed_003_ordering(coach, vn_none, vn_linear):
     dampers, 107.9 with the degressive (200 -> 20 kN s/m at 0.1 m/s) and 118.4 with the
     linear 200 kN s/m ones, both behind 30 MN/m.
 
-    Here: none 61.0 (-1 %), degressive = linear = 90.1 m/s (-16 % and -24 %).  The order
+    Here: none 60.9 (-1 %), degressive = linear = 89.1 m/s (-17 % and -25 %).  The order
     none < dampers holds; degressive < linear does not: at this model's limit cycles the
     dashpot's velocity stays below the 0.1 m/s knee, where the two laws are the same (checked
     below through the kernel's own piston velocity), so the two cards give the same v_n."""

@@ -108,11 +108,14 @@ over the stage's last second.  A limit cycle persists while that amplitude neith
 below ``a_floor`` nor, once below a quarter of the flange clearance, decays
 exponentially (six successive 1 s windows shrinking by the same ratio); a stage still
 shrinking at a larger amplitude (converging to a smaller cycle, or falling off one whose fold
-is passed) is held longer, up to 12 s more; still shrinking then, it has not settled on a
+is passed) is held longer, up to 30 s more; still shrinking then, it has not settled on a
 limit cycle and counts as dying out.
 The first speed at which the motion dies out is bisected against the lowest persisting one,
 continuing from the latter's saved state, to ``tol`` [m/s]: v_n is the lowest speed at which a
-limit cycle persists.
+limit cycle persists.  **Limits**: the diagram depends on the start (speed, offset) where
+several attractors coexist, as any decreasing-speed run does; near a nearly supercritical
+linear onset the motion evolves over tens of seconds without settling and the holds resolve
+v_n to 1-2 % only (coach-003 with 200 kN s/m: v_n 89.1 against the linear 87.9 m/s).
 """
 from __future__ import annotations
 
@@ -495,7 +498,7 @@ def _windows(rec: np.ndarray, dt: float, k: int = 3) -> list[float]:
 
 
 def _stage(sim: VehicleSimulation, V: float, t_stage: float, a_floor: float,
-           a_linear: float, max_extra: int = 12, tol: float = 0.02) -> tuple[bool, float]:
+           a_linear: float, max_extra: int = 30, tol: float = 0.02) -> tuple[bool, float]:
     """Hold the speed V (module docstring): (a limit cycle persists, its amplitude [m]).
 
     Dead: the amplitude below ``a_floor``, or below ``a_linear`` (a quarter of the flange
