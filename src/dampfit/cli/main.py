@@ -53,7 +53,7 @@ def _user_errors() -> tuple:
     module that ran, and nothing heavy is imported just to name its error class."""
     errs = [UserError, ModelError, PlanError, IngestError, OutputExistsError,
             OSError]  # OSError: missing, unwritable, disk full...
-    for mod, name in (("dampfit.fitting.identify", "FitError"),
+    for mod, name in (("dampfit.fitting.errors", "FitError"),
                       ("dampfit.fitting.diagnose", "DiagnosisError"),
                       ("dampfit.acceptance.fleet", "BatchError")):
         m = sys.modules.get(mod)

@@ -27,208 +27,34 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 
 import lmfit
 import numpy as np
 
 from dampfit import models
-from dampfit.bench.campaign import Campaign, Test
-from dampfit.bench.condition import resample_for_fit
-from dampfit.models.frequency import first_harmonic
+from dampfit.bench.campaign import Campaign
+from dampfit.common.progress import Progress
+from dampfit.fitting.errors import FitError
+from dampfit.fitting.prepare import FitTest, Prepared, as_prepared, prepare
+from dampfit.fitting.result import FitResult, _prob
+from dampfit.fitting.starts import (bilinear_start, fv_samples, model_ratio_name, peak_force_points,
+                                    peak_points, starting_values, stiffness_start, valve_names,
+                                    valve_starts, whole_cycles)
 from dampfit.models.kernel import P_MASS as K_MASS
 from dampfit.models.signals import loop_work
 from dampfit.models.simulation import internal_step
 
-from dampfit.common.progress import Progress
-
-
-class FitError(ValueError):
-    """A fit that cannot be set up or run (bad model for the data, no usable tests...)."""
-
-
-@dataclass
-class FitTest:
-    name: str
-    source: str
-    t: np.ndarray
-    x: np.ndarray
-    force: np.ndarray
-    temperature: np.ndarray | None
-    mask: np.ndarray          # evaluated samples
-    rms: float                # force RMS on the evaluated samples
-    weight: float             # 1 / (rms sqrt(n))
-    frequency: float
-    amplitude: float
-    velocity: float
-    test: Test                # the conditioned (decimated) test
-
-    @property
-    def n(self) -> int:
-        return int(self.mask.sum())
-
-    def dxdt(self) -> np.ndarray:
-        """dx/dt over the whole record [m/s]: the conditioned velocity channel where the test
-        has one, else the gradient of the displacement."""
-        v = self.test.channels.get("velocity")
-        return np.gradient(self.x, self.t) if v is None else v
+# re-exported: the fit's data preparation, result and starting values live in their own modules
+__all__ = ["FitError", "FitResult", "FitTest", "Fitter", "Prepared", "as_prepared",
+           "bilinear_start", "fv_samples", "identifiability_warnings", "identify",
+           "model_ratio_name", "peak_force_points", "peak_points", "prepare", "starting_values",
+           "stiffness_start", "unidentified", "valve_names", "valve_starts", "whole_cycles",
+           "_prob"]
 
 
 # smallest internal sub-step a fit uses: a parameter set on its way through a region of tiny
 # damping slopes (c/k of microseconds) must not make one evaluation take minutes
 H_FLOOR = 5e-6
-
-
-def prepare(campaign: Campaign, points_per_cycle: int = 100) -> list[FitTest]:
-    out = []
-    for test in campaign.tests:
-        if test.nominal is None:
-            continue
-        # a long run (dozens of cycles, a heating run) carries its information many times
-        # over: half the points per cycle beyond 20 cycles (never fewer than 50)
-        ncyc = int(test.meta.get("cycles") or 0)
-        ppc = points_per_cycle if ncyc <= 20 else max(50, points_per_cycle // 2)
-        if test.meta.get("non_sine"):
-            # a stroke with corners (constant-velocity triangles reverse in a few ms): four
-            # times the points, or the decimation's low-pass rounds the reversals off
-            ppc *= 4
-        d = resample_for_fit(test, ppc)
-        a, b = d.evaluated if d.evaluated else (d.t[0], d.t[-1])
-        mask = (d.t >= a - 1e-9) & (d.t <= b + 1e-9)
-        fe = d.force[mask]
-        rms = float(np.sqrt(np.mean(fe ** 2)))
-        if mask.sum() < 10 or rms <= 0:
-            continue
-        out.append(FitTest(d.name, d.source, d.t, d.x, d.force, d.temperature, mask, rms,
-                           1.0 / (rms * math.sqrt(mask.sum())), d.nominal.frequency,
-                           d.nominal.amplitude, d.nominal.velocity, d))
-    if not out:
-        raise FitError("no test with evaluated cycles to fit")
-    return out
-
-
-# ---------------------------------------------------------------------------------------------
-@dataclass
-class FitResult:
-    model: models.DamperModel
-    values: dict[str, float]
-    stderr: dict[str, float | None]
-    offsets: dict[str, float]             # per test, N
-    offset_stderr: dict[str, float]
-    correl: dict[tuple[str, str], float]
-    metrics: dict
-    per_test: list[dict]
-    warnings: list[str]
-    converged: bool
-    message: str
-    method: str
-    nfev: int
-    elapsed_s: float
-    h_max: float
-    sims: list[np.ndarray] = field(repr=False, default_factory=list)
-    tests: list[FitTest] = field(repr=False, default_factory=list)
-    lmfit_result: object = field(repr=False, default=None)
-    # how it was fitted (enough to rebuild a fitter: the result keeps no live one)
-    offsets_mode: str = "per_test"
-    fixed: dict = field(default_factory=dict)
-
-    def conf_interval(self, sigmas=(1, 2)) -> dict[str, dict[str, list[float]]]:
-        """lmfit's profile-likelihood confidence intervals of the fitted parameters (costly:
-        a constrained refit per parameter and bound), on a fitter rebuilt for the purpose."""
-        with Fitter(self.model, self.tests, offsets=self.offsets_mode, fixed=self.fixed,
-                    h_max=self.h_max) as f:
-            mini = lmfit.Minimizer(f.residual, self.lmfit_result.params)
-            ci = lmfit.conf_interval(mini, self.lmfit_result, sigmas=list(sigmas))
-        out = {}
-        for name, rows in ci.items():
-            d = {}
-            for s in sigmas:
-                ends = [v for pr, v in rows if pr and abs(pr - _prob(s)) < 1e-4]
-                if len(ends) == 2:
-                    d[f"{s}sigma"] = sorted(ends)
-            out[name] = d
-        return out
-
-    # -- the result reports itself --------------------------------------------------------
-    def to_dict(self, warnings_before=(), elapsed_s: float | None = None) -> dict:
-        """The JSON of ``dampfit fit`` (``warnings_before``: the campaign's, listed first)."""
-        return {
-            "model": self.model.name,
-            "params": self.params_json(),
-            "offsets": {k: {"value": v, "unit": "N", "stderr": self.offset_stderr.get(k)}
-                        for k, v in self.offsets.items()},
-            "metrics": {"nrmse": self.metrics["nrmse"], "nrmse_std": self.metrics["nrmse_std"],
-                        "r2": self.metrics["r2"],
-                        "per_test": self.per_test,
-                        "residual_lag1_autocorrelation":
-                            self.metrics["residual_lag1_autocorrelation"],
-                        "stderr_inflation": self.metrics["stderr_inflation"]},
-            "correlation": {f"{a},{b}": c for (a, b), c in self.correl.items()},
-            "warnings": list(warnings_before) + list(self.warnings),
-            "converged": self.converged,
-            "method": self.method,
-            "nfev": self.nfev,
-            # None: one exact step per sample (a massless model without valves)
-            "internal_step_s": self.h_max if self.h_max is not None and
-            math.isfinite(self.h_max) else None,
-            "elapsed_s": self.elapsed_s if elapsed_s is None else elapsed_s,
-        }
-
-    def report(self, doc: dict | None = None) -> str:
-        """The text ``dampfit fit`` prints: metrics, parameters, per-test errors, warnings."""
-        doc = doc or self.to_dict()
-        lines = [f"fit {self.model.name} to {len(self.tests)} test(s): NRMSE "
-                 f"{100 * self.metrics['nrmse']:.2f} %, R^2 {self.metrics['r2']:.5f}, "
-                 f"{'converged' if self.converged else 'NOT converged'} in "
-                 f"{doc['elapsed_s']:.1f} s"]
-        for k, v in doc["params"].items():
-            se = "" if v["stderr"] is None else f" +- {v['stderr']:.3g}"
-            lines.append(f"  {k:<22} {v['value']:>12.6g}{se} {v['unit']}")
-        lines.append(f"  {'test':<22} {'NRMSE':>7} {'peak err':>9} {'offset [N]':>10}")
-        for p in self.per_test:
-            lines.append(f"  {p['name'][:22]:<22} {100 * p['nrmse']:6.2f}% "
-                         f"{100 * p['peak_force_error']:+8.2f}% {p['offset_n']:10.1f}")
-        lines += [f"warning: {w}" for w in doc["warnings"]]
-        return "\n".join(lines)
-
-    def card(self, data_paths, doc: dict | None = None):
-        """The damper card of this fit, with its provenance (the data files and their
-        hashes, the method, the fit's metrics and the programme as found in the data)."""
-        from pathlib import Path
-
-        from dampfit.models.card import Card, sha256
-        from dampfit.common.version import tool_version
-
-        doc = doc or self.to_dict()
-        files = []
-        for p in data_paths:
-            pp = Path(p)
-            for f in ([pp] if pp.is_file() else sorted(x for x in pp.rglob("*") if x.is_file())):
-                files.append({"file": str(f), "sha256": sha256(f)})
-        offs = list(self.offsets.values())
-        meas = {"offset": {"value": float(np.mean(offs)) if offs else 0.0, "unit": "N",
-                           "stderr": None, "doc": "mean of the per-test load-cell offsets"}}
-        prov = {"tool_version": tool_version(), "data": files, "method": self.method,
-                "fit": {"nrmse": doc["metrics"]["nrmse"], "r2": doc["metrics"]["r2"],
-                        "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
-                        "offsets": {k: v["value"] for k, v in doc["offsets"].items()},
-                        # what the fit said of itself (not identified, on a bound, ...)
-                        "warnings": list(self.warnings)},
-                # the programme the card was identified from, as found in the data
-                "plan": [{"test": r["name"], "amplitude_mm": r.get("amplitude_mm"),
-                          "frequency_hz": r.get("frequency_hz"),
-                          "velocity_mms": r.get("velocity_mms")}
-                         for r in doc["metrics"]["per_test"]]}
-        return Card.from_values(self.model, self.values, self.stderr, meas, prov,
-                                correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
-
-    def params_json(self) -> dict:
-        out = {}
-        for p in self.model.params:
-            if p.name in self.values:
-                out[p.name] = {"value": self.values[p.name], "unit": p.unit,
-                               "stderr": self.stderr.get(p.name), "vary": p.vary}
-        return out
 
 
 class Fitter:
@@ -475,9 +301,12 @@ class Fitter:
         if not converged:
             warnings.append(f"the fit did not converge: {res.message}")
         warnings += identifiability_warnings(self.model, values, self.tests)
-        return FitResult(self.model, values, stderr, offs, off_err, correl, metrics, per_test,
-                         warnings, converged, str(res.message), method, self.nfev, elapsed,
-                         self.h_max, sims, self.tests, res, self.offsets, dict(self.fixed))
+        return FitResult(model=self.model, values=values, stderr=stderr, offsets=offs,
+                         offset_stderr=off_err, correl=correl, metrics=metrics,
+                         per_test=per_test, warnings=warnings, converged=converged,
+                         message=str(res.message), method=method, nfev=self.nfev,
+                         elapsed_s=elapsed, h_max=self.h_max, sims=sims, tests=self.tests,
+                         lmfit_result=res, offsets_mode=self.offsets, fixed=dict(self.fixed))
 
     def close(self) -> None:
         """Release the worker threads (the fitter still works, single-threaded)."""
@@ -485,11 +314,6 @@ class Fitter:
             self._pool.shutdown()
             self._pool = None
 
-
-def _prob(sigma: float) -> float:
-    from scipy.special import erf
-
-    return float(erf(sigma / math.sqrt(2)))
 
 
 def _lag1(parts: list[np.ndarray]) -> float:
@@ -579,191 +403,9 @@ def identifiability_warnings(model, values, tests) -> list[str]:
     return out
 
 
-# ---------------------------------------------------------------------------------------------
-# starting values from the data
-# ---------------------------------------------------------------------------------------------
-def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
-    """(peak velocity, rebound force, compression force, frequency) at mid-stroke, per test
-    (the load-cell offset is still in the forces: small against peak forces, and the fit
-    profiles it out)."""
-    out = []
-    for ft in tests:
-        m = ft.mask
-        x, f = ft.x[m], ft.force[m]
-        v = ft.dxdt()[m]
-        near = np.abs(x - x.mean()) < 0.1 * ft.amplitude
-        reb, com = near & (v > 0), near & (v < 0)
-        if reb.any() and com.any():
-            out.append((ft.velocity, float(np.median(f[reb])), float(np.median(f[com])),
-                        ft.frequency))
-    return out
 
 
-def whole_cycles(ft: FitTest, closed: bool = False, min_samples: int = 8) -> list[np.ndarray]:
-    """Sample indices of every whole evaluated cycle of a test (``closed``: with the first
-    sample of the next cycle, so that a loop integral closes)."""
-    idx = np.flatnonzero(ft.mask)
-    if len(idx) < min_samples:
-        return []
-    t = ft.t[idx]
-    n = int(np.floor((t[-1] - t[0]) * ft.frequency + 1e-6))
-    out = []
-    for k in range(n):
-        a, b = t[0] + k / ft.frequency, t[0] + (k + 1) / ft.frequency
-        sel = idx[(t >= a) & ((t <= b) if closed else (t < b))]
-        if len(sel) >= min_samples:
-            out.append(sel)
-    return out
-
-
-def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, float]]:
-    """Points on the dashpot law from the instants of peak force, per cycle (median over the
-    cycles of each test).  At a force extremum dF/dt = 0, so the series spring does not move
-    and the piston velocity equals the driven velocity: (v(t_Fmax), F_max) lies on the law of a
-    Maxwell element at any frequency, where the force at peak velocity (mid-stroke) is far below
-    it once the loop is elastic (w c / k near 1).  Returned as (v, F_rebound, nan, f) and
-    (v, nan, F_compression, f) in the form of :func:`peak_points`."""
-    out = []
-    for ft in tests:
-        v = ft.dxdt()
-        reb, com = [], []
-        for sel in whole_cycles(ft):
-            ff, vv = ft.force[sel], v[sel]
-            i, j = int(np.argmax(ff)), int(np.argmin(ff))
-            reb.append((vv[i], ff[i]))
-            com.append((vv[j], ff[j]))
-        if reb:
-            vr, fr = np.median(np.array(reb), axis=0)
-            vc, fc = np.median(np.array(com), axis=0)
-            if vr > 0:
-                out.append((float(vr), float(fr), float("nan"), ft.frequency))
-            if vc < 0:
-                out.append((float(-vc), float("nan"), float(fc), ft.frequency))
-    return out
-
-
-def bilinear_start(points) -> dict[str, float]:
-    """c1, v_knee, c2 per direction from peak force vs peak velocity (lowest frequency at each
-    velocity: the most quasi-static).  Least squares of F = c1 min(v, vk) + c2 max(v - vk, 0)
-    over a grid of knee velocities."""
-    by_v = {}
-    for v, fr, fc, f in points:
-        key = (round(v, 4), math.isnan(fr), math.isnan(fc))
-        if key not in by_v or f < by_v[key][3]:
-            by_v[key] = (v, fr, fc, f)
-    pts = sorted(by_v.values())
-    out = {}
-    for side, idx, sign in (("rebound", 1, 1.0), ("compression", 2, -1.0)):
-        v = np.array([p[0] for p in pts])
-        F = np.array([sign * p[idx] for p in pts])
-        ok = np.isfinite(F) & (F > 0)
-        v, F = v[ok], F[ok]
-        if len(v) == 0:
-            continue
-        if len(v) < 3:
-            c = float(np.sum(F * v) / np.sum(v * v))
-            out.update({f"c1_{side}": c, f"c2_{side}": 0.1 * c, f"v_knee_{side}": float(v.max())})
-            continue
-        best = None
-        for vk in np.geomspace(v.min() * 0.5, v.max(), 40):
-            A = np.column_stack([np.minimum(v, vk), np.maximum(v - vk, 0.0)])
-            coef, *_ = np.linalg.lstsq(A, F, rcond=None)
-            if np.any(coef <= 0):
-                continue
-            sse = float(np.sum((A @ coef - F) ** 2))
-            if best is None or sse < best[0]:
-                best = (sse, vk, coef)
-        if best is None:
-            c = float(np.sum(F * v) / np.sum(v * v))
-            out.update({f"c1_{side}": c, f"c2_{side}": c, f"v_knee_{side}": float(v.max())})
-        else:
-            _, vk, (c1, c2) = best
-            out.update({f"c1_{side}": float(c1), f"c2_{side}": float(c2),
-                        f"v_knee_{side}": float(vk)})
-    return out
-
-
-def stiffness_start(tests: list[FitTest]) -> float | None:
-    """k_s = 1 / Re(1/K*) of the fastest test (a Maxwell element: 1/K* = 1/k_s + 1/(i w c))."""
-    ft = max(tests, key=lambda t: t.frequency)
-    m = ft.mask
-    try:
-        h = first_harmonic(ft.t[m], ft.x[m] - ft.x[m].mean(), ft.force[m], ft.frequency)
-    except ValueError:
-        return None
-    inv = 1.0 / h.kstar
-    return 1.0 / inv.real if inv.real > 0 else None
-
-
-def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float, float, float]]:
-    """A force-velocity characteristic from every evaluated sample: per test the median force
-    (about the test's mean) in velocity bins, rebound and compression; returned in the form of
-    :func:`peak_points` so that one test, which sweeps 0..v_peak, gives a whole curve."""
-    out = []
-    for ft in tests:
-        m = ft.mask
-        v = ft.dxdt()[m]
-        f = ft.force[m] - np.median(ft.force[m])
-        edges = np.linspace(0.15, 1.0, bins + 1) * ft.velocity
-        for a, b in zip(edges[:-1], edges[1:]):
-            reb = (v >= a) & (v < b)
-            com = (v <= -a) & (v > -b)
-            if reb.sum() >= 3 and com.sum() >= 3:
-                out.append((0.5 * (a + b), float(np.median(f[reb])), float(np.median(f[com])),
-                            ft.frequency))
-    return out
-
-
-def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str, float]:
-    start: dict[str, float] = {}
-    pts = peak_force_points(tests)
-    if len({round(p[0], 4) for p in pts}) < 6:  # too few velocities: use the whole sweep
-        pts = pts + fv_samples(tests)
-    names = set(model.params.names())
-    bil = bilinear_start(pts) if pts else {}
-    if "c1_rebound" in names:
-        start.update({k: v for k, v in bil.items() if k in names})
-    if "c" in names and pts:  # linear law: mean F / v
-        v = np.array([p[0] for p in pts])
-        F = np.array([np.nanmean([p[1], -p[2]]) for p in pts])  # one side may be absent
-        ok = np.isfinite(F)
-        start["c"] = float(np.sum(F[ok] * v[ok]) / np.sum(v[ok] * v[ok]))
-    k = stiffness_start(tests)
-    if k:
-        for name in ("k_s", "k", "k_t", "k_c"):
-            if name in names and not (name == "k_c" and model.has("parallel_stiffness")):
-                start[name] = k
-    if "k" in names and "k_c" in names and model.has("parallel_stiffness"):
-        start.setdefault("k_c", 0.1 * start.get("k", 25e6))
-    for p in model.params:
-        if p.name in start:
-            start[p.name] = float(np.clip(start[p.name], p.min, p.max))
-    return start
-
-
-def valve_starts(model, base: dict[str, float]) -> list[dict[str, float]]:
-    """A small grid of starts for the valve thresholds (multi-start)."""
-    starts = [dict(base)]
-    if model.has("fsd_bypass"):
-        starts = [{**s, "t_open": t, "force_ratio": r} for s in starts
-                  for t in (0.15, 0.3, 0.6, 1.2, 2.5) for r in (0.3, 0.6)]
-    if model.has("position_bypass"):
-        starts = [{**s, "x_h": x, model_ratio_name(model, "position_bypass"): 0.5}
-                  for s in starts for x in (0.01, 0.02, 0.03, 0.04, 0.06)]
-    return starts
-
-
-def model_ratio_name(model, element: str) -> str:
-    return "force_ratio" if "position_bypass_force_ratio" not in model.params else \
-        ("position_bypass_force_ratio" if element == "position_bypass" else "force_ratio")
-
-
-def _valve_names(model) -> list[str]:
-    return [p.name for p in model.params if p.vary and p.name in
-            ("t_open", "x_h", "force_ratio", "position_bypass_force_ratio")]
-
-
-def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
+def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: int = 100,
              offsets: str = "per_test", start: dict[str, float] | None = None,
              fixed: dict[str, float] | None = None, progress: bool = True,
              threads: int = 2) -> FitResult:
@@ -772,11 +414,35 @@ def identify(campaign: Campaign, model="maxwell", points_per_cycle: int = 100,
     Models with a valve (FSD or position by-pass) are fitted in stages: (a) the model without
     its valves, from starting values read off the data; (b) the valve parameters alone, the
     rest held, from a grid of threshold starts (each a short two-parameter fit); (c) all
-    parameters together from the best of (b)."""
+    parameters together from the best of (b).
+
+    Parameters
+    ----------
+    campaign : Campaign or Prepared
+        The tests to fit: a conditioned campaign (prepared here), or the campaign already
+        prepared by :func:`prepare` (used as it is when prepared at ``points_per_cycle``: a
+        caller that fits the same tests many times prepares them once).
+    model : str or DamperModel
+        The damper model.
+    points_per_cycle : int
+        Samples per cycle the tests are decimated to.
+    offsets : {"per_test", "shared", "none"}
+        Load-cell offsets [N]: profiled per test, one shared, or none.
+    start, fixed : dict, optional
+        Starting values, and values held fixed, by parameter name (SI units).
+    progress : bool
+        Report progress on the terminal.
+    threads : int
+        Worker threads simulating the tests.
+
+    Returns
+    -------
+    FitResult
+    """
     m = models.get_model(model)
-    tests = prepare(campaign, points_per_cycle)
+    tests = as_prepared(campaign, points_per_cycle)
     base = {**m.defaults(), **starting_values(m, tests), **(start or {})}
-    valves = _valve_names(m)
+    valves = valve_names(m)
     t0 = time.perf_counter()
     if not valves or (start and {"t_open", "x_h"} & set(start)):
         fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)

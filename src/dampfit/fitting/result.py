@@ -1,0 +1,173 @@
+"""The result of a fit (:class:`FitResult`): values, uncertainties, metrics, and how it
+reports itself (the JSON and text of ``dampfit fit``, the damper card)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import lmfit
+import numpy as np
+
+from dampfit import models
+from dampfit.fitting.prepare import FitTest
+
+
+# ---------------------------------------------------------------------------------------------
+@dataclass(kw_only=True)
+class FitResult:
+    """A fit of a damper model to prepared tests (built by
+    :meth:`dampfit.fitting.identify.Fitter.fit`, with keywords).
+
+    Attributes
+    ----------
+    model : DamperModel
+        The fitted model.
+    values, stderr : dict
+        Parameter values and standard errors (SI units; None where not estimated).
+    offsets, offset_stderr : dict
+        Profiled load-cell offset of every test and its standard error [N].
+    correl : dict
+        Correlations of parameter pairs.
+    metrics : dict
+        nrmse, nrmse_std, r2, cost, residual_lag1_autocorrelation, stderr_inflation.
+    per_test : list of dict
+        Per-test errors (the JSON's ``metrics.per_test``).
+    warnings : list of str
+        What the fit says of itself.
+    converged, message, method, nfev, elapsed_s, h_max
+        The optimiser's outcome, a description of the method, evaluations, time [s] and the
+        internal step [s].
+    sims, tests, lmfit_result
+        Simulated force [N] per prepared test, the tests, lmfit's result.
+    offsets_mode, fixed
+        How it was fitted (enough to rebuild a fitter: the result keeps no live one).
+    """
+
+    model: models.DamperModel
+    values: dict[str, float]
+    stderr: dict[str, float | None]
+    offsets: dict[str, float]             # per test, N
+    offset_stderr: dict[str, float]
+    correl: dict[tuple[str, str], float]
+    metrics: dict
+    per_test: list[dict]
+    warnings: list[str]
+    converged: bool
+    message: str
+    method: str
+    nfev: int
+    elapsed_s: float
+    h_max: float
+    sims: list[np.ndarray] = field(repr=False, default_factory=list)
+    tests: list[FitTest] = field(repr=False, default_factory=list)
+    lmfit_result: object = field(repr=False, default=None)
+    # how it was fitted (enough to rebuild a fitter: the result keeps no live one)
+    offsets_mode: str = "per_test"
+    fixed: dict = field(default_factory=dict)
+
+    def conf_interval(self, sigmas=(1, 2)) -> dict[str, dict[str, list[float]]]:
+        """lmfit's profile-likelihood confidence intervals of the fitted parameters (costly:
+        a constrained refit per parameter and bound), on a fitter rebuilt for the purpose."""
+        from dampfit.fitting.identify import Fitter
+
+        with Fitter(self.model, self.tests, offsets=self.offsets_mode, fixed=self.fixed,
+                    h_max=self.h_max) as f:
+            mini = lmfit.Minimizer(f.residual, self.lmfit_result.params)
+            ci = lmfit.conf_interval(mini, self.lmfit_result, sigmas=list(sigmas))
+        out = {}
+        for name, rows in ci.items():
+            d = {}
+            for s in sigmas:
+                ends = [v for pr, v in rows if pr and abs(pr - _prob(s)) < 1e-4]
+                if len(ends) == 2:
+                    d[f"{s}sigma"] = sorted(ends)
+            out[name] = d
+        return out
+
+    # -- the result reports itself --------------------------------------------------------
+    def to_dict(self, warnings_before=(), elapsed_s: float | None = None) -> dict:
+        """The JSON of ``dampfit fit`` (``warnings_before``: the campaign's, listed first)."""
+        return {
+            "model": self.model.name,
+            "params": self.params_json(),
+            "offsets": {k: {"value": v, "unit": "N", "stderr": self.offset_stderr.get(k)}
+                        for k, v in self.offsets.items()},
+            "metrics": {"nrmse": self.metrics["nrmse"], "nrmse_std": self.metrics["nrmse_std"],
+                        "r2": self.metrics["r2"],
+                        "per_test": self.per_test,
+                        "residual_lag1_autocorrelation":
+                            self.metrics["residual_lag1_autocorrelation"],
+                        "stderr_inflation": self.metrics["stderr_inflation"]},
+            "correlation": {f"{a},{b}": c for (a, b), c in self.correl.items()},
+            "warnings": list(warnings_before) + list(self.warnings),
+            "converged": self.converged,
+            "method": self.method,
+            "nfev": self.nfev,
+            # None: one exact step per sample (a massless model without valves)
+            "internal_step_s": self.h_max if self.h_max is not None and
+            math.isfinite(self.h_max) else None,
+            "elapsed_s": self.elapsed_s if elapsed_s is None else elapsed_s,
+        }
+
+    def report(self, doc: dict | None = None) -> str:
+        """The text ``dampfit fit`` prints: metrics, parameters, per-test errors, warnings."""
+        doc = doc or self.to_dict()
+        lines = [f"fit {self.model.name} to {len(self.tests)} test(s): NRMSE "
+                 f"{100 * self.metrics['nrmse']:.2f} %, R^2 {self.metrics['r2']:.5f}, "
+                 f"{'converged' if self.converged else 'NOT converged'} in "
+                 f"{doc['elapsed_s']:.1f} s"]
+        for k, v in doc["params"].items():
+            se = "" if v["stderr"] is None else f" +- {v['stderr']:.3g}"
+            lines.append(f"  {k:<22} {v['value']:>12.6g}{se} {v['unit']}")
+        lines.append(f"  {'test':<22} {'NRMSE':>7} {'peak err':>9} {'offset [N]':>10}")
+        for p in self.per_test:
+            lines.append(f"  {p['name'][:22]:<22} {100 * p['nrmse']:6.2f}% "
+                         f"{100 * p['peak_force_error']:+8.2f}% {p['offset_n']:10.1f}")
+        lines += [f"warning: {w}" for w in doc["warnings"]]
+        return "\n".join(lines)
+
+    def card(self, data_paths, doc: dict | None = None):
+        """The damper card of this fit, with its provenance (the data files and their
+        hashes, the method, the fit's metrics and the programme as found in the data)."""
+        from pathlib import Path
+
+        from dampfit.models.card import Card, sha256
+        from dampfit.common.version import tool_version
+
+        doc = doc or self.to_dict()
+        files = []
+        for p in data_paths:
+            pp = Path(p)
+            for f in ([pp] if pp.is_file() else sorted(x for x in pp.rglob("*") if x.is_file())):
+                files.append({"file": str(f), "sha256": sha256(f)})
+        offs = list(self.offsets.values())
+        meas = {"offset": {"value": float(np.mean(offs)) if offs else 0.0, "unit": "N",
+                           "stderr": None, "doc": "mean of the per-test load-cell offsets"}}
+        prov = {"tool_version": tool_version(), "data": files, "method": self.method,
+                "fit": {"nrmse": doc["metrics"]["nrmse"], "r2": doc["metrics"]["r2"],
+                        "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
+                        "offsets": {k: v["value"] for k, v in doc["offsets"].items()},
+                        # what the fit said of itself (not identified, on a bound, ...)
+                        "warnings": list(self.warnings)},
+                # the programme the card was identified from, as found in the data
+                "plan": [{"test": r["name"], "amplitude_mm": r.get("amplitude_mm"),
+                          "frequency_hz": r.get("frequency_hz"),
+                          "velocity_mms": r.get("velocity_mms")}
+                         for r in doc["metrics"]["per_test"]]}
+        return Card.from_values(self.model, self.values, self.stderr, meas, prov,
+                                correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
+
+    def params_json(self) -> dict:
+        out = {}
+        for p in self.model.params:
+            if p.name in self.values:
+                out[p.name] = {"value": self.values[p.name], "unit": p.unit,
+                               "stderr": self.stderr.get(p.name), "vary": p.vary}
+        return out
+
+
+def _prob(sigma: float) -> float:
+    from scipy.special import erf
+
+    return float(erf(sigma / math.sqrt(2)))
+
