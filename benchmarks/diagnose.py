@@ -18,7 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 from dampfit.bench import presets, virtual  # noqa: E402
 from dampfit.bench.condition import condition_records  # noqa: E402
 from dampfit.bench.record import RawRecord  # noqa: E402
-from dampfit.fitting.diagnose import diagnose, diagnosis_document  # noqa: E402
+from dampfit.fitting.diagnosis import diagnose, diagnosis_document  # noqa: E402
 
 BASE = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
         "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}

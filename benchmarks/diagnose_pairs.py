@@ -17,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from dampfit.bench.ingest import ingest  # noqa: E402
-from dampfit.fitting.diagnose import diagnose, diagnosis_document  # noqa: E402
+from dampfit.fitting.diagnosis import diagnose, diagnosis_document  # noqa: E402
 from tests.fitting import independent as ind  # noqa: E402
 from tests.fitting.test_diagnose_pairs import PAIRS  # noqa: E402
 

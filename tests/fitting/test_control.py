@@ -179,7 +179,7 @@ def test_diagnosis_groups_the_tests_by_the_current(run, tmp_path):
     """A campaign at five coil currents is diagnosed at one operating point (the search needs
     one device), and the final model is then fitted at every current: the JSON's 'control'
     holds each parameter against the current, the text says where the search ran."""
-    from dampfit.fitting.diagnose import diagnose
+    from dampfit.fitting.diagnosis import diagnose
 
     d = diagnose(run.campaign, base="bingham", progress=False)
     doc = d.to_dict()

@@ -10,7 +10,7 @@ import pytest
 from dampfit.bench import writers, presets, virtual
 from dampfit.bench.condition import condition_records
 from dampfit.bench.record import RawRecord
-from dampfit.fitting.diagnose import diagnose, diagnosis_document
+from dampfit.fitting.diagnosis import diagnose, diagnosis_document
 from dampfit.fitting.effects import EFFECTS, candidates
 from dampfit import models
 

@@ -14,7 +14,7 @@ from dampfit.bench import writers, presets, virtual
 from dampfit.bench.condition import condition_records
 from dampfit.bench.plan import Cycle, Plan, TestSpec
 from dampfit.bench.record import RawRecord
-from dampfit.fitting.diagnose import diagnose, diagnosis_document
+from dampfit.fitting.diagnosis import diagnose, diagnosis_document
 
 from tests.fitting.test_diagnose import BASE
 
@@ -151,7 +151,7 @@ def test_an_elastic_element_is_said_and_fitted_as_a_spring():
     assert el < LIMIT_S
     # a damper with a little loss is not taken for one: the loops enclose area
     damped = _campaign(presets.preset("yaw-damper-full"), "maxwell", {}, seed=2)
-    from dampfit.fitting.diagnose import elastic_summary
+    from dampfit.fitting.diagnosis import elastic_summary
     assert elastic_summary(damped) is None
 
 

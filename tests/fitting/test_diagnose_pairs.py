@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from dampfit.bench.ingest import ingest
-from dampfit.fitting.diagnose import diagnose, diagnosis_document
+from dampfit.fitting.diagnosis import diagnose, diagnosis_document
 
 from tests.fitting import independent as ind
 

@@ -6,7 +6,7 @@ is reported without one."""
 import pytest
 
 from dampfit.bench.ingest import ingest
-from dampfit.fitting.diagnose import diagnose, diagnosis_document, temperature_trends
+from dampfit.fitting.diagnosis import diagnose, diagnosis_document, temperature_trends
 from dampfit.fitting.identify import identify
 
 SAME_VALVING = ["t1_1_1_18_18_s1_n10_100psi.csv", "t1_1_1_18_18_s1_n10_150psi.csv",
@@ -35,7 +35,7 @@ def test_gas_force_grows_with_the_pressure_in_the_names(real_data):
 
 def test_single_file_static_force_is_not_split(real_data):
     camp = ingest([real_data / "fsae-dyno" / "t1_1_1_18_18_s5_n10_150psi.csv"])
-    from dampfit.fitting.diagnose import static_forces
+    from dampfit.fitting.diagnosis import static_forces
 
     s = static_forces(identify(camp, "maxwell", progress=False))
     assert s["gas_fit"] is None

@@ -65,7 +65,7 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
     from dampfit.models.exporters import ExportError
     from dampfit.models.exporters import export as export_card
 
-    from dampfit.fitting.diagnose import diagnose
+    from dampfit.fitting.diagnosis import diagnose
     from dampfit.fitting.report import write_diagnosis_report
 
     t_start = time.perf_counter()

@@ -117,7 +117,7 @@ def cmd_diagnose(args) -> int:
     import time as _time
 
     from dampfit.bench.ingest import ingest
-    from dampfit.fitting.diagnose import diagnose
+    from dampfit.fitting.diagnosis import diagnose
 
     refuse_existing(args.card, args.json, args.report and Path(args.report) / "report.html",
                     force=args.force)

@@ -54,7 +54,7 @@ def _user_errors() -> tuple:
     errs = [UserError, ModelError, PlanError, IngestError, OutputExistsError,
             OSError]  # OSError: missing, unwritable, disk full...
     for mod, name in (("dampfit.fitting.errors", "FitError"),
-                      ("dampfit.fitting.diagnose", "DiagnosisError"),
+                      ("dampfit.fitting.diagnosis.result", "DiagnosisError"),
                       ("dampfit.acceptance.fleet", "BatchError")):
         m = sys.modules.get(mod)
         if m is not None:

@@ -1,0 +1,129 @@
+"""The result of a diagnosis (:class:`Diagnosis`, its :class:`Finding` s), its JSON
+(:func:`diagnosis_document`, the document of ``dampfit diagnose --json``) and its text."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from dampfit.fitting.diagnosis.residual import static_forces, temperature_trends
+from dampfit.fitting.result import FitResult
+
+
+class DiagnosisError(ValueError):
+    """The campaign cannot be diagnosed (a user error: too little data)."""
+
+
+@dataclass
+class Finding:
+    effect: str
+    params: dict
+    alternatives: list[str]
+    gain: dict
+    evidence: str
+    score: float
+    caveats: list[str] = field(default_factory=list)
+    # its parameters when it was accepted (``params`` are the final joint fit's)
+    params_when_found: dict | None = None
+
+
+@dataclass
+class Diagnosis:
+    base_model: str
+    base_fit: FitResult
+    base_holdout: float
+    wrong: list[dict]
+    findings: list[Finding]
+    final_fit: FitResult
+    final_holdout: float
+    scores: list[dict]
+    unexplained: str | None
+    warnings: list[str]
+    elapsed_s: float
+    history: list[dict] = field(default_factory=list)
+    holdout_scheme: str = ""
+    rejected: list[dict] = field(default_factory=list)   # named causes tried and not accepted
+    law_steps: list[dict] = field(default_factory=list)  # the final law, still a step?
+    device: str | None = None    # what the device is, when not a hydraulic damper
+    control: object = None       # fitting.control.ControlFit: parameters against the input
+    control_reference: dict | None = None  # the operating point the search ran on
+
+    # -- the result reports itself --------------------------------------------------------
+    def to_dict(self) -> dict:
+        """The JSON of ``dampfit diagnose`` (see :func:`diagnosis_document`)."""
+        return diagnosis_document(self)
+
+    def report(self, doc: dict | None = None) -> str:
+        """The text ``dampfit diagnose`` prints."""
+        doc = doc or self.to_dict()
+        b = doc["base_metrics"]
+        L = [f"base model {doc['base_model']}: NRMSE {100 * b['nrmse']:.2f} % "
+             f"(held-out {100 * b['holdout_nrmse']:.2f} %)"]
+        if doc["wrong"]:
+            L.append("what is wrong:")
+        L += [f"  - {w['text']}" for w in doc["wrong"]]
+        if not doc["findings"] and doc["final_model"] == doc["base_model"]:
+            L.append("no catalogue effect gives a real held-out gain: the base model stands")
+        for i, f in enumerate(doc["findings"], 1):
+            g = f["gain"]
+            pars = ", ".join(f"{k} = {v['value']:.4g} {v['unit']}" for k, v in f["params"].items())
+            L.append(f"finding {i}: {f['effect']} ({pars}); NRMSE {100 * g['nrmse_before']:.2f}"
+                     f" -> {100 * g['nrmse_after']:.2f} %, held-out "
+                     f"{100 * g['holdout_nrmse_before']:.2f} -> "
+                     f"{100 * g['holdout_nrmse_after']:.2f} %"
+                     + (f"; alternatives: {', '.join(f['alternatives'])}"
+                        if f["alternatives"] else ""))
+            L += [f"    caveat: {c}" for c in f.get("caveats", [])]
+        fm = doc["final_metrics"]
+        L.append(f"final model {doc['final_model']}: NRMSE {100 * fm['nrmse']:.2f} % (held-out "
+                 f"{100 * fm['holdout_nrmse']:.2f} %) in {doc['elapsed_s']:.0f} s")
+        L += [f"rejected: {r['text']}" for r in doc["rejected"]]
+        if doc["stopped"]:
+            L.append(f"stopped: {doc['stopped']}")
+        if doc["device"]:
+            L.append(f"device: {doc['device']}")
+        L.append(f"static force: {doc['static_force']['text']}")
+        L += [f"temperature: {tr['text']}" for tr in doc["temperature"] if not tr["fade"]]
+        if doc["unexplained"]:
+            L.append(f"unexplained: {doc['unexplained']}")
+        if doc.get("control"):
+            ref = doc["control_reference"]
+            L.append(f"control input: the search ran at {ref['input']:.4g} {ref['unit']} "
+                     f"({ref['tests']} tests); the final model fitted at every operating point:")
+            L += ["  " + ln for ln in self.control.report().splitlines()]
+        L += [f"warning: {w}" for w in doc["warnings"]]
+        return "\n".join(L)
+
+
+
+def diagnosis_document(d: Diagnosis) -> dict:
+    def params_of(fit):
+        out = fit.params_json()
+        for k, v in fit.offsets.items():
+            out[f"offset[{k}]"] = {"value": v, "unit": "N", "stderr": fit.offset_stderr.get(k)}
+        return out
+
+    return {
+        "base_model": d.base_model,
+        "base_metrics": {"nrmse": d.base_fit.metrics["nrmse"], "holdout_nrmse": d.base_holdout},
+        "holdout": d.holdout_scheme,
+        "wrong": d.wrong,
+        "findings": [{"effect": f.effect, "params": f.params, "alternatives": f.alternatives,
+                      "gain": f.gain, "evidence": f.evidence, "score": f.score,
+                      "caveats": f.caveats, "params_when_found": f.params_when_found or f.params}
+                     for f in d.findings],
+        "final_model": d.final_fit.model.name,
+        "final_params": params_of(d.final_fit),
+        "final_metrics": {"nrmse": d.final_fit.metrics["nrmse"], "holdout_nrmse": d.final_holdout,
+                          "per_test": d.final_fit.per_test},
+        "scores": d.scores,
+        "stopped": next((h["stopped"] for h in d.history if "stopped" in h), None),
+        "static_force": static_forces(d.final_fit),
+        "temperature": temperature_trends(d.base_fit, everything=True),
+        "unexplained": d.unexplained,
+        "rejected": d.rejected,
+        "device": d.device,
+        "control": d.control.to_dict() if d.control is not None else None,
+        "control_reference": d.control_reference,
+        "warnings": d.warnings,
+        "elapsed_s": d.elapsed_s,
+    }
+

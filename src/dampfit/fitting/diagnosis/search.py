@@ -1,0 +1,1064 @@
+"""The search for the effects the base model lacks (:class:`EffectSearch`) and the public
+:func:`diagnose`.
+
+1. **Base fit** of the base model (default ``maxwell``) over the campaign.
+2. **What is wrong**: the residual described in engineering terms (``residual``).
+3. **Why**: every catalogue effect is scored by a score test (``scoring``); the best-scoring
+   effects (the leader alone when it scores ``LEADER_RATIO`` times the runner-up), and every
+   cause the residual description names, are refitted for real; the cause is chosen by the
+   gain on held-out tests (``holdout``), not by the in-sample fit.  Effects whose held-out
+   gain is within 20 % of the best are reported as alternatives.  The loop repeats while an
+   effect improves the held-out NRMSE by more than ``MIN_HOLDOUT_GAIN``.
+4. **Extend and measure**: the final model is refitted; NRMSE before and after, in-sample and
+   held-out, per test and overall.
+
+The campaign is prepared once (:func:`dampfit.fitting.prepare.prepare`); every refit of the
+search, and every held-out fold, reuses the prepared tests.
+"""
+from __future__ import annotations
+
+import time
+
+from dampfit import models
+from dampfit.bench.campaign import Campaign
+from dampfit.common.progress import Progress
+from dampfit.fitting.diagnosis.device import (ELASTIC_MODEL, LAW_SCALING, device_summary,
+                                              elastic_summary, friction_device)
+from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
+from dampfit.fitting.diagnosis.laws import law_degeneracy
+from dampfit.fitting.diagnosis.residual import describe_residual, named_effects, where_unexplained
+from dampfit.fitting.diagnosis.result import Diagnosis, Finding
+from dampfit.fitting.diagnosis.scoring import MIN_SCORE, delay_guesses, score_effects
+from dampfit.fitting.effects import EFFECTS, Effect, candidates
+from dampfit.fitting.identify import Fitter, identify
+from dampfit.fitting.prepare import Prepared, prepare
+from dampfit.fitting.result import FitResult
+from dampfit.fitting.sanity import implausible
+
+# ---------------------------------------------------------------------------------------------
+# thresholds of the search (gains are relative changes of an NRMSE: 1 - after / before)
+# ---------------------------------------------------------------------------------------------
+MIN_HOLDOUT_GAIN = 0.10   # relative held-out NRMSE improvement to accept an effect
+ACCURACY = 0.005          # force accuracy of the bench (NRMSE): no effect is added below it
+CONFOUND_RHO = 0.9        # |correlation| of two parameters that the tests hardly separate
+UNEXPLAINED_MARGIN = 0.05  # final held-out NRMSE above this: say where the structure is
+# ... or an in-sample NRMSE above UNEXPLAINED_MARGIN with a residual this autocorrelated
+UNEXPLAINED_RHO = 0.9
+# ... and a held-out NRMSE above this many times the in-sample one (every test met, the
+# unseen ones missed) is the test programme's, not a missing effect's
+PROGRAMME_RATIO = 3.0
+# a physical element in place of an unphysical law shape (friction for a step at v = 0) is
+# accepted while it predicts within this of the shape: the held-out comparison resolves what
+# an effect must gain (MIN_HOLDOUT_GAIN), and a replacement adds no freedom, it removes some
+# (the step's knee and slopes); a knee that fits a rig's ringing a little better is no
+# evidence of a valve
+REPLACE_TOLERANCE = MIN_HOLDOUT_GAIN
+# ... and it must gain: a replacement, as every finding, is accepted only with a measured
+# held-out gain (REPLACE_GAIN), measured against the model with the step held out of the law
+# (a friction of 14.6 kN that left the held-out error where it was - 43.2 -> 43.3 % - was once
+# accepted as a 'replacement' of a law the base fit had bent into a step around a channel
+# delay)
+REPLACE_GAIN = MIN_HOLDOUT_GAIN
+# an accepted effect whose removal, once a later effect is in, costs the held-out NRMSE less
+# than this share stood in for the later one and is dropped
+DROP_GAIN = 0.5 * MIN_HOLDOUT_GAIN
+# ... and one whose removal raises the in-sample NRMSE by more than this share is clearly
+# needed: no held-out fits are spent on checking it
+DROP_IN_SAMPLE = 2.0 * DROP_GAIN
+# the free play tried beside a friction that replaced the law's step is one hypothesis named
+# in advance (a friction device's linkage), not the best of a search over the catalogue: it
+# must gain half what a searched effect must
+COMPANION_GAIN = 0.5 * MIN_HOLDOUT_GAIN
+# an effect cannot gain on held-out tests what it does not gain on the fitted ones: the
+# in-sample gain it needs before its held-out fits are run
+IN_SAMPLE_GAIN = 0.5 * MIN_HOLDOUT_GAIN
+# a screened effect (Effect.screen: its own parameters fitted, the model held) passes on to a
+# full refit with this in-sample gain
+SCREEN_GAIN = 0.5 * MIN_HOLDOUT_GAIN
+# an accepted effect must also bring the in-sample NRMSE to at most this share of before
+IN_SAMPLE_KEEP = 0.98
+# a clear leader (this many times the runner-up's score) is refitted alone
+LEADER_RATIO = 3.0
+# held-out fits for this many of the best in-sample candidates (and every named cause)
+JUDGED = 2
+# starts of a full refit (the best of an effect's starts, ranked by their first cost)
+REFIT_STARTS = 3
+# effects within this share of the winner's held-out gain are named as its alternatives
+ALTERNATIVE_SHARE = 0.8
+# ... and those not judged held-out whose in-sample NRMSE is within this factor of its
+ALTERNATIVE_IN_SAMPLE = 1.05
+# an effect corroborated by an independent channel is accepted with a held-out gain of at
+# least CORROBORATE_GAIN when its parameter lies within a factor CORROBORATE_FACTOR of the
+# channel's own estimate
+CORROBORATE_GAIN = 0.01
+CORROBORATE_FACTOR = 2.0
+START_SPREAD = 1.5  # starts whose first cost is within this of the best start's are fitted
+# a fit replaces the best so far only when cheaper by more than this share (ties keep it)
+COST_TIE = 1e-9
+# the effect a parameter belongs to (for alternatives named by a correlation)
+PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
+                "k_c": "stiffness_asymmetry", "mass": "inertia", "delay": "channel_delay",
+                "f_c": "friction", "k_gas": "gas_spring", "play": "backlash",
+                "kappa": "thermal_fade", "t_open": "fsd_bypass", "x_h": "position_bypass",
+                "tau_lag": "valve_lag"}
+
+
+# ---------------------------------------------------------------------------------------------
+def rank_starts(tests, model, starts, fixed) -> list[dict]:
+    """The starts whose residual, before any fitting, is within START_SPREAD of the best
+    start's, best first (one simulation each, against a full fit each: a start far worse than
+    another from the outset ends in its own valley or in the other's).
+
+    Parameters
+    ----------
+    tests : Prepared
+        The prepared campaign.
+    model : DamperModel
+    starts : list of dict
+        Starting values (SI units).
+    fixed : dict or None
+        Values held.
+
+    Returns
+    -------
+    list of dict
+    """
+    if len(starts) < 2:
+        return list(starts)
+    f = Fitter(model, tests, fixed={k: v for k, v in (fixed or {}).items() if k in model.params},
+               threads=2)
+    try:
+        costs = []
+        for st in starts:
+            r = f.residual(f.make_params(st))
+            costs.append(float(r @ r))
+    finally:
+        f.close()
+    order = sorted(range(len(starts)), key=lambda i: costs[i])
+    c0 = costs[order[0]]
+    return [starts[i] for i in order if costs[i] <= START_SPREAD * c0]
+
+
+def best_fit(tests: Prepared, model, starts, fixed, best: FitResult | None = None,
+             rank: bool = False) -> FitResult | None:
+    """The fit of lowest cost from several starts (a start the model refuses is skipped).
+
+    Parameters
+    ----------
+    tests : Prepared
+        The prepared campaign.
+    model : DamperModel
+    starts : list of dict
+        Starting values (SI units).
+    fixed : dict or None
+        Values held.
+    best : FitResult, optional
+        Kept unless a start beats it.
+    rank : bool
+        Fit only the starts :func:`rank_starts` keeps.
+
+    Returns
+    -------
+    FitResult or None
+        None when every start was refused.
+    """
+    if rank:
+        try:
+            starts = rank_starts(tests, model, starts, fixed)
+        except models.ModelError:
+            pass
+    for st in starts:
+        try:
+            r = identify(tests, model, start=st, fixed=fixed or None, progress=False)
+        except models.ModelError:
+            continue
+        if best is None or r.metrics["cost"] < best.metrics["cost"] * (1.0 - COST_TIE):
+            best = r
+    return best
+
+
+def rejection(eff: Effect, reason: str, step: int, res: FitResult | None, ho_before: float,
+              ho_after: float | None, what: str, in_sample_gain: float | None = None) -> dict:
+    """A named cause tried and not accepted, with its measured gain (held-out, or in-sample
+    when the held-out fits were spared: then ``holdout_nrmse_after`` is None).
+
+    Parameters
+    ----------
+    eff : Effect
+    reason : str
+        Why it was tried.
+    step : int
+        The search step.
+    res : FitResult or None
+        Its fit.
+    ho_before, ho_after : float
+        Held-out NRMSE before and with it (``ho_after`` None when not measured).
+    what : str
+        What was measured, in words.
+    in_sample_gain : float, optional
+
+    Returns
+    -------
+    dict
+        An entry of the JSON's ``rejected``.
+    """
+    out = {"effect": eff.name, "reason_named": reason, "step": step,
+           "nrmse_after": None if res is None else res.metrics["nrmse"],
+           "holdout_nrmse_before": ho_before, "holdout_nrmse_after": ho_after,
+           "holdout_gain": None if ho_after is None else 1.0 - ho_after / ho_before,
+           "params": {} if res is None else
+           {p: res.values[p] for p in eff.params if p in res.values},
+           "text": f"{eff.name} was tried because {reason}: {what}"}
+    if in_sample_gain is not None:
+        out["in_sample_gain"] = in_sample_gain
+    return out
+
+
+def fixed_for(model, *held: dict) -> dict:
+    """The held parameter values that ``model`` has (a law replaced by another drops its
+    own).
+
+    Parameters
+    ----------
+    model : DamperModel
+    *held : dict
+        Held values, later ones overriding earlier ones.
+
+    Returns
+    -------
+    dict
+    """
+    out = {}
+    for h in held:
+        out.update({k: v for k, v in h.items() if k in model.params})
+    return out
+
+
+def evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: float,
+             ho_a: float) -> str:
+    """A finding's evidence in words: the effect's physics, its values and its gains (NRMSE
+    before and after, in-sample and held-out, dimensionless)."""
+    vals = ", ".join(f"{p} = {fit.values[p]:.4g} {fit.model.params[p].unit}"
+                     for p in eff.params if p in fit.values and p not in eff.fixed)
+    return (f"{eff.physics} ({vals}) removes the residual signature '{eff.signature}': NRMSE "
+            f"{100 * before:.2f} -> {100 * after:.2f} % in-sample, {100 * ho_b:.2f} -> "
+            f"{100 * ho_a:.2f} % on held-out tests")
+
+
+def model_of(base: str, effects: list) -> models.DamperModel:
+    """The ``base`` model extended by ``effects`` in order."""
+    m = models.get_model(base)
+    for e in effects:
+        m = e.extend(m)
+    return m
+
+
+# ---------------------------------------------------------------------------------------------
+class EffectSearch:
+    """The search for the effects ``base`` lacks on one campaign (see the module docstring).
+
+    Parameters
+    ----------
+    camp : Campaign
+        The conditioned campaign.
+    base : str
+        The base model.
+    max_effects : int
+        Effects accepted at most.
+    folds : int
+        Held-out folds (see :class:`~dampfit.fitting.diagnosis.holdout.HoldOutSplitter`).
+    accuracy : float
+        Force accuracy of the bench (NRMSE, dimensionless): no effect is added below it.
+    refit_top : int
+        Best-scoring effects refitted per step.
+    progress : bool
+        Report progress on the terminal.
+    time_budget : float, optional
+        Seconds after which the search stops cleanly, saying what it did not try.
+
+    Notes
+    -----
+    :meth:`run` does the search; its state (the current fit and held-out NRMSE, the
+    findings, what is held, the history) lives on the instance, one method per part of a
+    step.
+    """
+
+    def __init__(self, camp: Campaign, base: str = "maxwell", max_effects: int = 3,
+                 folds: int = FOLDS, accuracy: float = ACCURACY, refit_top: int = 3,
+                 progress: bool = True, time_budget: float | None = None):
+        self.camp = camp
+        self.base = base
+        self.max_effects = max_effects
+        self.folds = folds
+        self.accuracy = accuracy
+        self.refit_top = refit_top
+        self.progress = progress
+        self.time_budget = time_budget
+        self.t0 = time.perf_counter()
+        self.prog = None
+        self.tests: Prepared | None = None
+        self.holdout: HoldOut | None = None
+        # the state of the search
+        self.fit: FitResult | None = None      # the current model's fit
+        self.current_ho = float("nan")          # ... and its held-out NRMSE
+        self.findings: list[Finding] = []
+        self.rejected: list[dict] = []          # named causes tried and not accepted
+        self.all_scores: list[dict] = []
+        self.history: list[dict] = []
+        self.warnings: list[str] = []
+        self.step = 0
+        self.held: dict = {}  # parameters the accepted effects hold fixed (gas preload...)
+        self.accepted: list[dict] = []  # accepted effects in order: effect, what it holds, fit
+        self.tried_named: set[str] = set()
+        self.screened_out: dict[str, tuple] = {}  # name -> (screen fit, note, gain, step)
+        self.not_tried: list[str] = []
+        # the state of one step
+        self.named: dict = {}
+        self.screened: dict[str, FitResult] = {}
+
+    # -- helpers ------------------------------------------------------------------------------
+    def over_budget(self) -> bool:
+        """Whether the time budget is spent."""
+        return self.time_budget is not None and time.perf_counter() - self.t0 > self.time_budget
+
+    def fit_model(self, model, start=None, fixed=None) -> FitResult:
+        """``model`` fitted to the prepared campaign (see :func:`identify`)."""
+        return identify(self.tests, model, start=start, fixed=fixed, progress=False)
+
+    def holdout_nrmse(self, model, start, fixed=None) -> float:
+        """The held-out NRMSE of ``model`` from ``start`` (the folds prepared once)."""
+        return self.holdout.nrmse(model, start, fixed)[0]
+
+    # -- the search ---------------------------------------------------------------------------
+    def run(self) -> Diagnosis:
+        """Diagnose the campaign.
+
+        Returns
+        -------
+        Diagnosis
+        """
+        self.t0 = time.perf_counter()
+        self.prog = Progress("diagnosing") if self.progress else None
+        model = models.get_model(self.base)
+        self.tests = prepare(self.camp)
+        fit = self.fit_model(model)
+        self.base_fit = fit
+        self.holdout = HoldOut(self.camp, self.folds, prepared=self.tests)
+        self.ho_base = self.holdout_nrmse(model, None)
+        elastic = elastic_summary(self.camp)
+        if elastic is not None:
+            return self.elastic(elastic)
+        self.wrong = describe_residual(fit)
+        self.fit, self.current_ho = fit, self.ho_base
+        self.warnings = list(fit.warnings)
+        while len(self.findings) < self.max_effects:
+            if not self.search_step():
+                break
+        if len(self.accepted) >= 2 and not self.over_budget():
+            self.joint_refit()
+        if self.not_tried:
+            self.history.append({"step": self.step, "stopped": (
+                f"time budget of {self.time_budget:g} s spent after "
+                f"{time.perf_counter() - self.t0:.0f} s: not tried: {', '.join(self.not_tried)}")})
+        if self.prog:
+            self.prog.done()
+        return self.result()
+
+    def elastic(self, elastic: str) -> Diagnosis:
+        """Nothing dissipates: a damper model can only lock its dashpot, and friction or a
+        steep law would "explain" the lock.  No damper effect is looked for; the final model
+        is what the device is, a spring (with the damping it does not show at its floor)."""
+        spring = models.get_model(ELASTIC_MODEL)
+        sfit = self.fit_model(spring)
+        ho_s = self.holdout_nrmse(spring, None)
+        if self.prog:
+            self.prog.done()
+        d = Diagnosis(base_model=self.base, base_fit=self.base_fit, base_holdout=self.ho_base,
+                      wrong=[], findings=[], final_fit=sfit, final_holdout=ho_s, scores=[],
+                      unexplained=None, warnings=list(sfit.warnings),
+                      elapsed_s=time.perf_counter() - self.t0,
+                      history=[{"step": 0, "stopped": f"an elastic element: no damper effect "
+                                                      f"is diagnosed; fitted as {ELASTIC_MODEL}"}],
+                      holdout_scheme=self.holdout.scheme)
+        d.device = elastic + (f"; as a spring: k = {sfit.values['k_gas'] / 1e6:.4g} MN/m, "
+                              f"c = {sfit.values['c']:.3g} N s/m, NRMSE "
+                              f"{100 * sfit.metrics['nrmse']:.2f} %")
+        return d
+
+    def search_step(self) -> bool:
+        """One step of the search: score, refit, judge on held-out data, accept the best.
+        False when the search stops."""
+        fit = self.fit
+        if self.current_ho < self.accuracy:
+            # within the bench's force accuracy: a further effect would fit the load cell
+            self.history.append({"step": self.step + 1, "stopped": (
+                f"held-out NRMSE {100 * self.current_ho:.2f} % is below the stated force "
+                f"accuracy {100 * self.accuracy:.2f} %")})
+            return False
+        self.step += 1
+        cands = self.candidates()
+        cand_names = {e.name for e in cands}
+        scores = score_effects(self.tests, fit, cands, self.held,
+                               extra_probes={"channel_delay": [{"delay": d}
+                                                               for d in delay_guesses(fit)]})
+        self.all_scores.append({"step": self.step, "scores": scores})
+        self.name_causes(cand_names)
+        top = self.top_effects(scores)
+        if self.prog:
+            self.prog.update(self.step, None)
+        if not top:
+            return False
+        trials = self.trials(top)
+        if not trials:
+            return False
+        trials.sort(key=lambda z: z[1].metrics["nrmse"])
+        judged = self.judge(trials)
+        # a replacement (friction for a law step) is tried again while the law stays a step:
+        # another effect (free play) may be what it needed
+        self.tried_named |= {k for k in self.named if not self.named[k].get("replaces")}
+        if not judged:
+            return False
+        if not self.choose(judged, trials, cand_names):
+            return False
+        return not self.not_tried
+
+    def candidates(self) -> list[Effect]:
+        """The catalogue's candidates for the current model (those an earlier step screened
+        out left out; for a friction device, the effects that scale the law)."""
+        cands = candidates(self.fit.model)
+        if friction_device(self.fit):
+            # the dashpot law carries next to nothing: effects that act by scaling it (valves,
+            # oil temperature) could only re-inflate it; not this device's physics
+            gone = [e.name for e in cands if e.name in LAW_SCALING]
+            cands = [e for e in cands if e.name not in LAW_SCALING]
+            if gone:
+                self.history.append({"step": self.step + 1, "not_candidates": gone, "why": (
+                    "a friction device: the dashpot law carries under 10 % of the friction, "
+                    "and these effects act by scaling it")})
+        return [e for e in cands if e.name not in self.screened_out]
+
+    def name_causes(self, cand_names: set[str]) -> None:
+        """The causes the residual description names this step (refitted whatever their
+        score); a named cause an earlier step screened out is rejected with that
+        measurement."""
+        raw_named = named_effects(self.fit, describe_residual(self.fit) if self.step > 1
+                                  else self.wrong)
+        self.named = {k: v for k, v in raw_named.items()
+                      if k in cand_names and k not in self.tried_named}
+        for k, v in raw_named.items():
+            if k in self.screened_out and k not in {r["effect"] for r in self.rejected}:
+                scr, note, gain, at = self.screened_out[k]
+                self.rejected.append(rejection(EFFECTS[k], v["reason"], self.step, scr,
+                                               self.current_ho, None,
+                                               f"screened at step {at}: {note}",
+                                               in_sample_gain=gain))
+        self.screened = {}
+
+    def screen(self, m2, eff: Effect, starts: list[dict], fixed: dict) -> FitResult | None:
+        """The effect's own parameters fitted with everything else held at the current fit's
+        values (a one- or two-parameter fit: a fraction of a full refit's cost)."""
+        hold = {**{k: v for k, v in self.fit.values.items()
+                   if k in m2.params and k not in eff.params}, **fixed}
+        return best_fit(self.tests, m2, starts, hold)
+
+    def passes(self, name: str) -> bool:
+        """A screened effect (see Effect.screen) passes when its own parameters, the model
+        held, gain SCREEN_GAIN in-sample; otherwise said and dropped."""
+        eff = EFFECTS[name]
+        if not eff.screen:
+            return True
+        fit = self.fit
+        m2 = eff.extend(fit.model)
+        fx = fixed_for(m2, self.held, eff.fixed)
+        st = [{k: v for k, v in {**fit.values, **x}.items() if k in m2.params}
+              for x in eff.start(fit.values)]
+        scr = self.screen(m2, eff, st[:1], fx)
+        gain = 0.0 if scr is None else 1.0 - scr.metrics["nrmse"] / fit.metrics["nrmse"]
+        if gain >= SCREEN_GAIN:
+            self.screened[name] = scr
+            return True
+        note = (f"{name} alone (the model held) moves the in-sample NRMSE by "
+                f"{100 * gain:+.1f} %, under half the {100 * MIN_HOLDOUT_GAIN:.0f} % an "
+                "effect must gain: not refitted in full")
+        self.history.append({"step": self.step, "screened_out": name, "why": note})
+        self.screened_out[name] = (scr, note, gain, self.step)  # not screened again later
+        if name in self.named:
+            self.rejected.append(rejection(eff, self.named[name]["reason"], self.step, scr,
+                                           self.current_ho, None, note, in_sample_gain=gain))
+        return False
+
+    def top_effects(self, scores: list[dict]) -> list[dict]:
+        """The effects refitted this step: the best-scoring ones that pass their screen (a
+        clear leader alone), and every named cause."""
+        top = []
+        for s in scores:
+            if s["score"] < MIN_SCORE or len(top) >= self.refit_top:
+                break
+            if self.passes(s["effect"]):
+                top.append(s)
+        if len(top) > 1 and top[0]["score"] > LEADER_RATIO * top[1]["score"]:
+            top = top[:1]
+        score_of = {s["effect"]: s for s in scores}
+        for k in list(self.named):
+            if k not in {s["effect"] for s in top} and k not in self.screened_out and \
+                    self.passes(k):
+                top.append(score_of.get(k, {"effect": k, "score": 0.0, "probe": None}))
+        return top
+
+    def starts_for(self, eff: Effect, m2) -> list:
+        """The starts of an effect's refit: its own, those the description named, the delays
+        the data suggest, a free play from the smallest stroke."""
+        fit = self.fit
+        if {"t_open", "x_h"} & set(eff.params):
+            return [None]  # identify() stages valve fits over its own threshold grid
+        extra = self.named.get(eff.name, {}).get("starts", [])
+        if eff.name == "channel_delay":
+            # a delay of any length the data show: from the cross-correlation of the
+            # measured force with the model's (per test and joint)
+            extra = extra + [{"delay": d} for d in delay_guesses(fit)]
+        if eff.name == "backlash":
+            # free play of any size: from the smallest stroke too (a linkage's play
+            # is millimetres, a joint's a tenth of one)
+            a_min = min(ft.amplitude for ft in self.tests)
+            extra = extra + [{"play": 0.1 * a_min}]
+        return [{k: v for k, v in {**fit.values, **st}.items() if k in m2.params}
+                for st in extra + eff.start(fit.values)]
+
+    def trials(self, top: list[dict]) -> list[tuple]:
+        """Every effect of ``top`` refitted in full: (effect, fit, score); a size the tests
+        rule out is refused and said."""
+        fit = self.fit
+        trials = []
+        for i, s in enumerate(top):
+            if self.over_budget():
+                self.not_tried += [z["effect"] for z in top[i:]]
+                break
+            eff = self.named.get(s["effect"], {}).get("effect") or EFFECTS[s["effect"]]
+            m2 = eff.extend(fit.model)
+            starts = self.starts_for(eff, m2)
+            fx = fixed_for(m2, self.held, eff.fixed, self.named.get(eff.name, {}).get("fixed", {}))
+            if eff.name in self.screened:  # from where its screen ended
+                scr = self.screened[eff.name]
+                starts = [dict(st, **{p: scr.values[p] for p in eff.params})
+                          for st in starts[:1]]
+            best = best_fit(self.tests, m2, starts[:REFIT_STARTS], fx, rank=True)
+            if best is None:
+                continue
+            why = implausible(eff.name, best.values, best.stderr, best, ref_offsets=fit.offsets)
+            if why:
+                # a size the tests rule out: refused, whatever it gains
+                self.history.append({"step": self.step, "implausible": eff.name, "why": why})
+                self.rejected.append(rejection(
+                    eff, self.named.get(eff.name, {}).get("reason", "its score ranked it"),
+                    self.step, best, self.current_ho, None, f"refused: {why}",
+                    in_sample_gain=1.0 - best.metrics["nrmse"] / fit.metrics["nrmse"]))
+                continue
+            trials.append((eff, best, s))
+        return trials
+
+    def judge(self, trials: list[tuple]) -> list[tuple]:
+        """Held-out NRMSE of the best in-sample candidates and of every named cause:
+        (held-out NRMSE, effect, fit, score)."""
+        fit = self.fit
+        judged = []
+        for j, (eff, r2, s) in enumerate(trials):
+            if j >= JUDGED and eff.name not in self.named:
+                continue
+            if self.over_budget():
+                self.not_tried.append(eff.name + " (held-out check)")
+                continue
+            nm = self.named.get(eff.name, {})
+            in_gain = 1.0 - r2.metrics["nrmse"] / fit.metrics["nrmse"]
+            if eff.name in self.named and not nm.get("replaces") and not nm.get("corroborate") \
+                    and in_gain < IN_SAMPLE_GAIN:
+                # a named cause that does not even gain in-sample what the held-out test asks
+                # of it: its gain is said, the held-out fits are spared
+                self.rejected.append(rejection(
+                    eff, nm["reason"], self.step, r2, self.current_ho, None,
+                    f"in-sample NRMSE {100 * fit.metrics['nrmse']:.2f} -> "
+                    f"{100 * r2.metrics['nrmse']:.2f} % ({100 * in_gain:+.1f} %), under half the "
+                    f"{100 * MIN_HOLDOUT_GAIN:.0f} % an effect must gain on held-out data: not "
+                    "accepted (held-out fits not run)", in_sample_gain=in_gain))
+                continue
+            if eff.name not in self.named and in_gain < IN_SAMPLE_GAIN:
+                # it cannot gain on held-out tests what it does not gain on the fitted ones
+                self.history.append({"step": self.step, "not_judged": eff.name,
+                                     "in_sample_gain": in_gain})
+                continue
+            fx = fixed_for(r2.model, self.held, eff.fixed, nm.get("fixed", {}))
+            ho = self.holdout_nrmse(r2.model, dict(r2.values), fx or None)
+            judged.append((ho, eff, r2, s))
+        return judged
+
+    def corroborated(self, z: tuple) -> bool:
+        """An effect corroborated by an independent channel: its parameter as that channel
+        says (within CORROBORATE_FACTOR) and a held-out gain of CORROBORATE_GAIN."""
+        c = self.named.get(z[1].name, {}).get("corroborate")
+        if not c or 1.0 - z[0] / self.current_ho < CORROBORATE_GAIN:
+            return False
+        got = z[2].values.get(c[0])
+        return got is not None and c[1] > 0 and \
+            1.0 / CORROBORATE_FACTOR <= got / c[1] <= CORROBORATE_FACTOR
+
+    def linear_law_holdout(self, name: str) -> float | None:
+        """Held-out NRMSE of the present model with the law's step held out of it (the law
+        made linear there, as the replacement holds it) and no friction: the physical model
+        the replacement's gain is measured against."""
+        nm = self.named[name]
+        if "ho_linear_law" not in nm:
+            fit = self.fit
+            fx = fixed_for(fit.model, self.held, nm.get("fixed", {}))
+            st = {k: v for k, v in {**fit.values, **nm["starts"][0]}.items()
+                  if k in fit.model.params}
+            try:
+                r = self.fit_model(fit.model, start=st, fixed=fx or None)
+                nm["ho_linear_law"] = self.holdout_nrmse(r.model, dict(r.values), fx or None)
+            except models.ModelError:
+                nm["ho_linear_law"] = None
+        return nm["ho_linear_law"]
+
+    def replace_ok(self, z: tuple) -> bool:
+        """A replacement (a physical element in place of the law's step) is accepted when it
+        predicts within REPLACE_TOLERANCE of the step law and gains REPLACE_GAIN over the law
+        without the step: its measured gain."""
+        if not self.named.get(z[1].name, {}).get("replaces") or \
+                z[0] > (1.0 + REPLACE_TOLERANCE) * self.current_ho:
+            return False
+        lin = self.linear_law_holdout(z[1].name)
+        return lin is not None and 1.0 - z[0] / lin >= REPLACE_GAIN
+
+    def pair_with_replacement(self, judged, eff, r2, ho):
+        """A replacement that fails alone may need the effect that wins this step: the law's
+        step imitated the friction *and* the corner a free play makes.  The physical element
+        is then judged together with the winner, against the winner on the law's step.
+        Returns (judged entry, joint fit, its held-out NRMSE) or None."""
+        named = self.named
+        for z in judged:
+            if z[1] is eff or not named.get(z[1].name, {}).get("replaces") or self.over_budget():
+                continue
+            peff, pres = z[1], z[2]
+            m3 = eff.extend(pres.model)
+            fx3 = fixed_for(m3, self.held, peff.fixed, named[peff.name].get("fixed", {}),
+                            eff.fixed)
+            st3 = {k: v for k, v in {**r2.values, **pres.values}.items() if k in m3.params}
+            try:
+                r3 = self.fit_model(m3, start=st3, fixed=fx3)
+                ho3 = self.holdout_nrmse(r3.model, dict(r3.values), fx3)
+            except models.ModelError:
+                continue
+            self.history[-1]["holdout"][f"{peff.name}+{eff.name}"] = ho3
+            if ho3 <= (1.0 + REPLACE_TOLERANCE) * ho and ho3 < z[0] and \
+                    (self.linear_law_holdout(peff.name) or 0.0) * (1.0 - REPLACE_GAIN) >= z[0]:
+                # beside the winner it predicts as the law's step does, and alone it gains
+                # over the law without the step
+                return (z, r3, ho3)
+            break
+        return None
+
+    def companion_play(self, eff, r2, ho):
+        """A replacement accepted on its own is tried at once with a free play beside it: the
+        law's step (and the friction's transition velocity that replaces it) also rounds the
+        corner a play makes, so the play's gain is measured on the physical model, with the
+        transition restarted sharp.  Returns (backlash, fit, held-out NRMSE) or None."""
+        bl = EFFECTS["backlash"]
+        m3 = bl.extend(r2.model)
+        fx3 = fixed_for(m3, self.held, eff.fixed, self.named[eff.name].get("fixed", {}))
+        a_min = min(ft.amplitude for ft in self.tests)
+        sts = [{k: v for k, v in {**r2.values, "play": pl, **ve}.items() if k in m3.params}
+               for pl in (0.1 * a_min, 0.5e-3) for ve in ({}, {"v_eps": 1e-3})]
+        r3 = best_fit(self.tests, m3, sts, fx3, rank=True)
+        if r3 is not None and not implausible("backlash", r3.values, r3.stderr, r3,
+                                              ref_offsets=r2.offsets):
+            ho3 = self.holdout_nrmse(r3.model, dict(r3.values), fx3 or None)
+            self.history[-1]["holdout"][f"{eff.name}+backlash"] = ho3
+            if 1.0 - ho3 / ho >= COMPANION_GAIN:
+                return (bl, r3, ho3)
+        return None
+
+    def choose(self, judged: list[tuple], trials: list[tuple], cand_names: set[str]) -> bool:
+        """The step's winner accepted (or not): a replacement that passes, or a corroborated
+        cause, first; the named causes not accepted said in ``rejected``.  False when
+        nothing is accepted (the search stops)."""
+        named, fit, current_ho = self.named, self.fit, self.current_ho
+        # a replacement (a physical element in place of what the base law imitates) that
+        # predicts as well is preferred to a further effect: it removes the unphysical shape;
+        # an effect corroborated by an independent channel (its parameter as that channel
+        # says, a positive held-out gain) is accepted below the usual gain
+        repl = [z for z in judged if self.replace_ok(z)]
+        judged.sort(key=lambda z: z[0])
+        regular = 1.0 - judged[0][0] / current_ho >= MIN_HOLDOUT_GAIN and \
+            judged[0][1].name not in named
+        special = repl + [z for z in judged if self.corroborated(z)]
+        if repl or (special and not regular):
+            # a replacement that passes comes first whatever else wins this step: it is the
+            # base law read for what it is (the friction the step imitated), not an addition
+            judged.remove(special[0])
+            judged.insert(0, special[0])
+        ho, eff, r2, s = judged[0]
+        gain = 1.0 - ho / current_ho
+        replacing = self.replace_ok(judged[0])
+        corrob = self.corroborated(judged[0])
+        # a corroborated cause beaten this step by a larger effect is tried again next step
+        retry = {z[1].name for z in judged if self.corroborated(z) and z[1] is not eff}
+        self.tried_named -= retry
+        self.history.append({"step": self.step, "candidates": [
+            {"effect": e.name, "nrmse": rr.metrics["nrmse"]} for e, rr, _ in trials],
+            "holdout": {e.name: h for h, e, _, _ in judged}, "holdout_before": current_ho})
+        accept = replacing or corrob or not (
+            gain < MIN_HOLDOUT_GAIN or r2.metrics["nrmse"] > IN_SAMPLE_KEEP * fit.metrics["nrmse"])
+        pair = self.pair_with_replacement(judged, eff, r2, ho) if accept and not replacing \
+            else None
+        companion = None
+        if accept and replacing and not fit.model.has("backlash") and \
+                "backlash" in cand_names and not self.over_budget():
+            companion = self.companion_play(eff, r2, ho)
+        paired = {pair[0][1].name} if pair else set()
+        for h, e, rr, _ in judged:
+            if e.name in named and not (accept and e is eff) and e.name not in retry \
+                    and e.name not in paired:
+                self.rejected.append(rejection(
+                    e, named[e.name]["reason"], self.step, rr, current_ho, h,
+                    f"held-out NRMSE {100 * current_ho:.2f} -> {100 * h:.2f} % "
+                    f"({100 * (1.0 - h / current_ho):+.1f} %), "
+                    + ("not enough to accept it" if not (accept and e is eff) and
+                       (1.0 - h / current_ho) < MIN_HOLDOUT_GAIN else
+                       f"less than {eff.name}'s")))
+        if not accept:
+            return False
+        alts = [e.name for h, e, _, _ in judged[1:]
+                if (1.0 - h / current_ho) > ALTERNATIVE_SHARE * gain]
+        alts += [e.name for e, rr, _ in trials[JUDGED:]
+                 if rr.metrics["nrmse"] < r2.metrics["nrmse"] * ALTERNATIVE_IN_SAMPLE
+                 and e.name not in alts]
+        alts = [a for a in alts if a != eff.name]  # (a named cause may be tried twice)
+        if pair:
+            self.accept_pair(pair, eff, r2, ho, s, alts)
+        else:
+            self.accept(eff, r2, ho, s, alts, replacing, corrob, companion)
+        self.held.update(eff.fixed)  # an accepted effect's held parameters stay held
+        # an earlier effect that stood in for this one (a friction for a delay or a play) goes
+        # when it no longer gains beside it
+        if len(self.accepted) >= 2 and not self.over_budget():
+            self.drop_stand_ins()
+        return True
+
+    def accept_pair(self, pair, eff, r2, ho, s, alts) -> None:
+        """A replacement and the step's winner accepted together: the replacement first (it
+        is the reading of the base law), its gain measured against the law without the step;
+        then the winner, its gain measured on top."""
+        named, fit, current_ho = self.named, self.fit, self.current_ho
+        (ho_p, peff, pres, ps), r3, ho3 = pair
+        lin = named[peff.name]["ho_linear_law"]
+        self.add_finding(peff, pres, ho_p, fit, lin, ps, extra=(
+            f"; it replaces {named[peff.name]['replaces']} (the law made linear there): "
+            f"held-out {100 * lin:.2f} % with the step held out of the law, "
+            f"{100 * ho_p:.2f} % with it ({100 * current_ho:.2f} % on the law's step), "
+            f"judged together with {eff.name}: with {eff.name} {100 * ho3:.2f} % against "
+            f"{100 * ho:.2f} % for {eff.name} on the law's step"),
+            gain_extra={"holdout_nrmse_step_law": current_ho})
+        self.add_finding(eff, r3, ho3, pres, ho_p, s, alts=[a for a in alts if a != peff.name])
+        self.held.update(named[peff.name].get("fixed", {}))
+        self.held.update(peff.fixed)
+        self.accepted.append({"effect": eff, "fixed": dict(eff.fixed), "values": dict(r2.values)})
+        self.accepted.append({"effect": peff, "fixed": {**named[peff.name].get("fixed", {}),
+                                                        **peff.fixed},
+                              "values": dict(r3.values), "replaces": True})
+        self.fit, self.current_ho = r3, ho3
+
+    def accept(self, eff, r2, ho, s, alts, replacing, corrob, companion) -> None:
+        """The step's winner accepted (with the free play tried beside a replacement, when it
+        gains)."""
+        named, fit, current_ho = self.named, self.fit, self.current_ho
+        lin = named.get(eff.name, {}).get("ho_linear_law") if replacing else None
+        self.add_finding(
+            eff, r2, ho, fit, lin if replacing else current_ho, s, alts=alts, extra=(
+                f"; it replaces {named[eff.name]['replaces']} (the law made linear there): "
+                f"held-out {100 * lin:.2f} % with the step held out of the law, "
+                f"{100 * ho:.2f} % with it ({100 * current_ho:.2f} % on the law's step)"
+                if replacing else "") + (
+                f"; corroborated by an independent channel ({named[eff.name]['corroborate'][0]}"
+                f" = {r2.values[named[eff.name]['corroborate'][0]]:.4g} against "
+                f"{named[eff.name]['corroborate'][1]:.4g} from it)" if corrob else ""),
+            gain_extra={"holdout_nrmse_step_law": current_ho} if replacing else None)
+        self.fit, self.current_ho = r2, ho
+        self.held.update(named.get(eff.name, {}).get("fixed", {}))
+        self.accepted.append({"effect": eff, "fixed": {**named.get(eff.name, {}).get("fixed", {}),
+                                                       **eff.fixed}, "values": dict(r2.values),
+                              "replaces": bool(replacing)})
+        if companion:
+            bl, r3, ho3 = companion
+            self.add_finding(bl, r3, ho3, r2, ho, {"score": 0.0}, extra=(
+                f"; tried together with {eff.name} (the law's step also rounded the corner "
+                "a play makes)"))
+            self.accepted.append({"effect": bl, "fixed": dict(bl.fixed),
+                                  "values": dict(r3.values)})
+            self.fit, self.current_ho = r3, ho3
+
+    def add_finding(self, eff, r2, ho, fit, before_ho, s, extra="", alts=(), caveats=(),
+                    gain_extra=None) -> None:
+        """A finding: ``eff`` fitted as ``r2`` (held-out NRMSE ``ho``) against ``fit`` (held-out
+        ``before_ho``), with the caveats its correlations call for."""
+        caveats = list(caveats)
+        alts = list(alts)
+        for (a, b), rho in r2.correl.items():
+            if abs(rho) < CONFOUND_RHO or not ({a, b} & set(eff.params)):
+                continue
+            mine, other = (a, b) if a in eff.params else (b, a)
+            if other in eff.params:
+                continue
+            caveats.append(f"{mine} is correlated with {other} (rho = {rho:+.2f}): these "
+                           f"tests hardly separate them" + (
+                               "; tests at other frequencies would" if len({round(
+                                   t.nominal.frequency, 2) for t in self.camp.tests}) < 3
+                               else ""))
+            alt = PARAM_EFFECT.get(other)
+            if alt and alt != eff.name and alt not in alts:
+                alts.append(alt)
+        if {"f_c_rebound", "f_c_compression"} <= set(eff.params) and \
+                not r2.model.has("backlash"):
+            caveats.append("without a free play in the model, the difference between the "
+                           "rebound and compression friction levels trades with the "
+                           "load-cell offset (only their sum is measured)")
+        params = {p: {"value": r2.values[p], "unit": r2.model.params[p].unit,
+                      "stderr": r2.stderr.get(p)} for p in eff.params
+                  if p in r2.values and p not in eff.fixed}
+        self.findings.append(Finding(
+            effect=eff.name, params=params, alternatives=alts,
+            gain={"nrmse_before": fit.metrics["nrmse"], "nrmse_after": r2.metrics["nrmse"],
+                  "holdout_nrmse_before": before_ho, "holdout_nrmse_after": ho,
+                  **(gain_extra or {})},
+            evidence=evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"],
+                              before_ho, ho) + (
+                f"; named by the residual description: {self.named[eff.name]['reason']}"
+                if eff.name in self.named else "") + extra,
+            score=s["score"], caveats=caveats))
+        self.warnings.extend(f"{eff.name}: {c}" for c in caveats)
+
+    def drop_stand_ins(self) -> None:
+        """Each earlier accepted effect refitted away, the later ones kept: an effect whose
+        removal now costs the held-out NRMSE less than ``DROP_GAIN`` stood in for a later one
+        (a friction for a delay or a free play, a stiffness asymmetry for a friction
+        asymmetry) and is dropped, with its measured gain said in ``rejected``; the model,
+        its fit, held-out NRMSE and held parameters follow."""
+        accepted, fit, current_ho = self.accepted, self.fit, self.current_ho
+        i = 0
+        while i < len(accepted) - 1 and len(accepted) >= 2:
+            gone = accepted[i]
+            rest = [a for j, a in enumerate(accepted) if j != i]
+            m = model_of(self.base, [a["effect"] for a in rest])
+            fixed = {}
+            for a in rest:
+                fixed.update(a["fixed"])
+            fixed = fixed_for(m, fixed)
+            st = {k: v for k, v in fit.values.items() if k in m.params}
+            if gone.get("replaces"):
+                # a replacement is judged against the law it replaced made physical (the step
+                # held out of it, as it holds it), never against the step again
+                fixed.update({k: v for k, v in gone["fixed"].items() if k in m.params})
+            else:
+                # what the dropped effect held goes back to the base fit's values
+                for k in gone["fixed"]:
+                    if k in m.params and k not in fixed and k in self.base_fit.values:
+                        st[k] = self.base_fit.values[k]
+            try:
+                r = self.fit_model(m, start=st, fixed=fixed or None)
+            except models.ModelError:
+                i += 1
+                continue
+            if r.metrics["nrmse"] > (1.0 + DROP_IN_SAMPLE) * fit.metrics["nrmse"] and \
+                    r.metrics["nrmse"] > ACCURACY:
+                i += 1  # clearly needed in-sample: no held-out fits spent on it
+                continue
+            ho = self.holdout_nrmse(r.model, dict(r.values), fixed or None)
+            loss = 1.0 - current_ho / ho if ho > 0 else 0.0
+            name = gone["effect"].name
+            self.history.append({"step": self.step, "drop_check": name, "holdout_without": ho,
+                                 "holdout_with": current_ho})
+            if loss >= DROP_GAIN:
+                i += 1
+                continue
+            later = ", ".join(a["effect"].name for a in accepted[i + 1:])
+            rej = rejection(gone["effect"], "it was accepted at an earlier step", self.step, r,
+                            ho, current_ho,
+                            f"dropped: beside {later} it no longer gains (held-out NRMSE "
+                            f"{100 * ho:.2f} % without it, {100 * current_ho:.2f} % with it, "
+                            f"{100 * loss:+.1f} %): it stood in for what {later} explains")
+            rej["dropped"] = True
+            self.rejected.append(rej)
+            self.findings[:] = [f for f in self.findings if f.effect != name]
+            accepted.pop(i)
+            fit, current_ho = r, ho
+        held = {}
+        for a in accepted:
+            held.update(a["fixed"])
+        self.fit, self.current_ho, self.held = fit, current_ho, held
+
+    def joint_refit(self) -> None:
+        """The final model refitted with all accepted effects together, from the last fit and
+        from starts that put each effect at its own values when it was found (its solo fit);
+        the best in cost is kept, its held-out NRMSE measured, and every finding reports its
+        final size."""
+        fit = self.fit
+        m = fit.model
+        fixed = fixed_for(m, self.held) or None
+        starts = []
+        for a in self.accepted:
+            st = dict(fit.values)
+            st.update({p: a["values"][p] for p in a["effect"].params
+                       if p in a["values"] and p in m.params})
+            if st != fit.values:
+                starts.append(st)
+        best = best_fit(self.tests, m, starts, fixed, fit)
+        ho = self.current_ho
+        if best is not fit:
+            ho = self.holdout_nrmse(best.model, dict(best.values), fixed)
+            self.history.append({"joint_refit": True, "nrmse_before": fit.metrics["nrmse"],
+                                 "nrmse_after": best.metrics["nrmse"], "holdout_after": ho})
+        for f in self.findings:
+            f.params_when_found = dict(f.params)
+            f.params = {p: {"value": best.values[p], "unit": best.model.params[p].unit,
+                            "stderr": best.stderr.get(p)} for p in f.params if p in best.values}
+        self.fit, self.current_ho = best, ho
+
+    def unexplained(self) -> str | None:
+        """What the final model leaves unexplained, when its error stays large."""
+        fit, current_ho = self.fit, self.current_ho
+        rho = fit.metrics.get("residual_lag1_autocorrelation", 0.0)
+        ins = fit.metrics["nrmse"]
+        if current_ho > UNEXPLAINED_MARGIN and ins < UNEXPLAINED_MARGIN and \
+                current_ho > PROGRAMME_RATIO * ins:
+            # the model meets every test it sees and misses the ones it does not: the tests do
+            # not overlap (constant-velocity strokes each cover one speed; a programme of a few
+            # far-apart tests) - a property of the programme, not a missing effect
+            return (
+                f"held-out NRMSE {100 * current_ho:.1f} % against {100 * ins:.2f} % in-sample: "
+                "the model meets every test it is fitted to and misses the tests it did not "
+                "see, so the tests do not cover each other's conditions (each its own speeds or "
+                f"frequencies; held out: {self.holdout.scheme}); the held-out figure measures "
+                "the test programme, not an effect the model lacks - more tests between these "
+                "would tell")
+        if current_ho > UNEXPLAINED_MARGIN or (ins > UNEXPLAINED_MARGIN and rho > UNEXPLAINED_RHO):
+            return where_unexplained(fit, current_ho, rho)
+        return None
+
+    def result(self) -> Diagnosis:
+        """The diagnosis of the search's present state."""
+        d = Diagnosis(base_model=self.base, base_fit=self.base_fit, base_holdout=self.ho_base,
+                      wrong=self.wrong, findings=self.findings, final_fit=self.fit,
+                      final_holdout=self.current_ho, scores=self.all_scores,
+                      unexplained=self.unexplained(), warnings=self.warnings,
+                      elapsed_s=time.perf_counter() - self.t0, history=self.history,
+                      holdout_scheme=self.holdout.scheme)
+        d.rejected = self.rejected
+        d.law_steps = law_degeneracy(self.fit)
+        d.device = device_summary(self.fit, self.findings)
+        return d
+
+
+# ---------------------------------------------------------------------------------------------
+def control_groups(camp: Campaign):
+    """The operating points of a campaign whose tests all carry a control input (a coil
+    current, a command voltage) at two levels or more, else None.
+
+    Parameters
+    ----------
+    camp : Campaign
+
+    Returns
+    -------
+    (str, list) or None
+        The quantity and the (input, tests) groups.
+    """
+    if not camp.tests or any(getattr(t, "control", None) is None for t in camp.tests):
+        return None
+    from dampfit.fitting.control import group_by_control
+    try:
+        quantity, groups = group_by_control(camp)
+    except Exception:  # mixed quantities: diagnosed as one device, said by the fit
+        return None
+    return (quantity, groups) if len(groups) >= 2 else None
+
+
+def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
+    """A device driven by a current or a voltage: its parameters depend on the input, so one
+    model over all operating points is no diagnosis.  The effect search runs on the operating
+    point with the most tests (the middle one of equals); the final model is then fitted at
+    every operating point and each parameter against the input
+    (:func:`fitting.control.fit_by_control`: a table, a low-order law and a plot).
+
+    Parameters
+    ----------
+    camp : Campaign
+    groups : (str, list)
+        From :func:`control_groups`.
+    **kw
+        The arguments of :func:`diagnose`.
+
+    Returns
+    -------
+    Diagnosis
+        With ``control`` and ``control_reference`` set.
+    """
+    from dampfit.fitting.control import fit_by_control
+
+    quantity, pts = groups
+    most = max(len(g) for _, g in pts)
+    cands = [(u, g) for u, g in pts if len(g) == most]
+    u_ref, ref = cands[len(cands) // 2]
+    d = diagnose(Campaign(list(ref)), by_control=False, **kw)
+    m = d.final_fit.model
+    fixed = {k: v for k, v in (d.final_fit.fixed or {}).items() if k in m.params}
+    cf = fit_by_control(camp, model=m, order=min(2, len(pts) - 1), fixed=fixed or None)
+    d.control = cf
+    d.control_reference = {"input": u_ref, "unit": cf.unit, "quantity": quantity,
+                           "tests": len(ref), "operating_points": len(pts)}
+    d.warnings.append(f"a device with a control input ({quantity}, {len(pts)} operating "
+                      f"points): the effects were searched at {u_ref:.4g} {cf.unit} "
+                      f"({len(ref)} tests); the final model {m.name} is fitted at every "
+                      "operating point (see 'control')")
+    d.warnings.extend(cf.warnings)
+    return d
+
+
+def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds: int = FOLDS,
+             accuracy: float = ACCURACY, refit_top: int = 3, progress: bool = True,
+             time_budget: float | None = None, by_control: bool = True) -> Diagnosis:
+    """Diagnose ``camp`` against the ``base`` model (see the module docstring).
+
+    Parameters
+    ----------
+    camp : Campaign
+        The conditioned campaign.
+    base : str
+        The base model (default ``maxwell``).
+    max_effects : int
+        Effects accepted at most.
+    folds : int
+        Held-out folds.
+    accuracy : float
+        Force accuracy of the bench (NRMSE, dimensionless): once the held-out NRMSE is below
+        it no further effect is added.
+    refit_top : int
+        Best-scoring effects refitted per step.
+    progress : bool
+        Report progress on the terminal.
+    time_budget : float, optional
+        Seconds: stop cleanly once they are spent, saying which candidates were not tried
+        (the findings so far stand; the final model is the last accepted one).
+    by_control : bool
+        A campaign at two or more levels of a control input goes to
+        :func:`diagnose_by_control`.
+
+    Returns
+    -------
+    Diagnosis
+    """
+    if by_control:
+        groups = control_groups(camp)
+        if groups:
+            return diagnose_by_control(camp, groups, base=base, max_effects=max_effects,
+                                       folds=folds, accuracy=accuracy, refit_top=refit_top,
+                                       progress=progress, time_budget=time_budget)
+    return EffectSearch(camp, base=base, max_effects=max_effects, folds=folds,
+                        accuracy=accuracy, refit_top=refit_top, progress=progress,
+                        time_budget=time_budget).run()
