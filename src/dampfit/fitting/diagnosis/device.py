@@ -18,6 +18,18 @@ def _force(f: float) -> str:
     return f"{f / 1e3:.3g} kN" if abs(f) >= 1e3 else f"{f:.3g} N"
 
 def friction_levels(values: dict) -> tuple[float, float] | None:
+    """The dry-friction levels of fitted values (one level, or one per direction).
+
+    Parameters
+    ----------
+    values : dict
+        Fitted values.
+
+    Returns
+    -------
+    (float, float) or None
+        Rebound and compression friction levels [N]; None without friction in the model.
+    """
     if "f_c_rebound" in values:
         return values["f_c_rebound"], values["f_c_compression"]
     if "f_c" in values:
@@ -26,7 +38,16 @@ def friction_levels(values: dict) -> tuple[float, float] | None:
 
 
 def friction_device(fit: FitResult) -> bool:
-    """Dry friction in the model and a dashpot law that carries under a tenth of it."""
+    """Dry friction in the model and a dashpot law that carries under a tenth of it.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    bool
+    """
     lv = friction_levels(fit.values)
     if lv is None or min(lv) <= 0:
         return False
@@ -40,7 +61,17 @@ ELASTIC_MODEL = "dashpot+linear+gas_spring"   # what an elastic element is fitte
 def elastic_summary(camp) -> str | None:
     """What the device is when nothing in it dissipates (a spring, the rig's own stiffness, a
     bushing without loss): every test's first-harmonic loss angle under 2 deg.  None when any
-    test dissipates, or a test has no first harmonic."""
+    test dissipates, or a test has no first harmonic.
+
+    Parameters
+    ----------
+    camp : Campaign
+
+    Returns
+    -------
+    str or None
+        What the device is, in words.
+    """
     from dampfit.bench.characteristics import characteristics
 
     rows = [characteristics(t) for t in camp.tests]
@@ -66,7 +97,19 @@ def elastic_summary(camp) -> str | None:
 
 def device_summary(fit: FitResult, findings: list) -> str | None:
     """What the device is when it is not a hydraulic damper: friction found and the viscous
-    law carrying little force at the test speeds (a friction damper, a band brake)."""
+    law carrying little force at the test speeds (a friction damper, a band brake).
+
+    Parameters
+    ----------
+    fit : FitResult
+        The final fit.
+    findings : list of Finding
+        The accepted findings.
+
+    Returns
+    -------
+    str or None
+    """
     if not any(f.effect == "friction" for f in findings):
         return None
     lv = friction_levels(fit.values)

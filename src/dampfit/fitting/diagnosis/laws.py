@@ -25,7 +25,19 @@ def law_degeneracy(fit: FitResult) -> list[dict]:
     """Sides of a fitted bilinear law that have become a step at v = 0: a knee below 2 mm/s
     (or below a fifth of the slowest test's peak velocity) with c1 more than ten times c2.
     Physically that is no valve: it is a force of c1 v_knee that appears as soon as the piston
-    moves, whatever the speed - dry friction imitated by the dashpot law."""
+    moves, whatever the speed - dry friction imitated by the dashpot law.
+
+    Parameters
+    ----------
+    fit : FitResult
+        A fit whose model has a bilinear law (c1 [N s/m], v_knee [m/s], c2 [N s/m] per side).
+
+    Returns
+    -------
+    list of dict
+        Per degenerate side: side, step_n [N], v_knee_mms [mm/s], c1_ns_per_m, c2_ns_per_m
+        [N s/m], growth_to_top (dimensionless), v_top_mms [mm/s].
+    """
     v = fit.values
     out = []
     # "far below the test speeds": 2 mm/s, or a fifth of the slowest test's peak velocity (a
@@ -56,7 +68,18 @@ def law_shape_evidence(fit: FitResult) -> dict | None:
     law at the same points.  Evidence when the power law follows the points (within 3 % RMS,
     about their scatter), at least twice as closely as the base law, which misses them by
     more than 2 % RMS.  (A valve that opens spreads the points: no law follows them, and the
-    valve is the cause to look for, not the law.)"""
+    valve is the cause to look for, not the law.)
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    dict or None
+        reason (words), start (power-law starting values c [N (s/m)^n], n), base_rms_pct and
+        power_rms_pct [% RMS]; None when there is no such evidence.
+    """
     from dampfit.models.simulation import quasi_static_force
 
     from dampfit.fitting.identify import peak_force_points
@@ -93,7 +116,18 @@ def law_shape_evidence(fit: FitResult) -> dict | None:
 def base_law_questions(fit: FitResult) -> list[dict]:
     """Fitted values that say something about the physics rather than fit it: a law
     coefficient on its bound, a series stiffness the tests cannot measure; in the words of
-    ``describe_residual``."""
+    ``describe_residual``.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    list of dict
+        Entries of the JSON's ``wrong`` (text, tests, magnitude_n [N], where, and ``bound`` or
+        ``unidentified``).
+    """
     out = []
     v = fit.values
     steps = {d["side"] for d in law_degeneracy(fit)}
@@ -140,7 +174,17 @@ def base_law_questions(fit: FitResult) -> list[dict]:
 
 
 def degeneracy_findings(fit: FitResult) -> list[dict]:
-    """The degenerate law in the words of ``describe_residual``."""
+    """The degenerate law in the words of ``describe_residual``.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    list of dict
+        Entries of the JSON's ``wrong``, each with its ``law_step`` (see :func:`law_degeneracy`).
+    """
     out = []
     for d in law_degeneracy(fit):
         out.append({
@@ -160,7 +204,19 @@ def degeneracy_findings(fit: FitResult) -> list[dict]:
 
 def law_force_max(fit: FitResult) -> tuple[float, float]:
     """The largest force the fitted dashpot law carries up to the top test speed, and that
-    speed."""
+    speed.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    force : float
+        The largest |F| of the law [N].
+    v_top : float
+        The top test speed [m/s].
+    """
     spec = fit.model.compile(fit.values)
     law = models.kernel.LAW_FUNCTIONS[spec.law_type]
     lp = spec.law_params

@@ -32,7 +32,22 @@ def named_effects(fit: FitResult, wrong: list[dict]) -> dict[str, dict]:
     """Effects that the description of the residual names as causes, with the reason and
     starting values from what was measured: they are always refitted and their held-out gain
     measured, whatever their score (an independent channel, or the base law's own shape, is
-    evidence the score test does not see)."""
+    evidence the score test does not see).
+
+    Parameters
+    ----------
+    fit : FitResult
+        The current fit.
+    wrong : list of dict
+        Its residual description (:func:`describe_residual`).
+
+    Returns
+    -------
+    dict
+        By effect name: reason (words), starts (list of dicts of SI values), and where it
+        applies ``fixed`` (held values), ``effect`` (a tailored Effect), ``replaces`` (what it
+        replaces) or ``corroborate`` (parameter, the independent channel's value).
+    """
     out: dict[str, dict] = {}
     steps = [w["law_step"] for w in wrong if "law_step" in w]
     if steps:
@@ -110,7 +125,18 @@ def test_scales(fit: FitResult) -> dict | None:
     everywhere; factors spreading by more than 1.5 between tests mean the campaign holds
     several settings (band tensions, valves, dampers), which no single card describes (on the
     base model an unmodelled valve spreads them too: the iFSD demo's Maxwell fit runs from
-    0.71 to 1.82)."""
+    0.71 to 1.82).
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    dict or None
+        An entry of ``wrong`` with ``scale_spread`` (min, max, per_test; dimensionless), or None
+        when the factors do not spread.
+    """
     ks = []
     for ft, sim in zip(fit.tests, fit.sims):
         m = ft.mask
@@ -139,7 +165,16 @@ def loop_parting(fit: FitResult) -> list[tuple[str, str, float, float]]:
     """F-v hysteresis the model does not reproduce: per test and direction, the mean measured
     force on the decelerating half minus that on the accelerating half (above 0.3 of the
     test's peak speed), less the same for the simulation.  Returns (test, side, gap beyond
-    the model's [N], peak force [N]) where it exceeds HYSTERESIS_SHARE of the peak force."""
+    the model's [N], peak force [N]) where it exceeds HYSTERESIS_SHARE of the peak force.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    list of tuple
+    """
     out = []
     for ft, sim in zip(fit.tests, fit.sims):
         m = ft.mask
@@ -163,7 +198,21 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
     """Where the final model's residual is, when it stays large: the tests that carry it, the
     part of the cycle and the quadrant of the F-v plane where it concentrates (with its share
     of the residual energy), and whether the two branches of the loop part at equal speed (F-v
-    hysteresis that no element of the model produces)."""
+    hysteresis that no element of the model produces).
+
+    Parameters
+    ----------
+    fit : FitResult
+        The final fit.
+    holdout : float
+        Its held-out NRMSE (dimensionless).
+    rho : float
+        Lag-1 autocorrelation of its residual.
+
+    Returns
+    -------
+    str
+    """
     tot = 0.0
     per_test = []
     quad = {"rebound, accelerating": 0.0, "rebound, decelerating": 0.0,
@@ -220,7 +269,18 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
 
 
 def describe_residual(fit: FitResult) -> list[dict]:
-    """Plain-language findings about where the fitted model departs from the measurement."""
+    """Plain-language findings about where the fitted model departs from the measurement.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    list of dict
+        The JSON's ``wrong``: text, tests, magnitude_n [N], where, and per kind its data
+        (percent_of_peak, law_step, law_shape, hysteresis, percent_per_k...).
+    """
     out = []
     rows = []
     for ft, s, pt in zip(fit.tests, fit.sims, fit.per_test):
@@ -290,7 +350,22 @@ def describe_residual(fit: FitResult) -> list[dict]:
 
 
 def cycle_energies(ft, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Loop work of every whole evaluated cycle (J) and the cycle's mean temperature (K)."""
+    """Loop work of every whole evaluated cycle (J) and the cycle's mean temperature (K).
+
+    Parameters
+    ----------
+    ft : FitTest
+        A prepared test.
+    force : numpy.ndarray
+        Force over the test's record [N] (measured or simulated).
+
+    Returns
+    -------
+    work : numpy.ndarray
+        Loop work per cycle [J] (empty without a temperature channel).
+    temperature : numpy.ndarray
+        Mean temperature per cycle [K].
+    """
     if ft.temperature is None:
         return np.zeros(0), np.zeros(0)
     W, T = [], []
@@ -304,7 +379,20 @@ def cycle_energies(ft, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def temperature_trends(fit: FitResult, everything: bool = False) -> list[dict]:
     """Tests whose measured loop work drifts with the temperature channel while the fitted
     model's does not: the signature of thermal fade, stated in %/K.  With ``everything``, also
-    the tests whose temperature changed by more than 5 K without such a drift (said so)."""
+    the tests whose temperature changed by more than 5 K without such a drift (said so).
+
+    Parameters
+    ----------
+    fit : FitResult
+    everything : bool
+        Also the tests whose temperature changed without a drift.
+
+    Returns
+    -------
+    list of dict
+        Entries of ``wrong`` (and of the JSON's ``temperature``): percent_per_k [%/K],
+        temperature_range_c [degC], correlation, fade.
+    """
     out = []
     for ft, s in zip(fit.tests, fit.sims):
         Wm, T = cycle_energies(ft, ft.force)
@@ -345,7 +433,18 @@ PRESSURE_UNITS = {"psi": 6894.757, "bar": 1e5, "kpa": 1e3, "mpa": 1e6}
 
 
 def gas_pressure_of(name: str) -> float | None:
-    """A gas pressure written in a file or test name (``..._150psi``, ``20bar``), in Pa."""
+    """A gas pressure written in a file or test name (``..._150psi``, ``20bar``), in Pa.
+
+    Parameters
+    ----------
+    name : str
+        A file or test name.
+
+    Returns
+    -------
+    float or None
+        The pressure [Pa], None unless exactly one is written.
+    """
     import re
     from pathlib import Path as _P
 
@@ -362,7 +461,19 @@ def static_forces(fit: FitResult) -> dict:
     profiled per-test offset.  It is the gas force p A_rod plus any load-cell zero error, and
     one test cannot tell the two apart.  When the tests' names carry different gas pressures,
     a line through static force against pressure separates them: the slope is -A_rod (the gas
-    pushes the rod out, a compressive force), the intercept the zero error."""
+    pushes the rod out, a compressive force), the intercept the zero error.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    dict
+        The JSON's ``static_force``: tests (static_force_n [N], stderr_n, gas_pressure_pa [Pa]),
+        gas_fit (slope [N/Pa], zero_error_n [N], area_m2 [m^2], rod_diameter_mm [mm]...) or
+        None, and text.
+    """
     rows = []
     for ft in fit.tests:
         p = gas_pressure_of(ft.source or ft.name) or gas_pressure_of(ft.name)

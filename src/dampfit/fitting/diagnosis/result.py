@@ -14,6 +14,27 @@ class DiagnosisError(ValueError):
 
 @dataclass
 class Finding:
+    """An effect the search accepted.
+
+    Attributes
+    ----------
+    effect : str
+        The catalogue's name of the effect.
+    params : dict
+        Its parameters in the final joint fit: value (SI), unit, stderr.
+    alternatives : list of str
+        Effects that explain the residual about as well.
+    gain : dict
+        nrmse_before, nrmse_after, holdout_nrmse_before, holdout_nrmse_after (dimensionless).
+    evidence : str
+        Why, in words.
+    score : float
+        Its score-test score (share of the residual, 0..1).
+    caveats : list of str
+    params_when_found : dict or None
+        Its parameters when it was accepted.
+    """
+
     effect: str
     params: dict
     alternatives: list[str]
@@ -27,6 +48,11 @@ class Finding:
 
 @dataclass
 class Diagnosis:
+    """The diagnosis of a campaign: the base fit, what is wrong, the findings, the final fit
+    and their held-out NRMSE (dimensionless), the search's scores and history, what was
+    rejected, what the device is; :meth:`to_dict` is the JSON of ``dampfit diagnose``,
+    :meth:`report` its text."""
+
     base_model: str
     base_fit: FitResult
     base_holdout: float
@@ -95,6 +121,20 @@ class Diagnosis:
 
 
 def diagnosis_document(d: Diagnosis) -> dict:
+    """The JSON document of ``dampfit diagnose`` (its keys are a contract).
+
+    Parameters
+    ----------
+    d : Diagnosis
+
+    Returns
+    -------
+    dict
+        base_model, base_metrics, holdout, wrong, findings, final_model, final_params,
+        final_metrics, scores, stopped, static_force, temperature, unexplained, rejected, device,
+        control, control_reference, warnings, elapsed_s [s]; NRMSE values are dimensionless,
+        parameters in SI units with their unit.
+    """
     def params_of(fit):
         out = fit.params_json()
         for k, v in fit.offsets.items():

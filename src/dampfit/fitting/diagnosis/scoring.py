@@ -22,7 +22,24 @@ def _parts(fitter: Fitter, values: dict) -> list[np.ndarray]:
 
 def base_jacobian(fitter: Fitter, values: dict, names: list[str], r: np.ndarray) -> np.ndarray:
     """Columns d r / d log(p) of the (offset-profiled, weighted) residual for the fitted
-    parameters, by forward differences: the directions the base model can already move in."""
+    parameters, by forward differences: the directions the base model can already move in.
+
+    Parameters
+    ----------
+    fitter : Fitter
+        A fitter of the base model on the prepared tests.
+    values : dict
+        The base fit's values (SI units).
+    names : list of str
+        The fitted parameters.
+    r : numpy.ndarray
+        The weighted residual at ``values`` (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray
+        One column per parameter the model accepts a step of.
+    """
     cols = []
     for n in names:
         v = values[n]
@@ -38,7 +55,17 @@ def base_jacobian(fitter: Fitter, values: dict, names: list[str], r: np.ndarray)
 def delay_guesses(fit: FitResult) -> list[float]:
     """Channel delays the data suggest: the joint cross-correlation lag of the measured force
     against the model's, and the median of the per-test lags (see
-    :func:`fitting.sanity.delay_from_xcorr`); lags under 0.2 ms are left to the usual start."""
+    :func:`fitting.sanity.delay_from_xcorr`); lags under 0.2 ms are left to the usual start.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    list of float
+        Delays [s].
+    """
     xc = delay_from_xcorr(fit)
     per = sorted(xc["per_test"].values())
     out = []
@@ -53,7 +80,26 @@ def score_effects(camp_tests, fit: FitResult, cands: list[Effect],
     """Score test (Lagrange multiplier form) of every candidate effect against the residual of
     ``fit``: the probe's change of the residual, projected off the directions the base model's
     own parameters span (what a refit of the base could absorb anyway), and the share of the
-    residual that the best positive multiple of that projection removes."""
+    residual that the best positive multiple of that projection removes.
+
+    Parameters
+    ----------
+    camp_tests : Prepared
+        The prepared campaign.
+    fit : FitResult
+        The current fit.
+    cands : list of Effect
+        The candidates.
+    held : dict, optional
+        Parameters held fixed (not among the directions projected off).
+    extra_probes : dict, optional
+        Further probes by effect name (e.g. delays from the data).
+
+    Returns
+    -------
+    list of dict
+        effect, score (share of the residual energy, 0..1), probe; best first.
+    """
     base_vals = dict(fit.values)
     with Fitter(fit.model, camp_tests, threads=2, h_max=fit.h_max) as f0:
         r = np.concatenate(_parts(f0, base_vals))
