@@ -15,7 +15,18 @@ from dampfit.models.frequency import first_harmonic
 def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
     """(peak velocity, rebound force, compression force, frequency) at mid-stroke, per test
     (the load-cell offset is still in the forces: small against peak forces, and the fit
-    profiles it out)."""
+    profiles it out).
+
+    Parameters
+    ----------
+    tests : list of FitTest
+        Prepared tests.
+
+    Returns
+    -------
+    list of tuple
+        (v [m/s], F_rebound [N], F_compression [N], f [Hz]).
+    """
     out = []
     for ft in tests:
         m = ft.mask
@@ -31,7 +42,20 @@ def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
 
 def whole_cycles(ft: FitTest, closed: bool = False, min_samples: int = 8) -> list[np.ndarray]:
     """Sample indices of every whole evaluated cycle of a test (``closed``: with the first
-    sample of the next cycle, so that a loop integral closes)."""
+    sample of the next cycle, so that a loop integral closes).
+
+    Parameters
+    ----------
+    ft : FitTest
+    closed : bool
+    min_samples : int
+        Samples a cycle needs.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Index arrays into the test's record.
+    """
     idx = np.flatnonzero(ft.mask)
     if len(idx) < min_samples:
         return []
@@ -52,7 +76,18 @@ def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, f
     and the piston velocity equals the driven velocity: (v(t_Fmax), F_max) lies on the law of a
     Maxwell element at any frequency, where the force at peak velocity (mid-stroke) is far below
     it once the loop is elastic (w c / k near 1).  Returned as (v, F_rebound, nan, f) and
-    (v, nan, F_compression, f) in the form of :func:`peak_points`."""
+    (v, nan, F_compression, f) in the form of :func:`peak_points`.
+
+    Parameters
+    ----------
+    tests : list of FitTest
+        Prepared tests.
+
+    Returns
+    -------
+    list of tuple
+        (v [m/s], F_rebound [N] or nan, F_compression [N] or nan, f [Hz]).
+    """
     out = []
     for ft in tests:
         v = ft.dxdt()
@@ -75,7 +110,18 @@ def peak_force_points(tests: list[FitTest]) -> list[tuple[float, float, float, f
 def bilinear_start(points) -> dict[str, float]:
     """c1, v_knee, c2 per direction from peak force vs peak velocity (lowest frequency at each
     velocity: the most quasi-static).  Least squares of F = c1 min(v, vk) + c2 max(v - vk, 0)
-    over a grid of knee velocities."""
+    over a grid of knee velocities.
+
+    Parameters
+    ----------
+    points : list of tuple
+        (v [m/s], F_rebound [N], F_compression [N], f [Hz]), nan where a side is absent.
+
+    Returns
+    -------
+    dict
+        c1_* [N s/m], v_knee_* [m/s], c2_* [N s/m] of the sides the points have.
+    """
     by_v = {}
     for v, fr, fc, f in points:
         key = (round(v, 4), math.isnan(fr), math.isnan(fc))
@@ -114,7 +160,18 @@ def bilinear_start(points) -> dict[str, float]:
 
 
 def stiffness_start(tests: list[FitTest]) -> float | None:
-    """k_s = 1 / Re(1/K*) of the fastest test (a Maxwell element: 1/K* = 1/k_s + 1/(i w c))."""
+    """k_s = 1 / Re(1/K*) of the fastest test (a Maxwell element: 1/K* = 1/k_s + 1/(i w c)).
+
+    Parameters
+    ----------
+    tests : list of FitTest
+        Prepared tests.
+
+    Returns
+    -------
+    float or None
+        k_s [N/m]; None without a first harmonic or with a non-positive real part.
+    """
     ft = max(tests, key=lambda t: t.frequency)
     m = ft.mask
     try:
@@ -128,7 +185,20 @@ def stiffness_start(tests: list[FitTest]) -> float | None:
 def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float, float, float]]:
     """A force-velocity characteristic from every evaluated sample: per test the median force
     (about the test's mean) in velocity bins, rebound and compression; returned in the form of
-    :func:`peak_points` so that one test, which sweeps 0..v_peak, gives a whole curve."""
+    :func:`peak_points` so that one test, which sweeps 0..v_peak, gives a whole curve.
+
+    Parameters
+    ----------
+    tests : list of FitTest
+        Prepared tests.
+    bins : int
+        Velocity bins per test.
+
+    Returns
+    -------
+    list of tuple
+        (v [m/s], F_rebound [N], F_compression [N], f [Hz]).
+    """
     out = []
     for ft in tests:
         m = ft.mask
@@ -145,6 +215,20 @@ def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float,
 
 
 def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str, float]:
+    """Starting values of ``model`` read off the data: the law from the peak-force points
+    (or the whole sweep when they give too few speeds), the series stiffness from the
+    fastest test's complex stiffness.
+
+    Parameters
+    ----------
+    model : DamperModel
+    tests : list of FitTest
+
+    Returns
+    -------
+    dict
+        Starting values by parameter name (SI units), clipped to the parameters' bounds.
+    """
     start: dict[str, float] = {}
     pts = peak_force_points(tests)
     if len({round(p[0], 4) for p in pts}) < 6:  # too few velocities: use the whole sweep
@@ -172,7 +256,19 @@ def starting_values(model: models.DamperModel, tests: list[FitTest]) -> dict[str
 
 
 def valve_starts(model, base: dict[str, float]) -> list[dict[str, float]]:
-    """A small grid of starts for the valve thresholds (multi-start)."""
+    """A small grid of starts for the valve thresholds (multi-start).
+
+    Parameters
+    ----------
+    model : DamperModel
+    base : dict
+        The other parameters' starting values.
+
+    Returns
+    -------
+    list of dict
+        ``base`` with every combination of t_open [s] / x_h [m] and force ratio of the grid.
+    """
     starts = [dict(base)]
     if model.has("fsd_bypass"):
         starts = [{**s, "t_open": t, "force_ratio": r} for s in starts
@@ -184,11 +280,34 @@ def valve_starts(model, base: dict[str, float]) -> list[dict[str, float]]:
 
 
 def model_ratio_name(model, element: str) -> str:
+    """The name of a by-pass element's force ratio in ``model`` (a model with both valves
+    names the position by-pass's ``position_bypass_force_ratio``).
+
+    Parameters
+    ----------
+    model : DamperModel
+    element : str
+        ``"position_bypass"`` or ``"fsd_bypass"``.
+
+    Returns
+    -------
+    str
+    """
     return "force_ratio" if "position_bypass_force_ratio" not in model.params else \
         ("position_bypass_force_ratio" if element == "position_bypass" else "force_ratio")
 
 
 def valve_names(model) -> list[str]:
+    """The varied valve parameters of ``model`` (fitted in stages by ``identify``).
+
+    Parameters
+    ----------
+    model : DamperModel
+
+    Returns
+    -------
+    list of str
+    """
     return [p.name for p in model.params if p.vary and p.name in
             ("t_open", "x_h", "force_ratio", "position_bypass_force_ratio")]
 
