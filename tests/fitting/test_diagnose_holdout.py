@@ -10,7 +10,7 @@ from dampfit.bench.campaign import Campaign, Excitation, Test
 from dampfit.fitting.diagnosis import DiagnosisError, HoldOut, HoldOutSplitter, holdout_splits
 from dampfit.fitting.diagnosis.search import EffectSearch, fixed_for, rejection
 from dampfit.fitting.effects import EFFECTS
-from dampfit.fitting.identify import FitError, prepare
+from dampfit.fitting.identify import FitError, identify, prepare
 from dampfit import models
 
 
@@ -161,3 +161,16 @@ def test_effect_search_pieces_without_a_fit():
     assert r["text"] == "friction was tried because a step: measured"
     assert rejection(EFFECTS["friction"], "x", 1, None, 0.2, None, "y",
                      in_sample_gain=0.01)["holdout_gain"] is None
+
+
+def test_identify_on_prepared_tests_is_identify_on_the_campaign():
+    """The diagnosis prepares once and fits the prepared tests: the same fit as from the
+    campaign (a linear dashpot, c = 1e4 N s/m, recovered)."""
+    camp = campaign(3)
+    a = identify(camp, "dashpot+linear", progress=False)
+    b = identify(prepare(camp), "dashpot+linear", progress=False)
+    assert a.values == b.values and a.metrics == b.metrics
+    assert b.values["c"] == pytest.approx(1e4, rel=5e-3)  # (decimated after a low-pass)
+    # prepared at other points per cycle: prepared again from its campaign
+    c = identify(prepare(camp, 50), "dashpot+linear", progress=False)
+    assert [ft.n for ft in c.tests] == [ft.n for ft in a.tests]

@@ -298,6 +298,9 @@ class EffectSearch:
         self.prog = None
         self.tests: Prepared | None = None
         self.holdout: HoldOut | None = None
+        self.base_fit: FitResult | None = None  # the base model's fit, its held-out NRMSE
+        self.ho_base = float("nan")
+        self.wrong: list[dict] = []             # the base fit's residual described
         # the state of the search
         self.fit: FitResult | None = None      # the current model's fit
         self.current_ho = float("nan")          # ... and its held-out NRMSE
