@@ -17,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from dampfit.bench.ingest import ingest
-from dampfit.fitting.diagnose import diagnose, diagnosis_document
+from dampfit.fitting.diagnosis import diagnose, diagnosis_document
 from tests.fitting import independent as ind
 from tests.fitting.test_diagnose_pairs import PAIRS
 

@@ -54,16 +54,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _user_errors() -> tuple:
     """The exceptions that mean bad input (exit 2, one line, no traceback): every subclass of
-    :class:`dampfit.common.errors.InputError`, and OSError (missing, unwritable, disk full).
-    The fitting modules' own are taken from the modules already loaded (nothing heavy is
-    imported just to name an error class) until they too derive from InputError."""
-    errs = [InputError, OSError]
-    for mod, name in (("dampfit.fitting.identify", "FitError"),
-                      ("dampfit.fitting.diagnose", "DiagnosisError")):
-        m = sys.modules.get(mod)
-        if m is not None:
-            errs.append(getattr(m, name))
-    return tuple(errs)
+    :class:`dampfit.common.errors.InputError` (the user errors of every layer derive from it,
+    so nothing heavy is imported here just to name an error class), and OSError (missing,
+    unwritable, disk full)."""
+    return (InputError, OSError)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -207,7 +207,7 @@ def static_force_figure(static: dict):
 
 def temperature_figure(fit, trends: list[dict]):
     """Measured over simulated energy per cycle against the temperature channel."""
-    from dampfit.fitting.diagnose import cycle_energies
+    from dampfit.fitting.diagnosis import cycle_energies
 
     names = {n for tr in trends for n in tr["tests"]}
     plt = _plt()
