@@ -34,3 +34,27 @@ def test_conditioning_warnings_carry_their_kind(tmp_path):
     kinds = {kind_of(w) for w in camp.warnings}
     assert "ingest.sign" in kinds and "ingest.gaps" in kinds, camp.warnings
     assert all(k in KINDS for k in kinds)
+
+
+def test_a_fit_says_what_each_warning_is_about_and_the_card_keeps_it(tmp_path):
+    """One test frequency: the series stiffness is not identifiable; the fit's JSON and the
+    card carry the kind beside each sentence, and acceptance reads the kind, not the prose."""
+    import numpy as np
+
+    from dampfit.bench.condition import condition_records
+    from dampfit.bench.record import RawRecord
+    from dampfit.fitting.identify import identify
+    from dampfit.models import simulate
+
+    t = np.arange(0, 6, 1e-3)
+    x = 0.005 * np.sin(2 * np.pi * 2.0 * t)
+    f = simulate("maxwell", None, t, x) + np.random.default_rng(0).normal(0, 5, len(t))
+    camp = condition_records([RawRecord("one.csv", t, {"displacement": x, "force": f})])
+    res = identify(camp, "maxwell", progress=False)
+    doc = res.to_dict()
+    assert len(doc["warning_kinds"]) == len(doc["warnings"])
+    assert "fit.single_frequency" in doc["warning_kinds"]
+    card = res.card([])
+    fit = card.provenance["fit"]
+    assert fit["warning_kinds"] == [kind_of(w) for w in res.warnings]
+    assert all(k in KINDS for k in fit["warning_kinds"])

@@ -224,8 +224,11 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                      f"was identified from ({rng[0] * 1e3:.4g} to {rng[1] * 1e3:.4g} mm/s): "
                      "extrapolated from its law (marked extrapolated)")
     if card is not None:
-        for w in (card.provenance.get("fit") or {}).get("warnings") or []:
-            if "not identified" in w:
+        fit = card.provenance.get("fit") or {}
+        # the kinds say which of the fit's warnings matter here (a card of an older version
+        # has none: its warnings are not read as prose)
+        for w, k in zip(fit.get("warnings") or [], fit.get("warning_kinds") or []):
+            if k in ("fit.not_identified", "fit.singular", "fit.on_bound", "fit.single_frequency"):
                 notes.append(f"the card's fit: {w}")
     allp = [p["pass"] for p in out_pts] + [s["pass"] for s in stiff] + [c["pass"] for c in limits]
     return {"spec": spec.name, "verdict": "pass" if allp and all(allp) else "fail",

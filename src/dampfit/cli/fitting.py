@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from dampfit import models  # lazy (models/__init__.py): nothing heavy is loaded until a command needs it
+from dampfit.common.notes import Note
 from dampfit.cli.bench import add_ingest_flags, ingest_options
 from dampfit.common.output import refuse_existing
 from dampfit.cli.util import UserError, emit_json, say
@@ -76,7 +77,8 @@ def cmd_fit(args) -> int:
         try:
             ci = res.conf_interval()
         except Exception as exc:  # lmfit raises plain errors when a profile cannot be traced
-            res.warnings.append(f"confidence intervals could not be computed: {exc}")
+            res.warnings.append(Note("fit.singular",
+                                     f"confidence intervals could not be computed: {exc}"))
     doc = res.to_dict(camp.warnings, _time.perf_counter() - t0)
     for name, d in ci.items():
         if name in doc["params"]:

@@ -27,7 +27,8 @@ KINDS = {
     "ingest.control": "a control input given and found in the file disagree",
     "ingest.names": "test names: duplicates numbered, or a manifest that differs",
     # diagnosis
-    "diagnosis.note": "a remark of the diagnosis",
+    "diagnosis.caveat": "a caveat of an accepted effect (its size, what it may stand in for)",
+    "diagnosis.control": "the diagnosis of a device with a control input",
     "other": "not classified",
 }
 

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from dampfit import models
+from dampfit.common.notes import Note, kind_of
 from dampfit.bench.campaign import Campaign, Test
 from dampfit.models.control import QUANTITY_UNIT, ControlLaw, ParamLaw
 
@@ -294,8 +295,9 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
     quantity, groups = group_by_control(campaign)
     warnings = []
     if len(groups) < 2:
-        warnings.append(f"one operating point only ({groups[0][0]:.4g} "
-                        f"{QUANTITY_UNIT[quantity]}): the parameters are constant in the law")
+        warnings.append(Note("fit.control", f"one operating point only ({groups[0][0]:.4g} "
+                             f"{QUANTITY_UNIT[quantity]}): the parameters are constant in the "
+                             "law"))
     fits = []
     for u, tests in groups:
         sub = Campaign(list(tests))
@@ -305,7 +307,7 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
         spread = max(t.control.spread for t in tests)
         fits.append(GroupFit(u, spread, [t.name for t in tests], res))
         for w in res.warnings:
-            warnings.append(f"at {u:.4g} {QUANTITY_UNIT[quantity]}: {w}")
+            warnings.append(Note(kind_of(w), f"at {u:.4g} {QUANTITY_UNIT[quantity]}: {w}"))
     names = [p.name for p in m.damper_params if p.vary and p.name not in (fixed or {})]
     us = [g.value for g in fits]
     laws = {}

@@ -33,6 +33,7 @@ import numpy as np
 
 from dampfit import models
 from dampfit.bench.campaign import Campaign
+from dampfit.common.notes import Note
 from dampfit.common.progress import Progress
 from dampfit.fitting.errors import FitError
 from dampfit.fitting.prepare import FitTest, Prepared, as_prepared, prepare
@@ -242,20 +243,23 @@ class Fitter:
                     correl[tuple(sorted((k, k2)))] = float(c)
         if not res.errorbars:
             names = unidentified(res)
-            warnings.append("standard errors could not be estimated (singular Jacobian): "
+            warnings.append(Note("fit.singular", "standard errors could not be estimated "
+                                 "(singular Jacobian): "
                             + (f"{', '.join(names)} not identified by these tests (the "
                                "directions of parameter space the residual does not see)"
                                if names else
-                               "some parameters are not identified by these tests"))
+                               "some parameters are not identified by these tests")))
         for (a, b), c in sorted(correl.items(), key=lambda kv: -abs(kv[1])):
             if abs(c) > 0.95:
-                warnings.append(f"{a} and {b} are correlated (rho = {c:+.3f}): not identified "
-                                f"separately by these tests; {_hint(a, b)}")
+                warnings.append(Note("fit.not_identified",
+                                     f"{a} and {b} are correlated (rho = {c:+.3f}): not "
+                                     f"identified separately by these tests; {_hint(a, b)}"))
         for k, p in res.params.items():
             if p.vary and (math.isclose(p.value, p.min, rel_tol=1e-6, abs_tol=1e-12)
                            or math.isclose(p.value, p.max, rel_tol=1e-6)):
-                warnings.append(f"{k} ended on its bound ({p.value:g}): the data push it out of "
-                                "the physical range, or it is not identified")
+                warnings.append(Note("fit.on_bound",
+                                     f"{k} ended on its bound ({p.value:g}): the data push it "
+                                     "out of the physical range, or it is not identified"))
         per_test, ss_res, ss_tot = [], 0.0, 0.0
         off_err = {}
         for ft, s, part in zip(self.tests, sims, parts):
@@ -287,11 +291,12 @@ class Fitter:
             med = float(np.median([p["nrmse"] for p in per_test]))
             for p in sorted(per_test, key=lambda r: -r["nrmse"]):   # the worst first
                 if p["nrmse"] > max(3.0 * med, 0.05):
-                    warnings.append(
+                    warnings.append(Note(
+                        "fit.test_outlier",
                         f"{p['name']} is met far worse than the other tests (NRMSE "
                         f"{100 * p['nrmse']:.3g} % against a median {100 * med:.3g} %): another "
                         f"damper or setting, a bad file ({p['file']}), or an effect only it "
-                        "shows; the parameters are a compromise with it")
+                        "shows; the parameters are a compromise with it"))
         metrics = {"nrmse": nrmse,
                    "nrmse_std": float(np.sqrt(np.mean([p["nrmse_std"] ** 2 for p in per_test]))),
                    "r2": 1.0 - ss_res / ss_tot if ss_tot else None,
@@ -299,7 +304,7 @@ class Fitter:
                    "stderr_inflation": infl}
         converged = bool(res.success) and bool(np.isfinite(res.chisqr))
         if not converged:
-            warnings.append(f"the fit did not converge: {res.message}")
+            warnings.append(Note("fit.not_converged", f"the fit did not converge: {res.message}"))
         warnings += identifiability_warnings(self.model, values, self.tests)
         return FitResult(model=self.model, values=values, stderr=stderr, offsets=offs,
                          offset_stderr=off_err, correl=correl, metrics=metrics,
@@ -366,40 +371,45 @@ def unidentified(res, rel: float = 1e-7) -> list[str]:
     return out
 
 
-def identifiability_warnings(model, values, tests) -> list[str]:
+def identifiability_warnings(model, values, tests) -> list[Note]:
     out = []
     # a knee beyond the fastest test: the slope above it sees no data
     vmax = max((ft.velocity for ft in tests), default=0.0)
     for side in ("rebound", "compression"):
         vk = values.get(f"v_knee_{side}")
         if vk is not None and vmax > 0.0 and vk > vmax and f"c2_{side}" in values:
-            out.append(f"v_knee_{side} = {vk * 1e3:.4g} mm/s is beyond the fastest test's peak "
-                       f"speed ({vmax * 1e3:.4g} mm/s): c2_{side} is not identified by these "
-                       "tests (it is the slope above the knee)")
+            out.append(Note("fit.not_identified",
+                            f"v_knee_{side} = {vk * 1e3:.4g} mm/s is beyond the fastest test's peak "
+                            f"speed ({vmax * 1e3:.4g} mm/s): c2_{side} is not identified by these "
+                            "tests (it is the slope above the knee)"))
     freqs = sorted({round(ft.frequency, 3) for ft in tests})
     series = model.has("series_stiffness") or model.has("stiffness_asymmetry")
     if series and len(freqs) < 2:
-        out.append("one test frequency only: the series stiffness is not identifiable (it "
-                   "needs tests whose frequencies bracket the corner frequency k_s / (2 pi c))")
+        out.append(Note("fit.single_frequency",
+                        "one test frequency only: the series stiffness is not identifiable (it "
+                        "needs tests whose frequencies bracket the corner frequency k_s / (2 pi c))"))
     elif series:
         k = values.get("k_s", values.get("k_t", values.get("k")))
         c = values.get("c1_rebound", values.get("c"))
         if k and c:
             fc = k / (2 * math.pi * c)
             if max(freqs) < 0.1 * fc:
-                out.append(f"the fastest test ({max(freqs):g} Hz) is far below the corner "
-                           f"frequency k_s / (2 pi c1) = {fc:.3g} Hz: k_s is poorly identified")
+                out.append(Note("fit.not_identified",
+                                f"the fastest test ({max(freqs):g} Hz) is far below the corner "
+                                f"frequency k_s / (2 pi c1) = {fc:.3g} Hz: k_s is poorly identified"))
     if model.has("fsd_bypass"):
         halves = [0.5 / ft.frequency for ft in tests]
         t_open = values.get("t_open", 0.0)
         if not (min(halves) < t_open < max(halves)):
-            out.append(f"no test has half-periods on both sides of t_open = {t_open:.3g} s: the "
-                       "by-pass threshold is not bracketed")
+            out.append(Note("fit.not_identified",
+                            f"no test has half-periods on both sides of t_open = {t_open:.3g} s: the "
+                            "by-pass threshold is not bracketed"))
     if model.has("position_bypass"):
         amps = [ft.amplitude for ft in tests]
         xh = values.get("x_h", 0.0)
         if not (min(amps) < xh < max(amps)):
-            out.append(f"no tests on both sides of x_h = {xh * 1e3:.3g} mm")
+            out.append(Note("fit.not_identified",
+                            f"no tests on both sides of x_h = {xh * 1e3:.3g} mm"))
     return out
 
 

@@ -9,6 +9,7 @@ import lmfit
 import numpy as np
 
 from dampfit import models
+from dampfit.common.notes import kind_of
 from dampfit.fitting.prepare import FitTest
 
 
@@ -100,6 +101,8 @@ class FitResult:
                         "stderr_inflation": self.metrics["stderr_inflation"]},
             "correlation": {f"{a},{b}": c for (a, b), c in self.correl.items()},
             "warnings": list(warnings_before) + list(self.warnings),
+            # what each warning is about (dampfit.common.notes.KINDS), in the same order
+            "warning_kinds": [kind_of(w) for w in (*warnings_before, *self.warnings)],
             "converged": self.converged,
             "method": self.method,
             "nfev": self.nfev,
@@ -148,7 +151,8 @@ class FitResult:
                         "converged": doc["converged"], "per_test": doc["metrics"]["per_test"],
                         "offsets": {k: v["value"] for k, v in doc["offsets"].items()},
                         # what the fit said of itself (not identified, on a bound, ...)
-                        "warnings": list(self.warnings)},
+                        "warnings": list(self.warnings),
+                        "warning_kinds": [kind_of(w) for w in self.warnings]},
                 # the programme the card was identified from, as found in the data
                 "plan": [{"test": r["name"], "amplitude_mm": r.get("amplitude_mm"),
                           "frequency_hz": r.get("frequency_hz"),

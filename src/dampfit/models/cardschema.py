@@ -297,6 +297,12 @@ def check_card(doc: dict, where: str) -> None:
             if w is not None and (not isinstance(w, list)
                                   or not all(isinstance(x, str) for x in w)):
                 c.fail("provenance.fit.warnings", f"expected a list of strings, got {kind(w)}")
+            wk = fit.get("warning_kinds")
+            if wk is not None and (not isinstance(wk, list)
+                                   or not all(isinstance(x, str) for x in wk)
+                                   or (isinstance(w, list) and len(wk) != len(w))):
+                c.fail("provenance.fit.warning_kinds",
+                       "expected a list of strings, one per warning")
 
 
 def _record(c: _Checker, rec, part: str, param) -> None:

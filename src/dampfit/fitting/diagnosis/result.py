@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from dampfit.fitting.diagnosis.residual import static_forces, temperature_trends
 from dampfit.common.errors import InputError
+from dampfit.common.notes import kind_of
 from dampfit.fitting.result import FitResult
 
 
@@ -165,6 +166,7 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "control": d.control.to_dict() if d.control is not None else None,
         "control_reference": d.control_reference,
         "warnings": d.warnings,
+        "warning_kinds": [kind_of(w) for w in d.warnings],
         "elapsed_s": d.elapsed_s,
     }
 

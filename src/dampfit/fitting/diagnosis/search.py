@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 
 from dampfit import models
+from dampfit.common.notes import Note
 from dampfit.bench.campaign import Campaign
 from dampfit.common.progress import Progress
 from dampfit.fitting.diagnosis.device import (ELASTIC_MODEL, LAW_SCALING, device_summary,
@@ -835,7 +836,7 @@ class EffectSearch:
                 f"; named by the residual description: {self.named[eff.name]['reason']}"
                 if eff.name in self.named else "") + extra,
             score=s["score"], caveats=caveats))
-        self.warnings.extend(f"{eff.name}: {c}" for c in caveats)
+        self.warnings.extend(Note("diagnosis.caveat", f"{eff.name}: {c}") for c in caveats)
 
     def drop_stand_ins(self) -> None:
         """Each earlier accepted effect refitted away, the later ones kept: an effect whose
@@ -1015,10 +1016,11 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     d.control = cf
     d.control_reference = {"input": u_ref, "unit": cf.unit, "quantity": quantity,
                            "tests": len(ref), "operating_points": len(pts)}
-    d.warnings.append(f"a device with a control input ({quantity}, {len(pts)} operating "
-                      f"points): the effects were searched at {u_ref:.4g} {cf.unit} "
-                      f"({len(ref)} tests); the final model {m.name} is fitted at every "
-                      "operating point (see 'control')")
+    d.warnings.append(Note("diagnosis.control",
+                           f"a device with a control input ({quantity}, {len(pts)} operating "
+                           f"points): the effects were searched at {u_ref:.4g} {cf.unit} "
+                           f"({len(ref)} tests); the final model {m.name} is fitted at every "
+                           "operating point (see 'control')"))
     d.warnings.extend(cf.warnings)
     return d
 
