@@ -11,9 +11,9 @@ from tests.helpers import ROOT
 
 def test_a_dampfit_warning_is_an_error_in_the_tests():
     with pytest.raises(DampfitWarning, match="a test"):
-        warnings.warn("a test", DampfitWarning)
+        warnings.warn("a test", DampfitWarning, stacklevel=1)
     with pytest.warns(DampfitWarning, match="expected"):  # where a test provokes one on purpose
-        warnings.warn("expected", DampfitWarning)
+        warnings.warn("expected", DampfitWarning, stacklevel=1)
     assert issubclass(DampfitWarning, UserWarning)
 
 

@@ -28,7 +28,7 @@ def test_accept_one_damper_and_a_point_outside_the_tests(lot, tmp_path):
     camp = ingest([root / "lot" / "D0001"])
     card = Card.from_values("maxwell", truth["D0001"], characterise=False)
     s = A.load_spec(spec)
-    wide = A.Spec(s.name, s.points + (A.Point(0.45, None, 14.0e3, 14.0e3, 15.0, 300.0),),
+    wide = A.Spec(s.name, (*s.points, A.Point(0.45, None, 14000.0, 14000.0, 15.0, 300.0)),
                   s.stiffness, s.card_limits, s.temperature, s.temperature_band)
     doc = A.accept(camp, wide, card)
     assert doc["verdict"] == "pass", A.report_text(doc)
@@ -54,11 +54,11 @@ def test_accept_one_damper_and_a_point_outside_the_tests(lot, tmp_path):
 
 
 def test_accept_command_exit_codes(lot, tmp_path):
-    root, truth, spec = lot
+    root, _truth, spec = lot
     run = ["accept", "--spec", str(spec), "--json", "-"]
-    ok = run_cli(run + [str(root / "lot" / "D0001")])
+    ok = run_cli([*run, str(root / "lot" / "D0001")])
     assert ok.returncode == 0, ok.stderr
-    bad = run_cli(run + [str(root / "lot" / STIFF), "--report", str(tmp_path / "r")])
+    bad = run_cli([*run, str(root / "lot" / STIFF), "--report", str(tmp_path / "r")])
     assert bad.returncode == 1
     doc = json.loads(bad.stdout)
     failed = {(p["velocity_mms"], p["direction"]) for p in doc["points"] if not p["pass"]}

@@ -83,7 +83,7 @@ def test_bad_can_inputs(tmp_path, run):
     writers.write_can_log(run.t, run.x, run.force, run.temperature, path)
     cut = tmp_path / "cut.blf"
     cut.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
-    with pytest.raises(IngestError, match="cut.blf"):
+    with pytest.raises(IngestError, match=r"cut\.blf"):
         ingest([cut], IngestOptions(can=CanOptions(dbc=DBC)))
     other = tmp_path / "other.dbc"
     other.write_text('VERSION ""\nBS_:\nBU_: A\nBO_ 1 X: 8 A\n SG_ Force : 0|16@1+ (1,0) '
@@ -113,11 +113,11 @@ def test_can_log_reads_back_with_python_can_and_cantools(tmp_path, virtual_run, 
         assert m.is_extended_frame == msg.is_extended_id
         sig = db.decode_message(msg.arbitration_id, msg.data)
         t0 = msg.timestamp if t0 is None else t0
-        name = [k for k in sig if k != "Counter"][0]
+        name = next(k for k in sig if k != "Counter")
         streams[m.name].append((msg.timestamp - t0, sig[name]))
         counters[m.name].append(sig["Counter"])
     assert {k: len(v) for k, v in streams.items()} == counts
-    for name, cnt in counters.items():
+    for cnt in counters.values():
         assert np.all(np.diff(cnt) % 16 == 1)
     disp = np.array(streams["BENCH_DISP"])
     idx = np.round(disp[:, 0] * 1000).astype(int)

@@ -64,7 +64,7 @@ def test_virtual_campaign_ingests_back_in_every_dialect(tmp_path, run, dialect):
         # samples equal to what was recorded, within the file's resolution
         k = np.searchsorted(want.t, got.t[0] + got.start_s - want.start_s - 1e-9)
         n = len(got.t)
-        lsb = 1e-2 if dialect in ("de", "mts") else 1e-2  # kN with 5 decimals = 0.01 N
+        lsb = 1e-2  # every dialect: kN with 5 decimals = 0.01 N, or N with 2
         np.testing.assert_allclose(got.force, want.force[k:k + n], atol=lsb)
         np.testing.assert_allclose(got.x + got.meta["mid_position"], want.x[k:k + n], atol=1e-9)
         assert not got.meta["sign_inverted"]

@@ -72,7 +72,8 @@ def test_fminbound_is_scipys_bounded_brent():
     rng = np.random.default_rng(3)
     for _ in range(20):
         a, b, c = rng.uniform(-2, 2, 3)
-        f = (lambda a, b, c: lambda x: (x - a) ** 2 * (1 + 0.3 * np.sin(5 * x + b)) + c)(a, b, c)
+        f = (lambda a, b, c: lambda x: (x - a) ** 2 * (1 + 0.3 * np.sin(5 * x + b)) + c)(  # noqa: B023
+            a, b, c)  # (bound by the outer lambda)
         lo, hi = sorted(rng.uniform(-3, 3, 2))
         ref = minimize_scalar(f, bounds=(lo, hi), method="bounded",
                               options={"xatol": 1e-9}).x

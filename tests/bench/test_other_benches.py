@@ -91,15 +91,15 @@ def test_one_bad_file_does_not_sink_the_campaign(tmp_path, slow_run):
     (folder / "zz_empty.csv").write_text("")
     broken = folder / "zz_broken.csv"
     broken.write_text("time_s,displacement_mm,force_n\n0,1,2\n0.1,abc,3\n")
-    camp = ingest(files + [folder / "zz_empty.csv", broken])
+    camp = ingest([*files, folder / "zz_empty.csv", broken])
     assert len(camp.tests) == len(files)
     skipped = {s["file"]: s["reason"] for s in camp.meta["skipped"]}
     assert set(skipped) == {str(folder / "zz_empty.csv"), str(broken)}
     assert "empty" in skipped[str(folder / "zz_empty.csv")]
     assert "line 3" in skipped[str(broken)]
     assert sum("skipped" in w for w in camp.warnings) == 2
-    with pytest.raises(IngestError, match="zz_empty.csv"):
-        ingest(files + [folder / "zz_empty.csv"], IngestOptions(strict=True))
+    with pytest.raises(IngestError, match=r"zz_empty\.csv"):
+        ingest([*files, folder / "zz_empty.csv"], IngestOptions(strict=True))
     with pytest.raises(IngestError, match="no test in any of the 2 inputs"):
         ingest([folder / "zz_empty.csv", broken])
 
@@ -109,13 +109,13 @@ def test_bad_file_in_a_folder_through_the_cli(tmp_path, slow_run):
     (folder / "manifest.json").unlink()
     (folder / "notes.txt").write_text("operator: the rig stopped twice\n")
     cmd = ["ingest", str(folder)]
-    r = run_cli(cmd + ["--json", "-"])
+    r = run_cli([*cmd, "--json", "-"])
     assert r.returncode == 0, r.stderr
     doc = json.loads(r.stdout)
     assert len(doc["tests"]) == 5
     assert [s["file"] for s in doc["skipped"]] == [str(folder / "notes.txt")]
     assert any("notes.txt" in w for w in doc["warnings"])
-    r = run_cli(cmd + ["--strict"])
+    r = run_cli([*cmd, "--strict"])
     assert r.returncode == 2 and "notes.txt" in r.stderr and "Traceback" not in r.stderr
 
 

@@ -83,9 +83,9 @@ def test_headerless_ascii_through_the_cli(tmp_path, run):
     bad = run_cli(cmd)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert "--column time=1" in bad.stderr
-    ok = run_cli(cmd + ["--column", "time=1", "--column", "displacement=2", "--column",
-                        "force=4", "--column", "velocity=3", "--unit", "displacement=mm",
-                        "--unit", "force=N", "--unit", "velocity=mm/s"])
+    ok = run_cli([*cmd, "--column", "time=1", "--column", "displacement=2", "--column", "force=4",
+                  "--column", "velocity=3", "--unit", "displacement=mm", "--unit", "force=N",
+                  "--unit", "velocity=mm/s"])
     assert ok.returncode == 0, ok.stderr
     doc = json.loads(ok.stdout)
     assert [round(t["frequency_hz"], 2) for t in doc["tests"]] == [1.0, 5.0]

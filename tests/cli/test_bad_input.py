@@ -190,7 +190,7 @@ def test_drive_from_a_rig_log_of_another_lab(tmp_path, capsys):
     assert got["time_s"].iloc[1] == pytest.approx(1 / 300, rel=1e-4)
     assert got["displacement_m"].max() == pytest.approx(49.6e-3, rel=1e-3)   # the mm column
     assert "centred on 31" in capsys.readouterr().err
-    assert main(args + ["--mid", "31", "--force"]) == 0
+    assert main([*args, "--mid", "31", "--force"]) == 0
     assert pd.read_csv(out)["displacement_m"].max() == pytest.approx(18.6e-3, rel=1e-3)
     assert "centred" not in capsys.readouterr().err
     # a German export: semicolons, decimal commas

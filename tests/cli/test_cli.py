@@ -16,9 +16,9 @@ def run(*args, cwd=None):
 
 
 def test_help_and_version():
-    code, out, err = run("--help")
+    code, out, _err = run("--help")
     assert code == 0 and "simulate" in out and "demo" in out
-    code, out, err = run("--version")
+    code, out, _err = run("--version")
     assert code == 0 and out.startswith("dampfit ")
 
 
@@ -46,7 +46,7 @@ def test_simulate_sine_writes_csv_and_refuses_overwrite(tmp_path, capsys):
     assert main(args) == 2
     assert "exists already" in capsys.readouterr().err
     assert out.read_text() == before
-    assert main(args + ["--force"]) == 0
+    assert main([*args, "--force"]) == 0
     assert (tmp_path / "f.csv.json").is_file()
 
 
@@ -72,7 +72,7 @@ def test_simulate_from_drive_file(tmp_path):
     (["kstar", "maxwell", "--freq", "0,1"], "positive"),
 ])
 def test_bad_input_exit_2_without_traceback(tmp_path, args, message):
-    code, out, err = run(*args, cwd=tmp_path)
+    code, _out, err = run(*args, cwd=tmp_path)
     assert code == 2
     assert message in err
     assert "Traceback" not in err

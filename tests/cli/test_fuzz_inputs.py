@@ -63,9 +63,9 @@ def _paths(doc) -> list[tuple]:
         if path:
             out.append(path)
         if isinstance(v, dict):
-            stack += [(path + (k,), x) for k, x in v.items()]
+            stack += [((*path, k), x) for k, x in v.items()]
         elif isinstance(v, list) and len(v) <= 40:
-            stack += [(path + (i,), x) for i, x in enumerate(v)]
+            stack += [((*path, i), x) for i, x in enumerate(v)]
     return sorted(out, key=repr)
 
 

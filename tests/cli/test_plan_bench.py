@@ -51,16 +51,16 @@ def test_plan_save_reload_drive(tmp_path, capsys):
     assert first.splitlines()[:19] == second.splitlines()[:19]
     assert (tmp_path / "d.csv").stat().st_size > 1e6
     # refuses to overwrite without --force
-    code, out, err = run("plan", "yaw-damper-full", "--save", str(f))
+    code, _out, err = run("plan", "yaw-damper-full", "--save", str(f))
     assert code == 2 and "exists already" in err
 
 
 def test_plan_limits_exit_code(tmp_path):
-    code, out, err = run("plan", "yaw-damper-full", "--rig", "mts-50kn", "--stroke-mm", "40",
+    code, out, _err = run("plan", "yaw-damper-full", "--rig", "mts-50kn", "--stroke-mm", "40",
                          "--model", "maxwell")
     assert code == 1
     assert "stroke-50mm: stroke_mm 50 mm > limit 40 mm" in out
-    code, out, err = run("plan", "yaw-damper-full", "--rig", "mts-50kn", "--model", "ifsd")
+    code, out, _err = run("plan", "yaw-damper-full", "--rig", "mts-50kn", "--model", "ifsd")
     assert code == 0 and "within the limits" in out
 
 
@@ -76,7 +76,7 @@ def test_plan_limits_exit_code(tmp_path):
 def test_plan_bad_input(tmp_path, args, message):
     (tmp_path / "bad.toml").write_text('[[test]]\nname = "a"\namplitude_mm = 1\n'
                                        'velocity_mms = 1\nspeed = 3\n')
-    code, out, err = run(*args, cwd=tmp_path)
+    code, _out, err = run(*args, cwd=tmp_path)
     assert code == 2, err
     assert message in err and "Traceback" not in err
     if "bad.toml" in args:
@@ -84,19 +84,19 @@ def test_plan_bad_input(tmp_path, args, message):
 
 
 def test_bench_writes_campaign_and_can(tmp_path):
-    code, out, err = run("bench", "crh380b-4hz", "--model", "maxwell", "--param", "k_s=7e6",
+    code, _out, err = run("bench", "crh380b-4hz", "--model", "maxwell", "--param", "k_s=7e6",
                          "--offset", "100", "--dialect", "de", "--out", str(tmp_path / "c"))
     assert code == 0, err
     man = json.loads((tmp_path / "c" / "manifest.json").read_text())
     assert man["dialect"] == "de" and len(man["tests"]) == 6
     assert man["meta"]["truth"]["params"]["k_s"]["value"] == 7e6
     assert man["meta"]["truth"]["bench_terms"]["offset"] == 100.0
-    code, out, err = run("bench", "crh380b-4hz", "--model", "ifsd", "--out",
+    code, _out, err = run("bench", "crh380b-4hz", "--model", "ifsd", "--out",
                          str(tmp_path / "log.blf"))
     assert code == 0, err
     n = sum(1 for _ in can.LogReader(str(tmp_path / "log.blf")))
     man = json.loads((tmp_path / "log.blf.json").read_text())
     assert n == sum(man["frames"].values())
-    code, out, err = run("bench", "crh380b-4hz", "--model", "ifsd", "--out",
+    code, _out, err = run("bench", "crh380b-4hz", "--model", "ifsd", "--out",
                          str(tmp_path / "log.blf"))
     assert code == 2 and "exists already" in err

@@ -43,13 +43,13 @@ def test_read_names_the_file(tmp_path):
     with pytest.raises(Bad, match="no such plan file"):
         T.read(tmp_path / "none.toml", Bad, "plan file")
     (tmp_path / "latin1.toml").write_bytes("name = 'M\xfcller'".encode("latin-1"))
-    with pytest.raises(Bad, match="latin1.toml: not a UTF-8 text file"):
+    with pytest.raises(Bad, match=r"latin1\.toml: not a UTF-8 text file"):
         T.read(tmp_path / "latin1.toml", Bad)
     (tmp_path / "bad.toml").write_text("a = = 1\n")
     with pytest.raises(Bad, match=r"bad.toml: not valid TOML \("):
         T.read(tmp_path / "bad.toml", Bad)
     (tmp_path / "deep.toml").write_text("a = " + "[" * 100_000 + "]" * 100_000 + "\n")
-    with pytest.raises(Bad, match="deep.toml: arrays or tables nested too deeply"):
+    with pytest.raises(Bad, match=r"deep\.toml: arrays or tables nested too deeply"):
         T.read(tmp_path / "deep.toml", Bad)
     (tmp_path / "ok.toml").write_text("[plan]\nname = 'x'\n")
     assert T.read(tmp_path / "ok.toml", Bad) == {"plan": {"name": "x"}}

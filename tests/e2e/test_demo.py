@@ -16,7 +16,7 @@ def readme_demo_command() -> list[str]:
     """The demo part of the README's first command (the install part is what CI does)."""
     text = (ROOT / "README.md").read_text()
     block = text.split("```bash", 1)[1].split("```", 1)[0]
-    first = [ln for ln in block.splitlines() if ln.strip() and not ln.startswith("#")][0]
+    first = next(ln for ln in block.splitlines() if ln.strip() and not ln.startswith("#"))
     cmd = shlex.split(first.split("&&")[-1])
     assert cmd[0] == "dampfit" and cmd[1] == "demo", first
     exe = shutil.which("dampfit")

@@ -12,6 +12,7 @@ from dampfit.fitting.diagnosis.search import EffectSearch, fixed_for, rejection
 from dampfit.fitting.effects import EFFECTS
 from dampfit.fitting.identify import FitError, identify, prepare
 from dampfit import models
+import itertools
 
 
 def sine_test(name, amplitude, frequency, cycles=4, rate=2000.0):
@@ -78,7 +79,7 @@ def test_few_tests_are_cut_into_blocks_of_cycles():
     for ti, t in enumerate(tests):
         bl = units[ti * k:(ti + 1) * k]
         assert bl[0].evaluated[0] == t.evaluated[0] and bl[-1].evaluated[1] == t.evaluated[1]
-        assert all(p.evaluated[1] == q.evaluated[0] for p, q in zip(bl, bl[1:]))
+        assert all(p.evaluated[1] == q.evaluated[0] for p, q in itertools.pairwise(bl))
     assert "blocks of cycles" in sp.scheme(tests)
     # the campaigns of holdout_splits are the same units
     camps, scheme = holdout_splits(Campaign(tests), 3)

@@ -112,7 +112,7 @@ def test_the_independent_bench_meets_the_linear_maxwell_closed_form():
          "c1_compression": c, "v_knee_compression": 1.0, "c2_compression": c}
     s = ind.Stroke("t", 1e-3, 12.0, 6, 2500.0)
     t, F, _, _, _ = ind.damper_force(s, p)
-    x, _, _ = ind.drive(s, t)
+    _x, _, _ = ind.drive(s, t)
     w = 2 * math.pi * s.frequency
     sel = (t > 0.5 + 3 / s.frequency) & (t < 0.5 + 6 / s.frequency)
     basis = np.column_stack([np.sin(w * (t[sel] - 0.5)), np.cos(w * (t[sel] - 0.5))])

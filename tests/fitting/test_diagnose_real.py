@@ -8,6 +8,7 @@ import pytest
 from dampfit.bench.ingest import ingest
 from dampfit.fitting.diagnosis import diagnose, diagnosis_document, temperature_trends
 from dampfit.fitting.identify import identify
+import itertools
 
 SAME_VALVING = ["t1_1_1_18_18_s1_n10_100psi.csv", "t1_1_1_18_18_s1_n10_150psi.csv",
                 "t1_1_1_18_18_s5_n10_150psi.csv", "t1_1_1_18_18_s5_n10_50psi.csv"]
@@ -162,7 +163,7 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
     # 20 lb: 3-6 kN, 80 lb: 10-15 kN (the plateaus of the loops); every tension above the
     # one below it
     assert 3e3 < levels[0] < 6e3 and 10e3 < levels[-1] < 15e3
-    assert all(a < b for a, b in zip(levels, levels[1:])), levels
+    assert all(a < b for a, b in itertools.pairwise(levels)), levels
     # the play is found beside the friction at five tensions of six at least (at 1 Hz and
     # 22 lb the fit puts the play to zero: its force trades with a 2 kN load-cell offset)
     assert len(plays) >= 5, plays

@@ -156,7 +156,7 @@ def test_unidentified_parameters_are_named():
     # the card carries what the fit said of itself, and where its F-v table is extrapolated
     card = res.card([])
     assert sing[0] in card.provenance["fit"]["warnings"]
-    lo, hi = card.fv_table["fitted_range_m_per_s"]
+    _lo, hi = card.fv_table["fitted_range_m_per_s"]
     assert hi == pytest.approx(0.1, rel=0.05) and "extrapolated" in card.fv_table["note"]
 
 

@@ -6,6 +6,7 @@ from dampfit import models
 from dampfit.models import laws
 
 from tests.helpers import nrmse, sine
+import itertools
 
 BIL = dict(c1_rebound=300e3, v_knee_rebound=0.04, c2_rebound=25e3,
            c1_compression=200e3, v_knee_compression=0.02, c2_compression=15e3)
@@ -90,7 +91,7 @@ def test_backlash_plateau():
     zero = np.abs(fs) < 1e-6
     # contiguous zero-force runs; the rod moves about 2 * play during each
     edges = np.flatnonzero(np.diff(zero.astype(int)))
-    runs = [(a + 1, b) for a, b in zip(edges[:-1], edges[1:]) if zero[a + 1]]
+    runs = [(a + 1, b) for a, b in itertools.pairwise(edges) if zero[a + 1]]
     travel = [abs(xs[b] - xs[a]) for a, b in runs if b - a > 10]
     assert len(travel) >= 1
     assert np.allclose(travel, 2 * play, rtol=0.05)
@@ -253,7 +254,7 @@ def test_a_vanishing_free_play_neither_stalls_nor_changes_the_force():
     camp = ingest([dampfit_datasets.path("demo/yaw-damper-full.blf")],
                   IngestOptions(can=CanOptions(dbc=str(writers.BENCH_DBC),
                                                shifts={"force": 0.002})))
-    ft = [t for t in prepare(camp) if t.name.endswith("-17")][0]
+    ft = next(t for t in prepare(camp) if t.name.endswith("-17"))
     vals = {"k_s": 9010440.177585302, "play": 2.350531940083608e-10,
             "c1_rebound": 259911.17342126893, "v_knee_rebound": 0.03509530138974368,
             "c2_rebound": 21764.260962691074, "c1_compression": 239975.43901340393,

@@ -111,7 +111,7 @@ def test_loop_dissipates_for_valid_parameter_sets():
 
 def test_invalid_parameters_and_compositions_are_refused():
     # |gamma| <= beta and beta + gamma > 0 are the bounds of gamma / beta
-    with pytest.raises(ModelError, match="gamma_ratio_bw = -1.5 - is outside"):
+    with pytest.raises(ModelError, match=r"gamma_ratio_bw = -1\.5 - is outside"):
         models.get_model("bouc_wen").compile({"gamma_ratio_bw": -1.5})
     with pytest.raises(ModelError, match="rigid model"):
         models.get_model("maxwell+bouc_wen")

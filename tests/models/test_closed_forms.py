@@ -68,7 +68,7 @@ def test_paper_sign_form_generates_energy():
     """Seed 002 writes k(y - y1) + k_c y1 + c y1' = 0: its periodic solution has K'' < 0."""
     k, k_c, c = 25e6, 4e6, 110e3
     w = 2 * np.pi * np.array([0.5, 4.0, 10.0])
-    kstar_paper, ke_printed, ce_printed = Fq.equivalent_paper_form(w, k, k_c, c)
+    kstar_paper, _ke_printed, _ce_printed = Fq.equivalent_paper_form(w, k, k_c, c)
     assert np.all(kstar_paper.imag < 0)          # loop work pi A^2 K'' < 0
     assert np.all(Fq.equivalent_kstar(w, k, k_c, c).imag > 0)
     # the printed Ce (eq. 10) is negative whenever k < 2 k_c

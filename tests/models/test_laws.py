@@ -117,7 +117,7 @@ def test_friction_per_direction_pieces():
     assert np.allclose(f[v < 0], laws.coulomb_friction(v[v < 0], 120.0))
     for vi in (-0.3, -2e-3, -1e-4, 0.0, 3e-4, 1e-3, 0.3):
         for dirn in (1, -1):
-            fk, sk, lo, hi = K.friction_piece(vi, dirn, 200.0, 120.0, 1e-3, 0.0)
+            fk, _sk, lo, hi = K.friction_piece(vi, dirn, 200.0, 120.0, 1e-3, 0.0)
             assert fk == pytest.approx(float(laws.coulomb_friction(vi, 200.0, 1e-3, 120.0)),
                                        abs=1e-9)
             assert lo <= vi <= hi
@@ -131,7 +131,7 @@ def test_regularised_friction_ramp_pieces():
     """friction_transition: linear up to v_eps, the level beyond, per direction."""
     for vi, want in ((0.002, 100.0), (0.01, 500.0), (0.05, 1000.0), (-0.01, -300.0),
                      (-0.3, -600.0)):
-        fk, sk, lo, hi = K.friction_piece(vi, 1, 1000.0, 600.0, 0.02, 1.0)
+        fk, _sk, lo, hi = K.friction_piece(vi, 1, 1000.0, 600.0, 0.02, 1.0)
         assert fk == pytest.approx(want)
         assert fk == pytest.approx(float(laws.coulomb_friction(vi, 1000.0, 0.02, 600.0, True)))
         assert lo <= vi <= hi

@@ -41,9 +41,9 @@ def test_kalker_table_values_and_interpolation():
     c = V.kalker_coefficients(1.3294, 0.28)
     assert c["C11"] == pytest.approx(c11_25 + t * (c11_50 - c11_25), rel=1e-9)
     assert c["C22"] == pytest.approx(c22_25 + t * (c22_50 - c22_25), rel=1e-9)
-    with pytest.raises(V.VehicleError, match="0.1 <= a/b <= 10"):
+    with pytest.raises(V.VehicleError, match=r"0\.1 <= a/b <= 10"):
         V.kalker_coefficients(0.05, 0.28)
-    with pytest.raises(V.VehicleError, match="0 to 0.5"):
+    with pytest.raises(V.VehicleError, match=r"0 to 0\.5"):
         V.kalker_coefficients(1.0, 0.6)
 
 

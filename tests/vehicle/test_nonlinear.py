@@ -169,8 +169,7 @@ def test_cli_nonlinear_json_and_report(tmp_path, capsys):
     assert main(base) == 0
     plain = __import__("json").loads(out.read_text())["cards"][0]
     assert plain["nonlinear_critical_speed_m_per_s"] is None and plain["limit_cycle"] is None
-    assert main(base + ["--nonlinear", "--nonlinear-speeds", "70:50:5", "--report", str(rep),
-                        "--force"]) == 0
+    assert main([*base, "--nonlinear", "--nonlinear-speeds", "70:50:5", "--report", str(rep), "--force"]) == 0
     c = __import__("json").loads(out.read_text())["cards"][0]
     assert set(plain) <= set(c)
     assert c["linear_critical_speed_m_per_s"] == c["critical_speed_ms"]

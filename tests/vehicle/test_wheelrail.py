@@ -157,7 +157,7 @@ def test_arc_conicity_and_contact_angles_against_the_linear_closed_form():
     (R_w - R_r) with b_w = b + R_w delta0 their lateral position, so
     phi / y = delta0 / (b - delta0 r0); the rolling radius follows the wheel-frame normal
     angle delta - phi: lambda = R_w sin(delta0) (eps_g - phi/y)."""
-    Yr, s_c = arc_setup()
+    _Yr, s_c = arc_setup()
     tab = W.contact_tables(wheel_arc(RW, s_c), rail_arc(), W.Track(1.435, 1.360, 0.0, R0),
                            y_max=0.004)
     b = tab.centred()["half_contact_distance_m"]
@@ -194,7 +194,10 @@ def test_conicity_of_a_cone():
 # ---------------------------------------------------------------------------------------------
 # S1002 on 60E1
 # ---------------------------------------------------------------------------------------------
-def brute_force_delta_r(y, wheel_pts, rail_pts, track=W.Track()):
+TRACK = W.Track()
+
+
+def brute_force_delta_r(y, wheel_pts, rail_pts, track=TRACK):
     """Delta r of S1002/60E1 at y, written another way: both profiles as dense point sets;
     for a roll phi each wheel's vertical distance of approach is the smallest height of a
     wheel point above its nearest rail point (no interpolation, no refinement); phi by

@@ -13,5 +13,15 @@ from dampfit.acceptance.spec import (Point, Spec, SpecError, StiffnessPoint, loa
 from dampfit.acceptance.verdict import (accept, report_text, simulated_characteristics,
                                         write_report)
 
-__all__ = ["Point", "Spec", "SpecError", "StiffnessPoint", "load_spec", "plan_for", "accept",
-           "report_text", "simulated_characteristics", "write_report"]
+__all__ = [
+                                     "Point",
+                                     "Spec",
+                                     "SpecError",
+                                     "StiffnessPoint",
+                                     "accept",
+                                     "load_spec",
+                                     "plan_for",
+                                     "report_text",
+                                     "simulated_characteristics",
+                                     "write_report",
+]

@@ -599,7 +599,7 @@ def _write_tables(rows: list[dict], out: Path) -> None:
     cols = {}
     for k in keys:
         vals = [r.get(k) for r in rows]
-        if all(v is None or isinstance(v, (int, float)) and not isinstance(v, bool)
+        if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
                for v in vals):
             cols[k] = pa.array([None if v is None or (isinstance(v, float) and math.isnan(v))
                                 else float(v) for v in vals], pa.float64())

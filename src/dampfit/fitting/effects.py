@@ -9,7 +9,7 @@ score test (how much of the base model's residual the effect could explain, befo
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from collections.abc import Callable
 
 from dampfit import models
 

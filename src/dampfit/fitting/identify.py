@@ -46,11 +46,29 @@ from dampfit.models.signals import loop_work
 from dampfit.models.simulation import internal_step
 
 # re-exported: the fit's data preparation, result and starting values live in their own modules
-__all__ = ["FitError", "FitResult", "FitTest", "Fitter", "Prepared", "as_prepared",
-           "bilinear_start", "fv_samples", "identifiability_warnings", "identify",
-           "model_ratio_name", "peak_force_points", "peak_points", "prepare", "starting_values",
-           "stiffness_start", "unidentified", "valve_names", "valve_starts", "whole_cycles",
-           "_prob"]
+__all__ = [
+    "FitError",
+    "FitResult",
+    "FitTest",
+    "Fitter",
+    "Prepared",
+    "_prob",
+    "as_prepared",
+    "bilinear_start",
+    "fv_samples",
+    "identifiability_warnings",
+    "identify",
+    "model_ratio_name",
+    "peak_force_points",
+    "peak_points",
+    "prepare",
+    "starting_values",
+    "stiffness_start",
+    "unidentified",
+    "valve_names",
+    "valve_starts",
+    "whole_cycles",
+]
 
 
 # smallest internal sub-step a fit uses: a parameter set on its way through a region of tiny
@@ -84,7 +102,7 @@ class Fitter:
         self._progress = progress
         self.nfev = 0
 
-    def __enter__(self) -> "Fitter":
+    def __enter__(self) -> Fitter:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -262,7 +280,7 @@ class Fitter:
                                      "out of the physical range, or it is not identified"))
         per_test, ss_res, ss_tot = [], 0.0, 0.0
         off_err = {}
-        for ft, s, part in zip(self.tests, sims, parts):
+        for ft, s, _part in zip(self.tests, sims, parts):
             meas = ft.force[ft.mask]
             sim = s[ft.mask] + offs.get(ft.name, 0.0)
             e = sim - meas

@@ -106,7 +106,7 @@ class Prepared(list):
         self.index = list(index)
         self.points_per_cycle = points_per_cycle
 
-    def subset(self, idx) -> "Prepared":
+    def subset(self, idx) -> Prepared:
         """The prepared tests of the campaign's tests ``idx`` (indices into
         ``campaign.tests``), in the order of ``idx``; exactly what preparing a campaign of
         those tests gives.

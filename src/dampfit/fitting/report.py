@@ -123,7 +123,7 @@ def fit_figures(res) -> dict[str, bytes]:
 
     figs = {}
     order = sorted(range(len(res.tests)), key=lambda i: -res.per_test[i]["nrmse"])
-    for rank, i in enumerate(order):
+    for _rank, i in enumerate(order):
         ft = res.tests[i]
         pt = res.per_test[i]
         figs[f"loops_{i + 1:02d}_{_safe(ft.name)}.png"] = _png(loops_figure(

@@ -10,6 +10,7 @@ import numpy as np
 from dampfit import models
 from dampfit.fitting.prepare import FitTest
 from dampfit.models.frequency import first_harmonic
+import itertools
 
 
 def peak_points(tests: list[FitTest]) -> list[tuple[float, float, float]]:
@@ -205,7 +206,7 @@ def fv_samples(tests: list[FitTest], bins: int = 12) -> list[tuple[float, float,
         v = ft.dxdt()[m]
         f = ft.force[m] - np.median(ft.force[m])
         edges = np.linspace(0.15, 1.0, bins + 1) * ft.velocity
-        for a, b in zip(edges[:-1], edges[1:]):
+        for a, b in itertools.pairwise(edges):
             reb = (v >= a) & (v < b)
             com = (v <= -a) & (v > -b)
             if reb.sum() >= 3 and com.sum() >= 3:

@@ -196,7 +196,7 @@ class Contact:
         """Lateral gravitational stiffness of a wheelset, W eps_g [N/m]."""
         return self.axle_load * self.eps_g
 
-    def scaled(self, factor: float) -> "Contact":
+    def scaled(self, factor: float) -> Contact:
         """The contact with its creep coefficients f11, f22, f23 times ``factor``.
 
         Parameters

@@ -304,7 +304,7 @@ def describe_residual(fit: FitResult) -> list[dict]:
     rows.sort(key=lambda z: -z[1]["nrmse"])
     overall = fit.metrics["nrmse"]
     bad = [z for z in rows if z[1]["nrmse"] > max(0.5 * overall, 0.02)]
-    for ft, pt, rms, peak, worst, wrms in (bad or rows[:1])[:5]:
+    for ft, _pt, rms, peak, worst, wrms in (bad or rows[:1])[:5]:
         out.append({
             "text": (f"{ft.name} (A = {ft.amplitude * 1e3:.3g} mm, f = {ft.frequency:.3g} Hz): "
                      f"the simulated force is off by {rms:.0f} N RMS ({100 * rms / peak:.1f} % "
@@ -400,7 +400,7 @@ def temperature_trends(fit: FitResult, everything: bool = False) -> list[dict]:
         if len(T) < 6 or np.ptp(T) < MIN_TEMPERATURE_SPAN or np.any(Ws <= 0):
             continue
         ratio = Wm / Ws
-        slope, icpt = np.polyfit(T, ratio, 1)
+        slope, _icpt = np.polyfit(T, ratio, 1)
         corr = float(np.corrcoef(T, ratio)[0, 1])
         rel = slope / float(np.mean(ratio))
         change = rel * float(np.ptp(T))

@@ -524,7 +524,7 @@ class EffectSearch:
             # free play of any size: from the smallest stroke too (a linkage's play
             # is millimetres, a joint's a tenth of one)
             a_min = min(ft.amplitude for ft in self.tests)
-            extra = extra + [{"play": 0.1 * a_min}]
+            extra = [*extra, {"play": 0.1 * a_min}]
         return [{k: v for k, v in {**fit.values, **st}.items() if k in m2.params}
                 for st in extra + eff.start(fit.values)]
 
