@@ -1,15 +1,15 @@
 """Every public function, class, method and property of dampfit.models, bench, common,
-acceptance, vehicle and cli has a docstring, and in common, acceptance, vehicle and cli every
-public function that takes arguments documents them in a numpydoc ``Parameters`` section (read
-from the source with ast: nothing is imported, so the check costs nothing).  dampfit.fitting
-is not checked yet."""
+fitting, acceptance, vehicle and cli has a docstring, and in common, fitting, acceptance,
+vehicle and cli every public function that takes arguments documents them in a numpydoc
+``Parameters`` section (read from the source with ast: nothing is imported, so the check
+costs nothing)."""
 import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CHECKED = ("models", "bench", "common", "acceptance", "vehicle", "cli")
+CHECKED = ("models", "bench", "common", "fitting", "acceptance", "vehicle", "cli")
 # the packages whose functions also document their arguments (numpydoc ``Parameters``)
-WITH_PARAMETERS = ("common", "acceptance", "vehicle", "cli")
+WITH_PARAMETERS = ("common", "fitting", "acceptance", "vehicle", "cli")
 
 
 def missing_docstrings(source: str, where: str = "") -> list[str]:
@@ -129,9 +129,9 @@ def test_every_public_callable_has_a_docstring():
         "\n".join(missing)
 
 
-def test_common_acceptance_vehicle_cli_document_their_parameters():
+def test_common_fitting_acceptance_vehicle_cli_document_their_parameters():
     files = [p for name in WITH_PARAMETERS for p in package_files(name)]
-    assert len(files) > 25  # the packages were found
+    assert len(files) > 40  # the packages were found
     missing = [m for p in files
                for m in missing_parameters(p.read_text(), str(p.relative_to(ROOT)))]
     assert not missing, f"{len(missing)} public functions without a Parameters section:\n" + \

@@ -47,12 +47,23 @@ class GroupFit:
 
     @property
     def nrmse(self) -> float:
+        """The group fit's overall NRMSE (RMS residual over the RMS measured force,
+        dimensionless) read from its metrics.
+        """
         return float(self.result.metrics["nrmse"])
 
 
 def group_by_control(campaign: Campaign, rel_tol: float = REL_TOL
                      ) -> tuple[str, list[tuple[float, list[Test]]]]:
-    """The input quantity and the operating points of a campaign: (value, tests), ascending."""
+    """The input quantity and the operating points of a campaign: (value, tests), ascending.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The tests; each must carry a control input of one quantity (current [A] or voltage [V]).
+    rel_tol : float
+        Relative tolerance within which two inputs are one operating point (default 0.02).
+    """
     missing = [t.name for t in campaign.tests if t.control is None]
     if missing:
         raise FitError(f"{len(missing)} test(s) have no control input ({', '.join(missing[:4])}"
@@ -77,7 +88,14 @@ def group_by_control(campaign: Campaign, rel_tol: float = REL_TOL
 
 def bingham_start(tests: list[Test]) -> dict[str, float]:
     """f_c and c0 from the steady cycles: F - median(F) regressed on [sign(v), v] where the
-    rod moves faster than 30 % of its peak speed (away from the pre-yield corners)."""
+    rod moves faster than 30 % of its peak speed (away from the pre-yield corners).
+
+    Parameters
+    ----------
+    tests : list of Test
+        The group's tests (displacement [m], force [N]; velocity [m/s] taken from the channel or
+        differentiated).
+    """
     rows, rhs = [], []
     for t in tests:
         s = t.steady()
@@ -94,7 +112,15 @@ def bingham_start(tests: list[Test]) -> dict[str, float]:
 
 
 def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, float]:
-    """Starting values for the Bingham or Bouc-Wen parameters from the group's data."""
+    """Starting values for the Bingham or Bouc-Wen parameters from the group's data.
+
+    Parameters
+    ----------
+    model : DamperModel
+        The model whose parameters are started (``bingham`` or ``bouc_wen``).
+    tests : list of Test
+        The group's tests; for Bouc-Wen their nominal amplitudes [m] set the yield displacement.
+    """
     b = bingham_start(tests)
     names = set(model.params.names())
     out = {k: v for k, v in b.items() if k in names}
@@ -109,7 +135,19 @@ def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, floa
 
 
 def fit_law(u, y, s, order: int) -> ParamLaw:
-    """Weighted polynomial fit of y(u) (errors s, None where unknown) of order <= order."""
+    """Weighted polynomial fit of y(u) (errors s, None where unknown) of order <= order.
+
+    Parameters
+    ----------
+    u : sequence of float
+        The operating points' inputs (SI: A or V).
+    y : sequence of float
+        The parameter's value at each point (in its own SI unit).
+    s : sequence of float or None
+        Standard error of each value; the fit is weighted by 1 / s^2 only when all are known.
+    order : int
+        The largest polynomial order asked for; capped at len(u) - 1.
+    """
     u, y = np.asarray(u, float), np.asarray(y, float)
     m = min(order, len(u) - 1)
     V = np.vander(u, m + 1, increasing=True)
@@ -137,6 +175,14 @@ def fit_law(u, y, s, order: int) -> ParamLaw:
 
 
 def monotonic(y) -> str:
+    """How a sequence changes along the operating points: "rising", "falling", "not
+    monotonic" (strictly), or "one point".
+
+    Parameters
+    ----------
+    y : sequence of float
+        The values, ordered by ascending input.
+    """
     d = np.diff(np.asarray(y, float))
     if len(d) == 0:
         return "one point"
@@ -149,6 +195,10 @@ def monotonic(y) -> str:
 
 @dataclass
 class ControlFit:
+    """A device fitted per operating point, each varied parameter against the control input:
+    the model, the input quantity ("current" or "voltage"), the group fits in ascending input,
+    the control law, the polynomial order (-1 for a table) and the warnings.
+    """
     model: models.DamperModel
     quantity: str
     groups: list[GroupFit]
@@ -158,6 +208,7 @@ class ControlFit:
 
     @property
     def unit(self) -> str:
+        """The SI unit of the control input (A or V)."""
         return QUANTITY_UNIT[self.quantity]
 
     def varied(self) -> list[str]:
@@ -165,6 +216,11 @@ class ControlFit:
         return list(self.law.laws)
 
     def to_dict(self) -> dict:
+        """The JSON of ``dampfit fit --by-control``: per group its input, spread, tests,
+        NRMSE, the varied parameters with standard errors and units, the load-cell offsets
+        [N] and the strong correlations (abs > 0.9); the control law, whether each parameter
+        rises or falls with the input, the RMS of the groups' NRMSEs and the warnings.
+        """
         g_rows = []
         for g in self.groups:
             r = g.result
@@ -185,6 +241,15 @@ class ControlFit:
                 "warnings": list(self.warnings)}
 
     def report(self, doc: dict | None = None) -> str:
+        """The text the command prints: one row per operating point (input, tests, NRMSE,
+        parameters with standard errors), the law of each parameter against the input and the
+        warnings.
+
+        Parameters
+        ----------
+        doc : dict, optional
+            The result of :meth:`to_dict`, when already made (otherwise made here).
+        """
         doc = doc or self.to_dict()
         u = self.unit
         names = self.varied()
@@ -217,7 +282,15 @@ class ControlFit:
 
     def plot(self, path, force: bool = False) -> Path:
         """Each parameter against the input: the group values with their standard errors and
-        the fitted law (PNG), written atomically to ``path``."""
+        the fitted law (PNG), written atomically to ``path``.
+
+        Parameters
+        ----------
+        path : str or Path
+            The PNG file to write.
+        force : bool
+            Overwrite an existing file.
+        """
         from dampfit.common.output import atomic_write
 
         return atomic_write(path, self.figure_png(), force=force)
@@ -254,7 +327,15 @@ class ControlFit:
 
     def card(self, data_paths=(), reference: float | None = None):
         """A damper card: the parameters at ``reference`` (default the highest operating
-        point's), the control section with the laws and the inputs' range."""
+        point's), the control section with the laws and the inputs' range.
+
+        Parameters
+        ----------
+        data_paths : iterable of str or Path
+            The measured files or folders, hashed (SHA-256) into the card's provenance.
+        reference : float, optional
+            The input (A or V) whose nearest operating point gives the card's parameter values.
+        """
         from dampfit.models.card import Card, sha256
         from dampfit.common.version import tool_version
 
@@ -286,7 +367,29 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
                    progress: bool = False, threads: int = 2,
                    fixed: dict[str, float] | None = None) -> ControlFit:
     """Group by operating point, fit ``model`` per group, fit each varied parameter against
-    the input (``law`` "polynomial" of ``order`` <= 2, or "table")."""
+    the input (``law`` "polynomial" of ``order`` <= 2, or "table").
+
+    Parameters
+    ----------
+    campaign : Campaign
+        The tests, each with a control input.
+    model : str
+        The model's name (``bingham`` or ``bouc_wen``).
+    order : int
+        Polynomial order of each parameter's law against the input, 0 to 2.
+    law : str
+        "polynomial" or "table".
+    points_per_cycle : int
+        Samples per cycle each test is resampled to for the fit.
+    offsets : str
+        Load-cell offset mode: "per_test", "shared" or "none".
+    progress : bool
+        Show fit progress.
+    threads : int
+        Threads simulating the tests in parallel.
+    fixed : dict, optional
+        Parameters held at given values (SI), not fitted.
+    """
     if law not in ("polynomial", "table"):
         raise FitError(f"law {law!r}: expected polynomial or table")
     if law == "polynomial" and not 0 <= order <= 2:

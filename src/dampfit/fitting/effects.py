@@ -16,6 +16,12 @@ from dampfit import models
 
 @dataclass(frozen=True)
 class Effect:
+    """One effect of the catalogue: its name, the model elements that add it, its
+    parameter names, its physics and the residual signature it explains (in words), the tests
+    that expose it, the probe and start settings (functions of the base model's values), the
+    parameters held during its fits, whether it belongs to the bench (``measurement``) and
+    whether it is screened (its own parameters fitted first, the model held).
+    """
     name: str
     elements: tuple[str, ...]          # elements that extend the base model ("" = in the base)
     params: tuple[str, ...]            # the effect's parameter names (SI in JSON)
@@ -32,6 +38,14 @@ class Effect:
     screen: bool = False
 
     def extend(self, model: models.DamperModel) -> models.DamperModel:
+        """``model`` with the effect's elements it does not have yet added (the model
+        itself when it has them all); raises ModelError when an element cannot sit on this base.
+
+        Parameters
+        ----------
+        model : DamperModel
+            The model to extend.
+        """
         new = [e for e in self.elements if e and not model.has(e)]
         return model.extend(*new) if new else model
 
@@ -40,6 +54,14 @@ EFFECTS: dict[str, Effect] = {}
 
 
 def register_effect(e: Effect) -> Effect:
+    """Add an effect to the registry :data:`EFFECTS` and return it; ValueError
+    when its name is taken.
+
+    Parameters
+    ----------
+    e : Effect
+        The effect to register.
+    """
     if e.name in EFFECTS:
         raise ValueError(f"effect {e.name!r} registered twice")
     EFFECTS[e.name] = e
@@ -155,6 +177,17 @@ IN_BASE = {"maxwell": ("series_stiffness", "blow_off", "asymmetry"),
 
 
 def candidates(model: models.DamperModel) -> list[Effect]:
+    """The registered effects the diagnosis may add to ``model``: those it does not
+    already contain (in its base or as elements) and that can sit on it (a stiffness asymmetry
+    needs a series spring, a valve lag a non-linear law on a spring, the law shape a bilinear
+    law to replace, a friction asymmetry a friction; one by-pass valve at a time; an element
+    that cannot sit on this base is left out).
+
+    Parameters
+    ----------
+    model : DamperModel
+        The current model.
+    """
     base = model.name.split("+")[0]
     have = set(IN_BASE.get(base, ()))
     out = []

@@ -118,6 +118,14 @@ class Fitter:
                                acceleration=acc)
 
     def simulate_all(self, values: dict[str, float]) -> list[np.ndarray]:
+        """The simulated force [N] of every test (in the order of ``self.tests``) at
+        ``values``, on the thread pool when there is one (longest tests first).
+
+        Parameters
+        ----------
+        values : dict
+            Every model parameter's value (SI).
+        """
         if self._pool is None:
             return [self._sim_one(values, ft) for ft in self.tests]
         # longest first, so that two threads finish together
@@ -126,6 +134,19 @@ class Fitter:
         return [futs[i].result() for i in range(len(self.tests))]
 
     def residual_parts(self, values) -> tuple[list[np.ndarray], list[np.ndarray], dict[str, float]]:
+        """Simulated forces, residuals and load-cell offsets at ``values``.
+
+        The residual of a test is simulated minus measured force [N] on its fitted samples
+        (its mask), the offset removed as ``self.offsets`` says: "per_test" subtracts each
+        test's mean, "shared" one mean over all tests weighted by ``weight^2``, "none"
+        nothing.  The offsets returned [N] are what the simulation needs added to match the
+        measurement.
+
+        Parameters
+        ----------
+        values : dict
+            Every model parameter's value (SI).
+        """
         sims = self.simulate_all(values)
         raw = [(s - ft.force)[ft.mask] for s, ft in zip(sims, self.tests)]
         offs = {}
@@ -145,6 +166,16 @@ class Fitter:
         return sims, parts, offs
 
     def residual(self, params: lmfit.Parameters) -> np.ndarray:
+        """lmfit's objective: the concatenated residuals (offsets removed), each scaled by
+        its test's weight 1 / (force RMS sqrt(n)), so dimensionless; a flat 1e3 where the
+        model refuses the values or the result is not finite.  Counts evaluations and reports
+        progress.
+
+        Parameters
+        ----------
+        params : lmfit.Parameters
+            The varied parameters; the fixed ones are added from ``self.fixed``.
+        """
         values = {**self.fixed, **{k: p.value for k, p in params.items()}}
         self.nfev += 1
         try:
@@ -160,6 +191,15 @@ class Fitter:
 
     # -- fitting -----------------------------------------------------------------------------
     def make_params(self, start: dict[str, float]) -> lmfit.Parameters:
+        """lmfit Parameters for every model parameter not held fixed: its value from
+        ``start`` (else the model default) clipped to its bounds, with the model's bounds and
+        vary flag.
+
+        Parameters
+        ----------
+        start : dict
+            Starting values (SI) by parameter name.
+        """
         P = lmfit.Parameters()
         for p in self.model.params:
             if p.name in self.fixed:
@@ -185,7 +225,23 @@ class Fitter:
             bound_restarts: bool = False) -> FitResult:
         """Fit from the best of ``starts``.  ``bound_restarts``: when a law coefficient ends
         on its bound, start again with it three times larger and smaller (for starts read off
-        the data, which may sit on the wrong side of a valley)."""
+        the data, which may sit on the wrong side of a valley).
+
+        Parameters
+        ----------
+        starts : list of dict
+            Candidate starting values (SI).
+        method_note : str
+            Words added to the result's method.
+        progress : bool
+            Show progress.
+        max_nfev : int
+            Most objective evaluations per local fit.
+        polish : bool
+            Fit once more at a finer internal step when the solution asks for one.
+        bound_restarts : bool
+            Restart from law coefficients three times off a bound they ended on.
+        """
         t0 = time.perf_counter()
         self._progress = Progress(f"fitting {self.model.name}") if progress else None
         best = None
@@ -367,7 +423,15 @@ def unidentified(res, rel: float = 1e-7) -> list[str]:
     the near-null right singular vectors of the Jacobian, each column scaled by its
     parameter's value (relative sensitivities, so units do not matter).  A singular value
     under ``rel`` times the largest counts as null; a parameter is named when it carries
-    more than a tenth of such a vector.  Empty when the Jacobian is not known."""
+    more than a tenth of such a vector.  Empty when the Jacobian is not known.
+
+    Parameters
+    ----------
+    res : lmfit MinimizerResult
+        The fit, with its Jacobian when known.
+    rel : float
+        Relative singular-value threshold.
+    """
     jac = getattr(res, "jac", None)
     names = list(getattr(res, "var_names", []) or [])
     if jac is None or not names or np.ndim(jac) != 2 or np.shape(jac)[1] != len(names):
@@ -390,6 +454,21 @@ def unidentified(res, rel: float = 1e-7) -> list[str]:
 
 
 def identifiability_warnings(model, values, tests) -> list[Note]:
+    """Warnings about parameters these tests cannot identify: a knee velocity
+    beyond the fastest test's peak speed (the slope above it unseen), a series stiffness from a
+    single frequency or from tests far below the corner frequency k_s / (2 pi c) [Hz], a
+    by-pass opening time t_open [s] not bracketed by the tests' half-periods, a by-pass
+    position x_h [m] not bracketed by their amplitudes.
+
+    Parameters
+    ----------
+    model : DamperModel
+        The fitted model.
+    values : dict
+        The fitted values (SI).
+    tests : list of FitTest
+        The prepared tests (their peak speeds [m/s] and frequencies [Hz]).
+    """
     out = []
     # a knee beyond the fastest test: the slope above it sees no data
     vmax = max((ft.velocity for ft in tests), default=0.0)

@@ -21,6 +21,20 @@ from dampfit.models.signals import time_since_reversal
 
 
 def loops_figure(ft, sim, offset: float, title: str = ""):
+    """Measured and simulated force-displacement and force-velocity loops of one
+    test (mm, mm/s, kN), the fitted samples only.
+
+    Parameters
+    ----------
+    ft : FitTest
+        The prepared test.
+    sim : numpy.ndarray
+        Simulated force [N] on the test's samples.
+    offset : float
+        Load-cell offset [N] added to the simulation.
+    title : str
+        The figure's title (default the test's name).
+    """
     plt = _plt()
     m = ft.mask
     v = ft.dxdt()
@@ -41,6 +55,19 @@ def loops_figure(ft, sim, offset: float, title: str = ""):
 
 
 def residual_maps_figure(tests, sims, offsets):
+    """Residual (simulated + offset - measured, in % of each test's force RMS)
+    against velocity, displacement, time since the last reversal and test time, all tests on
+    one figure.
+
+    Parameters
+    ----------
+    tests : list of FitTest
+        The prepared tests.
+    sims : list of numpy.ndarray
+        Simulated force [N] of each test.
+    offsets : dict
+        Load-cell offset [N] by test name (0 when absent).
+    """
     plt = _plt()
     fig, ax = plt.subplots(2, 2, figsize=(11, 7))
     for k, (ft, s) in enumerate(zip(tests, sims)):
@@ -69,6 +96,16 @@ def residual_maps_figure(tests, sims, offsets):
 
 
 def correlation_figure(names, correl):
+    """The fitted parameters' correlation matrix as a colour map, coefficients
+    printed (blank where unknown).
+
+    Parameters
+    ----------
+    names : list of str
+        The varied parameters.
+    correl : dict
+        Correlation coefficient by sorted name pair.
+    """
     plt = _plt()
     n = len(names)
     C = np.eye(n)
@@ -91,6 +128,21 @@ def correlation_figure(names, correl):
 
 
 def fv_figure(points, law_v, law_f, title="F-v characteristic"):
+    """Measured rebound and compression forces at mid-stroke (kN) against each test's peak
+    velocity (mm/s, compression plotted at negative speed), with the fitted law's curve.
+
+    Parameters
+    ----------
+    points : list of tuple
+        Per test (peak velocity [m/s], rebound force [N], compression force [N], ...) at
+        mid-stroke, as :func:`~dampfit.fitting.identify.peak_points` gives them.
+    law_v : array_like
+        Velocities [m/s] of the law's curve.
+    law_f : array_like
+        Forces [N] of the law's curve.
+    title : str
+        The figure's title.
+    """
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4))
     if points:
@@ -110,6 +162,18 @@ def fv_figure(points, law_v, law_f, title="F-v characteristic"):
 
 
 def law_curve(model, values, v_max: float):
+    """The model's quasi-static force-velocity curve: 401 velocities [m/s] from
+    -v_max to v_max and the force [N] at each.
+
+    Parameters
+    ----------
+    model : DamperModel
+        The fitted model.
+    values : dict
+        Its parameter values (SI).
+    v_max : float
+        Largest speed [m/s].
+    """
     from dampfit.models.simulation import quasi_static_force
 
     v = np.linspace(-v_max, v_max, 401)
@@ -118,7 +182,13 @@ def law_curve(model, values, v_max: float):
 
 
 def fit_figures(res) -> dict[str, bytes]:
-    """All figures of a fit as PNG bytes, by file name."""
+    """All figures of a fit as PNG bytes, by file name.
+
+    Parameters
+    ----------
+    res : FitResult
+        The fit.
+    """
     from dampfit.fitting.identify import peak_points
 
     figs = {}
@@ -146,6 +216,16 @@ def _safe(name: str) -> str:
 
 
 def fit_sections(res, doc: dict) -> list[tuple[str, str]]:
+    """The HTML sections of a fit's report: the result (model, NRMSE, R², method),
+    the parameter table with standard errors, the warnings and the per-test errors.
+
+    Parameters
+    ----------
+    res : FitResult
+        The fit.
+    doc : dict
+        Its JSON (:meth:`FitResult.to_dict`).
+    """
     rows = [[k, f"{v['value']:.6g}", v["unit"],
              "-" if v["stderr"] is None else f"{v['stderr']:.3g}",
              "-" if not v["stderr"] else f"{100 * v['stderr'] / abs(v['value']):.2g} %"]
@@ -170,6 +250,20 @@ def fit_sections(res, doc: dict) -> list[tuple[str, str]]:
 
 
 def write_fit_report(res, doc: dict, folder, force: bool = False) -> Path:
+    """Write a fit's report folder: ``fit.json``, the figures (PNG) and the
+    self-contained ``report.html``; returns the HTML file's path.
+
+    Parameters
+    ----------
+    res : FitResult
+        The fit.
+    doc : dict
+        Its JSON (:meth:`FitResult.to_dict`).
+    folder : str or Path
+        The folder to write (created when absent).
+    force : bool
+        Overwrite an existing report.
+    """
     folder = Path(folder)
     figs = fit_figures(res)
     (folder).mkdir(parents=True, exist_ok=True)
@@ -188,7 +282,15 @@ def _finish(fig, ax, xlabel: str, ylabel: str, legend_size: int = 8):
 
 
 def static_force_figure(static: dict):
-    """Static force of every test against the gas pressure in its name, with the fitted line."""
+    """Static force of every test against the gas pressure in its name, with the fitted line.
+
+    Parameters
+    ----------
+    static : dict
+        The diagnosis's static forces (see ``diagnosis.residual.static_forces``): ``tests``
+        with their static force [N] and the gas pressure [Pa] their names state, and the
+        fitted line ``gas_fit``.
+    """
     plt = _plt()
     rows = [r for r in static["tests"] if r.get("gas_pressure_pa") is not None]
     if not rows:
@@ -206,7 +308,15 @@ def static_force_figure(static: dict):
 
 
 def temperature_figure(fit, trends: list[dict]):
-    """Measured over simulated energy per cycle against the temperature channel."""
+    """Measured over simulated energy per cycle against the temperature channel.
+
+    Parameters
+    ----------
+    fit : FitResult
+        The fit whose simulated cycle energies are compared.
+    trends : list of dict
+        The diagnosis's temperature trends (with their ``tests``).
+    """
     from dampfit.fitting.diagnosis import cycle_energies
 
     names = {n for tr in trends for n in tr["tests"]}
@@ -229,7 +339,19 @@ def temperature_figure(fit, trends: list[dict]):
 
 def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> Path:
     """The diagnosis in words and pictures: base residual maps, what is wrong, the findings
-    with their gains, static force, temperature, the final model's loops and residuals."""
+    with their gains, static force, temperature, the final model's loops and residuals.
+
+    Parameters
+    ----------
+    d : Diagnosis
+        The diagnosis.
+    doc : dict
+        Its JSON.
+    folder : Path
+        The folder to write.
+    force : bool
+        Overwrite an existing report.
+    """
 
     figs = {"base_residual_maps.png": _png(residual_maps_figure(
         d.base_fit.tests, d.base_fit.sims, d.base_fit.offsets))}

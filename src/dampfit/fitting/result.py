@@ -68,7 +68,13 @@ class FitResult:
 
     def conf_interval(self, sigmas=(1, 2)) -> dict[str, dict[str, list[float]]]:
         """lmfit's profile-likelihood confidence intervals of the fitted parameters (costly:
-        a constrained refit per parameter and bound), on a fitter rebuilt for the purpose."""
+        a constrained refit per parameter and bound), on a fitter rebuilt for the purpose.
+
+        Parameters
+        ----------
+        sigmas : tuple of int
+            The confidence levels, in standard deviations.
+        """
         from dampfit.fitting.identify import Fitter
 
         with Fitter(self.model, self.tests, offsets=self.offsets_mode, fixed=self.fixed,
@@ -87,7 +93,15 @@ class FitResult:
 
     # -- the result reports itself --------------------------------------------------------
     def to_dict(self, warnings_before=(), elapsed_s: float | None = None) -> dict:
-        """The JSON of ``dampfit fit`` (``warnings_before``: the campaign's, listed first)."""
+        """The JSON of ``dampfit fit`` (``warnings_before``: the campaign's, listed first).
+
+        Parameters
+        ----------
+        warnings_before : iterable
+            The campaign's warnings, listed before the fit's.
+        elapsed_s : float, optional
+            Wall time [s] to report in place of the fit's own.
+        """
         return {
             "model": self.model.name,
             "params": self.params_json(),
@@ -113,7 +127,13 @@ class FitResult:
         }
 
     def report(self, doc: dict | None = None) -> str:
-        """The text ``dampfit fit`` prints: metrics, parameters, per-test errors, warnings."""
+        """The text ``dampfit fit`` prints: metrics, parameters, per-test errors, warnings.
+
+        Parameters
+        ----------
+        doc : dict, optional
+            The result of :meth:`to_dict`, when already made (otherwise made here).
+        """
         doc = doc or self.to_dict()
         lines = [f"fit {self.model.name} to {len(self.tests)} test(s): NRMSE "
                  f"{100 * self.metrics['nrmse']:.2f} %, R^2 {self.metrics['r2']:.5f}, "
@@ -131,7 +151,15 @@ class FitResult:
 
     def card(self, data_paths, doc: dict | None = None):
         """The damper card of this fit, with its provenance (the data files and their
-        hashes, the method, the fit's metrics and the programme as found in the data)."""
+        hashes, the method, the fit's metrics and the programme as found in the data).
+
+        Parameters
+        ----------
+        data_paths : iterable of str or Path
+            The measured files or folders, hashed into the provenance.
+        doc : dict, optional
+            The result of :meth:`to_dict`, when already made.
+        """
         from pathlib import Path
 
         from dampfit.models.card import Card, sha256
@@ -162,6 +190,9 @@ class FitResult:
                                 correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
 
     def params_json(self) -> dict:
+        """Every fitted model parameter as JSON: value (SI), unit, standard error
+        (None when unknown) and whether it was varied.
+        """
         out = {}
         for p in self.model.params:
             if p.name in self.values:

@@ -23,7 +23,13 @@ MARGIN = 0.05
 
 def data_bounds(fit) -> dict:
     """Bounds the tests set: per test the peak force (offset removed), amplitude, frequency,
-    peak acceleration; and over the campaign the extremes."""
+    peak acceleration; and over the campaign the extremes.
+
+    Parameters
+    ----------
+    fit : FitResult
+        The fit whose tests and offsets are read.
+    """
     rows = []
     for ft in fit.tests:
         m = ft.mask
@@ -62,7 +68,21 @@ def implausible(effect: str, values: dict, stderr: dict, fit,
     offsets of the model it extends) a candidate that shifts a test's static force by more
     than half its peak force is refused too: the load-cell zero does not move because an
     effect was added (a stiffness asymmetry once read -8 kN of 'static force' per test off a
-    friction damper whose friction differs by direction)."""
+    friction damper whose friction differs by direction).
+
+    Parameters
+    ----------
+    effect : str
+        The effect's name.
+    values : dict
+        The fitted values (SI).
+    stderr : dict
+        Their standard errors.
+    fit : FitResult
+        The effect's own fit.
+    ref_offsets : dict, optional
+        Load-cell offsets [N] by test of the model it extends.
+    """
     b = data_bounds(fit)
     lp = b["min_peak"]
     if ref_offsets:
@@ -152,6 +172,13 @@ def delay_from_xcorr(fit, max_share: float = 0.5) -> dict:
     over 0 <= tau < max_share of its period, and jointly over every test (the summed
     normalised correlations on one grid up to max_share of the shortest period).  Sub-grid
     by a parabola through the best three points.  Returns {"joint_s", "per_test": {name: s}}.
+
+    Parameters
+    ----------
+    fit : FitResult
+        The base model's fit.
+    max_share : float
+        The largest delay searched, as a share of the period.
     """
     tmax = max_share / max(ft.frequency for ft in fit.tests)
     grid = np.linspace(0.0, tmax, 121)

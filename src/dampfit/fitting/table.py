@@ -22,6 +22,10 @@ from dampfit.fitting.identify import FitError
 
 @dataclass
 class Characteristic:
+    """A force-velocity characteristic table: positive velocities [m/s], the
+    rebound forces [N, positive] and compression forces [N, negative] at them (either may be
+    absent), and where it came from.
+    """
     velocity: np.ndarray            # m/s, positive
     rebound: np.ndarray | None      # N, positive
     compression: np.ndarray | None  # N, negative
@@ -42,7 +46,13 @@ def read_table(path) -> Characteristic:
     Layouts: a positive velocity column with a rebound and a compression force column (names
     containing rebound/extension/tension/Zug and compression/bump/Druck; test or measured
     columns preferred over model ones; compression read as negative whatever its printed
-    sign), or one signed velocity column with one force column (rebound rows v > 0)."""
+    sign), or one signed velocity column with one force column (rebound rows v > 0).
+
+    Parameters
+    ----------
+    path : str or Path
+        The table file.
+    """
     import pandas as pd
 
     from dampfit.bench.readers.csvtext import sniff_file
@@ -130,6 +140,20 @@ LAWS = {
 
 
 def fit_table(ch: Characteristic, law: str = "bilinear", symmetric: bool = False) -> dict:
+    """Fit a dashpot law to a characteristic table by least squares on the relative
+    force error (model / measured - 1), per side; the bilinear law from eight knee starts.
+    Returns the law, its parameters (SI, standard errors), per point the measured and fitted
+    force and the error [%], the largest and RMS error [%], and whether it converged.
+
+    Parameters
+    ----------
+    ch : Characteristic
+        The table.
+    law : str
+        A law of :data:`LAWS` (e.g. "bilinear", "linear", "power_law").
+    symmetric : bool
+        Compression takes rebound's parameters.
+    """
     if law not in LAWS:
         raise FitError(f"unknown law {law!r}; laws: {', '.join(LAWS)}")
     names, fn = LAWS[law]

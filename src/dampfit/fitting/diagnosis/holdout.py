@@ -99,7 +99,13 @@ class HoldOutSplitter:
 
     # -- which scheme -------------------------------------------------------------------------
     def by_tests(self, tests: list[Test]) -> bool:
-        """Whether whole tests are held out (else blocks of cycles within each test)."""
+        """Whether whole tests are held out (else blocks of cycles within each test).
+
+        Parameters
+        ----------
+        tests : list of Test
+            The campaign's tests.
+        """
         return len(tests) >= max(3, self.n_splits)
 
     def _blocks(self, tests: list[Test]) -> tuple[int, list[list[Test]]]:
@@ -138,7 +144,13 @@ class HoldOutSplitter:
 
     def get_n_splits(self, tests: list[Test] | None = None) -> int:
         """The number of (train, held-out) splits :meth:`split` yields for ``tests`` (without
-        them: the folds asked for)."""
+        them: the folds asked for).
+
+        Parameters
+        ----------
+        tests : list of Test, optional
+            The campaign's tests.
+        """
         if tests is None:
             return self.n_splits
         if self.by_tests(tests):
@@ -172,7 +184,13 @@ class HoldOutSplitter:
                    np.array([t * k + i for t in range(len(blocks))], dtype=int))
 
     def scheme(self, tests: list[Test]) -> str:
-        """A sentence saying what is held out (the JSON's ``holdout``)."""
+        """A sentence saying what is held out (the JSON's ``holdout``).
+
+        Parameters
+        ----------
+        tests : list of Test
+            The campaign's tests.
+        """
         if self.by_tests(tests):
             return f"{self.n_splits}-fold over the {len(tests)} tests (whole tests held out)"
         k, _ = self._blocks(tests)
@@ -259,7 +277,21 @@ class HoldOutSplitter:
                         start: dict | None, fixed: dict | None) -> dict | None:
         """What a fold's fit holds: ``fixed``, the unmeasured knees
         (:meth:`held_knees`, over the whole campaign's ``tests``) and the valve parameters its
-        ``train`` tests cannot see (:meth:`unseen_valves`); None when nothing."""
+        ``train`` tests cannot see (:meth:`unseen_valves`); None when nothing.
+
+        Parameters
+        ----------
+        model : DamperModel
+            The model the fold fits.
+        tests : list of Test
+            The whole campaign's tests.
+        train : list of Test
+            The fold's training tests.
+        start : dict or None
+            The fit's starting values (SI).
+        fixed : dict or None
+            Parameters already held (SI).
+        """
         fx = self.held_knees(model, tests, start, fixed) or None
         return self.unseen_valves(model, train, start, fx)
 

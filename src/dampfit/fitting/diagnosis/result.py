@@ -80,7 +80,13 @@ class Diagnosis:
         return diagnosis_document(self)
 
     def report(self, doc: dict | None = None) -> str:
-        """The text ``dampfit diagnose`` prints."""
+        """The text ``dampfit diagnose`` prints.
+
+        Parameters
+        ----------
+        doc : dict, optional
+            The result of :meth:`to_dict`, when already made (otherwise made here).
+        """
         doc = doc or self.to_dict()
         b = doc["base_metrics"]
         L = [f"base model {doc['base_model']}: NRMSE {100 * b['nrmse']:.2f} % "

@@ -238,7 +238,19 @@ def fixed_for(model, *held: dict) -> dict:
 def evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: float,
              ho_a: float) -> str:
     """A finding's evidence in words: the effect's physics, its values and its gains (NRMSE
-    before and after, in-sample and held-out, dimensionless)."""
+    before and after, in-sample and held-out, dimensionless).
+
+    Parameters
+    ----------
+    eff : Effect
+        The effect found.
+    fit : FitResult
+        The fit with the effect.
+    before, after : float
+        In-sample NRMSE without and with the effect.
+    ho_b, ho_a : float
+        Held-out NRMSE without and with the effect.
+    """
     vals = ", ".join(f"{p} = {fit.values[p]:.4g} {fit.model.params[p].unit}"
                      for p in eff.params if p in fit.values and p not in eff.fixed)
     return (f"{eff.physics} ({vals}) removes the residual signature '{eff.signature}': NRMSE "
@@ -247,7 +259,15 @@ def evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: flo
 
 
 def model_of(base: str, effects: list) -> models.DamperModel:
-    """The ``base`` model extended by ``effects`` in order."""
+    """The ``base`` model extended by ``effects`` in order.
+
+    Parameters
+    ----------
+    base : str
+        The base model's name.
+    effects : list of Effect
+        The effects, in the order they extend it.
+    """
     m = models.get_model(base)
     for e in effects:
         m = e.extend(m)
@@ -326,11 +346,31 @@ class EffectSearch:
         return self.time_budget is not None and time.perf_counter() - self.t0 > self.time_budget
 
     def fit_model(self, model, start=None, fixed=None) -> FitResult:
-        """``model`` fitted to the prepared campaign (see :func:`identify`)."""
+        """``model`` fitted to the prepared campaign (see :func:`identify`).
+
+        Parameters
+        ----------
+        model : DamperModel
+            The model to fit.
+        start : dict, optional
+            Starting values (SI).
+        fixed : dict, optional
+            Parameters held (SI).
+        """
         return identify(self.tests, model, start=start, fixed=fixed, progress=False)
 
     def holdout_nrmse(self, model, start, fixed=None) -> float:
-        """The held-out NRMSE of ``model`` from ``start`` (the folds prepared once)."""
+        """The held-out NRMSE of ``model`` from ``start`` (the folds prepared once).
+
+        Parameters
+        ----------
+        model : DamperModel
+            The model to judge.
+        start : dict
+            Starting values of each fold's fit (SI).
+        fixed : dict, optional
+            Parameters held (SI).
+        """
         return self.holdout.nrmse(model, start, fixed)[0]
 
     # -- the search ---------------------------------------------------------------------------
@@ -371,7 +411,13 @@ class EffectSearch:
     def elastic(self, elastic: str) -> Diagnosis:
         """Nothing dissipates: a damper model can only lock its dashpot, and friction or a
         steep law would "explain" the lock.  No damper effect is looked for; the final model
-        is what the device is, a spring (with the damping it does not show at its floor)."""
+        is what the device is, a spring (with the damping it does not show at its floor).
+
+        Parameters
+        ----------
+        elastic : str
+            The sentence saying why the device is elastic (nothing dissipates).
+        """
         spring = models.get_model(ELASTIC_MODEL)
         sfit = self.fit_model(spring)
         ho_s = self.holdout_nrmse(spring, None)
@@ -444,7 +490,13 @@ class EffectSearch:
     def name_causes(self, cand_names: set[str]) -> None:
         """The causes the residual description names this step (refitted whatever their
         score); a named cause an earlier step screened out is rejected with that
-        measurement."""
+        measurement.
+
+        Parameters
+        ----------
+        cand_names : set of str
+            The names of this step's candidate effects; the named causes are added to it.
+        """
         raw_named = named_effects(self.fit, describe_residual(self.fit) if self.step > 1
                                   else self.wrong)
         self.named = {k: v for k, v in raw_named.items()
@@ -460,14 +512,32 @@ class EffectSearch:
 
     def screen(self, m2, eff: Effect, starts: list[dict], fixed: dict) -> FitResult | None:
         """The effect's own parameters fitted with everything else held at the current fit's
-        values (a one- or two-parameter fit: a fraction of a full refit's cost)."""
+        values (a one- or two-parameter fit: a fraction of a full refit's cost).
+
+        Parameters
+        ----------
+        m2 : DamperModel
+            The current model extended by the effect.
+        eff : Effect
+            The effect screened.
+        starts : list of dict
+            Starting values of its parameters (SI).
+        fixed : dict
+            Parameters held besides the current model's (SI).
+        """
         hold = {**{k: v for k, v in self.fit.values.items()
                    if k in m2.params and k not in eff.params}, **fixed}
         return best_fit(self.tests, m2, starts, hold)
 
     def passes(self, name: str) -> bool:
         """A screened effect (see Effect.screen) passes when its own parameters, the model
-        held, gain SCREEN_GAIN in-sample; otherwise said and dropped."""
+        held, gain SCREEN_GAIN in-sample; otherwise said and dropped.
+
+        Parameters
+        ----------
+        name : str
+            The effect's name.
+        """
         eff = EFFECTS[name]
         if not eff.screen:
             return True
@@ -493,7 +563,13 @@ class EffectSearch:
 
     def top_effects(self, scores: list[dict]) -> list[dict]:
         """The effects refitted this step: the best-scoring ones that pass their screen (a
-        clear leader alone), and every named cause."""
+        clear leader alone), and every named cause.
+
+        Parameters
+        ----------
+        scores : list of dict
+            The score test's result per candidate effect (``effect``, ``score``), best first.
+        """
         top = []
         for s in scores:
             if s["score"] < MIN_SCORE or len(top) >= self.refit_top:
@@ -511,7 +587,15 @@ class EffectSearch:
 
     def starts_for(self, eff: Effect, m2) -> list:
         """The starts of an effect's refit: its own, those the description named, the delays
-        the data suggest, a free play from the smallest stroke."""
+        the data suggest, a free play from the smallest stroke.
+
+        Parameters
+        ----------
+        eff : Effect
+            The effect refitted.
+        m2 : DamperModel
+            The current model extended by it.
+        """
         fit = self.fit
         if {"t_open", "x_h"} & set(eff.params):
             return [None]  # identify() stages valve fits over its own threshold grid
@@ -530,7 +614,13 @@ class EffectSearch:
 
     def trials(self, top: list[dict]) -> list[tuple]:
         """Every effect of ``top`` refitted in full: (effect, fit, score); a size the tests
-        rule out is refused and said."""
+        rule out is refused and said.
+
+        Parameters
+        ----------
+        top : list of dict
+            The scores of the effects to refit (see :meth:`top_effects`).
+        """
         fit = self.fit
         trials = []
         for i, s in enumerate(top):
@@ -562,7 +652,13 @@ class EffectSearch:
 
     def judge(self, trials: list[tuple]) -> list[tuple]:
         """Held-out NRMSE of the best in-sample candidates and of every named cause:
-        (held-out NRMSE, effect, fit, score)."""
+        (held-out NRMSE, effect, fit, score).
+
+        Parameters
+        ----------
+        trials : list of tuple
+            (effect, fit, score) per refitted effect, from :meth:`trials`.
+        """
         fit = self.fit
         judged = []
         for j, (eff, r2, s) in enumerate(trials):
@@ -596,7 +692,13 @@ class EffectSearch:
 
     def corroborated(self, z: tuple) -> bool:
         """An effect corroborated by an independent channel: its parameter as that channel
-        says (within CORROBORATE_FACTOR) and a held-out gain of CORROBORATE_GAIN."""
+        says (within CORROBORATE_FACTOR) and a held-out gain of CORROBORATE_GAIN.
+
+        Parameters
+        ----------
+        z : tuple
+            A judged entry (held-out NRMSE, effect, fit, score).
+        """
         c = self.named.get(z[1].name, {}).get("corroborate")
         if not c or 1.0 - z[0] / self.current_ho < CORROBORATE_GAIN:
             return False
@@ -607,7 +709,13 @@ class EffectSearch:
     def linear_law_holdout(self, name: str) -> float | None:
         """Held-out NRMSE of the present model with the law's step held out of it (the law
         made linear there, as the replacement holds it) and no friction: the physical model
-        the replacement's gain is measured against."""
+        the replacement's gain is measured against.
+
+        Parameters
+        ----------
+        name : str
+            The replacing effect's name.
+        """
         nm = self.named[name]
         if "ho_linear_law" not in nm:
             fit = self.fit
@@ -624,7 +732,13 @@ class EffectSearch:
     def replace_ok(self, z: tuple) -> bool:
         """A replacement (a physical element in place of the law's step) is accepted when it
         predicts within REPLACE_TOLERANCE of the step law and gains REPLACE_GAIN over the law
-        without the step: its measured gain."""
+        without the step: its measured gain.
+
+        Parameters
+        ----------
+        z : tuple
+            A judged entry (held-out NRMSE, effect, fit, score).
+        """
         if not self.named.get(z[1].name, {}).get("replaces") or \
                 z[0] > (1.0 + REPLACE_TOLERANCE) * self.current_ho:
             return False
@@ -635,7 +749,19 @@ class EffectSearch:
         """A replacement that fails alone may need the effect that wins this step: the law's
         step imitated the friction *and* the corner a free play makes.  The physical element
         is then judged together with the winner, against the winner on the law's step.
-        Returns (judged entry, joint fit, its held-out NRMSE) or None."""
+        Returns (judged entry, joint fit, its held-out NRMSE) or None.
+
+        Parameters
+        ----------
+        judged : list of tuple
+            The judged entries (held-out NRMSE, effect, fit, score).
+        eff : Effect
+            The step's winner.
+        r2 : FitResult
+            The winner's fit.
+        ho : float
+            The winner's held-out NRMSE.
+        """
         named = self.named
         for z in judged:
             if z[1] is eff or not named.get(z[1].name, {}).get("replaces") or self.over_budget():
@@ -663,7 +789,17 @@ class EffectSearch:
         """A replacement accepted on its own is tried at once with a free play beside it: the
         law's step (and the friction's transition velocity that replaces it) also rounds the
         corner a play makes, so the play's gain is measured on the physical model, with the
-        transition restarted sharp.  Returns (backlash, fit, held-out NRMSE) or None."""
+        transition restarted sharp.  Returns (backlash, fit, held-out NRMSE) or None.
+
+        Parameters
+        ----------
+        eff : Effect
+            The accepted replacement.
+        r2 : FitResult
+            Its fit.
+        ho : float
+            Its held-out NRMSE.
+        """
         bl = EFFECTS["backlash"]
         m3 = bl.extend(r2.model)
         fx3 = fixed_for(m3, self.held, eff.fixed, self.named[eff.name].get("fixed", {}))
@@ -682,7 +818,17 @@ class EffectSearch:
     def choose(self, judged: list[tuple], trials: list[tuple], cand_names: set[str]) -> bool:
         """The step's winner accepted (or not): a replacement that passes, or a corroborated
         cause, first; the named causes not accepted said in ``rejected``.  False when
-        nothing is accepted (the search stops)."""
+        nothing is accepted (the search stops).
+
+        Parameters
+        ----------
+        judged : list of tuple
+            The judged entries (held-out NRMSE, effect, fit, score), from :meth:`judge`.
+        trials : list of tuple
+            The step's refits (effect, fit, score), from :meth:`trials`.
+        cand_names : set of str
+            The names of this step's candidates, the named causes among them.
+        """
         named, fit, current_ho = self.named, self.fit, self.current_ho
         # a replacement (a physical element in place of what the base law imitates) that
         # predicts as well is preferred to a further effect: it removes the unphysical shape;
@@ -749,7 +895,24 @@ class EffectSearch:
     def accept_pair(self, pair, eff, r2, ho, s, alts) -> None:
         """A replacement and the step's winner accepted together: the replacement first (it
         is the reading of the base law), its gain measured against the law without the step;
-        then the winner, its gain measured on top."""
+        then the winner, its gain measured on top.
+
+        Parameters
+        ----------
+        pair : tuple
+            ((held-out NRMSE, replacement, its fit, its score), joint fit, joint held-out
+            NRMSE), from :meth:`pair_with_replacement`.
+        eff : Effect
+            The step's winner.
+        r2 : FitResult
+            The winner's fit alone.
+        ho : float
+            The winner's held-out NRMSE alone.
+        s : dict
+            The winner's score.
+        alts : list of str
+            Alternative effects its correlations point to.
+        """
         named, fit, current_ho = self.named, self.fit, self.current_ho
         (ho_p, peff, pres, ps), r3, ho3 = pair
         lin = named[peff.name]["ho_linear_law"]
@@ -771,7 +934,27 @@ class EffectSearch:
 
     def accept(self, eff, r2, ho, s, alts, replacing, corrob, companion) -> None:
         """The step's winner accepted (with the free play tried beside a replacement, when it
-        gains)."""
+        gains).
+
+        Parameters
+        ----------
+        eff : Effect
+            The step's winner.
+        r2 : FitResult
+            Its fit.
+        ho : float
+            Its held-out NRMSE.
+        s : dict
+            Its score.
+        alts : list of str
+            Alternative effects its correlations point to.
+        replacing : bool
+            Whether it replaces the base law's step.
+        corrob : bool
+            Whether an independent channel corroborates it.
+        companion : tuple or None
+            (backlash, fit, held-out NRMSE) from :meth:`companion_play`, or None.
+        """
         named, fit, current_ho = self.named, self.fit, self.current_ho
         lin = named.get(eff.name, {}).get("ho_linear_law") if replacing else None
         self.add_finding(
@@ -801,7 +984,31 @@ class EffectSearch:
     def add_finding(self, eff, r2, ho, fit, before_ho, s, extra="", alts=(), caveats=(),
                     gain_extra=None) -> None:
         """A finding: ``eff`` fitted as ``r2`` (held-out NRMSE ``ho``) against ``fit`` (held-out
-        ``before_ho``), with the caveats its correlations call for."""
+        ``before_ho``), with the caveats its correlations call for.
+
+        Parameters
+        ----------
+        eff : Effect
+            The effect found.
+        r2 : FitResult
+            The fit with it.
+        ho : float
+            That fit's held-out NRMSE.
+        fit : FitResult
+            The fit it is measured against.
+        before_ho : float
+            The held-out NRMSE it is measured against.
+        s : dict
+            Its score (``score``).
+        extra : str
+            Words appended to the evidence.
+        alts : iterable of str
+            Alternative effects already known.
+        caveats : iterable of str
+            Caveats already known.
+        gain_extra : dict, optional
+            Further entries of the finding's ``gain``.
+        """
         caveats = list(caveats)
         alts = list(alts)
         for (a, b), rho in r2.correl.items():
