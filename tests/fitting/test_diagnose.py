@@ -159,23 +159,9 @@ def test_hidden_effect_is_found(effect):
     assert "series_stiffness" not in first["alternatives"], first["caveats"]
 
 
-@pytest.mark.slow
-def test_two_hidden_effects_are_both_found():
-    g = np.random.default_rng(2121)
-    truth = {"t_open": g.uniform(0.35, 0.65), "force_ratio": g.uniform(0.35, 0.55),
-             "f_c": g.uniform(150, 350)}
-    camp = hidden_campaign("ifsd+friction", truth, seed=21)
-    d = diagnosis_document(diagnose(camp, progress=False))
-    found = [f["effect"] for f in d["findings"]]
-    assert set(found) >= {"fsd_bypass", "friction"}, (found, d["scores"])
-    assert d["final_model"] in ("maxwell+fsd_bypass+friction", "maxwell+friction+fsd_bypass")
-    final = {k: v["value"] for k, v in d["final_params"].items()}
-    assert final["t_open"] == pytest.approx(truth["t_open"], rel=0.1)
-    assert final["force_ratio"] == pytest.approx(truth["force_ratio"], rel=0.15)
-    assert final["f_c"] == pytest.approx(truth["f_c"], rel=0.1)
-    for f in d["findings"]:
-        assert f["gain"]["holdout_nrmse_after"] < f["gain"]["holdout_nrmse_before"]
-    assert d["final_metrics"]["holdout_nrmse"] < 0.25 * d["base_metrics"]["holdout_nrmse"]
+# Two hidden effects at once (the FSD by-pass with friction among them) are the pair suite's,
+# tests/fitting/test_diagnose_pairs.py: twelve pairs on an independent bench, each found with
+# both sizes; this file keeps the single effects.
 
 
 @pytest.mark.slow
