@@ -30,6 +30,34 @@ def test_halving_internal_step_changes_nothing(name):
         assert nrmse(a, b) < 1e-3
 
 
+def test_position_bypass_is_resolved_in_stroke_at_any_sampling():
+    """The position by-pass through its ramp at 100 and 1000 samples per cycle, 0.1-2 Hz:
+    within 0.2 % NRMSE of a reference at a fiftieth of the stroke per sub-step, halving the
+    step moves it by under 0.1 %; a test that never reaches the ramp is not sub-stepped (the
+    same force at any step); the cost per cycle does not grow as the test gets slower."""
+    import time
+
+    cases = [(50e-3, 0.1, 100), (50e-3, 0.318, 100), (40e-3, 1.0, 100), (45e-3, 2.0, 400),
+             (45e-3, 0.637, 1000)]
+    for A, f, ppc in cases:
+        t, x = sine(A, f, cycles=2, points_per_cycle=ppc)
+        a = models.simulate("pdyd", None, t, x)
+        assert nrmse(a, models.simulate("pdyd", None, t, x, accuracy=0.5)) < 1e-3, (A, f)
+        assert nrmse(a, models.simulate("pdyd", None, t, x, accuracy=0.02)) < 2e-3, (A, f)
+    t, x = sine(25e-3, 0.637, cycles=2, points_per_cycle=1000)  # x_h = 40 mm: never reached
+    assert np.array_equal(models.simulate("pdyd", None, t, x),
+                          models.simulate("pdyd", None, t, x, accuracy=0.01))
+    cost = []
+    for f in (0.01, 1.0):
+        t, x = sine(50e-3, f, cycles=4, points_per_cycle=200)
+        models.simulate("pdyd", None, t, x)
+        t0 = time.perf_counter()
+        for _ in range(5):
+            models.simulate("pdyd", None, t, x)
+        cost.append(time.perf_counter() - t0)
+    assert cost[0] < 3.0 * cost[1], cost
+
+
 @pytest.mark.parametrize("name", ["maxwell+power_law", "maxwell+smooth_bilinear",
                                   "maxwell+friction+friction_transition"])
 def test_coarse_samples_of_a_curved_law_change_nothing(name):

@@ -43,7 +43,7 @@ from dampfit.fitting.starts import (bilinear_start, fv_samples, model_ratio_name
                                     valve_starts, whole_cycles)
 from dampfit.models.kernel import P_MASS as K_MASS
 from dampfit.models.signals import loop_work
-from dampfit.models.simulation import internal_step
+from dampfit.models.simulation import internal_step, internal_stroke
 
 # re-exported: the fit's data preparation, result and starting values live in their own modules
 __all__ = [
@@ -99,6 +99,8 @@ class Fitter:
         self.has_temperature = all(t.temperature is not None for t in tests)
         self.h_max = h_max
         self._given_h = h_max is not None
+        # the position by-pass's sub-step in stroke, fixed like h_max (None: the model's)
+        self.dx_max = None
         self._progress = progress
         self.nfev = 0
 
@@ -115,7 +117,7 @@ class Fitter:
         # the moving mass of the bench multiplies the conditioned (low-passed) acceleration
         acc = ft.test.channels.get("acceleration")
         return models.simulate(self.model, values, ft.t, ft.x, temperature=T, h_max=self.h_max,
-                               acceleration=acc)
+                               acceleration=acc, dx_max=self.dx_max)
 
     def simulate_all(self, values: dict[str, float]) -> list[np.ndarray]:
         """The simulated force [N] of every test (in the order of ``self.tests``) at
@@ -253,7 +255,10 @@ class Fitter:
             if self.model.compile(self.model.defaults()).p[K_MASS] > 0.0:
                 # the trapezoidal rule of a model with an internal mass: at most 5 ms
                 self.h_max = min(max(self.h_max, H_FLOOR), 0.005)
-        # (massless models are integrated exactly: their step is the valves', or none)
+        # (massless models are integrated exactly: their step is the valves', or none); the
+        # position by-pass's stroke per sub-step likewise fixed (x_width is held by default)
+        self.dx_max = min(internal_stroke(self.model.compile(
+            {**self.model.defaults(), **s, **self.fixed})) for s in starts)
         costs = []
         for s in starts:
             P = self.make_params(s)

@@ -156,6 +156,16 @@ def implausible(effect: str, values: dict, stderr: dict, fit,
         if values["x_h"] > b["max_amplitude_m"]:
             return (f"x_h = {_f(values['x_h'], 'm')} lies beyond the largest stroke "
                     f"({_f(b['max_amplitude_m'], 'm')} amplitude): the by-pass opens in no test")
+        end = values["x_h"] + 0.5 * values.get("x_width", 0.0)
+        if end > b["max_amplitude_m"]:
+            # its ramp (x_h -+ x_width / 2) not passed in any test: the opening never reaches
+            # 1, so the force ratio it reports is extrapolated (as an FSD by-pass that opens in
+            # no test); a by-pass at x_h = 19.4 mm, 98 % of the force, "found" on a plain
+            # damper's 20 mm strokes was this
+            return (f"the by-pass's ramp ends at {_f(end, 'm')} (x_h = {_f(values['x_h'], 'm')}"
+                    f" + half its width), beyond the largest stroke "
+                    f"({_f(b['max_amplitude_m'], 'm')} amplitude): it opens fully in no test, "
+                    "so its force ratio is not measured")
     if effect == "stiffness_asymmetry" and {"k_t", "k_c"} <= set(values):
         r = values["k_t"] / max(values["k_c"], 1e-9)
         if r > 20 or r < 0.05:

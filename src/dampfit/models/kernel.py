@@ -33,8 +33,10 @@ Integration: three schemes, chosen by the compiled model (see :func:`advance`).
   is located and the next piece taken, every piece the interval crosses
   (:func:`_exact_events`).  The cost therefore does not depend on b / K, which may be
   nanoseconds or seconds.  Without valves there is one sub-step per sample; valve states
-  set a sub-step (models.simulation.internal_step: a tenth of tau_valve, a quarter of the
-  position ramp width, tau_lag / 3).
+  set a sub-step (models.simulation.internal_step: a tenth of tau_valve, tau_lag / 3, in
+  time; models.simulation.internal_stroke: a 24th of the position by-pass's ramp width,
+  in stroke, since its opening is a function of the piston position: a slow test is not cut
+  into thousands of sub-steps over which the piston hardly moves).
 - Models with an internal mass (maxwell_mass): every sample interval is split into
   ``ceil(dt / h_max)`` equal sub-steps with x interpolated linearly; each sub-step is the
   implicit trapezoidal rule, whose unknown, the piston velocity at the end of the sub-step,
@@ -85,7 +87,7 @@ from dampfit.models.laws import FRICTION_G, FRICTION_U
 
 from dampfit.models.layout import (  # noqa: F401  (the layout is part of the kernel's interface)
     LAW_POWER, LAW_PWL, LAW_SMOOTH, NP, NREC, NS, P_CTH, P_FC, P_FPAR, P_FSD, P_FSDR, P_GTH,
-    P_HINV, P_KAPPA, P_KC, P_KPAR, P_KT, P_LAW, P_MASS, P_PLAY, P_POS, P_POSR, P_RIGID, P_TAMB,
+    P_DXINV, P_HINV, P_KAPPA, P_KC, P_KPAR, P_KT, P_LAW, P_MASS, P_PLAY, P_POS, P_POSR, P_RIGID, P_TAMB,
     P_FCC, P_FRAMP, P_TAUL, P_THM, P_TAUV, P_TOPEN, P_TREF, P_VEPS, P_VREV, P_XH, P_XW, REC_Q,
     REC_SF, REC_SP, REC_T,
     REC_VD, REC_XD, S_DIR, S_DV, S_EE, S_EL, S_F, S_G, S_N, S_Q, S_SF, S_SP, S_T, S_TEMP,
@@ -676,7 +678,7 @@ def ptuple(p):
     alias the output arrays, forcing a reload after every store)."""
     return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
-            p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35])
+            p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35], p[36])
 
 
 @njit(cache=True, error_model="numpy")
@@ -976,19 +978,42 @@ def _thermal(p, h, temp, v, fv):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _substeps(dt, hinv):
-    """Number and length of the internal sub-steps of a sample interval."""
+def _substeps(dt, hinv, dx, dxinv):
+    """Number and length of the internal sub-steps of a sample interval of length dt [s] over
+    which the input moves by dx [m]: at most 1 / hinv in time and 1 / dxinv in stroke."""
     nsub = 1
-    r = dt * hinv
+    r = max(dt * hinv, abs(dx) * dxinv)
     if r > 1.0 + 1e-9:
         nsub = int(math.ceil(r - 1e-9))
     return nsub, (dt if nsub == 1 else dt / nsub)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _pos_dxinv(p, x0, x1, xd):
+    """The position by-pass's 1 / stroke per sub-step over a sample interval from x0 to x1
+    with the piston at xd: 0 (no sub-steps of its own) when the piston cannot reach the
+    by-pass's ramp within the interval, where its opening is exactly 0 or 1 and sub-steps
+    would give the same force.  The piston stays within the input's range widened by the
+    spring deflection, which grows at most as fast as the input moves (the piston moves with
+    the force); the margin doubles that and adds half a ramp width."""
+    if p[P_DXINV] == 0.0:
+        return 0.0
+    lo = min(abs(x0), abs(x1))
+    hi = max(abs(x0), abs(x1))
+    if x0 * x1 < 0.0:
+        lo = 0.0
+    reach = 2.0 * (abs(x0 - xd) + abs(x1 - x0)) + 0.5 * p[P_XW]
+    if hi + reach < p[P_XH] - 0.5 * p[P_XW] or lo - reach > p[P_XH] + 0.5 * p[P_XW]:
+        return 0.0
+    return p[P_DXINV]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _valves_predicted(p, fsd, pos, q, sf, decay, xd_guess):
-    """Valve openings predicted for the end of a sub-step (FSD relaxing towards its target,
-    position valve at the extrapolated piston position)."""
+    """Valve openings predicted for a sub-step (FSD relaxing towards its target by its end,
+    position valve at the piston position extrapolated to the sub-step's middle: the opening
+    the sub-step is solved with is the one at the middle of the piston's travel, the midpoint
+    rule, second order in the stroke per sub-step)."""
     sfp = 0.0
     if fsd:
         tgt = 1.0 if q >= 1.0 else 0.0
@@ -1001,7 +1026,8 @@ def _valves_predicted(p, fsd, pos, q, sf, decay, xd_guess):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0, v, xd_end, sfp, spp):
-    """The valve states at the solved end of a sub-step; ``redo`` when they moved from the
+    """The valve states from the solved sub-step (FSD at its end; the position valve at
+    ``xd_end``, the middle of the piston's solved travel); ``redo`` when they moved from the
     prediction (the sub-step is then solved once more with them)."""
     redo = False
     if pos:
@@ -1062,7 +1088,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             z = bw_advance(z, x1 - x0, p[P_BWA], p[P_BWB], p[P_BWG] * p[P_BWB], p[P_BWN])
             force += bw_force(p, x1, z)
     elif m == 0.0:
-        nsub, h = _substeps(dt, p[P_HINV])
+        nsub, h = _substeps(dt, p[P_HINV], x1 - x0, _pos_dxinv(p, x0, x1, xd))
         decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
         # the input over the interval: the quadratic through this and the last two samples
         # (causal; linear on the first step), so that a stiff damper sees the velocity at the
@@ -1086,7 +1112,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub)
             d0 = xs - xd
             v0 = vd
-            sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd + h * v0)
+            sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd + 0.5 * h * v0)
             sc = _scale(p, temp, sfp, spp) if scaled else 1.0
             cm = 1.0
             if lag:  # predicted: the coefficient relaxing towards the target of the force now
@@ -1099,7 +1125,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled,
                                                   ih, g, ee, el)
             q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
-                                                          v, xa - d1, sfp, spp)
+                                                          v, 0.5 * (xd + xa - d1), sfp, spp)
             if lag:  # corrected: the target moving to the one of the solved force
                 fd1 = (fv - friction_eval(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP])[0]) / sc
                 cl1, cm1 = _lag(cl, tl0, lag_target(fd1, v, lp), h, tau_l)
@@ -1112,15 +1138,15 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                                                       True, ih, g, ee, el)
             if lag:
                 cl = cl1
-            sp = spp
             xd = xa - d1
+            sp = pos_opening(xd, p[P_XH], p[P_XW]) if pos else spp
             dv = v - v0
             vd = v
             if thm:
                 temp = _thermal(p, h, temp, v, fv)
         force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
     else:
-        nsub, h = _substeps(dt, p[P_HINV])
+        nsub, h = _substeps(dt, p[P_HINV], x1 - x0, _pos_dxinv(p, x0, x1, xd))
         decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
         dx = (x1 - x0) / nsub if nsub > 1 else x1 - x0
         for i in range(nsub):
@@ -1130,7 +1156,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             xd0 = xd
             v0 = vd
             g0 = g
-            sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd0 + h * v0)
+            sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd0 + 0.5 * h * v0)
             sc = _scale(p, temp, sfp, spp)
             cm = 1.0
             if lag:  # the piston speed is a state here: the valve's force is c v0
@@ -1138,7 +1164,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 cm = _lag(cl, tl0, tl0, h, tau_l)[1]
             v, g, fv = _solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lpk, sc * cm)
             q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
-                                                          v, xd0 + 0.5 * h * (v0 + v), sfp, spp)
+                                                          v, xd0 + 0.25 * h * (v0 + v), sfp, spp)
             if lag:
                 cp = _lag(cl, tl0, tl0, h, tau_l)[0]
                 cl1, cm1 = _lag(cl, tl0, lag_target(cp * v, v, lp), h, tau_l)
@@ -1150,8 +1176,8 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 v, g, fv = _solve(v, m, h, v0, g0, xd0, xa, p, lpk, sc * cm)
             if lag:
                 cl = cl1
-            sp = spp
             xd = xd0 + 0.5 * h * (v0 + v)
+            sp = pos_opening(xd, p[P_XH], p[P_XW]) if pos else spp
             dv = v - v0
             vd = v
             if thm:

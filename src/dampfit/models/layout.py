@@ -15,7 +15,10 @@ P_TAUL = 28  # time constant of the main valve's lag (valve_lag), s; 0 = no lag
 # Bouc-Wen hysteresis (bouc_wen, rigid models only): 1 when present, its stiffness k [N/m],
 # the share alpha [-] of the elastic path, A [-], beta [1/m^n], gamma / beta [-], the exponent n
 P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN = range(29, 36)
-NP = 36
+# 1 / largest piston stroke per internal sub-step [1/m] (the position by-pass: its opening is a
+# function of the piston position, so it is resolved in stroke, not in time); 0 = none
+P_DXINV = 36
+NP = 37
 
 LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 

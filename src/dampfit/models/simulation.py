@@ -61,9 +61,10 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     Massless models are integrated exactly on each linear piece of the law and the spring
     (:func:`dampfit.models.kernel._exact_substep`): their step is set by what is *not* exact — the
     valve states, held over a sub-step and corrected at its end — never by the stiffness: a
-    tenth of the FSD valve's time constant, a quarter of the position valve's ramp width per
-    m/s; without valves none (one step per sample: the temperature, input or thermal mass,
-    moves on time scales of seconds to minutes).  With an internal mass the implicit
+    tenth of the FSD valve's time constant, a third of the valve lag's; without valves none
+    (one step per sample: the temperature, input or thermal mass, moves on time scales of
+    seconds to minutes).  The position valve is resolved in stroke, not in time
+    (:func:`internal_stroke`).  With an internal mass the implicit
     trapezoidal rule resolves the mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time
     constant c_min / k.
     ``accuracy = 0.5`` halves the step.
@@ -75,8 +76,6 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
         h = H_EXACT
         if p[K.P_FSD] > 0:
             h = min(h, 0.1 * p[K.P_TAUV])
-        if p[K.P_POS] > 0:
-            h = min(h, 0.25 * p[K.P_XW])
         if p[K.P_TAUL] > 0:
             h = min(h, p[K.P_TAUL] / 3.0)
         return accuracy * h
@@ -86,6 +85,28 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     if p[K.P_TAUL] > 0:
         h = min(h, p[K.P_TAUL] / 3.0)
     return accuracy * h
+
+
+def internal_stroke(spec: KernelSpec, accuracy: float = 1.0) -> float:
+    """Largest input stroke [m] of an internal sub-step for a compiled model.
+
+    The position by-pass's opening is a function of the piston position (a smoothstep over
+    its ramp width x_width): a sub-step moves the input by at most x_width / 24, so the
+    opening, taken at the middle of the piston's travel in the sub-step (the midpoint rule,
+    kernel._valves_predicted), moves by at most 1/16 of its range, at any piston speed.
+    The step in time this replaces, a quarter of x_width per m/s, cut a 0.1 Hz test into
+    hundreds of sub-steps per sample over which the piston hardly moved, and under-resolved
+    a test faster than 1 m/s.  Sample intervals over which the piston cannot reach the ramp
+    (its opening exactly 0 or 1) are not cut (kernel._pos_dxinv).  Without the by-pass: none
+    (inf).  ``accuracy = 0.5`` halves it.
+    """
+    if spec.rigid or spec.p[K.P_POS] <= 0:
+        return math.inf
+    return accuracy * spec.p[K.P_XW] / 24.0
+
+
+def _inv(h: float) -> float:
+    return 0.0 if math.isinf(h) else 1.0 / h
 
 
 def _check_series(t, x, temperature):
@@ -134,7 +155,7 @@ class SimResult:
 
 def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
              temperature=None, states: bool = False, accuracy: float = 1.0,
-             h_max: float | None = None, acceleration=None):
+             h_max: float | None = None, acceleration=None, dx_max: float | None = None):
     """Force [N] for displacement x [m] at times t [s].
 
     params:      parameter values by name (SI); missing ones take the model defaults.
@@ -144,6 +165,8 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
     h_max:       a fixed largest internal sub-step [s] instead of the one derived from the
                  parameters (a fitter keeps it fixed, so that the force is a smooth function of
                  the parameters: sub-step counts must not jump between two nearby evaluations).
+    dx_max:      likewise a fixed largest input stroke of a sub-step [m] instead of
+                 :func:`internal_stroke`'s.
     acceleration: x'' [m/s^2] for the moving mass of the measurement chain, when a smoothed
                  one is known (a measured x differentiated twice is mostly noise: a fit would
                  then shrink the mass, as in any errors-in-variables regression); by default
@@ -155,6 +178,7 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
     spec = model.compile(params)
     t, x, T, has_t = _check_series(t, x, temperature)
     spec.p[K.P_HINV] = 1.0 / (internal_step(spec, accuracy) if h_max is None else h_max)
+    spec.p[K.P_DXINV] = _inv(internal_stroke(spec, accuracy) if dx_max is None else dx_max)
     force = np.empty_like(t)
     rec = np.empty((len(t), K.NREC)) if states else np.empty((1, K.NREC))
     K.simulate_kernel(t, x, T, has_t, spec.p, spec.law_params, force, rec, states)
@@ -196,6 +220,7 @@ class Stepper:
         self.model = get_model(model)
         self.spec = self.model.compile(params)
         self.spec.p[K.P_HINV] = 1.0 / internal_step(self.spec, accuracy)
+        self.spec.p[K.P_DXINV] = _inv(internal_stroke(self.spec, accuracy))
 
         self._has_t = temperature is not None
         self._temp = float(temperature) if self._has_t else 0.0

@@ -14,7 +14,7 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_POS, P_XH, P_POSR, P_XW,
        P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB,
        P_HINV, P_RIGID, P_FCC, P_FRAMP, P_TAUL,
-       P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, NP };
+       P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
        S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, NS };
@@ -632,12 +632,23 @@ static double df_thermal(const double *p, double h, double temp, double v, doubl
 }
 
 /* kernel._substeps, _valves_predicted, _valves_corrected */
-static int df_substeps(double dt, double hinv, double *h) {
+static int df_substeps(double dt, double hinv, double dx, double dxinv, double *h) {
     int nsub = 1;
-    double r = dt * hinv;
+    double r = fmax(dt * hinv, fabs(dx) * dxinv);
     if (r > 1.0 + 1e-9) nsub = (int)ceil(r - 1e-9);
     *h = nsub == 1 ? dt : dt / nsub;
     return nsub;
+}
+
+/* kernel._pos_dxinv */
+static double df_pos_dxinv(const double *p, double x0, double x1, double xd) {
+    if (p[P_DXINV] == 0.0) return 0.0;
+    double lo = fmin(fabs(x0), fabs(x1)), hi = fmax(fabs(x0), fabs(x1));
+    if (x0 * x1 < 0.0) lo = 0.0;
+    double reach = 2.0 * (fabs(x0 - xd) + fabs(x1 - x0)) + 0.5 * p[P_XW];
+    if (hi + reach < p[P_XH] - 0.5 * p[P_XW] || lo - reach > p[P_XH] + 0.5 * p[P_XW])
+        return 0.0;
+    return p[P_DXINV];
 }
 
 static void df_valves_predicted(const double *p, int fsd, int pos, double q, double sf,
@@ -701,7 +712,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         }
     } else if (m == 0.0) {
         double h;
-        int nsub = df_substeps(dt, p[P_HINV], &h);
+        int nsub = df_substeps(dt, p[P_HINV], x1 - x0, df_pos_dxinv(p, x0, x1, xd), &h);
         double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
         double s2 = (x1 - x0) / dt, U1 = 0.0;
         if (n >= 1.0) {
@@ -718,7 +729,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             double xa = (i == nsub - 1) ? x1 : x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h);
             if (has_t) temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub);
             double d0 = xs - xd, v0 = vd, sfp, spp, d1, v, fv;
-            df_valves_predicted(p, fsd, pos, q, sf, decay, xd + h * v0, &sfp, &spp);
+            df_valves_predicted(p, fsd, pos, q, sf, decay, xd + 0.5 * h * v0, &sfp, &spp);
             double sc = scaled ? df_scale(p, temp, sfp, spp) : 1.0;
             double cm = 1.0, tl0 = 0.0, cl1 = 0.0, cm1 = 0.0, cx;
             if (lag) {
@@ -731,8 +742,8 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             }
             df_exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled, ih, &g, &ee, &el,
                              &d1, &v, &fv);
-            int redo = df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v, xa - d1,
-                                           &sfp, &spp);
+            int redo = df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v,
+                                           0.5 * (xd + xa - d1), &sfp, &spp);
             if (lag) {
                 double ff1, dff1;
                 df_friction(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff1, &dff1);
@@ -747,8 +758,8 @@ static double df_advance(double *st, const double *p, const double *lp, double t
                                  &d1, &v, &fv);
             }
             if (lag) cl = cl1;
-            sp = spp;
             xd = xa - d1;
+            sp = pos ? df_pos_opening(xd, p[P_XH], p[P_XW]) : spp;
             dv = v - v0;
             vd = v;
             if (thm) temp = df_thermal(p, h, temp, v, fv);
@@ -756,14 +767,14 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         force = df_spring(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY]);
     } else {
         double h;
-        int nsub = df_substeps(dt, p[P_HINV], &h);
+        int nsub = df_substeps(dt, p[P_HINV], x1 - x0, df_pos_dxinv(p, x0, x1, xd), &h);
         double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
         double dx = nsub > 1 ? (x1 - x0) / nsub : x1 - x0;
         for (int i = 0; i < nsub; ++i) {
             double xa = (i == nsub - 1) ? x1 : x0 + dx * (i + 1.0);
             if (has_t) temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub);
             double xd0 = xd, v0 = vd, g0 = g, sfp, spp, v, fv;
-            df_valves_predicted(p, fsd, pos, q, sf, decay, xd0 + h * v0, &sfp, &spp);
+            df_valves_predicted(p, fsd, pos, q, sf, decay, xd0 + 0.5 * h * v0, &sfp, &spp);
             double sc = df_scale(p, temp, sfp, spp);
             double cm = 1.0, tl0 = 0.0, cl1 = 0.0, cm1 = 0.0, cx;
             if (lag) {
@@ -772,7 +783,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             }
             df_solve(v0 + dv, m, h, v0, g0, xd0, xa, p, lpk, sc * cm, &v, &g, &fv);
             int redo = df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v,
-                                           xd0 + 0.5 * h * (v0 + v), &sfp, &spp);
+                                           xd0 + 0.25 * h * (v0 + v), &sfp, &spp);
             if (lag) {
                 double cp;
                 df_lag(cl, tl0, tl0, h, tau_l, &cp, &cx);
@@ -785,8 +796,8 @@ static double df_advance(double *st, const double *p, const double *lp, double t
                 df_solve(v, m, h, v0, g0, xd0, xa, p, lpk, sc * cm, &v, &g, &fv);
             }
             if (lag) cl = cl1;
-            sp = spp;
             xd = xd0 + 0.5 * h * (v0 + v);
+            sp = pos ? df_pos_opening(xd, p[P_XH], p[P_XW]) : spp;
             dv = v - v0;
             vd = v;
             if (thm) temp = df_thermal(p, h, temp, v, fv);

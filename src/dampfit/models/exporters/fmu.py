@@ -125,7 +125,8 @@ def _mapping(model, values: dict, names: list[str], spec):
             other.add(n)
             continue
         changed = np.flatnonzero(s2.p != base_p)
-        changed = changed[changed != K.P_HINV]  # the sub-step is recomputed in the FMU
+        # the sub-steps are recomputed in the FMU
+        changed = changed[(changed != K.P_HINV) & (changed != K.P_DXINV)]
         same_lp = (len(s2.law_params) == len(base_lp) and np.array_equal(s2.law_params, base_lp))
         if not same_lp:
             law.add(n)
@@ -164,12 +165,14 @@ def _law_code(model, names: list[str]) -> tuple[list[str], set[str]]:
 def generate(card) -> dict:
     """The C source, the model description and the identifier of the card's FMU."""
     from dampfit.models.kernel import _FS  # the kernel (numba) is loaded when an FMU is made
-    from dampfit.models.simulation import H_EXACT, internal_step
+    from dampfit.models.simulation import H_EXACT, internal_step, internal_stroke
 
     model, values = card.build()
     spec = model.compile(values)
     h0 = internal_step(spec)
     spec.p[K.P_HINV] = 0.0 if math.isinf(h0) else 1.0 / h0
+    dx0 = internal_stroke(spec)
+    spec.p[K.P_DXINV] = 0.0 if math.isinf(dx0) else 1.0 / dx0
     names = list(card.params)
     direct, law_params, other = _mapping(model, values, names, spec)
     law_lines, law_tunable = _law_code(model, names)
@@ -197,7 +200,6 @@ def generate(card) -> dict:
               "models/simulation.internal_step */",
               "        double h = " + ("INFINITY" if math.isinf(H_EXACT) else repr(H_EXACT)) + ";",
               "        if (c->p[P_FSD] > 0.0) h = fmin(h, 0.1 * c->p[P_TAUV]);",
-              "        if (c->p[P_POS] > 0.0) h = fmin(h, 0.25 * c->p[P_XW]);",
               "        if (c->p[P_TAUL] > 0.0) h = fmin(h, c->p[P_TAUL] / 3.0);",
               "        c->p[P_HINV] = 1.0 / h;",
               "    } else if (c->p[P_RIGID] == 0.0) {  /* with a mass: the trapezoidal rule */",
@@ -210,7 +212,10 @@ def generate(card) -> dict:
               "        if (c->p[P_MASS] > 0.0) h = fmin(h, 2.0 * M_PI * sqrt(c->p[P_MASS] / k) / 20.0);",
               "        if (c->p[P_TAUL] > 0.0) h = fmin(h, c->p[P_TAUL] / 3.0);",
               "        c->p[P_HINV] = 1.0 / h;",
-              "    }"]
+              "    }",
+              "    /* the position by-pass in stroke: models/simulation.internal_stroke */",
+              "    c->p[P_DXINV] = (c->p[P_RIGID] == 0.0 && c->p[P_POS] > 0.0)"
+              " ? 24.0 / c->p[P_XW] : 0.0;"]
     lp = spec.law_params
     fmt = lambda a: ", ".join(repr(float(x)) for x in a)  # noqa: E731  (repr: exact doubles)
     src = (HERE / "fmu_template.c").read_text()
