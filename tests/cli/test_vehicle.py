@@ -96,6 +96,8 @@ def test_vehicle_command_with_profiles(tmp_path):
     assert 0.15 < g["conicity"] < 0.2 and g["amplitude_m"] == 0.003
     assert len(doc["contact_tables"]["y_m"]) == len(doc["contact_tables"]["delta_r_m"])
     assert doc["cards"][0]["critical_speed_ms"] is not None
+    assert doc["cards"][0]["contact"].startswith("S1002 wheel on 60E1 rail")
+    assert "linearised at 3 mm" in doc["cards"][0]["contact"]
     # --conicity still overrides the profiles' lambda_eq
     out2 = tmp_path / "v2.json"
     r = run_cli(["vehicle", "none", "--profiles",

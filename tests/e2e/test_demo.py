@@ -45,6 +45,8 @@ def test_readme_demo_command_runs_and_writes_outputs(tmp_path):
     diag = json.loads((out / "diagnosis.json").read_text())
     assert "do not share one damper" not in (diag["unexplained"] or "")  # one damper: iFSD
     base, final = summary["vehicle"]["cards"]
+    assert summary["vehicle"]["analysis"].startswith("linear")
+    assert summary["vehicle"]["contact"].startswith("equivalent circular arcs")
     assert final["critical_speed_ms"] > base["critical_speed_ms"]
     assert final["end_force_n"] < base["end_force_n"]
     for f in ("maxwell_card.json", "final_card.json", "final_card.dpr", "report/report.html"):

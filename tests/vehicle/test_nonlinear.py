@@ -173,6 +173,9 @@ def test_cli_nonlinear_json_and_report(tmp_path, capsys):
     c = __import__("json").loads(out.read_text())["cards"][0]
     assert set(plain) <= set(c)
     assert c["linear_critical_speed_m_per_s"] == c["critical_speed_ms"]
+    # the result says what it is and on which contact geometry
+    assert plain["analysis"] == "linear" and c["analysis"] == "linear and nonlinear"
+    assert c["contact"].startswith("equivalent circular arcs") and "conicity 0.15" in c["contact"]
     alive = [v for v, a in c["limit_cycle"] if a > 0]
     assert c["nonlinear_critical_speed_m_per_s"] == min(alive)
     assert all(a == 0 for v, a in c["limit_cycle"] if v < min(alive))

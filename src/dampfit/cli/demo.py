@@ -69,7 +69,10 @@ def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
                      "hunting_frequency_hz": st.frequency,
                      "mean_force_n": cv["mean_force_n"], "end_force_n": cv["end_force_n"],
                      "peak_force_n": cv["peak_force_n"]})
-    return {"vehicle": veh.name, "conicity": veh.conicity, "curve": list(curve), "cards": rows}
+    return {"vehicle": veh.name, "conicity": veh.conicity, "curve": list(curve), "cards": rows,
+            "analysis": "linear: the eigenvalues of the 14-DOF coach, each card's law by its "
+                        "slope at rest (dampfit vehicle --nonlinear adds the time integration)",
+            "contact": veh.contact_geometry()["profile"]}
 
 
 def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
@@ -168,7 +171,8 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
         print(f"  FMU not written: {exc}")
     step(f"exported the card: {', '.join(exported)}")
     veh = vehicle_lines(d)
-    step(f"on the vehicle ({veh['vehicle']}, conicity {veh['conicity']:g}): hunting at "
+    step(f"on the vehicle ({veh['vehicle']}, linear, {veh['contact']}, conicity "
+         f"{veh['conicity']:g}): hunting at "
          + " -> ".join((f"{r['critical_speed_ms']:.0f} m/s" if r["critical_speed_ms"] else
                          "stable to 250 m/s") + f" ({r['card']})" for r in veh["cards"])
          + f"; yaw damper force through a {veh['curve'][0]:.0f} m curve transition (mean "

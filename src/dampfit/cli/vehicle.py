@@ -122,6 +122,7 @@ def cmd_vehicle(args) -> int:
             f"{args.amplitude:g} mm wheelset amplitude is neutrally stable with the yaw "
             "damper's law replaced by its describing function at that amplitude (the damper's "
             "nonlinearity alone; contact and suspension linear); not the linear critical speed")
+    contact = veh.contact_geometry()["profile"] + f"; conicity {veh.conicity:.4g}"
     cards, histories, used = [], {}, set()
     for ref in args.cards:
         tc = _time.perf_counter()
@@ -132,7 +133,9 @@ def cmd_vehicle(args) -> int:
                "mode": st.mode, "mode_energy_shares": st.shares,
                "c_eq_ns_per_m": st.c_eq,
                "series_stiffness_n_per_m": None if damper is None else damper.k_s,
-               "critical_speed_kind": kind, "unstable_ranges": st.ranges,
+               "critical_speed_kind": kind,
+               "analysis": "linear and nonlinear" if nl_speeds is not None else "linear",
+               "contact": contact, "unstable_ranges": st.ranges,
                "damping_ratio": st.zeta, "roots": st.roots, "sensitivity": {},
                "critical_speed_band_ms": None,
                "critical_speed_band_covers": None, "vehicle_sensitivity": [],
@@ -227,6 +230,8 @@ def cmd_vehicle(args) -> int:
                   f"{g['rolling_radius_m'] * 1e3:.2f} mm, flange clearance "
                   + ("-" if g["flange_clearance_m"] is None else
                      f"{g['flange_clearance_m'] * 1e3:.2f} mm"))
+        else:
+            print(f"contact: {contact}")
         if amp is not None:
             print(f"V_lc: {kind}")
         print(f"{'card':<24} {('V_crit' if amp is None else 'V_lc') + ' [m/s]':>12} "
