@@ -3,8 +3,6 @@ noise and a load-cell offset that drifts between runs): grouped by operating poi
 group, each parameter against the current; the CLI (fit --by-control, the card's control
 section, simulate --control)."""
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -17,6 +15,7 @@ from dampfit.fitting.control import fit_by_control, fit_law, group_by_control
 from dampfit.fitting.identify import FitError
 from dampfit.models.card import load_card
 from dampfit.models.control import ControlLaw, ParamLaw
+from tests.helpers import run_cli
 
 # f_c(I) saturating (the MR fluid's yield stress with the field), c0(I) rising linearly
 TRUTH = ControlLaw("current", {"f_c": ParamLaw("polynomial", [80.0, 900.0, -150.0]),
@@ -103,10 +102,9 @@ def test_cli_fit_by_control_card_and_simulate(run, tmp_path):
 
     folder = write_campaign(run.campaign, tmp_path / "mr")  # the current in the file names
     card, js, png = tmp_path / "mr.json", tmp_path / "fit.json", tmp_path / "law.png"
-    cmd = [sys.executable, "-m", "dampfit", "fit", str(folder), "--model", "bingham",
-           "--by-control", "--control-law", "polynomial-2", "--card", str(card), "--json",
-           str(js), "--plot", str(png), "--quiet"]
-    r = subprocess.run(cmd, capture_output=True, text=True)
+    r = run_cli(["fit", str(folder), "--model", "bingham", "--by-control", "--control-law",
+                 "polynomial-2", "--card", str(card), "--json", str(js), "--plot", str(png),
+                 "--quiet"])
     assert r.returncode == 0, r.stderr
     assert "per operating point: 5 current level(s)" in r.stdout
     doc = json.loads(js.read_text())
@@ -117,14 +115,11 @@ def test_cli_fit_by_control_card_and_simulate(run, tmp_path):
     _, at12 = c.build(control="1.2A")
     assert at12["f_c"] == pytest.approx(TRUTH.laws["f_c"](1.2), rel=0.03)
     out = tmp_path / "sim.csv"
-    r = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(card), "--control",
-                        "2.5A", "--sine", "10,1", "--out", str(out)], capture_output=True,
-                       text=True)
+    r = run_cli(["simulate", str(card), "--control", "2.5A", "--sine", "10,1", "--out", str(out)])
     assert r.returncode == 0, r.stderr
     assert "outside the currents the card was identified over" in r.stderr
-    r = subprocess.run([sys.executable, "-m", "dampfit", "simulate", str(card), "--control",
-                        "0.8V", "--sine", "10,1", "--out", str(tmp_path / "s2.csv")],
-                       capture_output=True, text=True)
+    r = run_cli(["simulate", str(card), "--control", "0.8V", "--sine", "10,1", "--out",
+                 str(tmp_path / "s2.csv")])
     assert r.returncode == 2 and "the card's input is a current" in r.stderr
 
 
@@ -159,8 +154,7 @@ def test_cli_bench_runs_a_control_card_at_its_operating_points(tmp_path):
     path = card.save(tmp_path / "truth.json")
     out = tmp_path / "camp"
     small = ["--amplitude", "10", "--frequency", "0.5,1"]
-    r = subprocess.run([sys.executable, "-m", "dampfit", "bench", *small, "--card", str(path),
-                        "--control", "0,1,2A", "--out", str(out)], capture_output=True, text=True)
+    r = run_cli(["bench", *small, "--card", str(path), "--control", "0,1,2A", "--out", str(out)])
     assert r.returncode == 0, r.stderr
     assert "at 3 operating points (0, 1, 2 A)" in r.stdout
     from dampfit.bench.ingest import ingest
@@ -168,9 +162,8 @@ def test_cli_bench_runs_a_control_card_at_its_operating_points(tmp_path):
     camp = ingest([out])
     assert sorted({round(t.control.value, 3) for t in camp.tests}) == [0.0, 1.0, 2.0]
     assert all(t.control.source.startswith("file name") for t in camp.tests)
-    bad = subprocess.run([sys.executable, "-m", "dampfit", "bench", *small,
-                          "--card", str(path), "--control", "0,1,2V", "--out",
-                          str(tmp_path / "x")], capture_output=True, text=True)
+    bad = run_cli(["bench", *small, "--card", str(path), "--control", "0,1,2V", "--out",
+                   str(tmp_path / "x")])
     assert bad.returncode == 2 and "the card's input is a current" in bad.stderr
 
 

@@ -1,8 +1,6 @@
 """Diagnosis: a hidden effect must be found, named, measured and shown to generalise; nothing
 hidden must give no finding.  The tests know the answer only to check it."""
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -13,6 +11,7 @@ from dampfit.bench.record import RawRecord
 from dampfit.fitting.diagnosis import diagnose, diagnosis_document
 from dampfit.fitting.effects import EFFECTS, candidates
 from dampfit import models
+from tests.helpers import run_cli
 
 BASE = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
         "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}
@@ -90,14 +89,15 @@ def test_nothing_hidden_no_false_alarm():
 
 @pytest.mark.slow
 def test_diagnose_cli(tmp_path):
+    """``dampfit diagnose`` on a campaign folder: JSON, report and card, in this process (the
+    process itself is the demo test's and the wheel check's).  (Eight of the programme's
+    seventeen tests took longer to diagnose, 28 against 22 s: the search tried more.)"""
     camp_plan = presets.preset("yaw-damper-full")
     r = virtual.run_plan(camp_plan, "ifsd", {**BASE, "t_open": 0.5, "force_ratio": 0.4},
                          virtual.DAQ(seed=3), virtual.BenchTerms(offset=50.0))
     folder = writers.write_campaign(r.campaign, tmp_path / "c")
-    p = subprocess.run([sys.executable, "-m", "dampfit", "diagnose", str(folder), "--json",
-                        "-", "--quiet", "--report", str(tmp_path / "rep"), "--card",
-                        str(tmp_path / "card.json")], capture_output=True, text=True,
-                       timeout=600)
+    p = run_cli(["diagnose", str(folder), "--json", "-", "--quiet", "--report",
+                 str(tmp_path / "rep"), "--card", str(tmp_path / "card.json")])
     assert p.returncode == 0, p.stderr
     doc = json.loads(p.stdout)
     for key in ("base_model", "base_metrics", "wrong", "findings", "final_model",

@@ -3,8 +3,6 @@ three cycles, a dry-friction device with free play, a broken file among good one
 most a minute on two cores."""
 import dataclasses
 import json
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -17,6 +15,7 @@ from dampfit.bench.record import RawRecord
 from dampfit.fitting.diagnosis import diagnose, diagnosis_document
 
 from tests.fitting.test_diagnose import BASE
+from tests.helpers import run_cli
 
 LIMIT_S = 60.0
 
@@ -117,15 +116,11 @@ def test_diagnose_cli_with_a_broken_file_among_good_ones(tmp_path):
     folder = writers.write_campaign(r.campaign, tmp_path / "c")
     broken = tmp_path / "zz_broken.csv"
     broken.write_text("time_s,displacement_mm,force_n\n0,0.1,2\n")
-    p = subprocess.run([sys.executable, "-m", "dampfit", "diagnose", str(folder),
-                        str(broken), "--json", "-", "--quiet"], capture_output=True, text=True,
-                       timeout=300)
+    p = run_cli(["diagnose", str(folder), str(broken), "--json", "-", "--quiet"])
     assert p.returncode == 0, p.stderr
     doc = json.loads(p.stdout)
     assert any("zz_broken.csv" in w for w in doc["warnings"])
-    p = subprocess.run([sys.executable, "-m", "dampfit", "diagnose", str(folder),
-                        str(broken), "--strict", "--quiet"], capture_output=True, text=True,
-                       timeout=300)
+    p = run_cli(["diagnose", str(folder), str(broken), "--strict", "--quiet"])
     assert p.returncode == 2 and "zz_broken.csv" in p.stderr and "Traceback" not in p.stderr
 
 
