@@ -109,10 +109,24 @@ def cmd_vehicle(args) -> int:
     except V.VehicleError as exc:
         raise UserError(f"--{exc}") from None
     curve = None
-    if args.curve:
-        vals = parse_floats(args.curve, "--curve")
+    from dampfit.vehicle.steady import parse_curve, steady_curving
+
+    steady_cases = []
+    old_form = [c for c in (args.curve or []) if "=" not in c]
+    for c in args.curve or []:
+        if "=" in c:
+            try:
+                steady_cases.append(parse_curve(c))
+            except V.VehicleError as exc:
+                raise UserError(str(exc)) from None
+    if len(old_form) > 1:
+        raise UserError("--curve R_M,TRANSITION_M,SPEED_MS (the damper through a transition) "
+                        "once only; several curves: --curve R=300,h=100,V=20 --curve ...")
+    if old_form:
+        vals = parse_floats(old_form[0], "--curve")
         if len(vals) != 3:
-            raise UserError("--curve: expected R_M,TRANSITION_M,SPEED_MS")
+            raise UserError("--curve: expected R_M,TRANSITION_M,SPEED_MS or "
+                            "R=RADIUS_M,h=CANT_MM,V=SPEED_MS")
         curve = vals
     params = parse_params(args.param)
     f11, f22, how = veh.creep()
@@ -192,6 +206,13 @@ def cmd_vehicle(args) -> int:
             cv = V.curve_transition(veh, damper, *curve)
             histories[label] = cv.pop("history")
             row["curving"] = cv
+        row["curves"] = None
+        if steady_cases:
+            try:
+                row["curves"] = [steady_curving(veh, damper, c, tables=tables)
+                                 for c in steady_cases]
+            except V.VehicleError as exc:
+                raise UserError(f"--curve: {exc}") from None
         row["elapsed_s"] = _time.perf_counter() - tc
         if damper is not None:
             used |= set(params) & set(damper.model.params.names())
@@ -266,6 +287,18 @@ def cmd_vehicle(args) -> int:
                     print(f"    {nl['note']}")
             for n in c["valves"]:
                 print(f"    {n}")
+            for cv in c.get("curves") or []:
+                fl = [str(i + 1) for i, w in enumerate(cv["wheelsets"]) if w["flange_contact"]]
+                print(f"    curve R {cv['radius_m']:g} m, h {cv['cant_mm']:g} mm, V "
+                      f"{cv['speed_m_per_s']:g} m/s (a_q {cv['cant_deficiency_m_per_s2']:+.2f} "
+                      f"m/s2): Y/Q {cv['y_over_q_max']:.2f} (Nadal {cv['nadal_limit']:.2f}), "
+                      f"Sum Y {cv['sum_y_max_n'] / 1e3:.1f} kN (Prud'homme "
+                      f"{cv['prudhomme_limit_n'] / 1e3:.1f}), T gamma "
+                      f"{cv['wear_number_n']:.0f} N, flange contact: "
+                      + (", ".join(f"wheelset {i}" for i in fl) if fl else "none")
+                      + (", yaw moment " + " / ".join(f"{m / 1e3:.2f}" for m in
+                                                      cv["yaw_moment_nm"]) + " kN m"
+                         if c["model"] != "none" else ""))
             if any(abs(v) >= 5e-4 for v in c["sensitivity"].values()):
                 top = sorted(c["sensitivity"].items(), key=lambda kv: -abs(kv[1]))[:3]
                 print("    card sensitivity (p/V dV/dp): " +
@@ -330,8 +363,11 @@ def register(sub) -> None:
                    help="speeds of the decreasing-speed method [m/s] (default: from the top "
                         "of --speeds down to its bottom in 5 m/s steps; v_n then bisected to "
                         "0.1 m/s)")
-    p.add_argument("--curve", metavar="R_M,TRANSITION_M,SPEED_MS",
-                   help="damper force through a transition into a curve")
+    p.add_argument("--curve", action="append", metavar="R=RADIUS_M,h=CANT_MM,V=SPEED_MS",
+                   help="quasi-static curving of the whole vehicle in a curve (repeat for "
+                        "several): wheel forces Y and Q, Y/Q, Sum Y, wear number, both yaw "
+                        "dampers of each bogie through the card; the older form "
+                        "R_M,TRANSITION_M,SPEED_MS drives the damper through a transition")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--report", metavar="DIR", help="HTML report with the pictures")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")

@@ -11,6 +11,8 @@
   creep, flange contact and the yaw dampers' kernels; the bifurcation diagram and the
   nonlinear critical speed (decreasing-speed method)
 - :mod:`~dampfit.vehicle.curving`: the damper's stroke and force through a curve transition
+- :mod:`~dampfit.vehicle.steady`: quasi-static curving of the whole vehicle (wheel forces Y
+  and Q, Y/Q, Sum Y, wear number, both yaw dampers of each bogie through the card)
 - :mod:`~dampfit.vehicle.report`: the HTML report of ``dampfit vehicle --report``
 
 The names below are the public API (``from dampfit import vehicle as V``)."""
@@ -19,6 +21,7 @@ from __future__ import annotations
 from dampfit.vehicle.contact import (G_ACC, Contact, VehicleError, hertz_ellipse,
                                      kalker_coefficients)
 from dampfit.vehicle.curving import curve_transition
+from dampfit.vehicle.steady import CurveCase, parse_curve, steady_curving
 from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, with_profiles,
                                    yaw_damper)
 from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, VehicleSimulation,
@@ -36,6 +39,7 @@ __all__ = [
                                      "Bifurcation",
                                      "Contact",
                                      "ContactFunctions",
+                                     "CurveCase",
                                      "Stability",
                                      "Vehicle",
                                      "VehicleError",
@@ -54,9 +58,11 @@ __all__ = [
                                      "max_real",
                                      "mode_shares",
                                      "override",
+                                     "parse_curve",
                                      "sensitivity",
                                      "speed_band",
                                      "stability",
+                                     "steady_curving",
                                      "system_matrix",
                                      "vehicle_sensitivity",
                                      "wheelset_matrix",

@@ -106,33 +106,58 @@ def _ipw(i):
     return 10 + i
 
 
+def suspension_elements(veh: Vehicle) -> list[tuple[np.ndarray, float, float, float]]:
+    """The primary and secondary suspension as elements (g, k, c, e_k): the element's
+    deformation e = g . q + e_k kappa [m or rad] on curved track of curvature kappa [1/m]
+    (positive to the left), stiffness k and damping c [N/m, N s/m; per rad in yaw].
+
+    A lateral element at the centre of a body a longitudinal distance L ahead of the body it
+    hangs from (a bogie L = +-l from the carbody, a wheelset L = +-a from its frame) deforms
+    by y_2 - y_1 - L psi_1 + kappa L^2 / 2 (the track curves away from the leading body's axis
+    by kappa L^2 / 2 over L), a yaw element by psi_2 - psi_1 + kappa L (the local tangents
+    differ by kappa L); y and psi are relative to the local track.  On straight track
+    (kappa = 0) these are the matrices of :func:`_mck`.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    list of tuple
+        (g, k, c, e_k) per element: g the coordinate vector (14), k and c, e_k [m^2 or m]
+        the deformation per unit curvature.
+    """
+    out = []
+    for j, lj in enumerate((veh.lc, -veh.lc)):
+        g = np.zeros(NQ)
+        g[_iyb(j)], g[IYC], g[IPC] = 1.0, -1.0, -lj
+        out.append((g, 2 * veh.k2y, 2 * veh.c2y, 0.5 * lj * lj))
+        g = np.zeros(NQ)
+        g[_ipb(j)], g[IPC] = 1.0, -1.0
+        out.append((g, 2 * veh.k2x * veh.d2 ** 2, 0.0, lj))
+        for w, aw in enumerate((veh.a, -veh.a)):
+            i = 2 * j + w
+            g = np.zeros(NQ)
+            g[_iyw(i)], g[_iyb(j)], g[_ipb(j)] = 1.0, -1.0, -aw
+            out.append((g, 2 * veh.k1y, 0.0, 0.5 * aw * aw))
+            g = np.zeros(NQ)
+            g[_ipw(i)], g[_ipb(j)] = 1.0, -1.0
+            out.append((g, 2 * veh.k1x * veh.d1 ** 2, 0.0, aw))
+    return out
+
+
 def _mck(veh: Vehicle):
     """Mass matrix, and the speed-independent stiffness and damping of the suspension."""
     M = np.diag([veh.m_c, veh.I_c, veh.m_b, veh.I_b, veh.m_b, veh.I_b] + [veh.m_w] * 4 +
                 [veh.I_w] * 4)
     K = np.zeros((NQ, NQ))
     C = np.zeros((NQ, NQ))
-
-    def add(mat, k, g):
-        mat += k * np.outer(g, g)
-
-    for j, lj in enumerate((veh.lc, -veh.lc)):
-        # secondary lateral (2 per bogie) and yaw
-        g = np.zeros(NQ)
-        g[_iyb(j)], g[IYC], g[IPC] = 1.0, -1.0, -lj
-        add(K, 2 * veh.k2y, g)
-        add(C, 2 * veh.c2y, g)
-        g = np.zeros(NQ)
-        g[_ipb(j)], g[IPC] = 1.0, -1.0
-        add(K, 2 * veh.k2x * veh.d2 ** 2, g)
-        for w, aw in enumerate((veh.a, -veh.a)):
-            i = 2 * j + w
-            g = np.zeros(NQ)
-            g[_iyw(i)], g[_iyb(j)], g[_ipb(j)] = 1.0, -1.0, -aw
-            add(K, 2 * veh.k1y, g)
-            g = np.zeros(NQ)
-            g[_ipw(i)], g[_ipb(j)] = 1.0, -1.0
-            add(K, 2 * veh.k1x * veh.d1 ** 2, g)
+    for g, k, c, _ in suspension_elements(veh):
+        K += k * np.outer(g, g)
+        if c:
+            C += c * np.outer(g, g)
     return M, K, C
 
 

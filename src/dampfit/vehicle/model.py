@@ -118,6 +118,8 @@ class Vehicle:
     wheel_profile_radius: float | None = None  # equivalent circular-arc tread radius [m]
     creep_factor: float = 1.0  # Kalker's coefficients times this (contamination, roughness)
     flange_clearance: float | None = None      # lateral play to flange contact [m]
+    h_c: float = 1.75     # carbody centre of gravity above the rail [m] (load transfer)
+    h_b: float = 0.6      # bogie frame centre of gravity above the rail [m]
     profiles: dict | None = None    # [profiles] of the vehicle file: wheel, rail, track
     profile_geometry: dict | None = None       # from the profiles' contact tables
     source: str = ""
@@ -300,11 +302,12 @@ _KEYS = {  # (section, key) -> field
     ("contact", "wheel_profile_radius_m"): "wheel_profile_radius",
     ("contact", "creep_factor"): "creep_factor",
     ("wheelset", "flange_clearance_m"): "flange_clearance",
+    ("carbody", "cg_height_m"): "h_c", ("bogie", "cg_height_m"): "h_b",
 }
 _PROFILE_KEYS = {"wheel": str, "rail": str, "amplitude_mm": float, "gauge_mm": float,
                  "back_to_back_mm": float, "inclination": float}
 _OPTIONAL = {"rail_radius", "G", "nu", "c11", "c22", "c23", "f11", "f22", "f23",
-             "wheel_profile_radius", "creep_factor", "flange_clearance"}
+             "wheel_profile_radius", "creep_factor", "flange_clearance", "h_c", "h_b"}
 PRESETS = {"coach-003": "coach-003.toml", "coach-003-s1002": "coach-003-s1002.toml"}
 
 

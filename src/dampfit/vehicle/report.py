@@ -27,7 +27,8 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
     dict of str to bytes
         PNGs by file name: ``stability.png`` (damping ratio against speed, root locus),
         ``curving.png`` (stroke and force through the curve transition, with histories),
-        ``limit_cycle.png`` (the bifurcation diagrams of ``dampfit vehicle --nonlinear``) and
+        ``limit_cycle.png`` (the bifurcation diagrams of ``dampfit vehicle --nonlinear``),
+        ``steady_curving.png`` (the wheel forces of ``--curve R=..,h=..,V=..``) and
         ``contact_geometry.png`` (with contact tables).
     """
     plt = _plt()
@@ -60,12 +61,46 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
         ax[1].legend(fontsize=8)
         fig.tight_layout()
         out["curving.png"] = _png(fig)
+    if any(c.get("curves") for c in doc["cards"]):
+        out["steady_curving.png"] = _steady_figure(plt, doc)
     if any(c.get("limit_cycle") for c in doc["cards"]):
         out["limit_cycle.png"] = _bifurcation_figure(plt, doc)
     tab = doc.get("contact_tables")
     if tab:
         out["contact_geometry.png"] = _contact_figure(plt, tab)
     return out
+
+
+def _steady_figure(plt, doc: dict) -> bytes:
+    """Per curve (a row): the outer and inner wheels' Y of the four wheelsets per card, and
+    each wheelset's Sum Y against Prud'homme's limit."""
+    curves = max(len(c.get("curves") or []) for c in doc["cards"])
+    fig, axes = plt.subplots(curves, 2, figsize=(11, 3.4 * curves), squeeze=False)
+    cards = [c for c in doc["cards"] if c.get("curves")]
+    width = 0.8 / max(len(cards), 1)
+    for k in range(curves):
+        ax_y, ax_s = axes[k]
+        for n, c in enumerate(cards):
+            cv = c["curves"][k]
+            xs = [i + 1 + (n - (len(cards) - 1) / 2) * width for i in range(4)]
+            ws = cv["wheelsets"]
+            ax_y.bar(xs, [w["y_outer_n"] / 1e3 for w in ws], width, label=f"{c['card']} outer")
+            ax_y.bar(xs, [w["y_inner_n"] / 1e3 for w in ws], width, alpha=0.5,
+                     label=f"{c['card']} inner")
+            ax_s.bar(xs, [w["sum_y_n"] / 1e3 for w in ws], width, label=c["card"])
+        cv = cards[0]["curves"][k]
+        title = (f"R {cv['radius_m']:g} m, h {cv['cant_mm']:g} mm, V {cv['speed_m_per_s']:g} "
+                 f"m/s, a_q {cv['cant_deficiency_m_per_s2']:+.2f} m/s2")
+        ax_y.axhline(0, color="k", lw=0.8)
+        ax_y.set(xlabel="wheelset (1 leading)", ylabel="Y per wheel [kN], + outwards",
+                 title=title, xticks=[1, 2, 3, 4])
+        ax_s.axhline(cv["prudhomme_limit_n"] / 1e3, ls="--", color="r", lw=0.9)
+        ax_s.axhline(-cv["prudhomme_limit_n"] / 1e3, ls="--", color="r", lw=0.9)
+        ax_s.set(xlabel="wheelset (1 leading)", ylabel="Sum Y [kN] (Prud'homme dashed)",
+                 title="track-shifting force", xticks=[1, 2, 3, 4])
+        ax_y.legend(fontsize=7)
+    fig.tight_layout()
+    return _png(fig)
 
 
 def _bifurcation_figure(plt, doc: dict) -> bytes:

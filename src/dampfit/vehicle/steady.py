@@ -1,0 +1,366 @@
+r"""Quasi-static curving of the whole vehicle: the nonlinear equilibrium of carbody, bogie
+frames and wheelsets in a curve of constant radius, with the wheel forces Y and Q, Y/Q,
+the track-shifting force Sum Y, the wear number and both yaw dampers of each bogie through
+the card's kernel.
+
+**Curve.**  Radius R [m] (a right-hand curve: the left rail is the outer one; y is positive
+to the left, outwards), cant h [m] over the rail distance 2 s = 1.5 m, speed V [m/s]; the
+cant deficiency (uncompensated lateral acceleration in the track plane)
+
+.. math:: a_q = \frac{V^2}{R} - g\,\frac{h}{2s}.
+
+Coordinates are those of :mod:`dampfit.vehicle.hunting` (each body's lateral displacement y
+and yaw psi), relative to the local track centreline and its tangent; the curvature is
+kappa = -1/R.
+
+**Equilibrium.**  Every body carries m a_q outwards.  The suspension elements deform by
+g . q + e_k kappa (:func:`~dampfit.vehicle.hunting.suspension_elements`: a body a distance L
+ahead of the one it hangs from sees the track turn by kappa L and curve away by
+kappa L^2 / 2).  Per wheelset the contact of :mod:`dampfit.vehicle.nonlinear` in its steady
+form (no velocities; the yaw rate is V kappa): with the upper sign for the left wheel,
+
+.. math::
+
+    \xi_x = \mp b\kappa - \frac{\Delta r_{L,R}(y)}{r_0},\qquad \xi_y = -\psi,\qquad
+    \varphi = \kappa \mp \frac{\delta_{L,R}(y)}{r_0},
+
+Kalker's linear forces F_x = -f11 xi_x, F_y = -f22 xi_y - f23 phi, M_z = f23 xi_y
+saturated at mu N by Shen-Hedrick-Elkins, N = Q / cos gamma; the normal forces' lateral
+components -Q_L tan gamma_L + Q_R tan gamma_R; flange contact beyond the flange clearance y_f
+as the stiff lateral spring of the nonlinear model (k_f = 14.6 MN/m) on the flanging wheel.
+The wheel loads carry the load transfer of the cant deficiency,
+Q_L,R = W/2 +- a_q (m_w r0 + m_b h_b / 2 + m_c h_c / 4) / (2 b) (the bodies' centres of
+gravity h above the rail; no suspension roll).  The 14 equations are solved by
+scipy.optimize.root (Powell's hybrid method), started from every wheelset on its pure-rolling
+line y = b r0 / (lambda R).
+
+**Yaw dampers.**  Each damper of a bogie (left s = +1, right s = -1, at d_y) strokes by
+x = s d_y (psi_b - psi_c + kappa l_j) (l_j the bogie's distance ahead of the carbody
+centre).  Its force in the steady curve is the card's kernel (:class:`~dampfit.models.
+simulation.Stepper`) driven from rest along the curve's entry (the stroke ramped over the
+transition time, then held ``hold`` seconds): a Maxwell card's force relaxes to nothing, a
+friction, a gas spring or the equivalent card's k k_c / (k + k_c) keeps a static force, and
+an asymmetric card gives different forces on the two sides.  Its yaw moment on the frame is
+-d_y sum s F, the opposite on the carbody.  The strokes come from the equilibrium and the
+forces from the strokes: iterated to a fixed point.
+
+**Results.**  Y per wheel, the force of the wheel on the rail in the track plane, positive
+outwards (+y), so that Sum Y over all wheels equals the vehicle's mass times a_q at
+equilibrium (tested to solver tolerance); Q the vertical wheel load; Y/Q of each wheelset's
+outer wheel against Nadal's limit (tan gamma - mu) / (1 + mu tan gamma) at the flange angle;
+Sum Y of each wheelset against Prud'homme's 0.85 (10 + P / 3) kN (P the axle load in kN);
+the wear number T gamma = |F_x xi_x| + |F_y xi_y| [N] per wheel.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dampfit.vehicle.contact import G_ACC, VehicleError
+from dampfit.vehicle.hunting import NQ, _ipb, _ipw, _iyb, _iyw, IPC, IYC, suspension_elements
+from dampfit.vehicle.model import Vehicle, YawDamper
+
+RAIL_DISTANCE = 1.5   # m, 2 s: the cant's base for standard gauge (EN 13803)
+FLANGE_ANGLE = math.radians(70.0)  # rad, the S1002 flange's (Nadal's limit)
+HOLD = 20.0           # s, the dampers held at their steady stroke
+FIT_TOL = 1e-9        # relative force balance the solver is asked for
+
+
+@dataclass(frozen=True)
+class CurveCase:
+    """One curve: radius [m], cant [m], speed [m/s] and the transition length [m] the
+    dampers are driven through (default: 50 m)."""
+    radius: float
+    cant: float
+    speed: float
+    transition: float = 50.0
+
+    @property
+    def cant_deficiency(self) -> float:
+        """a_q [m/s^2]."""
+        return self.speed ** 2 / self.radius - G_ACC * self.cant / RAIL_DISTANCE
+
+
+def parse_curve(text: str) -> CurveCase:
+    """``R=300,h=100,V=20`` (h in mm; optional ``L=`` the transition in m) as a
+    :class:`CurveCase`.
+
+    Parameters
+    ----------
+    text : str
+        The flag's value.
+
+    Raises
+    ------
+    VehicleError
+        A missing or unknown key, a value that is not a finite number, R, V or L not positive,
+        h negative.
+    """
+    vals = {}
+    for part in text.split(","):
+        k, sep, v = part.partition("=")
+        k = k.strip()
+        if not sep or k not in ("R", "h", "V", "L"):
+            raise VehicleError(f"--curve {text}: expected R=RADIUS_M,h=CANT_MM,V=SPEED_MS"
+                               "[,L=TRANSITION_M], got {part!r}")
+        try:
+            x = float(v)
+        except ValueError:
+            raise VehicleError(f"--curve {text}: {k} = {v!r} is not a number") from None
+        if not math.isfinite(x):
+            raise VehicleError(f"--curve {text}: {k} = {v}: expected a finite number")
+        vals[k] = x
+    for k in ("R", "h", "V"):
+        if k not in vals:
+            raise VehicleError(f"--curve {text}: {k}= missing (R=RADIUS_M,h=CANT_MM,V=SPEED_MS)")
+    if vals["R"] <= 0 or vals["V"] <= 0 or vals.get("L", 1.0) <= 0 or vals["h"] < 0:
+        raise VehicleError(f"--curve {text}: R, V and L must be positive and h not negative")
+    return CurveCase(vals["R"], vals["h"] * 1e-3, vals["V"], vals.get("L", 50.0))
+
+
+class _Contact:
+    """The steady wheel/rail forces of one wheelset."""
+
+    def __init__(self, veh: Vehicle, tables=None, mu: float | None = None):
+        from dampfit.vehicle.nonlinear import FLANGE_STIFFNESS, FRICTION, contact_functions
+
+        self.cf = contact_functions(veh, tables)
+        ct = veh.contact()
+        self.f11, self.f22, self.f23 = ct.f11, ct.f22, ct.f23
+        self.b, self.r0 = veh.b, self.cf.r0
+        self.mu = FRICTION if mu is None else mu
+        self.kfl = FLANGE_STIFFNESS
+        self.fc = self.cf.flange_clearance
+
+    def forces(self, y, psi, kappa, QL, QR):
+        """(lateral force, yaw moment) on the wheelset and per wheel (left, right): Y [N] of
+        the wheel on the rail (+ outwards), the creep forces and creepages."""
+        cf = self.cf
+        drl, drr = np.interp(y, cf.y, cf.dr_left), np.interp(y, cf.y, cf.dr_right)
+        tl, tr = np.interp(y, cf.y, cf.tan_left), np.interp(y, cf.y, cf.tan_right)
+        dl, dr = np.interp(y, cf.y, cf.delta_left), np.interp(y, cf.y, cf.delta_right)
+        b, r0 = self.b, self.r0
+        xy = -psi
+        wheels = []
+        for side, xx, ph, t, Q in ((+1, -b * kappa - drl / r0, kappa - dl / r0, tl, QL),
+                                   (-1, b * kappa - drr / r0, kappa + dr / r0, tr, QR)):
+            fx, fy, mz = -self.f11 * xx, -self.f22 * xy - self.f23 * ph, self.f23 * xy
+            if self.mu > 0:
+                n = Q * math.sqrt(1.0 + t * t)
+                beta = math.hypot(fx, fy) / (self.mu * n)
+                e = 1.0 - beta / 3.0 + beta * beta / 27.0 if beta <= 3.0 else 1.0 / beta
+                fx, fy, mz = fx * e, fy * e, mz * e
+            flange = 0.0
+            if self.fc:
+                over = side * y - self.fc
+                flange = self.kfl * over if over > 0 else 0.0
+            # the lateral force of this contact on the wheelset: creep, the normal force's
+            # lateral component (towards the track centre), the flange spring
+            lat = fy - side * Q * t - side * flange
+            wheels.append({"fx": fx, "fy": fy, "mz": mz, "xi_x": xx, "xi_y": xy, "Y": -lat,
+                           "Q": Q, "flange_n": flange, "tan_gamma": t})
+        L, R = wheels
+        fy_ws = -(L["Y"] + R["Y"])
+        mz_ws = -b * (L["fx"] - R["fx"]) + L["mz"] + R["mz"]
+        return fy_ws, mz_ws, wheels
+
+
+def _damper_forces(damper: YawDamper | None, strokes, case: CurveCase, hold: float):
+    """The steady force of each damper at its stroke, through the card's kernel."""
+    if damper is None:
+        return [0.0] * len(strokes)
+    from dampfit.models.simulation import Stepper
+
+    T = case.transition / case.speed
+    dt = min(1e-3, T / 200.0)
+    out = []
+    for s in strokes:
+        st = Stepper(damper.model, damper.values)
+        n = max(int(math.ceil(T / dt)), 1)
+        f = 0.0
+        for i in range(1, n + 1):
+            f = st.step(s * i / n, T / n)
+        m = max(int(math.ceil(hold / 0.01)), 1)
+        for _ in range(m):
+            f = st.step(s, hold / m)
+        out.append(float(f))
+    return out
+
+
+def _solve(fun, q0):
+    """Root of fun(q, 1): directly from q0, else by continuation (the lateral load raised in
+    steps from none, each step started from the last); None when neither converges."""
+    from scipy.optimize import root
+
+    def ok(sol):
+        return sol.success or np.max(np.abs(sol.fun)) < 1e-9
+
+    sol = root(fun, q0, args=(1.0,), method="hybr", options={"xtol": 1e-12})
+    if ok(sol):
+        return sol
+    q = q0
+    for n in (8, 32):
+        q, good = q0, True
+        for share in np.linspace(0.0, 1.0, n + 1):
+            sol = root(fun, q, args=(share,), method="hybr", options={"xtol": 1e-12})
+            if not ok(sol):
+                good = False
+                break
+            q = sol.x
+        if good:
+            return sol
+    return None
+
+
+def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tables=None,
+                   mu: float | None = None, hold: float = HOLD) -> dict:
+    """The vehicle's quasi-static equilibrium in a curve (module docstring).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle (its contact geometry: profiles' tables or equivalent arcs).
+    damper : YawDamper or None
+        The yaw dampers' card (``None``: none fitted).
+    case : CurveCase
+        Radius, cant, speed (and the transition the dampers are driven through).
+    tables : ContactTables, optional
+        The profiles' contact tables (default the vehicle's, if it has profiles).
+    mu : float, optional
+        Wheel/rail friction coefficient (default that of :mod:`dampfit.vehicle.nonlinear`).
+    hold : float
+        Seconds the dampers are held at their stroke before their force is read.
+
+    Returns
+    -------
+    dict
+        ``radius_m``, ``cant_mm``, ``speed_m_per_s``, ``cant_deficiency_m_per_s2``,
+        ``vehicle_mass_kg``, ``wheelsets`` (per wheelset, leading first: ``y_m``, ``psi_rad``,
+        ``y_outer_n``, ``q_outer_n``, ``y_inner_n``, ``q_inner_n``, ``sum_y_n``,
+        ``y_over_q``, ``flange_contact``, ``wear_number_n``), ``y_over_q_max``,
+        ``nadal_limit``, ``sum_y_max_n``, ``prudhomme_limit_n``, ``wear_number_n`` (the
+        largest of any wheel), ``dampers`` (per bogie and side: stroke [m], force [N]),
+        ``yaw_moment_nm`` per bogie, ``residual_n`` (the largest force left unbalanced),
+        ``solver``.
+
+    Raises
+    ------
+    VehicleError
+        When the equilibrium is not found.
+    """
+    kappa = -1.0 / case.radius
+    aq = case.cant_deficiency
+    con = _Contact(veh, tables, mu)
+    elems = suspension_elements(veh)
+    masses = np.zeros(NQ)
+    masses[IYC] = veh.m_c
+    for j in range(2):
+        masses[_iyb(j)] = veh.m_b
+    for i in range(4):
+        masses[_iyw(i)] = veh.m_w
+    m_total = veh.m_c + 2 * veh.m_b + 4 * veh.m_w
+    W = 2.0 * veh.wheel_load
+    dQ = aq * (veh.m_w * veh.r0 + veh.m_b * veh.h_b / 2 + veh.m_c * veh.h_c / 4) / (2 * veh.b)
+    QL, QR = 0.5 * W + dQ, 0.5 * W - dQ
+    if QR <= 0:
+        raise VehicleError(f"R = {case.radius:g} m, V = {case.speed:g} m/s: the inner wheels "
+                           f"lift off (load transfer {dQ / 1e3:.1f} kN of {W / 2e3:.1f} kN)")
+    sides = [(+1 if k % 2 == 0 else -1) for k in range(veh.n_dampers)]
+    lj = (veh.lc, -veh.lc)
+
+    def strokes(q):
+        return [[s * veh.dy * (q[_ipb(j)] - q[IPC] + kappa * lj[j]) for s in sides]
+                for j in range(2)]
+
+    def balance(q, lin, share=1.0):
+        # share < 1: the lateral load scaled down (the continuation's steps)
+        F = masses * (aq * share)
+        ql, qr = 0.5 * W + share * dQ, 0.5 * W - share * dQ
+        for g, k, _c, ek in elems:
+            F -= k * (g @ q + ek * kappa) * g
+        for i in range(4):
+            fy, mz, _ = con.forces(q[_iyw(i)], q[_ipw(i)], kappa, ql, qr)
+            F[_iyw(i)] += fy
+            F[_ipw(i)] += mz
+        st = strokes(q)
+        for j in range(2):
+            # each damper's steady force, linearised about its last stroke (F0 + k (x - x0))
+            T = -veh.dy * sum(s * (f0 + kl * (x - x0))
+                              for s, x, (x0, f0, kl) in zip(sides, st[j], lin[j]))
+            F[_ipb(j)] += T
+            F[IPC] -= T
+        return F
+
+    y0 = veh.b * veh.r0 / (max(veh.conicity, 1e-3) * case.radius)
+    q = np.zeros(NQ)
+    for i in range(4):
+        q[_iyw(i)] = y0
+    lin = [[(0.0, 0.0, 0.0)] * len(sides) for _ in range(2)]
+    ref = max(m_total * abs(aq), W)
+    info = {}
+    for it in range(30):
+        sol = _solve(lambda u, share, lin=lin: balance(u, lin, share) / ref, q)
+        if sol is None:
+            raise VehicleError(f"R = {case.radius:g} m, h = {case.cant * 1e3:g} mm, V = "
+                               f"{case.speed:g} m/s (a_q = {aq:+.2f} m/s2): no quasi-static "
+                               "equilibrium found, directly or by continuation in the lateral "
+                               "load")
+        q = sol.x
+        info = {"method": "scipy.optimize.root (hybr) on the 14 force balances (from the "
+                          "pure-rolling line, else by continuation in the lateral load); "
+                          "each damper's steady force from its kernel, linearised about the "
+                          "last stroke (Newton on the dampers' strokes)",
+                "iterations": it + 1, "nfev": int(sol.nfev)}
+        if damper is None:
+            break
+        st = strokes(q)
+        new, err, top = [], 0.0, 1.0
+        for j in range(2):
+            row = []
+            for x, (x0, f0, kl) in zip(st[j], lin[j]):
+                dx = 1e-3 * max(abs(x), 1e-4)
+                f, fp = _damper_forces(damper, [x, x + dx], case, hold)
+                row.append((x, f, (fp - f) / dx))
+                err = max(err, abs(f - (f0 + kl * (x - x0))))
+                top = max(top, abs(f))
+            new.append(row)
+        lin = new
+        if err <= 1e-6 * top:
+            break
+    else:
+        raise VehicleError(f"R = {case.radius:g} m, V = {case.speed:g} m/s: the yaw dampers' "
+                           "steady forces and the equilibrium did not agree in 30 iterations")
+    dforces = [[f0 + kl * (x - x0) for x, (x0, f0, kl) in zip(st_j, lin_j)]
+               for st_j, lin_j in zip(strokes(q), lin)]
+    resid = balance(q, lin)
+    rows = []
+    for i in range(4):
+        _, _, (L, R) = con.forces(q[_iyw(i)], q[_ipw(i)], kappa, QL, QR)
+        tg = [abs(w["fx"] * w["xi_x"]) + abs(w["fy"] * w["xi_y"]) for w in (L, R)]
+        rows.append({"y_m": float(q[_iyw(i)]), "psi_rad": float(q[_ipw(i)]),
+                     "y_outer_n": float(L["Y"]), "q_outer_n": float(L["Q"]),
+                     "y_inner_n": float(R["Y"]), "q_inner_n": float(R["Q"]),
+                     "sum_y_n": float(L["Y"] + R["Y"]), "y_over_q": float(L["Y"] / L["Q"]),
+                     "flange_contact": bool(L["flange_n"] > 0 or R["flange_n"] > 0),
+                     "wear_number_n": float(max(tg))})
+    mu_f = con.mu
+    nadal = (math.tan(FLANGE_ANGLE) - mu_f) / (1 + mu_f * math.tan(FLANGE_ANGLE))
+    P_kn = W / 1e3
+    st = strokes(q)
+    return {"radius_m": case.radius, "cant_mm": case.cant * 1e3, "speed_m_per_s": case.speed,
+            "cant_deficiency_m_per_s2": aq, "vehicle_mass_kg": m_total,
+            "wheelsets": rows,
+            "y_over_q_max": max(r["y_over_q"] for r in rows), "nadal_limit": nadal,
+            "sum_y_max_n": max(abs(r["sum_y_n"]) for r in rows),
+            "prudhomme_limit_n": 0.85 * (10.0 + P_kn / 3.0) * 1e3,
+            "wear_number_n": max(r["wear_number_n"] for r in rows),
+            "dampers": [{"bogie": j + 1, "side": "left" if s > 0 else "right",
+                         "stroke_m": float(x), "force_n": float(f)}
+                        for j in range(2) for s, x, f in zip(sides, st[j], dforces[j])],
+            "yaw_moment_nm": [float(-veh.dy * sum(s * f for s, f in zip(sides, dforces[j])))
+                              for j in range(2)],
+            "residual_n": float(np.max(np.abs(resid))),
+            "load_transfer_n": dQ, "friction": mu_f, "contact": con.cf.source,
+            "solver": info}

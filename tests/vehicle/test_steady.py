@@ -1,0 +1,177 @@
+"""Quasi-static curving of the whole vehicle (vehicle/steady.py, `dampfit vehicle --curve
+R=..,h=..,V=..`): the force balance of the whole vehicle, the pure-rolling line, the dampers'
+static forces through their kernels, the command's JSON."""
+import json
+import math
+import time
+from dataclasses import replace
+
+import pytest
+
+from dampfit import vehicle as V
+from dampfit.vehicle.steady import CurveCase, parse_curve, steady_curving
+
+from tests.helpers import run_cli
+
+
+@pytest.fixture(scope="module")
+def coach():
+    return V.load_vehicle("coach-003")
+
+
+@pytest.mark.parametrize("case", [CurveCase(300.0, 0.10, 20.0), CurveCase(1200.0, 0.15, 30.0),
+                                  CurveCase(3000.0, 0.11, 60.0), CurveCase(6000.0, 0.0, 30.0)])
+def test_sum_y_is_the_mass_times_the_cant_deficiency(coach, case):
+    """At equilibrium the rails carry the whole vehicle's uncompensated lateral force: Sum Y
+    over the eight wheels = (m_c + 2 m_b + 4 m_w) a_q, to the solver's tolerance, with flange
+    contact (R = 300 m), over-canted (a_q < 0) or with dampers that keep a static force (the
+    equivalent card's k k_c / (k + k_c)) in the bogies."""
+    damper = V.yaw_damper("equivalent", {"k": 25e6, "c": 110e3, "k_c": 4e6}, "equivalent")
+    for d in (None, damper):
+        r = steady_curving(coach, d, case)
+        total = sum(w["sum_y_n"] for w in r["wheelsets"])
+        m = coach.m_c + 2 * coach.m_b + 4 * coach.m_w
+        assert r["vehicle_mass_kg"] == m
+        assert total == pytest.approx(m * case.cant_deficiency, abs=1e-6 * m * 9.81)
+        assert r["residual_n"] < 1e-3
+    assert r["cant_deficiency_m_per_s2"] == pytest.approx(
+        case.speed ** 2 / case.radius - 9.80665 * case.cant / 1.5)
+
+
+def test_wide_curves_put_free_wheelsets_on_their_rolling_line(coach):
+    """Wheelsets free to steer (no primary yaw stiffness) and no cant deficiency: each rolls
+    where its wheels' radii match the two rails' lengths, y = b r0 / (lambda R) (Klingel's
+    pure rolling), within 0.2 % at R = 2000-8000 m."""
+    soft = replace(coach, k1x=1.0)
+    for R in (2000.0, 8000.0):
+        r = steady_curving(soft, None, CurveCase(R, 0.0, 1.0))
+        y0 = coach.b * coach.r0 / (coach.conicity * R)
+        for w in r["wheelsets"]:
+            assert w["y_m"] == pytest.approx(y0, rel=2e-3)
+            assert not w["flange_contact"]
+
+
+def test_tight_curves_flange_the_leading_wheelsets(coach):
+    """R = 300 m at 20 m/s on 100 mm of cant: the leading wheelset of each bogie runs on its
+    flange (outer wheel Y/Q the largest, under Nadal's limit), the trailing ones do not; the
+    outer wheel carries the load transfer."""
+    r = steady_curving(coach, None, CurveCase(300.0, 0.10, 20.0))
+    ws = r["wheelsets"]
+    assert ws[0]["flange_contact"] and ws[2]["flange_contact"]
+    assert not ws[1]["flange_contact"] and not ws[3]["flange_contact"]
+    assert r["y_over_q_max"] == ws[0]["y_over_q"] or r["y_over_q_max"] == ws[2]["y_over_q"]
+    assert 0.2 < r["y_over_q_max"] < r["nadal_limit"]
+    assert ws[0]["q_outer_n"] > ws[0]["q_inner_n"]
+    assert r["wear_number_n"] == max(w["wear_number_n"] for w in ws) > 50.0
+    assert r["sum_y_max_n"] < r["prudhomme_limit_n"]
+
+
+def test_the_dampers_steady_forces_come_from_their_kernels(coach):
+    """A Maxwell card relaxes to no force in the steady curve (the vehicle as without yaw
+    dampers), and so does a friction card (the kernel's friction is regularised below v_eps:
+    a held stroke creeps out of it); the equivalent card keeps its static stiffness
+    k k_c / (k + k_c) times its stroke, on both sides, and the frame's yaw moment is
+    d_y (|F_extended| + |F_compressed|), which turns the bogie against the curve: the
+    stroke is less than the rigid-bogie d_y l / R, and the leading outer wheel's Y grows."""
+    case = CurveCase(600.0, 0.10, 25.0)
+    none = steady_curving(coach, None, case)
+    mx = steady_curving(coach, V.yaw_damper("maxwell", {"k_s": 30e6}, "m"), case)
+    assert all(abs(d["force_n"]) < 1.0 for d in mx["dampers"])
+    assert mx["wheelsets"][0]["y_outer_n"] == pytest.approx(none["wheelsets"][0]["y_outer_n"],
+                                                            abs=5.0)
+    k, kc = 25e6, 4e6
+    eq = steady_curving(coach, V.yaw_damper("equivalent", {"k": k, "c": 110e3, "k_c": kc}, "e"),
+                        case)
+    for d in eq["dampers"]:
+        assert d["force_n"] == pytest.approx(k * kc / (k + kc) * d["stroke_m"], rel=0.01)
+    rigid = coach.dy * coach.lc / case.radius
+    assert 0.5 * rigid < abs(eq["dampers"][0]["stroke_m"]) < rigid
+    left, right = eq["dampers"][0], eq["dampers"][1]
+    assert left["stroke_m"] == pytest.approx(-right["stroke_m"])
+    assert abs(eq["yaw_moment_nm"][0]) == pytest.approx(
+        coach.dy * (abs(left["force_n"]) + abs(right["force_n"])), rel=1e-9)
+    assert eq["wheelsets"][0]["y_outer_n"] > none["wheelsets"][0]["y_outer_n"] + 1e3
+    fr = steady_curving(coach, V.yaw_damper("maxwell+friction", {"k_s": 30e6, "f_c": 2e3}, "f"),
+                        case)
+    assert all(abs(d["force_n"]) < 1.0 for d in fr["dampers"])
+
+
+def test_curve_flag_parses_and_refuses():
+    c = parse_curve("R=300,h=100,V=20")
+    assert (c.radius, c.cant, c.speed) == (300.0, 0.1, 20.0)
+    for bad in ("R=300,V=20", "R=300,h=100,V=0", "R=-1,h=0,V=3", "R=300,h=x,V=3",
+                "R=300,h=100,V=20,Q=1", "R=nan,h=1,V=1"):
+        with pytest.raises(V.VehicleError):
+            parse_curve(bad)
+
+
+def test_cli_curves_json_and_text(tmp_path):
+    """Several curves in one call: per card a ``curves`` list with the keys the issue names;
+    each curve within 10 s; the old transition form still works beside it."""
+    out = tmp_path / "c.json"
+    t0 = time.perf_counter()
+    r = run_cli(["vehicle", "none", "maxwell+linear", "--param", "c=200e3", "--param",
+                 "k_s=30e6", "--speeds", "40:120:4", "--curve", "R=300,h=100,V=20", "--curve",
+                 "R=3000,h=110,V=60", "--curve", "1500,80,30", "--json", str(out),
+                 "--report", str(tmp_path / "rep")])
+    assert r.returncode == 0, r.stderr
+    assert time.perf_counter() - t0 < 20.0
+    doc = json.loads(out.read_text())
+    for card in doc["cards"]:
+        assert len(card["curves"]) == 2
+        for cv in card["curves"]:
+            assert {"radius_m", "cant_mm", "speed_m_per_s", "cant_deficiency_m_per_s2",
+                    "vehicle_mass_kg", "wheelsets", "y_over_q_max", "sum_y_max_n",
+                    "wear_number_n"} <= set(cv)
+            assert len(cv["wheelsets"]) == 4
+            assert {"y_outer_n", "q_outer_n", "y_inner_n", "q_inner_n", "sum_y_n",
+                    "y_over_q"} <= set(cv["wheelsets"][0])
+            assert all(math.isfinite(w["sum_y_n"]) for w in cv["wheelsets"])
+    assert doc["cards"][1]["curving"]["mean_force_n"] > 0
+    assert "Y/Q" in r.stdout and "Prud'homme" in r.stdout
+    assert (tmp_path / "rep" / "steady_curving.png").stat().st_size > 10_000
+    bad = run_cli(["vehicle", "none", "--curve", "R=300,h=100"])
+    assert bad.returncode == 2 and "V=" in bad.stderr
+
+
+def test_a_rigid_bogie_meets_its_closed_form(coach):
+    """A rigid bogie (primary springs 1e10 N/m) of coned wheels (no gravitational stiffness,
+    no spin: f23 = 0), linear creep, free of its carbody in yaw (k_2x = 0), no cant
+    deficiency: the moment balance of the two wheelsets' creep forces gives, written out by
+    hand (kappa = -1/R),
+
+        psi_b = 0, psi_w = +-a / R (the angles of attack),
+        y_b = (b r0 / (lambda R)) [1 - lambda a^2 / (2 b r0) + f22 a^2 / (f11 b^2)],
+        y_w = y_b + a^2 / (2 R),
+
+    the wheelset ahead of the bogie centre turned outwards of the radial by a / R."""
+    stiff = replace(coach, k1x=1e10, k1y=1e10, k2x=0.0, wheel_profile_radius=None, f23=0.0)
+    ct = stiff.contact()
+    R = 2500.0
+    case = CurveCase(R, 0.0, 40.0)
+    case = CurveCase(R, case.speed ** 2 / R * 1.5 / 9.80665, 40.0)   # a_q = 0
+    r = steady_curving(stiff, None, case, mu=0.0)
+    a, b, r0, lam = stiff.a, stiff.b, stiff.r0, stiff.conicity
+    y_b = b * r0 / (lam * R) * (1 - lam * a ** 2 / (2 * b * r0) + ct.f22 * a ** 2 / (ct.f11 * b ** 2))
+    for w, sign in zip(r["wheelsets"], (1, -1, 1, -1)):
+        assert w["y_m"] == pytest.approx(y_b + a ** 2 / (2 * R), rel=1e-3)
+        assert w["psi_rad"] == pytest.approx(sign * a / R, rel=1e-3)
+
+
+def test_seed_003_leading_wheelset_force_changes_sign_near_60_m_per_s(coach):
+    """Seed 003 (Dusza 2022, Figs. 9-10, R = 3000, 4000, 6000 m on its cants of Table 1):
+    "the Y change of sign in curves at velocity about 60 m/s is an effect of superelevation".
+    Here the leading wheelset's Sum Y changes sign at 62-63 m/s and its outer wheel's Y at
+    59-60 m/s, well above the balance speeds (45-46 m/s, where a_q = 0): below them the cant
+    pushes the vehicle inwards, and the leading wheelset's angle of attack keeps pushing the
+    outer rail out until the cant deficiency takes over."""
+    from scipy.optimize import brentq
+
+    for R, h in ((3000.0, 0.110), (4000.0, 0.077), (6000.0, 0.051)):
+        def first(v, key, R=R, h=h):
+            return steady_curving(coach, None, CurveCase(R, h, v))["wheelsets"][0][key]
+
+        balance = (9.80665 * h * R / 1.5) ** 0.5
+        for key in ("sum_y_n", "y_outer_n"):
+            v0 = brentq(first, 30.0, 90.0, args=(key,), xtol=0.05)
+            assert 55.0 < v0 < 65.0 and v0 > balance + 10.0, (R, key, v0)
