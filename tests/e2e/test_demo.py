@@ -48,7 +48,7 @@ def test_readme_demo_command_runs_and_writes_outputs(tmp_path):
     assert summary["vehicle"]["analysis"].startswith("linear")
     assert summary["vehicle"]["contact"].startswith("equivalent circular arcs")
     assert final["critical_speed_ms"] > base["critical_speed_ms"]
-    assert final["end_force_n"] < base["end_force_n"]
+    assert final["transition_end_force_n"] < base["transition_end_force_n"]
     for f in ("maxwell_card.json", "final_card.json", "final_card.dpr", "report/report.html"):
         assert (out / f).stat().st_size > 1000, f
     card = json.loads((out / "final_card.json").read_text())

@@ -1,8 +1,30 @@
-"""The yaw damper's stroke and force through a curve transition: the bogie's yaw follows the
-track's curvature (a clothoid from straight track into the radius), and the card's model is
-driven by the relative yaw of bogie and carbody at the damper's half spacing."""
-from __future__ import annotations
+r"""The yaw dampers' strokes and forces through a curve transition, from the track's geometry.
 
+**Track.**  Straight track, then a clothoid of length L whose curvature rises linearly to
+1 / R, then the full curve; heading theta(s) = int kappa ds and lateral position
+Y(s) = int theta ds in a fixed frame (small angles), in closed form per piece.
+
+**Kinematics** (the bogie pivots on the track centreline, each bogie frame along the track's
+tangent at its pivot, the carbody the chord between the two pivots, 2 l apart):
+
+.. math:: \psi_{rel,j}(t) = \theta(s_j) - \frac{Y(s_1) - Y(s_2)}{2 l},\qquad
+          s_{1,2} = V t \mp \ldots
+
+the pivots at s_1 (leading) and s_2 = s_1 - 2 l.  In the full curve psi_rel = l / R for both
+bogies; a transition shorter than 2 l is not one ramp: the leading bogie turns while the
+carbody, whose rear pivot is still on straight track, turns by half as much, and the relative
+yaw builds over the time the vehicle needs to bring both pivots into the curve.
+
+**Dampers.**  Each bogie's ``n`` dampers (left s = +1, right s = -1, at d_y) stroke by
+s d_y psi_rel,j; each is driven through the card's **nonlinear** kernel from rest (so
+by-passes, friction, free play and an asymmetric law act), the vehicle running on through the
+full curve for ``hold`` seconds after the rear pivot left the transition.  The bogie's yaw
+moment is -d_y sum s F (for a pair: d_y (|F_extended| + |F_compressed|) when the two push
+the same way).  Peak values over the whole run, the mean of |F| over the leading bogie's
+transition, and the **steady** force at the end of the hold (a Maxwell card relaxes towards
+none; a card with a static stiffness keeps one, and the result says so).
+"""
+from __future__ import annotations
 
 import numpy as np
 
@@ -10,17 +32,36 @@ from dampfit.vehicle.contact import VehicleError
 from dampfit.vehicle.model import Vehicle, YawDamper
 
 
-# ---------------------------------------------------------------------------------------------
-# curving
-# ---------------------------------------------------------------------------------------------
+def track_geometry(s, radius: float, length: float):
+    """Heading theta [rad] and lateral position Y [m] of a straight-clothoid-curve track at
+    arc length s [m] (0 the start of the transition), small angles.
+
+    Parameters
+    ----------
+    s : array_like
+        Arc length [m].
+    radius : float
+        Curve radius R [m].
+    length : float
+        Transition (clothoid) length L [m].
+
+    Returns
+    -------
+    tuple of ndarray
+        (theta, Y).
+    """
+    s = np.asarray(s, dtype=float)
+    R, L = radius, length
+    u = np.clip(s, 0.0, L)
+    w = np.clip(s - L, 0.0, None)
+    theta = u ** 2 / (2 * R * L) + w / R
+    Y = u ** 3 / (6 * R * L) + (L / (2 * R)) * w + w ** 2 / (2 * R)
+    return theta, Y
+
+
 def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: float,
                      speed: float, rate: float = 1000.0, hold: float | None = None) -> dict:
-    """Drive the yaw damper through a transition into a curve (quasi-static kinematics).
-
-    The bogie's yaw relative to the carbody, psi(t) = (l / R) min(t / T, 1) with T = L / V,
-    ramps over the transition and then holds for ``hold`` seconds; each damper's stroke is
-    d_y psi(t) and its force comes from the card's nonlinear kernel
-    (:func:`dampfit.models.simulation.simulate`), so by-pass valves and friction act.
+    """Drive both bogies' yaw dampers through a transition into a curve (module docstring).
 
     Parameters
     ----------
@@ -37,15 +78,21 @@ def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: flo
     rate : float
         Sampling rate of the simulation [Hz].
     hold : float, optional
-        Time spent in the full curve after the transition [s]; default T.
+        Time in the full curve after the rear pivot left the transition [s]; default the
+        larger of L / V and 2 s.
 
     Returns
     -------
     dict
-        ``radius_m``, ``transition_m``, ``speed_ms``, ``transition_s`` (T), ``relative_yaw_rad``
-        (l / R), ``peak_force_n``, ``mean_force_n`` (mean of ``|F|`` over the transition),
-        ``end_force_n`` (at its end), ``peak_stroke_m``, ``peak_yaw_moment_nm`` (n d_y max
-        ``|F|``) and ``history`` (``t_s``, ``stroke_m``, ``force_n`` arrays).
+        ``radius_m``, ``transition_m``, ``speed_ms``, ``transition_s`` (L / V),
+        ``relative_yaw_rad`` (l / R, the full curve's), ``peak_relative_yaw_rad``,
+        ``peak_force_n`` (any damper), ``mean_force_n`` (mean |F| of the leading bogie's
+        dampers over its transition), ``end_force_n`` (the largest |F| at the end of the
+        hold: the steady curve), ``transition_end_force_n`` (the leading bogie's largest
+        |F| as it leaves the transition), ``peak_stroke_m``, ``peak_yaw_moment_nm`` (the larger
+        bogie's), ``steady_yaw_moment_nm``, ``dampers`` (per bogie and side: peak and end
+        force), ``note`` and ``history`` (``t_s``, ``stroke_m`` and ``force_n`` of the
+        leading bogie's left damper, ``yaw_moment_nm`` of the leading bogie).
 
     Raises
     ------
@@ -57,20 +104,52 @@ def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: flo
     if radius <= 0 or length <= 0 or speed <= 0:
         raise VehicleError("--curve R,L,V: radius, transition length and speed must be positive")
     T = length / speed
-    hold = T if hold is None else hold
-    t = np.arange(0.0, T + hold + 0.5 / rate, 1.0 / rate)
-    psi = (veh.lc / radius) * np.clip(t / T, 0.0, 1.0)
-    x = veh.dy * psi
-    F = simulate(damper.model, damper.values, t, x)
+    l2 = 2.0 * veh.lc
+    hold = max(T, 2.0) if hold is None else hold
+    t_end = (length + l2) / speed + hold
+    t = np.arange(0.0, t_end + 0.5 / rate, 1.0 / rate)
+    s1 = speed * t
+    s2 = s1 - l2
+    th1, Y1 = track_geometry(s1, radius, length)
+    th2, Y2 = track_geometry(s2, radius, length)
+    chord = (Y1 - Y2) / l2
+    rel = [th1 - chord, th2 - chord]
+    n = max(veh.n_dampers, 1)
+    sides = [(1.0 if k % 2 == 0 else -1.0) for k in range(n)]
+    forces, strokes = [], []
+    for j in range(2):
+        fj, xj = [], []
+        for sd in sides:
+            x = sd * veh.dy * rel[j]
+            fj.append(simulate(damper.model, damper.values, t, x))
+            xj.append(x)
+        forces.append(fj)
+        strokes.append(xj)
+    moments = [-veh.dy * sum(sd * f for sd, f in zip(sides, forces[j])) for j in range(2)]
     on = t <= T + 1e-12
-    i_end = int(np.searchsorted(t, T))
+    absF = np.abs(np.array([f for fj in forces for f in fj]))
+    lead = np.abs(np.array(forces[0]))
+    end = float(absF[:, -1].max())
+    i_t = min(int(np.searchsorted(t, T)), len(t) - 1)   # the leading bogie leaves the clothoid
+    peak = float(absF.max())
+    note = ("the dampers carry a static force in the steady curve "
+            f"({end / 1e3:.3g} kN, {100 * end / max(peak, 1e-9):.0f} % of the peak): the card "
+            "has a stiffness that does not relax (a parallel or oil-column stiffness), which "
+            "resists the bogie's curving" if end > 0.05 * peak and end > 100.0 else
+            "the dampers relax in the steady curve")
     return {"radius_m": radius, "transition_m": length, "speed_ms": speed,
             "transition_s": T, "relative_yaw_rad": veh.lc / radius,
-            "peak_force_n": float(np.max(np.abs(F))),
-            "mean_force_n": float(np.mean(np.abs(F[on]))),
-            "end_force_n": float(abs(F[min(i_end, len(F) - 1)])),
-            "peak_stroke_m": float(np.max(np.abs(x))),
-            "peak_yaw_moment_nm": float(veh.n_dampers * veh.dy * np.max(np.abs(F))),
-            "history": {"t_s": t, "stroke_m": x, "force_n": F}}
-
-
+            "peak_relative_yaw_rad": float(max(np.max(np.abs(r)) for r in rel)),
+            "peak_force_n": peak,
+            "mean_force_n": float(np.mean(lead[:, on])),
+            "end_force_n": end,
+            "transition_end_force_n": float(lead[:, i_t].max()),
+            "peak_stroke_m": float(max(np.max(np.abs(x)) for xj in strokes for x in xj)),
+            "peak_yaw_moment_nm": float(max(np.max(np.abs(m)) for m in moments)),
+            "steady_yaw_moment_nm": float(max(abs(m[-1]) for m in moments)),
+            "dampers": [{"bogie": j + 1, "side": "left" if sd > 0 else "right",
+                         "peak_force_n": float(np.max(np.abs(f))), "end_force_n": float(f[-1])}
+                        for j in range(2) for sd, f in zip(sides, forces[j])],
+            "note": note,
+            "history": {"t_s": t, "stroke_m": strokes[0][0], "force_n": forces[0][0],
+                        "yaw_moment_nm": moments[0]}}

@@ -65,11 +65,9 @@ critical speed is the first onset, with its frequency and its shape (kinetic-ene
 bogie hunting when the frames and wheelsets carry most of it, body hunting when the carbody
 does); damping ratio zeta = -Re(lambda) / |lambda|.
 
-**Curving** (:func:`curve_transition`): entering a curve of radius R, the bogie turns against
-the carbody by l / R; over a transition of length L at speed V that relative yaw ramps in
-L / V, and each damper is driven with the stroke d_y psi(t) through the card's **nonlinear**
-kernel (so FSD and position by-passes act); peak, mean and end force, peak stroke, and the
-bogie yaw moment n d_y F.
+**Curving**: :mod:`dampfit.vehicle.curving` (the dampers through a transition, from the
+track's geometry) and :mod:`dampfit.vehicle.steady` (the whole vehicle's quasi-static
+equilibrium in a curve).
 """
 from __future__ import annotations
 
