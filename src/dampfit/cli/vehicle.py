@@ -119,6 +119,12 @@ def cmd_vehicle(args) -> int:
                 steady_cases.append(parse_curve(c))
             except V.VehicleError as exc:
                 raise UserError(str(exc)) from None
+    transients = []
+    for c in args.transient or []:
+        try:
+            transients.append(parse_curve(c, "--transient", reverse=True))
+        except V.VehicleError as exc:
+            raise UserError(str(exc)) from None
     if len(old_form) > 1:
         raise UserError("--curve R_M,TRANSITION_M,SPEED_MS (the damper through a transition) "
                         "once only; several curves: --curve R=300,h=100,V=20 --curve ...")
@@ -206,6 +212,16 @@ def cmd_vehicle(args) -> int:
             cv = V.curve_transition(veh, damper, *curve)
             histories[label] = cv.pop("history")
             row["curving"] = cv
+        row["transients"] = None
+        if transients:
+            from dampfit.vehicle.transient import transition_forces
+
+            try:
+                row["transients"] = [transition_forces(veh, damper, c.radius, c.cant,
+                                                       c.transition, c.speed, c.reverse,
+                                                       tables=tables) for c in transients]
+            except V.VehicleError as exc:
+                raise UserError(f"--transient: {exc}") from None
         row["curves"] = None
         if steady_cases:
             try:
@@ -287,6 +303,15 @@ def cmd_vehicle(args) -> int:
                     print(f"    {nl['note']}")
             for n in c["valves"]:
                 print(f"    {n}")
+            for tr in c.get("transients") or []:
+                st = tr["steady_y11_n"]
+                print(f"    transient R {tr['radius_m']:g} m, h {tr['cant_mm']:g} mm, V "
+                      f"{tr['speed_m_per_s']:g} m/s, clothoids {tr['transition_m']:g} m"
+                      + (" (S-curve)" if tr["reverse"] else "") + ": Y11 peak "
+                      f"{tr['peak_y11_n'] / 1e3:.1f} kN, steady "
+                      + ("-" if st is None else f"{st / 1e3:.1f}") + " kN; Sum Y peak "
+                      f"{tr['peak_sum_y_n'] / 1e3:.1f} kN; damper force peak "
+                      f"{tr['peak_damper_force_n'] / 1e3:.2f} kN")
             for cv in c.get("curves") or []:
                 fl = [str(i + 1) for i, w in enumerate(cv["wheelsets"]) if w["flange_contact"]]
                 print(f"    curve R {cv['radius_m']:g} m, h {cv['cant_mm']:g} mm, V "
@@ -368,6 +393,12 @@ def register(sub) -> None:
                         "several): wheel forces Y and Q, Y/Q, Sum Y, wear number, both yaw "
                         "dampers of each bogie through the card; the older form "
                         "R_M,TRANSITION_M,SPEED_MS drives the damper through a transition")
+    p.add_argument("--transient", action="append",
+                   metavar="R=RADIUS_M,h=CANT_MM,V=SPEED_MS,L=TRANSITION_M[,S=1]",
+                   help="time integration of the whole vehicle into and out of a curve "
+                        "through clothoids of L (S=1: an S-curve), every yaw damper through "
+                        "its kernel: peak and steady Y of the leading outer wheel, Sum Y, "
+                        "damper forces (repeat for several)")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--report", metavar="DIR", help="HTML report with the pictures")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")

@@ -11,6 +11,8 @@
   creep, flange contact and the yaw dampers' kernels; the bifurcation diagram and the
   nonlinear critical speed (decreasing-speed method)
 - :mod:`~dampfit.vehicle.curving`: the damper's stroke and force through a curve transition
+- :mod:`~dampfit.vehicle.transient`: curve transitions and S-curves by time integration of
+  the whole vehicle (peak and steady wheel forces, the dampers through their kernels)
 - :mod:`~dampfit.vehicle.steady`: quasi-static curving of the whole vehicle (wheel forces Y
   and Q, Y/Q, Sum Y, wear number, both yaw dampers of each bogie through the card)
 - :mod:`~dampfit.vehicle.report`: the HTML report of ``dampfit vehicle --report``
@@ -22,6 +24,7 @@ from dampfit.vehicle.contact import (G_ACC, Contact, VehicleError, hertz_ellipse
                                      kalker_coefficients)
 from dampfit.vehicle.curving import curve_transition
 from dampfit.vehicle.steady import CurveCase, parse_curve, steady_curving
+from dampfit.vehicle.transient import Piece, Route, route_for, run_route, transition_forces
 from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, with_profiles,
                                    yaw_damper)
 from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, VehicleSimulation,
@@ -40,6 +43,8 @@ __all__ = [
                                      "Contact",
                                      "ContactFunctions",
                                      "CurveCase",
+                                     "Piece",
+                                     "Route",
                                      "Stability",
                                      "Vehicle",
                                      "VehicleError",
@@ -59,11 +64,14 @@ __all__ = [
                                      "mode_shares",
                                      "override",
                                      "parse_curve",
+                                     "route_for",
+                                     "run_route",
                                      "sensitivity",
                                      "speed_band",
                                      "stability",
                                      "steady_curving",
                                      "system_matrix",
+                                     "transition_forces",
                                      "vehicle_sensitivity",
                                      "wheelset_matrix",
                                      "wheelset_terms",

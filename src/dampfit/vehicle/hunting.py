@@ -104,6 +104,26 @@ def _ipw(i):
     return 10 + i
 
 
+def _suspension(veh: Vehicle):
+    """The suspension's elements: (g, k, c, x_p, L, kind), see :func:`suspension_elements`
+    and :func:`suspension_layout`."""
+    for j, lj in enumerate((veh.lc, -veh.lc)):
+        g = np.zeros(NQ)
+        g[_iyb(j)], g[IYC], g[IPC] = 1.0, -1.0, -lj
+        yield g, 2 * veh.k2y, 2 * veh.c2y, 0.0, lj, "lateral"
+        g = np.zeros(NQ)
+        g[_ipb(j)], g[IPC] = 1.0, -1.0
+        yield g, 2 * veh.k2x * veh.d2 ** 2, 0.0, 0.0, lj, "yaw"
+        for w, aw in enumerate((veh.a, -veh.a)):
+            i = 2 * j + w
+            g = np.zeros(NQ)
+            g[_iyw(i)], g[_iyb(j)], g[_ipb(j)] = 1.0, -1.0, -aw
+            yield g, 2 * veh.k1y, 0.0, lj, aw, "lateral"
+            g = np.zeros(NQ)
+            g[_ipw(i)], g[_ipb(j)] = 1.0, -1.0
+            yield g, 2 * veh.k1x * veh.d1 ** 2, 0.0, lj, aw, "yaw"
+
+
 def suspension_elements(veh: Vehicle) -> list[tuple[np.ndarray, float, float, float]]:
     """The primary and secondary suspension as elements (g, k, c, e_k): the element's
     deformation e = g . q + e_k kappa [m or rad] on curved track of curvature kappa [1/m]
@@ -127,23 +147,29 @@ def suspension_elements(veh: Vehicle) -> list[tuple[np.ndarray, float, float, fl
         (g, k, c, e_k) per element: g the coordinate vector (14), k and c, e_k [m^2 or m]
         the deformation per unit curvature.
     """
-    out = []
-    for j, lj in enumerate((veh.lc, -veh.lc)):
-        g = np.zeros(NQ)
-        g[_iyb(j)], g[IYC], g[IPC] = 1.0, -1.0, -lj
-        out.append((g, 2 * veh.k2y, 2 * veh.c2y, 0.5 * lj * lj))
-        g = np.zeros(NQ)
-        g[_ipb(j)], g[IPC] = 1.0, -1.0
-        out.append((g, 2 * veh.k2x * veh.d2 ** 2, 0.0, lj))
-        for w, aw in enumerate((veh.a, -veh.a)):
-            i = 2 * j + w
-            g = np.zeros(NQ)
-            g[_iyw(i)], g[_iyb(j)], g[_ipb(j)] = 1.0, -1.0, -aw
-            out.append((g, 2 * veh.k1y, 0.0, 0.5 * aw * aw))
-            g = np.zeros(NQ)
-            g[_ipw(i)], g[_ipb(j)] = 1.0, -1.0
-            out.append((g, 2 * veh.k1x * veh.d1 ** 2, 0.0, aw))
-    return out
+    return [(g, k, c, 0.5 * L * L if kind == "lateral" else L)
+            for g, k, c, _xp, L, kind in _suspension(veh)]
+
+
+def suspension_layout(veh: Vehicle) -> list[tuple[float, float, str]]:
+    """Where each element of :func:`suspension_elements` sits (same order): the
+    longitudinal position x_p [m] of the body it hangs from (relative to the carbody's
+    centre), the distance L [m] to the body it carries, and ``"lateral"`` or ``"yaw"``; its
+    deformation on a track of varying curvature is g . q + D with D = Y(s_p + L) - Y(s_p) -
+    theta(s_p) L (lateral) or theta(s_p + L) - theta(s_p) (yaw), theta the track's heading and
+    Y its lateral position (for a constant curvature kappa L^2 / 2 and kappa L, the e_k).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+
+    Returns
+    -------
+    list of tuple
+        (x_p, L, kind) per element.
+    """
+    return [(xp, L, kind) for _g, _k, _c, xp, L, kind in _suspension(veh)]
 
 
 def _mck(veh: Vehicle):

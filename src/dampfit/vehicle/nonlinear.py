@@ -235,89 +235,76 @@ def contact_functions(veh: Vehicle, tables=None) -> ContactFunctions:
 # ---------------------------------------------------------------------------------------------
 # the compiled vehicle
 # ---------------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
-def _deriv(x, V, minv, K, C, tab, par, T, dx):
-    """dx/dt of x = [q, q'] with the yaw moments T[j] on bogie j (minus on the carbody)."""
-    nq = 14
-    r0, b, f11, f22, f23, W, mu, fc, kfl = (par[0], par[1], par[2], par[3], par[4], par[5],
-                                            par[6], par[7], par[8])
-    F = np.empty(nq)
-    for i in range(nq):
-        s = 0.0
-        for j in range(nq):
-            s += K[i, j] * x[j] + C[i, j] * x[nq + j]
-        F[i] = -s
+@njit(cache=True, error_model="numpy", inline="always")
+def ws_contact(y, psi, yd, pd, V, kap, QL, QR, tab, par):
+    """The wheel/rail forces of one wheelset (module docstring): (lateral force, yaw moment)
+    on it and the lateral forces Y_L, Y_R [N] of its wheels on the rails (+ to the left),
+    with the track's curvature kap [1/m] at the wheelset (the yaw rate of its tangent, V kap,
+    enters the longitudinal and spin creepages; 0 on straight track) and the wheel loads
+    QL, QR [N] (W/2 each without load transfer).
+
+    Parameters
+    ----------
+    y, psi : float
+        Lateral displacement [m] and yaw [rad] relative to the track.
+    yd, pd : float
+        Their rates [m/s, rad/s].
+    V : float
+        Speed [m/s].
+    kap : float
+        Curvature of the track at the wheelset [1/m] (+ to the left).
+    QL, QR : float
+        Wheel loads [N].
+    tab : ndarray
+        :meth:`ContactFunctions.array`.
+    par : ndarray
+        r0, b, f11, f22, f23, W, mu, y_f, k_f.
+    """
+    r0, b, f11, f22, f23 = par[0], par[1], par[2], par[3], par[4]
+    mu, fc, kfl = par[6], par[7], par[8]
     ty = tab[0]
-    for w in range(4):
-        iy = 6 + w
-        ip = 10 + w
-        y = x[iy]
-        psi = x[ip]
-        yd = x[nq + iy]
-        pd = x[nq + ip]
-        drl = np.interp(y, ty, tab[1])
-        drr = np.interp(y, ty, tab[2])
-        tl = np.interp(y, ty, tab[3])
-        tr = np.interp(y, ty, tab[4])
-        dl = np.interp(y, ty, tab[5])
-        dr = np.interp(y, ty, tab[6])
-        xy = yd / V - psi
-        xxl = -b * pd / V - drl / r0
-        xxr = b * pd / V - drr / r0
-        phl = pd / V - dl / r0
-        phr = pd / V + dr / r0
-        fxl = -f11 * xxl
-        fyl = -f22 * xy - f23 * phl
-        mzl = f23 * xy
-        fxr = -f11 * xxr
-        fyr = -f22 * xy - f23 * phr
-        mzr = f23 * xy
-        if mu > 0.0:
-            for side in range(2):
-                if side == 0:
-                    fx, fy, nn = fxl, fyl, 0.5 * W * math.sqrt(1.0 + tl * tl)
-                else:
-                    fx, fy, nn = fxr, fyr, 0.5 * W * math.sqrt(1.0 + tr * tr)
-                beta = math.sqrt(fx * fx + fy * fy) / (mu * nn)
-                eps = 1.0 - beta / 3.0 + beta * beta / 27.0 if beta <= 3.0 else 1.0 / beta
-                if side == 0:
-                    fxl *= eps
-                    fyl *= eps
-                    mzl *= eps
-                else:
-                    fxr *= eps
-                    fyr *= eps
-                    mzr *= eps
-        fy = fyl + fyr - 0.5 * W * (tl - tr)
-        if fc > 0.0:
-            if y > fc:
-                fy -= kfl * (y - fc)
-            elif y < -fc:
-                fy -= kfl * (y + fc)
-        F[iy] += fy
-        F[ip] += -b * (fxl - fxr) + mzl + mzr
-    F[3] += T[0]
-    F[5] += T[1]
-    F[1] -= T[0] + T[1]
-    for i in range(nq):
-        dx[i] = x[nq + i]
-        dx[nq + i] = F[i] * minv[i]
-
-
-@njit(cache=True, error_model="numpy")
-def _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, out):
-    n = x.shape[0]
-    k1 = np.empty(n)
-    k2 = np.empty(n)
-    k3 = np.empty(n)
-    k4 = np.empty(n)
-    Tm = 0.5 * (Ta + Tb)
-    _deriv(x, V, minv, K, C, tab, par, Ta, k1)
-    _deriv(x + 0.5 * dt * k1, V, minv, K, C, tab, par, Tm, k2)
-    _deriv(x + 0.5 * dt * k2, V, minv, K, C, tab, par, Tm, k3)
-    _deriv(x + dt * k3, V, minv, K, C, tab, par, Tb, k4)
-    for i in range(n):
-        out[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    drl = np.interp(y, ty, tab[1])
+    drr = np.interp(y, ty, tab[2])
+    tl = np.interp(y, ty, tab[3])
+    tr = np.interp(y, ty, tab[4])
+    dl = np.interp(y, ty, tab[5])
+    dr = np.interp(y, ty, tab[6])
+    w = pd / V + kap
+    xy = yd / V - psi
+    xxl = -b * w - drl / r0
+    xxr = b * w - drr / r0
+    phl = w - dl / r0
+    phr = w + dr / r0
+    fxl = -f11 * xxl
+    fyl = -f22 * xy - f23 * phl
+    mzl = f23 * xy
+    fxr = -f11 * xxr
+    fyr = -f22 * xy - f23 * phr
+    mzr = f23 * xy
+    if mu > 0.0:
+        for side in range(2):
+            if side == 0:
+                fx, fy, nn = fxl, fyl, QL * math.sqrt(1.0 + tl * tl)
+            else:
+                fx, fy, nn = fxr, fyr, QR * math.sqrt(1.0 + tr * tr)
+            beta = math.sqrt(fx * fx + fy * fy) / (mu * nn)
+            eps = 1.0 - beta / 3.0 + beta * beta / 27.0 if beta <= 3.0 else 1.0 / beta
+            if side == 0:
+                fxl *= eps
+                fyl *= eps
+                mzl *= eps
+            else:
+                fxr *= eps
+                fyr *= eps
+                mzr *= eps
+    latl = fyl - QL * tl
+    latr = fyr + QR * tr
+    if fc > 0.0:
+        if y > fc:
+            latl -= kfl * (y - fc)
+        elif y < -fc:
+            latr -= kfl * (y + fc)
+    return latl + latr, -b * (fxl - fxr) + mzl + mzr, -latl, -latr
 
 
 @njit(cache=True, error_model="numpy")
@@ -328,31 +315,87 @@ def _moments(F, side, bog, dy):
     return T
 
 
+
 @njit(cache=True, error_model="numpy")
-def _advance(x, V, dt, nsteps, minv, K, C, tab, par, states, parr, lp, side, bog, dy, Fd,
-             rec):
-    """nsteps co-simulation steps (module docstring); x, states and Fd are updated in place;
-    rec[n] the leading wheelset's y after step n.  Returns the steps done (fewer when the
-    motion leaves 0.1 m: diverged)."""
+def _deriv(x, V, minv, K, C, tab, par, T, fext, kap, QL, QR, dx):
+    """dx/dt of x = [q, q'] with the yaw moments T[j] on bogie j (minus on the carbody), the
+    external forces fext (the curve's: :mod:`dampfit.vehicle.transient`), the curvature
+    kap and the wheel loads QL, QR at each wheelset."""
+    nq = 14
+    F = np.empty(nq)
+    for i in range(nq):
+        s = fext[i]
+        for j in range(nq):
+            s -= K[i, j] * x[j] + C[i, j] * x[nq + j]
+        F[i] = s
+    for w in range(4):
+        iy = 6 + w
+        ip = 10 + w
+        fy, mz, _yl, _yr = ws_contact(x[iy], x[ip], x[nq + iy], x[nq + ip], V, kap[w], QL[w],
+                                      QR[w], tab, par)
+        F[iy] += fy
+        F[ip] += mz
+    F[3] += T[0]
+    F[5] += T[1]
+    F[1] -= T[0] + T[1]
+    for i in range(nq):
+        dx[i] = x[nq + i]
+        dx[nq + i] = F[i] * minv[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, fe, ka, qa, qb, n, out):
+    """One RK4 step from grid point 2n (start), 2n+1 (middle) to 2n+2 (end)."""
+    m = x.shape[0]
+    k1 = np.empty(m)
+    k2 = np.empty(m)
+    k3 = np.empty(m)
+    k4 = np.empty(m)
+    Tm = 0.5 * (Ta + Tb)
+    a, b, c = 2 * n, 2 * n + 1, 2 * n + 2
+    _deriv(x, V, minv, K, C, tab, par, Ta, fe[a], ka[a], qa[a], qb[a], k1)
+    _deriv(x + 0.5 * dt * k1, V, minv, K, C, tab, par, Tm, fe[b], ka[b], qa[b], qb[b], k2)
+    _deriv(x + 0.5 * dt * k2, V, minv, K, C, tab, par, Tm, fe[b], ka[b], qa[b], qb[b], k3)
+    _deriv(x + dt * k3, V, minv, K, C, tab, par, Tb, fe[c], ka[c], qa[c], qb[c], k4)
+    for i in range(m):
+        out[i] = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@njit(cache=True, error_model="numpy")
+def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states, parr, lp,
+               side, bog, dy, Fd, rec_q, rec_F, rec_Y, want_y):
+    """nsteps co-simulation steps (module docstring), the forcing of step n at the grid
+    points 2n, 2n+1, 2n+2 (start, middle, end); x, states and Fd are updated in place; per
+    step the coordinates q, the damper forces and (``want_y``) the wheels' Y are recorded.
+    Returns the steps done (fewer when the leading wheelset leaves 0.1 m: diverged)."""
     nd = Fd.shape[0]
     xp = np.empty_like(x)
     xn = np.empty_like(x)
     Fp = np.empty(nd)
     for n in range(nsteps):
         Ta = _moments(Fd, side, bog, dy)
-        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Ta, xp)
+        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Ta, fe, ka, qa, qb, n, xp)
+        e = 2 * n + 2
         for k in range(nd):
             tmp = states[k].copy()
-            s = side[k] * dy * (xp[3 + 2 * bog[k]] - xp[1])
+            s = side[k] * dy * (xp[3 + 2 * bog[k]] - xp[1] + off[e, bog[k]])
             Fp[k] = KN.step_kernel(tmp, parr, lp, dt, s, 0.0, False)
         Tb = _moments(Fp, side, bog, dy)
-        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, xn)
+        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, fe, ka, qa, qb, n, xn)
         for k in range(nd):
-            s = side[k] * dy * (xn[3 + 2 * bog[k]] - xn[1])
+            s = side[k] * dy * (xn[3 + 2 * bog[k]] - xn[1] + off[e, bog[k]])
             Fd[k] = KN.step_kernel(states[k], parr, lp, dt, s, 0.0, False)
         for i in range(x.shape[0]):
             x[i] = xn[i]
-        rec[n] = x[6]
+        for i in range(14):
+            rec_q[n, i] = x[i]
+        for k in range(nd):
+            rec_F[n, k] = Fd[k]
+        for w in range(4 if want_y else 0):
+            _fy, _mz, yl, yr = ws_contact(x[6 + w], x[10 + w], x[20 + w], x[24 + w], V,
+                                          ka[e, w], qa[e, w], qb[e, w], tab, par)
+            rec_Y[n, 2 * w] = yl
+            rec_Y[n, 2 * w + 1] = yr
         if not abs(x[6]) < 0.1:
             return n + 1
     return nsteps
@@ -471,9 +514,14 @@ class VehicleSimulation:
         rec = np.empty(n)
         states = (np.ascontiguousarray(np.array([s.state for s in self.steppers]))
                   if self.steppers else np.zeros((0, KN.NS)))
+        half = np.full((2 * n + 1, 4), 0.5 * self.par[5])
+        rec_q = np.empty((n, NQ))
         done = _advance(self.x, float(V), self.dt, n, self.minv, self.K, self.C, self.tab,
-                        self.par, states, self._parr, self._lp, self.side, self.bog,
-                        float(self.veh.dy), self.Fd, rec)
+                        self.par, np.zeros((2 * n + 1, NQ)), np.zeros((2 * n + 1, 4)), half,
+                        half, np.zeros((2 * n + 1, 2)), states, self._parr, self._lp, self.side,
+                        self.bog, float(self.veh.dy), self.Fd, rec_q,
+                        np.empty((n, len(self.Fd))), np.empty((0, 8)), False)
+        rec[:] = rec_q[:, 6]
         for s, a in zip(self.steppers, states, strict=True):
             s.state[:] = a
         self.t += done * self.dt

@@ -76,6 +76,7 @@ class CurveCase:
     cant: float
     speed: float
     transition: float = 50.0
+    reverse: bool = False     # an S-curve (the time integration's route)
 
     @property
     def cant_deficiency(self) -> float:
@@ -83,14 +84,18 @@ class CurveCase:
         return self.speed ** 2 / self.radius - G_ACC * self.cant / RAIL_DISTANCE
 
 
-def parse_curve(text: str) -> CurveCase:
-    """``R=300,h=100,V=20`` (h in mm; optional ``L=`` the transition in m) as a
-    :class:`CurveCase`.
+def parse_curve(text: str, flag: str = "--curve", reverse: bool = False) -> CurveCase:
+    """``R=300,h=100,V=20`` (h in mm; optional ``L=`` the transition in m; with ``reverse``
+    also ``S=1``, an S-curve) as a :class:`CurveCase`.
 
     Parameters
     ----------
     text : str
         The flag's value.
+    flag : str
+        The flag's name, for the messages.
+    reverse : bool
+        Accept ``S=``.
 
     Raises
     ------
@@ -102,22 +107,26 @@ def parse_curve(text: str) -> CurveCase:
     for part in text.split(","):
         k, sep, v = part.partition("=")
         k = k.strip()
-        if not sep or k not in ("R", "h", "V", "L"):
-            raise VehicleError(f"--curve {text}: expected R=RADIUS_M,h=CANT_MM,V=SPEED_MS"
-                               "[,L=TRANSITION_M], got {part!r}")
+        if not sep or k not in ("R", "h", "V", "L") + (("S",) if reverse else ()):
+            raise VehicleError(f"{flag} {text}: expected R=RADIUS_M,h=CANT_MM,V=SPEED_MS"
+                               "[,L=TRANSITION_M]" + ("[,S=1]" if reverse else "")
+                               + f", got {part!r}")
         try:
             x = float(v)
         except ValueError:
-            raise VehicleError(f"--curve {text}: {k} = {v!r} is not a number") from None
+            raise VehicleError(f"{flag} {text}: {k} = {v!r} is not a number") from None
         if not math.isfinite(x):
-            raise VehicleError(f"--curve {text}: {k} = {v}: expected a finite number")
+            raise VehicleError(f"{flag} {text}: {k} = {v}: expected a finite number")
         vals[k] = x
     for k in ("R", "h", "V"):
         if k not in vals:
-            raise VehicleError(f"--curve {text}: {k}= missing (R=RADIUS_M,h=CANT_MM,V=SPEED_MS)")
+            raise VehicleError(f"{flag} {text}: {k}= missing (R=RADIUS_M,h=CANT_MM,V=SPEED_MS)")
     if vals["R"] <= 0 or vals["V"] <= 0 or vals.get("L", 1.0) <= 0 or vals["h"] < 0:
-        raise VehicleError(f"--curve {text}: R, V and L must be positive and h not negative")
-    return CurveCase(vals["R"], vals["h"] * 1e-3, vals["V"], vals.get("L", 50.0))
+        raise VehicleError(f"{flag} {text}: R, V and L must be positive and h not negative")
+    if vals.get("S", 0.0) not in (0.0, 1.0):
+        raise VehicleError(f"{flag} {text}: S=1 (an S-curve) or S=0")
+    return CurveCase(vals["R"], vals["h"] * 1e-3, vals["V"], vals.get("L", 50.0),
+                     bool(vals.get("S", 0.0)))
 
 
 class _Contact:
