@@ -383,6 +383,9 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
     return windows, notes
 
 
+SEARCH_SAMPLES = 100_000   # samples the frequency search of a long record runs on
+
+
 def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
     """Least-squares sine: frequency refined around f0, amplitude as half the peak-to-peak of
     the fundamental fit, mean position.
@@ -396,7 +399,13 @@ def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
     rel = min(0.03, 0.5 / (span * f0))
 
     xm = float(np.mean(x))
-    xc = x - xm
+    # a long record is searched on every k-th sample (at least SEARCH_SAMPLES of them, over
+    # the same span: the frequency's resolution is set by the span, not the density), then
+    # the amplitude and mean are fitted on every sample at the frequency found
+    k = max(1, len(tt) // SEARCH_SAMPLES)
+    ts, xcs = tt[::k], x[::k] - xm
+    full_t, full_xc = tt, x - xm
+    tt, xc = ts, xcs
     n = len(tt)
 
     # work arrays for every evaluation (a long record: no fresh 16 MB arrays per frequency)
@@ -411,7 +420,7 @@ def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
         ss, cc, sc = sn @ sn, cs @ cs, sn @ cs
         s1, c1 = sn.sum(), cs.sum()
         A = np.array([[n, s1, c1], [s1, ss, sc], [c1, sc, cc]])
-        rhs = np.array([0.0, sn @ xc, cs @ xc])
+        rhs = np.array([xc.sum() if k > 1 else 0.0, sn @ xc, cs @ xc])
         c = np.linalg.solve(A, rhs)
         # r = xc - c0 - c1 sin - c2 cos, in place (the same operations in the same order)
         np.subtract(xc, c[0], out=res)
@@ -426,7 +435,12 @@ def estimate_excitation(t: np.ndarray, x: np.ndarray, f0: float) -> Excitation:
     seen: dict[float, np.ndarray] = {}  # the coefficients at each frequency tried
     f = fminbound(lambda f: fit(f)[1], (1 - rel) * f0, (1 + rel) * f0,
                   xatol=f0 * min(1e-7, rel * 1e-3))
-    c = seen[f] if f in seen else fit(f)[0]
+    if k == 1:
+        c = seen[f] if f in seen else fit(f)[0]
+    else:
+        tt, xc, n = full_t, full_xc, len(full_t)
+        sn, cs, res = np.empty(n), np.empty(n), np.empty(n)
+        c = fit(f)[0]
     return Excitation(amplitude=float(np.hypot(c[1], c[2])), frequency=f,
                       velocity=float(2 * np.pi * f * np.hypot(c[1], c[2])), mean=float(c[0]))
 
