@@ -6,6 +6,7 @@ import math
 import time
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from dampfit import vehicle as V
@@ -175,3 +176,45 @@ def test_seed_003_leading_wheelset_force_changes_sign_near_60_m_per_s(coach):
         for key in ("sum_y_n", "y_outer_n"):
             v0 = brentq(first, 30.0, 90.0, args=(key,), xtol=0.05)
             assert 55.0 < v0 < 65.0 and v0 > balance + 10.0, (R, key, v0)
+
+
+def test_active_yaw_dampers_redistribute_the_guiding_forces_as_seed_004(coach):
+    """Seed 004's conditions (R = 300 m, 150 mm of cant, a_q = 1.1 m/s^2, mu = 0.4: 89.9
+    km/h here, 89.5 in the paper) on coach-003: with no command the vehicle is the passive
+    one; as the actuator force rises the guiding (outer) wheels of wheelsets 1 and 3 unload,
+    the 3rd more steeply (the rear bogie's actuator moment adds to the secondary's, seed 004's
+    eq. 10), wheelsets 2 and 4 take more, and Sum Y stays M a_q (seed 004's eq. 1)."""
+    from dampfit.vehicle.steady import ActiveYaw
+
+    R, h, aq = 300.0, 0.15, 1.1
+    case = CurveCase(R, h, ((aq + 9.80665 * h / 1.5) * R) ** 0.5)
+    assert case.speed * 3.6 == pytest.approx(89.5, rel=0.01)
+    passive = steady_curving(coach, None, case)
+    zero = steady_curving(coach, None, case, active=ActiveYaw(0.0))
+    assert zero["wheelsets"] == passive["wheelsets"] and zero["active_yaw_moment_nm"] == 0.0
+    rows = [steady_curving(coach, None, case, active=ActiveYaw(f))["wheelsets"]
+            for f in (0.0, 5e3, 10e3, 20e3)]
+    y = np.array([[w["y_outer_n"] for w in r] for r in rows])
+    assert np.all(np.diff(y[:, 0]) < 0) and np.all(np.diff(y[:, 2]) < 0)
+    assert np.all(np.diff(y[:, 1]) > 0) and np.all(np.diff(y[:, 3]) > 0)
+    assert y[0, 2] - y[-1, 2] > y[0, 0] - y[-1, 0]
+    m = coach.m_c + 2 * coach.m_b + 4 * coach.m_w
+    for r in rows:
+        assert sum(w["sum_y_n"] for w in r) == pytest.approx(m * aq, rel=1e-6)
+    # a wide curve does not switch it on
+    wide = steady_curving(coach, None, CurveCase(1500.0, 0.1, 30.0), active=ActiveYaw(10e3))
+    assert wide["active_yaw_moment_nm"] == 0.0
+
+
+def test_cli_active_yaw(tmp_path):
+    out = tmp_path / "a.json"
+    r = run_cli(["vehicle", "none", "--speeds", "40:80:4", "--curve", "R=300,h=150,V=25",
+                 "--active-yaw", "10", "--json", str(out)])
+    assert r.returncode == 0, r.stderr
+    cv = json.loads(out.read_text())["cards"][0]["curves"][0]
+    assert cv["active"]["force_n"] == 10e3 and cv["active"]["active_yaw_moment_nm"] < 0
+    assert cv["active"]["wheelsets"][0]["y_outer_n"] < cv["wheelsets"][0]["y_outer_n"]
+    assert "with active yaw dampers of 10 kN" in r.stdout
+    for bad in (["--active-yaw", "10"], ["--curve", "R=300,h=150,V=25", "--active-yaw", "-1"]):
+        b = run_cli(["vehicle", "none", *bad])
+        assert b.returncode == 2 and "--active-yaw" in b.stderr

@@ -3,6 +3,8 @@ vehicle.  ``register(subparsers)`` adds it to the ``dampfit`` program
 (:mod:`dampfit.cli.main`)."""
 from __future__ import annotations
 
+import math
+
 from dataclasses import replace
 from pathlib import Path
 
@@ -119,6 +121,16 @@ def cmd_vehicle(args) -> int:
                 steady_cases.append(parse_curve(c))
             except V.VehicleError as exc:
                 raise UserError(str(exc)) from None
+    active = None
+    if args.active_yaw is not None:
+        from dampfit.vehicle.steady import ActiveYaw
+
+        if not (args.active_yaw >= 0 and math.isfinite(args.active_yaw)):
+            raise UserError(f"--active-yaw {args.active_yaw:g}: expected an actuator force "
+                            "in kN, >= 0")
+        if not steady_cases:
+            raise UserError("--active-yaw: give the curves too (--curve R=..,h=..,V=..)")
+        active = ActiveYaw(args.active_yaw * 1e3)
     transients = []
     for c in args.transient or []:
         try:
@@ -227,6 +239,14 @@ def cmd_vehicle(args) -> int:
             try:
                 row["curves"] = [steady_curving(veh, damper, c, tables=tables)
                                  for c in steady_cases]
+                if active is not None:
+                    for cv, c in zip(row["curves"], steady_cases):
+                        a = steady_curving(veh, damper, c, tables=tables, active=active)
+                        cv["active"] = {"force_n": active.force,
+                                        "radius_on_m": active.radius_on,
+                                        **{k: a[k] for k in ("wheelsets", "y_over_q_max",
+                                                             "sum_y_max_n", "wear_number_n",
+                                                             "active_yaw_moment_nm")}}
             except V.VehicleError as exc:
                 raise UserError(f"--curve: {exc}") from None
         row["elapsed_s"] = _time.perf_counter() - tc
@@ -324,6 +344,13 @@ def cmd_vehicle(args) -> int:
                       + (", yaw moment " + " / ".join(f"{m / 1e3:.2f}" for m in
                                                       cv["yaw_moment_nm"]) + " kN m"
                          if c["model"] != "none" else ""))
+                if cv.get("active"):
+                    a = cv["active"]
+                    print(f"      with active yaw dampers of {a['force_n'] / 1e3:g} kN: Y "
+                          "outer wheels " + " / ".join(
+                              f"{w['y_outer_n'] / 1e3:.1f}" for w in a["wheelsets"])
+                          + " kN (passive " + " / ".join(
+                              f"{w['y_outer_n'] / 1e3:.1f}" for w in cv["wheelsets"]) + ")")
             if any(abs(v) >= 5e-4 for v in c["sensitivity"].values()):
                 top = sorted(c["sensitivity"].items(), key=lambda kv: -abs(kv[1]))[:3]
                 print("    card sensitivity (p/V dV/dp): " +
@@ -399,6 +426,10 @@ def register(sub) -> None:
                         "through clothoids of L (S=1: an S-curve), every yaw damper through "
                         "its kernel: peak and steady Y of the leading outer wheel, Sum Y, "
                         "damper forces (repeat for several)")
+    p.add_argument("--active-yaw", type=float, metavar="FORCE_KN",
+                   help="with --curve: active yaw dampers (seed 004's ADD) beside the card's, "
+                        "one pair per bogie pushing with this force in curves under 600 m "
+                        "to turn the bogies in; each curve reports the vehicle with them too")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--report", metavar="DIR", help="HTML report with the pictures")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")

@@ -223,8 +223,39 @@ def _solve(fun, q0):
     return None
 
 
+@dataclass(frozen=True)
+class ActiveYaw:
+    """An active yaw damper pair per bogie in the manner of seed 004's ADD (Siemens/Liebherr):
+    each actuator pushes or pulls with ``force`` [N] once the bogies' measured angles against
+    the carbody say a curve tighter than ``radius_on`` [m] (their half difference beyond
+    l / radius_on), turning both bogies into the curve: a yaw moment 2 d_y F on each frame,
+    minus on the carbody (seed 004's M = F_act 2 W_st -+ gamma beta with the secondary's own
+    moment separate), zero beyond ``stroke_limit`` [m] of actuator stroke (its end stops)."""
+    force: float
+    radius_on: float = 600.0
+    stroke_limit: float = 0.05
+
+    def moment(self, veh: Vehicle, beta_front: float, beta_rear: float) -> float:
+        """The yaw moment [N m] on each bogie frame at these bogie angles [rad].
+
+        Parameters
+        ----------
+        veh : Vehicle
+            The vehicle (l, d_y).
+        beta_front, beta_rear : float
+            psi_b - psi_c + the track's turn between them, of each bogie [rad].
+        """
+        half = 0.5 * (beta_front - beta_rear)
+        if self.force == 0.0 or abs(half) < veh.lc / self.radius_on:
+            return 0.0
+        if max(abs(beta_front), abs(beta_rear)) * veh.dy > self.stroke_limit:
+            return 0.0
+        return 2.0 * veh.dy * self.force * math.copysign(1.0, half)
+
+
 def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tables=None,
-                   mu: float | None = None, hold: float = HOLD) -> dict:
+                   mu: float | None = None, hold: float = HOLD,
+                   active: ActiveYaw | None = None) -> dict:
     """The vehicle's quasi-static equilibrium in a curve (module docstring).
 
     Parameters
@@ -241,6 +272,8 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
         Wheel/rail friction coefficient (default that of :mod:`dampfit.vehicle.nonlinear`).
     hold : float
         Seconds the dampers are held at their stroke before their force is read.
+    active : ActiveYaw, optional
+        Active yaw dampers beside the card's (their moment in ``active_yaw_moment_nm``).
 
     Returns
     -------
@@ -300,6 +333,11 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
                               for s, x, (x0, f0, kl) in zip(sides, st[j], lin[j]))
             F[_ipb(j)] += T
             F[IPC] -= T
+        if active is not None:
+            ta = active.moment(veh, *(q[_ipb(j)] - q[IPC] + kappa * lj[j] for j in range(2)))
+            for j in range(2):
+                F[_ipb(j)] += ta
+                F[IPC] -= ta
         return F
 
     y0 = veh.b * veh.r0 / (max(veh.conicity, 1e-3) * case.radius)
@@ -370,6 +408,8 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
                         for j in range(2) for s, x, f in zip(sides, st[j], dforces[j])],
             "yaw_moment_nm": [float(-veh.dy * sum(s * f for s, f in zip(sides, dforces[j])))
                               for j in range(2)],
+            "active_yaw_moment_nm": None if active is None else float(active.moment(
+                veh, *(q[_ipb(j)] - q[IPC] + kappa * lj[j] for j in range(2)))),
             "residual_n": float(np.max(np.abs(resid))),
             "load_transfer_n": dQ, "friction": mu_f, "contact": con.cf.source,
             "solver": info}
