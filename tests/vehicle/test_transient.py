@@ -90,3 +90,19 @@ def test_cli_transient(tmp_path):
     assert "Y11 peak" in r.stdout
     bad = run_cli(["vehicle", "none", "--transient", "R=300,h=100,V=20,S=2"])
     assert bad.returncode == 2 and "S=1" in bad.stderr
+
+
+def test_active_yaw_dampers_in_the_time_integration(coach):
+    """Commanded from the bogies' angles at each step, the actuators of 10 kN switch on in
+    the 300 m curve, and the arc settles on the quasi-static equilibrium with them within
+    0.5 %; a zero command is the passive vehicle."""
+    from dampfit.vehicle.steady import ActiveYaw
+
+    case = CurveCase(300.0, 0.15, 25.0, transition=40.0)
+    tr = transition_forces(coach, None, 300.0, 0.15, 40.0, 25.0, active=ActiveYaw(10e3))
+    st = steady_curving(coach, None, case, active=ActiveYaw(10e3))
+    assert tr["steady_y11_n"] == pytest.approx(st["wheelsets"][0]["y_outer_n"], rel=5e-3)
+    passive = transition_forces(coach, None, 300.0, 0.15, 40.0, 25.0)
+    zero = transition_forces(coach, None, 300.0, 0.15, 40.0, 25.0, active=ActiveYaw(0.0))
+    assert zero["peak_y11_n"] == passive["peak_y11_n"]
+    assert tr["steady_y11_n"] < passive["steady_y11_n"] - 5e3

@@ -128,8 +128,9 @@ def cmd_vehicle(args) -> int:
         if not (args.active_yaw >= 0 and math.isfinite(args.active_yaw)):
             raise UserError(f"--active-yaw {args.active_yaw:g}: expected an actuator force "
                             "in kN, >= 0")
-        if not steady_cases:
-            raise UserError("--active-yaw: give the curves too (--curve R=..,h=..,V=..)")
+        if not steady_cases and not args.transient:
+            raise UserError("--active-yaw: give the curves too (--curve R=..,h=..,V=.. or "
+                            "--transient ...)")
         active = ActiveYaw(args.active_yaw * 1e3)
     transients = []
     for c in args.transient or []:
@@ -232,6 +233,16 @@ def cmd_vehicle(args) -> int:
                 row["transients"] = [transition_forces(veh, damper, c.radius, c.cant,
                                                        c.transition, c.speed, c.reverse,
                                                        tables=tables) for c in transients]
+                if active is not None:
+                    for tr, c in zip(row["transients"], transients):
+                        a = transition_forces(veh, damper, c.radius, c.cant, c.transition,
+                                              c.speed, c.reverse, tables=tables,
+                                              active=active)
+                        tr["active"] = {"force_n": active.force,
+                                        "radius_on_m": active.radius_on,
+                                        **{k: a[k] for k in ("peak_y11_n", "steady_y11_n",
+                                                             "peak_sum_y_n",
+                                                             "steady_sum_y1_n")}}
             except V.VehicleError as exc:
                 raise UserError(f"--transient: {exc}") from None
         row["curves"] = None
@@ -427,9 +438,10 @@ def register(sub) -> None:
                         "its kernel: peak and steady Y of the leading outer wheel, Sum Y, "
                         "damper forces (repeat for several)")
     p.add_argument("--active-yaw", type=float, metavar="FORCE_KN",
-                   help="with --curve: active yaw dampers (seed 004's ADD) beside the card's, "
-                        "one pair per bogie pushing with this force in curves under 600 m "
-                        "to turn the bogies in; each curve reports the vehicle with them too")
+                   help="with --curve or --transient: active yaw dampers (seed 004's ADD) "
+                        "beside the card's, one pair per bogie pushing with this force in "
+                        "curves under 600 m to turn the bogies in; each curve reports the "
+                        "vehicle with them too")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--report", metavar="DIR", help="HTML report with the pictures")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")

@@ -362,25 +362,45 @@ def _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, fe, ka, qa, qb, n, out):
 
 
 @njit(cache=True, error_model="numpy")
+def _active(x, off, e, act, T):
+    """Add the active yaw dampers' moment (act = force [N], the bogies' half angle that
+    switches them on [rad], the largest angle their stroke allows [rad], d_y [m]; force 0:
+    none) to T, from the bogies' angles against the carbody in x (steady.ActiveYaw)."""
+    if act[0] == 0.0:
+        return
+    bf = x[3] - x[1] + off[e, 0]
+    br = x[5] - x[1] + off[e, 1]
+    half = 0.5 * (bf - br)
+    if abs(half) < act[1] or max(abs(bf), abs(br)) > act[2]:
+        return
+    m = 2.0 * act[3] * act[0] * (1.0 if half > 0.0 else -1.0)
+    T[0] += m
+    T[1] += m
+
+
+@njit(cache=True, error_model="numpy")
 def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states, parr, lp,
-               side, bog, dy, Fd, rec_q, rec_F, rec_Y, want_y):
+             side, bog, dy, Fd, rec_q, rec_F, rec_Y, want_y, act):
     """nsteps co-simulation steps (module docstring), the forcing of step n at the grid
     points 2n, 2n+1, 2n+2 (start, middle, end); x, states and Fd are updated in place; per
-    step the coordinates q, the damper forces and (``want_y``) the wheels' Y are recorded.
-    Returns the steps done (fewer when the leading wheelset leaves 0.1 m: diverged)."""
+    step the coordinates q, the damper forces and (``want_y``) the wheels' Y are recorded;
+    ``act`` the active yaw dampers (:func:`_active`).  Returns the steps done (fewer when
+    the leading wheelset leaves 0.1 m: diverged)."""
     nd = Fd.shape[0]
     xp = np.empty_like(x)
     xn = np.empty_like(x)
     Fp = np.empty(nd)
     for n in range(nsteps):
-        Ta = _moments(Fd, side, bog, dy)
-        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Ta, fe, ka, qa, qb, n, xp)
         e = 2 * n + 2
+        Ta = _moments(Fd, side, bog, dy)
+        _active(x, off, 2 * n, act, Ta)
+        _rk4(x, V, dt, minv, K, C, tab, par, Ta, Ta, fe, ka, qa, qb, n, xp)
         for k in range(nd):
             tmp = states[k].copy()
             s = side[k] * dy * (xp[3 + 2 * bog[k]] - xp[1] + off[e, bog[k]])
             Fp[k] = KN.step_kernel(tmp, parr, lp, dt, s, 0.0, False)
         Tb = _moments(Fp, side, bog, dy)
+        _active(xp, off, e, act, Tb)
         _rk4(x, V, dt, minv, K, C, tab, par, Ta, Tb, fe, ka, qa, qb, n, xn)
         for k in range(nd):
             s = side[k] * dy * (xn[3 + 2 * bog[k]] - xn[1] + off[e, bog[k]])
@@ -520,7 +540,8 @@ class VehicleSimulation:
                         self.par, np.zeros((2 * n + 1, NQ)), np.zeros((2 * n + 1, 4)), half,
                         half, np.zeros((2 * n + 1, 2)), states, self._parr, self._lp, self.side,
                         self.bog, float(self.veh.dy), self.Fd, rec_q,
-                        np.empty((n, len(self.Fd))), np.empty((0, 8)), False)
+                        np.empty((n, len(self.Fd))), np.empty((0, 8)), False,
+                        np.zeros(4))
         rec[:] = rec_q[:, 6]
         for s, a in zip(self.steppers, states, strict=True):
             s.state[:] = a

@@ -187,7 +187,8 @@ def route_for(radius: float, cant: float, length: float, speed: float, reverse: 
 
 
 def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float,
-              tables=None, dt: float = DT, friction: float | None = None) -> dict:
+              tables=None, dt: float = DT, friction: float | None = None,
+              active=None) -> dict:
     """The vehicle along ``route`` at ``speed`` from rest on the straight before it.
 
     Parameters
@@ -206,6 +207,9 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
         Step [s].
     friction : float, optional
         mu (default the nonlinear model's).
+    active : ActiveYaw, optional
+        Active yaw dampers beside the card's (:class:`dampfit.vehicle.steady.ActiveYaw`),
+        commanded from the bogies' angles at each step.
 
     Returns
     -------
@@ -271,6 +275,8 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
                            "cant deficiency exceeds the static wheel load)")
     off = np.column_stack([route.heading(sc + lj) - route.heading(sc)
                            for lj in (veh.lc, -veh.lc)])
+    act = np.zeros(4) if active is None or active.force == 0.0 else np.array(
+        [active.force, veh.lc / active.radius_on, active.stroke_limit / veh.dy, veh.dy])
     sim.start(0.0)
     nd = len(sim.steppers)
     states = (np.ascontiguousarray(np.array([s.state for s in sim.steppers]))
@@ -281,7 +287,7 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
     done = _advance(sim.x, float(speed), dt, n, sim.minv, sim.K, sim.C, sim.tab, sim.par,
                       np.ascontiguousarray(fe), ka, qa, qb, np.ascontiguousarray(off), states,
                       sim._parr, sim._lp, sim.side, sim.bog, float(veh.dy), sim.Fd, rec_q,
-                      rec_F, rec_Y, True)
+                      rec_F, rec_Y, True, act)
     if done < n:
         raise VehicleError(f"at {speed:g} m/s the leading wheelset left 0.1 m: the "
                            "integration diverged")
@@ -294,7 +300,8 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
 
 
 def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, cant: float,
-                      length: float, speed: float, reverse: bool = False, tables=None) -> dict:
+                      length: float, speed: float, reverse: bool = False, tables=None,
+                      active=None) -> dict:
     """Peak and steady forces of the whole vehicle through a curve entered and left by
     clothoids (or an S-curve, ``reverse``), by time integration (:func:`run_route`).
 
@@ -307,6 +314,8 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, can
     reverse : bool
         An S-curve (the second curve to the left).
     tables : ContactTables, optional
+    active : ActiveYaw, optional
+        Active yaw dampers (:func:`run_route`).
 
     Returns
     -------
@@ -320,7 +329,7 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, can
         the means over the last second the whole vehicle is in the arc.
     """
     route = route_for(radius, cant, length, speed, reverse)
-    run = run_route(veh, damper, route, speed, tables=tables)
+    run = run_route(veh, damper, route, speed, tables=tables, active=active)
     t, Yw, Fd = run["t_s"], run["y_wheel_n"], run["damper_force_n"]
     s_rear = run["s_m"] - veh.lc - veh.a
     s_front = run["s_m"] + veh.lc + veh.a
