@@ -218,3 +218,26 @@ def test_cli_active_yaw(tmp_path):
     for bad in (["--active-yaw", "10"], ["--curve", "R=300,h=150,V=25", "--active-yaw", "-1"]):
         b = run_cli(["vehicle", "none", *bad])
         assert b.returncode == 2 and "--active-yaw" in b.stderr
+
+
+def test_seed_004_on_a_locomotive_like_preset():
+    """loco-004 (the 109E's 88 t and 1250 mm wheels, running gear assumed) in seed 004's
+    curves (R 250-350 m, 150 mm, a_q = 1.1 m/s^2): without actuators the leading outer wheel
+    exceeds Y_qst,lim = 60 kN at mu = 0.4 (EN 14363; the paper's reason for the actuators);
+    its guiding force rises with mu and as the radius shrinks (the paper's Figs. 5 and 8);
+    actuators of 5-20 kN lower Y11 and Y31, Y31 more steeply.  The paper finds 10 kN enough
+    at mu 0.3-0.4; here 10 kN leaves 60.7 kN at mu = 0.4 in R 300 m and 15 kN is enough."""
+    from dampfit.vehicle.steady import ActiveYaw
+
+    loco = V.load_vehicle("loco-004")
+
+    def y(R, mu, F):
+        case = CurveCase(R, 0.15, ((1.1 + 9.80665 * 0.15 / 1.5) * R) ** 0.5)
+        w = steady_curving(loco, None, case, mu=mu, active=ActiveYaw(F))["wheelsets"]
+        return w[0]["y_outer_n"], w[2]["y_outer_n"]
+
+    assert y(300.0, 0.4, 0.0)[0] > 60e3 > y(300.0, 0.4, 15e3)[0]
+    assert y(300.0, 0.3, 0.0)[0] < y(300.0, 0.4, 0.0)[0]
+    assert y(350.0, 0.4, 0.0)[0] < y(300.0, 0.4, 0.0)[0] < y(250.0, 0.4, 0.0)[0]
+    a, b = y(300.0, 0.4, 5e3), y(300.0, 0.4, 20e3)
+    assert a[1] - b[1] > a[0] - b[0] > 0

@@ -398,7 +398,8 @@ def register(sub) -> None:
                    help="damper card (.json), a model name with --param, or 'none'")
     p.add_argument("--param", action="append", metavar="NAME=VALUE",
                    help="parameter of a model given by name (SI)")
-    p.add_argument("--vehicle", default="coach-003", help="preset or vehicle TOML file")
+    p.add_argument("--vehicle", default="coach-003",
+                   help="preset (coach-003, coach-003-s1002, loco-004) or vehicle TOML file")
     p.add_argument("--conicity", type=float, help="equivalent conicity (default: the vehicle's, "
                    "or the profiles'; overrides the profiles' lambda_eq)")
     p.add_argument("--profiles", nargs=2, metavar=("WHEEL", "RAIL"),

@@ -308,7 +308,8 @@ _PROFILE_KEYS = {"wheel": str, "rail": str, "amplitude_mm": float, "gauge_mm": f
                  "back_to_back_mm": float, "inclination": float}
 _OPTIONAL = {"rail_radius", "G", "nu", "c11", "c22", "c23", "f11", "f22", "f23",
              "wheel_profile_radius", "creep_factor", "flange_clearance", "h_c", "h_b"}
-PRESETS = {"coach-003": "coach-003.toml", "coach-003-s1002": "coach-003-s1002.toml"}
+PRESETS = {"coach-003": "coach-003.toml", "coach-003-s1002": "coach-003-s1002.toml",
+           "loco-004": "loco-004.toml"}
 
 
 def load_vehicle(ref: str) -> Vehicle:
