@@ -236,29 +236,17 @@ def contact_functions(veh: Vehicle, tables=None) -> ContactFunctions:
 # the compiled vehicle
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy", inline="always")
-def ws_contact(y, psi, yd, pd, V, kap, QL, QR, tab, par):
-    """The wheel/rail forces of one wheelset (module docstring): (lateral force, yaw moment)
-    on it and the lateral forces Y_L, Y_R [N] of its wheels on the rails (+ to the left),
-    with the track's curvature kap [1/m] at the wheelset (the yaw rate of its tangent, V kap,
-    enters the longitudinal and spin creepages; 0 on straight track) and the wheel loads
-    QL, QR [N] (W/2 each without load transfer).
+def ws_wheels(y, psi, yd, pd, V, kap, QL, QR, tab, par):
+    """The two wheels' terms of :func:`ws_contact`: per wheel (left, then right) the
+    saturated creep forces F_x, F_y [N], the spin moment M_z [N m], the longitudinal
+    creepage, and the lateral force of the contact on the wheelset (creep, the normal force's
+    lateral component, the flange spring) [N]; then the lateral creepage and tan gamma of
+    each wheel.
 
     Parameters
     ----------
-    y, psi : float
-        Lateral displacement [m] and yaw [rad] relative to the track.
-    yd, pd : float
-        Their rates [m/s, rad/s].
-    V : float
-        Speed [m/s].
-    kap : float
-        Curvature of the track at the wheelset [1/m] (+ to the left).
-    QL, QR : float
-        Wheel loads [N].
-    tab : ndarray
-        :meth:`ContactFunctions.array`.
-    par : ndarray
-        r0, b, f11, f22, f23, W, mu, y_f, k_f.
+    y, psi, yd, pd, V, kap, QL, QR, tab, par
+        As :func:`ws_contact`.
     """
     r0, b, f11, f22, f23 = par[0], par[1], par[2], par[3], par[4]
     mu, fc, kfl = par[6], par[7], par[8]
@@ -304,6 +292,37 @@ def ws_contact(y, psi, yd, pd, V, kap, QL, QR, tab, par):
             latl -= kfl * (y - fc)
         elif y < -fc:
             latr -= kfl * (y + fc)
+    return (fxl, fyl, mzl, xxl, latl, fxr, fyr, mzr, xxr, latr, xy, tl, tr)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def ws_contact(y, psi, yd, pd, V, kap, QL, QR, tab, par):
+    """The wheel/rail forces of one wheelset (module docstring): (lateral force, yaw moment)
+    on it and the lateral forces Y_L, Y_R [N] of its wheels on the rails (+ to the left),
+    with the track's curvature kap [1/m] at the wheelset (the yaw rate of its tangent, V kap,
+    enters the longitudinal and spin creepages; 0 on straight track) and the wheel loads
+    QL, QR [N] (W/2 each without load transfer).
+
+    Parameters
+    ----------
+    y, psi : float
+        Lateral displacement [m] and yaw [rad] relative to the track.
+    yd, pd : float
+        Their rates [m/s, rad/s].
+    V : float
+        Speed [m/s].
+    kap : float
+        Curvature of the track at the wheelset [1/m] (+ to the left).
+    QL, QR : float
+        Wheel loads [N].
+    tab : ndarray
+        :meth:`ContactFunctions.array`.
+    par : ndarray
+        r0, b, f11, f22, f23, W, mu, y_f, k_f.
+    """
+    (fxl, _fyl, mzl, _xxl, latl, fxr, _fyr, mzr, _xxr, latr, _xy, _tl,
+     _tr) = ws_wheels(y, psi, yd, pd, V, kap, QL, QR, tab, par)
+    b = par[1]
     return latl + latr, -b * (fxl - fxr) + mzl + mzr, -latl, -latr
 
 

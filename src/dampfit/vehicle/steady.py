@@ -130,50 +130,37 @@ def parse_curve(text: str, flag: str = "--curve", reverse: bool = False) -> Curv
 
 
 class _Contact:
-    """The steady wheel/rail forces of one wheelset."""
+    """The steady wheel/rail forces of one wheelset: the time integration's contact
+    (:func:`dampfit.vehicle.nonlinear.ws_wheels`) without velocities."""
 
     def __init__(self, veh: Vehicle, tables=None, mu: float | None = None):
         from dampfit.vehicle.nonlinear import FLANGE_STIFFNESS, FRICTION, contact_functions
 
         self.cf = contact_functions(veh, tables)
         ct = veh.contact()
-        self.f11, self.f22, self.f23 = ct.f11, ct.f22, ct.f23
-        self.b, self.r0 = veh.b, self.cf.r0
+        self.b = veh.b
         self.mu = FRICTION if mu is None else mu
-        self.kfl = FLANGE_STIFFNESS
         self.fc = self.cf.flange_clearance
+        self.tab = self.cf.array()
+        self.par = np.array([veh.r0, veh.b, ct.f11, ct.f22, ct.f23, ct.axle_load, self.mu,
+                             self.fc or 0.0, FLANGE_STIFFNESS])
 
     def forces(self, y, psi, kappa, QL, QR):
         """(lateral force, yaw moment) on the wheelset and per wheel (left, right): Y [N] of
         the wheel on the rail (+ outwards), the creep forces and creepages."""
-        cf = self.cf
-        drl, drr = np.interp(y, cf.y, cf.dr_left), np.interp(y, cf.y, cf.dr_right)
-        tl, tr = np.interp(y, cf.y, cf.tan_left), np.interp(y, cf.y, cf.tan_right)
-        dl, dr = np.interp(y, cf.y, cf.delta_left), np.interp(y, cf.y, cf.delta_right)
-        b, r0 = self.b, self.r0
-        xy = -psi
-        wheels = []
-        for side, xx, ph, t, Q in ((+1, -b * kappa - drl / r0, kappa - dl / r0, tl, QL),
-                                   (-1, b * kappa - drr / r0, kappa + dr / r0, tr, QR)):
-            fx, fy, mz = -self.f11 * xx, -self.f22 * xy - self.f23 * ph, self.f23 * xy
-            if self.mu > 0:
-                n = Q * math.sqrt(1.0 + t * t)
-                beta = math.hypot(fx, fy) / (self.mu * n)
-                e = 1.0 - beta / 3.0 + beta * beta / 27.0 if beta <= 3.0 else 1.0 / beta
-                fx, fy, mz = fx * e, fy * e, mz * e
-            flange = 0.0
-            if self.fc:
-                over = side * y - self.fc
-                flange = self.kfl * over if over > 0 else 0.0
-            # the lateral force of this contact on the wheelset: creep, the normal force's
-            # lateral component (towards the track centre), the flange spring
-            lat = fy - side * Q * t - side * flange
-            wheels.append({"fx": fx, "fy": fy, "mz": mz, "xi_x": xx, "xi_y": xy, "Y": -lat,
-                           "Q": Q, "flange_n": flange, "tan_gamma": t})
-        L, R = wheels
-        fy_ws = -(L["Y"] + R["Y"])
-        mz_ws = -b * (L["fx"] - R["fx"]) + L["mz"] + R["mz"]
-        return fy_ws, mz_ws, wheels
+        from dampfit.vehicle.nonlinear import ws_wheels
+
+        (fxl, fyl, mzl, xxl, latl, fxr, fyr, mzr, xxr, latr, xy, tl,
+         tr) = ws_wheels(float(y), float(psi), 0.0, 0.0, 1.0, float(kappa), float(QL),
+                         float(QR), self.tab, self.par)
+        fc = self.fc or 0.0
+        wheels = [{"fx": fxl, "fy": fyl, "mz": mzl, "xi_x": xxl, "xi_y": xy, "Y": -latl,
+                   "Q": QL, "flange_n": self.par[8] * (y - fc) if fc and y > fc else 0.0,
+                   "tan_gamma": tl},
+                  {"fx": fxr, "fy": fyr, "mz": mzr, "xi_x": xxr, "xi_y": xy, "Y": -latr,
+                   "Q": QR, "flange_n": self.par[8] * (-y - fc) if fc and y < -fc else 0.0,
+                   "tan_gamma": tr}]
+        return latl + latr, -self.b * (fxl - fxr) + mzl + mzr, wheels
 
 
 def _damper_forces(damper: YawDamper | None, strokes, case: CurveCase, hold: float):
