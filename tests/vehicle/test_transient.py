@@ -75,7 +75,7 @@ def test_cli_transient(tmp_path):
     t0 = time.perf_counter()
     r = run_cli(["vehicle", "none", "maxwell+linear", "--param", "c=200e3", "--param",
                  "k_s=30e6", "--speeds", "40:120:4", "--transient", "R=300,h=100,V=20,L=40",
-                 "--json", str(out)])
+                 "--json", str(out), "--report", str(tmp_path / "rep")])
     assert r.returncode == 0, r.stderr
     assert time.perf_counter() - t0 < 30.0
     doc = json.loads(out.read_text())
@@ -87,7 +87,8 @@ def test_cli_transient(tmp_path):
     # the yaw damper resists the bogie's turning on the way in: more guiding force
     assert lin["transients"][0]["peak_y11_n"] > none["transients"][0]["peak_y11_n"]
     assert lin["transients"][0]["peak_damper_force_n"] > 1e3
-    assert "Y11 peak" in r.stdout
+    assert "Y11 peak" in r.stdout and "history" not in none["transients"][0]
+    assert (tmp_path / "rep" / "transient.png").stat().st_size > 10_000
     bad = run_cli(["vehicle", "none", "--transient", "R=300,h=100,V=20,S=2"])
     assert bad.returncode == 2 and "S=1" in bad.stderr
 

@@ -233,11 +233,14 @@ def cmd_vehicle(args) -> int:
                 row["transients"] = [transition_forces(veh, damper, c.radius, c.cant,
                                                        c.transition, c.speed, c.reverse,
                                                        tables=tables) for c in transients]
+                histories.setdefault("transients", {})[label] = [
+                    tr.pop("history") for tr in row["transients"]]
                 if active is not None:
                     for tr, c in zip(row["transients"], transients):
                         a = transition_forces(veh, damper, c.radius, c.cant, c.transition,
                                               c.speed, c.reverse, tables=tables,
                                               active=active)
+                        a.pop("history")
                         tr["active"] = {"force_n": active.force,
                                         "radius_on_m": active.radius_on,
                                         **{k: a[k] for k in ("peak_y11_n", "steady_y11_n",

@@ -20,7 +20,8 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
         The JSON document of ``dampfit vehicle`` (its ``cards`` with ``damping_ratio``,
         ``roots``, ``critical_speed_ms``; ``contact_tables`` when the profiles were used).
     histories : dict
-        Card name -> the ``history`` of :func:`dampfit.vehicle.curve_transition`.
+        Card name -> the ``history`` of :func:`dampfit.vehicle.curve_transition`; under
+        ``"transients"`` card name -> the histories of its ``--transient`` runs.
 
     Returns
     -------
@@ -28,7 +29,8 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
         PNGs by file name: ``stability.png`` (damping ratio against speed, root locus),
         ``curving.png`` (stroke and force through the curve transition, with histories),
         ``limit_cycle.png`` (the bifurcation diagrams of ``dampfit vehicle --nonlinear``),
-        ``steady_curving.png`` (the wheel forces of ``--curve R=..,h=..,V=..``) and
+        ``steady_curving.png`` (the wheel forces of ``--curve R=..,h=..,V=..``),
+        ``transient.png`` (``--transient``: Y11 and Sum Y1 against time) and
         ``contact_geometry.png`` (with contact tables).
     """
     plt = _plt()
@@ -51,6 +53,10 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
     ax[0].legend(fontsize=8)
     fig.tight_layout()
     out["stability.png"] = _png(fig)
+    histories = dict(histories)
+    transients = histories.pop("transients", None)
+    if transients:
+        out["transient.png"] = _transient_figure(plt, doc, transients)
     if histories:
         fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
         for name, h in histories.items():
@@ -69,6 +75,33 @@ def figures(doc: dict, histories: dict) -> dict[str, bytes]:
     if tab:
         out["contact_geometry.png"] = _contact_figure(plt, tab)
     return out
+
+
+def _transient_figure(plt, doc: dict, transients: dict) -> bytes:
+    """Per transient run (a row): the leading outer wheel's Y and the leading wheelset's
+    Sum Y against time, per card."""
+    n = max(len(v) for v in transients.values())
+    fig, axes = plt.subplots(n, 1, figsize=(10, 3.2 * n), squeeze=False)
+    for k in range(n):
+        ax = axes[k][0]
+        title = ""
+        for c in doc["cards"]:
+            runs = transients.get(c["card"])
+            if not runs or k >= len(runs):
+                continue
+            h = runs[k]
+            line, = ax.plot(h["t_s"], h["y11_n"] / 1e3, label=f"{c['card']}: Y11")
+            ax.plot(h["t_s"], h["sum_y1_n"] / 1e3, ls="--", color=line.get_color(),
+                    label=f"{c['card']}: Sum Y1")
+            tr = c["transients"][k]
+            title = (f"R {tr['radius_m']:g} m, h {tr['cant_mm']:g} mm, V "
+                     f"{tr['speed_m_per_s']:g} m/s, clothoids {tr['transition_m']:g} m"
+                     + (" (S-curve)" if tr["reverse"] else ""))
+        ax.axhline(0, color="k", lw=0.8)
+        ax.set(xlabel="time [s]", ylabel="force [kN], + outwards", title=title)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _png(fig)
 
 
 def _steady_figure(plt, doc: dict) -> bytes:

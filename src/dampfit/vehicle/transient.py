@@ -325,8 +325,10 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, can
         first curve), ``peak_sum_y_n`` (any wheelset) and ``steady_sum_y1_n``,
         ``peak_damper_force_n`` and ``steady_damper_force_n`` (the largest |F|),
         ``peak_lateral_m`` (the leading wheelset), ``steady_y11_reverse_n`` (an S-curve's
-        second, left-hand curve: its outer wheel's Y outwards), ``info``.  Steady values are
-        the means over the last second the whole vehicle is in the arc.
+        second, left-hand curve: its outer wheel's Y outwards), ``info`` and ``history``
+        (every 10 ms: ``t_s``, ``y11_n``, ``sum_y1_n`` and the first damper's
+        ``damper_force_n``).  Steady values are the means over the last second the whole
+        vehicle is in the arc.
     """
     route = route_for(radius, cant, length, speed, reverse)
     run = run_route(veh, damper, route, speed, tables=tables, active=active)
@@ -352,7 +354,10 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, can
            "steady_damper_force_n": float(np.max(np.mean(absF[last], axis=0)))
            if last.any() else None,
            "peak_lateral_m": float(np.max(np.abs(run["q"][:, _iyw(0)]))),
-           "steady_y11_reverse_n": None, "info": run["info"]}
+           "steady_y11_reverse_n": None, "info": run["info"],
+           # every 10th step (10 ms): for the report's figure, taken out of the JSON
+           "history": {"t_s": t[::10], "y11_n": Yw[::10, 0], "sum_y1_n": sumY[::10, 0],
+                       "damper_force_n": (Fd[::10, 0] if Fd.size else np.zeros(len(t[::10])))}}
     if reverse:
         # the left-hand curve's outer wheel is the right one: its Y outwards is -Y_R
         last2 = last_second(route.s_b[3], route.s_b[4])
