@@ -330,3 +330,18 @@ def test_preset_with_profiles_takes_the_tables(s1002_60e1, tmp_path):
         V.with_profiles(v, amplitude=0.009)
 
 
+
+
+def test_60e1_at_1_in_20_is_placed_with_its_overhang_cut():
+    """At 1:20 60E1's steep gauge face hangs over below the head (not single-valued in the
+    track's lateral direction): the rising stretch round the crown is kept; the tables exist,
+    the flange clearance is about that at 1:40, the conicity far lower (the 'low' conicity
+    seed 004 names for S1002 on 60E1 at 1:20)."""
+    from dampfit.vehicle import wheelrail as WR
+
+    w, r = WR.get_profile("s1002", "wheel"), WR.get_profile("60e1", "rail")
+    t20 = WR.contact_tables(w, r, WR.Track(1.435, 1.360, 20.0, 0.46), step=1e-4)
+    t40 = WR.contact_tables(w, r, WR.Track(1.435, 1.360, 40.0, 0.46), step=1e-4)
+    assert t20.flange_clearance == pytest.approx(t40.flange_clearance, abs=0.5e-3)
+    l20, l40 = (t.linear(3e-3, 110e3)["conicity"] for t in (t20, t40))
+    assert 0.0 < l20 < 0.25 * l40

@@ -467,8 +467,22 @@ def place(wheel: Profile, rail: Profile, track: Track) -> Setup:
     Y = c * u - s * v
     Z = s * u + c * v
     if np.any(np.diff(Y) <= 0):
-        raise ProfileError(f"rail {rail.name}: not single-valued in the track's lateral "
-                           "direction once inclined")
+        # a steep side inclined past the vertical (60E1's gauge face at 1:20) hangs over
+        # below the head: the stretch around the crown where Y still rises is kept (the wheel
+        # meets the rail there; an overhang below it is out of reach of the contact search,
+        # which works in vertical gaps), and it must reach the gauge point's depth
+        rising = np.diff(Y) > 0
+        k = int(np.argmax(Z))
+        lo = k
+        while lo > 0 and rising[lo - 1]:
+            lo -= 1
+        hi = k
+        while hi < len(rising) and rising[hi]:
+            hi += 1
+        if hi - lo < 10:
+            raise ProfileError(f"rail {rail.name}: not single-valued in the track's lateral "
+                               "direction once inclined")
+        Y, Z = Y[lo:hi + 1], Z[lo:hi + 1]
     top = float(Z.max())
     # gauge point: the innermost point of the head down to 14 mm below its top
     below = Z >= top - GAUGE_DEPTH
