@@ -221,12 +221,14 @@ def test_cli_active_yaw(tmp_path):
 
 
 def test_seed_004_on_a_locomotive_like_preset():
-    """loco-004 (the 109E's 88 t and 1250 mm wheels, running gear assumed) in seed 004's
-    curves (R 250-350 m, 150 mm, a_q = 1.1 m/s^2): without actuators the leading outer wheel
-    exceeds Y_qst,lim = 60 kN at mu = 0.4 (EN 14363; the paper's reason for the actuators);
-    its guiding force rises with mu and as the radius shrinks (the paper's Figs. 5 and 8);
-    actuators of 5-20 kN lower Y11 and Y31, Y31 more steeply.  The paper finds 10 kN enough
-    at mu 0.3-0.4; here 10 kN leaves 60.7 kN at mu = 0.4 in R 300 m and 15 kN is enough."""
+    """loco-004 (the 109E's 88 t and 1250 mm wheels, S1002/60E1 at 1:20, running gear
+    assumed) in seed 004's curves (R 250-350 m, 150 mm, a_q = 1.1 m/s^2): without actuators
+    the leading outer wheel exceeds Y_qst,lim = 60 kN (EN 14363; the paper's reason for the
+    actuators); its guiding force rises with mu and as the radius shrinks (the paper's Figs.
+    5 and 8); actuators of 5-20 kN lower Y11 and Y31, Y31 more steeply.  The paper finds 10 kN
+    enough at mu 0.3-0.4; here 10 kN is enough at mu = 0.3 (56.7 kN in R 300 m) and 20 kN
+    at 0.4 (57.3 kN).  Several of these equilibria sit on a jump of the 1:20 tables and are
+    found by running the vehicle into the curve (Sum Y = M a_q there too)."""
     from dampfit.vehicle.steady import ActiveYaw
 
     loco = V.load_vehicle("loco-004")
@@ -236,8 +238,24 @@ def test_seed_004_on_a_locomotive_like_preset():
         w = steady_curving(loco, None, case, mu=mu, active=ActiveYaw(F))["wheelsets"]
         return w[0]["y_outer_n"], w[2]["y_outer_n"]
 
-    assert y(300.0, 0.4, 0.0)[0] > 60e3 > y(300.0, 0.4, 15e3)[0]
+    assert y(300.0, 0.3, 0.0)[0] > 60e3 > y(300.0, 0.3, 10e3)[0]
+    assert y(300.0, 0.4, 10e3)[0] > 60e3 > y(300.0, 0.4, 20e3)[0]
     assert y(300.0, 0.3, 0.0)[0] < y(300.0, 0.4, 0.0)[0]
     assert y(350.0, 0.4, 0.0)[0] < y(300.0, 0.4, 0.0)[0] < y(250.0, 0.4, 0.0)[0]
     a, b = y(300.0, 0.4, 5e3), y(300.0, 0.4, 20e3)
     assert a[1] - b[1] > a[0] - b[0] > 0
+
+
+def test_an_equilibrium_on_a_jump_of_the_tables_is_found_by_running_into_the_curve():
+    """loco-004 in R 300 m at mu = 0.4: the trailing wheelsets rest where the 1:20 tables
+    jump (the contact point leaping towards the flange), so the force balances have no root;
+    the vehicle run into the curve comes to rest astride it, and its averaged state carries
+    M a_q on the rails within 0.5 %."""
+    loco = V.load_vehicle("loco-004")
+    R = 300.0
+    case = CurveCase(R, 0.15, ((1.1 + 9.80665 * 0.15 / 1.5) * R) ** 0.5)
+    r = steady_curving(loco, None, case, mu=0.4)
+    assert "time integration" in r["solver"]["method"]
+    m = loco.m_c + 2 * loco.m_b + 4 * loco.m_w
+    assert sum(w["sum_y_n"] for w in r["wheelsets"]) == pytest.approx(m * 1.1, rel=5e-3)
+    assert r["solver"]["rest_variation_n"] < 500.0

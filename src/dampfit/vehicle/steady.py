@@ -32,7 +32,10 @@ The wheel loads carry the load transfer of the cant deficiency,
 Q_L,R = W/2 +- a_q (m_w r0 + m_b h_b / 2 + m_c h_c / 4) / (2 b) (the bodies' centres of
 gravity h above the rail; no suspension roll).  The 14 equations are solved by
 scipy.optimize.root (Powell's hybrid method), started from every wheelset on its pure-rolling
-line y = b r0 / (lambda R).
+line y = b r0 / (lambda R), else by continuation in the lateral load.  An equilibrium that
+sits on a jump of the contact tables (the contact point leaping towards the flange) has no
+root; the vehicle is then run into the curve by time integration
+(:mod:`dampfit.vehicle.transient`) and its last second at rest averaged (``solver`` says so).
 
 **Yaw dampers.**  Each damper of a bogie (left s = +1, right s = -1, at d_y) strokes by
 x = s d_y (psi_b - psi_c + kappa l_j) (l_j the bogie's distance ahead of the carbody
@@ -185,6 +188,30 @@ def _damper_forces(damper: YawDamper | None, strokes, case: CurveCase, hold: flo
     return out
 
 
+def _rest_by_integration(veh, damper, case, tables, mu, active) -> dict:
+    """The vehicle run into the curve and left to settle (vehicle/transient.py): its last
+    second in the arc averaged - the coordinates, each wheel's Y and each damper's force."""
+    from dampfit.vehicle.transient import route_for, run_route
+
+    route = route_for(case.radius, case.cant, case.transition, case.speed,
+                      arc=max(300.0, 20.0 * case.speed))
+    run = run_route(veh, damper, route, case.speed, tables=tables, friction=mu,
+                    active=active)
+    half = veh.lc + veh.a
+    s = run["s_m"]
+    inside = np.flatnonzero((s - half > route.s_b[1]) & (s + half < route.s_b[2]))
+    last = inside[run["t_s"][inside] > run["t_s"][inside[-1]] - 1.0]
+    Yw = run["y_wheel_n"][last]
+    n = veh.n_dampers
+    F = run["damper_force_n"][last].mean(axis=0) if run["damper_force_n"].size else \
+        np.zeros(2 * n)
+    return {"q": run["q"][last].mean(axis=0),
+            "Y": [(float(Yw[:, 2 * i].mean()), float(Yw[:, 2 * i + 1].mean()))
+                  for i in range(4)],
+            "dampers": [list(F[:n]), list(F[n:])],
+            "variation_n": float(np.ptp(Yw[:, 0]))}
+
+
 def _solve(fun, q0):
     """Root of fun(q, 1): directly from q0, else by continuation (the lateral load raised in
     steps from none, each step started from the last); None when neither converges."""
@@ -334,13 +361,24 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
     lin = [[(0.0, 0.0, 0.0)] * len(sides) for _ in range(2)]
     ref = max(m_total * abs(aq), W)
     info = {}
+    rested = None
     for it in range(30):
         sol = _solve(lambda u, share, lin=lin: balance(u, lin, share) / ref, q)
         if sol is None:
-            raise VehicleError(f"R = {case.radius:g} m, h = {case.cant * 1e3:g} mm, V = "
-                               f"{case.speed:g} m/s (a_q = {aq:+.2f} m/s2): no quasi-static "
-                               "equilibrium found, directly or by continuation in the lateral "
-                               "load")
+            # no root: the equilibrium sits on a jump of the contact tables (the contact point
+            # leaping to the flange root, say), where the forces have no zero but the motion
+            # comes to rest astride it; found by running the vehicle into the curve and
+            # letting it settle (vehicle/transient.py), its last second averaged
+            rested = _rest_by_integration(veh, damper, case, tables, con.mu, active)
+            q = rested["q"]
+            lin = [[(x, f, 0.0) for x, f in zip(strokes(q)[j], rested["dampers"][j])]
+                   for j in range(2)]
+            info = {"method": "no root of the force balances (the equilibrium sits on a jump "
+                              "of the contact tables): the vehicle run into the curve by "
+                              "time integration (vehicle/transient.py) and its last second "
+                              "in the arc averaged", "iterations": it + 1,
+                    "nfev": None, "rest_variation_n": rested["variation_n"]}
+            break
         q = sol.x
         info = {"method": "scipy.optimize.root (hybr) on the 14 force balances (from the "
                           "pure-rolling line, else by continuation in the lateral load); "
@@ -373,10 +411,11 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
     for i in range(4):
         _, _, (L, R) = con.forces(q[_iyw(i)], q[_ipw(i)], kappa, QL, QR)
         tg = [abs(w["fx"] * w["xi_x"]) + abs(w["fy"] * w["xi_y"]) for w in (L, R)]
+        yl, yr = (L["Y"], R["Y"]) if rested is None else rested["Y"][i]
         rows.append({"y_m": float(q[_iyw(i)]), "psi_rad": float(q[_ipw(i)]),
-                     "y_outer_n": float(L["Y"]), "q_outer_n": float(L["Q"]),
-                     "y_inner_n": float(R["Y"]), "q_inner_n": float(R["Q"]),
-                     "sum_y_n": float(L["Y"] + R["Y"]), "y_over_q": float(L["Y"] / L["Q"]),
+                     "y_outer_n": float(yl), "q_outer_n": float(L["Q"]),
+                     "y_inner_n": float(yr), "q_inner_n": float(R["Q"]),
+                     "sum_y_n": float(yl + yr), "y_over_q": float(yl / L["Q"]),
                      "flange_contact": bool(L["flange_n"] > 0 or R["flange_n"] > 0),
                      "wear_number_n": float(max(tg))})
     mu_f = con.mu
