@@ -168,6 +168,9 @@ class Harmonic:
         return self.k_loss / (2 * np.pi * self.frequency)
 
 
+LONG_RECORD = 200_000   # samples beyond which first_harmonic solves its normal equations
+
+
 def first_harmonic(t, x, force, frequency: float) -> Harmonic:
     """K', K'', energy per cycle, c_eq and loss angle from a record at a known frequency [Hz].
 
@@ -185,16 +188,23 @@ def first_harmonic(t, x, force, frequency: float) -> Harmonic:
     sel = t >= t[-1] - ncyc * period - 1e-12
     ts, xs, fs = t[sel], x[sel], f[sel]
     w = 2 * np.pi * frequency
-    # least squares on [1, sin, cos] by its 3 x 3 normal equations (well conditioned over whole
-    # cycles, where the three are nearly orthogonal): no n x 3 matrix and no SVD of it for a
-    # long record (2 M samples: 0.3 s by lstsq)
     sn = np.sin(w * ts)
     cs = np.cos(w * ts)
-    s1, c1 = sn.sum(), cs.sum()
-    sc = sn @ cs
-    A = np.array([[len(ts), s1, c1], [s1, sn @ sn, sc], [c1, sc, cs @ cs]])
-    cx = np.linalg.solve(A, np.array([xs.sum(), sn @ xs, cs @ xs]))
-    cf = np.linalg.solve(A, np.array([fs.sum(), sn @ fs, cs @ fs]))
+    if len(ts) > LONG_RECORD:
+        # a long record: least squares on [1, sin, cos] by its 3 x 3 normal equations (well
+        # conditioned over whole cycles, where the three are nearly orthogonal), no n x 3
+        # matrix and no SVD of it (2 M samples: 0.3 s by lstsq); the same solution to about
+        # 1e-12, but a fit's path can turn on less (the starting values of the fits come
+        # from here: shorter records keep lstsq, whose answers the fits were tuned on)
+        s1, c1 = sn.sum(), cs.sum()
+        sc = sn @ cs
+        A = np.array([[len(ts), s1, c1], [s1, sn @ sn, sc], [c1, sc, cs @ cs]])
+        cx = np.linalg.solve(A, np.array([xs.sum(), sn @ xs, cs @ xs]))
+        cf = np.linalg.solve(A, np.array([fs.sum(), sn @ fs, cs @ fs]))
+    else:
+        basis = np.column_stack([np.ones_like(ts), sn, cs])
+        cx, *_ = np.linalg.lstsq(basis, xs, rcond=None)
+        cf, *_ = np.linalg.lstsq(basis, fs, rcond=None)
     # phasors: a sin(wt) + b cos(wt) = Re((b - i a) e^{iwt})
     X1 = complex(cx[2], -cx[1])
     F1 = complex(cf[2], -cf[1])
