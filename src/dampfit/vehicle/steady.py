@@ -237,6 +237,19 @@ def _solve(fun, q0):
     return None
 
 
+def load_transfer_per_acceleration(veh: Vehicle) -> float:
+    """Wheel-load transfer per wheelset per unit of cant deficiency [N / (m/s^2)]: the
+    bodies' share of mass times their centre of gravity's height over the rolling-circle
+    distance, (m_w r0 + m_b h_b / 2 + m_c h_c / 4) / (2 b), without suspension roll.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    """
+    return (veh.m_w * veh.r0 + veh.m_b * veh.h_b / 2 + veh.m_c * veh.h_c / 4) / (2 * veh.b)
+
+
 @dataclass(frozen=True)
 class ActiveYaw:
     """An active yaw damper pair per bogie in the manner of seed 004's ADD (Siemens/Liebherr):
@@ -249,8 +262,21 @@ class ActiveYaw:
     radius_on: float = 600.0
     stroke_limit: float = 0.05
 
+    def params(self, veh: Vehicle) -> np.ndarray:
+        """The compiled form (:func:`dampfit.vehicle.nonlinear._active`): force [N], the half
+        angle that switches it on [rad], the largest angle its stroke allows [rad], d_y [m].
+
+        Parameters
+        ----------
+        veh : Vehicle
+            The vehicle (l, d_y).
+        """
+        return np.array([self.force, veh.lc / self.radius_on, self.stroke_limit / veh.dy,
+                         veh.dy])
+
     def moment(self, veh: Vehicle, beta_front: float, beta_rear: float) -> float:
-        """The yaw moment [N m] on each bogie frame at these bogie angles [rad].
+        """The yaw moment [N m] on each bogie frame at these bogie angles [rad] (the time
+        integration's own rule, :func:`dampfit.vehicle.nonlinear._active`).
 
         Parameters
         ----------
@@ -259,12 +285,13 @@ class ActiveYaw:
         beta_front, beta_rear : float
             psi_b - psi_c + the track's turn between them, of each bogie [rad].
         """
-        half = 0.5 * (beta_front - beta_rear)
-        if self.force == 0.0 or abs(half) < veh.lc / self.radius_on:
-            return 0.0
-        if max(abs(beta_front), abs(beta_rear)) * veh.dy > self.stroke_limit:
-            return 0.0
-        return 2.0 * veh.dy * self.force * math.copysign(1.0, half)
+        from dampfit.vehicle.nonlinear import _active
+
+        x = np.zeros(2 * NQ)
+        x[_ipb(0)], x[_ipb(1)] = beta_front, beta_rear
+        T = np.zeros(2)
+        _active(x, np.zeros((1, 2)), 0, self.params(veh), T)
+        return float(T[0])
 
 
 def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tables=None,
@@ -318,7 +345,7 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
         masses[_iyw(i)] = veh.m_w
     m_total = veh.m_c + 2 * veh.m_b + 4 * veh.m_w
     W = 2.0 * veh.wheel_load
-    dQ = aq * (veh.m_w * veh.r0 + veh.m_b * veh.h_b / 2 + veh.m_c * veh.h_c / 4) / (2 * veh.b)
+    dQ = aq * load_transfer_per_acceleration(veh)
     QL, QR = 0.5 * W + dQ, 0.5 * W - dQ
     if QR <= 0:
         raise VehicleError(f"R = {case.radius:g} m, V = {case.speed:g} m/s: the inner wheels "

@@ -48,7 +48,7 @@ from dampfit.vehicle.hunting import (NQ, IPC, IYC, _ipb, _ipw, _iyb, _iyw, suspe
                                      suspension_layout)
 from dampfit.vehicle.model import Vehicle, YawDamper
 from dampfit.vehicle.nonlinear import DT, VehicleSimulation, _advance
-from dampfit.vehicle.steady import RAIL_DISTANCE
+from dampfit.vehicle.steady import RAIL_DISTANCE, load_transfer_per_acceleration
 
 GRID = 0.05   # m, the route's integration step for heading and position
 
@@ -260,7 +260,7 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
             Dd = speed * (route.kappa(s2) - route.kappa(s1))
         fe -= np.outer(k * D + c * Dd, g)
     W = 2.0 * veh.wheel_load
-    H = (veh.m_w * veh.r0 + veh.m_b * veh.h_b / 2 + veh.m_c * veh.h_c / 4) / (2 * veh.b)
+    H = load_transfer_per_acceleration(veh)
     ka = np.zeros((len(tg), 4))
     qa = np.zeros((len(tg), 4))
     qb = np.zeros((len(tg), 4))
@@ -275,8 +275,7 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
                            "cant deficiency exceeds the static wheel load)")
     off = np.column_stack([route.heading(sc + lj) - route.heading(sc)
                            for lj in (veh.lc, -veh.lc)])
-    act = np.zeros(4) if active is None or active.force == 0.0 else np.array(
-        [active.force, veh.lc / active.radius_on, active.stroke_limit / veh.dy, veh.dy])
+    act = np.zeros(4) if active is None else active.params(veh)
     sim.start(0.0)
     nd = len(sim.steppers)
     states = (np.ascontiguousarray(np.array([s.state for s in sim.steppers]))
