@@ -275,3 +275,36 @@ def test_threads_follow_dampfit_threads(monkeypatch):
             sims.append(f.simulate_all(TRUTH))
     for other in sims[1:]:
         assert all(np.array_equal(a, b) for a, b in zip(sims[0], other))
+
+
+def test_parallel_jacobian_follows_scipys_own_path():
+    """The Jacobian's columns on the threads (Fitter.jacobian) take scipy's own 2-point steps:
+    a fit ends at the same parameters, bit for bit, with the same evaluation count, as
+    lmfit's least_squares with scipy's Jacobian, whether the columns or the tests are dealt
+    to the threads; a single record takes the columns; a fit out of evaluations ends as lmfit
+    ends it, aborted at the point reached, not with an exception."""
+    import lmfit
+
+    from dampfit.fitting.identify import Fitter, prepare
+
+    camp, _ = campaign("maxwell+friction", {**TRUTH, "f_c": 200.0},
+                       subset(["small-30mms", "speed30-1hz", "speed30-3hz"]))
+    start = {**TRUTH, "k_s": 0.7 * TRUTH["k_s"], "f_c": 120.0}
+    tests = prepare(camp, 100)
+    with Fitter("maxwell+friction", tests.subset([1]), threads=2) as f:
+        assert f._test_share() == 0.5 and f._column_share(8) == 1.0
+    for share in (0.0, 2.0):   # the columns on the threads, then the tests
+        with Fitter("maxwell+friction", tests, threads=2) as f:
+            f.h_max = 1e-3
+            f._test_share = lambda share=share: share
+            ours, _ = f._minimize(f.make_params(start), 1000)
+            n_ours = f.nfev
+            f.nfev = 0
+            theirs = lmfit.Minimizer(f.residual, f.make_params(start)).minimize(
+                method="least_squares", max_nfev=1000, x_scale="jac")
+            assert theirs.nfev > 20
+            assert {k: p.value for k, p in ours.params.items()} == {
+                k: p.value for k, p in theirs.params.items()}
+            assert ours.nfev == theirs.nfev and n_ours == f.nfev
+            short, _ = f._minimize(f.make_params(start), 12)
+            assert short.aborted and not short.success and short.nfev <= 12

@@ -129,6 +129,8 @@ class Fitter:
         self._series = self._acc = self._split = None
         self._progress = progress
         self.nfev = 0
+        self._last = None               # (values, residual) of the last evaluation
+        self._minimizer_running = None  # the lmfit Minimizer of the run under way
 
     def __enter__(self) -> Fitter:
         return self
@@ -149,7 +151,7 @@ class Fitter:
             self._acc = [ft.test.channels.get("acceleration") for ft in self.tests]
         return self._series, self._acc
 
-    def simulate_all(self, values: dict[str, float]) -> list[np.ndarray]:
+    def simulate_all(self, values: dict[str, float], serial: bool = False) -> list[np.ndarray]:
         """The simulated force [N] of every test (in the order of ``self.tests``) at
         ``values``: the model compiled once, the tests on the thread pool when there is one
         (longest tests first).
@@ -158,6 +160,9 @@ class Fitter:
         ----------
         values : dict
             Every model parameter's value (SI).
+        serial : bool
+            Run the tests one after the other on this thread (a Jacobian column, itself
+            on the pool).
         """
         series, acc = self._inputs()
         spec = compiled(self.model, values, h_max=self.h_max, dx_max=self.dx_max)
@@ -167,7 +172,7 @@ class Fitter:
             for i in idx:
                 out[i] = simulate_compiled(spec, series[i], acc[i])
 
-        if self._pool is None:
+        if self._pool is None or serial:
             run(range(len(series)))
             return out
         # one share of the tests per thread, this one included (a future per test costs more
@@ -193,7 +198,8 @@ class Fitter:
             self._split = [sh for sh in shares if sh] or [[]]
         return self._split
 
-    def residual_parts(self, values) -> tuple[list[np.ndarray], list[np.ndarray], dict[str, float]]:
+    def residual_parts(self, values, serial: bool = False
+                       ) -> tuple[list[np.ndarray], list[np.ndarray], dict[str, float]]:
         """Simulated forces, residuals and load-cell offsets at ``values``.
 
         The residual of a test is simulated minus measured force [N] on its fitted samples
@@ -206,8 +212,10 @@ class Fitter:
         ----------
         values : dict
             Every model parameter's value (SI).
+        serial : bool
+            See :meth:`simulate_all`.
         """
-        sims = self.simulate_all(values)
+        sims = self.simulate_all(values, serial)
         raw = [(s - ft.force)[ft.mask] for s, ft in zip(sims, self.tests)]
         offs = {}
         if self.offsets == "per_test":
@@ -238,16 +246,102 @@ class Fitter:
         """
         values = {**self.fixed, **{k: p.value for k, p in params.items()}}
         self.nfev += 1
+        out = self._objective(values)
+        # kept for the Jacobian at this point (least_squares asks for it right after)
+        self._last = (tuple(values.items()), out)
+        if self._progress is not None:
+            self._progress.update(self.nfev, float(out @ out))
+        return out
+
+    def _objective(self, values: dict[str, float], serial: bool = False) -> np.ndarray:
+        """The scaled residual vector of :meth:`residual` at ``values`` (SI, every
+        parameter), touching no shared state but the kernels' (safe on the pool's threads)."""
         try:
-            _, parts, _ = self.residual_parts(values)
+            _, parts, _ = self.residual_parts(values, serial)
         except models.ModelError:
             return np.full(sum(ft.n for ft in self.tests), 1e3)
         out = np.concatenate([p * ft.weight for p, ft in zip(parts, self.tests)])
         if not np.all(np.isfinite(out)):
             return np.full(len(out), 1e3)
-        if self._progress is not None:
-            self._progress.update(self.nfev, float(out @ out))
         return out
+
+    def jacobian(self, params: lmfit.Parameters) -> np.ndarray:
+        """The Jacobian of :meth:`residual` by forward differences, its columns (one
+        simulation of the whole campaign each) on the thread pool.
+
+        The steps are scipy's own for ``least_squares(jac="2-point")``
+        (``scipy.optimize._numdiff.approx_derivative``: h = sqrt(eps) max(1, |x|), reversed
+        where a bound is nearer), so the fit follows the same path as with scipy's Jacobian;
+        only where the columns run differs.  The columns, not the tests, are dealt to the
+        threads when they share the work out better (a single long record is one share of
+        tests: one busy thread).  The evaluations are added to
+        the minimizer's count, which ends a fit at its ``max_nfev`` as before.
+
+        Parameters
+        ----------
+        params : lmfit.Parameters
+            The point (lmfit has set the varied values).
+        """
+        from scipy.optimize._numdiff import approx_derivative
+
+        base = {**self.fixed, **{k: p.value for k, p in params.items()}}
+        names = [k for k, p in params.items() if p.vary]
+        x0 = np.array([base[k] for k in names], dtype=float)
+        lb = np.array([params[k].min for k in names], dtype=float)
+        ub = np.array([params[k].max for k in names], dtype=float)
+        key = tuple(base.items())
+        if self._last is not None and self._last[0] == key:
+            f0 = self._last[1]
+        else:
+            f0 = self._objective(base)
+            self.nfev += 1
+
+        def column(x):
+            return self._objective({**base, **dict(zip(names, x))}, serial=True)
+
+        mini = self._minimizer_running
+        if mini is not None and mini.result.nfev + len(names) > mini.max_nfev:
+            # lmfit's own end of a fit out of evaluations (its residual raises the same),
+            # at the point reached rather than at a column's step from it
+            mini.result.nfev = mini.max_nfev + 1
+            mini.result.last_internal_values = x0
+            mini.result.aborted, mini.result.success = True, False
+            mini.result.message = f"Fit aborted: number of function evaluations > {mini.max_nfev}"
+            raise lmfit.minimizer.AbortFitException(
+                f"fit aborted: too many function evaluations {mini.max_nfev}")
+        # columns on the threads where they share the work out better than the tests do
+        # (a single long record: one share of tests, one busy thread)
+        by_columns = self._pool is not None and self._column_share(len(names)) > self._test_share()
+        J = approx_derivative(column if by_columns else (lambda x: self._objective(
+            {**base, **dict(zip(names, x))})), x0, method="2-point", f0=f0, bounds=(lb, ub),
+            workers=self._pool.map if by_columns else None)
+        self.nfev += len(names)
+        if mini is not None:
+            mini.result.nfev += len(names)
+        return J
+
+    def _test_share(self) -> float:
+        """How well the tests' shares keep the threads busy: total samples over threads
+        times the largest share (1: evenly)."""
+        n = [len(ft.t) for ft in self.tests]
+        loads = [sum(n[i] for i in sh) for sh in self._shares()]
+        return sum(n) / (self.threads * max(max(loads), 1))
+
+    def _column_share(self, columns: int) -> float:
+        """How well ``columns`` Jacobian columns dealt to the threads keep them busy."""
+        return columns / (self.threads * math.ceil(max(columns, 1) / self.threads))
+
+    def _minimize(self, params: lmfit.Parameters, max_nfev: int):
+        """One lmfit ``least_squares`` run from ``params`` with :meth:`jacobian`; returns
+        (result, minimizer)."""
+        mini = lmfit.Minimizer(self.residual, params)
+        self._minimizer_running = mini
+        try:
+            res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac",
+                                jac=self.jacobian)
+        finally:
+            self._minimizer_running = None
+        return res, mini
 
     # -- fitting -----------------------------------------------------------------------------
     def make_params(self, start: dict[str, float]) -> lmfit.Parameters:
@@ -328,8 +422,7 @@ class Fitter:
         if len(starts) > 1 and costs[order[1]] < 1.5 * costs[order[0]]:
             runs.append(starts[order[1]])
         for s in runs:
-            mini = lmfit.Minimizer(self.residual, self.make_params(s))
-            res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac")
+            res, mini = self._minimize(self.make_params(s), max_nfev)
             if best is None or res.chisqr < best.chisqr:
                 best, self.minimizer, best_start = res, mini, s
         # a law coefficient driven onto its bound is often a valley the path fell into, not
@@ -340,8 +433,7 @@ class Fitter:
         for factor in ((3.0, 1.0 / 3.0) if onb else ()):
             s2 = {**best_start, **{k: best_start.get(k, self.model.params[k].value) * factor
                                    for k in onb}}
-            mini = lmfit.Minimizer(self.residual, self.make_params(s2))
-            res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac")
+            res, mini = self._minimize(self.make_params(s2), max_nfev)
             if res.chisqr < best.chisqr:
                 best, self.minimizer = res, mini
                 method_note = (method_note + "; " if method_note else "") + (
@@ -352,9 +444,7 @@ class Fitter:
         polished = False
         if polish and not self._given_h and need < 0.8 * self.h_max:
             self.h_max = need
-            self.minimizer = lmfit.Minimizer(self.residual, best.params)
-            best = self.minimizer.minimize(method="least_squares", max_nfev=max_nfev,
-                                           x_scale="jac")
+            best, self.minimizer = self._minimize(best.params, max_nfev)
             polished = True
         if self._progress is not None:
             self._progress.done()
