@@ -187,9 +187,9 @@ def test_seed002_damping_optimum(coach, card):
     """Seed 002 (CRH380B in UM, Sperling over conicity and speed) finds the yaw damper's
     best structural damping at 110 kN s/m with k = 25 MN/m and k_c = 4 MN/m, the ride first
     improving then worsening as c grows.  On coach-003 (not the CRH380B: seed 003's 32 t
-    coach with our assumed roll data) with that card, sweeping c over 10-550 kN s/m: at
-    worn-wheel conicities of 0.3 and 0.4 and 50 m/s the lowest Wz is at 210 kN s/m (20 kN s/m
-    steps; 230 at 40 m/s), Wz higher at both ends: the paper's shape, at about twice its
+    coach, its roll data from tables A2 and A4) with that card, sweeping c over 10-550 kN s/m:
+    at worn-wheel conicities of 0.3 and 0.4 and 50 m/s the lowest Wz is at 210 kN s/m (20 kN s/m
+    steps; 210-250 at 40 m/s), Wz higher at both ends: the paper's shape, at about twice its
     damping (asserted: the minimum inside 110-330 kN s/m, both ends higher).  The dependence
     is weak (0.03-0.08 in Wz over the sweep); at conicity 0.2 the most damping is best, and
     near the critical speed (conicity 0.3 at 70 m/s) more damping always helps (the paper's
@@ -244,7 +244,7 @@ def test_p95_of_five_second_rms_against_a_gaussian_record():
     assert np.sqrt(np.trapezoid(R.wd_weight(fr[band]) ** 2 * S[band], fr[band])) < 0.9 * p95
 
 
-@pytest.mark.parametrize("k_arb", [0.0, 1.5e6])
+@pytest.mark.parametrize("k_arb", [0.0, 16406.0, 1.5e6])
 def test_quasi_static_roll_coefficient(coach, card, k_arb):
     """At 1e-3 Hz the track's alignment is a gentle curve and its cross-level a steady cant:
     the floor feels the curve's acceleration -omega^2 y_a, or g phi_t, times 1 + s, the same
