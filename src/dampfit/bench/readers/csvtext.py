@@ -435,6 +435,7 @@ def read_text(path: str | Path, options: Options | None = None) -> list[RawRecor
         text, encoding = _decode(raw, p)
         lines = text.splitlines()
     sep, dec = sniff(lines, p)
+    as_read = encoding not in ("utf-8-sig", "utf-16")  # raw is still the file's bytes
     if encoding == "utf-8-sig":
         raw, encoding = raw[3:], "utf-8"
     elif encoding == "utf-16":
@@ -442,7 +443,8 @@ def read_text(path: str | Path, options: Options | None = None) -> list[RawRecor
     elif encoding == "cp1252":
         encoding = "cp1252"
     del text, lines
-    fast = _one_clean_block(raw, encoding, sep, dec, p) if len(raw) > 400_000 else None
+    fast = (_one_clean_block(raw, encoding, sep, dec, p, path if as_read else None)
+            if len(raw) > 400_000 else None)
     blocks = [fast[0]] if fast else find_blocks(raw, encoding, sep, dec, p)
     opts, mapfile = with_map(path, opts)
     records = []
@@ -455,7 +457,8 @@ def read_text(path: str | Path, options: Options | None = None) -> list[RawRecor
     return records
 
 
-def _one_clean_block(raw: bytes, encoding: str, sep, dec: str, path: str):
+def _one_clean_block(raw: bytes, encoding: str, sep, dec: str, path: str,
+                     file: Path | None = None):
     """The fast path of a long record: (block, columns) when the file is one block of numbers
     from its header to its end, every cell a finite number, every line a row; else None, and
     the file goes through :func:`find_blocks` line by line (which finds and names whatever is
@@ -465,7 +468,9 @@ def _one_clean_block(raw: bytes, encoding: str, sep, dec: str, path: str):
     file; the body from the first data line to the end is parsed by pandas' C parser in one
     call with the same arguments :func:`_column_arrays` uses, so the values are the same; it
     is accepted only when the row count equals the line count and no value is missing or
-    infinite."""
+    infinite.  ``file``: the file itself when ``raw`` is its bytes unchanged (pandas parses a
+    path twice as fast as a buffer of the same bytes); a trailing separator's empty column is
+    parsed and dropped (``usecols`` also halves pandas' speed)."""
     cut = raw.rfind(b"\n", 0, 200_000) + 1
     if cut <= 0:
         return None
@@ -489,11 +494,12 @@ def _one_clean_block(raw: bytes, encoding: str, sep, dec: str, path: str):
     n = raw.count(b"\n", hb.span[0], end) + 1
     ncols = hb.width + (1 if hb.trailing else 0)
     try:
-        df = pd.read_csv(io.BytesIO(raw), skiprows=int(hb.lines[0]) - 1,
+        df = pd.read_csv(file if file is not None else io.BytesIO(raw),
+                         skiprows=int(hb.lines[0]) - 1,
                          sep=sep if sep is not None else r"\s+", header=None,
-                         decimal=dec, names=list(range(ncols)), usecols=list(range(hb.width)),
-                         encoding=encoding, keep_default_na=True, quotechar='"', engine="c",
-                         index_col=False, skip_blank_lines=True)
+                         decimal=dec, names=list(range(ncols)), encoding=encoding,
+                         keep_default_na=True, quotechar='"', engine="c", index_col=False,
+                         skip_blank_lines=True)
     except (pd.errors.ParserError, ValueError):
         return None
     if len(df) != n:
