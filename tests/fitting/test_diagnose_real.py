@@ -3,12 +3,34 @@ the static force follows the gas pressure in the file names, one file cannot sep
 force from a load-cell zero (and says so), and a heat-gun run shows its thermal fade against
 the temperature channel while the other heat-gun run, whose energy per cycle does not move,
 is reported without one."""
+import copy
+import functools
+import itertools
+import time
+
 import pytest
 
-from dampfit.bench.ingest import ingest
+from dampfit.bench.ingest import IngestOptions, ingest
 from dampfit.fitting.diagnosis import diagnose, diagnosis_document, temperature_trends
 from dampfit.fitting.identify import identify
-import itertools
+
+
+@functools.cache
+def _diagnosed(files: tuple, keep_cycles: int | None = None) -> tuple[dict, float]:
+    """The diagnosis document of ``files`` (and its time [s]), made once per test run: two
+    tests that ask about the same campaign read the same diagnosis (it is deterministic)."""
+    opts = IngestOptions()
+    if keep_cycles is not None:
+        opts.condition.keep_cycles = keep_cycles
+    t0 = time.perf_counter()
+    d = diagnosis_document(diagnose(ingest(list(files), opts), progress=False))
+    return d, time.perf_counter() - t0
+
+
+def diagnosed(files, keep_cycles: int | None = None) -> tuple[dict, float]:
+    """A copy of :func:`_diagnosed`'s document, with its time."""
+    d, el = _diagnosed(tuple(files), keep_cycles)
+    return copy.deepcopy(d), el
 
 SAME_VALVING = ["t1_1_1_18_18_s1_n10_100psi.csv", "t1_1_1_18_18_s1_n10_150psi.csv",
                 "t1_1_1_18_18_s5_n10_150psi.csv", "t1_1_1_18_18_s5_n10_50psi.csv"]
@@ -16,8 +38,7 @@ SAME_VALVING = ["t1_1_1_18_18_s1_n10_100psi.csv", "t1_1_1_18_18_s1_n10_150psi.cs
 
 @pytest.mark.slow
 def test_gas_force_grows_with_the_pressure_in_the_names(real_data):
-    files = [real_data / "fsae-dyno" / n for n in SAME_VALVING]
-    d = diagnosis_document(diagnose(ingest(files), progress=False))
+    d, _ = diagnosed(real_data / "fsae-dyno" / n for n in SAME_VALVING)
     g = d["static_force"]["gas_fit"]
     assert g is not None and g["correlation"] < -0.95
     # a gas force p A pushing the rod out: an 8 mm class FSAE damper rod
@@ -90,8 +111,7 @@ def test_heat_gun_fade_is_a_finding_and_the_story_holds_together(real_data):
 
 @pytest.mark.slow
 def test_four_pressure_group_is_explained_or_says_where_it_is_not(real_data):
-    files = [real_data / "fsae-dyno" / n for n in SAME_VALVING]
-    d = diagnosis_document(diagnose(ingest(files), progress=False))
+    d, _ = diagnosed(real_data / "fsae-dyno" / n for n in SAME_VALVING)
     if d["final_metrics"]["holdout_nrmse"] > 0.05:
         u = d["unexplained"]
         assert u and "% of the residual is in" in u and "F-v plane" in u
@@ -109,17 +129,8 @@ def test_four_pressure_group_is_explained_or_says_where_it_is_not(real_data):
 # ---- the banded friction damper with free play (../shared/real-data/brfd-2022) -------------
 def _brfd(real_data, name):
     """Diagnose one BRFD file the way the command does (inch and kip read from the header,
-    a settle cycle evaluated rather than leave a single cycle)."""
-    import time
-
-    from dampfit.bench.ingest import IngestOptions
-
-    opts = IngestOptions()
-    opts.condition.keep_cycles = 2
-    t0 = time.perf_counter()
-    d = diagnosis_document(diagnose(ingest([real_data / "brfd-2022" / name], opts),
-                                    progress=False))
-    return d, time.perf_counter() - t0
+    a settle cycle evaluated rather than leave a single cycle); the document and its time."""
+    return diagnosed([real_data / "brfd-2022" / name], keep_cycles=2)
 
 
 def _level(d):
