@@ -193,3 +193,28 @@ def test_vehicle_file_errors_are_clear(tmp_path):
         V.load_vehicle(str(tmp_path / "nope.toml"))
 
 
+
+
+def test_vehicle_terms_are_made_once_and_follow_replace(coach):
+    """The contact and the suspension matrices are made once per vehicle (a sweep asks for
+    them at every matrix) and are what a fresh computation gives; a changed copy of the
+    vehicle gets its own; the kept matrices cannot be written into.  The damper's
+    quasi-static law over an array is its law point by point, bit for bit."""
+    from dampfit import models
+    from dampfit.models import kernel as K
+    from dampfit.models.simulation import quasi_static_force
+
+    ct = coach.contact()
+    assert coach.contact() is ct and ct == coach._contact()
+    other = replace(coach, conicity=0.2)
+    assert other.contact() is not ct and other.contact() == other._contact()
+    M, Kx, C = VS._mck(coach)
+    for kept, fresh in zip((M, Kx, C), VS._make_mck(coach)):
+        assert not kept.flags.writeable and np.array_equal(kept, fresh)
+    assert VS._mck(coach)[1] is Kx and VS._mck(replace(coach, k1x=20e6))[1] is not Kx
+    spec = models.get_model("maxwell+friction").compile({**BIL, "k_s": 30e6, "f_c": 300.0})
+    v = np.random.default_rng(1).normal(0.0, 0.2, 501)
+    f = quasi_static_force(spec, v)
+    point = np.array([K.law_pwl(float(x), spec.law_params)[0] for x in v])
+    fr = quasi_static_force(models.get_model("maxwell").compile({**BIL, "k_s": 30e6}), v)
+    assert np.array_equal(fr, point) and not np.array_equal(f, point)

@@ -126,6 +126,19 @@ def law_pwl(v, lp):
 LAW_FUNCTIONS = {LAW_PWL: law_pwl, LAW_POWER: law_pwl, LAW_SMOOTH: law_pwl}
 
 
+@njit(cache=True, error_model="numpy")
+def law_pwl_forces(v, lp):
+    """:func:`law_pwl`'s force at every velocity of the array ``v`` (one call, not one per
+    point from Python)."""
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        out[i] = law_pwl(v[i], lp)[0]
+    return out
+
+
+LAW_FORCES = {LAW_PWL: law_pwl_forces, LAW_POWER: law_pwl_forces, LAW_SMOOTH: law_pwl_forces}
+
+
 # the piece walks (inversion of the law, events within a sub-step) cross every piece between
 # two states: a finely tabulated law (power law: 2000 points a side) may be crossed from end to
 # end in one coarse sample step.  A safety bound only, never reached by a monotone law.

@@ -35,8 +35,8 @@ def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
     from dampfit.models.laws import coulomb_friction
 
     v = np.asarray(v, dtype=float)
-    law = K.LAW_FUNCTIONS[spec.law_type]
-    f = np.array([law(float(x), spec.law_params)[0] for x in v.ravel()]).reshape(v.shape)
+    law = K.LAW_FORCES[spec.law_type]
+    f = law(np.ascontiguousarray(v.ravel(), dtype=float), spec.law_params).reshape(v.shape)
     p = spec.p
     if p[K.P_FC] or p[K.P_FCC]:
         f = f + coulomb_friction(v, p[K.P_FC], p[K.P_VEPS], p[K.P_FCC], p[K.P_FRAMP] > 0)

@@ -77,7 +77,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from dampfit.vehicle.contact import Contact, VehicleError
-from dampfit.vehicle.model import Vehicle, YawDamper, yaw_damper
+from dampfit.vehicle.model import Vehicle, YawDamper, memo, yaw_damper
 
 from dampfit.models.params import ModelError
 
@@ -173,7 +173,12 @@ def suspension_layout(veh: Vehicle) -> list[tuple[float, float, str]]:
 
 
 def _mck(veh: Vehicle):
-    """Mass matrix, and the speed-independent stiffness and damping of the suspension."""
+    """Mass matrix, and the speed-independent stiffness and damping of the suspension (made
+    once per vehicle, read-only)."""
+    return memo(veh, "mck", lambda: _make_mck(veh))
+
+
+def _make_mck(veh: Vehicle):
     M = np.diag([veh.m_c, veh.I_c, veh.m_b, veh.I_b, veh.m_b, veh.I_b] + [veh.m_w] * 4 +
                 [veh.I_w] * 4)
     K = np.zeros((NQ, NQ))
@@ -182,6 +187,8 @@ def _mck(veh: Vehicle):
         K += k * np.outer(g, g)
         if c:
             C += c * np.outer(g, g)
+    for a in (M, K, C):
+        a.setflags(write=False)
     return M, K, C
 
 
@@ -237,9 +244,11 @@ def _creep(veh: Vehicle, V: float, ct: Contact):
     C = np.zeros((NQ, NQ))
     Kw, Cw = wheelset_terms(veh, V, ct)
     for i in range(4):
-        ix = [_iyw(i), _ipw(i)]
-        K[np.ix_(ix, ix)] += Kw
-        C[np.ix_(ix, ix)] += Cw
+        iy, ip = _iyw(i), _ipw(i)
+        for (r, c), (a, b) in zip(((iy, iy), (iy, ip), (ip, iy), (ip, ip)),
+                                  ((0, 0), (0, 1), (1, 0), (1, 1))):
+            K[r, c] += Kw[a, b]
+            C[r, c] += Cw[a, b]
     return K, C
 
 

@@ -16,6 +16,28 @@ from dampfit.models.params import ModelError
 # ---------------------------------------------------------------------------------------------
 # the vehicle
 # ---------------------------------------------------------------------------------------------
+def memo(veh, key: str, make):
+    """``make()``, computed once per vehicle instance and kept on it (a frozen vehicle does
+    not change; ``dataclasses.replace`` makes a new one, with nothing kept).
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle the value belongs to.
+    key : str
+        The value's name.
+    make : callable
+        Makes the value (no arguments).
+    """
+    kept = veh.__dict__.get("_memo")
+    if kept is None:
+        kept = {}
+        object.__setattr__(veh, "_memo", kept)
+    if key not in kept:
+        kept[key] = make()
+    return kept[key]
+
+
 @dataclass(frozen=True)
 class Vehicle:
     """A 4-axle railway vehicle for the linear hunting model (:mod:`dampfit.vehicle.hunting`).
@@ -256,7 +278,8 @@ class Vehicle:
                            "eps_s (delta0 solved from lambda)"}
 
     def contact(self) -> Contact:
-        """The creep coefficients (Hertz ellipse and Kalker's table) and the contact geometry.
+        """The creep coefficients (Hertz ellipse and Kalker's table) and the contact geometry
+        (made once per vehicle: a stability sweep asks for them at every matrix).
 
         The Hertz ellipse is that of the wheel load N with A = 1/(2 r0), B = 1/(2 R_rail) and
         E* = E / (2 (1 - nu^2)), E = 2 G (1 + nu) (two steel bodies); then f11 = G a b C11,
@@ -275,6 +298,9 @@ class Vehicle:
             The contact ellipse or the geometry cannot be formed (see :func:`hertz_ellipse`,
             :func:`kalker_coefficients`, :meth:`contact_geometry`).
         """
+        return memo(self, "contact", self._contact)
+
+    def _contact(self) -> Contact:
         N = self.wheel_load
         geo = self.contact_geometry()
         E = 2 * self.G * (1 + self.nu)

@@ -496,7 +496,8 @@ class VehicleSimulation:
         self.veh, self.damper, self.dt = veh, damper, float(dt)
         M, Ks, Cs = _mck(veh)
         self.minv = 1.0 / np.diag(M)
-        self.K, self.C = np.ascontiguousarray(Ks), np.ascontiguousarray(Cs)
+        self.K, self.C = np.array(Ks), np.array(Cs)  # writeable copies (numba types a
+        # read-only array apart)
         self.contact = contact_functions(veh, tables)
         self.tab = self.contact.array()
         ct = veh.contact()
