@@ -218,3 +218,27 @@ def test_vehicle_terms_are_made_once_and_follow_replace(coach):
     point = np.array([K.law_pwl(float(x), spec.law_params)[0] for x in v])
     fr = quasi_static_force(models.get_model("maxwell").compile({**BIL, "k_s": 30e6}), v)
     assert np.array_equal(fr, point) and not np.array_equal(f, point)
+
+
+def test_free_play_fixed_point_is_self_consistent(coach):
+    """With free play the describing function's c_eq and k_eq depend on each other through
+    the mode: the fixed point returned reproduces itself (k_eq from its own mode's stroke
+    within 1e-5 of k_s, c_eq within 1e-9).  The halving iteration this replaced stopped after
+    60 steps 2-15 % of k_s away at partial engagement (5 mm on a 1 mm play), which moved the
+    critical speed by 0.2 %."""
+    d = V.yaw_damper("maxwell+linear+backlash", {"k_s": 30e6, "c": 200e3, "play": 1e-3})
+    amp = 0.005
+    for speed in (80.0, 94.0, 100.0):
+        lams = VS._modes(VS.system_matrix(coach, speed, d, None, None, 0.0))[0]
+        for lam0 in lams[np.argsort(-lams.real)][:3]:
+            c, k, lam, _ = VS._fixed_point(coach, speed, d, amp, None, lam0)
+            lams2, vecs = VS._modes(VS.system_matrix(coach, speed, d, c, None, k))
+            i = int(np.argmin(np.abs(lams2 - lam)))
+            v = vecs[:, i]
+            scale = amp / np.abs(v[[VS._iyw(j) for j in range(4)]]).max()
+            th = v[2 * VS.NQ:2 * VS.NQ + 2]
+            dpsi = v[[VS._ipb(0), VS._ipb(1)]] - v[VS.IPC]
+            va = abs(lams2[i]) * coach.dy * np.abs(th).max() * scale
+            k_new = d.k_eq(coach.dy * np.abs(dpsi - th).max() * scale)
+            assert abs(k_new - k) < 1e-5 * d.k_s
+            assert d.c_eq(va) == pytest.approx(c, rel=1e-9)

@@ -383,7 +383,8 @@ def _fixed_point(veh, V, damper, amplitude, creep, lam0):
     c = damper.c0
     k = damper.k_s
     target = lam0
-    lam = v = prev = None
+    lam = v = prev = broyden = None
+    scale_c, scale_k = max(abs(damper.c0), 1.0), max(damper.k_s or 1.0, 1.0)
     for _ in range(60):
         A = system_matrix(veh, V, damper, c, creep, k)
         lams, vecs = _modes(A)
@@ -417,6 +418,29 @@ def _fixed_point(veh, V, damper, amplitude, creep, lam0):
             c_next = c - h * (c - prev[0]) / (h - prev[1])
             prev = (c, h)
             c = c_next if c_next > 0 else 0.5 * (c + c_new)
+        elif damper.play > 0.0 and k is not None:
+            # free play: c and k together, by Broyden's method on the residual in units of
+            # c0 and k_s; its first step is the halving step, and a step that would make
+            # either negative is halved instead
+            x = np.array([c / scale_c, k / scale_k])
+            g = np.array([h / scale_c, (k_new - k) / scale_k])
+            if broyden is None:
+                J = -2.0 * np.eye(2)
+            else:
+                dx, dg = x - broyden[0], g - broyden[1]
+                J = broyden[2]
+                if dx @ dx > 0:
+                    J = J + np.outer(dg - J @ dx, dx) / (dx @ dx)
+            try:
+                step = -np.linalg.solve(J, g)
+            except np.linalg.LinAlgError:
+                step = 0.5 * g
+            x_new = x + step
+            if not np.all(np.isfinite(x_new)) or x_new[0] <= 0 or x_new[1] < 0:
+                x_new, J = x + 0.5 * g, -2.0 * np.eye(2)
+            broyden = (x, g, J)
+            c, k = float(x_new[0] * scale_c), float(x_new[1] * scale_k)
+            continue
         else:
             prev = (c, h)
             c = 0.5 * (c + c_new)
