@@ -330,8 +330,10 @@ def test_mdf4_analog_channels_with_conversion_and_two_rasters(tmp_path, run):
     _two_tests(ingest([f]))
 
 
-# asammdf's MDF4 object that failed to open complains in its __del__ (no file attribute)
-@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+# asammdf's MDF4 object that failed to open raises in its __del__ (no file attribute): the
+# reader frees it at once and swallows that one error, or "Exception ignored in ..." with a
+# traceback would appear in the middle of a campaign's output
+@pytest.mark.filterwarnings("error::pytest.PytestUnraisableExceptionWarning")
 def test_bad_mdf_files_are_named(tmp_path, run):
     from asammdf import MDF, Signal
 
@@ -344,7 +346,7 @@ def test_bad_mdf_files_are_named(tmp_path, run):
     with pytest.raises(IngestError, match=r"cut.mf4: .*(not a readable MDF|no analog channel)"
                        r".*expected"):
         ingest_records(f)
-    gc.collect()  # asammdf's half-made object goes now, inside the warning filter
+    gc.collect()  # nothing is left for a later collection to complain about
     g = tmp_path / "other.mf4"
     m = MDF(version="4.10")
     m.append([Signal(run.x, run.t, name="Pressure", unit="bar")])

@@ -36,8 +36,40 @@ def _open(path: Path):
     try:
         return MDF(str(path))
     except Exception as exc:
-        raise IngestError(f"{path}: not a readable MDF file ({type(exc).__name__}: {exc}); "
-                          "expected an ASAM MDF 3/4 measurement file") from None
+        msg = (f"{path}: not a readable MDF file ({type(exc).__name__}: {exc}); "
+               "expected an ASAM MDF 3/4 measurement file")
+        _release_quietly(exc)
+        raise IngestError(msg) from None
+
+
+def _release_quietly(exc: BaseException) -> None:
+    """Free what a failed ``MDF(...)`` left in the frames of ``exc`` now, not at some later
+    garbage collection: asammdf's ``MDF4.__del__`` on a half-made object raises
+    AttributeError ('no attribute _file'), which Python would print as "Exception ignored
+    in ..." with a traceback in the middle of a campaign's output.  That one error is
+    swallowed here; any other goes to the usual hook."""
+    import gc
+    import sys
+    import traceback
+
+    hook = sys.unraisablehook
+
+    def ignore(unraisable):
+        if not (isinstance(unraisable.exc_value, AttributeError)
+                and "MDF" in type(unraisable.object).__qualname__
+                + getattr(unraisable.object, "__qualname__", "")):
+            hook(unraisable)
+
+    sys.unraisablehook = ignore
+    try:
+        seen = set()
+        while exc is not None and id(exc) not in seen:   # the chain asammdf raised through
+            seen.add(id(exc))
+            traceback.clear_frames(exc.__traceback__)
+            exc = exc.__context__ or exc.__cause__
+        gc.collect()   # the half-made object sits in a reference cycle of its own
+    finally:
+        sys.unraisablehook = hook
 
 
 def holds_bus_frames(path: Path) -> bool:
