@@ -225,7 +225,7 @@ def test_free_play_fixed_point_is_self_consistent(coach):
     the mode: the fixed point returned reproduces itself (k_eq from its own mode's stroke
     within 1e-5 of k_s, c_eq within 1e-9).  The halving iteration this replaced stopped after
     60 steps 2-15 % of k_s away at partial engagement (5 mm on a 1 mm play), which moved the
-    critical speed by 0.2 %."""
+    critical speed by 0.2 % there (up to 0.8 % on other plays and laws)."""
     d = V.yaw_damper("maxwell+linear+backlash", {"k_s": 30e6, "c": 200e3, "play": 1e-3})
     amp = 0.005
     for speed in (80.0, 94.0, 100.0):
