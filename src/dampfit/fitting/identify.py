@@ -296,9 +296,6 @@ class Fitter:
             f0 = self._objective(base)
             self.nfev += 1
 
-        def column(x):
-            return self._objective({**base, **dict(zip(names, x))}, serial=True)
-
         mini = self._minimizer_running
         if mini is not None and mini.result.nfev + len(names) > mini.max_nfev:
             # lmfit's own end of a fit out of evaluations (its residual raises the same),
@@ -309,12 +306,13 @@ class Fitter:
             mini.result.message = f"Fit aborted: number of function evaluations > {mini.max_nfev}"
             raise lmfit.minimizer.AbortFitException(
                 f"fit aborted: too many function evaluations {mini.max_nfev}")
-        # columns on the threads where they share the work out better than the tests do
-        # (a single long record: one share of tests, one busy thread)
         by_columns = self._pool is not None and self._column_share(len(names)) > self._test_share()
-        J = approx_derivative(column if by_columns else (lambda x: self._objective(
-            {**base, **dict(zip(names, x))})), x0, method="2-point", f0=f0, bounds=(lb, ub),
-            workers=self._pool.map if by_columns else None)
+
+        def column(x):   # on a pool thread its tests run one after the other
+            return self._objective({**base, **dict(zip(names, x))}, serial=by_columns)
+
+        J = approx_derivative(column, x0, method="2-point", f0=f0, bounds=(lb, ub),
+                              workers=self._pool.map if by_columns else None)
         self.nfev += len(names)
         if mini is not None:
             mini.result.nfev += len(names)
