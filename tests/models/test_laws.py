@@ -49,6 +49,24 @@ def test_power_law_matches_kernel():
     assert laws.power_law(-0.25, **p) == pytest.approx(-30e3 * 0.25 ** 0.4)
 
 
+@pytest.mark.parametrize("n", [0.05, 0.2, 0.4, 0.5, 0.9, 1.0, 1.5, 3.0])
+def test_power_law_table_is_spaced_for_its_exponent(n):
+    """The table's points follow from the exponent (fewer for n near 1, where the law is
+    nearly straight; every point is an event for the kernel), and every exponent the element
+    allows stays within 1e-5 of the force between the points, at 2 mm/s to 15 m/s."""
+    from dampfit.models.elements import power_law_points
+    p = dict(c_rebound=40e3, n_rebound=n, c_compression=30e3, n_compression=n)
+    spec = models.get_model("maxwell+power_law").compile(p)
+    assert int(spec.law_params[0]) == 2 * power_law_points(n) + 1
+    # midpoints between the table's points (where the chord is farthest from the curve)
+    s = np.geomspace(1e-3, 20.0, power_law_points(n))
+    mid = np.sqrt(s[1:] * s[:-1])
+    v = np.concatenate([-mid[::-1], mid])
+    v = v[(np.abs(v) > 2e-3) & (np.abs(v) < 15.0)]
+    np.testing.assert_allclose(kernel_law("maxwell+power_law", p, v), laws.power_law(v, **p),
+                               rtol=1e-5)
+
+
 def test_table_law_matches_kernel():
     vp = np.array([-0.2, -0.05, 0.0, 0.03, 0.3])
     fp = np.array([-9e3, -5e3, 0.0, 6e3, 11e3])

@@ -137,3 +137,32 @@ def test_cost_does_not_depend_on_stiffness():
 def test_valve_lag_needs_a_series_spring():
     with pytest.raises(ModelError, match="series stiffness"):
         models.get_model("dashpot").extend("valve_lag").compile()
+
+
+def test_a_lag_far_shorter_than_the_samples_is_not_resolved_in_time_and_stays_accurate():
+    """A fit that drives tau_lag to its lower bound (0.1 ms) once paid for sub-steps of
+    33 us over every slow test; the sub-step now stops at H_LAG_MIN.  The force stays within
+    5e-4 (RMS, each test) of a step of tau / 30 at 0.1, 1 and 15 Hz, 100 points per cycle (the
+    prepared tests of a fit): less than a third of what a third of the time constant gives at
+    tau = 3 ms on the 15 Hz test, where the floor does not act."""
+    from dampfit.models.simulation import H_LAG_MIN, compiled, internal_step
+    m = models.get_model("maxwell+valve_lag")
+
+    def error(vals, t, x):
+        ref = models.simulate(m, vals, t, x, h_max=vals["tau_lag"] / 30)
+        F = models.simulate(m, vals, t, x)
+        return np.sqrt(np.mean((F - ref) ** 2)) / np.sqrt(np.mean(ref ** 2))
+
+    fast = sine(0.002, 15.0, cycles=3, points_per_cycle=100)
+    for tau in (1e-4, 3e-4):
+        vals = {**LAW, "k_s": 1e7, "tau_lag": tau}
+        assert internal_step(compiled(m, vals)) == H_LAG_MIN
+        assert internal_step(compiled(m, vals), accuracy=0.5) == 0.5 * H_LAG_MIN
+        for amp, f in ((0.05, 0.1), (0.02, 1.0)):
+            assert error(vals, *sine(amp, f, cycles=3, points_per_cycle=100)) < 1e-4, (tau, f)
+        assert error(vals, *fast) < 5e-4, tau
+    # a longer lag keeps a third of its time constant, and its error on the fast test is
+    # the scheme's own (2.5e-3)
+    vals = {**LAW, "k_s": 1e7, "tau_lag": 3e-3}
+    assert internal_step(compiled(m, vals)) == pytest.approx(1e-3)
+    assert error(vals, *fast) > 3 * 5e-4

@@ -22,6 +22,7 @@ element").
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from collections.abc import Callable, Mapping
 
@@ -439,6 +440,44 @@ class SmoothBilinearLaw(Element):
 # curved laws reach the kernel as fine tables: TAB_POINTS geometric points per side, which
 # keeps the interpolation error below 1e-5 of the force (tested in tests/models/test_laws.py)
 TAB_POINTS = 2000
+# ... except the power law, whose table is spaced for that error from its exponent
+# (power_law_points): every point costs the kernel an event where the velocity crosses it
+TAB_TOL = 1e-5
+POWER_MIN_POINTS = 16
+POWER_MAX_POINTS = 8000
+
+
+def power_law_points(n: float, v_lin: float = 1e-3, v_max: float = 20.0,
+                     tol: float = TAB_TOL) -> int:
+    r"""Geometric points from v_lin to v_max [m/s] that keep the chord of
+    :math:`c\,v^n` within ``tol`` of the force.
+
+    On :math:`[v, r v]` the chord's error is at most :math:`|f''|\,(r v - v)^2 / 8`, which
+    relative to :math:`f(v)` is :math:`|n (n - 1)|\,(r - 1)^2 / 8` to leading order: the
+    ratio :math:`r = 1 + \sqrt{8\,\mathrm{tol}'/|n(n-1)|}` with half the tolerance (the
+    higher-order terms and the force at the interval's far end).  n = 0.4: 774 points, where
+    2000 were used for every exponent (and too few for n = 3, 1.9e-5).
+
+    Parameters
+    ----------
+    n : float
+        The exponent [-].
+    v_lin, v_max : float
+        The table's first and last speed [m/s].
+    tol : float
+        Relative interpolation error allowed.
+
+    Returns
+    -------
+    int
+        Points, between POWER_MIN_POINTS and POWER_MAX_POINTS.
+    """
+    curv = abs(n * (n - 1.0))
+    if curv < 1e-12:
+        return POWER_MIN_POINTS
+    step = math.sqrt(8.0 * 0.5 * tol / curv)
+    pts = math.ceil(math.log(v_max / v_lin) / math.log1p(step)) + 1
+    return int(min(max(pts, POWER_MIN_POINTS), POWER_MAX_POINTS))
 
 
 @register_element
@@ -457,8 +496,9 @@ class PowerLaw(Element):
     v_lin = 1e-3
 
     def apply(self, spec, g):
-        """Set the law to a fine table (TAB_POINTS geometric points a side, 1 mm/s to 20 m/s) of
-        F = sign(v) c |v|^n per direction, linear below 1 mm/s; c in N (s/m)^n.
+        """Set the law to a fine table (geometric points a side, 1 mm/s to 20 m/s, as many as
+        :func:`power_law_points` asks for the exponent) of F = sign(v) c |v|^n per direction,
+        linear below 1 mm/s; c in N (s/m)^n.
 
         Raises
         ------
@@ -473,8 +513,9 @@ class PowerLaw(Element):
             ``g(canonical_name) -> float``: the element's parameter values (SI).
         """
         cr, nr, cc, nc = g("c_rebound"), g("n_rebound"), g("c_compression"), g("n_compression")
-        s = np.geomspace(self.v_lin, 20.0, TAB_POINTS)
-        v = np.concatenate([-s[::-1], [0.0], s])
+        sr = np.geomspace(self.v_lin, 20.0, power_law_points(nr, self.v_lin))
+        sc = np.geomspace(self.v_lin, 20.0, power_law_points(nc, self.v_lin))
+        v = np.concatenate([-sc[::-1], [0.0], sr])
         f = laws.power_law(v, cr, nr, cc, nc, self.v_lin)
         lo = cc * nc * 20.0 ** (nc - 1.0)
         hi = cr * nr * 20.0 ** (nr - 1.0)

@@ -25,6 +25,17 @@ from dampfit.models.params import ModelError
 
 
 H_EXACT = math.inf  # the exact scheme needs no sub-step of its own; valves set one
+# the valve lag's sub-step is a third of its time constant, but never below this [s]: the lag
+# is integrated exactly for a target moving linearly over a sub-step (kernel._lag), so a
+# sub-step longer than tau only has to follow the target, which moves on the test's time
+# scale, not the valve's.  Measured on the independent bench's campaign (0.1-15 Hz, 100
+# points per cycle; worst test's RMS force error against a step of tau / 30): 7.6e-5 at
+# tau = 0.1 ms with an evaluation 12 times cheaper than at tau / 3, 7.9e-5 at 1 ms; at 3 ms,
+# where the floor does not act, the sample interval alone gives 2.3e-4.  As tau -> 0 the
+# model still tends to the law without lag (tests/models/test_valve_lag.py: the floor adds
+# 5e-4 of the peak force at a stiff knee, 1 kHz samples).  A fit that drives tau to its
+# lower bound (no lag in the data) no longer pays for sub-steps of 33 us.
+H_LAG_MIN = 5e-4
 
 
 def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
@@ -61,12 +72,14 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     Massless models are integrated exactly on each linear piece of the law and the spring
     (:func:`dampfit.models.kernel._exact_substep`): their step is set by what is *not* exact — the
     valve states, held over a sub-step and corrected at its end — never by the stiffness: a
-    tenth of the FSD valve's time constant, a third of the valve lag's; without valves none
+    tenth of the FSD valve's time constant, a third of the valve lag's (but at least
+    ``H_LAG_MIN``, 0.5 ms: the lag is exact over a sub-step for a linearly moving target, and
+    the target moves on the test's time scale); without valves none
     (one step per sample: the temperature, input or thermal mass, moves on time scales of
     seconds to minutes).  The position valve is resolved in stroke, not in time
     (:func:`internal_stroke`).  With an internal mass the implicit
     trapezoidal rule resolves the mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time
-    constant c_min / k.
+    constant c_min / k (and the valve lag as above).
     ``accuracy = 0.5`` halves the step.
     """
     if spec.rigid:
@@ -77,13 +90,13 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
         if p[K.P_FSD] > 0:
             h = min(h, 0.1 * p[K.P_TAUV])
         if p[K.P_TAUL] > 0:
-            h = min(h, p[K.P_TAUL] / 3.0)
+            h = min(h, max(p[K.P_TAUL] / 3.0, H_LAG_MIN))
         return accuracy * h
     k = max(p[K.P_KT], p[K.P_KC]) + max(p[K.P_KPAR], 0.0)
     tau = spec.law_min_slope * spec.min_scale / k
     h = min(tau, 2.0 * math.pi * math.sqrt(p[K.P_MASS] / k) / 20.0)
     if p[K.P_TAUL] > 0:
-        h = min(h, p[K.P_TAUL] / 3.0)
+        h = min(h, max(p[K.P_TAUL] / 3.0, H_LAG_MIN))
     return accuracy * h
 
 
