@@ -115,3 +115,18 @@ def test_ifsd_agrees_with_pure_python_reference():
 def test_kernel_parameter_tuple_has_every_slot():
     p = np.arange(K.NP, dtype=float)
     assert len(K.ptuple(p)) == K.NP
+
+
+def test_the_kernel_text_changes_with_the_constants_it_compiles_in(monkeypatch):
+    """numba's disk cache is keyed on kernel.py's text only; the friction table and the layout's
+    indices are compiled in as constants.  Their digest is in the text (DEPENDENCY_KEY, checked
+    at import): a changed table or index changes the digest, so the stale key stops the import
+    until the text, and with it the cache key, is changed too."""
+    from dampfit.models import layout
+
+    assert K.dependency_key() == K.DEPENDENCY_KEY
+    monkeypatch.setattr(K, "FRICTION_U", K.FRICTION_U * (1 + 1e-9))
+    assert K.dependency_key() != K.DEPENDENCY_KEY
+    monkeypatch.undo()
+    monkeypatch.setattr(layout, "P_FC", layout.P_FC + 100)
+    assert K.dependency_key() != K.DEPENDENCY_KEY

@@ -87,6 +87,20 @@ def test_series_spring_and_play():
         assert K.spring_eval(di, 10e6, 6e6, 1e-3)[0] == pytest.approx(fi)
 
 
+def test_friction_table_has_the_fewest_points_for_its_bound():
+    """Every interval of the interpolated sigmoid is within 0.1 % of f_c (checked on a fine
+    grid, not with the table's own error formula), and no two neighbours could be one:
+    merged, any pair is beyond the bound (no point is spent that the bound does not need)."""
+    u, g = laws.FRICTION_U, laws.FRICTION_G
+    x = np.linspace(0.0, 250.0, 1_000_001)
+    assert np.max(np.abs(np.interp(x, u, g) - x / np.sqrt(1 + x * x))) < 1e-3
+    for a, c in zip(u[:-2], u[2:]):
+        y = np.linspace(a, c, 20001)
+        chord = np.interp(y, [a, c], [a / np.hypot(1, a), c / np.hypot(1, c)])
+        assert np.max(y / np.sqrt(1 + y * y) - chord) > laws.FRICTION_TOL
+    assert len(u) == 25 and u[-1] == 200.0
+
+
 def test_friction_gas_thermal_position():
     assert laws.coulomb_friction(1.0, 150.0) == pytest.approx(150.0, rel=2e-5)
     assert laws.coulomb_friction(-1.0, 150.0) == pytest.approx(-150.0, rel=2e-5)

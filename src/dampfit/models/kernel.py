@@ -95,6 +95,32 @@ from dampfit.models.layout import (  # noqa: F401  (the layout is part of the ke
     P_BWB, P_BWG, P_BWN)
 
 
+def dependency_key() -> str:
+    """A digest of what the compiled code takes from other modules as constants: the friction
+    table (``laws.FRICTION_U``, ``FRICTION_G``) and every index of ``models.layout``."""
+    import hashlib
+
+    from dampfit.models import layout
+
+    h = hashlib.sha256(repr(FRICTION_U.tolist()).encode())  # G is U / sqrt(1 + U^2), IEEE
+    for name in sorted(vars(layout)):
+        if name.isupper():
+            h.update(f"{name}={getattr(layout, name)!r};".encode())
+    return h.hexdigest()[:16]
+
+
+# numba's disk cache is keyed on this file's text alone, yet the compiled code holds the
+# friction table and the layout's indices as constants: a change there, with this file as it
+# was, would load the code compiled for the old ones (a checkout, or an upgrade that leaves
+# __pycache__ behind).  This key is part of the text: change it with them.
+DEPENDENCY_KEY = "03530ac1302cc77a"
+if dependency_key() != DEPENDENCY_KEY:  # a developer's slip, caught before any compiled code
+    raise ImportError(
+        f"dampfit.models.kernel: DEPENDENCY_KEY is {DEPENDENCY_KEY!r} but the friction table "
+        f"and the layout give {dependency_key()!r}: set it to that (numba's cache would "
+        "otherwise load code compiled for the old constants)")
+
+
 @njit(cache=True, error_model="numpy")
 def law_pwl(v, lp):
     """Piecewise-linear dashpot law: force, slope, and the velocity interval on which this

@@ -11,6 +11,8 @@ Units: v [m/s], F [N], c [N s/m], k [N/m], x, delta, play [m], T [K], kappa [1/K
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -86,17 +88,41 @@ def table(v, v_points, f_points):
     return np.where(v < vp[0], lo, np.where(v > vp[-1], hi, out))
 
 
+FRICTION_TOL = 0.99e-3  # the interpolated sigmoid's largest error, as a fraction of f_c (0.1 %
+# with a margin for rounding)
+FRICTION_U_END = 200.0  # g is held at g(200) = 1 - 1.2e-5 beyond
+# (the kernel compiles this table in as a constant, and numba's disk cache keys on kernel.py
+# alone: in a checkout, touch kernel.py when the table changes)
+
+
+def _chord_error(a: float, b: float) -> float:
+    """Largest distance between g(u) = u / sqrt(1 + u^2) and its chord on [a, b] (0 <= a < b).
+    g is concave for u > 0, so the distance is largest where g'(u) = (1 + u^2)^(-3/2) equals
+    the chord's slope s: at u* = sqrt(s^(-2/3) - 1)."""
+    ga, gb = a / math.sqrt(1 + a * a), b / math.sqrt(1 + b * b)
+    s = (gb - ga) / (b - a)
+    us = min(max(math.sqrt(max(s ** (-2.0 / 3.0) - 1.0, 0.0)), a), b)
+    return us / math.sqrt(1 + us * us) - (ga + s * (us - a))
+
+
 def _friction_table() -> tuple[np.ndarray, np.ndarray]:
-    """Points u_j >= 0 at which the sigmoid g(u) = u / sqrt(1 + u^2) is interpolated: spaced
-    so that the linear interpolation is within 0.1 % of f_c everywhere (error h^2 |g''| / 8
-    per interval), from 0 to u = 200, constant beyond (g(200) = 1 - 1.2e-5)."""
+    """Points u_j >= 0 at which the sigmoid g(u) = u / sqrt(1 + u^2) is interpolated: each
+    interval as long as the chord's error allows (``FRICTION_TOL`` of f_c, reached on every
+    interval but the last: the fewest points for that bound, 25), from 0 to u = 200, constant
+    beyond.  (Until 2026-12-17 the intervals were bounded by |g''| over a window wider than
+    themselves: 35 points, most within 0.1 % by far; every point is a piece the kernel's
+    exact scheme crosses as an event.)"""
     u = [0.0]
-    while u[-1] < 200.0:
-        a = u[-1]
-        g2 = max(abs(3 * x / (1 + x * x) ** 2.5) for x in np.linspace(a, a + 0.5 + a, 9))
-        h = min(np.sqrt(8 * 1e-3 / max(g2, 1e-12)), 0.5 * a + 0.05, 40.0)
-        u.append(min(a + h, 200.0))
-    ua = np.array(u)
+    while _chord_error(u[-1], FRICTION_U_END) > FRICTION_TOL:
+        a, lo, hi = u[-1], u[-1], FRICTION_U_END
+        for _ in range(100):  # the longest interval from a within the bound (bisection)
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _chord_error(a, mid) <= FRICTION_TOL else (lo, mid)
+        u.append(lo)
+    u.append(FRICTION_U_END)
+    # to 1e-6 (far within the bound's margin): the same table on every platform's libm, so
+    # that the kernel's DEPENDENCY_KEY of it is too
+    ua = np.round(np.array(u), 6)
     return ua, ua / np.sqrt(1.0 + ua * ua)
 
 

@@ -11,7 +11,7 @@ Equations (x = s_rel - s_rel0 the damper displacement, x_d the piston):
     m der(v_d) = s(x - x_d) - sigma f_law(v_d) - f_c(v_d) v_d / sqrt(v_d^2 + v_eps^2) - k_gas x_d - f_gas
     (f_c(v_d): the rebound level for v_d >= 0, the compression level below; with a
     transition velocity the regularised f_c(v_d) max(-1, min(1, v_d / v_eps)) instead)
-    (the smooth sigmoid: dampfit's kernel and FMU interpolate it at 35 points, within 0.1 % of
+    (the smooth sigmoid: dampfit's kernel and FMU interpolate it at 25 points, within 0.1 % of
     f_c, to stay exactly integrable)
     (m = 0: the algebraic balance), der(x_d) = v_d
     sigma = fade(T) * (1 - s_f (1 - r_f)) * (1 - s_p (1 - r_p))
