@@ -1176,8 +1176,10 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 cm = cm1
             if redo:
                 sc = _scale(p, temp, sfp, spp)
+                # redo (True here) rather than the literal True: one specialization of
+                # _exact_substep, not two (a literal is typed apart: 2.6 s more to compile)
                 d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk,
-                                                      True, ih, g, ee, el)
+                                                      redo, ih, g, ee, el)
             if lag:
                 cl = cl1
             xd = xa - d1

@@ -138,7 +138,9 @@ def _check_series(t, x, temperature):
         raise ModelError(f"time must increase strictly: sample {bad} at t = {t[bad]!r} s")
     if temperature is None:
         return t, x, np.zeros(1), False
-    T = np.ascontiguousarray(np.broadcast_to(np.asarray(temperature, dtype=float), t.shape))
+    # a copy (np.array): broadcast_to gives a read-only view, which numba types (and
+    # compiles the kernel for) apart from a writable array
+    T = np.array(np.broadcast_to(np.asarray(temperature, dtype=float), t.shape), order="C")
     if not np.all(np.isfinite(T)) or np.any(T <= 0):
         raise ModelError("temperature must be finite and in kelvin (> 0)")
     return t, x, T, True
