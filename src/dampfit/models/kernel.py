@@ -457,9 +457,9 @@ def _closed(t, A, B, C, K, b, d0):
     return d0, 0.0
 
 
-# not inlined into advance() at numba's level (it was, at both call sites): the first
-# compilation takes 29 s instead of 36 s, the force is the same to the bit and an evaluation
-# costs the same within this machine's noise (a few %)
+# not inlined into advance() at numba's level (it was, at both call sites): the kernel's first
+# compilation took 29 s instead of 36 s on this account, the force is the same to the bit and
+# an evaluation costs the same within this machine's noise (a few %)
 @njit(cache=True, error_model="numpy")
 def _exact_substep(h, xs, u0, u1, d, v, sc, p, lp, inv, ih, ek, ee, el):
     r"""Advance the massless model exactly over h with x = xs + u0 t + u1 t^2 / 2.

@@ -91,8 +91,9 @@ def table(v, v_points, f_points):
 FRICTION_TOL = 0.99e-3  # the interpolated sigmoid's largest error, as a fraction of f_c (0.1 %
 # with a margin for rounding)
 FRICTION_U_END = 200.0  # g is held at g(200) = 1 - 1.2e-5 beyond
-# (the kernel compiles this table in as a constant, and numba's disk cache keys on kernel.py
-# alone: in a checkout, touch kernel.py when the table changes)
+# (the kernel compiles this table in as a constant, and numba's disk cache keys on kernel.py's
+# text alone: a changed table needs kernel.DEPENDENCY_KEY changed with it, which the kernel's
+# import demands)
 
 
 def _chord_error(a: float, b: float) -> float:
