@@ -308,3 +308,29 @@ def test_parallel_jacobian_follows_scipys_own_path():
             assert ours.nfev == theirs.nfev and n_ours == f.nfev
             short, _ = f._minimize(f.make_params(start), 12)
             assert short.aborted and not short.success and short.nfev <= 12
+
+
+def test_the_search_tolerance_ends_fits_sooner_at_the_same_answer(real_data):
+    """The diagnosis's search fits end at SEARCH_FTOL (an iteration lowering the cost by less
+    than 1e-6 of it), a fit of its own at scipy's 1e-8.  On the FSAE heat-gun record t2 the
+    search tolerance saves 10-30 % of a fit's evaluations (those the fit spends on the last
+    digits of its cost), its NRMSE the same to 1e-6 and every identified parameter within
+    a twentieth of its standard error of the full fit's (the diagnosis's findings on this
+    record were the same to five digits)."""
+    from dampfit.fitting.identify import FTOL, SEARCH_FTOL, prepare
+
+    assert FTOL == 1e-8 and SEARCH_FTOL == 1e-6
+    camp = ingest([real_data / "fsae-dyno" / "t2_3_3_12_12_s5_n100_100psi_with_heat_gun.csv"])
+    tests = prepare(camp, 100)
+    n_full = n_quick = 0
+    for model in ("maxwell", "maxwell+thermal_fade"):
+        full = identify(tests, model, progress=False)
+        quick = identify(tests, model, progress=False, ftol=SEARCH_FTOL)
+        assert quick.nfev < full.nfev, (model, full.nfev, quick.nfev)
+        n_full, n_quick = n_full + full.nfev, n_quick + quick.nfev
+        assert quick.metrics["nrmse"] == pytest.approx(full.metrics["nrmse"], rel=1e-6)
+        for k, v in full.values.items():
+            se = full.stderr.get(k)
+            if se:
+                assert abs(quick.values[k] - v) < 0.05 * se, (model, k, quick.values[k], v, se)
+    assert n_quick < 0.85 * n_full, (n_full, n_quick)

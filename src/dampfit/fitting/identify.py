@@ -77,6 +77,15 @@ __all__ = [
 # damping slopes (c/k of microseconds) must not make one evaluation take minutes
 H_FLOOR = 5e-6
 
+# the end of a local fit: an iteration that lowers the cost by less than FTOL of it (scipy's
+# least_squares ftol; its default, a fit to the last digits of the cost).  The diagnosis's
+# search fits stop at SEARCH_FTOL (1e-6 of the cost is 5e-7 of the NRMSE, three decades below
+# the gains it decides by): on the FSAE heat-gun records half the evaluations went to fits
+# creeping along flat valleys by 1e-5 of the cost per iteration, the findings the same to five
+# digits without them
+FTOL = 1e-8
+SEARCH_FTOL = 1e-6
+
 
 def default_threads() -> int:
     """The threads a fit simulates its tests on when none is asked: ``DAMPFIT_THREADS`` from
@@ -107,10 +116,11 @@ class Fitter:
 
     def __init__(self, model, tests: list[FitTest], offsets: str = "per_test",
                  fixed: dict[str, float] | None = None, threads: int | None = None,
-                 h_max: float | None = None, progress=None):
+                 h_max: float | None = None, progress=None, ftol: float = FTOL):
         """``h_max``: a fixed internal step [s] for every simulation (None: :meth:`fit`
         chooses it from its starts); ``progress``: a :class:`Progress` the residual reports
-        to outside :meth:`fit` (which makes its own when asked).  A context manager: leaving
+        to outside :meth:`fit` (which makes its own when asked); ``ftol``: a local fit ends
+        when an iteration lowers the cost by less than this share of it.  A context manager: leaving
         it releases the worker threads; ``threads`` None: :func:`default_threads`."""
         self.model = models.get_model(model)
         if self.model.has("offset"):
@@ -129,6 +139,7 @@ class Fitter:
         self._series = self._acc = self._split = None
         self._progress = progress
         self.nfev = 0
+        self.ftol = ftol
         self._last = None               # (values, residual) of the last evaluation
         self._minimizer_running = None  # the lmfit Minimizer of the run under way
 
@@ -336,7 +347,7 @@ class Fitter:
         self._minimizer_running = mini
         try:
             res = mini.minimize(method="least_squares", max_nfev=max_nfev, x_scale="jac",
-                                jac=self.jacobian)
+                                jac=self.jacobian, ftol=self.ftol)
         finally:
             self._minimizer_running = None
         return res, mini
@@ -693,7 +704,7 @@ def identifiability_warnings(model, values, tests, stderr=None) -> list[Note]:
 def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: int = 100,
              offsets: str = "per_test", start: dict[str, float] | None = None,
              fixed: dict[str, float] | None = None, progress: bool = True,
-             threads: int | None = None) -> FitResult:
+             threads: int | None = None, ftol: float = FTOL) -> FitResult:
     """Fit ``model`` to every test of ``campaign`` (see module docstring).
 
     Models with a valve (FSD or position by-pass) are fitted in stages: (a) the model without
@@ -719,6 +730,9 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
         Report progress on the terminal.
     threads : int, optional
         Worker threads simulating the tests (default :func:`default_threads`).
+    ftol : float
+        A local fit ends when an iteration lowers the cost by less than this share of it
+        (:data:`FTOL`, scipy's default; the diagnosis's search fits :data:`SEARCH_FTOL`).
 
     Returns
     -------
@@ -730,7 +744,7 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
     valves = valve_names(m)
     t0 = time.perf_counter()
     if not valves or (start and {"t_open", "x_h"} & set(start)):
-        fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
+        fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads, ftol=ftol)
         try:
             return fitter.fit([base], "starting values from the data (F-v points, K* of the "
                               "fastest test)", progress=progress, bound_restarts=not start)
@@ -740,7 +754,8 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
     plain_elems = [e for e in m.elements if e.role != "valve"]
     plain = models.DamperModel(plain_elems, m.name.split("+")[0] + "-novalve")
     pf = Fitter(plain, tests, offsets=offsets, fixed={k: v for k, v in (fixed or {}).items()
-                                                      if k in plain.params}, threads=threads)
+                                                      if k in plain.params}, threads=threads,
+                ftol=ftol)
     try:
         # a crutch stage: no polish at the finer step its (valve-mimicking) values may ask for
         a = pf.fit([{k: v for k, v in base.items() if k in plain.params}], progress=progress,
@@ -759,6 +774,7 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
     held = {k: v for k, v in stage.items() if k not in valves and k in m.params}
     grid = valve_starts(m, stage)
     vf = Fitter(m, tests, offsets=offsets, fixed={**held, **(fixed or {})}, threads=threads,
+                ftol=ftol,
                 h_max=max(0.6 * min(internal_step(m.compile({**stage, **g})) for g in grid),
                           H_FLOOR))
     best = None
@@ -771,12 +787,12 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
         scored.sort(key=lambda kv: kv[0])
         for _, g in scored[:2]:
             res = lmfit.minimize(vf.residual, vf.make_params(g), method="least_squares",
-                                 max_nfev=60, x_scale="jac")
+                                 max_nfev=60, x_scale="jac", ftol=ftol)
             if best is None or res.chisqr < best.chisqr:
                 best = res
     stage.update({k: p.value for k, p in best.params.items()})
     # (c) everything together
-    fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads)
+    fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads, ftol=ftol)
     try:
         note = (f"staged: (a) {plain.name.replace('-novalve', '')} without valves, (b) valve "
                 f"parameters alone from {len(grid)} threshold starts, (c) joint fit; starting "

@@ -22,7 +22,7 @@ import numpy as np
 from dampfit import models
 from dampfit.bench.campaign import Campaign, Test
 from dampfit.fitting.diagnosis.result import DiagnosisError
-from dampfit.fitting.identify import Fitter, identify
+from dampfit.fitting.identify import SEARCH_FTOL, Fitter, identify
 from dampfit.fitting.prepare import Prepared, prepare
 from dampfit.fitting.starts import model_ratio_name
 
@@ -357,7 +357,8 @@ class HoldOut:
             train = self.prepared.subset(train_idx)
             held = self.splitter.held_parameters(model, tests, train.campaign.tests, start,
                                                  fixed)
-            res = identify(train, model, start=start, fixed=held, progress=False)
+            res = identify(train, model, start=start, fixed=held, progress=False,
+                           ftol=SEARCH_FTOL)
             hts = self.prepared.subset(test_idx)
             with Fitter(res.model, hts, h_max=res.h_max) as f:
                 _, parts, _ = f.residual_parts(res.values)

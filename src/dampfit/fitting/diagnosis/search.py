@@ -31,7 +31,7 @@ from dampfit.fitting.diagnosis.residual import describe_residual, named_effects,
 from dampfit.fitting.diagnosis.result import Diagnosis, Finding
 from dampfit.fitting.diagnosis.scoring import MIN_SCORE, delay_guesses, score_effects
 from dampfit.fitting.effects import EFFECTS, Effect, candidates
-from dampfit.fitting.identify import Fitter, identify
+from dampfit.fitting.identify import SEARCH_FTOL, Fitter, identify
 from dampfit.fitting.prepare import Prepared, prepare
 from dampfit.fitting.result import FitResult
 from dampfit.fitting.sanity import implausible
@@ -169,7 +169,8 @@ def best_fit(tests: Prepared, model, starts, fixed, best: FitResult | None = Non
             pass
     for st in starts:
         try:
-            r = identify(tests, model, start=st, fixed=fixed or None, progress=False)
+            r = identify(tests, model, start=st, fixed=fixed or None, progress=False,
+                         ftol=SEARCH_FTOL)
         except models.ModelError:
             continue
         if best is None or r.metrics["cost"] < best.metrics["cost"] * (1.0 - COST_TIE):
@@ -356,7 +357,8 @@ class EffectSearch:
         fixed : dict, optional
             Parameters held (SI).
         """
-        return identify(self.tests, model, start=start, fixed=fixed, progress=False)
+        return identify(self.tests, model, start=start, fixed=fixed, progress=False,
+                        ftol=SEARCH_FTOL)
 
     def holdout_nrmse(self, model, start, fixed=None) -> float:
         """The held-out NRMSE of ``model`` from ``start`` (the folds prepared once).
