@@ -96,6 +96,28 @@ def main() -> None:
                                  "seconds": el}
     typ = out["stiffness"]["typical"]["seconds"]
     out["stiffness_worst_over_typical"] = max(v["seconds"] for v in out["stiffness"].values()) / typ
+    # the FSD valve's sub-step only where it moves (kernel.FSD_SETTLED) against the valve's
+    # sub-step in every interval (P_HSET = P_HINV, as before): a fit's evaluation of one test
+    # at 100 points per cycle, 3 cycles, best of 20
+    from dampfit.models import kernel as K
+    from dampfit.models.simulation import Series, compiled, simulate_compiled
+
+    out["ifsd_settled_valve"] = {}
+    for f, amp in [(0.1, 0.04), (0.3, 0.03), (1.0, 0.01), (3.0, 0.003)]:
+        tt = np.arange(0.0, 3.0 / f, 0.01 / f)
+        ser = Series(tt, amp * np.sin(2 * np.pi * f * tt), None)
+        row = {}
+        for key, fixed in (("adaptive", False), ("fixed_step", True)):
+            spec = compiled(models.get_model("ifsd"), {**PARAMS, **FSD})
+            if fixed:
+                spec.p[K.P_HSET] = spec.p[K.P_HINV]
+            row[key + "_force"] = simulate_compiled(spec, ser)
+            row[key + "_ms"] = 1e3 * best_of(lambda spec=spec, ser=ser: simulate_compiled(spec, ser),
+                                             20)
+        fa, ff = row.pop("adaptive_force"), row.pop("fixed_step_force")
+        row["max_diff_over_peak"] = float(np.abs(fa - ff).max() / np.abs(ff).max())
+        row["speedup"] = row["fixed_step_ms"] / row["adaptive_ms"]
+        out["ifsd_settled_valve"][f"{f:g}Hz"] = row
     st = models.Stepper("maxwell", PARAMS)
     st.step(float(x[1]), 1e-3)
     nstep = 200_000

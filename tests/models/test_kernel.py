@@ -130,3 +130,45 @@ def test_the_kernel_text_changes_with_the_constants_it_compiles_in(monkeypatch):
     monkeypatch.undo()
     monkeypatch.setattr(layout, "P_FC", layout.P_FC + 100)
     assert K.dependency_key() != K.DEPENDENCY_KEY
+
+
+def _ifsd_run(p, t, x, fixed_step, temperature=None):
+    from dampfit.models.simulation import Series, compiled
+
+    spec = compiled(models.get_model("ifsd+thermal_fade" if temperature is not None else "ifsd"),
+                    p)
+    if fixed_step:  # the valve's sub-step in every interval, as before P_HSET
+        spec.p[K.P_HSET] = spec.p[K.P_HINV]
+    s = Series(t, x, temperature)
+    force = np.empty_like(t)
+    rec = np.zeros((len(t), K.NREC))
+    K.simulate_kernel(s.t, s.x, s.T, s.has_t, spec.p, spec.law_params, force, rec, True)
+    return force, rec
+
+
+@pytest.mark.parametrize("f, A", [(0.1, 0.04), (0.3, 0.03), (1.0, 0.01), (2.5, 0.004)])
+def test_a_settled_fsd_valve_takes_no_sub_steps_and_the_force_stays(f, A):
+    """Where the FSD valve is settled (its opening within FSD_SETTLED of its target, no
+    reservoir running empty in the interval) the interval is solved in one piece; an interval
+    holding a reversal is solved again on the valve's sub-steps, which time the reservoir's
+    clock.  Against the valve's sub-step in every interval (P_HSET = P_HINV): the force within
+    2e-7 of its peak, the valve opening within 1e-6, in tests where the valve opens (slow) and
+    where it never does (fast).  With a temperature channel the settled interval holds the
+    temperature of its end, as every model without valves does: the force then moves by less
+    than that hold can move it, kappa times the temperature's change over a sample."""
+    p = {**BIL, "k_s": 8e6, "t_open": 0.45, "force_ratio": 0.4, "tau_valve": 0.03}
+    t = np.arange(0.0, 4.0 / f, 1.0 / (100.0 * f))
+    x = A * np.sin(2 * np.pi * f * t)
+    fa, ra = _ifsd_run(p, t, x, False)
+    ff, rf = _ifsd_run(p, t, x, True)
+    assert np.abs(fa - ff).max() < 2e-7 * np.abs(ff).max()
+    assert np.abs(ra[:, K.REC_SF] - rf[:, K.REC_SF]).max() < 1e-6
+    assert np.abs(ra[:, K.REC_Q] - rf[:, K.REC_Q]).max() < 1e-9
+    temperature = 300.0 + 20.0 * t / t[-1]   # 20 K over the test
+    q = {**p, "kappa": 0.01}
+    fa, _ = _ifsd_run(q, t, x, False, temperature)
+    ff, _ = _ifsd_run(q, t, x, True, temperature)
+    hold = q["kappa"] * np.abs(np.diff(temperature)).max() * np.abs(ff).max()
+    assert np.abs(fa - ff).max() < hold
+    if f <= 0.3:  # the valve opened and closed again: a test of something
+        assert rf[:, K.REC_SF].max() > 0.99 and rf[-len(t) // 8:, K.REC_SF].min() < 0.5

@@ -49,7 +49,10 @@ Integration: three schemes, chosen by the compiled model (see :func:`advance`).
 
 Valve and thermal states are held over a sub-step (they evolve on time scales of 10 ms to
 minutes): predicted at its start, corrected at its end, and the sub-step solved once more with
-the corrected openings when they changed (:func:`_valves_predicted`, :func:`_valves_corrected`):
+the corrected openings when they changed (:func:`_valves_predicted`, :func:`_valves_corrected`).
+The FSD valve's sub-step is taken only while the valve moves: an interval with the opening
+within FSD_SETTLED of its target and no reservoir running empty is one piece (P_HSET), one in
+which the piston reverses is solved again on the valve's sub-steps (massless models):
 - FSD by-pass: the reservoir fraction emptied q grows at 1/t_open from the moment the piston
   velocity passes v_reverse in a new direction, and is reset to 0 at the next reversal (it
   refills at once); a reversal needs the velocity to cross the opposite threshold (hysteresis of
@@ -87,7 +90,8 @@ from dampfit.models.laws import FRICTION_G, FRICTION_U
 
 from dampfit.models.layout import (  # noqa: F401  (the layout is part of the kernel's interface)
     LAW_POWER, LAW_PWL, LAW_SMOOTH, NP, NREC, NS, P_CTH, P_FC, P_FPAR, P_FSD, P_FSDR, P_GTH,
-    P_DXINV, P_HINV, P_KAPPA, P_KC, P_KPAR, P_KT, P_LAW, P_MASS, P_PLAY, P_POS, P_POSR, P_RIGID, P_TAMB,
+    P_DXINV, P_HINV, P_HSET, P_KAPPA, P_KC, P_KPAR, P_KT, P_LAW, P_MASS, P_PLAY, P_POS, P_POSR,
+    P_RIGID, P_TAMB,
     P_FCC, P_FRAMP, P_TAUL, P_THM, P_TAUV, P_TOPEN, P_TREF, P_VEPS, P_VREV, P_XH, P_XW, REC_Q,
     REC_SF, REC_SP, REC_T,
     REC_VD, REC_XD, S_DIR, S_DV, S_EE, S_EL, S_F, S_G, S_N, S_Q, S_SF, S_SP, S_T, S_TEMP,
@@ -113,7 +117,7 @@ def dependency_key() -> str:
 # friction table and the layout's indices as constants: a change there, with this file as it
 # was, would load the code compiled for the old ones (a checkout, or an upgrade that leaves
 # __pycache__ behind).  This key is part of the text: change it with them.
-DEPENDENCY_KEY = "03530ac1302cc77a"
+DEPENDENCY_KEY = "ea32e216ca31e4a0"
 if dependency_key() != DEPENDENCY_KEY:  # a developer's slip, caught before any compiled code
     raise ImportError(
         f"dampfit.models.kernel: DEPENDENCY_KEY is {DEPENDENCY_KEY!r} but the friction table "
@@ -720,7 +724,8 @@ def ptuple(p):
     alias the output arrays, forcing a reload after every store)."""
     return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
-            p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35], p[36])
+            p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35], p[36],
+            p[37])
 
 
 @njit(cache=True, error_model="numpy")
@@ -913,6 +918,11 @@ def _scale(p, temp, sf, sp):
 def _relax(s, target, dt, tau):
     return target + (s - target) * math.exp(-dt / tau)
 
+
+# the FSD valve counts as settled when its opening is within this of its target: an interval
+# then needs no valve sub-steps (P_HSET), the law's scale being off by at most (1 - r_f) times
+# this (the fixed sub-step of a tenth of tau_valve leaves 1e-3 to 1e-2 of the force)
+FSD_SETTLED = 1e-6
 
 # the unit linear law f = v: with the valve lag the dashpot is sc * c_lag * v on a sub-step
 _LPU = np.array([1.0, 0.0, 0.0, 1.0, 1.0])
@@ -1130,8 +1140,6 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             z = bw_advance(z, x1 - x0, p[P_BWA], p[P_BWB], p[P_BWG] * p[P_BWB], p[P_BWN])
             force += bw_force(p, x1, z)
     elif m == 0.0:
-        nsub, h = _substeps(dt, p[P_HINV], x1 - x0, _pos_dxinv(p, x0, x1, xd))
-        decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
         # the input over the interval: the quadratic through this and the last two samples
         # (causal; linear on the first step), so that a stiff damper sees the velocity at the
         # sample, not the mean velocity of the interval half a sample earlier
@@ -1144,50 +1152,74 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
         U0 = s2 - 0.5 * U1 * dt
         # a law scaled by valves or temperature: the velocity is found again each sub-step
         scaled = fsd or pos or p[P_KAPPA] != 0.0 or lag
-        ih = 1.0 / h
-        for i in range(nsub):
-            ts = h * i
-            xs = x0 + (U0 + 0.5 * U1 * ts) * ts
-            u0 = U0 + U1 * ts
-            xa = x1 if i == nsub - 1 else x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h)
-            if has_t:
-                temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub)
-            d0 = xs - xd
-            v0 = vd
-            sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd + 0.5 * h * v0)
-            sc = _scale(p, temp, sfp, spp) if scaled else 1.0
-            cm = 1.0
-            if lag:  # predicted: the coefficient relaxing towards the target of the force now
-                # (the dashpot's share of the spring force, per unit of valve scaling)
-                fd0 = (spring_eval(d0, p[P_KT], p[P_KC], p[P_PLAY])[0] - p[P_KPAR] * xd
-                       - p[P_FPAR] - friction_eval(v0, p[P_FC], p[P_FCC], p[P_VEPS],
-                                                   p[P_FRAMP])[0]) / sc
-                tl0 = lag_target(fd0, v0, lp)
-                cm = _lag(cl, tl0, tl0, h, tau_l)[1]
-            d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled,
-                                                  ih, g, ee, el)
-            q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
-                                                          v, 0.5 * (xd + xa - d1), sfp, spp)
-            if lag:  # corrected: the target moving to the one of the solved force
-                fd1 = (fv - friction_eval(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP])[0]) / sc
-                cl1, cm1 = _lag(cl, tl0, lag_target(fd1, v, lp), h, tau_l)
-                if abs(cm1 - cm) > 1e-12 * abs(cm):
-                    redo = True
-                cm = cm1
-            if redo:
-                sc = _scale(p, temp, sfp, spp)
-                # redo (True here) rather than the literal True: one specialization of
-                # _exact_substep, not two (a literal is typed apart: 2.6 s more to compile)
-                d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk,
-                                                      redo, ih, g, ee, el)
-            if lag:
-                cl = cl1
-            xd = xa - d1
-            sp = pos_opening(xd, p[P_XH], p[P_XW]) if pos else spp
-            dv = v - v0
-            vd = v
-            if thm:
-                temp = _thermal(p, h, temp, v, fv)
+        # the FSD valve settled (its opening within FSD_SETTLED of its target) and no
+        # reservoir running empty in the interval: the valve's sub-step is not needed, the
+        # scheme is exact but for that opening (P_HSET); a reversal is seen after the
+        # interval is solved, which is then solved again at P_HINV from its start
+        hinv = p[P_HINV]
+        settled = False
+        if fsd and not lag:
+            tgt = 1.0 if q >= 1.0 else 0.0
+            if abs(sf - tgt) <= FSD_SETTLED and (q >= 1.0 or q + dt / p[P_TOPEN] < 1.0):
+                settled = True
+                hinv = p[P_HSET]
+        dr_in = dr
+        for attempt in range(2):
+            nsub, h = _substeps(dt, hinv, x1 - x0, _pos_dxinv(p, x0, x1, xd))
+            decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
+            ih = 1.0 / h
+            if attempt == 1:  # from the interval's start again
+                xd, vd, g, q, sf, dr = st[S_XD], st[S_VD], st[S_G], st[S_Q], st[S_SF], st[S_DIR]
+                sp, temp, dv, ee, el, cl = (st[S_SP], st[S_TEMP], st[S_DV], st[S_EE], st[S_EL],
+                                            st[S_CL])
+            for i in range(nsub):
+                ts = h * i
+                xs = x0 + (U0 + 0.5 * U1 * ts) * ts
+                u0 = U0 + U1 * ts
+                xa = x1 if i == nsub - 1 else x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h)
+                if has_t:
+                    temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub)
+                d0 = xs - xd
+                v0 = vd
+                sfp, spp = _valves_predicted(p, fsd, pos, q, sf, decay, xd + 0.5 * h * v0)
+                sc = _scale(p, temp, sfp, spp) if scaled else 1.0
+                cm = 1.0
+                if lag:  # predicted: the coefficient relaxing towards the target of the force now
+                    # (the dashpot's share of the spring force, per unit of valve scaling)
+                    fd0 = (spring_eval(d0, p[P_KT], p[P_KC], p[P_PLAY])[0] - p[P_KPAR] * xd
+                           - p[P_FPAR] - friction_eval(v0, p[P_FC], p[P_FCC], p[P_VEPS],
+                                                       p[P_FRAMP])[0]) / sc
+                    tl0 = lag_target(fd0, v0, lp)
+                    cm = _lag(cl, tl0, tl0, h, tau_l)[1]
+                d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled,
+                                                      ih, g, ee, el)
+                q, sf, dr, sfp, spp, redo = _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0,
+                                                              v, 0.5 * (xd + xa - d1), sfp, spp)
+                if lag:  # corrected: the target moving to the one of the solved force
+                    fd1 = (fv - friction_eval(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP])[0]) / sc
+                    cl1, cm1 = _lag(cl, tl0, lag_target(fd1, v, lp), h, tau_l)
+                    if abs(cm1 - cm) > 1e-12 * abs(cm):
+                        redo = True
+                    cm = cm1
+                if redo:
+                    sc = _scale(p, temp, sfp, spp)
+                    # redo (True here) rather than the literal True: one specialization of
+                    # _exact_substep, not two (a literal is typed apart: 2.6 s more to compile)
+                    d1, v, fv, g, ee, el = _exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk,
+                                                          redo, ih, g, ee, el)
+                if lag:
+                    cl = cl1
+                xd = xa - d1
+                sp = pos_opening(xd, p[P_XH], p[P_XW]) if pos else spp
+                dv = v - v0
+                vd = v
+                if thm:
+                    temp = _thermal(p, h, temp, v, fv)
+            if not (settled and dr != dr_in):
+                break
+            # a reversal fell in the interval: its time, which starts the reservoir's clock
+            # (and closes an open valve), is located on the valve's sub-steps
+            hinv = p[P_HINV]
         force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
     else:
         nsub, h = _substeps(dt, p[P_HINV], x1 - x0, _pos_dxinv(p, x0, x1, xd))

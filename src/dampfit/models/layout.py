@@ -18,7 +18,11 @@ P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN = range(29, 36)
 # 1 / largest piston stroke per internal sub-step [1/m] (the position by-pass: its opening is a
 # function of the piston position, so it is resolved in stroke, not in time); 0 = none
 P_DXINV = 36
-NP = 37
+# 1 / largest internal sub-step [1/s] while the FSD valve is settled (its opening within
+# FSD_SETTLED of its target, no event in the interval); 0 = none of its own (the default:
+# the exact scheme needs none); P_HINV everywhere: the old fixed sub-step (for checks)
+P_HSET = 37
+NP = 38
 
 LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 

@@ -72,7 +72,8 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     Massless models are integrated exactly on each linear piece of the law and the spring
     (:func:`dampfit.models.kernel._exact_substep`): their step is set by what is *not* exact — the
     valve states, held over a sub-step and corrected at its end — never by the stiffness: a
-    tenth of the FSD valve's time constant, a third of the valve lag's (but at least
+    tenth of the FSD valve's time constant (taken only while the valve moves or the piston
+    reverses: kernel.FSD_SETTLED), a third of the valve lag's (but at least
     ``H_LAG_MIN``, 0.5 ms: the lag is exact over a sub-step for a linearly moving target, and
     the target moves on the test's time scale); without valves none
     (one step per sample: the temperature, input or thermal mass, moves on time scales of

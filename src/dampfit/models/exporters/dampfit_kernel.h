@@ -14,7 +14,7 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_POS, P_XH, P_POSR, P_XW,
        P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB,
        P_HINV, P_RIGID, P_FCC, P_FRAMP, P_TAUL,
-       P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, NP };
+       P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, P_HSET, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
        S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, NS };
@@ -23,6 +23,8 @@ enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TE
 #define DF_MAX_PIECES (1L << 22)
 /* kernel.STALL_EVENTS */
 #define DF_STALL_EVENTS 16
+/* kernel.FSD_SETTLED */
+#define DF_FSD_SETTLED 1e-6
 
 typedef struct { double f, s, lo, hi; } df_law_t;
 
@@ -711,9 +713,6 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             force += df_bw_force(p, x1, z);
         }
     } else if (m == 0.0) {
-        double h;
-        int nsub = df_substeps(dt, p[P_HINV], x1 - x0, df_pos_dxinv(p, x0, x1, xd), &h);
-        double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
         double s2 = (x1 - x0) / dt, U1 = 0.0;
         if (n >= 1.0) {
             double h1 = t0 - tprev;
@@ -721,48 +720,72 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         }
         double U0 = s2 - 0.5 * U1 * dt;
         int scaled = fsd || pos || p[P_KAPPA] != 0.0 || lag;
-        double ih = 1.0 / h;
-        for (int i = 0; i < nsub; ++i) {
-            double ts = h * i;
-            double xs = x0 + (U0 + 0.5 * U1 * ts) * ts;
-            double u0 = U0 + U1 * ts;
-            double xa = (i == nsub - 1) ? x1 : x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h);
-            if (has_t) temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub);
-            double d0 = xs - xd, v0 = vd, sfp, spp, d1, v, fv;
-            df_valves_predicted(p, fsd, pos, q, sf, decay, xd + 0.5 * h * v0, &sfp, &spp);
-            double sc = scaled ? df_scale(p, temp, sfp, spp) : 1.0;
-            double cm = 1.0, tl0 = 0.0, cl1 = 0.0, cm1 = 0.0, cx;
-            if (lag) {
-                double ff0, dff0;
-                df_friction(v0, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff0, &dff0);
-                double fd0 = (df_spring(d0, p[P_KT], p[P_KC], p[P_PLAY]) - p[P_KPAR] * xd
-                              - p[P_FPAR] - ff0) / sc;
-                tl0 = df_lag_target(fd0, v0, lp);
-                df_lag(cl, tl0, tl0, h, tau_l, &cx, &cm);
+        /* kernel.advance: no valve sub-steps while the FSD valve is settled (P_HSET); an
+           interval holding a reversal solved again from its start at P_HINV */
+        double hinv = p[P_HINV];
+        int settled = 0;
+        if (fsd && !lag) {
+            double tgt = q >= 1.0 ? 1.0 : 0.0;
+            if (fabs(sf - tgt) <= DF_FSD_SETTLED && (q >= 1.0 || q + dt / p[P_TOPEN] < 1.0)) {
+                settled = 1;
+                hinv = p[P_HSET];
             }
-            df_exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled, ih, &g, &ee, &el,
-                             &d1, &v, &fv);
-            int redo = df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v,
-                                           0.5 * (xd + xa - d1), &sfp, &spp);
-            if (lag) {
-                double ff1, dff1;
-                df_friction(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff1, &dff1);
-                double fd1 = (fv - ff1) / sc;
-                df_lag(cl, tl0, df_lag_target(fd1, v, lp), h, tau_l, &cl1, &cm1);
-                if (fabs(cm1 - cm) > 1e-12 * fabs(cm)) redo = 1;
-                cm = cm1;
+        }
+        double dr_in = dr;
+        for (int attempt = 0; attempt < 2; ++attempt) {
+            double h;
+            int nsub = df_substeps(dt, hinv, x1 - x0, df_pos_dxinv(p, x0, x1, xd), &h);
+            double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
+            double ih = 1.0 / h;
+            if (attempt == 1) {
+                xd = st[S_XD]; vd = st[S_VD]; g = st[S_G]; q = st[S_Q]; sf = st[S_SF];
+                dr = st[S_DIR]; sp = st[S_SP]; temp = st[S_TEMP]; dv = st[S_DV]; ee = st[S_EE];
+                el = st[S_EL]; cl = st[S_CL];
             }
-            if (redo) {
-                sc = df_scale(p, temp, sfp, spp);
-                df_exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, 1, ih, &g, &ee, &el,
+            for (int i = 0; i < nsub; ++i) {
+                double ts = h * i;
+                double xs = x0 + (U0 + 0.5 * U1 * ts) * ts;
+                double u0 = U0 + U1 * ts;
+                double xa = (i == nsub - 1) ? x1 : x0 + (U0 + 0.5 * U1 * (ts + h)) * (ts + h);
+                if (has_t) temp = tin0 + (tin1 - tin0) * ((i + 1.0) / nsub);
+                double d0 = xs - xd, v0 = vd, sfp, spp, d1, v, fv;
+                df_valves_predicted(p, fsd, pos, q, sf, decay, xd + 0.5 * h * v0, &sfp, &spp);
+                double sc = scaled ? df_scale(p, temp, sfp, spp) : 1.0;
+                double cm = 1.0, tl0 = 0.0, cl1 = 0.0, cm1 = 0.0, cx;
+                if (lag) {
+                    double ff0, dff0;
+                    df_friction(v0, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff0, &dff0);
+                    double fd0 = (df_spring(d0, p[P_KT], p[P_KC], p[P_PLAY]) - p[P_KPAR] * xd
+                                  - p[P_FPAR] - ff0) / sc;
+                    tl0 = df_lag_target(fd0, v0, lp);
+                    df_lag(cl, tl0, tl0, h, tau_l, &cx, &cm);
+                }
+                df_exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, scaled, ih, &g, &ee, &el,
                                  &d1, &v, &fv);
+                int redo = df_valves_corrected(p, fsd, pos, h, decay, &q, &sf, &dr, v0, v,
+                                               0.5 * (xd + xa - d1), &sfp, &spp);
+                if (lag) {
+                    double ff1, dff1;
+                    df_friction(v, p[P_FC], p[P_FCC], p[P_VEPS], p[P_FRAMP], &ff1, &dff1);
+                    double fd1 = (fv - ff1) / sc;
+                    df_lag(cl, tl0, df_lag_target(fd1, v, lp), h, tau_l, &cl1, &cm1);
+                    if (fabs(cm1 - cm) > 1e-12 * fabs(cm)) redo = 1;
+                    cm = cm1;
+                }
+                if (redo) {
+                    sc = df_scale(p, temp, sfp, spp);
+                    df_exact_substep(h, xs, u0, U1, d0, v0, sc * cm, p, lpk, 1, ih, &g, &ee, &el,
+                                     &d1, &v, &fv);
+                }
+                if (lag) cl = cl1;
+                xd = xa - d1;
+                sp = pos ? df_pos_opening(xd, p[P_XH], p[P_XW]) : spp;
+                dv = v - v0;
+                vd = v;
+                if (thm) temp = df_thermal(p, h, temp, v, fv);
             }
-            if (lag) cl = cl1;
-            xd = xa - d1;
-            sp = pos ? df_pos_opening(xd, p[P_XH], p[P_XW]) : spp;
-            dv = v - v0;
-            vd = v;
-            if (thm) temp = df_thermal(p, h, temp, v, fv);
+            if (!(settled && dr != dr_in)) break;
+            hinv = p[P_HINV];
         }
         force = df_spring(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY]);
     } else {
