@@ -268,3 +268,40 @@ def test_a_vanishing_free_play_neither_stalls_nor_changes_the_force():
     b = models.simulate(m, {**vals, "play": 0.0}, ft.t, ft.x, h_max=0.0018)
     assert nrmse(a, b) < 1e-3
     assert el < 0.5
+
+
+def test_a_channel_delay_shifts_the_force_and_does_not_smooth_it():
+    """The measurement chain's delay (simulation.delayed, cubic Hermite) on a fit's grid of 100
+    samples a cycle: a force with harmonics up to the 15th, shifted by half a sample, follows
+    the exact shift within 0.3 % of its peak, where linear interpolation (which averages the
+    two neighbours and so damps the 10th harmonic by 5 %) is off by 2.8 %; and a fit's cost is
+    smooth in the delay: its slopes either side of a sample time agree, where linear
+    interpolation's jump."""
+    from dampfit.models.simulation import delayed
+
+    T = 1.0
+    t = np.arange(0.0, 3.0 * T, T / 100.0)
+    ks = np.arange(1, 16, 2)
+
+    def force(tt):  # a rounded square wave: odd harmonics falling as 1/k
+        return sum(np.sin(2 * np.pi * k * tt / T) / k for k in ks)
+
+    y = force(t)
+    d = 0.5 * (t[1] - t[0])
+    inner = (t > 0.1) & (t < t[-1] - 0.1)
+    exact = force(t - d)[inner]
+    peak = np.abs(y).max()
+    assert np.abs(delayed(t, y, d)[inner] - exact).max() < 3e-3 * peak
+    assert np.abs(np.interp(t - d, t, y)[inner] - exact).max() > 2e-2 * peak
+    target = force(t - 3.3 * (t[1] - t[0]))
+
+    def slopes(shift, at):
+        e = 1e-7 * (t[1] - t[0])
+        cost = [float(np.sum((shift(at + s) - target)[inner] ** 2)) for s in (-e, 0.0, e)]
+        return (cost[1] - cost[0]) / e, (cost[2] - cost[1]) / e
+
+    at = 3.0 * (t[1] - t[0])  # a sample time: where linear interpolation's cost is kinked
+    left, right = slopes(lambda dd: delayed(t, y, dd), at)
+    assert right == pytest.approx(left, rel=1e-3)
+    left, right = slopes(lambda dd: np.interp(t - dd, t, y), at)
+    assert abs(right - left) > 0.05 * abs(left)

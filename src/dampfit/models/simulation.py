@@ -321,8 +321,43 @@ def apply_measurement(spec: KernelSpec, t: np.ndarray, x: np.ndarray, force: np.
         acc = derivative(t, x, 2) if acceleration is None else acceleration
         out = out + spec.moving_mass * acc
     if spec.delay != 0.0:
-        out = np.interp(t - spec.delay, t, out)
+        out = delayed(t, out, spec.delay)
     return out + spec.offset
+
+
+def delayed(t: np.ndarray, y: np.ndarray, delay: float) -> np.ndarray:
+    """y(t - delay) on the grid t: the cubic Hermite interpolant of the samples, its slopes
+    the second-order differences of :func:`derivative`; held at the first (last) sample
+    before (after) the record.
+
+    Cubic, not linear: a fit's samples are 100 a cycle, and linear interpolation half a sample
+    off averages two neighbours, which damps the k-th harmonic by cos(pi k / 100) (5 % at the
+    10th): the delay then also smoothed the simulated force's corners, and a fit used it as a
+    smoother (on the FSAE heat-gun record t1 nearly half the delay's held-out gain).  And C1 in
+    ``delay``: the cost of linear interpolation is kinked at every multiple of the sample
+    step, where the trust-region fit crept (999 evaluations against 155).
+
+    Parameters
+    ----------
+    t : array
+        Sample times [s], increasing.
+    y : array
+        Samples.
+    delay : float
+        [s]; negative: an advance.
+    """
+    n = len(t)
+    if n < 3:
+        return np.interp(t - delay, t, y)
+    m = np.gradient(y, t, edge_order=2)
+    tq = t - delay
+    i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, n - 2)
+    h = t[i + 1] - t[i]
+    s = np.clip((tq - t[i]) / h, 0.0, 1.0)
+    s2 = s * s
+    s3 = s2 * s
+    return ((2.0 * s3 - 3.0 * s2 + 1.0) * y[i] + (s3 - 2.0 * s2 + s) * h * m[i]
+            + (3.0 * s2 - 2.0 * s3) * y[i + 1] + (s3 - s2) * h * m[i + 1])
 
 
 class Stepper:
