@@ -1165,13 +1165,13 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 hinv = p[P_HSET]
         dr_in = dr
         for attempt in range(2):
-            nsub, h = _substeps(dt, hinv, x1 - x0, _pos_dxinv(p, x0, x1, xd))
-            decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
-            ih = 1.0 / h
             if attempt == 1:  # from the interval's start again
                 xd, vd, g, q, sf, dr = st[S_XD], st[S_VD], st[S_G], st[S_Q], st[S_SF], st[S_DIR]
                 sp, temp, dv, ee, el, cl = (st[S_SP], st[S_TEMP], st[S_DV], st[S_EE], st[S_EL],
                                             st[S_CL])
+            nsub, h = _substeps(dt, hinv, x1 - x0, _pos_dxinv(p, x0, x1, xd))
+            decay = math.exp(-h / p[P_TAUV]) if fsd else 0.0
+            ih = 1.0 / h
             for i in range(nsub):
                 ts = h * i
                 xs = x0 + (U0 + 0.5 * U1 * ts) * ts

@@ -733,15 +733,15 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         }
         double dr_in = dr;
         for (int attempt = 0; attempt < 2; ++attempt) {
-            double h;
-            int nsub = df_substeps(dt, hinv, x1 - x0, df_pos_dxinv(p, x0, x1, xd), &h);
-            double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
-            double ih = 1.0 / h;
             if (attempt == 1) {
                 xd = st[S_XD]; vd = st[S_VD]; g = st[S_G]; q = st[S_Q]; sf = st[S_SF];
                 dr = st[S_DIR]; sp = st[S_SP]; temp = st[S_TEMP]; dv = st[S_DV]; ee = st[S_EE];
                 el = st[S_EL]; cl = st[S_CL];
             }
+            double h;
+            int nsub = df_substeps(dt, hinv, x1 - x0, df_pos_dxinv(p, x0, x1, xd), &h);
+            double decay = fsd ? exp(-h / p[P_TAUV]) : 0.0;
+            double ih = 1.0 / h;
             for (int i = 0; i < nsub; ++i) {
                 double ts = h * i;
                 double xs = x0 + (U0 + 0.5 * U1 * ts) * ts;
