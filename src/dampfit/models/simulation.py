@@ -335,7 +335,7 @@ def delayed(t: np.ndarray, y: np.ndarray, delay: float) -> np.ndarray:
     10th): the delay then also smoothed the simulated force's corners, and a fit used it as a
     smoother (on the FSAE heat-gun record t1 nearly half the delay's held-out gain).  And C1 in
     ``delay``: the cost of linear interpolation is kinked at every multiple of the sample
-    step, where the trust-region fit crept (999 evaluations against 155).
+    step, where the trust-region fit crept (999 evaluations against 146).
 
     Parameters
     ----------
@@ -349,7 +349,7 @@ def delayed(t: np.ndarray, y: np.ndarray, delay: float) -> np.ndarray:
     n = len(t)
     if n < 3:
         return np.interp(t - delay, t, y)
-    m = np.gradient(y, t, edge_order=2)
+    m = derivative(t, y)
     tq = t - delay
     i = np.clip(np.searchsorted(t, tq, side="right") - 1, 0, n - 2)
     h = t[i + 1] - t[i]
