@@ -36,6 +36,7 @@ from dampfit import models
 from dampfit.bench.campaign import Campaign
 from dampfit.common.notes import Note
 from dampfit.common.progress import Progress
+from dampfit.fitting.blas import on_one_blas_thread
 from dampfit.fitting.errors import FitError
 from dampfit.fitting.prepare import FitTest, Prepared, as_prepared, prepare
 from dampfit.fitting.result import FitResult, _prob
@@ -209,6 +210,7 @@ class Fitter:
             self._split = [sh for sh in shares if sh] or [[]]
         return self._split
 
+    @on_one_blas_thread
     def residual_parts(self, values, serial: bool = False
                        ) -> tuple[list[np.ndarray], list[np.ndarray], dict[str, float]]:
         """Simulated forces, residuals and load-cell offsets at ``values``.
@@ -340,6 +342,7 @@ class Fitter:
         """How well ``columns`` Jacobian columns dealt to the threads keep them busy."""
         return columns / (self.threads * math.ceil(max(columns, 1) / self.threads))
 
+    @on_one_blas_thread
     def _minimize(self, params: lmfit.Parameters, max_nfev: int):
         """One lmfit ``least_squares`` run from ``params`` with :meth:`jacobian`; returns
         (result, minimizer)."""
@@ -701,6 +704,7 @@ def identifiability_warnings(model, values, tests, stderr=None) -> list[Note]:
 
 
 
+@on_one_blas_thread
 def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: int = 100,
              offsets: str = "per_test", start: dict[str, float] | None = None,
              fixed: dict[str, float] | None = None, progress: bool = True,

@@ -23,6 +23,7 @@ from dampfit import models
 from dampfit.common.notes import Note
 from dampfit.bench.campaign import Campaign
 from dampfit.common.progress import Progress
+from dampfit.fitting.blas import on_one_blas_thread
 from dampfit.fitting.diagnosis.device import (ELASTIC_MODEL, LAW_SCALING, device_summary,
                                               elastic_summary, friction_device)
 from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
@@ -375,6 +376,7 @@ class EffectSearch:
         return self.holdout.nrmse(model, start, fixed)[0]
 
     # -- the search ---------------------------------------------------------------------------
+    @on_one_blas_thread
     def run(self) -> Diagnosis:
         """Diagnose the campaign.
 
