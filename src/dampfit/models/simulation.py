@@ -126,6 +126,12 @@ def _inv(h: float) -> float:
 def _check_series(t, x, temperature):
     t = np.ascontiguousarray(t, dtype=float)
     x = np.ascontiguousarray(x, dtype=float)
+    # a read-only array (a pandas column, a broadcast view) is copied: numba types it apart
+    # from a writable one and would compile the kernel's entry for it a second time
+    if not t.flags.writeable:
+        t = t.copy()
+    if not x.flags.writeable:
+        x = x.copy()
     if t.ndim != 1 or x.shape != t.shape:
         raise ModelError(f"t and x must be 1-D of equal length (got {t.shape} and {x.shape})")
     if len(t) < 2:
@@ -301,8 +307,9 @@ def actuator_force(spec: KernelSpec, t: np.ndarray, x: np.ndarray, command=None)
         return None
     from dampfit.models.actuator import actuator_run
 
-    cmd = np.zeros_like(t) if command is None else np.ascontiguousarray(
-        np.broadcast_to(np.asarray(command, dtype=float), t.shape))
+    # a copy (np.array): a read-only broadcast view would be compiled for apart
+    cmd = np.zeros_like(t) if command is None else np.array(
+        np.broadcast_to(np.asarray(command, dtype=float), t.shape), order="C")
     if not np.all(np.isfinite(cmd)):
         bad = int(np.argmax(~np.isfinite(cmd)))
         raise ModelError(f"non-finite force command at sample {bad}")

@@ -423,6 +423,9 @@ def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states
     once.  Returns the steps done (fewer when the leading wheelset leaves 0.1 m:
     diverged)."""
     nd = Fd.shape[0]
+    # no temperature input: a bool computed at run time, not the literal False, which numba
+    # types apart and for which it would compile the damper kernel's advance() again (4 s)
+    no_t = nd < 0
     xp = np.empty_like(x)
     xn = np.empty_like(x)
     Fp = np.empty(nd)
@@ -438,7 +441,7 @@ def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states
         for k in range(nd):
             tmp = states[k].copy()
             s = side[k] * dy * (xp[3 + 2 * bog[k]] - xp[1] + off[e, bog[k]])
-            Fp[k] = KN.step_kernel(tmp, parr, lp, dt, s, 0.0, False)
+            Fp[k] = KN.step_kernel(tmp, parr, lp, dt, s, 0.0, no_t)
         Tb = _moments(Fp, side, bog, dy)
         ub = _active_moment(xp, off, e, act)
         mb = lag_linear(act[7], ua, ub, dt, act[6]) if lagged else ub
@@ -449,7 +452,7 @@ def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states
             act[7] = lag_linear(act[7], ua, _active_moment(xn, off, e, act), dt, act[6])
         for k in range(nd):
             s = side[k] * dy * (xn[3 + 2 * bog[k]] - xn[1] + off[e, bog[k]])
-            Fd[k] = KN.step_kernel(states[k], parr, lp, dt, s, 0.0, False)
+            Fd[k] = KN.step_kernel(states[k], parr, lp, dt, s, 0.0, no_t)
         for i in range(x.shape[0]):
             x[i] = xn[i]
         for i in range(14):
