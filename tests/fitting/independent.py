@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 T_REF = 293.15
 BASE = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
@@ -85,15 +86,15 @@ def drive(s: Stroke, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     return x, v, a
 
 
-def _law(v, p):
+@njit(cache=True)
+def _law(v, c1r, vkr, c2r, c1c, vkc, c2c):
     """Asymmetric bilinear law, its slope."""
     if v >= 0:
-        c1, vk, c2 = p["c1_rebound"], p["v_knee_rebound"], p["c2_rebound"]
-        return (c1 * v, c1) if v <= vk else (c1 * vk + c2 * (v - vk), c2)
-    c1, vk, c2 = p["c1_compression"], p["v_knee_compression"], p["c2_compression"]
-    return (c1 * v, c1) if v >= -vk else (-c1 * vk + c2 * (v + vk), c2)
+        return (c1r * v, c1r) if v <= vkr else (c1r * vkr + c2r * (v - vkr), c2r)
+    return (c1c * v, c1c) if v >= -vkc else (-c1c * vkc + c2c * (v + vkc), c2c)
 
 
+@njit(cache=True)
 def _smoothstep(u):
     if u <= 0.0:
         return 0.0
@@ -102,54 +103,41 @@ def _smoothstep(u):
     return u * u * (3.0 - 2.0 * u)
 
 
-def damper_force(s: Stroke, p: dict, h_max: float = 1e-3, temp0: float = T_REF,
-                 heat_capacity: float = 2500.0, heat_transfer: float = 2.0):
-    """Simulate the damper (see the module docstring) on the samples of test ``s``.
-    Returns (t, x, F at the sample times, temperature [K] at the sample times, and the fine
-    grid's t and F for a channel delay)."""
-    n = int(round((s.cycles / s.frequency + 1.0) * s.rate)) + 1
-    t = np.arange(n) / s.rate
-    sub = max(1, int(math.ceil((1.0 / s.rate) / h_max)))
-    tf = np.arange((n - 1) * sub + 1) / (s.rate * sub)
-    xf, _, _ = drive(s, tf)
-    h = 1.0 / (s.rate * sub)
-    kt = p.get("k_t", p["k_s"])
-    kc = p.get("k_c", p["k_s"])
-    play = p.get("play", 0.0)
-    fc = p.get("f_c", 0.0)
-    veps = 1e-3
-    kgas, fgas = p.get("k_gas", 0.0), p.get("f_gas", 0.0)
-    kappa = p.get("kappa", 0.0)
-    t_open = p.get("t_open")
-    fsd_r = p.get("force_ratio", 1.0) if t_open else 1.0
-    x_h = p.get("x_h")
-    pos_r = p.get("force_ratio", 1.0) if x_h is not None else 1.0
-    tau_v, v_rev = 0.03, 1e-3
+@njit(cache=True)
+def _spring(u, kt, kc, play):
+    """The series spring with its dead zone, force and slope (written again here, not the
+    kernel's spring_eval: this bench imports nothing of the code it checks)."""
+    if u > play:
+        return kt * (u - play), kt
+    if u < -play:
+        return kc * (u + play), kc
+    return 0.0, 0.0
 
-    def spring(u):
-        if u > play:
-            return kt * (u - play), kt
-        if u < -play:
-            return kc * (u + play), kc
-        return 0.0, 0.0
 
+@njit(cache=True)
+def _integrate(xf, h, law, kt, kc, play, fc, veps, kgas, fgas, kappa, t_open, fsd_r, x_h,
+               pos_r, tau_v, v_rev, temp0, heat_capacity, heat_transfer):
+    """The sub-step loop of :func:`damper_force` (``t_open`` or ``x_h`` <= 0: no such valve);
+    compiled so that a campaign takes a tenth of a second, not seconds (the arithmetic is
+    the loop's, line by line)."""
+    c1r, vkr, c2r, c1c, vkc, c2c = law[0], law[1], law[2], law[3], law[4], law[5]
     xd, v0, q, sv, dirn, temp = 0.0, 0.0, 0.0, 0.0, 0.0, temp0
-    F = np.zeros(len(tf))
-    T = np.full(len(tf), temp0)
-    for i in range(1, len(tf)):
+    F = np.zeros(len(xf))
+    T = np.full(len(xf), temp0)
+    for i in range(1, len(xf)):
         x1 = xf[i]
         scale = 1.0 - kappa * (temp - T_REF)
-        if t_open:
+        if t_open > 0:
             scale *= 1.0 - sv * (1.0 - fsd_r)
-        if x_h is not None:
+        if x_h > 0:
             scale *= 1.0 - _smoothstep((abs(xd) - x_h) / 2e-3 + 0.5) * (1.0 - pos_r)
         # G(v1) = F_s - F_n, decreasing in v1; Newton with a bracket
         lo, hi = -10.0, 10.0
         v1 = v0
         for _ in range(60):
             xm = xd + 0.5 * h * (v0 + v1)
-            fs, ks = spring(x1 - xm)
-            fl, cl = _law(v1, p)
+            fs, ks = _spring(x1 - xm, kt, kc, play)
+            fl, cl = _law(v1, c1r, vkr, c2r, c1c, vkc, c2c)
             th = math.tanh(v1 / veps)
             fn = scale * fl + fc * th + fgas + kgas * xm
             dn = scale * cl + fc * (1.0 - th * th) / veps + kgas * 0.5 * h
@@ -168,10 +156,9 @@ def damper_force(s: Stroke, p: dict, h_max: float = 1e-3, temp0: float = T_REF,
                 break
             v1 = w
         xd_new = xd + 0.5 * h * (v0 + v1)
-        f_here = spring(x1 - xd_new)[0]
-        F[i] = f_here
+        F[i] = _spring(x1 - xd_new, kt, kc, play)[0]
         # valves and heat, from what happened over the sub-step
-        if t_open:
+        if t_open > 0:
             nd = 1.0 if v1 > v_rev else (-1.0 if v1 < -v_rev else dirn)
             if nd != dirn:
                 q = 0.0
@@ -180,11 +167,36 @@ def damper_force(s: Stroke, p: dict, h_max: float = 1e-3, temp0: float = T_REF,
                 q += h / t_open
             target = 1.0 if q >= 1.0 else 0.0
             sv = target + (sv - target) * math.exp(-h / tau_v)
-        if True:  # the temperature channel is written in every test
-            power = (scale * _law(0.5 * (v0 + v1), p)[0]) * 0.5 * (v0 + v1)
-            temp += h * (power - heat_transfer * (temp - temp0)) / heat_capacity
+        # the temperature channel is written in every test
+        power = (scale * _law(0.5 * (v0 + v1), c1r, vkr, c2r, c1c, vkc, c2c)[0]) * 0.5 * (v0 + v1)
+        temp += h * (power - heat_transfer * (temp - temp0)) / heat_capacity
         T[i] = temp
         xd, v0 = xd_new, v1
+    return F, T
+
+
+def damper_force(s: Stroke, p: dict, h_max: float = 1e-3, temp0: float = T_REF,
+                 heat_capacity: float = 2500.0, heat_transfer: float = 2.0):
+    """Simulate the damper (see the module docstring) on the samples of test ``s``.
+    Returns (t, x, F at the sample times, temperature [K] at the sample times, and the fine
+    grid's t and F for a channel delay)."""
+    n = int(round((s.cycles / s.frequency + 1.0) * s.rate)) + 1
+    t = np.arange(n) / s.rate
+    sub = max(1, int(math.ceil((1.0 / s.rate) / h_max)))
+    tf = np.arange((n - 1) * sub + 1) / (s.rate * sub)
+    xf, _, _ = drive(s, tf)
+    h = 1.0 / (s.rate * sub)
+    t_open = p.get("t_open")
+    x_h = p.get("x_h")
+    law = np.array([p["c1_rebound"], p["v_knee_rebound"], p["c2_rebound"],
+                    p["c1_compression"], p["v_knee_compression"], p["c2_compression"]])
+    F, T = _integrate(xf, h, law, p.get("k_t", p["k_s"]), p.get("k_c", p["k_s"]),
+                      p.get("play", 0.0), p.get("f_c", 0.0), 1e-3, p.get("k_gas", 0.0),
+                      p.get("f_gas", 0.0), p.get("kappa", 0.0), t_open or 0.0,
+                      p.get("force_ratio", 1.0) if t_open else 1.0,
+                      x_h if x_h is not None else 0.0,
+                      p.get("force_ratio", 1.0) if x_h is not None else 1.0,
+                      0.03, 1e-3, temp0, heat_capacity, heat_transfer)
     return t, F[::sub], T[::sub], tf, F
 
 

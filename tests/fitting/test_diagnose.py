@@ -60,25 +60,6 @@ def test_catalogue_names_and_parameters():
 
 
 @pytest.mark.slow
-def test_hidden_fsd_bypass_is_found():
-    rng = np.random.default_rng(11)
-    t_open = float(rng.uniform(0.3, 0.7))
-    ratio = float(rng.uniform(0.3, 0.6))
-    camp = hidden_campaign("ifsd", {"t_open": t_open, "force_ratio": ratio}, seed=11)
-    d = diagnosis_document(diagnose(camp, progress=False))
-    assert d["findings"], d["scores"]
-    first = d["findings"][0]
-    assert first["effect"] == "fsd_bypass"
-    assert first["params"]["t_open"]["value"] == pytest.approx(t_open, rel=0.1)
-    assert first["params"]["force_ratio"]["value"] == pytest.approx(ratio, rel=0.1)
-    g = first["gain"]
-    assert g["holdout_nrmse_after"] < 0.5 * g["holdout_nrmse_before"]
-    assert d["final_metrics"]["nrmse"] < d["base_metrics"]["nrmse"]
-    assert d["wrong"] and all("magnitude_n" in w and "tests" in w for w in d["wrong"])
-    assert d["elapsed_s"] < 120
-
-
-@pytest.mark.slow
 def test_nothing_hidden_no_false_alarm():
     camp = hidden_campaign("maxwell", {}, seed=12)
     d = diagnosis_document(diagnose(camp, progress=False))
@@ -88,12 +69,17 @@ def test_nothing_hidden_no_false_alarm():
 
 
 @pytest.mark.slow
-def test_diagnose_cli(tmp_path):
-    """``dampfit diagnose`` on a campaign folder: JSON, report and card, in this process (the
-    process itself is the demo test's and the wheel check's).  (Eight of the programme's
-    seventeen tests took longer to diagnose, 28 against 22 s: the search tried more.)"""
+def test_hidden_fsd_bypass_is_found_by_the_command(tmp_path):
+    """``dampfit diagnose`` on a campaign folder of an iFSD damper (its valve hidden, opening
+    time and force ratio drawn): the by-pass is the first finding with both sizes within
+    10 % and a held-out gain; JSON, report and card are written.  In this process (the
+    process itself is the demo test's and the wheel check's); the command is diagnose() and
+    its document, so this is also the library's hidden-FSD test."""
+    rng = np.random.default_rng(11)
+    t_open = float(rng.uniform(0.3, 0.7))
+    ratio = float(rng.uniform(0.3, 0.6))
     camp_plan = presets.preset("yaw-damper-full")
-    r = virtual.run_plan(camp_plan, "ifsd", {**BASE, "t_open": 0.5, "force_ratio": 0.4},
+    r = virtual.run_plan(camp_plan, "ifsd", {**BASE, "t_open": t_open, "force_ratio": ratio},
                          virtual.DAQ(seed=3), virtual.BenchTerms(offset=50.0))
     folder = writers.write_campaign(r.campaign, tmp_path / "c")
     p = run_cli(["diagnose", str(folder), "--json", "-", "--quiet", "--report",
@@ -103,11 +89,18 @@ def test_diagnose_cli(tmp_path):
     for key in ("base_model", "base_metrics", "wrong", "findings", "final_model",
                 "final_params", "final_metrics", "unexplained", "warnings", "elapsed_s"):
         assert key in doc
+    assert doc["findings"], doc["scores"]
     f = doc["findings"][0]
     assert f["effect"] == "fsd_bypass"
     assert {"effect", "params", "alternatives", "gain", "evidence"} <= set(f)
     assert {"nrmse_before", "nrmse_after", "holdout_nrmse_before",
             "holdout_nrmse_after"} <= set(f["gain"])
+    assert f["params"]["t_open"]["value"] == pytest.approx(t_open, rel=0.1)
+    assert f["params"]["force_ratio"]["value"] == pytest.approx(ratio, rel=0.1)
+    assert f["gain"]["holdout_nrmse_after"] < 0.5 * f["gain"]["holdout_nrmse_before"]
+    assert doc["final_metrics"]["nrmse"] < doc["base_metrics"]["nrmse"]
+    assert doc["wrong"] and all("magnitude_n" in w and "tests" in w for w in doc["wrong"])
+    assert doc["elapsed_s"] < 120
     assert any(k.startswith("offset[") for k in doc["final_params"])
     assert (tmp_path / "rep" / "report.html").exists()
     card = json.loads((tmp_path / "card.json").read_text())

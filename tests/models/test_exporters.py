@@ -188,11 +188,22 @@ def test_modelica_model(tmp_path, name):
 
 
 # ------------------------------------------------------------------------------- the FMU
-def _drive(seconds=None):
+#: the tests of the yaw-damper programme the FMU is checked on: small and fast strokes up to
+#: 20 Hz, a slow large stroke that opens the FSD by-pass, the 50 mm stroke that reaches the
+#: position by-pass (82 s of drive where the whole programme is 287 s: the FMU's Python-side
+#: stepping costs 16 us per step)
+FMU_TESTS = ("small-30mms", "large-30mms", "speed30-3hz", "fast-0.5mm-20hz", "stroke-50mm")
+
+
+def _drive(seconds=None, tests=None):
     from dampfit.bench import presets
     from dampfit.bench.drive import build_drive
+    from dampfit.bench.plan import Plan
 
-    d = build_drive(presets.preset("yaw-damper-full"), sample_rate=1000.0)
+    plan = presets.preset("yaw-damper-full")
+    if tests is not None:
+        plan = Plan("fmu-check", tuple(t for t in plan.tests if t.name in tests), pause=plan.pause)
+    d = build_drive(plan, sample_rate=1000.0)
     if seconds is None:
         return d.t, d.x
     n = int(seconds * 1000) + 1
@@ -262,7 +273,7 @@ def test_fmu_validates_and_matches_simulate(tmp_path, name):
         assert svs[k].get("causality") == "parameter"
         assert float(svs[k].find("Real").get("start")) == card.params[k]["value"]
     assert "offset" not in svs  # measurement terms are not exported
-    t, x = _drive()
+    t, x = _drive(tests=FMU_TESTS)
     model, values = card.build()
     ref = models.simulate(model, values, t, x)
     sig = np.zeros(len(t), dtype=[("time", float), ("x", float)])
