@@ -77,3 +77,18 @@ def test_a_fit_runs_its_linear_algebra_on_one_thread(two_blas_threads, monkeypat
     assert np.isfinite(fit.metrics["nrmse"])
     assert seen and all(s == {1} for s in seen)
     assert set(blas_threads()) == {2}
+
+
+def test_a_process_threadpoolctl_cannot_inspect_still_fits(monkeypatch):
+    """threadpoolctl failing on an odd BLAS build leaves BLAS alone: the block runs."""
+    import threadpoolctl
+
+    def broken(*a, **k):
+        raise RuntimeError("cannot inspect")
+
+    monkeypatch.setattr(blas, "_controller", None)
+    monkeypatch.setattr(threadpoolctl, "ThreadpoolController", broken)
+    ran = []
+    with blas.one_blas_thread():
+        ran.append(True)
+    assert ran == [True] and blas._controller is False

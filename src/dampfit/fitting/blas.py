@@ -31,12 +31,16 @@ _controller = None
 
 def _get_controller():
     """threadpoolctl's view of the loaded BLAS libraries (made once: numpy and scipy are
-    loaded by the time a fit runs)."""
+    loaded by the time a fit runs); False when threadpoolctl cannot inspect this process
+    (then BLAS is left as it is: a fit is slower, not wrong)."""
     global _controller
     if _controller is None:
-        from threadpoolctl import ThreadpoolController
+        try:
+            from threadpoolctl import ThreadpoolController
 
-        _controller = ThreadpoolController()
+            _controller = ThreadpoolController()
+        except Exception:  # an odd BLAS build or platform: never a reason for a fit to fail
+            _controller = False
     return _controller
 
 
@@ -49,7 +53,11 @@ def one_blas_thread() -> Iterator[None]:
         yield
         return
     if _depth == 0:
-        _limiter = _get_controller().limit(limits=1, user_api="blas")
+        ctl = _get_controller()
+        try:
+            _limiter = ctl.limit(limits=1, user_api="blas") if ctl else None
+        except Exception:  # as above: left as it is
+            _limiter = None
     _depth += 1
     try:
         yield
