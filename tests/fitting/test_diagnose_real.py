@@ -165,13 +165,8 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
             plays.append(tension)
         # no valve or oil effect on a device whose dashpot law carries nothing
         assert not {"fsd_bypass", "position_bypass", "thermal_fade"} & set(effects)
-        # better than the base law, on the held-out cycles: by 5 % at the tensions it always
-        # covered; at the others better at all (at 22 lb the base law's held-out NRMSE, a
-        # Maxwell model's fold fits along a flat valley of a friction device, moved from 0.211
-        # to 0.199 when the conditioning's filter changed only in its last digits, 2026-12-21,
-        # with the findings and the final model's 0.192 the same)
-        margin = 0.95 if tension in (20, 35, 80) else 1.0
-        assert d["final_metrics"]["holdout_nrmse"] < margin * d["base_metrics"]["holdout_nrmse"]
+        # better than the base law, on the held-out cycles
+        assert d["final_metrics"]["holdout_nrmse"] < 0.95 * d["base_metrics"]["holdout_nrmse"]
         if d["final_metrics"]["holdout_nrmse"] > 0.05:
             assert d["unexplained"] and "F-v plane" in d["unexplained"]
         assert el < 30.0

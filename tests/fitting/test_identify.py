@@ -143,17 +143,14 @@ def test_conf_interval_on_request():
 
 
 def test_unidentified_parameters_are_named():
-    """A knee above every test's dashpot speed: the slope above it sees no data, and a
-    warning names the parameters of the null direction (not just 'some parameters').  Which
-    warning depends on where the fit stops in that direction: at a singular Jacobian, or with
-    the knee pulled into the data and c2 = c1 (the law linear there, its knee and its second
-    slope not identified separately); either names c2_rebound and not k_s."""
+    """A knee above every test's dashpot speed: the slope above it sees no data, and the
+    warning names the parameters of the null direction (not just 'some parameters')."""
     tr = {**TRUTH, "v_knee_rebound": 0.3, "v_knee_compression": 0.3}
     camp, _ = campaign("maxwell", tr, subset(["small-10mms", "small-30mms", "small-100mms",
                                               "large-30mms", "speed30-1hz", "speed30-3hz"]))
     res = identify(camp, "maxwell", progress=False)
-    sing = [w for w in res.warnings if "c2_rebound" in w and "not identified" in w]
-    assert sing and "k_s" not in sing[0]
+    sing = [w for w in res.warnings if "singular Jacobian" in w]
+    assert sing and "c2_rebound" in sing[0] and "k_s" not in sing[0]
     # the data it does see are still met
     assert res.metrics["nrmse"] < 0.01
     # the card carries what the fit said of itself, and where its F-v table is extrapolated

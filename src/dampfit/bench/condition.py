@@ -48,6 +48,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from dampfit.models import units as U
 from dampfit.common.notes import Note, kind_of
@@ -131,65 +132,49 @@ def stated_control(rec: RawRecord, opts: ConditionOptions) -> tuple[OperatingPoi
     return None, ""
 
 
+@njit(cache=True)
 def turning_points(x, h):
-    """Indices of alternating extrema of x with hysteresis h (rainflow-style peak picking).
-
-    The rule, sample by sample from the start: track the running maximum and minimum (the
-    first sample of a tie); once they differ by more than h, the earlier of the two is the
-    first turning point and the search looks for the other kind.  Looking for a maximum, a
-    new one is taken when a sample exceeds it; it is a turning point once a sample lies more
-    than h below it, and that sample starts the search for a minimum (and the other way
-    round).  The last extreme, never confirmed, is not returned.
-
-    Computed by stretches of samples, each with numpy's running maximum or minimum, not by a
-    loop over samples (so that reading bench data compiles nothing): a stretch costs a few
-    array operations, and each turning point one more stretch.  The same indices as the
-    sample-by-sample loop (tests/bench/test_condition_numpy.py).
-    """
-    x = np.asarray(x, dtype=float)
+    """Indices of alternating extrema of x with hysteresis h (rainflow-style peak picking)."""
     n = x.shape[0]
+    out = np.empty(n, dtype=np.int64)
+    k = 0
     if n < 3:
-        return np.empty(0, dtype=np.int64)
-    span = np.maximum.accumulate(x) - np.minimum.accumulate(x)
-    hit = np.flatnonzero(span > h)
-    if len(hit) == 0:
-        return np.empty(0, dtype=np.int64)
-    i0 = int(hit[0])
-    head = x[:i0 + 1]
-    imax = int(np.argmax(head))   # the first of a tie, as a strict comparison keeps it
-    imin = int(np.argmin(head))
-    out = []
-    if imax > imin:
-        out.append(imin)
-        up, best, ibest = True, x[imax], imax
-    else:
-        out.append(imax)
-        up, best, ibest = False, x[i0], i0
-    pos = i0 + 1
-    stretch = 4096
-    while pos < n:
-        seg = x[pos:min(n, pos + stretch)]
-        if up:
-            run = np.maximum(np.maximum.accumulate(seg), best)
-            trig = np.flatnonzero(run - seg > h)
+        return out[:0]
+    imax = 0
+    imin = 0
+    direction = 0  # +1 looking for a max, -1 looking for a min
+    for i in range(1, n):
+        if direction >= 0:
+            if x[i] > x[imax]:
+                imax = i
+            if direction == 0 and x[i] < x[imin]:
+                imin = i
+            if direction == 0:
+                if x[imax] - x[imin] > h:
+                    if imax > imin:
+                        out[k] = imin
+                        k += 1
+                        direction = 1
+                    else:
+                        out[k] = imax
+                        k += 1
+                        direction = -1
+                        imin = i
+                continue
+            if x[imax] - x[i] > h:
+                out[k] = imax
+                k += 1
+                direction = -1
+                imin = i
         else:
-            run = np.minimum(np.minimum.accumulate(seg), best)
-            trig = np.flatnonzero(seg - run > h)
-        k = int(trig[0]) if len(trig) else len(seg) - 1
-        top = run[k]
-        if (top > best) if up else (top < best):
-            ibest = pos + int(np.argmax(seg[:k + 1] == top))
-            best = top
-        if not len(trig):
-            pos += len(seg)
-            continue
-        out.append(ibest)
-        up = not up
-        best, ibest = seg[k], pos + k
-        # the next reversal is likely about as far as this one was
-        stretch = max(64, min(65536, 2 * (pos + k - out[-2] if len(out) > 1 else stretch)))
-        pos += k + 1
-    return np.asarray(out, dtype=np.int64)
+            if x[i] < x[imin]:
+                imin = i
+            if x[i] - x[imin] > h:
+                out[k] = imin
+                k += 1
+                direction = 1
+                imax = i
+    return out[:k]
 
 
 def drop_small_reversals(x: np.ndarray, tp: np.ndarray, frac: float = 0.1) -> np.ndarray:
@@ -553,114 +538,20 @@ def butter_lowpass_sos(order: int, wn: float) -> np.ndarray:
     return sos
 
 
-def _states(A: np.ndarray, w: np.ndarray, s0: np.ndarray) -> np.ndarray:
-    """The states s_n entering each step of s_{n+1} = A s_n + w_n (s_0 = ``s0``), for all n
-    at once: the steps cut into K blocks of L, (1) every block run from a zero state, all
-    blocks together, one step of L at a time; (2) the state entering each block from the
-    same recurrence one level up, s_{k+1} = A^L s_k + (block k's zero-start end state),
-    solved the same way; (3) each block's response to its entering state, A^j s_k, added
-    as one matrix product.  Exact in exact arithmetic (a sum of the same terms as the loop
-    over samples, in another order).
-
-    Parameters
-    ----------
-    A : ndarray (m, m)
-    w : ndarray (N, m)
-    s0 : ndarray (m,)
-
-    Returns
-    -------
-    ndarray (N, m)
-    """
-    N, m = w.shape
-    if N <= 512:
-        out = np.empty((N, m))
-        st = np.asarray(s0, dtype=float).copy()
-        for i in range(N):
-            out[i] = st
-            st = A @ st + w[i]
-        return out
-    L = 256
-    K = -(-N // L)
-    W = np.zeros((K * L, m))
-    W[:N] = w
-    W = W.reshape(K, L, m)
-    Z = np.empty((K, L, m))
-    z = np.zeros((K, m))
-    At = A.T
-    for j in range(L):
-        Z[:, j] = z
-        z = z @ At + W[:, j]
-    starts = _states(np.linalg.matrix_power(A, L), z, s0)
-    P = np.empty((L, m, m))   # A^j
-    P[0] = np.eye(m)
-    for j in range(1, L):
-        P[j] = A @ P[j - 1]
-    # Z[k, j] += A^j starts[k]: (K, m) times (m, L m)
-    Z += (starts @ P.transpose(2, 0, 1).reshape(m, L * m)).reshape(K, L, m)
-    return Z.reshape(K * L, m)[:N]
-
-
+@njit(cache=True)
 def _sosfilt(sos, x, zi):
-    """Second-order sections, direct form II transposed, from the initial states ``zi``.
-
-    Each section is s[n+1] = A s[n] + B u[n], y[n] = s_0[n] + b0 u[n] with
-    A = [[-a1, 1], [-a2, 0]] and B = [b1 - a1 b0, b2 - a2 b0]; the cascade, each section's
-    output the next one's input, is one linear system of 2 states per section, solved for
-    every sample at once by :func:`_states` (no loop over samples).  Against
-    scipy.signal.sosfilt to rounding (tests/bench/test_lowpass.py)."""
-    u = np.asarray(x, dtype=float)
-    ns = sos.shape[0]
-    m = 2 * ns
-    Ac = np.zeros((m, m))
-    Bc = np.zeros(m)
-    r = np.zeros(m)   # the input of section i as r . state + d u
-    d = 1.0
-    for i, (b0, b1, b2, _, a1, a2) in enumerate(sos):
-        k = 2 * i
-        Ac[k:k + 2, k:k + 2] = [[-a1, 1.0], [-a2, 0.0]]
-        Bi = np.array([b1 - a1 * b0, b2 - a2 * b0])
-        Ac[k:k + 2] += np.outer(Bi, r)
-        Bc[k:k + 2] = Bi * d
-        r = b0 * r
-        r[k] += 1.0
-        d = b0 * d
-    n = u.shape[0]
-    s0 = np.asarray(zi, dtype=float).ravel()
-    if n <= 512:
-        if n == 0:
-            return u.copy()
-        return _states(Ac, u[:, None] * Bc[None, :], s0) @ r + d * u
-    # the samples in K blocks of L, laid out (L, K): one step of every block at a time
-    L = 256
-    K = -(-n // L)
-    U = np.zeros(K * L)
-    U[:n] = u
-    U = np.ascontiguousarray(U.reshape(K, L).T)
-    Y = np.empty((L, K))
-    zs = [[np.zeros(K), np.zeros(K)] for _ in range(ns)]
-    co = [(float(b0), float(-a1), float(-a2), float(b1 - a1 * b0), float(b2 - a2 * b0))
-          for b0, b1, b2, _, a1, a2 in sos]
-    for j in range(L):   # (1) each block from a zero state: its output and its end state
-        v = U[j]
-        for (b0, na1, na2, c1, c2), zz in zip(co, zs):
-            z0, z1 = zz
-            y = z0 + b0 * v
-            zz[0] = z1 + na1 * z0 + c1 * v
-            zz[1] = na2 * z0 + c2 * v
-            v = y
-        Y[j] = v
-    z = np.column_stack([c for zz in zs for c in zz])
-    At = Ac.T
-    # (2) the state entering each block; (3) its response r . A^j s_k, one matrix product
-    starts = _states(np.linalg.matrix_power(Ac, L), z, s0)
-    G = np.empty((m, L))
-    g = r.copy()
-    for j in range(L):
-        G[:, j] = g
-        g = At @ g
-    Y += (starts @ G).T
-    return Y.T.reshape(-1)[:n].copy()
+    """Second-order sections, direct form II transposed, from the initial states ``zi``."""
+    z = zi.copy()
+    y = np.empty_like(x)
+    for n in range(x.shape[0]):
+        v = x[n]
+        for s in range(sos.shape[0]):
+            w = sos[s, 0] * v + z[s, 0]
+            z[s, 0] = sos[s, 1] * v - sos[s, 4] * w + z[s, 1]
+            z[s, 1] = sos[s, 2] * v - sos[s, 5] * w
+            v = w
+        y[n] = v
+    return y
 
 
 def _sos_zi(sos: np.ndarray) -> np.ndarray:

@@ -126,9 +126,9 @@ def emit_json(obj, dest: str | None, force: bool) -> None:
     """
     if dest is None:
         return
-    from dampfit.models.jsonable import to_json
+    from dampfit.models.card import _json
 
-    text = json.dumps(obj, indent=2, default=to_json) + "\n"
+    text = json.dumps(obj, indent=2, default=_json) + "\n"
     if dest == "-":
         sys.stdout.write(text)
     else:

@@ -31,7 +31,6 @@ import numpy as np
 
 from dampfit.common.output import atomic_write
 from dampfit.models.cardschema import SCHEMA, CardError, check_card, read_card_json
-from dampfit.models.jsonable import to_json as _json
 from dampfit.models.compose import DamperModel, get_model
 from dampfit.models.elements import TableLaw
 from dampfit.models.params import ModelError
@@ -301,6 +300,16 @@ def _finite(o):
     if isinstance(o, (float, np.floating)) and not np.isfinite(o):
         return None
     return o
+
+
+def _json(o):
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def damper_model(model: DamperModel) -> DamperModel:

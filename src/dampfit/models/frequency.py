@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dampfit.models import kernel as K
+from dampfit.models.compose import get_model
 from dampfit.models.signals import loop_work
 
 
@@ -228,11 +230,6 @@ def closed_form_kstar(model, params, omega):
 
     Covered: linear dashpot; series stiffness + linear dashpot (Maxwell); with a parallel
     stiffness (equivalent-parameter model); with an internal mass."""
-    # here, not at the top: the bench's characteristics use this module, and reading bench
-    # data should not import the compiled kernel (numba)
-    from dampfit.models import kernel as K
-    from dampfit.models.compose import get_model
-
     model = get_model(model)
     vals = model.params.resolve(params)
     names = set(model.element_names()) - {"offset"}

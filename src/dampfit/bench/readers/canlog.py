@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from dampfit.models import units as U
 from dampfit.bench.record import IngestError, RawRecord
@@ -591,32 +592,37 @@ def _asc_start(path: Path, t_first: float) -> _dt.datetime | None:
     return naive + _dt.timedelta(seconds=float(t_first or 0.0))
 
 
+@njit(cache=True)
 def _is_sorted(a):
-    """Whether the time stamps never decrease."""
-    return bool(a.shape[0] < 2 or np.all(a[1:] >= a[:-1]))
+    for i in range(1, a.shape[0]):
+        if a[i] < a[i - 1]:
+            return False
+    return True
 
 
+@njit(cache=True)
 def _dedupe(t, v):
-    """Drop samples whose time stamp repeats the previous one (``t`` sorted), in place; the
-    new length."""
-    if t.shape[0] < 2:
-        return t.shape[0]
-    keep = np.empty(t.shape[0], dtype=bool)
-    keep[0] = True
-    np.greater(t[1:], t[:-1], out=keep[1:])
-    k = int(np.count_nonzero(keep))
-    if k < t.shape[0]:
-        t[:k] = t[keep]
-        v[:k] = v[keep]
+    """Drop samples whose time stamp repeats the previous one, in place; the new length."""
+    k = 0
+    for i in range(t.shape[0]):
+        if k == 0 or t[i] > t[k - 1]:
+            t[k] = t[i]
+            v[k] = v[i]
+            k += 1
     return k
 
 
+@njit(cache=True)
 def _gaps(t, limit):
-    """Steps between time stamps longer than ``limit``, and the longest step [s]."""
-    if t.shape[0] < 2:
-        return 0, 0.0
-    d = np.diff(t)
-    return int(np.count_nonzero(d > limit)), max(0.0, float(d.max()))
+    n = 0
+    longest = 0.0
+    for i in range(1, t.shape[0]):
+        d = t[i] - t[i - 1]
+        if d > limit:
+            n += 1
+        if d > longest:
+            longest = d
+    return n, longest
 
 
 def align(tt: np.ndarray, vv: np.ndarray, tb: np.ndarray, max_gap: float,

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from numba import njit
 
 from dampfit.models import units as U
 from dampfit.bench.record import IngestError, RawRecord
@@ -172,34 +173,47 @@ class Block:
     headerless: bool = False  # no header row above the data: columns known by position only
 
 
+@njit(cache=True)
 def _scan_lines(a, ok, sep):
-    """Over the bytes ``a``: per line its start and end, whether it holds a byte that cannot
-    occur in a numeric data line (``ok`` false for it), whether it holds a digit, and its
-    delimiters (byte ``sep``; -1: none counted).  With numpy's reductions per line
-    (``reduceat`` over the line starts), no loop over bytes."""
-    n_bytes = a.shape[0]
-    nl = np.flatnonzero(a == 10)
-    if n_bytes == 0:
-        e = np.empty(0, np.int64)
-        return e, e.copy(), np.zeros(0, np.bool_), np.zeros(0, np.bool_), e.copy()
-    tail = a[n_bytes - 1] != 10
-    starts = np.concatenate(([0], nl + 1))
-    ends = np.concatenate((nl, [n_bytes])) if tail else nl.astype(np.int64)
-    if not tail:
-        starts = starts[:-1]
-    # every line's bytes run from its start to the next line's (its newline included, which
-    # is no digit, no delimiter and allowed): no line is empty, so reduceat is exact
-    digit = np.logical_or.reduceat((a >= 48) & (a <= 57), starts)
-    is_sep = a == sep if sep >= 0 else np.zeros(n_bytes, np.bool_)
-    nsep = np.add.reduceat(is_sep.view(np.uint8), starts, dtype=np.int64)
-    flagged = np.logical_or.reduceat(~ok[a] & ~is_sep, starts)
-    return starts.astype(np.int64), ends.astype(np.int64), flagged, digit, nsep
+    """One pass over the bytes: per line its start and end, whether it holds a byte that
+    cannot occur in a numeric data line, whether it holds a digit, and its delimiters."""
+    n = 0
+    for i in range(a.shape[0]):
+        if a[i] == 10:
+            n += 1
+    if a.shape[0] and a[a.shape[0] - 1] != 10:
+        n += 1
+    starts = np.empty(n, np.int64)
+    ends = np.empty(n, np.int64)
+    flagged = np.zeros(n, np.bool_)
+    digit = np.zeros(n, np.bool_)
+    nsep = np.zeros(n, np.int64)
+    k = 0
+    s = 0
+    for i in range(a.shape[0]):
+        c = a[i]
+        if c == 10:
+            starts[k] = s
+            ends[k] = i
+            k += 1
+            s = i + 1
+            continue
+        if 48 <= c <= 57:
+            digit[k] = True
+        elif c == sep:
+            nsep[k] += 1
+        elif not ok[c]:
+            flagged[k] = True
+    if k < n:
+        starts[k] = s
+        ends[k] = a.shape[0]
+    return starts, ends, flagged, digit, nsep
 
 
 class _Lines:
-    """Line structure of a text body from numpy reductions over its bytes (no Python loop
-    over lines): where each line starts and ends, which lines need a closer look (a byte
-    that cannot occur in a numeric data line), the delimiters per line.  Only the few odd lines
+    """Line structure of a text body from one compiled pass over its bytes (no Python loop
+    over lines): where each line starts and ends, which lines need a closer look (a byte that
+    cannot occur in a numeric data line), the delimiters per line.  Only the few odd lines
     are decoded and matched in Python; the numeric body goes to pandas' C parser in one
     piece."""
 
