@@ -12,7 +12,8 @@ a fit runs and then gives back what was set before, through threadpoolctl.
 
 Only in the main thread.  Whether a BLAS library's thread count belongs to the calling thread
 or to the process depends on how it was built (threadpoolctl: "thread-local whenever
-possible"; OpenBLAS 0.3.31 here keeps it per thread), so a limit set and given back in
+possible"; with OpenBLAS 0.3.31 here a limit set from the main thread held in every
+thread, one set from another thread did not take effect), so a limit set and given back in
 several threads at once could leave another thread's setting behind.  Fits run in other
 threads (a Dask worker's) leave BLAS as it is: Dask's nanny starts its workers with
 OPENBLAS_NUM_THREADS=1 already.
