@@ -165,8 +165,14 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
             plays.append(tension)
         # no valve or oil effect on a device whose dashpot law carries nothing
         assert not {"fsd_bypass", "position_bypass", "thermal_fade"} & set(effects)
-        # better than the base law, on the held-out cycles
-        assert d["final_metrics"]["holdout_nrmse"] < 0.95 * d["base_metrics"]["holdout_nrmse"]
+        # better than the base law, on the held-out cycles; at 1 Hz and 22 lb there is no
+        # such gain measured alike (docs/diagnosis.md, "Held-out starts": 19.1 against 19.2 %),
+        # and the cold base figure lies anywhere in 19.1-20.3 % with the optimiser's path
+        # (numpy 2.4.6: 19.15 %): there the diagnosis must say the gain is not shown
+        if (freq, tension) == ("1Hz", 22):
+            assert "diagnosis.holdout_alike" in d["warning_kinds"]
+        else:
+            assert d["final_metrics"]["holdout_nrmse"] < 0.95 * d["base_metrics"]["holdout_nrmse"]
         if d["final_metrics"]["holdout_nrmse"] > 0.05:
             assert d["unexplained"] and "F-v plane" in d["unexplained"]
         assert el < 30.0

@@ -116,14 +116,28 @@ CONTROL_SPREAD = 0.05
 
 def stated_control(rec: RawRecord, opts: ConditionOptions) -> tuple[OperatingPoint | None, str]:
     """The control input of a record without a control channel: the --control flag, else
-    what the file name states (mr_0.87V_...); and a note saying where it came from."""
+    what the lab logged of the file (a test matrix's row, the lab's name pattern:
+    ``rec.meta["facts"]``), else what the file name states (mr_0.87V_...); and a note saying
+    where it came from."""
     named = control_from_name(rec.source)
+    facts = rec.meta.get("facts")
+    logged = getattr(facts, "control", None)
     if opts.control is not None:
         v, q = parse_control(opts.control)
         note = f"control input {opts.control} for every test (--control)"
-        if named is not None and not math.isclose(named[0], v, rel_tol=1e-3):
+        if logged is not None and not math.isclose(logged[0], v, rel_tol=1e-3):
+            note += f"; {facts.where} says {logged[2]}"
+        elif named is not None and not math.isclose(named[0], v, rel_tol=1e-3):
             note += f"; the file name says {named[2]}"
         return OperatingPoint(v, q, 0.0, "--control"), note
+    if logged is not None:
+        v, q, written = logged
+        op = OperatingPoint(v, q, 0.0, facts.where)
+        note = f"control input {op.label()} ({written}, {facts.where}); no control channel"
+        if named is not None and (named[1] != q or not math.isclose(named[0], v, rel_tol=1e-3,
+                                                                     abs_tol=1e-9)):
+            note += f"; the file name says {named[2]}"
+        return op, note
     if named is not None:
         v, q, tok = named
         op = OperatingPoint(v, q, 0.0, f"file name ({tok})")
@@ -610,6 +624,13 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         c_col = rec.columns.get("control", "control")
         rec_notes.append(f"control input from the channel {c_col!r} ({c_q}): per test its mean "
                          "over the evaluated cycles")
+        logged = getattr(rec.meta.get("facts"), "control", None)
+        if logged is not None and (logged[1] != c_q or not math.isclose(
+                float(np.nanmean(C_all)), logged[0], rel_tol=0.05, abs_tol=1e-3)):
+            warnings.append(Note("ingest.control",
+                                 f"{rec.source}: {rec.meta['facts'].where} states "
+                                 f"{logged[2]}, the control channel {c_col!r} reads "
+                                 f"{float(np.nanmean(C_all)):.4g} (the channel is used)"))
         if opts.control is not None:
             v, q = parse_control(opts.control)
             if q != c_q or not math.isclose(float(np.nanmean(C_all)), v, rel_tol=0.05):
@@ -783,13 +804,26 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
                   "sign_corrected": bool(inverted and opts.sign_fix), "mid_position": mid,
                   "ramp_in_half_cycles": w.ramp_in, "ramp_out_half_cycles": w.ramp_out,
                   "start_time": None if rec.start is None else rec.start.isoformat(),
-                  "columns": dict(rec.columns), "units": dict(rec.units)},
+                  "columns": dict(rec.columns), "units": dict(rec.units),
+                  **_lab_meta(rec)},
             control=op))
     if dropped_time > max(1.0, 0.1 * (t_all[-1] - t_all[0])):
         warnings.append(Note("ingest.unused_time",
                             f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
                         "ramps between tests) not used"))
     return tests, warnings
+
+
+def _lab_meta(rec: RawRecord) -> dict:
+    """What the lab logged of the record's file, for its tests' meta: ``lab`` (the facts as
+    JSON) and ``lab_filter`` (the preprocessing and the rate it ran at, for the fit)."""
+    out = {}
+    facts = rec.meta.get("facts")
+    if facts is not None:
+        out["lab"] = facts.to_dict()
+    if rec.meta.get("lab_filter"):
+        out["lab_filter"] = dict(rec.meta["lab_filter"])
+    return out
 
 
 def _stem(source: str) -> str:

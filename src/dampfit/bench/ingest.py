@@ -16,6 +16,8 @@ from collections.abc import Callable
 
 from dampfit.common.notes import Note
 from dampfit.bench.campaign import Campaign
+from dampfit.bench.manifest import (FileFacts, Manifest, NamePattern, auto_manifest,
+                                    is_manifest_name, read_manifest)
 from dampfit.bench.characteristics import characteristics, fv_table
 from dampfit.bench.condition import ConditionOptions, condition
 from dampfit.bench.quality import assess
@@ -43,6 +45,11 @@ class IngestOptions:
         none.
     strict : bool
         A file that yields no test is an error, not a warning naming it.
+    manifest : str, optional
+        The campaign's test matrix (:func:`dampfit.bench.manifest.read_manifest`); a folder's
+        ``tests.csv`` or single ``*.manifest.csv`` is found without it.
+    name_pattern : str, optional
+        The lab's file-name rule (:class:`dampfit.bench.manifest.NamePattern`).
     """
     text: TextOptions = field(default_factory=TextOptions)
     can: CanOptions = field(default_factory=CanOptions)
@@ -51,6 +58,10 @@ class IngestOptions:
     names: list[str] | None = None
     # a file that yields no test is an error, not a warning naming it
     strict: bool = False
+    # the campaign's test matrix (a CSV with a 'file' column: see dampfit.bench.manifest)
+    manifest: str | None = None
+    # how the lab names its files ('MR_A{amplitude [mm]}I{current [A]:p}')
+    name_pattern: str | None = None
 
 
 Reader = Callable[[Path, IngestOptions], list[RawRecord]]
@@ -166,30 +177,98 @@ def reader_for(path: Path) -> tuple[str, Reader]:
     raise IngestError(f"{path}: no reader for this file type")
 
 
-def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict | None]]:
-    """Files to read, with test names and nominal records from a campaign manifest."""
-    out = []
+@dataclass
+class Item:
+    """One file to read: its test names and nominal record from a campaign manifest
+    (``manifest.json`` of a conditioned campaign, a CAN log's sidecar) and what the lab logged
+    of it (a test matrix's row, its name read with the lab's pattern)."""
+
+    path: Path
+    names: list | None = None
+    nominal: dict | None = None
+    facts: FileFacts | None = None
+    # why the file is not read (a listed file missing, a value of its row unreadable)
+    error: str | None = None
+
+
+def _lab_matrix(opts: IngestOptions) -> tuple[Manifest | None, NamePattern | None]:
+    man = read_manifest(opts.manifest) if opts.manifest else None
+    pat = None
+    if opts.name_pattern:
+        try:
+            pat = NamePattern.parse(opts.name_pattern)
+        except ValueError as exc:
+            raise IngestError(str(exc)) from None
+    return man, pat
+
+
+def _rows_of(man: Manifest) -> list[Item]:
+    return [Item(f, facts=ff) for f, ff in man.rows]
+
+
+def expand(paths: list[str | Path], options: IngestOptions | None = None
+           ) -> tuple[list[Item], list[Note]]:
+    """Files to read, with test names, nominal records and the lab's facts; and warnings.
+
+    A folder is read whole, or as its ``manifest.json`` (a conditioned campaign) or its test
+    matrix (``tests.csv``, one ``*.manifest.csv``, or ``--manifest`` when that lists files of
+    the folder) lists it: then only the listed files, the others named in a warning.  The
+    manifest given as a path is its files.  With a name pattern, a file whose name does not
+    match it is not read (a warning names it).
+    """
+    opts = options or IngestOptions()
+    man, pat = _lab_matrix(opts)
+    warnings: list[Note] = []
+    out: list[Item] = []
+    man_path = man.path.resolve() if man is not None else None
+    paths = list(paths) or ([man.path] if man is not None else [])
+    if not paths:
+        raise IngestError("no data: give files or folders, or --manifest FILE")
     for p in map(Path, paths):
-        if p.is_dir():
-            man = p / "manifest.json"
-            if man.is_file():
+        if man_path is not None and p.is_file() and p.resolve() == man_path:
+            out += _rows_of(man)
+        elif p.is_dir():
+            mjson = p / "manifest.json"
+            if mjson.is_file():
                 try:
-                    doc = json.loads(man.read_text())
+                    doc = json.loads(mjson.read_text())
                     tests = doc["tests"]
                 except (ValueError, KeyError, TypeError) as exc:
-                    raise IngestError(f"{man}: not a readable campaign manifest ({exc})") from None
+                    raise IngestError(f"{mjson}: not a readable campaign manifest ({exc})") from None
                 for rec in tests:
                     f = p / rec["file"]
                     # a listed file that is missing is skipped by ingest() with a warning
-                    out.append((f, [rec.get("name", f.stem)], rec))
-            else:
-                # a column map (FILE.columns.json) describes its neighbour, it is not data
-                files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith(".")
-                               and not is_column_map(f))
-                if not files:
-                    raise IngestError(f"{p}: an empty folder")
-                out += [(f, None, None) for f in files]
+                    out.append(Item(f, [rec.get("name", f.stem)], rec))
+                continue
+            # a column map (FILE.columns.json) describes its neighbour, a test matrix its
+            # folder: neither is data
+            files = sorted(f for f in p.iterdir() if f.is_file() and not f.name.startswith(".")
+                           and not is_column_map(f) and not is_manifest_name(f)
+                           and (man_path is None or f.resolve() != man_path))
+            folder_man = None
+            if man is not None and any(f.parent.resolve() == p.resolve() for f, _ in man.rows):
+                folder_man = man
+            elif man is None and (auto := auto_manifest(p)) is not None:
+                folder_man = read_manifest(auto)
+            if folder_man is not None:
+                listed = [it for it in _rows_of(folder_man)
+                          if it.path.parent.resolve() == p.resolve()]
+                names = {it.path.resolve() for it in listed}
+                unlisted = [f.name for f in files if f.resolve() not in names]
+                if unlisted:
+                    warnings.append(Note("ingest.manifest", f"{p}: {len(unlisted)} file(s) "
+                                         f"not in the test matrix {folder_man.path.name}, not "
+                                         "read: " + ", ".join(unlisted[:8])
+                                         + (" ..." if len(unlisted) > 8 else "")))
+                out += listed
+                continue
+            if not files:
+                raise IngestError(f"{p}: an empty folder")
+            out += [Item(f) for f in files]
         elif p.is_file():
+            if man is None and is_manifest_name(p):   # tests.csv given as the data
+                out += _rows_of(read_manifest(p))
+                continue
             doc = _sidecar(p)  # dampfit bench writes FILE.blf.json
             names = None
             if doc.get("format") == "dampfit CAN log":
@@ -199,10 +278,30 @@ def expand(paths: list[str | Path]) -> list[tuple[Path, list[str] | None, dict |
                              for t in doc.get("tests", [])]
                 except (KeyError, TypeError, AttributeError):
                     names = None
-            out.append((p, names, None))
+            item = Item(p, names)
+            if man is not None:
+                item.facts = man.lookup(p)
+                if item.facts is None:
+                    warnings.append(Note("ingest.manifest", f"{p}: not in the test matrix "
+                                         f"{man.path}: read without its facts"))
+            out.append(item)
         else:
             raise IngestError(f"{p}: no such file or folder")
-    return out
+    for it in out:
+        if it.facts is not None and it.facts.error:
+            it.error = it.facts.error
+        if pat is not None and it.error is None:
+            named = pat.facts(it.path)
+            if named is None:
+                it.error = (f"its name does not match --name-pattern {pat.text!r} (a file of "
+                            "another naming: not read)")
+            elif named.error:
+                it.error = named.error
+            else:
+                it.facts = named if it.facts is None else it.facts.over(named)
+        if it.facts is not None:
+            warnings += [Note("ingest.manifest", n) for n in it.facts.notes]
+    return out, warnings
 
 
 def assign_names(tests: list, entries: list, source: str) -> list[str]:
@@ -242,21 +341,107 @@ def assign_names(tests: list, entries: list, source: str) -> list[str]:
     return out
 
 
+def _uniform_rate(rec: RawRecord) -> float:
+    """The sample rate of a uniformly sampled record [Hz] (a lab's filter ran at it)."""
+    import numpy as np
+
+    dt = np.diff(rec.t)
+    if len(dt) < 3:
+        raise IngestError(f"{rec.source}: too few samples to undo the lab's preprocessing")
+    h = float(np.median(dt))
+    bad = np.abs(dt / h - 1.0) > 0.01
+    if rec.cuts:
+        bad[np.asarray(rec.cuts, dtype=int) - 1] = False   # dropouts removed by the reader
+    if h <= 0 or bad.mean() > 0.001:
+        raise IngestError(f"{rec.source}: the lab's preprocessing is undone at the file's "
+                          "sample rate, but its samples are not evenly spaced "
+                          f"({int(bad.sum())} intervals differ from {h:.6g} s by over 1 %)")
+    return 1.0 / h
+
+
+def apply_facts(rec: RawRecord, facts: FileFacts) -> None:
+    """What the lab logged of a file, brought into its record before conditioning.
+
+    The lab's preprocessing is undone on the stroke (and a velocity channel): the
+    displacement restored (:meth:`~dampfit.common.labfilter.LabFilter.restore`) drives the
+    model, and the fit filters the simulated force alike (``rec.meta["lab_filter"]``); the
+    measured force is left as it is.  A logged temperature becomes a constant channel when
+    the file has none.  The facts themselves go to ``rec.meta["facts"]`` (the operating point
+    is taken from them by :func:`dampfit.bench.condition.stated_control`).
+
+    Raises
+    ------
+    IngestError
+        When the preprocessing cannot be undone (an uneven sampling, a cut-off above
+        half the sample rate).
+    """
+    import numpy as np
+
+    rec.meta["facts"] = facts
+    lf = facts.preprocessing
+    if lf is not None and lf.active:
+        fs = _uniform_rate(rec)
+        try:
+            lf.impulse(fs)
+        except ValueError as exc:
+            raise IngestError(f"{rec.source}: {facts.where}: {exc}") from None
+        for ch in ("displacement", "velocity"):
+            if ch in rec.channels:
+                rec.channels[ch] = lf.restore(rec.channels[ch], fs)
+        rec.meta["lab_filter"] = {"text": lf.text(), "fs_hz": fs}
+        rec.notes.append(f"the lab's preprocessing ({facts.where}): {lf.describe(fs)}; the "
+                         "stroke restored from it, the force left as measured and the "
+                         "simulated force filtered alike in a fit")
+    if facts.temperature_k is not None and "temperature" not in rec.channels:
+        rec.channels["temperature"] = np.full(len(rec.t), facts.temperature_k)
+        rec.columns["temperature"] = facts.where
+        rec.notes.append(f"temperature {facts.temperature_k - 273.15:.4g} degC for the whole "
+                         f"file ({facts.where})")
+
+
+def _check_facts(t, facts: FileFacts) -> list[Note]:
+    out = []
+    if facts.frequency_hz and abs(t.nominal.frequency / facts.frequency_hz - 1) > 0.02:
+        out.append(Note("ingest.names", f"{t.name}: measured frequency "
+                        f"{t.nominal.frequency:.4g} Hz differs from the {facts.frequency_hz:.4g}"
+                        f" Hz {facts.where} states"))
+    if facts.amplitude_m and abs(t.nominal.amplitude / facts.amplitude_m - 1) > 0.10:
+        out.append(Note("ingest.names", f"{t.name}: measured amplitude "
+                        f"{t.nominal.amplitude * 1e3:.4g} mm differs from the "
+                        f"{facts.amplitude_m * 1e3:.4g} mm {facts.where} states"))
+    return out
+
+
 def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Campaign:
-    """Read, condition and assess: the campaign of every steady test in ``paths``."""
+    """Read, condition and assess: the campaign of every steady test in ``paths``.
+
+    ``paths`` may be empty when ``options.manifest`` lists the files."""
     opts = options or IngestOptions()
     tests, warnings, skipped = [], [], []
-    for path, names, nominal in expand(paths):
+    items, warnings = expand(paths, opts)
+
+    def skip(source, reason):
+        skipped.append({"file": str(source), "reason": reason})
+        said = reason.removeprefix(f"{source}: ")   # the file named once
+        warnings.append(Note("ingest.skipped", f"skipped {source}: {said}"))
+
+    for it in items:
+        path, names, nominal, facts = it.path, it.names, it.nominal, it.facts
         try:
+            if it.error:
+                raise IngestError(f"{path}: {it.error}")
             if not path.is_file():
-                raise IngestError(f"{path}: listed in the campaign manifest, but missing")
+                raise IngestError(f"{path}: listed in the campaign manifest"
+                                  + (f" ({facts.where})" if facts else "") + ", but missing")
             _, fn = reader_for(path)
             records = fn(path, opts)
+            if facts is not None:
+                for rec in records:
+                    apply_facts(rec, facts)
         except IngestError as exc:
             if opts.strict:
                 raise
-            skipped.append({"file": str(path), "reason": str(exc)})
-            warnings.append(Note("ingest.skipped", f"skipped {path}: {exc}"))
+            skip(path, str(exc))
             continue
         for rec in records:
             entries = names or opts.names
@@ -266,11 +451,13 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
             except IngestError as exc:
                 if opts.strict:
                     raise
-                skipped.append({"file": rec.source, "reason": str(exc)})
-                warnings.append(Note("ingest.skipped", f"skipped {rec.source}: {exc}"))
+                skip(rec.source, str(exc))
                 continue
             if entries:
                 ws += assign_names(ts, entries, rec.source)
+            elif facts is not None and facts.name:
+                for k, t in enumerate(ts):
+                    t.name = facts.name + (f"-{k + 1}" if len(ts) > 1 else "")
             warnings += ws
             for t in ts:
                 if nominal is not None and "frequency_hz" in nominal:
@@ -280,6 +467,8 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
                                              f"{t.nominal.frequency:.4g} Hz differs from the "
                                              f"manifest's {fn_:.4g} Hz"))
                     t.meta["manifest"] = nominal
+                if facts is not None:
+                    warnings += _check_facts(t, facts)
             tests += ts
     if not tests:
         if len(skipped) == 1:
@@ -329,6 +518,7 @@ def summary_rows(camp: Campaign) -> list[dict]:
             "conditioning": list(t.conditioning),
             "columns": t.meta.get("columns", {}),
             "control": None if t.control is None else t.control.as_dict(),
+            "lab": t.meta.get("lab"),
         })
     return rows
 

@@ -100,7 +100,7 @@ class FileFacts:
     Attributes
     ----------
     where : str
-        Where the facts come from (``tests.csv row 4``, ``the file name (--name-pattern)``).
+        Where the facts come from (``tests.csv line 4``, ``the file name (--name-pattern)``).
     name, serial : str or None
         The test's name and the damper's serial number.
     control : (float, str, str) or None
@@ -322,23 +322,29 @@ def read_manifest(path: str | Path) -> Manifest:
     if text is None or not text.strip():
         raise IngestError(f"{path}: an empty manifest (expected a header row with a 'file' "
                           "column and a row per file)")
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    # the lines as an editor numbers them (comment and blank lines skipped, not renumbered)
+    lines = [(k, ln) for k, ln in enumerate(text.splitlines(), start=1)
+             if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise IngestError(f"{path}: an empty manifest (expected a header row with a 'file' "
+                          "column and a row per file)")
     try:
-        dialect = csv.Sniffer().sniff(lines[0], delimiters=",;\t|")
+        dialect = csv.Sniffer().sniff(lines[0][1], delimiters=",;\t|")
         delim = dialect.delimiter
     except csv.Error:
         delim = ","
-    reader = csv.reader(io.StringIO("\n".join(lines)), delimiter=delim)
-    rows = list(reader)
-    header = [h.strip() for h in rows[0]]
+    numbered = [(k, next(csv.reader(io.StringIO(ln), delimiter=delim))) for k, ln in lines]
+    hline, hrow = numbered[0]
+    header = [h.strip() for h in hrow]
     fcol = next((i for i, h in enumerate(header) if U.name_key(split_header(h)[0])
                  in _FILE_KEYS), None)
     if fcol is None:
-        raise IngestError(f"{path}, line 1: no 'file' column in the header ({', '.join(header)}): "
-                          "a manifest names each data file in a column 'file'")
+        raise IngestError(f"{path}, line {hline}: no 'file' column in the header "
+                          f"({', '.join(header)}): a manifest names each data file in a "
+                          "column 'file'")
     out = []
-    for k, row in enumerate(rows[1:], start=2):
-        where = f"{path.name} row {k}"
+    for k, row in numbered[1:]:
+        where = f"{path.name} line {k}"
         if len(row) > len(header):
             raise IngestError(f"{path}, line {k}: {len(row)} cells, the header has "
                               f"{len(header)}")

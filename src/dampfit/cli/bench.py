@@ -392,7 +392,62 @@ def ingest_options(args):
                                    control=_control_flag(getattr(args, "control", None)),
                                    **_tolerances(args)),
         names=_plan_names(args.names_from) if getattr(args, "names_from", None) else None,
-        strict=bool(getattr(args, "strict", False)))
+        strict=bool(getattr(args, "strict", False)),
+        manifest=_manifest_flag(args), name_pattern=_pattern_flag(args))
+
+
+def data_paths(args, camp=None) -> list[str]:
+    """What a card's provenance hashes: the data given, the test matrix, and (when only a
+    matrix was given) the files its tests came from.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``data``, ``manifest``).
+    camp : Campaign, optional
+        The campaign read (its tests' source files).
+
+    Returns
+    -------
+    list of str
+    """
+    out = [str(p) for p in (getattr(args, "data", None) or [])]
+    man = getattr(args, "manifest", None)
+    if man:
+        out.append(str(man))
+    if not getattr(args, "data", None) and camp is not None:
+        for t in camp.tests:
+            src = str(t.source).split("#")[0]
+            if src not in out and Path(src).is_file():
+                out.append(src)
+    return out
+
+
+def _manifest_flag(args):
+    """--manifest FILE (read now: a bad one is said once, up front); no data and no
+    manifest is a user error."""
+    man = getattr(args, "manifest", None)
+    if not getattr(args, "data", None) and not man:
+        raise UserError("no data: give files or folders, or --manifest FILE")
+    if man:
+        from dampfit.bench.manifest import read_manifest
+
+        read_manifest(man)
+    return man
+
+
+def _pattern_flag(args):
+    """--name-pattern (compiled now, one line when it cannot be)."""
+    text = getattr(args, "name_pattern", None)
+    if not text:
+        return None
+    from dampfit.bench.manifest import NamePattern
+
+    try:
+        NamePattern.parse(text)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    return text
 
 
 def _tolerances(args) -> dict:
@@ -441,8 +496,18 @@ def add_ingest_flags(p) -> None:
     p : argparse.ArgumentParser
         The subparser (of ``ingest``, ``fit``, ``diagnose``, ``accept``).
     """
-    p.add_argument("data", nargs="+", help="files or campaign folders")
+    p.add_argument("data", nargs="*", help="files or campaign folders (none: the files "
+                   "--manifest lists)")
     g = p.add_argument_group("reading")
+    g.add_argument("--manifest", metavar="FILE",
+                   help="the campaign's test matrix: a CSV with a 'file' column and a row per "
+                        "file (current [A], voltage [V], temperature [degC], serial, name, "
+                        "preprocessing, any 'name [unit]'); a folder's tests.csv or "
+                        "*.manifest.csv is found without it")
+    g.add_argument("--name-pattern", metavar="PATTERN",
+                   help="how the lab names its files, e.g. 'MR_A{amplitude [mm]}"
+                        "F{frequency [Hz]:p}I{current [A]:p}' (':p' a decimal mark; "
+                        "{serial}, {name}, {*} anything)")
     g.add_argument("--column", action="append", metavar="CH=NAME|N",
                    help="column for a channel (time, displacement, force, temperature, "
                         "velocity; current or voltage: the control input of an MR damper) by "
@@ -513,7 +578,7 @@ def cmd_ingest(args) -> int:
     rows = summary_rows(camp)
     human = args.json != "-"
     if human:
-        print(f"{len(rows)} test(s) from {len(args.data)} input(s)")
+        print(f"{len(rows)} test(s) from {len({r['source'].split('#')[0] for r in rows})} file(s)")
         print(f"{'test':<26} {'A [mm]':>7} {'f [Hz]':>7} {'v [mm/s]':>8} {'mean':>6} {'cyc':>4} "
               f"{'F reb [kN]':>10} {'F com [kN]':>10} {'c_eq [kNs/m]':>12}  quality")
         for r in rows:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from dampfit import models  # lazy (models/__init__.py): nothing heavy is loaded until a command needs it
 from dampfit.common.notes import Note
-from dampfit.cli.bench import add_ingest_flags, ingest_options
+from dampfit.cli.bench import add_ingest_flags, data_paths, ingest_options
 from dampfit.common.output import refuse_existing
 from dampfit.cli.util import UserError, emit_json, say
 
@@ -91,7 +91,7 @@ def cmd_fit(args) -> int:
         print(res.report(doc))
     emit_json(doc, args.json, args.force)
     if args.card:
-        res.card(args.data, doc).save(args.card, force=args.force)
+        res.card(data_paths(args, camp), doc).save(args.card, force=args.force)
         say(args, f"wrote card {args.card}")
     if args.report:
         from dampfit.fitting.report import write_fit_report
@@ -125,7 +125,7 @@ def _fit_by_control(args, camp, model, t0) -> int:
         cf.plot(args.plot, force=args.force)
         say(args, f"wrote plot {args.plot}")
     if args.card:
-        cf.card(args.data).save(args.card, force=args.force)
+        cf.card(data_paths(args, camp)).save(args.card, force=args.force)
         say(args, f"wrote card {args.card} (with its control section)")
     return 0 if all(g.result.converged for g in cf.groups) else 1
 
@@ -211,7 +211,7 @@ def cmd_diagnose(args) -> int:
     emit_json(doc, args.json, args.force)
     if args.card:
         fit_doc = d.final_fit.to_dict(camp.warnings, doc["elapsed_s"])
-        d.final_fit.card(args.data, fit_doc).save(args.card, force=args.force)
+        d.final_fit.card(data_paths(args, camp), fit_doc).save(args.card, force=args.force)
         say(args, f"wrote card {args.card}")
     if args.report:
         from dampfit.fitting.report import write_diagnosis_report

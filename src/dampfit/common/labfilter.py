@@ -122,7 +122,17 @@ class LabFilter:
         return "none"
 
     def describe(self, fs: float | None = None) -> str:
-        """In words, with what it does to a signal at sample rate ``fs`` [Hz] when given."""
+        """In words, with what it does to a signal at sample rate ``fs`` [Hz] when given.
+
+        Parameters
+        ----------
+        fs : float, optional
+            The file's sample rate [Hz]: the moving average's span and delay in ms.
+
+        Returns
+        -------
+        str
+        """
         if self.kind == "moving_average":
             s = f"a causal moving average of {self.n} samples"
             if fs:
@@ -330,7 +340,18 @@ class LabFilter:
 
 
 def gradient_matrix(t):
-    """``numpy.gradient(y, t, edge_order=2)`` as a sparse matrix D (D @ y), for n >= 3."""
+    """``numpy.gradient(y, t, edge_order=2)`` as a sparse matrix D (D @ y), for n >= 3.
+
+    Parameters
+    ----------
+    t : array_like
+        Sample times [s], increasing (not necessarily evenly spaced).
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        (n, n): second-order central differences inside, one-sided at the ends.
+    """
     from scipy import sparse
 
     t = np.asarray(t, dtype=float)

@@ -169,7 +169,8 @@ class Fitter:
     def simulate_all(self, values: dict[str, float], serial: bool = False) -> list[np.ndarray]:
         """The simulated force [N] of every test (in the order of ``self.tests``) at
         ``values``: the model compiled once, the tests on the thread pool when there is one
-        (longest tests first).
+        (longest tests first); a test whose file the lab filtered before export through the
+        same filter (:attr:`FitTest.lab_filter`).
 
         Parameters
         ----------
@@ -186,6 +187,9 @@ class Fitter:
         def run(idx):
             for i in idx:
                 out[i] = simulate_compiled(spec, series[i], acc[i])
+                w = self.tests[i].lab_filter
+                if w is not None:   # as the lab filtered the measured force
+                    out[i] = w @ out[i]
 
         if self._pool is None or serial:
             run(range(len(series)))

@@ -54,6 +54,10 @@ class FitTest:
         Nominal frequency [Hz], amplitude [m] and peak velocity [m/s].
     test : dampfit.bench.campaign.Test
         The conditioned (decimated) test.
+    lab_filter : scipy.sparse matrix or None
+        The lab's preprocessing on this grid (:meth:`dampfit.common.labfilter.LabFilter.matrix`):
+        the simulated force goes through it before it is compared, as the measured force
+        went through the lab's filter.  None: the file was exported unfiltered.
     """
 
     name: str
@@ -69,6 +73,7 @@ class FitTest:
     amplitude: float
     velocity: float
     test: Test                # the conditioned (decimated) test
+    lab_filter: object = None  # the lab's preprocessing on this grid (sparse), or None
 
     @property
     def n(self) -> int:
@@ -172,7 +177,30 @@ def prepare_test(test: Test, points_per_cycle: int = POINTS_PER_CYCLE) -> FitTes
         return None
     return FitTest(d.name, d.source, d.t, d.x, d.force, d.temperature, mask, rms,
                    1.0 / (rms * math.sqrt(mask.sum())), d.nominal.frequency,
-                   d.nominal.amplitude, d.nominal.velocity, d)
+                   d.nominal.amplitude, d.nominal.velocity, d, lab_matrix(d))
+
+
+def lab_matrix(test: Test):
+    """The lab's preprocessing of a test's file as a sparse matrix on the test's (decimated)
+    grid, or None when the lab exported it unfiltered (``test.meta["lab_filter"]``, set by
+    ingestion from a test matrix's ``preprocessing`` column).
+
+    Parameters
+    ----------
+    test : dampfit.bench.campaign.Test
+        A conditioned test (as decimated for the fit).
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix or None
+    """
+    lf = test.meta.get("lab_filter")
+    if not lf:
+        return None
+    from dampfit.common.labfilter import LabFilter
+
+    f = LabFilter.parse(lf["text"])
+    return f.matrix(test.t, float(lf["fs_hz"])) if f.active else None
 
 
 def prepare(campaign: Campaign, points_per_cycle: int = POINTS_PER_CYCLE) -> Prepared:
