@@ -341,3 +341,13 @@ def test_labcontrol_renamed_the_way_another_lab_names(labcontrol, tmp_path):
                                             name_pattern="MR{voltage [V]:p}V-{*}"))
     want = sorted({float(f.name.split("_")[1].rstrip("V")) for f in picked})
     assert sorted({round(t.control.value, 2) for t in camp.tests}) == want
+
+
+def test_a_data_file_named_like_a_matrix_is_read_as_data(tmp_path):
+    (fn, _a, _f, _n), = [r for r in _write_runs(tmp_path)][:1]
+    (tmp_path / fn).rename(tmp_path / "tests.csv")
+    for f in tmp_path.glob("run*.csv"):
+        f.unlink()
+    camp = ingest([tmp_path])
+    assert [t.source for t in camp.tests] == [str(tmp_path / "tests.csv")]
+    assert any("no 'file' column" in w and "read as data" in w for w in camp.warnings)

@@ -110,6 +110,10 @@ class ConditionOptions:
     control: str | None = None         # the control input stated for every test ("0.87V")
 
 
+# a steady test's rising and falling half-cycles may differ this much in duration (relative
+# to their mean), each direction repeating within the cycle tolerance: a shaking table's or a
+# crank's stroke (Labcontrol's MR damper: ~12 %); said in the test's quality beyond the tolerance
+ASYMMETRY_MAX = 0.35
 # a control channel varying by more than this (std / |mean|) over a test: not one operating point
 CONTROL_SPREAD = 0.05
 
@@ -283,6 +287,17 @@ class Window:
     ramp_out: int
     steady_half_cycles: int
     dropped: list[str] = field(default_factory=list)
+    # median durations of the rising and the falling half-cycles of the steady part [s]
+    half_durations: tuple[float, float] | None = None
+
+    @property
+    def asymmetry(self) -> float:
+        """How much the rising and falling halves differ in duration, relative to their mean
+        (0 for a sine)."""
+        if not self.half_durations:
+            return 0.0
+        up, down = self.half_durations
+        return abs(up - down) / (0.5 * (up + down))
 
 
 def _pieces(t: np.ndarray, factor: float, cuts=()) -> list[slice]:
@@ -311,26 +326,51 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
     dur = np.diff(t[tp])
     nh = len(amp)
     tol = opts.tolerance
-    # group consecutive half-cycles of equal amplitude and duration
+    # group consecutive half-cycles of equal amplitude and duration.  A half-cycle belongs to
+    # the group when its duration is within the tolerance of the group's median, or, for a
+    # stroke whose rising and falling halves differ (a crank, a shaking table: Labcontrol's
+    # by ~12 %), when the cycle it closes (with the half before it) is within the tolerance of
+    # the group's median period and the half within the tolerance of the median of its
+    # direction.  A
+    # group that starts with two halves further apart than the tolerance must repeat them
+    # (the third and fourth halves within the tolerance of the first and second), or it ends
+    # after its first half (the second may be the first of the next test).
     # (the medians of the growing group from sorted lists: np.median of amp[s:i] and dur[s:i]
     # for every i was the hot spot of a long record, quadratic in its half-cycles)
     groups = []
-    s = 0
     amps, durs = amp.tolist(), dur.tolist()
-    sa, sd = [amps[0]], [durs[0]]
-    for i in range(1, nh + 1):
-        if i < nh:
-            ma = _median_sorted(sa)
+    s = 0
+    while s < nh:
+        sa, sd, sp = [amps[s]], [durs[s]], []
+        par = ([durs[s]], [])            # the durations of each direction
+        asym_start = False
+        i = s + 1
+        while i < nh:
+            if abs(amps[i] / _median_sorted(sa) - 1) > opts.amplitude_tolerance:
+                break
             md = _median_sorted(sd)
-            if abs(amps[i] / ma - 1) <= opts.amplitude_tolerance and \
-                    abs(durs[i] / md - 1) <= tol:
-                bisect.insort(sa, amps[i])
-                bisect.insort(sd, durs[i])
-                continue
-        groups.append((s, i))
-        s = i
-        if i < nh:
-            sa, sd = [amps[i]], [durs[i]]
+            ok = abs(durs[i] / md - 1) <= tol
+            if i == s + 1:
+                if not ok and abs(durs[i] / durs[s] - 1) <= ASYMMETRY_MAX:
+                    ok = asym_start = True
+            elif asym_start and i <= s + 3:
+                ok = abs(durs[i] / durs[i - 2] - 1) <= tol
+            elif not ok:
+                ok = (abs((durs[i - 1] + durs[i]) / _median_sorted(sp) - 1) <= tol
+                      and abs(durs[i] / _median_sorted(par[(i - s) % 2]) - 1) <= tol)
+            if not ok:
+                break
+            bisect.insort(sa, amps[i])
+            bisect.insort(sd, durs[i])
+            bisect.insort(sp, durs[i - 1] + durs[i])
+            bisect.insort(par[(i - s) % 2], durs[i])
+            i += 1
+        if asym_start and i - s < 4:
+            groups.append((s, s + 1))
+            s += 1
+        else:
+            groups.append((s, i))
+            s = i
     windows = []
     used_until = 0
     min_half = 2 * opts.min_cycles
@@ -376,6 +416,11 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
         w = Window(start=i_start, end=i_end, steady_start=int(tp[a]), steady_end=int(tp[a + nsteady]),
                    eval_start=int(tp[ev_a]), eval_end=int(tp[ev_b]), ramp_in=a - ra,
                    ramp_out=rb - b, steady_half_cycles=nsteady)
+        # the rising and the falling halves' durations over the steady part
+        rising = np.diff(x[tp[a:b + 1]]) > 0
+        if rising.any() and (~rising).any():
+            w.half_durations = (float(np.median(dur[a:b][rising])),
+                                float(np.median(dur[a:b][~rising])))
         if settle:
             w.dropped.append(f"{settle} settle cycle(s) not evaluated")
         if settle < opts.settle_cycles:
@@ -733,6 +778,12 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
         quality: list[str] = []
         if ncyc == 1:
             quality.append("1 evaluated cycle")
+        if w.asymmetry > opts.tolerance:
+            up, down = w.half_durations
+            quality.append(f"the stroke rises in {up:.4g} s and falls in {down:.4g} s "
+                           f"({100 * w.asymmetry:.0f} % apart: not a sine, a crank's or a "
+                           "shaking table's stroke); each direction repeats, so it is one "
+                           "steady test")
         if judged and (work < 0) != file_inverted and not lagging:
             quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
                            "the rest of the file: a nearly elastic test whose force lags the "

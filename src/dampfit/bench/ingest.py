@@ -249,7 +249,12 @@ def expand(paths: list[str | Path], options: IngestOptions | None = None
             if man is not None and any(f.parent.resolve() == p.resolve() for f, _ in man.rows):
                 folder_man = man
             elif man is None and (auto := auto_manifest(p)) is not None:
-                folder_man = read_manifest(auto)
+                try:
+                    folder_man = read_manifest(auto)
+                except IngestError as exc:   # a file of that name that is no test matrix:
+                    warnings.append(Note("ingest.manifest",   # data, perhaps
+                                         f"{exc}; read as data, and {p} without a test matrix"))
+                    files = sorted([*files, auto])
             if folder_man is not None:
                 listed = [it for it in _rows_of(folder_man)
                           if it.path.parent.resolve() == p.resolve()]

@@ -7,7 +7,8 @@ they already did to the signals), or the file names themselves in the lab's own 
 decimal point).  Both give one :class:`FileFacts` per file, which ingestion attaches to the
 file's tests.
 
-**A manifest** (``--manifest FILE``, or ``tests.csv`` / ``*.manifest.csv`` found beside the
+**A manifest** (``--manifest FILE``, or ``tests.csv``, ``test_matrix.csv`` or a single
+``*.manifest.csv`` found beside the
 data) is a CSV file (any delimiter) with a header row and one row per file.  A ``file``
 column names the file (absolute, or relative to the manifest); every other column is named
 with the grammar of the CSV reader's headers, ``name [unit]`` (``current [A]``,
@@ -61,7 +62,7 @@ EXTRA_UNITS: dict[str, tuple[str, float, float]] = {
 SI_UNIT = {"length": "m", "force": "N", "time": "s", "temperature": "K", "velocity": "m/s",
            "voltage": "V", "current": "A", "pressure": "Pa", "frequency": "Hz",
            "fraction": "-", "torque": "N m", "mass": "kg"}
-AUTO_NAMES = ("tests.csv",)
+AUTO_NAMES = ("tests.csv", "test_matrix.csv")
 _UNIT_TEXT = {"a": "A", "ma": "mA", "v": "V", "mv": "mV"}
 AUTO_SUFFIX = ".manifest.csv"
 
@@ -364,7 +365,8 @@ def read_manifest(path: str | Path) -> Manifest:
 
 
 def auto_manifest(folder: Path) -> Path | None:
-    """The manifest a folder holds by name (``tests.csv``, ``*.manifest.csv``), or None."""
+    """The manifest a folder holds by name (``tests.csv``, ``test_matrix.csv``, a single
+    ``*.manifest.csv``), or None."""
     for n in AUTO_NAMES:
         if (folder / n).is_file():
             return folder / n

@@ -502,7 +502,7 @@ def add_ingest_flags(p) -> None:
     g.add_argument("--manifest", metavar="FILE",
                    help="the campaign's test matrix: a CSV with a 'file' column and a row per "
                         "file (current [A], voltage [V], temperature [degC], serial, name, "
-                        "preprocessing, any 'name [unit]'); a folder's tests.csv or "
+                        "preprocessing, any 'name [unit]'); a folder's tests.csv, test_matrix.csv or "
                         "*.manifest.csv is found without it")
     g.add_argument("--name-pattern", metavar="PATTERN",
                    help="how the lab names its files, e.g. 'MR_A{amplitude [mm]}"
