@@ -192,3 +192,35 @@ def test_diagnosis_groups_the_tests_by_the_current(run, tmp_path):
     page = write_diagnosis_report(d, doc, tmp_path / "rep")
     assert (tmp_path / "rep" / "control.png").stat().st_size > 1000
     assert "Control input" in page.read_text()
+
+
+@pytest.mark.slow
+def test_spencer_device_recovers_its_yield_and_post_yield_damping():
+    """Spencer's MR damper with alpha, c0 and c1 affine in the current (as in the paper):
+    fitted per current it meets the loops to the noise where Bouc-Wen cannot (its roll-off
+    after the reversals), its yield force and post-yield damping (the quasi-static law,
+    c1 (c0 v + alpha z_y) / (c0 + c1)) within 2 and 5 %."""
+    law = ControlLaw("current", {"alpha_sp": ParamLaw("polynomial", [2e4, 6e4]),
+                                 "c0_sp": ParamLaw("polynomial", [1500.0, 2000.0]),
+                                 "c1_sp": ParamLaw("polynomial", [1e5, 3e4])})
+    base = {"k0_sp": 3e3, "a_sp": 300.0, "gamma_sp": 3.6e6, "beta_ratio_sp": 1.0,
+            "n_sp": 2.0, "k1": 500.0}
+    p = from_lists(amplitudes_mm=[5, 15], frequencies_hz=[0.5, 1.0], name="mr-spencer")
+    run = run_control_plan(Plan(p.name, p.tests, pause=1.0, sample_rate=500.0), "spencer", law,
+                           [0.0, 1.0], params=base, daq=DAQ(force_noise=3.0, seed=4),
+                           offsets=[100.0, 120.0])
+    sp = fit_by_control(run.campaign, "spencer", order=1)
+    bw = fit_by_control(run.campaign, "bouc_wen", order=1)
+
+    def fy(v):
+        zy = (v["a_sp"] / (v["gamma_sp"] * (1 + v["beta_ratio_sp"]))) ** (1 / v["n_sp"])
+        return v["c1_sp"] * v["alpha_sp"] * zy / (v["c0_sp"] + v["c1_sp"])
+
+    def c_post(v):
+        return v["c1_sp"] * v["c0_sp"] / (v["c0_sp"] + v["c1_sp"])
+
+    for g, gb in zip(sp.groups, bw.groups):
+        tv = law.values_at(g.value, base)
+        assert fy(g.result.values) == pytest.approx(fy(tv), rel=0.02)
+        assert c_post(g.result.values) == pytest.approx(c_post(tv), rel=0.05)
+        assert g.nrmse < 0.03 and g.nrmse < 0.5 * gb.nrmse, (g.value, g.nrmse, gb.nrmse)

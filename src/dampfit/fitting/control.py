@@ -112,12 +112,12 @@ def bingham_start(tests: list[Test]) -> dict[str, float]:
 
 
 def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, float]:
-    """Starting values for the Bingham or Bouc-Wen parameters from the group's data.
+    """Starting values for the Bingham, Bouc-Wen or Spencer parameters from the group's data.
 
     Parameters
     ----------
     model : DamperModel
-        The model whose parameters are started (``bingham`` or ``bouc_wen``).
+        The model whose parameters are started (``bingham``, ``bouc_wen`` or ``spencer``).
     tests : list of Test
         The group's tests; for Bouc-Wen their nominal amplitudes [m] set the yield displacement.
     """
@@ -131,6 +131,21 @@ def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, floa
         zy = max(0.03 * amp, 1e-5)
         out.update({"alpha_bw": 0.02, "beta_bw": 0.75 / zy, "gamma_ratio_bw": 1.0 / 3.0,
                     "k_bw": b["f_c"] / zy / 0.98})
+    if "alpha_sp" in names:
+        # Spencer: the same yield displacement (n = 2, beta = gamma: z_y^2 = A / (2 gamma)),
+        # c1 ten times c0 (the post-yield slope c0 c1 / (c0 + c1) and the yield force
+        # alpha z_y c1 / (c0 + c1) those of the Bingham start), k0 a tenth of the secant
+        # stiffness f_c / amplitude
+        amp = min(t.nominal.amplitude for t in tests if t.nominal is not None)
+        zy = max(0.03 * amp, 1e-5)
+        pr = model.params
+        A = pr["a_sp"].value if "a_sp" in names else 300.0
+        n = pr["n_sp"].value if "n_sp" in names else 2.0
+        c0 = 1.1 * b["c0"]
+        out = {k: v for k, v in out.items() if k != "c0"}
+        out.update({"c0_sp": c0, "c1_sp": 10.0 * c0, "alpha_sp": 1.1 * b["f_c"] / zy,
+                    "k0_sp": 0.1 * b["f_c"] / amp, "gamma_sp": A / (2.0 * zy ** n),
+                    "beta_ratio_sp": 1.0})
     return out
 
 

@@ -102,6 +102,10 @@ register_model("bingham", [("linear", {"c": "c0"}, {"c": 2e3}), ("friction", {},
 register_model("bouc_wen", [("linear", {"c": "c0"}, {"c": 2e3}), "bouc_wen"],
                "Bouc-Wen model (standard form): F = alpha k x + (1 - alpha) k z + c0 x', "
                "z' = A x' - beta |x'| |z|^(n-1) z - gamma x' |z|^n")
+register_model("spencer", ["spencer", ("parallel_stiffness", {"k_c": "k1"}, {"k_c": 500.0})],
+               "Spencer's modified Bouc-Wen MR damper: F = c1 y' + k1 x, (c0 + c1) y' = "
+               "alpha z + c0 x' + k0 (x - y), z' = -gamma |w'| z |z|^(n-1) - beta w' |z|^n "
+               "+ A w', w = x - y")
 register_model("active_yaw", ["series_stiffness", "bilinear", "actuator"],
                "active yaw damper (seed 004's ADD): Maxwell damper + a commanded force "
                "F_a, tau_act F_a' = clip(F_cmd, +-f_max) - F_a, 0 beyond +-stroke_limit")

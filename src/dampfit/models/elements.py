@@ -710,6 +710,8 @@ class BoucWen(Element):
         if not spec.rigid:
             raise ModelError("bouc_wen needs a rigid model (no series stiffness): its z is "
                              "driven by the rod's travel; use bingham or dashpot-type models")
+        if spec.p[K.P_SP] > 0:
+            raise ModelError("spencer carries its own Bouc-Wen element: not with bouc_wen")
         spec.p[K.P_BW] = 1.0
         spec.p[K.P_BWK] = g("k_bw")
         spec.p[K.P_BWAL] = g("alpha_bw")
@@ -717,6 +719,88 @@ class BoucWen(Element):
         spec.p[K.P_BWB] = g("beta_bw")
         spec.p[K.P_BWG] = g("gamma_ratio_bw")  # the kernel takes gamma = ratio * beta
         spec.p[K.P_BWN] = g("n_bw")
+
+
+@register_element
+class Spencer(Element):
+    r"""Spencer's modified Bouc-Wen model of an MR damper (Spencer, Dyke, Sain and Carlson,
+    J. Eng. Mech. 123(3), 1997): a Bouc-Wen element, a dashpot c0 and a spring k0 in parallel
+    between the rod x and an internal point y, a dashpot c1 from y to ground:
+
+    .. math:: F = c_1 \dot y \; (+ k_1 x), \qquad
+              \dot y = \frac{\alpha z + c_0 \dot x + k_0 (x - y)}{c_0 + c_1}, \qquad
+              \dot z = -\gamma |\dot w| z |z|^{n-1} - \beta \dot w |z|^n + A \dot w,
+              \quad w = x - y
+
+    x [m] the rod, y [m] the internal displacement, z [m] the hysteretic variable, alpha [N/m],
+    c0 [N s/m] (the damping at large velocities), k0 [N/m] (the stiffness at large
+    velocities), c1 [N s/m] (the dashpot that rolls the force off at low velocities after a
+    reversal), A [-], gamma and beta [1/m^n], n [-]; the accumulator stiffness k1 [N/m] is the
+    model's parallel stiffness (its preload k1 x0 the load-cell offset).  Equivalently
+    F = alpha z + c0 w' + k0 w with w' = (c1 x' - alpha z - k0 w) / (c0 + c1).  z is a function
+    of the path of w (rate-independent, as in :class:`BoucWen`): bounded and the loop
+    dissipative for gamma >= |beta|, so beta is given as the ratio ``beta_ratio_sp`` =
+    beta / gamma in [-0.99, 1].  Yield force about alpha z_y with z_y = (A / (gamma +
+    beta))^(1/n); post-yield damping about c0 (c1 >> c0 and k0 small over a cycle).  A and
+    alpha trade through the scaling of z, so A is fixed by default.  In the paper alpha, c0 and
+    c1 are affine in a filtered input u; here one parameter set is one operating point, and
+    the laws against the input are those of :mod:`dampfit.models.control`
+    (``dampfit fit --by-control --order 1``).  Integrated in w by TR-BDF2 over sub-steps of at
+    most ``kernel.SP_H`` (each stage a safeguarded Newton on one bounded monotone equation:
+    stable however stiff the pre-yield branch, (alpha A + k0) / (c0 + c1)).  It is the model's
+    dashpot law (no other law beside it); rigid models only."""
+
+    name = "spencer"
+    role = "law"
+    doc = ("Spencer's modified Bouc-Wen MR damper: F = c1 y', (c0 + c1) y' = alpha z + c0 x' "
+           "+ k0 (x - y), z' Bouc-Wen in x - y")
+    params = (
+        Param("alpha_sp", "N/m", 5e4, 0.0, 1e10, doc="Bouc-Wen stiffness on z (yield force "
+              "~ alpha z_y)"),
+        Param("c0_sp", "N s/m", 2e3, 1.0, 1e8, doc="viscous damping at large velocities"),
+        Param("k0_sp", "N/m", 5e3, 0.0, 1e9, doc="stiffness at large velocities"),
+        Param("c1_sp", "N s/m", 3e4, 1.0, 1e9, doc="dashpot of the roll-off at low velocities"),
+        Param("a_sp", "-", 300.0, 1e-3, 1e5, vary=False, doc="Bouc-Wen A (scales z; fixed)"),
+        Param("gamma_sp", "1/m^n", 3.6e6, 1.0, 1e14, doc="Bouc-Wen gamma, the |w'| term"),
+        Param("beta_ratio_sp", "-", 1.0, -0.99, 1.0,
+              doc="Bouc-Wen beta / gamma (beta = beta_ratio_sp gamma, |beta| <= gamma)"),
+        Param("n_sp", "-", 2.0, 1.0, 4.0, vary=False, doc="Bouc-Wen exponent"),
+    )
+
+    def apply(self, spec, g):
+        """Switch Spencer's model on: alpha_sp [N/m], c0_sp, c1_sp [N s/m], k0_sp [N/m], a_sp,
+        gamma_sp [1/m^n], beta_ratio_sp and n_sp [-]; the model's law is this element (the
+        kernel's law table a zero force: the force is c1 y').
+
+        Raises
+        ------
+        ModelError
+            If the model has a series stiffness, another law or a Bouc-Wen element.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
+        if not spec.rigid:
+            raise ModelError("spencer needs a rigid model (no series stiffness): its internal "
+                             "displacement is driven by the rod")
+        if spec.p[K.P_BW] > 0:
+            raise ModelError("spencer carries its own Bouc-Wen element: not with bouc_wen")
+        # the law table: a zero force (the dashpots are the element's own)
+        zero = np.array([2.0, -1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        _set_law(spec, K.LAW_PWL, zero, g("c0_sp"))
+        spec.p[K.P_SP] = 1.0
+        spec.p[K.P_SPAL] = g("alpha_sp")
+        spec.p[K.P_SPC0] = g("c0_sp")
+        spec.p[K.P_SPK0] = g("k0_sp")
+        spec.p[K.P_SPC1] = g("c1_sp")
+        spec.p[K.P_SPA] = g("a_sp")
+        spec.p[K.P_SPG] = g("gamma_sp")
+        spec.p[K.P_SPBR] = g("beta_ratio_sp")
+        spec.p[K.P_SPN] = g("n_sp")
 
 
 @register_element

@@ -46,6 +46,11 @@ Integration: three schemes, chosen by the compiled model (see :func:`advance`).
 - Rigid models (no series spring: dashpot, bingham, bouc_wen): the piston follows x exactly
   and F = f_v(dx/dt) + f_p(x), with dx/dt from a second-order backward difference on the
   (possibly non-uniform) sample grid (causal, so the co-simulation step equals the batch run).
+- Spencer's MR model (spencer, rigid): the internal point y (kept in the state's x_d) and z,
+  w = x - y, w' = (c1 x' - alpha z - k0 w) / (c0 + c1), z' = phi(z, sign w') w', F = c1 y' =
+  c1 (x' - w'); TR-BDF2 in time over sub-steps of at most SP_H, the rod speed the quadratic
+  through the last three samples; each stage one bounded monotone equation in w
+  (:func:`sp_stage`), so the cost does not depend on how stiff the pre-yield branch is.
 
 Valve and thermal states are held over a sub-step (they evolve on time scales of 10 ms to
 minutes): predicted at its start, corrected at its end, and the sub-step solved once more with
@@ -96,7 +101,7 @@ from dampfit.models.layout import (  # noqa: F401  (the layout is part of the ke
     REC_SF, REC_SP, REC_T,
     REC_VD, REC_XD, S_DIR, S_DV, S_EE, S_EL, S_F, S_G, S_N, S_Q, S_SF, S_SP, S_T, S_TEMP,
     S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV, S_CL, S_Z, REC_Z, P_BW, P_BWK, P_BWAL, P_BWA,
-    P_BWB, P_BWG, P_BWN)
+    P_BWB, P_BWG, P_BWN, P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN)
 
 
 def dependency_key() -> str:
@@ -117,7 +122,7 @@ def dependency_key() -> str:
 # friction table and the layout's indices as constants: a change there, with this file as it
 # was, would load the code compiled for the old ones (a checkout, or an upgrade that leaves
 # __pycache__ behind).  This key is part of the text: change it with them.
-DEPENDENCY_KEY = "ea32e216ca31e4a0"
+DEPENDENCY_KEY = "d5216f632850257e"
 if dependency_key() != DEPENDENCY_KEY:  # a developer's slip, caught before any compiled code
     raise ImportError(
         f"dampfit.models.kernel: DEPENDENCY_KEY is {DEPENDENCY_KEY!r} but the friction table "
@@ -725,7 +730,7 @@ def ptuple(p):
     return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
             p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35], p[36],
-            p[37])
+            p[37], p[38], p[39], p[40], p[41], p[42], p[43], p[44], p[45], p[46])
 
 
 @njit(cache=True, error_model="numpy")
@@ -845,6 +850,94 @@ def bw_advance(z, dx, A, beta, gamma, n):
         zg = bw_stage(z + 0.5 * g * hx * ph0, 0.5 * g * hx, s, A, beta, gamma, n, z + g * hx * ph0)
         z = bw_stage(w1 * zg - w0 * z, wb * hx, s, A, beta, gamma, n, zg)
     return z
+
+
+# ---- Spencer's modified Bouc-Wen MR damper ---------------------------------------------------
+# largest internal sub-step [s] of its TR-BDF2 scheme (set by the time, never by the stiffness)
+SP_H = 2.5e-3
+
+
+@njit(cache=True, error_model="numpy")
+def sp_stage(aw, az, q, c1xd, al, k0, dd, A, beta, gamma, n):
+    """One implicit stage of Spencer's model in w = x - y: the root of
+    R(w) = (w - aw) / q - (c1 x' - al z(w) - k0 w) / (c0 + c1), z(w) = az + (w - aw) phi(z)
+    (the hysteretic variable over the stage's travel w - aw, solved by :func:`bw_stage`).
+    R is increasing but for the z term, which is bounded by max(|az|, z_y): the root lies
+    between the two lines that bound R, and a safeguarded Newton finds it whatever the
+    stiffness (alpha A + k0) / (c0 + c1).  Returns (w, z)."""
+    zy = (A / (beta + gamma)) ** (1.0 / n)
+    zb = max(abs(az), zy)
+    slope = 1.0 / q + k0 / dd
+    base = aw / q + c1xd / dd
+    lo = (base - al * zb / dd) / slope
+    hi = (base + al * zb / dd) / slope
+    w = aw + q * (c1xd - al * az - k0 * aw) / dd / (1.0 + q * k0 / dd)
+    if not (lo <= w <= hi):
+        w = 0.5 * (lo + hi)
+    z = az
+    for _ in range(100):
+        b = w - aw
+        s = 1.0 if b >= 0.0 else -1.0
+        z = bw_stage(az, b, s, A, beta, gamma, n, z)
+        r = b / q - (c1xd - al * z - k0 * w) / dd
+        if r == 0.0:
+            return w, z
+        if r > 0.0:
+            hi = w
+        else:
+            lo = w
+        ph, dph = bw_phi(z, s, A, beta, gamma, n)
+        den = 1.0 - b * dph
+        if den < 1.0:
+            den = 1.0
+        dr = slope + al / dd * ph / den
+        wn = w - r / dr if dr > 0.0 else 0.5 * (lo + hi)
+        # converged (a step within rounding of w: it may not leave w at all) before the
+        # bracket is asked, or a last step below the ulp would be taken for one outside it
+        tol = 1e-14 * (abs(w) + abs(aw)) + 1e-300
+        if abs(wn - w) <= tol or hi - lo <= tol:
+            b = wn - aw
+            z = bw_stage(az, b, 1.0 if b >= 0.0 else -1.0, A, beta, gamma, n, z)
+            return wn, z
+        if not (lo < wn < hi):
+            wn = 0.5 * (lo + hi)
+        w = wn
+    return w, z
+
+
+@njit(cache=True, error_model="numpy")
+def sp_advance(p, w, z, dt, U0, U1, hinv):
+    """Spencer's internal state (w = x - y, z) over a sample interval of length dt [s] in
+    which the rod speed moves linearly, x'(tau) = U0 + U1 tau: TR-BDF2 in time over
+    ceil(dt hinv) equal sub-steps (L-stable, second order; each stage :func:`sp_stage`).
+    Returns (w, z, w') at the interval's end."""
+    al = p[P_SPAL]
+    k0 = p[P_SPK0]
+    c1 = p[P_SPC1]
+    dd = p[P_SPC0] + c1
+    A = p[P_SPA]
+    gam = p[P_SPG]            # the kernel's beta: the |w'| term (dissipative for >= |beta|)
+    bet = p[P_SPBR] * gam     # the kernel's gamma: the w' term
+    n = p[P_SPN]
+    nsub, h = _substeps(dt, hinv, 0.0, 0.0)
+    g = _TRG
+    w1c = 1.0 / (g * (2.0 - g))
+    w0c = (1.0 - g) * (1.0 - g) / (g * (2.0 - g))
+    wb = (1.0 - g) / (2.0 - g)
+    gd = 0.0
+    for i in range(nsub):
+        ts = h * i
+        g0 = (c1 * (U0 + U1 * ts) - al * z - k0 * w) / dd
+        ph0 = bw_phi(z, 1.0 if g0 >= 0.0 else -1.0, A, gam, bet, n)[0]
+        q = 0.5 * g * h
+        wg, zg = sp_stage(w + q * g0, z + q * ph0 * g0, q, c1 * (U0 + U1 * (ts + g * h)), al,
+                          k0, dd, A, gam, bet, n)
+        aw = w1c * wg - w0c * w
+        az = w1c * zg - w0c * z
+        q = wb * h
+        w, z = sp_stage(aw, az, q, c1 * (U0 + U1 * (ts + h)), al, k0, dd, A, gam, bet, n)
+        gd = (w - aw) / q
+    return w, z, gd
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1139,6 +1232,17 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
         if p[P_BW] > 0.0:
             z = bw_advance(z, x1 - x0, p[P_BWA], p[P_BWB], p[P_BWG] * p[P_BWB], p[P_BWN])
             force += bw_force(p, x1, z)
+        if p[P_SP] > 0.0:
+            # the rod speed over the interval: the quadratic through this and the last two
+            # samples (its end value is v, the backward difference above)
+            s2 = (x1 - x0) / h
+            U1 = 2.0 * (s2 - (x0 - xprev) / (t0 - tprev)) / (h + t0 - tprev) if n >= 1.0 \
+                else 0.0
+            U0 = s2 - 0.5 * U1 * h
+            w, z, gw = sp_advance(p, x0 - st[S_XD], z, h, U0, U1, p[P_HINV])
+            xd = x1 - w                   # y, the internal displacement
+            vd = (U0 + U1 * h) - gw       # y'
+            force += p[P_SPC1] * vd       # F = c1 y' (+ k1 x, the parallel stiffness)
     elif m == 0.0:
         # the input over the interval: the quadratic through this and the last two samples
         # (causal; linear on the first step), so that a stiff damper sees the velocity at the

@@ -22,7 +22,11 @@ P_DXINV = 36
 # FSD_SETTLED of its target, no event in the interval); 0 = none of its own (the default:
 # the exact scheme needs none); P_HINV everywhere: the old fixed sub-step (for checks)
 P_HSET = 37
-NP = 38
+# Spencer's modified Bouc-Wen MR damper (spencer, rigid models only): 1 when present, alpha
+# [N/m], c0 [N s/m], k0 [N/m], c1 [N s/m], A [-], gamma [1/m^n] (the |w'| term), beta / gamma
+# [-] (the w' term), the exponent n; the internal displacement y is kept in S_XD, z in S_Z
+P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN = range(38, 47)
+NP = 47
 
 LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 

@@ -42,7 +42,8 @@ def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
     """The dissipative force [N] at piston velocities v [m/s] with the valves closed and at the
     reference temperature: the dashpot law plus the dry friction, exactly as the kernel has
     them (law table, friction sigmoid or ramp, a level per direction); a Bouc-Wen element adds
-    its yield force (its level in a long stroke through mid-position)."""
+    its yield force (its level in a long stroke through mid-position), Spencer's MR model its
+    force over a stroke, c1 (c0 v + alpha z_y sign v) / (c0 + c1)."""
     from dampfit.models.laws import coulomb_friction
 
     v = np.asarray(v, dtype=float)
@@ -53,6 +54,12 @@ def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
         f = f + coulomb_friction(v, p[K.P_FC], p[K.P_VEPS], p[K.P_FCC], p[K.P_FRAMP] > 0)
     if p[K.P_BW] > 0:
         f = f + np.sign(v) * bouc_wen_yield_force(spec)
+    if p[K.P_SP] > 0:
+        # Spencer's model over a stroke (k0 w small against the rest: k0 lets the force relax
+        # to c1 v only over (c0 + c1) / k0, seconds): z at z_y, (c0 + c1) y' = alpha z_y + c0 v
+        zy = (p[K.P_SPA] / (p[K.P_SPG] * (1.0 + p[K.P_SPBR]))) ** (1.0 / p[K.P_SPN])
+        c0, c1 = p[K.P_SPC0], p[K.P_SPC1]
+        f = f + c1 * (c0 * v + np.sign(v) * p[K.P_SPAL] * zy) / (c0 + c1)
     return f
 
 
@@ -80,11 +87,14 @@ def internal_step(spec: KernelSpec, accuracy: float = 1.0) -> float:
     seconds to minutes).  The position valve is resolved in stroke, not in time
     (:func:`internal_stroke`).  With an internal mass the implicit
     trapezoidal rule resolves the mass-spring period (1/20 of 2 pi sqrt(m / k)) and the time
-    constant c_min / k (and the valve lag as above).
+    constant c_min / k (and the valve lag as above).  Rigid models: none, but Spencer's MR
+    model (:data:`dampfit.models.kernel.SP_H`, 1 ms: its L-stable scheme needs no step set by
+    its stiffness).
     ``accuracy = 0.5`` halves the step.
     """
     if spec.rigid:
-        return math.inf
+        # Spencer's MR model: its TR-BDF2 sub-step, a fixed time (never the stiffness)
+        return accuracy * K.SP_H if spec.p[K.P_SP] > 0 else math.inf
     p = spec.p
     if p[K.P_MASS] == 0.0:
         h = H_EXACT

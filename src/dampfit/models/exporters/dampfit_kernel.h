@@ -14,7 +14,8 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_POS, P_XH, P_POSR, P_XW,
        P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB,
        P_HINV, P_RIGID, P_FCC, P_FRAMP, P_TAUL,
-       P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, P_HSET, NP };
+       P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, P_HSET,
+       P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
        S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, NS };
@@ -676,6 +677,66 @@ static int df_valves_corrected(const double *p, int fsd, int pos, double h, doub
     return redo;
 }
 
+/* kernel.sp_stage: one implicit stage of Spencer's model in w = x - y (safeguarded Newton
+ * between the two lines that bound the residual) */
+static void df_sp_stage(double aw, double az, double q, double c1xd, double al, double k0,
+                        double dd, double A, double beta, double gamma, double n,
+                        double *wout, double *zout) {
+    double zy = pow(A / (beta + gamma), 1.0 / n), zb = fmax(fabs(az), zy);
+    double slope = 1.0 / q + k0 / dd, base = aw / q + c1xd / dd;
+    double lo = (base - al * zb / dd) / slope, hi = (base + al * zb / dd) / slope;
+    double w = aw + q * (c1xd - al * az - k0 * aw) / dd / (1.0 + q * k0 / dd), z = az;
+    if (!(lo <= w && w <= hi)) w = 0.5 * (lo + hi);
+    for (int it = 0; it < 100; ++it) {
+        double b = w - aw, s = b >= 0.0 ? 1.0 : -1.0;
+        z = df_bw_stage(az, b, s, A, beta, gamma, n, z);
+        double r = b / q - (c1xd - al * z - k0 * w) / dd;
+        if (r == 0.0) { *wout = w; *zout = z; return; }
+        if (r > 0.0) hi = w; else lo = w;
+        double ph, dph;
+        df_bw_phi(z, s, A, beta, gamma, n, &ph, &dph);
+        double den = 1.0 - b * dph;
+        if (den < 1.0) den = 1.0;
+        double dr = slope + al / dd * ph / den;
+        double wn = dr > 0.0 ? w - r / dr : 0.5 * (lo + hi);
+        double tol = 1e-14 * (fabs(w) + fabs(aw)) + 1e-300;
+        if (fabs(wn - w) <= tol || hi - lo <= tol) {
+            b = wn - aw;
+            *zout = df_bw_stage(az, b, b >= 0.0 ? 1.0 : -1.0, A, beta, gamma, n, z);
+            *wout = wn;
+            return;
+        }
+        if (!(lo < wn && wn < hi)) wn = 0.5 * (lo + hi);
+        w = wn;
+    }
+    *wout = w; *zout = z;
+}
+
+/* kernel.sp_advance: (w, z) over a sample interval with x'(tau) = U0 + U1 tau, TR-BDF2 over
+ * ceil(dt hinv) sub-steps; returns w' at its end */
+static double df_sp_advance(const double *p, double *w, double *z, double dt, double U0,
+                            double U1, double hinv) {
+    double al = p[P_SPAL], k0 = p[P_SPK0], c1 = p[P_SPC1], dd = p[P_SPC0] + c1;
+    double A = p[P_SPA], gam = p[P_SPG], bet = p[P_SPBR] * gam, n = p[P_SPN];
+    double h, g = 2.0 - sqrt(2.0);
+    int nsub = df_substeps(dt, hinv, 0.0, 0.0, &h);
+    double w1c = 1.0 / (g * (2.0 - g)), w0c = (1.0 - g) * (1.0 - g) / (g * (2.0 - g));
+    double wb = (1.0 - g) / (2.0 - g), gd = 0.0;
+    for (int i = 0; i < nsub; ++i) {
+        double ts = h * i, ph0, dph0, wg, zg;
+        double g0 = (c1 * (U0 + U1 * ts) - al * *z - k0 * *w) / dd;
+        df_bw_phi(*z, g0 >= 0.0 ? 1.0 : -1.0, A, gam, bet, n, &ph0, &dph0);
+        double q = 0.5 * g * h;
+        df_sp_stage(*w + q * g0, *z + q * ph0 * g0, q, c1 * (U0 + U1 * (ts + g * h)), al, k0,
+                    dd, A, gam, bet, n, &wg, &zg);
+        double aw = w1c * wg - w0c * *w, az = w1c * zg - w0c * *z;
+        q = wb * h;
+        df_sp_stage(aw, az, q, c1 * (U0 + U1 * (ts + h)), al, k0, dd, A, gam, bet, n, w, z);
+        gd = (*w - aw) / q;
+    }
+    return gd;
+}
+
 /* Advance from the state's time to t1 with the input moving linearly to x1 (and the
  * temperature input to tin1); returns the force at t1 and updates st in place. */
 static double df_advance(double *st, const double *p, const double *lp, double t1, double x1,
@@ -711,6 +772,16 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         if (p[P_BW] > 0.0) {
             z = df_bw_advance(z, x1 - x0, p[P_BWA], p[P_BWB], p[P_BWG] * p[P_BWB], p[P_BWN]);
             force += df_bw_force(p, x1, z);
+        }
+        if (p[P_SP] > 0.0) {  /* Spencer: y kept in S_XD, z in S_Z */
+            double s2 = (x1 - x0) / h;
+            double U1 = n >= 1.0 ? 2.0 * (s2 - (x0 - xprev) / (t0 - tprev)) / (h + t0 - tprev)
+                                 : 0.0;
+            double U0 = s2 - 0.5 * U1 * h, w = x0 - st[S_XD];
+            double gw = df_sp_advance(p, &w, &z, h, U0, U1, p[P_HINV]);
+            xd = x1 - w;
+            vd = (U0 + U1 * h) - gw;
+            force += p[P_SPC1] * vd;
         }
     } else if (m == 0.0) {
         double s2 = (x1 - x0) / dt, U1 = 0.0;

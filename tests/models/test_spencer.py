@@ -1,0 +1,195 @@
+"""Spencer's modified Bouc-Wen MR damper (models.elements.Spencer, kernel.sp_advance): an
+analytical result (without its Bouc-Wen element the model is linear: two dashpots and a
+spring, a closed-form complex stiffness), an independent scipy Radau integration in time,
+convergence on halving the sample step and on halving the internal step, a pre-yield branch
+a hundred times stiffer integrated at the same cost and as accurately, dissipation of the
+loop, the stepper, the C port in the FMU, the Modelica text and the refusals."""
+import math
+import shutil
+import time
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from dampfit import models
+from dampfit.models.card import Card
+from dampfit.models.exporters import export
+from dampfit.models.params import ModelError
+
+# an MR damper of about 500 N: yield ~ alpha z_y = 6e4 N/m x 6.5 mm = 390 N
+MR = {"alpha_sp": 6e4, "c0_sp": 2.5e3, "k0_sp": 4e3, "c1_sp": 3e4, "a_sp": 300.0,
+      "gamma_sp": 3.6e6, "beta_ratio_sp": 1.0, "n_sp": 2.0, "k1": 500.0}
+
+
+def radau_force(p, t, X=0.01, f=1.0):
+    """F = c1 y' + k1 x for x = X sin(2 pi f t), (y, z) by solve_ivp (Radau, tight)."""
+    om = 2 * np.pi * f
+    al, c0, k0, c1 = p["alpha_sp"], p["c0_sp"], p["k0_sp"], p["c1_sp"]
+    A, g, n = p["a_sp"], p["gamma_sp"], p["n_sp"]
+    b = p["beta_ratio_sp"] * g
+
+    def rhs(tt, s):
+        y, z = s
+        x, v = X * np.sin(om * tt), X * om * np.cos(om * tt)
+        yd = (al * z + c0 * v + k0 * (x - y)) / (c0 + c1)
+        wd = v - yd
+        return [yd, -g * abs(wd) * z * abs(z) ** (n - 1) - b * wd * abs(z) ** n + A * wd]
+
+    sol = solve_ivp(rhs, (0, t[-1]), [0.0, 0.0], method="Radau", dense_output=True,
+                    rtol=1e-11, atol=1e-14, max_step=1e-3)
+    y, z = sol.sol(t)
+    x, v = X * np.sin(om * t), X * om * np.cos(om * t)
+    return c1 * (al * z + c0 * v + k0 * (x - y)) / (c0 + c1) + p["k1"] * x
+
+
+def drive(fs, seconds=3.0, X=0.01, f=1.0):
+    t = np.arange(0, seconds + 0.5 / fs, 1.0 / fs)
+    return t, X * np.sin(2 * np.pi * f * t)
+
+
+def err(F, ref, t):
+    m = t > 1.0
+    return float(np.sqrt(np.mean((F[m] - ref[m]) ** 2)) / np.sqrt(np.mean(ref[m] ** 2)))
+
+
+def test_without_its_bouc_wen_element_it_is_the_linear_closed_form():
+    """alpha = 0: F = k1 x + c1 y' with (c0 + c1) y' = c0 x' + k0 (x - y), a linear system of
+    complex stiffness K*(w) = k1 + i w c1 (k0 + i w c0) / (k0 + i w (c0 + c1))."""
+    p = {**MR, "alpha_sp": 0.0}
+    f, X = 2.0, 0.004
+    t, x = drive(2000.0, seconds=8.0, X=X, f=f)
+    F = models.simulate("spencer", p, t, x)
+    om = 2 * np.pi * f
+    c0, c1, k0 = p["c0_sp"], p["c1_sp"], p["k0_sp"]
+    K = p["k1"] + 1j * om * c1 * (k0 + 1j * om * c0) / (k0 + 1j * om * (c0 + c1))
+    # the steady response (the transient decays with (c0 + c1) / k0 = 8.1 s: fitted out)
+    m = t > 4.0
+    tau = (c0 + c1) / k0
+    basis = np.column_stack([np.sin(om * t), np.cos(om * t), np.exp(-t / tau)])[m]
+    (a, b, _), *_ = np.linalg.lstsq(basis, F[m], rcond=None)
+    assert a == pytest.approx(X * K.real, rel=1e-4)
+    assert b == pytest.approx(X * K.imag, rel=1e-4)
+
+
+@pytest.mark.parametrize("n", [1.0, 2.0])
+def test_matches_radau_and_converges_on_halving_the_step(n):
+    p = dict(MR, n_sp=n, gamma_sp=MR["gamma_sp"] if n == 2 else 2.3e4)
+    # the sample step and the internal step (kernel.SP_H, 2.5 ms at accuracy 1) halved together
+    runs = [(drive(fs), acc) for fs, acc in ((100.0, 1.0), (200.0, 0.5), (400.0, 0.25))]
+    refs = [radau_force(p, t) for (t, _), _ in runs]
+    errs = [err(models.simulate("spencer", p, t, x, accuracy=acc), ref, t)
+            for ((t, x), acc), ref in zip(runs, refs)]
+    assert errs[0] < 5e-4 and errs[-1] < 5e-5, errs
+    assert errs[0] / errs[1] > 2.5 and errs[1] / errs[2] > 2.5, errs
+    # at the default internal step, whatever the sample rate: within 2e-4 of the force
+    t, x = runs[-1][0]
+    assert err(models.simulate("spencer", p, t, x), refs[-1], t) < 2e-4
+
+
+def test_the_internal_step_does_not_move_the_answer():
+    for fs in (100.0, 1000.0):
+        t, x = drive(fs)
+        F = models.simulate("spencer", MR, t, x)
+        F2 = models.simulate("spencer", MR, t, x, accuracy=0.5)
+        assert float(np.max(np.abs(F2 - F))) < 1e-3 * float(np.max(np.abs(F))), fs
+
+
+def test_a_hundred_times_stiffer_pre_yield_costs_the_same():
+    """alpha x 100 and gamma x 1e4 (z_y / 100: the same yield force alpha z_y, a pre-yield
+    branch (alpha A + k0) / (c0 + c1) a hundred times faster: 5.5e4 1/s against 550): no
+    blow-up, as close to the Radau solution, the same cost."""
+    stiff = {**MR, "alpha_sp": 100 * MR["alpha_sp"], "gamma_sp": 1e4 * MR["gamma_sp"]}
+    t, x = drive(200.0, seconds=30.0)
+    timing = {}
+    for name, p in (("mr", MR), ("stiff", stiff)):
+        models.simulate("spencer", p, t, x)
+        t0 = time.perf_counter()
+        for _ in range(3):
+            F = models.simulate("spencer", p, t, x)
+        timing[name] = (time.perf_counter() - t0) / 3
+        assert np.all(np.isfinite(F))
+        short = t <= 3.0
+        assert err(F[short], radau_force(p, t[short]), t[short]) < 2e-3, name
+    assert timing["stiff"] < 2.0 * timing["mr"] + 5e-3, timing
+
+
+def test_loop_dissipates_for_valid_parameter_sets():
+    rng = np.random.default_rng(11)
+    t, x = drive(400.0, seconds=2.0)
+    m = t >= 1.0
+    for _ in range(20):
+        n = float(rng.choice([1.0, 2.0, 3.0]))
+        p = {"alpha_sp": 10 ** rng.uniform(3, 6), "c0_sp": 10 ** rng.uniform(2, 4),
+             "k0_sp": 10 ** rng.uniform(2, 4), "c1_sp": 10 ** rng.uniform(3, 5),
+             "a_sp": 10 ** rng.uniform(0, 3), "gamma_sp": 10 ** rng.uniform(2, 5) * 100 ** (n - 1),
+             "beta_ratio_sp": rng.uniform(-0.99, 1), "n_sp": n, "k1": 0.0}
+        F = models.simulate("spencer", p, t, x)
+        assert np.all(np.isfinite(F)), p
+        W = float(np.trapezoid(F[m], x[m]))
+        assert W >= -1e-6 * np.ptp(F[m]) * np.ptp(x[m]), (p, W)
+
+
+def test_the_quasi_static_law_is_the_loop_s_mid_stroke_force():
+    """The card's F-v law (yield alpha z_y and post-yield c0 through c1's share) against the
+    simulated force at mid-stroke of a long slow stroke."""
+    from dampfit.models.simulation import quasi_static_force
+
+    spec = models.get_model("spencer").compile(MR)
+    t, x = drive(400.0, seconds=3.0, X=0.02, f=0.5)
+    F = models.simulate("spencer", MR, t, x)
+    v = np.gradient(x, t)
+    mid = (np.abs(x) < 5e-4) & (t > 1.0)
+    qs = quasi_static_force(spec, v[mid]) + MR["k1"] * x[mid]
+    assert np.max(np.abs(F[mid] - qs)) < 0.05 * np.max(np.abs(F))
+
+
+def test_invalid_parameters_and_compositions_are_refused():
+    with pytest.raises(ModelError, match=r"beta_ratio_sp = -1\.5 - is outside"):
+        models.get_model("spencer").compile({"beta_ratio_sp": -1.5})
+    with pytest.raises(ModelError, match="rigid model"):
+        models.get_model("spencer+series_stiffness")
+    with pytest.raises(ModelError, match="own Bouc-Wen"):
+        models.get_model("spencer+bouc_wen").compile({})
+    # Spencer is the model's law: '+linear' replaces it, as it replaces any base law
+    assert [e.name for e in models.get_model("spencer+linear").elements] == [
+        "linear", "parallel_stiffness"]
+
+
+def test_stepper_reproduces_simulate():
+    t, x = drive(500.0, seconds=1.5)
+    F = models.simulate("spencer", MR, t, x)
+    st = models.Stepper("spencer", MR, x0=x[0])
+    G = [st.force] + [st.step(xi, dt) for xi, dt in zip(x[1:], np.diff(t))]
+    np.testing.assert_allclose(G, F, rtol=0, atol=1e-9 * np.abs(F).max())
+    assert abs(st.states()["hysteretic"]) > 0
+
+
+def test_modelica_text_has_the_equations(tmp_path):
+    from tests.models.test_exporters import modelica_ok
+
+    card = Card.from_values("spencer", MR, characterise=False)
+    text = export(card, "modelica", tmp_path / "Spencer.mo").read_text()
+    assert modelica_ok(text) == "Spencer"
+    assert "sp_wd = (sp_c1 * v_d - sp_alpha * sp_z - sp_k0 * sp_w) / (sp_c0 + sp_c1);" in text
+    assert "f = f_damp + k_parallel * x + f_parallel + sp_c1 * (v_d - sp_wd);" in text
+    assert 'parameter Real sp_gamma(unit = "") = 3600000' in text
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no gcc on this machine")
+def test_fmu_of_a_spencer_card_matches_simulate(tmp_path):
+    from fmpy.validation import validate_fmu
+
+    from tests.models.test_exporters import run_fmu_lowlevel
+
+    card = Card.from_values("spencer", MR, characterise=False)
+    p = export(card, "fmu", tmp_path / "spencer.fmu")
+    assert validate_fmu(str(p)) == []
+    t, x = drive(500.0, seconds=2.0)
+    model, values = card.build()
+    ref = models.simulate(model, values, t, x)
+    got = run_fmu_lowlevel(p, t, x)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+    ref2 = models.simulate(model, {**values, "alpha_sp": 9e4}, t, x)
+    got2 = run_fmu_lowlevel(p, t, x, start={"alpha_sp": 9e4})
+    assert math.isclose(float(np.abs(got2 - ref2).max()), 0.0, abs_tol=1e-9 * np.abs(ref2).max())
