@@ -95,7 +95,8 @@ def test_dry_friction_device_with_play_is_named():
     fp = d["final_params"]
     assert fp["f_c"]["value"] == pytest.approx(truth["f_c"], rel=0.10)
     assert fp["play"]["value"] == pytest.approx(truth["play"], rel=0.10)
-    assert d["device"].startswith("not a hydraulic damper") and "no viscous law" in d["device"]
+    said = d["device"]["summary"]
+    assert said.startswith("not a hydraulic damper") and "no viscous law" in said
     assert d["final_metrics"]["holdout_nrmse"] < 0.02
     assert el < LIMIT_S
 
@@ -139,7 +140,7 @@ def test_an_elastic_element_is_said_and_fitted_as_a_spring():
     camp = condition_records([RawRecord("spring", t, {"displacement": x, "force": force})])
     assert len(camp.tests) == 3
     d, el = _diagnose(camp)
-    assert d["device"].startswith("not a damper: an elastic element")
+    assert d["device"]["summary"].startswith("not a damper: an elastic element")
     assert d["findings"] == [] and "elastic element" in d["stopped"]
     assert d["final_model"] == "dashpot+linear+gas_spring"
     assert d["final_params"]["k_gas"]["value"] == pytest.approx(2.5e6, rel=0.01)

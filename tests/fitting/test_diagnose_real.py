@@ -52,7 +52,7 @@ def test_gas_force_grows_with_the_pressure_in_the_names(real_data):
     # the base law's 30 N step at v = 0 is the seal friction, found as such (tens of newtons)
     fr = [f for f in d["findings"] if f["effect"] == "friction"]
     assert fr and 10.0 < fr[0]["params"]["f_c"]["value"] < 40.0
-    assert "beside a viscous law" in d["device"]
+    assert "beside a viscous law" in d["device"]["summary"]
 
 
 def test_single_file_static_force_is_not_split(real_data):
@@ -154,11 +154,12 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
         effects = [f["effect"] for f in d["findings"]]
         assert effects[0] == "friction", effects
         assert any("law_step" in w for w in d["wrong"])
-        if d["device"].startswith("not a hydraulic damper") and "no viscous law" in d["device"]:
+        said = d["device"]["summary"]
+        if said.startswith("not a hydraulic damper") and "no viscous law" in said:
             named_device.append(tension)
         if tension in (20, 35, 80):  # as strict as before at the tensions it always covered
             assert "backlash" in effects[:3], (tension, effects)
-            assert tension in named_device, (tension, d["device"])
+            assert tension in named_device, (tension, d["device"]["summary"])
         if "backlash" in effects[:3]:
             # free play of 1-2.5 mm either side (the loops show a zero-force plateau of 3-4 mm)
             assert 1.0e-3 < d["final_params"]["play"]["value"] < 2.5e-3
@@ -198,7 +199,7 @@ def test_friction_damper_rebound_and_compression_levels(real_data):
     assert p["f_c_rebound"]["value"] == pytest.approx(10.8e3, rel=0.08)
     assert p["f_c_compression"]["value"] == pytest.approx(8.8e3, rel=0.08)
     assert p["offset[1Hz35lbtension]"]["value"] == pytest.approx(-470.0, abs=200.0)
-    assert "in rebound" in d["device"] and "in compression" in d["device"]
+    assert "in rebound" in d["device"]["summary"] and "in compression" in d["device"]["summary"]
 
 
 @pytest.mark.slow

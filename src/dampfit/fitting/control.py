@@ -44,6 +44,8 @@ class GroupFit:
     spread: float               # largest within-test standard deviation of the input
     tests: list[str]
     result: FitResult
+    # held-out NRMSE of the group's tests (set by the diagnosis; dimensionless)
+    holdout_nrmse: float | None = None
 
     @property
     def nrmse(self) -> float:
@@ -149,6 +151,79 @@ def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, floa
     return out
 
 
+def spencer_from_bouc_wen(model: models.DamperModel, tests: list[Test],
+                          bw_values: dict | None = None) -> dict[str, float]:
+    """Starting values for Spencer's model that reproduce a Bouc-Wen fit of the same tests:
+    with c1 large the internal point hardly moves and Spencer's model is the standard
+    Bouc-Wen one, alpha z the hysteretic force (1 - alpha_bw) k_bw z_bw, the elastic share
+    alpha_bw k_bw the accumulator stiffness k1, c0 the Bouc-Wen c0; the yield displacement
+    kept (z_y of Spencer's z = A times Bouc-Wen's) at Spencer's exponent, and c1 twenty times
+    the force over the top speed (y moving at a twentieth of the rod).
+
+    Parameters
+    ----------
+    model : DamperModel
+        A model with the spencer element.
+    tests : list of Test
+        The tests (a Bouc-Wen fit of them is made when ``bw_values`` is None).
+    bw_values : dict, optional
+        A Bouc-Wen fit's values.
+
+    Returns
+    -------
+    dict
+    """
+    from dampfit.fitting.identify import SEARCH_FTOL
+
+    if bw_values is None:
+        bw = models.get_model("bouc_wen")
+        bw_values = identify(Campaign(list(tests)), bw, start=start_values(bw, tests),
+                             progress=False, ftol=SEARCH_FTOL).values
+    v = bw_values
+    pr = model.params
+    A = pr["a_sp"].value
+    n = pr["n_sp"].value
+    k, a = v["k_bw"], v["alpha_bw"]
+    zy_bw = (v.get("a_bw", 1.0) / (v["beta_bw"] * (1.0 + v["gamma_ratio_bw"]))) \
+        ** (1.0 / v.get("n_bw", 1.0))
+    zy = A * zy_bw / v.get("a_bw", 1.0)
+    v_top = max(t.nominal.velocity for t in tests if t.nominal is not None)
+    f_top = (1.0 - a) * k * zy_bw + v["c0"] * v_top
+    ratio = 1.0
+    return {"alpha_sp": (1.0 - a) * k * zy_bw / zy, "c0_sp": max(v["c0"], 1.0),
+            "k0_sp": max(0.01 * a * k, 1.0), "c1_sp": 20.0 * f_top / v_top,
+            "gamma_sp": A / (zy ** n * (1.0 + ratio)), "beta_ratio_sp": ratio,
+            "k1": a * k}
+
+
+def fit_from_data(data, model: models.DamperModel, tests: list[Test], **kw) -> FitResult:
+    """``model`` fitted from starting values read off the data (:func:`start_values`); a
+    model with Spencer's element also from a Bouc-Wen fit mapped onto it
+    (:func:`spencer_from_bouc_wen`), the better fit kept (its parameters have several
+    valleys).
+
+    Parameters
+    ----------
+    data : Campaign or Prepared
+        What to fit.
+    model : DamperModel
+    tests : list of Test
+        The tests (for the starting values).
+    **kw
+        Further arguments of :func:`identify`.
+
+    Returns
+    -------
+    FitResult
+    """
+    res = identify(data, model, start=start_values(model, tests), **kw)
+    if "alpha_sp" in model.params.names():
+        res2 = identify(data, model, start=spencer_from_bouc_wen(model, tests), **kw)
+        if res2.metrics["nrmse"] < res.metrics["nrmse"]:
+            res = res2
+    return res
+
+
 def fit_law(u, y, s, order: int) -> ParamLaw:
     """Weighted polynomial fit of y(u) (errors s, None where unknown) of order <= order.
 
@@ -241,6 +316,8 @@ class ControlFit:
             r = g.result
             g_rows.append({"input": g.value, "unit": self.unit, "input_spread": g.spread,
                            "tests": g.tests, "nrmse": g.nrmse, "converged": r.converged,
+                           "holdout_nrmse": g.holdout_nrmse,
+                           "yield_force_n": _yield_force(r),
                            "params": {k: {"value": r.values[k], "stderr": r.stderr.get(k),
                                           "unit": self.model.params[k].unit}
                                       for k in self.varied()},
@@ -420,9 +497,8 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
     fits = []
     for u, tests in groups:
         sub = Campaign(list(tests))
-        start = start_values(m, tests)
-        res = identify(sub, m, points_per_cycle=points_per_cycle, offsets=offsets,
-                       start=start, fixed=fixed, progress=progress, threads=threads)
+        res = fit_from_data(sub, m, tests, points_per_cycle=points_per_cycle, offsets=offsets,
+                            fixed=fixed, progress=progress, threads=threads)
         spread = max(t.control.spread for t in tests)
         fits.append(GroupFit(u, spread, [t.name for t in tests], res))
         for w in res.warnings:
@@ -441,3 +517,15 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
     ctl = ControlLaw(quantity, laws, (min(us), max(us)),
                      note=f"fitted per operating point at {len(us)} {quantity} level(s)")
     return ControlFit(m, quantity, fits, ctl, order if law == "polynomial" else -1, warnings)
+
+
+def _yield_force(res: FitResult) -> float | None:
+    """The fit's yield force [N] (:func:`dampfit.fitting.diagnosis.family.yield_force`), None
+    when it cannot be had."""
+    from dampfit.fitting.diagnosis.family import yield_force
+
+    try:
+        return yield_force(res)
+    except (ValueError, ZeroDivisionError, models.ModelError):
+        return None
+

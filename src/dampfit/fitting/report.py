@@ -392,8 +392,7 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
             ("Named causes not accepted", "<ul>" + "".join(
                 f"<li>{H.esc(r['text'])}</li>" for r in doc.get("rejected", []))
              + "</ul>" if doc.get("rejected") else "<p>none</p>"),
-            ("Device", "<p>" + H.esc(doc.get("device") or "a hydraulic damper (no "
-                                            "dry-friction device signature)") + "</p>"),
+            ("Device", _device_html(doc.get("device") or {})),
             ("Unexplained", "<p>" + H.esc(doc["unexplained"] or "nothing: no structure "
                                                  "left that the residual maps show") + "</p>"),
             ("Scores", H.table([[s["effect"], f"{100 * s['score']:.1f} %"]
@@ -411,3 +410,20 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
         secs.insert(1, ("Warnings", H.notes(doc["warnings"])))
     p = H.write_report(Path(folder), "dampfit diagnosis", secs, figs, force=force)
     return p
+
+
+def _device_html(dev: dict) -> str:
+    """The device family chosen first (its candidates' held-out NRMSE in a table) and what
+    the device is in words."""
+    out = ""
+    if dev.get("why"):
+        out += "<p>" + H.esc(dev["why"]) + "</p>"
+    rows = [[r["family"], r["model"],
+             "-" if r.get("holdout_nrmse") is None else f"{100 * r['holdout_nrmse']:.2f} %",
+             "-" if r.get("yield_force_n") is None else f"{r['yield_force_n']:.4g} N"]
+            for r in dev.get("families", [])]
+    if len(rows) > 1:
+        out += H.table(rows, ["family", "model", "held-out NRMSE", "yield force"])
+    return out + "<p>" + H.esc(dev.get("summary") or "a hydraulic damper (no dry-friction "
+                                "device signature)") + "</p>"
+

@@ -339,8 +339,10 @@ class HoldOut:
         Parameters
         ----------
         model : str or DamperModel
-        start : dict or None
-            Starting values (the full fit's), by parameter name.
+        start : dict, callable or None
+            Starting values (the full fit's), by parameter name; or a function of a fold's
+            training tests that makes them (from those cycles only); None: read off each
+            fold's training cycles by :func:`identify`.
         fixed : dict, optional
             Values held in every fold's fit.
 
@@ -355,9 +357,11 @@ class HoldOut:
         tests = self.campaign.tests
         for train_idx, test_idx in self.folds:
             train = self.prepared.subset(train_idx)
-            held = self.splitter.held_parameters(model, tests, train.campaign.tests, start,
+            # a start made from the fold's own training cycles (nothing held out in it)
+            st = start(train.campaign.tests) if callable(start) else start
+            held = self.splitter.held_parameters(model, tests, train.campaign.tests, st,
                                                  fixed)
-            res = identify(train, model, start=start, fixed=held, progress=False,
+            res = identify(train, model, start=st, fixed=held, progress=False,
                            ftol=SEARCH_FTOL, knee_restart=True)
             hts = self.prepared.subset(test_idx)
             with Fitter(res.model, hts, h_max=res.h_max) as f:

@@ -76,6 +76,7 @@ class Diagnosis:
     base_holdout_alike: float | None = None
     control: object = None       # fitting.control.ControlFit: parameters against the input
     control_reference: dict | None = None  # the operating point the search ran on
+    family: object = None        # diagnosis.family.FamilyChoice: the device family chosen first
 
     # -- the result reports itself --------------------------------------------------------
     def to_dict(self) -> dict:
@@ -118,8 +119,11 @@ class Diagnosis:
         L += [f"rejected: {r['text']}" for r in doc["rejected"]]
         if doc["stopped"]:
             L.append(f"stopped: {doc['stopped']}")
-        if doc["device"]:
-            L.append(f"device: {doc['device']}")
+        dev = doc["device"]
+        if dev.get("family"):
+            L.append(f"device family: {dev['why']}")
+        if dev.get("summary"):
+            L.append(f"device: {dev['summary']}")
         L.append(f"static force: {doc['static_force']['text']}")
         L += [f"temperature: {tr['text']}" for tr in doc["temperature"] if not tr["fade"]]
         if doc["unexplained"]:
@@ -145,8 +149,9 @@ def diagnosis_document(d: Diagnosis) -> dict:
     -------
     dict
         base_model, base_metrics, holdout, wrong, findings, final_model, final_params,
-        final_metrics, scores, stopped, static_force, temperature, unexplained, rejected, device,
-        control, control_reference, warnings, elapsed_s [s]; NRMSE values are dimensionless,
+        final_metrics, scores, stopped, static_force, temperature, unexplained, rejected, device
+        (family, model, families, why, summary), control, control_reference, warnings,
+        elapsed_s [s]; NRMSE values are dimensionless,
         parameters in SI units with their unit.
     """
     def params_of(fit):
@@ -175,7 +180,11 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "temperature": temperature_trends(d.base_fit, everything=True),
         "unexplained": d.unexplained,
         "rejected": d.rejected,
-        "device": d.device,
+        # the family chosen first (family, model, families measured, why) and, when it is
+        # not a hydraulic damper, what it is in words (summary)
+        "device": {**(d.family.to_dict() if d.family is not None else
+                      {"family": None, "model": None, "families": [], "why": None}),
+                   "summary": d.device},
         "control": d.control.to_dict() if d.control is not None else None,
         "control_reference": d.control_reference,
         "warnings": d.warnings,

@@ -17,6 +17,8 @@ search, and every held-out fold, reuses the prepared tests.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import math
 import time
 
@@ -25,12 +27,13 @@ from dampfit.common.notes import Note
 from dampfit.bench.campaign import Campaign
 from dampfit.common.progress import Progress
 from dampfit.fitting.blas import on_one_blas_thread
+from dampfit.fitting.diagnosis.family import FamilyChoice, choose_family
 from dampfit.fitting.diagnosis.device import (ELASTIC_MODEL, LAW_SCALING, device_summary,
                                               elastic_summary, friction_device)
 from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
 from dampfit.fitting.diagnosis.laws import law_degeneracy
 from dampfit.fitting.diagnosis.residual import describe_residual, named_effects, where_unexplained
-from dampfit.fitting.diagnosis.result import Diagnosis, Finding
+from dampfit.fitting.diagnosis.result import Diagnosis, DiagnosisError, Finding
 from dampfit.fitting.diagnosis.scoring import MIN_SCORE, delay_guesses, score_effects
 from dampfit.fitting.effects import EFFECTS, Effect, candidates
 from dampfit.fitting.identify import SEARCH_FTOL, Fitter, identify
@@ -339,6 +342,7 @@ class EffectSearch:
         self.tried_named: set[str] = set()
         self.screened_out: dict[str, tuple] = {}  # name -> (screen fit, note, gain, step)
         self.not_tried: list[str] = []
+        self.family: FamilyChoice | None = None  # the device family chosen first
         # the state of one step
         self.named: dict = {}
         self.screened: dict[str, FitResult] = {}
@@ -397,6 +401,11 @@ class EffectSearch:
         elastic = elastic_summary(self.camp)
         if elastic is not None:
             return self.elastic(elastic)
+        # the device family first, on the same held-out judge; the effects then on top of it
+        self.family = choose_family(self, model, fit, law_step=bool(law_degeneracy(fit)))
+        if self.family.fit is not None:
+            model, fit = models.get_model(self.family.model), self.family.fit
+            self.base, self.base_fit, self.ho_base = self.family.model, fit, self.family.holdout
         self.wrong = describe_residual(fit)
         # every candidate's folds start from its fit to all cycles: the base is judged alike
         self.fit, self.current_ho = fit, self.base_holdout_alike()
@@ -441,6 +450,12 @@ class EffectSearch:
         d.device = elastic + (f"; as a spring: k = {sfit.values['k_gas'] / 1e6:.4g} MN/m, "
                               f"c = {sfit.values['c']:.3g} N s/m, NRMSE "
                               f"{100 * sfit.metrics['nrmse']:.2f} %")
+        d.family = FamilyChoice("elastic", ELASTIC_MODEL, [
+            {"family": "hydraulic", "model": self.base, "holdout_nrmse": self.ho_base,
+             "nrmse": self.base_fit.metrics["nrmse"], "yield_force_n": None},
+            {"family": "elastic", "model": ELASTIC_MODEL, "holdout_nrmse": ho_s,
+             "nrmse": sfit.metrics["nrmse"], "yield_force_n": None}],
+            "elastic: nothing dissipates (" + elastic.split("; ")[0].split(": ", 1)[-1] + ")")
         return d
 
     def search_step(self) -> bool:
@@ -1204,6 +1219,14 @@ class EffectSearch:
         d.rejected = self.rejected
         d.law_steps = law_degeneracy(self.fit)
         d.device = device_summary(self.fit, self.findings)
+        d.family = self.family
+        if (self.family is not None and self.family.family == "hydraulic" and d.device
+                and d.device.startswith("not a hydraulic damper")):
+            # the effects on the hydraulic base found a friction device: that is its family
+            d.family = replace(self.family, family="friction", why=(
+                "friction: " + self.family.why.removeprefix("hydraulic: ")
+                + "; the effects on the hydraulic base then found dry friction carrying the "
+                "force and no viscous law to speak of (see the device)"))
         return d
 
 
@@ -1261,6 +1284,14 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     m = d.final_fit.model
     fixed = {k: v for k, v in (d.final_fit.fixed or {}).items() if k in m.params}
     cf = fit_by_control(camp, model=m, order=min(2, len(pts) - 1), fixed=fixed or None)
+    # every operating point held out alike: its folds started from its own fit to all cycles
+    for g in cf.groups:
+        tests = [t for t in camp.tests if t.name in set(g.tests)]
+        try:
+            g.holdout_nrmse = HoldOut(Campaign(tests), kw.get("folds", FOLDS)).nrmse(
+                m, dict(g.result.values), fixed or None)[0]
+        except DiagnosisError:
+            g.holdout_nrmse = None   # too few cycles to hold any out
     d.control = cf
     d.control_reference = {"input": u_ref, "unit": cf.unit, "quantity": quantity,
                            "tests": len(ref), "operating_points": len(pts)}

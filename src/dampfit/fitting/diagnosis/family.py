@@ -1,0 +1,278 @@
+r"""The device family, chosen before the effects: hydraulic, dry friction or MR.
+
+A family is a base model, not an effect.  The hydraulic family is the diagnosis's base (the
+Maxwell family); the MR family's models are Bouc-Wen and Spencer's modified Bouc-Wen
+(:mod:`dampfit.models.elements`), each started from the data (a Bingham fit:
+:func:`dampfit.fitting.control.start_values`; Spencer also from a Bouc-Wen fit mapped onto
+it, :func:`dampfit.fitting.control.spencer_from_bouc_wen`); a friction device is what an MR-type model
+becomes when its viscous branch carries next to nothing (the Dahl model of dry friction with
+pre-sliding is Bouc-Wen with n = 1 and no elastic share).  Every candidate is judged on the
+same held-out folds as the effects, each fold's fit started from that fold's own training
+cycles (the base's starting values read off the data, the MR models' from the fold's Bingham
+fit): nothing of the held-out cycles enters a start.
+
+When the other families are tried: a hydraulic law whose first slope ends in a knee below
+``YIELD_KNEE`` (10 mm/s) is a yield, not a valve (named, with its size); a law that the
+fit turned into a step; a campaign with a control input.  Otherwise the hydraulic law stands
+without trying them, and the reason is said.  Spencer's model (two starts, a Bouc-Wen fit in
+every fold, a cost set by the tests' duration: the costly one) is tried for a device with a
+control input only.  Another family is chosen when it predicts the held-out cycles at least
+``FAMILY_GAIN`` (10 %) better than the hydraulic law.
+
+The **yield force** of a fit is its quasi-static force-velocity law's post-yield branch
+extrapolated to zero velocity: :math:`F_y = F(v_2) - v_2 (F(v_2) - F(v_1)) / (v_2 - v_1)` at
+half and all of the top test speed, averaged over both directions; it is comparable across
+families (Bingham's f_c, Bouc-Wen's (1 - alpha) k z_y, Spencer's c1 alpha z_y / (c0 + c1),
+a bilinear law's (c1 - c2) v_knee).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dampfit import models
+from dampfit.fitting.result import FitResult
+
+# a hydraulic law's first knee below this [m/s] with a step of force: a yield, not a valve
+YIELD_KNEE = 0.010
+# another family must predict the held-out cycles this much better than the hydraulic law
+FAMILY_GAIN = 0.10
+# an MR-type model whose viscous branch carries under this share of its yield force at the
+# top test speed describes a friction device
+FRICTION_SHARE = 0.10
+# the MR family's models, tried in this order
+MR_MODELS = ("bouc_wen", "spencer")
+
+
+def _branches(fit: FitResult) -> list[tuple[float, float]]:
+    """Per direction (rebound, compression): the post-yield branch extrapolated to zero
+    velocity and the branch's force at the top test speed [N], both as magnitudes."""
+    from dampfit.models.simulation import quasi_static_force
+
+    v2 = max(ft.velocity for ft in fit.tests)
+    v1 = 0.5 * v2
+    spec = fit.model.compile(fit.values)
+    out = []
+    for s in (1.0, -1.0):
+        f1, f2 = (float(s * quasi_static_force(spec, np.array([s * v]))[0]) for v in (v1, v2))
+        out.append((f2 - v2 * (f2 - f1) / (v2 - v1), f2))
+    return out
+
+
+def yield_force(fit: FitResult) -> float | None:
+    """The post-yield branch of the fit's quasi-static law extrapolated to zero velocity [N]
+    (see the module docstring), averaged over rebound and compression; None when the fit has
+    no tests to take the top speed from.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    float or None
+    """
+    if not fit.tests:
+        return None
+    return float(np.mean([fy for fy, _ in _branches(fit)]))
+
+
+def first_knee(fit: FitResult) -> float | None:
+    """The smaller knee velocity of a (smooth) bilinear law [m/s], else None.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    float or None
+    """
+    ks = [fit.values[k] for k in ("v_knee_rebound", "v_knee_compression") if k in fit.values]
+    return min(ks) if ks else None
+
+
+def viscous_share(fit: FitResult) -> float:
+    """The viscous branch's force at the top test speed over the yield force (an MR-type fit),
+    both summed over the two directions.
+
+    Parameters
+    ----------
+    fit : FitResult
+
+    Returns
+    -------
+    float
+        inf when the yield force is not positive.
+    """
+    br = _branches(fit)
+    fy = sum(y for y, _ in br)
+    return sum(f2 - y for y, f2 in br) / fy if fy > 0 else float("inf")
+
+
+@dataclass
+class FamilyChoice:
+    """The family chosen and the candidates measured.
+
+    Attributes
+    ----------
+    family : str
+        ``hydraulic``, ``friction``, ``mr`` (or ``elastic``: not a damper).
+    model : str
+        The family's base model the effects are searched on.
+    families : list of dict
+        Every candidate: family, model, holdout_nrmse (dimensionless), nrmse, yield_force_n.
+    why : str
+        The reason, in words.
+    fit : FitResult or None
+        The chosen model's fit to all cycles (None: the hydraulic base's, kept by the search).
+    holdout : float
+        The chosen model's held-out NRMSE.
+    """
+
+    family: str
+    model: str
+    families: list[dict] = field(default_factory=list)
+    why: str = ""
+    fit: FitResult | None = None
+    holdout: float = float("nan")
+
+    def to_dict(self) -> dict:
+        """``device`` of the diagnosis JSON (without its ``summary``).
+
+        Returns
+        -------
+        dict
+        """
+        return {"family": self.family, "model": self.model, "families": self.families,
+                "why": self.why}
+
+
+def _row(family, model, ho, fit, fy=None) -> dict:
+    return {"family": family, "model": model, "holdout_nrmse": float(ho),
+            "nrmse": float(fit.metrics["nrmse"]), "yield_force_n": fy}
+
+
+def should_try(base_fit: FitResult, camp, law_step: bool) -> str | None:
+    """Why the other families are tried on this campaign, or None (the hydraulic law stands).
+
+    Parameters
+    ----------
+    base_fit : FitResult
+        The hydraulic base's fit.
+    camp : Campaign
+    law_step : bool
+        The fit turned the law into a step (a first slope on its bound).
+    """
+    knee = first_knee(base_fit)
+    if knee is not None and knee < YIELD_KNEE:
+        fy = yield_force(base_fit)
+        return (f"the hydraulic law's first slope ends in a knee at {knee * 1e3:.3g} mm/s: a "
+                f"yield of {fy:.4g} N (its post-yield branch at zero speed), not a valve")
+    if law_step:
+        return "the hydraulic law turned into a step of force: a yield"
+    if camp.tests and all(getattr(t, "control", None) is not None for t in camp.tests):
+        return "the tests carry a control input (an MR or ER device)"
+    return None
+
+
+def choose_family(search, base_model, base_fit: FitResult, law_step: bool = False
+                  ) -> FamilyChoice:
+    """The device family of the search's campaign (see the module docstring).
+
+    Parameters
+    ----------
+    search : EffectSearch
+        The search (its prepared tests, held-out folds and the base's held-out NRMSE).
+    base_model : DamperModel
+        The hydraulic base.
+    base_fit : FitResult
+        Its fit to all cycles.
+    law_step : bool
+        The base law is a step.
+
+    Returns
+    -------
+    FamilyChoice
+    """
+    from dampfit.fitting.control import fit_from_data, spencer_from_bouc_wen, start_values
+    from dampfit.fitting.identify import SEARCH_FTOL, FitError, identify
+
+    knee = first_knee(base_fit)
+    reason = should_try(base_fit, search.camp, law_step)
+    # the hydraulic law's yield, when its first slope is one (a low knee, a step)
+    hyd_fy = yield_force(base_fit) if (knee is not None and knee < YIELD_KNEE) or law_step \
+        else None
+    rows = [_row("hydraulic", base_model.name, search.ho_base, base_fit, hyd_fy)]
+    if reason is None:
+        why = ("hydraulic: " + (f"its law's first knee is at {knee * 1e3:.3g} mm/s, no yield"
+                                if knee is not None else "no yield in its law")
+               + "; the friction and MR families were not tried")
+        return FamilyChoice("hydraulic", base_model.name, rows, why, None, search.ho_base)
+    best = None
+    bw_fit = None
+    controlled = bool(search.camp.tests) and all(getattr(t, "control", None) is not None
+                                                 for t in search.camp.tests)
+    for name in MR_MODELS:
+        if name == "spencer" and not controlled:
+            # Spencer (the costly one: two starts, a Bouc-Wen fit in each fold, its cost set
+            # by the tests' duration) only for a device with a control input
+            rows.append({"family": "mr", "model": name, "holdout_nrmse": None, "nrmse": None,
+                         "yield_force_n": None,
+                         "error": "not tried: the tests carry no control input"})
+            continue
+        if search.over_budget():
+            rows.append({"family": "mr", "model": name, "holdout_nrmse": None, "nrmse": None,
+                         "yield_force_n": None, "error": "not tried: the time budget is spent"})
+            continue
+        m = models.get_model(name)
+        try:
+            if name == "spencer" and bw_fit is not None:
+                # from the Bouc-Wen fit just made, mapped onto Spencer's model
+                fit = identify(search.tests, m, progress=False, ftol=SEARCH_FTOL,
+                               start=spencer_from_bouc_wen(m, search.camp.tests, bw_fit.values))
+            else:
+                fit = fit_from_data(search.tests, m, search.camp.tests, progress=False,
+                                    ftol=SEARCH_FTOL)
+            if name == "bouc_wen":
+                bw_fit = fit
+            # each fold from its own training cycles (Spencer: from their Bouc-Wen fit)
+            make = spencer_from_bouc_wen if name == "spencer" else start_values
+            ho = search.holdout.nrmse(m, lambda train, m=m, make=make: make(m, train))[0]
+        except (FitError, models.ModelError) as exc:
+            rows.append({"family": "mr", "model": name, "holdout_nrmse": None, "nrmse": None,
+                         "yield_force_n": None, "error": str(exc)})
+            continue
+        fam = "friction" if viscous_share(fit) < FRICTION_SHARE else "mr"
+        rows.append(_row(fam, name, ho, fit, yield_force(fit)))
+        if best is None or ho < best[2]:
+            best = (fam, name, ho, fit)
+    tried = ", ".join(f"{r['model']} {100 * r['holdout_nrmse']:.2f} %" for r in rows[1:]
+                      if r.get("holdout_nrmse") is not None)
+    if best is not None and best[2] < (1.0 - FAMILY_GAIN) * search.ho_base:
+        fam, name, ho, fit = best
+        fy = yield_force(fit)
+        why = (f"{fam}: {reason}; {name} predicts the held-out cycles at {100 * ho:.2f} % "
+               f"against the hydraulic law's {100 * search.ho_base:.2f} % (tried: {tried}); "
+               f"yield force {fy:.4g} N")
+        if fam == "friction":
+            why += ("; its viscous branch carries under a tenth of it: a friction device, whose "
+                    "dry friction and free play the effects then take on the hydraulic base")
+            return FamilyChoice("friction", base_model.name, rows, why, None, search.ho_base)
+        return FamilyChoice("mr", name, rows, why, fit, ho)
+    said = (f"no other family predicts the held-out cycles {100 * FAMILY_GAIN:.0f} % "
+            f"better than the hydraulic law's {100 * search.ho_base:.2f} % "
+            f"(tried: {tried or 'none could be fitted'})")
+    if hyd_fy is not None and hyd_fy > 0:
+        # the law predicts best, but its first slope is a yield: the device is one that yields
+        # (whatever family fitted it), and the law describes it (a yield with the series
+        # compliance as its pre-yield branch)
+        fam = "friction" if viscous_share(base_fit) < FRICTION_SHARE else "mr"
+        what = ("a friction device" if fam == "friction" else
+                "an MR (viscoplastic) device: a yield and a post-yield dashpot")
+        why = (f"{fam}: {reason}; {said}: {what}, described by the hydraulic law "
+               f"{base_model.name} (its series compliance the pre-yield branch)")
+        return FamilyChoice(fam, base_model.name, rows, why, None, search.ho_base)
+    why = f"hydraulic: {reason}, but {said}"
+    return FamilyChoice("hydraulic", base_model.name, rows, why, None, search.ho_base)
