@@ -800,7 +800,8 @@ def bw_phi(z, s, A, beta, gamma, n):
     c = beta * s * sz + gamma
     if n == 1.0:
         return A - c * az, -c * sz
-    azn1 = az ** (n - 1.0)
+    # |z|^(n-1): n = 2 (Spencer's) without a pow (az ** 1.0 is az exactly: the same numbers)
+    azn1 = az if n == 2.0 else az ** (n - 1.0)
     return A - c * azn1 * az, -c * n * azn1 * sz
 
 
@@ -865,7 +866,8 @@ def sp_stage(aw, az, q, c1xd, al, k0, dd, A, beta, gamma, n):
     R is increasing but for the z term, which is bounded by max(|az|, z_y): the root lies
     between the two lines that bound R, and a safeguarded Newton finds it whatever the
     stiffness (alpha A + k0) / (c0 + c1).  Returns (w, z)."""
-    zy = (A / (beta + gamma)) ** (1.0 / n)
+    zy = A / (beta + gamma)
+    zy = zy if n == 1.0 else (math.sqrt(zy) if n == 2.0 else zy ** (1.0 / n))
     zb = max(abs(az), zy)
     slope = 1.0 / q + k0 / dd
     base = aw / q + c1xd / dd

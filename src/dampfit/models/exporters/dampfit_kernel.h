@@ -514,7 +514,7 @@ static void df_bw_phi(double z, double s, double A, double beta, double gamma, d
     double sz = z > 0.0 ? 1.0 : -1.0;
     double c = beta * s * sz + gamma;
     if (n == 1.0) { *ph = A - c * az; *dph = -c * sz; return; }
-    double azn1 = pow(az, n - 1.0);
+    double azn1 = n == 2.0 ? az : pow(az, n - 1.0);
     *ph = A - c * azn1 * az;
     *dph = -c * n * azn1 * sz;
 }
@@ -682,7 +682,9 @@ static int df_valves_corrected(const double *p, int fsd, int pos, double h, doub
 static void df_sp_stage(double aw, double az, double q, double c1xd, double al, double k0,
                         double dd, double A, double beta, double gamma, double n,
                         double *wout, double *zout) {
-    double zy = pow(A / (beta + gamma), 1.0 / n), zb = fmax(fabs(az), zy);
+    double zy = A / (beta + gamma);
+    zy = n == 1.0 ? zy : (n == 2.0 ? sqrt(zy) : pow(zy, 1.0 / n));
+    double zb = fmax(fabs(az), zy);
     double slope = 1.0 / q + k0 / dd, base = aw / q + c1xd / dd;
     double lo = (base - al * zb / dd) / slope, hi = (base + al * zb / dd) / slope;
     double w = aw + q * (c1xd - al * az - k0 * aw) / dd / (1.0 + q * k0 / dd), z = az;
