@@ -11,7 +11,7 @@ from dampfit.bench.condition import condition_records
 from dampfit.bench.record import RawRecord
 from dampfit.fitting.control import fit_from_data
 from dampfit.fitting.diagnosis import diagnose
-from dampfit.fitting.diagnosis.family import first_knee, yield_force
+from dampfit.fitting.diagnosis.family import first_knee
 from dampfit.fitting.identify import identify
 from tests.fitting.test_diagnose import hidden_campaign
 
@@ -44,11 +44,11 @@ def test_the_yield_force_is_the_same_whichever_family_fits_it(bingham_camp):
     got = {}
     for name in ("bingham", "bouc_wen", "spencer"):
         m = models.get_model(name)
-        got[name] = yield_force(fit_from_data(bingham_camp, m, bingham_camp.tests,
-                                              progress=False))
+        got[name] = fit_from_data(bingham_camp, m, bingham_camp.tests,
+                                  progress=False).yield_force()
     mx = identify(bingham_camp, "maxwell", progress=False)
     assert first_knee(mx) < 0.010
-    got["maxwell"] = yield_force(mx)
+    got["maxwell"] = mx.yield_force()
     assert got["bingham"] == pytest.approx(300.0, rel=0.02), got
     for k in ("bouc_wen", "spencer", "maxwell"):
         assert got[k] == pytest.approx(300.0, rel=0.08), got

@@ -10,12 +10,12 @@ import time
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from dampfit import models
 from dampfit.models.card import Card
 from dampfit.models.exporters import export
 from dampfit.models.params import ModelError
+from dampfit.models.reference import spencer_sine_reference
 
 # an MR damper of about 500 N: yield ~ alpha z_y = 6e4 N/m x 6.5 mm = 390 N
 MR = {"alpha_sp": 6e4, "c0_sp": 2.5e3, "k0_sp": 4e3, "c1_sp": 3e4, "a_sp": 300.0,
@@ -23,24 +23,9 @@ MR = {"alpha_sp": 6e4, "c0_sp": 2.5e3, "k0_sp": 4e3, "c1_sp": 3e4, "a_sp": 300.0
 
 
 def radau_force(p, t, X=0.01, f=1.0):
-    """F = c1 y' + k1 x for x = X sin(2 pi f t), (y, z) by solve_ivp (Radau, tight)."""
-    om = 2 * np.pi * f
-    al, c0, k0, c1 = p["alpha_sp"], p["c0_sp"], p["k0_sp"], p["c1_sp"]
-    A, g, n = p["a_sp"], p["gamma_sp"], p["n_sp"]
-    b = p["beta_ratio_sp"] * g
-
-    def rhs(tt, s):
-        y, z = s
-        x, v = X * np.sin(om * tt), X * om * np.cos(om * tt)
-        yd = (al * z + c0 * v + k0 * (x - y)) / (c0 + c1)
-        wd = v - yd
-        return [yd, -g * abs(wd) * z * abs(z) ** (n - 1) - b * wd * abs(z) ** n + A * wd]
-
-    sol = solve_ivp(rhs, (0, t[-1]), [0.0, 0.0], method="Radau", dense_output=True,
-                    rtol=1e-11, atol=1e-14, max_step=1e-3)
-    y, z = sol.sol(t)
-    x, v = X * np.sin(om * t), X * om * np.cos(om * t)
-    return c1 * (al * z + c0 * v + k0 * (x - y)) / (c0 + c1) + p["k1"] * x
+    """F = c1 y' + k1 x for x = X sin(2 pi f t), (y, z) by solve_ivp (Radau, tight):
+    :func:`dampfit.models.reference.spencer_sine_reference`, the paper's form in y."""
+    return spencer_sine_reference(p, t, X, f)
 
 
 def drive(fs, seconds=3.0, X=0.01, f=1.0):

@@ -464,16 +464,17 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
                 for k, t in enumerate(ts):
                     t.name = facts.name + (f"-{k + 1}" if len(ts) > 1 else "")
             warnings += ws
+            # what the files were said to be: a conditioned campaign's manifest.json, a
+            # test matrix or the lab's file names
+            stated = facts
+            if nominal is not None and "frequency_hz" in nominal:
+                stated = FileFacts("the campaign's manifest.json",
+                                   frequency_hz=nominal["frequency_hz"])
             for t in ts:
-                if nominal is not None and "frequency_hz" in nominal:
-                    fn_ = nominal["frequency_hz"]
-                    if abs(t.nominal.frequency / fn_ - 1) > 0.02:
-                        warnings.append(Note("ingest.names", f"{t.name}: measured frequency "
-                                             f"{t.nominal.frequency:.4g} Hz differs from the "
-                                             f"manifest's {fn_:.4g} Hz"))
+                if nominal is not None:
                     t.meta["manifest"] = nominal
-                if facts is not None:
-                    warnings += _check_facts(t, facts)
+                if stated is not None:
+                    warnings += _check_facts(t, stated)
             tests += ts
     if not tests:
         if len(skipped) == 1:

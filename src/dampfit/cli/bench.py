@@ -393,7 +393,7 @@ def ingest_options(args):
                                    **_tolerances(args)),
         names=_plan_names(args.names_from) if getattr(args, "names_from", None) else None,
         strict=bool(getattr(args, "strict", False)),
-        manifest=_manifest_flag(args), name_pattern=_pattern_flag(args))
+        manifest=_manifest_flag(args), name_pattern=getattr(args, "name_pattern", None))
 
 
 def data_paths(args, camp=None) -> list[str]:
@@ -424,30 +424,12 @@ def data_paths(args, camp=None) -> list[str]:
 
 
 def _manifest_flag(args):
-    """--manifest FILE (read now: a bad one is said once, up front); no data and no
-    manifest is a user error."""
+    """--manifest FILE (read with the data: a bad one is a user error naming its line); no
+    data and no manifest is a user error."""
     man = getattr(args, "manifest", None)
     if not getattr(args, "data", None) and not man:
         raise UserError("no data: give files or folders, or --manifest FILE")
-    if man:
-        from dampfit.bench.manifest import read_manifest
-
-        read_manifest(man)
     return man
-
-
-def _pattern_flag(args):
-    """--name-pattern (compiled now, one line when it cannot be)."""
-    text = getattr(args, "name_pattern", None)
-    if not text:
-        return None
-    from dampfit.bench.manifest import NamePattern
-
-    try:
-        NamePattern.parse(text)
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
-    return text
 
 
 def _tolerances(args) -> dict:

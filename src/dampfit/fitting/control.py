@@ -317,7 +317,7 @@ class ControlFit:
             g_rows.append({"input": g.value, "unit": self.unit, "input_spread": g.spread,
                            "tests": g.tests, "nrmse": g.nrmse, "converged": r.converged,
                            "holdout_nrmse": g.holdout_nrmse,
-                           "yield_force_n": _yield_force(r),
+                           "yield_force_n": r.yield_force(),
                            "params": {k: {"value": r.values[k], "stderr": r.stderr.get(k),
                                           "unit": self.model.params[k].unit}
                                       for k in self.varied()},
@@ -517,15 +517,3 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
     ctl = ControlLaw(quantity, laws, (min(us), max(us)),
                      note=f"fitted per operating point at {len(us)} {quantity} level(s)")
     return ControlFit(m, quantity, fits, ctl, order if law == "polynomial" else -1, warnings)
-
-
-def _yield_force(res: FitResult) -> float | None:
-    """The fit's yield force [N] (:func:`dampfit.fitting.diagnosis.family.yield_force`), None
-    when it cannot be had."""
-    from dampfit.fitting.diagnosis.family import yield_force
-
-    try:
-        return yield_force(res)
-    except (ValueError, ZeroDivisionError, models.ModelError):
-        return None
-

@@ -189,6 +189,48 @@ class FitResult:
         return Card.from_values(self.model, self.values, self.stderr, meas, prov,
                                 correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
 
+    def _branches(self) -> list[tuple[float, float]]:
+        """Per direction (rebound, compression): the quasi-static law's post-yield branch
+        extrapolated to zero velocity, and the branch's force at the top test speed [N], as
+        magnitudes (the line through half and all of the top speed)."""
+        from dampfit.models.simulation import quasi_static_force
+
+        v2 = max(ft.velocity for ft in self.tests)
+        v1 = 0.5 * v2
+        spec = self.model.compile(self.values)
+        out = []
+        for s in (1.0, -1.0):
+            f1, f2 = (float(s * quasi_static_force(spec, np.array([s * v]))[0])
+                      for v in (v1, v2))
+            out.append((f2 - v2 * (f2 - f1) / (v2 - v1), f2))
+        return out
+
+    def yield_force(self) -> float | None:
+        """The yield force [N]: the post-yield branch of the fitted quasi-static law
+        extrapolated to zero velocity, averaged over rebound and compression, comparable
+        across models (Bingham's f_c, Bouc-Wen's (1 - alpha) k z_y, Spencer's
+        c1 alpha z_y / (c0 + c1), a bilinear law's (c1 - c2) v_knee); None without tests.
+
+        Returns
+        -------
+        float or None
+        """
+        if not self.tests:
+            return None
+        return float(np.mean([fy for fy, _ in self._branches()]))
+
+    def viscous_share(self) -> float:
+        """The post-yield (viscous) force at the top test speed over the yield force, both
+        summed over the two directions; inf when the yield force is not positive.
+
+        Returns
+        -------
+        float
+        """
+        br = self._branches()
+        fy = sum(y for y, _ in br)
+        return sum(f2 - y for y, f2 in br) / fy if fy > 0 else float("inf")
+
     def params_json(self) -> dict:
         """Every fitted model parameter as JSON: value (SI), unit, standard error
         (None when unknown) and whether it was varied.

@@ -13,6 +13,10 @@ tight tolerances on the linearly interpolated drive.
 ``ifsd_reference``: a pure-Python loop, backward Euler with many sub-steps per sample and
 ``scipy.optimize.brentq`` for the implicit equation; the FSD valve follows the same rules as the
 kernel (reservoir time since the last reversal, first-order opening).
+
+``spencer_sine_reference``: Spencer's modified Bouc-Wen MR damper under a sine stroke, its two
+states (y, z) written in time as in the paper and integrated by ``Radau`` (the kernel works
+in w = x - y by TR-BDF2 instead).
 """
 from __future__ import annotations
 
@@ -85,3 +89,32 @@ def ifsd_reference(params, t, x, substeps=8, v_reverse=1e-3):
                 q += h / t_open
         out[n] = k * (x[n] - xd)
     return out
+
+
+def spencer_sine_reference(p, t, amplitude=0.01, frequency=1.0, rtol=1e-11, atol=1e-14,
+                           max_step=1e-3):
+    """Force [N] of Spencer's model for x = amplitude sin(2 pi frequency t) at the times t
+    [s] (starting at rest, x = y = z = 0 at t = 0): F = c1 y' + k1 x,
+    (c0 + c1) y' = alpha z + c0 x' + k0 (x - y), z' = -gamma |w'| z |z|^(n-1)
+    - beta w' |z|^n + A w' with w = x - y and beta = beta_ratio_sp gamma; solve_ivp(Radau)
+    with a dense solution (the parameter names of the ``spencer`` model, SI)."""
+    om = 2 * np.pi * frequency
+    X = amplitude
+    al, c0, k0, c1 = p["alpha_sp"], p["c0_sp"], p["k0_sp"], p["c1_sp"]
+    A, g, n = p["a_sp"], p["gamma_sp"], p["n_sp"]
+    b = p["beta_ratio_sp"] * g
+
+    def rhs(tt, s):
+        y, z = s
+        x, v = X * np.sin(om * tt), X * om * np.cos(om * tt)
+        yd = (al * z + c0 * v + k0 * (x - y)) / (c0 + c1)
+        wd = v - yd
+        return [yd, -g * abs(wd) * z * abs(z) ** (n - 1) - b * wd * abs(z) ** n + A * wd]
+
+    t = np.asarray(t, dtype=float)
+    sol = solve_ivp(rhs, (0.0, float(t[-1])), [0.0, 0.0], method="Radau", dense_output=True,
+                    rtol=rtol, atol=atol, max_step=max_step)
+    y, z = sol.sol(t)
+    x, v = X * np.sin(om * t), X * om * np.cos(om * t)
+    return c1 * (al * z + c0 * v + k0 * (x - y)) / (c0 + c1) + p["k1"] * x
+

@@ -19,17 +19,15 @@ every fold, a cost set by the tests' duration: the costly one) is tried for a de
 control input only.  Another family is chosen when it predicts the held-out cycles at least
 ``FAMILY_GAIN`` (10 %) better than the hydraulic law.
 
-The **yield force** of a fit is its quasi-static force-velocity law's post-yield branch
-extrapolated to zero velocity: :math:`F_y = F(v_2) - v_2 (F(v_2) - F(v_1)) / (v_2 - v_1)` at
-half and all of the top test speed, averaged over both directions; it is comparable across
-families (Bingham's f_c, Bouc-Wen's (1 - alpha) k z_y, Spencer's c1 alpha z_y / (c0 + c1),
-a bilinear law's (c1 - c2) v_knee).
+The **yield force** of a fit (:meth:`dampfit.fitting.result.FitResult.yield_force`) is its
+quasi-static force-velocity law's post-yield branch extrapolated to zero velocity:
+:math:`F_y = F(v_2) - v_2 (F(v_2) - F(v_1)) / (v_2 - v_1)` at half and all of the top test
+speed, averaged over both directions; it is comparable across families.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from dampfit import models
 from dampfit.fitting.result import FitResult
@@ -45,39 +43,6 @@ FRICTION_SHARE = 0.10
 MR_MODELS = ("bouc_wen", "spencer")
 
 
-def _branches(fit: FitResult) -> list[tuple[float, float]]:
-    """Per direction (rebound, compression): the post-yield branch extrapolated to zero
-    velocity and the branch's force at the top test speed [N], both as magnitudes."""
-    from dampfit.models.simulation import quasi_static_force
-
-    v2 = max(ft.velocity for ft in fit.tests)
-    v1 = 0.5 * v2
-    spec = fit.model.compile(fit.values)
-    out = []
-    for s in (1.0, -1.0):
-        f1, f2 = (float(s * quasi_static_force(spec, np.array([s * v]))[0]) for v in (v1, v2))
-        out.append((f2 - v2 * (f2 - f1) / (v2 - v1), f2))
-    return out
-
-
-def yield_force(fit: FitResult) -> float | None:
-    """The post-yield branch of the fit's quasi-static law extrapolated to zero velocity [N]
-    (see the module docstring), averaged over rebound and compression; None when the fit has
-    no tests to take the top speed from.
-
-    Parameters
-    ----------
-    fit : FitResult
-
-    Returns
-    -------
-    float or None
-    """
-    if not fit.tests:
-        return None
-    return float(np.mean([fy for fy, _ in _branches(fit)]))
-
-
 def first_knee(fit: FitResult) -> float | None:
     """The smaller knee velocity of a (smooth) bilinear law [m/s], else None.
 
@@ -91,24 +56,6 @@ def first_knee(fit: FitResult) -> float | None:
     """
     ks = [fit.values[k] for k in ("v_knee_rebound", "v_knee_compression") if k in fit.values]
     return min(ks) if ks else None
-
-
-def viscous_share(fit: FitResult) -> float:
-    """The viscous branch's force at the top test speed over the yield force (an MR-type fit),
-    both summed over the two directions.
-
-    Parameters
-    ----------
-    fit : FitResult
-
-    Returns
-    -------
-    float
-        inf when the yield force is not positive.
-    """
-    br = _branches(fit)
-    fy = sum(y for y, _ in br)
-    return sum(f2 - y for y, f2 in br) / fy if fy > 0 else float("inf")
 
 
 @dataclass
@@ -154,6 +101,21 @@ def _row(family, model, ho, fit, fy=None) -> dict:
             "nrmse": float(fit.metrics["nrmse"]), "yield_force_n": fy}
 
 
+def controlled(camp) -> bool:
+    """Whether every test of the campaign carries a control input (an MR or ER device).
+
+    Parameters
+    ----------
+    camp : Campaign
+
+    Returns
+    -------
+    bool
+    """
+    return bool(camp.tests) and all(getattr(t, "control", None) is not None
+                                    for t in camp.tests)
+
+
 def should_try(base_fit: FitResult, camp, law_step: bool) -> str | None:
     """Why the other families are tried on this campaign, or None (the hydraulic law stands).
 
@@ -167,12 +129,12 @@ def should_try(base_fit: FitResult, camp, law_step: bool) -> str | None:
     """
     knee = first_knee(base_fit)
     if knee is not None and knee < YIELD_KNEE:
-        fy = yield_force(base_fit)
+        fy = base_fit.yield_force()
         return (f"the hydraulic law's first slope ends in a knee at {knee * 1e3:.3g} mm/s: a "
                 f"yield of {fy:.4g} N (its post-yield branch at zero speed), not a valve")
     if law_step:
         return "the hydraulic law turned into a step of force: a yield"
-    if camp.tests and all(getattr(t, "control", None) is not None for t in camp.tests):
+    if controlled(camp):
         return "the tests carry a control input (an MR or ER device)"
     return None
 
@@ -202,7 +164,7 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
     knee = first_knee(base_fit)
     reason = should_try(base_fit, search.camp, law_step)
     # the hydraulic law's yield, when its first slope is one (a low knee, a step)
-    hyd_fy = yield_force(base_fit) if (knee is not None and knee < YIELD_KNEE) or law_step \
+    hyd_fy = base_fit.yield_force() if (knee is not None and knee < YIELD_KNEE) or law_step \
         else None
     rows = [_row("hydraulic", base_model.name, search.ho_base, base_fit, hyd_fy)]
     if reason is None:
@@ -212,10 +174,9 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
         return FamilyChoice("hydraulic", base_model.name, rows, why, None, search.ho_base)
     best = None
     bw_fit = None
-    controlled = bool(search.camp.tests) and all(getattr(t, "control", None) is not None
-                                                 for t in search.camp.tests)
+    with_input = controlled(search.camp)
     for name in MR_MODELS:
-        if name == "spencer" and not controlled:
+        if name == "spencer" and not with_input:
             # Spencer (the costly one: two starts, a Bouc-Wen fit in each fold, its cost set
             # by the tests' duration) only for a device with a control input
             rows.append({"family": "mr", "model": name, "holdout_nrmse": None, "nrmse": None,
@@ -244,15 +205,15 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
             rows.append({"family": "mr", "model": name, "holdout_nrmse": None, "nrmse": None,
                          "yield_force_n": None, "error": str(exc)})
             continue
-        fam = "friction" if viscous_share(fit) < FRICTION_SHARE else "mr"
-        rows.append(_row(fam, name, ho, fit, yield_force(fit)))
+        fam = "friction" if fit.viscous_share() < FRICTION_SHARE else "mr"
+        rows.append(_row(fam, name, ho, fit, fit.yield_force()))
         if best is None or ho < best[2]:
             best = (fam, name, ho, fit)
     tried = ", ".join(f"{r['model']} {100 * r['holdout_nrmse']:.2f} %" for r in rows[1:]
                       if r.get("holdout_nrmse") is not None)
     if best is not None and best[2] < (1.0 - FAMILY_GAIN) * search.ho_base:
         fam, name, ho, fit = best
-        fy = yield_force(fit)
+        fy = fit.yield_force()
         why = (f"{fam}: {reason}; {name} predicts the held-out cycles at {100 * ho:.2f} % "
                f"against the hydraulic law's {100 * search.ho_base:.2f} % (tried: {tried}); "
                f"yield force {fy:.4g} N")
@@ -268,7 +229,7 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
         # the law predicts best, but its first slope is a yield: the device is one that yields
         # (whatever family fitted it), and the law describes it (a yield with the series
         # compliance as its pre-yield branch)
-        fam = "friction" if viscous_share(base_fit) < FRICTION_SHARE else "mr"
+        fam = "friction" if base_fit.viscous_share() < FRICTION_SHARE else "mr"
         what = ("a friction device" if fam == "friction" else
                 "an MR (viscoplastic) device: a yield and a post-yield dashpot")
         why = (f"{fam}: {reason}; {said}: {what}, described by the hydraulic law "

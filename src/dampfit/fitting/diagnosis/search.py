@@ -27,7 +27,7 @@ from dampfit.common.notes import Note
 from dampfit.bench.campaign import Campaign
 from dampfit.common.progress import Progress
 from dampfit.fitting.blas import on_one_blas_thread
-from dampfit.fitting.diagnosis.family import FamilyChoice, choose_family
+from dampfit.fitting.diagnosis.family import FamilyChoice, choose_family, controlled
 from dampfit.fitting.diagnosis.device import (ELASTIC_MODEL, LAW_SCALING, device_summary,
                                               elastic_summary, friction_device)
 from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
@@ -1244,7 +1244,7 @@ def control_groups(camp: Campaign):
     (str, list) or None
         The quantity and the (input, tests) groups.
     """
-    if not camp.tests or any(getattr(t, "control", None) is None for t in camp.tests):
+    if not controlled(camp):
         return None
     from dampfit.fitting.control import group_by_control
     try:
