@@ -381,6 +381,21 @@ class EffectSearch:
         """
         return self.holdout.nrmse(model, start, fixed)[0]
 
+    def nm(self, eff: Effect) -> dict:
+        """The residual description's entry for ``eff`` this step ({} when it names none): a
+        cause named in a tailored form (a friction in place of the law's step) is that form
+        only; the catalogue's plain effect of the same name, tried beside it, is not named.
+
+        Parameters
+        ----------
+        eff : Effect
+            A candidate effect.
+        """
+        entry = self.named.get(eff.name)
+        if entry is None or (entry.get("effect") is not None and entry["effect"] is not eff):
+            return {}
+        return entry
+
     # -- the search ---------------------------------------------------------------------------
     @on_one_blas_thread
     def run(self) -> Diagnosis:
@@ -622,7 +637,7 @@ class EffectSearch:
         fit = self.fit
         if {"t_open", "x_h"} & set(eff.params):
             return [None]  # identify() stages valve fits over its own threshold grid
-        extra = self.named.get(eff.name, {}).get("starts", [])
+        extra = self.nm(eff).get("starts", [])
         if eff.name == "channel_delay":
             # a delay of any length the data show: from the cross-correlation of the
             # measured force with the model's (per test and joint)
@@ -644,34 +659,56 @@ class EffectSearch:
         top : list of dict
             The scores of the effects to refit (see :meth:`top_effects`).
         """
-        fit = self.fit
         trials = []
         for i, s in enumerate(top):
             if self.over_budget():
                 self.not_tried += [z["effect"] for z in top[i:]]
                 break
-            eff = self.named.get(s["effect"], {}).get("effect") or EFFECTS[s["effect"]]
-            m2 = eff.extend(fit.model)
-            starts = self.starts_for(eff, m2)
-            fx = fixed_for(m2, self.held, eff.fixed, self.named.get(eff.name, {}).get("fixed", {}))
-            if eff.name in self.screened:  # from where its screen ended
-                scr = self.screened[eff.name]
-                starts = [dict(st, **{p: scr.values[p] for p in eff.params})
-                          for st in starts[:1]]
-            best = best_fit(self.tests, m2, starts[:REFIT_STARTS], fx, rank=True)
-            if best is None:
-                continue
-            why = implausible(eff.name, best.values, best.stderr, best, ref_offsets=fit.offsets)
-            if why:
-                # a size the tests rule out: refused, whatever it gains
-                self.history.append({"step": self.step, "implausible": eff.name, "why": why})
-                self.rejected.append(rejection(
-                    eff, self.named.get(eff.name, {}).get("reason", "its score ranked it"),
-                    self.step, best, self.current_ho, None, f"refused: {why}",
-                    in_sample_gain=1.0 - best.metrics["nrmse"] / fit.metrics["nrmse"]))
-                continue
-            trials.append((eff, best, s))
+            named = self.named.get(s["effect"], {})
+            forms = [named.get("effect") or EFFECTS[s["effect"]]]
+            if named.get("replaces") and s["effect"] in EFFECTS:
+                # a named replacement (a friction for the law's step) is also tried as the
+                # catalogue's effect added to the law as it stands: a small friction beside a
+                # free play, whose step the law also imitates, is no replacement of it
+                forms.append(EFFECTS[s["effect"]])
+            for eff in forms:
+                trial = self.trial(eff, s)
+                if trial is not None:
+                    trials.append(trial)
         return trials
+
+    def trial(self, eff: Effect, s: dict) -> tuple | None:
+        """One effect refitted in full: (effect, fit, score), or None when every start was
+        refused or the size is one the tests rule out (refused and said).
+
+        Parameters
+        ----------
+        eff : Effect
+            The effect (in its named form, or the catalogue's).
+        s : dict
+            Its score (``effect``, ``score``, ``probe``).
+        """
+        fit = self.fit
+        m2 = eff.extend(fit.model)
+        starts = self.starts_for(eff, m2)
+        fx = fixed_for(m2, self.held, eff.fixed, self.nm(eff).get("fixed", {}))
+        if eff.name in self.screened:  # from where its screen ended
+            scr = self.screened[eff.name]
+            starts = [dict(st, **{p: scr.values[p] for p in eff.params})
+                      for st in starts[:1]]
+        best = best_fit(self.tests, m2, starts[:REFIT_STARTS], fx, rank=True)
+        if best is None:
+            return None
+        why = implausible(eff.name, best.values, best.stderr, best, ref_offsets=fit.offsets)
+        if why:
+            # a size the tests rule out: refused, whatever it gains
+            self.history.append({"step": self.step, "implausible": eff.name, "why": why})
+            self.rejected.append(rejection(
+                eff, self.nm(eff).get("reason", "its score ranked it"),
+                self.step, best, self.current_ho, None, f"refused: {why}",
+                in_sample_gain=1.0 - best.metrics["nrmse"] / fit.metrics["nrmse"]))
+            return None
+        return (eff, best, s)
 
     def judge(self, trials: list[tuple]) -> list[tuple]:
         """Held-out NRMSE of the best in-sample candidates and of every named cause:
@@ -686,13 +723,13 @@ class EffectSearch:
         judged = []
         for j, (eff, r2, s) in enumerate(trials):
             if j >= JUDGED and eff.name not in self.named:
-                continue
+                continue  # (a named cause is judged in both its forms)
             if self.over_budget():
                 self.not_tried.append(eff.name + " (held-out check)")
                 continue
-            nm = self.named.get(eff.name, {})
+            nm = self.nm(eff)
             in_gain = 1.0 - r2.metrics["nrmse"] / fit.metrics["nrmse"]
-            if eff.name in self.named and not nm.get("replaces") and not nm.get("corroborate") \
+            if nm and not nm.get("replaces") and not nm.get("corroborate") \
                     and in_gain < IN_SAMPLE_GAIN:
                 # a named cause that does not even gain in-sample what the held-out test asks
                 # of it: its gain is said, the held-out fits are spared
@@ -703,7 +740,7 @@ class EffectSearch:
                     f"{100 * MIN_HOLDOUT_GAIN:.0f} % an effect must gain on held-out data: not "
                     "accepted (held-out fits not run)", in_sample_gain=in_gain))
                 continue
-            if eff.name not in self.named and in_gain < IN_SAMPLE_GAIN:
+            if not nm and in_gain < IN_SAMPLE_GAIN:
                 # it cannot gain on held-out tests what it does not gain on the fitted ones
                 self.history.append({"step": self.step, "not_judged": eff.name,
                                      "in_sample_gain": in_gain})
@@ -722,7 +759,7 @@ class EffectSearch:
         z : tuple
             A judged entry (held-out NRMSE, effect, fit, score).
         """
-        c = self.named.get(z[1].name, {}).get("corroborate")
+        c = self.nm(z[1]).get("corroborate")
         if not c or 1.0 - z[0] / self.current_ho < CORROBORATE_GAIN:
             return False
         got = z[2].values.get(c[0])
@@ -762,7 +799,7 @@ class EffectSearch:
         z : tuple
             A judged entry (held-out NRMSE, effect, fit, score).
         """
-        if not self.named.get(z[1].name, {}).get("replaces") or \
+        if not self.nm(z[1]).get("replaces") or \
                 z[0] > (1.0 + REPLACE_TOLERANCE) * self.current_ho:
             return False
         lin = self.linear_law_holdout(z[1].name)
@@ -787,7 +824,7 @@ class EffectSearch:
         """
         named = self.named
         for z in judged:
-            if z[1] is eff or not named.get(z[1].name, {}).get("replaces") or self.over_budget():
+            if z[1].name == eff.name or not self.nm(z[1]).get("replaces") or self.over_budget():
                 continue
             peff, pres = z[1], z[2]
             m3 = eff.extend(pres.model)
@@ -852,7 +889,7 @@ class EffectSearch:
         cand_names : set of str
             The names of this step's candidates, the named causes among them.
         """
-        named, fit, current_ho = self.named, self.fit, self.current_ho
+        fit, current_ho = self.fit, self.current_ho
         # a replacement (a physical element in place of what the base law imitates) that
         # predicts as well is preferred to a further effect: it removes the unphysical shape;
         # an effect corroborated by an independent channel (its parameter as that channel
@@ -860,7 +897,7 @@ class EffectSearch:
         repl = [z for z in judged if self.replace_ok(z)]
         judged.sort(key=lambda z: z[0])
         regular = 1.0 - judged[0][0] / current_ho >= MIN_HOLDOUT_GAIN and \
-            judged[0][1].name not in named
+            not self.nm(judged[0][1])
         special = repl + [z for z in judged if self.corroborated(z)]
         if repl or (special and not regular):
             # a replacement that passes comes first whatever else wins this step: it is the
@@ -887,10 +924,10 @@ class EffectSearch:
             companion = self.companion_play(eff, r2, ho)
         paired = {pair[0][1].name} if pair else set()
         for h, e, rr, _ in judged:
-            if e.name in named and not (accept and e is eff) and e.name not in retry \
+            if self.nm(e) and not (accept and e is eff) and e.name not in retry \
                     and e.name not in paired:
                 self.rejected.append(rejection(
-                    e, named[e.name]["reason"], self.step, rr, current_ho, h,
+                    e, self.nm(e)["reason"], self.step, rr, current_ho, h,
                     f"held-out NRMSE {100 * current_ho:.2f} -> {100 * h:.2f} % "
                     f"({100 * (1.0 - h / current_ho):+.1f} %), "
                     + ("not enough to accept it" if not (accept and e is eff) and
@@ -979,7 +1016,8 @@ class EffectSearch:
             (backlash, fit, held-out NRMSE) from :meth:`companion_play`, or None.
         """
         named, fit, current_ho = self.named, self.fit, self.current_ho
-        lin = named.get(eff.name, {}).get("ho_linear_law") if replacing else None
+        nm = self.nm(eff)
+        lin = nm.get("ho_linear_law") if replacing else None
         self.add_finding(
             eff, r2, ho, fit, lin if replacing else current_ho, s, alts=alts, extra=(
                 f"; it replaces {named[eff.name]['replaces']} (the law made linear there): "
@@ -991,8 +1029,8 @@ class EffectSearch:
                 f"{named[eff.name]['corroborate'][1]:.4g} from it)" if corrob else ""),
             gain_extra={"holdout_nrmse_step_law": current_ho} if replacing else None)
         self.fit, self.current_ho = r2, ho
-        self.held.update(named.get(eff.name, {}).get("fixed", {}))
-        self.accepted.append({"effect": eff, "fixed": {**named.get(eff.name, {}).get("fixed", {}),
+        self.held.update(nm.get("fixed", {}))
+        self.accepted.append({"effect": eff, "fixed": {**nm.get("fixed", {}),
                                                        **eff.fixed}, "values": dict(r2.values),
                               "replaces": bool(replacing)})
         if companion:
@@ -1063,8 +1101,8 @@ class EffectSearch:
                   **(gain_extra or {})},
             evidence=evidence(eff, r2, fit.metrics["nrmse"], r2.metrics["nrmse"],
                               before_ho, ho) + (
-                f"; named by the residual description: {self.named[eff.name]['reason']}"
-                if eff.name in self.named else "") + extra,
+                f"; named by the residual description: {self.nm(eff)['reason']}"
+                if self.nm(eff) else "") + extra,
             score=s["score"], caveats=caveats))
         self.warnings.extend(Note("diagnosis.caveat", f"{eff.name}: {c}") for c in caveats)
 
