@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import copy
 import math
 import time
 
@@ -98,6 +99,13 @@ ALTERNATIVE_IN_SAMPLE = 1.05
 # channel's own estimate
 CORROBORATE_GAIN = 0.01
 CORROBORATE_FACTOR = 2.0
+# the residual is still structured above this lag-1 autocorrelation (white noise gives about
+# 0; the independent bench's noise and quantisation -0.5 to -0.2 once every hidden effect is in
+# the model; a missing friction, gas spring or inertia 0.3 to 0.94): the search then refits
+# every catalogue effect not yet in the model before it stops
+STRUCTURED_RHO = 0.2
+# the beam's second partial model is kept when its final held-out NRMSE is lower by this share
+BEAM_GAIN = 0.5 * MIN_HOLDOUT_GAIN
 START_SPREAD = 1.5  # starts whose first cost is within this of the best start's are fitted
 # a fit replaces the best so far only when cheaper by more than this share (ties keep it)
 COST_TIE = 1e-9
@@ -301,6 +309,9 @@ class EffectSearch:
         Report progress on the terminal.
     time_budget : float, optional
         Seconds after which the search stops cleanly, saying what it did not try.
+    beam : bool
+        Carry a second partial model from the first step whose runner-up also passes, and
+        keep the better of the two held out.
 
     Notes
     -----
@@ -311,7 +322,7 @@ class EffectSearch:
 
     def __init__(self, camp: Campaign, base: str = "maxwell", max_effects: int = 3,
                  folds: int = FOLDS, accuracy: float = ACCURACY, refit_top: int = 3,
-                 progress: bool = True, time_budget: float | None = None):
+                 progress: bool = True, time_budget: float | None = None, beam: bool = True):
         self.camp = camp
         self.base = base
         self.max_effects = max_effects
@@ -342,6 +353,14 @@ class EffectSearch:
         self.tried_named: set[str] = set()
         self.screened_out: dict[str, tuple] = {}  # name -> (screen fit, note, gain, step)
         self.not_tried: list[str] = []
+        self.exhaustive = False  # this step refits every remaining effect (see search_step)
+        self.refitted: set[str] = set()  # the effects this step refitted
+        # the beam: a second partial model, started at the first step whose runner-up also
+        # passes (the state before that step, the runner-up's name, its held-out NRMSE)
+        self.beam = beam
+        self.branch: tuple | None = None
+        self.snap: EffectSearch | None = None
+        self.force: str | None = None  # the effect put first at the next step (a branch)
         self.family: FamilyChoice | None = None  # the device family chosen first
         # the state of one step
         self.named: dict = {}
@@ -425,13 +444,9 @@ class EffectSearch:
         # every candidate's folds start from its fit to all cycles: the base is judged alike
         self.fit, self.current_ho = fit, self.base_holdout_alike()
         self.warnings = list(fit.warnings)
-        while len(self.findings) < self.max_effects:
-            if not self.search_step():
-                break
-        if not self.findings:
-            self.current_ho = self.ho_base
-        if len(self.accepted) >= 2 and not self.over_budget():
-            self.joint_refit()
+        self.extend()
+        if self.branch is not None and not self.over_budget():
+            self.second_branch()
         if self.not_tried:
             self.history.append({"step": self.step, "stopped": (
                 f"time budget of {self.time_budget:g} s spent after "
@@ -439,6 +454,57 @@ class EffectSearch:
         if self.prog:
             self.prog.done()
         return self.result()
+
+    def extend(self) -> None:
+        """Accept effects step by step while one passes, then refit them jointly."""
+        while len(self.findings) < self.max_effects:
+            if not self.search_step():
+                break
+        if not self.findings:
+            self.current_ho = self.ho_base
+        if len(self.accepted) >= 2 and not self.over_budget():
+            self.joint_refit()
+
+    def snapshot(self) -> EffectSearch:
+        """A copy of the search's state that a branch can go on from (the campaign, its
+        preparation and the held-out folds shared; what a step changes copied)."""
+        s = copy.copy(self)
+        s.findings = copy.deepcopy(self.findings)
+        for k in ("rejected", "all_scores", "history", "warnings", "accepted", "not_tried"):
+            setattr(s, k, list(getattr(self, k)))
+        for k in ("held", "screened_out", "named", "screened"):
+            setattr(s, k, dict(getattr(self, k)))
+        s.tried_named, s.refitted = set(self.tried_named), set(self.refitted)
+        s.prog, s.snap = None, None
+        return s
+
+    def second_branch(self) -> None:
+        """The beam's second partial model: the search again from the step where a
+        runner-up also passed, that runner-up accepted there, then extended greedily; its
+        final model is kept when it predicts the held-out tests better by
+        :data:`BEAM_GAIN`.  Both branches are said in the history."""
+        snap, name, ho_first = self.branch
+        other = snap
+        other.branch, other.force, other.beam = ("taken",), name, False
+        other.extend()
+        rows = [{"first": b.findings[0].effect if b.findings else None,
+                 "findings": [f.effect for f in b.findings],
+                 "holdout_nrmse": b.current_ho} for b in (self, other)]
+        kept = 1 if other.findings and other.current_ho < (1.0 - BEAM_GAIN) * self.current_ho \
+            else 0
+        entry = {"beam": rows, "kept": kept, "why": (
+            f"two partial models carried from step {snap.step + 1} (its winner, and "
+            f"{name} that passed too at {100 * ho_first:.2f} % held out): "
+            + "; ".join(f"{' + '.join(r['findings']) or 'nothing'} "
+                        f"{100 * r['holdout_nrmse']:.2f} %" for r in rows)
+            + ("; the second predicts better and is kept" if kept else
+               "; the first is kept (the second does not predict better by "
+               f"{100 * BEAM_GAIN:.0f} %)"))}
+        if kept:
+            t0, prog = self.t0, self.prog
+            self.__dict__.update(other.__dict__)
+            self.t0, self.prog = t0, prog
+        self.history.append(entry)
 
     def elastic(self, elastic: str) -> Diagnosis:
         """Nothing dissipates: a damper model can only lock its dashpot, and friction or a
@@ -483,7 +549,9 @@ class EffectSearch:
                 f"held-out NRMSE {100 * self.current_ho:.2f} % is below the stated force "
                 f"accuracy {100 * self.accuracy:.2f} %")})
             return False
+        self.snap = self.snapshot() if self.beam and self.branch is None else None
         self.step += 1
+        self.refitted = set()
         cands = self.candidates()
         cand_names = {e.name for e in cands}
         scores = score_effects(self.tests, fit, cands, self.held,
@@ -494,8 +562,51 @@ class EffectSearch:
         top = self.top_effects(scores)
         if self.prog:
             self.prog.update(self.step, None)
+        accepted = self.try_top(top, cand_names)
+        if not accepted and not self.exhaustive and self.structured(scores):
+            # the residual still has structure and the step's leaders did not take it: every
+            # effect not yet in the model is refitted on it, whatever its score
+            self.exhaustive = True
+            self.screened_out = {}  # screens of earlier models are re-run on this one
+            self.history.append({"step": self.step, "exhaustive": (
+                f"the residual's lag-1 autocorrelation is "
+                f"{self.fit.metrics['residual_lag1_autocorrelation']:.2f} (structured above "
+                f"{STRUCTURED_RHO:g}): every remaining effect refitted")})
+            try:
+                top = self.top_effects(scores)
+                accepted = self.try_top(top, cand_names)
+            finally:
+                self.exhaustive = False
+        return accepted and not self.not_tried
+
+    def structured(self, scores: list[dict]) -> bool:
+        """Whether the current residual is structured (lag-1 autocorrelation above
+        :data:`STRUCTURED_RHO`) with an effect left that could take it, and time left.
+
+        Parameters
+        ----------
+        scores : list of dict
+            This step's scores (one per remaining candidate).
+        """
+        rho = self.fit.metrics.get("residual_lag1_autocorrelation", 0.0)
+        return bool(scores) and rho > STRUCTURED_RHO and not self.over_budget() and \
+            self.current_ho >= self.accuracy
+
+    def try_top(self, top: list[dict], cand_names: set[str]) -> bool:
+        """Refit, judge and choose among ``top``; whether an effect was accepted.
+
+        Parameters
+        ----------
+        top : list of dict
+            The scores of the effects to refit.
+        cand_names : set of str
+            The names of this step's candidates.
+        """
+        if self.exhaustive:  # what the step's leaders already were is not refitted again
+            top = [s for s in top if s["effect"] not in self.refitted]
         if not top:
             return False
+        self.refitted |= {s["effect"] for s in top}
         trials = self.trials(top)
         if not trials:
             return False
@@ -506,9 +617,7 @@ class EffectSearch:
         self.tried_named |= {k for k in self.named if not self.named[k].get("replaces")}
         if not judged:
             return False
-        if not self.choose(judged, trials, cand_names):
-            return False
-        return not self.not_tried
+        return self.choose(judged, trials, cand_names)
 
     def candidates(self) -> list[Effect]:
         """The catalogue's candidates for the current model (those an earlier step screened
@@ -610,11 +719,11 @@ class EffectSearch:
         """
         top = []
         for s in scores:
-            if s["score"] < MIN_SCORE or len(top) >= self.refit_top:
+            if not self.exhaustive and (s["score"] < MIN_SCORE or len(top) >= self.refit_top):
                 break
             if self.passes(s["effect"]):
                 top.append(s)
-        if len(top) > 1 and top[0]["score"] > LEADER_RATIO * top[1]["score"]:
+        if not self.exhaustive and len(top) > 1 and top[0]["score"] > LEADER_RATIO * top[1]["score"]:
             top = top[:1]
         score_of = {s["effect"]: s for s in scores}
         for k in list(self.named):
@@ -722,7 +831,7 @@ class EffectSearch:
         fit = self.fit
         judged = []
         for j, (eff, r2, s) in enumerate(trials):
-            if j >= JUDGED and eff.name not in self.named:
+            if j >= JUDGED and eff.name not in self.named and not self.exhaustive:
                 continue  # (a named cause is judged in both its forms)
             if self.over_budget():
                 self.not_tried.append(eff.name + " (held-out check)")
@@ -904,6 +1013,14 @@ class EffectSearch:
             # base law read for what it is (the friction the step imitated), not an addition
             judged.remove(special[0])
             judged.insert(0, special[0])
+        if self.force:
+            # the beam's second branch: the runner-up of this step put first (it is accepted
+            # only when it passes the same rule)
+            forced = [z for z in judged if z[1].name == self.force and not self.nm(z[1])]
+            if forced:
+                judged.remove(forced[0])
+                judged.insert(0, forced[0])
+            self.force = None
         ho, eff, r2, s = judged[0]
         gain = 1.0 - ho / current_ho
         replacing = self.replace_ok(judged[0])
@@ -935,6 +1052,16 @@ class EffectSearch:
                        f"less than {eff.name}'s")))
         if not accept:
             return False
+        if self.snap is not None and self.branch is None:
+            # a runner-up that passes the rule too starts the beam's second branch from this
+            # step's state (the two partial models are each extended greedily, and the
+            # better one held out is kept)
+            for z in judged[1:]:
+                if z[1].name != eff.name and not self.nm(z[1]) and \
+                        1.0 - z[0] / current_ho >= MIN_HOLDOUT_GAIN and \
+                        z[2].metrics["nrmse"] <= IN_SAMPLE_KEEP * fit.metrics["nrmse"]:
+                    self.branch = (self.snap, z[1].name, z[0])
+                    break
         alts = [e.name for h, e, _, _ in judged[1:]
                 if (1.0 - h / current_ho) > ALTERNATIVE_SHARE * gain]
         alts += [e.name for e, rr, _ in trials[JUDGED:]
