@@ -18,7 +18,7 @@ another way, so that the diagnosis is checked on data it was not built around.
 
   by safeguarded Newton on a monotone scalar function; sub-steps of at most 1 ms on the
   analytic drive (not on interpolated samples).  FSD by-pass: a reservoir that empties over
-  ``t_open`` of stroke in one direction (|v_d| above 1 mm/s) and refills at a reversal; the
+  ``t_open`` of stroke in one direction and refills when the speed changes sign; the
   by-pass opens when it is empty with a 30 ms first-order lag.  Position by-pass: a cubic
   smoothstep over 2 mm centred on ``x_h`` of the piston position.  Thermal fade: the law times
   ``1 - kappa (T - 293.15 K)``, T from a lumped thermal mass heated by the dissipated power
@@ -123,6 +123,7 @@ def _integrate(xf, h, law, kt, kc, play, fc, veps, kgas, fgas, kappa, t_open, fs
     the loop's, line by line)."""
     c1r, vkr, c2r, c1c, vkc, c2c = law[0], law[1], law[2], law[3], law[4], law[5]
     xd, v0, q, sv, dirn, temp = 0.0, 0.0, 0.0, 0.0, 0.0, temp0
+    armed = False
     F = np.zeros(len(xf))
     T = np.full(len(xf), temp0)
     for i in range(1, len(xf)):
@@ -160,12 +161,17 @@ def _integrate(xf, h, law, kt, kc, play, fc, veps, kgas, fgas, kappa, t_open, fs
         F[i] = _spring(x1 - xd_new, kt, kc, play)[0]
         # valves and heat, from what happened over the sub-step
         if t_open > 0:
-            nd = 1.0 if v1 > v_rev else (-1.0 if v1 < -v_rev else dirn)
-            if nd != dirn:
-                q = 0.0
-                dirn = nd
-            elif dirn != 0.0:
+            # the reservoir refills when the speed changes sign (seed 000): the first stroke
+            # from rest once past v_rev; then when the speed reaches zero (or crosses it,
+            # before the stroke has passed v_rev: noise at rest)
+            if dirn == 0.0:
+                if abs(v1) > v_rev:
+                    dirn, q, armed = (1.0 if v1 > 0 else -1.0), 0.0, True
+            elif dirn * v1 < -1e-6 or (armed and dirn * v1 <= 1e-6):  # (round-off at rest)
+                dirn, q, armed = -dirn, 0.0, abs(v1) > v_rev
+            else:
                 q += h / t_open
+                armed = armed or dirn * v1 > v_rev
             target = 1.0 if q >= 1.0 else 0.0
             sv = target + (sv - target) * math.exp(-h / tau_v)
         # the temperature channel is written in every test

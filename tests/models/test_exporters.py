@@ -178,7 +178,7 @@ def test_modelica_model(tmp_path, name):
     assert 'parameter Real c1_rebound(unit = "N.s/m") = 280000' in text
     assert "PartialCompliant" in text
     if name == "ifsd":
-        assert "when v_d > fsd_v_rev" in text and "der(fsd_s)" in text
+        assert "when abs(pre(fsd_dir)) < 0.25 and v_d > fsd_v_rev" in text and "der(fsd_s)" in text
         assert 'parameter Real t_open(unit = "s") = 0.45' in text
     if name == "pdyd":
         assert "pos_s = if pos_u <= 0" in text

@@ -59,9 +59,10 @@ The FSD valve's sub-step is taken only while the valve moves: an interval with t
 within FSD_SETTLED of its target and no reservoir running empty is one piece (P_HSET), one in
 which the piston reverses is solved again on the valve's sub-steps (massless models):
 - FSD by-pass: the reservoir fraction emptied q grows at 1/t_open from the moment the piston
-  velocity passes v_reverse in a new direction, and is reset to 0 at the next reversal (it
-  refills at once); a reversal needs the velocity to cross the opposite threshold (hysteresis of
-  +-v_reverse, so noise around v = 0 does not count as reversals); the valve
+  velocity changes sign, and is reset to 0 at the next change of sign (it refills at once): a
+  stroke whose speed has passed v_reverse reverses when its speed reaches zero, one that has
+  not yet when its speed crosses zero (_fsd_direction: the arming keeps noise around v = 0,
+  and a piston standing in a free play, from counting as reversals); the valve
   opening s_f relaxes with time constant tau_valve towards 1 when q >= 1, towards 0 otherwise.
   The law is scaled by 1 - s_f (1 - r_f).
 - position by-pass: s_p = smoothstep(|x_d|) around x_h (laws.position_valve_opening), evaluated
@@ -1018,6 +1019,8 @@ def _relax(s, target, dt, tau):
 # then needs no valve sub-steps (P_HSET), the law's scale being off by at most (1 - r_f) times
 # this (the fixed sub-step of a tenth of tau_valve leaves 1e-3 to 1e-2 of the force)
 FSD_SETTLED = 1e-6
+# the FSD reversal's zero speed, as a share of v_reverse (above round-off, below any flow)
+FSD_ZERO = 1e-3
 
 # the unit linear law f = v: with the valve lag the dashpot is sc * c_lag * v on a sub-step
 _LPU = np.array([1.0, 0.0, 0.0, 1.0, 1.0])
@@ -1083,6 +1086,38 @@ def _lag(c0, tgt0, tgt1, h, tau):
 
 
 @njit(cache=True, error_model="numpy")
+def _fsd_direction(d, v0, v, vrev):
+    """The FSD reservoir's direction state over one sub-step, v0 -> v: (new state, whether
+    the speed changed direction, the fraction of the sub-step at which it did).
+
+    The state is the sign of the stroke, 1 when armed (its speed passed v_reverse since the
+    last reversal), 0.5 while not yet, 0 at rest before the first stroke.  The speed changes
+    direction when it reaches zero from an armed stroke, or crosses zero from one not yet
+    armed (the seed: the chamber refills as soon as the speed changes sign); the arming
+    keeps noise around v = 0 at rest, or a piston standing in a free play, from counting
+    again and again; "zero" is within FSD_ZERO v_reverse of it (round-off).  The first stroke
+    from rest starts the clock at v_reverse."""
+    if d == 0.0:
+        if v > vrev or v < -vrev:
+            nd = 1.0 if v > 0.0 else -1.0
+            theta = 1.0
+            if v != v0:
+                theta = min(max((nd * vrev - v0) / (v - v0), 0.0), 1.0)
+            return nd, True, theta
+        return d, False, 1.0
+    sg = 1.0 if d > 0.0 else -1.0
+    armed = abs(d) > 0.75
+    vz = FSD_ZERO * vrev  # "zero": a piston standing in a free play is at +-1e-18 m/s
+    if (armed and sg * v <= vz) or (not armed and sg * v < -vz):
+        nd = -sg if abs(v) > vrev else -0.5 * sg
+        theta = (sg * v0 - vz) / (sg * v0 - sg * v) if sg * v0 > vz else 0.0
+        return nd, True, min(max(theta, 0.0), 1.0)
+    if not armed and sg * v > vrev:
+        return sg, False, 1.0
+    return d, False, 1.0
+
+
+@njit(cache=True, error_model="numpy")
 def _fsd_update(p, h, decay, q0, s0, d, v0, v):
     """Reservoir bookkeeping over one sub-step from the piston velocity going v0 -> v.
 
@@ -1090,20 +1125,10 @@ def _fsd_update(p, h, decay, q0, s0, d, v0, v):
     interpolation, and the valve opening is relaxed exactly on each side of the event
     (``decay`` = exp(-h / tau_valve)).  Returns the new (q, s_f, direction)."""
     tau = p[P_TAUV]
-    vrev = p[P_VREV]
-    if v > vrev:
-        nd = 1.0
-    elif v < -vrev:
-        nd = -1.0
-    else:
-        nd = d
+    nd, rev, theta = _fsd_direction(d, v0, v, p[P_VREV])
     tgt = 1.0 if q0 >= 1.0 else 0.0
-    if nd != d:
+    if rev:
         # reversal: the reservoir refills at once, the valve closes
-        theta = 1.0
-        if v != v0:
-            theta = (nd * vrev - v0) / (v - v0)
-            theta = min(max(theta, 0.0), 1.0)
         s1 = _relax(s0, tgt, theta * h, tau)
         return (1.0 - theta) * h / p[P_TOPEN], _relax(s1, 0.0, (1.0 - theta) * h, tau), nd
     if nd != 0.0:
@@ -1321,7 +1346,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 vd = v
                 if thm:
                     temp = _thermal(p, h, temp, v, fv)
-            if not (settled and dr != dr_in):
+            if not (settled and (dr > 0.0) != (dr_in > 0.0)):
                 break
             # a reversal fell in the interval: its time, which starts the reservoir's clock
             # (and closes an open valve), is located on the valve's sub-steps

@@ -82,11 +82,22 @@ def ifsd_reference(params, t, x, substeps=8, v_reverse=1e-3):
                 hi *= 2
             v = brentq(resid, lo, hi, xtol=1e-14)
             xd = xd + h * v
-            nd = 1.0 if v > v_reverse else (-1.0 if v < -v_reverse else d)
-            if nd != d:
+            # the speed changes direction: from rest past v_reverse, an armed stroke (|d| = 1,
+            # its speed past v_reverse) when the speed reaches zero, one not yet armed
+            # (|d| = 0.5) when it crosses zero
+            sg = 0.0 if d == 0.0 else (1.0 if d > 0.0 else -1.0)
+            if d == 0.0:
+                rev = abs(v) > v_reverse
+                nd = (1.0 if v > 0 else -1.0) if rev else 0.0
+            elif (abs(d) == 1.0 and sg * v <= 1e-3 * v_reverse) or \
+                    (abs(d) == 0.5 and sg * v < -1e-3 * v_reverse):
+                rev, nd = True, (-sg if abs(v) > v_reverse else -0.5 * sg)
+            else:
+                rev, nd = False, (sg if sg * v > v_reverse else d)
+            if rev:
                 q, d = 0.0, nd
             elif d != 0.0:
-                q += h / t_open
+                q, d = q + h / t_open, nd
         out[n] = k * (x[n] - xd)
     return out
 

@@ -26,6 +26,8 @@ enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TE
 #define DF_STALL_EVENTS 16
 /* kernel.FSD_SETTLED */
 #define DF_FSD_SETTLED 1e-6
+/* kernel.FSD_ZERO */
+#define DF_FSD_ZERO 1e-3
 
 typedef struct { double f, s, lo, hi; } df_law_t;
 
@@ -600,17 +602,38 @@ static double df_relax(double s, double target, double dt, double tau) {
     return target + (s - target) * exp(-dt / tau);
 }
 
+/* kernel._fsd_direction: the stroke's sign, 1 armed (its speed passed v_reverse), 0.5 not
+   yet, 0 at rest; a reversal when an armed stroke's speed reaches zero, or an unarmed one's
+   crosses it; returns whether the speed changed direction, and when (theta) */
+static int df_fsd_direction(double d, double v0, double v, double vrev, double *nd,
+                            double *theta) {
+    *nd = d; *theta = 1.0;
+    if (d == 0.0) {
+        if (v > vrev || v < -vrev) {
+            *nd = v > 0.0 ? 1.0 : -1.0;
+            if (v != v0) *theta = fmin(fmax((*nd * vrev - v0) / (v - v0), 0.0), 1.0);
+            return 1;
+        }
+        return 0;
+    }
+    double sg = d > 0.0 ? 1.0 : -1.0, vz = DF_FSD_ZERO * vrev;
+    int armed = fabs(d) > 0.75;
+    if ((armed && sg * v <= vz) || (!armed && sg * v < -vz)) {
+        *nd = fabs(v) > vrev ? -sg : -0.5 * sg;
+        *theta = sg * v0 > vz ? fmin(fmax((sg * v0 - vz) / (sg * v0 - sg * v), 0.0), 1.0)
+                              : 0.0;
+        return 1;
+    }
+    if (!armed && sg * v > vrev) *nd = sg;
+    return 0;
+}
+
 static void df_fsd_update(const double *p, double h, double decay, double *q, double *sf,
                           double *d, double v0, double v) {
-    double tau = p[P_TAUV], vrev = p[P_VREV], nd, q0 = *q, s0 = *sf;
-    if (v > vrev) nd = 1.0; else if (v < -vrev) nd = -1.0; else nd = *d;
+    double tau = p[P_TAUV], nd, theta, q0 = *q, s0 = *sf;
+    int rev = df_fsd_direction(*d, v0, v, p[P_VREV], &nd, &theta);
     double tgt = q0 >= 1.0 ? 1.0 : 0.0;
-    if (nd != *d) {
-        double theta = 1.0;
-        if (v != v0) {
-            theta = (nd * vrev - v0) / (v - v0);
-            theta = fmin(fmax(theta, 0.0), 1.0);
-        }
+    if (rev) {
         double s1 = df_relax(s0, tgt, theta * h, tau);
         *q = (1.0 - theta) * h / p[P_TOPEN];
         *sf = df_relax(s1, 0.0, (1.0 - theta) * h, tau);
@@ -620,9 +643,9 @@ static void df_fsd_update(const double *p, double h, double decay, double *q, do
     if (nd != 0.0) {
         double q1 = q0 + h / p[P_TOPEN], s1;
         if (q0 < 1.0 && 1.0 <= q1) {
-            double theta = (1.0 - q0) / (q1 - q0);
-            s1 = df_relax(s0, 0.0, theta * h, tau);
-            s1 = df_relax(s1, 1.0, (1.0 - theta) * h, tau);
+            double th = (1.0 - q0) / (q1 - q0);
+            s1 = df_relax(s0, 0.0, th * h, tau);
+            s1 = df_relax(s1, 1.0, (1.0 - th) * h, tau);
         } else s1 = tgt + (s0 - tgt) * decay;
         *q = q1 < 2.0 ? q1 : 2.0; *sf = s1; *d = nd;
         return;
@@ -857,7 +880,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
                 vd = v;
                 if (thm) temp = df_thermal(p, h, temp, v, fv);
             }
-            if (!(settled && dr != dr_in)) break;
+            if (!(settled && (dr > 0.0) != (dr_in > 0.0))) break;
             hinv = p[P_HINV];
         }
         force = df_spring(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY]);

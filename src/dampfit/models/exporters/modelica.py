@@ -17,8 +17,9 @@ Equations (x = s_rel - s_rel0 the damper displacement, x_d the piston):
     sigma = fade(T) * (1 - s_f (1 - r_f)) * (1 - s_p (1 - r_p))
 
 FSD valve: the reservoir empties during (time - t_rev) / t_open after the last reversal
-(velocity crossing +-v_rev), the opening s_f relaxes towards 1 once it is empty, towards 0
-before (time constant tau_valve).  Position valve: s_p = smoothstep((|x_d| - x_h) / x_w + 1/2).
+(the velocity reaching zero after passing v_rev, or crossing zero before it did), the
+opening s_f relaxes towards 1 once it is empty, towards 0 before (time constant tau_valve).
+Position valve: s_p = smoothstep((|x_d| - x_h) / x_w + 1/2).
 Bouc-Wen hysteresis (rigid cards): f gains bw_k (bw_alpha x + (1 - bw_alpha) bw_z) with
 der(bw_z) = bw_A v - bw_beta |v| |bw_z|^bw_n sign(bw_z) - bw_gamma v |bw_z|^bw_n, v = der(x).
 """
@@ -255,12 +256,34 @@ def text(card, name: str | None = None) -> str:
         sc.append("max(1 - fade_kappa * (T_oil - fade_t_ref), 0.05)")
     if fsd:
         sc.append("(1 - fsd_s * (1 - fsd_ratio))")
-        L += ["  when v_d > fsd_v_rev and pre(fsd_dir) <= 0 then",
+        # kernel._fsd_direction: the stroke's sign, 1 once armed (its speed passed v_rev),
+        # 0.5 before; an armed stroke reverses when its speed reaches zero, one not yet armed
+        # when its speed crosses zero; the first stroke from rest starts at v_rev
+        L += ["  when abs(pre(fsd_dir)) < 0.25 and v_d > fsd_v_rev then",
               "    fsd_dir = 1;",
               "    fsd_t_rev = time;",
-              "  elsewhen v_d < -fsd_v_rev and pre(fsd_dir) >= 0 then",
+              "  elsewhen abs(pre(fsd_dir)) < 0.25 and v_d < -fsd_v_rev then",
               "    fsd_dir = -1;",
               "    fsd_t_rev = time;",
+              "  elsewhen pre(fsd_dir) > 0.75 and v_d <= 1e-3 * fsd_v_rev then",
+              "    fsd_dir = -0.5;",
+              "    fsd_t_rev = time;",
+              "  elsewhen pre(fsd_dir) < -0.75 and v_d >= -1e-3 * fsd_v_rev then",
+              "    fsd_dir = 0.5;",
+              "    fsd_t_rev = time;",
+              "  elsewhen pre(fsd_dir) > 0.25 and pre(fsd_dir) < 0.75 and v_d < -1e-3 * fsd_v_rev "
+              "then",
+              "    fsd_dir = -0.5;",
+              "    fsd_t_rev = time;",
+              "  elsewhen pre(fsd_dir) < -0.25 and pre(fsd_dir) > -0.75 and v_d > 1e-3 * fsd_v_rev "
+              "then",
+              "    fsd_dir = 0.5;",
+              "    fsd_t_rev = time;",
+              "  elsewhen pre(fsd_dir) > 0.25 and pre(fsd_dir) < 0.75 and v_d > fsd_v_rev then",
+              "    fsd_dir = 1;",
+              "  elsewhen pre(fsd_dir) < -0.25 and pre(fsd_dir) > -0.75 and v_d < -fsd_v_rev "
+              "then",
+              "    fsd_dir = -1;",
               "  end when;",
               "  fsd_q = if fsd_dir == 0 then 0 else (time - fsd_t_rev) / fsd_t_open;",
               "  der(fsd_s) = ((if fsd_q >= 1 then 1 else 0) - fsd_s) / fsd_tau;"]
