@@ -271,6 +271,21 @@ def evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: flo
             f"{100 * ho_a:.2f} % on held-out tests")
 
 
+def second_branch_wins(ho_first: float, ho_second: float, found: bool) -> bool:
+    """The beam's rule: the second partial model replaces the first only when it found
+    something and its final held-out NRMSE is lower by :data:`BEAM_GAIN` (a tie keeps the
+    greedy search's model).
+
+    Parameters
+    ----------
+    ho_first, ho_second : float
+        The two branches' final held-out NRMSE (dimensionless).
+    found : bool
+        Whether the second branch accepted any effect.
+    """
+    return found and math.isfinite(ho_second) and ho_second < (1.0 - BEAM_GAIN) * ho_first
+
+
 def model_of(base: str, effects: list) -> models.DamperModel:
     """The ``base`` model extended by ``effects`` in order.
 
@@ -484,16 +499,17 @@ class EffectSearch:
         final model is kept when it predicts the held-out tests better by
         :data:`BEAM_GAIN`.  Both branches are said in the history."""
         snap, name, ho_first = self.branch
+        at = snap.step + 1
         other = snap
         other.branch, other.force, other.beam = ("taken",), name, False
         other.extend()
         rows = [{"first": b.findings[0].effect if b.findings else None,
                  "findings": [f.effect for f in b.findings],
                  "holdout_nrmse": b.current_ho} for b in (self, other)]
-        kept = 1 if other.findings and other.current_ho < (1.0 - BEAM_GAIN) * self.current_ho \
-            else 0
+        kept = 1 if second_branch_wins(self.current_ho, other.current_ho,
+                                       bool(other.findings)) else 0
         entry = {"beam": rows, "kept": kept, "why": (
-            f"two partial models carried from step {snap.step + 1} (its winner, and "
+            f"two partial models carried from step {at} (its winner, and "
             f"{name} that passed too at {100 * ho_first:.2f} % held out): "
             + "; ".join(f"{' + '.join(r['findings']) or 'nothing'} "
                         f"{100 * r['holdout_nrmse']:.2f} %" for r in rows)
