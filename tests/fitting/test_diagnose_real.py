@@ -152,7 +152,10 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
     for tension in (20, 22, 25, 35, 70, 80):
         d, el = _brfd(real_data, f"{freq}{tension}lbtension.csv")
         effects = [f["effect"] for f in d["findings"]]
-        assert effects[0] == "friction", effects
+        # friction first, or right after the free play: with the leak-free judge the play
+        # gains more at the first step at 0.5 Hz and 22 lb (docs/diagnosis.md, "Held-out
+        # starts")
+        assert "friction" in effects[:2], effects
         assert any("law_step" in w for w in d["wrong"])
         said = d["device"]["summary"]
         if said.startswith("not a hydraulic damper") and "no viscous law" in said:
@@ -213,14 +216,14 @@ def test_all_friction_damper_files_together_are_not_one_damper(real_data):
 
 @pytest.mark.slow
 def test_a_gain_that_vanishes_measured_alike_is_said(real_data):
-    """docs/diagnosis.md, "Held-out starts": the base model's folds start cold, the extended
-    models' from their fits to all cycles.  At 1 Hz and 22 lb the base measured alike predicts
-    the held-out cycle as well as the final friction model (19.1 against 19.2 %), and the
-    diagnosis says so in a warning of its own kind; at 35 lb (15.6 against 13.1 %) the gain
-    stands and it says nothing."""
+    """docs/diagnosis.md, "Held-out starts": with the leak-free judge every model's folds are
+    fitted from their own training cycles, so the base is measured alike by construction (its
+    cold figure).  At 1 Hz and 22 lb the base predicts the held-out cycle as well as the final
+    friction model (19.15 against 19.21 %), and the diagnosis says so in a warning of its own
+    kind; at 35 lb (15.6 against 13.1 %) the gain stands and it says nothing."""
     d, _ = _brfd(real_data, "1Hz22lbtension.csv")
     b = d["base_metrics"]
-    assert b["holdout_nrmse_alike"] < b["holdout_nrmse"]
+    assert b["holdout_nrmse_alike"] == b["holdout_nrmse"]
     assert d["findings"] and d["final_metrics"]["holdout_nrmse"] > 0.9 * b["holdout_nrmse_alike"]
     assert "diagnosis.holdout_alike" in d["warning_kinds"]
     said = [w for w in d["warnings"] if w.startswith("measured alike")]

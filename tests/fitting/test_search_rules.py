@@ -20,6 +20,9 @@ def test_the_second_branch_wins_only_by_the_beam_gain_and_with_a_finding():
     assert not second_branch_wins(0.02, 0.02 * (1.0 - BEAM_GAIN) * 1.01, True)  # a near tie
     assert not second_branch_wins(0.02, 0.001, False)       # nothing found: the greedy stands
     assert not second_branch_wins(0.02, math.nan, True)
+    # the first already within the bench's force accuracy: a gain below it is noise
+    assert not second_branch_wins(0.0046, 0.0039, True, accuracy=0.005)
+    assert second_branch_wins(0.0046, 0.0039, True, accuracy=0.004)
 
 
 @pytest.fixture(scope="module")

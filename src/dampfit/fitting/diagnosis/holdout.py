@@ -16,6 +16,7 @@ prepared once, so that every held-out refit of the search reuses them.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -331,6 +332,81 @@ class HoldOut:
             self._prepared = prepare(self.campaign if self.splitter.by_tests(self.campaign.tests)
                                      else Campaign(self.units))
         return self._prepared
+
+    def fold_fits(self, model, starts_of, fixed: dict | None = None, spread: float = 1.5,
+                  unseen: dict | None = None) -> tuple[float, dict[str, float], list]:
+        """Like :meth:`nrmse`, each fold started from its own list of starts: the leak-free
+        judge (every start made from that fold's training cycles only).  Several starts are
+        ranked by their first cost on the fold's training cycles; those within ``spread`` of
+        the best are fitted and the cheapest fit kept.
+
+        Parameters
+        ----------
+        model : str or DamperModel
+        starts_of : callable
+            ``starts_of(i, train_tests) -> list`` of start dicts (SI) or None (read off the
+            training cycles by :func:`identify`) for fold i.
+        fixed : dict, optional
+            Values held in every fold's fit.
+        spread : float
+            Starts whose first cost is within this factor of the best start's are fitted.
+        unseen : dict, optional
+            Where a valve that no training test of a fold can see is held
+            (:meth:`HoldOutSplitter.unseen_valves`; the model's fit to all cycles): the one
+            value a fold takes from beyond its training cycles, since nothing in them
+            measures it.  None: from the fold's start.
+
+        Returns
+        -------
+        nrmse : float
+        per_test : dict
+        fits : list of FitResult
+            Each fold's fit (a child model's folds start from these).
+        """
+        per = {}
+        fits = []
+        tests = self.campaign.tests
+        m = models.get_model(model)
+        for i, (train_idx, test_idx) in enumerate(self.folds):
+            train = self.prepared.subset(train_idx)
+            starts = list(starts_of(i, train.campaign.tests)) or [None]
+            dicts = [st for st in starts if st is not None]
+            if len(dicts) > 1:
+                fx = {k: v for k, v in (fixed or {}).items() if k in m.params}
+                with Fitter(m, train, fixed=fx) as f:
+                    costs = []
+                    for st in dicts:
+                        try:
+                            r = f.residual(f.make_params(st))
+                            costs.append(float(r @ r))
+                        except models.ModelError:
+                            costs.append(math.inf)
+                c0 = min(costs)
+                dicts = [st for st, c in sorted(zip(dicts, costs), key=lambda z: z[1])
+                         if c <= spread * c0 and math.isfinite(c)][:2]
+            starts = dicts + [None] * (None in starts)
+            best = None
+            for st in starts:
+                held = self.splitter.held_knees(m, tests, st, fixed) or None
+                held = self.splitter.unseen_valves(m, train.campaign.tests,
+                                                   unseen if unseen is not None else st, held)
+                try:
+                    res = identify(train, m, start=st, fixed=held, progress=False,
+                                   ftol=SEARCH_FTOL, knee_restart=True)
+                except models.ModelError:
+                    continue
+                if best is None or res.metrics["cost"] < best.metrics["cost"]:
+                    best = res
+            if best is None:
+                raise models.ModelError(f"{m.name}: no start of held-out fold {i + 1} could "
+                                        "be fitted")
+            fits.append(best)
+            hts = self.prepared.subset(test_idx)
+            with Fitter(best.model, hts, h_max=best.h_max) as f:
+                _, parts, _ = f.residual_parts(best.values)
+            for ft, p in zip(hts, parts):
+                per[ft.name] = float(np.sqrt(np.mean(p ** 2)) / ft.rms)
+        return float(np.sqrt(np.mean([v ** 2 for v in per.values()]))), per, fits
 
     def nrmse(self, model, start: dict | None,
               fixed: dict | None = None) -> tuple[float, dict[str, float]]:

@@ -8,7 +8,12 @@
    cause the residual description names, are refitted for real; the cause is chosen by the
    gain on held-out tests (``holdout``), not by the in-sample fit.  Effects whose held-out
    gain is within 20 % of the best are reported as alternatives.  The loop repeats while an
-   effect improves the held-out NRMSE by more than ``MIN_HOLDOUT_GAIN``.
+   effect improves the held-out NRMSE by more than ``MIN_HOLDOUT_GAIN``; a step whose leaders
+   fail refits every remaining effect while the residual is structured (``STRUCTURED_RHO``);
+   a second partial model is carried from the first step whose runner-up also passes (the
+   beam, ``BEAM_GAIN``).  Every held-out fold is fitted from its own training cycles, each
+   model's from its parent's fit in that fold plus the effect's own starts (the leak-free
+   judge).
 4. **Extend and measure**: the final model is refitted; NRMSE before and after, in-sample and
    held-out, per test and overall.
 
@@ -271,10 +276,13 @@ def evidence(eff: Effect, fit: FitResult, before: float, after: float, ho_b: flo
             f"{100 * ho_a:.2f} % on held-out tests")
 
 
-def second_branch_wins(ho_first: float, ho_second: float, found: bool) -> bool:
+def second_branch_wins(ho_first: float, ho_second: float, found: bool,
+                       accuracy: float = ACCURACY) -> bool:
     """The beam's rule: the second partial model replaces the first only when it found
-    something and its final held-out NRMSE is lower by :data:`BEAM_GAIN` (a tie keeps the
-    greedy search's model).
+    something, its final held-out NRMSE is lower by :data:`BEAM_GAIN` (a tie keeps the
+    greedy search's model), and the first is not already within the bench's force accuracy
+    (below it a gain is the load cell's noise: a gas stiffness and a delay that cancel at one
+    frequency won 14 % of a 0.46 % error).
 
     Parameters
     ----------
@@ -282,8 +290,11 @@ def second_branch_wins(ho_first: float, ho_second: float, found: bool) -> bool:
         The two branches' final held-out NRMSE (dimensionless).
     found : bool
         Whether the second branch accepted any effect.
+    accuracy : float
+        The bench's force accuracy (NRMSE).
     """
-    return found and math.isfinite(ho_second) and ho_second < (1.0 - BEAM_GAIN) * ho_first
+    return (found and math.isfinite(ho_second) and ho_first >= accuracy
+            and ho_second < (1.0 - BEAM_GAIN) * ho_first)
 
 
 def model_of(base: str, effects: list) -> models.DamperModel:
@@ -327,6 +338,10 @@ class EffectSearch:
     beam : bool
         Carry a second partial model from the first step whose runner-up also passes, and
         keep the better of the two held out.
+    leak_free : bool
+        Start every held-out fold's fit from that fold's fit of the parent model plus the
+        effect's own starts (nothing from the held-out cycles); False: from the candidate's
+        fit to all cycles (the judge before issue 37, point 5).
 
     Notes
     -----
@@ -337,7 +352,8 @@ class EffectSearch:
 
     def __init__(self, camp: Campaign, base: str = "maxwell", max_effects: int = 3,
                  folds: int = FOLDS, accuracy: float = ACCURACY, refit_top: int = 3,
-                 progress: bool = True, time_budget: float | None = None, beam: bool = True):
+                 progress: bool = True, time_budget: float | None = None, beam: bool = True,
+                 leak_free: bool = True):
         self.camp = camp
         self.base = base
         self.max_effects = max_effects
@@ -376,6 +392,12 @@ class EffectSearch:
         self.branch: tuple | None = None
         self.snap: EffectSearch | None = None
         self.force: str | None = None  # the effect put first at the next step (a branch)
+        # the leak-free judge: the current model's fit in each held-out fold, and the folds'
+        # fits of every model judged (by id of its fit to all cycles)
+        self.leak_free = leak_free
+        self.fold_fits: list | None = None
+        self.base_fold_fits: list | None = None
+        self.folds_of: dict[int, tuple] = {}
         self.family: FamilyChoice | None = None  # the device family chosen first
         # the state of one step
         self.named: dict = {}
@@ -401,19 +423,123 @@ class EffectSearch:
         return identify(self.tests, model, start=start, fixed=fixed, progress=False,
                         ftol=SEARCH_FTOL, knee_restart=True)
 
-    def holdout_nrmse(self, model, start, fixed=None) -> float:
-        """The held-out NRMSE of ``model`` from ``start`` (the folds prepared once).
+    def holdout_nrmse(self, model, start, fixed=None, eff: Effect | None = None,
+                      parent: list | None = None, extra=None, key=None) -> float:
+        """The held-out NRMSE of ``model`` (the folds prepared once).
+
+        With the leak-free judge each fold's fit starts from that fold's fit of the parent
+        model (``parent``, by default the current model's) with ``eff``'s own starts on top
+        (:meth:`fold_starts`), so nothing of the held-out cycles enters it; otherwise from
+        ``start`` (the model's fit to all cycles).
 
         Parameters
         ----------
         model : DamperModel
             The model to judge.
-        start : dict
-            Starting values of each fold's fit (SI).
+        start : dict or None
+            Its fit to all cycles (SI); None: every fold read off its own training cycles.
         fixed : dict, optional
             Parameters held (SI).
+        eff : Effect, optional
+            The effect ``model`` adds to the parent (None: the parent's own parameters).
+        parent : list, optional
+            Per fold, the parent's fit (FitResult) or values (dict).
+        extra : callable, optional
+            ``extra(i)``: further starts for fold i (dicts of SI values).
+        key : FitResult, optional
+            The fit whose folds these are (a child model's folds start from them).
         """
-        return self.holdout.nrmse(model, start, fixed)[0]
+        if start is None:
+            ho, _, fits = self.holdout.fold_fits(model, lambda i, train: [None], fixed)
+        elif not self.leak_free or (parent is None and self.fold_fits is None):
+            return self.holdout.nrmse(model, start, fixed)[0]
+        else:
+            parents = parent if parent is not None else self.fold_fits
+
+            def starts_of(i, train):
+                pf = parents[i]
+                pv = pf if isinstance(pf, dict) else pf.values
+                base = {k: v for k, v in pv.items() if k in model.params}
+                out = []
+                for x in self.fold_starts(eff, pf, train) + list(extra(i) if extra else []):
+                    out.append(None if x is None else
+                               {**base, **{k: v for k, v in x.items() if k in model.params}})
+                return out
+            # a valve no training test of a fold sees is held where the fit to all cycles put
+            # it: nothing in the fold measures it (the one value from beyond its cycles)
+            ho, _, fits = self.holdout.fold_fits(model, starts_of, fixed, unseen=start)
+        if key is not None:
+            self.folds_of[id(key)] = (key, fits)  # the fit kept: its id is not reused
+        return ho
+
+    def folds_for(self, fit: FitResult | None) -> list | None:
+        """The held-out folds' fits of the model ``fit`` is the fit to all cycles of (None
+        when it was not judged).
+
+        Parameters
+        ----------
+        fit : FitResult or None
+        """
+        entry = self.folds_of.get(id(fit))
+        return entry[1] if entry is not None and entry[0] is fit else None
+
+    def fold_starts(self, eff: Effect | None, parent, train) -> list:
+        """An effect's starts in one held-out fold, from that fold's parent fit and training
+        tests only: its named starts, its own start values (of the parent's fold values), the
+        delays the parent fold's residual suggests, a free play from the smallest training
+        stroke; a valve's threshold read off the training cycles (None).
+
+        Parameters
+        ----------
+        eff : Effect or None
+            The effect added (None: the parent's own parameters, one start).
+        parent : FitResult or dict
+            The parent model's fit in this fold (or its values).
+        train : list of Test
+            The fold's training tests.
+        """
+        if eff is None:
+            return [{}]
+        pv = parent if isinstance(parent, dict) else parent.values
+        if {"t_open", "x_h"} & set(eff.params):
+            return [None, {}]   # identify() stages the valve over its threshold grid
+        out = [dict(x) for x in self.nm(eff).get("starts", [])]
+        out += [dict(x) for x in eff.start(pv)]
+        if eff.name == "channel_delay" and not isinstance(parent, dict):
+            out += [{"delay": d} for d in delay_guesses(parent)]
+        if eff.name == "backlash":
+            amps = [t.nominal.amplitude for t in train if t.nominal is not None]
+            if amps:
+                out.append({"play": 0.1 * min(amps)})
+        return out or [{}]
+
+    def set_current(self, fit: FitResult, ho: float) -> None:
+        """The current model: its fit, held-out NRMSE and (leak-free judge) its folds' fits.
+
+        Parameters
+        ----------
+        fit : FitResult
+        ho : float
+        """
+        self.fit, self.current_ho = fit, ho
+        folds = self.folds_for(fit)
+        if folds is not None:
+            self.fold_fits = folds
+
+    def merged_folds(self, winner: FitResult, other: FitResult) -> list | None:
+        """Per fold, the values of ``other``'s fold fit with ``winner``'s on top (the folds of
+        two models judged this step, for the model that has both); None when either is
+        missing.
+
+        Parameters
+        ----------
+        winner, other : FitResult
+            Two fits judged this step.
+        """
+        a, b = self.folds_for(winner), self.folds_for(other)
+        if a is None or b is None:
+            return None
+        return [{**fb.values, **fa.values} for fa, fb in zip(a, b)]
 
     def nm(self, eff: Effect) -> dict:
         """The residual description's entry for ``eff`` this step ({} when it names none): a
@@ -446,7 +572,8 @@ class EffectSearch:
         fit = self.fit_model(model)
         self.base_fit = fit
         self.holdout = HoldOut(self.camp, self.folds, prepared=self.tests)
-        self.ho_base = self.holdout_nrmse(model, None)
+        self.ho_base = self.holdout_nrmse(model, None, key=fit)
+        self.base_fold_fits = self.fold_fits = self.folds_for(fit)
         elastic = elastic_summary(self.camp)
         if elastic is not None:
             return self.elastic(elastic)
@@ -455,9 +582,16 @@ class EffectSearch:
         if self.family.fit is not None:
             model, fit = models.get_model(self.family.model), self.family.fit
             self.base, self.base_fit, self.ho_base = self.family.model, fit, self.family.holdout
+            if self.leak_free:
+                # the family's folds again, each from its own training cycles as it was judged
+                from dampfit.fitting.control import start_values
+                _, _, folds = self.holdout.fold_fits(
+                    model, lambda i, train: [start_values(model, train)])
+                self.folds_of[id(fit)] = (fit, folds)
+                self.base_fold_fits = self.fold_fits = folds
         self.wrong = describe_residual(fit)
         # every candidate's folds start from its fit to all cycles: the base is judged alike
-        self.fit, self.current_ho = fit, self.base_holdout_alike()
+        self.set_current(fit, self.base_holdout_alike())
         self.warnings = list(fit.warnings)
         self.extend()
         if self.branch is not None and not self.over_budget():
@@ -507,7 +641,7 @@ class EffectSearch:
                  "findings": [f.effect for f in b.findings],
                  "holdout_nrmse": b.current_ho} for b in (self, other)]
         kept = 1 if second_branch_wins(self.current_ho, other.current_ho,
-                                       bool(other.findings)) else 0
+                                       bool(other.findings), self.accuracy) else 0
         entry = {"beam": rows, "kept": kept, "why": (
             f"two partial models carried from step {at} (its winner, and "
             f"{name} that passed too at {100 * ho_first:.2f} % held out): "
@@ -515,7 +649,8 @@ class EffectSearch:
                         f"{100 * r['holdout_nrmse']:.2f} %" for r in rows)
             + ("; the second predicts better and is kept" if kept else
                "; the first is kept (the second does not predict better by "
-               f"{100 * BEAM_GAIN:.0f} %)"))}
+               f"{100 * BEAM_GAIN:.0f} %, or the first is within the force accuracy "
+               f"{100 * self.accuracy:.2f} %)"))}
         if kept:
             t0, prog = self.t0, self.prog
             self.__dict__.update(other.__dict__)
@@ -871,7 +1006,7 @@ class EffectSearch:
                                      "in_sample_gain": in_gain})
                 continue
             fx = fixed_for(r2.model, self.held, eff.fixed, nm.get("fixed", {}))
-            ho = self.holdout_nrmse(r2.model, dict(r2.values), fx or None)
+            ho = self.holdout_nrmse(r2.model, dict(r2.values), fx or None, eff=eff, key=r2)
             judged.append((ho, eff, r2, s))
         return judged
 
@@ -909,7 +1044,9 @@ class EffectSearch:
                   if k in fit.model.params}
             try:
                 r = self.fit_model(fit.model, start=st, fixed=fx or None)
-                nm["ho_linear_law"] = self.holdout_nrmse(r.model, dict(r.values), fx or None)
+                law = {k: v for k, v in nm["starts"][0].items() if k in fit.model.params}
+                nm["ho_linear_law"] = self.holdout_nrmse(r.model, dict(r.values), fx or None,
+                                                         extra=lambda i: [law])
             except models.ModelError:
                 nm["ho_linear_law"] = None
         return nm["ho_linear_law"]
@@ -958,7 +1095,8 @@ class EffectSearch:
             st3 = {k: v for k, v in {**r2.values, **pres.values}.items() if k in m3.params}
             try:
                 r3 = self.fit_model(m3, start=st3, fixed=fx3)
-                ho3 = self.holdout_nrmse(r3.model, dict(r3.values), fx3)
+                ho3 = self.holdout_nrmse(r3.model, dict(r3.values), fx3,
+                                         parent=self.merged_folds(r2, pres), key=r3)
             except models.ModelError:
                 continue
             self.history[-1]["holdout"][f"{peff.name}+{eff.name}"] = ho3
@@ -994,7 +1132,9 @@ class EffectSearch:
         r3 = best_fit(self.tests, m3, sts, fx3, rank=True)
         if r3 is not None and not implausible("backlash", r3.values, r3.stderr, r3,
                                               ref_offsets=r2.offsets):
-            ho3 = self.holdout_nrmse(r3.model, dict(r3.values), fx3 or None)
+            ho3 = self.holdout_nrmse(r3.model, dict(r3.values), fx3 or None, eff=bl,
+                                     parent=self.folds_for(r2), key=r3,
+                                     extra=lambda i: [{"play": 0.5e-3, "v_eps": 1e-3}])
             self.history[-1]["holdout"][f"{eff.name}+backlash"] = ho3
             if 1.0 - ho3 / ho >= COMPANION_GAIN:
                 return (bl, r3, ho3)
@@ -1133,7 +1273,7 @@ class EffectSearch:
         self.accepted.append({"effect": peff, "fixed": {**named[peff.name].get("fixed", {}),
                                                         **peff.fixed},
                               "values": dict(r3.values), "replaces": True})
-        self.fit, self.current_ho = r3, ho3
+        self.set_current(r3, ho3)
 
     def accept(self, eff, r2, ho, s, alts, replacing, corrob, companion) -> None:
         """The step's winner accepted (with the free play tried beside a replacement, when it
@@ -1171,7 +1311,7 @@ class EffectSearch:
                 f" = {r2.values[named[eff.name]['corroborate'][0]]:.4g} against "
                 f"{named[eff.name]['corroborate'][1]:.4g} from it)" if corrob else ""),
             gain_extra={"holdout_nrmse_step_law": current_ho} if replacing else None)
-        self.fit, self.current_ho = r2, ho
+        self.set_current(r2, ho)
         self.held.update(nm.get("fixed", {}))
         self.accepted.append({"effect": eff, "fixed": {**nm.get("fixed", {}),
                                                        **eff.fixed}, "values": dict(r2.values),
@@ -1183,7 +1323,7 @@ class EffectSearch:
                 "a play makes)"))
             self.accepted.append({"effect": bl, "fixed": dict(bl.fixed),
                                   "values": dict(r3.values)})
-            self.fit, self.current_ho = r3, ho3
+            self.set_current(r3, ho3)
 
     def add_finding(self, eff, r2, ho, fit, before_ho, s, extra="", alts=(), caveats=(),
                     gain_extra=None) -> None:
@@ -1256,6 +1396,7 @@ class EffectSearch:
         asymmetry) and is dropped, with its measured gain said in ``rejected``; the model,
         its fit, held-out NRMSE and held parameters follow."""
         accepted, fit, current_ho = self.accepted, self.fit, self.current_ho
+        folds = self.fold_fits
         i = 0
         while i < len(accepted) - 1 and len(accepted) >= 2:
             gone = accepted[i]
@@ -1284,7 +1425,12 @@ class EffectSearch:
                     r.metrics["nrmse"] > ACCURACY:
                 i += 1  # clearly needed in-sample: no held-out fits spent on it
                 continue
-            ho = self.holdout_nrmse(r.model, dict(r.values), fixed or None)
+            back = {k: st[k] for k in gone["fixed"] if k in st and k not in fixed}
+            ho = self.holdout_nrmse(
+                r.model, dict(r.values), fixed or None, parent=folds, key=r,
+                extra=(lambda i, back=back: [{k: self.base_fold_fits[i].values.get(k, v)
+                                              for k, v in back.items()}])
+                if back and self.base_fold_fits else None)
             loss = 1.0 - current_ho / ho if ho > 0 else 0.0
             name = gone["effect"].name
             self.history.append({"step": self.step, "drop_check": name, "holdout_without": ho,
@@ -1303,10 +1449,12 @@ class EffectSearch:
             self.findings[:] = [f for f in self.findings if f.effect != name]
             accepted.pop(i)
             fit, current_ho = r, ho
+            folds = self.folds_for(r) or folds
         held = {}
         for a in accepted:
             held.update(a["fixed"])
-        self.fit, self.current_ho, self.held = fit, current_ho, held
+        self.set_current(fit, current_ho)
+        self.held = held
 
     def joint_refit(self) -> None:
         """The final model refitted with all accepted effects together, from the last fit and
@@ -1326,14 +1474,14 @@ class EffectSearch:
         best = best_fit(self.tests, m, starts, fixed, fit)
         ho = self.current_ho
         if best is not fit:
-            ho = self.holdout_nrmse(best.model, dict(best.values), fixed)
+            ho = self.holdout_nrmse(best.model, dict(best.values), fixed, key=best)
             self.history.append({"joint_refit": True, "nrmse_before": fit.metrics["nrmse"],
                                  "nrmse_after": best.metrics["nrmse"], "holdout_after": ho})
         for f in self.findings:
             f.params_when_found = dict(f.params)
             f.params = {p: {"value": best.values[p], "unit": best.model.params[p].unit,
                             "stderr": best.stderr.get(p)} for p in f.params if p in best.values}
-        self.fit, self.current_ho = best, ho
+        self.set_current(best, ho)
 
     def unexplained(self) -> str | None:
         """What the final model leaves unexplained, when its error stays large."""
@@ -1362,6 +1510,10 @@ class EffectSearch:
         against (the cold one, its folds started from each fold's own data, is reported as the
         base's and is the final figure when nothing is found; docs/diagnosis.md, "Held-out
         starts")."""
+        if self.ho_base_alike is None and self.leak_free:
+            # every model's folds start from their own training cycles: the base's cold
+            # figure is the one its children are judged against
+            self.ho_base_alike = self.ho_base
         if self.ho_base_alike is None:
             self.ho_base_alike = self.holdout_nrmse(self.base_fit.model,
                                                     dict(self.base_fit.values))
@@ -1487,7 +1639,8 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
 
 def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds: int = FOLDS,
              accuracy: float = ACCURACY, refit_top: int = 3, progress: bool = True,
-             time_budget: float | None = None, by_control: bool = True) -> Diagnosis:
+             time_budget: float | None = None, by_control: bool = True,
+             leak_free: bool = True) -> Diagnosis:
     """Diagnose ``camp`` against the ``base`` model (see the module docstring).
 
     Parameters
@@ -1513,6 +1666,10 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
     by_control : bool
         A campaign at two or more levels of a control input goes to
         :func:`diagnose_by_control`.
+    leak_free : bool
+        Every held-out fold fitted from its own training cycles, each model's from its
+        parent's fold fit (see :class:`EffectSearch`); False: an extended model's folds
+        started from its fit to all cycles, the base measured alike.
 
     Returns
     -------
@@ -1523,7 +1680,8 @@ def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds:
         if groups:
             return diagnose_by_control(camp, groups, base=base, max_effects=max_effects,
                                        folds=folds, accuracy=accuracy, refit_top=refit_top,
-                                       progress=progress, time_budget=time_budget)
+                                       progress=progress, time_budget=time_budget,
+                                       leak_free=leak_free)
     return EffectSearch(camp, base=base, max_effects=max_effects, folds=folds,
                         accuracy=accuracy, refit_top=refit_top, progress=progress,
-                        time_budget=time_budget).run()
+                        time_budget=time_budget, leak_free=leak_free).run()
