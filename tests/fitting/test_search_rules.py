@@ -38,7 +38,7 @@ def pair_campaign(tmp_path_factory):
 @pytest.mark.slow
 def test_the_beam_carries_the_runner_up_and_both_branches_end_in_the_same_model(pair_campaign):
     camp, truth = pair_campaign
-    greedy = EffectSearch(camp, progress=False)
+    greedy = EffectSearch(camp, progress=False, beam=True)
     d1 = greedy.run()
     beam = [h for h in greedy.history if "beam" in h]
     assert len(beam) == 1, greedy.history

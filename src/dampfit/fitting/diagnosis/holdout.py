@@ -334,11 +334,12 @@ class HoldOut:
         return self._prepared
 
     def fold_fits(self, model, starts_of, fixed: dict | None = None, spread: float = 1.5,
-                  unseen: dict | None = None) -> tuple[float, dict[str, float], list]:
+                  unseen: dict | None = None,
+                  keep: int = 1) -> tuple[float, dict[str, float], list]:
         """Like :meth:`nrmse`, each fold started from its own list of starts: the leak-free
         judge (every start made from that fold's training cycles only).  Several starts are
-        ranked by their first cost on the fold's training cycles; those within ``spread`` of
-        the best are fitted and the cheapest fit kept.
+        ranked by their first cost on the fold's training cycles; the best ``keep`` of those
+        within ``spread`` of the best are fitted and the cheapest fit kept.
 
         Parameters
         ----------
@@ -350,6 +351,8 @@ class HoldOut:
             Values held in every fold's fit.
         spread : float
             Starts whose first cost is within this factor of the best start's are fitted.
+        keep : int
+            At most this many of them (the best first).
         unseen : dict, optional
             Where a valve that no training test of a fold can see is held
             (:meth:`HoldOutSplitter.unseen_valves`; the model's fit to all cycles): the one
@@ -383,7 +386,7 @@ class HoldOut:
                             costs.append(math.inf)
                 c0 = min(costs)
                 dicts = [st for st, c in sorted(zip(dicts, costs), key=lambda z: z[1])
-                         if c <= spread * c0 and math.isfinite(c)][:2]
+                         if c <= spread * c0 and math.isfinite(c)][:keep]
             starts = dicts + [None] * (None in starts)
             best = None
             for st in starts:

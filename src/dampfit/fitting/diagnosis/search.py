@@ -10,8 +10,8 @@
    gain is within 20 % of the best are reported as alternatives.  The loop repeats while an
    effect improves the held-out NRMSE by more than ``MIN_HOLDOUT_GAIN``; a step whose leaders
    fail refits every remaining effect while the residual is structured (``STRUCTURED_RHO``);
-   a second partial model is carried from the first step whose runner-up also passes (the
-   beam, ``BEAM_GAIN``).  Every held-out fold is fitted from its own training cycles, each
+   on request a second partial model is carried from the first step whose runner-up also
+   passes (the beam, ``BEAM_GAIN``).  Every held-out fold is fitted from its own training cycles, each
    model's from its parent's fit in that fold plus the effect's own starts (the leak-free
    judge).
 4. **Extend and measure**: the final model is refitted; NRMSE before and after, in-sample and
@@ -109,6 +109,10 @@ CORROBORATE_FACTOR = 2.0
 # the model; a missing friction, gas spring or inertia 0.3 to 0.94): the search then refits
 # every catalogue effect not yet in the model before it stops
 STRUCTURED_RHO = 0.2
+# an exhaustive step leaves these out unless the residual description names them: a law of
+# another form replaces the law (it is the residual's shape that asks for it) and costs ten
+# refits' time
+EXHAUSTIVE_SKIP = ("law_shape",)
 # the beam's second partial model is kept when its final held-out NRMSE is lower by this share
 BEAM_GAIN = 0.5 * MIN_HOLDOUT_GAIN
 START_SPREAD = 1.5  # starts whose first cost is within this of the best start's are fitted
@@ -337,7 +341,9 @@ class EffectSearch:
         Seconds after which the search stops cleanly, saying what it did not try.
     beam : bool
         Carry a second partial model from the first step whose runner-up also passes, and
-        keep the better of the two held out.
+        keep the better of the two held out.  Off by default: in every case measured both
+        branches ended in the same model, and the second doubled the search's time (the
+        ``law_shape`` case 23 -> 70 s, a triple 10 -> 17 s).
     leak_free : bool
         Start every held-out fold's fit from that fold's fit of the parent model plus the
         effect's own starts (nothing from the held-out cycles); False: from the candidate's
@@ -352,7 +358,7 @@ class EffectSearch:
 
     def __init__(self, camp: Campaign, base: str = "maxwell", max_effects: int = 3,
                  folds: int = FOLDS, accuracy: float = ACCURACY, refit_top: int = 3,
-                 progress: bool = True, time_budget: float | None = None, beam: bool = True,
+                 progress: bool = True, time_budget: float | None = None, beam: bool = False,
                  leak_free: bool = True):
         self.camp = camp
         self.base = base
@@ -829,7 +835,9 @@ class EffectSearch:
 
     def passes(self, name: str) -> bool:
         """A screened effect (see Effect.screen) passes when its own parameters, the model
-        held, gain SCREEN_GAIN in-sample; otherwise said and dropped.
+        held, gain SCREEN_GAIN in-sample; otherwise said and dropped.  In an exhaustive step
+        every effect is screened so (a valve, whose threshold identify() stages over its own
+        grid, is refitted in full).
 
         Parameters
         ----------
@@ -837,7 +845,7 @@ class EffectSearch:
             The effect's name.
         """
         eff = EFFECTS[name]
-        if not eff.screen:
+        if not eff.screen and not (self.exhaustive and not {"t_open", "x_h"} & set(eff.params)):
             return True
         fit = self.fit
         m2 = eff.extend(fit.model)
@@ -872,6 +880,8 @@ class EffectSearch:
         for s in scores:
             if not self.exhaustive and (s["score"] < MIN_SCORE or len(top) >= self.refit_top):
                 break
+            if self.exhaustive and s["effect"] in EXHAUSTIVE_SKIP and s["effect"] not in self.named:
+                continue
             if self.passes(s["effect"]):
                 top.append(s)
         if not self.exhaustive and len(top) > 1 and top[0]["score"] > LEADER_RATIO * top[1]["score"]:
