@@ -113,6 +113,8 @@ STRUCTURED_RHO = 0.2
 # another form replaces the law (it is the residual's shape that asks for it) and costs ten
 # refits' time
 EXHAUSTIVE_SKIP = ("law_shape",)
+# ... and refits these in full without a screen: the law, held, imitates a friction's step
+EXHAUSTIVE_FULL = ("friction",)
 # the beam's second partial model is kept when its final held-out NRMSE is lower by this share
 BEAM_GAIN = 0.5 * MIN_HOLDOUT_GAIN
 START_SPREAD = 1.5  # starts whose first cost is within this of the best start's are fitted
@@ -836,8 +838,10 @@ class EffectSearch:
     def passes(self, name: str) -> bool:
         """A screened effect (see Effect.screen) passes when its own parameters, the model
         held, gain SCREEN_GAIN in-sample; otherwise said and dropped.  In an exhaustive step
-        every effect is screened so (a valve, whose threshold identify() stages over its own
-        grid, is refitted in full).
+        every effect is screened so, but a valve (its threshold identify() stages over its own
+        grid) and a friction (the law's first slope, held, already imitates its step: on the
+        FSAE heat-gun record it screened at 0 % and gains 15 % held out refitted in full) are
+        refitted in full.
 
         Parameters
         ----------
@@ -845,7 +849,8 @@ class EffectSearch:
             The effect's name.
         """
         eff = EFFECTS[name]
-        if not eff.screen and not (self.exhaustive and not {"t_open", "x_h"} & set(eff.params)):
+        if not eff.screen and not (self.exhaustive and name not in EXHAUSTIVE_FULL
+                                   and not {"t_open", "x_h"} & set(eff.params)):
             return True
         fit = self.fit
         m2 = eff.extend(fit.model)
