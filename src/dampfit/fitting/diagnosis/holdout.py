@@ -16,7 +16,6 @@ prepared once, so that every held-out refit of the search reuses them.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -28,6 +27,7 @@ from dampfit.fitting.prepare import Prepared, prepare
 from dampfit.fitting.starts import model_ratio_name
 
 FOLDS = 3   # held-out folds by default
+START_SPREAD = 1.5  # starts whose first cost is within this of the best start's are fitted
 
 
 def folds_of(tests, k: int) -> list[list[int]]:
@@ -82,6 +82,42 @@ def cycle_blocks(test: Test, k: int, min_per_block: int = 2) -> list[Test]:
                                 f"{round((edges[i + 1] - a) * f)}]",
                                 evaluated=(edges[i], edges[i + 1]))
             for i in range(k)]
+
+
+def rank_starts(tests, model, starts, fixed, spread: float = START_SPREAD) -> list[dict]:
+    """The starts whose residual, before any fitting, is within ``spread`` of the best
+    start's, best first (one simulation each, against a full fit each: a start far worse than
+    another from the outset ends in its own valley or in the other's).
+
+    Parameters
+    ----------
+    tests : Prepared
+        The prepared campaign.
+    model : DamperModel
+    starts : list of dict
+        Starting values (SI units).
+    fixed : dict or None
+        Values held.
+    spread : float
+        Starts whose first cost is within this factor of the best start's are kept.
+
+    Returns
+    -------
+    list of dict
+    """
+    if len(starts) < 2:
+        return list(starts)
+    f = Fitter(model, tests, fixed={k: v for k, v in (fixed or {}).items() if k in model.params})
+    try:
+        costs = []
+        for st in starts:
+            r = f.residual(f.make_params(st))
+            costs.append(float(r @ r))
+    finally:
+        f.close()
+    order = sorted(range(len(starts)), key=lambda i: costs[i])
+    c0 = costs[order[0]]
+    return [starts[i] for i in order if costs[i] <= spread * c0]
 
 
 class HoldOutSplitter:
@@ -333,7 +369,8 @@ class HoldOut:
                                      else Campaign(self.units))
         return self._prepared
 
-    def fold_fits(self, model, starts_of, fixed: dict | None = None, spread: float = 1.5,
+    def fold_fits(self, model, starts_of, fixed: dict | None = None,
+                  spread: float = START_SPREAD,
                   unseen: dict | None = None,
                   keep: int = 1) -> tuple[float, dict[str, float], list]:
         """Like :meth:`nrmse`, each fold started from its own list of starts: the leak-free
@@ -375,18 +412,10 @@ class HoldOut:
             starts = list(starts_of(i, train.campaign.tests)) or [None]
             dicts = [st for st in starts if st is not None]
             if len(dicts) > 1:
-                fx = {k: v for k, v in (fixed or {}).items() if k in m.params}
-                with Fitter(m, train, fixed=fx) as f:
-                    costs = []
-                    for st in dicts:
-                        try:
-                            r = f.residual(f.make_params(st))
-                            costs.append(float(r @ r))
-                        except models.ModelError:
-                            costs.append(math.inf)
-                c0 = min(costs)
-                dicts = [st for st, c in sorted(zip(dicts, costs), key=lambda z: z[1])
-                         if c <= spread * c0 and math.isfinite(c)][:keep]
+                try:
+                    dicts = rank_starts(train, m, dicts, fixed, spread)[:keep]
+                except models.ModelError:
+                    dicts = dicts[:keep]
             starts = dicts + [None] * (None in starts)
             best = None
             for st in starts:

@@ -36,13 +36,13 @@ from dampfit.fitting.blas import on_one_blas_thread
 from dampfit.fitting.diagnosis.family import FamilyChoice, choose_family, controlled
 from dampfit.fitting.diagnosis.device import (ELASTIC_MODEL, LAW_SCALING, device_summary,
                                               elastic_summary, friction_device)
-from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
+from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut, rank_starts
 from dampfit.fitting.diagnosis.laws import law_degeneracy
 from dampfit.fitting.diagnosis.residual import describe_residual, named_effects, where_unexplained
 from dampfit.fitting.diagnosis.result import Diagnosis, DiagnosisError, Finding
 from dampfit.fitting.diagnosis.scoring import MIN_SCORE, delay_guesses, score_effects
 from dampfit.fitting.effects import EFFECTS, Effect, candidates
-from dampfit.fitting.identify import SEARCH_FTOL, Fitter, identify
+from dampfit.fitting.identify import SEARCH_FTOL, identify
 from dampfit.fitting.prepare import Prepared, prepare
 from dampfit.fitting.result import FitResult
 from dampfit.fitting.sanity import implausible
@@ -117,7 +117,6 @@ EXHAUSTIVE_SKIP = ("law_shape",)
 EXHAUSTIVE_FULL = ("friction",)
 # the beam's second partial model is kept when its final held-out NRMSE is lower by this share
 BEAM_GAIN = 0.5 * MIN_HOLDOUT_GAIN
-START_SPREAD = 1.5  # starts whose first cost is within this of the best start's are fitted
 # a fit replaces the best so far only when cheaper by more than this share (ties keep it)
 COST_TIE = 1e-9
 # the effect a parameter belongs to (for alternatives named by a correlation)
@@ -129,40 +128,6 @@ PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
 
 
 # ---------------------------------------------------------------------------------------------
-def rank_starts(tests, model, starts, fixed) -> list[dict]:
-    """The starts whose residual, before any fitting, is within START_SPREAD of the best
-    start's, best first (one simulation each, against a full fit each: a start far worse than
-    another from the outset ends in its own valley or in the other's).
-
-    Parameters
-    ----------
-    tests : Prepared
-        The prepared campaign.
-    model : DamperModel
-    starts : list of dict
-        Starting values (SI units).
-    fixed : dict or None
-        Values held.
-
-    Returns
-    -------
-    list of dict
-    """
-    if len(starts) < 2:
-        return list(starts)
-    f = Fitter(model, tests, fixed={k: v for k, v in (fixed or {}).items() if k in model.params})
-    try:
-        costs = []
-        for st in starts:
-            r = f.residual(f.make_params(st))
-            costs.append(float(r @ r))
-    finally:
-        f.close()
-    order = sorted(range(len(starts)), key=lambda i: costs[i])
-    c0 = costs[order[0]]
-    return [starts[i] for i in order if costs[i] <= START_SPREAD * c0]
-
-
 def best_fit(tests: Prepared, model, starts, fixed, best: FitResult | None = None,
              rank: bool = False) -> FitResult | None:
     """The fit of lowest cost from several starts (a start the model refuses is skipped).
