@@ -152,10 +152,7 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
     for tension in (20, 22, 25, 35, 70, 80):
         d, el = _brfd(real_data, f"{freq}{tension}lbtension.csv")
         effects = [f["effect"] for f in d["findings"]]
-        # friction first, or right after the free play: the order of two real gains is not
-        # the point (a leak-free judge fitting two starts per fold put the play first at
-        # 0.5 Hz and 22 lb; docs/diagnosis.md, "Held-out starts")
-        assert "friction" in effects[:2], effects
+        assert effects[0] == "friction", effects
         assert any("law_step" in w for w in d["wrong"])
         said = d["device"]["summary"]
         if said.startswith("not a hydraulic damper") and "no viscous law" in said:
