@@ -9,7 +9,11 @@ The package, by job:
 - :mod:`.scoring`: the score test of the catalogue's effects;
 - :mod:`.holdout`: held-out splits (:class:`HoldOutSplitter`) and the held-out NRMSE;
 - :mod:`.device`: what the device is when not a hydraulic damper;
-- :mod:`.search`: the search (:class:`EffectSearch`) and :func:`diagnose`.
+- :mod:`.rules`: every decision of the search as a pure function, its thresholds in one table
+  (:data:`THRESHOLDS`);
+- :mod:`.search`: the search (:class:`EffectSearch`), its stages in :mod:`.propose`,
+  :mod:`.judge`, :mod:`.accept` and :mod:`.prune`, the helpers they share in :mod:`.common`;
+- :mod:`.entry`: :func:`diagnose` (and a device with a control input).
 """
 from __future__ import annotations
 
@@ -26,9 +30,10 @@ from dampfit.fitting.diagnosis.residual import (cycle_energies, describe_residua
                                                 where_unexplained)
 from dampfit.fitting.diagnosis.result import Diagnosis, DiagnosisError, Finding, diagnosis_document
 from dampfit.fitting.diagnosis.scoring import base_jacobian, delay_guesses, score_effects
-from dampfit.fitting.diagnosis.search import (ACCURACY, MIN_HOLDOUT_GAIN, EffectSearch,
-                                              control_groups, diagnose, diagnose_by_control,
-                                              rank_starts)
+from dampfit.fitting.diagnosis.entry import control_groups, diagnose, diagnose_by_control
+from dampfit.fitting.diagnosis.holdout import rank_starts
+from dampfit.fitting.diagnosis.rules import ACCURACY, MIN_HOLDOUT_GAIN, THRESHOLDS
+from dampfit.fitting.diagnosis.search import EffectSearch
 
 __all__ = [
                                               "ACCURACY",
@@ -36,6 +41,7 @@ __all__ = [
                                               "ELASTIC_MODEL",
                                               "LAW_SCALING",
                                               "MIN_HOLDOUT_GAIN",
+                                              "THRESHOLDS",
                                               "Diagnosis",
                                               "DiagnosisError",
                                               "EffectSearch",

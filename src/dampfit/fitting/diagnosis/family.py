@@ -30,15 +30,10 @@ from dataclasses import dataclass, field
 
 
 from dampfit import models
+from dampfit.fitting.diagnosis.rules import FAMILY_GAIN, FRICTION_SHARE, YIELD_KNEE, family_chosen
 from dampfit.fitting.result import FitResult
 
-# a hydraulic law's first knee below this [m/s] with a step of force: a yield, not a valve
-YIELD_KNEE = 0.010
-# another family must predict the held-out cycles this much better than the hydraulic law
-FAMILY_GAIN = 0.10
-# an MR-type model whose viscous branch carries under this share of its yield force at the
-# top test speed describes a friction device
-FRICTION_SHARE = 0.10
+# YIELD_KNEE [m/s], FAMILY_GAIN and FRICTION_SHARE: see the table of dampfit.fitting.diagnosis.rules
 # the MR family's models, tried in this order
 MR_MODELS = ("bouc_wen", "spencer")
 
@@ -211,7 +206,7 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
             best = (fam, name, ho, fit)
     tried = ", ".join(f"{r['model']} {100 * r['holdout_nrmse']:.2f} %" for r in rows[1:]
                       if r.get("holdout_nrmse") is not None)
-    if best is not None and best[2] < (1.0 - FAMILY_GAIN) * search.ho_base:
+    if best is not None and family_chosen(best[2], search.ho_base):
         fam, name, ho, fit = best
         fy = fit.yield_force()
         why = (f"{fam}: {reason}; {name} predicts the held-out cycles at {100 * ho:.2f} % "

@@ -10,7 +10,6 @@ from dampfit.fitting.identify import Fitter
 from dampfit.fitting.result import FitResult
 from dampfit.fitting.sanity import delay_from_xcorr
 
-MIN_SCORE = 0.05          # share of the residual an effect must be able to explain
 # channel delays under this [s] are left to the effect's usual start
 MIN_DELAY_GUESS = 2e-4
 
