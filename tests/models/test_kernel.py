@@ -142,7 +142,8 @@ def _ifsd_run(p, t, x, fixed_step, temperature=None):
     s = Series(t, x, temperature)
     force = np.empty_like(t)
     rec = np.zeros((len(t), K.NREC))
-    K.simulate_kernel(s.t, s.x, s.T, s.has_t, spec.p, spec.law_params, force, rec, True)
+    K.simulate_kernel(s.t, s.x, s.T, s.has_t, s.U, s.has_u, spec.p, spec.law_params, force, rec,
+                      True)
     return force, rec
 
 

@@ -15,7 +15,7 @@ from dampfit import models
 from dampfit.models.card import Card
 from dampfit.models.exporters import export
 from dampfit.models.params import ModelError
-from dampfit.models.reference import spencer_sine_reference
+from dampfit.models.reference import spencer_input_reference, spencer_sine_reference
 
 # an MR damper of about 500 N: yield ~ alpha z_y = 6e4 N/m x 6.5 mm = 390 N
 MR = {"alpha_sp": 6e4, "c0_sp": 2.5e3, "k0_sp": 4e3, "c1_sp": 3e4, "a_sp": 300.0,
@@ -178,3 +178,120 @@ def test_fmu_of_a_spencer_card_matches_simulate(tmp_path):
     ref2 = models.simulate(model, {**values, "alpha_sp": 9e4}, t, x)
     got2 = run_fmu_lowlevel(p, t, x, start={"alpha_sp": 9e4})
     assert math.isclose(float(np.abs(got2 - ref2).max()), 0.0, abs_tol=1e-9 * np.abs(ref2).max())
+
+
+# -- the control input (the paper's form: alpha, c0, c1 affine in a filtered input) ----------
+# per unit input (the paper's per volt, scaled to this damper), the filter of the paper
+MRU = {**MR, "alpha_b_sp": 8e4, "c0_b_sp": 3e3, "c1_b_sp": 2e4, "eta_sp": 190.0}
+# the command: 0.25, a step to 1.5 at 1.2 s and back to 0 at 2 s (ramps of 5 ms, which every
+# sample rate below resolves, so that halving the step does not change the input)
+CMD_T = np.array([0.0, 1.2, 1.205, 2.0, 2.005, 10.0])
+CMD_V = np.array([0.25, 0.25, 1.5, 1.5, 0.0, 0.0])
+
+
+def command(t):
+    return np.interp(t, CMD_T, CMD_V)
+
+
+def test_a_constant_input_is_the_operating_point_of_the_affine_laws():
+    """At a constant input u the model is the one-point model with alpha = alpha_a + alpha_b u,
+    c0 and c1 likewise (the filter at rest: u = v from the start), to rounding."""
+    u = 0.8
+    t, x = drive(1000.0)
+    got = models.simulate("spencer", MRU, t, x, control=u)
+    one = {**MR, "alpha_sp": MR["alpha_sp"] + 8e4 * u, "c0_sp": MR["c0_sp"] + 3e3 * u,
+           "c1_sp": MR["c1_sp"] + 2e4 * u}
+    ref = models.simulate("spencer", one, t, x)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+    # and without an input the slopes are multiplied by u = 0: the model at alpha_a
+    np.testing.assert_allclose(models.simulate("spencer", MRU, t, x),
+                               models.simulate("spencer", MR, t, x), rtol=0, atol=1e-9 * 2e3)
+
+
+@pytest.mark.slow
+def test_an_input_step_through_its_filter_matches_radau_and_converges():
+    """A command stepped up and down during a sine stroke: the kernel (TR-BDF2, each stage's
+    coefficients at the exactly filtered input of its time) against scipy's Radau on (y, z, u)
+    in the paper's form, and on halving the sample step."""
+    fs = 2000.0
+    t, x = drive(fs, seconds=2.5)
+    got = models.simulate("spencer", MRU, t, x, control=command(t))
+    ref = spencer_input_reference(MRU, t, 0.01, 1.0, command)
+    m = t > 0.5       # the start: the kernel starts at rest, the sine with its full speed
+    assert err(got, ref, t + 0.5) < 3e-5
+    assert np.abs(got[m] - ref[m]).max() < 1e-3 * np.abs(ref).max()
+    # the filtered input against its closed form: a ramp of rate s over T from u = v0 ends at
+    # v1 - s (1 - e^(-eta T)) / eta, then relaxes as e^(-eta t)
+    eta, s_, T = 190.0, 1.25 / 0.005, 0.005
+    rec = models.simulate("spencer", MRU, t, x, control=command(t), states=True)
+    i = np.searchsorted(t, 1.205)
+    assert rec.control_input[i] == pytest.approx(1.5 - s_ * (-math.expm1(-eta * T)) / eta,
+                                                 rel=1e-9)
+    k = np.searchsorted(t, 1.205 + 0.01)
+    gap = s_ * (-math.expm1(-eta * T)) / eta * math.exp(-eta * (t[k] - 1.205))
+    assert rec.control_input[k] == pytest.approx(1.5 - gap, rel=1e-9)
+    np.testing.assert_allclose(rec.force, got, rtol=0, atol=1e-9 * np.abs(got).max())
+    t2, x2 = drive(2 * fs, seconds=2.5)
+    got2 = models.simulate("spencer", MRU, t2, x2, control=command(t2))
+    assert np.abs(got2[::2][m] - got[m]).max() < 2e-3 * np.abs(got).max()
+
+
+def test_a_stiff_filter_costs_the_same_and_tends_to_no_filter():
+    t, x = drive(2000.0, seconds=2.5)
+    u = command(t)
+    base = models.simulate("spencer", {**MRU, "eta_sp": 0.0}, t, x, control=u)
+    times = {}
+    for eta in (190.0, 1e6):
+        t0 = time.perf_counter()
+        for _ in range(3):
+            f = models.simulate("spencer", {**MRU, "eta_sp": eta}, t, x, control=u)
+        times[eta] = time.perf_counter() - t0
+    assert np.all(np.isfinite(f))
+    assert np.abs(f - base).max() < 2e-3 * np.abs(base).max()   # a 1 us lag
+    assert times[1e6] < 3.0 * times[190.0] + 0.05
+
+
+def test_the_stepper_follows_the_input_as_simulate_does():
+    t, x = drive(1000.0, seconds=2.5)
+    u = command(t)
+    ref = models.simulate("spencer", MRU, t, x, control=u)
+    st = models.Stepper("spencer", MRU, x0=x[0], control=u[0])
+    got = [st.force] + [st.step(x[k], t[k] - t[k - 1], control=u[k]) for k in range(1, len(t))]
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+@pytest.mark.slow
+def test_the_fmu_has_the_control_input_and_matches_simulate(tmp_path):
+    from fmpy import read_model_description
+
+    from tests.models.test_exporters import run_fmu_lowlevel
+
+    card = Card.from_values("spencer", MRU, characterise=False)
+    p = export(card, "fmu", tmp_path / "spencer_u.fmu")
+    md = read_model_description(str(p))
+    var = {v.name: v for v in md.modelVariables}
+    assert var["control_input"].causality == "input"
+    t, x = drive(500.0, seconds=2.5)
+    u = command(t)
+    model, values = card.build()
+    ref = models.simulate(model, values, t, x, control=u)
+    got = run_fmu_lowlevel(p, t, x, start={"control_input": u[0]}, inputs={"control_input": u})
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
+
+
+def test_modelica_has_the_input_and_its_filter_when_the_coefficients_follow_it(tmp_path):
+    from tests.models.test_exporters import modelica_ok
+
+    card = Card.from_values("spencer", MRU, characterise=False)
+    text = export(card, "modelica", tmp_path / "SpencerU.mo").read_text()
+    assert modelica_ok(text) == "SpencerU"
+    assert "Modelica.Blocks.Interfaces.RealInput u_cmd" in text
+    assert "der(sp_u) = -sp_eta * (sp_u - u_cmd);" in text
+    assert "sp_al = max(sp_alpha + sp_alpha_b * sp_u, 0);" in text
+    assert "sp_wd = (sp_c1u * v_d - sp_al * sp_z - sp_k0 * sp_w) / (sp_c0u + sp_c1u);" in text
+    assert "f = f_damp + k_parallel * x + f_parallel + sp_c1u * (v_d - sp_wd);" in text
+    assert "parameter Real sp_eta(unit = \"1/s\") = 190" in text
+    # a one-point card has no input to connect
+    one = export(Card.from_values("spencer", MR, characterise=False), "modelica",
+                 tmp_path / "Spencer1.mo").read_text()
+    assert "u_cmd" not in one

@@ -70,6 +70,8 @@ def cmd_fit(args) -> int:
     camp = ingest(args.data, ingest_options(args))
     if getattr(args, "by_control", False):
         return _fit_by_control(args, camp, model, t0)
+    if model.name == "spencer_input":
+        return _fit_joint(args, camp, t0)
     res = identify(camp, model, points_per_cycle=args.points_per_cycle, offsets=args.offsets,
                    progress=not args.quiet)
     ci = {}
@@ -93,6 +95,46 @@ def cmd_fit(args) -> int:
     if args.card:
         res.card(data_paths(args, camp), doc).save(args.card, force=args.force)
         say(args, f"wrote card {args.card}")
+    if args.report:
+        from dampfit.fitting.report import write_fit_report
+
+        p = write_fit_report(res, doc, args.report, force=args.force)
+        say(args, f"wrote report {p}")
+    return 0 if res.converged else 1
+
+
+def _fit_joint(args, camp, t0) -> int:
+    """``dampfit fit --model spencer_input``: Spencer's model as the paper identifies it, per
+    operating point first, then every test at once with alpha, c0 and c1 affine in the input
+    (:func:`dampfit.fitting.control.fit_joint`)."""
+    import time as _time
+
+    from dampfit.fitting.control import fit_joint
+    from dampfit.models.control import QUANTITY_UNIT
+
+    if args.conf_interval:
+        raise UserError("--conf-interval is not offered for the joint fit (its profile would "
+                        "refit every operating point per step)")
+    jf = fit_joint(camp, points_per_cycle=args.points_per_cycle, offsets=args.offsets,
+                   progress=not args.quiet)
+    res = jf.result
+    doc = res.to_dict(camp.warnings, _time.perf_counter() - t0)
+    doc["joint"] = jf.to_dict()
+    if args.json != "-":
+        print(res.report(doc))
+        unit = QUANTITY_UNIT[jf.quantity]
+        for a, d in doc["joint"]["affine"].items():
+            print(f"  {a} = {d['at_zero']:.5g} + {d['slope']:.5g} u  [{d['unit']}]")
+        for g in jf.groups:
+            print(f"  at {g['input']:.4g} {unit}: NRMSE {100 * g['nrmse']:.2f} % jointly, "
+                  f"{100 * g['nrmse_per_point']:.2f} % fitted there alone")
+    emit_json(doc, args.json, args.force)
+    if args.card:
+        card = res.card(data_paths(args, camp), doc)
+        card.provenance["control_input"] = {"quantity": jf.quantity,
+                                            "unit": QUANTITY_UNIT[jf.quantity]}
+        card.save(args.card, force=args.force)
+        say(args, f"wrote card {args.card} (its input: the {jf.quantity})")
     if args.report:
         from dampfit.fitting.report import write_fit_report
 

@@ -114,18 +114,28 @@ def bingham_start(tests: list[Test]) -> dict[str, float]:
 
 
 def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, float]:
-    """Starting values for the Bingham, Bouc-Wen or Spencer parameters from the group's data.
+    """Starting values for the Bingham, Herschel-Bulkley, Bouc-Wen or Spencer parameters from
+    the group's data.
 
     Parameters
     ----------
     model : DamperModel
-        The model whose parameters are started (``bingham``, ``bouc_wen`` or ``spencer``).
+        The model whose parameters are started (``bingham``, ``herschel_bulkley``,
+        ``bouc_wen`` or ``spencer``).
     tests : list of Test
         The group's tests; for Bouc-Wen their nominal amplitudes [m] set the yield displacement.
     """
     b = bingham_start(tests)
     names = set(model.params.names())
     out = {k: v for k, v in b.items() if k in names}
+    if "m_hb_rebound" in names:
+        # Herschel-Bulkley: the Bingham line's force at the top speed met by c |v|^m there,
+        # m = 0.7 (a concave post-yield branch)
+        v_top = max(t.nominal.velocity for t in tests if t.nominal is not None)
+        m = 0.7
+        c = b["c0"] * v_top ** (1.0 - m)
+        out.update({"c_hb_rebound": c, "c_hb_compression": c, "m_hb_rebound": m,
+                    "m_hb_compression": m})
     if "k_bw" in names:
         # a yield displacement z_y = 1 / (beta + gamma) of 3 % of the smallest amplitude,
         # alpha 2 %, gamma = beta / 3
@@ -517,3 +527,119 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
     ctl = ControlLaw(quantity, laws, (min(us), max(us)),
                      note=f"fitted per operating point at {len(us)} {quantity} level(s)")
     return ControlFit(m, quantity, fits, ctl, order if law == "polynomial" else -1, warnings)
+
+
+# the coefficients of Spencer's model that follow the input in the paper, and their slopes
+SPENCER_AFFINE = (("alpha_sp", "alpha_b_sp"), ("c0_sp", "c0_b_sp"), ("c1_sp", "c1_b_sp"))
+
+
+@dataclass
+class JointFit:
+    """Spencer's model in the paper's form fitted over every operating point at once (the
+    ``spencer_input`` model: alpha, c0 and c1 affine in the input, every other parameter one
+    value for all inputs), beside the per-point fits it was started from.
+
+    Attributes
+    ----------
+    result : FitResult
+        The joint fit (each test simulated at its own input).
+    per_point : ControlFit
+        The Spencer fits per operating point (``fit_by_control(model="spencer", order=1)``).
+    quantity : str
+        ``"current"`` or ``"voltage"``.
+    groups : list of dict
+        Per operating point: ``input``, ``tests``, ``nrmse`` of the joint model on its tests
+        and ``nrmse_per_point`` of the point's own fit (dimensionless).
+    """
+
+    result: FitResult
+    per_point: ControlFit
+    quantity: str
+    groups: list[dict]
+
+    def to_dict(self) -> dict:
+        """The JSON: the joint model's parameters (with the affine laws spelled out), its
+        NRMSE per operating point beside the per-point fits'.
+
+        Returns
+        -------
+        dict
+        """
+        v, se = self.result.values, self.result.stderr
+        unit = QUANTITY_UNIT[self.quantity]
+        return {"model": self.result.model.name, "input": self.quantity, "unit": unit,
+                "nrmse": self.result.metrics["nrmse"],
+                "params": {k: {"value": v[k], "stderr": se.get(k),
+                               "unit": self.result.model.params[k].unit} for k in v},
+                "affine": {a: {"at_zero": v[a], "slope": v[b],
+                               "unit": f"{self.result.model.params[a].unit} per {unit}"}
+                           for a, b in SPENCER_AFFINE},
+                "groups": self.groups,
+                "per_point_nrmse_rms": float(np.sqrt(np.mean(
+                    [g["nrmse_per_point"] ** 2 for g in self.groups])))}
+
+
+def fit_joint(campaign: Campaign, points_per_cycle: int = 100, offsets: str = "per_test",
+              progress: bool = False, threads: int | None = None,
+              fixed: dict[str, float] | None = None,
+              per_point: ControlFit | None = None) -> JointFit:
+    r"""Spencer's model as the paper identifies it (Spencer, Dyke, Sain and Carlson 1997):
+    one parameter set for every operating point, alpha, c0 and c1 affine in the input,
+
+    .. math:: \alpha = \alpha_a + \alpha_b u, \quad c_0 = c_{0a} + c_{0b} u, \quad
+              c_1 = c_{1a} + c_{1b} u
+
+    fitted to every test at once, each at its own input (the ``spencer_input`` model; the
+    filter ``eta_sp`` is not seen at a constant input and stays as given).  Started from the
+    per-point Spencer fits: each affine law's intercept and slope from their straight line,
+    every other parameter their median.
+
+    Parameters
+    ----------
+    campaign : Campaign
+        Tests at two or more operating points, each with its control input.
+    points_per_cycle, offsets, progress, threads, fixed
+        As for :func:`fit_by_control`.
+    per_point : ControlFit, optional
+        The per-point Spencer fits when already made.
+
+    Returns
+    -------
+    JointFit
+
+    Raises
+    ------
+    FitError
+        When the campaign has fewer than two operating points.
+    """
+    pp = per_point or fit_by_control(campaign, model="spencer", order=1,
+                                     points_per_cycle=points_per_cycle, offsets=offsets,
+                                     progress=progress, threads=threads, fixed=fixed)
+    if len(pp.groups) < 2:
+        raise FitError("a joint fit of the input laws needs two operating points or more")
+    m = models.get_model("spencer_input")
+    start = {}
+    for k in m.params.names():
+        vals = [g.result.values[k] for g in pp.groups if k in g.result.values]
+        if vals:
+            start[k] = float(np.median(vals))
+    us = np.array([g.value for g in pp.groups])
+    for a, b in SPENCER_AFFINE:
+        y = np.array([g.result.values[a] for g in pp.groups])
+        slope, icpt = np.polyfit(us, y, 1)
+        start[a], start[b] = float(icpt), float(slope)
+        if icpt < m.params[a].min:
+            # a straight line through the points that would cross below the bound: through
+            # the lowest point instead, at that slope
+            start[a] = float(max(y[0] - slope * us[0], m.params[a].min))
+    res = identify(campaign, m, start=start, fixed=fixed, points_per_cycle=points_per_cycle,
+                   offsets=offsets, progress=progress, threads=threads)
+    by_test = {r["name"]: r for r in res.per_test}
+    groups = []
+    for g in pp.groups:
+        rows = [by_test[n]["nrmse"] for n in g.tests if n in by_test]
+        # (the campaign's convention: the RMS of its tests' NRMSEs)
+        groups.append({"input": g.value, "tests": list(g.tests),
+                       "nrmse": float(math.sqrt(np.mean(np.square(rows)))) if rows else None,
+                       "nrmse_per_point": g.nrmse})
+    return JointFit(res, pp, pp.quantity, groups)

@@ -114,6 +114,18 @@ def default_threads() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
 
+def control_input(ft) -> float | None:
+    """A prepared test's control input (A or V) as its operating point states it, or None.
+
+    Parameters
+    ----------
+    ft : FitTest
+        The prepared test.
+    """
+    op = getattr(ft.test, "control", None)
+    return None if op is None else float(op.value)
+
+
 class Fitter:
     """Fits ``model`` to prepared tests.  ``offsets``: "per_test" (profiled, default),
     "shared" (one profiled offset), or "none"."""
@@ -160,7 +172,11 @@ class Fitter:
         if self._series is None:
             use_t = (self.has_temperature and self.model.has("thermal_fade")
                      and not self.model.has("thermal_mass"))
-            self._series = [Series(ft.t, ft.x, ft.temperature if use_t else None)
+            # Spencer's model follows each test's control input (its operating point; the
+            # input laws' slopes multiply it): a test without one is at 0
+            use_u = self.model.has("spencer")
+            self._series = [Series(ft.t, ft.x, ft.temperature if use_t else None,
+                                   control_input(ft) if use_u else None)
                             for ft in self.tests]
             # the moving mass of the bench multiplies the conditioned (low-passed) acceleration
             self._acc = [ft.test.channels.get("acceleration") for ft in self.tests]

@@ -45,7 +45,7 @@ class Recipe:
         One-line description shown by ``dampfit models``.
     """
     name: str
-    parts: tuple[tuple[str, dict, dict], ...]  # (element name, renames, defaults)
+    parts: tuple[tuple[str, dict, dict, tuple], ...]  # (element, renames, defaults, free)
     doc: str
 
 
@@ -61,7 +61,9 @@ def register_model(name: str, parts, doc: str) -> None:
         The model's name; must be new and contain no ``+``.
     parts : iterable
         Element registry names, or ``(name, renames, defaults)`` tuples (renames map the
-        element's canonical parameter names to public ones, defaults are SI values).
+        element's canonical parameter names to public ones, defaults are SI values), or
+        ``(name, renames, defaults, free)`` with the canonical names a fitter may move that
+        the element holds by default.
     doc : str
         One-line description.
 
@@ -76,7 +78,8 @@ def register_model(name: str, parts, doc: str) -> None:
     for part in parts:
         if isinstance(part, str):
             part = (part, {}, {})
-        norm.append((part[0], dict(part[1]), dict(part[2])))
+        norm.append((part[0], dict(part[1]), dict(part[2]),
+                     tuple(part[3]) if len(part) > 3 else ()))
     _MODELS[name] = Recipe(name, tuple(norm), doc)
 
 
@@ -99,6 +102,16 @@ register_model("pdyd", ["series_stiffness", "bilinear", "position_bypass"],
 register_model("bingham", [("linear", {"c": "c0"}, {"c": 2e3}), ("friction", {}, {"f_c": 100.0})],
                "Bingham model of an MR or friction device: F = f_c sign(x') + c0 x' (+ the "
                "offset f0, fitted per test as the load-cell offset)")
+register_model("herschel_bulkley",
+               [("power_law", {"c_rebound": "c_hb_rebound", "n_rebound": "m_hb_rebound",
+                               "c_compression": "c_hb_compression",
+                               "n_compression": "m_hb_compression"},
+                 {"c_rebound": 2e3, "n_rebound": 0.7, "c_compression": 2e3,
+                  "n_compression": 0.7}),
+                ("friction", {}, {"f_c": 100.0})],
+               "Herschel-Bulkley model of an MR device (Bingham with a concave post-yield "
+               "branch): F = f_c sign(x') + c_hb |x'|^m_hb sign(x') per direction (+ the "
+               "offset f0, fitted per test as the load-cell offset)")
 register_model("bouc_wen", [("linear", {"c": "c0"}, {"c": 2e3}), "bouc_wen"],
                "Bouc-Wen model (standard form): F = alpha k x + (1 - alpha) k z + c0 x', "
                "z' = A x' - beta |x'| |z|^(n-1) z - gamma x' |z|^n")
@@ -106,6 +119,12 @@ register_model("spencer", ["spencer", ("parallel_stiffness", {"k_c": "k1"}, {"k_
                "Spencer's modified Bouc-Wen MR damper: F = c1 y' + k1 x, (c0 + c1) y' = "
                "alpha z + c0 x' + k0 (x - y), z' = -gamma |w'| z |z|^(n-1) - beta w' |z|^n "
                "+ A w', w = x - y")
+register_model("spencer_input",
+               [("spencer", {}, {}, ("alpha_b_sp", "c0_b_sp", "c1_b_sp")),
+                ("parallel_stiffness", {"k_c": "k1"}, {"k_c": 500.0})],
+               "Spencer's MR damper in the paper's form: alpha, c0 and c1 affine in the control "
+               "input (alpha = alpha_sp + alpha_b_sp u ...), fitted over every operating point "
+               "at once, each test at its own input")
 register_model("active_yaw", ["series_stiffness", "bilinear", "actuator"],
                "active yaw damper (seed 004's ADD): Maxwell damper + a commanded force "
                "F_a, tau_act F_a' = clip(F_cmd, +-f_max) - F_a, 0 beyond +-stroke_limit")
@@ -306,7 +325,7 @@ def get_model(spec: str | DamperModel) -> DamperModel:
             f"added with '+': {', '.join(E.element_names())}"
         )
     r = _MODELS[base]
-    elems = [E.element_class(n)(names=ren, **dfl) for n, ren, dfl in r.parts]
+    elems = [E.element_class(n)(names=ren, free=free, **dfl) for n, ren, dfl, free in r.parts]
     model = DamperModel(elems, base)
     if len(tokens) > 1:
         model = model.extend(*tokens[1:])

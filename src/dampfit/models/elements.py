@@ -23,7 +23,7 @@ element").
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from collections.abc import Callable, Mapping
 
 import numpy as np
@@ -71,7 +71,9 @@ Getter = Callable[[str], float]
 
 class Element:
     """Base class.  ``params`` holds canonical parameter definitions; a model may rename them
-    (``names`` maps canonical -> public name) to avoid clashes or follow a paper's notation."""
+    (``names`` maps canonical -> public name) to avoid clashes or follow a paper's notation,
+    set their defaults, and free some that the element holds by default (``free``: canonical
+    names a fitter may move in this model)."""
 
     name: str = ""
     role: str = ""
@@ -79,8 +81,12 @@ class Element:
     doc: str = ""
     replaces: tuple[str, ...] = ()  # element names this one supersedes when composed
 
-    def __init__(self, names: Mapping[str, str] | None = None, **defaults: float) -> None:
+    def __init__(self, names: Mapping[str, str] | None = None, free=(), **defaults: float) -> None:
         self.names = {p.name: p.name for p in self.params}
+        self.free = frozenset(free)
+        unknown = self.free - set(self.names)
+        if unknown:
+            raise ModelError(f"element {self.name} has no parameter {sorted(unknown)[0]!r}")
         for canon, public in (names or {}).items():
             if canon not in self.names:
                 raise ModelError(f"element {self.name} has no parameter {canon!r}")
@@ -96,13 +102,16 @@ class Element:
         Returns
         -------
         list of Param
-            One per canonical parameter, renamed by ``names`` and with ``defaults`` applied.
+            One per canonical parameter, renamed by ``names``, with ``defaults`` applied and
+            those in ``free`` varied.
         """
         out = []
         for p in self.params:
             q = p.renamed(self.names[p.name])
             if p.name in self.defaults:
                 q = q.with_value(self.defaults[p.name])
+            if p.name in self.free:
+                q = replace(q, vary=True)
             out.append(q)
         return out
 
@@ -742,13 +751,28 @@ class Spencer(Element):
     dissipative for gamma >= |beta|, so beta is given as the ratio ``beta_ratio_sp`` =
     beta / gamma in [-0.99, 1].  Yield force about alpha z_y with z_y = (A / (gamma +
     beta))^(1/n); post-yield damping about c0 (c1 >> c0 and k0 small over a cycle).  A and
-    alpha trade through the scaling of z, so A is fixed by default.  In the paper alpha, c0 and
-    c1 are affine in a filtered input u; here one parameter set is one operating point, and
-    the laws against the input are those of :mod:`dampfit.models.control`
-    (``dampfit fit --by-control --order 1``).  Integrated in w by TR-BDF2 over sub-steps of at
-    most ``kernel.SP_H`` (each stage a safeguarded Newton on one bounded monotone equation:
-    stable however stiff the pre-yield branch, (alpha A + k0) / (c0 + c1)).  It is the model's
-    dashpot law (no other law beside it); rigid models only."""
+    alpha trade through the scaling of z, so A is fixed by default.
+
+    **The control input**, as in the paper: alpha, c0 and c1 are affine in a filtered input u,
+
+    .. math:: \alpha = \alpha_a + \alpha_b u, \quad c_0 = c_{0a} + c_{0b} u, \quad
+              c_1 = c_{1a} + c_{1b} u, \qquad \dot u = -\eta (u - v)
+
+    with v the commanded input (a coil current [A] or a voltage [V], linear between samples;
+    ``simulate(..., control=v)``), ``alpha_sp``, ``c0_sp``, ``c1_sp`` the values at u = 0,
+    ``alpha_b_sp`` [N/m per A or V], ``c0_b_sp`` and ``c1_b_sp`` [N s/m per A or V] the slopes
+    (0 by default: one operating point) and ``eta_sp`` [1/s] the filter (the MR fluid's and
+    the coil's first-order lag; 0 by default: no filter, u = v).  The filter is solved exactly
+    over each interval (stable for any eta); a coefficient the affine law would take below 0
+    (c1 below 1 N s/m) is held there.  A test at a constant input does not show eta (u = v
+    throughout): it needs a step of the input, so it is a stated value, not a fitted one,
+    unless a test has such a step.  At one operating point the laws against the input can also
+    be those of :mod:`dampfit.models.control` (``dampfit fit --by-control --order 1``).
+
+    Integrated in w by TR-BDF2 over sub-steps of at most ``kernel.SP_H`` (each stage a
+    safeguarded Newton on one bounded monotone equation, its coefficients at the filtered
+    input of the stage's time: stable however stiff the pre-yield branch, (alpha A + k0) /
+    (c0 + c1)).  It is the model's dashpot law (no other law beside it); rigid models only."""
 
     name = "spencer"
     role = "law"
@@ -765,11 +789,20 @@ class Spencer(Element):
         Param("beta_ratio_sp", "-", 1.0, -0.99, 1.0,
               doc="Bouc-Wen beta / gamma (beta = beta_ratio_sp gamma, |beta| <= gamma)"),
         Param("n_sp", "-", 2.0, 1.0, 4.0, vary=False, doc="Bouc-Wen exponent"),
+        Param("alpha_b_sp", "N/m/u", 0.0, -1e10, 1e10, vary=False,
+              doc="slope of alpha against the control input u (per A or V)"),
+        Param("c0_b_sp", "N s/m/u", 0.0, -1e8, 1e8, vary=False,
+              doc="slope of c0 against the control input u (per A or V)"),
+        Param("c1_b_sp", "N s/m/u", 0.0, -1e9, 1e9, vary=False,
+              doc="slope of c1 against the control input u (per A or V)"),
+        Param("eta_sp", "1/s", 0.0, 0.0, 1e6, vary=False,
+              doc="the input filter u' = -eta (u - v) (0: none, u = v)"),
     )
 
     def apply(self, spec, g):
         """Switch Spencer's model on: alpha_sp [N/m], c0_sp, c1_sp [N s/m], k0_sp [N/m], a_sp,
-        gamma_sp [1/m^n], beta_ratio_sp and n_sp [-]; the model's law is this element (the
+        gamma_sp [1/m^n], beta_ratio_sp and n_sp [-], the input's slopes alpha_b_sp, c0_b_sp,
+        c1_b_sp and its filter eta_sp [1/s]; the model's law is this element (the
         kernel's law table a zero force: the force is c1 y').
 
         Raises
@@ -801,6 +834,10 @@ class Spencer(Element):
         spec.p[K.P_SPG] = g("gamma_sp")
         spec.p[K.P_SPBR] = g("beta_ratio_sp")
         spec.p[K.P_SPN] = g("n_sp")
+        spec.p[K.P_SPALB] = g("alpha_b_sp")
+        spec.p[K.P_SPC0B] = g("c0_b_sp")
+        spec.p[K.P_SPC1B] = g("c1_b_sp")
+        spec.p[K.P_SPETA] = g("eta_sp")
 
 
 @register_element

@@ -101,8 +101,9 @@ from dampfit.models.layout import (  # noqa: F401  (the layout is part of the ke
     P_FCC, P_FRAMP, P_TAUL, P_THM, P_TAUV, P_TOPEN, P_TREF, P_VEPS, P_VREV, P_XH, P_XW, REC_Q,
     REC_SF, REC_SP, REC_T,
     REC_VD, REC_XD, S_DIR, S_DV, S_EE, S_EL, S_F, S_G, S_N, S_Q, S_SF, S_SP, S_T, S_TEMP,
-    S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV, S_CL, S_Z, REC_Z, P_BW, P_BWK, P_BWAL, P_BWA,
-    P_BWB, P_BWG, P_BWN, P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN)
+    S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV, S_CL, S_Z, S_U, S_UIN, REC_Z, REC_U, P_BW, P_BWK, P_BWAL, P_BWA,
+    P_BWB, P_BWG, P_BWN, P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN,
+    P_SPALB, P_SPC0B, P_SPC1B, P_SPETA)
 
 
 def dependency_key() -> str:
@@ -123,7 +124,7 @@ def dependency_key() -> str:
 # friction table and the layout's indices as constants: a change there, with this file as it
 # was, would load the code compiled for the old ones (a checkout, or an upgrade that leaves
 # __pycache__ behind).  This key is part of the text: change it with them.
-DEPENDENCY_KEY = "d5216f632850257e"
+DEPENDENCY_KEY = "8ba9ff8dac64d4cc"
 if dependency_key() != DEPENDENCY_KEY:  # a developer's slip, caught before any compiled code
     raise ImportError(
         f"dampfit.models.kernel: DEPENDENCY_KEY is {DEPENDENCY_KEY!r} but the friction table "
@@ -731,7 +732,8 @@ def ptuple(p):
     return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
             p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35], p[36],
-            p[37], p[38], p[39], p[40], p[41], p[42], p[43], p[44], p[45], p[46])
+            p[37], p[38], p[39], p[40], p[41], p[42], p[43], p[44], p[45], p[46], p[47], p[48],
+            p[49], p[50])
 
 
 @njit(cache=True, error_model="numpy")
@@ -746,10 +748,10 @@ def st_from_array(a):
     Returns
     -------
     tuple
-        The 20 state values :func:`advance` takes.
+        The 22 state values :func:`advance` takes.
     """
     return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
-            a[13], a[14], a[15], a[16], a[17], a[18], a[19])
+            a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21])
 
 
 @njit(cache=True, error_model="numpy")
@@ -783,6 +785,8 @@ def st_to_array(st, a):
     a[17] = st[17]
     a[18] = st[18]
     a[19] = st[19]
+    a[20] = st[20]
+    a[21] = st[21]
 
 
 # ---- Bouc-Wen hysteresis ---------------------------------------------------------------------
@@ -908,39 +912,65 @@ def sp_stage(aw, az, q, c1xd, al, k0, dd, A, beta, gamma, n):
     return w, z
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def sp_input(p, u0, v0, sv, tau):
+    """The filtered control input u at tau [s] into an interval that starts at u0 with the
+    command v = v0 + sv tau: the exact solution of u' = -eta (u - v),
+    u = v - sv (1 - e^(-eta tau)) / eta + (u0 - v0) e^(-eta tau) (stable however large eta;
+    eta = 0: no filter, u = v)."""
+    eta = p[P_SPETA]
+    if eta <= 0.0:
+        return v0 + sv * tau
+    e = math.exp(-eta * tau)
+    return v0 + sv * tau + sv * math.expm1(-eta * tau) / eta + (u0 - v0) * e
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def sp_coefficients(p, u):
+    """Spencer's alpha [N/m], c0 and c1 [N s/m] at the filtered input u, each affine in u
+    (held at 0, c1 at 1 N s/m, where the affine law would go below)."""
+    al = max(p[P_SPAL] + p[P_SPALB] * u, 0.0)
+    c0 = max(p[P_SPC0] + p[P_SPC0B] * u, 0.0)
+    c1 = max(p[P_SPC1] + p[P_SPC1B] * u, 1.0)
+    return al, c0, c1
+
+
 @njit(cache=True, error_model="numpy")
-def sp_advance(p, w, z, dt, U0, U1, hinv):
+def sp_advance(p, w, z, dt, U0, U1, hinv, u0, v0, v1):
     """Spencer's internal state (w = x - y, z) over a sample interval of length dt [s] in
-    which the rod speed moves linearly, x'(tau) = U0 + U1 tau: TR-BDF2 in time over
-    ceil(dt hinv) equal sub-steps (L-stable, second order; each stage :func:`sp_stage`).
-    Returns (w, z, w') at the interval's end."""
-    al = p[P_SPAL]
+    which the rod speed moves linearly, x'(tau) = U0 + U1 tau, and the commanded input from
+    v0 to v1: TR-BDF2 in time over ceil(dt hinv) equal sub-steps (L-stable, second order;
+    each stage :func:`sp_stage` with alpha, c0 and c1 at the filtered input of its own time,
+    :func:`sp_input`).  Returns (w, z, w', u, c1) at the interval's end."""
     k0 = p[P_SPK0]
-    c1 = p[P_SPC1]
-    dd = p[P_SPC0] + c1
     A = p[P_SPA]
     gam = p[P_SPG]            # the kernel's beta: the |w'| term (dissipative for >= |beta|)
     bet = p[P_SPBR] * gam     # the kernel's gamma: the w' term
     n = p[P_SPN]
+    sv = (v1 - v0) / dt
     nsub, h = _substeps(dt, hinv, 0.0, 0.0)
     g = _TRG
     w1c = 1.0 / (g * (2.0 - g))
     w0c = (1.0 - g) * (1.0 - g) / (g * (2.0 - g))
     wb = (1.0 - g) / (2.0 - g)
     gd = 0.0
+    al, c0, c1 = sp_coefficients(p, u0)
     for i in range(nsub):
         ts = h * i
+        dd = c0 + c1
         g0 = (c1 * (U0 + U1 * ts) - al * z - k0 * w) / dd
         ph0 = bw_phi(z, 1.0 if g0 >= 0.0 else -1.0, A, gam, bet, n)[0]
         q = 0.5 * g * h
+        al, c0, c1 = sp_coefficients(p, sp_input(p, u0, v0, sv, ts + g * h))
         wg, zg = sp_stage(w + q * g0, z + q * ph0 * g0, q, c1 * (U0 + U1 * (ts + g * h)), al,
-                          k0, dd, A, gam, bet, n)
+                          k0, c0 + c1, A, gam, bet, n)
         aw = w1c * wg - w0c * w
         az = w1c * zg - w0c * z
         q = wb * h
-        w, z = sp_stage(aw, az, q, c1 * (U0 + U1 * (ts + h)), al, k0, dd, A, gam, bet, n)
+        al, c0, c1 = sp_coefficients(p, sp_input(p, u0, v0, sv, ts + h))
+        w, z = sp_stage(aw, az, q, c1 * (U0 + U1 * (ts + h)), al, k0, c0 + c1, A, gam, bet, n)
         gd = (w - aw) / q
-    return w, z, gd
+    return w, z, gd, sp_input(p, u0, v0, sv, dt), c1
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -950,9 +980,9 @@ def bw_force(p, x, z):
 
 
 @njit(cache=True, error_model="numpy")
-def init_state(p, lp, t0, x0, tin0, has_t):
-    """Start at rest in static equilibrium: s(x0 - x_d) = k_par x_d + f_par (closed form).
-    Returns the state tuple (see the S_* layout)."""
+def init_state(p, lp, t0, x0, tin0, has_t, u0):
+    """Start at rest in static equilibrium: s(x0 - x_d) = k_par x_d + f_par (closed form), the
+    filtered control input at the command u0.  Returns the state tuple (see the S_* layout)."""
     kt = p[P_KT]
     kc = p[P_KC]
     play = p[P_PLAY]
@@ -991,9 +1021,10 @@ def init_state(p, lp, t0, x0, tin0, has_t):
             f += bw_force(p, x0, 0.0)
     else:
         f = spring_eval(x0 - xd, kt, kc, play)[0]
-    # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv, ee, el, cl, z)
+    # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv, ee, el, cl, z, u,
+    #  uin)
     return (t0, x0, t0, x0, xd, 0.0, 0.0, 0.0, 0.0, 0.0, sp, temp, tin, f, 0.0, 0.0, 0.0, 0.0,
-            secant(0.0, lp), 0.0)
+            secant(0.0, lp), 0.0, u0, u0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1216,10 +1247,14 @@ def _valves_corrected(p, fsd, pos, h, decay, q, sf, dr, v0, v, xd_end, sfp, spp)
 
 
 @njit(cache=True, error_model="numpy")
-def advance(st, p, lp, t1, x1, tin1, has_t):
-    """Advance the model from the state's time to t1 with the input moving linearly to x1.
-    ``st`` is the state tuple, ``p`` the parameter tuple.  Returns (force at t1, new state)."""
-    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, _f, n, dv, ee, el, cl, z) = st
+def advance(st, p, lp, t1, x1, tin1, has_t, u1):
+    """Advance the model from the state's time to t1 with the input moving linearly to x1
+    (and the commanded control input to u1).  ``st`` is the state tuple, ``p`` the parameter
+    tuple.  Returns (force at t1, new state)."""
+    (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, _f, n, dv, ee, el, cl, z, uf,
+     uin) = st
+    if p[P_SP] <= 0.0:
+        uf = u1   # the filter is Spencer's: any other model keeps the command as it is
     dt = t1 - t0
     m = p[P_MASS]
     lag = p[P_TAUL] > 0.0
@@ -1266,10 +1301,11 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
             U1 = 2.0 * (s2 - (x0 - xprev) / (t0 - tprev)) / (h + t0 - tprev) if n >= 1.0 \
                 else 0.0
             U0 = s2 - 0.5 * U1 * h
-            w, z, gw = sp_advance(p, x0 - st[S_XD], z, h, U0, U1, p[P_HINV])
+            w, z, gw, uf, c1 = sp_advance(p, x0 - st[S_XD], z, h, U0, U1, p[P_HINV], uf, uin,
+                                          u1)
             xd = x1 - w                   # y, the internal displacement
             vd = (U0 + U1 * h) - gw       # y'
-            force += p[P_SPC1] * vd       # F = c1 y' (+ k1 x, the parallel stiffness)
+            force += c1 * vd              # F = c1 y' (+ k1 x, the parallel stiffness)
     elif m == 0.0:
         # the input over the interval: the quadratic through this and the last two samples
         # (causal; linear on the first step), so that a stiff damper sees the velocity at the
@@ -1391,19 +1427,21 @@ def advance(st, p, lp, t1, x1, tin1, has_t):
                 temp = _thermal(p, h, temp, v, fv)
         force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
     return force, (t1, x1, t0, x0, xd, vd, g, q, sf, dr, sp, temp, tin1, force, n + 1.0, dv, ee,
-                   el, cl, z)
+                   el, cl, z, uf, u1)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def simulate_kernel(t, x, tin, has_t, parr, lp, force, rec, want_rec):
-    """Batch simulation over a whole record (fills ``force`` and, if asked, ``rec``)."""
+def simulate_kernel(t, x, tin, has_t, u, has_u, parr, lp, force, rec, want_rec):
+    """Batch simulation over a whole record (fills ``force`` and, if asked, ``rec``); ``u``
+    the commanded control input per sample when ``has_u`` (else 0)."""
     p = ptuple(parr)
-    st = init_state(p, lp, t[0], x[0], tin[0] if has_t else 0.0, has_t)
+    st = init_state(p, lp, t[0], x[0], tin[0] if has_t else 0.0, has_t, u[0] if has_u else 0.0)
     force[0] = st[S_F]
     if want_rec:
         _record(st, rec, 0)
     for n in range(1, t.shape[0]):
-        fn, st = advance(st, p, lp, t[n], x[n], tin[n] if has_t else 0.0, has_t)
+        fn, st = advance(st, p, lp, t[n], x[n], tin[n] if has_t else 0.0, has_t,
+                         u[n] if has_u else 0.0)
         force[n] = fn
         if want_rec:
             _record(st, rec, n)
@@ -1418,10 +1456,11 @@ def _record(st, rec, n):
     rec[n, REC_T] = st[S_TEMP]
     rec[n, REC_Q] = st[S_Q]
     rec[n, REC_Z] = st[S_Z]
+    rec[n, REC_U] = st[S_U]
 
 
 @njit(cache=True, error_model="numpy")
-def init_state_array(a, parr, lp, t0, x0, tin0, has_t):
+def init_state_array(a, parr, lp, t0, x0, tin0, has_t, u0):
     """Fill the state array with the model at rest in static equilibrium (see :func:`init_state`).
 
     Parameters
@@ -1440,14 +1479,17 @@ def init_state_array(a, parr, lp, t0, x0, tin0, has_t):
         Start temperature [K] when ``has_t``.
     has_t : bool
         Whether a temperature input is given.
+    u0 : float
+        The commanded control input at the start (A or V; 0 without one).
     """
-    st_to_array(init_state(ptuple(parr), lp, t0, x0, tin0, has_t), a)
+    st_to_array(init_state(ptuple(parr), lp, t0, x0, tin0, has_t, u0), a)
 
 
 @njit(cache=True, error_model="numpy")
-def step_kernel(a, parr, lp, dt, x1, tin1, has_t):
-    """One co-simulation step on the state array ``a`` (see S_* layout)."""
+def step_kernel(a, parr, lp, dt, x1, tin1, has_t, u1):
+    """One co-simulation step on the state array ``a`` (see S_* layout), the commanded control
+    input moving linearly to ``u1`` (0 without one)."""
     st = st_from_array(a)
-    fn, st = advance(st, ptuple(parr), lp, st[S_T] + dt, x1, tin1, has_t)
+    fn, st = advance(st, ptuple(parr), lp, st[S_T] + dt, x1, tin1, has_t, u1)
     st_to_array(st, a)
     return fn

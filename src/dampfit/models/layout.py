@@ -26,19 +26,26 @@ P_HSET = 37
 # [N/m], c0 [N s/m], k0 [N/m], c1 [N s/m], A [-], gamma [1/m^n] (the |w'| term), beta / gamma
 # [-] (the w' term), the exponent n; the internal displacement y is kept in S_XD, z in S_Z
 P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN = range(38, 47)
-NP = 47
+# ... its input: alpha, c0 and c1 are affine in the filtered control input u (Spencer et al.
+# 1997): alpha = P_SPAL + P_SPALB u, c0 = P_SPC0 + P_SPC0B u, c1 = P_SPC1 + P_SPC1B u (per
+# unit of the input, A or V), and u' = -eta (u - v) with eta = P_SPETA [1/s] (0: no filter,
+# u = v), v the commanded input (linear between samples)
+P_SPALB, P_SPC0B, P_SPC1B, P_SPETA = range(47, 51)
+NP = 51
 
 LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 
 # ---- layout of the state vector ---------------------------------------------------------------
 (S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN, S_F,
- S_N, S_DV, S_EE, S_EL, S_CL, S_Z) = range(20)
-NS = 20
+ S_N, S_DV, S_EE, S_EL, S_CL, S_Z, S_U, S_UIN) = range(22)
+NS = 22
 # S_G, S_EE, S_EL: in the exact (massless) scheme, the key b / h of the last law piece and its
 # exp(-K h / b) and K / b, reused while the piece and the step stay the same
 # S_CL: the lagged secant coefficient of the law (valve_lag), N s/m
 # S_Z: the Bouc-Wen hysteretic displacement z [m] (bouc_wen)
+# S_U: the filtered control input u (A or V; Spencer's model), S_UIN: the commanded input v at
+# the state's time (the ramp to the next sample starts there)
 
 # columns of the optional state record returned by simulate_kernel
-REC_XD, REC_VD, REC_SF, REC_SP, REC_T, REC_Q, REC_Z = range(7)
-NREC = 7
+REC_XD, REC_VD, REC_SF, REC_SP, REC_T, REC_Q, REC_Z, REC_U = range(8)
+NREC = 8

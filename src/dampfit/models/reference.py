@@ -16,7 +16,8 @@ kernel (reservoir time since the last reversal, first-order opening).
 
 ``spencer_sine_reference``: Spencer's modified Bouc-Wen MR damper under a sine stroke, its two
 states (y, z) written in time as in the paper and integrated by ``Radau`` (the kernel works
-in w = x - y by TR-BDF2 instead).
+in w = x - y by TR-BDF2 instead).  ``spencer_input_reference``: the same with its control
+input, its first-order filter a third state and alpha, c0, c1 affine in it (the paper's form).
 """
 from __future__ import annotations
 
@@ -128,4 +129,46 @@ def spencer_sine_reference(p, t, amplitude=0.01, frequency=1.0, rtol=1e-11, atol
     y, z = sol.sol(t)
     x, v = X * np.sin(om * t), X * om * np.cos(om * t)
     return c1 * (al * z + c0 * v + k0 * (x - y)) / (c0 + c1) + p["k1"] * x
+
+
+def spencer_input_reference(p, t, amplitude, frequency, command, rtol=1e-10, atol=1e-13,
+                            max_step=2e-4):
+    """Force [N] of Spencer's model with its control input for x = amplitude sin(2 pi
+    frequency t) and the commanded input ``command(t)`` (A or V; starting at rest, x = y = z = 0
+    and u = command(0) at t = 0): alpha, c0 and c1 affine in the filtered input u,
+    u' = -eta (u - v) (eta = ``eta_sp``; 0: u = v), the rest as
+    :func:`spencer_sine_reference`; solve_ivp(Radau) with a dense solution, the state
+    (y, z, u).  A coefficient below 0 (c1 below 1 N s/m) is held there, as in the kernel."""
+    om = 2 * np.pi * frequency
+    X = amplitude
+    k0, A, g, n = p["k0_sp"], p["a_sp"], p["gamma_sp"], p["n_sp"]
+    b = p["beta_ratio_sp"] * g
+    eta = p.get("eta_sp", 0.0)
+
+    def coef(u):
+        return (max(p["alpha_sp"] + p.get("alpha_b_sp", 0.0) * u, 0.0),
+                max(p["c0_sp"] + p.get("c0_b_sp", 0.0) * u, 0.0),
+                max(p["c1_sp"] + p.get("c1_b_sp", 0.0) * u, 1.0))
+
+    def parts(tt, y, z, u):
+        x, v = X * np.sin(om * tt), X * om * np.cos(om * tt)
+        al, c0, c1 = coef(u if eta > 0 else command(tt))
+        yd = (al * z + c0 * v + k0 * (x - y)) / (c0 + c1)
+        return x, v, yd, c1
+
+    def rhs(tt, s):
+        y, z, u = s
+        _, v, yd, _ = parts(tt, y, z, u)
+        wd = v - yd
+        return [yd, -g * abs(wd) * z * abs(z) ** (n - 1) - b * wd * abs(z) ** n + A * wd,
+                -eta * (u - command(tt)) if eta > 0 else 0.0]
+
+    t = np.asarray(t, dtype=float)
+    sol = solve_ivp(rhs, (0.0, float(t[-1])), [0.0, 0.0, float(command(0.0))], method="Radau",
+                    dense_output=True, rtol=rtol, atol=atol, max_step=max_step)
+    out = np.empty_like(t)
+    for i, (tt, (y, z, u)) in enumerate(zip(t, sol.sol(t).T)):
+        x, _, yd, c1 = parts(tt, y, z, u)
+        out[i] = c1 * yd + p["k1"] * x
+    return out
 

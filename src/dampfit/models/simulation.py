@@ -133,6 +133,18 @@ def _inv(h: float) -> float:
     return 0.0 if math.isinf(h) else 1.0 / h
 
 
+def _check_control(t, control):
+    """The commanded control input per sample (A or V), checked: (array, True), or a dummy
+    and False when there is none."""
+    if control is None:
+        return np.zeros(1), False
+    u = np.array(np.broadcast_to(np.asarray(control, dtype=float), t.shape), order="C")
+    if not np.all(np.isfinite(u)):
+        bad = int(np.argmax(~np.isfinite(u)))
+        raise ModelError(f"non-finite control input at sample {bad}")
+    return u, True
+
+
 def _check_series(t, x, temperature):
     t = np.ascontiguousarray(t, dtype=float)
     x = np.ascontiguousarray(x, dtype=float)
@@ -174,6 +186,10 @@ class Series:
         Time [s] and displacement [m], 1-D of equal length.
     temperature : float or array_like, optional
         Oil temperature [K] for thermal_fade.
+    control : float or array_like, optional
+        The commanded control input (a coil current [A] or a voltage [V]; scalar or per
+        sample, linear between samples) of a model whose parameters follow it (Spencer's
+        model with its input laws); None: 0.
 
     Raises
     ------
@@ -182,10 +198,11 @@ class Series:
         not in kelvin.
     """
 
-    __slots__ = ("T", "has_t", "t", "x")
+    __slots__ = ("T", "U", "has_t", "has_u", "t", "x")
 
-    def __init__(self, t, x, temperature=None):
+    def __init__(self, t, x, temperature=None, control=None):
         self.t, self.x, self.T, self.has_t = _check_series(t, x, temperature)
+        self.U, self.has_u = _check_control(self.t, control)
 
 
 def compiled(model: DamperModel | str, params: Mapping[str, float] | None,
@@ -227,8 +244,8 @@ def simulate_compiled(spec: KernelSpec, series: Series, acceleration=None,
         The force command [N] of a model with an actuator (as for :func:`simulate`).
     """
     force = np.empty_like(series.t)
-    K.simulate_kernel(series.t, series.x, series.T, series.has_t, spec.p, spec.law_params, force,
-                      _NO_RECORD, False)
+    K.simulate_kernel(series.t, series.x, series.T, series.has_t, series.U, series.has_u, spec.p,
+                      spec.law_params, force, _NO_RECORD, False)
     fa = actuator_force(spec, series.t, series.x, command)
     if fa is not None:
         force = force + fa
@@ -259,12 +276,13 @@ class SimResult:
     reservoir: np.ndarray        # FSD reservoir fraction emptied (>= 1: empty)
     hysteretic: np.ndarray | None = None  # Bouc-Wen z [m] (zero without bouc_wen)
     actuator_force: np.ndarray | None = None  # F_a [N] of an actuator (None without one)
+    control_input: np.ndarray | None = None  # the filtered control input u (A or V)
 
 
 def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
              temperature=None, states: bool = False, accuracy: float = 1.0,
              h_max: float | None = None, acceleration=None, dx_max: float | None = None,
-             command=None):
+             command=None, control=None):
     """Force [N] for displacement x [m] at times t [s].
 
     params:      parameter values by name (SI); missing ones take the model defaults.
@@ -279,6 +297,9 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
     command:     the force command F_cmd [N] of a model with an ``actuator`` (scalar or per
                  sample, linear between samples; default 0: the passive damper), added after
                  the passive kernel (:mod:`dampfit.models.actuator`).
+    control:     the commanded control input (coil current [A] or voltage [V]; scalar or per
+                 sample, linear between samples) of Spencer's model with its input laws
+                 (``alpha_b_sp``, ``c0_b_sp``, ``c1_b_sp``, the filter ``eta_sp``); None: 0.
     acceleration: x'' [m/s^2] for the moving mass of the measurement chain, when a smoothed
                  one is known (a measured x differentiated twice is mostly noise: a fit would
                  then shrink the mass, as in any errors-in-variables regression); by default
@@ -288,13 +309,14 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
     """
     model = get_model(model)
     spec = compiled(model, params, accuracy, h_max, dx_max)
-    series = Series(t, x, temperature)
+    series = Series(t, x, temperature, control)
     if not states:
         return simulate_compiled(spec, series, acceleration, command)
     t, x = series.t, series.x
     force = np.empty_like(t)
     rec = np.empty((len(t), K.NREC))
-    K.simulate_kernel(t, x, series.T, series.has_t, spec.p, spec.law_params, force, rec, True)
+    K.simulate_kernel(t, x, series.T, series.has_t, series.U, series.has_u, spec.p,
+                      spec.law_params, force, rec, True)
     fa = actuator_force(spec, t, x, command)
     if fa is not None:
         force = force + fa
@@ -303,7 +325,8 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
                      piston_displacement=rec[:, K.REC_XD], piston_velocity=rec[:, K.REC_VD],
                      fsd_opening=rec[:, K.REC_SF], position_opening=rec[:, K.REC_SP],
                      temperature=rec[:, K.REC_T], reservoir=rec[:, K.REC_Q],
-                     hysteretic=rec[:, K.REC_Z], actuator_force=fa)
+                     hysteretic=rec[:, K.REC_Z], actuator_force=fa,
+                     control_input=rec[:, K.REC_U])
 
 
 def actuator_force(spec: KernelSpec, t: np.ndarray, x: np.ndarray, command=None):
@@ -387,7 +410,7 @@ class Stepper:
 
     def __init__(self, model: DamperModel | str, params: Mapping[str, float] | None = None,
                  x0: float = 0.0, t0: float = 0.0, temperature: float | None = None,
-                 accuracy: float = 1.0) -> None:
+                 accuracy: float = 1.0, control: float = 0.0) -> None:
         self.model = get_model(model)
         self.spec = self.model.compile(params)
         self.spec.p[K.P_HINV] = 1.0 / internal_step(self.spec, accuracy)
@@ -396,6 +419,7 @@ class Stepper:
         self._has_t = temperature is not None
         self._temp = float(temperature) if self._has_t else 0.0
         self._x0, self._t0 = float(x0), float(t0)
+        self._u0 = float(control)
         self.state = np.zeros(K.NS)
         self.reset()
 
@@ -407,11 +431,11 @@ class Stepper:
     def reset(self) -> None:
         """Return to rest in static equilibrium at the start displacement and time."""
         K.init_state_array(self.state, self.spec.p, self.spec.law_params, self._t0, self._x0,
-                           self._temp, self._has_t)
+                           self._temp, self._has_t, self._u0)
         self._reset_actuator()
 
     def step(self, x: float, dt: float, temperature: float | None = None,
-             command: float | None = None) -> float:
+             command: float | None = None, control: float | None = None) -> float:
         """Advance the damper by one communication step.
 
         Parameters
@@ -426,6 +450,9 @@ class Stepper:
         command : float, optional
             Force command at the end of the step [N] of a model with an actuator (linear over
             the step from the last one; by default the last value, 0 at first).
+        control : float, optional
+            The commanded control input at the end of the step (A or V, linear over the step;
+            by default the last value: the one the stepper was made with at first).
 
         Returns
         -------
@@ -440,7 +467,9 @@ class Stepper:
         if not dt > 0.0:
             raise ModelError(f"step length must be positive, got dt = {dt!r}")
         tin = self._temp if temperature is None else float(temperature)
-        f = K.step_kernel(self.state, self.spec.p, self.spec.law_params, dt, x, tin, self._has_t)
+        u1 = self.state[K.S_UIN] if control is None else float(control)
+        f = K.step_kernel(self.state, self.spec.p, self.spec.law_params, dt, x, tin, self._has_t,
+                          u1)
         if not self.spec.has_actuator:
             if command is not None and command != 0.0:
                 raise ModelError("a force command was given, but the model has no actuator")

@@ -441,7 +441,7 @@ def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states
         for k in range(nd):
             tmp = states[k].copy()
             s = side[k] * dy * (xp[3 + 2 * bog[k]] - xp[1] + off[e, bog[k]])
-            Fp[k] = KN.step_kernel(tmp, parr, lp, dt, s, 0.0, no_t)
+            Fp[k] = KN.step_kernel(tmp, parr, lp, dt, s, 0.0, no_t, tmp[KN.S_UIN])
         Tb = _moments(Fp, side, bog, dy)
         ub = _active_moment(xp, off, e, act)
         mb = lag_linear(act[7], ua, ub, dt, act[6]) if lagged else ub
@@ -452,7 +452,8 @@ def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states
             act[7] = lag_linear(act[7], ua, _active_moment(xn, off, e, act), dt, act[6])
         for k in range(nd):
             s = side[k] * dy * (xn[3 + 2 * bog[k]] - xn[1] + off[e, bog[k]])
-            Fd[k] = KN.step_kernel(states[k], parr, lp, dt, s, 0.0, no_t)
+            Fd[k] = KN.step_kernel(states[k], parr, lp, dt, s, 0.0, no_t,
+                                   states[k][KN.S_UIN])
         for i in range(x.shape[0]):
             x[i] = xn[i]
         for i in range(14):

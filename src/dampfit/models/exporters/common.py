@@ -133,3 +133,19 @@ def summary_lines(card, whole_model: bool = False) -> list[str]:
                      f"({', '.join(map(one_line, ctl.get('params', {})))}); this export is one "
                      f"operating point{at} (dampfit simulate CARD --control VALUE for another)")
     return [one_line(x, 300) for x in lines]
+
+
+def control_quantity(card) -> str:
+    """The control input a card's model follows: ``"current"`` or ``"voltage"``, from its
+    control section, else from the provenance of a joint fit (``control_input``), else
+    ``"current"``.
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    """
+    q = (getattr(card, "control", None) or {}).get("input")
+    if not q:
+        q = ((getattr(card, "provenance", None) or {}).get("control_input") or {}).get("quantity")
+    return q if q in ("current", "voltage") else "current"

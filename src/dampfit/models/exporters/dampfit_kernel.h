@@ -15,10 +15,11 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_KAPPA, P_TREF, P_THM, P_CTH, P_GTH, P_TAMB,
        P_HINV, P_RIGID, P_FCC, P_FRAMP, P_TAUL,
        P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, P_HSET,
-       P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN, NP };
+       P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN,
+       P_SPALB, P_SPC0B, P_SPC1B, P_SPETA, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
-       S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, NS };
+       S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, S_U, S_UIN, NS };
 
 /* kernel.MAX_PIECES: a safety bound on the piece walks, never reached by a monotone law */
 #define DF_MAX_PIECES (1L << 22)
@@ -562,7 +563,7 @@ static double df_bw_force(const double *p, double x, double z) {
 }
 
 static void df_init_state(double *st, const double *p, const double *lp, double t0, double x0,
-                          double tin0, int has_t) {
+                          double tin0, int has_t, double u0) {
     double kt = p[P_KT], kc = p[P_KC], play = p[P_PLAY], kp = p[P_KPAR], fp = p[P_FPAR], xd;
     if (p[P_RIGID] > 0.0) xd = x0;
     else if (kp == 0.0) {
@@ -585,6 +586,7 @@ static void df_init_state(double *st, const double *p, const double *lp, double 
     st[S_F] = p[P_RIGID] > 0.0 ? kp * x0 + fp : df_spring(x0 - xd, kt, kc, play);
     if (p[P_RIGID] > 0.0 && p[P_BW] > 0.0) st[S_F] += df_bw_force(p, x0, 0.0);
     st[S_CL] = df_secant(0.0, lp);
+    st[S_U] = u0; st[S_UIN] = u0;
 }
 
 static double df_scale(const double *p, double temp, double sf, double sp) {
@@ -737,40 +739,66 @@ static void df_sp_stage(double aw, double az, double q, double c1xd, double al, 
     *wout = w; *zout = z;
 }
 
-/* kernel.sp_advance: (w, z) over a sample interval with x'(tau) = U0 + U1 tau, TR-BDF2 over
- * ceil(dt hinv) sub-steps; returns w' at its end */
+/* kernel.sp_input: the filtered control input at tau into an interval (exact) */
+static double df_sp_input(const double *p, double u0, double v0, double sv, double tau) {
+    double eta = p[P_SPETA];
+    if (eta <= 0.0) return v0 + sv * tau;
+    double e = exp(-eta * tau);
+    return v0 + sv * tau + sv * expm1(-eta * tau) / eta + (u0 - v0) * e;
+}
+
+/* kernel.sp_coefficients: alpha, c0, c1 affine in the filtered input */
+static void df_sp_coefficients(const double *p, double u, double *al, double *c0, double *c1) {
+    *al = fmax(p[P_SPAL] + p[P_SPALB] * u, 0.0);
+    *c0 = fmax(p[P_SPC0] + p[P_SPC0B] * u, 0.0);
+    *c1 = fmax(p[P_SPC1] + p[P_SPC1B] * u, 1.0);
+}
+
+/* kernel.sp_advance: (w, z) over a sample interval with x'(tau) = U0 + U1 tau and the command
+ * from v0 to v1, TR-BDF2 over ceil(dt hinv) sub-steps; returns w' at its end, the filtered
+ * input *u and c1 there */
 static double df_sp_advance(const double *p, double *w, double *z, double dt, double U0,
-                            double U1, double hinv) {
-    double al = p[P_SPAL], k0 = p[P_SPK0], c1 = p[P_SPC1], dd = p[P_SPC0] + c1;
+                            double U1, double hinv, double *u, double v0, double v1,
+                            double *c1out) {
+    double k0 = p[P_SPK0];
     double A = p[P_SPA], gam = p[P_SPG], bet = p[P_SPBR] * gam, n = p[P_SPN];
+    double sv = (v1 - v0) / dt, u0 = *u;
     double h, g = 2.0 - sqrt(2.0);
     int nsub = df_substeps(dt, hinv, 0.0, 0.0, &h);
     double w1c = 1.0 / (g * (2.0 - g)), w0c = (1.0 - g) * (1.0 - g) / (g * (2.0 - g));
     double wb = (1.0 - g) / (2.0 - g), gd = 0.0;
+    double al, c0, c1;
+    df_sp_coefficients(p, u0, &al, &c0, &c1);
     for (int i = 0; i < nsub; ++i) {
         double ts = h * i, ph0, dph0, wg, zg;
+        double dd = c0 + c1;
         double g0 = (c1 * (U0 + U1 * ts) - al * *z - k0 * *w) / dd;
         df_bw_phi(*z, g0 >= 0.0 ? 1.0 : -1.0, A, gam, bet, n, &ph0, &dph0);
         double q = 0.5 * g * h;
+        df_sp_coefficients(p, df_sp_input(p, u0, v0, sv, ts + g * h), &al, &c0, &c1);
         df_sp_stage(*w + q * g0, *z + q * ph0 * g0, q, c1 * (U0 + U1 * (ts + g * h)), al, k0,
-                    dd, A, gam, bet, n, &wg, &zg);
+                    c0 + c1, A, gam, bet, n, &wg, &zg);
         double aw = w1c * wg - w0c * *w, az = w1c * zg - w0c * *z;
         q = wb * h;
-        df_sp_stage(aw, az, q, c1 * (U0 + U1 * (ts + h)), al, k0, dd, A, gam, bet, n, w, z);
+        df_sp_coefficients(p, df_sp_input(p, u0, v0, sv, ts + h), &al, &c0, &c1);
+        df_sp_stage(aw, az, q, c1 * (U0 + U1 * (ts + h)), al, k0, c0 + c1, A, gam, bet, n, w,
+                    z);
         gd = (*w - aw) / q;
     }
+    *u = df_sp_input(p, u0, v0, sv, dt);
+    *c1out = c1;
     return gd;
 }
 
 /* Advance from the state's time to t1 with the input moving linearly to x1 (and the
  * temperature input to tin1); returns the force at t1 and updates st in place. */
 static double df_advance(double *st, const double *p, const double *lp, double t1, double x1,
-                         double tin1, int has_t) {
+                         double tin1, int has_t, double u1) {
     double t0 = st[S_T], x0 = st[S_X], tprev = st[S_TPREV], xprev = st[S_XPREV];
     double xd = st[S_XD], vd = st[S_VD], g = st[S_G], q = st[S_Q], sf = st[S_SF];
     double dr = st[S_DIR], sp = st[S_SP], temp = st[S_TEMP], tin0 = st[S_TIN];
     double n = st[S_N], dv = st[S_DV], ee = st[S_EE], el = st[S_EL], cl = st[S_CL], force;
-    double z = st[S_Z];
+    double z = st[S_Z], uf = p[P_SP] > 0.0 ? st[S_U] : u1;
     double dt = t1 - t0, m = p[P_MASS];
     int lag = p[P_TAUL] > 0.0;
     double tau_l = p[P_TAUL];
@@ -803,10 +831,11 @@ static double df_advance(double *st, const double *p, const double *lp, double t
             double U1 = n >= 1.0 ? 2.0 * (s2 - (x0 - xprev) / (t0 - tprev)) / (h + t0 - tprev)
                                  : 0.0;
             double U0 = s2 - 0.5 * U1 * h, w = x0 - st[S_XD];
-            double gw = df_sp_advance(p, &w, &z, h, U0, U1, p[P_HINV]);
+            double c1;
+            double gw = df_sp_advance(p, &w, &z, h, U0, U1, p[P_HINV], &uf, st[S_UIN], u1, &c1);
             xd = x1 - w;
             vd = (U0 + U1 * h) - gw;
-            force += p[P_SPC1] * vd;
+            force += c1 * vd;
         }
     } else if (m == 0.0) {
         double s2 = (x1 - x0) / dt, U1 = 0.0;
@@ -926,7 +955,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
     st[S_T] = t1; st[S_X] = x1; st[S_TPREV] = t0; st[S_XPREV] = x0; st[S_XD] = xd;
     st[S_VD] = vd; st[S_G] = g; st[S_Q] = q; st[S_SF] = sf; st[S_DIR] = dr; st[S_SP] = sp;
     st[S_TEMP] = temp; st[S_TIN] = tin1; st[S_F] = force; st[S_N] = n + 1.0; st[S_DV] = dv;
-    st[S_EE] = ee; st[S_EL] = el; st[S_CL] = cl; st[S_Z] = z;
+    st[S_EE] = ee; st[S_EL] = el; st[S_CL] = cl; st[S_Z] = z; st[S_U] = uf; st[S_UIN] = u1;
     return force;
 }
 

@@ -45,13 +45,13 @@ from dampfit.models import layout as K
 from dampfit.common.output import atomic_write, check_writable
 from dampfit.models.laws import FRICTION_G, FRICTION_U
 from dampfit.models.exporters import ExportError, Exporter, register_exporter
-from dampfit.models.exporters.common import c_comment, c_string, one_line
+from dampfit.models.exporters.common import c_comment, c_string, control_quantity, one_line
 
 HERE = Path(__file__).resolve().parent
 UNIT_BASE = {  # FMI unit name -> BaseUnit exponents
     "m": {"m": 1}, "N": {"kg": 1, "m": 1, "s": -2}, "K": {"K": 1}, "m/s": {"m": 1, "s": -1},
     "N/m": {"kg": 1, "s": -2}, "N s/m": {"kg": 1, "s": -1}, "s": {"s": 1}, "kg": {"kg": 1},
-    "1/K": {"K": -1}, "1/s": {"s": -1},
+    "1/K": {"K": -1}, "1/s": {"s": -1}, "A": {"A": 1}, "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
 }
 IDENTITY_FIELDS = {i: n for n, i in vars(K).items() if n.startswith("P_") and isinstance(i, int)}
 
@@ -189,6 +189,7 @@ def generate(card) -> dict:
         tunable.append(1 if ok else 0)
     has_t = model.has("thermal_fade")
     has_act = model.has("actuator")
+    has_u = model.has("spencer")
     ident = model_identifier(card)
     guid = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, ident + json.dumps(
         card.params, sort_keys=True, default=str))) + "}"
@@ -229,6 +230,7 @@ def generate(card) -> dict:
         "@@GUID@@": guid, "@@NPAR@@": str(len(names)), "@@NLP@@": str(len(lp)),
         "@@HAS_T@@": "1" if has_t else "0",
         "@@HAS_ACT@@": "1" if has_act else "0",
+        "@@HAS_U@@": "1" if has_u else "0",
         **{f"@@J_{k}@@": str(names.index(n) if has_act else 0)
            for k, n in (("FMAX", "f_max"), ("TAU", "tau_act"), ("STROKE", "stroke_limit"))},
         "@@PAR0@@": fmt([values[n] for n in names]) or "0.0",
@@ -244,7 +246,8 @@ def generate(card) -> dict:
             f"static const double DF_FG[DF_NF] = {{{fmt(FRICTION_G)}}};\n"
             f"static const double DF_FS[DF_NF - 1] = {{{fmt(_FS)}}};\n")
     src = src.replace('#include "dampfit_kernel.h"', fric + '#include "dampfit_kernel.h"\n' + PWL_C)
-    xml = model_description(card, ident, guid, names, values, tunable, has_t, model, has_act)
+    xml = model_description(card, ident, guid, names, values, tunable, has_t, model, has_act,
+                            has_u)
     return {"c": src, "xml": xml, "identifier": ident, "guid": guid, "tunable":
             dict(zip(names, map(bool, tunable))), "h_max": h0}
 
@@ -265,13 +268,14 @@ static void df_pwl_table(double *lp, int n, const double *v, const double *f, do
 
 
 def model_description(card, ident, guid, names, values, tunable, has_t, model,
-                      has_act=False) -> str:
+                      has_act=False, has_u=False) -> str:
     """The FMI 2.0 ``modelDescription.xml`` of the card's co-simulation FMU.
 
     Variables: input x [m] (value reference 0), output F [N] (1), the optional input temperature
     [K] (2), outputs piston displacement [m] (3) and velocity [m/s] (4), for a card with an
-    actuator the input force_command [N] (5) and the output F_actuator [N] (6), and the
-    card's parameters from value reference 100 on (units and meanings from the card).
+    actuator the input force_command [N] (5) and the output F_actuator [N] (6), for Spencer's
+    MR model the input control_input (7; A or V, as the card's control input), and the card's
+    parameters from value reference 100 on (units and meanings from the card).
 
     Parameters
     ----------
@@ -294,6 +298,8 @@ def model_description(card, ident, guid, names, values, tunable, has_t, model,
         The card's model (units and meanings of the parameters are read from the card).
     has_act : bool
         Whether the model has an actuator (input force_command, output F_actuator).
+    has_u : bool
+        Whether the model is Spencer's (input control_input).
 
     Returns
     -------
@@ -327,6 +333,13 @@ def model_description(card, ident, guid, names, values, tunable, has_t, model,
            "beyond stroke_limit)", "N", 0.0)
         sv("F_actuator", 6, "output", "continuous", "the actuator's share of F", "N")
         outputs.append(len(var))
+    if has_u:
+        q = control_quantity(card)
+        uu = "A" if q == "current" else "V"
+        units.add(uu)
+        sv("control_input", 7, "input", "continuous",
+           f"commanded control input ({q}, {uu}): alpha, c0 and c1 of Spencer's model follow it "
+           "through the filter u' = -eta_sp (u - v)", uu, 0.0)
     for j, n in enumerate(names):
         rec = card.params[n]
         u = rec.get("unit", "")

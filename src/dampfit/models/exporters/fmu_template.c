@@ -2,7 +2,9 @@
  * Card: @@CARD_COMMENT@@
  *
  * Input  x [m]: damper displacement (+ = extension); temperature [K] when the card has
- * thermal fade; force_command [N] when it has an actuator (an active yaw damper).
+ * thermal fade; force_command [N] when it has an actuator (an active yaw damper);
+ * control_input (A or V) when it is Spencer's MR model (its coefficients follow the input,
+ * filtered by eta_sp).
  * Output F [N]: damper force (+ = tension, the actuator's included), piston displacement and
  * velocity, the actuator's force F_actuator [N].
  * Inputs may be interpolated (canInterpolateInputs): with first derivatives set by
@@ -21,6 +23,7 @@
 #define DF_NLP @@NLP@@
 #define DF_HAS_T @@HAS_T@@
 #define DF_HAS_ACT @@HAS_ACT@@
+#define DF_HAS_U @@HAS_U@@
 /* the actuator's f_max, tau_act, stroke_limit among the parameters (models/actuator.py) */
 #define DF_J_FMAX @@J_FMAX@@
 #define DF_J_TAU @@J_TAU@@
@@ -32,6 +35,7 @@
 #define VR_VD 4
 #define VR_CMD 5
 #define VR_FA 6
+#define VR_U 7
 #define VR_PAR0 100
 
 static const double DF_PAR0[DF_NPAR > 0 ? DF_NPAR : 1] = { @@PAR0@@ };
@@ -48,7 +52,8 @@ typedef struct {
     double x, xder, temp, tder, time;
     double xlast, templast, tlast;   /* inputs at the previous communication point */
     double cmd, cmdder, cmdlast, fa; /* the actuator: command [N], its force [N] */
-    int have_last, xder_set, tder_set, cmdder_set;
+    double u, uder, ulast;           /* the commanded control input (A or V) */
+    int have_last, xder_set, tder_set, cmdder_set, uder_set;
     int initialized;
     fmi2CallbackFunctions cb;
     char name[256];
@@ -107,7 +112,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     memcpy(c->par, DF_PAR0, sizeof c->par);
     c->temp = DF_P0[P_TREF];
     df_apply(c);
-    df_init_state(c->st, c->p, c->lp, 0.0, 0.0, c->temp, DF_HAS_T);
+    df_init_state(c->st, c->p, c->lp, 0.0, 0.0, c->temp, DF_HAS_T, 0.0);
     return c;
 }
 
@@ -128,7 +133,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     df_inst *d = (df_inst *)c;
     df_apply(d);
-    df_init_state(d->st, d->p, d->lp, d->time, d->x, d->temp, DF_HAS_T);
+    df_init_state(d->st, d->p, d->lp, d->time, d->x, d->temp, DF_HAS_T, DF_HAS_U ? d->u : 0.0);
     d->fa = 0.0;  /* the actuator is switched on unloaded */
     d->initialized = 1;
     return fmi2OK;
@@ -141,12 +146,13 @@ fmi2Status fmi2Reset(fmi2Component c) {
     memcpy(d->par, DF_PAR0, sizeof d->par);
     d->x = d->xder = d->tder = 0.0;
     d->cmd = d->cmdder = d->cmdlast = d->fa = 0.0;
-    d->have_last = d->xder_set = d->tder_set = d->cmdder_set = 0;
+    d->u = d->uder = d->ulast = 0.0;
+    d->have_last = d->xder_set = d->tder_set = d->cmdder_set = d->uder_set = 0;
     d->temp = DF_P0[P_TREF];
     d->time = 0.0;
     d->initialized = 0;
     df_apply(d);
-    df_init_state(d->st, d->p, d->lp, 0.0, 0.0, d->temp, DF_HAS_T);
+    df_init_state(d->st, d->p, d->lp, 0.0, 0.0, d->temp, DF_HAS_T, 0.0);
     return fmi2OK;
 }
 
@@ -159,6 +165,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         else if (r == VR_CMD && DF_HAS_ACT) v[i] = d->cmd;
         else if (r == VR_FA && DF_HAS_ACT) v[i] = d->fa;
         else if (r == VR_T && DF_HAS_T) v[i] = d->temp;
+        else if (r == VR_U && DF_HAS_U) v[i] = d->u;
         else if (r == VR_XD) v[i] = d->st[S_XD];
         else if (r == VR_VD) v[i] = d->st[S_VD];
         else if (r >= VR_PAR0 && r < VR_PAR0 + DF_NPAR) v[i] = d->par[r - VR_PAR0];
@@ -174,6 +181,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         if (r == VR_X) { d->x = v[i]; d->xder_set = 0; }
         else if (r == VR_T && DF_HAS_T) { d->temp = v[i]; d->tder_set = 0; }
         else if (r == VR_CMD && DF_HAS_ACT) { d->cmd = v[i]; d->cmdder_set = 0; }
+        else if (r == VR_U && DF_HAS_U) { d->u = v[i]; d->uder_set = 0; }
         else if (r >= VR_PAR0 && r < VR_PAR0 + DF_NPAR) {
             int j = (int)(r - VR_PAR0);
             if (d->initialized) {
@@ -270,6 +278,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
         if (vr[i] == VR_X) { d->xder = v[i]; d->xder_set = 1; }
         else if (vr[i] == VR_T && DF_HAS_T) { d->tder = v[i]; d->tder_set = 1; }
         else if (vr[i] == VR_CMD && DF_HAS_ACT) { d->cmdder = v[i]; d->cmdder_set = 1; }
+        else if (vr[i] == VR_U && DF_HAS_U) { d->uder = v[i]; d->uder_set = 1; }
         else { df_log(d, fmi2Error, "value reference %u is not an input", vr[i]); return fmi2Error; }
     }
     return fmi2OK;
@@ -298,7 +307,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     double x1 = d->x + xd * h;
     double T1 = d->temp + td * h;
     if (DF_HAS_T && !(T1 > 0.0)) T1 = d->temp;
-    df_advance(d->st, d->p, d->lp, t + h, x1, T1, DF_HAS_T);
+    double ud = d->uder_set ? d->uder : (d->have_last && dt_last > 0.0 ? (d->u - d->ulast) / dt_last : 0.0);
+    double u1 = DF_HAS_U ? d->u + ud * h : 0.0;
+    df_advance(d->st, d->p, d->lp, t + h, x1, T1, DF_HAS_T, u1);
     double c1 = d->cmd;
     if (DF_HAS_ACT) {  /* the command moves like the displacement over the step */
         double cd = d->cmdder_set ? d->cmdder
@@ -308,11 +319,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
                                  d->par[DF_J_TAU], d->par[DF_J_STROKE]);
     }
     if (!isfinite(d->st[S_F] + d->fa)) { df_log(d, fmi2Error, "non-finite force at t = %g", t + h); return fmi2Error; }
-    d->xlast = d->x; d->templast = d->temp; d->cmdlast = d->cmd; d->tlast = t; d->have_last = 1;
+    d->xlast = d->x; d->templast = d->temp; d->cmdlast = d->cmd; d->ulast = d->u; d->tlast = t;
+    d->have_last = 1;
+    d->u = u1;
     d->x = x1;
     d->temp = T1;
     d->cmd = c1;
-    d->xder_set = d->tder_set = d->cmdder_set = 0;  /* a derivative holds for one step */
+    d->xder_set = d->tder_set = d->cmdder_set = d->uder_set = 0;  /* for one step */
     d->time = t + h;
     return fmi2OK;
 }
