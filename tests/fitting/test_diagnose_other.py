@@ -49,6 +49,8 @@ def test_effects_at_other_sizes(effect, model, name, lo, hi, seed):
     assert first["effect"] == effect, [f["effect"] for f in d["findings"]]
     assert first["params"][name]["value"] == pytest.approx(value, rel=0.10)
     assert el < LIMIT_S
+    # no rig file: the rig's share and the damper's are not told apart, and it says so
+    assert any("dampfit calibrate" in c for c in first["caveats"]), first["caveats"]
 
 
 @pytest.mark.slow

@@ -50,6 +50,9 @@ class IngestOptions:
         ``tests.csv`` or single ``*.manifest.csv`` is found without it.
     name_pattern : str, optional
         The lab's file-name rule (:class:`dampfit.bench.manifest.NamePattern`).
+    rig : Rig, optional
+        The rig's calibration (:mod:`dampfit.bench.rig`): every test corrected for it before
+        anything else reads it.
     """
     text: TextOptions = field(default_factory=TextOptions)
     can: CanOptions = field(default_factory=CanOptions)
@@ -60,6 +63,8 @@ class IngestOptions:
     strict: bool = False
     # the campaign's test matrix (a CSV with a 'file' column: see dampfit.bench.manifest)
     manifest: str | None = None
+    # the rig's calibration (dampfit.bench.rig.Rig): taken out of every test first
+    rig: object = None
     # how the lab names its files ('MR_A{amplitude [mm]}I{current [A]:p}')
     name_pattern: str | None = None
 
@@ -453,6 +458,10 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
             copts = ConditionOptions(**{**opts.condition.__dict__, "names": None})
             try:
                 ts, ws = condition(rec, copts)
+                if opts.rig is not None:
+                    from dampfit.bench.rig import correct_test
+
+                    ts = [correct_test(t, opts.rig) for t in ts]
             except IngestError as exc:
                 if opts.strict:
                     raise

@@ -54,6 +54,9 @@ class BenchTerms:
     moving_mass: float = 0.0          # kg seen by the load cell
     offset: float = 0.0               # N load-cell zero error
     delay: float = 0.0                # s force-channel delay
+    # N/m: the rig's own spring in series with the damper (frame, fixtures, load cell); the
+    # recorded stroke is the damper's plus the rig's deflection F / k (None: a rigid rig)
+    rig_stiffness: float | None = None
 
     def elements(self) -> dict[str, dict[str, float]]:
         """The measurement-chain elements these terms add to a model, with their values.
@@ -109,6 +112,56 @@ def bench_model(model, params, terms: BenchTerms, thermal: Thermal):
     return m, values
 
 
+def on_compliant_rig(model, values, t, x, stiffness: float, tol: float = 1e-11,
+                     max_iter: int = 200):
+    """The damper on a rig that is itself a spring: the actuator moves ``x`` (what its LVDT
+    records), the damper strokes x_d = x - F / k_rig.  Found as the fixed point of the whole
+    record (simulate on x_d, deflect the rig by the force, again): it converges while the
+    damper's dynamic stiffness is below the rig's (the map contracts by about |K*| / k_rig),
+    to ``tol`` of the stroke.  The measurement chain's moving mass follows the actuator.
+
+    Parameters
+    ----------
+    model : DamperModel
+        The damper with its measurement chain.
+    values : dict
+        Its parameter values (SI).
+    t, x : ndarray
+        Time [s] and the actuator's displacement [m].
+    stiffness : float
+        k_rig [N/m].
+    tol : float
+        Convergence on the stroke, relative to the largest |x|.
+    max_iter : int
+        Iterations at most.
+
+    Returns
+    -------
+    SimResult
+        With the damper's stroke as ``piston_displacement`` of a rigid damper's record.
+
+    Raises
+    ------
+    ValueError
+        When it does not converge (a damper stiffer than the rig).
+    """
+    from dampfit.models.simulation import derivative
+
+    acc = derivative(t, x, 2)
+    xd = np.array(x, dtype=float)
+    scale = float(np.max(np.abs(x))) or 1.0
+    for _ in range(max_iter):
+        r = models.simulate(model, values, t, xd, states=True, acceleration=acc)
+        new = x - r.damper_force / stiffness
+        step = float(np.max(np.abs(new - xd)))
+        xd = new
+        if step <= tol * scale:
+            return models.simulate(model, values, t, xd, states=True, acceleration=acc)
+    raise ValueError(f"the damper on a rig of {stiffness / 1e6:.4g} MN/m does not settle in "
+                     f"{max_iter} passes (last change {step:.3g} m): a damper as stiff as the "
+                     "rig")
+
+
 def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms = BenchTerms(),
              thermal: Thermal = Thermal()) -> BenchRun:
     """Run ``plan`` on the damper ``model`` with ``params`` (the truth)."""
@@ -116,7 +169,10 @@ def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms
     truth_values = base.params.resolve(params)
     m, values = bench_model(base, truth_values, terms, thermal)
     drive = build_drive(plan, daq.sample_rate)
-    res = models.simulate(m, values, drive.t, drive.x, states=True)
+    if terms.rig_stiffness is not None:
+        res = on_compliant_rig(m, values, drive.t, drive.x, terms.rig_stiffness)
+    else:
+        res = models.simulate(m, values, drive.t, drive.x, states=True)
     rng = np.random.default_rng(daq.seed)
     n = len(drive.t)
     x_rec = _quantise(drive.x + rng.normal(0, daq.displacement_noise, n), daq.displacement_lsb)

@@ -393,7 +393,18 @@ def ingest_options(args):
                                    **_tolerances(args)),
         names=_plan_names(args.names_from) if getattr(args, "names_from", None) else None,
         strict=bool(getattr(args, "strict", False)),
-        manifest=_manifest_flag(args), name_pattern=getattr(args, "name_pattern", None))
+        manifest=_manifest_flag(args), name_pattern=getattr(args, "name_pattern", None),
+        rig=_rig_flag(args))
+
+
+def _rig_flag(args):
+    """The ``--rig`` calibration, read (a bad file: its error, naming it)."""
+    path = getattr(args, "rig", None)
+    if not path:
+        return None
+    from dampfit.bench.rig import load_rig
+
+    return load_rig(path)
 
 
 def data_paths(args, camp=None) -> list[str]:
@@ -486,6 +497,10 @@ def add_ingest_flags(p) -> None:
                         "file (current [A], voltage [V], temperature [degC], serial, name, "
                         "preprocessing, any 'name [unit]'); a folder's tests.csv, test_matrix.csv or "
                         "*.manifest.csv is found without it")
+    g.add_argument("--rig", metavar="RIG.toml",
+                   help="the rig's calibration (dampfit calibrate): its stiffness, channel "
+                        "delay and moving mass taken out of every test before anything reads "
+                        "it")
     g.add_argument("--name-pattern", metavar="PATTERN",
                    help="how the lab names its files, e.g. 'MR_A{amplitude [mm]}"
                         "F{frequency [Hz]:p}I{current [A]:p}' (':p' a decimal mark; "
@@ -532,6 +547,52 @@ def add_ingest_flags(p) -> None:
 def _kns(value) -> str:
     """N s/m as kN s/m for a table cell ('-' when not known)."""
     return "-" if value is None else f"{value / 1e3:.2f}"
+
+
+def cmd_calibrate(args) -> int:
+    """``dampfit calibrate``: the rig's stiffness, channel delay and moving mass from sine runs
+    on a rigid dummy (or a reference spring), written as a rig file for ``--rig``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the reading flags, ``out``, ``reference_stiffness``,
+        ``json``, ``force``).
+
+    Returns
+    -------
+    int
+        Exit code 0; runs that cannot calibrate (one frequency, a damper instead of a dummy, a
+        clipped force) raise a user error naming the file (exit 2).
+    """
+    from dampfit.bench.ingest import ingest
+    from dampfit.bench.rig import calibrate, rig_text, save_rig
+
+    if getattr(args, "rig", None):
+        raise UserError("--rig corrects a campaign for a calibration; calibrate makes one")
+    refuse_existing(args.out, args.json if args.json != "-" else None, force=args.force)
+    opts = ingest_options(args)
+    # a dummy's loop has next to no work: its sign is no convention to fix
+    opts.condition.sign_fix = False
+    camp = ingest(args.data, opts)
+    rig = calibrate(camp.tests, reference_stiffness=args.reference_stiffness)
+    doc = rig.to_dict()
+    if args.json != "-":
+        freqs = ", ".join(f"{r['frequency_hz']:.4g}" for r in rig.runs)
+        print(f"{len(rig.runs)} calibration run(s) at {freqs} Hz: {rig.describe()}")
+        if rig.reference:
+            print(f"  the reference spring {rig.reference['stiffness_n_per_m'] / 1e6:.4g} MN/m "
+                  f"measured {rig.reference['measured_n_per_m'] / 1e6:.4g} MN/m in series "
+                  "with the rig")
+        print("  (a rigid dummy dissipates nothing: the phase of force over stroke is taken "
+              "for the channel's delay)")
+    emit_json(doc, args.json, args.force)
+    if args.out:
+        save_rig(rig, args.out, force=args.force)
+        say(args, f"wrote rig file {args.out}")
+    elif args.json != "-":
+        print(rig_text(rig), end="")
+    return 0
 
 
 def cmd_ingest(args) -> int:
@@ -658,6 +719,18 @@ def register(sub) -> None:
                         "section; the input goes into each file's name")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("calibrate", help="the rig's stiffness, channel delay and moving mass "
+                                         "from sine runs on a rigid dummy (a rig file for "
+                                         "--rig)")
+    add_ingest_flags(p)
+    p.add_argument("--out", metavar="RIG.toml", help="write the rig file")
+    p.add_argument("--reference-stiffness", type=float, metavar="N/m",
+                   help="the runs are on a reference spring of this stiffness, not a dummy")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("ingest", help="read bench files or CAN logs into a conditioned campaign")
     add_ingest_flags(p)

@@ -467,7 +467,8 @@ class ControlFit:
 def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str = "polynomial",
                    points_per_cycle: int = 100, offsets: str = "per_test",
                    progress: bool = False, threads: int | None = None,
-                   fixed: dict[str, float] | None = None) -> ControlFit:
+                   fixed: dict[str, float] | None = None,
+                   start: dict[str, float] | None = None) -> ControlFit:
     """Group by operating point, fit ``model`` per group, fit each varied parameter against
     the input (``law`` "polynomial" of ``order`` <= 2, or "table").
 
@@ -492,6 +493,9 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
         :func:`dampfit.fitting.identify.default_threads`).
     fixed : dict, optional
         Parameters held at given values (SI), not fitted.
+    start : dict, optional
+        A further start for every group (SI; e.g. the model's fit at another operating
+        point): each group keeps the better of it and the starts read off its own data.
     """
     if law not in ("polynomial", "table"):
         raise FitError(f"law {law!r}: expected polynomial or table")
@@ -509,6 +513,15 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
         sub = Campaign(list(tests))
         res = fit_from_data(sub, m, tests, points_per_cycle=points_per_cycle, offsets=offsets,
                             fixed=fixed, progress=progress, threads=threads)
+        if start:
+            # (a knee read off the data at one current can be a valley away from the one a
+            # neighbouring current's fit found: an MR law's knee at zero field is a fraction
+            # of a mm/s)
+            r2 = identify(sub, m, start={k: v for k, v in start.items() if k in m.params},
+                          fixed=fixed, points_per_cycle=points_per_cycle, offsets=offsets,
+                          progress=progress, threads=threads)
+            if r2.metrics["cost"] < res.metrics["cost"]:
+                res = r2
         spread = max(t.control.spread for t in tests)
         fits.append(GroupFit(u, spread, [t.name for t in tests], res))
         for w in res.warnings:

@@ -124,6 +124,8 @@ class FitResult:
             "internal_step_s": self.h_max if self.h_max is not None and
             math.isfinite(self.h_max) else None,
             "elapsed_s": self.elapsed_s if elapsed_s is None else elapsed_s,
+            # the rig calibration taken out of the tests (--rig), None when none was
+            "rig": self.rig(),
         }
 
     def report(self, doc: dict | None = None) -> str:
@@ -142,12 +144,32 @@ class FitResult:
         for k, v in doc["params"].items():
             se = "" if v["stderr"] is None else f" +- {v['stderr']:.3g}"
             lines.append(f"  {k:<22} {v['value']:>12.6g}{se} {v['unit']}")
+        rig = self.rig()
+        if rig:
+            lines.append(f"  the rig taken out of every test ({rig.get('source') or 'a rig file'}"
+                         f": {rig['rig_stiffness_n_per_m'] / 1e6:.4g} MN/m, "
+                         f"{rig['channel_delay_s'] * 1e3:.3g} ms, {rig['moving_mass_kg']:.3g} kg)")
+        elif any(k in self.values for k in ("k_s", "k_t", "k")):
+            lines.append("  note: the series stiffness is the damper's and the rig's together "
+                         "(1/k = 1/k_damper + 1/k_rig); calibrate the rig (dampfit calibrate) "
+                         "and read with --rig to take it out")
         lines.append(f"  {'test':<22} {'NRMSE':>7} {'peak err':>9} {'offset [N]':>10}")
         for p in self.per_test:
             lines.append(f"  {p['name'][:22]:<22} {100 * p['nrmse']:6.2f}% "
                          f"{100 * p['peak_force_error']:+8.2f}% {p['offset_n']:10.1f}")
         lines += [f"warning: {w}" for w in doc["warnings"]]
         return "\n".join(lines)
+
+    def rig(self) -> dict | None:
+        """The rig calibration taken out of the fitted tests (``--rig``), or None.
+
+        Returns
+        -------
+        dict or None
+            :meth:`dampfit.bench.rig.Rig.to_dict` of the first test that has one.
+        """
+        return next((ft.test.meta["rig"] for ft in self.tests if ft.test.meta.get("rig")),
+                    None)
 
     def card(self, data_paths, doc: dict | None = None):
         """The damper card of this fit, with its provenance (the data files and their
@@ -186,6 +208,11 @@ class FitResult:
                           "frequency_hz": r.get("frequency_hz"),
                           "velocity_mms": r.get("velocity_mms")}
                          for r in doc["metrics"]["per_test"]]}
+        rig = self.rig()
+        if rig:
+            # the rig taken out of the tests before the fit (dampfit calibrate, --rig)
+            prov["rig"] = {k: v for k, v in rig.items() if k != "runs"} | {
+                "runs": [r.get("file") for r in rig.get("runs", [])]}
         return Card.from_values(self.model, self.values, self.stderr, meas, prov,
                                 correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
 

@@ -65,7 +65,8 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     d = diagnose(Campaign(list(ref)), by_control=False, **kw)
     m = d.final_fit.model
     fixed = {k: v for k, v in (d.final_fit.fixed or {}).items() if k in m.params}
-    cf = fit_by_control(camp, model=m, order=min(2, len(pts) - 1), fixed=fixed or None)
+    cf = fit_by_control(camp, model=m, order=min(2, len(pts) - 1), fixed=fixed or None,
+                        start=dict(d.final_fit.values))
     # every operating point held out alike: its folds started from its own fit to all cycles
     for g in cf.groups:
         tests = [t for t in camp.tests if t.name in set(g.tests)]

@@ -34,6 +34,11 @@ from dampfit.fitting.diagnosis.rules import FAMILY_GAIN, FRICTION_SHARE, YIELD_K
 from dampfit.fitting.result import FitResult
 
 # YIELD_KNEE [m/s], FAMILY_GAIN and FRICTION_SHARE: see the table of dampfit.fitting.diagnosis.rules
+# what the family is worth without a control input: the loops' shape, not the construction
+NO_INPUT_CAVEAT = ("; the tests carry no control input, and in these loops a hydraulic "
+                   "damper's seal friction on its compliance looks as an MR device's yield "
+                   "does: the family is the loops' shape (a yield and a dashpot), which tests "
+                   "at two coil currents, or the device's drawing, would settle")
 # the MR family's models, tried in this order
 MR_MODELS = ("bouc_wen", "spencer")
 
@@ -216,6 +221,8 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
             why += ("; its viscous branch carries under a tenth of it: a friction device, whose "
                     "dry friction and free play the effects then take on the hydraulic base")
             return FamilyChoice("friction", base_model.name, rows, why, None, search.ho_base)
+        if not with_input:
+            why += NO_INPUT_CAVEAT
         return FamilyChoice("mr", name, rows, why, fit, ho)
     said = (f"no other family predicts the held-out cycles {100 * FAMILY_GAIN:.0f} % "
             f"better than the hydraulic law's {100 * search.ho_base:.2f} % "
@@ -229,6 +236,8 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
                 "an MR (viscoplastic) device: a yield and a post-yield dashpot")
         why = (f"{fam}: {reason}; {said}: {what}, described by the hydraulic law "
                f"{base_model.name} (its series compliance the pre-yield branch)")
+        if fam == "mr" and not with_input:
+            why += NO_INPUT_CAVEAT
         return FamilyChoice(fam, base_model.name, rows, why, None, search.ho_base)
     why = f"hydraulic: {reason}, but {said}"
     return FamilyChoice("hydraulic", base_model.name, rows, why, None, search.ho_base)

@@ -424,8 +424,31 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning):
             "starting values): these findings are not shown to predict unseen cycles better "
             "than the base law"))
 
+    def rig_caveats(self) -> None:
+        """A delay or a moving mass found is the rig's or the damper's: without a rig file
+        the tests cannot tell (a calibration on a rigid dummy would); with one, what remains
+        is beyond the calibrated rig's."""
+        rig = next((t.meta["rig"] for t in self.camp.tests if t.meta.get("rig")), None)
+        what = {"channel_delay": ("delay", "channel_delay_s", 1e3, "ms"),
+                "inertia": ("moving mass", "moving_mass_kg", 1.0, "kg")}
+        for f in self.findings:
+            if f.effect not in what:
+                continue
+            name, key, scale, unit = what[f.effect]
+            if rig is None:
+                c = (f"the rig's own {name} and the damper's look the same in these tests: a "
+                     "rig calibration on a rigid dummy (dampfit calibrate, then --rig) would "
+                     "separate them")
+            else:
+                c = (f"the rig's calibrated {name} ({rig[key] * scale:.4g} {unit}, "
+                     f"{rig.get('source') or 'the rig file'}) is taken out of the tests: this "
+                     f"{name} is beyond it, the damper's own (or the calibration's error)")
+            if c not in f.caveats:
+                f.caveats.append(c)
+
     def result(self) -> Diagnosis:
         """The diagnosis of the search's present state."""
+        self.rig_caveats()
         alike = self.alike_warning()
         if alike is not None and alike not in self.warnings:
             self.warnings.append(alike)
