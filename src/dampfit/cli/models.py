@@ -380,6 +380,10 @@ def cmd_simulate(args) -> int:
         x = amp * np.sin(2 * np.pi * f * t)
     else:
         raise UserError("simulate needs --drive FILE or --sine AMPLITUDE_MM,FREQUENCY_HZ")
+    if card is not None and card.validity:
+        from dampfit.models.validity import outside, run_conditions
+
+        notes += [f"warning: {m}" for m in outside(card.validity, run_conditions(t, x))]
     cmd, cmd_meta = force_command(args, card, model, params, t, x, notes)
     res = models.simulate(model, params, t, x, states=True, command=cmd)
     cols = {"time_s": t, "displacement_m": x, "force_n": res.force}

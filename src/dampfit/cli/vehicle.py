@@ -117,6 +117,28 @@ def _vehicle_damper(ref: str, params: dict):
     return d.label, veh_mod.yaw_damper(m, values, d.label), stderr, correl, names
 
 
+# yaw-damper strokes in unstable running (Vehicle System Dynamics 56(12), 2018: 0.5-2 mm)
+HUNTING_STROKE_MM = (0.5, 2.0)
+
+
+def _validity_notes(ref: str, st) -> list[str]:
+    """Where the stability run takes the card outside its validity envelope: the hunting
+    frequency, and the strokes of hunting against the amplitudes it was fitted at."""
+    if ref.lower() == "none":
+        return []
+    from dampfit.models.validity import outside
+
+    card = resolve_damper(ref).card
+    if card is None or not card.validity:
+        return []
+    run = {"amplitude_mm": list(HUNTING_STROKE_MM)}
+    if st.frequency:
+        run["frequency_hz"] = st.frequency
+    out = outside(card.validity, run)
+    return [m.replace("amplitude", "the hunting stroke", 1) if m.startswith("amplitude")
+            else m.replace("frequency", "the hunting frequency", 1) for m in out]
+
+
 def _finite(v: float) -> float | None:
     return v if math.isfinite(v) else None
 
@@ -295,6 +317,8 @@ def cmd_vehicle(args) -> int:
             notes.append("the card's actuator is not commanded here: its damper is the passive "
                          "one (an ADD on straight track); --active-yaw CARD.json makes its "
                          "actuators push in the curves")
+        row["validity"] = _validity_notes(ref, st)
+        notes += row["validity"]
         row["valves"] = notes
         if damper is not None and st.critical_speed:
             row["sensitivity"] = V.sensitivity(veh, damper, st.critical_speed, names, amp)

@@ -208,13 +208,19 @@ class FitResult:
                           "frequency_hz": r.get("frequency_hz"),
                           "velocity_mms": r.get("velocity_mms")}
                          for r in doc["metrics"]["per_test"]]}
+        from dampfit.models.validity import envelope
+
+        temps = [float(v) - 273.15 for ft in self.tests if ft.temperature is not None
+                 for v in (np.min(ft.temperature[ft.mask]), np.max(ft.temperature[ft.mask]))]
+        validity = envelope(doc["metrics"]["per_test"], temps)
         rig = self.rig()
         if rig:
             # the rig taken out of the tests before the fit (dampfit calibrate, --rig)
             prov["rig"] = {k: v for k, v in rig.items() if k != "runs"} | {
                 "runs": [r.get("file") for r in rig.get("runs", [])]}
         return Card.from_values(self.model, self.values, self.stderr, meas, prov,
-                                correlation={f"{a},{b}": c for (a, b), c in self.correl.items()})
+                                correlation={f"{a},{b}": c for (a, b), c in self.correl.items()},
+                                validity=validity)
 
     def _branches(self) -> list[tuple[float, float]]:
         """Per direction (rebound, compression): the quasi-static law's post-yield branch

@@ -91,6 +91,9 @@ class Card:
         Parameters as functions of a control input (:meth:`ControlLaw.to_dict`).
     actuator_law : dict or None
         The command law of a model with an actuator (:meth:`ActuatorLaw.to_dict`).
+    validity : dict or None
+        The amplitudes, frequencies, velocities (and temperatures) of the tests it was
+        fitted to (:mod:`dampfit.models.validity`): outside them the model is extrapolated.
     """
     model: str
     params: dict[str, dict]
@@ -105,6 +108,8 @@ class Card:
     control: dict | None = None
     # the command law of an active damper (models.actuator.ActuatorLaw.to_dict)
     actuator_law: dict | None = None
+    # the tests' amplitudes, frequencies, velocities, temperatures (models.validity)
+    validity: dict | None = None
 
     def command_law(self):
         """The card's :class:`dampfit.models.actuator.ActuatorLaw`, or None."""
@@ -128,7 +133,7 @@ class Card:
                     stderr: dict[str, float | None] | None = None,
                     measurement: dict[str, dict] | None = None, provenance: dict | None = None,
                     characterise: bool = True, correlation: dict | None = None,
-                    control=None, actuator_law=None) -> Card:
+                    control=None, actuator_law=None, validity=None) -> Card:
         """``control``: a :class:`dampfit.models.control.ControlLaw` (or its dict) for a device whose
         parameters follow a control input; ``values`` are then those of one operating point
         (the F-v table and K* are characterised there).  ``actuator_law``: an
@@ -156,7 +161,8 @@ class Card:
                    control=control if control is None or isinstance(control, dict)
                    else control.to_dict(),
                    actuator_law=actuator_law if actuator_law is None
-                   or isinstance(actuator_law, dict) else actuator_law.to_dict())
+                   or isinstance(actuator_law, dict) else actuator_law.to_dict(),
+                   validity=validity)
         card.provenance.setdefault("created", _dt.datetime.now(_dt.timezone.utc).isoformat(
             timespec="seconds"))
         if characterise:
@@ -263,6 +269,8 @@ class Card:
             d["control"] = self.control
         if self.actuator_law is not None:
             d["actuator_law"] = self.actuator_law
+        if self.validity is not None:
+            d["validity"] = self.validity
         d["provenance"] = self.provenance
         return d
 
@@ -331,7 +339,8 @@ def load_card(path: str | Path) -> Card:
                 measurement=doc.get("measurement") or {}, table_law=doc.get("table_law"),
                 fv_table=doc.get("fv_table"), kstar=doc.get("kstar"),
                 provenance=doc.get("provenance") or {}, correlation=doc.get("correlation") or {},
-                control=doc.get("control"), actuator_law=doc.get("actuator_law"))
+                control=doc.get("control"), actuator_law=doc.get("actuator_law"),
+                validity=doc.get("validity"))
     try:
         card.build()
     except ModelError as exc:  # the checks above should have said it; never a traceback

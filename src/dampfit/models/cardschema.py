@@ -269,6 +269,16 @@ def check_card(doc: dict, where: str) -> None:
             ActuatorLaw.from_dict(law)
         except ModelError as exc:  # the message names the key (actuator_law.gain ...)
             raise CardError(f"{where}: {exc}") from None
+    # -- validity envelope ---------------------------------------------------------------
+    val = doc.get("validity")
+    if val is not None:
+        c.obj(val, "validity", "an object of [lowest, highest] pairs: amplitude_mm, "
+                               "frequency_hz, velocity_m_per_s, temperature_c")
+        for k in ("amplitude_mm", "frequency_hz", "velocity_m_per_s", "temperature_c"):
+            if k in val:
+                pair = c.numbers(val[k], f"validity.{k}", 2)
+                if len(pair) != 2 or pair[0] > pair[1]:
+                    c.fail(f"validity.{k}", "expected [lowest, highest]")
     # -- correlation ---------------------------------------------------------------------
     corr = doc.get("correlation")
     if corr is not None:

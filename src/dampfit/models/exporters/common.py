@@ -85,7 +85,12 @@ def summary_lines(card, whole_model: bool = False) -> list[str]:
     """Plain-language lines about what the card holds beyond the F-v curve.  ``whole_model``:
     the export is the card's whole model (Modelica, FMU), not a curve, and the lines say that
     each part is in it instead of how to add it around the curve."""
+    from dampfit.models.validity import describe
+
     lines = [f"dampfit damper card: model {one_line(card.model)}"]
+    env = describe(getattr(card, "validity", None))
+    if env:
+        lines.append(env)
     prov = card.provenance or {}
     if prov.get("tool_version"):
         lines.append(f"written by dampfit {one_line(prov['tool_version'])}, "

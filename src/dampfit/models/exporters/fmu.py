@@ -231,6 +231,7 @@ def generate(card) -> dict:
         "@@HAS_T@@": "1" if has_t else "0",
         "@@HAS_ACT@@": "1" if has_act else "0",
         "@@HAS_U@@": "1" if has_u else "0",
+        **_validity_limits(card),
         **{f"@@J_{k}@@": str(names.index(n) if has_act else 0)
            for k, n in (("FMAX", "f_max"), ("TAU", "tau_act"), ("STROKE", "stroke_limit"))},
         "@@PAR0@@": fmt([values[n] for n in names]) or "0.0",
@@ -265,6 +266,18 @@ static void df_pwl_table(double *lp, int n, const double *v, const double *f, do
     for (int i = 0; i < n - 1; ++i) lp[3 + 2 * n + i] = (f[i + 1] - f[i]) / (v[i + 1] - v[i]);
 }
 """
+
+
+def _validity_limits(card) -> dict:
+    """The template's envelope limits: the largest amplitude [m] and speed [m/s] of the
+    card's validity envelope with its edge tolerance, INFINITY without one."""
+    from dampfit.models.validity import EDGE_TOLERANCE
+
+    val = getattr(card, "validity", None) or {}
+    a = val.get("amplitude_mm")
+    v = val.get("velocity_m_per_s")
+    return {"@@VALID_A@@": repr(a[1] * 1e-3 * (1 + EDGE_TOLERANCE)) if a else "INFINITY",
+            "@@VALID_V@@": repr(v[1] * (1 + EDGE_TOLERANCE)) if v else "INFINITY"}
 
 
 def model_description(card, ident, guid, names, values, tunable, has_t, model,
@@ -333,6 +346,16 @@ def model_description(card, ident, guid, names, values, tunable, has_t, model,
            "beyond stroke_limit)", "N", 0.0)
         sv("F_actuator", 6, "output", "continuous", "the actuator's share of F", "N")
         outputs.append(len(var))
+    env = (getattr(card, "validity", None) or {})
+    limits = [f"{env['amplitude_mm'][1]:.4g} mm" if env.get("amplitude_mm") else None,
+              f"{env['velocity_m_per_s'][1]:.4g} m/s" if env.get("velocity_m_per_s") else None]
+    limits = [x for x in limits if x]
+    sv("validity_exceeded", 8, "output", "discrete",
+       "1 while the stroke or its speed exceeds the largest the card was fitted at ("
+       + (", ".join(limits) + ", 5 % tolerance" if limits else "the card has no envelope: "
+          "never") + "; lower bounds and the frequency are checked by dampfit simulate), "
+       "else 0", None)
+    outputs.append(len(var))
     if has_u:
         q = control_quantity(card)
         uu = "A" if q == "current" else "V"

@@ -24,6 +24,10 @@
 #define DF_HAS_T @@HAS_T@@
 #define DF_HAS_ACT @@HAS_ACT@@
 #define DF_HAS_U @@HAS_U@@
+/* the card's validity envelope: the largest amplitude [m] and speed [m/s] it was fitted at
+   (models/validity.py, with its edge tolerance); inf when the card has none */
+#define DF_VALID_A @@VALID_A@@
+#define DF_VALID_V @@VALID_V@@
 /* the actuator's f_max, tau_act, stroke_limit among the parameters (models/actuator.py) */
 #define DF_J_FMAX @@J_FMAX@@
 #define DF_J_TAU @@J_TAU@@
@@ -36,6 +40,7 @@
 #define VR_CMD 5
 #define VR_FA 6
 #define VR_U 7
+#define VR_VEX 8
 #define VR_PAR0 100
 
 static const double DF_PAR0[DF_NPAR > 0 ? DF_NPAR : 1] = { @@PAR0@@ };
@@ -53,6 +58,7 @@ typedef struct {
     double xlast, templast, tlast;   /* inputs at the previous communication point */
     double cmd, cmdder, cmdlast, fa; /* the actuator: command [N], its force [N] */
     double u, uder, ulast;           /* the commanded control input (A or V) */
+    double vex;                      /* 1 while the stroke or speed leaves the envelope */
     int have_last, xder_set, tder_set, cmdder_set, uder_set;
     int initialized;
     fmi2CallbackFunctions cb;
@@ -166,6 +172,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
         else if (r == VR_FA && DF_HAS_ACT) v[i] = d->fa;
         else if (r == VR_T && DF_HAS_T) v[i] = d->temp;
         else if (r == VR_U && DF_HAS_U) v[i] = d->u;
+        else if (r == VR_VEX) v[i] = d->vex;
         else if (r == VR_XD) v[i] = d->st[S_XD];
         else if (r == VR_VD) v[i] = d->st[S_VD];
         else if (r >= VR_PAR0 && r < VR_PAR0 + DF_NPAR) v[i] = d->par[r - VR_PAR0];
@@ -318,6 +325,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
         d->fa = df_actuator_step(d->fa, h, d->cmd, c1, d->x, x1, d->par[DF_J_FMAX],
                                  d->par[DF_J_TAU], d->par[DF_J_STROKE]);
     }
+    d->vex = (fabs(x1) > DF_VALID_A || fabs(xd) > DF_VALID_V) ? 1.0 : 0.0;
     if (!isfinite(d->st[S_F] + d->fa)) { df_log(d, fmi2Error, "non-finite force at t = %g", t + h); return fmi2Error; }
     d->xlast = d->x; d->templast = d->temp; d->cmdlast = d->cmd; d->ulast = d->u; d->tlast = t;
     d->have_last = 1;

@@ -42,6 +42,9 @@ def write(card, path, force=False):
                 "fv.csv": "quasi-static F-v law, rebound (extension) positive",
                 "kstar.csv": one_line(f"equivalent stiffness at amplitude "
                                       f"{ks['amplitude_m'] * 1e3:g} mm (first harmonic)")}
+        if getattr(card, "validity", None):
+            # the tests it was fitted to: outside them the tables are the model's extrapolation
+            meta["validity"] = card.validity
         (tmp / "tables.json").write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
         rows = ["velocity_m_per_s,force_rebound_n,force_compression_n"]
         rows += [f"{v:.9g},{a:.9g},{b:.9g}" for v, a, b in
