@@ -125,12 +125,34 @@ def yaw_damper_full() -> Plan:
                 source="dampfit recommendation built on EN 13802 and seeds 000-002")
 
 
+def yaw_hunting_grid() -> Plan:
+    """The complex-stiffness grid at hunting amplitudes: 0.25, 0.5, 1 and 2 mm at 1, 2, 4, 6,
+    10 and 15 Hz (a yaw damper strokes 0.5-2 mm in unstable running, at the hunting
+    frequency: Vehicle System Dynamics 56(12), 2018), where entrapped air, the end mounts and
+    leakage set K*; the standard programmes stay at larger strokes.  Each point 10 cycles
+    (20 at 10 Hz and above).  A rig's limits (stroke, speed, force) are the plan's check."""
+    tests = []
+    for a in (0.25, 0.5, 1.0, 2.0):
+        for f in (1.0, 2.0, 4.0, 6.0, 10.0, 15.0):
+            tests.append(_t(f"kstar-{a:g}mm-{f:g}hz", A_mm=a, f=f,
+                            group=f"complex stiffness, {a:g} mm",
+                            exposes=("series_stiffness", "backlash", "inertia",
+                                     "channel_delay"),
+                            cycles=20 if f >= 10 else 10))
+    return Plan("yaw-hunting-grid", tuple(tests), pause=1.0,
+                description="complex-stiffness grid at hunting amplitudes: 0.25-2 mm at "
+                            "1-15 Hz",
+                source="dampfit, for the card's kstar_grid (issue 38): hunting strokes of "
+                       "0.5-2 mm, VSD 56(12) 2018")
+
+
 PRESETS = {
     "ifsd-paper": ifsd_paper,
     "pdyd-paper": pdyd_paper,
     "crh380b-4hz": crh380b_4hz,
     "yaw-damper-full": yaw_damper_full,
     "en13802-routine": en13802_routine,
+    "yaw-hunting-grid": yaw_hunting_grid,
 }
 
 

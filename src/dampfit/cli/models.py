@@ -434,6 +434,8 @@ def cmd_kstar(args) -> int:
     int
         Exit code 0; a frequency or amplitude that is not positive raises a user error (exit 2).
     """
+    if getattr(args, "grid", False):
+        return _kstar_grid(args)
     fr = parse_floats(args.freq, "--freq")
     if any(f <= 0 for f in fr):
         raise UserError("--freq: frequencies must be positive")
@@ -468,6 +470,37 @@ def cmd_kstar(args) -> int:
               f"{np.degrees(h.loss_angle):10.2f} {h.energy_per_cycle:11.3f}{extra}", file=out)
     emit_json({"model": model.name, "card": None if d.card is None else str(args.model),
                "amplitude_m": amp, "params": params, "rows": rows}, args.json, args.force)
+    return 0
+
+
+def _kstar_grid(args) -> int:
+    """``dampfit kstar CARD --grid``: the card's measured complex stiffness per test beside
+    the model's, as a table, JSON and (``--plot``) a picture over the grid."""
+    d = resolve_damper(args.model, parse_params(args.param))
+    grid = None if d.card is None else d.card.kstar_grid
+    if not grid:
+        raise UserError(f"{args.model}: --grid needs a card with a kstar_grid (a card that "
+                        "dampfit fit or diagnose wrote from measured tests)")
+    out = sys.stderr if args.json == "-" else sys.stdout
+    print(f"{args.model}: complex stiffness of the measured loops against the model's "
+          f"({len(grid)} tests)", file=out)
+    head = ["K' meas", "K' model", "K'' meas", "K'' model"]
+    print(f"{'test':<24} {'A [mm]':>7} {'f [Hz]':>7} " + " ".join(f"{h:>10}" for h in head)
+          + "  [MN/m]", file=out)
+    for r in sorted(grid, key=lambda r: (r["amplitude_mm"], r["frequency_hz"])):
+        ms, ml = r.get("model_storage_n_per_m"), r.get("model_loss_n_per_m")
+        print(f"{r['test'][:24]:<24} {r['amplitude_mm']:7.3g} {r['frequency_hz']:7.3g} "
+              f"{r['storage_n_per_m'] / 1e6:10.4f} "
+              f"{'-' if ms is None else f'{ms / 1e6:10.4f}':>10} "
+              f"{r['loss_n_per_m'] / 1e6:10.4f} "
+              f"{'-' if ml is None else f'{ml / 1e6:10.4f}':>10}", file=out)
+    if args.plot:
+        from dampfit.models.plots import kstar_grid_plot
+
+        kstar_grid_plot(grid, args.plot, title=str(args.model), force=args.force)
+        print(f"wrote {args.plot}", file=out)
+    emit_json({"card": str(args.model), "model": d.model.name, "kstar_grid": grid}, args.json,
+              args.force)
     return 0
 
 
@@ -681,6 +714,10 @@ def register(sub) -> None:
                    help="SI parameter value (overrides the card's)")
     p.add_argument("--freq", default="0.5,1,2,4,6,10,20", help="frequencies [Hz]")
     p.add_argument("--amplitude", type=float, default=1.0, help="amplitude [mm] (default 1)")
+    p.add_argument("--grid", action="store_true",
+                   help="the card's measured complex stiffness per test (kstar_grid) beside "
+                        "the model's")
+    p.add_argument("--plot", metavar="FILE.png", help="with --grid: measured against modelled")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--force", action="store_true")
     p.set_defaults(func=cmd_kstar)

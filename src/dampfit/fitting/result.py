@@ -220,7 +220,36 @@ class FitResult:
                 "runs": [r.get("file") for r in rig.get("runs", [])]}
         return Card.from_values(self.model, self.values, self.stderr, meas, prov,
                                 correlation={f"{a},{b}": c for (a, b), c in self.correl.items()},
-                                validity=validity)
+                                validity=validity, kstar_grid=self.kstar_grid())
+
+    def kstar_grid(self) -> list[dict]:
+        """The complex stiffness per fitted test: the measured loop's first harmonic (storage
+        and loss stiffness [N/m]) and the fitted model's at the same stroke, both over the
+        evaluated cycles of the fit's grid.
+
+        Returns
+        -------
+        list of dict
+            ``test``, ``amplitude_mm``, ``frequency_hz``, ``storage_n_per_m``,
+            ``loss_n_per_m``, ``model_storage_n_per_m``, ``model_loss_n_per_m``.
+        """
+        from dampfit.models.frequency import first_harmonic
+
+        rows = []
+        for ft, sim in zip(self.tests, self.sims or [None] * len(self.tests)):
+            m = ft.mask
+            try:
+                h = first_harmonic(ft.t[m], ft.x[m], ft.force[m], ft.frequency)
+                hm = None if sim is None else first_harmonic(ft.t[m], ft.x[m], sim[m],
+                                                              ft.frequency)
+            except (ValueError, ZeroDivisionError):
+                continue   # under a whole cycle evaluated
+            rows.append({"test": ft.name, "amplitude_mm": ft.amplitude * 1e3,
+                         "frequency_hz": ft.frequency, "storage_n_per_m": h.k_storage,
+                         "loss_n_per_m": h.k_loss,
+                         "model_storage_n_per_m": None if hm is None else hm.k_storage,
+                         "model_loss_n_per_m": None if hm is None else hm.k_loss})
+        return rows
 
     def _branches(self) -> list[tuple[float, float]]:
         """Per direction (rebound, compression): the quasi-static law's post-yield branch

@@ -94,6 +94,10 @@ class Card:
     validity : dict or None
         The amplitudes, frequencies, velocities (and temperatures) of the tests it was
         fitted to (:mod:`dampfit.models.validity`): outside them the model is extrapolated.
+    kstar_grid : list of dict or None
+        One row per fitted test: ``test``, ``amplitude_mm``, ``frequency_hz``, the measured
+        loop's first-harmonic ``storage_n_per_m`` and ``loss_n_per_m``, and the model's
+        ``model_storage_n_per_m``, ``model_loss_n_per_m`` at the same stroke.
     """
     model: str
     params: dict[str, dict]
@@ -110,6 +114,8 @@ class Card:
     actuator_law: dict | None = None
     # the tests' amplitudes, frequencies, velocities, temperatures (models.validity)
     validity: dict | None = None
+    # the measured complex stiffness per fitted test, the model's beside it
+    kstar_grid: list | None = None
 
     def command_law(self):
         """The card's :class:`dampfit.models.actuator.ActuatorLaw`, or None."""
@@ -133,7 +139,8 @@ class Card:
                     stderr: dict[str, float | None] | None = None,
                     measurement: dict[str, dict] | None = None, provenance: dict | None = None,
                     characterise: bool = True, correlation: dict | None = None,
-                    control=None, actuator_law=None, validity=None) -> Card:
+                    control=None, actuator_law=None, validity=None,
+                    kstar_grid=None) -> Card:
         """``control``: a :class:`dampfit.models.control.ControlLaw` (or its dict) for a device whose
         parameters follow a control input; ``values`` are then those of one operating point
         (the F-v table and K* are characterised there).  ``actuator_law``: an
@@ -162,7 +169,7 @@ class Card:
                    else control.to_dict(),
                    actuator_law=actuator_law if actuator_law is None
                    or isinstance(actuator_law, dict) else actuator_law.to_dict(),
-                   validity=validity)
+                   validity=validity, kstar_grid=kstar_grid)
         card.provenance.setdefault("created", _dt.datetime.now(_dt.timezone.utc).isoformat(
             timespec="seconds"))
         if characterise:
@@ -271,6 +278,8 @@ class Card:
             d["actuator_law"] = self.actuator_law
         if self.validity is not None:
             d["validity"] = self.validity
+        if self.kstar_grid is not None:
+            d["kstar_grid"] = self.kstar_grid
         d["provenance"] = self.provenance
         return d
 
@@ -340,7 +349,7 @@ def load_card(path: str | Path) -> Card:
                 fv_table=doc.get("fv_table"), kstar=doc.get("kstar"),
                 provenance=doc.get("provenance") or {}, correlation=doc.get("correlation") or {},
                 control=doc.get("control"), actuator_law=doc.get("actuator_law"),
-                validity=doc.get("validity"))
+                validity=doc.get("validity"), kstar_grid=doc.get("kstar_grid"))
     try:
         card.build()
     except ModelError as exc:  # the checks above should have said it; never a traceback

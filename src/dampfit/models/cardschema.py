@@ -279,6 +279,19 @@ def check_card(doc: dict, where: str) -> None:
                 pair = c.numbers(val[k], f"validity.{k}", 2)
                 if len(pair) != 2 or pair[0] > pair[1]:
                     c.fail(f"validity.{k}", "expected [lowest, highest]")
+    # -- the measured complex-stiffness grid -------------------------------------------
+    grid = doc.get("kstar_grid")
+    if grid is not None:
+        if not isinstance(grid, list):
+            c.fail("kstar_grid", f"expected a list of rows, got {kind(grid)}")
+        for i, row in enumerate(grid):
+            c.obj(row, f"kstar_grid[{i}]", "an object per test")
+            for k in ("amplitude_mm", "frequency_hz"):
+                c.number(row.get(k), f"kstar_grid[{i}].{k}", positive=True)
+            for k in ("storage_n_per_m", "loss_n_per_m", "model_storage_n_per_m",
+                      "model_loss_n_per_m"):
+                if row.get(k) is not None:
+                    c.number(row[k], f"kstar_grid[{i}].{k}")
     # -- correlation ---------------------------------------------------------------------
     corr = doc.get("correlation")
     if corr is not None:
