@@ -60,3 +60,18 @@ def test_the_grid_and_the_critical_speed_against_the_damper_s_amplitude(tmp_path
     assert vm[0] < 0.85 * vm[2]
     ks = [g["measured"]["k_s_eq_n_per_m"] for g in rows]
     assert ks[0] < ks[1] < ks[2]
+    # the exports: the CSV table, Modelica's CombiTable2Ds-layout matrices, a note elsewhere
+    from dampfit.models.card import load_card
+    from dampfit.models.exporters import export
+    from tests.models.test_exporters import modelica_ok
+
+    c = load_card(card)
+    folder = export(c, "csv", tmp_path / "tables")
+    lines = (folder / "kstar_grid.csv").read_text().splitlines()
+    assert lines[0].startswith("test,amplitude_mm,frequency_hz,storage_n_per_m")
+    assert len(lines) == len(grid) + 1
+    text = export(c, "modelica", tmp_path / "Grid.mo").read_text()
+    assert modelica_ok(text) == "Grid"
+    assert "parameter Real kstar_storage_table[5, 7] = [0, " in text
+    assert "parameter Real kstar_loss_table[5, 7]" in text
+    assert "kstar_grid.csv" in export(c, "dpr", tmp_path / "g.dpr").read_text()

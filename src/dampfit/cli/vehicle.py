@@ -174,7 +174,7 @@ def _kstar_grid_speeds(ref: str, veh, speeds, st) -> list[dict]:
     if not grid:
         return [{"note": "the card has no kstar_grid (fit it from measured tests, e.g. the "
                          "yaw-hunting-grid plan)"}]
-    from dampfit.models.validity import amplitude_groups
+    from dampfit.models.kstargrid import amplitude_groups
 
     out = []
     for a, rows in amplitude_groups(grid):

@@ -30,7 +30,7 @@ def kstar_grid_plot(grid: list[dict], path, title: str = "", force: bool = False
 
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.0))
-    from dampfit.models.validity import amplitude_groups
+    from dampfit.models.kstargrid import amplitude_groups
 
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for j, (a, rows) in enumerate(amplitude_groups(grid)):

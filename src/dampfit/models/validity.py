@@ -121,32 +121,6 @@ def outside(validity: dict | None, run: dict) -> list[str]:
     return out
 
 
-def amplitude_groups(grid: list[dict], tolerance: float = 0.05) -> list[tuple[float, list]]:
-    """The rows of a card's ``kstar_grid`` grouped by amplitude (amplitudes within
-    ``tolerance`` of a group's smallest are one: the measured strokes scatter about the
-    planned one), each group's rows by frequency, and the group's mean amplitude [mm].
-
-    Parameters
-    ----------
-    grid : list of dict
-        The rows (``amplitude_mm``, ``frequency_hz``, ...).
-    tolerance : float
-        Relative spread of one amplitude.
-
-    Returns
-    -------
-    list of (float, list of dict)
-    """
-    groups: list[list[dict]] = []
-    for r in sorted(grid, key=lambda r: r["amplitude_mm"]):
-        if groups and r["amplitude_mm"] <= groups[-1][0]["amplitude_mm"] * (1 + tolerance):
-            groups[-1].append(r)
-        else:
-            groups.append([r])
-    return [(float(np.mean([r["amplitude_mm"] for r in g])),
-             sorted(g, key=lambda r: r["frequency_hz"])) for g in groups]
-
-
 def describe(validity: dict | None) -> str:
     """The envelope in one line (for an export's header), or an empty string.
 

@@ -91,6 +91,10 @@ def summary_lines(card, whole_model: bool = False) -> list[str]:
     env = describe(getattr(card, "validity", None))
     if env:
         lines.append(env)
+    if getattr(card, "kstar_grid", None) and not whole_model:
+        lines.append(f"measured complex-stiffness grid ({len(card.kstar_grid)} tests): this "
+                     "format has no amplitude- and frequency-dependent table that dampfit "
+                     "writes; it is in the csv export (kstar_grid.csv) and the JSON card")
     prov = card.provenance or {}
     if prov.get("tool_version"):
         lines.append(f"written by dampfit {one_line(prov['tool_version'])}, "

@@ -71,6 +71,35 @@ def _slope_at_zero(vp, fp, s_lo, s_hi, side: int) -> float:
     return (fp[i + 1] - fp[i]) / (vp[i + 1] - vp[i])
 
 
+def _kstar_grid_tables(card) -> list[str]:
+    """The card's measured complex-stiffness grid as two parameter matrices in the layout of
+    ``Modelica.Blocks.Tables.CombiTable2Ds`` (the Modelica Standard Library's: the first
+    column the u1 grid, here the amplitude [m]; the first row the u2 grid, the frequency [Hz];
+    the rest the values, storage and loss stiffness [N/m]), for a table block the user
+    connects; not used by the model's own equations.  A grid that is not rectangular is said
+    and left to the CSV export."""
+    from dampfit.models.kstargrid import rectangular
+
+    grid = getattr(card, "kstar_grid", None)
+    if not grid:
+        return []
+    rect = rectangular(grid)
+    if rect is None:
+        return ["  // measured complex-stiffness grid: not a full amplitude x frequency table "
+                "(see the csv export's kstar_grid.csv)"]
+    amps, freqs, storage, loss = rect
+    out = ["  // measured complex-stiffness grid (first harmonic of the measured loops), in the "
+           "layout of Modelica.Blocks.Tables.CombiTable2Ds: u1 = amplitude [m] (first column), "
+           "u2 = frequency [Hz] (first row); not used by the equations below"]
+    for name, vals, what in (("kstar_storage_table", storage, "storage stiffness K' [N/m]"),
+                             ("kstar_loss_table", loss, "loss stiffness K'' [N/m]")):
+        rows = ["0, " + ", ".join(f"{f:.9g}" for f in freqs)]
+        rows += [f"{a:.9g}, " + ", ".join(f"{v:.9g}" for v in row) for a, row in zip(amps, vals)]
+        out.append(f"  parameter Real {name}[{len(amps) + 1}, {len(freqs) + 1}] = [" +
+                   "; ".join(rows) + f"] {_str('measured ' + what)};")
+    return out
+
+
 def text(card, name: str | None = None) -> str:
     """The card as a Modelica model of the whole damper.
 
@@ -116,6 +145,7 @@ def text(card, name: str | None = None) -> str:
         unit = UNITS.get(rec.get("unit", ""), rec.get("unit", ""))
         L.append(f"  parameter Real {_ident(pname)}(unit = {_str(unit)}) = "
                  f"{float(rec['value']):.17g} {_str(rec.get('doc', pname))};")
+    L += _kstar_grid_tables(card)
     L.append("  // kernel values derived from them (equal to the card's)")
     declared = {_ident(n): float(r["value"]) for n, r in card.params.items()}
 

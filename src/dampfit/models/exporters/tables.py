@@ -54,7 +54,32 @@ def write(card, path, force=False):
         rows += [f"{f:.9g},{a:.9g},{b:.9g}" for f, a, b in
                  zip(ks["frequency_hz"], ks["k_storage_n_per_m"], ks["k_loss_n_per_m"])]
         (tmp / "kstar.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+        grid = getattr(card, "kstar_grid", None)
+        if grid:
+            # the measured loops' complex stiffness per test, the model's beside it
+            keys = ("amplitude_mm", "frequency_hz", "storage_n_per_m", "loss_n_per_m",
+                    "model_storage_n_per_m", "model_loss_n_per_m")
+            rows = ["test," + ",".join(keys)]
+            rows += [csv_cell(r.get("test", "")) + "," + ",".join(
+                "" if r.get(k) is None else f"{r[k]:.9g}" for k in keys) for r in grid]
+            (tmp / "kstar_grid.csv").write_text("\n".join(rows) + "\n", encoding="utf-8")
+            meta["kstar_grid.csv"] = ("complex stiffness of the measured loops per fitted test "
+                                      "(first harmonic), the model's at the same stroke beside")
+            (tmp / "tables.json").write_text(json.dumps(meta, indent=2) + "\n",
+                                             encoding="utf-8")
     return path
+
+
+def csv_cell(text) -> str:
+    """A CSV cell: quoted when it holds a comma, a quote or a line break.
+
+    Parameters
+    ----------
+    text : str
+        The cell's text.
+    """
+    s = str(text)
+    return '"' + s.replace('"', '""') + '"' if any(c in s for c in ',"\n\r') else s
 
 
 register_exporter(Exporter("csv", "", "folder with fv.csv and kstar.csv", write))
