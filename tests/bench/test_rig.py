@@ -166,3 +166,42 @@ def test_a_damper_on_a_compliant_rig_is_itself_once_the_rig_is_taken_out(tmp_pat
     assert card["provenance"]["rig"]["rig_stiffness_n_per_m"] == pytest.approx(K_RIG, rel=1e-3)
     assert "the rig taken out of every test" in text
     assert math.isfinite(doc["rig"]["moving_mass_kg"])
+
+
+def test_the_rig_file_can_declare_what_its_software_does_to_every_file(tmp_path):
+    """A rig whose software smooths every export (a causal moving average of 40 samples at
+    1 kHz): declared once in the rig file, the Bingham device is recovered; read without the
+    declaration, it is not (tests/bench/test_manifest.py has the same per file)."""
+    from dampfit.common.labfilter import LabFilter
+    from dampfit.fitting.identify import identify
+
+    truth, fs = {"f_c": 400.0, "c0": 3000.0}, 1000.0
+    rng = np.random.default_rng(3)
+    lf = LabFilter("moving_average", n=40)
+    data = tmp_path / "runs"
+    data.mkdir()
+    for k, (a, f) in enumerate([(0.010, 0.5), (0.010, 1.0), (0.005, 2.0), (0.020, 0.25)]):
+        t = np.arange(0, 6 / f, 1 / fs)
+        x = a * np.sin(2 * np.pi * f * t)
+        F = models.simulate("bingham", truth, t, x) + 25.0
+        np.savetxt(data / f"run{k + 1}.csv",
+                   np.column_stack([t, (lf.apply(x, fs) + rng.normal(0, 2e-6, len(t))) * 1e3,
+                                    lf.apply(F, fs) + rng.normal(0, 3.0, len(t))]),
+                   delimiter=",", header="time [s],displacement [mm],force [N]", comments="",
+                   fmt="%.9g")
+    rigfile = save_rig(Rig(preprocessing="moving_average:40"), tmp_path / "rig.toml")
+    rig = load_rig(rigfile)
+    assert rig.preprocessing == "moving_average:40" and math.isinf(rig.stiffness)
+    declared = ingest([data], IngestOptions(rig=rig))
+    assert all(t.meta["lab_filter"]["text"] == "moving_average:40" for t in declared.tests)
+    assert any("rig.toml" in c for c in declared.tests[0].conditioning)
+    fit = identify(declared, "bingham", progress=False)
+    assert fit.values["f_c"] == pytest.approx(400.0, rel=0.02)
+    assert fit.values["c0"] == pytest.approx(3000.0, rel=0.03)
+    naive = identify(ingest([data]), "bingham", progress=False)
+    assert naive.metrics["nrmse"] > 3 * fit.metrics["nrmse"]
+    assert abs(naive.values["f_c"] / 400.0 - 1) > 0.05
+    bad = tmp_path / "bad.toml"
+    bad.write_text(rig_text(Rig()).replace('preprocessing = ""', 'preprocessing = "median:3"'))
+    with pytest.raises(RigError, match="preprocessing"):
+        load_rig(bad)

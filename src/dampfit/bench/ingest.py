@@ -369,6 +369,22 @@ def _uniform_rate(rec: RawRecord) -> float:
     return 1.0 / h
 
 
+def _with_rig_preprocessing(facts: FileFacts | None, rig) -> FileFacts | None:
+    """A file's facts with the rig file's preprocessing where the file declares none of its
+    own (a test matrix's row wins)."""
+    pre = getattr(rig, "preprocessing", "") if rig is not None else ""
+    if not pre or (facts is not None and facts.preprocessing is not None):
+        return facts
+    from dataclasses import replace
+
+    from dampfit.common.labfilter import LabFilter
+
+    where = f"the rig file {rig.source or ''}".strip()
+    lf = LabFilter.parse(pre)
+    return FileFacts(where, preprocessing=lf) if facts is None else replace(
+        facts, preprocessing=lf, where=f"{facts.where}; preprocessing from {where}")
+
+
 def apply_facts(rec: RawRecord, facts: FileFacts) -> None:
     """What the lab logged of a file, brought into its record before conditioning.
 
@@ -445,6 +461,7 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
                                   + (f" ({facts.where})" if facts else "") + ", but missing")
             _, fn = reader_for(path)
             records = fn(path, opts)
+            facts = _with_rig_preprocessing(facts, opts.rig)
             if facts is not None:
                 for rec in records:
                     apply_facts(rec, facts)

@@ -80,6 +80,11 @@ class Rig:
         series with the rig, ``implied_n_per_m`` after the rig is taken out.
     source : str
         Where it was read from (a rig file), when it was.
+    preprocessing : str
+        What the rig's software does to every file it exports (the manifest's grammar:
+        ``moving_average:N``, ``butterworth:ORDER:HZ``, ``zero_phase_butterworth:ORDER:HZ``,
+        ``none``); empty when nothing is declared.  A file whose test matrix declares its own
+        keeps that.
     """
 
     stiffness: float = math.inf
@@ -90,6 +95,7 @@ class Rig:
     created: str = ""
     reference: dict | None = None
     source: str = ""
+    preprocessing: str = ""
 
     def to_dict(self) -> dict:
         """The calibration as it stands in the rig file and in a card's provenance.
@@ -104,7 +110,8 @@ class Rig:
                            "channel_delay_s": self.stderr.get("delay"),
                            "moving_mass_kg": self.stderr.get("moving_mass")},
                 "created": self.created, "runs": list(self.runs),
-                "reference": self.reference, "source": self.source}
+                "reference": self.reference, "source": self.source,
+                "preprocessing": self.preprocessing or None}
 
     def describe(self) -> str:
         """One line: the three terms with their standard errors.
@@ -159,7 +166,10 @@ def rig_text(rig: Rig) -> str:
              f"channel_delay_s = {_toml_value(rig.delay)}",
              f"channel_delay_stderr_s = {_toml_value(se.get('delay'))}",
              f"moving_mass_kg = {_toml_value(rig.moving_mass)}",
-             f"moving_mass_stderr_kg = {_toml_value(se.get('moving_mass'))}"]
+             f"moving_mass_stderr_kg = {_toml_value(se.get('moving_mass'))}",
+             "# what the rig's software does to every file it exports (moving_average:N,",
+             "# butterworth:ORDER:HZ, zero_phase_butterworth:ORDER:HZ, none; empty: not said)",
+             f"preprocessing = {_toml_value(rig.preprocessing)}"]
     if rig.reference:
         lines += ["", "[reference]"]
         lines += [f"{k} = {_toml_value(v)}" for k, v in rig.reference.items()]
@@ -245,7 +255,15 @@ def load_rig(path) -> Rig:
     k = num("rig_stiffness_n_per_m", 0.0)
     if k <= 0.0:
         raise RigError(f"{p}: rig_stiffness_n_per_m must be positive (inf: a rigid rig)")
-    return Rig(stiffness=k, delay=num("channel_delay_s", -1.0, 0.0),
+    pre = str(doc.get("preprocessing", "") or "").strip()
+    if pre:
+        from dampfit.common.labfilter import LabFilter
+
+        try:
+            LabFilter.parse(pre)
+        except ValueError as exc:
+            raise RigError(f"{p}: preprocessing = {pre!r}: {exc}") from None
+    return Rig(preprocessing=pre, stiffness=k, delay=num("channel_delay_s", -1.0, 0.0),
                moving_mass=num("moving_mass_kg", -1e9, 0.0),
                stderr={"stiffness": opt("rig_stiffness_stderr_n_per_m"),
                        "delay": opt("channel_delay_stderr_s"),
@@ -490,6 +508,7 @@ def correct_test(test: Test, rig: Rig) -> Test:
         test.nominal = Excitation(n.amplitude * r, n.frequency, n.velocity * r, n.mean)
     test.x, test.force = x, f
     src = rig.source or "the rig calibration"
-    test.conditioning.append(f"rig ({src}): " + "; ".join(done))
+    if done:
+        test.conditioning.append(f"rig ({src}): " + "; ".join(done))
     test.meta["rig"] = rig.to_dict()
     return test
