@@ -1,14 +1,16 @@
 """Whole lots of dampers (acceptance/fleet.py), in this process and on Dask: the lot of
 tests/acceptance/lot.py (one damper too stiff, one broken campaign)."""
 import json
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from dampfit.acceptance.fleet import run_batch
+from dampfit.bench import presets, virtual
 
-from tests.acceptance.lot import STIFF
+from tests.acceptance.lot import NOMINAL, SPEC, STIFF
 
 
 @pytest.fixture(scope="module")
@@ -169,3 +171,27 @@ def test_a_damper_that_kills_every_worker_is_an_error_row(lot, tmp_path, monkeyp
     # no hash: a re-run tries it again (its worker may have died of something else)
     rows = [json.loads(x) for x in (tmp_path / "o" / "fleet.jsonl").read_text().splitlines()]
     assert [r["hash"] is None for r in rows if r["serial"] == "D0002"] == [True]
+
+
+def test_a_lot_measured_on_a_compliant_rig_is_fitted_with_the_rig_file(tmp_path):
+    """Three dampers measured on an 80 MN/m rig with a 1 ms delay: the batch with the rig
+    file gives each its own series stiffness (within 5 %), without it the rig's and the
+    damper's together; the rig file is part of each damper's input hash."""
+    from dampfit.bench.rig import Rig, save_rig
+
+    plan = replace(presets.preset("en13802-routine"), sample_rate=500.0)
+    truth = virtual.make_lot(tmp_path / "lot", 3, "maxwell", NOMINAL, scatter_pct=2.0, seed=9,
+                             plan=plan, rig={"rig_stiffness": 80e6, "delay": 1e-3})
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SPEC)
+    rig = save_rig(Rig(stiffness=80e6, delay=1e-3), tmp_path / "rig.toml")
+    rows = {}
+    for label, kw in (("as read", {}), ("rig out", {"rig": rig})):
+        out = tmp_path / label.replace(" ", "_")
+        s = run_batch(tmp_path / "lot", spec, out=out, workers=0, progress=False, **kw)
+        assert s["processed"] == 3
+        rows[label] = {r["serial"]: r for r in map(json.loads, (out / "fleet.jsonl").open())}
+    for serial, t in truth.items():
+        assert rows["rig out"][serial]["k_s"] == pytest.approx(t["k_s"], rel=0.05)
+        assert rows["as read"][serial]["k_s"] < 0.92 * t["k_s"]
+        assert rows["as read"][serial]["hash"] != rows["rig out"][serial]["hash"]

@@ -125,7 +125,8 @@ def input_hash(path: Path, spec_text: str, model: str, version: str) -> str:
     return h.hexdigest()
 
 
-def process_damper(serial: str, path: str, spec_text: str, model: str, digest: str) -> dict:
+def process_damper(serial: str, path: str, spec_text: str, model: str, digest: str,
+                   rig_text: str = "") -> dict:
     """One damper of a batch: ingest, fit, card and acceptance (one Dask task).
 
     A pure function of its inputs apart from reading the damper's files; it never raises: an
@@ -143,6 +144,9 @@ def process_damper(serial: str, path: str, spec_text: str, model: str, digest: s
         The damper model to fit.
     digest : str
         Its :func:`input_hash`, stored in the row.
+    rig_text : str
+        The rig file's TOML text (:mod:`dampfit.bench.rig`), taken out of every test before
+        the fit; empty: none.
 
     Returns
     -------
@@ -167,7 +171,19 @@ def process_damper(serial: str, path: str, spec_text: str, model: str, digest: s
             spec = load_spec(fh.name)
         finally:
             Path(fh.name).unlink(missing_ok=True)
-        camp = ingest([path])
+        opts = None
+        if rig_text:
+            from dampfit.bench.ingest import IngestOptions
+            from dampfit.bench.rig import load_rig
+
+            with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
+                fh.write(rig_text)
+            try:
+                opts = IngestOptions(rig=load_rig(fh.name))
+                opts.rig.source = "the batch's rig file"
+            finally:
+                Path(fh.name).unlink(missing_ok=True)
+        camp = ingest([path], opts)
         res = identify(camp, model, progress=False)
         card = res.card([path])
         acc = accept(camp, spec, card)
@@ -226,8 +242,8 @@ def _previous(jsonl: Path) -> dict[str, dict]:
 
 
 def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 2,
-              scheduler: str | None = None, progress: bool = True, window: int | None = None
-              ) -> dict:
+              scheduler: str | None = None, progress: bool = True, window: int | None = None,
+              rig=None) -> dict:
     """Run a whole batch (see the module docstring).
 
     Writes into ``out``: ``cards/<serial>.json`` and ``cards/<serial>.accept.json``,
@@ -252,6 +268,9 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
         Show the progress line on stderr.
     window : int, optional
         Tasks in flight at once; default four per worker.
+    rig : str or pathlib.Path, optional
+        The rig file (``dampfit calibrate``) the lot was measured on: taken out of every
+        damper's tests; part of each damper's input hash.
 
     Returns
     -------
@@ -280,6 +299,12 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     out = Path(out) if out is not None else root / "batch"
     spec = load_spec(spec_path)  # a bad spec fails here, before any work
     spec_text = Path(spec_path).read_text(encoding="utf-8")
+    rig_text = ""
+    if rig is not None:
+        from dampfit.bench.rig import load_rig
+
+        load_rig(rig)   # a bad rig file fails here, before any work
+        rig_text = Path(rig).read_text(encoding="utf-8")
     models.get_model(model)
     items = dampers(root, exclude=out)  # before anything is written
     out.mkdir(parents=True, exist_ok=True)
@@ -289,7 +314,7 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     prev = _previous(jsonl)
     todo, kept = [], {}
     for serial, path in items:
-        h = input_hash(path, spec_text, model, version)
+        h = input_hash(path, spec_text + rig_text, model, version)
         old = prev.get(serial)
         # unchanged inputs give the same result: skipped, a failed damper too (its error is
         # its data's); a card deleted by hand is made again
@@ -323,7 +348,7 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     cluster_ended, helper = False, None
     if workers == 0 and scheduler is None:
         for serial, path, h in todo:
-            write(process_damper(serial, path, spec_text, model, h))
+            write(process_damper(serial, path, spec_text, model, h, rig_text))
         where = "this process (no Dask)"
     elif todo:
         from dask.distributed import Client, as_completed
@@ -349,7 +374,7 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
 
             def submit(item) -> None:
                 fut = client.submit(process_damper, item[0], item[1], spec_text, model,
-                                    item[2], pure=False)
+                                    item[2], rig_text, pure=False)
                 key_serial[fut.key] = item[0]
                 ac.add(fut)
 

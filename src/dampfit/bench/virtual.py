@@ -206,13 +206,14 @@ def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms
 
 def make_lot(folder, n: int, model: str, nominal: dict, scatter_pct: float = 3.0,
              plan: Plan | None = None, seed: int = 0, deviants: dict | None = None,
-             dialect: str = "plain") -> dict:
+             dialect: str = "plain", rig: dict | None = None) -> dict:
     """A virtual production lot: ``n`` dampers of ``model``, each parameter of ``nominal``
     drawn with a normal scatter of ``scatter_pct`` %, each run on ``plan`` (default
     en13802-routine) and written as one campaign folder per serial (``D0001``, ...) under
     ``folder``.  ``deviants`` maps a serial to factors on its parameters (a damper made 30 %
-    too stiff in rebound: {"D0003": {"c1_rebound": 1.3, "c2_rebound": 1.3}}).  Returns the
-    truth per serial."""
+    too stiff in rebound: {"D0003": {"c1_rebound": 1.3, "c2_rebound": 1.3}}).  ``rig``: the
+    rig every damper is measured on, as :class:`BenchTerms` fields (``rig_stiffness``,
+    ``delay``, ``moving_mass``).  Returns the truth per serial."""
     from pathlib import Path
 
     from dampfit.bench import presets, writers
@@ -229,7 +230,7 @@ def make_lot(folder, n: int, model: str, nominal: dict, scatter_pct: float = 3.0
         for k, f in (deviants or {}).get(serial, {}).items():
             vals[k] *= f
         run = run_plan(plan, model, vals, DAQ(seed=seed * 1000 + i),
-                       BenchTerms(offset=float(rng.uniform(-200, 200))))
+                       BenchTerms(offset=float(rng.uniform(-200, 200)), **(rig or {})))
         writers.write_campaign(run.campaign, folder / serial, dialect, force=True)
         truth[serial] = vals
     return truth

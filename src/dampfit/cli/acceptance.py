@@ -79,7 +79,7 @@ def cmd_batch(args) -> int:
     if args.workers < 0:
         raise UserError(f"--workers {args.workers}: expected 0 (no Dask) or more")
     s = run_batch(args.root, args.spec, model=args.model, out=args.out, workers=args.workers,
-                  scheduler=args.scheduler, progress=not args.quiet)
+                  scheduler=args.scheduler, progress=not args.quiet, rig=args.rig)
     if s["lost_workers"]:  # one line: what happened, what it cost, where the details are
         n = len(s["lost_workers"])
         moved = sorted({d for w in s["lost_workers"] for d in w["dampers"]})
@@ -117,6 +117,9 @@ def register(sub) -> None:
     p.add_argument("root", help="folder with one campaign (folder or log file) per damper")
     p.add_argument("--spec", required=True, metavar="SPEC.toml", help="the specification")
     p.add_argument("--model", default="maxwell", help="model to fit (default maxwell)")
+    p.add_argument("--rig", metavar="RIG.toml",
+                   help="the rig's calibration (dampfit calibrate): taken out of every damper's "
+                        "tests")
     p.add_argument("--out", metavar="DIR", help="output folder (default ROOT/batch)")
     p.add_argument("--workers", type=int, default=2,
                    help="local Dask worker processes (default 2; 0: in this process, no Dask)")
