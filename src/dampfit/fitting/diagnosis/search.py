@@ -463,11 +463,14 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning):
         d.law_steps = law_degeneracy(self.fit)
         d.device = device_summary(self.fit, self.findings)
         d.family = self.family
-        if (self.family is not None and self.family.family == "hydraulic" and d.device
+        if (self.family is not None and self.family.fit is None
+                and self.family.family in ("hydraulic", "mr") and d.device
                 and d.device.startswith("not a hydraulic damper")):
             # the effects on the hydraulic base found a friction device: that is its family
+            # (also where the base law's yield had read as an MR device's: no MR model was
+            # taken, and the dry friction the effects found is what yields)
             d.family = replace(self.family, family="friction", why=(
-                "friction: " + self.family.why.removeprefix("hydraulic: ")
+                "friction: " + self.family.why.removeprefix("hydraulic: ").removeprefix("mr: ")
                 + "; the effects on the hydraulic base then found dry friction carrying the "
                 "force and no viscous law to speak of (see the device)"))
         return d
