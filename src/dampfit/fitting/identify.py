@@ -573,7 +573,8 @@ class Fitter:
                          per_test=per_test, warnings=warnings, converged=converged,
                          message=str(res.message), method=method, nfev=self.nfev,
                          elapsed_s=elapsed, h_max=self.h_max, sims=sims, tests=self.tests,
-                         lmfit_result=res, offsets_mode=self.offsets, fixed=dict(self.fixed))
+                         lmfit_result=res, offsets_mode=self.offsets, fixed=dict(self.fixed),
+                         fitter_class=type(self))
 
     def close(self) -> None:
         """Release the worker threads (the fitter still works, single-threaded)."""

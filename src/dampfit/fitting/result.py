@@ -42,6 +42,9 @@ class FitResult:
         Simulated force [N] per prepared test, the tests, lmfit's result.
     offsets_mode, fixed
         How it was fitted (enough to rebuild a fitter: the result keeps no live one).
+    fitter_class
+        The fitter class that made it, which :meth:`conf_interval` rebuilds (given by the
+        fitter, so that this module imports nothing of it).
     """
 
     model: models.DamperModel
@@ -65,6 +68,9 @@ class FitResult:
     # how it was fitted (enough to rebuild a fitter: the result keeps no live one)
     offsets_mode: str = "per_test"
     fixed: dict = field(default_factory=dict)
+    # the fitter class that made it (dampfit.fitting.identify.Fitter): what conf_interval
+    # rebuilds; given by the fitter, so this module imports none of it
+    fitter_class: object = field(repr=False, default=None)
 
     def conf_interval(self, sigmas=(1, 2)) -> dict[str, dict[str, list[float]]]:
         """lmfit's profile-likelihood confidence intervals of the fitted parameters (costly:
@@ -75,9 +81,9 @@ class FitResult:
         sigmas : tuple of int
             The confidence levels, in standard deviations.
         """
-        from dampfit.fitting.identify import Fitter
-
-        with Fitter(self.model, self.tests, offsets=self.offsets_mode, fixed=self.fixed,
+        if self.fitter_class is None:
+            raise ValueError("this result was not made by a fitter: no profile to trace")
+        with self.fitter_class(self.model, self.tests, offsets=self.offsets_mode, fixed=self.fixed,
                     h_max=self.h_max) as f:
             mini = lmfit.Minimizer(f.residual, self.lmfit_result.params)
             ci = lmfit.conf_interval(mini, self.lmfit_result, sigmas=list(sigmas))

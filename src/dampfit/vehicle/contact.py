@@ -11,6 +11,7 @@ import numpy as np
 from dampfit.models.params import ModelError
 
 G_ACC = 9.80665
+RAIL_DISTANCE = 1.5   # m, 2 s: the cant's base for standard gauge (EN 13803)
 
 
 class VehicleError(ModelError):

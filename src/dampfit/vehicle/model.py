@@ -702,3 +702,14 @@ def yaw_damper(model=None, values: dict | None = None, name: str = "") -> YawDam
                      float(p[K.P_KPAR]))
 
 
+def load_transfer_per_acceleration(veh: Vehicle) -> float:
+    """Wheel-load transfer per wheelset per unit of cant deficiency [N / (m/s^2)]: the
+    bodies' share of mass times their centre of gravity's height over the rolling-circle
+    distance, (m_w r0 + m_b h_b / 2 + m_c h_c / 4) / (2 b), without suspension roll.
+
+    Parameters
+    ----------
+    veh : Vehicle
+        The vehicle.
+    """
+    return (veh.m_w * veh.r0 + veh.m_b * veh.h_b / 2 + veh.m_c * veh.h_c / 4) / (2 * veh.b)

@@ -61,11 +61,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dampfit.vehicle.contact import G_ACC, VehicleError
+from dampfit.vehicle.contact import G_ACC, RAIL_DISTANCE, VehicleError
 from dampfit.vehicle.hunting import NQ, _ipb, _ipw, _iyb, _iyw, IPC, IYC, suspension_elements
-from dampfit.vehicle.model import Vehicle, YawDamper
+from dampfit.vehicle.model import Vehicle, YawDamper, load_transfer_per_acceleration
 
-RAIL_DISTANCE = 1.5   # m, 2 s: the cant's base for standard gauge (EN 13803)
 FLANGE_ANGLE = math.radians(70.0)  # rad, the S1002 flange's (Nadal's limit)
 HOLD = 20.0           # s, the dampers held at their steady stroke
 FIT_TOL = 1e-9        # relative force balance the solver is asked for
@@ -235,19 +234,6 @@ def _solve(fun, q0):
         if good:
             return sol
     return None
-
-
-def load_transfer_per_acceleration(veh: Vehicle) -> float:
-    """Wheel-load transfer per wheelset per unit of cant deficiency [N / (m/s^2)]: the
-    bodies' share of mass times their centre of gravity's height over the rolling-circle
-    distance, (m_w r0 + m_b h_b / 2 + m_c h_c / 4) / (2 b), without suspension roll.
-
-    Parameters
-    ----------
-    veh : Vehicle
-        The vehicle.
-    """
-    return (veh.m_w * veh.r0 + veh.m_b * veh.h_b / 2 + veh.m_c * veh.h_c / 4) / (2 * veh.b)
 
 
 @dataclass(frozen=True)

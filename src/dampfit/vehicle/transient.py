@@ -48,7 +48,8 @@ from dampfit.vehicle.hunting import (NQ, IPC, IYC, _ipb, _ipw, _iyb, _iyw, suspe
                                      suspension_layout)
 from dampfit.vehicle.model import Vehicle, YawDamper
 from dampfit.vehicle.nonlinear import DT, VehicleSimulation, _advance
-from dampfit.vehicle.steady import RAIL_DISTANCE, load_transfer_per_acceleration
+from dampfit.vehicle.contact import RAIL_DISTANCE
+from dampfit.vehicle.model import load_transfer_per_acceleration
 
 GRID = 0.05   # m, the route's integration step for heading and position
 

@@ -9,7 +9,7 @@ series stiffness, valves, gas force and play of the card go into the comments (`
 from __future__ import annotations
 
 from dampfit.common.output import atomic_write
-from dampfit.models.exporters import Exporter, register_exporter
+from dampfit.models.exporters.registry import Exporter, register_exporter
 from dampfit.models.exporters.common import fv_curve, one_line, summary_lines
 
 

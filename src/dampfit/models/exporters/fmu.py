@@ -44,7 +44,7 @@ import numpy as np
 from dampfit.models import layout as K
 from dampfit.common.output import atomic_write, check_writable
 from dampfit.models.laws import FRICTION_G, FRICTION_U
-from dampfit.models.exporters import ExportError, Exporter, register_exporter
+from dampfit.models.exporters.registry import ExportError, Exporter, register_exporter
 from dampfit.models.exporters.common import c_comment, c_string, control_quantity, one_line
 
 HERE = Path(__file__).resolve().parent

@@ -1,7 +1,7 @@
 """The card itself as JSON (schema dampfit-card/1)."""
 from __future__ import annotations
 
-from dampfit.models.exporters import Exporter, register_exporter
+from dampfit.models.exporters.registry import Exporter, register_exporter
 
 
 def write(card, path, force=False):

@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 
 from dampfit.common.output import atomic_folder
-from dampfit.models.exporters import Exporter, register_exporter
+from dampfit.models.exporters.registry import Exporter, register_exporter
 from dampfit.models.exporters.common import one_line
 
 
