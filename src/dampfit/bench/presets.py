@@ -159,6 +159,13 @@ PRESETS = {
 def preset(name: str) -> Plan:
     """A preset plan by name (``dampfit plan --list``).
 
+    Examples
+    --------
+    >>> from dampfit.bench.presets import preset
+    >>> plan = preset("yaw-hunting-grid")
+    >>> len(plan.tests), plan.tests[0].name
+    (24, 'kstar-0.25mm-1hz')
+
     Parameters
     ----------
     name : str

@@ -285,6 +285,15 @@ def first_harmonic(t: np.ndarray, y: np.ndarray, f: float) -> complex:
         Time [s] and signal.
     f : float
         The frequency [Hz].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dampfit.bench.rig import first_harmonic
+    >>> t = np.arange(0.0, 2.0, 1e-3)
+    >>> Y = first_harmonic(t, 3.0 * np.cos(2 * np.pi * 5.0 * t + 0.5), 5.0)
+    >>> round(abs(Y), 6), round(float(np.angle(Y)), 6)
+    (3.0, 0.5)
     """
     w = 2.0 * math.pi * f
     tt = t - t[0]

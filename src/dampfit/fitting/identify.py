@@ -796,6 +796,22 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
     Returns
     -------
     FitResult
+
+    Examples
+    --------
+    A Maxwell damper (20 MN/m in series with 200 kN s/m) run on the virtual bench at two
+    strokes and two frequencies, with noise and a load-cell offset, fitted back:
+
+    >>> from dampfit.bench import virtual
+    >>> from dampfit.bench.plan import Plan
+    >>> from dampfit.bench.presets import from_lists
+    >>> from dampfit.fitting.identify import identify
+    >>> p = from_lists(amplitudes_mm=[5, 10], frequencies_hz=[1.0, 2.0], name="doc")
+    >>> run = virtual.run_plan(Plan(p.name, p.tests, pause=1.0, sample_rate=200.0),
+    ...                        "maxwell+linear", {"k_s": 20e6, "c": 2e5}, virtual.DAQ(seed=1))
+    >>> res = identify(run.campaign, "maxwell+linear", progress=False)
+    >>> round(res.values["c"] / 1e3), round(res.values["k_s"] / 1e6, 1)
+    (200, 20.0)
     """
     m = models.get_model(model)
     tests = as_prepared(campaign, points_per_cycle)

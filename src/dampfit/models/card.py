@@ -18,6 +18,19 @@ actuator_law  {kind, signal, signal_unit, dead_band, gain, gain_unit, lever_arm_
               actuator (models.actuator.ActuatorLaw)
 provenance    {tool_version, created, data: [{file, sha256}], plan, fit: {...}, method}
 ```
+
+Examples
+--------
+A card made from a model's values, written and read back (checked against the schema):
+
+>>> import tempfile, pathlib
+>>> from dampfit.models.card import Card, load_card
+>>> card = Card.from_values("maxwell+linear", {"k_s": 20e6, "c": 2e5}, characterise=False)
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "yd.json"
+>>> _ = card.save(path)
+>>> back = load_card(path)
+>>> back.model, back.params["k_s"]["value"], back.params["c"]["unit"]
+('maxwell+linear', 20000000.0, 'N s/m')
 """
 from __future__ import annotations
 
@@ -344,6 +357,7 @@ def load_card(path: str | Path) -> Card:
     a CardError naming the file and the part when it does not match."""
     doc = read_card_json(path)
     check_card(doc, str(path))
+    # (an example is in the module docstring: a card made, saved and read back)
     card = Card(model=doc["model"], params=doc["params"],
                 measurement=doc.get("measurement") or {}, table_law=doc.get("table_law"),
                 fv_table=doc.get("fv_table"), kstar=doc.get("kstar"),

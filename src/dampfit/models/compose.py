@@ -312,7 +312,24 @@ class DamperModel:
 
 
 def get_model(spec: str | DamperModel) -> DamperModel:
-    """Model by name, optionally extended with element names: ``"maxwell+friction"``."""
+    """Model by name, optionally extended with element names: ``"maxwell+friction"``.
+
+    Parameters
+    ----------
+    spec : str or DamperModel
+        The name (a registered model, ``+`` further elements) or a model, returned as it is.
+
+    Returns
+    -------
+    DamperModel
+
+    Examples
+    --------
+    >>> from dampfit import models
+    >>> m = models.get_model("maxwell+friction")
+    >>> m.params.names()[:2], m.rigid
+    (['k_s', 'c1_rebound'], False)
+    """
     if isinstance(spec, DamperModel):
         return spec
     tokens = [t.strip() for t in str(spec).split("+") if t.strip()]

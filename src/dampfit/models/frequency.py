@@ -229,7 +229,17 @@ def closed_form_kstar(model, params, omega):
     """Closed-form K*(omega) of a composed model made only of linear elements, or None.
 
     Covered: linear dashpot; series stiffness + linear dashpot (Maxwell); with a parallel
-    stiffness (equivalent-parameter model); with an internal mass."""
+    stiffness (equivalent-parameter model); with an internal mass.
+
+    Examples
+    --------
+    A Maxwell element at its corner frequency k_s / c: storage and loss stiffness k_s / 2:
+
+    >>> from dampfit.models.frequency import closed_form_kstar
+    >>> k = closed_form_kstar("maxwell+linear", {"k_s": 20e6, "c": 2e5}, [100.0])[0]
+    >>> round(float(k.real) / 1e6, 6), round(float(k.imag) / 1e6, 6)
+    (10.0, 10.0)
+    """
     model = get_model(model)
     vals = model.params.resolve(params)
     names = set(model.element_names()) - {"offset"}

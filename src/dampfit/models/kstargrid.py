@@ -20,6 +20,14 @@ def amplitude_groups(grid: list[dict], tolerance: float = 0.05) -> list[tuple[fl
     Returns
     -------
     list of (float, list of dict)
+
+    Examples
+    --------
+    >>> from dampfit.models.kstargrid import amplitude_groups
+    >>> rows = [{"amplitude_mm": 1.01, "frequency_hz": 4.0}, {"amplitude_mm": 0.99,
+    ...         "frequency_hz": 2.0}, {"amplitude_mm": 2.0, "frequency_hz": 2.0}]
+    >>> [(round(a, 2), [r["frequency_hz"] for r in g]) for a, g in amplitude_groups(rows)]
+    [(1.0, [2.0, 4.0]), (2.0, [2.0])]
     """
     groups: list[list[dict]] = []
     for r in sorted(grid, key=lambda r: r["amplitude_mm"]):

@@ -306,6 +306,18 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
                  x differentiated twice.
 
     The kernel releases the GIL: tests of a campaign can be simulated in parallel threads.
+
+    Examples
+    --------
+    A linear dashpot of 100 kN s/m stroked 10 mm at 1 Hz peaks at 2 pi f A c = 6283 N:
+
+    >>> import numpy as np
+    >>> from dampfit import models
+    >>> t = np.linspace(0.0, 2.0, 2001)
+    >>> x = 0.01 * np.sin(2 * np.pi * t)
+    >>> f = models.simulate("dashpot+linear", {"c": 1e5}, t, x)
+    >>> round(float(f.max()))
+    6283
     """
     model = get_model(model)
     spec = compiled(model, params, accuracy, h_max, dx_max)
@@ -406,6 +418,13 @@ class Stepper:
     x [m] is the damper displacement at the end of the step, dt [s] > 0 the step length.  The
     damper starts at rest in static equilibrium at ``x0``.  Measurement-chain terms of the
     model are not applied (they describe the bench, not the damper).
+
+    Examples
+    --------
+    >>> from dampfit import models
+    >>> st = models.Stepper("dashpot+linear", {"c": 1e5})
+    >>> round(st.step(1e-4, 1e-3))       # 0.1 m/s through 100 kN s/m
+    10000
     """
 
     def __init__(self, model: DamperModel | str, params: Mapping[str, float] | None = None,

@@ -96,6 +96,15 @@ def outside(validity: dict | None, run: dict) -> list[str]:
         The card's ``validity`` section.
     run : dict
         The run's conditions (:func:`run_conditions`): values, or [lo, hi] for a range.
+
+    Examples
+    --------
+    >>> from dampfit.models.validity import outside
+    >>> env = {"amplitude_mm": [5.0, 20.0], "frequency_hz": [0.5, 2.0]}
+    >>> outside(env, {"amplitude_mm": 10.0, "frequency_hz": 1.0})
+    []
+    >>> print(outside(env, {"amplitude_mm": 1.0})[0])
+    amplitude 1 mm is outside the card's validity envelope (5-20 mm fitted): 80 % below its lowest
     """
     if not validity:
         return []

@@ -621,6 +621,13 @@ class YawDamper:
         -------
         float
             k_eq [N/m]; k_s when there is no play, 0 without a series spring.
+
+        Examples
+        --------
+        >>> from dampfit.vehicle.model import YawDamper
+        >>> d = YawDamper("yd", k_s=10e6, c0=2e5, play=0.5e-3)
+        >>> d.k_eq(0.4e-3), round(d.k_eq(5e-3) / 1e6, 3)       # inside the play; far beyond it
+        (0.0, 8.729)
         """
         if self.k_s is None or self.play <= 0.0:
             return self.k_s or 0.0

@@ -279,6 +279,14 @@ def accepted(holdout: float, current: float, nrmse: float, nrmse_before: float,
         It passed :func:`replacement_passes`.
     corroborated_ : bool
         It passed :func:`corroborated`.
+
+    Examples
+    --------
+    >>> from dampfit.fitting.diagnosis.rules import accepted
+    >>> accepted(holdout=0.08, current=0.10, nrmse=0.05, nrmse_before=0.06)   # 20 % held out
+    True
+    >>> accepted(holdout=0.095, current=0.10, nrmse=0.05, nrmse_before=0.06)  # 5 %: no
+    False
     """
     return replacing or corroborated_ or (gain(holdout, current) >= MIN_HOLDOUT_GAIN
                                           and nrmse <= IN_SAMPLE_KEEP * nrmse_before)
