@@ -134,7 +134,7 @@ def test_a_batch_that_loses_its_workers_says_so_in_one_line(lot, sequential, tmp
     same_table(pd.read_csv(out / "fleet.csv"), pd.read_csv(sequential[1] / "fleet.csv"))
 
 
-def kills_its_worker(serial, path, spec_text, model, digest):
+def kills_its_worker(serial, path, spec_text, model, digest, rig_text=""):
     """A damper whose processing kills its worker, every time (a crash in compiled code)."""
     import os
     import signal
@@ -143,7 +143,7 @@ def kills_its_worker(serial, path, spec_text, model, digest):
 
     if serial == "D0002":
         os.kill(os.getpid(), signal.SIGKILL)
-    return process_damper(serial, path, spec_text, model, digest)
+    return process_damper(serial, path, spec_text, model, digest, rig_text)
 
 
 @pytest.mark.slow
