@@ -136,3 +136,45 @@ def test_common_fitting_acceptance_vehicle_cli_document_their_parameters():
                for m in missing_parameters(p.read_text(), str(p.relative_to(ROOT)))]
     assert not missing, f"{len(missing)} public functions without a Parameters section:\n" + \
         "\n".join(missing)
+
+
+def test_the_module_map_is_the_tree():
+    """docs/development.md's module map names every module of src/dampfit under its package,
+    and no module that is not there (issue 39, point 5)."""
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "docs" / "development.md").read_text(encoding="utf-8")
+    block = text[text.index("```\nsrc/dampfit/"):]
+    block = block[:block.index("```", 4)]
+    entries, cur = {}, None
+    for line in block.splitlines()[2:]:
+        m = re.match(r"^  ([a-z_/]+/)\s+(.*)$", line)
+        if m:
+            cur = m.group(1).rstrip("/")
+            entries[cur] = m.group(2)
+        elif line.startswith("   ") and cur:
+            entries[cur] += " " + line.strip()
+        elif not line.startswith(" "):
+            cur = None
+    src = root / "src" / "dampfit"
+    for pkg, words in entries.items():
+        if pkg == "datasets":
+            continue
+        named = set(re.findall(r"(?<![\w.`/])([a-z_][a-z0-9_]*)(?=[\s,;(]|$)",
+                               re.sub(r"\([^()]*\)", " ", words)))
+        have = {p.stem for p in (src / pkg).glob("*.py") if p.stem != "__init__"}
+        assert have <= named, f"{pkg}: not in the map: {sorted(have - named)}"
+        listed = {w for w in named if (src / pkg / f"{w}.py").exists() or
+                  (src / pkg / w).is_dir()}
+        stray = {w for w in named - listed if re.fullmatch(r"[a-z]+(_[a-z]+)*", w) and
+                 w not in ENGLISH}
+        assert not stray, f"{pkg}: the map names modules that are not there: {sorted(stray)}"
+    assert set(entries) >= {p.relative_to(src).as_posix() for p in src.rglob("*")
+                            if p.is_dir() and (p / "__init__.py").exists()}
+
+
+# words of the map's prose between the module names
+ENGLISH = {"and", "its", "one", "module", "per", "command", "group", "stages", "every",
+           "decision", "their", "table", "the", "a", "of", "shared", "flags", "entry",
+           "point", "presets"}
