@@ -12,7 +12,8 @@ The package, by job:
 - :mod:`.rules`: every decision of the search as a pure function, its thresholds in one table
   (:data:`THRESHOLDS`);
 - :mod:`.search`: the search (:class:`EffectSearch`), its stages in :mod:`.propose`,
-  :mod:`.judge`, :mod:`.accept` and :mod:`.prune`, the helpers they share in :mod:`.common`;
+  :mod:`.judge`, :mod:`.accept`, :mod:`.prune` and :mod:`.verdict`, the helpers they share in
+  :mod:`.common`;
 - :mod:`.entry`: :func:`diagnose` (and a device with a control input).
 """
 from __future__ import annotations
