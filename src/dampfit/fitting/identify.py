@@ -490,91 +490,7 @@ class Fitter:
         return self._result(best, method, time.perf_counter() - t0)
 
     def _result(self, res, method: str, elapsed: float) -> FitResult:
-        values = {**self.fixed, **{k: p.value for k, p in res.params.items()}}
-        sims, parts, offs = self.residual_parts(values)
-        warnings = []
-        # autocorrelation-aware standard errors
-        r_all = np.concatenate([p * ft.weight for p, ft in zip(parts, self.tests)])
-        rho = _lag1(parts)
-        infl = math.sqrt((1 + rho) / max(1 - rho, 1e-3)) if rho > 0 else 1.0
-        stderr, correl = {}, {}
-        for k, p in res.params.items():
-            stderr[k] = None if (p.stderr is None or not p.vary) else float(p.stderr) * infl
-            if p.correl:
-                for k2, c in p.correl.items():
-                    correl[tuple(sorted((k, k2)))] = float(c)
-        if not res.errorbars:
-            names = unidentified(res)
-            warnings.append(Note("fit.singular", "standard errors could not be estimated "
-                                 "(singular Jacobian): "
-                            + (f"{', '.join(names)} not identified by these tests (the "
-                               "directions of parameter space the residual does not see)"
-                               if names else
-                               "some parameters are not identified by these tests")))
-        for (a, b), c in sorted(correl.items(), key=lambda kv: -abs(kv[1])):
-            if abs(c) > 0.95:
-                warnings.append(Note("fit.not_identified",
-                                     f"{a} and {b} are correlated (rho = {c:+.3f}): not "
-                                     f"identified separately by these tests; {_hint(a, b)}"))
-        for k, p in res.params.items():
-            if p.vary and (math.isclose(p.value, p.min, rel_tol=1e-6, abs_tol=1e-12)
-                           or math.isclose(p.value, p.max, rel_tol=1e-6)):
-                warnings.append(Note("fit.on_bound",
-                                     f"{k} ended on its bound ({p.value:g}): the data push it "
-                                     "out of the physical range, or it is not identified"))
-        per_test, ss_res, ss_tot = [], 0.0, 0.0
-        off_err = {}
-        for ft, s, _part in zip(self.tests, sims, parts):
-            meas = ft.force[ft.mask]
-            sim = s[ft.mask] + offs.get(ft.name, 0.0)
-            e = sim - meas
-            rmse = float(np.sqrt(np.mean(e ** 2)))
-            nr = rmse / ft.rms
-            nr_std = rmse / float(np.std(meas))
-            ss_res += float(e @ e)
-            ss_tot += float(((meas - meas.mean()) ** 2).sum())
-            pk_m = float(np.max(np.abs(meas)))
-            pk_s = float(np.max(np.abs(sim)))
-            xm = ft.x[ft.mask]
-            e_m = loop_work(xm, meas)
-            e_s = loop_work(xm, sim)
-            off_err[ft.name] = float(np.std(e) * infl / math.sqrt(len(e)))
-            per_test.append({"name": ft.name, "file": ft.source, "nrmse": nr,
-                             "nrmse_std": nr_std, "rmse_n": rmse,
-                             "peak_force_error": (pk_s - pk_m) / pk_m,
-                             "energy_error": (e_s - e_m) / e_m if e_m else None,
-                             "offset_n": offs.get(ft.name, 0.0),
-                             "frequency_hz": ft.frequency, "amplitude_mm": ft.amplitude * 1e3,
-                             "velocity_mms": ft.velocity * 1e3})
-        nrmse = float(np.sqrt(np.mean([p["nrmse"] ** 2 for p in per_test])))
-        # one test the model meets far worse than the others: another damper, another setting
-        # or a bad file among good ones (the campaign is fitted as one damper)
-        if len(per_test) >= 3:
-            med = float(np.median([p["nrmse"] for p in per_test]))
-            for p in sorted(per_test, key=lambda r: -r["nrmse"]):   # the worst first
-                if p["nrmse"] > max(3.0 * med, 0.05):
-                    warnings.append(Note(
-                        "fit.test_outlier",
-                        f"{p['name']} is met far worse than the other tests (NRMSE "
-                        f"{100 * p['nrmse']:.3g} % against a median {100 * med:.3g} %): another "
-                        f"damper or setting, a bad file ({p['file']}), or an effect only it "
-                        "shows; the parameters are a compromise with it"))
-        metrics = {"nrmse": nrmse,
-                   "nrmse_std": float(np.sqrt(np.mean([p["nrmse_std"] ** 2 for p in per_test]))),
-                   "r2": 1.0 - ss_res / ss_tot if ss_tot else None,
-                   "cost": float(r_all @ r_all), "residual_lag1_autocorrelation": rho,
-                   "stderr_inflation": infl}
-        converged = bool(res.success) and bool(np.isfinite(res.chisqr))
-        if not converged:
-            warnings.append(Note("fit.not_converged", f"the fit did not converge: {res.message}"))
-        warnings += identifiability_warnings(self.model, values, self.tests, stderr)
-        return FitResult(model=self.model, values=values, stderr=stderr, offsets=offs,
-                         offset_stderr=off_err, correl=correl, metrics=metrics,
-                         per_test=per_test, warnings=warnings, converged=converged,
-                         message=str(res.message), method=method, nfev=self.nfev,
-                         elapsed_s=elapsed, h_max=self.h_max, sims=sims, tests=self.tests,
-                         lmfit_result=res, offsets_mode=self.offsets, fixed=dict(self.fixed),
-                         fitter_class=type(self))
+        return fit_result(self, res, method, elapsed)
 
     def close(self) -> None:
         """Release the worker threads (the fitter still works, single-threaded)."""
@@ -819,24 +735,8 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
     valves = valve_names(m)
     t0 = time.perf_counter()
     if not valves or (start and {"t_open", "x_h"} & set(start)):
-        fitter = Fitter(m, tests, offsets=offsets, fixed=fixed, threads=threads, ftol=ftol)
-        try:
-            res = fitter.fit([base], "starting values from the data (F-v points, K* of the "
-                             "fastest test)", progress=progress, bound_restarts=not start)
-            low = lower_knees(m, base, fixed) if knee_restart and not start else None
-            if low is not None:
-                # the knee read off the data is a start, not a measurement: from the same
-                # start the fit's path can end in another valley when the data change in their
-                # 15th digit (the FSAE heat-gun record t2: 5.38 % or 5.10 %); the same fit
-                # from knees three times lower, kept when it is clearly better (a cost lower
-                # by KNEE_RESTART_GAIN: not a valley of the noise)
-                r2 = fitter.fit([low], "starting values from the data with the knees / 3 "
-                                "(a second start)", progress=progress, bound_restarts=True)
-                if r2.metrics["cost"] < (1.0 - KNEE_RESTART_GAIN) * res.metrics["cost"]:
-                    res = r2
-            return res
-        finally:
-            fitter.close()
+        return _fit_direct(m, tests, base, start, fixed, progress, knee_restart,
+                           offsets=offsets, threads=threads, ftol=ftol)
     # (a) without the valves
     plain_elems = [e for e in m.elements if e.role != "valve"]
     plain = models.DamperModel(plain_elems, m.name.split("+")[0] + "-novalve")
@@ -890,3 +790,149 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
         return out
     finally:
         fitter.close()
+
+
+def _fit_direct(m, tests, base, start, fixed, progress, knee_restart, **fitter_kw) -> FitResult:
+    """A model without valves (or with their thresholds given) fitted in one stage from
+    ``base``; with ``knee_restart`` also from knees three times lower (:func:`identify`).
+    ``fitter_kw``: the :class:`Fitter`'s offsets, threads and ftol."""
+    fitter = Fitter(m, tests, fixed=fixed, **fitter_kw)
+    try:
+        res = fitter.fit([base], "starting values from the data (F-v points, K* of the "
+                         "fastest test)", progress=progress, bound_restarts=not start)
+        low = lower_knees(m, base, fixed) if knee_restart and not start else None
+        if low is not None:
+            # the knee read off the data is a start, not a measurement: from the same
+            # start the fit's path can end in another valley when the data change in their
+            # 15th digit (the FSAE heat-gun record t2: 5.38 % or 5.10 %); the same fit
+            # from knees three times lower, kept when it is clearly better (a cost lower
+            # by KNEE_RESTART_GAIN: not a valley of the noise)
+            r2 = fitter.fit([low], "starting values from the data with the knees / 3 "
+                            "(a second start)", progress=progress, bound_restarts=True)
+            if r2.metrics["cost"] < (1.0 - KNEE_RESTART_GAIN) * res.metrics["cost"]:
+                res = r2
+        return res
+    finally:
+        fitter.close()
+
+
+def _uncertainties(fitter, res):
+    """A fit's values, simulated forces, residual parts, profiled offsets, standard errors
+    (inflated for the residual's lag-1 autocorrelation), correlations and what they say
+    (warnings), and the inflation factor."""
+    values = {**fitter.fixed, **{k: p.value for k, p in res.params.items()}}
+    sims, parts, offs = fitter.residual_parts(values)
+    warnings = []
+    # autocorrelation-aware standard errors
+    r_all = np.concatenate([p * ft.weight for p, ft in zip(parts, fitter.tests)])
+    rho = _lag1(parts)
+    infl = math.sqrt((1 + rho) / max(1 - rho, 1e-3)) if rho > 0 else 1.0
+    stderr, correl = {}, {}
+    for k, p in res.params.items():
+        stderr[k] = None if (p.stderr is None or not p.vary) else float(p.stderr) * infl
+        if p.correl:
+            for k2, c in p.correl.items():
+                correl[tuple(sorted((k, k2)))] = float(c)
+    if not res.errorbars:
+        names = unidentified(res)
+        warnings.append(Note("fit.singular", "standard errors could not be estimated "
+                             "(singular Jacobian): "
+                        + (f"{', '.join(names)} not identified by these tests (the "
+                           "directions of parameter space the residual does not see)"
+                           if names else
+                           "some parameters are not identified by these tests")))
+    for (a, b), c in sorted(correl.items(), key=lambda kv: -abs(kv[1])):
+        if abs(c) > 0.95:
+            warnings.append(Note("fit.not_identified",
+                                 f"{a} and {b} are correlated (rho = {c:+.3f}): not "
+                                 f"identified separately by these tests; {_hint(a, b)}"))
+    for k, p in res.params.items():
+        if p.vary and (math.isclose(p.value, p.min, rel_tol=1e-6, abs_tol=1e-12)
+                       or math.isclose(p.value, p.max, rel_tol=1e-6)):
+            warnings.append(Note("fit.on_bound",
+                                 f"{k} ended on its bound ({p.value:g}): the data push it "
+                                 "out of the physical range, or it is not identified"))
+    return values, sims, parts, offs, r_all, rho, infl, stderr, correl, warnings
+
+
+def _per_test(fitter, sims, parts, offs, infl):
+    """Per test its errors (the JSON's ``metrics.per_test``), the offsets' standard errors
+    and the sums of squares of the residual and of the measured force."""
+    per_test, ss_res, ss_tot = [], 0.0, 0.0
+    off_err = {}
+    for ft, s, _part in zip(fitter.tests, sims, parts):
+        meas = ft.force[ft.mask]
+        sim = s[ft.mask] + offs.get(ft.name, 0.0)
+        e = sim - meas
+        rmse = float(np.sqrt(np.mean(e ** 2)))
+        nr = rmse / ft.rms
+        nr_std = rmse / float(np.std(meas))
+        ss_res += float(e @ e)
+        ss_tot += float(((meas - meas.mean()) ** 2).sum())
+        pk_m = float(np.max(np.abs(meas)))
+        pk_s = float(np.max(np.abs(sim)))
+        xm = ft.x[ft.mask]
+        e_m = loop_work(xm, meas)
+        e_s = loop_work(xm, sim)
+        off_err[ft.name] = float(np.std(e) * infl / math.sqrt(len(e)))
+        per_test.append({"name": ft.name, "file": ft.source, "nrmse": nr,
+                         "nrmse_std": nr_std, "rmse_n": rmse,
+                         "peak_force_error": (pk_s - pk_m) / pk_m,
+                         "energy_error": (e_s - e_m) / e_m if e_m else None,
+                         "offset_n": offs.get(ft.name, 0.0),
+                         "frequency_hz": ft.frequency, "amplitude_mm": ft.amplitude * 1e3,
+                         "velocity_mms": ft.velocity * 1e3})
+    return per_test, off_err, ss_res, ss_tot
+
+
+def fit_result(fitter, res, method: str, elapsed: float) -> FitResult:
+    """The :class:`FitResult` of a fitter's lmfit result: values, standard errors,
+    correlations, metrics per test and overall, and what the fit says of itself.
+
+    Parameters
+    ----------
+    fitter : Fitter
+        The fitter that ran the fit.
+    res : lmfit.minimizer.MinimizerResult
+        Its result.
+    method : str
+        The method in words.
+    elapsed : float
+        Its time [s].
+
+    Returns
+    -------
+    FitResult
+    """
+    values, sims, parts, offs, r_all, rho, infl, stderr, correl, warnings = \
+        _uncertainties(fitter, res)
+    per_test, off_err, ss_res, ss_tot = _per_test(fitter, sims, parts, offs, infl)
+    nrmse = float(np.sqrt(np.mean([p["nrmse"] ** 2 for p in per_test])))
+    # one test the model meets far worse than the others: another damper, another setting
+    # or a bad file among good ones (the campaign is fitted as one damper)
+    if len(per_test) >= 3:
+        med = float(np.median([p["nrmse"] for p in per_test]))
+        for p in sorted(per_test, key=lambda r: -r["nrmse"]):   # the worst first
+            if p["nrmse"] > max(3.0 * med, 0.05):
+                warnings.append(Note(
+                    "fit.test_outlier",
+                    f"{p['name']} is met far worse than the other tests (NRMSE "
+                    f"{100 * p['nrmse']:.3g} % against a median {100 * med:.3g} %): another "
+                    f"damper or setting, a bad file ({p['file']}), or an effect only it "
+                    "shows; the parameters are a compromise with it"))
+    metrics = {"nrmse": nrmse,
+               "nrmse_std": float(np.sqrt(np.mean([p["nrmse_std"] ** 2 for p in per_test]))),
+               "r2": 1.0 - ss_res / ss_tot if ss_tot else None,
+               "cost": float(r_all @ r_all), "residual_lag1_autocorrelation": rho,
+               "stderr_inflation": infl}
+    converged = bool(res.success) and bool(np.isfinite(res.chisqr))
+    if not converged:
+        warnings.append(Note("fit.not_converged", f"the fit did not converge: {res.message}"))
+    warnings += identifiability_warnings(fitter.model, values, fitter.tests, stderr)
+    return FitResult(model=fitter.model, values=values, stderr=stderr, offsets=offs,
+                     offset_stderr=off_err, correl=correl, metrics=metrics,
+                     per_test=per_test, warnings=warnings, converged=converged,
+                     message=str(res.message), method=method, nfev=fitter.nfev,
+                     elapsed_s=elapsed, h_max=fitter.h_max, sims=sims, tests=fitter.tests,
+                     lmfit_result=res, offsets_mode=fitter.offsets, fixed=dict(fitter.fixed),
+                     fitter_class=type(fitter))
