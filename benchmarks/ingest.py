@@ -214,6 +214,22 @@ v = np.gradient(x, t)
 """
 
 
+IN_PROCESS = """
+import json, sys, time
+sys.path.insert(0, {src!r})
+import pandas as pd
+from dampfit.bench.ingest import ingest
+ingest([{path!r}])
+def best(f):
+    out = []
+    for _ in range({repeat}):
+        t0 = time.perf_counter(); f(); out.append(time.perf_counter() - t0)
+    return min(out)
+print(json.dumps({{"read_csv_s": best(lambda: pd.read_csv({path!r})),
+                  "ingest_s": best(lambda: ingest([{path!r}]))}}))
+""".replace("{src!r}", repr(str(ROOT / "src")))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--csv-rows", type=int, default=2_000_000)
@@ -262,6 +278,12 @@ def main() -> None:
     res["csv_pandas_command_over_pandas_read_csv"] = pd_cmd[0] / pd_["seconds"]
     res["csv_reference_command_s"] = ref[0]
     res["csv_reference_command_over_pandas_read_csv"] = ref[0] / pd_["seconds"]
+    # in one process, start-up and first dispatch not counted (issue 39, point 7): the file
+    # read by pandas.read_csv, then ingested, each best of --repeat, after a warm-up ingest
+    ip = json.loads(subprocess.run([sys.executable, "-c", IN_PROCESS.format(
+        path=str(csv), repeat=args.repeat)], capture_output=True, text=True,
+        check=True).stdout)
+    res["csv_in_process"] = ip | {"ingest_over_read_csv": ip["ingest_s"] / ip["read_csv_s"]}
     ph = best_of("phases", csv, args.repeat)
     res["csv_phases"] = {k: v for k, v in ph.items() if k.endswith("_s") and k != "seconds"}
     # the floor of any command that reads bench data: interpreter start-up, imports, numba's
@@ -269,7 +291,8 @@ def main() -> None:
     res["python_startup_s"] = wall([sys.executable, "-c", "pass"], args.repeat)[0]
     res["csv_fixed_cost_s"] = res["python_startup_s"] + ph["imports_s"] \
         + ph["numba_first_dispatch_s"]
-    res["targets"] = {"csv_reader_over_pandas": 5.0, "csv_command_over_pandas_read_csv": 5.0}
+    res["targets"] = {"csv_reader_over_pandas": 5.0, "csv_command_over_pandas_read_csv": 5.0,
+                      "csv_in_process.ingest_over_read_csv": 5.0}
     if args.csv_only:
         print(json.dumps(res, indent=2))
         return
