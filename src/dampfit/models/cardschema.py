@@ -257,7 +257,15 @@ def check_card(doc: dict, where: str) -> None:
             "frequency_hz": c.numbers(ks["frequency_hz"], "kstar.frequency_hz", positive=True),
             "k_storage_n_per_m": c.numbers(ks["k_storage_n_per_m"], "kstar.k_storage_n_per_m"),
             "k_loss_n_per_m": c.numbers(ks["k_loss_n_per_m"], "kstar.k_loss_n_per_m")})
-    # -- actuator law --------------------------------------------------------------------
+    _check_actuator_law(c, doc, model, model_name, where)
+    _check_validity(c, doc)
+    _check_kstar_grid(c, doc)
+    _check_correlation(c, doc, params)
+    _check_provenance(c, doc)
+
+
+def _check_actuator_law(c: _Checker, doc, model, model_name, where) -> None:
+    """The actuator law: only with a model that has an actuator, and readable."""
     law = doc.get("actuator_law")
     if law is not None:
         if not model.has("actuator"):
@@ -269,7 +277,9 @@ def check_card(doc: dict, where: str) -> None:
             ActuatorLaw.from_dict(law)
         except ModelError as exc:  # the message names the key (actuator_law.gain ...)
             raise CardError(f"{where}: {exc}") from None
-    # -- validity envelope ---------------------------------------------------------------
+
+def _check_validity(c: _Checker, doc) -> None:
+    """The validity envelope: [lowest, highest] pairs."""
     val = doc.get("validity")
     if val is not None:
         c.obj(val, "validity", "an object of [lowest, highest] pairs: amplitude_mm, "
@@ -279,7 +289,9 @@ def check_card(doc: dict, where: str) -> None:
                 pair = c.numbers(val[k], f"validity.{k}", 2)
                 if len(pair) != 2 or pair[0] > pair[1]:
                     c.fail(f"validity.{k}", "expected [lowest, highest]")
-    # -- the measured complex-stiffness grid -------------------------------------------
+
+def _check_kstar_grid(c: _Checker, doc) -> None:
+    """The measured complex-stiffness grid: a row per test, its numbers."""
     grid = doc.get("kstar_grid")
     if grid is not None:
         if not isinstance(grid, list):
@@ -292,7 +304,9 @@ def check_card(doc: dict, where: str) -> None:
                       "model_loss_n_per_m"):
                 if row.get(k) is not None:
                     c.number(row[k], f"kstar_grid[{i}].{k}")
-    # -- correlation ---------------------------------------------------------------------
+
+def _check_correlation(c: _Checker, doc, params) -> None:
+    """The correlations: "a,b" naming two of the card's parameters, each in [-1, 1]."""
     corr = doc.get("correlation")
     if corr is not None:
         c.obj(corr, "correlation", "an object: \"a,b\" -> correlation coefficient")
@@ -302,7 +316,9 @@ def check_card(doc: dict, where: str) -> None:
                 c.fail(f"correlation.{pair}", "expected a key \"a,b\" naming two parameters "
                                               "of the card")
             c.number(rho, f"correlation.{pair}", lo=-1.0, hi=1.0)
-    # -- provenance ----------------------------------------------------------------------
+
+def _check_provenance(c: _Checker, doc) -> None:
+    """The provenance: its texts, data files, plan and the fit's warnings."""
     prov = doc.get("provenance")
     if prov is not None:
         c.obj(prov, "provenance")
