@@ -299,12 +299,7 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     out = Path(out) if out is not None else root / "batch"
     spec = load_spec(spec_path)  # a bad spec fails here, before any work
     spec_text = Path(spec_path).read_text(encoding="utf-8")
-    rig_text = ""
-    if rig is not None:
-        from dampfit.bench.rig import load_rig
-
-        load_rig(rig)   # a bad rig file fails here, before any work
-        rig_text = Path(rig).read_text(encoding="utf-8")
+    rig_text = _rig_text(rig)
     models.get_model(model)
     items = dampers(root, exclude=out)  # before anything is written
     out.mkdir(parents=True, exist_ok=True)
@@ -312,17 +307,7 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     version = tool_version()
     jsonl = out / "fleet.jsonl"
     prev = _previous(jsonl)
-    todo, kept = [], {}
-    for serial, path in items:
-        h = input_hash(path, spec_text + rig_text, model, version)
-        old = prev.get(serial)
-        # unchanged inputs give the same result: skipped, a failed damper too (its error is
-        # its data's); a card deleted by hand is made again
-        if old is not None and old.get("hash") == h and (
-                old.get("verdict") == "error" or (out / "cards" / f"{serial}.json").is_file()):
-            kept[serial] = old
-        else:
-            todo.append((serial, str(path), h))
+    todo, kept = _todo(items, prev, spec_text + rig_text, model, version, out)
     # the kept rows first, then each new result as it arrives
     with open(jsonl, "w", encoding="utf-8") as fh:
         for r in kept.values():
@@ -351,60 +336,9 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
             write(process_damper(serial, path, spec_text, model, h, rig_text))
         where = "this process (no Dask)"
     elif todo:
-        from dask.distributed import Client, as_completed
-
-        if scheduler:
-            client = Client(scheduler)
-            where = f"the Dask cluster at {scheduler}"
-        else:
-            helper = _ClusterProcess(workers, out / "dask.log")
-            client = Client(helper.address)
-            where = f"a local Dask cluster of {workers} worker(s)"
-        t_start = time.time()
-        key_serial: dict[str, str] = {}
-        # our cluster's process ending is said below in one line, not by the client's log
-        client_log = logging.getLogger("distributed.client")
-        level = client_log.level
-        if helper is not None:
-            client_log.setLevel(logging.CRITICAL)
-        try:
-            n = window or 4 * max(len(client.scheduler_info().get("workers", {})), 1)
-            pending = iter(todo)
-            ac = as_completed()
-
-            def submit(item) -> None:
-                fut = client.submit(process_damper, item[0], item[1], spec_text, model,
-                                    item[2], rig_text, pure=False)
-                key_serial[fut.key] = item[0]
-                ac.add(fut)
-
-            for item in (next(pending, None) for _ in range(n)):
-                if item is not None:
-                    submit(item)
-            for fut in ac:
-                try:
-                    result = fut.result()
-                except Exception as exc:  # the task never ran to its end: its worker died
-                    # (KilledWorker, after the scheduler's allowed failures) or the cluster
-                    # went away; a row with the error, no hash: a re-run tries it again
-                    serial = key_serial[fut.key]
-                    result = {"row": {"serial": serial, "verdict": "error",
-                                      "error": f"{type(exc).__name__}: "
-                                               + " ".join(str(exc).split()), "warnings": "",
-                                      "hash": None, "elapsed_s": None}}
-                write(result)
-                fut.release()
-                nxt = next(pending, None)
-                if nxt is not None:
-                    submit(nxt)
-            cluster_ended = helper is not None and helper.proc.poll() is not None
-            if not cluster_ended:
-                lost = _lost_workers(client, t_start, key_serial)
-        finally:
-            client.close()
-            if helper is not None:
-                helper.stop()
-            client_log.setLevel(level)
+        where, lost, cluster_ended, helper = _run_on_dask(
+            todo, (spec_text, model, rig_text), write, workers, scheduler, window,
+            out / "dask.log")
     else:
         where = "nothing to do"
     prog.done()
@@ -426,6 +360,102 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
             "cluster_ended": cluster_ended,
             "cluster_log": None if helper is None else str(helper.log),
             "elapsed_s": time.perf_counter() - t0}
+
+
+def _rig_text(rig) -> str:
+    """The rig file's text, checked (a bad rig file fails here, before any work); empty
+    without one."""
+    if rig is None:
+        return ""
+    from dampfit.bench.rig import load_rig
+
+    load_rig(rig)
+    return Path(rig).read_text(encoding="utf-8")
+
+
+def _todo(items, prev: dict, inputs_text: str, model: str, version: str, out: Path):
+    """The dampers to process and the rows kept: unchanged inputs give the same result and
+    are skipped, a failed damper too (its error is its data's); a card deleted by hand is
+    made again.  Returns (todo: [(serial, path, hash)], kept: {serial: row})."""
+    todo, kept = [], {}
+    for serial, path in items:
+        h = input_hash(path, inputs_text, model, version)
+        old = prev.get(serial)
+        if old is not None and old.get("hash") == h and (
+                old.get("verdict") == "error" or (out / "cards" / f"{serial}.json").is_file()):
+            kept[serial] = old
+        else:
+            todo.append((serial, str(path), h))
+    return todo, kept
+
+
+def _run_on_dask(todo: list, task: tuple, write, workers: int, scheduler: str | None,
+                 window: int | None, log: Path):
+    """The batch's dampers on Dask (an existing scheduler, else a local cluster in a process
+    of its own, :class:`_ClusterProcess`): ``window`` tasks in flight, each result written as
+    it arrives; a task whose worker died is an error row without a hash.  ``task``: the
+    arguments of :func:`process_damper` beside a damper's own (spec text, model, rig text).
+    Returns (where it ran, the lost workers, whether our cluster's process ended, its
+    helper or None)."""
+    from dask.distributed import Client, as_completed
+
+    lost: list[dict] = []
+    cluster_ended, helper = False, None
+
+    if scheduler:
+        client = Client(scheduler)
+        where = f"the Dask cluster at {scheduler}"
+    else:
+        helper = _ClusterProcess(workers, log)
+        client = Client(helper.address)
+        where = f"a local Dask cluster of {workers} worker(s)"
+    t_start = time.time()
+    key_serial: dict[str, str] = {}
+    # our cluster's process ending is said below in one line, not by the client's log
+    client_log = logging.getLogger("distributed.client")
+    level = client_log.level
+    if helper is not None:
+        client_log.setLevel(logging.CRITICAL)
+    try:
+        n = window or 4 * max(len(client.scheduler_info().get("workers", {})), 1)
+        pending = iter(todo)
+        ac = as_completed()
+
+        def submit(item) -> None:
+            spec_text, model, rig_text = task
+            fut = client.submit(process_damper, item[0], item[1], spec_text, model,
+                                item[2], rig_text, pure=False)
+            key_serial[fut.key] = item[0]
+            ac.add(fut)
+
+        for item in (next(pending, None) for _ in range(n)):
+            if item is not None:
+                submit(item)
+        for fut in ac:
+            try:
+                result = fut.result()
+            except Exception as exc:  # the task never ran to its end: its worker died
+                # (KilledWorker, after the scheduler's allowed failures) or the cluster
+                # went away; a row with the error, no hash: a re-run tries it again
+                serial = key_serial[fut.key]
+                result = {"row": {"serial": serial, "verdict": "error",
+                                  "error": f"{type(exc).__name__}: "
+                                           + " ".join(str(exc).split()), "warnings": "",
+                                  "hash": None, "elapsed_s": None}}
+            write(result)
+            fut.release()
+            nxt = next(pending, None)
+            if nxt is not None:
+                submit(nxt)
+        cluster_ended = helper is not None and helper.proc.poll() is not None
+        if not cluster_ended:
+            lost = _lost_workers(client, t_start, key_serial)
+    finally:
+        client.close()
+        if helper is not None:
+            helper.stop()
+        client_log.setLevel(level)
+    return where, lost, cluster_ended, helper
 
 
 class _ClusterProcess:
