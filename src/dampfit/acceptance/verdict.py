@@ -79,6 +79,55 @@ def simulated_characteristics(card, velocity: float, stroke: float) -> dict:
             "loss_angle_deg": float(np.degrees(h.loss_angle))}
 
 
+def _stiffness_points(spec: Spec, rows: list, card, beyond, ext: set) -> list[dict]:
+    """The specification's stiffness points: each matched to a test within F_MATCH in
+    frequency and A_MATCH in amplitude, else simulated from the card (``extrapolated`` and
+    its speed added to ``ext`` beyond the card's speeds), else untested; their checks."""
+    stiff = []
+    for sp in spec.stiffness:
+        r = None
+        for row in rows:
+            if abs(row["frequency_hz"] / sp.frequency - 1) <= F_MATCH and \
+                    abs(row["amplitude_mm"] * 1e-3 / sp.amplitude - 1) <= A_MATCH and \
+                    row.get("k_storage_n_per_m") is not None:
+                r = row
+                break
+        source = "measured"
+        if r is None and card is not None:
+            r = simulated_characteristics(card, 2 * math.pi * sp.frequency * sp.amplitude,
+                                          sp.amplitude)
+            source = "simulated"
+        elif r is None:
+            source = "untested"
+        checks = []
+        if r is not None:
+            ks, kl = r["k_storage_n_per_m"], r["k_loss_n_per_m"]
+            la = r["loss_angle_deg"]
+            for what, nom, got, tol in (
+                    ("kstar_kn_per_mm", sp.kstar, math.hypot(ks, kl), sp.kstar_tol_pct),
+                    ("k_storage_kn_per_mm", sp.k_storage, ks, sp.kstar_tol_pct),
+                    ("k_loss_kn_per_mm", sp.k_loss, kl, sp.kstar_tol_pct)):
+                if nom is not None:
+                    lo, hi = nom * (1 - tol / 100), nom * (1 + tol / 100)
+                    checks.append({"quantity": what, "nominal": nom / 1e6, "low": lo / 1e6,
+                                   "high": hi / 1e6, "measured": got / 1e6,
+                                   "pass": bool(lo <= got <= hi)})
+            if sp.loss_angle is not None:
+                lo, hi = sp.loss_angle - sp.loss_angle_tol, sp.loss_angle + sp.loss_angle_tol
+                checks.append({"quantity": "loss_angle_deg", "nominal": sp.loss_angle,
+                               "low": lo, "high": hi, "measured": la,
+                               "pass": bool(lo <= la <= hi)})
+        stiff.append({"frequency_hz": sp.frequency, "amplitude_mm": sp.amplitude * 1e3,
+                      "source": source, "test": r.get("name") if r and source == "measured"
+                      else None, "checks": checks,
+                      "pass": bool(checks) and all(c["pass"] for c in checks)})
+        v_sp = 2 * math.pi * sp.frequency * sp.amplitude
+        if source == "simulated" and beyond(v_sp):
+            stiff[-1]["extrapolated"] = True
+            ext.add(v_sp * 1e3)
+    return stiff
+
+
 def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
     """The verdict of one damper against a specification.
 
@@ -160,48 +209,7 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
                     rec["reason"] = (f"tested at {temps[r['name']] - 273.15:.1f} degC, outside "
                                      f"{spec.temperature - 273.15:.1f} +- {spec.temperature_band:g} K")
             out_pts.append(rec)
-    stiff = []
-    for sp in spec.stiffness:
-        r = None
-        for row in rows:
-            if abs(row["frequency_hz"] / sp.frequency - 1) <= F_MATCH and \
-                    abs(row["amplitude_mm"] * 1e-3 / sp.amplitude - 1) <= A_MATCH and \
-                    row.get("k_storage_n_per_m") is not None:
-                r = row
-                break
-        source = "measured"
-        if r is None and card is not None:
-            r = simulated_characteristics(card, 2 * math.pi * sp.frequency * sp.amplitude,
-                                          sp.amplitude)
-            source = "simulated"
-        elif r is None:
-            source = "untested"
-        checks = []
-        if r is not None:
-            ks, kl = r["k_storage_n_per_m"], r["k_loss_n_per_m"]
-            la = r["loss_angle_deg"]
-            for what, nom, got, tol in (
-                    ("kstar_kn_per_mm", sp.kstar, math.hypot(ks, kl), sp.kstar_tol_pct),
-                    ("k_storage_kn_per_mm", sp.k_storage, ks, sp.kstar_tol_pct),
-                    ("k_loss_kn_per_mm", sp.k_loss, kl, sp.kstar_tol_pct)):
-                if nom is not None:
-                    lo, hi = nom * (1 - tol / 100), nom * (1 + tol / 100)
-                    checks.append({"quantity": what, "nominal": nom / 1e6, "low": lo / 1e6,
-                                   "high": hi / 1e6, "measured": got / 1e6,
-                                   "pass": bool(lo <= got <= hi)})
-            if sp.loss_angle is not None:
-                lo, hi = sp.loss_angle - sp.loss_angle_tol, sp.loss_angle + sp.loss_angle_tol
-                checks.append({"quantity": "loss_angle_deg", "nominal": sp.loss_angle,
-                               "low": lo, "high": hi, "measured": la,
-                               "pass": bool(lo <= la <= hi)})
-        stiff.append({"frequency_hz": sp.frequency, "amplitude_mm": sp.amplitude * 1e3,
-                      "source": source, "test": r.get("name") if r and source == "measured"
-                      else None, "checks": checks,
-                      "pass": bool(checks) and all(c["pass"] for c in checks)})
-        v_sp = 2 * math.pi * sp.frequency * sp.amplitude
-        if source == "simulated" and beyond(v_sp):
-            stiff[-1]["extrapolated"] = True
-            ext.add(v_sp * 1e3)
+    stiff = _stiffness_points(spec, rows, card, beyond, ext)
     limits = []
     if spec.card_limits:
         if card is None:
