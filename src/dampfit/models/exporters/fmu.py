@@ -280,6 +280,31 @@ def _validity_limits(card) -> dict:
             "@@VALID_V@@": repr(v[1] * (1 + EDGE_TOLERANCE)) if v else "INFINITY"}
 
 
+def _validity_output_doc(card) -> str:
+    """The description of the FMU's ``validity_exceeded`` output: the envelope's largest
+    amplitude and speed it checks."""
+    env = getattr(card, "validity", None) or {}
+    limits = [f"{env['amplitude_mm'][1]:.4g} mm" if env.get("amplitude_mm") else None,
+              f"{env['velocity_m_per_s'][1]:.4g} m/s" if env.get("velocity_m_per_s") else None]
+    limits = [x for x in limits if x]
+    return ("1 while the stroke or its speed exceeds the largest the card was fitted at ("
+            + (", ".join(limits) + ", 5 % tolerance" if limits else
+               "the card has no envelope: never")
+            + "; lower bounds and the frequency are checked by dampfit simulate), else 0")
+
+
+def _description(card) -> str:
+    """The modelDescription's description: the card, when it was fitted, its validity
+    envelope."""
+    from dampfit.models.validity import describe
+
+    prov = card.provenance or {}
+    env = describe(getattr(card, "validity", None))
+    return one_line(f"dampfit damper card {card.model}"
+                    + (f", fitted {prov.get('created', '')}" if prov.get("created") else "")
+                    + (f"; {env}" if env else ""), 1000)
+
+
 def model_description(card, ident, guid, names, values, tunable, has_t, model,
                       has_act=False, has_u=False) -> str:
     """The FMI 2.0 ``modelDescription.xml`` of the card's co-simulation FMU.
@@ -346,15 +371,7 @@ def model_description(card, ident, guid, names, values, tunable, has_t, model,
            "beyond stroke_limit)", "N", 0.0)
         sv("F_actuator", 6, "output", "continuous", "the actuator's share of F", "N")
         outputs.append(len(var))
-    env = (getattr(card, "validity", None) or {})
-    limits = [f"{env['amplitude_mm'][1]:.4g} mm" if env.get("amplitude_mm") else None,
-              f"{env['velocity_m_per_s'][1]:.4g} m/s" if env.get("velocity_m_per_s") else None]
-    limits = [x for x in limits if x]
-    sv("validity_exceeded", 8, "output", "discrete",
-       "1 while the stroke or its speed exceeds the largest the card was fitted at ("
-       + (", ".join(limits) + ", 5 % tolerance" if limits else "the card has no envelope: "
-          "never") + "; lower bounds and the frequency are checked by dampfit simulate), "
-       "else 0", None)
+    sv("validity_exceeded", 8, "output", "discrete", _validity_output_doc(card), None)
     outputs.append(len(var))
     if has_u:
         q = control_quantity(card)
@@ -372,13 +389,10 @@ def model_description(card, ident, guid, names, values, tunable, has_t, model,
         desc = (rec.get("doc") or n) + ("" if tunable[j] else
                                         " (compiled into the law table: not changeable)")
         sv(n, 100 + j, "parameter", "fixed", desc, unit, float(values[n]), "exact")
-    ud = []
-    for u in sorted(units):
-        b = " ".join(f'{k}="{v}"' for k, v in UNIT_BASE[u].items())
-        ud.append(f"  <Unit name={quoteattr(u)}><BaseUnit {b}/></Unit>")
-    prov = card.provenance or {}
-    desc = one_line(f"dampfit damper card {card.model}"
-                    + (f", fitted {prov.get('created', '')}" if prov.get("created") else ""))
+    ud = [f"  <Unit name={quoteattr(u)}><BaseUnit "
+          + " ".join(f'{k}="{v}"' for k, v in UNIT_BASE[u].items()) + "/></Unit>"
+          for u in sorted(units)]
+    desc = _description(card)
     out = "\n".join(f'    <Unknown index="{i}" dependencies=""/>' for i in outputs)
     init = "\n".join(f'    <Unknown index="{i}"/>' for i in outputs)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
