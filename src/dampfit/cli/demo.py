@@ -54,17 +54,17 @@ def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
     """
     import numpy as np
 
-    from dampfit import vehicle as V
+    from dampfit import vehicle as rail
     from dampfit.models.card import damper_model
 
-    veh = V.load_vehicle("coach-003")
+    veh = rail.load_vehicle("coach-003")
     rows = []
     for label, fit in (("base maxwell card", d.base_fit), ("final card", d.final_fit)):
         model = damper_model(fit.model)
-        damper = V.yaw_damper(model, {k: v for k, v in fit.values.items()
+        damper = rail.yaw_damper(model, {k: v for k, v in fit.values.items()
                                       if k in model.params}, label)
-        st = V.stability(veh, damper, np.arange(20.0, 250.0, 2.0))
-        cv = V.curve_transition(veh, damper, *curve)
+        st = rail.stability(veh, damper, np.arange(20.0, 250.0, 2.0))
+        cv = rail.curve_transition(veh, damper, *curve)
         rows.append({"card": label, "critical_speed_ms": st.critical_speed,
                      "hunting_frequency_hz": st.frequency,
                      "mean_force_n": cv["mean_force_n"], "end_force_n": cv["end_force_n"],

@@ -165,7 +165,7 @@ def _kstar_grid_speeds(ref: str, veh, speeds, st) -> list[dict]:
     K*, and with the model's K* at the same stroke): the linear critical speed against the
     damper's amplitude.  The hunting frequency is the card's own linear one, updated once
     from each amplitude's result."""
-    from dampfit import vehicle as V
+    from dampfit import vehicle as rail
     from dampfit.models.frequency import simulated_kstar
     from dampfit.vehicle.model import YawDamper
 
@@ -197,7 +197,7 @@ def _kstar_grid_speeds(ref: str, veh, speeds, st) -> list[dict]:
                                     f"{f_h:.3g} Hz is no spring-and-dashpot"}
                     break
                 yd = YawDamper(f"{ref} at {a:g} mm ({which})", k_s=mx[0], c0=mx[1])
-                s2 = V.stability(veh, yd, speeds)
+                s2 = rail.stability(veh, yd, speeds)
                 res = {"hunting_frequency_hz": f_h, "k_s_eq_n_per_m": mx[0],
                        "c_eq_ns_per_m": mx[1], "critical_speed_ms": s2.critical_speed,
                        "frequency_outside_grid": bool(f_h < fs[0] or f_h > fs[-1])}
@@ -246,21 +246,21 @@ def cmd_vehicle(args) -> int:
     """
     import time as _time
 
-    from dampfit import vehicle as V
+    from dampfit import vehicle as rail
 
     t0 = _time.perf_counter()
     refuse_existing(args.json, args.report and Path(args.report) / "report.html",
                     force=args.force)
-    veh = V.load_vehicle(args.vehicle)
+    veh = rail.load_vehicle(args.vehicle)
     amp = None if args.amplitude is None else args.amplitude * 1e-3
     tables = None
     if args.profiles or veh.profiles:
         try:
-            veh, tables = V.with_profiles(veh, *(args.profiles or (None, None)),
+            veh, tables = rail.with_profiles(veh, *(args.profiles or (None, None)),
                                           amplitude=amp)
-        except V.VehicleError as exc:
+        except rail.VehicleError as exc:
             raise UserError(f"--profiles: {exc}") from None
-    veh = V.override(veh, args.conicity)
+    veh = rail.override(veh, args.conicity)
     if args.creep_factor is not None:
         if not 0 < args.creep_factor <= 2:
             raise UserError(f"--creep-factor {args.creep_factor:g}: expected a factor on "
@@ -271,8 +271,8 @@ def cmd_vehicle(args) -> int:
     if args.nonlinear_speeds and not args.nonlinear:
         raise UserError("--nonlinear-speeds: give --nonlinear too")
     try:
-        V.check_amplitude(veh, amp)
-    except V.VehicleError as exc:
+        rail.check_amplitude(veh, amp)
+    except rail.VehicleError as exc:
         raise UserError(f"--{exc}") from None
     curve = None
     from dampfit.vehicle.steady import parse_curve, steady_curving
@@ -283,7 +283,7 @@ def cmd_vehicle(args) -> int:
         if "=" in c:
             try:
                 steady_cases.append(parse_curve(c))
-            except V.VehicleError as exc:
+            except rail.VehicleError as exc:
                 raise UserError(str(exc)) from None
     active = None
     if args.active_yaw is not None:
@@ -309,13 +309,13 @@ def cmd_vehicle(args) -> int:
 
             try:
                 active = ActiveYaw.from_card(load_card(args.active_yaw), veh)
-            except V.VehicleError as exc:
+            except rail.VehicleError as exc:
                 raise UserError(f"--active-yaw {args.active_yaw}: {exc}") from None
     transients = []
     for c in args.transient or []:
         try:
             transients.append(parse_curve(c, "--transient", reverse=True))
-        except V.VehicleError as exc:
+        except rail.VehicleError as exc:
             raise UserError(str(exc)) from None
     if len(old_form) > 1:
         raise UserError("--curve R_M,TRANSITION_M,SPEED_MS (the damper through a transition) "
@@ -335,7 +335,7 @@ def cmd_vehicle(args) -> int:
 
         try:
             check_roll(veh)
-        except V.VehicleError as exc:
+        except rail.VehicleError as exc:
             raise UserError(f"--ride: {exc}") from None
     f11, f22, how = veh.creep()
     kind = ("linear critical speed: the least damped mode's real part crosses zero, the card's "
@@ -349,7 +349,7 @@ def cmd_vehicle(args) -> int:
     for ref in args.cards:
         tc = _time.perf_counter()
         label, damper, stderr, correl, names = _vehicle_damper(ref, params)
-        st = V.stability(veh, damper, speeds, amp)
+        st = rail.stability(veh, damper, speeds, amp)
         row = {"card": label, "model": damper.model.name if damper else "none",
                "critical_speed_ms": st.critical_speed, "hunting_frequency_hz": st.frequency,
                "mode": st.mode, "mode_energy_shares": st.shares,
@@ -393,8 +393,8 @@ def cmd_vehicle(args) -> int:
             row["kstar_grid"] = _kstar_grid_speeds(ref, veh, speeds, st)
         row["valves"] = notes
         if damper is not None and st.critical_speed:
-            row["sensitivity"] = V.sensitivity(veh, damper, st.critical_speed, names, amp)
-            row["critical_speed_band_ms"] = V.speed_band(st.critical_speed, row["sensitivity"],
+            row["sensitivity"] = rail.sensitivity(veh, damper, st.critical_speed, names, amp)
+            row["critical_speed_band_ms"] = rail.speed_band(st.critical_speed, row["sensitivity"],
                                                          damper, stderr, correl)
             if row["critical_speed_band_ms"]:
                 row["critical_speed_band_covers"] = (
@@ -403,15 +403,15 @@ def cmd_vehicle(args) -> int:
                     + "; the vehicle-side assumptions (creep, conicity, contact angles, d_y, "
                     "series stiffness) are not in it: see vehicle_sensitivity")
         if st.critical_speed:
-            row["vehicle_sensitivity"] = V.vehicle_sensitivity(veh, damper, st.critical_speed,
+            row["vehicle_sensitivity"] = rail.vehicle_sensitivity(veh, damper, st.critical_speed,
                                                                amp)
         row["linear_critical_speed_m_per_s"] = (
-            st.critical_speed if amp is None else V.stability(veh, damper, speeds).critical_speed)
+            st.critical_speed if amp is None else rail.stability(veh, damper, speeds).critical_speed)
         row["nonlinear_critical_speed_m_per_s"] = None
         row["limit_cycle"] = None
         row["nonlinear"] = None
         if nl_speeds is not None:
-            bf = V.bifurcation(veh, damper, *nl_speeds, tables=tables)
+            bf = rail.bifurcation(veh, damper, *nl_speeds, tables=tables)
             row["nonlinear_critical_speed_m_per_s"] = bf.critical_speed
             row["limit_cycle"] = bf.limit_cycle
             row["nonlinear"] = {**bf.info, "amplitude_at_vn_m": bf.amplitude_at_vn}
@@ -419,7 +419,7 @@ def cmd_vehicle(args) -> int:
                 row["nonlinear"]["conicity_flag"] = ("--conicity not used: the time "
                                                      "integration takes the contact tables")
         if damper is not None and curve:
-            cv = V.curve_transition(veh, damper, *curve)
+            cv = rail.curve_transition(veh, damper, *curve)
             histories[label] = cv.pop("history")
             row["curving"] = cv
         row["transients"] = None
@@ -444,7 +444,7 @@ def cmd_vehicle(args) -> int:
                                         **{k: a[k] for k in ("peak_y11_n", "steady_y11_n",
                                                              "peak_sum_y_n",
                                                              "steady_sum_y1_n")}}
-            except V.VehicleError as exc:
+            except rail.VehicleError as exc:
                 raise UserError(f"--transient: {exc}") from None
         row["curves"] = None
         if steady_cases:
@@ -460,7 +460,7 @@ def cmd_vehicle(args) -> int:
                                         **{k: a[k] for k in ("wheelsets", "y_over_q_max",
                                                              "sum_y_max_n", "wear_number_n",
                                                              "active_yaw_moment_nm")}}
-            except V.VehicleError as exc:
+            except rail.VehicleError as exc:
                 raise UserError(f"--curve: {exc}") from None
         row["ride"] = None
         row["ride_map"] = None

@@ -19,7 +19,7 @@
   alignment and cross-level, the floor's lateral acceleration, Sperling's Wz)
 - :mod:`~dampfit.vehicle.report`: the HTML report of ``dampfit vehicle --report``
 
-The names below are the public API (``from dampfit import vehicle as V``)."""
+The names below are the public API (``from dampfit import vehicle as rail``: not ``V``, which is a speed)."""
 from __future__ import annotations
 
 from dampfit.vehicle.contact import (G_ACC, Contact, VehicleError, hertz_ellipse,
