@@ -485,7 +485,24 @@ def _exact_substep(h, xs, u0, u1, d, v, sc, p, lp, inv, ih, ek, ee, el):
     or linear term and one exponential: at most one extremum each) and the next piece taken.
     The cost does not depend on how stiff the damper is (b / K may be nanoseconds or
     seconds).  Returns the deflection, the piston velocity, the dissipative force at the end,
-    and the cache (key, exp(-K h / b), K / b) of the law piece."""
+    and the cache (key, exp(-K h / b), K / b) of the law piece.
+
+    The arguments (short: numba compiles every name into the hot loop):
+
+    ========  =================================================================
+    h         the sub-step [s]
+    xs        the rod's displacement at its start [m]
+    u0, u1    the rod's speed at its start [m/s] and its rate [m/s^2]
+    d         the spring's deflection x - x_d at its start [m]
+    v         the piston's speed at its start [m/s]
+    sc        the law's scale (valves, temperature) [-]
+    p, lp     the parameter tuple, the law table
+    inv       the scale changed since v was found: find it again from d
+    ih        1 / h
+    ek        the cache's key of the last sub-step, b / h of its law piece (state S_G)
+    ee, el    ... and its exp(-K h / b) and K / b (state S_EE, S_EL), used again while the
+              piece's b / h is the same
+    ========  ================================================================="""
     kpar = p[P_KPAR]
     fpar = p[P_FPAR]
     k, dl, dlo, dhi = _spring_piece(d, 1 if u0 - v >= 0.0 else -1, p)
