@@ -76,6 +76,31 @@ def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
             "contact": veh.contact_geometry()["profile"]}
 
 
+def _print_summary(doc: dict, truth: dict, out: Path, exported: list, elapsed: float) -> None:
+    """The demo's table: the base model and each finding, in-sample and held out, beside the
+    hidden truth; what was wrong; where the outputs are."""
+    print()
+    print(f"{'':<26} {'NRMSE':>8} {'held-out':>9}")
+    print(f"{'base model maxwell':<26} {100 * doc['base_metrics']['nrmse']:7.2f} % "
+          f"{100 * doc['base_metrics']['holdout_nrmse']:8.2f} %")
+    alike = doc["base_metrics"].get("holdout_nrmse_alike")
+    if alike is not None:
+        print(f"{'  its folds started alike':<26} {'':>9} {100 * alike:8.2f} %   (what the "
+              "findings are judged against)")
+    for f in doc["findings"]:
+        pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}" for k, v in f["params"].items())
+        print(f"{'+ ' + f['effect']:<26} {100 * f['gain']['nrmse_after']:7.2f} % "
+              f"{100 * f['gain']['holdout_nrmse_after']:8.2f} %   {pars}")
+    tp = truth["params"]
+    print(f"(the hidden truth: an {truth['model']} damper, t_open = {tp['t_open']} s, "
+          f"force_ratio = {tp['force_ratio']})")
+    print("\nwhat was wrong with the base model:")
+    for w in doc["wrong"][:3]:
+        print(f"  - {w['text']}")
+    print(f"\noutputs in {out}: {', '.join(exported)}, maxwell_card.json, diagnosis.json, "
+          f"report/report.html, summary.json  ({elapsed:.0f} s)")
+
+
 def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
     """Run the demo (the module docstring's five steps) into a folder.
 
@@ -193,24 +218,5 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
                "elapsed_s": time.perf_counter() - t_start}
     atomic_write(outs["summary"], json.dumps(summary, indent=2, default=float) + "\n",
                  force=True)
-    print()
-    print(f"{'':<26} {'NRMSE':>8} {'held-out':>9}")
-    print(f"{'base model maxwell':<26} {100 * doc['base_metrics']['nrmse']:7.2f} % "
-          f"{100 * doc['base_metrics']['holdout_nrmse']:8.2f} %")
-    alike = doc["base_metrics"].get("holdout_nrmse_alike")
-    if alike is not None:
-        print(f"{'  its folds started alike':<26} {'':>9} {100 * alike:8.2f} %   (what the "
-              "findings are judged against)")
-    for f in doc["findings"]:
-        pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}" for k, v in f["params"].items())
-        print(f"{'+ ' + f['effect']:<26} {100 * f['gain']['nrmse_after']:7.2f} % "
-              f"{100 * f['gain']['holdout_nrmse_after']:8.2f} %   {pars}")
-    tp = truth["params"]
-    print(f"(the hidden truth: an {truth['model']} damper, t_open = {tp['t_open']} s, "
-          f"force_ratio = {tp['force_ratio']})")
-    print("\nwhat was wrong with the base model:")
-    for w in doc["wrong"][:3]:
-        print(f"  - {w['text']}")
-    print(f"\noutputs in {out}: {', '.join(exported)}, maxwell_card.json, diagnosis.json, "
-          f"report/report.html, summary.json  ({summary['elapsed_s']:.0f} s)")
+    _print_summary(doc, truth, out, exported, summary["elapsed_s"])
     return 0 if doc["findings"] else 1
