@@ -310,20 +310,10 @@ def _pieces(t: np.ndarray, factor: float, cuts=()) -> list[slice]:
     return [slice(a, b) for a, b in itertools.pairwise(bounds) if b - a > 2]
 
 
-def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[list[Window],
-                                                                              list[str]]:
-    """Steady sinusoidal tests in one contiguous piece; also what was dropped."""
-    notes = []
-    if len(x) < 10:
-        return [], ["piece too short"]
-    hi, lo = np.percentile(x, [99.5, 0.5])  # one partition for both (the same numbers)
-    rng = float(hi - lo)
-    h = max(8.0 * noise_sigma(x), 1e-3 * rng, 1e-9)
-    tp = drop_small_reversals(x, turning_points(np.ascontiguousarray(x), h))
-    if len(tp) < 3:
-        return [], [f"no cycles (fewer than 3 reversals larger than {h * 1e3:.3g} mm)"]
-    amp = np.abs(np.diff(x[tp])) / 2.0
-    dur = np.diff(t[tp])
+def _half_cycle_groups(amp: np.ndarray, dur: np.ndarray, opts: ConditionOptions
+                       ) -> list[tuple[int, int]]:
+    """Consecutive half-cycles of equal amplitude and duration, as (first, end) index pairs
+    into ``amp`` (half the stroke of each half-cycle) and ``dur`` (its duration)."""
     nh = len(amp)
     tol = opts.tolerance
     # group consecutive half-cycles of equal amplitude and duration.  A half-cycle belongs to
@@ -371,6 +361,26 @@ def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[li
         else:
             groups.append((s, i))
             s = i
+    return groups
+
+
+def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[list[Window],
+                                                                              list[str]]:
+    """Steady sinusoidal tests in one contiguous piece; also what was dropped."""
+    notes = []
+    if len(x) < 10:
+        return [], ["piece too short"]
+    hi, lo = np.percentile(x, [99.5, 0.5])  # one partition for both (the same numbers)
+    rng = float(hi - lo)
+    h = max(8.0 * noise_sigma(x), 1e-3 * rng, 1e-9)
+    tp = drop_small_reversals(x, turning_points(np.ascontiguousarray(x), h))
+    if len(tp) < 3:
+        return [], [f"no cycles (fewer than 3 reversals larger than {h * 1e3:.3g} mm)"]
+    amp = np.abs(np.diff(x[tp])) / 2.0
+    dur = np.diff(t[tp])
+    nh = len(amp)
+    tol = opts.tolerance
+    groups = _half_cycle_groups(amp, dur, opts)
     windows = []
     used_until = 0
     min_half = 2 * opts.min_cycles
