@@ -20,13 +20,12 @@ from dampfit.fitting.diagnosis import diagnose, diagnosis_document
 from tests.fitting import independent as ind
 
 TOL = {"force_ratio": 0.15}
-# the final held-out NRMSE a triple must reach.  2 % until seed 870744007 drew an FSD by-pass
-# (t_open 0.51 s), a 0.27 mm play and a 4.7 ms delay: all three found, each within 5 % of its
-# size, 1.41 % in-sample and 2.07 % held out, 4.2 % of it on the 0.08 Hz stroke alone (the
-# same on the code before the search's split): the by-pass's opening in the slowest stroke
-# through the play is not the bench's to that extent, which is not yet understood (said in
-# docs/diagnosis.md, "Tests of the diagnosis")
-HOLDOUT_MAX = 0.025
+# the final held-out NRMSE a triple must reach.  Known to fail: seed 870744007 (an FSD
+# by-pass, t_open 0.51 s, a 0.27 mm play, a 4.7 ms delay) finds all three within 5 % of their
+# sizes but leaves 2.07 % held out, 4.2 % of it on the 0.08 Hz stroke (the same on the code
+# before the search's split); not yet understood, so the bound stays (docs/diagnosis.md,
+# "Tests of the diagnosis")
+HOLDOUT_MAX = 0.02
 # the catalogue's sizes a test bench would meet (and a diagnosis must find), by parameter
 RANGES = {"delay": (3e-3, 8e-3), "f_c": (250.0, 450.0), "play": (0.15e-3, 0.3e-3),
           "x_h": (0.034, 0.038), "force_ratio": (0.35, 0.5), "k_gas": (15e3, 25e3),

@@ -364,6 +364,31 @@ def _half_cycle_groups(amp: np.ndarray, dur: np.ndarray, opts: ConditionOptions
     return groups
 
 
+def stroke_derivatives(t: np.ndarray, x: np.ndarray, frequency: float):
+    """The stroke's velocity and acceleration: zero-phase low-passes at 25 times the test
+    frequency (at most 0.4 of the sample rate), the acceleration at 6 times it (differentiated
+    twice, the displacement noise grows as f^2 and would swamp it in fast small tests).
+
+    Parameters
+    ----------
+    t, x : ndarray
+        Time [s] and displacement [m].
+    frequency : float
+        The test's frequency [Hz].
+
+    Returns
+    -------
+    (ndarray, ndarray, float, float)
+        Velocity [m/s], acceleration [m/s^2] and the two cut-offs [Hz].
+    """
+    cutoff = min(25.0 * frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
+    grad = gradient_of(t)
+    vel = grad(lowpass(t, x, cutoff))
+    acc_cut = min(6.0 * frequency, cutoff)
+    acc = grad(lowpass(t, grad(lowpass(t, x, acc_cut)), acc_cut))
+    return vel, acc, cutoff, acc_cut
+
+
 def find_tests(t: np.ndarray, x: np.ndarray, opts: ConditionOptions) -> tuple[list[Window],
                                                                               list[str]]:
     """Steady sinusoidal tests in one contiguous piece; also what was dropped."""
@@ -813,14 +838,7 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
                                      "(--no-sign-fix)"))
         if not opts.keep_mean:
             conditioning.append(f"displacement referred to mid-stroke {mid * 1e3:.4g} mm")
-        cutoff = min(25.0 * e.frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
-        xs = lowpass(t, x, cutoff)
-        grad = gradient_of(t)
-        vel = grad(xs)
-        # the acceleration (for a moving mass) with a lower cut-off: differentiated twice, the
-        # displacement noise grows as f^2 and would swamp it in fast small tests
-        acc_cut = min(6.0 * e.frequency, cutoff)
-        acc = grad(lowpass(t, grad(lowpass(t, x, acc_cut)), acc_cut))
+        vel, acc, cutoff, acc_cut = stroke_derivatives(t, x, e.frequency)
         conditioning.append(f"velocity from displacement, zero-phase low-pass {cutoff:.4g} Hz; "
                             f"acceleration likewise at {acc_cut:.4g} Hz")
         conditioning += w.dropped

@@ -483,7 +483,7 @@ def correct_test(test: Test, rig: Rig) -> Test:
     rig : Rig
         The calibration.
     """
-    from dampfit.bench.condition import gradient_of, lowpass
+    from dampfit.bench.condition import stroke_derivatives
     from dampfit.models.simulation import delayed
 
     t, x, f = test.t, test.x, test.force
@@ -495,22 +495,15 @@ def correct_test(test: Test, rig: Rig) -> Test:
     if rig.moving_mass and acc is not None:
         f = f - rig.moving_mass * acc
         done.append(f"inertial force of {rig.moving_mass:.4g} kg removed")
+    sel = np.ones(len(t), dtype=bool) if not test.evaluated else \
+        (t >= test.evaluated[0]) & (t <= test.evaluated[1])
     if math.isfinite(rig.stiffness):
-        sel = np.ones(len(t), dtype=bool)
-        if test.evaluated:
-            sel = (t >= test.evaluated[0]) & (t <= test.evaluated[1])
         x = x - (f - float(np.mean(f[sel]))) / rig.stiffness
         done.append(f"stroke less the rig's deflection (force / {rig.stiffness / 1e6:.4g} MN/m)")
     n = test.nominal
     if n is not None and math.isfinite(rig.stiffness):
-        cutoff = min(25.0 * n.frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
-        grad = gradient_of(t)
-        xs = lowpass(t, x, cutoff)
-        test.channels["velocity"] = grad(xs)
-        acc_cut = min(6.0 * n.frequency, cutoff)
-        test.channels["acceleration"] = grad(lowpass(t, grad(lowpass(t, x, acc_cut)), acc_cut))
-        sel = np.ones(len(t), dtype=bool) if not test.evaluated else \
-            (t >= test.evaluated[0]) & (t <= test.evaluated[1])
+        vel, acc, _, _ = stroke_derivatives(t, x, n.frequency)
+        test.channels["velocity"], test.channels["acceleration"] = vel, acc
         a_old = 0.5 * float(np.ptp(test.x[sel]))
         a_new = 0.5 * float(np.ptp(x[sel]))
         r = a_new / a_old if a_old > 0 else 1.0

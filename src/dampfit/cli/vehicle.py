@@ -139,74 +139,18 @@ def _validity_notes(ref: str, st) -> list[str]:
             else m.replace("frequency", "the hunting frequency", 1) for m in out]
 
 
-def maxwell_of(kstar: complex, omega: float) -> tuple[float, float] | None:
-    r"""The Maxwell element (a spring k in series with a dashpot c) that has the complex
-    stiffness K* at omega: :math:`1/K^* = 1/k + 1/(i\omega c)`, so k = 1 / Re(1/K*) and
-    c = -1 / (omega Im(1/K*)); None when K* is no such element (a negative storage or loss).
-
-    Parameters
-    ----------
-    kstar : complex
-        K' + i K'' [N/m].
-    omega : float
-        [rad/s].
-    """
-    if kstar == 0:
-        return None
-    inv = 1.0 / kstar
-    if not (inv.real > 0 and inv.imag < 0):
-        return None
-    return 1.0 / inv.real, -1.0 / (omega * inv.imag)
-
-
 def _kstar_grid_speeds(ref: str, veh, speeds, st) -> list[dict]:
-    """The card linearised at the hunting frequency and each amplitude of its measured
-    complex-stiffness grid (equivalent linearisation: the Maxwell element with the measured
-    K*, and with the model's K* at the same stroke): the linear critical speed against the
-    damper's amplitude.  The hunting frequency is the card's own linear one, updated once
-    from each amplitude's result."""
-    from dampfit import vehicle as rail
-    from dampfit.models.frequency import simulated_kstar
-    from dampfit.vehicle.model import YawDamper
+    """``--kstar-grid``: the card linearised on its measured complex-stiffness grid
+    (:func:`dampfit.vehicle.kstargrid.grid_speeds`), as JSON rows."""
+    from dampfit.vehicle.kstargrid import grid_speeds
 
     d = resolve_damper(ref)
     grid = (d.card.kstar_grid if d.card is not None else None) or []
     if not grid:
         return [{"note": "the card has no kstar_grid (fit it from measured tests, e.g. the "
                          "yaw-hunting-grid plan)"}]
-    from dampfit.models.kstargrid import amplitude_groups
-
-    out = []
-    for a, rows in amplitude_groups(grid):
-        fs = np.array([r["frequency_hz"] for r in rows])
-        entry = {"amplitude_mm": a}
-        for which in ("measured", "model"):
-            f_h = st.frequency or float(np.median(fs))
-            res = None
-            for _ in range(2):
-                w = 2 * np.pi * f_h
-                if which == "measured":
-                    ks = complex(np.interp(f_h, fs, [r["storage_n_per_m"] for r in rows]),
-                                 np.interp(f_h, fs, [r["loss_n_per_m"] for r in rows]))
-                else:
-                    h = simulated_kstar(d.model, d.values, [f_h], a * 1e-3)[0]
-                    ks = complex(h.k_storage, h.k_loss)
-                mx = maxwell_of(ks, w)
-                if mx is None:
-                    res = {"error": f"K* = {ks.real / 1e6:.4g} + {ks.imag / 1e6:.4g}i MN/m at "
-                                    f"{f_h:.3g} Hz is no spring-and-dashpot"}
-                    break
-                yd = YawDamper(f"{ref} at {a:g} mm ({which})", k_s=mx[0], c0=mx[1])
-                s2 = rail.stability(veh, yd, speeds)
-                res = {"hunting_frequency_hz": f_h, "k_s_eq_n_per_m": mx[0],
-                       "c_eq_ns_per_m": mx[1], "critical_speed_ms": s2.critical_speed,
-                       "frequency_outside_grid": bool(f_h < fs[0] or f_h > fs[-1])}
-                if not s2.frequency:
-                    break
-                f_h = s2.frequency
-            entry[which] = res
-        out.append(entry)
-    return out
+    return [g.to_dict() for g in grid_speeds(veh, d.model, d.values, grid, speeds,
+                                             st.frequency, name=ref)]
 
 
 def _finite(v: float) -> float | None:
@@ -543,20 +487,11 @@ def cmd_vehicle(args) -> int:
                     print(f"    {nl['note']}")
             for n in c["valves"]:
                 print(f"    {n}")
+            from dampfit.vehicle.kstargrid import GridSpeed
+
             for g in c.get("kstar_grid") or []:
-                if "note" in g:
-                    print(f"    kstar grid: {g['note']}")
-                    continue
-                parts = []
-                for which in ("measured", "model"):
-                    r = g.get(which) or {}
-                    vc = r.get("critical_speed_ms")
-                    parts.append(f"{which} " + (r["error"] if "error" in r else
-                                                f"v_c {'-' if vc is None else f'{vc:.1f}'} m/s "
-                                                f"(k {r['k_s_eq_n_per_m'] / 1e6:.3g} MN/m, "
-                                                f"c {r['c_eq_ns_per_m'] / 1e3:.3g} kN s/m at "
-                                                f"{r['hunting_frequency_hz']:.2f} Hz)"))
-                print(f"    at {g['amplitude_mm']:.3g} mm: " + "; ".join(parts))
+                print(f"    kstar grid: {g['note']}" if "note" in g else
+                      "    " + GridSpeed.from_dict(g).report())
             for tr in c.get("transients") or []:
                 st = tr["steady_y11_n"]
                 print(f"    transient R {tr['radius_m']:g} m, h {tr['cant_mm']:g} mm, V "
