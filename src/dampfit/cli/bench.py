@@ -111,7 +111,7 @@ def cmd_plan(args) -> int:
     """
     from dampfit.bench import drive as drv
     from dampfit.bench import planfile
-    from dampfit.bench.limits import check_plan, model_peak_force
+    from dampfit.bench.limits import PlanReview, model_peak_force
     from dampfit.bench.presets import PRESETS
 
     if args.list:
@@ -129,57 +129,10 @@ def cmd_plan(args) -> int:
         peak = args.peak_force_kn * 1e3
     elif rig is not None and rig.force_kn is not None:
         print("note: no --model or --peak-force-kn given: the force limit is not checked")
-    checks = check_plan(plan, rig, peak) if rig is not None else []
-    forces = {}
-    if callable(peak):
-        forces = {t.name: peak(t) for t in plan.tests}
-    elif peak is not None:
-        forces = {t.name: peak for t in plan.tests}
-    bad = [c for c in checks if not c.ok]
-    rows = []
-    for t in plan.tests:
-        row = {"name": t.name, "group": t.group, "amplitude_mm": t.amplitude * 1e3,
-               "frequency_hz": t.frequency, "velocity_mms": t.velocity * 1e3,
-               "mean_mm": t.mean * 1e3, "cycles": t.cycles, "ramp_cycles": t.ramp_cycles,
-               "settle_cycles": t.settle_cycles, "duration_s": t.duration,
-               "acceleration_ms2": t.cycle.acceleration, "exposes": list(t.exposes)}
-        if t.name in forces:
-            row["peak_force_kn"] = forces[t.name] / 1e3
-        row["limits"] = [{"quantity": c.quantity, "value": c.value, "limit": c.limit,
-                          "unit": c.unit, "margin": c.margin, "margin_pct": c.margin_pct,
-                          "ok": c.ok} for c in checks if c.test == t.name]
-        rows.append(row)
+    review = PlanReview.of(plan, rig, peak)
     if args.json != "-":
-        print(f"plan {plan.name}: {len(plan.tests)} tests, {plan.duration:.1f} s "
-              f"({plan.duration / 60:.1f} min) with {plan.pause:g} s pauses, "
-              f"{plan.sample_rate:g} Hz" + (f"  [{plan.source}]" if plan.source else ""))
-        print(f"{'#':>2} {'test':<18} {'A [mm]':>7} {'f [Hz]':>7} {'v [mm/s]':>8} "
-              f"{'cycles':>9} {'time [s]':>8}" + (" F [kN]" if forces else "") + "  exposes")
-        for i, r in enumerate(rows, 1):
-            cyc = f"{r['ramp_cycles']:g}+{r['settle_cycles']}+{r['cycles']}"
-            fk = f" {r['peak_force_kn']:6.2f}" if "peak_force_kn" in r else ""
-            flag = " !" if any(not c["ok"] for c in r["limits"]) else ""
-            print(f"{i:>2} {r['name']:<18} {r['amplitude_mm']:7.4g} {r['frequency_hz']:7.4g} "
-                  f"{r['velocity_mms']:8.4g} {cyc:>9} {r['duration_s']:8.1f}{fk}  "
-                  f"{', '.join(r['exposes']) or '-'}{flag}")
-        if rig is not None:
-            if bad:
-                print(f"\n{len(bad)} limit violation(s) on rig {rig.name}:")
-                for c in bad:
-                    print(f"  {c.test}: {c.quantity} {c.value:.4g} {c.unit} > limit "
-                          f"{c.limit:.4g} {c.unit} (over by {-c.margin:.4g} {c.unit}, "
-                          f"{-c.margin_pct:.1f} %)")
-            else:
-                tight = min(checks, key=lambda c: c.margin_pct) if checks else None
-                print(f"\nall tests within the limits of rig {rig.name}" +
-                      (f"; tightest: {tight.test} {tight.quantity} {tight.value:.4g} of "
-                       f"{tight.limit:.4g} {tight.unit} ({tight.margin_pct:.1f} % margin)"
-                       if tight else ""))
-    emit_json({"plan": plan.name, "source": plan.source, "sample_rate_hz": plan.sample_rate,
-               "pause_s": plan.pause, "duration_s": plan.duration, "tests": rows,
-               "rig": None if rig is None else {k: getattr(rig, k) for k in
-                                                rig.__dataclass_fields__},
-               "violations": len(bad)}, args.json, args.force)
+        print(review.report())
+    emit_json(review.to_dict(), args.json, args.force)
     if args.save:
         planfile.save_plan(plan, args.save, force=args.force)
         say(args, f"wrote plan file {args.save}")
@@ -194,7 +147,7 @@ def cmd_plan(args) -> int:
         if args.segments:
             drv.write_segment_table(d, args.segments, force=args.force)
             say(args, f"wrote segment table {args.segments}")
-    return 1 if bad else 0
+    return 1 if review.violations else 0
 
 
 def cmd_bench(args) -> int:
