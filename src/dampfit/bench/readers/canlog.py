@@ -323,43 +323,13 @@ def _resilient_blf(path: Path, damage: _Damage):
     return Reader()
 
 
-def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRecord, CanSummary]:
-    """Decode a CAN log into a raw record (raises IngestError with the id summary when no DBC
-    signal for displacement and force matched)."""
+def _open_log(path: Path, damage: _Damage):
+    """python-can's reader of a log (the BLF reader that survives damaged containers)."""
     import can
-    import cantools
 
-    opts = options or CanOptions()
-    path = Path(path)
     p = str(path)
-    if not path.is_file():
-        raise IngestError(f"{p}: no such file")
-    if path.stat().st_size == 0:
-        raise IngestError(f"{p}: the file is empty")
-    summary = CanSummary(p)
-    db = _load_dbc(opts.dbc) if opts.dbc else None
-    chosen = _resolve(db, opts.signals, opts.dbc) if db is not None else {}
-    by_key = {}
-    for ch, (msg, sname) in chosen.items():
-        by_key.setdefault((msg.frame_id, msg.is_extended_frame), []).append((ch, msg, sname))
-    counters = {}
-    for key, lst in by_key.items():
-        msg = lst[0][1]
-        cname, modulo = _counter_signal(msg, {s for _, _, s in lst})
-        counters[key] = (cname, modulo)
-    ts_buf = {ch: array("d") for ch in chosen}
-    val_buf = {ch: array("d") for ch in chosen}
-    last_count: dict = {}
-    stats = {ch: StreamStats(msg.name, s) for ch, (msg, s) in chosen.items()}
-    known = {}
-    if db is not None:
-        for m in db.messages:
-            known[(m.frame_id, m.is_extended_frame)] = m.name
-    t_first = None
-    t_last = None
-    damage = _Damage()
     try:
-        reader = _resilient_blf(path, damage) if path.suffix.lower() == ".blf" else \
+        return _resilient_blf(path, damage) if path.suffix.lower() == ".blf" else \
             can.LogReader(p)
     except IngestError:
         raise
@@ -369,55 +339,96 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     except Exception as exc:  # a damaged header: python-can raises struct.error, OSError...
         raise IngestError(f"{p}: the log's header is damaged or truncated "
                           f"({type(exc).__name__}: {exc})") from None
+
+
+class _Decoding:
+    """What the frame loop decodes: the DBC signals chosen per frame id, their rolling
+    counters, the message names the DBC knows, and the buffers and statistics it fills."""
+
+    def __init__(self, db, opts: CanOptions):
+        self.chosen = _resolve(db, opts.signals, opts.dbc) if db is not None else {}
+        self.by_key: dict = {}
+        for ch, (msg, sname) in self.chosen.items():
+            self.by_key.setdefault((msg.frame_id, msg.is_extended_frame), []).append(
+                (ch, msg, sname))
+        self.counters = {key: _counter_signal(lst[0][1], {s for _, _, s in lst})
+                         for key, lst in self.by_key.items()}
+        self.ts = {ch: array("d") for ch in self.chosen}
+        self.val = {ch: array("d") for ch in self.chosen}
+        self.stats = {ch: StreamStats(msg.name, s) for ch, (msg, s) in self.chosen.items()}
+        self.known = ({(m.frame_id, m.is_extended_frame): m.name for m in db.messages}
+                      if db is not None else {})
+        self.t_first = self.t_last = None
+
+
+def _decode_frames(reader, dec: _Decoding, summary: CanSummary) -> None:
+    """Read every frame: the id summary, the chosen signals into their buffers, lost and
+    repeated frames by the rolling counters (one loop; its locals are the hot path)."""
+    import cantools
+
+    by_key, counters, ts_buf, val_buf, stats = (dec.by_key, dec.counters, dec.ts, dec.val,
+                                                dec.stats)
+    last_count: dict = {}
+    t_first = t_last = None
+    for m in reader:
+        summary.frames += 1
+        if t_first is None:
+            t_first = m.timestamp
+        t_last = m.timestamp
+        if m.is_error_frame:
+            summary.error_frames += 1
+            continue
+        if m.is_remote_frame:
+            summary.remote_frames += 1
+            continue
+        if m.is_fd:
+            summary.fd_frames += 1
+        key = (m.arbitration_id, bool(m.is_extended_id))
+        idk = f"0x{m.arbitration_id:X}" + ("x" if m.is_extended_id else "")
+        rec = summary.ids.get(idk)
+        if rec is None:
+            rec = summary.ids[idk] = {"count": 0, "extended": bool(m.is_extended_id),
+                                      "fd": bool(m.is_fd), "message": dec.known.get(key)}
+        rec["count"] += 1
+        wanted = by_key.get(key)
+        if not wanted:
+            continue
+        msg = wanted[0][1]
+        try:
+            sig = msg.decode(bytes(m.data), decode_choices=False, scaling=True)
+        except (cantools.database.DecodeError, ValueError, KeyError) as exc:
+            summary.undecodable += 1
+            if not summary.undecodable_example:
+                summary.undecodable_example = (f"{msg.name} at {m.timestamp - t_first:.6f} s: "
+                                               f"{exc} (DLC {m.dlc})")
+            continue
+        for ch, _, sname in wanted:
+            ts_buf[ch].append(m.timestamp)
+            val_buf[ch].append(float(sig[sname]))
+            stats[ch].frames += 1
+        cname, modulo = counters[key]
+        if cname:
+            c = int(sig[cname])
+            prev = last_count.get(key)
+            if prev is not None:
+                step = (c - prev) % modulo
+                for ch, _, _ in wanted:
+                    if step == 0:
+                        stats[ch].duplicates += 1
+                    elif step > 1:
+                        stats[ch].lost_frames += step - 1
+            last_count[key] = c
+    dec.t_first, dec.t_last = t_first, t_last
+
+
+def _read_frames(path: Path, dec: _Decoding, summary: CanSummary, damage: _Damage) -> None:
+    """The frame loop with a damaged log's errors turned into one line naming the file."""
+    import can
+
+    p = str(path)
+    reader = _open_log(path, damage)
     try:
-        for m in reader:
-            summary.frames += 1
-            if t_first is None:
-                t_first = m.timestamp
-            t_last = m.timestamp
-            if m.is_error_frame:
-                summary.error_frames += 1
-                continue
-            if m.is_remote_frame:
-                summary.remote_frames += 1
-                continue
-            if m.is_fd:
-                summary.fd_frames += 1
-            key = (m.arbitration_id, bool(m.is_extended_id))
-            idk = f"0x{m.arbitration_id:X}" + ("x" if m.is_extended_id else "")
-            rec = summary.ids.get(idk)
-            if rec is None:
-                rec = summary.ids[idk] = {"count": 0, "extended": bool(m.is_extended_id),
-                                          "fd": bool(m.is_fd), "message": known.get(key)}
-            rec["count"] += 1
-            wanted = by_key.get(key)
-            if not wanted:
-                continue
-            msg = wanted[0][1]
-            try:
-                sig = msg.decode(bytes(m.data), decode_choices=False, scaling=True)
-            except (cantools.database.DecodeError, ValueError, KeyError) as exc:
-                summary.undecodable += 1
-                if not summary.undecodable_example:
-                    summary.undecodable_example = (f"{msg.name} at {m.timestamp - t_first:.6f} s: "
-                                                   f"{exc} (DLC {m.dlc})")
-                continue
-            for ch, _, sname in wanted:
-                ts_buf[ch].append(m.timestamp)
-                val_buf[ch].append(float(sig[sname]))
-                stats[ch].frames += 1
-            cname, modulo = counters[key]
-            if cname:
-                c = int(sig[cname])
-                prev = last_count.get(key)
-                if prev is not None:
-                    step = (c - prev) % modulo
-                    for ch, _, _ in wanted:
-                        if step == 0:
-                            stats[ch].duplicates += 1
-                        elif step > 1:
-                            stats[ch].lost_frames += step - 1
-                last_count[key] = c
+        _decode_frames(reader, dec, summary)
     except (can.CanError, OSError, EOFError, ValueError, KeyError, IndexError, TypeError,
             UnicodeDecodeError, AttributeError) as exc:
         where = f" after {summary.frames} frames" if summary.frames else ""
@@ -434,41 +445,39 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     if summary.frames == 0:
         raise IngestError(f"{p}: no CAN frames in the log"
                           + (f" ({damage[0][1]})" if damage else ""))
-    summary.duration_s = float(t_last - t_first)
+
+
+def _log_start(path: Path, t_first: float, summary: CanSummary) -> _dt.datetime | None:
+    """The wall-clock start of the log (epoch time stamps, or an ASC header), noted in the
+    summary."""
     start = None
     if t_first is not None and t_first > 1e8:  # epoch time stamps (BLF, some TRC)
         start = _dt.datetime.fromtimestamp(t_first, _dt.timezone.utc)
-        summary.start = start.isoformat()
     elif path.suffix.lower() == ".asc":  # "Begin Triggerblock Mon Mar 2 09:00:00.000 am 2026"
         start = _asc_start(path, t_first)
-        if start is not None:
-            summary.start = start.isoformat()
-    if db is None:
-        raise IngestError(summary.table() + "\nno DBC given (--dbc FILE): no signal can be "
-                          "decoded, so no DBC signal matched")
-    missing = [ch for ch in ("displacement", "force") if ch not in chosen or not val_buf[ch]]
-    if missing:
-        want = ", ".join(f"{ch} ({chosen[ch][0].name}.{chosen[ch][1]})" if ch in chosen else ch
-                         for ch in missing)
-        raise IngestError(summary.table() + f"\nno DBC signal matched for {want} in {opts.dbc}"
-                          + ("" if chosen else "; name the signals with --signal "
-                             "displacement=Message.Signal --signal force=Message.Signal"))
-    # streams: relative time, unit conversion, shifts
-    streams = {}
-    units = {}
-    for ch, (msg, sname) in chosen.items():
-        if not val_buf[ch]:
+    if start is not None:
+        summary.start = start.isoformat()
+    return start
+
+
+def _streams(dec: _Decoding, opts: CanOptions) -> tuple[dict, dict]:
+    """Each decoded signal as a stream: time relative to the first frame (shifted), sorted,
+    repeated stamps dropped, SI units, its period and gaps; ``(streams, units)``."""
+    streams, units = {}, {}
+    for ch, (msg, sname) in dec.chosen.items():
+        if not dec.val[ch]:
             continue
         # numpy views of the growing buffers, converted in place: no copy of the streams
-        tt = np.frombuffer(ts_buf[ch], dtype=float)
-        vv = np.frombuffer(val_buf[ch], dtype=float)
-        ts_buf[ch] = val_buf[ch] = None  # the views now own the memory
-        tt -= t_first + opts.shifts.get(ch, 0.0)
+        tt = np.frombuffer(dec.ts[ch], dtype=float)
+        vv = np.frombuffer(dec.val[ch], dtype=float)
+        dec.ts[ch] = dec.val[ch] = None  # the views now own the memory
+        tt -= dec.t_first + opts.shifts.get(ch, 0.0)
         if not _is_sorted(tt):
             order = np.argsort(tt, kind="stable")
             tt, vv = tt[order], vv[order]
         n_unique = _dedupe(tt, vv)  # in place: repeated time stamps keep their first value
-        stats[ch].duplicates += len(tt) - n_unique
+        st = dec.stats[ch]
+        st.duplicates += len(tt) - n_unique
         tt, vv = tt[:n_unique], vv[:n_unique]
         unit = U.norm_unit(msg.get_signal_by_name(sname).unit or "")
         if unit is None or unit not in U.UNITS:
@@ -481,15 +490,19 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
         if offset:
             vv += offset
         if len(tt) > 1:
-            sample = np.diff(tt[: min(len(tt), 200_001)])
-            med = float(np.median(sample))
-            stats[ch].period_s = med
+            med = float(np.median(np.diff(tt[: min(len(tt), 200_001)])))
+            st.period_s = med
             ngap, longest = _gaps(tt, opts.gap_factor * med)
-            stats[ch].gaps = ngap
-            stats[ch].longest_gap_s = longest if ngap else 0.0
+            st.gaps = ngap
+            st.longest_gap_s = longest if ngap else 0.0
         streams[ch] = (tt, vv)
-    summary.streams = stats
-    base_ch = opts.time_base if opts.time_base in streams else "force"
+    return streams, units
+
+
+def _align_streams(streams: dict, base_ch: str, opts: CanOptions, stats: dict,
+                   summary: CanSummary):
+    """Every stream on the base stream's time stamps, kept where all of them have data;
+    ``(t, channels, trimmed)`` (trimmed: base samples at the ends dropped)."""
     tb = streams[base_ch][0]
     # the span every stream covers; outside it samples are trimmed, inside a drop is a gap
     lo = max(s[0][0] for s in streams.values())
@@ -498,8 +511,7 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     trimmed = int((~inside).sum())
     keep = inside.copy()
     channels = {base_ch: streams[base_ch][1]}
-    names = list(streams)
-    for ch in names:
+    for ch in list(streams):
         if ch == base_ch:
             continue
         tt, vv = streams.pop(ch)  # each stream is freed once it is aligned
@@ -518,15 +530,13 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
     else:
         t = tb[keep]
         channels = {k: v[keep] for k, v in channels.items()}
-    del idx
-    del streams, tb, keep
-    t0 = t[0]
-    notes = [f"CAN log decoded with {Path(opts.dbc).name}: "
-             + ", ".join(f"{ch} = {stats[ch].message}.{stats[ch].signal} "
-                         f"({stats[ch].frames} frames)" for ch in names),
-             f"aligned on the {base_ch} stream; time relative to the first frame"]
-    for ch, s in opts.shifts.items():
-        notes.append(f"{ch} stream shifted by {-s * 1e3:+.3f} ms")
+    return t, channels, trimmed
+
+
+def _quality(damage: _Damage, summary: CanSummary, stats: dict, base_ch: str,
+             t_first: float) -> list[str]:
+    """The record's quality notes: damaged bytes and the frames lost there, dropped error and
+    remote frames, undecodable, lost and repeated frames, gaps, samples dropped at gaps."""
     quality = []
     for off, what, before, after in damage:
         if before is None and after is None:
@@ -555,6 +565,70 @@ def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRe
         if n:
             quality.append(f"{n} {base_ch} samples dropped where the {ch} stream had a gap "
                            "(not interpolated across it)")
+    return quality
+
+
+def read_can(path: str | Path, options: CanOptions | None = None) -> tuple[RawRecord, CanSummary]:
+    """Decode a CAN log into a raw record.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log (any format python-can reads: ASC, BLF, TRC, CSV, ...).
+    options : CanOptions, optional
+        The DBC, the signals, shifts, the time base and the gap factor.
+
+    Returns
+    -------
+    tuple
+        ``(RawRecord, CanSummary)``: the streams aligned on the time base, in SI units, with
+        notes and quality lines; the id summary.
+
+    Raises
+    ------
+    IngestError
+        A missing, empty or damaged file, no DBC, or no DBC signal matched for displacement
+        and force (the message carries the id summary).
+    """
+    opts = options or CanOptions()
+    path = Path(path)
+    p = str(path)
+    if not path.is_file():
+        raise IngestError(f"{p}: no such file")
+    if path.stat().st_size == 0:
+        raise IngestError(f"{p}: the file is empty")
+    summary = CanSummary(p)
+    db = _load_dbc(opts.dbc) if opts.dbc else None
+    dec = _Decoding(db, opts)
+    damage = _Damage()
+    _read_frames(path, dec, summary, damage)
+    t_first, chosen, stats = dec.t_first, dec.chosen, dec.stats
+    summary.duration_s = float(dec.t_last - t_first)
+    start = _log_start(path, t_first, summary)
+    if db is None:
+        raise IngestError(summary.table() + "\nno DBC given (--dbc FILE): no signal can be "
+                          "decoded, so no DBC signal matched")
+    missing = [ch for ch in ("displacement", "force") if ch not in chosen or not dec.val[ch]]
+    if missing:
+        want = ", ".join(f"{ch} ({chosen[ch][0].name}.{chosen[ch][1]})" if ch in chosen else ch
+                         for ch in missing)
+        raise IngestError(summary.table() + f"\nno DBC signal matched for {want} in {opts.dbc}"
+                          + ("" if chosen else "; name the signals with --signal "
+                             "displacement=Message.Signal --signal force=Message.Signal"))
+    streams, units = _streams(dec, opts)
+    summary.streams = stats
+    names = list(streams)
+    base_ch = opts.time_base if opts.time_base in streams else "force"
+    t, channels, trimmed = _align_streams(streams, base_ch, opts, stats, summary)
+    del streams
+    t0 = t[0]
+    notes = [f"CAN log decoded with {Path(opts.dbc).name}: "
+             + ", ".join(f"{ch} = {stats[ch].message}.{stats[ch].signal} "
+                         f"({stats[ch].frames} frames)" for ch in names),
+             f"aligned on the {base_ch} stream; time relative to the first frame"]
+    for ch, s in opts.shifts.items():
+        notes.append(f"{ch} stream shifted by {-s * 1e3:+.3f} ms")
+    quality = _quality(damage, summary, stats, base_ch, t_first)
     if trimmed:
         notes.append(f"{trimmed} {base_ch} samples at the ends of the log dropped, where not "
                      "every stream had data yet")
