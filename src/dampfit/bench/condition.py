@@ -683,83 +683,104 @@ def lowpass(t: np.ndarray, y: np.ndarray, cutoff: float) -> np.ndarray:
 
 
 
-def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[list[Test], list[str]]:
-    """Tests found in one raw record, and warnings."""
-    opts = opts or ConditionOptions()
-    t_all = rec.t
-    x_all = rec.channels["displacement"]
-    f_all = rec.channels["force"]
-    T_all = rec.channels.get("temperature")
+@dataclass
+class _FileContext:
+    """What every test of one record shares: the options, the record's notes, where its
+    control input comes from, its mid-stroke position and its force sign judgement."""
+
+    rec: RawRecord
+    opts: ConditionOptions
+    warnings: list
+    notes: list
+    op_stated: object = None
+    c_q: str | None = None
+    c_col: str | None = None
+    mid: float = 0.0
+    judged: bool = False
+    lagging: bool = False
+    inverted: bool = False
+    n_tests: int = 0
+
+
+def _control_source(ctx: _FileContext) -> None:
+    """Where the record's control input comes from: the file's channel (checked against what
+    the lab's facts and ``--control`` state) or the stated operating point."""
+    rec, opts = ctx.rec, ctx.opts
     C_all = rec.channels.get("control")
-    warnings: list[str] = [f"{rec.source}: {q}" for q in rec.quality]
-    rec_notes = list(rec.notes)  # the record's notes and where its control input came from
     if C_all is None:
-        op_stated, note = stated_control(rec, opts)
+        ctx.op_stated, note = stated_control(rec, opts)
         if note:
-            rec_notes.append(note)
-    else:
-        op_stated = None
-        c_unit = rec.units.get("control")
-        c_q = U.unit_quantity(c_unit) or "current"
-        c_col = rec.columns.get("control", "control")
-        rec_notes.append(f"control input from the channel {c_col!r} ({c_q}): per test its mean "
-                         "over the evaluated cycles")
-        logged = getattr(rec.meta.get("facts"), "control", None)
-        if logged is not None and (logged[1] != c_q or not math.isclose(
-                float(np.nanmean(C_all)), logged[0], rel_tol=0.05, abs_tol=1e-3)):
-            warnings.append(Note("ingest.control",
+            ctx.notes.append(note)
+        return
+    c_q = ctx.c_q = U.unit_quantity(rec.units.get("control")) or "current"
+    c_col = ctx.c_col = rec.columns.get("control", "control")
+    ctx.notes.append(f"control input from the channel {c_col!r} ({c_q}): per test its mean "
+                     "over the evaluated cycles")
+    mean = float(np.nanmean(C_all))
+    logged = getattr(rec.meta.get("facts"), "control", None)
+    if logged is not None and (logged[1] != c_q or not math.isclose(
+            mean, logged[0], rel_tol=0.05, abs_tol=1e-3)):
+        ctx.warnings.append(Note("ingest.control",
                                  f"{rec.source}: {rec.meta['facts'].where} states "
                                  f"{logged[2]}, the control channel {c_col!r} reads "
-                                 f"{float(np.nanmean(C_all)):.4g} (the channel is used)"))
-        if opts.control is not None:
-            v, q = parse_control(opts.control)
-            if q != c_q or not math.isclose(float(np.nanmean(C_all)), v, rel_tol=0.05):
-                warnings.append(Note("ingest.control",
-                                    f"{rec.source}: --control {opts.control} ignored: the file has a "
-                                f"control channel {c_col!r} (mean {float(np.nanmean(C_all)):.4g})"))
+                                 f"{mean:.4g} (the channel is used)"))
+    if opts.control is not None:
+        v, q = parse_control(opts.control)
+        if q != c_q or not math.isclose(mean, v, rel_tol=0.05):
+            ctx.warnings.append(Note("ingest.control",
+                                     f"{rec.source}: --control {opts.control} ignored: the file "
+                                     f"has a control channel {c_col!r} (mean {mean:.4g})"))
+
+
+def _windows(ctx: _FileContext) -> tuple[list, float]:
+    """The tests' windows in each piece of the record between gaps, and the time outside
+    them [s]."""
+    rec, opts, warnings = ctx.rec, ctx.opts, ctx.warnings
     found = []
-    pieces = _pieces(t_all, opts.gap_factor, rec.cuts)
+    pieces = _pieces(rec.t, opts.gap_factor, rec.cuts)
     if len(pieces) > 1:
         warnings.append(Note("ingest.gaps",
-                            f"{rec.source}: {len(pieces) - 1} gap(s) or dropout(s); the record "
-                        "is cut there (nothing interpolated across)"))
+                             f"{rec.source}: {len(pieces) - 1} gap(s) or dropout(s); the record "
+                             "is cut there (nothing interpolated across)"))
     dropped_time = 0.0
     for sl in pieces:
-        t, x = t_all[sl], x_all[sl]
+        t, x = rec.t[sl], rec.channels["displacement"][sl]
         wins, notes = find_tests(t, x, opts)
         for n in notes:
             warnings.append(Note(kind_of(n) if kind_of(n) != "other" else "ingest.reader",
                                  f"{rec.source}: {n}"))
         covered = sum(t[w.end] - t[w.start] for w in wins)
         dropped_time += (t[-1] - t[0]) - covered
-        for w in wins:
-            found.append((sl, w))
+        found += [(sl, w) for w in wins]
     if not found:
         raise IngestError(f"{rec.source}: no steady sinusoidal test found (need at least "
                           f"{opts.min_cycles} whole cycles of equal amplitude and period); "
                           + "; ".join(warnings[-2:]))
-    # excitation per window, then the file's mid-stroke position
+    return found, dropped_time
+
+
+def _excitations(rec: RawRecord, found: list) -> list:
+    """Each window's excitation: its frequency and mean, and the amplitude from the 0.1 and
+    99.9 percentiles of the stroke (robust to a spike)."""
     exc = []
     for sl, w in found:
-        t = t_all[sl]
-        x = x_all[sl]
+        t, x = rec.t[sl], rec.channels["displacement"][sl]
         e_sl = slice(w.eval_start, w.eval_end + 1)
         half = np.diff(t[[w.steady_start, w.steady_end]])[0] / max(w.steady_half_cycles, 1)
         e = estimate_excitation(t[e_sl], x[e_sl], 1.0 / (2 * half))
         hi, lo = np.percentile(x[e_sl], [99.9, 0.1])
         p2p = float(hi - lo) / 2
-        e = Excitation(amplitude=p2p, frequency=e.frequency,
-                       velocity=2 * np.pi * e.frequency * p2p, mean=e.mean)
-        exc.append(e)
-    if opts.keep_mean:
-        mid = 0.0
-    elif opts.mid is not None:
-        mid = opts.mid
-    else:
-        mid = float(np.median([e.mean for e in exc]))
-    # the sign convention belongs to the file: judged on the loop work per cycle of all its
-    # tests together (normalised by each test's force amplitude x stroke), so that one nearly
-    # elastic fast test whose force lags (a channel delay) is not flipped on its own
+        exc.append(Excitation(amplitude=p2p, frequency=e.frequency,
+                              velocity=2 * np.pi * e.frequency * p2p, mean=e.mean))
+    return exc
+
+
+def _judge_sign(ctx: _FileContext, found: list, exc: list) -> None:
+    """The force sign convention of the file, judged on the loop work per cycle of all its
+    tests together (normalised by each test's force amplitude x stroke), so that one nearly
+    elastic fast test whose force lags (a channel delay) is not flipped on its own."""
+    rec = ctx.rec
+    t_all, x_all, f_all = rec.t, rec.channels["displacement"], rec.channels["force"]
     works, storage = [], []
     for (sl, w), e in zip(found, exc):
         a, b = sl.start + w.eval_start, sl.start + w.eval_end + 1
@@ -775,122 +796,186 @@ def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[lis
     # bushing, the rig's calibration) dissipates too little to tell it from the noise.  The
     # mean normalised work is pi/4 sin(loss angle): under 0.01 (0.7 deg) it is not judged.
     mean_work = float(np.mean(works)) if works else 0.0
-    judged = abs(mean_work) >= SIGN_MIN_WORK
+    ctx.judged = judged = abs(mean_work) >= SIGN_MIN_WORK
     # an inverted sign mirrors the whole complex stiffness: the loss *and* the storage part
     # turn negative.  A negative loss with a positive storage part is a force that lags the
     # displacement by more than a quarter period (a channel delay or a filter on top of the
     # series spring's lag, in fast tests): not a sign convention, and flipping it would turn a
     # delay into a damper that generates energy at the other end
-    lagging = judged and mean_work < 0 and float(np.mean(storage)) > 0
-    file_inverted = judged and mean_work < 0 and not lagging
+    ctx.lagging = judged and mean_work < 0 and float(np.mean(storage)) > 0
+    ctx.inverted = judged and mean_work < 0 and not ctx.lagging
     if works and not judged:
-        warnings.append(Note("ingest.sign",
-                            f"{rec.source}: loop work {mean_work:+.2g} of the force range x stroke "
-                        "per cycle: too little dissipation to judge the force sign convention "
-                        "(an elastic element?); left as recorded"))
-    if lagging:
+        ctx.warnings.append(Note("ingest.sign",
+                                 f"{rec.source}: loop work {mean_work:+.2g} of the force range "
+                                 "x stroke per cycle: too little dissipation to judge the force "
+                                 "sign convention (an elastic element?); left as recorded"))
+    if ctx.lagging:
         phase = float(np.degrees(np.arctan2(np.mean(works) * 4 / np.pi, np.mean(storage))))
-        warnings.append(Note("ingest.sign",
-                            f"{rec.source}: the loop work is negative but the force is in phase "
-                        f"with the displacement (phase {phase:+.0f} deg): the force lags the "
-                        "displacement by more than a quarter period (a delay or filter in the "
-                        "force channel, on top of the series spring's lag), not an inverted "
-                        "sign convention; left as recorded"))
-    tests = []
-    for k, ((sl, w), e) in enumerate(zip(found, exc)):
-        seg = slice(sl.start + w.start, sl.start + w.end + 1)
-        t = t_all[seg]
-        t0 = float(t[0])
-        x = x_all[seg] - mid
-        force = f_all[seg].copy()
-        temp = None if T_all is None else T_all[seg]
-        ev = (float(t_all[sl.start + w.eval_start] - t0), float(t_all[sl.start + w.eval_end] - t0))
-        sel = (t - t0 >= ev[0] - 1e-12) & (t - t0 <= ev[1] + 1e-12)
-        ncyc = int(round((ev[1] - ev[0]) * e.frequency))
-        work = loop_work(x[sel], force[sel])
-        inverted = file_inverted
-        conditioning = list(rec_notes)
-        quality: list[str] = []
-        if ncyc == 1:
-            quality.append("1 evaluated cycle")
-        if w.asymmetry > opts.tolerance:
-            up, down = w.half_durations
-            quality.append(f"the stroke rises in {up:.4g} s and falls in {down:.4g} s "
-                           f"({100 * w.asymmetry:.0f} % apart: not a sine, a crank's or a "
-                           "shaking table's stroke); each direction repeats, so it is one "
-                           "steady test")
-        if judged and (work < 0) != file_inverted and not lagging:
-            quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
-                           "the rest of the file: a nearly elastic test whose force lags the "
-                           "displacement (channel delay?), not a sign convention")
-            warnings.append(Note("ingest.sign", f"{rec.source}: test {k + 1}: " + quality[-1]))
-        if inverted:
-            msg = (f"loop work {work:.4g} J over {ncyc} cycles is negative: the force sign "
-                   "convention is inverted (a passive damper dissipates)")
-            if opts.sign_fix:
-                force = -force
-                conditioning.append("force sign flipped: " + msg)
-                warnings.append(Note("ingest.sign", f"{rec.source}: {msg}; force flipped (turn off with "
-                                "--no-sign-fix)"))
-            else:
-                quality.append("sign inverted: " + msg + "; left as recorded")
-                warnings.append(Note("ingest.sign", f"{rec.source}: {msg}; left as recorded "
+        ctx.warnings.append(Note("ingest.sign",
+                                 f"{rec.source}: the loop work is negative but the force is in "
+                                 f"phase with the displacement (phase {phase:+.0f} deg): the "
+                                 "force lags the displacement by more than a quarter period (a "
+                                 "delay or filter in the force channel, on top of the series "
+                                 "spring's lag), not an inverted sign convention; left as "
+                                 "recorded"))
+
+
+def _sign_notes(ctx: _FileContext, k: int, work: float, ncyc: int, force, conditioning,
+                quality):
+    """A test's sign notes, and its force flipped when the file's convention is inverted
+    (and ``--no-sign-fix`` not given)."""
+    src, opts = ctx.rec.source, ctx.opts
+    if ctx.judged and (work < 0) != ctx.inverted and not ctx.lagging:
+        quality.append(f"loop work {work:.4g} J over {ncyc} cycles has the other sign than "
+                       "the rest of the file: a nearly elastic test whose force lags the "
+                       "displacement (channel delay?), not a sign convention")
+        ctx.warnings.append(Note("ingest.sign", f"{src}: test {k + 1}: " + quality[-1]))
+    if ctx.inverted:
+        msg = (f"loop work {work:.4g} J over {ncyc} cycles is negative: the force sign "
+               "convention is inverted (a passive damper dissipates)")
+        if opts.sign_fix:
+            force = -force
+            conditioning.append("force sign flipped: " + msg)
+            ctx.warnings.append(Note("ingest.sign", f"{src}: {msg}; force flipped (turn off "
+                                     "with --no-sign-fix)"))
+        else:
+            quality.append("sign inverted: " + msg + "; left as recorded")
+            ctx.warnings.append(Note("ingest.sign", f"{src}: {msg}; left as recorded "
                                      "(--no-sign-fix)"))
-        if not opts.keep_mean:
-            conditioning.append(f"displacement referred to mid-stroke {mid * 1e3:.4g} mm")
-        vel, acc, cutoff, acc_cut = stroke_derivatives(t, x, e.frequency)
-        conditioning.append(f"velocity from displacement, zero-phase low-pass {cutoff:.4g} Hz; "
-                            f"acceleration likewise at {acc_cut:.4g} Hz")
-        conditioning += w.dropped
-        # the speed the piston has at mid-stroke, where the F-v reading is taken: that of a
-        # sine (2 pi f A) unless the stroke is not one (constant-velocity triangles of a
-        # dyno, a crank's stroke): then the measured one, said
-        v_peak = e.velocity
-        non_sine = False
-        near = sel & (np.abs(x - (e.mean - mid)) < 0.1 * e.amplitude)
-        if near.any():
-            v_mid = float(np.median(np.abs(vel[near])))
-            if abs(v_mid / e.velocity - 1.0) > NON_SINE:
-                v_peak, non_sine = v_mid, True
-                quality.append(f"the speed at mid-stroke is {v_mid * 1e3:.4g} mm/s, not the "
-                               f"{e.velocity * 1e3:.4g} mm/s of a sine of this amplitude and "
-                               "frequency (not a sinusoidal stroke): the test's velocity is "
-                               "the measured one")
-        name = (opts.names[k] if opts.names and k < len(opts.names) else
-                f"{_stem(rec.source)}" + (f"-{k + 1}" if len(found) > 1 else ""))
-        channels = {"velocity": vel, "acceleration": acc}
-        op = op_stated
-        if C_all is not None:
-            c = C_all[seg]
-            ce = c[sel]
-            op = OperatingPoint(float(np.mean(ce)), c_q, float(np.std(ce)), f"channel {c_col!r}")
-            channels["control"] = np.asarray(c, dtype=float)
-            if op.spread > CONTROL_SPREAD * max(abs(op.value), 1e-12):
-                quality.append(f"the control input varies over the evaluated cycles "
-                               f"({op.label()}, standard deviation {op.spread:.3g} {op.unit}): "
-                               "not one operating point")
-        if op is not None:
-            conditioning.append(f"operating point {op.label()}"
-                                + (f" +- {op.spread:.3g} {op.unit}" if op.spread else "")
-                                + f" ({op.source})")
-        tests.append(Test(
-            name=name, t=t - t0, x=x, force=force, temperature=temp,
-            channels=channels,
-            nominal=Excitation(e.amplitude, e.frequency, v_peak, e.mean - mid),
-            source=rec.source, start_s=t0, evaluated=ev, conditioning=conditioning,
-            quality=quality,
-            meta={"cycles": ncyc, "sign_inverted": bool(inverted), "non_sine": non_sine,
-                  "sign_corrected": bool(inverted and opts.sign_fix), "mid_position": mid,
-                  "ramp_in_half_cycles": w.ramp_in, "ramp_out_half_cycles": w.ramp_out,
-                  "start_time": None if rec.start is None else rec.start.isoformat(),
-                  "columns": dict(rec.columns), "units": dict(rec.units),
-                  **_lab_meta(rec)},
-            control=op))
+    return force
+
+
+def _mid_speed(e, x, vel, sel, mid, quality) -> tuple[float, bool]:
+    """The speed the piston has at mid-stroke, where the F-v reading is taken: that of a sine
+    (2 pi f A) unless the stroke is not one (constant-velocity triangles of a dyno, a crank's
+    stroke): then the measured one, said."""
+    near = sel & (np.abs(x - (e.mean - mid)) < 0.1 * e.amplitude)
+    if near.any():
+        v_mid = float(np.median(np.abs(vel[near])))
+        if abs(v_mid / e.velocity - 1.0) > NON_SINE:
+            quality.append(f"the speed at mid-stroke is {v_mid * 1e3:.4g} mm/s, not the "
+                           f"{e.velocity * 1e3:.4g} mm/s of a sine of this amplitude and "
+                           "frequency (not a sinusoidal stroke): the test's velocity is "
+                           "the measured one")
+            return v_mid, True
+    return e.velocity, False
+
+
+def _operating_point(ctx: _FileContext, seg, sel, channels, quality, conditioning):
+    """A test's operating point: the mean of the control channel over its evaluated cycles
+    (its spread said when it is not one point), or the stated one."""
+    C_all = ctx.rec.channels.get("control")
+    op = ctx.op_stated
+    if C_all is not None:
+        c = C_all[seg]
+        ce = c[sel]
+        op = OperatingPoint(float(np.mean(ce)), ctx.c_q, float(np.std(ce)),
+                            f"channel {ctx.c_col!r}")
+        channels["control"] = np.asarray(c, dtype=float)
+        if op.spread > CONTROL_SPREAD * max(abs(op.value), 1e-12):
+            quality.append(f"the control input varies over the evaluated cycles "
+                           f"({op.label()}, standard deviation {op.spread:.3g} {op.unit}): "
+                           "not one operating point")
+    if op is not None:
+        conditioning.append(f"operating point {op.label()}"
+                            + (f" +- {op.spread:.3g} {op.unit}" if op.spread else "")
+                            + f" ({op.source})")
+    return op
+
+
+def _make_test(ctx: _FileContext, k: int, sl: slice, w, e) -> Test:
+    """One test of the record: its samples referred to mid-stroke, the sign judged, the
+    velocity and acceleration, the operating point, its notes."""
+    rec, opts, mid = ctx.rec, ctx.opts, ctx.mid
+    t_all, T_all = rec.t, rec.channels.get("temperature")
+    seg = slice(sl.start + w.start, sl.start + w.end + 1)
+    t = t_all[seg]
+    t0 = float(t[0])
+    x = rec.channels["displacement"][seg] - mid
+    ev = (float(t_all[sl.start + w.eval_start] - t0), float(t_all[sl.start + w.eval_end] - t0))
+    sel = (t - t0 >= ev[0] - 1e-12) & (t - t0 <= ev[1] + 1e-12)
+    ncyc = int(round((ev[1] - ev[0]) * e.frequency))
+    force = rec.channels["force"][seg].copy()
+    work = loop_work(x[sel], force[sel])
+    conditioning, quality = list(ctx.notes), []
+    if ncyc == 1:
+        quality.append("1 evaluated cycle")
+    if w.asymmetry > opts.tolerance:
+        up, down = w.half_durations
+        quality.append(f"the stroke rises in {up:.4g} s and falls in {down:.4g} s "
+                       f"({100 * w.asymmetry:.0f} % apart: not a sine, a crank's or a "
+                       "shaking table's stroke); each direction repeats, so it is one "
+                       "steady test")
+    force = _sign_notes(ctx, k, work, ncyc, force, conditioning, quality)
+    if not opts.keep_mean:
+        conditioning.append(f"displacement referred to mid-stroke {mid * 1e3:.4g} mm")
+    vel, acc, cutoff, acc_cut = stroke_derivatives(t, x, e.frequency)
+    conditioning.append(f"velocity from displacement, zero-phase low-pass {cutoff:.4g} Hz; "
+                        f"acceleration likewise at {acc_cut:.4g} Hz")
+    conditioning += w.dropped
+    v_peak, non_sine = _mid_speed(e, x, vel, sel, mid, quality)
+    name = (opts.names[k] if opts.names and k < len(opts.names) else
+            f"{_stem(rec.source)}" + (f"-{k + 1}" if ctx.n_tests > 1 else ""))
+    channels = {"velocity": vel, "acceleration": acc}
+    op = _operating_point(ctx, seg, sel, channels, quality, conditioning)
+    inverted = ctx.inverted
+    return Test(
+        name=name, t=t - t0, x=x, force=force,
+        temperature=None if T_all is None else T_all[seg], channels=channels,
+        nominal=Excitation(e.amplitude, e.frequency, v_peak, e.mean - mid),
+        source=rec.source, start_s=t0, evaluated=ev, conditioning=conditioning,
+        quality=quality,
+        meta={"cycles": ncyc, "sign_inverted": bool(inverted), "non_sine": non_sine,
+              "sign_corrected": bool(inverted and opts.sign_fix), "mid_position": mid,
+              "ramp_in_half_cycles": w.ramp_in, "ramp_out_half_cycles": w.ramp_out,
+              "start_time": None if rec.start is None else rec.start.isoformat(),
+              "columns": dict(rec.columns), "units": dict(rec.units),
+              **_lab_meta(rec)},
+        control=op)
+
+
+def condition(rec: RawRecord, opts: ConditionOptions | None = None) -> tuple[list[Test], list[str]]:
+    """Tests found in one raw record, and warnings.
+
+    Parameters
+    ----------
+    rec : RawRecord
+        The record as read (SI units).
+    opts : ConditionOptions, optional
+        How tests are found and conditioned.
+
+    Returns
+    -------
+    tuple
+        ``(tests, warnings)``: the steady sinusoidal tests, each referred to the file's
+        mid-stroke position, its force sign judged with the whole file's, its velocity and
+        acceleration derived; the warnings (``Note`` strings) naming the file.
+
+    Raises
+    ------
+    IngestError
+        No steady test in the record.
+    """
+    opts = opts or ConditionOptions()
+    ctx = _FileContext(rec, opts, [f"{rec.source}: {q}" for q in rec.quality], list(rec.notes))
+    _control_source(ctx)
+    found, dropped_time = _windows(ctx)
+    exc = _excitations(rec, found)
+    if opts.keep_mean:
+        ctx.mid = 0.0
+    elif opts.mid is not None:
+        ctx.mid = opts.mid
+    else:
+        ctx.mid = float(np.median([e.mean for e in exc]))
+    _judge_sign(ctx, found, exc)
+    ctx.n_tests = len(found)
+    tests = [_make_test(ctx, k, sl, w, e) for k, ((sl, w), e) in enumerate(zip(found, exc))]
+    t_all = rec.t
     if dropped_time > max(1.0, 0.1 * (t_all[-1] - t_all[0])):
-        warnings.append(Note("ingest.unused_time",
-                            f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, moves, "
-                        "ramps between tests) not used"))
-    return tests, warnings
+        ctx.warnings.append(Note("ingest.unused_time",
+                                 f"{rec.source}: {dropped_time:.1f} s outside any test (pauses, "
+                                 "moves, ramps between tests) not used"))
+    return tests, ctx.warnings
 
 
 def _lab_meta(rec: RawRecord) -> dict:
