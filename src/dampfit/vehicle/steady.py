@@ -373,136 +373,170 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
     VehicleError
         When the equilibrium is not found.
     """
-    kappa = -1.0 / case.radius
-    aq = case.cant_deficiency
-    con = _Contact(veh, tables, mu)
-    elems = suspension_elements(veh)
-    masses = np.zeros(NQ)
-    masses[IYC] = veh.m_c
-    for j in range(2):
-        masses[_iyb(j)] = veh.m_b
-    for i in range(4):
-        masses[_iyw(i)] = veh.m_w
-    m_total = veh.m_c + 2 * veh.m_b + 4 * veh.m_w
-    W = 2.0 * veh.wheel_load
-    dQ = aq * load_transfer_per_acceleration(veh)
-    QL, QR = 0.5 * W + dQ, 0.5 * W - dQ
-    if QR <= 0:
-        raise VehicleError(f"R = {case.radius:g} m, V = {case.speed:g} m/s: the inner wheels "
-                           f"lift off (load transfer {dQ / 1e3:.1f} kN of {W / 2e3:.1f} kN)")
-    sides = [(+1 if k % 2 == 0 else -1) for k in range(veh.n_dampers)]
-    lj = (veh.lc, -veh.lc)
+    bal = _CurveBalance(veh, case, tables, mu, active)
+    q, lin, info, rested = bal.solve(damper, hold)
+    return bal.result(q, lin, info, rested)
 
-    def strokes(q):
-        return [[s * veh.dy * (q[_ipb(j)] - q[IPC] + kappa * lj[j]) for s in sides]
-                for j in range(2)]
 
-    def balance(q, lin, share=1.0):
-        # share < 1: the lateral load scaled down (the continuation's steps)
-        F = masses * (aq * share)
-        ql, qr = 0.5 * W + share * dQ, 0.5 * W - share * dQ
-        for g, k, _c, ek in elems:
+class _CurveBalance:
+    """The 14 force balances of the vehicle in a curve: gravity and centrifugal load, the
+    suspension, the wheel/rail forces and the yaw dampers' steady forces (each linearised
+    about its last stroke), and the active yaw dampers' moment."""
+
+    def __init__(self, veh: Vehicle, case: CurveCase, tables, mu, active):
+        self.veh, self.case, self.tables, self.active = veh, case, tables, active
+        self.kappa = -1.0 / case.radius
+        self.aq = case.cant_deficiency
+        self.con = _Contact(veh, tables, mu)
+        self.elems = suspension_elements(veh)
+        masses = np.zeros(NQ)
+        masses[IYC] = veh.m_c
+        for j in range(2):
+            masses[_iyb(j)] = veh.m_b
+        for i in range(4):
+            masses[_iyw(i)] = veh.m_w
+        self.masses = masses
+        self.m_total = veh.m_c + 2 * veh.m_b + 4 * veh.m_w
+        self.W = 2.0 * veh.wheel_load
+        self.dQ = self.aq * load_transfer_per_acceleration(veh)
+        self.QL, self.QR = 0.5 * self.W + self.dQ, 0.5 * self.W - self.dQ
+        if self.QR <= 0:
+            raise VehicleError(f"R = {case.radius:g} m, V = {case.speed:g} m/s: the inner "
+                               f"wheels lift off (load transfer {self.dQ / 1e3:.1f} kN of "
+                               f"{self.W / 2e3:.1f} kN)")
+        self.sides = [(+1 if k % 2 == 0 else -1) for k in range(veh.n_dampers)]
+        self.lj = (veh.lc, -veh.lc)
+
+    def bogie_angles(self, q):
+        """Each bogie's yaw against the carbody less the curve's geometric angle [rad]."""
+        return [q[_ipb(j)] - q[IPC] + self.kappa * self.lj[j] for j in range(2)]
+
+    def strokes(self, q):
+        """The yaw dampers' strokes [m], per bogie and side."""
+        dy = self.veh.dy
+        return [[s * dy * a for s in self.sides] for a in self.bogie_angles(q)]
+
+    def balance(self, q, lin, share=1.0):
+        """The unbalanced forces [N] at the state q; ``share`` < 1 scales the lateral load down
+        (the continuation's steps)."""
+        veh, kappa = self.veh, self.kappa
+        F = self.masses * (self.aq * share)
+        ql, qr = 0.5 * self.W + share * self.dQ, 0.5 * self.W - share * self.dQ
+        for g, k, _c, ek in self.elems:
             F -= k * (g @ q + ek * kappa) * g
         for i in range(4):
-            fy, mz, _ = con.forces(q[_iyw(i)], q[_ipw(i)], kappa, ql, qr)
+            fy, mz, _ = self.con.forces(q[_iyw(i)], q[_ipw(i)], kappa, ql, qr)
             F[_iyw(i)] += fy
             F[_ipw(i)] += mz
-        st = strokes(q)
+        st = self.strokes(q)
         for j in range(2):
             # each damper's steady force, linearised about its last stroke (F0 + k (x - x0))
             T = -veh.dy * sum(s * (f0 + kl * (x - x0))
-                              for s, x, (x0, f0, kl) in zip(sides, st[j], lin[j]))
+                              for s, x, (x0, f0, kl) in zip(self.sides, st[j], lin[j]))
             F[_ipb(j)] += T
             F[IPC] -= T
-        if active is not None:
-            ta = active.moment(veh, *(q[_ipb(j)] - q[IPC] + kappa * lj[j] for j in range(2)))
+        if self.active is not None:
+            ta = self.active.moment(veh, *self.bogie_angles(q))
             for j in range(2):
                 F[_ipb(j)] += ta
                 F[IPC] -= ta
         return F
 
-    y0 = veh.b * veh.r0 / (max(veh.conicity, 1e-3) * case.radius)
-    q = np.zeros(NQ)
-    for i in range(4):
-        q[_iyw(i)] = y0
-    lin = [[(0.0, 0.0, 0.0)] * len(sides) for _ in range(2)]
-    ref = max(m_total * abs(aq), W)
-    info = {}
-    rested = None
-    for it in range(30):
-        sol = _solve(lambda u, share, lin=lin: balance(u, lin, share) / ref, q)
-        if sol is None:
-            # no root: the equilibrium sits on a jump of the contact tables (the contact point
-            # leaping to the flange root, say), where the forces have no zero but the motion
-            # comes to rest astride it; found by running the vehicle into the curve and
-            # letting it settle (vehicle/transient.py), its last second averaged
-            rested = _rest_by_integration(veh, damper, case, tables, con.mu, active)
-            q = rested["q"]
-            lin = [[(x, f, 0.0) for x, f in zip(strokes(q)[j], rested["dampers"][j])]
-                   for j in range(2)]
-            info = {"method": "no root of the force balances (the equilibrium sits on a jump "
-                              "of the contact tables): the vehicle run into the curve by "
-                              "time integration (vehicle/transient.py) and its last second "
-                              "in the arc averaged", "iterations": it + 1,
-                    "nfev": None, "rest_variation_n": rested["variation_n"]}
-            break
-        q = sol.x
-        info = {"method": "scipy.optimize.root (hybr) on the 14 force balances (from the "
-                          "pure-rolling line, else by continuation in the lateral load); "
-                          "each damper's steady force from its kernel, linearised about the "
-                          "last stroke (Newton on the dampers' strokes)",
-                "iterations": it + 1, "nfev": int(sol.nfev)}
-        if damper is None:
-            break
-        st = strokes(q)
+    def _relinearise(self, damper, q, lin, hold):
+        """The dampers' steady forces at the new strokes and their slopes; ``(lin, err, top)``:
+        the largest change of force against the old linearisation, and the largest force."""
+        st = self.strokes(q)
         new, err, top = [], 0.0, 1.0
         for j in range(2):
             row = []
             for x, (x0, f0, kl) in zip(st[j], lin[j]):
                 dx = 1e-3 * max(abs(x), 1e-4)
-                f, fp = _damper_forces(damper, [x, x + dx], case, hold)
+                f, fp = _damper_forces(damper, [x, x + dx], self.case, hold)
                 row.append((x, f, (fp - f) / dx))
                 err = max(err, abs(f - (f0 + kl * (x - x0))))
                 top = max(top, abs(f))
             new.append(row)
-        lin = new
-        if err <= 1e-6 * top:
-            break
-    else:
+        return new, err, top
+
+    def solve(self, damper, hold):
+        """The equilibrium: root of the balances, Newton on the dampers' strokes; where the
+        balances have no root, the vehicle run into the curve and left to rest.  Returns
+        ``(q, lin, info, rested)``."""
+        veh, case = self.veh, self.case
+        y0 = veh.b * veh.r0 / (max(veh.conicity, 1e-3) * case.radius)
+        q = np.zeros(NQ)
+        for i in range(4):
+            q[_iyw(i)] = y0
+        lin = [[(0.0, 0.0, 0.0)] * len(self.sides) for _ in range(2)]
+        ref = max(self.m_total * abs(self.aq), self.W)
+        info, rested = {}, None
+        for it in range(30):
+            sol = _solve(lambda u, share, lin=lin: self.balance(u, lin, share) / ref, q)
+            if sol is None:
+                # no root: the equilibrium sits on a jump of the contact tables (the contact
+                # point leaping to the flange root, say), where the forces have no zero but the
+                # motion comes to rest astride it; found by running the vehicle into the curve
+                # and letting it settle (vehicle/transient.py), its last second averaged
+                rested = _rest_by_integration(veh, damper, case, self.tables, self.con.mu,
+                                              self.active)
+                q = rested["q"]
+                lin = [[(x, f, 0.0) for x, f in zip(self.strokes(q)[j], rested["dampers"][j])]
+                       for j in range(2)]
+                info = {"method": "no root of the force balances (the equilibrium sits on a "
+                                  "jump of the contact tables): the vehicle run into the curve "
+                                  "by time integration (vehicle/transient.py) and its last "
+                                  "second in the arc averaged", "iterations": it + 1,
+                        "nfev": None, "rest_variation_n": rested["variation_n"]}
+                return q, lin, info, rested
+            q = sol.x
+            info = {"method": "scipy.optimize.root (hybr) on the 14 force balances (from the "
+                              "pure-rolling line, else by continuation in the lateral load); "
+                              "each damper's steady force from its kernel, linearised about "
+                              "the last stroke (Newton on the dampers' strokes)",
+                    "iterations": it + 1, "nfev": int(sol.nfev)}
+            if damper is None:
+                return q, lin, info, rested
+            lin, err, top = self._relinearise(damper, q, lin, hold)
+            if err <= 1e-6 * top:
+                return q, lin, info, rested
         raise VehicleError(f"R = {case.radius:g} m, V = {case.speed:g} m/s: the yaw dampers' "
                            "steady forces and the equilibrium did not agree in 30 iterations")
-    dforces = [[f0 + kl * (x - x0) for x, (x0, f0, kl) in zip(st_j, lin_j)]
-               for st_j, lin_j in zip(strokes(q), lin)]
-    resid = balance(q, lin)
-    rows = []
-    for i in range(4):
-        _, _, (L, R) = con.forces(q[_iyw(i)], q[_ipw(i)], kappa, QL, QR)
-        tg = [abs(w["fx"] * w["xi_x"]) + abs(w["fy"] * w["xi_y"]) for w in (L, R)]
-        yl, yr = (L["Y"], R["Y"]) if rested is None else rested["Y"][i]
-        rows.append({"y_m": float(q[_iyw(i)]), "psi_rad": float(q[_ipw(i)]),
-                     "y_outer_n": float(yl), "q_outer_n": float(L["Q"]),
-                     "y_inner_n": float(yr), "q_inner_n": float(R["Q"]),
-                     "sum_y_n": float(yl + yr), "y_over_q": float(yl / L["Q"]),
-                     "flange_contact": bool(L["flange_n"] > 0 or R["flange_n"] > 0),
-                     "wear_number_n": float(max(tg))})
-    mu_f = con.mu
-    nadal = (math.tan(FLANGE_ANGLE) - mu_f) / (1 + mu_f * math.tan(FLANGE_ANGLE))
-    P_kn = W / 1e3
-    st = strokes(q)
-    return {"radius_m": case.radius, "cant_mm": case.cant * 1e3, "speed_m_per_s": case.speed,
-            "cant_deficiency_m_per_s2": aq, "vehicle_mass_kg": m_total,
-            "wheelsets": rows,
-            "y_over_q_max": max(r["y_over_q"] for r in rows), "nadal_limit": nadal,
-            "sum_y_max_n": max(abs(r["sum_y_n"]) for r in rows),
-            "prudhomme_limit_n": 0.85 * (10.0 + P_kn / 3.0) * 1e3,
-            "wear_number_n": max(r["wear_number_n"] for r in rows),
-            "dampers": [{"bogie": j + 1, "side": "left" if s > 0 else "right",
-                         "stroke_m": float(x), "force_n": float(f)}
-                        for j in range(2) for s, x, f in zip(sides, st[j], dforces[j])],
-            "yaw_moment_nm": [float(-veh.dy * sum(s * f for s, f in zip(sides, dforces[j])))
-                              for j in range(2)],
-            "active_yaw_moment_nm": None if active is None else float(active.moment(
-                veh, *(q[_ipb(j)] - q[IPC] + kappa * lj[j] for j in range(2)))),
-            "residual_n": float(np.max(np.abs(resid))),
-            "load_transfer_n": dQ, "friction": mu_f, "contact": con.cf.source,
-            "solver": info}
+
+    def result(self, q, lin, info, rested) -> dict:
+        """The wheel forces, limits, damper forces and moments at the equilibrium."""
+        veh, con, kappa, sides = self.veh, self.con, self.kappa, self.sides
+        st = self.strokes(q)
+        dforces = [[f0 + kl * (x - x0) for x, (x0, f0, kl) in zip(st_j, lin_j)]
+                   for st_j, lin_j in zip(st, lin)]
+        resid = self.balance(q, lin)
+        rows = []
+        for i in range(4):
+            _, _, (L, R) = con.forces(q[_iyw(i)], q[_ipw(i)], kappa, self.QL, self.QR)
+            tg = [abs(w["fx"] * w["xi_x"]) + abs(w["fy"] * w["xi_y"]) for w in (L, R)]
+            yl, yr = (L["Y"], R["Y"]) if rested is None else rested["Y"][i]
+            rows.append({"y_m": float(q[_iyw(i)]), "psi_rad": float(q[_ipw(i)]),
+                         "y_outer_n": float(yl), "q_outer_n": float(L["Q"]),
+                         "y_inner_n": float(yr), "q_inner_n": float(R["Q"]),
+                         "sum_y_n": float(yl + yr), "y_over_q": float(yl / L["Q"]),
+                         "flange_contact": bool(L["flange_n"] > 0 or R["flange_n"] > 0),
+                         "wear_number_n": float(max(tg))})
+        mu_f = con.mu
+        nadal = (math.tan(FLANGE_ANGLE) - mu_f) / (1 + mu_f * math.tan(FLANGE_ANGLE))
+        case = self.case
+        return {"radius_m": case.radius, "cant_mm": case.cant * 1e3, "speed_m_per_s": case.speed,
+                "cant_deficiency_m_per_s2": self.aq, "vehicle_mass_kg": self.m_total,
+                "wheelsets": rows,
+                "y_over_q_max": max(r["y_over_q"] for r in rows), "nadal_limit": nadal,
+                "sum_y_max_n": max(abs(r["sum_y_n"]) for r in rows),
+                "prudhomme_limit_n": 0.85 * (10.0 + self.W / 1e3 / 3.0) * 1e3,
+                "wear_number_n": max(r["wear_number_n"] for r in rows),
+                "dampers": [{"bogie": j + 1, "side": "left" if s > 0 else "right",
+                             "stroke_m": float(x), "force_n": float(f)}
+                            for j in range(2) for s, x, f in zip(sides, st[j], dforces[j])],
+                "yaw_moment_nm": [float(-veh.dy * sum(s * f for s, f in zip(sides, dforces[j])))
+                                  for j in range(2)],
+                "active_yaw_moment_nm": None if self.active is None else float(
+                    self.active.moment(veh, *self.bogie_angles(q))),
+                "residual_n": float(np.max(np.abs(resid))),
+                "load_transfer_n": self.dQ, "friction": mu_f, "contact": con.cf.source,
+                "solver": info}
