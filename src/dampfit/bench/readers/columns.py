@@ -201,19 +201,50 @@ def _headerless_error(src: str, cols: list[Column], preview: list[str], where: s
         f"'force = {{column = {rest[-1] if rest else 2}, unit = \"N\"}}')")
 
 
-def assemble(src: str, cols: list[Column], opts: Options, notes: list[str], quality: list[str],
-             rows: np.ndarray, where: str = "line", meta: dict | None = None,
-             headerless: bool = False, preview: list[str] | None = None,
-             start=None, time_default: int | None = None) -> RawRecord:
-    """One :class:`RawRecord` from a reader's columns.
+@dataclass
+class ColumnTable:
+    """What a reader found in a file: its columns and how its samples are labelled.
 
-    ``rows`` are the labels of the samples in messages (1-based line numbers for text, sample
-    numbers for binary files), ``where`` the word for them.  ``time_default`` is the index in
-    ``cols`` of a time the format gives (TDMS ``wf_increment``, an MDF master channel), used
-    when no ``--column time=...`` is given.
+    Attributes
+    ----------
+    src : str
+        The file (``path#group`` for one table of several).
+    cols : list of Column
+        Its columns.
+    rows : numpy.ndarray
+        The labels of the samples in messages (1-based line numbers for text, sample numbers
+        for binary files).
+    where : str
+        The word for them (``line``, ``sample``).
+    headerless : bool
+        No header row: columns are chosen by position only.
+    preview : list of str or None
+        The first data lines, shown when a headerless file's columns are not named.
+    start : datetime or None
+        The record's start, where the format gives it.
+    time_default : int or None
+        The index in ``cols`` of a time the format gives (TDMS ``wf_increment``, an MDF master
+        channel), used when no ``--column time=...`` is given.
+    meta : dict
+        The reader's metadata for the record.
     """
+
+    src: str
+    cols: list
+    rows: np.ndarray
+    where: str = "line"
+    headerless: bool = False
+    preview: list | None = None
+    start: object = None
+    time_default: int | None = None
+    meta: dict = field(default_factory=dict)
+
+
+def _explicit_columns(tab: ColumnTable, opts: Options):
+    """The columns ``--column CH=NAME|POSITION`` names; ``(chosen, control unit hint)``."""
+    src, cols = tab.src, tab.cols
     headers = [c.header for c in cols]
-    listing = headers if not headerless else [f"{len(cols)} unnamed columns 1-{len(cols)}"]
+    listing = headers if not tab.headerless else [f"{len(cols)} unnamed columns 1-{len(cols)}"]
     chosen: dict[str, int] = {}
     control_hint = None  # --column current=... / voltage=...: the control input, its quantity
     for ch, col in opts.columns.items():
@@ -224,18 +255,28 @@ def assemble(src: str, cols: list[Column], opts: Options, notes: list[str], qual
             if not idx:
                 raise IngestError(f"{src}: --column {ch}={col}: there is no column {pos}; "
                                   f"the file has columns 1-{max(c.position or 0 for c in cols)}"
-                                  + ("" if headerless else f" ({headers})"))
+                                  + ("" if tab.headerless else f" ({headers})"))
         if not idx:
             raise IngestError(f"{src}: --column {ch}={col!r}: no such column; columns: "
                               f"{listing}")
         if ch in ("current", "voltage"):
             ch, control_hint = "control", {"current": "a", "voltage": "v"}[ch]
         chosen[ch] = idx[0]
-    if headerless and not chosen:
-        raise _headerless_error(src, cols, preview or [], where)
-    if time_default is not None and "time" not in chosen:
-        chosen["time"] = time_default
-    if not headerless:
+    return chosen, control_hint
+
+
+def _choose_columns(tab: ColumnTable, opts: Options, notes: list[str]):
+    """Which column is which channel: those named, then by header (an engineering column
+    before a raw one), or by position in a headerless file; ``(chosen, control unit hint)``."""
+    src, cols = tab.src, tab.cols
+    headers = [c.header for c in cols]
+    listing = headers if not tab.headerless else [f"{len(cols)} unnamed columns 1-{len(cols)}"]
+    chosen, control_hint = _explicit_columns(tab, opts)
+    if tab.headerless and not chosen:
+        raise _headerless_error(src, cols, tab.preview or [], tab.where)
+    if tab.time_default is not None and "time" not in chosen:
+        chosen["time"] = tab.time_default
+    if not tab.headerless:
         candidates: dict[str, list[int]] = {}
         for i, c in enumerate(cols):
             if i in chosen.values():
@@ -262,12 +303,132 @@ def assemble(src: str, cols: list[Column], opts: Options, notes: list[str], qual
     for need in ("displacement", "force"):
         if need not in chosen:
             raise IngestError(f"{src}: no {need} column among {listing}; name it with "
-                              f"--column {need}=NAME" + (" or =POSITION" if headerless else ""))
+                              f"--column {need}=NAME" + (" or =POSITION" if tab.headerless
+                                                         else ""))
     if "time" not in chosen and opts.rate is None:
         raise IngestError(f"{src}: no time column among {listing}; name it with --column "
                           "time=NAME or give the sample rate with --sample-rate HZ")
+    return chosen, control_hint
+
+
+def _unit_of(src: str, ch: str, col: Column, opts: Options, control_hint, quality) -> str:
+    """The unit of a channel's column: ``--unit``, the header's, the control's hint, or the
+    channel's default (said in the quality notes); checked against the channel's quantity."""
+    v = col.values
+    unit = opts.units.get(ch) or col.unit
+    if ch == "control":  # a current or a voltage: volts are not raw here
+        unit = (opts.units.get("current") or opts.units.get("voltage") or unit
+                or U.control_unit(col.name, None) or control_hint)
+        if unit is None:
+            raise IngestError(f"{src}: control column {col.header!r} has no unit: "
+                              "give --unit control=A (or V, mA)")
+    if unit is not None:
+        unit = U.norm_unit(unit)
+        if unit not in U.UNITS:
+            raise IngestError(f"{src}: unknown unit {unit!r} for {ch}")
+    if unit is None:
+        unit = {"time": "s", "displacement": "mm", "force": "n", "temperature": "degc",
+                "velocity": "mm/s"}.get(ch)
+        msg = f"no unit for {ch} column {col.header!r}: assumed {unit}"
+        if ch == "time":
+            # say what seconds imply: a logger counting milliseconds reads as a 1 Hz
+            # record of 17-minute cycles
+            dt = np.diff(np.asarray(v, dtype=float)[:2000])
+            dt = dt[np.isfinite(dt) & (dt > 0)]
+            if len(dt) and float(np.median(dt)) >= 0.05:
+                msg += (f" (a sample every {float(np.median(dt)):.3g} s: if the "
+                        "column counts milliseconds, give --unit time=ms)")
+        quality.append(msg)
+    q = U.UNITS[unit][0]
+    if ch == "control":
+        if q not in U.CONTROL_QUANTITIES:
+            raise IngestError(f"{src}: control column {col.header!r} has unit "
+                              f"{unit!r} ({q}), expected a current (A) or a voltage (V)")
+    elif q == "voltage":
+        raise IngestError(f"{src}: the only {ch} column {col.header!r} is in volts; "
+                          "give an engineering column or convert it first")
+    elif q != U.QUANTITY_OF_CHANNEL.get(ch, q):
+        raise IngestError(f"{src}: {ch} column {col.header!r} has unit {unit!r} "
+                          f"({q}), expected a {U.QUANTITY_OF_CHANNEL[ch]}")
+    return unit
+
+
+def _drop_dropouts(tab: ColumnTable, channels: dict, colnames: dict, quality: list[str]):
+    """Rows with a missing value taken out, the record cut there; ``(channels, lines, cuts)``."""
+    src, where, lines = tab.src, tab.where, tab.rows
+    n = len(lines)
+    for ch in [c for c in channels if c not in ("time", "displacement", "force")]:
+        if not np.isfinite(channels[ch]).any():  # an empty optional column
+            quality.append(f"{ch} column {colnames[ch]!r} holds no values: not used")
+            del channels[ch]
+    bad = np.zeros(n, dtype=bool)
+    for v in channels.values():
+        bad |= ~np.isfinite(v)
+    if bad.all() or (~bad).sum() < 2:
+        raise IngestError(f"{src}: no row with every channel filled "
+                          f"({', '.join(colnames[c] for c in channels)})")
+    if not bad.any():
+        return channels, lines, []
+    runs = _nan_runs(bad)
+    spans = [f"{where} {lines[a]}" if a == b else f"{where}s {lines[a]}-{lines[b]}"
+             for a, b in runs]
+    keep = ~bad
+    # the record is cut at each dropout: the index (after removal) where a piece starts
+    new_index = np.cumsum(keep) - 1
+    cuts = sorted({int(new_index[b] + 1) for a, b in runs
+                   if 0 < new_index[b] + 1 < keep.sum()})
+    quality.append(f"{int(bad.sum())} row(s) with a missing value (a channel dropout) in "
+                   f"{len(runs)} run(s): {', '.join(spans[:5])}"
+                   + (f" and {len(spans) - 5} more" if len(spans) > 5 else "")
+                   + "; the record is cut there, the cycles that touch a dropout are not "
+                   "evaluated")
+    return {k: v[keep] for k, v in channels.items()}, lines[keep], cuts
+
+
+def _check_time(tab: ColumnTable, t: np.ndarray, lines) -> None:
+    """Time must rise: a step back or a repeated stamp is an error naming its line."""
+    src, where = tab.src, tab.where
+    dt = np.diff(t)
+    if np.any(dt < 0):
+        k = int(np.argmax(dt < 0)) + 1
+        raise IngestError(f"{src}, {where} {lines[k]}: time goes backwards "
+                          f"({t[k - 1] + 0:.6g} s, then {t[k]:.6g} s)")
+    if np.any(dt == 0):
+        k = int(np.argmax(dt == 0)) + 1
+        raise IngestError(f"{src}, {where} {lines[k]}: duplicated time stamp {t[k]:.6g} s "
+                          f"(same as {where} {lines[k - 1]}); "
+                          f"{int(np.sum(dt == 0))} duplicate(s) in all")
+
+
+def assemble(tab: ColumnTable, opts: Options, notes: list[str],
+             quality: list[str]) -> RawRecord:
+    """One :class:`RawRecord` from a reader's columns.
+
+    Parameters
+    ----------
+    tab : ColumnTable
+        The columns the reader found and how its samples are labelled.
+    opts : Options
+        ``--column``, ``--unit``, ``--flip``, ``--sample-rate``.
+    notes, quality : list of str
+        The record's notes and quality lines so far (appended to).
+
+    Returns
+    -------
+    RawRecord
+        The channels in SI units, time from zero, rows with a missing value taken out.
+
+    Raises
+    ------
+    IngestError
+        A column named that is not there, no displacement or force or time, a unit of the
+        wrong quantity, no full row, time that does not rise (the message names the file and
+        the line).
+    """
+    src, cols = tab.src, tab.cols
+    chosen, control_hint = _choose_columns(tab, opts, notes)
+    start = tab.start
     channels, used_units, colnames = {}, {}, {}
-    n = len(rows)
     for ch, i in chosen.items():
         col = cols[i]
         v = col.values
@@ -280,41 +441,7 @@ def assemble(src: str, cols: list[Column], opts: Options, notes: list[str], qual
             notes.append("absolute date-time stamps: time kept relative to the first sample, "
                          f"start {start.isoformat()}")
         else:
-            unit = opts.units.get(ch) or col.unit
-            if ch == "control":  # a current or a voltage: volts are not raw here
-                unit = (opts.units.get("current") or opts.units.get("voltage") or unit
-                        or U.control_unit(col.name, None) or control_hint)
-                if unit is None:
-                    raise IngestError(f"{src}: control column {col.header!r} has no unit: "
-                                      "give --unit control=A (or V, mA)")
-            if unit is not None:
-                unit = U.norm_unit(unit)
-                if unit not in U.UNITS:
-                    raise IngestError(f"{src}: unknown unit {unit!r} for {ch}")
-            if unit is None:
-                unit = {"time": "s", "displacement": "mm", "force": "n", "temperature": "degc",
-                        "velocity": "mm/s"}.get(ch)
-                msg = f"no unit for {ch} column {col.header!r}: assumed {unit}"
-                if ch == "time":
-                    # say what seconds imply: a logger counting milliseconds reads as a 1 Hz
-                    # record of 17-minute cycles
-                    dt = np.diff(np.asarray(v, dtype=float)[:2000])
-                    dt = dt[np.isfinite(dt) & (dt > 0)]
-                    if len(dt) and float(np.median(dt)) >= 0.05:
-                        msg += (f" (a sample every {float(np.median(dt)):.3g} s: if the "
-                                "column counts milliseconds, give --unit time=ms)")
-                quality.append(msg)
-            q = U.UNITS[unit][0]
-            if ch == "control":
-                if q not in U.CONTROL_QUANTITIES:
-                    raise IngestError(f"{src}: control column {col.header!r} has unit "
-                                      f"{unit!r} ({q}), expected a current (A) or a voltage (V)")
-            elif q == "voltage":
-                raise IngestError(f"{src}: the only {ch} column {col.header!r} is in volts; "
-                                  "give an engineering column or convert it first")
-            elif q != U.QUANTITY_OF_CHANNEL.get(ch, q):
-                raise IngestError(f"{src}: {ch} column {col.header!r} has unit {unit!r} "
-                                  f"({q}), expected a {U.QUANTITY_OF_CHANNEL[ch]}")
+            unit = _unit_of(src, ch, col, opts, control_hint, quality)
             # U.to_si (values * factor + offset) with one temporary less: the same numbers
             _, factor, offset = U.UNITS[unit]
             v = np.multiply(np.asarray(v, dtype=float), factor)
@@ -325,50 +452,14 @@ def assemble(src: str, cols: list[Column], opts: Options, notes: list[str], qual
             notes.append(f"{ch} sign flipped on request")
         channels[ch] = np.asarray(v, dtype=float)
     if "time" not in channels:
-        channels["time"] = np.arange(n) / opts.rate
+        channels["time"] = np.arange(len(tab.rows)) / opts.rate
         notes.append(f"no time column: time from the sample rate {opts.rate:g} Hz")
-    lines = rows
-    cuts: list[int] = []
-    for ch in [c for c in channels if c not in ("time", "displacement", "force")]:
-        if not np.isfinite(channels[ch]).any():  # an empty optional column
-            quality.append(f"{ch} column {colnames[ch]!r} holds no values: not used")
-            del channels[ch]
-    bad = np.zeros(n, dtype=bool)
-    for v in channels.values():
-        bad |= ~np.isfinite(v)
-    if bad.all() or (~bad).sum() < 2:
-        raise IngestError(f"{src}: no row with every channel filled "
-                          f"({', '.join(colnames[c] for c in channels)})")
-    if bad.any():
-        runs = _nan_runs(bad)
-        spans = [f"{where} {lines[a]}" if a == b else f"{where}s {lines[a]}-{lines[b]}"
-                 for a, b in runs]
-        keep = ~bad
-        # the record is cut at each dropout: the index (after removal) where a piece starts
-        new_index = np.cumsum(keep) - 1
-        cuts = sorted({int(new_index[b] + 1) for a, b in runs
-                       if 0 < new_index[b] + 1 < keep.sum()})
-        quality.append(f"{int(bad.sum())} row(s) with a missing value (a channel dropout) in "
-                       f"{len(runs)} run(s): {', '.join(spans[:5])}"
-                       + (f" and {len(spans) - 5} more" if len(spans) > 5 else "")
-                       + "; the record is cut there, the cycles that touch a dropout are not "
-                       "evaluated")
-        channels = {k: v[keep] for k, v in channels.items()}
-        lines = lines[keep]
+    channels, lines, cuts = _drop_dropouts(tab, channels, colnames, quality)
     t = channels.pop("time")
     t = t - t[0]
-    dt = np.diff(t)
-    if np.any(dt < 0):
-        k = int(np.argmax(dt < 0)) + 1
-        raise IngestError(f"{src}, {where} {lines[k]}: time goes backwards "
-                          f"({t[k - 1] + 0:.6g} s, then {t[k]:.6g} s)")
-    if np.any(dt == 0):
-        k = int(np.argmax(dt == 0)) + 1
-        raise IngestError(f"{src}, {where} {lines[k]}: duplicated time stamp {t[k]:.6g} s "
-                          f"(same as {where} {lines[k - 1]}); "
-                          f"{int(np.sum(dt == 0))} duplicate(s) in all")
+    _check_time(tab, t, lines)
     return RawRecord(source=src, t=t, channels=channels, columns=colnames, units=used_units,
-                     start=start, notes=notes, quality=quality, cuts=cuts, meta=meta or {})
+                     start=start, notes=notes, quality=quality, cuts=cuts, meta=tab.meta)
 
 
 def _nan_runs(bad: np.ndarray) -> list[tuple[int, int]]:

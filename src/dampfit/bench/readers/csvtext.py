@@ -25,7 +25,7 @@ from numba import njit
 
 from dampfit.models import units as U
 from dampfit.bench.record import IngestError, RawRecord
-from dampfit.bench.readers.columns import Column, Options, assemble, with_map
+from dampfit.bench.readers.columns import Column, ColumnTable, Options, assemble, with_map
 
 __all__ = ["Options", "find_blocks", "read_text", "sniff", "sniff_file"]
 
@@ -549,6 +549,6 @@ def _record(block: Block, raw: bytes, sep, dec, encoding, src: str, opts: Option
         first = block.span[0]
         head = raw[first:first + 4000].decode(encoding, errors="replace").splitlines()[:3]
         preview = [" ".join(ln.split()) for ln in head]
-    return assemble(src, cols, opts, notes, quality, block.lines, "line",
-                    {"metadata_lines": block.meta, "encoding": encoding},
-                    headerless=block.headerless, preview=preview)
+    tab = ColumnTable(src, cols, block.lines, "line", block.headerless, preview,
+                      meta={"metadata_lines": block.meta, "encoding": encoding})
+    return assemble(tab, opts, notes, quality)

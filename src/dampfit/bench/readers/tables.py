@@ -8,7 +8,7 @@ import numpy as np
 
 from dampfit.models import units as U
 from dampfit.bench.record import IngestError, RawRecord
-from dampfit.bench.readers.columns import Column, Options, assemble
+from dampfit.bench.readers.columns import Column, ColumnTable, Options, assemble
 
 
 @dataclass
@@ -89,12 +89,11 @@ def records(src: str, tables: list[Table], opts: Options, kind: str, notes: list
         o = opts if opts.rate is not None or t.rate is None else \
             Options(**{**opts.__dict__, "rate": t.rate})
         n = len(np.asarray(t.columns[0].values))
-        rec = assemble(name, t.columns, o, list(notes) + t.notes, [], np.arange(1, n + 1),
-                       "sample", dict(meta or {}), headerless=t.headerless,
-                       preview=[" ".join(f"{float(np.asarray(c.values)[k]):.7g}"
-                                         for c in t.columns) for k in range(min(3, n))]
-                       if t.headerless else None,
-                       start=t.start, time_default=t.time_default)
+        preview = ([" ".join(f"{float(np.asarray(c.values)[k]):.7g}" for c in t.columns)
+                    for k in range(min(3, n))] if t.headerless else None)
+        tab = ColumnTable(name, t.columns, np.arange(1, n + 1), "sample", t.headerless,
+                          preview, t.start, t.time_default, dict(meta or {}))
+        rec = assemble(tab, o, list(notes) + t.notes, [])
         out.append(rec)
     return out
 
