@@ -1,7 +1,7 @@
 """A check, not part of the package: coach-003 with the laterally flexible track of seed 003
 (table A3) under each wheelset, to see whether the rigid track of dampfit's model explains
 its shortfall against the seed with yaw dampers (docs/vehicle.md).  Written independently of
-dampfit.vehicle.hunting.system_matrix (it borrows only the suspension matrices and the
+dampfit.vehicle.assembly.system_matrix (it borrows only the suspension matrices and the
 wheel-rail terms): per wheelset a rail mass (2 x 60 kg) on a sleeper (500 kg), rail-sleeper
 43 MN/m and 240 kN s/m per rail, sleeper-ground 37 MN/m and 240 kN s/m; the creep and
 gravitational forces act on the wheelset's displacement relative to its rail, and back on
@@ -14,7 +14,7 @@ from dampfit.vehicle import hunting as H
 from dampfit.vehicle.model import load_vehicle
 
 def A_of(veh, V, c, ks, track, two_rails_ground=False):
-    M14, K14, C14 = H._mck(veh)
+    M14, K14, C14 = H.mck(veh)
     nt = 8 if track else 0
     n = 14 + nt
     M = np.zeros((n, n)); K = np.zeros((n, n)); C = np.zeros((n, n))
@@ -24,7 +24,7 @@ def A_of(veh, V, c, ks, track, two_rails_ground=False):
     kg = (2 if two_rails_ground else 1)
     for i in range(4):
         # relative coordinates: [y_w - y_r, psi_w]
-        T = np.zeros((2, n)); T[0, H._iyw(i)] = 1.0; T[1, H._ipw(i)] = 1.0
+        T = np.zeros((2, n)); T[0, H.iyw(i)] = 1.0; T[1, H.ipw(i)] = 1.0
         if track:
             ir, is_ = 14 + 2 * i, 15 + 2 * i
             T[0, ir] = -1.0
@@ -45,7 +45,7 @@ def A_of(veh, V, c, ks, track, two_rails_ground=False):
     if c:
         s = veh.n_dampers * veh.dy ** 2
         for j in range(2):
-            g = np.zeros(n); g[H._ipb(j)], g[H.IPC] = 1.0, -1.0
+            g = np.zeros(n); g[H.ipb(j)], g[H.IPC] = 1.0, -1.0
             if ks:
                 k_r, c_r = s * ks, s * c
                 K = K + k_r * np.outer(g, g)

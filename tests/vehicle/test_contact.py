@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from dampfit import vehicle as V
-from dampfit.vehicle import hunting as VS
+from dampfit.vehicle import assembly as VA
 
 
 @pytest.fixture(scope="module")
@@ -228,9 +228,9 @@ def test_the_coach_model_uses_the_wheelset_terms(coach):
     K = K + np.diag([2 * coach.k1y, 2 * coach.k1x * coach.d1 ** 2])
     Mw = np.array([coach.m_w, coach.I_w])
     for i in range(4):
-        ix = [VS._iyw(i), VS._ipw(i)]
-        blockK = -A[np.ix_([VS.NQ + k for k in ix], ix)] * Mw[:, None]
-        blockC = -A[np.ix_([VS.NQ + k for k in ix], [VS.NQ + k for k in ix])] * Mw[:, None]
+        ix = [VA.iyw(i), VA.ipw(i)]
+        blockK = -A[np.ix_([VA.NQ + k for k in ix], ix)] * Mw[:, None]
+        blockC = -A[np.ix_([VA.NQ + k for k in ix], [VA.NQ + k for k in ix])] * Mw[:, None]
         assert blockK == pytest.approx(K, rel=1e-9)
         assert blockC == pytest.approx(C, rel=1e-9)
 
@@ -248,12 +248,12 @@ def test_klingel_wavelength_with_gravitational_stiffness_and_spin(coach):
 # ---------------------------------------------------------------------------------------------
 def _det_residual(coach, A, lam, kstar):
     """sigma_min / sigma_max of M lam^2 + C lam + K + n d_y^2 K*(lam) sum_j g_j g_j^T."""
-    M, K, C = VS._mck(coach)
-    Kc, Cc = VS._creep(coach, 50.0, coach.contact())
+    M, K, C = VA.mck(coach)
+    Kc, Cc = VA._creep(coach, 50.0, coach.contact())
     D = M * lam ** 2 + (C + Cc) * lam + K + Kc
     for j in range(2):
-        g = np.zeros(VS.NQ)
-        g[VS._ipb(j)], g[VS.IPC] = 1.0, -1.0
+        g = np.zeros(VA.NQ)
+        g[VA.ipb(j)], g[VA.IPC] = 1.0, -1.0
         D = D + coach.n_dampers * coach.dy ** 2 * kstar(lam) * np.outer(g, g)
     s = np.linalg.svd(D, compute_uv=False)
     return s[-1] / s[0]

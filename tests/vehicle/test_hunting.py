@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from dampfit import vehicle as V
+from dampfit.vehicle import assembly as VA
 from dampfit.vehicle import hunting as VS
 
 SPEEDS = np.arange(20.0, 250.0, 2.0)
@@ -139,7 +140,7 @@ def test_a_gas_spring_is_yaw_stiffness_across_the_damper(coach):
     assert stiff.k_par == 1e6 and soft.k_par == 0.0
     A0 = V.system_matrix(coach, 50.0, soft)
     A1 = V.system_matrix(coach, 50.0, stiff)
-    dK = -(A1 - A0)[VS.NQ + VS._ipb(0), VS._ipb(0)] * coach.I_b   # -M^-1 K, the frame's yaw
+    dK = -(A1 - A0)[VA.NQ + VA.ipb(0), VA.ipb(0)] * coach.I_b   # -M^-1 K, the frame's yaw
     assert dK == pytest.approx(coach.n_dampers * coach.dy ** 2 * 1e6, rel=1e-9)
     v0 = vcrit(coach, None)
     assert vcrit(coach, soft) == pytest.approx(v0, abs=0.1)
@@ -208,10 +209,10 @@ def test_vehicle_terms_are_made_once_and_follow_replace(coach):
     assert coach.contact() is ct and ct == coach._contact()
     other = replace(coach, conicity=0.2)
     assert other.contact() is not ct and other.contact() == other._contact()
-    M, Kx, C = VS._mck(coach)
-    for kept, fresh in zip((M, Kx, C), VS._make_mck(coach)):
+    M, Kx, C = VA.mck(coach)
+    for kept, fresh in zip((M, Kx, C), VA._make_mck(coach)):
         assert not kept.flags.writeable and np.array_equal(kept, fresh)
-    assert VS._mck(coach)[1] is Kx and VS._mck(replace(coach, k1x=20e6))[1] is not Kx
+    assert VA.mck(coach)[1] is Kx and VA.mck(replace(coach, k1x=20e6))[1] is not Kx
     spec = models.get_model("maxwell+friction").compile({**BIL, "k_s": 30e6, "f_c": 300.0})
     v = np.random.default_rng(1).normal(0.0, 0.2, 501)
     f = quasi_static_force(spec, v)
@@ -229,15 +230,15 @@ def test_free_play_fixed_point_is_self_consistent(coach):
     d = V.yaw_damper("maxwell+linear+backlash", {"k_s": 30e6, "c": 200e3, "play": 1e-3})
     amp = 0.005
     for speed in (80.0, 94.0, 100.0):
-        lams = VS._modes(VS.system_matrix(coach, speed, d, None, None, 0.0))[0]
+        lams = VS._modes(VA.system_matrix(coach, speed, d, None, None, 0.0))[0]
         for lam0 in lams[np.argsort(-lams.real)][:3]:
             c, k, lam, _ = VS._fixed_point(coach, speed, d, amp, None, lam0)
-            lams2, vecs = VS._modes(VS.system_matrix(coach, speed, d, c, None, k))
+            lams2, vecs = VS._modes(VA.system_matrix(coach, speed, d, c, None, k))
             i = int(np.argmin(np.abs(lams2 - lam)))
             v = vecs[:, i]
-            scale = amp / np.abs(v[[VS._iyw(j) for j in range(4)]]).max()
-            th = v[2 * VS.NQ:2 * VS.NQ + 2]
-            dpsi = v[[VS._ipb(0), VS._ipb(1)]] - v[VS.IPC]
+            scale = amp / np.abs(v[[VA.iyw(j) for j in range(4)]]).max()
+            th = v[2 * VA.NQ:2 * VA.NQ + 2]
+            dpsi = v[[VA.ipb(0), VA.ipb(1)]] - v[VA.IPC]
             va = abs(lams2[i]) * coach.dy * np.abs(th).max() * scale
             k_new = d.k_eq(coach.dy * np.abs(dpsi - th).max() * scale)
             assert abs(k_new - k) < 1e-5 * d.k_s

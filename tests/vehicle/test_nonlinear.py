@@ -35,7 +35,7 @@ def vn_linear(coach):
 def test_small_motion_is_the_linear_model(coach):
     """Linear creep, a start far below saturation and flange: the co-simulation (RK4 on the
     vehicle, each Maxwell damper through its kernel) follows the exact solution
-    x(t) = expm(A t) x0 of hunting.system_matrix, an independent calculation."""
+    x(t) = expm(A t) x0 of assembly.system_matrix, an independent calculation."""
     d = linear()
     V0 = 85.0
     A = V.system_matrix(coach, V0, d)

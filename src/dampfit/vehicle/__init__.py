@@ -5,6 +5,8 @@
   60E1 or point files): conicity, contact angles, rolling radii, flange clearance
 - :mod:`~dampfit.vehicle.model`: the vehicle (presets in ``presets/*.toml`` or a TOML file)
   and the yaw damper a card becomes
+- :mod:`~dampfit.vehicle.assembly`: the linear model's layout (degrees of freedom,
+  suspension) and its matrices
 - :mod:`~dampfit.vehicle.hunting`: linear hunting stability of the 14-DOF vehicle, the
   critical speed, its sensitivity to the card and to the vehicle's assumptions
 - :mod:`~dampfit.vehicle.nonlinear`: time integration with the nonlinear contact, saturated
@@ -31,11 +33,12 @@ from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, wi
                                    yaw_damper)
 from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, VehicleSimulation,
                                        bifurcation, contact_functions, growth_rate)
+from dampfit.vehicle.assembly import (free_wheelset_matrix, system_matrix, wheelset_matrix,
+                                      wheelset_terms)
 from dampfit.vehicle.hunting import (VEHICLE_ASSUMPTIONS, Stability, check_amplitude,
-                                       free_wheelset_matrix, klingel_wavelength, max_real,
-                                       mode_shares, override, sensitivity, speed_band,
-                                       stability, system_matrix, vehicle_sensitivity,
-                                       wheelset_matrix, wheelset_terms, with_values)
+                                     klingel_wavelength, max_real, mode_shares, override,
+                                     sensitivity, speed_band, stability, vehicle_sensitivity,
+                                     with_values)
 from dampfit.vehicle.ride import RideSystem, ride_at, ride_map, ride_system
 
 __all__ = [

@@ -571,7 +571,7 @@ class YawDamper:
     """A damper card as the linear vehicle model sees it.
 
     Built by :func:`yaw_damper`.  The series stiffness k_s, its free play and the parallel
-    stiffness enter :func:`dampfit.vehicle.hunting.system_matrix`; the law enters through
+    stiffness enter :func:`dampfit.vehicle.assembly.system_matrix`; the law enters through
     its equivalent damping :meth:`c_eq`.
 
     Parameters

@@ -8,7 +8,7 @@ lateral displacement y [m] and yaw psi [rad]; no roll; rigid straight track):
 
 .. math:: M\ddot q + C_s \dot q + K_s q = F_c(q, \dot q, V) + F_d
 
-with M, K_s, C_s from ``hunting._mck`` and the yaw dampers *not* in K_s: they are in F_d,
+with M, K_s, C_s from ``assembly.mck`` and the yaw dampers *not* in K_s: they are in F_d,
 through their kernel.
 
 **Wheel/rail geometry** of each wheelset as functions of its lateral displacement y, from
@@ -61,7 +61,7 @@ linear model) enters the saturation.
                - k_f\,\mathrm{sign}(y)\max(|y| - y_f, 0),\qquad
     M_z^{ws} = -b (F_{x,L} - F_{x,R}) + M_{z,L} + M_{z,R}.
 
-At small y with linear creep these are exactly :func:`~dampfit.vehicle.hunting.wheelset_terms`
+At small y with linear creep these are exactly :func:`~dampfit.vehicle.assembly.wheelset_terms`
 (tested: the onset of growth in the time integration is the eigenvalue crossing).  **Flange
 contact** is a stiff lateral spring beyond the flange clearance, k_f = 14.6 MN/m (the rail's
 lateral stiffness of Cooperrider, "The hunting behavior of conventional railway trucks", ASME
@@ -130,7 +130,7 @@ from dampfit.models import kernel as KN
 from dampfit.models.actuator import command_law, lag_linear, stroke_free
 from dampfit.models.simulation import Stepper
 from dampfit.vehicle.contact import VehicleError
-from dampfit.vehicle.hunting import NQ, _mck
+from dampfit.vehicle.assembly import NQ, mck
 from dampfit.vehicle.model import Vehicle, YawDamper
 
 FLANGE_STIFFNESS = 14.6e6   # N/m, Cooperrider 1972 (rail lateral stiffness at the flange)
@@ -498,7 +498,7 @@ class VehicleSimulation:
         if friction is not None and not friction > 0:
             raise VehicleError(f"friction coefficient {friction!r}: expected a positive value")
         self.veh, self.damper, self.dt = veh, damper, float(dt)
-        M, Ks, Cs = _mck(veh)
+        M, Ks, Cs = mck(veh)
         self.minv = 1.0 / np.diag(M)
         self.K, self.C = np.array(Ks), np.array(Cs)  # writeable copies (numba types a
         # read-only array apart)

@@ -3,7 +3,7 @@ the bogies and at mid-car, Sperling's Wz and EN 12299's weighted rms, from the E
 spectra of the track's alignment and cross-level.
 
 **Model.**  The 14-DOF lateral model of :mod:`dampfit.vehicle.hunting` (its
-:func:`~dampfit.vehicle.hunting.system_matrix`, with the yaw damper from the card linearised
+:func:`~dampfit.vehicle.assembly.system_matrix`, with the yaw damper from the card linearised
 at rest, its Maxwell states included) plus the carbody's roll phi_c and the bogie frames'
 roll phi_b,j, 17 coordinates; without the frames' roll data (:func:`frames_roll`) they roll
 with the track (phi_b,j the mean cross-level angle of their two wheelsets, the primary rigid
@@ -30,7 +30,7 @@ lateral alignment y_a(s) and the cross-level angle phi_t(s) (left rail high posi
 wheelset i at x_i (from the carbody centre) with the delay tau_i = (x_1 - x_i)/V behind the
 leading wheelset, U_i(omega) = exp(-i omega tau_i) U(omega).  The alignment enters where the
 wheelset's position relative to the rails does, the rolling-radius difference, the contact
-angles' gravitational stiffness and the spin (:func:`~dampfit.vehicle.hunting.wheelset_terms`'
+angles' gravitational stiffness and the spin (:func:`~dampfit.vehicle.assembly.wheelset_terms`'
 y column with y_w - y_a; the lateral creepage y_w'/V - psi_w in absolute coordinates does not
 see it); the cross-level tilts the normal forces, -W phi_t on each wheelset (W the axle load),
 and rolls the bogie frames.  The two irregularities are taken independent.
@@ -98,8 +98,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from dampfit.vehicle.contact import G_ACC, VehicleError
-from dampfit.vehicle.hunting import (NQ, _ipw, _iyw, _mck, _suspension, system_matrix,
-                                     wheelset_terms)
+from dampfit.vehicle.assembly import (NQ, ipw, iyw, mck, suspension_terms, system_matrix,
+                                      wheelset_terms)
 from dampfit.vehicle.model import Vehicle, YawDamper
 
 IRC = NQ          # the carbody's roll, the 15th coordinate
@@ -407,8 +407,8 @@ def ride_system(veh: Vehicle, V: float, damper: YawDamper | None,
     A[np.ix_(idx, idx)] = Ah
     for r in range(NQ, nr):
         A[r, nr + r] = 1.0
-    Md = np.r_[np.diag(_mck(veh)[0]), veh.I_cx] if not frames else np.r_[
-        np.diag(_mck(veh)[0]), veh.I_cx, veh.I_bx, veh.I_bx]
+    Md = np.r_[np.diag(mck(veh)[0]), veh.I_cx] if not frames else np.r_[
+        np.diag(mck(veh)[0]), veh.I_cx, veh.I_bx, veh.I_bx]
     dK = np.zeros((nr, nr))
     dC = np.zeros((nr, nr))
     B0 = np.zeros((nr, 8))   # generalized force per unit u
@@ -432,7 +432,7 @@ def ride_system(veh: Vehicle, V: float, damper: YawDamper | None,
         return [(4 + i, 0.5 * coef) for i in (2 * j, 2 * j + 1)]
 
     h_cs = veh.h_c - veh.h_s
-    for g14, k, c, xp, L, kind in _suspension(veh):
+    for g14, k, c, xp, L, kind in suspension_terms(veh):
         if kind != "lateral":
             continue
         g0 = np.zeros(nr)
@@ -467,9 +467,9 @@ def ride_system(veh: Vehicle, V: float, damper: YawDamper | None,
     ct = veh.contact()
     Kw = wheelset_terms(veh, V, ct)[0]
     for i in range(4):
-        B0[_iyw(i), i] += Kw[0, 0]
-        B0[_ipw(i), i] += Kw[1, 0]
-        B0[_iyw(i), 4 + i] += -ct.axle_load
+        B0[iyw(i), i] += Kw[0, 0]
+        B0[ipw(i), i] += Kw[1, 0]
+        B0[iyw(i), 4 + i] += -ct.axle_load
     A[nr:2 * nr, :nr] -= dK / Md[:, None]
     A[nr:2 * nr, nr:2 * nr] -= dC / Md[:, None]
     B = np.zeros((n, 16))

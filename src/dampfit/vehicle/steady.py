@@ -14,7 +14,7 @@ and yaw psi), relative to the local track centreline and its tangent; the curvat
 kappa = -1/R.
 
 **Equilibrium.**  Every body carries m a_q outwards.  The suspension elements deform by
-g . q + e_k kappa (:func:`~dampfit.vehicle.hunting.suspension_elements`: a body a distance L
+g . q + e_k kappa (:func:`~dampfit.vehicle.assembly.suspension_elements`: a body a distance L
 ahead of the one it hangs from sees the track turn by kappa L and curve away by
 kappa L^2 / 2).  Per wheelset the contact of :mod:`dampfit.vehicle.nonlinear` in its steady
 form (no velocities; the yaw rate is V kappa): with the upper sign for the left wheel,
@@ -62,7 +62,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dampfit.vehicle.contact import G_ACC, RAIL_DISTANCE, VehicleError
-from dampfit.vehicle.hunting import NQ, _ipb, _ipw, _iyb, _iyw, IPC, IYC, suspension_elements
+from dampfit.vehicle.assembly import NQ, ipb, ipw, iyb, iyw, IPC, IYC, suspension_elements
 from dampfit.vehicle.model import Vehicle, YawDamper, load_transfer_per_acceleration
 
 FLANGE_ANGLE = math.radians(70.0)  # rad, the S1002 flange's (Nadal's limit)
@@ -328,7 +328,7 @@ class ActiveYaw:
         from dampfit.vehicle.nonlinear import _active
 
         x = np.zeros(2 * NQ)
-        x[_ipb(0)], x[_ipb(1)] = beta_front, beta_rear
+        x[ipb(0)], x[ipb(1)] = beta_front, beta_rear
         T = np.zeros(2)
         _active(x, np.zeros((1, 2)), 0, self.params(veh), T)
         return float(T[0])
@@ -392,9 +392,9 @@ class _CurveBalance:
         masses = np.zeros(NQ)
         masses[IYC] = veh.m_c
         for j in range(2):
-            masses[_iyb(j)] = veh.m_b
+            masses[iyb(j)] = veh.m_b
         for i in range(4):
-            masses[_iyw(i)] = veh.m_w
+            masses[iyw(i)] = veh.m_w
         self.masses = masses
         self.m_total = veh.m_c + 2 * veh.m_b + 4 * veh.m_w
         self.W = 2.0 * veh.wheel_load
@@ -409,7 +409,7 @@ class _CurveBalance:
 
     def bogie_angles(self, q):
         """Each bogie's yaw against the carbody less the curve's geometric angle [rad]."""
-        return [q[_ipb(j)] - q[IPC] + self.kappa * self.lj[j] for j in range(2)]
+        return [q[ipb(j)] - q[IPC] + self.kappa * self.lj[j] for j in range(2)]
 
     def strokes(self, q):
         """The yaw dampers' strokes [m], per bogie and side."""
@@ -425,20 +425,20 @@ class _CurveBalance:
         for g, k, _c, ek in self.elems:
             F -= k * (g @ q + ek * kappa) * g
         for i in range(4):
-            fy, mz, _ = self.con.forces(q[_iyw(i)], q[_ipw(i)], kappa, ql, qr)
-            F[_iyw(i)] += fy
-            F[_ipw(i)] += mz
+            fy, mz, _ = self.con.forces(q[iyw(i)], q[ipw(i)], kappa, ql, qr)
+            F[iyw(i)] += fy
+            F[ipw(i)] += mz
         st = self.strokes(q)
         for j in range(2):
             # each damper's steady force, linearised about its last stroke (F0 + k (x - x0))
             T = -veh.dy * sum(s * (f0 + kl * (x - x0))
                               for s, x, (x0, f0, kl) in zip(self.sides, st[j], lin[j]))
-            F[_ipb(j)] += T
+            F[ipb(j)] += T
             F[IPC] -= T
         if self.active is not None:
             ta = self.active.moment(veh, *self.bogie_angles(q))
             for j in range(2):
-                F[_ipb(j)] += ta
+                F[ipb(j)] += ta
                 F[IPC] -= ta
         return F
 
@@ -466,7 +466,7 @@ class _CurveBalance:
         y0 = veh.b * veh.r0 / (max(veh.conicity, 1e-3) * case.radius)
         q = np.zeros(NQ)
         for i in range(4):
-            q[_iyw(i)] = y0
+            q[iyw(i)] = y0
         lin = [[(0.0, 0.0, 0.0)] * len(self.sides) for _ in range(2)]
         ref = max(self.m_total * abs(self.aq), self.W)
         info, rested = {}, None
@@ -511,10 +511,10 @@ class _CurveBalance:
         resid = self.balance(q, lin)
         rows = []
         for i in range(4):
-            _, _, (L, R) = con.forces(q[_iyw(i)], q[_ipw(i)], kappa, self.QL, self.QR)
+            _, _, (L, R) = con.forces(q[iyw(i)], q[ipw(i)], kappa, self.QL, self.QR)
             tg = [abs(w["fx"] * w["xi_x"]) + abs(w["fy"] * w["xi_y"]) for w in (L, R)]
             yl, yr = (L["Y"], R["Y"]) if rested is None else rested["Y"][i]
-            rows.append({"y_m": float(q[_iyw(i)]), "psi_rad": float(q[_ipw(i)]),
+            rows.append({"y_m": float(q[iyw(i)]), "psi_rad": float(q[ipw(i)]),
                          "y_outer_n": float(yl), "q_outer_n": float(L["Q"]),
                          "y_inner_n": float(yr), "q_inner_n": float(R["Q"]),
                          "sum_y_n": float(yl + yr), "y_over_q": float(yl / L["Q"]),

@@ -17,7 +17,7 @@ track at its own arc position s_i = s_c + x_i, the carbody's centre moving at s_
           - \sum_k (k_k g_k D_k + c_k g_k \dot D_k) + F_i
 
 * the suspension deformed by the track's geometry between the bodies it joins
-  (:func:`~dampfit.vehicle.hunting.suspension_layout`): D = Y(s_p + L) - Y(s_p) -
+  (:func:`~dampfit.vehicle.assembly.suspension_layout`): D = Y(s_p + L) - Y(s_p) -
   theta(s_p) L for a lateral element, theta(s_p + L) - theta(s_p) for a yaw element (a
   constant curvature gives the quasi-static model's kappa L^2 / 2 and kappa L);
 * the inertia of the rotating frame on every body: laterally -m (V^2 kappa(s_i) + g phi(s_i))
@@ -44,8 +44,8 @@ import numpy as np
 
 from dampfit.models import kernel as KN
 from dampfit.vehicle.contact import G_ACC, VehicleError
-from dampfit.vehicle.hunting import (NQ, IPC, IYC, _ipb, _ipw, _iyb, _iyw, suspension_elements,
-                                     suspension_layout)
+from dampfit.vehicle.assembly import (NQ, IPC, IYC, ipb, ipw, iyb, iyw, suspension_elements,
+                                      suspension_layout)
 from dampfit.vehicle.model import Vehicle, YawDamper
 from dampfit.vehicle.nonlinear import DT, VehicleSimulation, _advance
 from dampfit.vehicle.contact import RAIL_DISTANCE
@@ -239,15 +239,15 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
     # the bodies' longitudinal positions relative to the carbody centre, per coordinate
     pos = np.zeros(NQ)
     for j, lj in enumerate((veh.lc, -veh.lc)):
-        pos[_iyb(j)] = pos[_ipb(j)] = lj
+        pos[iyb(j)] = pos[ipb(j)] = lj
         for w, aw in enumerate((veh.a, -veh.a)):
-            pos[_iyw(2 * j + w)] = pos[_ipw(2 * j + w)] = lj + aw
+            pos[iyw(2 * j + w)] = pos[ipw(2 * j + w)] = lj + aw
     m = 1.0 / sim.minv      # masses and yaw inertias, per coordinate
     fe = np.zeros((len(tg), NQ))
-    for i in [IYC] + [_iyb(j) for j in range(2)] + [_iyw(w) for w in range(4)]:
+    for i in [IYC] + [iyb(j) for j in range(2)] + [iyw(w) for w in range(4)]:
         si = sc + pos[i]
         fe[:, i] -= m[i] * (speed ** 2 * route.kappa(si) + G_ACC * route.cant_angle(si))
-    for i in [IPC] + [_ipb(j) for j in range(2)] + [_ipw(w) for w in range(4)]:
+    for i in [IPC] + [ipb(j) for j in range(2)] + [ipw(w) for w in range(4)]:
         fe[:, i] -= m[i] * speed ** 2 * route.dkappa(sc + pos[i])
     for (g, k, c, _ek), (xp, L, kind) in zip(suspension_elements(veh), suspension_layout(veh),
                                                strict=True):
@@ -266,7 +266,7 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
     qa = np.zeros((len(tg), 4))
     qb = np.zeros((len(tg), 4))
     for w in range(4):
-        sw = sc + pos[_iyw(w)]
+        sw = sc + pos[iyw(w)]
         ka[:, w] = route.kappa(sw)
         dq = -(speed ** 2 * ka[:, w] + G_ACC * route.cant_angle(sw)) * H
         qa[:, w] = 0.5 * W + dq
@@ -353,7 +353,7 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, can
            "peak_damper_force_n": float(np.max(absF)),
            "steady_damper_force_n": float(np.max(np.mean(absF[last], axis=0)))
            if last.any() else None,
-           "peak_lateral_m": float(np.max(np.abs(run["q"][:, _iyw(0)]))),
+           "peak_lateral_m": float(np.max(np.abs(run["q"][:, iyw(0)]))),
            "steady_y11_reverse_n": None, "info": run["info"],
            # every 10th step (10 ms): for the report's figure, taken out of the JSON
            "history": {"t_s": t[::10], "y11_n": Yw[::10, 0], "sum_y1_n": sumY[::10, 0],
