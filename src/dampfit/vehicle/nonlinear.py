@@ -470,6 +470,82 @@ def _advance(x, V, dt, nsteps, minv, K, C, tab, par, fe, ka, qa, qb, off, states
     return nsteps
 
 
+@dataclass
+class Forcing:
+    """What drives the vehicle over ``n`` co-simulation steps, at the grid points 2k, 2k+1,
+    2k+2 of step k (start, middle, end; arrays of 2 n + 1 rows).
+
+    Attributes
+    ----------
+    fe : numpy.ndarray, (2n+1, 14)
+        External generalised forces [N, N m] (the suspension dragged along a curved track).
+    ka : numpy.ndarray, (2n+1, 4)
+        The track's curvature under each wheelset [1/m].
+    qa, qb : numpy.ndarray, (2n+1, 4)
+        The outer and inner wheel loads of each wheelset [N] (with the cant deficiency's
+        load transfer).
+    offset : numpy.ndarray, (2n+1, 2)
+        Each bogie's geometric yaw against the carbody in the curve [rad] (in the dampers'
+        strokes).
+    active : numpy.ndarray, (8,)
+        The active yaw dampers' parameters (``ActiveYaw.params``; zeros: none).
+    want_y : bool
+        Record the wheels' lateral forces.
+    """
+
+    fe: np.ndarray
+    ka: np.ndarray
+    qa: np.ndarray
+    qb: np.ndarray
+    offset: np.ndarray
+    active: np.ndarray = field(default_factory=lambda: np.zeros(8))
+    want_y: bool = False
+
+    def __len__(self) -> int:
+        return (len(self.ka) - 1) // 2
+
+    @classmethod
+    def straight(cls, n: int, axle_load: float) -> Forcing:
+        """Straight, perfect track for n steps: no forces, half the axle load on each wheel.
+
+        Parameters
+        ----------
+        n : int
+            Steps.
+        axle_load : float
+            [N].
+
+        Returns
+        -------
+        Forcing
+        """
+        half = np.full((2 * n + 1, 4), 0.5 * axle_load)
+        return cls(np.zeros((2 * n + 1, NQ)), np.zeros((2 * n + 1, 4)), half, half,
+                   np.zeros((2 * n + 1, 2)))
+
+
+@dataclass
+class ForcedRun:
+    """The record of :meth:`VehicleSimulation.run_forced`.
+
+    Attributes
+    ----------
+    q : numpy.ndarray, (n, 14)
+        The coordinates at the end of each step [m, rad].
+    damper_force : numpy.ndarray, (n, dampers)
+        Each yaw damper's force [N].
+    y_wheel : numpy.ndarray, (n, 8) or (0, 8)
+        The wheels' lateral forces [N] (when asked).
+    steps : int
+        Steps done (fewer than n: diverged).
+    """
+
+    q: np.ndarray
+    damper_force: np.ndarray
+    y_wheel: np.ndarray
+    steps: int
+
+
 class VehicleSimulation:
     """The 14-DOF vehicle with the nonlinear contact and its yaw dampers' kernels.
 
@@ -560,8 +636,42 @@ class VehicleSimulation:
             s.state[:] = a
         self.t = t
 
+    def run_forced(self, V: float, forcing: Forcing) -> ForcedRun:
+        """Integrate at speed V over a forcing (a track's curvature, cant, irregularities,
+        active yaw dampers) from the current state; ``len(forcing)`` steps.
+
+        Parameters
+        ----------
+        V : float
+            Speed [m/s], positive.
+        forcing : Forcing
+            The loads at the grid points 2n, 2n+1, 2n+2 of each step n.
+
+        Returns
+        -------
+        ForcedRun
+            The coordinates, damper forces and (``forcing.want_y``) wheel forces per step,
+            and the steps done (fewer when the leading wheelset left 0.1 m: diverged).
+        """
+        n = len(forcing)
+        states = (np.ascontiguousarray(np.array([s.state for s in self.steppers]))
+                  if self.steppers else np.zeros((0, KN.NS)))
+        rec_q = np.zeros((n, NQ))
+        rec_F = np.zeros((n, len(self.Fd)))
+        rec_Y = np.zeros((n, 8)) if forcing.want_y else np.empty((0, 8))
+        done = _advance(self.x, float(V), self.dt, n, self.minv, self.K, self.C, self.tab,
+                        self.par, np.ascontiguousarray(forcing.fe), forcing.ka, forcing.qa,
+                        forcing.qb, np.ascontiguousarray(forcing.offset), states, self._parr,
+                        self._lp, self.side, self.bog, float(self.veh.dy), self.Fd, rec_q,
+                        rec_F, rec_Y, bool(forcing.want_y), forcing.active)
+        for s, a in zip(self.steppers, states, strict=True):
+            s.state[:] = a
+        self.t += done * self.dt
+        return ForcedRun(rec_q, rec_F, rec_Y, int(done))
+
     def run(self, V: float, duration: float) -> np.ndarray:
-        """Integrate at speed V for ``duration`` seconds from the current state.
+        """Integrate at speed V for ``duration`` seconds on straight, perfect track from the
+        current state.
 
         Parameters
         ----------
@@ -581,25 +691,11 @@ class VehicleSimulation:
             The motion diverged (the leading wheelset beyond 0.1 m).
         """
         n = int(round(duration / self.dt))
-        rec = np.empty(n)
-        states = (np.ascontiguousarray(np.array([s.state for s in self.steppers]))
-                  if self.steppers else np.zeros((0, KN.NS)))
-        half = np.full((2 * n + 1, 4), 0.5 * self.par[5])
-        rec_q = np.empty((n, NQ))
-        done = _advance(self.x, float(V), self.dt, n, self.minv, self.K, self.C, self.tab,
-                        self.par, np.zeros((2 * n + 1, NQ)), np.zeros((2 * n + 1, 4)), half,
-                        half, np.zeros((2 * n + 1, 2)), states, self._parr, self._lp, self.side,
-                        self.bog, float(self.veh.dy), self.Fd, rec_q,
-                        np.empty((n, len(self.Fd))), np.empty((0, 8)), False,
-                        np.zeros(8))
-        rec[:] = rec_q[:, 6]
-        for s, a in zip(self.steppers, states, strict=True):
-            s.state[:] = a
-        self.t += done * self.dt
-        if done < n:
+        out = self.run_forced(V, Forcing.straight(n, self.par[5]))
+        if out.steps < n:
             raise VehicleError(f"nonlinear hunting at {V:g} m/s: the leading wheelset left "
                                "0.1 m (the integration diverged; try a smaller time step)")
-        return rec
+        return out.q[:, 6].copy()
 
     def damper_forces(self) -> np.ndarray:
         """The dampers' forces at the current state [N] (bogie 1's first, then bogie 2's)."""

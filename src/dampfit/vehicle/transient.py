@@ -42,12 +42,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dampfit.models import kernel as KN
 from dampfit.vehicle.contact import G_ACC, VehicleError
 from dampfit.vehicle.assembly import (NQ, IPC, IYC, ipb, ipw, iyb, iyw, suspension_elements,
                                       suspension_layout)
 from dampfit.vehicle.model import Vehicle, YawDamper
-from dampfit.vehicle.nonlinear import DT, VehicleSimulation, _advance
+from dampfit.vehicle.nonlinear import DT, Forcing, VehicleSimulation
 from dampfit.vehicle.contact import RAIL_DISTANCE
 from dampfit.vehicle.model import load_transfer_per_acceleration
 
@@ -278,16 +277,8 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
                            for lj in (veh.lc, -veh.lc)])
     act = np.zeros(8) if active is None else active.params(veh)
     sim.start(0.0)
-    nd = len(sim.steppers)
-    states = (np.ascontiguousarray(np.array([s.state for s in sim.steppers]))
-              if sim.steppers else np.zeros((0, KN.NS)))
-    rec_q = np.zeros((n, NQ))
-    rec_F = np.zeros((n, nd))
-    rec_Y = np.zeros((n, 8))
-    done = _advance(sim.x, float(speed), dt, n, sim.minv, sim.K, sim.C, sim.tab, sim.par,
-                      np.ascontiguousarray(fe), ka, qa, qb, np.ascontiguousarray(off), states,
-                      sim._parr, sim._lp, sim.side, sim.bog, float(veh.dy), sim.Fd, rec_q,
-                      rec_F, rec_Y, True, act)
+    run = sim.run_forced(float(speed), Forcing(fe, ka, qa, qb, off, act, want_y=True))
+    done, rec_q, rec_F, rec_Y = run.steps, run.q, run.damper_force, run.y_wheel
     if done < n:
         raise VehicleError(f"at {speed:g} m/s the leading wheelset left 0.1 m: the "
                            "integration diverged")
