@@ -10,7 +10,8 @@ import pytest
 
 from dampfit import vehicle as V
 from dampfit.vehicle.steady import CurveCase, steady_curving
-from dampfit.vehicle.transient import Piece, Route, run_route, transition_forces
+from dampfit.vehicle.track import Piece, Route
+from dampfit.vehicle.transient import run_route, transition_forces
 
 from tests.helpers import run_cli
 

@@ -12,6 +12,7 @@
 - :mod:`~dampfit.vehicle.nonlinear`: time integration with the nonlinear contact, saturated
   creep, flange contact and the yaw dampers' kernels; the bifurcation diagram and the
   nonlinear critical speed (decreasing-speed method)
+- :mod:`~dampfit.vehicle.track`: the track's geometry (straight, clothoids, arcs, cant)
 - :mod:`~dampfit.vehicle.curving`: the damper's stroke and force through a curve transition
 - :mod:`~dampfit.vehicle.transient`: curve transitions and S-curves by time integration of
   the whole vehicle (peak and steady wheel forces, the dampers through their kernels)
@@ -28,7 +29,8 @@ from dampfit.vehicle.contact import (G_ACC, Contact, VehicleError, hertz_ellipse
                                      kalker_coefficients)
 from dampfit.vehicle.curving import curve_transition
 from dampfit.vehicle.steady import CurveCase, parse_curve, steady_curving
-from dampfit.vehicle.transient import Piece, Route, route_for, run_route, transition_forces
+from dampfit.vehicle.track import Piece, Route
+from dampfit.vehicle.transient import route_for, run_route, transition_forces
 from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, with_profiles,
                                    yaw_damper)
 from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, VehicleSimulation,

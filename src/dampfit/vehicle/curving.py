@@ -2,7 +2,8 @@ r"""The yaw dampers' strokes and forces through a curve transition, from the tra
 
 **Track.**  Straight track, then a clothoid of length L whose curvature rises linearly to
 1 / R, then the full curve; heading theta(s) = int kappa ds and lateral position
-Y(s) = int theta ds in a fixed frame (small angles), in closed form per piece.
+Y(s) = int theta ds in a fixed frame (small angles), in closed form per piece
+(:class:`dampfit.vehicle.track.Route`).
 
 **Kinematics** (the bogie pivots on the track centreline, each bogie frame along the track's
 tangent at its pivot, the carbody the chord between the two pivots, 2 l apart):
@@ -30,6 +31,7 @@ import numpy as np
 
 from dampfit.vehicle.contact import VehicleError
 from dampfit.vehicle.model import Vehicle, YawDamper
+from dampfit.vehicle.track import Piece, Route
 
 
 def track_geometry(s, radius: float, length: float):
@@ -50,13 +52,8 @@ def track_geometry(s, radius: float, length: float):
     tuple of ndarray
         (theta, Y).
     """
-    s = np.asarray(s, dtype=float)
-    R, L = radius, length
-    u = np.clip(s, 0.0, L)
-    w = np.clip(s - L, 0.0, None)
-    theta = u ** 2 / (2 * R * L) + w / R
-    Y = u ** 3 / (6 * R * L) + (L / (2 * R)) * w + w ** 2 / (2 * R)
-    return theta, Y
+    route = Route([Piece(length, 1.0 / radius, 0.0)])
+    return route.heading(s), route.lateral(s)
 
 
 def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: float,

@@ -6,8 +6,8 @@ track, clothoids and arcs with cant.
 **Route.**  Pieces of given length over which the curvature kappa(s) [1/m] (positive to the
 left) and the cant angle phi(s) = h(s) / 1.5 m (positive with the left rail raised) move
 linearly from the piece's start to its end value: a straight is kappa = 0, a clothoid a ramp,
-an arc constant.  The track's heading theta(s) = int kappa and lateral position
-Y(s) = int theta are integrated numerically (trapezoids, 5 cm).  The curve outwards is the
+an arc constant (:class:`~dampfit.vehicle.track.Route`: the heading and lateral position in
+closed form).  The curve outwards is the
 side the centrifugal force points to; the cant raises the outer rail.
 
 **Equations** in the track-following frame (each body's y and psi relative to the local
@@ -38,7 +38,6 @@ e_k kappa, the cant deficiency as m a_q).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -47,104 +46,9 @@ from dampfit.vehicle.assembly import (NQ, IPC, IYC, ipb, ipw, iyb, iyw, suspensi
                                       suspension_layout)
 from dampfit.vehicle.model import Vehicle, YawDamper
 from dampfit.vehicle.nonlinear import DT, Forcing, VehicleSimulation
-from dampfit.vehicle.contact import RAIL_DISTANCE
+from dampfit.vehicle.track import Piece, Route
 from dampfit.vehicle.model import load_transfer_per_acceleration
 
-GRID = 0.05   # m, the route's integration step for heading and position
-
-
-@dataclass(frozen=True)
-class Piece:
-    """A piece of route: its length [m] and the curvature [1/m] (+ left) and cant [m] (+ left
-    rail raised) it ends with (both move linearly from the previous piece's end)."""
-    length: float
-    kappa: float
-    cant: float
-
-
-class Route:
-    """Straight, clothoid and arc pieces from s = 0 (module docstring).
-
-    Parameters
-    ----------
-    pieces : list of Piece
-        In order; the route starts straight and level.
-    lead_in : float
-        Straight track before the first piece [m].
-    """
-
-    def __init__(self, pieces: list[Piece], lead_in: float = 0.0):
-        if not pieces:
-            raise VehicleError("a route needs at least one piece")
-        sb, kb, hb = [-lead_in], [0.0], [0.0]
-        for p in pieces:
-            if not p.length > 0:
-                raise VehicleError(f"route piece of length {p.length!r} m: expected > 0")
-            sb.append(sb[-1] + p.length)
-            kb.append(p.kappa)
-            hb.append(p.cant)
-        self.s_b, self.k_b, self.h_b = np.array(sb), np.array(kb), np.array(hb)
-        self.pieces = list(pieces)
-        self.start, self.end = sb[0], sb[-1]
-        pad = 60.0
-        s = np.arange(self.start - pad, self.end + pad + GRID, GRID)
-        k = self.kappa(s)
-        th = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * GRID)])
-        Y = np.concatenate([[0.0], np.cumsum(0.5 * (th[1:] + th[:-1]) * GRID)])
-        self._s, self._th, self._Y = s, th, Y
-
-    def kappa(self, s):
-        """Curvature [1/m] at s (constant beyond the ends).
-
-        Parameters
-        ----------
-        s : array_like
-            Arc length [m].
-        """
-        return np.interp(s, self.s_b, self.k_b)
-
-    def dkappa(self, s):
-        """d kappa / ds [1/m^2] at s (piecewise constant).
-
-        Parameters
-        ----------
-        s : array_like
-            Arc length [m].
-        """
-        s = np.asarray(s, dtype=float)
-        i = np.clip(np.searchsorted(self.s_b, s, side="right") - 1, 0, len(self.s_b) - 2)
-        out = (self.k_b[i + 1] - self.k_b[i]) / (self.s_b[i + 1] - self.s_b[i])
-        return np.where((s < self.s_b[0]) | (s > self.s_b[-1]), 0.0, out)
-
-    def cant_angle(self, s):
-        """phi [rad] at s.
-
-        Parameters
-        ----------
-        s : array_like
-            Arc length [m].
-        """
-        return np.interp(s, self.s_b, self.h_b) / RAIL_DISTANCE
-
-    def heading(self, s):
-        """theta [rad] at s.
-
-        Parameters
-        ----------
-        s : array_like
-            Arc length [m].
-        """
-        return np.interp(s, self._s, self._th)
-
-    def lateral(self, s):
-        """Y [m] at s, in the frame of the route's start.
-
-        Parameters
-        ----------
-        s : array_like
-            Arc length [m].
-        """
-        return np.interp(s, self._s, self._Y)
 
 
 def route_for(radius: float, cant: float, length: float, speed: float, reverse: bool = False,
