@@ -86,3 +86,14 @@ def test_no_module_of_dampfit_imports_itself_through_others():
 def test_the_check_finds_a_circle():
     assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
     assert circles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_two_modules_share_a_name():
+    """Two modules of one name in different packages (a ``result`` here and a ``result``
+    there) are confused in imports and in the docs: every module's name is unique."""
+    by_name: dict[str, list[str]] = {}
+    for m, path in modules().items():
+        if path.name != "__init__.py":   # a package and the command group named after it
+            by_name.setdefault(m.rsplit(".", 1)[-1], []).append(m)
+    shared = {k: v for k, v in by_name.items() if len(v) > 1}
+    assert not shared, shared

@@ -1,4 +1,4 @@
-"""CAN bus logs (bench/readers/canlog.py, bench/writers/canlog.py): the virtual bench's BLF and
+"""CAN bus logs (bench/readers/canlog.py, bench/writers/canwriter.py): the virtual bench's BLF and
 ASC logs read back with python-can and cantools and ingested back, lost frames and gaps, bad
 logs and DBC files, damaged BLF containers and headers, pauses of a continuous log, real logs
 from python-can's issues, an MF4 of CAN frames."""

@@ -11,7 +11,7 @@ from dampfit.bench.campaign import Campaign
 from dampfit.bench.plan import Plan
 from dampfit.bench.presets import from_lists
 from dampfit.bench.virtual import DAQ, run_control_plan
-from dampfit.fitting.control import fit_by_control, fit_law, group_by_control
+from dampfit.fitting.bycontrol import fit_by_control, fit_law, group_by_control
 from dampfit.fitting.identify import FitError
 from dampfit.models.card import load_card
 from dampfit.models.control import ControlLaw, ParamLaw

@@ -9,7 +9,7 @@ import pytest
 
 from dampfit.bench.condition import ConditionOptions
 from dampfit.bench.ingest import IngestOptions, ingest
-from dampfit.fitting.control import fit_by_control
+from dampfit.fitting.bycontrol import fit_by_control
 
 FILES = ["mr_0.00V_ensaio1.1_pp24.4mm_f0.840Hz.csv", "mr_0.00V_ensaio5.1_pp18.3mm_f0.971Hz.csv",
          "mr_0.87V_ensaio.vali.1_pp23.4mm_f0.840Hz.csv", "mr_0.87V_ensaio4.2.2_pp26.9mm_f0.541Hz.csv",

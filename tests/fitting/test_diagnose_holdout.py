@@ -8,7 +8,7 @@ import pytest
 
 from dampfit.bench.campaign import Campaign, Excitation, Test
 from dampfit.fitting.diagnosis import DiagnosisError, HoldOut, HoldOutSplitter, holdout_splits
-from dampfit.fitting.diagnosis.common import fixed_for, rejection
+from dampfit.fitting.diagnosis.toolkit import fixed_for, rejection
 from dampfit.fitting.diagnosis.search import EffectSearch
 from dampfit.fitting.effects import EFFECTS
 from dampfit.fitting.identify import FitError, identify, prepare

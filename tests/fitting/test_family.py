@@ -9,7 +9,7 @@ from dampfit import models
 from dampfit.bench import presets, virtual
 from dampfit.bench.condition import condition_records
 from dampfit.bench.record import RawRecord
-from dampfit.fitting.control import fit_from_data
+from dampfit.fitting.bycontrol import fit_from_data
 from dampfit.fitting.diagnosis import diagnose
 from dampfit.fitting.diagnosis.family import first_knee
 from dampfit.fitting.identify import identify

@@ -13,7 +13,7 @@ from dampfit import models
 from dampfit.bench.plan import Plan
 from dampfit.bench.presets import from_lists
 from dampfit.bench.virtual import DAQ, run_control_plan
-from dampfit.fitting.control import fit_joint
+from dampfit.fitting.bycontrol import fit_joint
 from dampfit.models.card import load_card
 from dampfit.models.control import ControlLaw, ParamLaw
 from dampfit.models.exporters import export

@@ -14,7 +14,7 @@ import pytest
 from dampfit import models
 from dampfit.models.card import Card, load_card
 from dampfit.models.exporters import EXPORTERS, ExportError, export
-from dampfit.models.exporters.common import fv_curve
+from dampfit.models.exporters.helpers import fv_curve
 
 PARAMS = {"k_s": 8e6, "c1_rebound": 280e3, "v_knee_rebound": 0.035, "c2_rebound": 22e3,
           "c1_compression": 240e3, "v_knee_compression": 0.03, "c2_compression": 18e3}

@@ -9,7 +9,7 @@ from dampfit import models
 from dampfit.bench.campaign import Campaign
 from dampfit.bench.condition import condition_records
 from dampfit.bench.record import RawRecord
-from dampfit.fitting.control import start_values
+from dampfit.fitting.bycontrol import start_values
 from dampfit.fitting.identify import identify
 
 P = {"f_c": 300.0, "c_hb_rebound": 2000.0, "m_hb_rebound": 0.6, "c_hb_compression": 1500.0,

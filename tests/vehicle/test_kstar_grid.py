@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from dampfit.bench import presets, virtual
-from dampfit.vehicle.kstargrid import maxwell_of
+from dampfit.vehicle.gridspeed import maxwell_of
 
 from tests.helpers import run_cli
 

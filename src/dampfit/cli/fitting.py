@@ -106,10 +106,10 @@ def cmd_fit(args) -> int:
 def _fit_joint(args, camp, t0) -> int:
     """``dampfit fit --model spencer_input``: Spencer's model as the paper identifies it, per
     operating point first, then every test at once with alpha, c0 and c1 affine in the input
-    (:func:`dampfit.fitting.control.fit_joint`)."""
+    (:func:`dampfit.fitting.bycontrol.fit_joint`)."""
     import time as _time
 
-    from dampfit.fitting.control import fit_joint
+    from dampfit.fitting.bycontrol import fit_joint
     from dampfit.models.control import QUANTITY_UNIT
 
     if args.conf_interval:
@@ -145,10 +145,10 @@ def _fit_joint(args, camp, t0) -> int:
 
 def _fit_by_control(args, camp, model, t0) -> int:
     """``dampfit fit --by-control``: per operating point, then each parameter against the
-    control input (:mod:`dampfit.fitting.control`)."""
+    control input (:mod:`dampfit.fitting.bycontrol`)."""
     import time as _time
 
-    from dampfit.fitting.control import fit_by_control
+    from dampfit.fitting.bycontrol import fit_by_control
 
     if args.report or args.conf_interval:
         raise UserError("--by-control writes its table, JSON, --plot and --card; --report and "

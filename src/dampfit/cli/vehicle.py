@@ -120,7 +120,7 @@ def cmd_vehicle(args) -> int:
     doc = study.to_dict()
     emit_json(doc, args.json, args.force)
     if args.report:
-        from dampfit.vehicle.report import write_report
+        from dampfit.vehicle.vehiclereport import write_report
 
         p = write_report(doc, study.histories, args.report, force=args.force)
         say(args, f"wrote report {p}")

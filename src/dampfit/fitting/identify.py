@@ -37,7 +37,7 @@ from dampfit.bench.campaign import Campaign
 from dampfit.common.notes import Note
 from dampfit.common.progress import Progress
 from dampfit.fitting.blas import on_one_blas_thread
-from dampfit.fitting.errors import FitError
+from dampfit.fitting.fiterrors import FitError
 from dampfit.fitting.prepare import FitTest, Prepared, as_prepared, prepare
 from dampfit.fitting.result import FitResult, _prob
 from dampfit.fitting.starts import (bilinear_start, fv_samples, model_ratio_name, peak_force_points,

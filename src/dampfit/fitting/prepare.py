@@ -17,7 +17,7 @@ import numpy as np
 
 from dampfit.bench.campaign import Campaign, Test
 from dampfit.bench.condition import resample_for_fit
-from dampfit.fitting.errors import FitError
+from dampfit.fitting.fiterrors import FitError
 
 # points per cycle of a prepared test (a long run or a stroke with corners: see prepare)
 POINTS_PER_CYCLE = 100

@@ -20,7 +20,7 @@
   and Q, Y/Q, Sum Y, wear number, both yaw dampers of each bogie through the card)
 - :mod:`~dampfit.vehicle.ride`: ride comfort on random track (carbody roll added, ERRI B176
   alignment and cross-level, the floor's lateral acceleration, Sperling's Wz)
-- :mod:`~dampfit.vehicle.report`: the HTML report of ``dampfit vehicle --report``
+- :mod:`~dampfit.vehicle.vehiclereport`: the HTML report of ``dampfit vehicle --report``
 
 The names below are the public API (``from dampfit import vehicle as rail``: not ``V``, which is a speed)."""
 from __future__ import annotations

@@ -412,7 +412,7 @@ def validity_notes(card, st) -> list[str]:
 
 def _kstar_grid_rows(inp: CardInput, veh: Vehicle, speeds, st) -> list[dict]:
     """The card linearised on its measured complex-stiffness grid, as JSON rows."""
-    from dampfit.vehicle.kstargrid import grid_speeds
+    from dampfit.vehicle.gridspeed import grid_speeds
 
     grid = (inp.card.kstar_grid if inp.card is not None else None) or []
     if not grid:

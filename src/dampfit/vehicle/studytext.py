@@ -115,7 +115,7 @@ def card_lines(c) -> list[str]:
     -------
     list of str
     """
-    from dampfit.vehicle.kstargrid import GridSpeed
+    from dampfit.vehicle.gridspeed import GridSpeed
 
     vc = "stable" if c.critical_speed_ms is None else f"{c.critical_speed_ms:.1f}"
     fr = "-" if c.hunting_frequency_hz is None else f"{c.hunting_frequency_hz:.2f}"

@@ -28,7 +28,7 @@ import numpy as np
 
 from dampfit.bench.record import IngestError, RawRecord
 from dampfit.bench.readers.columns import Options, with_map
-from dampfit.bench.readers.tables import Table, column, equal_length, records
+from dampfit.bench.readers.binarytables import Table, column, equal_length, records
 
 LABEL_KEYS = ("names", "labels", "channels", "channelnames", "header", "headers", "columns",
               "columnnames", "varnames", "signals")

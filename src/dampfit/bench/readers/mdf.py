@@ -22,7 +22,7 @@ import numpy as np
 from dampfit.models import units as U
 from dampfit.bench.record import IngestError, RawRecord
 from dampfit.bench.readers.columns import Options, with_map
-from dampfit.bench.readers.tables import Table, column, records
+from dampfit.bench.readers.binarytables import Table, column, records
 
 MDF_SUFFIXES = (".mf4", ".mdf", ".mf3")
 BUS_PREFIXES = ("CAN_DataFrame", "CAN_RemoteFrame", "CAN_ErrorFrame", "CANFD_DataFrame")

@@ -19,7 +19,7 @@ import numpy as np
 from dampfit.models import units as U
 from dampfit.bench.record import IngestError, RawRecord
 from dampfit.bench.readers.columns import Column, Options, with_map
-from dampfit.bench.readers.tables import Table, column, equal_length, records
+from dampfit.bench.readers.binarytables import Table, column, equal_length, records
 
 TDMS_SUFFIXES = (".tdms",)
 

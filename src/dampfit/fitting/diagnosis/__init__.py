@@ -23,13 +23,13 @@ from dampfit.fitting.diagnosis.device import (ELASTIC_LOSS_DEG, ELASTIC_MODEL, L
                                               friction_levels)
 from dampfit.fitting.diagnosis.holdout import (HoldOut, HoldOutSplitter, cycle_blocks, folds_of,
                                                holdout_nrmse, holdout_splits)
-from dampfit.fitting.diagnosis.laws import (base_law_questions, degeneracy_findings,
+from dampfit.fitting.diagnosis.lawshape import (base_law_questions, degeneracy_findings,
                                             law_degeneracy, law_force_max, law_shape_evidence)
 from dampfit.fitting.diagnosis.residual import (cycle_energies, describe_residual,
                                                 gas_pressure_of, loop_parting, named_effects,
                                                 static_forces, temperature_trends, test_scales,
                                                 where_unexplained)
-from dampfit.fitting.diagnosis.result import Diagnosis, DiagnosisError, Finding, diagnosis_document
+from dampfit.fitting.diagnosis.document import Diagnosis, DiagnosisError, Finding, diagnosis_document
 from dampfit.fitting.diagnosis.scoring import base_jacobian, delay_guesses, score_effects
 from dampfit.fitting.diagnosis.entry import control_groups, diagnose, diagnose_by_control
 from dampfit.fitting.diagnosis.holdout import rank_starts

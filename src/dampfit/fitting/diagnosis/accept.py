@@ -9,8 +9,8 @@ from __future__ import annotations
 from dampfit import models
 from dampfit.common.notes import Note
 from dampfit.fitting.diagnosis import rules
-from dampfit.fitting.diagnosis.common import best_fit, evidence, fixed_for, rejection
-from dampfit.fitting.diagnosis.result import Finding
+from dampfit.fitting.diagnosis.toolkit import best_fit, evidence, fixed_for, rejection
+from dampfit.fitting.diagnosis.document import Finding
 from dampfit.fitting.diagnosis.rules import JUDGED, MIN_HOLDOUT_GAIN
 from dampfit.fitting.effects import EFFECTS
 from dampfit.fitting.sanity import implausible

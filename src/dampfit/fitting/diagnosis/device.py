@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dampfit.fitting.diagnosis.laws import law_force_max
+from dampfit.fitting.diagnosis.lawshape import law_force_max
 from dampfit.fitting.result import FitResult
 
 # a friction device: its dashpot law carries less than this share of the friction level

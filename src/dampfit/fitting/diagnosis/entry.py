@@ -8,7 +8,7 @@ from dampfit.bench.campaign import Campaign
 from dampfit.common.notes import Note
 from dampfit.fitting.diagnosis.family import controlled
 from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
-from dampfit.fitting.diagnosis.result import Diagnosis, DiagnosisError
+from dampfit.fitting.diagnosis.document import Diagnosis, DiagnosisError
 from dampfit.fitting.diagnosis.rules import ACCURACY
 from dampfit.fitting.diagnosis.search import EffectSearch
 
@@ -28,7 +28,7 @@ def control_groups(camp: Campaign):
     """
     if not controlled(camp):
         return None
-    from dampfit.fitting.control import group_by_control
+    from dampfit.fitting.bycontrol import group_by_control
     try:
         quantity, groups = group_by_control(camp)
     except Exception:  # mixed quantities: diagnosed as one device, said by the fit
@@ -41,7 +41,7 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     model over all operating points is no diagnosis.  The effect search runs on the operating
     point with the most tests (the middle one of equals); the final model is then fitted at
     every operating point and each parameter against the input
-    (:func:`fitting.control.fit_by_control`: a table, a low-order law and a plot).
+    (:func:`fitting.bycontrol.fit_by_control`: a table, a low-order law and a plot).
 
     Parameters
     ----------
@@ -56,7 +56,7 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     Diagnosis
         With ``control`` and ``control_reference`` set.
     """
-    from dampfit.fitting.control import fit_by_control
+    from dampfit.fitting.bycontrol import fit_by_control
 
     quantity, pts = groups
     most = max(len(g) for _, g in pts)

@@ -3,8 +3,8 @@ r"""The device family, chosen before the effects: hydraulic, dry friction or MR.
 A family is a base model, not an effect.  The hydraulic family is the diagnosis's base (the
 Maxwell family); the MR family's models are Bouc-Wen and Spencer's modified Bouc-Wen
 (:mod:`dampfit.models.elements`), each started from the data (a Bingham fit:
-:func:`dampfit.fitting.control.start_values`; Spencer also from a Bouc-Wen fit mapped onto
-it, :func:`dampfit.fitting.control.spencer_from_bouc_wen`); a friction device is what an MR-type model
+:func:`dampfit.fitting.bycontrol.start_values`; Spencer also from a Bouc-Wen fit mapped onto
+it, :func:`dampfit.fitting.bycontrol.spencer_from_bouc_wen`); a friction device is what an MR-type model
 becomes when its viscous branch carries next to nothing (the Dahl model of dry friction with
 pre-sliding is Bouc-Wen with n = 1 and no elastic share).  Every candidate is judged on the
 same held-out folds as the effects, each fold's fit started from that fold's own training
@@ -158,7 +158,7 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
     -------
     FamilyChoice
     """
-    from dampfit.fitting.control import fit_from_data, spencer_from_bouc_wen, start_values
+    from dampfit.fitting.bycontrol import fit_from_data, spencer_from_bouc_wen, start_values
     from dampfit.fitting.identify import SEARCH_FTOL, FitError, identify
 
     knee = first_knee(base_fit)

@@ -21,7 +21,7 @@ import numpy as np
 
 from dampfit import models
 from dampfit.bench.campaign import Campaign, Test
-from dampfit.fitting.diagnosis.result import DiagnosisError
+from dampfit.fitting.diagnosis.document import DiagnosisError
 from dampfit.fitting.identify import SEARCH_FTOL, Fitter, identify
 from dampfit.fitting.prepare import Prepared, prepare
 from dampfit.fitting.starts import model_ratio_name

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dampfit import models
 from dampfit.fitting.diagnosis import rules
-from dampfit.fitting.diagnosis.common import fixed_for, rejection
+from dampfit.fitting.diagnosis.toolkit import fixed_for, rejection
 from dampfit.fitting.diagnosis.rules import MIN_HOLDOUT_GAIN, VALVE_PARAMS
 from dampfit.fitting.diagnosis.scoring import delay_guesses
 from dampfit.fitting.effects import Effect

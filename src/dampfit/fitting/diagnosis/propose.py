@@ -8,7 +8,7 @@ pure rules of :mod:`.rules`.
 from __future__ import annotations
 
 from dampfit.fitting.diagnosis import rules
-from dampfit.fitting.diagnosis.common import best_fit, fixed_for, rejection
+from dampfit.fitting.diagnosis.toolkit import best_fit, fixed_for, rejection
 from dampfit.fitting.diagnosis.device import LAW_SCALING, friction_device
 from dampfit.fitting.diagnosis.residual import describe_residual, named_effects
 from dampfit.fitting.diagnosis.rules import MIN_HOLDOUT_GAIN, REFIT_STARTS, VALVE_PARAMS

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dampfit import models
 from dampfit.fitting.diagnosis import rules
-from dampfit.fitting.diagnosis.common import best_fit, fixed_for, model_of, rejection
+from dampfit.fitting.diagnosis.toolkit import best_fit, fixed_for, model_of, rejection
 
 
 class Pruning:

@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 
 from dampfit.fitting.diagnosis.device import friction_levels
-from dampfit.fitting.diagnosis.laws import (base_law_questions, degeneracy_findings,
+from dampfit.fitting.diagnosis.lawshape import (base_law_questions, degeneracy_findings,
                                             law_degeneracy, law_shape_evidence)
 from dampfit.fitting.effects import EFFECTS
 from dampfit.fitting.result import FitResult

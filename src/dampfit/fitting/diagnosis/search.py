@@ -41,12 +41,12 @@ from dampfit.fitting.diagnosis.device import ELASTIC_MODEL, elastic_summary
 from dampfit.fitting.diagnosis.family import FamilyChoice, choose_family
 from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
 from dampfit.fitting.diagnosis.judge import Judging
-from dampfit.fitting.diagnosis.laws import law_degeneracy
+from dampfit.fitting.diagnosis.lawshape import law_degeneracy
 from dampfit.fitting.diagnosis.propose import Proposing
 from dampfit.fitting.diagnosis.prune import Pruning
 from dampfit.fitting.diagnosis.residual import describe_residual
-from dampfit.fitting.diagnosis.result import Diagnosis, Finding
-from dampfit.fitting.diagnosis.verdict import Verdict
+from dampfit.fitting.diagnosis.document import Diagnosis, Finding
+from dampfit.fitting.diagnosis.conclusion import Verdict
 from dampfit.fitting.diagnosis.rules import (ACCURACY, BEAM_GAIN, MIN_HOLDOUT_GAIN,
                                              STRUCTURED_RHO, second_branch_wins)
 from dampfit.fitting.diagnosis.scoring import delay_guesses, score_effects
@@ -182,7 +182,7 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
             self.base, self.base_fit, self.ho_base = self.family.model, fit, self.family.holdout
             if self.leak_free:
                 # the family's folds again, each from its own training cycles as it was judged
-                from dampfit.fitting.control import start_values
+                from dampfit.fitting.bycontrol import start_values
                 _, _, folds = self.holdout.fold_fits(
                     model, lambda i, train: [start_values(model, train)])
                 self.folds_of[id(fit)] = (fit, folds)

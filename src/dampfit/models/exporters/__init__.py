@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from dampfit.models.exporters.registry import (EXPORTERS, NO_COMMAND_INPUT, ExportError,
                                                Exporter, export, register_exporter)
-from dampfit.models.exporters import jsoncard, dpr, subvar, tables, modelica, fmu  # noqa: F401  (registration)
+from dampfit.models.exporters import jsoncard, dpr, subvar, csvtables, modelica, fmu  # noqa: F401  (registration)
 
 __all__ = ["EXPORTERS", "NO_COMMAND_INPUT", "ExportError", "Exporter", "export",
            "register_exporter"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dampfit.common.output import atomic_write
 from dampfit.models.exporters.registry import Exporter, register_exporter
-from dampfit.models.exporters.common import fv_curve, one_line, summary_lines
+from dampfit.models.exporters.helpers import fv_curve, one_line, summary_lines
 
 
 def text(card) -> str:

@@ -45,7 +45,7 @@ from dampfit.models import layout as K
 from dampfit.common.output import atomic_write, check_writable
 from dampfit.models.laws import FRICTION_G, FRICTION_U
 from dampfit.models.exporters.registry import ExportError, Exporter, register_exporter
-from dampfit.models.exporters.common import c_comment, c_string, control_quantity, one_line
+from dampfit.models.exporters.helpers import c_comment, c_string, control_quantity, one_line
 
 HERE = Path(__file__).resolve().parent
 UNIT_BASE = {  # FMI unit name -> BaseUnit exponents

@@ -34,7 +34,7 @@ import re
 from dampfit.common.output import atomic_write
 from dampfit.models import layout as K
 from dampfit.models.exporters.registry import Exporter, register_exporter
-from dampfit.models.exporters.common import control_quantity, one_line, summary_lines
+from dampfit.models.exporters.helpers import control_quantity, one_line, summary_lines
 
 UNITS = {"N s/m": "N.s/m", "-": "1", "": "1", "1/m^n": ""}  # beta, gamma: 1/m^n, n a parameter
 

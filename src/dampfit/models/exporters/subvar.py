@@ -23,7 +23,7 @@ import numpy as np
 
 from dampfit.common.output import atomic_write
 from dampfit.models.exporters.registry import Exporter, register_exporter
-from dampfit.models.exporters.common import fv_curve, one_line, series_stiffness, summary_lines
+from dampfit.models.exporters.helpers import fv_curve, one_line, series_stiffness, summary_lines
 
 FIRST_LINE = "!file.version=3.5! Removing this line will make the file unreadable"
 

@@ -8,7 +8,7 @@ import json
 
 from dampfit.common.output import atomic_folder
 from dampfit.models.exporters.registry import Exporter, register_exporter
-from dampfit.models.exporters.common import one_line
+from dampfit.models.exporters.helpers import one_line
 
 
 def write(card, path, force=False):

@@ -1,4 +1,4 @@
-"""Campaign folders in realistic CSV dialects (the CAN logs: :mod:`dampfit.bench.writers.canlog`).
+"""Campaign folders in realistic CSV dialects (the CAN logs: :mod:`dampfit.bench.writers.canwriter`).
 
 Campaign folder: one file per test plus ``manifest.json`` with the nominal excitation of every
 test, its evaluated window, the DAQ settings and the truth (model and parameters) when the data

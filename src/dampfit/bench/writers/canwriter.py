@@ -13,7 +13,7 @@ import numpy as np
 from dampfit.datasets import path as _shipped  # package data (importlib.resources)
 from dampfit.common.output import OutputExistsError
 
-from dampfit.bench.writers.campaign import KELVIN, START
+from dampfit.bench.writers.csvcampaign import KELVIN, START
 
 BENCH_DBC = _shipped("bench.dbc")
 

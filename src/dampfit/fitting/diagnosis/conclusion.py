@@ -12,9 +12,9 @@ from dataclasses import replace
 from dampfit.common.notes import Note
 from dampfit.fitting.diagnosis import rules
 from dampfit.fitting.diagnosis.device import device_summary
-from dampfit.fitting.diagnosis.laws import law_degeneracy
+from dampfit.fitting.diagnosis.lawshape import law_degeneracy
 from dampfit.fitting.diagnosis.residual import where_unexplained
-from dampfit.fitting.diagnosis.result import Diagnosis
+from dampfit.fitting.diagnosis.document import Diagnosis
 from dampfit.fitting.diagnosis.rules import MIN_HOLDOUT_GAIN
 
 

@@ -74,7 +74,7 @@ class Diagnosis:
     # the base's held-out NRMSE with its folds started as the extended models' are, from its
     # fit to all cycles: what the findings are judged against (None for an elastic element)
     base_holdout_alike: float | None = None
-    control: object = None       # fitting.control.ControlFit: parameters against the input
+    control: object = None       # fitting.bycontrol.ControlFit: parameters against the input
     control_reference: dict | None = None  # the operating point the search ran on
     family: object = None        # diagnosis.family.FamilyChoice: the device family chosen first
 
