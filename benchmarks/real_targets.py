@@ -74,7 +74,7 @@ def main(what) -> None:
             print(json.dumps(row), flush=True)
     out["met"] = sum(c["met"] for c in out["cases"])
     out["of"] = len(out["cases"])
-    print(json.dumps({k: v for k, v in out.items() if k != "cases"}))
+    print(json.dumps(out))   # the last line: everything, for benchmarks/run_all.py
 
 
 if __name__ == "__main__":

@@ -1,11 +1,16 @@
-"""Run every benchmark (each in its own process, as a user would) and write one JSON and a
-short table.
+"""Run the benchmarks (each in its own process, as a user would), keep their results in one
+JSON and write docs/benchmarks.md, the one page of dated figures (the README and the other
+docs point there instead of quoting measurements that go stale).
 
-    python benchmarks/run_all.py [--quick] [--out benchmarks/results.json]
+    python benchmarks/run_all.py [--quick] [--accuracy] [--only NAME ...]
+                                 [--out benchmarks/results.json] [--markdown docs/benchmarks.md]
 
-``--quick`` uses small ingestion files (200 000 CSV rows, a 0.1 GB CAN log) so the whole run
-takes a few minutes; the default measures the 2 million row CSV and the 1 GB CAN logs (the
-first run writes them into /tmp/dampfit-bench, which takes a few minutes more).
+The speed benchmarks run by default: ``--quick`` uses small ingestion files (200 000 CSV rows,
+a 0.1 GB CAN log) so they take a few minutes; without it the 2 million row CSV and the 1 GB
+CAN logs are measured (the first run writes them into /tmp/dampfit-bench).  ``--accuracy``
+also runs the diagnosis on the shared real files (real_targets.py, about 15 minutes) and on
+the independent simulator's pairs (diagnose_pairs.py).  ``--only`` runs the named ones alone;
+the others keep their last results from the JSON, each with the date it was measured.
 """
 from __future__ import annotations
 
@@ -25,12 +30,16 @@ HERE = Path(__file__).resolve().parent
 def run(script: str, *args: str) -> dict:
     t0 = time.perf_counter()
     p = subprocess.run([sys.executable, str(HERE / script), *args], capture_output=True,
-                       text=True)
+                       text=True, cwd=HERE.parent)
     if p.returncode != 0:
         return {"error": p.stderr.strip().splitlines()[-1:] or ["failed"],
                 "wall_s": time.perf_counter() - t0}
-    doc = json.loads(p.stdout[p.stdout.index("{"):])
+    try:   # one JSON document, or JSON lines of which the last holds everything
+        doc = json.loads(p.stdout[p.stdout.index("{"):])
+    except json.JSONDecodeError:
+        doc = json.loads(p.stdout.strip().splitlines()[-1])
     doc["wall_s"] = time.perf_counter() - t0
+    doc["measured"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     return doc
 
 
@@ -104,26 +113,99 @@ def table(res: dict) -> str:
     return "\n".join(head + rows)
 
 
+SPEED = (("startup", "startup.py"), ("simulate", "simulate.py"), ("fit", "fit.py"),
+         ("diagnose", "diagnose.py"), ("export", "export.py"), ("ingest", "ingest.py"),
+         ("ride", "ride.py"))
+ACCURACY = (("real_targets", "real_targets.py"), ("diagnose_pairs", "diagnose_pairs.py"))
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.2f} %"
+
+
+def accuracy_tables(res: dict) -> list[str]:
+    """The diagnosis on the shared real files and on the independent simulator's pairs, as
+    markdown."""
+    out = []
+    rt = res.get("real_targets", {})
+    if rt.get("cases"):
+        out += ["", f"## The diagnosis on the shared real files (measured {rt['measured']})", "",
+                "`python benchmarks/real_targets.py`: `dampfit diagnose` as a user runs it, "
+                "start-up included, no flags; targets of issue 37 "
+                f"(MR per voltage {_pct(rt['targets']['labcontrol'])}, BRFD "
+                f"{_pct(rt['targets']['brfd'])}, one diagnosis "
+                f"{rt['targets']['diagnosis_s']:g} s, a campaign "
+                f"{rt['targets']['campaign_s']:g} s).", "",
+                "| case | family / model | findings | held-out | met | time [s] |",
+                "|---|---|---|---:|---|---:|"]
+        for c in rt["cases"]:
+            ho = _pct(c["final_holdout"])
+            if c.get("per_input"):
+                ho = ", ".join(f"{g['input']} {_pct(g['holdout_nrmse'])}"
+                               for g in c["per_input"])
+            out.append(f"| {c['case']} | {c.get('family') or '-'} / {c.get('model') or '-'} | "
+                       f"{', '.join(c['findings']) or '-'} | {ho} | "
+                       f"{'yes' if c['met'] else 'no'} | {c['s']:.1f} |")
+        out.append(f"\n{rt['met']} of {rt['of']} cases meet their target.")
+    dp = res.get("diagnose_pairs", {})
+    if dp.get("cases"):
+        out += ["", f"## Pairs of effects from the independent simulator (measured "
+                f"{dp['measured']})", "",
+                "`python benchmarks/diagnose_pairs.py`: each campaign written by "
+                "tests/fitting/independent.py (not dampfit's bench), then diagnosed.", "",
+                "| pair | hidden | found | held-out | time [s] |", "|---|---|---|---:|---:|"]
+        for name, c in dp["cases"].items():
+            out.append(f"| {name} | {', '.join(c['truth'])} | {', '.join(c['found']) or '-'} "
+                       f"| {_pct(c['holdout_nrmse'])} | {c['diagnose_s']:.1f} |")
+    return out
+
+
+def markdown(res: dict) -> str:
+    """docs/benchmarks.md: the speed table and the accuracy tables, each dated."""
+    speed = [res[k].get("measured") for k, _ in SPEED if isinstance(res.get(k), dict)]
+    dates = sorted(d for d in speed if d)
+    when = (f"{dates[0]}" + (f" to {dates[-1]}" if dates[-1] != dates[0] else "")
+            if dates else res.get("created", "?"))
+    lines = ["# Benchmarks", "",
+             "Written by `python benchmarks/run_all.py` (do not edit by hand; run it again).  "
+             f"Machine: {res.get('cpus')} cores, {res.get('machine')}, Python "
+             f"{res.get('python')}.  Figures move by about ±10 % from run to run, more when "
+             "other work runs beside them.", "",
+             f"## Speed (measured {when}{', quick run' if res.get('quick') else ''})", "",
+             table(res)]
+    return "\n".join(lines + accuracy_tables(res)) + "\n"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--accuracy", action="store_true",
+                    help="also the diagnosis on the real files and the simulator's pairs")
+    ap.add_argument("--only", nargs="+", metavar="NAME",
+                    help="run only these: " + ", ".join(k for k, _ in SPEED + ACCURACY))
     ap.add_argument("--out", default=str(HERE / "results.json"))
+    ap.add_argument("--markdown", default=str(HERE.parent / "docs" / "benchmarks.md"))
     args = ap.parse_args()
-    res = {"created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-           "python": platform.python_version(), "cpus": os.cpu_count(),
-           "machine": platform.machine(), "quick": args.quick}
+    out = Path(args.out)
+    res = json.loads(out.read_text()) if out.exists() else {}
+    res.update({"created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                "python": platform.python_version(), "cpus": os.cpu_count(),
+                "machine": platform.machine()})
     ingest_args = (["--csv-rows", "200000", "--can-gb", "0.1", "--traffic-gb", "0"]
                    if args.quick else [])
-    for name, script, a in (("startup", "startup.py", []), ("simulate", "simulate.py", []),
-                            ("fit", "fit.py", []),
-                            ("diagnose", "diagnose.py", []), ("export", "export.py", []),
-                            ("ingest", "ingest.py", ingest_args), ("ride", "ride.py", [])):
+    todo = SPEED + (ACCURACY if args.accuracy else ())
+    if args.only:
+        todo = [(k, s) for k, s in SPEED + ACCURACY if k in args.only]
+    for name, script in todo:
         print(f"running {script} ...", file=sys.stderr, flush=True)
-        res[name] = run(script, *a)
+        res[name] = run(script, *(ingest_args if name == "ingest" else []))
+        if name == "ingest":
+            res["quick"] = args.quick
     res["table"] = table(res)
-    Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
+    out.write_text(json.dumps(res, indent=2) + "\n")
+    Path(args.markdown).write_text(markdown(res))
     print(res["table"])
-    print(f"\n(written {args.out})")
+    print(f"\n(written {args.out} and {args.markdown})")
 
 
 if __name__ == "__main__":

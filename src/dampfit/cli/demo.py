@@ -85,7 +85,7 @@ def _print_summary(doc: dict, truth: dict, out: Path, exported: list, elapsed: f
           f"{100 * doc['base_metrics']['holdout_nrmse']:8.2f} %")
     alike = doc["base_metrics"].get("holdout_nrmse_alike")
     if alike is not None:
-        print(f"{'  its folds started alike':<26} {'':>9} {100 * alike:8.2f} %   (what the "
+        print(f"{'  refitted as every model':<26} {'':>9} {100 * alike:8.2f} %   (what the "
               "findings are judged against)")
     for f in doc["findings"]:
         pars = ", ".join(f"{k} = {v['value']:.3g} {v['unit']}" for k, v in f["params"].items())

@@ -14,6 +14,17 @@ from dampfit.common.output import refuse_existing
 from dampfit.cli.util import UserError, emit_json, say
 
 
+def _with_data_warnings(doc: dict, camp) -> dict:
+    """The result's JSON with the campaign's warnings (the data's) before its own, their
+    kinds beside them in ``warning_kinds`` where the document has that list."""
+    from dampfit.common.notes import kind_of
+
+    doc["warnings"] = list(camp.warnings) + doc["warnings"]
+    if "warning_kinds" in doc:
+        doc["warning_kinds"] = [kind_of(w) for w in camp.warnings] + doc["warning_kinds"]
+    return doc
+
+
 def cmd_demo(args) -> int:
     """``dampfit demo``: the main job end to end on the shipped data.
 
@@ -157,8 +168,7 @@ def _fit_by_control(args, camp, model, t0) -> int:
     cf = fit_by_control(camp, model, order=int(order or 1), law=kind,
                         points_per_cycle=args.points_per_cycle, offsets=args.offsets,
                         progress=not args.quiet)
-    doc = cf.to_dict()
-    doc["warnings"] = list(camp.warnings) + doc["warnings"]
+    doc = _with_data_warnings(cf.to_dict(), camp)
     doc["elapsed_s"] = _time.perf_counter() - t0
     if args.json != "-":
         print(cf.report(doc))
@@ -245,8 +255,7 @@ def cmd_diagnose(args) -> int:
     d = diagnose(camp, base=args.base, max_effects=args.max_effects, folds=args.folds,
                  accuracy=args.accuracy / 100.0, progress=not args.quiet,
                  time_budget=args.time_budget)
-    doc = d.to_dict()
-    doc["warnings"] = list(camp.warnings) + doc["warnings"]
+    doc = _with_data_warnings(d.to_dict(), camp)
     doc["elapsed_s"] = _time.perf_counter() - t0
     if args.json != "-":
         print(d.report(doc))

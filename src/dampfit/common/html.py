@@ -17,7 +17,7 @@ from dampfit.common.output import OutputExistsError, atomic_write
 
 CSS = """body{font-family:system-ui,sans-serif;margin:2em;max-width:1200px;color:#222}
 table{border-collapse:collapse;margin:1em 0;font-size:13px}td,th{border:1px solid #ccc;
-padding:3px 8px;text-align:right}th{background:#f0f0f0}td:first-child{text-align:left}
+padding:3px 8px;text-align:left}th{background:#f0f0f0}td.n{text-align:right}
 .warn{background:#fff4e0;border-left:4px solid #e90;padding:.5em 1em;margin:.3em 0}
 .note{background:#eef4ff;border-left:4px solid #48c;padding:.5em 1em;margin:.3em 0}
 pre{background:#f7f7f7;padding:1em;overflow-x:auto;font-size:12px}
@@ -58,8 +58,15 @@ def table(rows, head, raw: bool = False) -> str:
         ``<table>…</table>``.
     """
     cell = (lambda c: str(c)) if raw else esc
+
+    def td(c) -> str:
+        # words read from the left, numbers line up on the right
+        t = str(c).lstrip()
+        words = bool(t) and not (t[0].isdigit() or t[0] in "+-.")
+        return f"<td>{cell(c)}</td>" if words or not t else f"<td class='n'>{cell(c)}</td>"
+
     h = "".join(f"<th>{esc(c)}</th>" for c in head)
-    body = "".join("<tr>" + "".join(f"<td>{cell(c)}</td>" for c in r) + "</tr>" for r in rows)
+    body = "".join("<tr>" + "".join(td(c) for c in r) + "</tr>" for r in rows)
     return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>"
 
 

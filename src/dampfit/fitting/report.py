@@ -364,12 +364,25 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
         tf = temperature_figure(d.base_fit, doc["temperature"])
         if tf is not None:
             figs["temperature.png"] = _png(tf)
-    secs = [("Base model", f"<p>{H.esc(doc['base_model'])}: NRMSE "
+    from dampfit.fitting.diagnosis.document import verdict_lines, worst_test
+
+    verdict = "<ul>" + "".join(f"<li>{H.esc(v)}</li>" for v in verdict_lines(doc)) + "</ul>"
+    w = worst_test(doc)
+    if w is not None:
+        names = [t.name for t in d.final_fit.tests]
+        key = (f"final_loops_{names.index(w['name']) + 1:02d}_{_safe(w['name'])}.png"
+               if w["name"] in names else None)
+        if key in figs:
+            verdict += H.figure(key, figs[key], f"the test met worst, {w['name']}: measured "
+                                "against the final model's force")
+    secs = [("Verdict", verdict),
+            ("Base model", f"<p>{H.esc(doc['base_model'])}: NRMSE "
                            f"{100 * doc['base_metrics']['nrmse']:.2f} %, held-out "
                            f"{100 * doc['base_metrics']['holdout_nrmse']:.2f} %"
                            + ("" if doc["base_metrics"].get("holdout_nrmse_alike") is None else
                               f" ({100 * doc['base_metrics']['holdout_nrmse_alike']:.2f} % "
-                              "with its folds started as the extended models' are)")
+                              "refitted on each fold the way every candidate is: the figure "
+                              "the findings are judged against)")
                            + "</p>"),
             ("What is wrong", "<ul>" + "".join(f"<li>{H.esc(w['text'])}</li>"
                                                 for w in doc["wrong"]) + "</ul>"),
@@ -407,7 +420,16 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
                      f"{ref['operating_points']} operating points:</p><pre>"
                      + H.esc(d.control.report()) + "</pre>"))
     if doc.get("warnings"):
-        secs.insert(1, ("Warnings", H.notes(doc["warnings"])))
+        by: dict[str, list[str]] = {}
+        kinds = list(doc.get("warning_kinds") or [])
+        kinds += [""] * (len(doc["warnings"]) - len(kinds))
+        for w_, k in zip(doc["warnings"], kinds):
+            by.setdefault(k.split(".", 1)[0], []).append(w_)
+        heads = {"fit": ("Warnings on the base model's fit (not on the final card)"
+                         if d.control is None else "Warnings on the fits"),
+                 "ingest": "Warnings on the data", "diagnosis": "Warnings on the diagnosis"}
+        for i, (k, ws) in enumerate(by.items()):
+            secs.insert(2 + i, (heads.get(k, "Warnings"), H.notes(ws)))
     p = H.write_report(Path(folder), "dampfit diagnosis", secs, figs, force=force)
     return p
 

@@ -94,9 +94,10 @@ class Diagnosis:
         doc = doc or self.to_dict()
         b = doc["base_metrics"]
         alike = b.get("holdout_nrmse_alike")
-        L = [f"base model {doc['base_model']}: NRMSE {100 * b['nrmse']:.2f} % "
+        L = ["verdict:"] + [f"  {v}" for v in verdict_lines(doc)] + ["", "details:"]
+        L += [f"base model {doc['base_model']}: NRMSE {100 * b['nrmse']:.2f} % "
              f"(held-out {100 * b['holdout_nrmse']:.2f} %" + (
-                 f"; {100 * alike:.2f} % with its folds started as the extended models' are, "
+                 f"; {100 * alike:.2f} % refitted on each fold the way every candidate is, "
                  "the figure the findings are judged against)" if alike is not None else ")")]
         if doc["wrong"]:
             L.append("what is wrong:")
@@ -133,9 +134,99 @@ class Diagnosis:
             L.append(f"control input: the search ran at {ref['input']:.4g} {ref['unit']} "
                      f"({ref['tests']} tests); the final model fitted at every operating point:")
             L += ["  " + ln for ln in self.control.report().splitlines()]
-        L += [f"warning: {w}" for w in doc["warnings"]]
+        kinds = list(doc.get("warning_kinds") or [])
+        kinds += [""] * (len(doc["warnings"]) - len(kinds))
+        L += [f"warning ({_warning_subject(k, self.control is not None)}): {w}"
+              for w, k in zip(doc["warnings"], kinds)]
         return "\n".join(L)
 
+
+
+_FAMILY_WORDS = {"hydraulic": "a hydraulic damper", "friction": "a dry-friction device",
+                 "mr": "an MR (magnetorheological) device",
+                 "elastic": "not a damper: an elastic element"}
+
+
+def _warning_subject(kind: str, control: bool = False) -> str:
+    """What a warning is about, from its kind: the base model's fit (the fits, with a control
+    input: one per operating point), the data, the diagnosis."""
+    head = (kind or "").split(".", 1)[0]
+    return {"fit": "the fits" if control else "the base model's fit", "ingest": "the data",
+            "diagnosis": "the diagnosis"}.get(head, head or "note")
+
+
+def worst_test(doc: dict) -> dict | None:
+    """The test the final model meets worst (largest NRMSE), from the diagnosis JSON.
+
+    Parameters
+    ----------
+    doc : dict
+        The diagnosis JSON.
+
+    Returns
+    -------
+    dict or None
+        Its row of ``final_metrics.per_test``.
+    """
+    rows = doc["final_metrics"].get("per_test") or []
+    return max(rows, key=lambda r: r["nrmse"]) if rows else None
+
+
+def verdict_lines(doc: dict) -> list[str]:
+    """The verdict a test engineer reads first: which device, the final model and how well it
+    predicts cycles it was not fitted to, each finding in one sentence with its size, what is
+    left unexplained and the test met worst.
+
+    Parameters
+    ----------
+    doc : dict
+        The diagnosis JSON (:func:`diagnosis_document`).
+
+    Returns
+    -------
+    list of str
+        One sentence per line.
+    """
+    from dampfit.fitting.effects import EFFECTS
+
+    dev = doc.get("device") or {}
+    what = dev.get("summary") or _FAMILY_WORDS.get(dev.get("family"), "a damper")
+    b, fm = doc["base_metrics"], doc["final_metrics"]
+    out = [f"The device is {what}.  Final model {doc['final_model']}: it predicts the "
+           f"held-out cycles within {100 * fm['holdout_nrmse']:.2f} % NRMSE "
+           f"({100 * fm['nrmse']:.2f} % on the cycles it was fitted to); the base model "
+           f"{doc['base_model']} did {100 * b['holdout_nrmse']:.2f} %."]
+    for f in doc["findings"]:
+        eff = EFFECTS.get(f["effect"])
+        name = eff.physics if eff is not None else f["effect"].replace("_", " ")
+        size = ", ".join(f"{k} = {v['value']:.4g} {v['unit']}" for k, v in f["params"].items())
+        g = f["gain"]
+        out.append(f"Found: {name} ({size}); it brings the held-out error from "
+                   f"{100 * g['holdout_nrmse_before']:.2f} to "
+                   f"{100 * g['holdout_nrmse_after']:.2f} %"
+                   + (f", though {', '.join(f['alternatives'])} would explain it as well"
+                      if f["alternatives"] else "") + ".")
+    if not doc["findings"]:
+        out.append("Nothing of the effect catalogue predicts the held-out cycles enough "
+                   "better: the base model stands.")
+    groups = (doc.get("control") or {}).get("groups") or []
+    if groups:
+        ref = doc.get("control_reference") or {}
+        out.append(f"The effects were searched at {ref.get('input', float('nan')):.4g} "
+                   f"{ref.get('unit', '')}; the final model fitted at each operating point "
+                   "predicts its held-out cycles within: " + ", ".join(
+                       f"{g['input']:.4g} {g['unit']} "
+                       + ("-" if g.get("holdout_nrmse") is None else
+                          f"{100 * g['holdout_nrmse']:.2f} %")
+                       + ("" if g.get("yield_force_n") is None else
+                          f" (yield {g['yield_force_n']:.4g} N)") for g in groups) + ".")
+    if doc["unexplained"]:
+        out.append(f"Not explained: {doc['unexplained']}.")
+    w = worst_test(doc)
+    if w is not None:
+        out.append(f"Met worst: test {w['name']} ({w['amplitude_mm']:.3g} mm, "
+                   f"{w['frequency_hz']:.3g} Hz), NRMSE {100 * w['nrmse']:.2f} %.")
+    return out
 
 
 def diagnosis_document(d: Diagnosis) -> dict:

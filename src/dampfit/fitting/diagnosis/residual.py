@@ -326,7 +326,8 @@ def describe_residual(fit: FitResult) -> list[dict]:
                          f"model's ({g:+.0f} N, {100 * abs(g) / peak:.0f} % of the peak force, "
                          f"in {n}; {len(zs)} test(s)): F-v hysteresis, which "
                          + ", ".join(HYSTERESIS_EFFECTS) + " produce; a valve lag is tried "
-                         "whatever its score (its probes are far from linear in tau_lag), "
+                         "whatever its score (its score, taken from a small time constant, says "
+                         "little of a large one), "
                          "the others as their scores rank them"),
                 "tests": [z[0] for z in zs], "magnitude_n": abs(g), "where": f"F-v, {side}",
                 "hysteresis": {"side": side, "gap_n": g, "tests": [z[0] for z in zs]}})
