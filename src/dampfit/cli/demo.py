@@ -178,7 +178,7 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
                                               for t in plan.tests]))
     step(f"ingested {len(camp)} tests from the log (DBC {writers.BENCH_DBC.name}, force latency "
          "2 ms removed)")
-    d = diagnose(camp, "maxwell", progress=False)
+    d = diagnose(camp, base="maxwell", progress=False)
     doc = d.to_dict()
     doc["warnings"] = list(camp.warnings) + doc["warnings"]
     step(f"diagnosed: base maxwell NRMSE {100 * doc['base_metrics']['nrmse']:.2f} %, "

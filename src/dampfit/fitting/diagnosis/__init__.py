@@ -32,6 +32,7 @@ from dampfit.fitting.diagnosis.residual import (cycle_energies, describe_residua
 from dampfit.fitting.diagnosis.document import Diagnosis, DiagnosisError, Finding, diagnosis_document
 from dampfit.fitting.diagnosis.scoring import base_jacobian, delay_guesses, score_effects
 from dampfit.fitting.diagnosis.entry import control_groups, diagnose, diagnose_by_control
+from dampfit.fitting.diagnosis.options import DiagnoseOptions
 from dampfit.fitting.diagnosis.holdout import rank_starts
 from dampfit.fitting.diagnosis.rules import ACCURACY, MIN_HOLDOUT_GAIN, THRESHOLDS
 from dampfit.fitting.diagnosis.search import EffectSearch
@@ -43,6 +44,7 @@ __all__ = [
                                               "LAW_SCALING",
                                               "MIN_HOLDOUT_GAIN",
                                               "THRESHOLDS",
+                                              "DiagnoseOptions",
                                               "Diagnosis",
                                               "DiagnosisError",
                                               "EffectSearch",

@@ -7,9 +7,9 @@ from __future__ import annotations
 from dampfit.bench.campaign import Campaign
 from dampfit.common.notes import Note
 from dampfit.fitting.diagnosis.family import controlled
-from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
+from dampfit.fitting.diagnosis.holdout import HoldOut
+from dampfit.fitting.diagnosis.options import DiagnoseOptions
 from dampfit.fitting.diagnosis.document import Diagnosis, DiagnosisError
-from dampfit.fitting.diagnosis.rules import ACCURACY
 from dampfit.fitting.diagnosis.search import EffectSearch
 
 
@@ -36,7 +36,8 @@ def control_groups(camp: Campaign):
     return (quantity, groups) if len(groups) >= 2 else None
 
 
-def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
+def diagnose_by_control(camp: Campaign, groups, options: DiagnoseOptions | None = None, /,
+                        **overrides) -> Diagnosis:
     """A device driven by a current or a voltage: its parameters depend on the input, so one
     model over all operating points is no diagnosis.  The effect search runs on the operating
     point with the most tests (the middle one of equals); the final model is then fitted at
@@ -48,8 +49,10 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     camp : Campaign
     groups : (str, list)
         From :func:`control_groups`.
-    **kw
-        The arguments of :func:`diagnose`.
+    options : DiagnoseOptions, optional
+        As for :func:`diagnose`.
+    **overrides
+        Fields of :class:`DiagnoseOptions` to change.
 
     Returns
     -------
@@ -62,7 +65,8 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     most = max(len(g) for _, g in pts)
     cands = [(u, g) for u, g in pts if len(g) == most]
     u_ref, ref = cands[len(cands) // 2]
-    d = diagnose(Campaign(list(ref)), by_control=False, **kw)
+    opts = DiagnoseOptions.of(options, **overrides)
+    d = diagnose(Campaign(list(ref)), opts, by_control=False)
     m = d.final_fit.model
     fixed = {k: v for k, v in (d.final_fit.fixed or {}).items() if k in m.params}
     cf = fit_by_control(camp, model=m, order=min(2, len(pts) - 1), fixed=fixed or None,
@@ -71,7 +75,7 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     for g in cf.groups:
         tests = [t for t in camp.tests if t.name in set(g.tests)]
         try:
-            g.holdout_nrmse = HoldOut(Campaign(tests), kw.get("folds", FOLDS)).nrmse(
+            g.holdout_nrmse = HoldOut(Campaign(tests), opts.folds).nrmse(
                 m, dict(g.result.values), fixed or None)[0]
         except DiagnosisError:
             g.holdout_nrmse = None   # too few cycles to hold any out
@@ -87,51 +91,33 @@ def diagnose_by_control(camp: Campaign, groups, **kw) -> Diagnosis:
     return d
 
 
-def diagnose(camp: Campaign, base: str = "maxwell", max_effects: int = 3, folds: int = FOLDS,
-             accuracy: float = ACCURACY, refit_top: int = 3, progress: bool = True,
-             time_budget: float | None = None, by_control: bool = True,
-             leak_free: bool = True) -> Diagnosis:
-    """Diagnose ``camp`` against the ``base`` model (see the module docstring).
+def diagnose(camp: Campaign, options: DiagnoseOptions | None = None, /,
+             **overrides) -> Diagnosis:
+    """Diagnose ``camp`` against the base model (see the module docstring).
 
     Parameters
     ----------
     camp : Campaign
         The conditioned campaign.
-    base : str
-        The base model (default ``maxwell``).
-    max_effects : int
-        Effects accepted at most.
-    folds : int
-        Held-out folds.
-    accuracy : float
-        Force accuracy of the bench (NRMSE, dimensionless): once the held-out NRMSE is below
-        it no further effect is added.
-    refit_top : int
-        Best-scoring effects refitted per step.
-    progress : bool
-        Report progress on the terminal.
-    time_budget : float, optional
-        Seconds: stop cleanly once they are spent, saying which candidates were not tried
-        (the findings so far stand; the final model is the last accepted one).
-    by_control : bool
-        A campaign at two or more levels of a control input goes to
-        :func:`diagnose_by_control`.
-    leak_free : bool
-        Every held-out fold fitted from its own training cycles, each model's from its
-        parent's fold fit (see :class:`EffectSearch`); False: an extended model's folds
-        started from its fit to all cycles, the base measured alike.
+    options : DiagnoseOptions, optional
+        How to search (the base model, the effects at most, the folds, the bench's accuracy,
+        a time budget...); default :class:`DiagnoseOptions`'s.
+    **overrides
+        Fields of :class:`DiagnoseOptions` to change (``base="maxwell"``, ``progress=False``).
 
     Returns
     -------
     Diagnosis
+
+    Examples
+    --------
+    >>> from dampfit.fitting.diagnosis import DiagnoseOptions
+    >>> DiagnoseOptions.of(base="dashpot", time_budget=30.0).max_effects
+    3
     """
-    if by_control:
+    opts = DiagnoseOptions.of(options, **overrides)
+    if opts.by_control:
         groups = control_groups(camp)
         if groups:
-            return diagnose_by_control(camp, groups, base=base, max_effects=max_effects,
-                                       folds=folds, accuracy=accuracy, refit_top=refit_top,
-                                       progress=progress, time_budget=time_budget,
-                                       leak_free=leak_free)
-    return EffectSearch(camp, base=base, max_effects=max_effects, folds=folds,
-                        accuracy=accuracy, refit_top=refit_top, progress=progress,
-                        time_budget=time_budget, leak_free=leak_free).run()
+            return diagnose_by_control(camp, groups, opts)
+    return EffectSearch(camp, opts).run()

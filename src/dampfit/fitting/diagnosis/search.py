@@ -39,7 +39,8 @@ from dampfit.fitting.diagnosis import rules
 from dampfit.fitting.diagnosis.accept import Accepting
 from dampfit.fitting.diagnosis.device import ELASTIC_MODEL, elastic_summary
 from dampfit.fitting.diagnosis.family import FamilyChoice, choose_family
-from dampfit.fitting.diagnosis.holdout import FOLDS, HoldOut
+from dampfit.fitting.diagnosis.holdout import HoldOut
+from dampfit.fitting.diagnosis.options import DiagnoseOptions
 from dampfit.fitting.diagnosis.judge import Judging
 from dampfit.fitting.diagnosis.lawshape import law_degeneracy
 from dampfit.fitting.diagnosis.propose import Proposing
@@ -65,29 +66,10 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
     ----------
     camp : Campaign
         The conditioned campaign.
-    base : str
-        The base model.
-    max_effects : int
-        Effects accepted at most.
-    folds : int
-        Held-out folds (see :class:`~dampfit.fitting.diagnosis.holdout.HoldOutSplitter`).
-    accuracy : float
-        Force accuracy of the bench (NRMSE, dimensionless): no effect is added below it.
-    refit_top : int
-        Best-scoring effects refitted per step.
-    progress : bool
-        Report progress on the terminal.
-    time_budget : float, optional
-        Seconds after which the search stops cleanly, saying what it did not try.
-    beam : bool
-        Carry a second partial model from the first step whose runner-up also passes, and
-        keep the better of the two held out.  Off by default: in every case measured both
-        branches ended in the same model, and the second doubled the search's time (the
-        ``law_shape`` case 23 -> 70 s, a triple 10 -> 17 s).
-    leak_free : bool
-        Start every held-out fold's fit from that fold's fit of the parent model plus the
-        effect's own starts (nothing from the held-out cycles); False: from the candidate's
-        fit to all cycles (the judge before issue 37, point 5).
+    options : DiagnoseOptions, optional
+        How to search (:class:`~dampfit.fitting.diagnosis.options.DiagnoseOptions`).
+    **overrides
+        Its fields to change (``progress=False``, ``beam=True``).
 
     Notes
     -----
@@ -96,18 +78,17 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
     step.
     """
 
-    def __init__(self, camp: Campaign, base: str = "maxwell", max_effects: int = 3,
-                 folds: int = FOLDS, accuracy: float = ACCURACY, refit_top: int = 3,
-                 progress: bool = True, time_budget: float | None = None, beam: bool = False,
-                 leak_free: bool = True):
+    def __init__(self, camp: Campaign, options: DiagnoseOptions | None = None, /,
+                 **overrides):
+        opts = self.options = DiagnoseOptions.of(options, **overrides)
         self.camp = camp
-        self.base = base
-        self.max_effects = max_effects
-        self.folds = folds
-        self.accuracy = accuracy
-        self.refit_top = refit_top
-        self.progress = progress
-        self.time_budget = time_budget
+        self.base = opts.base
+        self.max_effects = opts.max_effects
+        self.folds = opts.folds
+        self.accuracy = opts.accuracy
+        self.refit_top = opts.refit_top
+        self.progress = opts.progress
+        self.time_budget = opts.time_budget
         self.t0 = time.perf_counter()
         self.prog = None
         self.tests: Prepared | None = None
@@ -134,13 +115,13 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
         self.refitted: set[str] = set()  # the effects this step refitted
         # the beam: a second partial model, started at the first step whose runner-up also
         # passes (the state before that step, the runner-up's name, its held-out NRMSE)
-        self.beam = beam
+        self.beam = opts.beam
         self.branch: tuple | None = None
         self.snap: EffectSearch | None = None
         self.force: str | None = None  # the effect put first at the next step (a branch)
         # the leak-free judge: the current model's fit in each held-out fold, and the folds'
         # fits of every model judged (by id of its fit to all cycles)
-        self.leak_free = leak_free
+        self.leak_free = opts.leak_free
         self.fold_fits: list | None = None
         self.base_fold_fits: list | None = None
         self.folds_of: dict[int, tuple] = {}
