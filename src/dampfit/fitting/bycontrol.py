@@ -31,6 +31,7 @@ from dampfit.common.notes import Note, kind_of
 from dampfit.bench.campaign import Campaign, Test
 from dampfit.models.control import QUANTITY_UNIT, ControlLaw, ParamLaw
 
+from dampfit.fitting.fitoptions import FitOptions
 from dampfit.fitting.identify import FitError, FitResult, identify
 
 REL_TOL = 0.02
@@ -464,11 +465,9 @@ class ControlFit:
         return Card.from_values(self.model, values, stderr, meas, prov, control=self.law)
 
 
-def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str = "polynomial",
-                   points_per_cycle: int = 100, offsets: str = "per_test",
-                   progress: bool = False, threads: int | None = None,
-                   fixed: dict[str, float] | None = None,
-                   start: dict[str, float] | None = None) -> ControlFit:
+def fit_by_control(campaign: Campaign, /, model="bingham", order: int = 1,
+                   law: str = "polynomial", options: FitOptions | None = None,
+                   **overrides) -> ControlFit:
     """Group by operating point, fit ``model`` per group, fit each varied parameter against
     the input (``law`` "polynomial" of ``order`` <= 2, or "table").
 
@@ -482,21 +481,19 @@ def fit_by_control(campaign: Campaign, model="bingham", order: int = 1, law: str
         Polynomial order of each parameter's law against the input, 0 to 2.
     law : str
         "polynomial" or "table".
-    points_per_cycle : int
-        Samples per cycle each test is resampled to for the fit.
-    offsets : str
-        Load-cell offset mode: "per_test", "shared" or "none".
-    progress : bool
-        Show fit progress.
-    threads : int, optional
-        Threads simulating the tests in parallel (default
-        :func:`dampfit.fitting.identify.default_threads`).
-    fixed : dict, optional
-        Parameters held at given values (SI), not fitted.
-    start : dict, optional
-        A further start for every group (SI; e.g. the model's fit at another operating
-        point): each group keeps the better of it and the starts read off its own data.
+    options : FitOptions, optional
+        How each operating point is fitted (:class:`~dampfit.fitting.fitoptions.FitOptions`;
+        here its ``progress`` is off unless given, its ``start`` a further start for every
+        group, e.g. the model's fit at another operating point: each group keeps the better of
+        it and the starts read off its own data).
+    **overrides
+        Its fields to change.
     """
+    o = FitOptions.of(options, **({"progress": False, **overrides} if options is None
+                                  else overrides))
+    points_per_cycle, offsets, progress, threads = (o.points_per_cycle, o.offsets,
+                                                    o.progress, o.threads)
+    fixed, start = o.fixed, o.start
     if law not in ("polynomial", "table"):
         raise FitError(f"law {law!r}: expected polynomial or table")
     if law == "polynomial" and not 0 <= order <= 2:

@@ -36,6 +36,7 @@ from dampfit import models
 from dampfit.bench.campaign import Campaign
 from dampfit.common.notes import Note
 from dampfit.common.progress import Progress
+from dampfit.fitting.fitoptions import FTOL, SEARCH_FTOL, FitOptions
 from dampfit.fitting.blas import on_one_blas_thread
 from dampfit.fitting.fiterrors import FitError
 from dampfit.fitting.prepare import FitTest, Prepared, as_prepared, prepare
@@ -50,7 +51,10 @@ from dampfit.models.simulation import (Series, compiled, internal_step, internal
 
 # re-exported: the fit's data preparation, result and starting values live in their own modules
 __all__ = [
+    "FTOL",
+    "SEARCH_FTOL",
     "FitError",
+    "FitOptions",
     "FitResult",
     "FitTest",
     "Fitter",
@@ -84,8 +88,7 @@ H_FLOOR = 5e-6
 # the gains it decides by): on the FSAE heat-gun records half the evaluations went to fits
 # creeping along flat valleys by 1e-5 of the cost per iteration, the findings the same to five
 # digits without them
-FTOL = 1e-8
-SEARCH_FTOL = 1e-6
+# (FTOL and SEARCH_FTOL live in dampfit.fitting.fitoptions, with the options they default)
 # a second start's fit replaces the first when its cost is lower by this share (0.5 % of the
 # NRMSE): a valley clearly better, not one of the noise
 KNEE_RESTART_GAIN = 0.01
@@ -670,11 +673,8 @@ def lower_knees(model: models.DamperModel, start: dict[str, float],
 
 
 @on_one_blas_thread
-def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: int = 100,
-             offsets: str = "per_test", start: dict[str, float] | None = None,
-             fixed: dict[str, float] | None = None, progress: bool = True,
-             threads: int | None = None, ftol: float = FTOL,
-             knee_restart: bool = False) -> FitResult:
+def identify(campaign: Campaign | Prepared, /, model="maxwell",
+             options: FitOptions | None = None, **overrides) -> FitResult:
     """Fit ``model`` to every test of ``campaign`` (see module docstring).
 
     Models with a valve (FSD or position by-pass) are fitted in stages: (a) the model without
@@ -690,24 +690,12 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
         caller that fits the same tests many times prepares them once).
     model : str or DamperModel
         The damper model.
-    points_per_cycle : int
-        Samples per cycle the tests are decimated to.
-    offsets : {"per_test", "shared", "none"}
-        Load-cell offsets [N]: profiled per test, one shared, or none.
-    start, fixed : dict, optional
-        Starting values, and values held fixed, by parameter name (SI units).
-    progress : bool
-        Report progress on the terminal.
-    threads : int, optional
-        Worker threads simulating the tests (default :func:`default_threads`).
-    ftol : float
-        A local fit ends when an iteration lowers the cost by less than this share of it
-        (:data:`FTOL`, scipy's default; the diagnosis's search fits :data:`SEARCH_FTOL`).
-    knee_restart : bool
-        Without ``start``, and for a model with a knee and no valve: fit again from the
-        data's starting values with every knee three times lower, and keep that fit when its
-        cost is lower by :data:`KNEE_RESTART_GAIN` (the diagnosis's base fits and cold folds;
-        a second local fit, often a longer one).
+    options : FitOptions, optional
+        How to fit (:class:`~dampfit.fitting.fitoptions.FitOptions`: samples per cycle,
+        load-cell offsets, starting and fixed values, progress, threads, tolerance, the knee
+        restart).
+    **overrides
+        Its fields to change (``progress=False``, ``fixed={"k_s": 2e7}``).
 
     Returns
     -------
@@ -729,6 +717,9 @@ def identify(campaign: Campaign | Prepared, model="maxwell", points_per_cycle: i
     >>> round(res.values["c"] / 1e3), round(res.values["k_s"] / 1e6, 1)
     (200, 20.0)
     """
+    o = FitOptions.of(options, **overrides)
+    points_per_cycle, offsets, start, fixed = o.points_per_cycle, o.offsets, o.start, o.fixed
+    progress, threads, ftol, knee_restart = o.progress, o.threads, o.ftol, o.knee_restart
     m = models.get_model(model)
     tests = as_prepared(campaign, points_per_cycle)
     base = {**m.defaults(), **starting_values(m, tests), **(start or {})}

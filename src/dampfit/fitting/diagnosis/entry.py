@@ -36,7 +36,7 @@ def control_groups(camp: Campaign):
     return (quantity, groups) if len(groups) >= 2 else None
 
 
-def diagnose_by_control(camp: Campaign, groups, options: DiagnoseOptions | None = None, /,
+def diagnose_by_control(camp: Campaign, groups, /, options: DiagnoseOptions | None = None,
                         **overrides) -> Diagnosis:
     """A device driven by a current or a voltage: its parameters depend on the input, so one
     model over all operating points is no diagnosis.  The effect search runs on the operating
@@ -91,7 +91,7 @@ def diagnose_by_control(camp: Campaign, groups, options: DiagnoseOptions | None 
     return d
 
 
-def diagnose(camp: Campaign, options: DiagnoseOptions | None = None, /,
+def diagnose(camp: Campaign, /, options: DiagnoseOptions | None = None,
              **overrides) -> Diagnosis:
     """Diagnose ``camp`` against the base model (see the module docstring).
 

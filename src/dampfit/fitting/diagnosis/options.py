@@ -3,8 +3,9 @@ and :class:`~dampfit.fitting.diagnosis.search.EffectSearch`, one object (given w
 keywords naming its fields)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 
+from dampfit.common.overrides import overridden
 from dampfit.fitting.diagnosis.holdout import FOLDS
 from dampfit.fitting.diagnosis.rules import ACCURACY
 
@@ -76,8 +77,4 @@ class DiagnoseOptions:
         TypeError
             A keyword that is no field.
         """
-        names = {f.name for f in fields(cls)}
-        bad = sorted(set(overrides) - names)
-        if bad:
-            raise TypeError(f"unexpected option {bad[0]!r}; the options are {sorted(names)}")
-        return replace(options or cls(), **overrides)
+        return overridden(cls, options, overrides)

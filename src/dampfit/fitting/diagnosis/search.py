@@ -78,7 +78,7 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
     step.
     """
 
-    def __init__(self, camp: Campaign, options: DiagnoseOptions | None = None, /,
+    def __init__(self, camp: Campaign, /, options: DiagnoseOptions | None = None,
                  **overrides):
         opts = self.options = DiagnoseOptions.of(options, **overrides)
         self.camp = camp
