@@ -95,14 +95,15 @@ def test_the_card_lag_in_the_time_integration():
     """The card's tau_act lags the actuators' moment in the time integration: the arc settles
     on the same quasi-static equilibrium, a lag of 0.1 ms is the number form's instant
     switch, and a lag of 0.5 s (turned on in the clothoid) leaves more Y behind it."""
+    from dampfit.vehicle.track import CurveCase
     from dampfit.vehicle.transient import transition_forces
 
     coach = load_vehicle("coach-003")
     run = dict(radius=300.0, cant=0.15, transition=40.0, speed=25.0)
 
     def tr(active):
-        return transition_forces(coach, None, run["radius"], run["cant"], run["transition"],
-                                 run["speed"], active=active)
+        return transition_forces(coach, None, CurveCase(run["radius"], run["cant"], run["speed"],
+                                                         run["transition"]), active=active)
 
     num = tr(ActiveYaw(10e3))
     fast = tr(ActiveYaw(10e3, tau=1e-4))

@@ -31,7 +31,7 @@ def test_the_arc_settles_on_the_quasi_static_equilibrium(coach, card):
     wheel's Y, the leading wheelset's Sum Y and the dampers' force are those of
     steady_curving (root finder, e_k kappa, m a_q) within 0.5 %."""
     damper = V.yaw_damper("equivalent", EQUIVALENT, "eq") if card else None
-    tr = transition_forces(coach, damper, 300.0, 0.10, 40.0, 20.0)
+    tr = transition_forces(coach, damper, CurveCase(300.0, 0.10, 20.0, 40.0))
     st = steady_curving(coach, damper, CurveCase(300.0, 0.10, 20.0, transition=40.0))
     w = st["wheelsets"][0]
     assert tr["steady_y11_n"] == pytest.approx(w["y_outer_n"], rel=5e-3)
@@ -45,7 +45,7 @@ def test_the_arc_settles_on_the_quasi_static_equilibrium(coach, card):
 def test_an_s_curve_mirrors_its_two_arcs(coach):
     """Right then left through a clothoid of twice the length: the second arc's outer wheel
     (the right one) carries the first arc's Y within 0.5 %."""
-    tr = transition_forces(coach, None, 600.0, 0.10, 50.0, 25.0, reverse=True)
+    tr = transition_forces(coach, None, CurveCase(600.0, 0.10, 25.0, 50.0, reverse=True))
     assert tr["steady_y11_reverse_n"] == pytest.approx(tr["steady_y11_n"], rel=5e-3)
 
 
@@ -101,10 +101,10 @@ def test_active_yaw_dampers_in_the_time_integration(coach):
     from dampfit.vehicle.steady import ActiveYaw
 
     case = CurveCase(300.0, 0.15, 25.0, transition=40.0)
-    tr = transition_forces(coach, None, 300.0, 0.15, 40.0, 25.0, active=ActiveYaw(10e3))
+    tr = transition_forces(coach, None, CurveCase(300.0, 0.15, 25.0, 40.0), active=ActiveYaw(10e3))
     st = steady_curving(coach, None, case, active=ActiveYaw(10e3))
     assert tr["steady_y11_n"] == pytest.approx(st["wheelsets"][0]["y_outer_n"], rel=5e-3)
-    passive = transition_forces(coach, None, 300.0, 0.15, 40.0, 25.0)
-    zero = transition_forces(coach, None, 300.0, 0.15, 40.0, 25.0, active=ActiveYaw(0.0))
+    passive = transition_forces(coach, None, CurveCase(300.0, 0.15, 25.0, 40.0))
+    zero = transition_forces(coach, None, CurveCase(300.0, 0.15, 25.0, 40.0), active=ActiveYaw(0.0))
     assert zero["peak_y11_n"] == passive["peak_y11_n"]
     assert tr["steady_y11_n"] < passive["steady_y11_n"] - 5e3

@@ -33,7 +33,7 @@ from dampfit.vehicle.track import Piece, Route
 from dampfit.vehicle.transient import route_for, run_route, transition_forces
 from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, with_profiles,
                                    yaw_damper)
-from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, VehicleSimulation,
+from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, Continuation, VehicleSimulation,
                                        bifurcation, contact_functions, growth_rate)
 from dampfit.vehicle.assembly import (free_wheelset_matrix, system_matrix, wheelset_matrix,
                                       wheelset_terms)
@@ -50,6 +50,7 @@ __all__ = [
                                      "Bifurcation",
                                      "Contact",
                                      "ContactFunctions",
+                                     "Continuation",
                                      "CurveCase",
                                      "Piece",
                                      "RideSystem",

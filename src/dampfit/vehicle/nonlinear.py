@@ -763,11 +763,59 @@ class Bifurcation:
     info: dict = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class Continuation:
+    """How the decreasing-speed method integrates (:func:`bifurcation`).
+
+    Attributes
+    ----------
+    y0 : float
+        Start offset of the leading wheelset [m] (held within the flange clearance).
+    friction : float or None
+        Friction coefficient [-]; ``None``: linear creep.
+    dt : float
+        Co-simulation step [s].
+    t_stage, t_first : float
+        Time held at each speed, and at the first [s].
+    a_floor : float
+        Amplitude below which the motion has died out [m].
+    tol : float
+        Resolution of v_n [m/s].
+    flange_stiffness : float
+        k_f [N/m].
+    """
+
+    y0: float = 5e-3
+    friction: float | None = FRICTION
+    dt: float = DT
+    t_stage: float = 4.0
+    t_first: float = 6.0
+    a_floor: float = 5e-5
+    tol: float = 0.1
+    flange_stiffness: float = FLANGE_STIFFNESS
+
+    @classmethod
+    def of(cls, options: Continuation | None = None, **overrides) -> Continuation:
+        """Options from an object and keywords naming its fields (the keywords win).
+
+        Parameters
+        ----------
+        options : Continuation, optional
+        **overrides
+            Fields to change.
+
+        Returns
+        -------
+        Continuation
+        """
+        from dampfit.common.overrides import overridden
+
+        return overridden(cls, options, overrides)
+
+
 def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: float,
-                dv: float = 5.0, y0: float = 5e-3, tables=None,
-                friction: float | None = FRICTION, dt: float = DT, t_stage: float = 4.0,
-                t_first: float = 6.0, a_floor: float = 5e-5, tol: float = 0.1,
-                flange_stiffness: float = FLANGE_STIFFNESS) -> Bifurcation:
+                dv: float = 5.0, tables=None, options: Continuation | None = None,
+                **overrides) -> Bifurcation:
     """The limit-cycle amplitude of the leading wheelset against speed, decreasing speed.
 
     From ``v_start`` down by ``dv`` to ``v_stop`` (module docstring), then the speed at which
@@ -783,22 +831,13 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
         Highest and lowest speed [m/s].
     dv : float
         Speed decrement [m/s].
-    y0 : float
-        Start offset of the leading wheelset [m] (held within the flange clearance).
     tables : ContactTables, optional
         The profiles' contact tables.
-    friction : float or None
-        Friction coefficient [-]; ``None``: linear creep.
-    dt : float
-        Co-simulation step [s].
-    t_stage, t_first : float
-        Time held at each speed, and at the first [s].
-    a_floor : float
-        Amplitude below which the motion has died out [m].
-    tol : float
-        Resolution of v_n [m/s].
-    flange_stiffness : float
-        k_f [N/m].
+    options : Continuation, optional
+        How to integrate (start offset, friction, step, times held, the amplitude floor, the
+        resolution of v_n, the flange stiffness).
+    **overrides
+        Its fields to change (``dt=0.5e-3``).
 
     Returns
     -------
@@ -810,6 +849,9 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
     VehicleError
         Speeds not 0 < v_stop < v_start, a step not positive, or a diverging integration.
     """
+    o = Continuation.of(options, **overrides)
+    y0, friction, dt, t_stage, t_first = o.y0, o.friction, o.dt, o.t_stage, o.t_first
+    a_floor, tol, flange_stiffness = o.a_floor, o.tol, o.flange_stiffness
     if not (0 < v_stop < v_start and dv > 0 and tol > 0):
         raise VehicleError(f"nonlinear speeds {v_start:g}:{v_stop:g}:{dv:g}: expected "
                            "HIGH > LOW > 0 and a positive step")

@@ -61,29 +61,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dampfit.vehicle.contact import G_ACC, RAIL_DISTANCE, VehicleError
+from dampfit.vehicle.contact import VehicleError
 from dampfit.vehicle.assembly import NQ, ipb, ipw, iyb, iyw, IPC, IYC, suspension_elements
 from dampfit.vehicle.model import Vehicle, YawDamper, load_transfer_per_acceleration
+from dampfit.vehicle.track import CurveCase
 
 FLANGE_ANGLE = math.radians(70.0)  # rad, the S1002 flange's (Nadal's limit)
 HOLD = 20.0           # s, the dampers held at their steady stroke
 FIT_TOL = 1e-9        # relative force balance the solver is asked for
-
-
-@dataclass(frozen=True)
-class CurveCase:
-    """One curve: radius [m], cant [m], speed [m/s] and the transition length [m] the
-    dampers are driven through (default: 50 m)."""
-    radius: float
-    cant: float
-    speed: float
-    transition: float = 50.0
-    reverse: bool = False     # an S-curve (the time integration's route)
-
-    @property
-    def cant_deficiency(self) -> float:
-        """a_q [m/s^2]."""
-        return self.speed ** 2 / self.radius - G_ACC * self.cant / RAIL_DISTANCE
 
 
 def parse_curve(text: str, flag: str = "--curve", reverse: bool = False) -> CurveCase:

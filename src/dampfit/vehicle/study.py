@@ -680,15 +680,13 @@ def _curves(row: CardStudy, study: VehicleStudy, damper) -> None:
         row.curving = cv
     if o.transients:
         try:
-            row.transients = [transition_forces(veh, damper, c.radius, c.cant, c.transition,
-                                                c.speed, c.reverse, tables=tables)
+            row.transients = [transition_forces(veh, damper, c, tables=tables)
                               for c in o.transients]
             study.histories.setdefault("transients", {})[row.card] = [
                 tr.pop("history") for tr in row.transients]
             if o.active is not None:
                 for tr, c in zip(row.transients, o.transients):
-                    a = transition_forces(veh, damper, c.radius, c.cant, c.transition, c.speed,
-                                          c.reverse, tables=tables, active=o.active)
+                    a = transition_forces(veh, damper, c, tables=tables, active=o.active)
                     a.pop("history")
                     tr["active"] = _active_entry(o.active, o.active_given, a, (
                         "peak_y11_n", "steady_y11_n", "peak_sum_y_n", "steady_sum_y1_n"))
@@ -749,7 +747,8 @@ def study_card(study: VehicleStudy, inp: CardInput) -> CardStudy:
     row.linear_critical_speed_m_per_s = (
         st.critical_speed if amp is None else stability(veh, damper, o.speeds).critical_speed)
     if o.nonlinear_speeds is not None:
-        bf = bifurcation(veh, damper, *o.nonlinear_speeds, tables=study.tables)
+        hi, lo, step = o.nonlinear_speeds
+        bf = bifurcation(veh, damper, hi, lo, step, tables=study.tables)
         row.nonlinear_critical_speed_m_per_s = bf.critical_speed
         row.limit_cycle = bf.limit_cycle
         row.nonlinear = {**bf.info, "amplitude_at_vn_m": bf.amplitude_at_vn}

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dampfit.vehicle.contact import RAIL_DISTANCE, VehicleError
+from dampfit.vehicle.contact import G_ACC, RAIL_DISTANCE, VehicleError
 
 
 @dataclass(frozen=True)
@@ -128,3 +128,19 @@ class Route:
         i, u = self._piece(s)
         return (self._Y[i] + self._th[i] * u + self.k_b[i] * u ** 2 / 2
                 + self._dk[i] * u ** 3 / 6)
+
+
+@dataclass(frozen=True)
+class CurveCase:
+    """One curve: radius [m], cant [m], speed [m/s] and the transition length [m] the
+    dampers are driven through (default: 50 m)."""
+    radius: float
+    cant: float
+    speed: float
+    transition: float = 50.0
+    reverse: bool = False     # an S-curve (the time integration's route)
+
+    @property
+    def cant_deficiency(self) -> float:
+        """a_q [m/s^2]."""
+        return self.speed ** 2 / self.radius - G_ACC * self.cant / RAIL_DISTANCE

@@ -46,7 +46,7 @@ from dampfit.vehicle.assembly import (NQ, IPC, IYC, ipb, ipw, iyb, iyw, suspensi
                                       suspension_layout)
 from dampfit.vehicle.model import Vehicle, YawDamper
 from dampfit.vehicle.nonlinear import DT, Forcing, VehicleSimulation
-from dampfit.vehicle.track import Piece, Route
+from dampfit.vehicle.track import CurveCase, Piece, Route
 from dampfit.vehicle.model import load_transfer_per_acceleration
 
 
@@ -194,8 +194,7 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
                      "contact": sim.contact.source, "friction": mu}}
 
 
-def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, cant: float,
-                      length: float, speed: float, reverse: bool = False, tables=None,
+def transition_forces(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tables=None,
                       active=None) -> dict:
     """Peak and steady forces of the whole vehicle through a curve entered and left by
     clothoids (or an S-curve, ``reverse``), by time integration (:func:`run_route`).
@@ -204,10 +203,9 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, can
     ----------
     veh : Vehicle
     damper : YawDamper or None
-    radius, cant, length, speed : float
-        R [m], h [m], the clothoids' L [m], V [m/s].
-    reverse : bool
-        An S-curve (the second curve to the left).
+    case : CurveCase
+        R [m], h [m], V [m/s], the clothoids' length L [m] (its ``transition``) and whether
+        it is an S-curve (``reverse``: the second curve to the left).
     tables : ContactTables, optional
     active : ActiveYaw, optional
         Active yaw dampers (:func:`run_route`).
@@ -225,6 +223,8 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, radius: float, can
         ``damper_force_n``).  Steady values are the means over the last second the whole
         vehicle is in the arc.
     """
+    radius, cant, length, speed = case.radius, case.cant, case.transition, case.speed
+    reverse = case.reverse
     route = route_for(radius, cant, length, speed, reverse)
     run = run_route(veh, damper, route, speed, tables=tables, active=active)
     t, Yw, Fd = run["t_s"], run["y_wheel_n"], run["damper_force_n"]
