@@ -16,7 +16,8 @@ _WHERE = {
     "element_names": "elements", "register_element": "elements",
     "first_harmonic": "frequency",
     "ModelError": "params", "Param": "params", "ParamSet": "params",
-    "SimResult": "simulation", "Stepper": "simulation", "internal_step": "simulation",
+    "SimResult": "simulation", "SimulationOptions": "simulation", "Stepper": "simulation",
+    "internal_step": "simulation",
     "simulate": "simulation", "simulation": None,
 }
 
@@ -27,6 +28,7 @@ __all__ = [
     "Param",
     "ParamSet",
     "SimResult",
+    "SimulationOptions",
     "Stepper",
     "TableLaw",
     "bilinear_values",

@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from dampfit.common.overrides import overridden
 from dampfit.models import kernel as K
 from dampfit.models.compose import DamperModel, get_model
 from dampfit.models.elements import KernelSpec
@@ -279,31 +280,87 @@ class SimResult:
     control_input: np.ndarray | None = None  # the filtered control input u (A or V)
 
 
+@dataclass(frozen=True)
+class SimulationOptions:
+    """What a simulation takes beside the stroke, and how it integrates (:func:`simulate`).
+
+    Attributes
+    ----------
+    temperature : float, array_like or None
+        Oil temperature [K] (scalar or per sample) for ``thermal_fade``.
+    acceleration : array_like or None
+        x'' [m/s^2] for the moving mass of the measurement chain, when a smoothed one is
+        known (a measured x differentiated twice is mostly noise: a fit would then shrink the
+        mass, as in any errors-in-variables regression); by default x differentiated twice.
+    command : float, array_like or None
+        The force command F_cmd [N] of a model with an ``actuator`` (scalar or per sample,
+        linear between samples; default 0: the passive damper), added after the passive
+        kernel (:mod:`dampfit.models.actuator`).
+    control : float, array_like or None
+        The commanded control input (coil current [A] or voltage [V]; scalar or per sample,
+        linear between samples) of Spencer's model with its input laws (``alpha_b_sp``,
+        ``c0_b_sp``, ``c1_b_sp``, the filter ``eta_sp``); None: 0.
+    states : bool
+        Return a :class:`SimResult` with the internal states instead of the force.
+    accuracy : float
+        Factor on the internal sub-step (0.5 halves it; for convergence checks).
+    h_max : float or None
+        A fixed largest internal sub-step [s] instead of the one derived from the parameters
+        (a fitter keeps it fixed, so that the force is a smooth function of the parameters:
+        sub-step counts must not jump between two nearby evaluations).
+    dx_max : float or None
+        Likewise a fixed largest input stroke of a sub-step [m] instead of
+        :func:`internal_stroke`'s.
+    """
+
+    temperature: object = None
+    acceleration: object = None
+    command: object = None
+    control: object = None
+    states: bool = False
+    accuracy: float = 1.0
+    h_max: float | None = None
+    dx_max: float | None = None
+
+    @classmethod
+    def of(cls, options: SimulationOptions | None = None, **overrides) -> SimulationOptions:
+        """Options from an object and keywords naming its fields (the keywords win).
+
+        Parameters
+        ----------
+        options : SimulationOptions, optional
+        **overrides
+            Fields to change.
+
+        Returns
+        -------
+        SimulationOptions
+        """
+        return overridden(cls, options, overrides)
+
+
 def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
-             temperature=None, states: bool = False, accuracy: float = 1.0,
-             h_max: float | None = None, acceleration=None, dx_max: float | None = None,
-             command=None, control=None):
+             options: SimulationOptions | None = None, **overrides):
     """Force [N] for displacement x [m] at times t [s].
 
-    params:      parameter values by name (SI); missing ones take the model defaults.
-    temperature: optional oil temperature channel [K] (scalar or per sample) for thermal_fade.
-    states:      return a :class:`SimResult` with the internal states instead of the force.
-    accuracy:    factor on the internal sub-step (0.5 halves it; for convergence checks).
-    h_max:       a fixed largest internal sub-step [s] instead of the one derived from the
-                 parameters (a fitter keeps it fixed, so that the force is a smooth function of
-                 the parameters: sub-step counts must not jump between two nearby evaluations).
-    dx_max:      likewise a fixed largest input stroke of a sub-step [m] instead of
-                 :func:`internal_stroke`'s.
-    command:     the force command F_cmd [N] of a model with an ``actuator`` (scalar or per
-                 sample, linear between samples; default 0: the passive damper), added after
-                 the passive kernel (:mod:`dampfit.models.actuator`).
-    control:     the commanded control input (coil current [A] or voltage [V]; scalar or per
-                 sample, linear between samples) of Spencer's model with its input laws
-                 (``alpha_b_sp``, ``c0_b_sp``, ``c1_b_sp``, the filter ``eta_sp``); None: 0.
-    acceleration: x'' [m/s^2] for the moving mass of the measurement chain, when a smoothed
-                 one is known (a measured x differentiated twice is mostly noise: a fit would
-                 then shrink the mass, as in any errors-in-variables regression); by default
-                 x differentiated twice.
+    Parameters
+    ----------
+    model : DamperModel or str
+        The damper model.
+    params : mapping or None
+        Parameter values by name (SI); missing ones take the model defaults.
+    t, x : array_like
+        Times [s] and displacement [m].
+    options : SimulationOptions, optional
+        The other inputs (temperature, acceleration, a force command, a control input) and
+        the integration's settings (states, accuracy, the largest sub-step and stroke).
+    **overrides
+        Its fields to change (``temperature=T``, ``states=True``).
+
+    Returns
+    -------
+    numpy.ndarray or SimResult
+        The force [N] at the samples; with ``states`` a :class:`SimResult`.
 
     The kernel releases the GIL: tests of a campaign can be simulated in parallel threads.
 
@@ -319,10 +376,12 @@ def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,
     >>> round(float(f.max()))
     6283
     """
+    o = SimulationOptions.of(options, **overrides)
+    acceleration, command = o.acceleration, o.command
     model = get_model(model)
-    spec = compiled(model, params, accuracy, h_max, dx_max)
-    series = Series(t, x, temperature, control)
-    if not states:
+    spec = compiled(model, params, o.accuracy, o.h_max, o.dx_max)
+    series = Series(t, x, o.temperature, o.control)
+    if not o.states:
         return simulate_compiled(spec, series, acceleration, command)
     t, x = series.t, series.x
     force = np.empty_like(t)
