@@ -33,6 +33,7 @@ import logging
 import math
 import sys
 import time
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -241,9 +242,151 @@ def _previous(jsonl: Path) -> dict[str, dict]:
     return rows
 
 
-def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 2,
-              scheduler: str | None = None, progress: bool = True, window: int | None = None,
-              rig=None) -> dict:
+@dataclass(frozen=True)
+class BatchOptions:
+    """How a batch runs (:func:`run_batch`).
+
+    Attributes
+    ----------
+    model : str
+        The damper model fitted to each damper.
+    workers : int
+        Worker processes of the local cluster; 0 runs in this process without Dask.
+    scheduler : str or None
+        Address of an existing Dask scheduler (``tcp://host:8786``) instead of a local cluster.
+    progress : bool
+        Show the progress line on stderr.
+    window : int or None
+        Tasks in flight at once; default four per worker.
+    rig : str, pathlib.Path or None
+        The rig file (``dampfit calibrate``) the lot was measured on: taken out of every
+        damper's tests; part of each damper's input hash.
+    """
+
+    model: str = "maxwell"
+    workers: int = 2
+    scheduler: str | None = None
+    progress: bool = True
+    window: int | None = None
+    rig: object = None
+
+    @classmethod
+    def of(cls, options: BatchOptions | None = None, **overrides) -> BatchOptions:
+        """Options from an object and keywords naming its fields (the keywords win).
+
+        Parameters
+        ----------
+        options : BatchOptions, optional
+        **overrides
+            Fields to change.
+
+        Returns
+        -------
+        BatchOptions
+        """
+        from dampfit.common.overrides import overridden
+
+        return overridden(cls, options, overrides)
+
+
+@dataclass
+class BatchSummary:
+    """What a batch did (the summary of ``dampfit batch``).
+
+    Attributes
+    ----------
+    dampers, processed, skipped, failed, passed : int
+        Dampers in the lot, processed now, unchanged since the last run (skipped), ending in
+        an error, passing the specification.
+    outliers : list of str
+        Serials outside the lot's scatter.
+    where : str
+        What ran it (this process, a local Dask cluster, a scheduler's address).
+    out, report_path : str
+        The output folder and the fleet report's page (``report`` in the JSON).
+    lost_workers : list of dict
+        Dask workers lost mid-batch, with the dampers they had.
+    cluster_ended : bool
+        The local cluster ended mid-batch.
+    cluster_log : str or None
+        Its log file.
+    elapsed_s : float
+        Time taken [s].
+    """
+
+    dampers: int
+    processed: int
+    skipped: int
+    failed: int
+    passed: int
+    outliers: list
+    where: str
+    out: str
+    report_path: str
+    lost_workers: list
+    cluster_ended: bool
+    cluster_log: str | None
+    elapsed_s: float
+
+    def to_dict(self) -> dict:
+        """The summary as JSON.
+
+        Returns
+        -------
+        dict
+        """
+        d = asdict(self)
+        d["report"] = d.pop("report_path")
+        return d
+
+    def __getitem__(self, key: str):
+        """The summary read by its JSON keys (``s["failed"]``)."""
+        return self.report_path if key == "report" else getattr(self, key)
+
+    @property
+    def ok(self) -> bool:
+        """Every damper passed (no failure, no error)."""
+        return self.failed == 0 and self.passed == self.dampers
+
+    def warnings(self) -> list[str]:
+        """One line each for workers lost and a cluster that ended mid-batch: what happened,
+        what it cost, where the details are.
+
+        Returns
+        -------
+        list of str
+        """
+        out = []
+        if self.lost_workers:
+            n = len(self.lost_workers)
+            moved = sorted({d for w in self.lost_workers for d in w["dampers"]})
+            out.append(f"warning: {n} Dask worker{'s' if n > 1 else ''} lost mid-batch (killed "
+                       f"or crashed): " + (f"{', '.join(moved)} ran again on the other workers"
+                                           if moved else "no damper was running on it")
+                       + (f"; the cluster's log: {self.cluster_log}" if self.cluster_log
+                          else ""))
+        if self.cluster_ended:
+            out.append(f"warning: the local Dask cluster ended mid-batch (killed?): the dampers "
+                       f"it had not finished are error rows; run the batch again to do them "
+                       f"(its log: {self.cluster_log})")
+        return out
+
+    def report(self) -> str:
+        """The summary line and what was written.
+
+        Returns
+        -------
+        str
+        """
+        return (f"batch of {self.dampers} dampers on {self.where}: {self.processed} processed, "
+                f"{self.skipped} unchanged (skipped); pass {self.passed}, failed "
+                f"{self.dampers - self.passed - self.failed}, errors {self.failed}; outliers: "
+                f"{', '.join(self.outliers) or 'none'}; {self.elapsed_s:.1f} s\n"
+                f"wrote {self.out}/fleet.parquet, fleet.csv, cards/, report/report.html")
+
+
+def run_batch(root, spec_path, out=None, options: BatchOptions | None = None,
+              **overrides) -> BatchSummary:
     """Run a whole batch (see the module docstring).
 
     Writes into ``out``: ``cards/<serial>.json`` and ``cards/<serial>.accept.json``,
@@ -256,28 +399,16 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
         The folder of damper campaigns (see :func:`dampers`).
     spec_path : str or pathlib.Path
         The specification file.
-    model : str
-        The damper model fitted to each damper.
     out : str or pathlib.Path, optional
         The output folder; default ``root/batch``.
-    workers : int
-        Worker processes of the local cluster; 0 runs in this process without Dask.
-    scheduler : str, optional
-        Address of an existing Dask scheduler (``tcp://host:8786``) instead of a local cluster.
-    progress : bool
-        Show the progress line on stderr.
-    window : int, optional
-        Tasks in flight at once; default four per worker.
-    rig : str or pathlib.Path, optional
-        The rig file (``dampfit calibrate``) the lot was measured on: taken out of every
-        damper's tests; part of each damper's input hash.
+    options : BatchOptions, optional
+        The model, the workers or a scheduler, progress, the window of tasks, the rig file.
+    **overrides
+        Its fields to change (``workers=0``, ``model="ifsd"``).
 
     Returns
     -------
-    dict
-        ``dampers``, ``processed``, ``skipped`` (unchanged since the last run), ``failed``,
-        ``passed``, ``outliers`` (serials), ``where`` (what ran it), ``out``, ``report``,
-        ``lost_workers``, ``cluster_ended``, ``cluster_log`` and ``elapsed_s`` [s].
+    BatchSummary
 
     Raises
     ------
@@ -288,6 +419,9 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     BatchError
         ``root`` holds no campaign, or the local cluster did not start.
     """
+    o = BatchOptions.of(options, **overrides)
+    model, workers, scheduler, progress, window, rig = (o.model, o.workers, o.scheduler,
+                                                        o.progress, o.window, o.rig)
     from dampfit.acceptance.spec import load_spec
     from dampfit.models.card import dumps as card_dumps
     from dampfit.common.version import tool_version
@@ -352,14 +486,14 @@ def run_batch(root, spec_path, model: str = "maxwell", out=None, workers: int = 
     finally:
         if helper is not None:
             helper.close()
-    return {"dampers": len(items), "processed": len(todo), "skipped": len(kept),
-            "failed": sum(1 for r in rows if r["verdict"] == "error"),
-            "passed": sum(1 for r in rows if r["verdict"] == "pass"),
-            "outliers": [r["serial"] for r in table if r.get("outlier")],
-            "where": where, "out": str(out), "report": str(report), "lost_workers": lost,
-            "cluster_ended": cluster_ended,
-            "cluster_log": None if helper is None else str(helper.log),
-            "elapsed_s": time.perf_counter() - t0}
+    return BatchSummary(
+        dampers=len(items), processed=len(todo), skipped=len(kept),
+        failed=sum(1 for r in rows if r["verdict"] == "error"),
+        passed=sum(1 for r in rows if r["verdict"] == "pass"),
+        outliers=[r["serial"] for r in table if r.get("outlier")], where=where, out=str(out),
+        report_path=str(report), lost_workers=lost, cluster_ended=cluster_ended,
+        cluster_log=None if helper is None else str(helper.log),
+        elapsed_s=time.perf_counter() - t0)
 
 
 def _rig_text(rig) -> str:

@@ -204,16 +204,83 @@ def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms
                     campaign=camp, truth=truth)
 
 
-def make_lot(folder, n: int, model: str, nominal: dict, scatter_pct: float = 3.0,
-             plan: Plan | None = None, seed: int = 0, deviants: dict | None = None,
-             dialect: str = "plain", rig: dict | None = None) -> dict:
+@dataclass(frozen=True)
+class LotOptions:
+    """How a virtual lot is made (:func:`make_lot`).
+
+    Attributes
+    ----------
+    scatter_pct : float
+        Normal scatter of each parameter [%] (one standard deviation).
+    plan : Plan or None
+        The test programme each damper runs (default en13802-routine).
+    seed : int
+        Seed of the scatter, the offsets and the bench's noise.
+    deviants : dict or None
+        Serial -> factors on its parameters (a damper made 30 % too stiff in rebound:
+        ``{"D0003": {"c1_rebound": 1.3, "c2_rebound": 1.3}}``).
+    dialect : str
+        The CSV dialect the campaigns are written in.
+    rig : dict or None
+        The rig every damper is measured on, as :class:`BenchTerms` fields
+        (``rig_stiffness``, ``delay``, ``moving_mass``).
+    """
+
+    scatter_pct: float = 3.0
+    plan: Plan | None = None
+    seed: int = 0
+    deviants: dict | None = None
+    dialect: str = "plain"
+    rig: dict | None = None
+
+    @classmethod
+    def of(cls, options: LotOptions | None = None, **overrides) -> LotOptions:
+        """Options from an object and keywords naming its fields (the keywords win).
+
+        Parameters
+        ----------
+        options : LotOptions, optional
+        **overrides
+            Fields to change.
+
+        Returns
+        -------
+        LotOptions
+        """
+        from dampfit.common.overrides import overridden
+
+        return overridden(cls, options, overrides)
+
+
+def make_lot(folder, n: int, model: str, nominal: dict, options: LotOptions | None = None,
+             **overrides) -> dict:
     """A virtual production lot: ``n`` dampers of ``model``, each parameter of ``nominal``
-    drawn with a normal scatter of ``scatter_pct`` %, each run on ``plan`` (default
-    en13802-routine) and written as one campaign folder per serial (``D0001``, ...) under
-    ``folder``.  ``deviants`` maps a serial to factors on its parameters (a damper made 30 %
-    too stiff in rebound: {"D0003": {"c1_rebound": 1.3, "c2_rebound": 1.3}}).  ``rig``: the
-    rig every damper is measured on, as :class:`BenchTerms` fields (``rig_stiffness``,
-    ``delay``, ``moving_mass``).  Returns the truth per serial."""
+    drawn with a normal scatter, each run on a plan and written as one campaign folder per
+    serial (``D0001``, ...) under ``folder``.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+        Where the campaigns go.
+    n : int
+        Dampers.
+    model : str
+        Their model.
+    nominal : dict
+        Nominal parameter values (SI).
+    options : LotOptions, optional
+        The scatter, the plan, the seed, deviant dampers, the dialect, the rig.
+    **overrides
+        Its fields to change (``scatter_pct=2.0``, ``seed=5``).
+
+    Returns
+    -------
+    dict
+        The truth: serial -> its parameter values.
+    """
+    o = LotOptions.of(options, **overrides)
+    scatter_pct, plan, seed, deviants, dialect, rig = (o.scatter_pct, o.plan, o.seed,
+                                                       o.deviants, o.dialect, o.rig)
     from pathlib import Path
 
     from dampfit.bench import presets, writers

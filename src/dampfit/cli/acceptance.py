@@ -78,26 +78,12 @@ def cmd_batch(args) -> int:
 
     if args.workers < 0:
         raise UserError(f"--workers {args.workers}: expected 0 (no Dask) or more")
-    s = run_batch(args.root, args.spec, model=args.model, out=args.out, workers=args.workers,
+    s = run_batch(args.root, args.spec, out=args.out, model=args.model, workers=args.workers,
                   scheduler=args.scheduler, progress=not args.quiet, rig=args.rig)
-    if s["lost_workers"]:  # one line: what happened, what it cost, where the details are
-        n = len(s["lost_workers"])
-        moved = sorted({d for w in s["lost_workers"] for d in w["dampers"]})
-        print(f"warning: {n} Dask worker{'s' if n > 1 else ''} lost mid-batch (killed or "
-              f"crashed): " + (f"{', '.join(moved)} ran again on the other workers"
-                               if moved else "no damper was running on it")
-              + (f"; the cluster's log: {s['cluster_log']}" if s["cluster_log"] else ""),
-              file=sys.stderr)
-    if s["cluster_ended"]:
-        print(f"warning: the local Dask cluster ended mid-batch (killed?): the dampers it had "
-              f"not finished are error rows; run the batch again to do them (its log: "
-              f"{s['cluster_log']})", file=sys.stderr)
-    print(f"batch of {s['dampers']} dampers on {s['where']}: {s['processed']} processed, "
-          f"{s['skipped']} unchanged (skipped); pass {s['passed']}, failed "
-          f"{s['dampers'] - s['passed'] - s['failed']}, errors {s['failed']}; outliers: "
-          f"{', '.join(s['outliers']) or 'none'}; {s['elapsed_s']:.1f} s")
-    print(f"wrote {s['out']}/fleet.parquet, fleet.csv, cards/, report/report.html")
-    return 0 if s["failed"] == 0 and s["passed"] == s["dampers"] else 1
+    for w in s.warnings():
+        print(w, file=sys.stderr)
+    print(s.report())
+    return 0 if s.ok else 1
 
 
 def register(sub) -> None:
