@@ -29,8 +29,10 @@ HERE = Path(__file__).resolve().parent
 
 def run(script: str, *args: str) -> dict:
     t0 = time.perf_counter()
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(HERE.parent)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
     p = subprocess.run([sys.executable, str(HERE / script), *args], capture_output=True,
-                       text=True, cwd=HERE.parent)
+                       text=True, cwd=HERE.parent, env=env)   # the scripts import tests.*
     if p.returncode != 0:
         return {"error": p.stderr.strip().splitlines()[-1:] or ["failed"],
                 "wall_s": time.perf_counter() - t0}
@@ -90,6 +92,11 @@ def table(res: dict) -> str:
         add("CSV reader alone vs `pandas.read_csv` of the same file",
             f"{i['csv_reader_over_pandas']:.1f}", "x", f"5x; {i['csv_reader_s']:.2f} s against "
             f"{i['csv_pandas_read_csv_s']:.2f} s")
+    ip = i.get("csv_in_process")
+    if ip:
+        add("`ingest` of a CSV already read, in one process, vs `pandas.read_csv`",
+            f"{ip['ingest_over_read_csv']:.1f}", "x", f"5x; {ip['ingest_s']:.2f} s against "
+            f"{ip['read_csv_s']:.3f} s")
     if "can_asc" in i:
         c = i["can_asc"]
         add(f"ingest CAN ASC ({c['file_mb'] / 1e3:.2f} GB, {c['items'] / 1e6:.1f} M frames)",
@@ -109,13 +116,19 @@ def table(res: dict) -> str:
     if "ride_map_5x5_s" in rd:
         add("ride map 5 x 5 (conicity x yaw damping, `vehicle --ride --report`)",
             f"{rd['ride_map_5x5_s']:.1f}", "s", f"60 s; one point {rd['ride_point_s']:.2f} s")
+    dm = res.get("demo", {})
+    if "first_run_s" in dm:
+        add("`dampfit demo`, first run (empty numba cache)", f"{dm['first_run_s']:.0f}", "s",
+            "under a minute")
+        add("`dampfit demo`, later runs", " / ".join(f"{v:.0f}" for v in dm["later_runs_s"]),
+            "s", "")
     head = ["| benchmark | value | unit | target / note |", "|---|---:|---|---|"]
     return "\n".join(head + rows)
 
 
 SPEED = (("startup", "startup.py"), ("simulate", "simulate.py"), ("fit", "fit.py"),
          ("diagnose", "diagnose.py"), ("export", "export.py"), ("ingest", "ingest.py"),
-         ("ride", "ride.py"))
+         ("ride", "ride.py"), ("demo", "demo.py"))
 ACCURACY = (("real_targets", "real_targets.py"), ("diagnose_pairs", "diagnose_pairs.py"))
 
 
@@ -173,7 +186,10 @@ def markdown(res: dict) -> str:
              "other work runs beside them.", "",
              f"## Speed (measured {when}{', quick run' if res.get('quick') else ''})", "",
              table(res)]
-    return "\n".join(lines + accuracy_tables(res)) + "\n"
+    notes = HERE / "notes.md"
+    tail = ["", notes.read_text(encoding="utf-8").replace("# Notes on earlier", "## Notes on "
+                                                           "earlier", 1)] if notes.exists() else []
+    return "\n".join(lines + accuracy_tables(res) + tail).rstrip() + "\n"
 
 
 def main() -> None:

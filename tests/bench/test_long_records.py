@@ -5,7 +5,8 @@ is not clean still goes line by line and says where."""
 import numpy as np
 import pytest
 
-from dampfit.bench.condition import _local_medians, fminbound, gradient_of
+from dampfit.bench.condition import _local_medians, gradient_of
+from dampfit.bench.dsp import fminbound
 from dampfit.bench.readers import csvtext as C
 from dampfit.bench.readers.columns import Options
 from dampfit.bench.record import IngestError

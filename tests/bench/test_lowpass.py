@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.signal import butter, sosfilt, sosfiltfilt
 
-from dampfit.bench.condition import butter_lowpass_sos, lowpass, sosfiltfilt_odd
+from dampfit.bench.dsp import butter_lowpass_sos, lowpass, sosfiltfilt_odd
 
 
 @pytest.mark.parametrize("order", [2, 4, 6])
