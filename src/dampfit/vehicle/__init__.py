@@ -33,8 +33,9 @@ from dampfit.vehicle.track import Piece, Route
 from dampfit.vehicle.transient import route_for, run_route, transition_forces
 from dampfit.vehicle.model import (PRESETS, Vehicle, YawDamper, load_vehicle, with_profiles,
                                    yaw_damper)
-from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, Continuation, VehicleSimulation,
-                                       bifurcation, contact_functions, growth_rate)
+from dampfit.vehicle.nonlinear import (Bifurcation, ContactFunctions, Continuation, Onset,
+                                       VehicleSimulation, bifurcation, contact_functions,
+                                       growth_rate, onset_speed)
 from dampfit.vehicle.assembly import (free_wheelset_matrix, system_matrix, wheelset_matrix,
                                       wheelset_terms)
 from dampfit.vehicle.hunting import (VEHICLE_ASSUMPTIONS, Stability, check_amplitude,
@@ -52,6 +53,7 @@ __all__ = [
                                      "ContactFunctions",
                                      "Continuation",
                                      "CurveCase",
+                                     "Onset",
                                      "Piece",
                                      "RideSystem",
                                      "Route",
@@ -72,6 +74,7 @@ __all__ = [
                                      "load_vehicle",
                                      "max_real",
                                      "mode_shares",
+                                     "onset_speed",
                                      "override",
                                      "parse_curve",
                                      "ride_at",

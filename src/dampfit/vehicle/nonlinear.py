@@ -909,6 +909,121 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
     return Bifurcation(vn, points, None if last is None else last[1], info)
 
 
+@dataclass
+class Onset:
+    """The onset of hunting by seed 003's own method (:func:`onset_speed`).
+
+    Attributes
+    ----------
+    speed : float or None
+        v_onset [m/s]: the lowest speed at which the vehicle, started from the disturbance,
+        does not regain centred running; None: it regains it at every speed run.
+    runs : list
+        ``[speed, amplitude, regained]`` per run [m/s, m, bool], in the order run (increasing
+        speed, then the bisection); the amplitude is the leading wheelset's at the run's end.
+    info : dict
+        The method, the disturbance, the settings and the cost.
+    """
+
+    speed: float | None
+    runs: list
+    info: dict = field(default_factory=dict)
+
+
+def onset_speed(veh: Vehicle, damper: YawDamper | None, v_stop: float, v_start: float = 10.0,
+                dv: float = 5.0, tables=None, options: Continuation | None = None,
+                **overrides) -> Onset:
+    """The onset of hunting by constant-speed runs upwards (seed 003's method).
+
+    At each speed from ``v_start`` up by ``dv`` the vehicle starts afresh from centred running
+    with the leading wheelset displaced laterally by the disturbance ``y0`` (the options'),
+    every other body and damper at rest, and runs at that constant speed; it regains centred
+    running when the motion dies out (below ``a_floor``, or decaying exponentially at small
+    amplitude: the holds of :func:`bifurcation`), and hunts when it settles on a limit cycle
+    or keeps growing.  The first speed at which it hunts is bisected against the highest at
+    which it regained centred running, to the options' ``tol``.  Unlike :func:`bifurcation`,
+    which continues each speed from the state the previous one ended in and so finds the fold
+    of the limit-cycle branch (a lower bound), every run here starts from the same
+    disturbance: for a subcritical bifurcation the onset lies between the fold and the Hopf
+    point, nearer the fold the larger the disturbance; for a supercritical one, and for a
+    linear system, it is the Hopf point.
+
+    Parameters
+    ----------
+    veh : Vehicle
+    damper : YawDamper or None
+    v_stop : float
+        Highest speed run [m/s].
+    v_start, dv : float
+        First speed and the step upwards [m/s].
+    tables : ContactTables, optional
+    options : Continuation, optional
+        The disturbance ``y0``, creep saturation, step, times held, amplitude floor,
+        resolution, flange stiffness.
+    **overrides
+        Its fields to change.
+
+    Returns
+    -------
+    Onset
+
+    Raises
+    ------
+    VehicleError
+        Speeds not 0 < v_start < v_stop, a step not positive, or a diverging integration.
+    """
+    o = Continuation.of(options, **overrides)
+    if not (0 < v_start < v_stop and dv > 0 and o.tol > 0):
+        raise VehicleError(f"onset speeds {v_start:g}:{v_stop:g}:{dv:g}: expected "
+                           "0 < START < STOP and a positive step")
+    t0 = time.perf_counter()
+    sim = VehicleSimulation(veh, damper, tables, o.friction, o.flange_stiffness, o.dt)
+    fc = sim.contact.flange_clearance
+    y0 = min(o.y0, 0.95 * fc) if fc else o.y0
+    a_lin = 0.25 * fc if fc else 1e-3
+    runs = []
+
+    def hunts(V: float) -> bool:
+        sim.start(y0)
+        alive, amp = _stage(sim, V, o.t_first, o.a_floor, a_lin)
+        runs.append([V, amp, not alive])
+        return alive
+
+    regained, hunting = None, None
+    V = float(v_start)
+    while V <= v_stop + 1e-9:
+        if hunts(V):
+            hunting = V
+            break
+        regained = V
+        V += dv
+    if hunting is not None and regained is not None:
+        lo, hi = regained, hunting
+        while hi - lo > o.tol:
+            mid = 0.5 * (lo + hi)
+            if hunts(mid):
+                hi = mid
+            else:
+                lo = mid
+        hunting = hi
+    info = {"method": "constant-speed runs upwards (seed 003): each speed started afresh "
+                      "from centred running with the leading wheelset displaced; v_onset "
+                      "the lowest speed at which centred running is not regained",
+            "disturbance_m": y0, "speeds_ms": [v_start, v_stop, dv], "resolution_ms": o.tol,
+            "time_step_s": o.dt, "time_per_speed_s": o.t_first,
+            "amplitude_floor_m": o.a_floor,
+            "creep": ("Shen-Hedrick-Elkins saturation, mu = "
+                      f"{o.friction:g}" if o.friction else "linear Kalker creep"),
+            "contact": sim.contact.source, "undecided_speeds_ms": sim.undecided,
+            "elapsed_s": time.perf_counter() - t0}
+    if hunting is None:
+        info["note"] = (f"centred running regained at every speed up to {v_stop:g} m/s: the "
+                        "onset is above it")
+    elif regained is None:
+        info["note"] = f"hunting already at the first speed, {v_start:g} m/s: the onset is below it"
+    return Onset(hunting, runs, info)
+
+
 def growth_rate(veh: Vehicle, damper: YawDamper | None, V: float, y0: float = 1e-5,
                 duration: float = 20.0, tables=None, friction: float | None = None,
                 dt: float = DT) -> float:

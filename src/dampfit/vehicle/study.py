@@ -26,10 +26,15 @@ from dampfit.vehicle.contact import VehicleError
 from dampfit.vehicle.hunting import (sensitivity, speed_band, stability,
                                      vehicle_sensitivity)
 from dampfit.vehicle.model import Vehicle, YawDamper, yaw_damper
-from dampfit.vehicle.nonlinear import bifurcation
+from dampfit.vehicle.nonlinear import bifurcation, onset_speed
 
 # yaw-damper strokes in unstable running (Vehicle System Dynamics 56(12), 2018: 0.5-2 mm)
 HUNTING_STROKE_MM = (0.5, 2.0)
+# the amplitude [m] the Hopf point's linearisation takes the contact tables' slope over: two
+# steps of their grid (0.1 mm), the centre slope of a table
+CENTRE_AMPLITUDE = 2e-4
+ONSET_START = 10.0   # m/s, seed 003's first constant speed
+ONSET_STEP = 5.0     # m/s, then bisected to the continuation's resolution
 RIDE_MAP_CONICITY = (0.05, 0.15, 0.25, 0.35, 0.45)
 RIDE_MAP_DAMPING = (0.25, 0.5, 1.0, 1.5, 2.0)   # factors on the card's damping at rest
 
@@ -499,6 +504,14 @@ class CardStudy:
     nonlinear_critical_speed_m_per_s, limit_cycle, nonlinear
         The decreasing-speed time integration's v_n [m/s], its ``[speed, amplitude]`` pairs
         and its details (None when not run).
+    critical_speeds : dict or None
+        With the nonlinear analysis, the three speeds by their methods [m/s]:
+        ``hopf_m_per_s`` (the centred running's linear stability limit, the contact tables
+        linearised at their centre slope), ``fold_m_per_s`` (the decreasing-speed
+        continuation's lowest speed with a limit cycle: a lower bound) and ``onset_m_per_s``
+        (seed 003's constant-speed runs upwards from a lateral disturbance), with ``methods``.
+    onset : dict or None
+        The constant-speed runs (``runs``: speed, amplitude, regained) and their settings.
     curving, transients, curves, ride, ride_map
         The curve transition of the damper alone, the curves by time integration, the
         quasi-static curves, the ride comfort rows and map (None when not asked).
@@ -538,6 +551,8 @@ class CardStudy:
     nonlinear_critical_speed_m_per_s: float | None = None
     limit_cycle: list | None = None
     nonlinear: dict | None = None
+    critical_speeds: dict | None = None
+    onset: dict | None = None
     transients: list | None = None
     curves: list | None = None
     ride: list | None = None
@@ -550,8 +565,8 @@ class CardStudy:
              "roots", "sensitivity", "critical_speed_band_ms", "critical_speed_band_covers",
              "vehicle_sensitivity", "curving")
     _TAIL = ("valves", "linear_critical_speed_m_per_s", "nonlinear_critical_speed_m_per_s",
-             "limit_cycle", "nonlinear", "transients", "curves", "ride", "ride_map",
-             "elapsed_s")
+             "limit_cycle", "nonlinear", "critical_speeds", "onset", "transients", "curves",
+             "ride", "ride_map", "elapsed_s")
 
     def to_dict(self) -> dict:
         """The card's row of the JSON document.
@@ -705,6 +720,44 @@ def _curves(row: CardStudy, study: VehicleStudy, damper) -> None:
             raise VehicleError(f"--curve: {exc}") from None
 
 
+def _hopf(study: VehicleStudy, damper) -> tuple[float | None, str]:
+    """The Hopf point of the centred running: the linear critical speed with the contact
+    tables linearised at their centre slope (the vehicle's equivalent arcs without tables)."""
+    veh, speeds = study.vehicle, study.options.speeds
+    if study.tables is None or not veh.profiles:
+        return (stability(veh, damper, speeds).critical_speed,
+                "eigenvalues of the centred running, equivalent circular-arc contact (the "
+                "linear critical speed)")
+    from dampfit.vehicle.model import with_profiles
+
+    vc, _ = with_profiles(veh, amplitude=CENTRE_AMPLITUDE)
+    return (stability(vc, damper, speeds).critical_speed,
+            "eigenvalues of the centred running, the contact tables linearised at their "
+            f"centre slope (+-{CENTRE_AMPLITUDE * 1e3:g} mm: conicity {vc.conicity:.4g})")
+
+
+def _three_speeds(row: CardStudy, study: VehicleStudy, damper, bf) -> None:
+    """The Hopf point, the fold and the onset, each by its own method (issue 40)."""
+    o = study.options
+    hopf, how = _hopf(study, damper)
+    on = onset_speed(study.vehicle, damper, float(o.speeds[-1]), ONSET_START, ONSET_STEP,
+                     tables=study.tables)
+    row.onset = {"speed_m_per_s": on.speed, "runs": on.runs, **on.info}
+    row.critical_speeds = {
+        "hopf_m_per_s": hopf, "fold_m_per_s": bf.critical_speed, "onset_m_per_s": on.speed,
+        "methods": {"hopf": how,
+                    "fold": "decreasing-speed continuation from a limit cycle at the top speed "
+                            "(each speed continues from the previous state): the fold of the "
+                            "limit-cycle branch, the lowest speed at which a cycle persists, a "
+                            "lower bound of the onset",
+                    "onset": f"seed 003's method: constant-speed runs upwards from "
+                             f"{ONSET_START:g} m/s, each started afresh from centred running "
+                             f"with the leading wheelset displaced by "
+                             f"{on.info['disturbance_m'] * 1e3:.3g} mm (the seed disturbs with "
+                             "a transition curve); the lowest speed at which centred running "
+                             "is not regained"}}
+
+
 def study_card(study: VehicleStudy, inp: CardInput) -> CardStudy:
     """One card's results on the study's vehicle (appended to ``study.cards``).
 
@@ -755,6 +808,7 @@ def study_card(study: VehicleStudy, inp: CardInput) -> CardStudy:
         if o.conicity_flag is not None and (study.tables is not None or veh.profiles):
             row.nonlinear["conicity_flag"] = ("--conicity not used: the time integration "
                                               "takes the contact tables")
+        _three_speeds(row, study, damper, bf)
     _curves(row, study, damper)
     if o.ride_speeds:
         row.ride, spectra, row.ride_map = ride_rows(veh, damper, o.ride_speeds, o.ride_level,

@@ -26,6 +26,15 @@ def _nonlinear(c) -> list[str]:
            + f" ({nl['elapsed_s']:.1f} s)"]
     if nl.get("note"):
         out.append(f"    {nl['note']}")
+    cs = c.critical_speeds
+    if cs:
+        def fmt(v):
+            return "none found" if v is None else f"{v:.1f} m/s"
+        out.append(f"    critical speeds: Hopf point (linear, centred running) "
+                   f"{fmt(cs['hopf_m_per_s'])}; fold (decreasing speed, lower bound) "
+                   f"{fmt(cs['fold_m_per_s'])}; onset (seed 003: constant speeds upwards "
+                   f"from a {1e3 * c.onset['disturbance_m']:.3g} mm disturbance) "
+                   f"{fmt(cs['onset_m_per_s'])}")
     return out
 
 
