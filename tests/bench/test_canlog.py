@@ -46,7 +46,7 @@ def test_real_can_logs_read_without_crash(real_data, name):
 @pytest.mark.parametrize("suffix", [".blf", ".asc"])
 def test_can_log_ingests_back(tmp_path, run, suffix):
     path = tmp_path / f"log{suffix}"
-    writers.write_can_log(run.t, run.x, run.force, run.temperature, path,
+    writers.write_can_log(run, path,
                          writers.CanSettings(force_latency=0.002))
     camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC, shifts={"force": 0.002})))
     assert len(camp) == 3
@@ -67,7 +67,7 @@ def test_can_log_ingests_back(tmp_path, run, suffix):
 
 def test_can_lost_frames_and_gaps_detected(tmp_path, run):
     path = tmp_path / "lossy.blf"
-    writers.write_can_log(run.t, run.x, run.force, run.temperature, path,
+    writers.write_can_log(run, path,
                          drop=lambda m, k: m == "BENCH_DISP" and (k % 997 == 0 or
                                                                   4000 <= k < 4010))
     camp = ingest([path], IngestOptions(can=CanOptions(dbc=DBC)))
@@ -80,7 +80,7 @@ def test_can_lost_frames_and_gaps_detected(tmp_path, run):
 
 def test_bad_can_inputs(tmp_path, run):
     path = tmp_path / "log.blf"
-    writers.write_can_log(run.t, run.x, run.force, run.temperature, path)
+    writers.write_can_log(run, path)
     cut = tmp_path / "cut.blf"
     cut.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
     with pytest.raises(IngestError, match=r"cut\.blf"):
@@ -101,7 +101,7 @@ def test_can_log_reads_back_with_python_can_and_cantools(tmp_path, virtual_run, 
     run = virtual_run
     path = tmp_path / f"log{suffix}"
     settings = writers.CanSettings(force_latency=0.003)
-    counts = writers.write_can_log(run.t, run.x, run.force, run.temperature, path, settings)
+    counts = writers.write_can_log(run, path, settings)
     db = cantools.database.load_file(str(writers.BENCH_DBC))
     streams = {m.name: [] for m in db.messages}
     counters = {m.name: [] for m in db.messages}
@@ -136,7 +136,7 @@ def test_can_log_reads_back_with_python_can_and_cantools(tmp_path, virtual_run, 
 def blf_log(tmp_path_factory, slow_run):
     path = tmp_path_factory.mktemp("blf") / "run.blf"
     r = slow_run
-    writers.write_can_log(r.t, r.x, r.force, r.temperature, path)
+    writers.write_can_log(r, path)
     return path
 
 

@@ -314,17 +314,83 @@ class ControlRun:
     truth: dict = field(default_factory=dict)
 
 
-def run_control_plan(plan: Plan, model, law, inputs, params=None, daq: DAQ = DAQ(),
-                     terms: BenchTerms = BenchTerms(), thermal: Thermal = Thermal(),
-                     control_noise: float = 0.0, offsets=None) -> ControlRun:
+@dataclass(frozen=True)
+class ControlBench:
+    """The virtual bench of :func:`run_control_plan`.
+
+    Attributes
+    ----------
+    daq : DAQ
+        Sampling, noise and quantisation (its seed moves per operating point).
+    terms : BenchTerms
+        The rig's terms (offset, delay, moving mass, compliance).
+    thermal : Thermal
+        The oil's heating.
+    control_noise : float
+        RMS of the white noise on the recorded control channel (A or V).
+    offsets : sequence of float or None
+        A load-cell offset [N] per operating point (the zero drifting between runs), instead
+        of ``terms.offset``.
+    """
+
+    daq: DAQ = DAQ()
+    terms: BenchTerms = BenchTerms()
+    thermal: Thermal = Thermal()
+    control_noise: float = 0.0
+    offsets: tuple | list | None = None
+
+    @classmethod
+    def of(cls, options: ControlBench | None = None, **overrides) -> ControlBench:
+        """Options from an object and keywords naming its fields (the keywords win).
+
+        Parameters
+        ----------
+        options : ControlBench, optional
+        **overrides
+            Fields to change.
+
+        Returns
+        -------
+        ControlBench
+        """
+        from dampfit.common.overrides import overridden
+
+        return overridden(cls, options, overrides)
+
+
+def run_control_plan(plan: Plan, model, law, inputs, params=None,
+                     bench: ControlBench | None = None, **overrides) -> ControlRun:
     """A virtual MR damper (or any device whose parameters follow a control input): ``plan``
-    run once per value of ``inputs`` (SI: A for a current, V for a voltage) on ``model`` with
-    the parameters ``law.values_at(u, params)`` (``law`` a :class:`dampfit.models.control.ControlLaw`,
-    the truth).  Each test records a ``control`` channel (the input plus white noise of RMS
+    run once per value of ``inputs`` on ``model`` with the parameters ``law.values_at(u,
+    params)``.  Each test records a ``control`` channel (the input plus white noise of RMS
     ``control_noise``) and carries its operating point; test names get ``@<input>``.
-    ``offsets``: a load-cell offset [N] per operating point (the zero drifting between runs),
-    instead of ``terms.offset``."""
+
+    Parameters
+    ----------
+    plan : Plan
+        The programme run at each operating point.
+    model : str or DamperModel
+        The device's model.
+    law : ControlLaw
+        The truth: each parameter against the input (:class:`dampfit.models.control.ControlLaw`).
+    inputs : sequence of float
+        The operating points (SI: A for a current, V for a voltage).
+    params : dict, optional
+        The other parameters (SI).
+    bench : ControlBench, optional
+        The DAQ, the rig's terms, the heating, the control channel's noise, the offsets.
+    **overrides
+        Its fields to change (``daq=DAQ(seed=3)``, ``offsets=[100.0, 120.0]``).
+
+    Returns
+    -------
+    ControlRun
+    """
     from dataclasses import replace
+
+    b = ControlBench.of(bench, **overrides)
+    daq, terms, thermal, control_noise, offsets = (b.daq, b.terms, b.thermal, b.control_noise,
+                                                   b.offsets)
 
     from dampfit.bench.campaign import OperatingPoint
 

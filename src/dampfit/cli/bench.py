@@ -189,7 +189,7 @@ def cmd_bench(args) -> int:
     run = virtual.run_plan(plan, model_arg, params, daq, terms)
     if can_out:
         settings = writers.CanSettings(force_latency=args.force_latency_ms * 1e-3)
-        counts = writers.write_can_log(run.t, run.x, run.force, run.temperature, out, settings,
+        counts = writers.write_can_log(run, out, settings,
                                       force_overwrite=args.force)
         manifest = {"format": "dampfit CAN log", "log": out.name,
                     "dbc": str(writers.BENCH_DBC.name), "can": settings.__dict__,
@@ -274,7 +274,7 @@ def _bench_control(args, plan, model_arg, params, daq, terms, out, can_out) -> i
     if q != law.quantity:
         raise UserError(f"--control {args.control}: the card's input is a {law.quantity} "
                         f"({law.unit})")
-    run = virtual.run_control_plan(plan, model_arg, law, inputs, params, daq, terms)
+    run = virtual.run_control_plan(plan, model_arg, law, inputs, params, daq=daq, terms=terms)
     writers.write_campaign(run.campaign, out, args.dialect, force=args.force)
     print(f"wrote campaign {out}: {len(run.campaign)} tests at {len(inputs)} operating points "
           f"({', '.join(f'{u:.4g}' for u in inputs)} {law.unit}) in dialect {args.dialect!r} "

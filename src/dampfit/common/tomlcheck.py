@@ -9,6 +9,7 @@ boolean, a string, a date, an array, or not finite (``nan``, ``inf``, ``1e999``)
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 import sys
 from pathlib import Path
 
@@ -110,9 +111,35 @@ def read(path, error: type[Exception], what: str = "file") -> dict:
     return loads(text, str(p), error)
 
 
-def number(value, where: str, key: str, error: type[Exception], *, integer: bool = False,
-           positive: bool = False, nonnegative: bool = False, above: float | None = None,
-           maximum: float | None = None, beyond: str = "") -> float:
+@dataclass(frozen=True)
+class Bounds:
+    """What a number read from a TOML file must be (:func:`number`).
+
+    Attributes
+    ----------
+    integer : bool
+        A whole number is required (``3`` or ``3.0``).
+    positive, nonnegative : bool
+        ``> 0`` or ``>= 0`` is required.
+    above : float or None
+        The value must be greater than this (e.g. -273.15 for a temperature in deg C).
+    maximum : float or None
+        The largest value accepted.
+    beyond : str
+        Why values above ``maximum`` are refused (``"beyond any damper test"``), added to the
+        message.
+    """
+
+    integer: bool = False
+    positive: bool = False
+    nonnegative: bool = False
+    above: float | None = None
+    maximum: float | None = None
+    beyond: str = ""
+
+
+def number(value, where: str, key: str, error: type[Exception], bounds: Bounds | None = None,
+           **overrides) -> float:
     """``value`` as a float (an int with ``integer``), or ``error`` saying why not.
 
     Parameters
@@ -125,17 +152,10 @@ def number(value, where: str, key: str, error: type[Exception], *, integer: bool
         The key, with its unit in the name (``velocity_mms``).
     error : type of Exception
         The caller's error class.
-    integer : bool
-        A whole number is required (``3`` or ``3.0``).
-    positive, nonnegative : bool
-        ``> 0`` or ``>= 0`` is required.
-    above : float, optional
-        The value must be greater than this (e.g. -273.15 for a temperature in deg C).
-    maximum : float, optional
-        The largest value accepted.
-    beyond : str
-        Why values above ``maximum`` are refused (``"beyond any damper test"``), added to the
-        message.
+    bounds : Bounds, optional
+        What the number must be (whole, positive, non-negative, above a value, at most one).
+    **overrides
+        Fields of :class:`Bounds` to set (``positive=True``, ``maximum=5.0``).
 
     Returns
     -------
@@ -149,6 +169,11 @@ def number(value, where: str, key: str, error: type[Exception], *, integer: bool
         whole when ``integer``, or outside the bounds asked for; the message is
         ``"<where>: <key> = <value>: <what was expected>"``.
     """
+    from dampfit.common.overrides import overridden
+
+    b = overridden(Bounds, bounds, overrides)
+    integer, positive, nonnegative = b.integer, b.positive, b.nonnegative
+    above, maximum, beyond = b.above, b.maximum, b.beyond
     head = f"{where}: {key} = {show(value)}"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise error(f"{head}: expected a number")

@@ -462,7 +462,8 @@ class ControlFit:
         meas = {"offset": {"value": float(np.mean(offs)) if offs else 0.0, "unit": "N",
                            "stderr": None, "doc": "mean of the per-test load-cell offsets"}}
         stderr = {k: self.law.laws[k].std(g.value) for k in self.law.laws}
-        return Card.from_values(self.model, values, stderr, meas, prov, control=self.law)
+        return Card.from_values(self.model, values, stderr, measurement=meas, provenance=prov,
+                                control=self.law)
 
 
 def fit_by_control(campaign: Campaign, /, model="bingham", order: int = 1,

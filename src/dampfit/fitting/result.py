@@ -224,7 +224,8 @@ class FitResult:
             # the rig taken out of the tests before the fit (dampfit calibrate, --rig)
             prov["rig"] = {k: v for k, v in rig.items() if k != "runs"} | {
                 "runs": [r.get("file") for r in rig.get("runs", [])]}
-        return Card.from_values(self.model, self.values, self.stderr, meas, prov,
+        return Card.from_values(self.model, self.values, self.stderr, measurement=meas,
+                                provenance=prov,
                                 correlation={f"{a},{b}": c for (a, b), c in self.correl.items()},
                                 validity=validity, kstar_grid=self.kstar_grid())
 

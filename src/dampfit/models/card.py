@@ -71,6 +71,58 @@ def sha256(path: str | Path) -> str:
     return h.hexdigest()
 
 
+@dataclass(frozen=True)
+class CardSections:
+    """The sections of a card beside its parameters (:meth:`Card.from_values`).
+
+    Attributes
+    ----------
+    measurement : dict or None
+        Measurement-chain terms (offset, delay, moving mass) with their values and units.
+    provenance : dict or None
+        Where the card comes from (tool, data, plan, fit).
+    correlation : dict or None
+        Correlations of the fitted parameters, ``"a,b"`` -> rho.
+    control : ControlLaw, dict or None
+        For a device whose parameters follow a control input
+        (:class:`dampfit.models.control.ControlLaw`): the values given are then those of one
+        operating point (the F-v table and K* are characterised there).
+    actuator_law : ActuatorLaw, dict or None
+        For a model with an actuator (:class:`dampfit.models.actuator.ActuatorLaw`; the F-v
+        table and K* are the passive damper's, at a zero command).
+    validity : dict or None
+        The validity envelope of the tests fitted.
+    kstar_grid : list or None
+        The measured complex-stiffness grid.
+    """
+
+    measurement: dict | None = None
+    provenance: dict | None = None
+    correlation: dict | None = None
+    control: object = None
+    actuator_law: object = None
+    validity: dict | None = None
+    kstar_grid: list | None = None
+
+    @classmethod
+    def of(cls, sections: CardSections | None = None, **overrides) -> CardSections:
+        """Sections from an object and keywords naming its fields (the keywords win).
+
+        Parameters
+        ----------
+        sections : CardSections, optional
+        **overrides
+            Fields to set.
+
+        Returns
+        -------
+        CardSections
+        """
+        from dampfit.common.overrides import overridden
+
+        return overridden(cls, sections, overrides)
+
+
 @dataclass
 class Card:
     """A damper card: everything needed to rebuild a tuned damper model, with its provenance.
@@ -149,16 +201,34 @@ class Card:
     # -- building ----------------------------------------------------------------------------
     @classmethod
     def from_values(cls, model: DamperModel | str, values: dict[str, float],
-                    stderr: dict[str, float | None] | None = None,
-                    measurement: dict[str, dict] | None = None, provenance: dict | None = None,
-                    characterise: bool = True, correlation: dict | None = None,
-                    control=None, actuator_law=None, validity=None,
-                    kstar_grid=None) -> Card:
-        """``control``: a :class:`dampfit.models.control.ControlLaw` (or its dict) for a device whose
-        parameters follow a control input; ``values`` are then those of one operating point
-        (the F-v table and K* are characterised there).  ``actuator_law``: an
-        :class:`dampfit.models.actuator.ActuatorLaw` (or its dict) for a model with an actuator
-        (the F-v table and K* are the passive damper's, at a zero command)."""
+                    stderr: dict[str, float | None] | None = None, characterise: bool = True,
+                    sections: CardSections | None = None, **overrides) -> Card:
+        """A card of a model at given values.
+
+        Parameters
+        ----------
+        model : DamperModel or str
+            The model.
+        values : dict
+            Its parameter values (SI); missing ones take the defaults.
+        stderr : dict, optional
+            Their standard errors (SI).
+        characterise : bool
+            Fill the F-v table and K' K'' (:meth:`characterise`).
+        sections : CardSections, optional
+            The card's other sections (measurement terms, provenance, correlations, control
+            law, actuator law, validity envelope, kstar grid).
+        **overrides
+            Fields of :class:`CardSections` to set (``provenance={...}``, ``control=LAW``).
+
+        Returns
+        -------
+        Card
+        """
+        sec = CardSections.of(sections, **overrides)
+        measurement, provenance, correlation = sec.measurement, sec.provenance, sec.correlation
+        control, actuator_law = sec.control, sec.actuator_law
+        validity, kstar_grid = sec.validity, sec.kstar_grid
         m = get_model(model)
         damper = damper_model(m)
         stderr = stderr or {}

@@ -42,16 +42,37 @@ class CanSettings:
     channel: int = 1
 
 
-def write_can_log(t: np.ndarray, x: np.ndarray, force: np.ndarray, temperature: np.ndarray,
-                  path, settings: CanSettings = CanSettings(), force_overwrite: bool = False,
-                  dbc_path: Path = BENCH_DBC, drop: Callable[[str, int], bool] | None = None
-                  ) -> dict:
+def write_can_log(record, path, settings: CanSettings = CanSettings(),
+                  force_overwrite: bool = False, dbc_path: Path = BENCH_DBC,
+                  drop: Callable[[str, int], bool] | None = None) -> dict:
     """Encode the recorded channels with the bench DBC and write a BLF or ASC log.
 
     Each signal is sampled from the record at its own rate (the nearest recorded sample); the
     force frame is stamped ``force_latency`` after its sample.  Frames carry absolute time
-    (record time + 2026-03-02 09:00:00 UTC), as loggers do.  ``drop(message, index)`` can
-    suppress frames (lost-frame tests).  Returns counts per message."""
+    (record time + 2026-03-02 09:00:00 UTC), as loggers do.
+
+    Parameters
+    ----------
+    record : BenchRun or object
+        The recorded channels: ``t`` [s], ``x`` [m], ``force`` [N], ``temperature`` [K]
+        (a :class:`~dampfit.bench.virtual.BenchRun`, or anything with those arrays).
+    path : str or pathlib.Path
+        The log (``.blf`` or ``.asc``).
+    settings : CanSettings
+        The messages' rates and the force frame's latency.
+    force_overwrite : bool
+        Overwrite an existing file.
+    dbc_path : pathlib.Path
+        The DBC the signals are encoded with.
+    drop : callable, optional
+        ``drop(message, index)`` true suppresses a frame (lost-frame tests).
+
+    Returns
+    -------
+    dict
+        Frames written per message.
+    """
+    t, x, force, temperature = record.t, record.x, record.force, record.temperature
     import can
     import cantools
 

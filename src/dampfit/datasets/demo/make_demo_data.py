@@ -40,7 +40,7 @@ def make(out: Path, force: bool = False) -> dict:
     save_plan(plan, out / "yaw-damper-full.toml", force=force)
     run = virtual.run_plan(plan, TRUTH_MODEL, TRUTH, virtual.DAQ(seed=SEED),
                            virtual.BenchTerms(offset=OFFSET_N))
-    counts = writers.write_can_log(run.t, run.x, run.force, run.temperature,
+    counts = writers.write_can_log(run,
                                   out / "yaw-damper-full.blf",
                                   writers.CanSettings(force_latency=FORCE_LATENCY_S),
                                   force_overwrite=force)

@@ -6,6 +6,8 @@ A mixin of :class:`~dampfit.fitting.diagnosis.search.EffectSearch` (see :mod:`.p
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from dampfit import models
 from dampfit.common.notes import Note
 from dampfit.fitting.diagnosis import rules
@@ -22,6 +24,29 @@ PARAM_EFFECT = {"k_s": "series_stiffness", "k_t": "stiffness_asymmetry",
                 "kappa": "thermal_fade", "t_open": "fsd_bypass", "x_h": "position_bypass",
                 "tau_lag": "valve_lag"}
 
+
+
+@dataclass(frozen=True)
+class Gain:
+    """A fit with an effect and the fit it is measured against, each with its held-out NRMSE
+    (dimensionless).
+
+    Attributes
+    ----------
+    fit : FitResult
+        The fit with the effect.
+    ho : float
+        Its held-out NRMSE.
+    before : FitResult
+        The fit it is measured against.
+    before_ho : float
+        That fit's held-out NRMSE.
+    """
+
+    fit: object
+    ho: float
+    before: object
+    before_ho: float
 
 class Accepting:
     """The accept stage of :class:`~dampfit.fitting.diagnosis.search.EffectSearch`."""
@@ -216,14 +241,15 @@ class Accepting:
         named, fit, current_ho = self.named, self.fit, self.current_ho
         (ho_p, peff, pres, ps), r3, ho3 = pair
         lin = named[peff.name]["ho_linear_law"]
-        self.add_finding(peff, pres, ho_p, fit, lin, ps, extra=(
+        self.add_finding(peff, Gain(pres, ho_p, fit, lin), ps, extra=(
             f"; it replaces {named[peff.name]['replaces']} (the law made linear there): "
             f"held-out {100 * lin:.2f} % with the step held out of the law, "
             f"{100 * ho_p:.2f} % with it ({100 * current_ho:.2f} % on the law's step), "
             f"judged together with {eff.name}: with {eff.name} {100 * ho3:.2f} % against "
             f"{100 * ho:.2f} % for {eff.name} on the law's step"),
             gain_extra={"holdout_nrmse_step_law": current_ho})
-        self.add_finding(eff, r3, ho3, pres, ho_p, s, alts=[a for a in alts if a != peff.name])
+        self.add_finding(eff, Gain(r3, ho3, pres, ho_p), s,
+                         alts=[a for a in alts if a != peff.name])
         self.held.update(named[peff.name].get("fixed", {}))
         self.held.update(peff.fixed)
         self.accepted.append({"effect": eff, "fixed": dict(eff.fixed), "values": dict(r2.values)})
@@ -259,7 +285,7 @@ class Accepting:
         nm = self.nm(eff)
         lin = nm.get("ho_linear_law") if replacing else None
         self.add_finding(
-            eff, r2, ho, fit, lin if replacing else current_ho, s, alts=alts, extra=(
+            eff, Gain(r2, ho, fit, lin if replacing else current_ho), s, alts=alts, extra=(
                 f"; it replaces {named[eff.name]['replaces']} (the law made linear there): "
                 f"held-out {100 * lin:.2f} % with the step held out of the law, "
                 f"{100 * ho:.2f} % with it ({100 * current_ho:.2f} % on the law's step)"
@@ -275,30 +301,25 @@ class Accepting:
                               "replaces": bool(replacing)})
         if companion:
             bl, r3, ho3 = companion
-            self.add_finding(bl, r3, ho3, r2, ho, {"score": 0.0}, extra=(
+            self.add_finding(bl, Gain(r3, ho3, r2, ho), {"score": 0.0}, extra=(
                 f"; tried together with {eff.name} (the law's step also rounded the corner "
                 "a play makes)"))
             self.accepted.append({"effect": bl, "fixed": dict(bl.fixed),
                                   "values": dict(r3.values)})
             self.set_current(r3, ho3)
 
-    def add_finding(self, eff, r2, ho, fit, before_ho, s, extra="", alts=(), caveats=(),
+    def add_finding(self, eff, gain: Gain, s, extra="", alts=(), caveats=(),
                     gain_extra=None) -> None:
-        """A finding: ``eff`` fitted as ``r2`` (held-out NRMSE ``ho``) against ``fit`` (held-out
-        ``before_ho``), with the caveats its correlations call for.
+        """A finding: ``eff`` fitted as ``gain.fit`` (held-out NRMSE ``gain.ho``) against
+        ``gain.before`` (held-out ``gain.before_ho``), with the caveats its correlations call
+        for.
 
         Parameters
         ----------
         eff : Effect
             The effect found.
-        r2 : FitResult
-            The fit with it.
-        ho : float
-            That fit's held-out NRMSE.
-        fit : FitResult
-            The fit it is measured against.
-        before_ho : float
-            The held-out NRMSE it is measured against.
+        gain : Gain
+            The fit with it and the fit it is measured against, each with its held-out NRMSE.
         s : dict
             Its score (``score``).
         extra : str
@@ -310,6 +331,7 @@ class Accepting:
         gain_extra : dict, optional
             Further entries of the finding's ``gain``.
         """
+        r2, ho, fit, before_ho = gain.fit, gain.ho, gain.before, gain.before_ho
         caveats = list(caveats)
         alts = list(alts)
         for (a, b), rho in r2.correl.items():

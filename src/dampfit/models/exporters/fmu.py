@@ -36,6 +36,7 @@ import subprocess
 import tempfile
 import uuid
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import escape, quoteattr
 
@@ -247,8 +248,8 @@ def generate(card) -> dict:
             f"static const double DF_FG[DF_NF] = {{{fmt(FRICTION_G)}}};\n"
             f"static const double DF_FS[DF_NF - 1] = {{{fmt(_FS)}}};\n")
     src = src.replace('#include "dampfit_kernel.h"', fric + '#include "dampfit_kernel.h"\n' + PWL_C)
-    xml = model_description(card, ident, guid, names, values, tunable, has_t, model, has_act,
-                            has_u)
+    xml = model_description(card, model, FmuLayout(ident, guid, names, values, tuple(tunable),
+                                                   has_t, has_act, has_u))
     return {"c": src, "xml": xml, "identifier": ident, "guid": guid, "tunable":
             dict(zip(names, map(bool, tunable))), "h_max": h0}
 
@@ -305,20 +306,13 @@ def _description(card) -> str:
                     + (f"; {env}" if env else ""), 1000)
 
 
-def model_description(card, ident, guid, names, values, tunable, has_t, model,
-                      has_act=False, has_u=False) -> str:
-    """The FMI 2.0 ``modelDescription.xml`` of the card's co-simulation FMU.
+@dataclass(frozen=True)
+class FmuLayout:
+    """What the FMU's C source and its model description share: its identity, its parameters
+    in value-reference order and its optional ports.
 
-    Variables: input x [m] (value reference 0), output F [N] (1), the optional input temperature
-    [K] (2), outputs piston displacement [m] (3) and velocity [m/s] (4), for a card with an
-    actuator the input force_command [N] (5) and the output F_actuator [N] (6), for Spencer's
-    MR model the input control_input (7; A or V, as the card's control input), and the card's
-    parameters from value reference 100 on (units and meanings from the card).
-
-    Parameters
+    Attributes
     ----------
-    card : Card
-        The damper card.
     ident : str
         Model identifier (:func:`model_identifier`).
     guid : str
@@ -332,18 +326,48 @@ def model_description(card, ident, guid, names, values, tunable, has_t, model,
         (parameters compiled into the law table cannot).
     has_t : bool
         Whether the model takes a temperature input.
-    model : DamperModel
-        The card's model (units and meanings of the parameters are read from the card).
     has_act : bool
         Whether the model has an actuator (input force_command, output F_actuator).
     has_u : bool
         Whether the model is Spencer's (input control_input).
+    """
+
+    ident: str
+    guid: str
+    names: list
+    values: dict
+    tunable: tuple
+    has_t: bool = False
+    has_act: bool = False
+    has_u: bool = False
+
+
+def model_description(card, model, layout: FmuLayout) -> str:
+    """The FMI 2.0 ``modelDescription.xml`` of the card's co-simulation FMU.
+
+    Variables: input x [m] (value reference 0), output F [N] (1), the optional input temperature
+    [K] (2), outputs piston displacement [m] (3) and velocity [m/s] (4), for a card with an
+    actuator the input force_command [N] (5) and the output F_actuator [N] (6), for Spencer's
+    MR model the input control_input (7; A or V, as the card's control input), and the card's
+    parameters from value reference 100 on (units and meanings from the card).
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    model : DamperModel
+        The card's model (units and meanings of the parameters are read from the card).
+    layout : FmuLayout
+        The identity, the parameters and the ports.
 
     Returns
     -------
     str
         The XML text.
     """
+    ident, guid, names, values, tunable = (layout.ident, layout.guid, layout.names,
+                                           layout.values, layout.tunable)
+    has_t, has_act, has_u = layout.has_t, layout.has_act, layout.has_u
     units = {"m", "N", "m/s"} | ({"K"} if has_t else set())
     var = []
 
