@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dampfit.common.overrides import Overridable
 from dampfit.common.errors import InputError
 from dampfit.common.output import atomic_write
 from dampfit.common.progress import Progress
@@ -243,7 +244,7 @@ def _previous(jsonl: Path) -> dict[str, dict]:
 
 
 @dataclass(frozen=True)
-class BatchOptions:
+class BatchOptions(Overridable):
     """How a batch runs (:func:`run_batch`).
 
     Attributes
@@ -269,24 +270,6 @@ class BatchOptions:
     progress: bool = True
     window: int | None = None
     rig: object = None
-
-    @classmethod
-    def of(cls, options: BatchOptions | None = None, **overrides) -> BatchOptions:
-        """Options from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        options : BatchOptions, optional
-        **overrides
-            Fields to change.
-
-        Returns
-        -------
-        BatchOptions
-        """
-        from dampfit.common.overrides import overridden
-
-        return overridden(cls, options, overrides)
 
 
 @dataclass

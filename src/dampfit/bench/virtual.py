@@ -16,6 +16,7 @@ import numpy as np
 
 from dampfit import models
 
+from dampfit.common.overrides import Overridable
 from dampfit.bench.campaign import Campaign, Excitation, Test
 from dampfit.bench.drive import Drive, build_drive
 from dampfit.bench.plan import Plan
@@ -205,7 +206,7 @@ def run_plan(plan: Plan, model, params=None, daq: DAQ = DAQ(), terms: BenchTerms
 
 
 @dataclass(frozen=True)
-class LotOptions:
+class LotOptions(Overridable):
     """How a virtual lot is made (:func:`make_lot`).
 
     Attributes
@@ -232,24 +233,6 @@ class LotOptions:
     deviants: dict | None = None
     dialect: str = "plain"
     rig: dict | None = None
-
-    @classmethod
-    def of(cls, options: LotOptions | None = None, **overrides) -> LotOptions:
-        """Options from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        options : LotOptions, optional
-        **overrides
-            Fields to change.
-
-        Returns
-        -------
-        LotOptions
-        """
-        from dampfit.common.overrides import overridden
-
-        return overridden(cls, options, overrides)
 
 
 def make_lot(folder, n: int, model: str, nominal: dict, options: LotOptions | None = None,
@@ -315,7 +298,7 @@ class ControlRun:
 
 
 @dataclass(frozen=True)
-class ControlBench:
+class ControlBench(Overridable):
     """The virtual bench of :func:`run_control_plan`.
 
     Attributes
@@ -338,24 +321,6 @@ class ControlBench:
     thermal: Thermal = Thermal()
     control_noise: float = 0.0
     offsets: tuple | list | None = None
-
-    @classmethod
-    def of(cls, options: ControlBench | None = None, **overrides) -> ControlBench:
-        """Options from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        options : ControlBench, optional
-        **overrides
-            Fields to change.
-
-        Returns
-        -------
-        ControlBench
-        """
-        from dampfit.common.overrides import overridden
-
-        return overridden(cls, options, overrides)
 
 
 def run_control_plan(plan: Plan, model, law, inputs, params=None,

@@ -42,3 +42,29 @@ def overridden(cls, options=None, overrides=None):
         raise TypeError(f"unexpected option {bad[0]!r}; the options of {cls.__name__} are "
                         f"{', '.join(sorted(names))}")
     return replace(options if options is not None else cls(), **(overrides or {}))
+
+
+class Overridable:
+    """A mixin for options dataclasses: ``Options.of(options, **overrides)``."""
+
+    @classmethod
+    def of(cls, options=None, **overrides):
+        """Options from an object and keywords naming its fields (the keywords win).
+
+        Parameters
+        ----------
+        options : instance of this class, optional
+            The options to start from (default: the defaults).
+        **overrides
+            Fields to change.
+
+        Returns
+        -------
+        instance of this class
+
+        Raises
+        ------
+        TypeError
+            A keyword that is no field.
+        """
+        return overridden(cls, options, overrides)

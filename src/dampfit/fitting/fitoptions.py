@@ -5,14 +5,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dampfit.common.overrides import overridden
+from dampfit.common.overrides import Overridable
 
 FTOL = 1e-8          # a local fit ends when an iteration gains less than this share of the cost
 SEARCH_FTOL = 1e-6   # ... in the diagnosis's search, where many models are fitted
 
 
 @dataclass(frozen=True)
-class FitOptions:
+class FitOptions(Overridable):
     """The options of a fit.
 
     Attributes
@@ -48,30 +48,3 @@ class FitOptions:
     threads: int | None = None
     ftol: float = FTOL
     knee_restart: bool = False
-
-    @classmethod
-    def of(cls, options: FitOptions | None = None, **overrides) -> FitOptions:
-        """Options from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        options : FitOptions, optional
-            The options to start from (default: the defaults).
-        **overrides
-            Fields to change.
-
-        Returns
-        -------
-        FitOptions
-
-        Raises
-        ------
-        TypeError
-            A keyword that is no field.
-
-        Examples
-        --------
-        >>> FitOptions.of(progress=False, offsets="shared").points_per_cycle
-        100
-        """
-        return overridden(cls, options, overrides)

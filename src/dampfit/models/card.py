@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dampfit.common.overrides import Overridable
 from dampfit.common.output import atomic_write
 from dampfit.models.cardschema import SCHEMA, CardError, check_card, read_card_json
 from dampfit.models.compose import DamperModel, get_model
@@ -72,7 +73,7 @@ def sha256(path: str | Path) -> str:
 
 
 @dataclass(frozen=True)
-class CardSections:
+class CardSections(Overridable):
     """The sections of a card beside its parameters (:meth:`Card.from_values`).
 
     Attributes
@@ -103,24 +104,6 @@ class CardSections:
     actuator_law: object = None
     validity: dict | None = None
     kstar_grid: list | None = None
-
-    @classmethod
-    def of(cls, sections: CardSections | None = None, **overrides) -> CardSections:
-        """Sections from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        sections : CardSections, optional
-        **overrides
-            Fields to set.
-
-        Returns
-        -------
-        CardSections
-        """
-        from dampfit.common.overrides import overridden
-
-        return overridden(cls, sections, overrides)
 
 
 @dataclass

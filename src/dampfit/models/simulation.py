@@ -18,7 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from dampfit.common.overrides import overridden
+from dampfit.common.overrides import Overridable
 from dampfit.models import kernel as K
 from dampfit.models.compose import DamperModel, get_model
 from dampfit.models.elements import KernelSpec
@@ -281,7 +281,7 @@ class SimResult:
 
 
 @dataclass(frozen=True)
-class SimulationOptions:
+class SimulationOptions(Overridable):
     """What a simulation takes beside the stroke, and how it integrates (:func:`simulate`).
 
     Attributes
@@ -321,22 +321,6 @@ class SimulationOptions:
     accuracy: float = 1.0
     h_max: float | None = None
     dx_max: float | None = None
-
-    @classmethod
-    def of(cls, options: SimulationOptions | None = None, **overrides) -> SimulationOptions:
-        """Options from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        options : SimulationOptions, optional
-        **overrides
-            Fields to change.
-
-        Returns
-        -------
-        SimulationOptions
-        """
-        return overridden(cls, options, overrides)
 
 
 def simulate(model: DamperModel | str, params: Mapping[str, float] | None, t, x,

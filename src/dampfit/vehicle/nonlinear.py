@@ -126,6 +126,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from dampfit.common.overrides import Overridable
 from dampfit.models import kernel as KN
 from dampfit.models.actuator import command_law, lag_linear, stroke_free
 from dampfit.models.simulation import Stepper
@@ -764,7 +765,7 @@ class Bifurcation:
 
 
 @dataclass(frozen=True)
-class Continuation:
+class Continuation(Overridable):
     """How the decreasing-speed method integrates (:func:`bifurcation`).
 
     Attributes
@@ -793,24 +794,6 @@ class Continuation:
     a_floor: float = 5e-5
     tol: float = 0.1
     flange_stiffness: float = FLANGE_STIFFNESS
-
-    @classmethod
-    def of(cls, options: Continuation | None = None, **overrides) -> Continuation:
-        """Options from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        options : Continuation, optional
-        **overrides
-            Fields to change.
-
-        Returns
-        -------
-        Continuation
-        """
-        from dampfit.common.overrides import overridden
-
-        return overridden(cls, options, overrides)
 
 
 def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: float,

@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dampfit.common.overrides import overridden
+from dampfit.common.overrides import Overridable
 from dampfit.fitting.diagnosis.holdout import FOLDS
 from dampfit.fitting.diagnosis.rules import ACCURACY
 
 
 @dataclass(frozen=True)
-class DiagnoseOptions:
+class DiagnoseOptions(Overridable):
     """The options of a diagnosis.
 
     Attributes
@@ -56,25 +56,3 @@ class DiagnoseOptions:
     beam: bool = False
     leak_free: bool = True
     by_control: bool = True
-
-    @classmethod
-    def of(cls, options: DiagnoseOptions | None = None, **overrides) -> DiagnoseOptions:
-        """Options from an object and keywords naming its fields (the keywords win).
-
-        Parameters
-        ----------
-        options : DiagnoseOptions, optional
-            The options to start from (default: the defaults).
-        **overrides
-            Fields to change.
-
-        Returns
-        -------
-        DiagnoseOptions
-
-        Raises
-        ------
-        TypeError
-            A keyword that is no field.
-        """
-        return overridden(cls, options, overrides)
