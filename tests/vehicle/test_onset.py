@@ -41,3 +41,30 @@ def test_the_vehicle_study_names_the_three_speeds_by_their_methods():
     assert cs["fold_m_per_s"] <= cs["onset_m_per_s"] + 0.1 <= cs["hopf_m_per_s"] + 0.2
     assert "seed 003" in cs["methods"]["onset"] and "lower bound" in cs["methods"]["fold"]
     assert "critical speeds: Hopf point" in s.report()
+
+
+def test_the_dampers_peak_stroke_velocity_is_what_a_dashpot_feels():
+    """The look-ahead's stroke velocity (central differences of the strokes) against the
+    force a linear rigid dashpot (F = c v) reports through its own kernel over the same
+    second: max |F| / c."""
+    from dampfit.vehicle.nonlinear import Forcing, VehicleSimulation
+
+    coach = rail.load_vehicle("coach-003")
+    c = 1e5
+    dash = rail.yaw_damper("dashpot+linear", {"c": c}, "dashpot")
+    sim = VehicleSimulation(coach, dash, None)
+    sim.start(5e-3)
+    sim.run(70.0, 6.0)              # onto the limit cycle (coach-003 hunts at 70 m/s)
+    v = sim.peak_stroke_velocity(70.0)
+    run = sim.run_forced(70.0, Forcing.straight(1000, sim.par[5]))
+    assert v > 1e-3
+    assert abs(np.max(np.abs(run.damper_force)) / c / v - 1.0) < 0.02
+
+
+def test_the_bifurcation_records_the_stroke_velocity_on_each_cycle():
+    coach = rail.load_vehicle("coach-003")
+    dash = rail.yaw_damper("dashpot+linear", {"c": 5e4}, "dashpot")
+    bf = rail.bifurcation(coach, dash, 90.0, 60.0, 10.0)
+    persisting = [p[0] for p in bf.limit_cycle if p[1] > 0]
+    assert [s for s, _ in bf.stroke_velocity] == persisting
+    assert all(v > 0 for _, v in bf.stroke_velocity)

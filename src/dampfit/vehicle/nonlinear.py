@@ -670,6 +670,40 @@ class VehicleSimulation:
         self.t += done * self.dt
         return ForcedRun(rec_q, rec_F, rec_Y, int(done))
 
+    def peak_stroke_velocity(self, V: float, duration: float = 1.0) -> float:
+        """The yaw dampers' largest stroke velocity [m/s] over the next ``duration`` seconds
+        at speed V, the state left as it was (a look ahead: the motion continues as it would).
+
+        The strokes s_k = side_k d_y (psi_b - psi_c) are differentiated over the steps of the
+        recorded coordinates (central differences at 1 ms resolve a 4 Hz cycle to 0.1 %).
+
+        Parameters
+        ----------
+        V : float
+            Speed [m/s].
+        duration : float
+            The window [s].
+
+        Returns
+        -------
+        float
+            max |ds/dt| over the dampers and the window [m/s]; 0 without dampers.
+        """
+        if not self.steppers:
+            return 0.0
+        snap = self.snapshot()
+        n = int(round(duration / self.dt))
+        out = self.run_forced(V, Forcing.straight(n, self.par[5]))
+        self.restore(snap)
+        q = out.q[:out.steps]
+        if len(q) < 3:
+            return 0.0
+        vmax = 0.0
+        for j in range(2):
+            rel = self.veh.dy * (q[:, 3 + 2 * j] - q[:, 1])
+            vmax = max(vmax, float(np.max(np.abs(np.gradient(rel, self.dt)))))
+        return vmax
+
     def run(self, V: float, duration: float) -> np.ndarray:
         """Integrate at speed V for ``duration`` seconds on straight, perfect track from the
         current state.
@@ -757,11 +791,15 @@ class Bifurcation:
         The leading wheelset's amplitude at v_n [m].
     info : dict
         The settings and the cost.
+    stroke_velocity : list
+        ``[speed, peak stroke velocity]`` pairs [m/s, m/s] of the yaw dampers on each limit
+        cycle found (a look one second ahead at each persisting speed); empty without dampers.
     """
     critical_speed: float | None
     limit_cycle: list
     amplitude_at_vn: float | None
     info: dict = field(default_factory=dict)
+    stroke_velocity: list = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -844,7 +882,7 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
     y0 = min(y0, 0.95 * fc) if fc else y0
     a_lin = 0.25 * fc if fc else 1e-3
     sim.start(y0)
-    points = []
+    points, velocities = [], []
     V = float(v_start)
     last = None          # (speed, amplitude, snapshot) of the lowest persisting speed
     dead = None
@@ -856,6 +894,8 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
         if not ok:
             dead = V
             break
+        if sim.steppers:
+            velocities.append([V, sim.peak_stroke_velocity(V)])
         last = (V, amp, sim.snapshot())
         V -= dv
     if last is not None and dead is not None:
@@ -867,6 +907,8 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
             points.append([mid, amp if ok else 0.0])
             if ok:
                 hi = mid
+                if sim.steppers:
+                    velocities.append([mid, sim.peak_stroke_velocity(mid)])
                 last = (mid, amp, sim.snapshot())
             else:
                 lo = mid
@@ -889,7 +931,7 @@ def bifurcation(veh: Vehicle, damper: YawDamper | None, v_start: float, v_stop: 
             "simulated_s": sim.t, "elapsed_s": time.perf_counter() - t0}
     if dead is None and last is not None:
         info["note"] = "a limit cycle persisted down to the lowest speed: v_n is at or below it"
-    return Bifurcation(vn, points, None if last is None else last[1], info)
+    return Bifurcation(vn, points, None if last is None else last[1], info, velocities)
 
 
 @dataclass

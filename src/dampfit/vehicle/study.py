@@ -720,6 +720,27 @@ def _curves(row: CardStudy, study: VehicleStudy, damper) -> None:
             raise VehicleError(f"--curve: {exc}") from None
 
 
+def _knee_note(damper, bf) -> dict:
+    """Whether the yaw dampers' stroke velocity on the limit cycles passes the law's knee
+    (the velocity where a degressive damper and a linear one part)."""
+    if damper is None or not bf.stroke_velocity:
+        return {}
+    knees = [damper.values[k] for k in ("v_knee_rebound", "v_knee_compression")
+             if k in damper.values]
+    if not knees:
+        return {}
+    top = max(v for _, v in bf.stroke_velocity)
+    knee = min(knees)
+    return {"knee_m_per_s": knee, "stroke_velocity_max_m_per_s": top,
+            "knee_note": (f"the yaw dampers' stroke velocity on the limit cycles peaks at "
+                          f"{top * 1e3:.3g} mm/s, " + (
+                              f"beyond the law's knee at {knee * 1e3:.3g} mm/s: its "
+                              "post-knee branch acts" if top > knee else
+                              f"below the law's knee at {knee * 1e3:.3g} mm/s: only its first "
+                              "slope acts, and a card that differs above the knee gives the "
+                              "same result"))}
+
+
 def _hopf(study: VehicleStudy, damper) -> tuple[float | None, str]:
     """The Hopf point of the centred running: the linear critical speed with the contact
     tables linearised at their centre slope (the vehicle's equivalent arcs without tables)."""
@@ -804,7 +825,9 @@ def study_card(study: VehicleStudy, inp: CardInput) -> CardStudy:
         bf = bifurcation(veh, damper, hi, lo, step, tables=study.tables)
         row.nonlinear_critical_speed_m_per_s = bf.critical_speed
         row.limit_cycle = bf.limit_cycle
-        row.nonlinear = {**bf.info, "amplitude_at_vn_m": bf.amplitude_at_vn}
+        row.nonlinear = {**bf.info, "amplitude_at_vn_m": bf.amplitude_at_vn,
+                         "stroke_velocity_m_per_s": bf.stroke_velocity,
+                         **_knee_note(damper, bf)}
         if o.conicity_flag is not None and (study.tables is not None or veh.profiles):
             row.nonlinear["conicity_flag"] = ("--conicity not used: the time integration "
                                               "takes the contact tables")

@@ -26,6 +26,8 @@ def _nonlinear(c) -> list[str]:
            + f" ({nl['elapsed_s']:.1f} s)"]
     if nl.get("note"):
         out.append(f"    {nl['note']}")
+    if nl.get("knee_note"):
+        out.append(f"    {nl['knee_note']}")
     cs = c.critical_speeds
     if cs:
         def fmt(v):
