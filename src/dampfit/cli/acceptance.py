@@ -1,5 +1,6 @@
-"""The commands of the acceptance desk: ``accept`` (one damper against a specification) and
-``batch`` (a lot of dampers on Dask).  ``register(subparsers)`` adds them to the ``dampfit``
+"""The commands of the acceptance desk: ``accept`` (one damper against a specification),
+``batch`` (a lot of dampers on Dask) and ``compare`` (one damper before and after).
+``register(subparsers)`` adds them to the ``dampfit``
 program (:mod:`dampfit.cli.main`)."""
 from __future__ import annotations
 
@@ -86,6 +87,60 @@ def cmd_batch(args) -> int:
     return 0 if s.ok else 1
 
 
+def cmd_compare(args) -> int:
+    """``dampfit compare``: one damper characterised twice (before and after an endurance run,
+    at overhaul), campaigns or cards.
+
+    Compares the characteristic at the rated velocities (``--spec``'s points, ``--velocities``
+    or the EN 13802-style ladder), the series stiffness, the friction and the energy per cycle
+    of the shared tests, each change with the two sides' combined uncertainty
+    (:mod:`dampfit.acceptance.compare`); prints the table, writes ``--json`` and ``--report``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        0, or 1 when a change exceeds ``--tolerance``; bad input raises a user error (exit 2).
+    """
+    from dampfit.acceptance.compare import compare, read_side, write_report
+    from dampfit.cli.util import parse_floats
+
+    refuse_existing(args.json, args.report and Path(args.report) / "report.html",
+                    force=args.force)
+    if args.tolerance is not None and not args.tolerance > 0:
+        raise UserError(f"--tolerance {args.tolerance:g}: expected a change in % above 0")
+    velocities, where = None, None
+    if args.velocities:
+        velocities = [v * 1e-3 for v in parse_floats(args.velocities, "--velocities")]
+        if any(not v > 0 for v in velocities):
+            raise UserError("--velocities: expected peak velocities in mm/s above 0")
+        where = "--velocities"
+    if args.spec:
+        from dampfit.acceptance.spec import load_spec
+
+        spec = load_spec(args.spec)
+        velocities = sorted({pt.velocity for pt in spec.points})
+        where = f"the points of {args.spec}"
+    before = read_side(args.before, args.model)
+    after = read_side(args.after, args.model)
+    cmp = compare(before, after, velocities, args.tolerance, where)
+    if args.json != "-":
+        print(cmp.report())
+    undecided = [c.label() for c in cmp.changes if c.verdict == "undecided"]
+    if undecided:
+        print(f"warning: {len(undecided)} change(s) the two characterisations cannot place "
+              f"against the tolerance (their uncertainty spans it): {'; '.join(undecided)}",
+              file=sys.stderr)
+    emit_json(cmp.to_dict(), args.json, args.force)
+    if args.report:
+        say(args, f"wrote report {write_report(cmp, args.report, force=args.force)}")
+    return 1 if cmp.exceeded else 0
+
+
 def register(sub) -> None:
     """Add ``accept`` and ``batch`` to the ``dampfit`` subparsers ``sub``."""
     p = sub.add_parser("accept", help="accept a damper against a specification (pass/fail)")
@@ -114,3 +169,22 @@ def register(sub) -> None:
                         "see ROOT)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=cmd_batch)
+    p = sub.add_parser("compare", help="one damper before and after (endurance run, overhaul): "
+                       "the characteristic, stiffness, friction and energy per cycle, each "
+                       "change with its uncertainty")
+    p.add_argument("before", metavar="BEFORE", help="campaign (folder or file) or card (.json)")
+    p.add_argument("after", metavar="AFTER", help="campaign (folder or file) or card (.json)")
+    p.add_argument("--model", default="maxwell", help="model a campaign is fitted with "
+                   "(default maxwell)")
+    p.add_argument("--spec", metavar="SPEC.toml", help="the rated velocities from the "
+                   "specification's points")
+    p.add_argument("--velocities", metavar="MM_S,...", help="rated velocities [mm/s] (default "
+                   "the EN 13802-style ladder 10-300 mm/s within the speeds both sides tested)")
+    p.add_argument("--tolerance", type=float, metavar="PCT", help="the change allowed [%%]: "
+                   "exit 1 when one exceeds it beyond its uncertainty")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--report", metavar="DIR", help="HTML report: the table and before/after "
+                   "F-v curves and loops over each other")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.add_argument("--quiet", action="store_true", help="no progress or file messages")
+    p.set_defaults(func=cmd_compare)

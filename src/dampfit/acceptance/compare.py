@@ -1,0 +1,530 @@
+r"""Before and after: two characterisations of the same damper compared (``dampfit compare``).
+
+Each side is a campaign (a folder or files, ingested and fitted with the model given) or a
+damper card.  Compared, each change with the combined uncertainty of the two sides:
+
+* **the characteristic** F(v) at the rated velocities, both directions: the quasi-static law
+  of each side's fitted model (valves closed, reference temperature), at the velocities of a
+  specification's points when one is given, else at the tool's EN 13802-style ladder (10, 30,
+  60, 100, 150, 200, 300 mm/s) within the speeds both sides were tested at;
+* **the series stiffness** (``k_s``, or the mean of ``k_t`` and ``k_c``) and **the dry
+  friction** (``f_c``) when the model has them;
+* **the dissipated energy per cycle** of every test both campaigns share (same amplitude and
+  frequency within 5 %), measured from the loops themselves (no model), cycle by cycle.
+
+**Uncertainty.**  A fitted quantity q(p) takes the fit's covariance through its gradient (the
+delta method): u(q)^2 = g^T C g, g the central-difference gradient of q in the parameters, C
+from the standard errors and the correlations the fit reports (the card's ``stderr`` and
+``correlation``); the standard errors are those of :mod:`dampfit.fitting.identify`, inflated
+for the residual's autocorrelation.  A measured energy per cycle takes the scatter of its
+cycles, u = s / sqrt(n).  A change d = (after - before) / before has the combined relative
+uncertainty u_d = sqrt(u_b^2 + u_a^2) / |before| (the two sides independent).  A change is
+**significant** when |d| > 2 u_d.  With a tolerance T (``--tolerance`` or the specification's
+allowed change) a change is **exceeded** when |d| - 2 u_d > T (beyond the tolerance even at
+the edge of its uncertainty), **within** when |d| + 2 u_d <= T, else **undecided** (the two
+characterisations do not tell).
+
+**Temperature.**  Where the tests logged one, each side's mean over its evaluated cycles is
+reported.  The characteristic and the stiffness are the fitted model's at its reference
+temperature only for a model with ``thermal_fade`` (its law refers to ``t_ref``); otherwise no
+correction is made and the two sides' temperatures are said beside the changes.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from dampfit.common.errors import InputError
+
+LADDER_MMS = (10.0, 30.0, 60.0, 100.0, 150.0, 200.0, 300.0)   # the en13802-routine preset's
+MATCH = 0.05        # tests match when amplitude and frequency agree within 5 %
+SIGNIFICANT = 2.0   # a change beyond this many combined standard uncertainties
+
+
+class CompareError(InputError):
+    """Two characterisations that cannot be compared (the message says why)."""
+
+
+@dataclass
+class Side:
+    """One characterisation: its card (fitted here from a campaign, or read) and its tests.
+
+    Attributes
+    ----------
+    label : str
+        What the user gave.
+    card : Card
+        The damper card (values, standard errors, correlations).
+    campaign : Campaign or None
+        The tests, for a campaign (None for a card).
+    temperature_c : float or None
+        Mean temperature over the evaluated cycles [degC], where logged.
+    """
+
+    label: str
+    card: object
+    campaign: object = None
+    temperature_c: float | None = None
+
+    def speed_range(self) -> tuple[float, float] | None:
+        """(slowest, fastest) peak speed of its tests [m/s], or the card's fitted range."""
+        if self.campaign is not None:
+            v = [t.nominal.velocity for t in self.campaign.tests if t.nominal is not None]
+            return (min(v), max(v)) if v else None
+        return self.card.fitted_speed_range()
+
+
+def read_side(path, model: str = "maxwell", ingest_options=None, label: str | None = None) -> Side:
+    """A side of the comparison: a card (``.json``) read, or a campaign ingested and fitted.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A card, a campaign folder or a file.
+    model : str
+        The model a campaign is fitted with.
+    ingest_options : IngestOptions, optional
+        How a campaign is read.
+    label : str, optional
+        Its name in the results (default the path).
+
+    Returns
+    -------
+    Side
+
+    Raises
+    ------
+    CompareError
+        A path that does not exist.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise CompareError(f"{p}: no such file or folder")
+    label = label or str(p)
+    if p.is_file() and p.suffix.lower() == ".json":
+        from dampfit.models.card import load_card
+
+        return Side(label, load_card(p))
+    from dampfit.bench.ingest import ingest
+    from dampfit.fitting.identify import identify
+
+    camp = ingest([p], ingest_options)
+    res = identify(camp, model, progress=False)
+    temps = []
+    for t in camp.tests:
+        if t.temperature is not None:
+            t0, t1 = t.evaluated if t.evaluated else (t.t[0], t.t[-1])
+            sel = (t.t >= t0) & (t.t <= t1)
+            temps.append(float(np.mean(np.asarray(t.temperature)[sel])) - 273.15)
+    return Side(label, res.card([p]), camp, float(np.mean(temps)) if temps else None)
+
+
+def _covariance(card, names: list[str]) -> np.ndarray | None:
+    """The parameters' covariance from the card's standard errors and correlations; None when
+    a varied parameter has no standard error."""
+    sd = []
+    for n in names:
+        s = card.params[n].get("stderr")
+        if s is None or not math.isfinite(s):
+            return None
+        sd.append(float(s))
+    sd = np.array(sd)
+    R = np.eye(len(names))
+    for key, rho in (card.correlation or {}).items():
+        a, b = key.split(",")
+        if a in names and b in names:
+            i, j = names.index(a), names.index(b)
+            R[i, j] = R[j, i] = float(rho)
+    return R * np.outer(sd, sd)
+
+
+def _with_uncertainty(card, quantity) -> tuple[float, float | None]:
+    """``(q, u(q))`` of a function of the card's values by the delta method (module
+    docstring); u is None without standard errors."""
+    model, values = card.build()
+    q0 = float(quantity(model, values))
+    names = [n for n, r in card.params.items() if r.get("vary", True) and n in values]
+    C = _covariance(card, names)
+    if C is None:
+        return q0, None
+    g = np.zeros(len(names))
+    for i, n in enumerate(names):
+        h = 1e-4 * max(abs(values[n]), 1e-12)
+        up, dn = dict(values), dict(values)
+        up[n] += h
+        dn[n] -= h
+        g[i] = (quantity(model, up) - quantity(model, dn)) / (2 * h)
+    return q0, float(math.sqrt(max(g @ C @ g, 0.0)))
+
+
+def _force_at(v: float):
+    def q(model, values):
+        from dampfit.models.simulation import quasi_static_force
+
+        return float(quasi_static_force(model.compile(values), np.array([v]))[0])
+    return q
+
+
+def _param(name: str):
+    def q(model, values):
+        return float(values[name])
+    return q
+
+
+def _stiffness(values: dict) -> str | None:
+    return "k_s" if "k_s" in values else ("k_t" if "k_t" in values else None)
+
+
+@dataclass
+class Change:
+    """One quantity before and after.
+
+    Attributes
+    ----------
+    quantity : str
+        What is compared (``force at 100 mm/s, rebound``, ``series stiffness``, ...).
+    where : str
+        The test or velocity it is at.
+    unit : str
+        The unit of ``before`` and ``after``.
+    before, after : float
+        The values.
+    u_before, u_after : float or None
+        Their standard uncertainties.
+    change_pct : float
+        (after - before) / before [%].
+    uncertainty_pct : float or None
+        The change's combined standard uncertainty [%].
+    verdict : str
+        ``significant``, ``within noise``; with a tolerance ``exceeded``, ``within`` or
+        ``undecided``.
+    extrapolated : bool
+        A velocity outside the speeds one side was tested at.
+    """
+
+    quantity: str
+    where: str
+    unit: str
+    before: float
+    after: float
+    u_before: float | None
+    u_after: float | None
+    change_pct: float
+    uncertainty_pct: float | None
+    verdict: str = ""
+    extrapolated: bool = False
+    velocity: float | None = None
+    direction: str | None = None
+
+    def label(self) -> str:
+        """The quantity and where, in words."""
+        return self.quantity if self.where in self.quantity else f"{self.quantity} ({self.where})"
+
+    def to_dict(self) -> dict:
+        """The change as JSON.
+
+        Returns
+        -------
+        dict
+        """
+        return dict(self.__dict__)
+
+    def row(self) -> dict:
+        """A characteristic point as the JSON's ``rows`` give it.
+
+        Returns
+        -------
+        dict
+            ``velocity_m_per_s``, ``direction``, ``before_n``, ``after_n``, ``change_pct``,
+            ``uncertainty_pct``, ``verdict``, ``extrapolated``.
+        """
+        return {"velocity_m_per_s": self.velocity, "direction": self.direction,
+                "before_n": self.before, "after_n": self.after, "change_pct": self.change_pct,
+                "uncertainty_pct": self.uncertainty_pct, "verdict": self.verdict,
+                "extrapolated": self.extrapolated}
+
+
+def _change(quantity, where, unit, b, ub, a, ua, tol) -> Change:
+    d = (a - b) / b if b else float("nan")
+    u = (math.sqrt((ub or 0.0) ** 2 + (ua or 0.0) ** 2) / abs(b)
+         if b and ub is not None and ua is not None else None)
+    if tol is None:
+        verdict = ("significant" if u is not None and abs(d) > SIGNIFICANT * u else
+                   "within noise" if u is not None else "no uncertainty")
+    elif u is None:
+        verdict = "exceeded" if abs(d) > tol else "within"
+    else:
+        verdict = ("exceeded" if abs(d) - SIGNIFICANT * u > tol else
+                   "within" if abs(d) + SIGNIFICANT * u <= tol else "undecided")
+    return Change(quantity, where, unit, b, a, ub, ua, 100 * d,
+                  None if u is None else 100 * u, verdict)
+
+
+def _cycle_energies(test) -> np.ndarray:
+    """The energy dissipated in each evaluated cycle [J] (the loop's area, cycle by cycle)."""
+    from dampfit.models.signals import loop_work
+
+    f0 = test.nominal.frequency
+    t0, t1 = test.evaluated if test.evaluated else (test.t[0], test.t[-1])
+    n = int(math.floor((t1 - t0) * f0 + 1e-6))
+    out = []
+    for k in range(n):
+        sel = (test.t >= t0 + k / f0) & (test.t <= t0 + (k + 1) / f0)
+        if sel.sum() > 10:
+            out.append(loop_work(test.x[sel], test.force[sel]))
+    return np.array(out)
+
+
+def _shared_tests(before, after) -> list[tuple]:
+    pairs = []
+    for tb in before.tests:
+        for ta in after.tests:
+            nb, na = tb.nominal, ta.nominal
+            if (nb and na and abs(na.amplitude / nb.amplitude - 1) <= MATCH
+                    and abs(na.frequency / nb.frequency - 1) <= MATCH):
+                pairs.append((tb, ta))
+                break
+    return pairs
+
+
+@dataclass
+class Comparison:
+    """Two characterisations of one damper compared (module docstring).
+
+    Attributes
+    ----------
+    before, after : Side
+        The two sides.
+    changes : list of Change
+        The characteristic at the rated velocities, the stiffness, the friction, the energy
+        per cycle of each shared test.
+    tolerance_pct : float or None
+        The change allowed [%].
+    velocities_from : str
+        Where the rated velocities come from.
+    notes : list of str
+        What was not compared and why, the temperatures.
+    """
+
+    before: Side
+    after: Side
+    changes: list = field(default_factory=list)
+    tolerance_pct: float | None = None
+    velocities_from: str = ""
+    notes: list = field(default_factory=list)
+
+    @property
+    def exceeded(self) -> list:
+        """The changes beyond the tolerance."""
+        return [c for c in self.changes if c.verdict == "exceeded"]
+
+    def to_dict(self) -> dict:
+        """The JSON of ``dampfit compare``.
+
+        Returns
+        -------
+        dict
+        """
+        return {"before": self.before.label, "after": self.after.label,
+                "model": {"before": self.before.card.model, "after": self.after.card.model},
+                "temperature_c": {"before": self.before.temperature_c,
+                                  "after": self.after.temperature_c},
+                "tolerance_pct": self.tolerance_pct, "velocities_from": self.velocities_from,
+                "rows": [c.row() for c in self.changes if c.velocity is not None],
+                "changes": [c.to_dict() for c in self.changes],
+                "exceeded": [c.label() for c in self.exceeded],
+                "undecided": [c.label() for c in self.changes if c.verdict == "undecided"],
+                "notes": self.notes}
+
+    def report(self) -> str:
+        """The table a person reads: each quantity before, after, the change and its
+        uncertainty, the verdict.
+
+        Returns
+        -------
+        str
+        """
+        out = [f"before: {self.before.label} ({self.before.card.model})",
+               f"after:  {self.after.label} ({self.after.card.model})",
+               f"rated velocities: {self.velocities_from}"
+               + (f"; tolerance {self.tolerance_pct:g} %" if self.tolerance_pct is not None
+                  else ""),
+               f"{'quantity':<34} {'where':<26} {'before':>11} {'after':>11} {'change':>8} "
+               f"{'+-2u':>7}  verdict"]
+        for c in self.changes:
+            u = "-" if c.uncertainty_pct is None else f"{SIGNIFICANT * c.uncertainty_pct:.2f}"
+            out.append(f"{c.quantity[:34]:<34} {c.where[:26]:<26} {c.before:11.4g} "
+                       f"{c.after:11.4g} {c.change_pct:+7.2f}% {u:>6}%  {c.verdict}"
+                       + (" (extrapolated)" if c.extrapolated else ""))
+        out += [f"note: {n}" for n in self.notes]
+        if self.tolerance_pct is not None:
+            out.append("exceeded: " + ("; ".join(c.label() for c in self.exceeded) or "none"))
+        return "\n".join(out)
+
+
+def compare(before: Side, after: Side, velocities=None, tolerance_pct: float | None = None,
+            velocities_from: str | None = None) -> Comparison:
+    """Compare two characterisations of one damper (module docstring).
+
+    Parameters
+    ----------
+    before, after : Side
+        From :func:`read_side`.
+    velocities : sequence of float, optional
+        The rated velocities [m/s]; default the ladder within the speeds both sides tested.
+    tolerance_pct : float, optional
+        The change allowed [%].
+    velocities_from : str, optional
+        Where the velocities come from, for the report.
+
+    Returns
+    -------
+    Comparison
+
+    Raises
+    ------
+    CompareError
+        No velocity both sides were tested at.
+    """
+    tol = None if tolerance_pct is None else tolerance_pct / 100.0
+    rb, ra = before.speed_range(), after.speed_range()
+    lo = max(r[0] for r in (rb, ra) if r) if (rb or ra) else None
+    hi = min(r[1] for r in (rb, ra) if r) if (rb or ra) else None
+    if velocities is None:
+        velocities = [v * 1e-3 for v in LADDER_MMS
+                      if lo is None or (lo / 1.05 <= v * 1e-3 <= hi * 1.05)]
+        velocities_from = velocities_from or (
+            "the EN 13802-style ladder of en13802-routine within the speeds both sides were "
+            "tested at" if lo is not None else "the EN 13802-style ladder")
+        if not velocities:
+            raise CompareError(f"no rated velocity of the ladder lies within the speeds both "
+                               f"sides were tested at ({lo * 1e3:.3g}-{hi * 1e3:.3g} mm/s): give "
+                               "--velocities")
+    cmp = Comparison(before, after, tolerance_pct=tolerance_pct,
+                     velocities_from=velocities_from or "given")
+    for v in velocities:
+        for direction, sign in (("rebound", 1.0), ("compression", -1.0)):
+            fb, ub = _with_uncertainty(before.card, _force_at(sign * v))
+            fa, ua = _with_uncertainty(after.card, _force_at(sign * v))
+            c = _change(f"force at {v * 1e3:g} mm/s, {direction}", f"{v * 1e3:g} mm/s", "N",
+                        abs(fb), ub, abs(fa), ua, tol)
+            c.extrapolated = lo is not None and not (lo / 1.05 <= v <= hi * 1.05)
+            c.velocity, c.direction = v, direction
+            cmp.changes.append(c)
+    vb, va = before.card.build()[1], after.card.build()[1]
+    for name, what in ((_stiffness(vb), "series stiffness"), ("f_c", "dry friction")):
+        if name and name in vb and name in va:
+            (b, ub), (a, ua) = (_with_uncertainty(before.card, _param(name)),
+                                _with_uncertainty(after.card, _param(name)))
+            unit = before.card.params.get(name, {}).get("unit", "")
+            cmp.changes.append(_change(what, name, unit, b, ub, a, ua, tol))
+    if before.campaign is not None and after.campaign is not None:
+        pairs = _shared_tests(before.campaign, after.campaign)
+        for tb, ta in pairs:
+            eb, ea = _cycle_energies(tb), _cycle_energies(ta)
+            if len(eb) and len(ea):
+                u = [float(np.std(e, ddof=1) / math.sqrt(len(e))) if len(e) > 1 else None
+                     for e in (eb, ea)]
+                cmp.changes.append(_change(
+                    "energy per cycle", f"{tb.name}: {tb.nominal.amplitude * 1e3:.3g} mm, "
+                    f"{tb.nominal.frequency:.3g} Hz", "J", float(np.mean(eb)), u[0],
+                    float(np.mean(ea)), u[1], tol))
+        if not pairs:
+            cmp.notes.append("no test of the same amplitude and frequency on both sides: the "
+                             "energies per cycle are not compared")
+    else:
+        cmp.notes.append("a card on one side: the energies per cycle (measured loops) are "
+                         "compared between campaigns only")
+    tb_, ta_ = before.temperature_c, after.temperature_c
+    if tb_ is not None or ta_ is not None:
+        cmp.notes.append("temperatures over the evaluated cycles: before "
+                         + ("-" if tb_ is None else f"{tb_:.1f} degC") + ", after "
+                         + ("-" if ta_ is None else f"{ta_:.1f} degC")
+                         + ("; not corrected (no thermal_fade in the model): a change of the "
+                            "oil's temperature shows as a change of damping"
+                            if "thermal_fade" not in before.card.model else
+                            "; the model's law is taken at its reference temperature t_ref"))
+    return cmp
+
+
+def figure_png(cmp: Comparison) -> bytes:
+    """Before against after: the quasi-static F-v curves over each other, and the loops of up
+    to three shared tests (campaigns only).
+
+    Parameters
+    ----------
+    cmp : Comparison
+
+    Returns
+    -------
+    bytes
+        A PNG.
+    """
+    from dampfit.common.figures import png, pyplot
+    from dampfit.models.simulation import quasi_static_force
+
+    plt = pyplot()
+    pairs = (_shared_tests(cmp.before.campaign, cmp.after.campaign)
+             if cmp.before.campaign is not None and cmp.after.campaign is not None else [])
+    pick = pairs[:: max(1, len(pairs) // 3)][:3]
+    fig, axes = plt.subplots(1, 1 + len(pick), figsize=(5 + 4 * len(pick), 4.2), squeeze=False)
+    ax = axes[0][0]
+    vmax = max([c.velocity for c in cmp.changes if c.velocity] or [0.3])
+    v = np.linspace(-vmax, vmax, 301)
+    for side, style in ((cmp.before, "-"), (cmp.after, "--")):
+        m, vals = side.card.build()
+        ax.plot(v * 1e3, quasi_static_force(m.compile(vals), v) / 1e3, style,
+                label=f"{'before' if side is cmp.before else 'after'}: {side.label[-30:]}")
+    ax.set(xlabel="velocity [mm/s]", ylabel="force [kN]", title="quasi-static characteristic")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    for k, (tb, ta) in enumerate(pick, start=1):
+        a = axes[0][k]
+        for t, style, lab in ((tb, "-", "before"), (ta, "--", "after")):
+            t0, t1 = t.evaluated if t.evaluated else (t.t[0], t.t[-1])
+            sel = (t.t >= t0) & (t.t <= t1)
+            a.plot(t.x[sel] * 1e3, t.force[sel] / 1e3, style, lw=0.8, label=lab)
+        a.set(xlabel="displacement [mm]", ylabel="force [kN]", title=tb.name[:40])
+        a.grid(alpha=0.3)
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    return png(fig)
+
+
+def write_report(cmp: Comparison, folder, force: bool = False):
+    """The HTML page of a comparison: the verdict, the table, the picture.
+
+    Parameters
+    ----------
+    cmp : Comparison
+    folder : str or pathlib.Path
+        The report folder.
+    force : bool
+        Overwrite an existing page.
+
+    Returns
+    -------
+    pathlib.Path
+        The page.
+    """
+    from dampfit.common import html as H
+
+    rows = [[c.label(), f"{c.before:.5g}", f"{c.after:.5g}", c.unit, f"{c.change_pct:+.2f} %",
+             "-" if c.uncertainty_pct is None else f"{SIGNIFICANT * c.uncertainty_pct:.2f} %",
+             c.verdict + (" (extrapolated)" if c.extrapolated else "")] for c in cmp.changes]
+    verdict = (f"{len(cmp.exceeded)} change(s) beyond the tolerance of {cmp.tolerance_pct:g} %: "
+               + "; ".join(c.label() for c in cmp.exceeded) if cmp.exceeded else
+               "no change beyond the tolerance" if cmp.tolerance_pct is not None else
+               f"{sum(c.verdict == 'significant' for c in cmp.changes)} change(s) beyond "
+               "twice their combined uncertainty")
+    secs = [("Verdict", f"<p>{H.esc(verdict)}</p><p>before: {H.esc(cmp.before.label)}; after: "
+                        f"{H.esc(cmp.after.label)}; rated velocities: "
+                        f"{H.esc(cmp.velocities_from)}</p>"),
+            ("Changes", H.table(rows, ["quantity", "before", "after", "unit", "change",
+                                       "+-2u", "verdict"])),
+            ("Notes", H.notes(cmp.notes, kind="note") if cmp.notes else "<p>none</p>")]
+    return H.write_report(Path(folder), "dampfit compare", secs,
+                          {"before_after.png": figure_png(cmp)}, force=force)

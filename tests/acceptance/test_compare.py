@@ -1,0 +1,86 @@
+"""Before and after (acceptance/compare.py, ``dampfit compare``) on campaigns written by the
+independent simulator (tests/fitting/independent.py, not dampfit's bench): the same damper
+measured twice shows no change beyond the two fits' combined uncertainty, whatever the
+load-cell zero and the noise; a damper that lost damping is found to the size of the loss;
+two cards compare as two campaigns do."""
+import json
+
+import numpy as np
+import pytest
+
+from dampfit.acceptance.compare import compare, read_side
+from dampfit.cli.main import main
+from tests.fitting import independent as ind
+
+LOSS = 0.12   # the rebound damping lost between the two dates
+
+
+@pytest.fixture(scope="module")
+def dates(tmp_path_factory):
+    root = tmp_path_factory.mktemp("dates")
+    same1 = ind.write_campaign(root / "2026-01", {}, seed=11)
+    same2 = ind.write_campaign(root / "2026-06", {}, seed=12)   # another zero, other noise
+    worn = ind.write_campaign(root / "2027-01", {
+        "c1_rebound": (1 - LOSS) * ind.BASE["c1_rebound"],
+        "c2_rebound": (1 - LOSS) * ind.BASE["c2_rebound"]}, seed=13)
+    return root, read_side(same1), read_side(same2), read_side(worn)
+
+
+def test_the_same_damper_twice_shows_no_change_beyond_its_uncertainty(dates):
+    _, a, b, _ = dates
+    cmp = compare(a, b)
+    forces = [c for c in cmp.changes if c.velocity is not None]
+    assert len(forces) >= 8
+    for c in cmp.changes:
+        if c.quantity == "energy per cycle":
+            continue   # measured loops, their scatter only: tested below with a tolerance
+        assert c.uncertainty_pct is not None and c.uncertainty_pct > 0
+        assert abs(c.change_pct) <= 3 * c.uncertainty_pct, c
+    # and with a tolerance of 2 % nothing is exceeded
+    assert compare(a, b, tolerance_pct=2.0).exceeded == []
+
+
+def test_a_loss_of_damping_is_found_to_its_size(dates):
+    _, a, _, worn = dates
+    cmp = compare(a, worn, tolerance_pct=5.0)
+    reb = [c for c in cmp.changes if c.direction == "rebound"]
+    com = [c for c in cmp.changes if c.direction == "compression"]
+    for c in reb:
+        assert c.change_pct == pytest.approx(-100 * LOSS, abs=max(1.0, 3 * c.uncertainty_pct))
+        assert c.verdict == "exceeded"
+    assert all(abs(c.change_pct) < 2.0 and c.verdict == "within" for c in com)
+    # the measured loops: below the Maxwell corner frequency k_s / (2 pi c1) the damper
+    # dissipates less with less damping; well above it, where the series spring takes the
+    # stroke, more (the loss modulus there is k_s^2 / (omega c))
+    corner = ind.BASE["k_s"] / (2 * np.pi * ind.BASE["c1_rebound"])
+    energies = {c.where: c for c in cmp.changes if c.quantity == "energy per cycle"}
+    freq = {w: float(w.rsplit(", ", 1)[1].split()[0]) for w in energies}
+    slow = [c for w, c in energies.items() if freq[w] < 0.5 * corner]
+    fast = [c for w, c in energies.items() if freq[w] > 2.0 * corner]
+    assert len(slow) >= 5 and all(c.change_pct < -2.0 for c in slow)
+    assert fast and all(c.change_pct > 0.0 for c in fast)
+    assert {c.label() for c in cmp.exceeded} >= {c.label() for c in reb}
+
+
+def test_the_command_exits_1_naming_where_and_compares_cards_alike(dates, tmp_path, capsys):
+    root, _, _, _ = dates
+    code = main(["compare", str(root / "2026-01"), str(root / "2027-01"), "--tolerance", "5",
+                 "--json", str(tmp_path / "c.json"), "--report", str(tmp_path / "rep")])
+    out = capsys.readouterr().out
+    assert code == 1 and "exceeded: force at" in out and "rebound" in out
+    doc = json.loads((tmp_path / "c.json").read_text())
+    assert {"velocity_m_per_s", "before_n", "after_n", "change_pct"} <= set(doc["rows"][0])
+    assert (tmp_path / "rep" / "report.html").exists()
+    # the same two dates as cards: the characteristic compares the same
+    for d, name in (("2026-01", "a"), ("2027-01", "b")):
+        main(["fit", str(root / d), "--card", str(tmp_path / f"{name}.json"), "--quiet"])
+    capsys.readouterr()
+    code = main(["compare", str(tmp_path / "a.json"), str(tmp_path / "b.json"), "--tolerance",
+                 "5", "--json", str(tmp_path / "cards.json")])
+    cards = json.loads((tmp_path / "cards.json").read_text())
+    assert code == 1
+    by = {(r["velocity_m_per_s"], r["direction"]): r["change_pct"] for r in doc["rows"]}
+    for r in cards["rows"]:
+        assert r["change_pct"] == pytest.approx(by[(r["velocity_m_per_s"], r["direction"])],
+                                                abs=0.05)
+    assert main(["compare", str(tmp_path / "a.json"), str(tmp_path / "nothing")]) == 2
