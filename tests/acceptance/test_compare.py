@@ -84,3 +84,6 @@ def test_the_command_exits_1_naming_where_and_compares_cards_alike(dates, tmp_pa
         assert r["change_pct"] == pytest.approx(by[(r["velocity_m_per_s"], r["direction"])],
                                                 abs=0.05)
     assert main(["compare", str(tmp_path / "a.json"), str(tmp_path / "nothing")]) == 2
+    # the shared reading flags read both sides: the same damper twice passes a 2 % tolerance
+    assert main(["compare", str(root / "2026-01"), str(root / "2026-06"), "--tolerance", "2",
+                 "--cycle-tolerance", "5", "--quiet"]) == 0

@@ -125,8 +125,10 @@ def cmd_compare(args) -> int:
         spec = load_spec(args.spec)
         velocities = sorted({pt.velocity for pt in spec.points})
         where = f"the points of {args.spec}"
-    before = read_side(args.before, args.model)
-    after = read_side(args.after, args.model)
+    args.data = [args.before, args.after]   # what the shared reading flags read
+    opts = ingest_options(args)
+    before = read_side(args.before, args.model, opts)
+    after = read_side(args.after, args.model, opts)
     cmp = compare(before, after, velocities, args.tolerance, where)
     if args.json != "-":
         print(cmp.report())
@@ -174,6 +176,7 @@ def register(sub) -> None:
                        "change with its uncertainty")
     p.add_argument("before", metavar="BEFORE", help="campaign (folder or file) or card (.json)")
     p.add_argument("after", metavar="AFTER", help="campaign (folder or file) or card (.json)")
+    add_ingest_flags(p, data=False)
     p.add_argument("--model", default="maxwell", help="model a campaign is fitted with "
                    "(default maxwell)")
     p.add_argument("--spec", metavar="SPEC.toml", help="the rated velocities from the "

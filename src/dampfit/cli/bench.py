@@ -432,7 +432,7 @@ def _plan_names(ref: str) -> list[str]:
              "frequency_hz": t.cycle.frequency} for t in plan.tests]
 
 
-def add_ingest_flags(p) -> None:
+def add_ingest_flags(p, data: bool = True) -> None:
     """Add the ingestion flags to a subparser.
 
     The ``data`` arguments, the reading flags and the conditioning flags.
@@ -440,10 +440,13 @@ def add_ingest_flags(p) -> None:
     Parameters
     ----------
     p : argparse.ArgumentParser
-        The subparser (of ``ingest``, ``fit``, ``diagnose``, ``accept``).
+        The subparser (of ``ingest``, ``fit``, ``diagnose``, ``accept``, ``compare``).
+    data : bool
+        Add the ``data`` arguments too (``compare`` has its own two).
     """
-    p.add_argument("data", nargs="*", help="files or campaign folders (none: the files "
-                   "--manifest lists)")
+    if data:
+        p.add_argument("data", nargs="*", help="files or campaign folders (none: the files "
+                       "--manifest lists)")
     g = p.add_argument_group("reading")
     g.add_argument("--manifest", metavar="FILE",
                    help="the campaign's test matrix: a CSV with a 'file' column and a row per "
