@@ -143,6 +143,73 @@ def cmd_compare(args) -> int:
     return 1 if cmp.exceeded else 0
 
 
+def cmd_history(args) -> int:
+    """``dampfit history SERIAL``: a damper's records in time order (or a lot's with ``--lot``),
+    as a table, ``--json`` and a ``--plot`` of the key parameters against date.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line.
+
+    Returns
+    -------
+    int
+        0; 1 when the store holds no record of it; bad input raises a user error (exit 2).
+    """
+    from dampfit.acceptance.history import (DEFAULT_STORE, Store, history_json,
+                                            history_text)
+
+    refuse_existing(args.json, args.plot, force=args.force)
+    if (args.serial is None) == (args.lot is None):
+        raise UserError("history: give a SERIAL or --lot LOT")
+    store = args.store or DEFAULT_STORE
+    if not Path(store).exists():
+        raise UserError(f"{store}: no such history store (dampfit fit --serial S --store FILE "
+                        "makes one)")
+    with Store(store) as st:
+        recs = st.history(args.serial, args.lot)
+    if args.json != "-":
+        print(f"{len(recs)} record(s) of " + (f"damper {args.serial}" if args.serial else
+                                              f"lot {args.lot}") + f" in {store}")
+        print(history_text(recs))
+    if args.json:
+        from dampfit.common.output import atomic_write
+
+        text = history_json(recs) + "\n"
+        if args.json == "-":
+            sys.stdout.write(text)
+        else:
+            atomic_write(args.json, text, force=args.force)
+    if args.plot and recs:
+        _history_plot(recs, args.plot, args.force)
+        say(args, f"wrote plot {args.plot}")
+    return 0 if recs else 1
+
+
+def _history_plot(recs, path, force: bool) -> None:
+    """The key parameters against date, one panel each, with their standard errors."""
+    import datetime as _dt
+
+    from dampfit.common.figures import png, pyplot
+    from dampfit.common.output import atomic_write
+
+    plt = pyplot()
+    names = list(recs[0].params)[:6]
+    fig, axes = plt.subplots(len(names), 1, figsize=(8, 1.8 * len(names) + 0.6), sharex=True,
+                             squeeze=False)
+    for ax, n in zip(axes[:, 0], names):
+        pts = [(_dt.datetime.fromisoformat(r.time), r.params[n]["value"],
+                r.params[n]["stderr"] or 0.0) for r in recs if n in r.params]
+        ax.errorbar([p[0] for p in pts], [p[1] for p in pts], yerr=[p[2] for p in pts],
+                    fmt="o-", ms=3, capsize=2)
+        ax.set_ylabel(f"{n}\n[{recs[0].params[n]['unit'] or '-'}]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("date")
+    fig.tight_layout()
+    atomic_write(path, png(fig), force=force)
+
+
 def register(sub) -> None:
     """Add ``accept`` and ``batch`` to the ``dampfit`` subparsers ``sub``."""
     p = sub.add_parser("accept", help="accept a damper against a specification (pass/fail)")
@@ -191,3 +258,14 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.add_argument("--quiet", action="store_true", help="no progress or file messages")
     p.set_defaults(func=cmd_compare)
+    p = sub.add_parser("history", help="a damper's records in time order (its fits kept with "
+                       "--serial), or a lot's")
+    p.add_argument("serial", nargs="?", metavar="SERIAL")
+    p.add_argument("--lot", metavar="LOT", help="the lot's records instead of one damper's")
+    p.add_argument("--store", metavar="FILE.sqlite", help="the history store (default "
+                   "dampfit-history.sqlite here)")
+    p.add_argument("--json", metavar="FILE|-")
+    p.add_argument("--plot", metavar="PNG", help="the key parameters against date")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.add_argument("--quiet", action="store_true", help="no file messages")
+    p.set_defaults(func=cmd_history)

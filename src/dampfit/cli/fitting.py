@@ -111,7 +111,25 @@ def cmd_fit(args) -> int:
 
         p = write_fit_report(res, doc, args.report, force=args.force)
         say(args, f"wrote report {p}")
+    if getattr(args, "serial", None) or getattr(args, "store", None):
+        _record(args, res, camp, doc)
     return 0 if res.converged else 1
+
+
+def _record(args, res, camp, doc) -> None:
+    """``--serial`` / ``--store``: the fit kept in the damper's history
+    (:mod:`dampfit.acceptance.history`)."""
+    from dampfit.acceptance.history import DEFAULT_STORE, Store, record_of_fit
+    from dampfit.models.card import dumps
+
+    if not args.serial:
+        raise UserError("--store: give the damper's --serial too")
+    paths = data_paths(args, camp)
+    rec = record_of_fit(args.serial, res, paths, "fit", lot=args.lot)
+    with Store(args.store or DEFAULT_STORE) as st:
+        rid = st.add(rec, dumps(res.card(paths, doc).to_dict()))
+    say(args, f"recorded the fit of {args.serial} in {args.store or DEFAULT_STORE} "
+              f"(record {rid})")
 
 
 def _fit_joint(args, camp, t0) -> int:
@@ -289,6 +307,11 @@ def register(sub) -> None:
                    help="load-cell offset per test (default), one shared, or none")
     p.add_argument("--points-per-cycle", type=int, default=100, help="decimation for the fit")
     p.add_argument("--card", metavar="CARD.json", help="write the damper card")
+    p.add_argument("--serial", metavar="SERIAL", help="keep the fit in this damper's history "
+                   "(see dampfit history)")
+    p.add_argument("--lot", metavar="LOT", help="the lot the damper belongs to (with --serial)")
+    p.add_argument("--store", metavar="FILE.sqlite", help="the history store (an SQLite file; "
+                   "default dampfit-history.sqlite here)")
     p.add_argument("--report", metavar="DIR", help="write the HTML report and PNGs")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--conf-interval", action="store_true",

@@ -1,0 +1,348 @@
+"""A damper's history: every fit of a serial number kept in a real database.
+
+The store is an SQLite file (the standard library's ``sqlite3``), a schema a person can query:
+
+``meta``
+    ``key``, ``value``: the schema version (``schema_version``) and when the store was made.
+``records``
+    One row per result: ``id``, ``serial``, ``lot``, ``time`` (ISO 8601, UTC), ``command``
+    (``fit``, ...), ``campaign_digest`` (SHA-256 over the data files' own SHA-256), ``model``,
+    ``nrmse`` (dimensionless), ``verdict`` (an acceptance's ``pass``/``fail``, else null),
+    ``tool_version`` and ``card`` (the card's JSON).  Indexed by (serial, time) and (lot, time).
+``params``
+    One row per parameter of a record: ``record_id``, ``name``, ``value``, ``stderr``, ``unit``
+    (SI).
+
+A record is written in one transaction (all its rows or none).  Two processes may write at
+once: the file is in write-ahead-log mode and a writer waits up to ``TIMEOUT_S`` for the
+other's transaction to end, so nothing is lost.  A store of another schema version is refused
+with a message saying which (there is one version so far; a later one will migrate it).
+A server database (PostgreSQL) by URL is not supported yet: such a URL is refused by name.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import sqlite3
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dampfit.common.errors import InputError
+
+SCHEMA_VERSION = 1
+TIMEOUT_S = 60.0
+DEFAULT_STORE = "dampfit-history.sqlite"
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS records (
+    id INTEGER PRIMARY KEY,
+    serial TEXT NOT NULL,
+    lot TEXT,
+    time TEXT NOT NULL,
+    command TEXT NOT NULL,
+    campaign_digest TEXT,
+    model TEXT,
+    nrmse REAL,
+    verdict TEXT,
+    tool_version TEXT,
+    card TEXT
+);
+CREATE TABLE IF NOT EXISTS params (
+    record_id INTEGER NOT NULL REFERENCES records(id) ON DELETE CASCADE,
+    name TEXT NOT NULL,
+    value REAL,
+    stderr REAL,
+    unit TEXT,
+    PRIMARY KEY (record_id, name)
+);
+CREATE INDEX IF NOT EXISTS records_serial_time ON records (serial, time);
+CREATE INDEX IF NOT EXISTS records_lot_time ON records (lot, time);
+"""
+
+
+class StoreError(InputError):
+    """A store that cannot be used (another schema version, a URL not supported, not a
+    database); the message names it."""
+
+
+@dataclass
+class Record:
+    """One result of a damper kept in the store.
+
+    Attributes
+    ----------
+    serial : str
+        The damper's serial number.
+    time : str
+        When it was recorded (ISO 8601, UTC).
+    command : str
+        What made it (``fit``, ``diagnose``, ``accept``, ``batch``).
+    model : str or None
+        The model fitted.
+    params : dict
+        Name -> ``{"value", "stderr", "unit"}`` (SI).
+    campaign_digest : str or None
+        SHA-256 over the data files' own SHA-256.
+    nrmse : float or None
+        The fit's NRMSE (dimensionless).
+    verdict : str or None
+        An acceptance's verdict.
+    lot : str or None
+        The lot it belongs to.
+    tool_version : str or None
+        The dampfit that wrote it.
+    id : int or None
+        Its row in ``records``.
+    """
+
+    serial: str
+    time: str
+    command: str
+    model: str | None = None
+    params: dict = field(default_factory=dict)
+    campaign_digest: str | None = None
+    nrmse: float | None = None
+    verdict: str | None = None
+    lot: str | None = None
+    tool_version: str | None = None
+    id: int | None = None
+
+    def to_dict(self) -> dict:
+        """The record as JSON.
+
+        Returns
+        -------
+        dict
+        """
+        return dict(self.__dict__)
+
+
+def digest_of(paths) -> str:
+    """SHA-256 over the SHA-256 of every data file under ``paths`` (sorted by path).
+
+    Parameters
+    ----------
+    paths : iterable of str or pathlib.Path
+        Files or folders.
+
+    Returns
+    -------
+    str
+        The hex digest.
+    """
+    h = hashlib.sha256()
+    files = []
+    for p in map(Path, paths):
+        files += [p] if p.is_file() else sorted(x for x in p.rglob("*") if x.is_file())
+    for f in sorted(files):
+        h.update(hashlib.sha256(f.read_bytes()).hexdigest().encode())
+    return h.hexdigest()
+
+
+class Store:
+    """The history store (module docstring).
+
+    Parameters
+    ----------
+    where : str or pathlib.Path
+        An SQLite file (made when missing).
+
+    Raises
+    ------
+    StoreError
+        A URL of a server database, a file that is no SQLite database, a store of another
+        schema version.
+    """
+
+    def __init__(self, where) -> None:
+        text = str(where)
+        if "://" in text:
+            raise StoreError(f"{text}: a server database by URL is not supported yet; give an "
+                             "SQLite file")
+        self.path = Path(text)
+        try:
+            self.con = sqlite3.connect(self.path, timeout=TIMEOUT_S, isolation_level=None)
+            self.con.execute("PRAGMA journal_mode=WAL")
+            self.con.execute("PRAGMA foreign_keys=ON")
+            self._init()
+        except sqlite3.DatabaseError as exc:
+            raise StoreError(f"{self.path}: not a dampfit history store ({exc})") from None
+
+    def _init(self) -> None:
+        con = self.con
+        con.execute("BEGIN IMMEDIATE")
+        try:
+            for stmt in filter(str.strip, _SCHEMA.split(";")):
+                con.execute(stmt)
+            row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+            if row is None:
+                now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+                con.execute("INSERT INTO meta VALUES ('schema_version', ?), ('created', ?)",
+                            (str(SCHEMA_VERSION), now))
+            elif row[0] != str(SCHEMA_VERSION):
+                raise StoreError(f"{self.path}: a history store of schema version {row[0]}; "
+                                 f"this dampfit reads and writes version {SCHEMA_VERSION} "
+                                 "(use the dampfit that wrote it, or a newer one to migrate)")
+            con.execute("COMMIT")
+        except BaseException:
+            con.execute("ROLLBACK")
+            raise
+
+    def close(self) -> None:
+        """Close the connection."""
+        self.con.close()
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def add(self, record: Record, card: str | None = None) -> int:
+        """Write a record and its parameters in one transaction.
+
+        Parameters
+        ----------
+        record : Record
+            The record (its ``time`` defaults to now when empty).
+        card : str, optional
+            The card's JSON, kept with it.
+
+        Returns
+        -------
+        int
+            Its id.
+        """
+        from dampfit.common.version import tool_version
+
+        t = record.time or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        con = self.con
+        con.execute("BEGIN IMMEDIATE")
+        try:
+            cur = con.execute(
+                "INSERT INTO records (serial, lot, time, command, campaign_digest, model, "
+                "nrmse, verdict, tool_version, card) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (record.serial, record.lot, t, record.command, record.campaign_digest,
+                 record.model, record.nrmse, record.verdict,
+                 record.tool_version or tool_version(), card))
+            rid = cur.lastrowid
+            con.executemany("INSERT INTO params VALUES (?, ?, ?, ?, ?)",
+                            [(rid, n, p.get("value"), p.get("stderr"), p.get("unit"))
+                             for n, p in record.params.items()])
+            con.execute("COMMIT")
+        except BaseException:
+            con.execute("ROLLBACK")
+            raise
+        return int(rid)
+
+    def history(self, serial: str | None = None, lot: str | None = None) -> list[Record]:
+        """A damper's (or a lot's) records in time order, with their parameters.
+
+        Parameters
+        ----------
+        serial : str, optional
+            The serial number.
+        lot : str, optional
+            The lot (instead of a serial).
+
+        Returns
+        -------
+        list of Record
+        """
+        col, key = ("serial", serial) if serial is not None else ("lot", lot)
+        rows = self.con.execute(
+            f"SELECT id, serial, time, command, model, campaign_digest, nrmse, verdict, lot, "
+            f"tool_version FROM records WHERE {col} = ? ORDER BY time, id", (key,)).fetchall()
+        out = {r[0]: Record(serial=r[1], time=r[2], command=r[3], model=r[4],
+                            campaign_digest=r[5], nrmse=r[6], verdict=r[7], lot=r[8],
+                            tool_version=r[9], id=r[0]) for r in rows}
+        if out:
+            q = self.con.execute(
+                f"SELECT p.record_id, p.name, p.value, p.stderr, p.unit FROM params p JOIN "
+                f"records r ON r.id = p.record_id WHERE r.{col} = ?", (key,))
+            for rid, name, value, stderr, unit in q:
+                out[rid].params[name] = {"value": value, "stderr": stderr, "unit": unit}
+        return list(out.values())
+
+    def count(self) -> int:
+        """The number of records.
+
+        Returns
+        -------
+        int
+        """
+        return int(self.con.execute("SELECT COUNT(*) FROM records").fetchone()[0])
+
+
+def record_of_fit(serial: str, res, data_paths, command: str = "fit", lot: str | None = None,
+                  card=None) -> Record:
+    """The record of a fit.
+
+    Parameters
+    ----------
+    serial : str
+        The damper's serial number.
+    res : FitResult
+        The fit.
+    data_paths : iterable
+        The data fitted (for the campaign digest).
+    command : str
+        What made it.
+    lot : str, optional
+        Its lot.
+    card : Card, optional
+        The card (its model's parameter units).
+
+    Returns
+    -------
+    Record
+    """
+    params = {n: {"value": float(v), "stderr": res.stderr.get(n),
+                  "unit": res.model.params[n].unit if n in res.model.params else None}
+              for n, v in res.values.items()}
+    return Record(serial=serial, time="", command=command, model=res.model.name, params=params,
+                  campaign_digest=digest_of(data_paths),
+                  nrmse=float(res.metrics["nrmse"]), lot=lot)
+
+
+def history_text(records: list[Record], names: list[str] | None = None) -> str:
+    """A damper's records as a table: time, command, model, NRMSE and the key parameters.
+
+    Parameters
+    ----------
+    records : list of Record
+    names : list of str, optional
+        The parameters shown (default those of the first record, at most six).
+
+    Returns
+    -------
+    str
+    """
+    if not records:
+        return "no record"
+    names = names or list(records[0].params)[:6]
+    head = f"{'time':<25} {'command':<9} {'model':<18} {'NRMSE':>7}  " + "  ".join(
+        f"{n:>14}" for n in names)
+    out = [head]
+    for r in records:
+        vals = "  ".join(f"{r.params[n]['value']:14.5g}" if n in r.params else f"{'-':>14}"
+                         for n in names)
+        nr = "-" if r.nrmse is None else f"{100 * r.nrmse:6.2f}%"
+        out.append(f"{r.time:<25} {r.command:<9} {(r.model or '-')[:18]:<18} {nr:>7}  {vals}")
+    return "\n".join(out)
+
+
+def history_json(records: list[Record]) -> str:
+    """The records as a JSON document.
+
+    Parameters
+    ----------
+    records : list of Record
+
+    Returns
+    -------
+    str
+    """
+    return json.dumps({"records": [r.to_dict() for r in records]}, indent=2)
