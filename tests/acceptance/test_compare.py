@@ -32,12 +32,15 @@ def test_the_same_damper_twice_shows_no_change_beyond_its_uncertainty(dates):
     forces = [c for c in cmp.changes if c.velocity is not None]
     assert len(forces) >= 8
     for c in cmp.changes:
-        if c.quantity == "energy per cycle":
-            continue   # measured loops, their scatter only: tested below with a tolerance
+        if c.quantity == "energy per cycle" or c.quantity.startswith("measured"):
+            continue   # measured loops, no fit's uncertainty: tested below with a tolerance
         assert c.uncertainty_pct is not None and c.uncertainty_pct > 0
         assert abs(c.change_pct) <= 3 * c.uncertainty_pct, c
-    # and with a tolerance of 2 % nothing is exceeded
+    # and with a tolerance of 2 % nothing is exceeded, the measured forces included (their
+    # load-cell zeros differ: the static part is reported apart and not judged)
     assert compare(a, b, tolerance_pct=2.0).exceeded == []
+    static = [c for c in cmp.changes if c.quantity.startswith("measured static")]
+    assert static and all(c.verdict.startswith("not judged") for c in static)
 
 
 def test_a_loss_of_damping_is_found_to_its_size(dates):
@@ -58,6 +61,10 @@ def test_a_loss_of_damping_is_found_to_its_size(dates):
     slow = [c for w, c in energies.items() if freq[w] < 0.5 * corner]
     fast = [c for w, c in energies.items() if freq[w] > 2.0 * corner]
     assert len(slow) >= 5 and all(c.change_pct < -2.0 for c in slow)
+    # the measured half range (rebound and compression together) falls with the rebound
+    half = [c for c in cmp.changes if c.quantity.startswith("measured force")]
+    assert half and all(c.change_pct < -1.0 for c in half if c.where.split(": ")[0] in
+                        {w.split(": ")[0] for w, e in energies.items() if e in slow})
     assert fast and all(c.change_pct > 0.0 for c in fast)
     assert {c.label() for c in cmp.exceeded} >= {c.label() for c in reb}
 

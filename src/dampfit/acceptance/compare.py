@@ -7,10 +7,11 @@ damper card.  Compared, each change with the combined uncertainty of the two sid
   of each side's fitted model (valves closed, reference temperature), at the velocities of a
   specification's points when one is given, else at the tool's EN 13802-style ladder (10, 30,
   60, 100, 150, 200, 300 mm/s) within the speeds both sides were tested at;
-* **the series stiffness** (``k_s``, or the mean of ``k_t`` and ``k_c``) and **the dry
+* **the series stiffness** (``k_s``, or ``k_t`` where the model has a stiffness per direction) and **the dry
   friction** (``f_c``) when the model has them;
-* **the dissipated energy per cycle** of every test both campaigns share (same amplitude and
-  frequency within 5 %), measured from the loops themselves (no model), cycle by cycle.
+* **the measured force** at mid-stroke of every test both campaigns share (same amplitude
+  and frequency within 5 %; no model) and **the dissipated energy per cycle** of those
+  tests, measured from the loops themselves, cycle by cycle.
 
 **Uncertainty.**  A fitted quantity q(p) takes the fit's covariance through its gradient (the
 delta method): u(q)^2 = g^T C g, g the central-difference gradient of q in the parameters, C
@@ -152,11 +153,15 @@ def _with_uncertainty(card, quantity) -> tuple[float, float | None]:
         return q0, None
     g = np.zeros(len(names))
     for i, n in enumerate(names):
+        # central differences, one-sided at a bound (a value fitted onto its bound)
         h = 1e-4 * max(abs(values[n]), 1e-12)
+        lo_b, hi_b = card.params[n].get("min"), card.params[n].get("max")
         up, dn = dict(values), dict(values)
-        up[n] += h
-        dn[n] -= h
-        g[i] = (quantity(model, up) - quantity(model, dn)) / (2 * h)
+        up[n] = values[n] + h if hi_b is None else min(values[n] + h, hi_b)
+        dn[n] = values[n] - h if lo_b is None else max(values[n] - h, lo_b)
+        if up[n] == dn[n]:
+            continue
+        g[i] = (quantity(model, up) - quantity(model, dn)) / (up[n] - dn[n])
     return q0, float(math.sqrt(max(g @ C @ g, 0.0)))
 
 
@@ -200,7 +205,8 @@ class Change:
         The change's combined standard uncertainty [%].
     verdict : str
         ``significant``, ``within noise``; with a tolerance ``exceeded``, ``within`` or
-        ``undecided``.
+        ``undecided``; ``not resolved`` when the value before is within twice its uncertainty
+        of zero (no relative change can be told).
     extrapolated : bool
         A velocity outside the speeds one side was tested at.
     """
@@ -248,6 +254,12 @@ class Change:
 
 
 def _change(quantity, where, unit, b, ub, a, ua, tol) -> Change:
+    if ub is not None and abs(b) <= SIGNIFICANT * ub:
+        # a value within its uncertainty of zero (a friction the fit did not need): a change
+        # relative to it means nothing
+        d = (a - b) / b if b else float("nan")
+        return Change(quantity, where, unit, b, a, ub, ua, 100 * d, None,
+                      "not resolved (before within its uncertainty of zero)")
     d = (a - b) / b if b else float("nan")
     u = (math.sqrt((ub or 0.0) ** 2 + (ua or 0.0) ** 2) / abs(b)
          if b and ub is not None and ua is not None else None)
@@ -288,6 +300,43 @@ def _shared_tests(before, after) -> list[tuple]:
                 pairs.append((tb, ta))
                 break
     return pairs
+
+
+def _measured_forces(cmp, pairs, before, after, tol) -> None:
+    """The measured force at mid-stroke of each shared test (no model: what the bench read, as
+    ``dampfit ingest`` tabulates it), split into its two parts: half the range between rebound
+    and compression, the damping's, judged against the tolerance; and their mean, a static
+    force (the gas force or the load-cell zero, which one test cannot tell from an asymmetry
+    of the damper), reported and not judged."""
+    from dampfit.bench.ingest import summary_rows
+
+    rb = {r["name"]: r for r in summary_rows(before)}
+    ra = {r["name"]: r for r in summary_rows(after)}
+    moved = []
+    for tb, ta in pairs:
+        got = []
+        for r in (rb[tb.name], ra[ta.name]):
+            fr, fc = r.get("peak_force_rebound_n"), r.get("peak_force_compression_n")
+            if fr is None or fc is None or not (math.isfinite(fr) and math.isfinite(fc)):
+                break
+            got.append((0.5 * (fr - fc), 0.5 * (fr + fc)))
+        if len(got) < 2:
+            continue
+        (hb, sb), (ha, sa) = got
+        where = f"{tb.name}: {tb.nominal.velocity * 1e3:.4g} mm/s"
+        cmp.changes.append(_change("measured force (half the rebound-compression range)",
+                                   where, "N", hb, None, ha, None, tol))
+        cmp.changes.append(Change("measured static force (mean of rebound and compression)",
+                                  where, "N", sb, sa, None, None,
+                                  100 * (sa - sb) / hb if hb else float("nan"), None,
+                                  "not judged (gas force or load-cell zero)"))
+        if hb and abs(sa - sb) > 0.02 * abs(hb):
+            moved.append(f"{tb.name} ({sa - sb:+.4g} N)")
+    if moved:
+        cmp.notes.append("the measured loops moved as a whole in " + ", ".join(moved) + ": a "
+                         "static force changed (the gas pressure, or the load-cell zero), not "
+                         "the damping; its change is given in % of the half range and not "
+                         "judged, and the fits take it as their load-cell offset")
 
 
 @dataclass
@@ -399,6 +448,19 @@ def compare(before: Side, after: Side, velocities=None, tolerance_pct: float | N
         velocities_from = velocities_from or (
             "the EN 13802-style ladder of en13802-routine within the speeds both sides were "
             "tested at" if lo is not None else "the EN 13802-style ladder")
+        if not velocities and lo is not None:
+            # no ladder velocity in the tested range (a campaign at one speed): the speeds the
+            # two sides were tested at, one per 5 % cluster
+            tested = sorted(t.nominal.velocity for side in (before, after)
+                            if side.campaign is not None for t in side.campaign.tests
+                            if t.nominal is not None and lo / 1.05 <= t.nominal.velocity
+                            <= hi * 1.05)
+            for v in tested:
+                if not velocities or v > velocities[-1] * 1.05:
+                    velocities.append(v)
+            if velocities:
+                velocities_from = ("the speeds both sides were tested at (no velocity of the "
+                                   "EN 13802-style ladder lies within them)")
         if not velocities:
             raise CompareError(f"no rated velocity of the ladder lies within the speeds both "
                                f"sides were tested at ({lo * 1e3:.3g}-{hi * 1e3:.3g} mm/s): give "
@@ -409,7 +471,7 @@ def compare(before: Side, after: Side, velocities=None, tolerance_pct: float | N
         for direction, sign in (("rebound", 1.0), ("compression", -1.0)):
             fb, ub = _with_uncertainty(before.card, _force_at(sign * v))
             fa, ua = _with_uncertainty(after.card, _force_at(sign * v))
-            c = _change(f"force at {v * 1e3:g} mm/s, {direction}", f"{v * 1e3:g} mm/s", "N",
+            c = _change(f"force at {v * 1e3:.4g} mm/s, {direction}", f"{v * 1e3:.4g} mm/s", "N",
                         abs(fb), ub, abs(fa), ua, tol)
             c.extrapolated = lo is not None and not (lo / 1.05 <= v <= hi * 1.05)
             c.velocity, c.direction = v, direction
@@ -423,6 +485,7 @@ def compare(before: Side, after: Side, velocities=None, tolerance_pct: float | N
             cmp.changes.append(_change(what, name, unit, b, ub, a, ua, tol))
     if before.campaign is not None and after.campaign is not None:
         pairs = _shared_tests(before.campaign, after.campaign)
+        _measured_forces(cmp, pairs, before.campaign, after.campaign, tol)
         for tb, ta in pairs:
             eb, ea = _cycle_energies(tb), _cycle_energies(ta)
             if len(eb) and len(ea):

@@ -276,8 +276,8 @@ class Store:
         return int(self.con.execute("SELECT COUNT(*) FROM records").fetchone()[0])
 
 
-def record_of_fit(serial: str, res, data_paths, command: str = "fit", lot: str | None = None,
-                  card=None) -> Record:
+def record_of_fit(serial: str, res, data_paths, command: str = "fit",
+                  lot: str | None = None) -> Record:
     """The record of a fit.
 
     Parameters
@@ -292,8 +292,6 @@ def record_of_fit(serial: str, res, data_paths, command: str = "fit", lot: str |
         What made it.
     lot : str, optional
         Its lot.
-    card : Card, optional
-        The card (its model's parameter units).
 
     Returns
     -------
