@@ -135,6 +135,8 @@ def _brfd(real_data, name):
 
 def _level(d):
     p = d["final_params"]
+    if "fc_lg" in p:     # the friction family's own model (LuGre) kept: its sliding level
+        return p["fc_lg"]["value"]
     if "f_c_rebound" in p:
         return 0.5 * (p["f_c_rebound"]["value"] + p["f_c_compression"]["value"])
     return p["f_c"]["value"]
@@ -152,8 +154,17 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
     for tension in (20, 22, 25, 35, 70, 80):
         d, el = _brfd(real_data, f"{freq}{tension}lbtension.csv")
         effects = [f["effect"] for f in d["findings"]]
-        assert effects[0] == "friction", effects
-        assert any("law_step" in w for w in d["wrong"])
+        # either route of a friction device: friction first on the hydraulic base whose law
+        # turned into a step, or the friction family's own model (LuGre through a free play,
+        # its friction and play in the model itself), kept for predicting better
+        lugre = d["final_model"].startswith("lugre")
+        if lugre:
+            assert d["device"]["family"] == "friction" and "is kept" in d["device"]["why"]
+            assert "a step of force" in d["device"]["why"]
+            effects = ["friction", "backlash", *effects]
+        else:
+            assert effects[0] == "friction", effects
+            assert any("law_step" in w for w in d["wrong"])
         said = d["device"]["summary"]
         if said.startswith("not a hydraulic damper") and "no viscous law" in said:
             named_device.append(tension)
@@ -162,7 +173,7 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
             assert tension in named_device, (tension, d["device"]["summary"])
         if "backlash" in effects[:3]:
             # free play of 1-2.5 mm either side (the loops show a zero-force plateau of 3-4 mm)
-            assert 1.0e-3 < d["final_params"]["play"]["value"] < 2.5e-3
+            assert 1.0e-3 < d["final_params"]["play_lg" if lugre else "play"]["value"] < 2.5e-3
             plays.append(tension)
         # no valve or oil effect on a device whose dashpot law carries nothing
         assert not {"fsd_bypass", "position_bypass", "thermal_fade"} & set(effects)
@@ -173,7 +184,9 @@ def test_friction_damper_is_named_friction_first_rising_with_tension(real_data, 
         if (freq, tension) == ("1Hz", 22):
             assert "diagnosis.holdout_alike" in d["warning_kinds"]
         else:
-            assert d["final_metrics"]["holdout_nrmse"] < 0.95 * d["base_metrics"]["holdout_nrmse"]
+            # (the hydraulic law's own figure: with LuGre kept the base is LuGre's)
+            law = (d["device"]["families"][0] if lugre else d["base_metrics"])["holdout_nrmse"]
+            assert d["final_metrics"]["holdout_nrmse"] < 0.95 * law
         if d["final_metrics"]["holdout_nrmse"] > 0.05:
             assert d["unexplained"] and "F-v plane" in d["unexplained"]
         assert el < 30.0

@@ -134,7 +134,7 @@ def test_invalid_parameters_and_compositions_are_refused():
         models.get_model("spencer").compile({"beta_ratio_sp": -1.5})
     with pytest.raises(ModelError, match="rigid model"):
         models.get_model("spencer+series_stiffness")
-    with pytest.raises(ModelError, match="own Bouc-Wen"):
+    with pytest.raises(ModelError, match="bouc_wen and spencer each carry their own hysteretic variable"):
         models.get_model("spencer+bouc_wen").compile({})
     # Spencer is the model's law: '+linear' replaces it, as it replaces any base law
     assert [e.name for e in models.get_model("spencer+linear").elements] == [

@@ -115,14 +115,14 @@ def bingham_start(tests: list[Test]) -> dict[str, float]:
 
 
 def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, float]:
-    """Starting values for the Bingham, Herschel-Bulkley, Bouc-Wen or Spencer parameters from
-    the group's data.
+    """Starting values for the Bingham, Herschel-Bulkley, Bouc-Wen, Spencer or LuGre parameters
+    from the group's data.
 
     Parameters
     ----------
     model : DamperModel
         The model whose parameters are started (``bingham``, ``herschel_bulkley``,
-        ``bouc_wen`` or ``spencer``).
+        ``bouc_wen``, ``spencer``, ``lugre`` or ``lugre_play``).
     tests : list of Test
         The group's tests; for Bouc-Wen their nominal amplitudes [m] set the yield displacement.
     """
@@ -159,6 +159,19 @@ def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, floa
         out.update({"c0_sp": c0, "c1_sp": 10.0 * c0, "alpha_sp": 1.1 * b["f_c"] / zy,
                     "k0_sp": 0.1 * b["f_c"] / amp, "gamma_sp": A / (2.0 * zy ** n),
                     "beta_ratio_sp": 1.0})
+    if "sigma0_lg" in names:
+        # LuGre: the Bingham line's friction as the Coulomb level, a breakaway 20 % above it
+        # over a Stribeck velocity of a fifth of the top speed, the bristles sliding after 3 %
+        # of the smallest amplitude, the viscous friction the Bingham slope, a play of 1 %
+        amp = min(t.nominal.amplitude for t in tests if t.nominal is not None)
+        v_top = max(t.nominal.velocity for t in tests if t.nominal is not None)
+        zs = max(0.03 * amp, 1e-5)
+        out.update({"fc_lg": b["f_c"], "fs_lg": 1.2 * b["f_c"], "vs_lg": 0.2 * v_top,
+                    "sigma0_lg": b["f_c"] / zs})
+        if "sigma2" in names:
+            out["sigma2"] = b["c0"]
+        if model.params["play_lg"].vary:
+            out["play_lg"] = 0.01 * amp
     return out
 
 

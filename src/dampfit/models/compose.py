@@ -17,6 +17,8 @@ Named models
 ``pdyd``          maxwell + position-dependent by-pass beyond |x| > x_h (seed 001)
 ``bingham``       MR / friction device: F = f_c sign(x') + c0 x' (+ f0, the offset)
 ``bouc_wen``      MR device with pre-yield hysteresis: F = alpha k x + (1 - alpha) k z + c0 x'
+``lugre``         friction device (LuGre): F = sigma0 z + sigma2 x', Stribeck breakaway
+``lugre_play``    the same driven through a free play of half-width play_lg
 ``active_yaw``    maxwell + a commanded force actuator (seed 004's ADD, models.actuator):
                   F = k_s (x - x_d) + F_a,  tau F_a' = sigma(x) clip(F_cmd, +-F_max) - F_a
 """
@@ -125,6 +127,13 @@ register_model("spencer_input",
                "Spencer's MR damper in the paper's form: alpha, c0 and c1 affine in the control "
                "input (alpha = alpha_sp + alpha_b_sp u ...), fitted over every operating point "
                "at once, each test at its own input")
+register_model("lugre", [("linear", {"c": "sigma2"}, {"c": 100.0}), "lugre"],
+               "LuGre friction device: F = sigma0 z + sigma2 x', z' = x' - sigma0 |x'| z / g(x'),"
+               " g = F_c + (F_s - F_c) exp(-(x' / v_s)^2)")
+register_model("lugre_play", [("linear", {"c": "sigma2"}, {"c": 100.0}),
+                              ("lugre", {}, {"play_lg": 0.2e-3}, ("play_lg",))],
+               "LuGre friction device driven through a free play of half-width play_lg (zero "
+               "force while the rod crosses the gap)")
 register_model("active_yaw", ["series_stiffness", "bilinear", "actuator"],
                "active yaw damper (seed 004's ADD): Maxwell damper + a commanded force "
                "F_a, tau_act F_a' = clip(F_cmd, +-f_max) - F_a, 0 beyond +-stroke_limit")

@@ -667,6 +667,16 @@ class FrictionTransition(Element):
         spec.p[K.P_FRAMP] = 1.0
 
 
+def _one_hysteretic(spec: KernelSpec, name: str) -> None:
+    """Refuse a second element with a hysteretic variable (bouc_wen, spencer and lugre share
+    the kernel's state S_Z: a model has one of them at most)."""
+    have = [n for n, slot in (("bouc_wen", K.P_BW), ("spencer", K.P_SP), ("lugre", K.P_LG))
+            if spec.p[slot] > 0]
+    if have:
+        raise ModelError(f"{name} and {have[0]} each carry their own hysteretic variable: a "
+                         "model takes one of them")
+
+
 @register_element
 class BoucWen(Element):
     r"""Bouc-Wen hysteresis, the pre-yield branch of MR and friction devices (standard form):
@@ -719,8 +729,7 @@ class BoucWen(Element):
         if not spec.rigid:
             raise ModelError("bouc_wen needs a rigid model (no series stiffness): its z is "
                              "driven by the rod's travel; use bingham or dashpot-type models")
-        if spec.p[K.P_SP] > 0:
-            raise ModelError("spencer carries its own Bouc-Wen element: not with bouc_wen")
+        _one_hysteretic(spec, "bouc_wen")
         spec.p[K.P_BW] = 1.0
         spec.p[K.P_BWK] = g("k_bw")
         spec.p[K.P_BWAL] = g("alpha_bw")
@@ -820,8 +829,7 @@ class Spencer(Element):
         if not spec.rigid:
             raise ModelError("spencer needs a rigid model (no series stiffness): its internal "
                              "displacement is driven by the rod")
-        if spec.p[K.P_BW] > 0:
-            raise ModelError("spencer carries its own Bouc-Wen element: not with bouc_wen")
+        _one_hysteretic(spec, "spencer")
         # the law table: a zero force (the dashpots are the element's own)
         zero = np.array([2.0, -1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         _set_law(spec, K.LAW_PWL, zero, g("c0_sp"))
@@ -838,6 +846,75 @@ class Spencer(Element):
         spec.p[K.P_SPC0B] = g("c0_b_sp")
         spec.p[K.P_SPC1B] = g("c1_b_sp")
         spec.p[K.P_SPETA] = g("eta_sp")
+
+
+@register_element
+class LuGre(Element):
+    r"""LuGre dry friction (Canudas de Wit, Olsson, Astrom and Lischinsky, IEEE Trans. Autom.
+    Control 40(3), 1995) on a slider that the rod drives through a free play: the friction
+    device's pre-sliding, its breakaway and its play in one element.
+
+    .. math:: F = \sigma_0 z, \qquad
+              \frac{dz}{dt} = \dot s - \sigma_0 \frac{|\dot s|}{g(\dot s)} z, \qquad
+              g(v) = F_c + (F_s - F_c)\, e^{-(v / v_s)^2}
+
+    s [m] the slider, z [m] the bristles' mean deflection, sigma0 [N/m] their stiffness (the
+    pre-sliding stiffness: the slope of the loop just after a reversal), F_c [N] the Coulomb
+    level, F_s [N] the breakaway (static) level reached at low speed, v_s [m/s] the Stribeck
+    velocity over which the level falls from F_s to F_c.  With F_s = F_c it is Dahl's model
+    (exponent 1).  The viscous friction sigma2 s' is the model's dashpot law beside it
+    (``lugre``: the linear law, ``sigma2``).  The bristle damping sigma1 of the paper is left
+    out: with a play the bristles' force must vanish where the rod leaves the slider, and a
+    massless slider with sigma1 would carry a force in the gap.
+
+    **The free play** of half-width p [m] (``play_lg``; 0 by default, free in ``lugre_play``):
+    the rod x meets the slider at x - s = +-p.  In contact the slider moves with the rod
+    (s' = x'); pushed back, the bristles unload, and where their force reaches zero the rod
+    leaves the slider, which rests (s' = 0, F = 0), until the rod has crossed the gap 2p and
+    meets the slider's other side.  The whole of it is a map of the rod's travel, exact in
+    closed form for a Stribeck level held over a sample (g at the sample's mean speed): the
+    cost does not depend on sigma0.  Rigid models only (no series stiffness: sigma0 is the
+    device's compliance)."""
+
+    name = "lugre"
+    role = "parallel"
+    doc = "LuGre friction sigma0 z through a free play (breakaway F_s, Coulomb F_c, Stribeck v_s)"
+    params = (
+        Param("sigma0_lg", "N/m", 1e7, 1e2, 1e13, doc="bristle (pre-sliding) stiffness"),
+        Param("fc_lg", "N", 1e3, 1e-3, 1e7, doc="Coulomb friction level"),
+        Param("fs_lg", "N", 1.2e3, 1e-3, 1e7, doc="breakaway (static) friction level"),
+        Param("vs_lg", "m/s", 5e-3, 1e-5, 1.0, doc="Stribeck velocity"),
+        Param("play_lg", "m", 0.0, 0.0, 0.02, vary=False,
+              doc="half-width of the free play between the rod and the slider"),
+    )
+
+    def apply(self, spec, g):
+        """Switch the LuGre element on: sigma0_lg [N/m], fc_lg and fs_lg [N], vs_lg [m/s] and
+        play_lg [m].
+
+        Raises
+        ------
+        ModelError
+            If the model has a series stiffness, a Bouc-Wen element or Spencer's model (each
+            carries its own hysteretic variable).
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
+        if not spec.rigid:
+            raise ModelError("lugre needs a rigid model (no series stiffness): its bristle "
+                             "stiffness sigma0 is the device's compliance")
+        _one_hysteretic(spec, "lugre")
+        spec.p[K.P_LG] = 1.0
+        spec.p[K.P_LGS0] = g("sigma0_lg")
+        spec.p[K.P_LGFC] = g("fc_lg")
+        spec.p[K.P_LGFS] = g("fs_lg")
+        spec.p[K.P_LGVS] = g("vs_lg")
+        spec.p[K.P_LGB] = g("play_lg")
 
 
 @register_element

@@ -103,7 +103,8 @@ from dampfit.models.layout import (  # noqa: F401  (the layout is part of the ke
     REC_VD, REC_XD, S_DIR, S_DV, S_EE, S_EL, S_F, S_G, S_N, S_Q, S_SF, S_SP, S_T, S_TEMP,
     S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV, S_CL, S_Z, S_U, S_UIN, REC_Z, REC_U, P_BW, P_BWK, P_BWAL, P_BWA,
     P_BWB, P_BWG, P_BWN, P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN,
-    P_SPALB, P_SPC0B, P_SPC1B, P_SPETA)
+    P_SPALB, P_SPC0B, P_SPC1B, P_SPETA, P_LG, P_LGS0, P_LGFC, P_LGFS, P_LGVS, P_LGB, S_LGE,
+    S_LGC)
 
 
 def dependency_key() -> str:
@@ -124,7 +125,7 @@ def dependency_key() -> str:
 # friction table and the layout's indices as constants: a change there, with this file as it
 # was, would load the code compiled for the old ones (a checkout, or an upgrade that leaves
 # __pycache__ behind).  This key is part of the text: change it with them.
-DEPENDENCY_KEY = "8ba9ff8dac64d4cc"
+DEPENDENCY_KEY = "5ef74b5799592038"
 if dependency_key() != DEPENDENCY_KEY:  # a developer's slip, caught before any compiled code
     raise ImportError(
         f"dampfit.models.kernel: DEPENDENCY_KEY is {DEPENDENCY_KEY!r} but the friction table "
@@ -750,7 +751,7 @@ def ptuple(p):
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
             p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35], p[36],
             p[37], p[38], p[39], p[40], p[41], p[42], p[43], p[44], p[45], p[46], p[47], p[48],
-            p[49], p[50])
+            p[49], p[50], p[51], p[52], p[53], p[54], p[55], p[56])
 
 
 @njit(cache=True, error_model="numpy")
@@ -765,10 +766,10 @@ def st_from_array(a):
     Returns
     -------
     tuple
-        The 22 state values :func:`advance` takes.
+        The 24 state values :func:`advance` takes.
     """
     return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], a[9], a[10], a[11], a[12],
-            a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21])
+            a[13], a[14], a[15], a[16], a[17], a[18], a[19], a[20], a[21], a[22], a[23])
 
 
 @njit(cache=True, error_model="numpy")
@@ -804,6 +805,8 @@ def st_to_array(st, a):
     a[19] = st[19]
     a[20] = st[20]
     a[21] = st[21]
+    a[22] = st[22]
+    a[23] = st[23]
 
 
 # ---- Bouc-Wen hysteresis ---------------------------------------------------------------------
@@ -990,6 +993,59 @@ def sp_advance(p, w, z, dt, U0, U1, hinv, u0, v0, v1):
     return w, z, gd, sp_input(p, u0, v0, sv, dt), c1
 
 
+# ---- LuGre friction through a free play ------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def lg_level(p, v):
+    """The LuGre friction level g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2) [N] (Stribeck)."""
+    r = v / p[P_LGVS]
+    return p[P_LGFC] + (p[P_LGFS] - p[P_LGFC]) * math.exp(-r * r)
+
+
+@njit(cache=True, error_model="numpy")
+def lg_advance(p, z, e, side, dx, v):
+    """The LuGre bristle deflection z [m], the slider's gap e [m] and the side in contact
+    (+1, -1; 0 in the gap) after a rod travel dx [m] at the speed v [m/s] (the interval's mean:
+    the Stribeck level g(v) is held over it).
+
+    In contact the slider moves with the rod, and in its travel s the bristle obeys
+    dz/ds = 1 - sigma0 sign(s') z / g, whose exact solution for g held is
+    z = z_ss + (z0 - z_ss) exp(-|ds| sigma0 / g), z_ss = sign(ds) g / sigma0: exact however
+    stiff the bristles.  Pushed back, the bristle unloads; where its force reaches zero (after
+    the travel (g / sigma0) ln(1 + sigma0 |z| / g)) the rod leaves the slider, which rests, and
+    crosses the gap of 2 play at zero force before it meets the slider's other side."""
+    if dx == 0.0:
+        return z, e, side
+    zg = lg_level(p, v) / p[P_LGS0]   # the bristle's sliding deflection g / sigma0
+    hb = p[P_LGB]
+    rest = dx
+    for _ in range(4):   # at most: unload, cross the gap, load
+        if rest == 0.0:
+            break
+        sgn = 1.0 if rest > 0.0 else -1.0
+        if side == 0.0:
+            room = sgn * hb - e
+            if abs(rest) < abs(room):
+                e += rest
+                rest = 0.0
+            else:
+                e = sgn * hb
+                rest -= room
+                side = sgn
+        elif sgn == side:
+            z = sgn * zg + (z - sgn * zg) * math.exp(-abs(rest) / zg)
+            rest = 0.0
+        else:
+            dstar = zg * math.log1p(abs(z) / zg)
+            if abs(rest) < dstar:
+                z = sgn * zg + (z - sgn * zg) * math.exp(-abs(rest) / zg)
+                rest = 0.0
+            else:
+                rest -= sgn * dstar
+                z = 0.0
+                side = 0.0
+    return z, e, side
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def bw_force(p, x, z):
     """The Bouc-Wen element's force alpha k x + (1 - alpha) k z [N]."""
@@ -1039,9 +1095,9 @@ def init_state(p, lp, t0, x0, tin0, has_t, u0):
     else:
         f = spring_eval(x0 - xd, kt, kc, play)[0]
     # (t, x, tprev, xprev, xd, vd, g, q, sf, dir, sp, temp, tin, f, n, dv, ee, el, cl, z, u,
-    #  uin)
+    #  uin, e, side): the LuGre slider starts centred in its play (in contact if it has none)
     return (t0, x0, t0, x0, xd, 0.0, 0.0, 0.0, 0.0, 0.0, sp, temp, tin, f, 0.0, 0.0, 0.0, 0.0,
-            secant(0.0, lp), 0.0, u0, u0)
+            secant(0.0, lp), 0.0, u0, u0, 0.0, 0.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1269,7 +1325,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t, u1):
     (and the commanded control input to u1).  ``st`` is the state tuple, ``p`` the parameter
     tuple.  Returns (force at t1, new state)."""
     (t0, x0, tprev, xprev, xd, vd, g, q, sf, dr, sp, temp, tin0, _f, n, dv, ee, el, cl, z, uf,
-     uin) = st
+     uin, lge, lgc) = st
     if p[P_SP] <= 0.0:
         uf = u1   # the filter is Spencer's: any other model keeps the command as it is
     dt = t1 - t0
@@ -1311,6 +1367,9 @@ def advance(st, p, lp, t1, x1, tin1, has_t, u1):
         if p[P_BW] > 0.0:
             z = bw_advance(z, x1 - x0, p[P_BWA], p[P_BWB], p[P_BWG] * p[P_BWB], p[P_BWN])
             force += bw_force(p, x1, z)
+        if p[P_LG] > 0.0:
+            z, lge, lgc = lg_advance(p, z, lge, lgc, x1 - x0, (x1 - x0) / h)
+            force += p[P_LGS0] * z
         if p[P_SP] > 0.0:
             # the rod speed over the interval: the quadratic through this and the last two
             # samples (its end value is v, the backward difference above)
@@ -1444,7 +1503,7 @@ def advance(st, p, lp, t1, x1, tin1, has_t, u1):
                 temp = _thermal(p, h, temp, v, fv)
         force = spring_eval(x1 - xd, p[P_KT], p[P_KC], p[P_PLAY])[0]
     return force, (t1, x1, t0, x0, xd, vd, g, q, sf, dr, sp, temp, tin1, force, n + 1.0, dv, ee,
-                   el, cl, z, uf, u1)
+                   el, cl, z, uf, u1, lge, lgc)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

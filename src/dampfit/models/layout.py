@@ -31,20 +31,27 @@ P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN = range(38, 47
 # unit of the input, A or V), and u' = -eta (u - v) with eta = P_SPETA [1/s] (0: no filter,
 # u = v), v the commanded input (linear between samples)
 P_SPALB, P_SPC0B, P_SPC1B, P_SPETA = range(47, 51)
-NP = 51
+# LuGre friction through a free play (lugre, rigid models only): 1 when present, the bristle
+# stiffness sigma0 [N/m], the Coulomb level F_c [N], the breakaway level F_s [N], the Stribeck
+# velocity v_s [m/s] and the half-width of the free play [m] between the rod and the slider;
+# the bristle deflection is kept in S_Z, the gap in S_LGE, the side in contact in S_LGC
+P_LG, P_LGS0, P_LGFC, P_LGFS, P_LGVS, P_LGB = range(51, 57)
+NP = 57
 
 LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 
 # ---- layout of the state vector ---------------------------------------------------------------
 (S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN, S_F,
- S_N, S_DV, S_EE, S_EL, S_CL, S_Z, S_U, S_UIN) = range(22)
-NS = 22
+ S_N, S_DV, S_EE, S_EL, S_CL, S_Z, S_U, S_UIN, S_LGE, S_LGC) = range(24)
+NS = 24
 # S_G, S_EE, S_EL: in the exact (massless) scheme, the key b / h of the last law piece and its
 # exp(-K h / b) and K / b, reused while the piece and the step stay the same
 # S_CL: the lagged secant coefficient of the law (valve_lag), N s/m
 # S_Z: the Bouc-Wen hysteretic displacement z [m] (bouc_wen)
 # S_U: the filtered control input u (A or V; Spencer's model), S_UIN: the commanded input v at
 # the state's time (the ramp to the next sample starts there)
+# S_LGE: the LuGre slider's gap coordinate e = x - s in [-play, play] [m]; S_LGC: the side in
+# contact (+1: the rod pushes the slider forward, -1: backward, 0: in the gap)
 
 # columns of the optional state record returned by simulate_kernel
 REC_XD, REC_VD, REC_SF, REC_SP, REC_T, REC_Q, REC_Z, REC_U = range(8)

@@ -43,7 +43,8 @@ def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
     """The dissipative force [N] at piston velocities v [m/s] with the valves closed and at the
     reference temperature: the dashpot law plus the dry friction, exactly as the kernel has
     them (law table, friction sigmoid or ramp, a level per direction); a Bouc-Wen element adds
-    its yield force (its level in a long stroke through mid-position), Spencer's MR model its
+    its yield force (its level in a long stroke through mid-position), LuGre its Stribeck level
+    g(v) sign v (sliding, the bristles settled), Spencer's MR model its
     force over a stroke, c1 (c0 v + alpha z_y sign v) / (c0 + c1)."""
     from dampfit.models.laws import coulomb_friction
 
@@ -55,6 +56,10 @@ def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
         f = f + coulomb_friction(v, p[K.P_FC], p[K.P_VEPS], p[K.P_FCC], p[K.P_FRAMP] > 0)
     if p[K.P_BW] > 0:
         f = f + np.sign(v) * bouc_wen_yield_force(spec)
+    if p[K.P_LG] > 0:
+        # LuGre sliding: the bristles at their steady deflection, F = g(v) sign v (Stribeck)
+        f = f + np.sign(v) * (p[K.P_LGFC] + (p[K.P_LGFS] - p[K.P_LGFC])
+                              * np.exp(-(v / p[K.P_LGVS]) ** 2))
     if p[K.P_SP] > 0:
         # Spencer's model over a stroke (k0 w small against the rest: k0 lets the force relax
         # to c1 v only over (c0 + c1) / k0, seconds): z at z_y, (c0 + c1) y' = alpha z_y + c0 v

@@ -110,6 +110,8 @@ def device_summary(fit: FitResult, findings: list) -> str | None:
     -------
     str or None
     """
+    if fit.model.has("lugre"):
+        return _lugre_summary(fit)
     if not any(f.effect == "friction" for f in findings):
         return None
     lv = friction_levels(fit.values)
@@ -138,3 +140,23 @@ def device_summary(fit: FitResult, findings: list) -> str | None:
     return ", ".join(parts)
 
 
+def _lugre_summary(fit: FitResult) -> str:
+    """The friction family's own model in words: its levels, play and viscous share."""
+    v = fit.values
+    f_c, f_s = v["fc_lg"], v["fs_lg"]
+    parts = [f"LuGre dry friction {_force(f_c)} sliding, "
+             + (f"breaking away at {_force(f_s)} below {1e3 * v['vs_lg']:.2g} mm/s"
+                if f_s > f_c else f"{_force(f_s)} at low speed (no breakaway: the level rises "
+                                  f"with the speed, over {1e3 * v['vs_lg']:.2g} mm/s)")
+             + f", pre-sliding stiffness {v['sigma0_lg'] / 1e6:.3g} MN/m"]
+    if v.get("play_lg", 0.0) > 0.0:
+        parts.append(f"free play {2e3 * v['play_lg']:.3g} mm in all "
+                     f"({1e3 * v['play_lg']:.3g} mm either side)")
+    worst, v_top = law_force_max(fit)
+    if worst < FRICTION_DEVICE_SHARE * f_c:
+        parts.append(f"no viscous law to speak of (the viscous friction carries at most "
+                     f"{worst:.0f} N up to {v_top * 1e3:.0f} mm/s, {100 * worst / f_c:.1f} % of "
+                     "the friction)")
+        return "not a hydraulic damper: " + ", ".join(parts)
+    parts.append(f"beside a viscous friction of up to {_force(worst)} at {v_top * 1e3:.0f} mm/s")
+    return ", ".join(parts)

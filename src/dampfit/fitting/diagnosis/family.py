@@ -6,7 +6,11 @@ Maxwell family); the MR family's models are Bouc-Wen and Spencer's modified Bouc
 :func:`dampfit.fitting.bycontrol.start_values`; Spencer also from a Bouc-Wen fit mapped onto
 it, :func:`dampfit.fitting.bycontrol.spencer_from_bouc_wen`); a friction device is what an MR-type model
 becomes when its viscous branch carries next to nothing (the Dahl model of dry friction with
-pre-sliding is Bouc-Wen with n = 1 and no elastic share).  Every candidate is judged on the
+pre-sliding is Bouc-Wen with n = 1 and no elastic share).  The friction family's own model,
+LuGre friction through a free play (``lugre_play``), is fitted beside them; for a friction
+device the effects are then searched on it as well as on the hydraulic base, and the route
+that predicts the held-out cycles better by ``BEAM_GAIN`` is kept
+(:meth:`dampfit.fitting.diagnosis.search.EffectSearch.rival_family`).  Every candidate is judged on the
 same held-out folds as the effects, each fold's fit started from that fold's own training
 cycles (the base's starting values read off the data, the MR models' from the fold's Bingham
 fit): nothing of the held-out cycles enters a start.
@@ -41,6 +45,10 @@ NO_INPUT_CAVEAT = ("; the tests carry no control input, and in these loops a hyd
                    "at two coil currents, or the device's drawing, would settle")
 # the MR family's models, tried in this order
 MR_MODELS = ("bouc_wen", "spencer")
+# the friction family's own model: LuGre through a free play (tried beside the MR models; for
+# a friction device the effects are then searched on it as on the hydraulic base, the better
+# held out kept: EffectSearch.rival_family)
+FRICTION_MODELS = ("lugre_play",)
 
 
 def first_knee(fit: FitResult) -> float | None:
@@ -76,6 +84,10 @@ class FamilyChoice:
         The chosen model's fit to all cycles (None: the hydraulic base's, kept by the search).
     holdout : float
         The chosen model's held-out NRMSE.
+    rival : tuple or None
+        ``(model name, fit, held-out NRMSE)`` of the friction family's own model (LuGre) for a
+        friction device on the hydraulic base: the search runs the effects on it too and keeps
+        the better (None: no rival).
     """
 
     family: str
@@ -84,6 +96,7 @@ class FamilyChoice:
     why: str = ""
     fit: FitResult | None = None
     holdout: float = float("nan")
+    rival: tuple | None = None
 
     def to_dict(self) -> dict:
         """``device`` of the diagnosis JSON (without its ``summary``).
@@ -99,6 +112,13 @@ class FamilyChoice:
 def _row(family, model, ho, fit, fy=None) -> dict:
     return {"family": family, "model": model, "holdout_nrmse": float(ho),
             "nrmse": float(fit.metrics["nrmse"]), "yield_force_n": fy}
+
+
+def _rival_words(rival) -> str:
+    if rival is None:
+        return ""
+    return (f"; the effects are searched on the friction family's own model too ({rival[0]}, "
+            f"{100 * rival[2]:.2f} % held out on its own), the better kept")
 
 
 def controlled(camp) -> bool:
@@ -174,8 +194,9 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
         return FamilyChoice("hydraulic", base_model.name, rows, why, None, search.ho_base)
     best = None
     bw_fit = None
+    lugre = None
     with_input = controlled(search.camp)
-    for name in MR_MODELS:
+    for name in MR_MODELS + FRICTION_MODELS:
         if name == "spencer" and not with_input:
             # Spencer (the costly one: two starts, a Bouc-Wen fit in each fold, its cost set
             # by the tests' duration) only for a device with a control input
@@ -206,11 +227,19 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
                          "yield_force_n": None, "error": str(exc)})
             continue
         fam = "friction" if fit.viscous_share() < FRICTION_SHARE else "mr"
+        if name in FRICTION_MODELS:
+            # a friction device's own model: a rival of the hydraulic base with its effects,
+            # never an MR device's base
+            rows.append(_row("friction", name, ho, fit, fit.yield_force()))
+            if fam == "friction" and ho < search.ho_base:
+                lugre = (name, fit, ho)
+            continue
         rows.append(_row(fam, name, ho, fit, fit.yield_force()))
         if best is None or ho < best[2]:
             best = (fam, name, ho, fit)
     tried = ", ".join(f"{r['model']} {100 * r['holdout_nrmse']:.2f} %" for r in rows[1:]
-                      if r.get("holdout_nrmse") is not None)
+                      if r.get("holdout_nrmse") is not None
+                      and r["model"] not in FRICTION_MODELS)
     if best is not None and family_chosen(best[2], search.ho_base):
         fam, name, ho, fit = best
         fy = fit.yield_force()
@@ -219,12 +248,14 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
                f"yield force {fy:.4g} N")
         if fam == "friction":
             why += ("; its viscous branch carries under a tenth of it: a friction device, whose "
-                    "dry friction and free play the effects then take on the hydraulic base")
-            return FamilyChoice("friction", base_model.name, rows, why, None, search.ho_base)
+                    "dry friction and free play the effects then take on the hydraulic base"
+                    + _rival_words(lugre))
+            return FamilyChoice("friction", base_model.name, rows, why, None, search.ho_base,
+                                rival=lugre)
         if not with_input:
             why += NO_INPUT_CAVEAT
         return FamilyChoice("mr", name, rows, why, fit, ho)
-    said = (f"no other family predicts the held-out cycles {100 * FAMILY_GAIN:.0f} % "
+    said = (f"no MR model predicts the held-out cycles {100 * FAMILY_GAIN:.0f} % "
             f"better than the hydraulic law's {100 * search.ho_base:.2f} % "
             f"(tried: {tried or 'none could be fitted'})")
     if hyd_fy is not None and hyd_fy > 0:
@@ -238,6 +269,8 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
                f"{base_model.name} (its series compliance the pre-yield branch)")
         if fam == "mr" and not with_input:
             why += NO_INPUT_CAVEAT
-        return FamilyChoice(fam, base_model.name, rows, why, None, search.ho_base)
+        rival = lugre if fam == "friction" else None
+        why += _rival_words(rival)
+        return FamilyChoice(fam, base_model.name, rows, why, None, search.ho_base, rival=rival)
     why = f"hydraulic: {reason}, but {said}"
     return FamilyChoice("hydraulic", base_model.name, rows, why, None, search.ho_base)

@@ -261,8 +261,9 @@ def where_unexplained(fit: FitResult, holdout: float, rho: float) -> str:
                  f"{n}, beyond the model's): F-v hysteresis that no element of the model "
                  "produces (" + (
                      "a breakaway: static friction above the sliding level right after the "
-                     "reversal, or the rig ringing after the stick-slip; the catalogue has "
-                     "neither" if friction_levels(fit.values) and g < 0 else
+                     "reversal, or the rig ringing after the stick-slip; the breakaway the tool "
+                     "has is the friction family's LuGre model, judged in device.families, "
+                     "and it has nothing for a ringing" if friction_levels(fit.values) and g < 0 else
                      "of the catalogue's " + ", ".join(HYSTERESIS_EFFECTS) + ", none that "
                      "applies took it up: see 'rejected' and 'scores'") + ")")
     return text

@@ -29,6 +29,7 @@ every refit of the search, and every held-out fold, reuses the prepared tests.
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 import time
 
 from dampfit import models
@@ -158,23 +159,15 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
             return self.elastic(elastic)
         # the device family first, on the same held-out judge; the effects then on top of it
         self.family = choose_family(self, model, fit, law_step=bool(law_degeneracy(fit)))
+        rival = self.snapshot() if self.family.rival is not None else None
         if self.family.fit is not None:
-            model, fit = models.get_model(self.family.model), self.family.fit
-            self.base, self.base_fit, self.ho_base = self.family.model, fit, self.family.holdout
-            if self.leak_free:
-                # the family's folds again, each from its own training cycles as it was judged
-                from dampfit.fitting.bycontrol import start_values
-                _, _, folds = self.holdout.fold_fits(
-                    model, lambda i, train: [start_values(model, train)])
-                self.folds_of[id(fit)] = (fit, folds)
-                self.base_fold_fits = self.fold_fits = folds
-        self.wrong = describe_residual(fit)
-        # every candidate's folds start from its fit to all cycles: the base is judged alike
-        self.set_current(fit, self.base_holdout_alike())
-        self.warnings = list(fit.warnings)
+            self.adopt_base(self.family.model, self.family.fit, self.family.holdout)
+        self.start_from(self.base_fit)
         self.extend()
         if self.branch is not None and not self.over_budget():
             self.second_branch()
+        if rival is not None and not self.over_budget():
+            self.rival_family(rival)
         if self.not_tried:
             self.history.append({"step": self.step, "stopped": (
                 f"time budget of {self.time_budget:g} s spent after "
@@ -192,6 +185,84 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
             self.current_ho = self.ho_base
         if len(self.accepted) >= 2 and not self.over_budget():
             self.joint_refit()
+
+    def adopt_base(self, name: str, fit: FitResult, holdout: float) -> None:
+        """Take another family's model as the base the effects are searched on.
+
+        Parameters
+        ----------
+        name : str
+            The model's name.
+        fit : FitResult
+            Its fit to all cycles.
+        holdout : float
+            Its held-out NRMSE.
+        """
+        model = models.get_model(name)
+        self.base, self.base_fit, self.ho_base = name, fit, holdout
+        if self.leak_free:
+            # the family's folds again, each from its own training cycles as it was judged
+            from dampfit.fitting.bycontrol import start_values
+            _, _, folds = self.holdout.fold_fits(
+                model, lambda i, train: [start_values(model, train)])
+            self.folds_of[id(fit)] = (fit, folds)
+            self.base_fold_fits = self.fold_fits = folds
+
+    def start_from(self, fit: FitResult) -> None:
+        """The search's start on the base's fit: what it gets wrong, its held-out error judged
+        as every candidate's is (folds from its fit to all cycles), its warnings.
+
+        Parameters
+        ----------
+        fit : FitResult
+            The base model's fit to all cycles.
+        """
+        self.wrong = describe_residual(fit)
+        self.set_current(fit, self.base_holdout_alike())
+        self.warnings = list(fit.warnings)
+
+    def rival_family(self, other: EffectSearch) -> None:
+        """A friction device's second route: the effects searched on the friction family's
+        own model (LuGre through a free play) as they were on the hydraulic base; its final
+        model is kept when it predicts the held-out tests better by :data:`BEAM_GAIN` (the
+        beam's rule), and both routes are said in the history and the family's reason.
+
+        Parameters
+        ----------
+        other : EffectSearch
+            A snapshot of the search taken before its effects (the rival's start).
+        """
+        name, fit, ho = self.family.rival
+        other.branch, other.beam = ("taken",), False
+        other.adopt_base(name, fit, ho)
+        other.start_from(fit)
+        other.extend()
+        rows = [{"base": b.base, "findings": [f.effect for f in b.findings],
+                 "holdout_nrmse": b.current_ho} for b in (self, other)]
+        kept = 1 if second_branch_wins(self.current_ho, other.current_ho, True,
+                                       self.accuracy) else 0
+        said = "; ".join(f"{r['base']}{''.join(' + ' + e for e in r['findings'])} "
+                         f"{100 * r['holdout_nrmse']:.2f} %" for r in rows)
+        entry = {"family_routes": rows, "kept": kept, "why": (
+            f"a friction device, its effects searched on two bases: {said}; "
+            + (f"{name} predicts better and is kept" if kept else
+               f"the hydraulic base is kept ({name} does not predict better by "
+               f"{100 * BEAM_GAIN:.0f} %, or the first is within the force accuracy "
+               f"{100 * self.accuracy:.2f} %)"))}
+        family = replace(self.family, why=self.family.why + "; " + entry["why"])
+        if kept:
+            t0, prog = self.t0, self.prog
+            self.__dict__.update(other.__dict__)
+            self.t0, self.prog = t0, prog
+            reason = self.family.why.split("; ")[0].removeprefix("friction: ")
+            family = replace(family, model=name, fit=fit, holdout=ho, why=(
+                f"friction: {reason}; the friction family's own model {name} (LuGre friction "
+                f"through a free play) with its effects predicts the held-out cycles at "
+                f"{100 * rows[1]['holdout_nrmse']:.2f} %, the hydraulic base with its effects "
+                f"({' + '.join([rows[0]['base']] + rows[0]['findings'])}) at "
+                f"{100 * rows[0]['holdout_nrmse']:.2f} %: {name} is kept"))
+        self.family = family
+        self.history.append(entry)
 
     def snapshot(self) -> EffectSearch:
         """A copy of the search's state that a branch can go on from (the campaign, its

@@ -16,10 +16,11 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_HINV, P_RIGID, P_FCC, P_FRAMP, P_TAUL,
        P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, P_HSET,
        P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN,
-       P_SPALB, P_SPC0B, P_SPC1B, P_SPETA, NP };
+       P_SPALB, P_SPC0B, P_SPC1B, P_SPETA,
+       P_LG, P_LGS0, P_LGFC, P_LGFS, P_LGVS, P_LGB, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
-       S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, S_U, S_UIN, NS };
+       S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, S_U, S_UIN, S_LGE, S_LGC, NS };
 
 /* kernel.MAX_PIECES: a safety bound on the piece walks, never reached by a monotone law */
 #define DF_MAX_PIECES (1L << 22)
@@ -558,6 +559,37 @@ static double df_bw_advance(double z, double dx, double A, double beta, double g
     return z;
 }
 
+/* kernel.lg_level, lg_advance: LuGre friction through a free play, a closed-form map of the
+ * rod's travel (the Stribeck level held at the interval's mean speed) */
+static double df_lg_level(const double *p, double v) {
+    double r = v / p[P_LGVS];
+    return p[P_LGFC] + (p[P_LGFS] - p[P_LGFC]) * exp(-r * r);
+}
+
+static void df_lg_advance(const double *p, double *z, double *e, double *side, double dx,
+                          double v) {
+    if (dx == 0.0) return;
+    double zg = df_lg_level(p, v) / p[P_LGS0], hb = p[P_LGB], rest = dx;
+    for (int i = 0; i < 4; ++i) {
+        if (rest == 0.0) break;
+        double sgn = rest > 0.0 ? 1.0 : -1.0;
+        if (*side == 0.0) {
+            double room = sgn * hb - *e;
+            if (fabs(rest) < fabs(room)) { *e += rest; rest = 0.0; }
+            else { *e = sgn * hb; rest -= room; *side = sgn; }
+        } else if (sgn == *side) {
+            *z = sgn * zg + (*z - sgn * zg) * exp(-fabs(rest) / zg);
+            rest = 0.0;
+        } else {
+            double dstar = zg * log1p(fabs(*z) / zg);
+            if (fabs(rest) < dstar) {
+                *z = sgn * zg + (*z - sgn * zg) * exp(-fabs(rest) / zg);
+                rest = 0.0;
+            } else { rest -= sgn * dstar; *z = 0.0; *side = 0.0; }
+        }
+    }
+}
+
 static double df_bw_force(const double *p, double x, double z) {
     return p[P_BWK] * (p[P_BWAL] * x + (1.0 - p[P_BWAL]) * z);
 }
@@ -799,6 +831,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
     double dr = st[S_DIR], sp = st[S_SP], temp = st[S_TEMP], tin0 = st[S_TIN];
     double n = st[S_N], dv = st[S_DV], ee = st[S_EE], el = st[S_EL], cl = st[S_CL], force;
     double z = st[S_Z], uf = p[P_SP] > 0.0 ? st[S_U] : u1;
+    double lge = st[S_LGE], lgc = st[S_LGC];
     double dt = t1 - t0, m = p[P_MASS];
     int lag = p[P_TAUL] > 0.0;
     double tau_l = p[P_TAUL];
@@ -825,6 +858,10 @@ static double df_advance(double *st, const double *p, const double *lp, double t
         if (p[P_BW] > 0.0) {
             z = df_bw_advance(z, x1 - x0, p[P_BWA], p[P_BWB], p[P_BWG] * p[P_BWB], p[P_BWN]);
             force += df_bw_force(p, x1, z);
+        }
+        if (p[P_LG] > 0.0) {
+            df_lg_advance(p, &z, &lge, &lgc, x1 - x0, (x1 - x0) / h);
+            force += p[P_LGS0] * z;
         }
         if (p[P_SP] > 0.0) {  /* Spencer: y kept in S_XD, z in S_Z */
             double s2 = (x1 - x0) / h;
@@ -956,6 +993,7 @@ static double df_advance(double *st, const double *p, const double *lp, double t
     st[S_VD] = vd; st[S_G] = g; st[S_Q] = q; st[S_SF] = sf; st[S_DIR] = dr; st[S_SP] = sp;
     st[S_TEMP] = temp; st[S_TIN] = tin1; st[S_F] = force; st[S_N] = n + 1.0; st[S_DV] = dv;
     st[S_EE] = ee; st[S_EL] = el; st[S_CL] = cl; st[S_Z] = z; st[S_U] = uf; st[S_UIN] = u1;
+    st[S_LGE] = lge; st[S_LGC] = lgc;
     return force;
 }
 

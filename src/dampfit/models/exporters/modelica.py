@@ -22,6 +22,9 @@ opening s_f relaxes towards 1 once it is empty, towards 0 before (time constant 
 Position valve: s_p = smoothstep((|x_d| - x_h) / x_w + 1/2).
 Bouc-Wen hysteresis (rigid cards): f gains bw_k (bw_alpha x + (1 - bw_alpha) bw_z) with
 der(bw_z) = bw_A v - bw_beta |v| |bw_z|^bw_n sign(bw_z) - bw_gamma v |bw_z|^bw_n, v = der(x).
+LuGre through a free play (rigid cards): f gains lg_sigma0 lg_z with, in contact,
+der(lg_z) = v - lg_sigma0 |v| lg_z / lg_g(v); the contact opens where lg_z reaches zero and closes
+when the rod has crossed the gap 2 lg_play (when-equations, reinit).
 """
 from __future__ import annotations
 
@@ -154,7 +157,7 @@ def _functions(lag: bool) -> list[str]:
 class _Parts:
     """What of the card's model the text holds: a rigid element (no series spring), oil
     temperature, the FSD and position valves, the main valve's lag, Bouc-Wen, Spencer (with
-    its control input)."""
+    its control input), LuGre through its play."""
 
     rigid: bool
     thermal: bool
@@ -164,6 +167,7 @@ class _Parts:
     bw: bool
     spn: bool
     spu: bool
+    lg: bool
 
     @classmethod
     def of(cls, model, spec) -> _Parts:
@@ -181,13 +185,13 @@ class _Parts:
         spu = spn and any(p[i] != 0.0 for i in (K.P_SPALB, K.P_SPC0B, K.P_SPC1B, K.P_SPETA))
         return cls(rigid=spec.rigid, thermal=p[K.P_KAPPA] != 0 or model.has("thermal_fade"),
                    fsd=p[K.P_FSD] > 0, pos=p[K.P_POS] > 0, lag=p[K.P_TAUL] > 0,
-                   bw=p[K.P_BW] > 0, spn=spn, spu=spu)
+                   bw=p[K.P_BW] > 0, spn=spn, spu=spu, lg=p[K.P_LG] > 0)
 
 
 def _variables(parts: _Parts) -> list[str]:
     """The model's variables (beside PartialCompliant's s_rel and f): the displacement, the
     piston, the law's force and scale, and the states of the parts the card has."""
-    rigid, _thermal, fsd, pos, lag, bw, spn, spu = astuple(parts)
+    rigid, _thermal, fsd, pos, lag, bw, spn, spu, lg = astuple(parts)
     L = []
     L.append("  Real x(unit = \"m\") \"damper displacement (+ extension)\";")
     L.append("  Real scale(unit = \"1\") \"valve and temperature factor on the law\";")
@@ -200,6 +204,14 @@ def _variables(parts: _Parts) -> list[str]:
     if bw:
         L.append("  Real bw_z(unit = \"m\", start = 0, fixed = true) \"Bouc-Wen hysteretic "
                  "displacement\";")
+    if lg:
+        L.append("  Real lg_z(unit = \"m\", start = 0, fixed = true) \"LuGre: bristle "
+                 "deflection\";")
+        L.append("  Real lg_e(unit = \"m\", start = 0, fixed = true) \"LuGre: rod over slider, "
+                 "within +-lg_play\";")
+        L.append("  discrete Real lg_side(start = 0, fixed = true) \"LuGre: side in contact "
+                 "(+1, -1; 0 in the gap)\";")
+        L.append("  Real lg_g(unit = \"N\") \"LuGre: Stribeck level\";")
     if spn:
         L.append("  Real sp_w(unit = \"m\", start = 0, fixed = true) \"Spencer: x - y, the "
                  "rod's travel over the internal point\";")
@@ -231,7 +243,7 @@ def _equations(p, parts: _Parts) -> list[str]:
     """The model's equations: the displacement, the law's scale (temperature and valves),
     the dashpot's force, and the series spring (or the rigid element's own: Bouc-Wen,
     Spencer) to the force between the flanges; ``p`` the kernel's parameter vector."""
-    rigid, thermal, fsd, pos, lag, bw, spn, spu = astuple(parts)
+    rigid, thermal, fsd, pos, lag, bw, spn, spu, lg = astuple(parts)
     L = []
     L.append("equation")
     L.append("  x = s_rel - s_rel0;")
@@ -296,6 +308,27 @@ def _equations(p, parts: _Parts) -> list[str]:
                   " - bw_gamma * v_d * abs(bw_z) ^ bw_n;",
                   "  f = f_damp + k_parallel * x + f_parallel"
                   " + bw_k * (bw_alpha * x + (1 - bw_alpha) * bw_z);"]
+        elif lg:
+            # kernel.lg_advance: the slider moves with the rod while in contact; the contact
+            # opens where the bristles' force reaches zero, and closes across the gap 2 lg_play
+            L += ["  lg_g = lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2);",
+                  "  der(lg_z) = if lg_side <> 0 then v_d - lg_sigma0 * abs(v_d) * lg_z / lg_g"
+                  " else 0;",
+                  "  der(lg_e) = if lg_side == 0 then v_d else 0;",
+                  "  when pre(lg_side) == 0 and lg_e > lg_play then",
+                  "    lg_side = 1;",
+                  "    reinit(lg_e, lg_play);",
+                  "  elsewhen pre(lg_side) == 0 and lg_e < -lg_play then",
+                  "    lg_side = -1;",
+                  "    reinit(lg_e, -lg_play);",
+                  "  elsewhen pre(lg_side) > 0 and lg_z < 0 then",
+                  "    lg_side = 0;",
+                  "    reinit(lg_z, 0);",
+                  "  elsewhen pre(lg_side) < 0 and lg_z > 0 then",
+                  "    lg_side = 0;",
+                  "    reinit(lg_z, 0);",
+                  "  end when;",
+                  "  f = f_damp + k_parallel * x + f_parallel + lg_sigma0 * lg_z;"]
         elif spu:
             L += ["  if sp_eta > 0 then",
                   "    der(sp_u) = -sp_eta * (sp_u - u_cmd);",
@@ -357,7 +390,7 @@ def text(card, name: str | None = None) -> str:
     s_lo, s_hi = lp[1 + 2 * n], lp[2 + 2 * n]
     mname = _ident(name or ("Damper_" + card.model))
     parts = _Parts.of(model, spec)
-    rigid, thermal, fsd, pos, lag, bw, spn, spu = astuple(parts)
+    rigid, thermal, fsd, pos, lag, bw, spn, spu, lg = astuple(parts)
     L = [f"model {mname} {_str('dampfit card ' + card.model + ' (generated by dampfit)')}"]
     L += [f"  // {one_line(x, 300)}" for x in summary_lines(card, whole_model=True)]
     L.append("  extends Modelica.Mechanics.Translational.Interfaces.PartialCompliant;")
@@ -414,6 +447,12 @@ def text(card, name: str | None = None) -> str:
         par("bw_beta", p[K.P_BWB], "", "Bouc-Wen beta (1/m^bw_n)")
         par("bw_gamma", p[K.P_BWG] * p[K.P_BWB], "", "Bouc-Wen gamma (1/m^bw_n)")
         par("bw_n", p[K.P_BWN], "1", "Bouc-Wen exponent")
+    if lg:
+        par("lg_sigma0", p[K.P_LGS0], "N/m", "LuGre: bristle stiffness")
+        par("lg_fc", p[K.P_LGFC], "N", "LuGre: Coulomb level")
+        par("lg_fs", p[K.P_LGFS], "N", "LuGre: breakaway level")
+        par("lg_vs", p[K.P_LGVS], "m/s", "LuGre: Stribeck velocity")
+        par("lg_play", p[K.P_LGB], "m", "LuGre: free play (half-width) between rod and slider")
     if spn:
         par("sp_alpha", p[K.P_SPAL], "N/m", "Spencer: Bouc-Wen stiffness on z")
         par("sp_c0", p[K.P_SPC0], "N.s/m", "Spencer: damping at large velocities")
