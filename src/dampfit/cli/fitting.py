@@ -272,7 +272,7 @@ def cmd_diagnose(args) -> int:
         raise UserError(f"--time-budget {args.time_budget}: expected seconds > 0")
     d = diagnose(camp, base=args.base, max_effects=args.max_effects, folds=args.folds,
                  accuracy=args.accuracy / 100.0, progress=not args.quiet,
-                 time_budget=args.time_budget)
+                 time_budget=args.time_budget, beam=args.beam)
     doc = _with_data_warnings(d.to_dict(), camp)
     doc["elapsed_s"] = _time.perf_counter() - t0
     if args.json != "-":
@@ -352,6 +352,9 @@ def register(sub) -> None:
     p.add_argument("--accuracy", type=float, default=0.5, metavar="PERCENT",
                    help="force accuracy of the bench: once the held-out NRMSE is below it no "
                         "further effect is added (default 0.5 %%)")
+    p.add_argument("--beam", action="store_true",
+                   help="carry a second partial model from the first step whose runner-up "
+                        "also passes, the better held out kept (about twice the time)")
     p.add_argument("--card", metavar="CARD.json", help="card of the final model")
     p.add_argument("--report", metavar="DIR")
     p.add_argument("--json", metavar="FILE|-")
