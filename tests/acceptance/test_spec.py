@@ -31,26 +31,26 @@ def test_accept_one_damper_and_a_point_outside_the_tests(lot, tmp_path):
     wide = A.Spec(s.name, (*s.points, A.Point(0.45, None, 14000.0, 14000.0, 15.0, 300.0)),
                   s.stiffness, s.card_limits, s.temperature, s.temperature_band)
     doc = A.accept(camp, wide, card)
-    assert doc["verdict"] == "pass", A.report_text(doc)
-    src = {(p["velocity_mms"], p["direction"]): p["source"] for p in doc["points"]}
+    assert doc.verdict == "pass", A.report_text(doc)
+    src = {(p["velocity_mms"], p["direction"]): p["source"] for p in doc.points}
     assert src[(450.0, "rebound")] == "simulated" and src[(60.0, "rebound")] == "measured"
-    assert any("simulated" in n for n in doc["notes"])
-    assert not any(p.get("extrapolated") for p in doc["points"])  # the card has no plan
+    assert any("simulated" in n for n in doc.notes)
+    assert not any(p.get("extrapolated") for p in doc.points)  # the card has no plan
     # a card that says what it was identified from: 450 mm/s is beyond it, and said so
     plan = [{"test": f"t{v}", "velocity_mms": v} for v in (10.0, 60.0, 200.0)]
     card2 = Card.from_values("maxwell", truth["D0001"], characterise=False,
                              provenance={"plan": plan})
     assert card2.fitted_speed_range() == (0.01, 0.2)
     doc2 = A.accept(camp, wide, card2)
-    ext = {(p["velocity_mms"], p["direction"]) for p in doc2["points"] if p.get("extrapolated")}
+    ext = {(p["velocity_mms"], p["direction"]) for p in doc2.points if p.get("extrapolated")}
     assert ext == {(450.0, "rebound"), (450.0, "compression")}
     assert any("450 mm/s: outside the tests the card was identified from (10 to 200 mm/s)" in n
-               for n in doc2["notes"])
+               for n in doc2.notes)
     assert "simulated, extrapolated" in A.report_text(doc2)
     # without a card that point is untested, and fails: never silently
     doc = A.accept(camp, wide, None)
-    assert doc["verdict"] == "fail"
-    assert {p["source"] for p in doc["points"] if p["velocity_mms"] == 450.0} == {"untested"}
+    assert doc.verdict == "fail"
+    assert {p["source"] for p in doc.points if p["velocity_mms"] == 450.0} == {"untested"}
 
 
 def test_accept_command_exit_codes(lot, tmp_path):

@@ -55,9 +55,9 @@ def test_seed_004_card_gives_the_number_forms_forces():
         a = ActiveYaw.from_card(c, loco)
         assert a.radius_on == pytest.approx(600.0, rel=1e-12)
         got = steady_curving(loco, None, case, mu=0.3, active=a)
-        for w0, w1 in zip(num["wheelsets"], got["wheelsets"]):
+        for w0, w1 in zip(num.wheelsets, got.wheelsets):
             assert w1["y_outer_n"] == pytest.approx(w0["y_outer_n"], rel=1e-9, abs=1e-6)
-    assert num["wheelsets"][0]["y_outer_n"] < 60e3
+    assert num.wheelsets[0]["y_outer_n"] < 60e3
 
 
 def test_cli_takes_a_card(tmp_path):
@@ -108,8 +108,8 @@ def test_the_card_lag_in_the_time_integration():
     num = tr(ActiveYaw(10e3))
     fast = tr(ActiveYaw(10e3, tau=1e-4))
     slow = tr(ActiveYaw(10e3, tau=0.5))
-    assert fast["steady_y11_n"] == pytest.approx(num["steady_y11_n"], rel=1e-3)
-    assert fast["peak_y11_n"] == pytest.approx(num["peak_y11_n"], rel=2e-3)
-    assert slow["steady_y11_n"] == pytest.approx(num["steady_y11_n"], rel=5e-3)
-    assert slow["peak_y11_n"] > num["peak_y11_n"] + 200.0
+    assert fast.steady_y11_n == pytest.approx(num.steady_y11_n, rel=1e-3)
+    assert fast.peak_y11_n == pytest.approx(num.peak_y11_n, rel=2e-3)
+    assert slow.steady_y11_n == pytest.approx(num.steady_y11_n, rel=5e-3)
+    assert slow.peak_y11_n > num.peak_y11_n + 200.0
     assert ActiveYaw.from_card(card(), coach).tau == 0.05

@@ -58,8 +58,8 @@ def test_a_short_transition_is_not_a_ramp_of_the_full_relative_yaw(coach):
     clothoid's 0.17 s; the peak force is the geometry's, about 16 kN (a ramp over L / V gave
     25.8 kN)."""
     r = V.curve_transition(coach, _linear(), 190.0, 2.0, 12.0)
-    assert 14e3 < r["peak_force_n"] < 17e3
-    assert r["peak_relative_yaw_rad"] == pytest.approx(coach.lc / 190.0, rel=1e-6)
+    assert 14e3 < r.peak_force_n < 17e3
+    assert r.peak_relative_yaw_rad == pytest.approx(coach.lc / 190.0, rel=1e-6)
 
 
 def test_both_dampers_and_the_steady_force(coach):
@@ -69,18 +69,18 @@ def test_both_dampers_and_the_steady_force(coach):
     asym = V.yaw_damper("maxwell", {"k_s": 30e6, "c1_rebound": 200e3, "c2_rebound": 200e3,
                                     "c1_compression": 100e3, "c2_compression": 100e3}, "asym")
     r = V.curve_transition(coach, asym, 1500.0, 80.0, 30.0)
-    left, right = r["dampers"][0], r["dampers"][1]
+    left, right = r.dampers[0], r.dampers[1]
     assert left["peak_force_n"] == pytest.approx(2 * right["peak_force_n"], rel=0.02)
-    h = r["history"]
-    assert r["peak_yaw_moment_nm"] == pytest.approx(
+    h = r.history
+    assert r.peak_yaw_moment_nm == pytest.approx(
         coach.dy * (left["peak_force_n"] + right["peak_force_n"]), rel=0.01)
-    assert np.max(np.abs(h["yaw_moment_nm"])) == pytest.approx(r["peak_yaw_moment_nm"])
+    assert np.max(np.abs(h["yaw_moment_nm"])) == pytest.approx(r.peak_yaw_moment_nm)
     k, kc = 25e6, 4e6
     eq = V.curve_transition(coach, V.yaw_damper("equivalent", {"k": k, "c": 110e3, "k_c": kc}),
                             300.0, 50.0, 20.0)
-    assert eq["end_force_n"] == pytest.approx(k * kc / (k + kc) * coach.dy * coach.lc / 300.0,
+    assert eq.end_force_n == pytest.approx(k * kc / (k + kc) * coach.dy * coach.lc / 300.0,
                                               rel=0.01)
-    assert "static force" in eq["note"]
+    assert "static force" in eq.note
     lin = V.curve_transition(coach, _linear(), 300.0, 50.0, 20.0)
-    assert lin["end_force_n"] < 1e-3 * lin["peak_force_n"] and "relax" in lin["note"]
-    assert math.isfinite(lin["transition_end_force_n"])
+    assert lin.end_force_n < 1e-3 * lin.peak_force_n and "relax" in lin.note
+    assert math.isfinite(lin.transition_end_force_n)

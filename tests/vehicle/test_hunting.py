@@ -166,11 +166,11 @@ def test_ifsd_card_lowers_the_curve_force_at_the_same_critical_speed(coach):
     assert vcrit(coach, ifsd) == pytest.approx(vcrit(coach, closed), rel=0.02)
     a = V.curve_transition(coach, ifsd, 1500.0, 80.0, 30.0)
     b = V.curve_transition(coach, closed, 1500.0, 80.0, 30.0)
-    assert a["mean_force_n"] < 0.9 * b["mean_force_n"]
-    assert a["transition_end_force_n"] < 0.6 * b["transition_end_force_n"]
-    assert a["peak_stroke_m"] == pytest.approx(coach.dy * coach.lc / 1500.0, rel=1e-3)
-    assert a["peak_yaw_moment_nm"] == pytest.approx(
-        coach.n_dampers * coach.dy * a["peak_force_n"])
+    assert a.mean_force_n < 0.9 * b.mean_force_n
+    assert a.transition_end_force_n < 0.6 * b.transition_end_force_n
+    assert a.peak_stroke_m == pytest.approx(coach.dy * coach.lc / 1500.0, rel=1e-3)
+    assert a.peak_yaw_moment_nm == pytest.approx(
+        coach.n_dampers * coach.dy * a.peak_force_n)
 
 
 def test_pdyd_card_lowers_the_curve_force_once_the_stroke_passes_x_h(coach):
@@ -179,10 +179,10 @@ def test_pdyd_card_lowers_the_curve_force_once_the_stroke_passes_x_h(coach):
     closed = V.yaw_damper("pdyd", {**vals, "force_ratio": 1.0})
     a = V.curve_transition(coach, pdyd, 1500.0, 80.0, 30.0)   # stroke 8.2 mm > x_h
     b = V.curve_transition(coach, closed, 1500.0, 80.0, 30.0)
-    assert a["transition_end_force_n"] < 0.6 * b["transition_end_force_n"]
+    assert a.transition_end_force_n < 0.6 * b.transition_end_force_n
     c = V.curve_transition(coach, pdyd, 6000.0, 80.0, 30.0)   # stroke 2 mm < x_h
     d = V.curve_transition(coach, closed, 6000.0, 80.0, 30.0)
-    assert c["transition_end_force_n"] == pytest.approx(d["transition_end_force_n"], rel=0.02)
+    assert c.transition_end_force_n == pytest.approx(d.transition_end_force_n, rel=0.02)
 
 
 def test_vehicle_file_errors_are_clear(tmp_path):

@@ -30,12 +30,12 @@ def test_sum_y_is_the_mass_times_the_cant_deficiency(coach, case):
     damper = V.yaw_damper("equivalent", {"k": 25e6, "c": 110e3, "k_c": 4e6}, "equivalent")
     for d in (None, damper):
         r = steady_curving(coach, d, case)
-        total = sum(w["sum_y_n"] for w in r["wheelsets"])
+        total = sum(w["sum_y_n"] for w in r.wheelsets)
         m = coach.m_c + 2 * coach.m_b + 4 * coach.m_w
-        assert r["vehicle_mass_kg"] == m
+        assert r.vehicle_mass_kg == m
         assert total == pytest.approx(m * case.cant_deficiency, abs=1e-6 * m * 9.81)
-        assert r["residual_n"] < 1e-3
-    assert r["cant_deficiency_m_per_s2"] == pytest.approx(
+        assert r.residual_n < 1e-3
+    assert r.cant_deficiency_m_per_s2 == pytest.approx(
         case.speed ** 2 / case.radius - 9.80665 * case.cant / 1.5)
 
 
@@ -47,7 +47,7 @@ def test_wide_curves_put_free_wheelsets_on_their_rolling_line(coach):
     for R in (2000.0, 8000.0):
         r = steady_curving(soft, None, CurveCase(R, 0.0, 1.0))
         y0 = coach.b * coach.r0 / (coach.conicity * R)
-        for w in r["wheelsets"]:
+        for w in r.wheelsets:
             assert w["y_m"] == pytest.approx(y0, rel=2e-3)
             assert not w["flange_contact"]
 
@@ -57,14 +57,14 @@ def test_tight_curves_flange_the_leading_wheelsets(coach):
     flange (outer wheel Y/Q the largest, under Nadal's limit), the trailing ones do not; the
     outer wheel carries the load transfer."""
     r = steady_curving(coach, None, CurveCase(300.0, 0.10, 20.0))
-    ws = r["wheelsets"]
+    ws = r.wheelsets
     assert ws[0]["flange_contact"] and ws[2]["flange_contact"]
     assert not ws[1]["flange_contact"] and not ws[3]["flange_contact"]
-    assert r["y_over_q_max"] == ws[0]["y_over_q"] or r["y_over_q_max"] == ws[2]["y_over_q"]
-    assert 0.2 < r["y_over_q_max"] < r["nadal_limit"]
+    assert r.y_over_q_max == ws[0]["y_over_q"] or r.y_over_q_max == ws[2]["y_over_q"]
+    assert 0.2 < r.y_over_q_max < r.nadal_limit
     assert ws[0]["q_outer_n"] > ws[0]["q_inner_n"]
-    assert r["wear_number_n"] == max(w["wear_number_n"] for w in ws) > 50.0
-    assert r["sum_y_max_n"] < r["prudhomme_limit_n"]
+    assert r.wear_number_n == max(w["wear_number_n"] for w in ws) > 50.0
+    assert r.sum_y_max_n < r.prudhomme_limit_n
 
 
 def test_the_dampers_steady_forces_come_from_their_kernels(coach):
@@ -77,24 +77,24 @@ def test_the_dampers_steady_forces_come_from_their_kernels(coach):
     case = CurveCase(600.0, 0.10, 25.0)
     none = steady_curving(coach, None, case)
     mx = steady_curving(coach, V.yaw_damper("maxwell", {"k_s": 30e6}, "m"), case)
-    assert all(abs(d["force_n"]) < 1.0 for d in mx["dampers"])
-    assert mx["wheelsets"][0]["y_outer_n"] == pytest.approx(none["wheelsets"][0]["y_outer_n"],
+    assert all(abs(d["force_n"]) < 1.0 for d in mx.dampers)
+    assert mx.wheelsets[0]["y_outer_n"] == pytest.approx(none.wheelsets[0]["y_outer_n"],
                                                             abs=5.0)
     k, kc = 25e6, 4e6
     eq = steady_curving(coach, V.yaw_damper("equivalent", {"k": k, "c": 110e3, "k_c": kc}, "e"),
                         case)
-    for d in eq["dampers"]:
+    for d in eq.dampers:
         assert d["force_n"] == pytest.approx(k * kc / (k + kc) * d["stroke_m"], rel=0.01)
     rigid = coach.dy * coach.lc / case.radius
-    assert 0.5 * rigid < abs(eq["dampers"][0]["stroke_m"]) < rigid
-    left, right = eq["dampers"][0], eq["dampers"][1]
+    assert 0.5 * rigid < abs(eq.dampers[0]["stroke_m"]) < rigid
+    left, right = eq.dampers[0], eq.dampers[1]
     assert left["stroke_m"] == pytest.approx(-right["stroke_m"])
-    assert abs(eq["yaw_moment_nm"][0]) == pytest.approx(
+    assert abs(eq.yaw_moment_nm[0]) == pytest.approx(
         coach.dy * (abs(left["force_n"]) + abs(right["force_n"])), rel=1e-9)
-    assert eq["wheelsets"][0]["y_outer_n"] > none["wheelsets"][0]["y_outer_n"] + 1e3
+    assert eq.wheelsets[0]["y_outer_n"] > none.wheelsets[0]["y_outer_n"] + 1e3
     fr = steady_curving(coach, V.yaw_damper("maxwell+friction", {"k_s": 30e6, "f_c": 2e3}, "f"),
                         case)
-    assert all(abs(d["force_n"]) < 1.0 for d in fr["dampers"])
+    assert all(abs(d["force_n"]) < 1.0 for d in fr.dampers)
 
 
 def test_curve_flag_parses_and_refuses():
@@ -154,7 +154,7 @@ def test_a_rigid_bogie_meets_its_closed_form(coach):
     r = steady_curving(stiff, None, case, mu=0.0)
     a, b, r0, lam = stiff.a, stiff.b, stiff.r0, stiff.conicity
     y_b = b * r0 / (lam * R) * (1 - lam * a ** 2 / (2 * b * r0) + ct.f22 * a ** 2 / (ct.f11 * b ** 2))
-    for w, sign in zip(r["wheelsets"], (1, -1, 1, -1)):
+    for w, sign in zip(r.wheelsets, (1, -1, 1, -1)):
         assert w["y_m"] == pytest.approx(y_b + a ** 2 / (2 * R), rel=1e-3)
         assert w["psi_rad"] == pytest.approx(sign * a / R, rel=1e-3)
 
@@ -170,7 +170,7 @@ def test_seed_003_leading_wheelset_force_changes_sign_near_60_m_per_s(coach):
 
     for R, h in ((3000.0, 0.110), (4000.0, 0.077), (6000.0, 0.051)):
         def first(v, key, R=R, h=h):
-            return steady_curving(coach, None, CurveCase(R, h, v))["wheelsets"][0][key]
+            return steady_curving(coach, None, CurveCase(R, h, v)).wheelsets[0][key]
 
         balance = (9.80665 * h * R / 1.5) ** 0.5
         for key in ("sum_y_n", "y_outer_n"):
@@ -191,8 +191,8 @@ def test_active_yaw_dampers_redistribute_the_guiding_forces_as_seed_004(coach):
     assert case.speed * 3.6 == pytest.approx(89.5, rel=0.01)
     passive = steady_curving(coach, None, case)
     zero = steady_curving(coach, None, case, active=ActiveYaw(0.0))
-    assert zero["wheelsets"] == passive["wheelsets"] and zero["active_yaw_moment_nm"] == 0.0
-    rows = [steady_curving(coach, None, case, active=ActiveYaw(f))["wheelsets"]
+    assert zero.wheelsets == passive.wheelsets and zero.active_yaw_moment_nm == 0.0
+    rows = [steady_curving(coach, None, case, active=ActiveYaw(f)).wheelsets
             for f in (0.0, 5e3, 10e3, 20e3)]
     y = np.array([[w["y_outer_n"] for w in r] for r in rows])
     assert np.all(np.diff(y[:, 0]) < 0) and np.all(np.diff(y[:, 2]) < 0)
@@ -203,7 +203,7 @@ def test_active_yaw_dampers_redistribute_the_guiding_forces_as_seed_004(coach):
         assert sum(w["sum_y_n"] for w in r) == pytest.approx(m * aq, rel=1e-6)
     # a wide curve does not switch it on
     wide = steady_curving(coach, None, CurveCase(1500.0, 0.1, 30.0), active=ActiveYaw(10e3))
-    assert wide["active_yaw_moment_nm"] == 0.0
+    assert wide.active_yaw_moment_nm == 0.0
 
 
 def test_cli_active_yaw(tmp_path):
@@ -235,7 +235,7 @@ def test_seed_004_on_a_locomotive_like_preset():
 
     def y(R, mu, F):
         case = CurveCase(R, 0.15, ((1.1 + 9.80665 * 0.15 / 1.5) * R) ** 0.5)
-        w = steady_curving(loco, None, case, mu=mu, active=ActiveYaw(F))["wheelsets"]
+        w = steady_curving(loco, None, case, mu=mu, active=ActiveYaw(F)).wheelsets
         return w[0]["y_outer_n"], w[2]["y_outer_n"]
 
     assert y(300.0, 0.3, 0.0)[0] > 60e3 > y(300.0, 0.3, 10e3)[0]
@@ -255,10 +255,10 @@ def test_an_equilibrium_on_a_jump_of_the_tables_is_found_by_running_into_the_cur
     R = 300.0
     case = CurveCase(R, 0.15, ((1.1 + 9.80665 * 0.15 / 1.5) * R) ** 0.5)
     r = steady_curving(loco, None, case, mu=0.4)
-    assert "time integration" in r["solver"]["method"]
+    assert "time integration" in r.solver["method"]
     m = loco.m_c + 2 * loco.m_b + 4 * loco.m_w
-    assert sum(w["sum_y_n"] for w in r["wheelsets"]) == pytest.approx(m * 1.1, rel=5e-3)
-    assert r["solver"]["rest_variation_n"] < 500.0
+    assert sum(w["sum_y_n"] for w in r.wheelsets) == pytest.approx(m * 1.1, rel=5e-3)
+    assert r.solver["rest_variation_n"] < 500.0
 
 
 def test_seed_003_curves_stay_within_its_40_kN_and_y_over_q_limits(coach):
@@ -276,9 +276,9 @@ def test_seed_003_curves_stay_within_its_40_kN_and_y_over_q_limits(coach):
         last = 0.0
         for v in (20.0, 60.0, 88.0):
             r = steady_curving(coach, lin, CurveCase(R, h, v))
-            assert r["prudhomme_limit_n"] == pytest.approx(40e3, rel=0.01)
-            assert r["sum_y_max_n"] < r["prudhomme_limit_n"] and r["y_over_q_max"] < 1.2
-            last = r["sum_y_max_n"]
+            assert r.prudhomme_limit_n == pytest.approx(40e3, rel=0.01)
+            assert r.sum_y_max_n < r.prudhomme_limit_n and r.y_over_q_max < 1.2
+            last = r.sum_y_max_n
         # the tightest curve at the top speed takes the most, and still under 30 kN here
         if R == 3000.0:
             assert 15e3 < last < 30e3

@@ -33,20 +33,20 @@ def test_the_arc_settles_on_the_quasi_static_equilibrium(coach, card):
     damper = V.yaw_damper("equivalent", EQUIVALENT, "eq") if card else None
     tr = transition_forces(coach, damper, CurveCase(300.0, 0.10, 20.0, 40.0))
     st = steady_curving(coach, damper, CurveCase(300.0, 0.10, 20.0, transition=40.0))
-    w = st["wheelsets"][0]
-    assert tr["steady_y11_n"] == pytest.approx(w["y_outer_n"], rel=5e-3)
-    assert tr["steady_sum_y1_n"] == pytest.approx(w["sum_y_n"], rel=5e-3)
-    assert tr["peak_y11_n"] >= 0.99 * abs(tr["steady_y11_n"])
+    w = st.wheelsets[0]
+    assert tr.steady_y11_n == pytest.approx(w["y_outer_n"], rel=5e-3)
+    assert tr.steady_sum_y1_n == pytest.approx(w["sum_y_n"], rel=5e-3)
+    assert tr.peak_y11_n >= 0.99 * abs(tr.steady_y11_n)
     if card:
-        top = max(abs(d["force_n"]) for d in st["dampers"])
-        assert tr["steady_damper_force_n"] == pytest.approx(top, rel=5e-3)
+        top = max(abs(d["force_n"]) for d in st.dampers)
+        assert tr.steady_damper_force_n == pytest.approx(top, rel=5e-3)
 
 
 def test_an_s_curve_mirrors_its_two_arcs(coach):
     """Right then left through a clothoid of twice the length: the second arc's outer wheel
     (the right one) carries the first arc's Y within 0.5 %."""
     tr = transition_forces(coach, None, CurveCase(600.0, 0.10, 25.0, 50.0, reverse=True))
-    assert tr["steady_y11_reverse_n"] == pytest.approx(tr["steady_y11_n"], rel=5e-3)
+    assert tr.steady_y11_reverse_n == pytest.approx(tr.steady_y11_n, rel=5e-3)
 
 
 def test_straight_track_leaves_the_vehicle_at_rest(coach):
@@ -54,8 +54,8 @@ def test_straight_track_leaves_the_vehicle_at_rest(coach):
                     30.0)
     # each wheel pushes its rail outwards by Q tan(delta_0) (the contact angle at rest); the
     # wheelset's Sum Y is none
-    Y = run["y_wheel_n"]
-    assert np.max(np.abs(run["q"])) < 1e-12 and np.max(np.abs(Y[:, 0::2] + Y[:, 1::2])) < 1e-6
+    Y = run.y_wheel_n
+    assert np.max(np.abs(run.q)) < 1e-12 and np.max(np.abs(Y[:, 0::2] + Y[:, 1::2])) < 1e-6
 
 
 def test_halving_the_step_does_not_move_the_peaks(coach):
@@ -67,7 +67,7 @@ def test_halving_the_step_does_not_move_the_peaks(coach):
     route = route_for(300.0, 0.10, 20.0, 20.0, arc=60.0)
     a, b = (run_route(coach, d, route, 20.0, dt=dt) for dt in (1e-3, 5e-4))
     for key in ("y_wheel_n", "damper_force_n"):
-        pa, pb = np.max(np.abs(a[key])), np.max(np.abs(b[key]))
+        pa, pb = np.max(np.abs(getattr(a, key))), np.max(np.abs(getattr(b, key)))
         assert pa == pytest.approx(pb, rel=5e-3), key
 
 
@@ -103,8 +103,8 @@ def test_active_yaw_dampers_in_the_time_integration(coach):
     case = CurveCase(300.0, 0.15, 25.0, transition=40.0)
     tr = transition_forces(coach, None, CurveCase(300.0, 0.15, 25.0, 40.0), active=ActiveYaw(10e3))
     st = steady_curving(coach, None, case, active=ActiveYaw(10e3))
-    assert tr["steady_y11_n"] == pytest.approx(st["wheelsets"][0]["y_outer_n"], rel=5e-3)
+    assert tr.steady_y11_n == pytest.approx(st.wheelsets[0]["y_outer_n"], rel=5e-3)
     passive = transition_forces(coach, None, CurveCase(300.0, 0.15, 25.0, 40.0))
     zero = transition_forces(coach, None, CurveCase(300.0, 0.15, 25.0, 40.0), active=ActiveYaw(0.0))
-    assert zero["peak_y11_n"] == passive["peak_y11_n"]
-    assert tr["steady_y11_n"] < passive["steady_y11_n"] - 5e3
+    assert zero.peak_y11_n == passive.peak_y11_n
+    assert tr.steady_y11_n < passive.steady_y11_n - 5e3

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 from dampfit.acceptance.spec import (Point, Spec, SpecError, StiffnessPoint, load_spec,
                                      plan_for)
-from dampfit.acceptance.verdict import (accept, report_text, simulated_characteristics,
-                                        write_report)
+from dampfit.acceptance.verdict import (Acceptance, accept, report_text,
+                                        simulated_characteristics, write_report)
 
 __all__ = [
+                                     "Acceptance",
                                      "Point",
                                      "Spec",
                                      "SpecError",

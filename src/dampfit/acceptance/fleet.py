@@ -189,20 +189,20 @@ def process_damper(serial: str, path: str, spec_text: str, model: str, digest: s
         res = identify(camp, model, progress=False)
         card = res.card([path])
         acc = accept(camp, spec, card)
-        row = {"serial": serial, "verdict": acc["verdict"], "error": None,
+        row = {"serial": serial, "verdict": acc.verdict, "error": None,
                "tests": len(camp), "nrmse": res.metrics["nrmse"],
-               "converged": res.converged, "failed_checks": acc["failed"]}
+               "converged": res.converged, "failed_checks": acc.failed}
         for name, v in res.values.items():
             if res.model.params[name].vary:
                 row[name] = v
                 row[f"{name}_stderr"] = res.stderr.get(name)
-        for p in acc["points"]:
+        for p in acc.points:
             row[f"{p['direction']}_{p['velocity_mms']:g}mms_kn"] = p["measured_kn"]
         temps = [float(np.mean(t.temperature)) for t in camp.tests if t.temperature is not None]
         row["temperature_c"] = float(np.mean(temps)) - 273.15 if temps else None
         row["test_date"] = _test_date(Path(path))
         row["warnings"] = "; ".join(list(camp.warnings) + list(res.warnings))
-        out = {"row": row, "card": card.to_dict(), "accept": acc}
+        out = {"row": row, "card": card.to_dict(), "accept": acc.to_dict()}
     except Exception as exc:  # recorded, never the end of the batch
         out = {"row": {"serial": serial, "verdict": "error",
                        "error": f"{type(exc).__name__}: {exc}", "warnings": ""}}

@@ -10,6 +10,7 @@ is ``"untested"`` and fails.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -128,7 +129,65 @@ def _stiffness_points(spec: Spec, rows: list, card, beyond, ext: set) -> list[di
     return stiff
 
 
-def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
+@dataclass
+class Acceptance:
+    """One damper's verdict against a specification (:func:`accept`).
+
+    Attributes
+    ----------
+    spec : str
+        The specification's name.
+    verdict : str
+        ``"pass"`` or ``"fail"``.
+    points : list of dict
+        Per characteristic point and direction: ``velocity_mms``, ``stroke_mm``,
+        ``direction``, ``nominal_kn``, ``low_kn``, ``high_kn``, ``measured_kn``, ``margin_kn``
+        [kN], ``pass``, ``source`` (measured, simulated, untested), ``test``; where they apply
+        ``extrapolated``, ``temperature_c``, ``reason``.
+    stiffness : list of dict
+        Per stiffness point: frequency [Hz], amplitude [mm], its checks, the source.
+    card_limits : list of dict
+        Per limited card parameter: ``param``, ``min``, ``max``, ``value``, ``pass``.
+    notes : list of str
+        What the verdict rests on, in words.
+    failed : int
+        The number of failed checks.
+    warnings : list of str or None
+        The campaign's reading warnings (set by the command; None: not given).
+    """
+
+    spec: str
+    verdict: str
+    points: list
+    stiffness: list
+    card_limits: list
+    notes: list
+    failed: int
+    warnings: list | None = None
+
+    def to_dict(self) -> dict:
+        """The JSON document (``warnings`` only when set).
+
+        Returns
+        -------
+        dict
+        """
+        d = dict(self.__dict__)
+        if d["warnings"] is None:
+            del d["warnings"]
+        return d
+
+    def report(self) -> str:
+        """The verdict table ``dampfit accept`` prints (:func:`report_text`).
+
+        Returns
+        -------
+        str
+        """
+        return report_text(self)
+
+
+def accept(camp: Campaign | None, spec: Spec, card=None) -> Acceptance:
     """The verdict of one damper against a specification.
 
     Each characteristic point is matched to the test closest to it within 5 % in peak velocity
@@ -149,10 +208,9 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
 
     Returns
     -------
-    dict
-        ``spec``, ``verdict`` (``"pass"`` or ``"fail"``), ``points`` (per point and direction:
-        band, measured or simulated value and margin [kN], pass, source, test), ``stiffness``,
-        ``card_limits``, ``notes`` and ``failed`` (the number of failed checks).
+    Acceptance
+        The verdict, each point and stiffness check with its band and value, the card's
+        limits, the notes and the number of failed checks.
     """
     from dampfit.bench.ingest import summary_rows
 
@@ -239,9 +297,9 @@ def accept(camp: Campaign | None, spec: Spec, card=None) -> dict:
             if k in ("fit.not_identified", "fit.singular", "fit.on_bound", "fit.single_frequency"):
                 notes.append(f"the card's fit: {w}")
     allp = [p["pass"] for p in out_pts] + [s["pass"] for s in stiff] + [c["pass"] for c in limits]
-    return {"spec": spec.name, "verdict": "pass" if allp and all(allp) else "fail",
-            "points": out_pts, "stiffness": stiff, "card_limits": limits, "notes": notes,
-            "failed": sum(1 for p in allp if not p)}
+    return Acceptance(spec=spec.name, verdict="pass" if allp and all(allp) else "fail",
+                      points=out_pts, stiffness=stiff, card_limits=limits, notes=notes,
+                      failed=sum(1 for p in allp if not p))
 
 
 def report_text(doc: dict) -> str:
@@ -249,8 +307,8 @@ def report_text(doc: dict) -> str:
 
     Parameters
     ----------
-    doc : dict
-        The document of :func:`accept`.
+    doc : Acceptance or dict
+        The verdict of :func:`accept` (or its JSON document).
 
     Returns
     -------
@@ -258,6 +316,8 @@ def report_text(doc: dict) -> str:
         The verdict line, one line per point and direction [kN], per stiffness check and per
         card limit, then the notes.
     """
+    if isinstance(doc, Acceptance):
+        doc = doc.to_dict()
     L = [f"specification {doc['spec']}: {doc['verdict'].upper()}"
          + (f" ({doc['failed']} check(s) failed)" if doc["failed"] else "")]
     L.append(f"{'v [mm/s]':>8} {'A [mm]':>6} {'direction':<11} {'nominal':>8} {'low':>7} "
@@ -289,7 +349,8 @@ def report_text(doc: dict) -> str:
     return "\n".join(L)
 
 
-def write_report(doc: dict, camp: Campaign | None, folder, force: bool = False) -> Path:
+def write_report(doc: Acceptance | dict, camp: Campaign | None, folder,
+                 force: bool = False) -> Path:
     """Write the verdict's HTML report: the table and the F-v plot against the bands.
 
     The plot shows each point's band and its measured (circle) or simulated (square) value,
@@ -297,8 +358,8 @@ def write_report(doc: dict, camp: Campaign | None, folder, force: bool = False) 
 
     Parameters
     ----------
-    doc : dict
-        The document of :func:`accept`.
+    doc : Acceptance or dict
+        The verdict of :func:`accept` (or its JSON document).
     camp : dampfit.bench.campaign.Campaign or None
         The tests (not drawn: the plot uses the values in ``doc``).
     folder : str or pathlib.Path
@@ -316,6 +377,8 @@ def write_report(doc: dict, camp: Campaign | None, folder, force: bool = False) 
     OutputExistsError
         The report exists and ``force`` is false.
     """
+    if isinstance(doc, Acceptance):
+        doc = doc.to_dict()
     from dampfit.common import html as H
     from dampfit.common.figures import png, pyplot
 

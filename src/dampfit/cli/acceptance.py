@@ -31,7 +31,7 @@ def cmd_accept(args) -> int:
         Exit code 0 when the damper passes, 1 when it fails; bad input raises a user error
         (exit 2 through :func:`dampfit.cli.main.main`).
     """
-    from dampfit.acceptance import accept, load_spec, report_text, write_report
+    from dampfit.acceptance import accept, load_spec, write_report
     from dampfit.bench.ingest import ingest
 
     refuse_existing(args.json, args.report and Path(args.report) / "report.html",
@@ -44,15 +44,15 @@ def cmd_accept(args) -> int:
         card = load_card(args.card)
     camp = ingest(args.data, ingest_options(args))
     doc = accept(camp, spec, card)
-    doc["warnings"] = list(camp.warnings)
+    doc.warnings = list(camp.warnings)
     if args.json != "-":
-        print(report_text(doc))
+        print(doc.report())
         for w in camp.warnings:
             print(f"warning: {w}")
-    emit_json(doc, args.json, args.force)
+    emit_json(doc.to_dict(), args.json, args.force)
     if args.report:
         say(args, f"wrote report {write_report(doc, camp, args.report, force=args.force)}")
-    return 0 if doc["verdict"] == "pass" else 1
+    return 0 if doc.verdict == "pass" else 1
 
 
 def cmd_batch(args) -> int:

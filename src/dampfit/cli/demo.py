@@ -67,9 +67,9 @@ def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
         cv = rail.curve_transition(veh, damper, *curve)
         rows.append({"card": label, "critical_speed_ms": st.critical_speed,
                      "hunting_frequency_hz": st.frequency,
-                     "mean_force_n": cv["mean_force_n"], "end_force_n": cv["end_force_n"],
-                     "transition_end_force_n": cv["transition_end_force_n"],
-                     "peak_force_n": cv["peak_force_n"]})
+                     "mean_force_n": cv.mean_force_n, "end_force_n": cv.end_force_n,
+                     "transition_end_force_n": cv.transition_end_force_n,
+                     "peak_force_n": cv.peak_force_n})
     return {"vehicle": veh.name, "conicity": veh.conicity, "curve": list(curve), "cards": rows,
             "analysis": "linear: the eigenvalues of the 14-DOF coach, each card's law by its "
                         "slope at rest (dampfit vehicle --nonlinear adds the time integration)",

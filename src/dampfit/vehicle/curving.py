@@ -27,6 +27,8 @@ none; a card with a static stiffness keeps one, and the result says so).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from dampfit.vehicle.contact import VehicleError
@@ -56,6 +58,74 @@ def track_geometry(s, radius: float, length: float):
     return route.heading(s), route.lateral(s)
 
 
+@dataclass
+class CurveTransition:
+    """The yaw dampers driven through a transition into a curve (:func:`curve_transition`).
+
+    Attributes
+    ----------
+    radius_m, transition_m, speed_ms, transition_s : float
+        The curve's radius [m], the transition's length [m], the speed [m/s] and L / V [s].
+    relative_yaw_rad, peak_relative_yaw_rad : float
+        The bogie's yaw relative to the carbody in the full curve (l / R) and its peak [rad].
+    peak_force_n : float
+        The largest |force| of any damper [N].
+    mean_force_n : float
+        The mean |force| of the leading bogie's dampers over its transition [N].
+    end_force_n : float
+        The largest |force| at the end of the hold: the steady curve [N].
+    transition_end_force_n : float
+        The leading bogie's largest |force| as it leaves the transition [N].
+    peak_stroke_m : float
+        The largest stroke [m].
+    peak_yaw_moment_nm, steady_yaw_moment_nm : float
+        The larger bogie's peak and steady yaw moment of the dampers [N m].
+    dampers : list of dict
+        Per bogie and side: ``bogie``, ``side``, ``peak_force_n``, ``end_force_n`` [N].
+    note : str
+        Whether the dampers relax in the steady curve, in words.
+    history : dict
+        ``t_s``, ``stroke_m`` and ``force_n`` of the leading bogie's left damper and the
+        leading bogie's ``yaw_moment_nm`` (arrays; not in :meth:`to_dict`).
+    """
+
+    radius_m: float
+    transition_m: float
+    speed_ms: float
+    transition_s: float
+    relative_yaw_rad: float
+    peak_relative_yaw_rad: float
+    peak_force_n: float
+    mean_force_n: float
+    end_force_n: float
+    transition_end_force_n: float
+    peak_stroke_m: float
+    peak_yaw_moment_nm: float
+    steady_yaw_moment_nm: float
+    dampers: list
+    note: str
+    history: dict = field(default_factory=dict, repr=False)
+
+    def to_dict(self) -> dict:
+        """The JSON entry (everything but the history).
+
+        Returns
+        -------
+        dict
+        """
+        return {k: v for k, v in self.__dict__.items() if k != "history"}
+
+    def report(self) -> str:
+        """The card row's tail: peak / mean / end force [kN], peak stroke [mm].
+
+        Returns
+        -------
+        str
+        """
+        return (f"  {self.peak_force_n / 1e3:.2f} / {self.mean_force_n / 1e3:.2f} / "
+                f"{self.end_force_n / 1e3:.2f}, {self.peak_stroke_m * 1e3:.1f}")
+
+
 def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: float,
                      speed: float, rate: float = 1000.0, hold: float | None = None) -> dict:
     """Drive both bogies' yaw dampers through a transition into a curve (module docstring).
@@ -80,16 +150,9 @@ def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: flo
 
     Returns
     -------
-    dict
-        ``radius_m``, ``transition_m``, ``speed_ms``, ``transition_s`` (L / V),
-        ``relative_yaw_rad`` (l / R, the full curve's), ``peak_relative_yaw_rad``,
-        ``peak_force_n`` (any damper), ``mean_force_n`` (mean |F| of the leading bogie's
-        dampers over its transition), ``end_force_n`` (the largest |F| at the end of the
-        hold: the steady curve), ``transition_end_force_n`` (the leading bogie's largest
-        |F| as it leaves the transition), ``peak_stroke_m``, ``peak_yaw_moment_nm`` (the larger
-        bogie's), ``steady_yaw_moment_nm``, ``dampers`` (per bogie and side: peak and end
-        force), ``note`` and ``history`` (``t_s``, ``stroke_m`` and ``force_n`` of the
-        leading bogie's left damper, ``yaw_moment_nm`` of the leading bogie).
+    CurveTransition
+        The dampers' forces, strokes and yaw moments through the transition and in the
+        curve, with the leading damper's history.
 
     Raises
     ------
@@ -134,19 +197,17 @@ def curve_transition(veh: Vehicle, damper: YawDamper, radius: float, length: flo
             "has a stiffness that does not relax (a parallel or oil-column stiffness), which "
             "resists the bogie's curving" if end > 0.05 * peak and end > 100.0 else
             "the dampers relax in the steady curve")
-    return {"radius_m": radius, "transition_m": length, "speed_ms": speed,
-            "transition_s": T, "relative_yaw_rad": veh.lc / radius,
-            "peak_relative_yaw_rad": float(max(np.max(np.abs(r)) for r in rel)),
-            "peak_force_n": peak,
-            "mean_force_n": float(np.mean(lead[:, on])),
-            "end_force_n": end,
-            "transition_end_force_n": float(lead[:, i_t].max()),
-            "peak_stroke_m": float(max(np.max(np.abs(x)) for xj in strokes for x in xj)),
-            "peak_yaw_moment_nm": float(max(np.max(np.abs(m)) for m in moments)),
-            "steady_yaw_moment_nm": float(max(abs(m[-1]) for m in moments)),
-            "dampers": [{"bogie": j + 1, "side": "left" if sd > 0 else "right",
-                         "peak_force_n": float(np.max(np.abs(f))), "end_force_n": float(f[-1])}
-                        for j in range(2) for sd, f in zip(sides, forces[j])],
-            "note": note,
-            "history": {"t_s": t, "stroke_m": strokes[0][0], "force_n": forces[0][0],
-                        "yaw_moment_nm": moments[0]}}
+    return CurveTransition(
+        radius_m=radius, transition_m=length, speed_ms=speed, transition_s=T,
+        relative_yaw_rad=veh.lc / radius,
+        peak_relative_yaw_rad=float(max(np.max(np.abs(r)) for r in rel)), peak_force_n=peak,
+        mean_force_n=float(np.mean(lead[:, on])), end_force_n=end,
+        transition_end_force_n=float(lead[:, i_t].max()),
+        peak_stroke_m=float(max(np.max(np.abs(x)) for xj in strokes for x in xj)),
+        peak_yaw_moment_nm=float(max(np.max(np.abs(m)) for m in moments)),
+        steady_yaw_moment_nm=float(max(abs(m[-1]) for m in moments)),
+        dampers=[{"bogie": j + 1, "side": "left" if sd > 0 else "right",
+                  "peak_force_n": float(np.max(np.abs(f))), "end_force_n": float(f[-1])}
+                 for j in range(2) for sd, f in zip(sides, forces[j])],
+        note=note, history={"t_s": t, "stroke_m": strokes[0][0], "force_n": forces[0][0],
+                            "yaw_moment_nm": moments[0]})

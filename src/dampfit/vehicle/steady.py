@@ -182,14 +182,14 @@ def _rest_by_integration(veh, damper, case, tables, mu, active) -> dict:
     run = run_route(veh, damper, route, case.speed, tables=tables, friction=mu,
                     active=active)
     half = veh.lc + veh.a
-    s = run["s_m"]
+    s = run.s_m
     inside = np.flatnonzero((s - half > route.s_b[1]) & (s + half < route.s_b[2]))
-    last = inside[run["t_s"][inside] > run["t_s"][inside[-1]] - 1.0]
-    Yw = run["y_wheel_n"][last]
+    last = inside[run.t_s[inside] > run.t_s[inside[-1]] - 1.0]
+    Yw = run.y_wheel_n[last]
     n = veh.n_dampers
-    F = run["damper_force_n"][last].mean(axis=0) if run["damper_force_n"].size else \
+    F = run.damper_force_n[last].mean(axis=0) if run.damper_force_n.size else \
         np.zeros(2 * n)
-    return {"q": run["q"][last].mean(axis=0),
+    return {"q": run.q[last].mean(axis=0),
             "Y": [(float(Yw[:, 2 * i].mean()), float(Yw[:, 2 * i + 1].mean()))
                   for i in range(4)],
             "dampers": [list(F[:n]), list(F[n:])],
@@ -319,9 +319,125 @@ class ActiveYaw:
         return float(T[0])
 
 
+@dataclass
+class CurveEquilibrium:
+    """The vehicle's quasi-static equilibrium in a curve (:func:`steady_curving`).
+
+    Attributes
+    ----------
+    radius_m, cant_mm, speed_m_per_s : float
+        The curve: radius [m], cant [mm], speed [m/s].
+    cant_deficiency_m_per_s2 : float
+        The uncompensated lateral acceleration [m/s^2].
+    vehicle_mass_kg : float
+        The whole vehicle's mass [kg].
+    wheelsets : list of dict
+        Per wheelset, leading first: ``y_m``, ``psi_rad``, ``y_outer_n``, ``q_outer_n``,
+        ``y_inner_n``, ``q_inner_n``, ``sum_y_n``, ``y_over_q``, ``flange_contact``,
+        ``wear_number_n`` [m, rad, N].
+    y_over_q_max, nadal_limit : float
+        The largest Y/Q of an outer wheel and Nadal's limit for the flange angle [-].
+    sum_y_max_n, prudhomme_limit_n : float
+        The largest track-shifting force of a wheelset and Prud'homme's limit [N].
+    wear_number_n : float
+        The largest wear number T gamma of any wheel [N].
+    dampers : list of dict
+        Per bogie and side: ``bogie``, ``side``, ``stroke_m`` [m], ``force_n`` [N].
+    yaw_moment_nm : list of float
+        The yaw dampers' moment on each bogie [N m].
+    active_yaw_moment_nm : float or None
+        The active yaw dampers' moment [N m] (None: none).
+    residual_n : float
+        The largest force left unbalanced [N].
+    load_transfer_n : float
+        The wheel load moved to the outer rail [N].
+    friction : float
+        The wheel/rail friction coefficient [-].
+    contact : str
+        Where the contact geometry came from.
+    solver : dict
+        What the equilibrium's solver did.
+    active : dict or None
+        The same curve with the active yaw dampers (set by the study; None: not asked).
+    """
+
+    radius_m: float
+    cant_mm: float
+    speed_m_per_s: float
+    cant_deficiency_m_per_s2: float
+    vehicle_mass_kg: float
+    wheelsets: list
+    y_over_q_max: float
+    nadal_limit: float
+    sum_y_max_n: float
+    prudhomme_limit_n: float
+    wear_number_n: float
+    dampers: list
+    yaw_moment_nm: list
+    active_yaw_moment_nm: float | None
+    residual_n: float
+    load_transfer_n: float
+    friction: float
+    contact: str
+    solver: dict
+    active: dict | None = None
+
+    def to_dict(self) -> dict:
+        """The curve's entry of the JSON document (``active`` only when asked).
+
+        Returns
+        -------
+        dict
+        """
+        d = dict(self.__dict__)
+        if d["active"] is None:
+            del d["active"]
+        return d
+
+    def flanging(self) -> list[int]:
+        """The wheelsets (1 = leading) in flange contact.
+
+        Returns
+        -------
+        list of int
+        """
+        return [i + 1 for i, w in enumerate(self.wheelsets) if w["flange_contact"]]
+
+    def report(self, with_dampers: bool = True) -> str:
+        """The curve's lines of the text report.
+
+        Parameters
+        ----------
+        with_dampers : bool
+            Whether the yaw dampers' moments are said (not for a vehicle without dampers).
+
+        Returns
+        -------
+        str
+        """
+        fl = self.flanging()
+        out = [f"    curve R {self.radius_m:g} m, h {self.cant_mm:g} mm, V "
+               f"{self.speed_m_per_s:g} m/s (a_q {self.cant_deficiency_m_per_s2:+.2f} "
+               f"m/s2): Y/Q {self.y_over_q_max:.2f} (Nadal {self.nadal_limit:.2f}), "
+               f"Sum Y {self.sum_y_max_n / 1e3:.1f} kN (Prud'homme "
+               f"{self.prudhomme_limit_n / 1e3:.1f}), T gamma "
+               f"{self.wear_number_n:.0f} N, flange contact: "
+               + (", ".join(f"wheelset {i}" for i in fl) if fl else "none")
+               + (", yaw moment " + " / ".join(f"{m / 1e3:.2f}" for m in self.yaw_moment_nm)
+                  + " kN m" if with_dampers else "")]
+        if self.active:
+            a = self.active
+            out.append(f"      with active yaw dampers of {a['force_n'] / 1e3:g} kN: Y "
+                       "outer wheels " + " / ".join(
+                           f"{w['y_outer_n'] / 1e3:.1f}" for w in a["wheelsets"])
+                       + " kN (passive " + " / ".join(
+                           f"{w['y_outer_n'] / 1e3:.1f}" for w in self.wheelsets) + ")")
+        return "\n".join(out)
+
+
 def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tables=None,
                    mu: float | None = None, hold: float = HOLD,
-                   active: ActiveYaw | None = None) -> dict:
+                   active: ActiveYaw | None = None) -> CurveEquilibrium:
     """The vehicle's quasi-static equilibrium in a curve (module docstring).
 
     Parameters
@@ -343,15 +459,8 @@ def steady_curving(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tabl
 
     Returns
     -------
-    dict
-        ``radius_m``, ``cant_mm``, ``speed_m_per_s``, ``cant_deficiency_m_per_s2``,
-        ``vehicle_mass_kg``, ``wheelsets`` (per wheelset, leading first: ``y_m``, ``psi_rad``,
-        ``y_outer_n``, ``q_outer_n``, ``y_inner_n``, ``q_inner_n``, ``sum_y_n``,
-        ``y_over_q``, ``flange_contact``, ``wear_number_n``), ``y_over_q_max``,
-        ``nadal_limit``, ``sum_y_max_n``, ``prudhomme_limit_n``, ``wear_number_n`` (the
-        largest of any wheel), ``dampers`` (per bogie and side: stroke [m], force [N]),
-        ``yaw_moment_nm`` per bogie, ``residual_n`` (the largest force left unbalanced),
-        ``solver``.
+    CurveEquilibrium
+        The wheel forces and their limits, the dampers' strokes and forces, the residual.
 
     Raises
     ------
@@ -487,7 +596,7 @@ class _CurveBalance:
         raise VehicleError(f"R = {case.radius:g} m, V = {case.speed:g} m/s: the yaw dampers' "
                            "steady forces and the equilibrium did not agree in 30 iterations")
 
-    def result(self, q, lin, info, rested) -> dict:
+    def result(self, q, lin, info, rested) -> CurveEquilibrium:
         """The wheel forces, limits, damper forces and moments at the equilibrium."""
         veh, con, kappa, sides = self.veh, self.con, self.kappa, self.sides
         st = self.strokes(q)
@@ -508,20 +617,19 @@ class _CurveBalance:
         mu_f = con.mu
         nadal = (math.tan(FLANGE_ANGLE) - mu_f) / (1 + mu_f * math.tan(FLANGE_ANGLE))
         case = self.case
-        return {"radius_m": case.radius, "cant_mm": case.cant * 1e3, "speed_m_per_s": case.speed,
-                "cant_deficiency_m_per_s2": self.aq, "vehicle_mass_kg": self.m_total,
-                "wheelsets": rows,
-                "y_over_q_max": max(r["y_over_q"] for r in rows), "nadal_limit": nadal,
-                "sum_y_max_n": max(abs(r["sum_y_n"]) for r in rows),
-                "prudhomme_limit_n": 0.85 * (10.0 + self.W / 1e3 / 3.0) * 1e3,
-                "wear_number_n": max(r["wear_number_n"] for r in rows),
-                "dampers": [{"bogie": j + 1, "side": "left" if s > 0 else "right",
-                             "stroke_m": float(x), "force_n": float(f)}
-                            for j in range(2) for s, x, f in zip(sides, st[j], dforces[j])],
-                "yaw_moment_nm": [float(-veh.dy * sum(s * f for s, f in zip(sides, dforces[j])))
-                                  for j in range(2)],
-                "active_yaw_moment_nm": None if self.active is None else float(
-                    self.active.moment(veh, *self.bogie_angles(q))),
-                "residual_n": float(np.max(np.abs(resid))),
-                "load_transfer_n": self.dQ, "friction": mu_f, "contact": con.cf.source,
-                "solver": info}
+        return CurveEquilibrium(
+            radius_m=case.radius, cant_mm=case.cant * 1e3, speed_m_per_s=case.speed,
+            cant_deficiency_m_per_s2=self.aq, vehicle_mass_kg=self.m_total, wheelsets=rows,
+            y_over_q_max=max(r["y_over_q"] for r in rows), nadal_limit=nadal,
+            sum_y_max_n=max(abs(r["sum_y_n"]) for r in rows),
+            prudhomme_limit_n=0.85 * (10.0 + self.W / 1e3 / 3.0) * 1e3,
+            wear_number_n=max(r["wear_number_n"] for r in rows),
+            dampers=[{"bogie": j + 1, "side": "left" if s > 0 else "right",
+                      "stroke_m": float(x), "force_n": float(f)}
+                     for j in range(2) for s, x, f in zip(sides, st[j], dforces[j])],
+            yaw_moment_nm=[float(-veh.dy * sum(s * f for s, f in zip(sides, dforces[j])))
+                           for j in range(2)],
+            active_yaw_moment_nm=None if self.active is None else float(
+                self.active.moment(veh, *self.bogie_angles(q))),
+            residual_n=float(np.max(np.abs(resid))),
+            load_transfer_n=self.dQ, friction=mu_f, contact=con.cf.source, solver=info)

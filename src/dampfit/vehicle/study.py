@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,6 +28,9 @@ from dampfit.vehicle.hunting import (sensitivity, speed_band, stability,
                                      vehicle_sensitivity)
 from dampfit.vehicle.model import Vehicle, YawDamper, yaw_damper
 from dampfit.vehicle.nonlinear import bifurcation, onset_speed
+
+if TYPE_CHECKING:
+    from dampfit.vehicle.curving import CurveTransition
 
 # yaw-damper strokes in unstable running (Vehicle System Dynamics 56(12), 2018: 0.5-2 mm)
 HUNTING_STROKE_MM = (0.5, 2.0)
@@ -541,7 +545,7 @@ class CardStudy:
     critical_speed_band_ms: list | None = None
     critical_speed_band_covers: str | None = None
     vehicle_sensitivity: list = field(default_factory=list)
-    curving: dict | None = None
+    curving: CurveTransition | None = None
     has_play: bool = False
     series_stiffness_linearised_n_per_m: float | None = None
     validity: list = field(default_factory=list)
@@ -576,12 +580,18 @@ class CardStudy:
         dict
         """
         d = {k: getattr(self, k) for k in self._KEYS}
+        if self.curving is not None:
+            d["curving"] = self.curving.to_dict()
         if self.has_play:
             d["series_stiffness_linearised_n_per_m"] = self.series_stiffness_linearised_n_per_m
         d["validity"] = self.validity
         if self.kstar_grid is not None:
             d["kstar_grid"] = self.kstar_grid
         d.update({k: getattr(self, k) for k in self._TAIL})
+        if self.curves is not None:
+            d["curves"] = [c.to_dict() for c in self.curves]
+        if self.transients is not None:
+            d["transients"] = [tr.to_dict() for tr in self.transients]
         return d
 
     def report(self) -> str:
@@ -691,19 +701,18 @@ def _curves(row: CardStudy, study: VehicleStudy, damper) -> None:
     veh, o, tables = study.vehicle, study.options, study.tables
     if damper is not None and o.transition:
         cv = curve_transition(veh, damper, *o.transition)
-        study.histories[row.card] = cv.pop("history")
+        study.histories[row.card] = cv.history
         row.curving = cv
     if o.transients:
         try:
             row.transients = [transition_forces(veh, damper, c, tables=tables)
                               for c in o.transients]
             study.histories.setdefault("transients", {})[row.card] = [
-                tr.pop("history") for tr in row.transients]
+                tr.history for tr in row.transients]
             if o.active is not None:
                 for tr, c in zip(row.transients, o.transients):
                     a = transition_forces(veh, damper, c, tables=tables, active=o.active)
-                    a.pop("history")
-                    tr["active"] = _active_entry(o.active, o.active_given, a, (
+                    tr.active = _active_entry(o.active, o.active_given, a.to_dict(), (
                         "peak_y11_n", "steady_y11_n", "peak_sum_y_n", "steady_sum_y1_n"))
         except VehicleError as exc:
             raise VehicleError(f"--transient: {exc}") from None
@@ -713,7 +722,7 @@ def _curves(row: CardStudy, study: VehicleStudy, damper) -> None:
             if o.active is not None:
                 for cv, c in zip(row.curves, o.curves):
                     a = steady_curving(veh, damper, c, tables=tables, active=o.active)
-                    cv["active"] = _active_entry(o.active, o.active_given, a, (
+                    cv.active = _active_entry(o.active, o.active_given, a.to_dict(), (
                         "wheelsets", "y_over_q_max", "sum_y_max_n", "wear_number_n",
                         "active_yaw_moment_nm"))
         except VehicleError as exc:

@@ -40,17 +40,6 @@ def _nonlinear(c) -> list[str]:
     return out
 
 
-def _transient(tr) -> str:
-    st = tr["steady_y11_n"]
-    return (f"    transient R {tr['radius_m']:g} m, h {tr['cant_mm']:g} mm, V "
-            f"{tr['speed_m_per_s']:g} m/s, clothoids {tr['transition_m']:g} m"
-            + (" (S-curve)" if tr["reverse"] else "") + ": Y11 peak "
-            f"{tr['peak_y11_n'] / 1e3:.1f} kN, steady "
-            + ("-" if st is None else f"{st / 1e3:.1f}") + " kN; Sum Y peak "
-            f"{tr['peak_sum_y_n'] / 1e3:.1f} kN; damper force peak "
-            f"{tr['peak_damper_force_n'] / 1e3:.2f} kN")
-
-
 def _ride(c) -> list[str]:
     lvl = c.ride[0]["level"]
     out = [f"    ride (ERRI B176 {lvl}, floor): V [m/s]  Wz lateral front/mid/rear  "
@@ -68,27 +57,6 @@ def _ride(c) -> list[str]:
                    + " / ".join(f"{p['rms_m_per_s2']:.3f}" for p in ps) + f"  {wv}  {nmv}")
     if any(r["stable"] and r["n_mv"] is None for r in c.ride):
         out.append(f"      N_MV {c.ride[0]['n_mv_note']}")
-    return out
-
-
-def _curve(c, cv) -> list[str]:
-    fl = [str(i + 1) for i, w in enumerate(cv["wheelsets"]) if w["flange_contact"]]
-    out = [f"    curve R {cv['radius_m']:g} m, h {cv['cant_mm']:g} mm, V "
-           f"{cv['speed_m_per_s']:g} m/s (a_q {cv['cant_deficiency_m_per_s2']:+.2f} "
-           f"m/s2): Y/Q {cv['y_over_q_max']:.2f} (Nadal {cv['nadal_limit']:.2f}), "
-           f"Sum Y {cv['sum_y_max_n'] / 1e3:.1f} kN (Prud'homme "
-           f"{cv['prudhomme_limit_n'] / 1e3:.1f}), T gamma "
-           f"{cv['wear_number_n']:.0f} N, flange contact: "
-           + (", ".join(f"wheelset {i}" for i in fl) if fl else "none")
-           + (", yaw moment " + " / ".join(f"{m / 1e3:.2f}" for m in cv["yaw_moment_nm"])
-              + " kN m" if c.model != "none" else "")]
-    if cv.get("active"):
-        a = cv["active"]
-        out.append(f"      with active yaw dampers of {a['force_n'] / 1e3:g} kN: Y "
-                   "outer wheels " + " / ".join(
-                       f"{w['y_outer_n'] / 1e3:.1f}" for w in a["wheelsets"])
-                   + " kN (passive " + " / ".join(
-                       f"{w['y_outer_n'] / 1e3:.1f}" for w in cv["wheelsets"]) + ")")
     return out
 
 
@@ -132,19 +100,17 @@ def card_lines(c) -> list[str]:
     fr = "-" if c.hunting_frequency_hz is None else f"{c.hunting_frequency_hz:.2f}"
     band = ("-" if not c.critical_speed_band_ms else
             "{:.1f}-{:.1f}".format(*c.critical_speed_band_ms))
-    cv = c.curving
-    tail = (f"  {cv['peak_force_n'] / 1e3:.2f} / {cv['mean_force_n'] / 1e3:.2f} / "
-            f"{cv['end_force_n'] / 1e3:.2f}, {cv['peak_stroke_m'] * 1e3:.1f}" if cv else "")
+    tail = c.curving.report() if c.curving is not None else ""
     out = [f"{c.card[:24]:<24} {vc:>12} {fr:>7} {c.mode or '-':<14} {band:>15}{tail}"]
     out += _ranges(c.unstable_ranges) + _nonlinear(c)
     out += [f"    {n}" for n in c.valves]
     out += [f"    kstar grid: {g['note']}" if "note" in g else
             "    " + GridSpeed.from_dict(g).report() for g in c.kstar_grid or []]
-    out += [_transient(tr) for tr in c.transients or []]
+    out += [tr.report() for tr in c.transients or []]
     if c.ride:
         out += _ride(c)
     for cv in c.curves or []:
-        out += _curve(c, cv)
+        out += cv.report(with_dampers=c.model != "none").split("\n")
     return out + _sensitivities(c)
 
 

@@ -38,6 +38,7 @@ e_k kappa, the cant deficiency as m a_q).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -90,9 +91,63 @@ def route_for(radius: float, cant: float, length: float, speed: float, reverse: 
     return Route(pieces, lead_in=40.0)
 
 
+@dataclass
+class RouteRun:
+    """The vehicle's run along a route (:func:`run_route`): its time histories.
+
+    Attributes
+    ----------
+    t_s : ndarray
+        Time [s] per step.
+    s_m : ndarray
+        The carbody centre's arc position [m].
+    q : ndarray
+        The 14 coordinates per step [m, rad].
+    y_wheel_n : ndarray
+        Per step the eight wheels' lateral force Y [N], + left: wheelset 1 left, right,
+        wheelset 2 ...
+    damper_force_n : ndarray
+        Per step the yaw dampers' forces [N], bogie 1's first.
+    kappa : ndarray
+        The curvature under the leading wheelset [1/m].
+    info : dict
+        The integrator, its steps, the contact and the friction coefficient.
+    """
+
+    t_s: np.ndarray
+    s_m: np.ndarray
+    q: np.ndarray
+    y_wheel_n: np.ndarray
+    damper_force_n: np.ndarray
+    kappa: np.ndarray
+    info: dict
+
+    def to_dict(self) -> dict:
+        """The histories as lists (JSON), with the solver's info.
+
+        Returns
+        -------
+        dict
+        """
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                for k, v in self.__dict__.items()}
+
+    def report(self) -> str:
+        """One line: the run's length, steps and largest wheel force.
+
+        Returns
+        -------
+        str
+        """
+        peak = float(np.max(np.abs(self.y_wheel_n))) if self.y_wheel_n.size else 0.0
+        return (f"route {self.s_m[0]:.0f} to {self.s_m[-1]:.0f} m in {self.t_s[-1]:.2f} s "
+                f"({self.info['steps']} steps, {self.info['integrator']}): largest wheel Y "
+                f"{peak / 1e3:.1f} kN")
+
+
 def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float,
               tables=None, dt: float = DT, friction: float | None = None,
-              active=None) -> dict:
+              active=None) -> RouteRun:
     """The vehicle along ``route`` at ``speed`` from rest on the straight before it.
 
     Parameters
@@ -117,11 +172,8 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
 
     Returns
     -------
-    dict
-        ``t_s``, ``s_m`` (the carbody centre's arc position), ``q`` (the 14 coordinates per
-        step), ``y_wheel_n`` (per step the eight wheels' Y, + left: wheelset 1 left, right,
-        wheelset 2 ...), ``damper_force_n`` (per step, bogie 1's dampers first), ``kappa``
-        (the curvature under the leading wheelset), and the solver's ``info``.
+    RouteRun
+        The time histories and the solver's info.
 
     Raises
     ------
@@ -187,15 +239,92 @@ def run_route(veh: Vehicle, damper: YawDamper | None, route: Route, speed: float
         raise VehicleError(f"at {speed:g} m/s the leading wheelset left 0.1 m: the "
                            "integration diverged")
     t = tg[2::2]
-    return {"t_s": t, "s_m": sc[2::2], "q": rec_q, "y_wheel_n": rec_Y, "damper_force_n": rec_F,
-            "kappa": ka[2::2, 0],
-            "info": {"integrator": f"RK4 at {dt * 1e3:g} ms, dampers co-simulated "
-                                   "(predictor-corrector)", "steps": n,
-                     "contact": sim.contact.source, "friction": mu}}
+    return RouteRun(t_s=t, s_m=sc[2::2], q=rec_q, y_wheel_n=rec_Y, damper_force_n=rec_F,
+                    kappa=ka[2::2, 0],
+                    info={"integrator": f"RK4 at {dt * 1e3:g} ms, dampers co-simulated "
+                                        "(predictor-corrector)", "steps": n,
+                          "contact": sim.contact.source, "friction": mu})
+
+
+@dataclass
+class TransitionForces:
+    """Peak and steady forces of the whole vehicle through a curve entered and left by
+    clothoids (:func:`transition_forces`).
+
+    Attributes
+    ----------
+    radius_m, cant_mm, transition_m, speed_m_per_s : float
+        The curve: radius [m], cant [mm], the clothoids' length [m], the speed [m/s].
+    reverse : bool
+        An S-curve (the second curve to the left).
+    peak_y11_n, steady_y11_n : float
+        The leading wheelset's outer wheel's lateral force Y, peak and steady [N] (steady:
+        None when the vehicle is never wholly in the arc).
+    peak_sum_y_n, steady_sum_y1_n : float
+        The track-shifting force, peak of any wheelset and steady of the leading one [N].
+    peak_damper_force_n, steady_damper_force_n : float
+        The largest |force| of a yaw damper, peak and steady [N].
+    peak_lateral_m : float
+        The leading wheelset's largest lateral displacement [m].
+    steady_y11_reverse_n : float or None
+        An S-curve's second curve: its outer wheel's Y outwards [N].
+    info : dict
+        The solver's info (:class:`RouteRun`).
+    history : dict
+        Every 10 ms: ``t_s``, ``y11_n``, ``sum_y1_n``, the first damper's ``damper_force_n``
+        (arrays, for the report's figure; not in :meth:`to_dict`).
+    active : dict or None
+        The same curve with the active yaw dampers (set by the study; None: not asked).
+    """
+
+    radius_m: float
+    cant_mm: float
+    transition_m: float
+    speed_m_per_s: float
+    reverse: bool
+    peak_y11_n: float
+    steady_y11_n: float | None
+    peak_sum_y_n: float
+    steady_sum_y1_n: float | None
+    peak_damper_force_n: float
+    steady_damper_force_n: float | None
+    peak_lateral_m: float
+    steady_y11_reverse_n: float | None
+    info: dict
+    history: dict = field(default_factory=dict, repr=False)
+    active: dict | None = None
+
+    def to_dict(self) -> dict:
+        """The JSON entry (no history; ``active`` only when asked).
+
+        Returns
+        -------
+        dict
+        """
+        d = {k: v for k, v in self.__dict__.items() if k != "history"}
+        if d["active"] is None:
+            del d["active"]
+        return d
+
+    def report(self) -> str:
+        """The transient's line of the text report.
+
+        Returns
+        -------
+        str
+        """
+        st = self.steady_y11_n
+        return (f"    transient R {self.radius_m:g} m, h {self.cant_mm:g} mm, V "
+                f"{self.speed_m_per_s:g} m/s, clothoids {self.transition_m:g} m"
+                + (" (S-curve)" if self.reverse else "") + ": Y11 peak "
+                f"{self.peak_y11_n / 1e3:.1f} kN, steady "
+                + ("-" if st is None else f"{st / 1e3:.1f}") + " kN; Sum Y peak "
+                f"{self.peak_sum_y_n / 1e3:.1f} kN; damper force peak "
+                f"{self.peak_damper_force_n / 1e3:.2f} kN")
 
 
 def transition_forces(veh: Vehicle, damper: YawDamper | None, case: CurveCase, tables=None,
-                      active=None) -> dict:
+                      active=None) -> TransitionForces:
     """Peak and steady forces of the whole vehicle through a curve entered and left by
     clothoids (or an S-curve, ``reverse``), by time integration (:func:`run_route`).
 
@@ -212,24 +341,17 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, case: CurveCase, t
 
     Returns
     -------
-    dict
-        ``radius_m``, ``cant_mm``, ``transition_m``, ``speed_m_per_s``, ``reverse``,
-        ``peak_y11_n`` and ``steady_y11_n`` (the leading wheelset's outer wheel: left in the
-        first curve), ``peak_sum_y_n`` (any wheelset) and ``steady_sum_y1_n``,
-        ``peak_damper_force_n`` and ``steady_damper_force_n`` (the largest |F|),
-        ``peak_lateral_m`` (the leading wheelset), ``steady_y11_reverse_n`` (an S-curve's
-        second, left-hand curve: its outer wheel's Y outwards), ``info`` and ``history``
-        (every 10 ms: ``t_s``, ``y11_n``, ``sum_y1_n`` and the first damper's
-        ``damper_force_n``).  Steady values are the means over the last second the whole
-        vehicle is in the arc.
+    TransitionForces
+        Peak and steady wheel, track-shifting and damper forces; steady values are the means
+        over the last second the whole vehicle is in the arc.
     """
     radius, cant, length, speed = case.radius, case.cant, case.transition, case.speed
     reverse = case.reverse
     route = route_for(radius, cant, length, speed, reverse)
     run = run_route(veh, damper, route, speed, tables=tables, active=active)
-    t, Yw, Fd = run["t_s"], run["y_wheel_n"], run["damper_force_n"]
-    s_rear = run["s_m"] - veh.lc - veh.a
-    s_front = run["s_m"] + veh.lc + veh.a
+    t, Yw, Fd = run.t_s, run.y_wheel_n, run.damper_force_n
+    s_rear = run.s_m - veh.lc - veh.a
+    s_front = run.s_m + veh.lc + veh.a
 
     def last_second(a, b):
         # the last second the whole vehicle is in the arc from s = a to b
@@ -239,22 +361,22 @@ def transition_forces(veh: Vehicle, damper: YawDamper | None, case: CurveCase, t
     last = last_second(route.s_b[1], route.s_b[2])
     sumY = Yw[:, 0::2] + Yw[:, 1::2]
     absF = np.abs(Fd) if Fd.size else np.zeros((len(t), 1))
-    out = {"radius_m": radius, "cant_mm": cant * 1e3, "transition_m": length,
-           "speed_m_per_s": speed, "reverse": reverse,
-           "peak_y11_n": float(np.max(np.abs(Yw[:, 0]))),
-           "steady_y11_n": float(np.mean(Yw[last, 0])) if last.any() else None,
-           "peak_sum_y_n": float(np.max(np.abs(sumY))),
-           "steady_sum_y1_n": float(np.mean(sumY[last, 0])) if last.any() else None,
-           "peak_damper_force_n": float(np.max(absF)),
-           "steady_damper_force_n": float(np.max(np.mean(absF[last], axis=0)))
-           if last.any() else None,
-           "peak_lateral_m": float(np.max(np.abs(run["q"][:, iyw(0)]))),
-           "steady_y11_reverse_n": None, "info": run["info"],
-           # every 10th step (10 ms): for the report's figure, taken out of the JSON
-           "history": {"t_s": t[::10], "y11_n": Yw[::10, 0], "sum_y1_n": sumY[::10, 0],
-                       "damper_force_n": (Fd[::10, 0] if Fd.size else np.zeros(len(t[::10])))}}
+    steady_rev = None
     if reverse:
         # the left-hand curve's outer wheel is the right one: its Y outwards is -Y_R
         last2 = last_second(route.s_b[3], route.s_b[4])
-        out["steady_y11_reverse_n"] = float(-np.mean(Yw[last2, 1])) if last2.any() else None
-    return out
+        steady_rev = float(-np.mean(Yw[last2, 1])) if last2.any() else None
+    return TransitionForces(
+        radius_m=radius, cant_mm=cant * 1e3, transition_m=length, speed_m_per_s=speed,
+        reverse=reverse, peak_y11_n=float(np.max(np.abs(Yw[:, 0]))),
+        steady_y11_n=float(np.mean(Yw[last, 0])) if last.any() else None,
+        peak_sum_y_n=float(np.max(np.abs(sumY))),
+        steady_sum_y1_n=float(np.mean(sumY[last, 0])) if last.any() else None,
+        peak_damper_force_n=float(np.max(absF)),
+        steady_damper_force_n=float(np.max(np.mean(absF[last], axis=0)))
+        if last.any() else None,
+        peak_lateral_m=float(np.max(np.abs(run.q[:, iyw(0)]))),
+        steady_y11_reverse_n=steady_rev, info=run.info,
+        # every 10th step (10 ms): for the report's figure, kept out of the JSON
+        history={"t_s": t[::10], "y11_n": Yw[::10, 0], "sum_y1_n": sumY[::10, 0],
+                 "damper_force_n": (Fd[::10, 0] if Fd.size else np.zeros(len(t[::10])))})
