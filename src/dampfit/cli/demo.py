@@ -33,11 +33,9 @@ def _outputs(out: Path) -> dict[str, Path]:
             "report": out / "report"}
 
 
-def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
-    """What the diagnosis changed on the vehicle, for the base and the final card.
-
-    coach-003's critical speed (swept from 20 to 250 m/s) and the yaw damper's force through a
-    curve transition.
+def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)):
+    """What the diagnosis changed on the vehicle: the base and the final card on coach-003
+    (:func:`dampfit.vehicle.study.cards_on_vehicle`).
 
     Parameters
     ----------
@@ -48,32 +46,18 @@ def vehicle_lines(d, curve=(1500.0, 80.0, 30.0)) -> dict:
 
     Returns
     -------
-    dict
-        ``vehicle``, ``conicity``, ``curve`` and ``cards``: per card its critical speed [m/s],
-        hunting frequency [Hz] and mean, end and peak force [N] in the transition.
+    CardsOnVehicle
     """
-    import numpy as np
-
     from dampfit import vehicle as rail
     from dampfit.models.card import damper_model
+    from dampfit.vehicle.study import cards_on_vehicle
 
-    veh = rail.load_vehicle("coach-003")
-    rows = []
+    dampers = []
     for label, fit in (("base maxwell card", d.base_fit), ("final card", d.final_fit)):
         model = damper_model(fit.model)
-        damper = rail.yaw_damper(model, {k: v for k, v in fit.values.items()
-                                      if k in model.params}, label)
-        st = rail.stability(veh, damper, np.arange(20.0, 250.0, 2.0))
-        cv = rail.curve_transition(veh, damper, *curve)
-        rows.append({"card": label, "critical_speed_ms": st.critical_speed,
-                     "hunting_frequency_hz": st.frequency,
-                     "mean_force_n": cv.mean_force_n, "end_force_n": cv.end_force_n,
-                     "transition_end_force_n": cv.transition_end_force_n,
-                     "peak_force_n": cv.peak_force_n})
-    return {"vehicle": veh.name, "conicity": veh.conicity, "curve": list(curve), "cards": rows,
-            "analysis": "linear: the eigenvalues of the 14-DOF coach, each card's law by its "
-                        "slope at rest (dampfit vehicle --nonlinear adds the time integration)",
-            "contact": veh.contact_geometry()["profile"]}
+        dampers.append(rail.yaw_damper(model, {k: v for k, v in fit.values.items()
+                                            if k in model.params}, label))
+    return cards_on_vehicle("coach-003", dampers, curve)
 
 
 def _print_summary(doc: dict, truth: dict, out: Path, exported: list, elapsed: float) -> None:
@@ -197,12 +181,7 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
         print(f"  FMU not written: {exc}")
     step(f"exported the card: {', '.join(exported)}")
     veh = vehicle_lines(d)
-    step(f"on the vehicle ({veh['vehicle']}, linear, {veh['contact']}, conicity "
-         f"{veh['conicity']:g}): hunting at "
-         + " -> ".join((f"{r['critical_speed_ms']:.0f} m/s" if r["critical_speed_ms"] else
-                         "stable to 250 m/s") + f" ({r['card']})" for r in veh["cards"])
-         + f"; yaw damper force through a {veh['curve'][0]:.0f} m curve transition (mean "
-         + " -> ".join(f"{r['mean_force_n'] / 1e3:.2f} kN" for r in veh["cards"]) + ")")
+    step(veh.report())
     write_diagnosis_report(d, doc, outs["report"], force=True)
     atomic_write(outs["diagnosis"], json.dumps(doc, indent=2, default=float) + "\n", force=True)
     truth = json.loads((DATA / "truth.json").read_text())
@@ -212,7 +191,7 @@ def run_demo(out: Path, force: bool = False, fresh: bool = False) -> int:
                "found": [f["effect"] for f in doc["findings"]],
                "final_model": doc["final_model"], "final_nrmse": doc["final_metrics"]["nrmse"],
                "final_holdout_nrmse": doc["final_metrics"]["holdout_nrmse"],
-               "exported": exported, "vehicle": veh,
+               "exported": exported, "vehicle": veh.to_dict(),
                "truth_hidden_from_the_diagnosis": {"model": truth["model"],
                                                    "params": truth["params"]},
                "elapsed_s": time.perf_counter() - t_start}

@@ -444,32 +444,14 @@ def cmd_kstar(args) -> int:
         raise UserError("--amplitude must be positive")
     d = resolve_damper(args.model, parse_params(args.param))
     model, params = d.model, d.values
-    from dampfit.models import frequency as freq
+    from dampfit.models.frequency import kstar_table
 
-    sims = freq.simulated_kstar(model, params, fr, amp)
-    closed = freq.closed_form_kstar(model, params, 2 * np.pi * np.asarray(fr))
-    rows = []
+    table = kstar_table(model, params, fr, amp,
+                        card=None if d.card is None else str(args.model))
     what = model.name if d.card is None else f"{args.model} ({model.name})"
     # the table on stdout, unless the JSON goes there
-    out = sys.stderr if args.json == "-" else sys.stdout
-    print(f"{what}: first harmonic at amplitude {args.amplitude:g} mm", file=out)
-    print(f"{'f [Hz]':>8} {'K_e [MN/m]':>11} {'C_e [kN s/m]':>13} {'loss [deg]':>10} "
-          f"{'E/cycle [J]':>11}" + ("  closed form K_e, C_e" if closed is not None else ""),
-          file=out)
-    for i, (f, h) in enumerate(zip(fr, sims)):
-        row = {"frequency_hz": f, "k_storage_n_per_m": h.k_storage, "k_loss_n_per_m": h.k_loss,
-               "c_eq_ns_per_m": h.c_eq, "c_e_ns_per_m": h.c_e,
-               "loss_angle_deg": np.degrees(h.loss_angle), "energy_per_cycle_j": h.energy_per_cycle}
-        extra = ""
-        if closed is not None:
-            ks = closed[i]
-            row["closed_form"] = {"k_storage_n_per_m": ks.real, "k_loss_n_per_m": ks.imag}
-            extra = f"  {ks.real / 1e6:9.4f} {ks.imag / (2 * np.pi * f) / 1e3:10.3f}"
-        rows.append(row)
-        print(f"{f:8.3g} {h.k_storage / 1e6:11.4f} {h.c_e / 1e3:13.3f} "
-              f"{np.degrees(h.loss_angle):10.2f} {h.energy_per_cycle:11.3f}{extra}", file=out)
-    emit_json({"model": model.name, "card": None if d.card is None else str(args.model),
-               "amplitude_m": amp, "params": params, "rows": rows}, args.json, args.force)
+    print(table.report(what), file=sys.stderr if args.json == "-" else sys.stdout)
+    emit_json(table.to_dict(), args.json, args.force)
     return 0
 
 

@@ -271,3 +271,109 @@ def simulated_kstar(model, params, frequencies, amplitude, cycles=6, points_per_
         keep = t >= t[-1] - 2.0 / f - 1e-12
         out.append(first_harmonic(t[keep], x[keep], force[keep], f))
     return out
+
+
+@dataclass
+class KstarTable:
+    """A model's first harmonic at one amplitude over frequencies (``dampfit kstar``).
+
+    Attributes
+    ----------
+    model : str
+        The model's name.
+    card : str or None
+        The card it came from (None: a model and parameters).
+    amplitude_m : float
+        The stroke amplitude [m].
+    params : dict
+        The model's parameter values (SI).
+    rows : list of dict
+        Per frequency: ``frequency_hz``, ``k_storage_n_per_m``, ``k_loss_n_per_m`` [N/m],
+        ``c_eq_ns_per_m``, ``c_e_ns_per_m`` [N s/m], ``loss_angle_deg``,
+        ``energy_per_cycle_j`` [J]; ``closed_form`` (its K', K'') for a model of linear
+        elements.
+    """
+
+    model: str
+    card: str | None
+    amplitude_m: float
+    params: dict
+    rows: list
+
+    def to_dict(self) -> dict:
+        """The JSON document.
+
+        Returns
+        -------
+        dict
+        """
+        return dict(self.__dict__)
+
+    def report(self, what: str | None = None) -> str:
+        """The table ``dampfit kstar`` prints.
+
+        Parameters
+        ----------
+        what : str, optional
+            How the model is named in the title (default its name).
+
+        Returns
+        -------
+        str
+        """
+        closed = any("closed_form" in r for r in self.rows)
+        out = [f"{what or self.model}: first harmonic at amplitude {self.amplitude_m * 1e3:g} mm",
+               f"{'f [Hz]':>8} {'K_e [MN/m]':>11} {'C_e [kN s/m]':>13} {'loss [deg]':>10} "
+               f"{'E/cycle [J]':>11}" + ("  closed form K_e, C_e" if closed else "")]
+        for r in self.rows:
+            f = r["frequency_hz"]
+            extra = ""
+            if "closed_form" in r:
+                ks = r["closed_form"]
+                extra = (f"  {ks['k_storage_n_per_m'] / 1e6:9.4f} "
+                         f"{ks['k_loss_n_per_m'] / (2 * np.pi * f) / 1e3:10.3f}")
+            out.append(f"{f:8.3g} {r['k_storage_n_per_m'] / 1e6:11.4f} "
+                       f"{r['c_e_ns_per_m'] / 1e3:13.3f} {r['loss_angle_deg']:10.2f} "
+                       f"{r['energy_per_cycle_j']:11.3f}{extra}")
+        return "\n".join(out)
+
+
+def kstar_table(model, params: dict, frequencies, amplitude: float,
+                card: str | None = None) -> KstarTable:
+    """The first harmonic of ``model`` at ``amplitude`` [m] over ``frequencies`` [Hz], from
+    simulated steady sines (:func:`simulated_kstar`), beside the closed form where the model
+    has one (:func:`closed_form_kstar`).
+
+    Parameters
+    ----------
+    model : DamperModel or str
+        The model.
+    params : dict
+        Its parameter values (SI).
+    frequencies : sequence of float
+        Frequencies [Hz].
+    amplitude : float
+        Stroke amplitude [m].
+    card : str, optional
+        The card the model came from (said in the result).
+
+    Returns
+    -------
+    KstarTable
+    """
+    m = get_model(model)
+    fr = [float(f) for f in np.atleast_1d(frequencies)]
+    sims = simulated_kstar(m, params, fr, amplitude)
+    closed = closed_form_kstar(m, params, 2 * np.pi * np.asarray(fr))
+    rows = []
+    for i, (f, h) in enumerate(zip(fr, sims)):
+        row = {"frequency_hz": f, "k_storage_n_per_m": h.k_storage, "k_loss_n_per_m": h.k_loss,
+               "c_eq_ns_per_m": h.c_eq, "c_e_ns_per_m": h.c_e,
+               "loss_angle_deg": np.degrees(h.loss_angle),
+               "energy_per_cycle_j": h.energy_per_cycle}
+        if closed is not None:
+            ks = closed[i]
+            row["closed_form"] = {"k_storage_n_per_m": ks.real, "k_loss_n_per_m": ks.imag}
+        rows.append(row)
+    return KstarTable(model=m.name, card=card, amplitude_m=amplitude, params=params, rows=rows)
+

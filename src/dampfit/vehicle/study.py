@@ -893,3 +893,102 @@ def run_study(veh: Vehicle, cards, options: StudyOptions, tables=None) -> Vehicl
         study_card(study, inp)
     study.elapsed_s = time.perf_counter() - t0
     return study
+
+
+@dataclass
+class CardsOnVehicle:
+    """Cards side by side on a vehicle, linearly: each one's critical speed and hunting
+    frequency, and its force through a curve transition (:func:`cards_on_vehicle`; what
+    ``dampfit demo`` shows the diagnosis changed).
+
+    Attributes
+    ----------
+    vehicle : str
+        The vehicle's name.
+    conicity : float
+        Its equivalent conicity [-].
+    curve : list of float
+        The transition: radius [m], length [m], speed [m/s].
+    cards : list of dict
+        Per card: ``card``, ``critical_speed_ms`` [m/s] (None: stable over the sweep),
+        ``hunting_frequency_hz``, and the transition's ``mean_force_n``, ``end_force_n``,
+        ``transition_end_force_n`` and ``peak_force_n`` [N].
+    analysis : str
+        The method, in words.
+    contact : str
+        The contact geometry.
+    """
+
+    vehicle: str
+    conicity: float
+    curve: list
+    cards: list
+    analysis: str
+    contact: str
+
+    def to_dict(self) -> dict:
+        """The JSON entry.
+
+        Returns
+        -------
+        dict
+        """
+        return dict(self.__dict__)
+
+    def report(self) -> str:
+        """One sentence: the critical speeds and the transition's mean forces, card by card.
+
+        Returns
+        -------
+        str
+        """
+        return (f"on the vehicle ({self.vehicle}, linear, {self.contact}, conicity "
+                f"{self.conicity:g}): hunting at "
+                + " -> ".join((f"{r['critical_speed_ms']:.0f} m/s" if r["critical_speed_ms"]
+                               else "stable to 250 m/s") + f" ({r['card']})" for r in self.cards)
+                + f"; yaw damper force through a {self.curve[0]:.0f} m curve transition (mean "
+                + " -> ".join(f"{r['mean_force_n'] / 1e3:.2f} kN" for r in self.cards) + ")")
+
+
+def cards_on_vehicle(vehicle: str, dampers, curve=(1500.0, 80.0, 30.0),
+                     speeds=None) -> CardsOnVehicle:
+    """Each yaw damper's linear critical speed on ``vehicle`` and its force through a curve
+    transition.
+
+    Parameters
+    ----------
+    vehicle : str
+        A vehicle preset or file (:func:`dampfit.vehicle.model.load_vehicle`).
+    dampers : list of YawDamper
+        The cards, each named by its label.
+    curve : tuple of float
+        Radius [m], transition length [m] and speed [m/s] of the curve transition.
+    speeds : array_like, optional
+        The speeds swept [m/s] (default 20 to 248 m/s by 2).
+
+    Returns
+    -------
+    CardsOnVehicle
+    """
+    import numpy as np
+
+    from dampfit.vehicle.curving import curve_transition
+    from dampfit.vehicle.model import load_vehicle
+
+    veh = load_vehicle(vehicle)
+    speeds = np.arange(20.0, 250.0, 2.0) if speeds is None else np.asarray(speeds, float)
+    rows = []
+    for damper in dampers:
+        st = stability(veh, damper, speeds)
+        cv = curve_transition(veh, damper, *curve)
+        rows.append({"card": damper.name, "critical_speed_ms": st.critical_speed,
+                     "hunting_frequency_hz": st.frequency,
+                     "mean_force_n": cv.mean_force_n, "end_force_n": cv.end_force_n,
+                     "transition_end_force_n": cv.transition_end_force_n,
+                     "peak_force_n": cv.peak_force_n})
+    return CardsOnVehicle(
+        vehicle=veh.name, conicity=veh.conicity, curve=list(curve), cards=rows,
+        analysis="linear: the eigenvalues of the 14-DOF coach, each card's law by its slope at "
+                 "rest (dampfit vehicle --nonlinear adds the time integration)",
+        contact=veh.contact_geometry()["profile"])
+
