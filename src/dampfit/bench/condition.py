@@ -365,6 +365,10 @@ def _half_cycle_groups(amp: np.ndarray, dur: np.ndarray, opts: ConditionOptions
     return groups
 
 
+# samples above which stroke_derivatives filters in two threads
+PARALLEL_SAMPLES = 200_000
+
+
 def stroke_derivatives(t: np.ndarray, x: np.ndarray, frequency: float):
     """The stroke's velocity and acceleration: zero-phase low-passes at 25 times the test
     frequency (at most 0.4 of the sample rate), the acceleration at 6 times it (differentiated
@@ -384,9 +388,19 @@ def stroke_derivatives(t: np.ndarray, x: np.ndarray, frequency: float):
     """
     cutoff = min(25.0 * frequency, 0.4 * (len(t) - 1) / (t[-1] - t[0]))
     grad = gradient_of(t)
-    vel = grad(lowpass(t, x, cutoff))
     acc_cut = min(6.0 * frequency, cutoff)
-    acc = grad(lowpass(t, grad(lowpass(t, x, acc_cut)), acc_cut))
+    if len(x) < PARALLEL_SAMPLES:
+        vel = grad(lowpass(t, x, cutoff))
+        acc = grad(lowpass(t, grad(lowpass(t, x, acc_cut)), acc_cut))
+        return vel, acc, cutoff, acc_cut
+    # a long record: the velocity's filter in a second thread beside the acceleration's two
+    # (the filters release the interpreter; the same numbers either way)
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        smooth = pool.submit(lowpass, t, x, cutoff)
+        acc = grad(lowpass(t, grad(lowpass(t, x, acc_cut)), acc_cut))
+        vel = grad(smooth.result())
     return vel, acc, cutoff, acc_cut
 
 

@@ -107,7 +107,7 @@ def butter_lowpass_sos(order: int, wn: float) -> np.ndarray:
     return sos
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _sosfilt(sos, x, zi):
     """Second-order sections, direct form II transposed, from the initial states ``zi``."""
     z = zi.copy()

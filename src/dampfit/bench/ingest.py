@@ -15,7 +15,7 @@ from pathlib import Path
 from collections.abc import Callable
 
 from dampfit.common.notes import Note
-from dampfit.bench.campaign import Campaign
+from dampfit.bench.campaign import Campaign, Test
 from dampfit.bench.manifest import (FileFacts, Manifest, NamePattern, auto_manifest,
                                     is_manifest_name, read_manifest)
 from dampfit.bench.characteristics import characteristics, fv_table
@@ -26,6 +26,10 @@ from dampfit.bench.readers.csvtext import Options as TextOptions
 from dampfit.bench.readers.columns import is_column_map
 from dampfit.bench.readers.csvtext import read_text
 from dampfit.bench.record import IngestError, RawRecord
+
+# samples of a campaign above which a test's characteristics and quality checks run side by
+# side in two threads (below it a thread costs more than it saves)
+PARALLEL_SAMPLES = 500_000
 
 
 @dataclass
@@ -513,11 +517,28 @@ def ingest(paths: list[str | Path], options: IngestOptions | None = None) -> Cam
             t.name = f"{t.name}#{i + 1}"
     camp = Campaign(tests, warnings=warnings)
     camp.meta["skipped"] = skipped
-    for t in camp.tests:
-        t.meta["characteristics"] = characteristics(t)
-        t.meta["quality_values"] = assess(t)
+    _characterise(camp.tests)
     camp.meta["fv_table"] = fv_table(camp)
     return camp
+
+
+def _characterise(tests: list[Test]) -> None:
+    """Each test's characteristics and quality checks (``meta``), the two of a test side by
+    side in two threads (both are numpy and numba work that releases the interpreter; they
+    read the test and write apart: ``meta["characteristics"]``, ``meta["quality_values"]``
+    and ``quality``), tests in order."""
+    if sum(len(t.t) for t in tests) < PARALLEL_SAMPLES:
+        for t in tests:
+            t.meta["characteristics"] = characteristics(t)
+            t.meta["quality_values"] = assess(t)
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        for t in tests:
+            c = pool.submit(characteristics, t)
+            t.meta["quality_values"] = assess(t)
+            t.meta["characteristics"] = c.result()
 
 
 def summary_rows(camp: Campaign) -> list[dict]:

@@ -6,6 +6,7 @@ the returned dict in any case.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from dampfit.bench.campaign import Test
 from dampfit.bench.condition import noise_sigma
@@ -16,21 +17,64 @@ def clip_run(y: np.ndarray, value: float) -> tuple[int, bool]:
     *arrives* at it like a clipped one: a saturated channel reaches its limit with a step of
     several quanta (the signal would have gone on), a smooth extreme recorded with a coarse
     quantum (a flat-topped damper force on a CAN signal of 10 N per bit) only with one or two.
-    The quantum is the smallest step of the channel."""
-    eq = np.isclose(y, value, rtol=0, atol=1e-12 * max(1.0, abs(value)))
-    if not eq.any():
+    The quantum is the smallest step of the channel.
+
+    Parameters
+    ----------
+    y : ndarray
+        The channel.
+    value : float
+        Its extreme (max or min).
+
+    Returns
+    -------
+    (int, bool)
+        The longest run at the value (samples) and whether the signal arrives at it in steps
+        larger than two quanta (over the runs of 5 samples or more).
+    """
+    y = np.ascontiguousarray(y, dtype=float)
+    tol = 1e-12 * max(1.0, abs(value))
+    longest, quantum, into = _runs_at(y, float(value), tol)
+    if longest == 0:
         return 0, False
-    d = np.diff(np.concatenate([[0], eq.astype(int), [0]]))
-    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-    runs = ends - starts
-    steps = np.abs(np.diff(y))
-    steps = steps[steps > 1e-12 * max(1.0, abs(value))]
-    quantum = float(steps.min()) if len(steps) else 0.0
-    long = runs >= 5
-    into = [abs(y[i] - value) for a, b in zip(starts[long], ends[long])
-            for i in (a - 1, b) if 0 <= i < len(y)]
-    arrives = bool(into) and float(np.median(into)) > 2.0 * quantum
-    return int(runs.max()), arrives
+    arrives = into.size > 0 and float(np.median(into)) > 2.0 * quantum
+    return int(longest), bool(arrives)
+
+
+@njit(cache=True, nogil=True)
+def _runs_at(y, value, tol):
+    """One pass: the longest run with |y - value| <= tol, the smallest step above tol (the
+    quantum; 0 if none) and |y - value| just outside every run of 5 samples or more."""
+    n = y.shape[0]
+    longest = 0
+    quantum = np.inf
+    into = np.empty(2 * (n // 5 + 1))
+    k = 0
+    start = -1
+    for i in range(n):
+        if i > 0:
+            st = abs(y[i] - y[i - 1])
+            if st > tol and st < quantum:
+                quantum = st
+        at = abs(y[i] - value) <= tol
+        if at and start < 0:
+            start = i
+        if start >= 0 and (not at or i == n - 1):
+            end = i + 1 if at else i          # the run is [start, end)
+            run = end - start
+            if run > longest:
+                longest = run
+            if run >= 5:
+                if start - 1 >= 0:
+                    into[k] = abs(y[start - 1] - value)
+                    k += 1
+                if end < n:
+                    into[k] = abs(y[end] - value)
+                    k += 1
+            start = -1
+    if quantum == np.inf:
+        quantum = 0.0
+    return longest, quantum, into[:k]
 
 
 def assess(test: Test) -> dict:
