@@ -94,3 +94,26 @@ def test_the_command_exits_1_naming_where_and_compares_cards_alike(dates, tmp_pa
     # the shared reading flags read both sides: the same damper twice passes a 2 % tolerance
     assert main(["compare", str(root / "2026-01"), str(root / "2026-06"), "--tolerance", "2",
                  "--cycle-tolerance", "5", "--quiet"]) == 0
+
+
+@pytest.mark.slow
+def test_a_play_that_grew_is_said_with_both_sizes(tmp_path, capsys):
+    """Before: 0.2 mm of free play either side; after an endurance run: 0.5 mm.  With
+    --diagnose each campaign is diagnosed, both are fitted with one model, and the play is
+    said before and after, to its size, its change beyond its uncertainty."""
+    keep = {"small-0.5hz", "small-2hz", "small-4hz", "large-0.3hz", "speed25-1.2hz",
+            "fast-8hz", "stroke-20mm"}
+    tests = [s for s in ind.programme() if s.name in keep]
+    a = ind.write_campaign(tmp_path / "before", {"play": 0.2e-3}, seed=41, tests=tests)
+    b = ind.write_campaign(tmp_path / "after", {"play": 0.5e-3}, seed=42, tests=tests)
+    assert main(["compare", str(a), str(b), "--diagnose", "--json", "-", "--quiet"]) in (0, 1)
+    doc = json.loads(capsys.readouterr().out)
+    dg = doc["diagnosis"]
+    assert "backlash" in dg["found_before"] + dg["found_after"], dg
+    assert "backlash" in dg["model"] or "play" in dg["model"] or "+backlash" in dg["model"]
+    (play,) = [e for e in dg["effects"] if e["effect"] == "backlash"]
+    (c,) = [c for c in play["changes"] if c["quantity"].endswith("play")]
+    assert c["before"] == pytest.approx(0.2e-3, rel=0.15)
+    assert c["after"] == pytest.approx(0.5e-3, rel=0.15)
+    assert c["verdict"] == "significant" and c["change_pct"] > 100.0
+    assert "backlash" in play["said"] and "->" in play["said"]

@@ -364,6 +364,7 @@ class Comparison:
     tolerance_pct: float | None = None
     velocities_from: str = ""
     notes: list = field(default_factory=list)
+    diagnosis: DiagnosedChanges | None = None
 
     @property
     def exceeded(self) -> list:
@@ -386,7 +387,8 @@ class Comparison:
                 "changes": [c.to_dict() for c in self.changes],
                 "exceeded": [c.label() for c in self.exceeded],
                 "undecided": [c.label() for c in self.changes if c.verdict == "undecided"],
-                "notes": self.notes}
+                "notes": self.notes,
+                **({"diagnosis": self.diagnosis.to_dict()} if self.diagnosis else {})}
 
     def report(self) -> str:
         """The table a person reads: each quantity before, after, the change and its
@@ -409,9 +411,162 @@ class Comparison:
                        f"{c.after:11.4g} {c.change_pct:+7.2f}% {u:>6}%  {c.verdict}"
                        + (" (extrapolated)" if c.extrapolated else ""))
         out += [f"note: {n}" for n in self.notes]
+        if self.diagnosis is not None:
+            out.append(self.diagnosis.report())
         if self.tolerance_pct is not None:
             out.append("exceeded: " + ("; ".join(c.label() for c in self.exceeded) or "none"))
         return "\n".join(out)
+
+
+@dataclass
+class DiagnosedChanges:
+    """What changed in physical terms: the diagnosis of each side and the sizes of the effects
+    of either, both sides fitted with the same model (:func:`diagnosed_changes`).
+
+    Attributes
+    ----------
+    found_before, found_after : list of str
+        The effects each side's diagnosis found (a card's: the catalogue effects its model
+        has).
+    model : str
+        The model both sides were fitted with: the before side's final model with the
+        effects found after added.
+    effects : list of dict
+        Per effect: ``effect``, ``found`` (``both``, ``before only``, ``after only``),
+        ``changes`` (its parameters before and after: :class:`Change` dicts) and ``said`` (in
+        words).
+    notes : list of str
+        What could not be compared, and why.
+    """
+
+    found_before: list
+    found_after: list
+    model: str
+    effects: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """The JSON's ``diagnosis``.
+
+        Returns
+        -------
+        dict
+        """
+        return dict(self.__dict__)
+
+    def report(self) -> str:
+        """What changed, an effect a line.
+
+        Returns
+        -------
+        str
+        """
+        out = [f"diagnosis: before {', '.join(self.found_before) or 'nothing found'}; after "
+               f"{', '.join(self.found_after) or 'nothing found'}; both fitted as {self.model}"]
+        out += [f"  {e['said']}" for e in self.effects]
+        out += [f"  note: {n}" for n in self.notes]
+        return "\n".join(out)
+
+
+def _found(side: Side, budget: float | None):
+    """A side's effects and final model: its campaign diagnosed, or its card's model read."""
+    from dampfit.fitting.effects import EFFECTS
+
+    if side.campaign is not None:
+        from dampfit.fitting.diagnosis import diagnose
+
+        d = diagnose(side.campaign, progress=False, time_budget=budget)
+        return [f.effect for f in d.findings], d.final_fit.model, d.final_fit.values
+    model, values = side.card.build()
+    base_elems = {"series_stiffness", "bilinear"}
+    found = [name for name, e in EFFECTS.items()
+             if e.elements and all(el and model.has(el) for el in e.elements)
+             and not set(e.elements) <= base_elems]
+    return found, model, values
+
+
+def _words(effect: str, found: str, changes: list) -> str:
+    if not changes:
+        return f"{effect}: found {found}; no size of it to compare"
+    parts = []
+    for c in changes:
+        u = "" if c.uncertainty_pct is None else f" +- {2 * c.uncertainty_pct:.1f} %"
+        parts.append(f"{c.quantity.split(': ', 1)[-1]} {c.before:.4g} -> {c.after:.4g} "
+                     f"{c.unit} ({c.change_pct:+.1f} %{u}, {c.verdict})")
+    head = {"both": "found before and after", "before only": "found before only (gone after?)",
+            "after only": "found after only (new)"}[found]
+    return f"{effect}: {head}: " + "; ".join(parts)
+
+
+def diagnosed_changes(before: Side, after: Side, budget: float | None = 25.0,
+                      tolerance_pct: float | None = None) -> DiagnosedChanges:
+    """What changed in physical terms between two characterisations of one damper.
+
+    Each campaign is diagnosed (:func:`dampfit.fitting.diagnosis.diagnose`, at most ``budget``
+    seconds of search each); a card's effects are those of its model.  Both sides are then
+    fitted with one model, the before side's final model with every effect found after added,
+    so that an effect found on one side only is sized on the other too (a play that grew
+    from nothing, a gas spring that fell to nothing).  Each effect's parameters are compared as
+    every other quantity of the comparison is: the change with the two fits' combined
+    uncertainty and its verdict.  A card's model is not refitted: an effect its model lacks is
+    said without a size.
+
+    Parameters
+    ----------
+    before, after : Side
+        The two characterisations.
+    budget : float or None
+        Seconds of effect search per diagnosis.
+    tolerance_pct : float, optional
+        The change allowed [%] (the verdicts as in :func:`compare`).
+
+    Returns
+    -------
+    DiagnosedChanges
+    """
+    from dampfit.fitting.effects import EFFECTS
+    from dampfit.fitting.identify import identify
+    from dampfit.models.params import ModelError
+
+    tol = None if tolerance_pct is None else tolerance_pct / 100.0
+    fb, mb, vb = _found(before, budget)
+    fa, _, va = _found(after, budget)
+    notes = []
+    union = mb
+    for e in fa:
+        if e not in fb and e in EFFECTS:
+            try:
+                union = EFFECTS[e].extend(union)
+            except ModelError as exc:
+                notes.append(f"{e}, found after only, cannot sit on {mb.name}: {exc}")
+    fits = []
+    for side, values in ((before, vb), (after, va)):
+        if side.campaign is not None:
+            start = {k: v for k, v in values.items() if k in union.params.names()}
+            res = identify(side.campaign, union, start=start, progress=False)
+            fits.append((res.values, res.stderr, union))
+        else:
+            model, vals = side.card.build()
+            se = {n: r.get("stderr") for n, r in side.card.params.items()}
+            fits.append((vals, se, model))
+            if model.name != union.name:
+                notes.append(f"{side.label} is a card of {model.name}: the effects its model "
+                             "lacks are said without a size")
+    effects = []
+    for e in dict.fromkeys(fb + fa):
+        found = "both" if e in fb and e in fa else "before only" if e in fb else "after only"
+        changes = []
+        for p in EFFECTS[e].params if e in EFFECTS else ():
+            (v0, s0, m0), (v1, s1, _) = fits
+            if p not in v0 or p not in v1:
+                continue
+            unit = m0.params[p].unit if p in m0.params else ""
+            changes.append(_change(f"{e}: {p}", "diagnosis", unit, float(v0[p]), s0.get(p),
+                                   float(v1[p]), s1.get(p), tol))
+        effects.append({"effect": e, "found": found, "changes": [c.to_dict() for c in changes],
+                        "said": _words(e, found, changes)})
+    return DiagnosedChanges(found_before=fb, found_after=fa, model=union.name, effects=effects,
+                            notes=notes)
 
 
 def compare(before: Side, after: Side, velocities=None, tolerance_pct: float | None = None,

@@ -33,7 +33,7 @@ import logging
 import math
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -262,6 +262,12 @@ class BatchOptions(Overridable):
     rig : str, pathlib.Path or None
         The rig file (``dampfit calibrate``) the lot was measured on: taken out of every
         damper's tests; part of each damper's input hash.
+    store : str, pathlib.Path or None
+        The history store (:mod:`dampfit.acceptance.history`): every damper processed is
+        recorded there, after its parameters were compared with its last record there (the
+        fleet table's ``drift`` and ``drifted``); None: no store.
+    lot : str or None
+        The lot's name in the store (default the root folder's name).
     """
 
     model: str = "maxwell"
@@ -270,6 +276,8 @@ class BatchOptions(Overridable):
     progress: bool = True
     window: int | None = None
     rig: object = None
+    store: object = None
+    lot: str | None = None
 
 
 @dataclass
@@ -283,6 +291,11 @@ class BatchSummary:
         an error, passing the specification.
     outliers : list of str
         Serials outside the lot's scatter.
+    drifted : list of str
+        Serials whose parameters moved more than the lot's scatter since their last record in
+        the history store (empty without a store).
+    recorded : int
+        Records written to the history store.
     where : str
         What ran it (this process, a local Dask cluster, a scheduler's address).
     out, report_path : str
@@ -310,6 +323,8 @@ class BatchSummary:
     cluster_ended: bool
     cluster_log: str | None
     elapsed_s: float
+    drifted: list = field(default_factory=list)
+    recorded: int = 0
 
     def to_dict(self) -> dict:
         """The summary as JSON.
@@ -364,7 +379,11 @@ class BatchSummary:
         return (f"batch of {self.dampers} dampers on {self.where}: {self.processed} processed, "
                 f"{self.skipped} unchanged (skipped); pass {self.passed}, failed "
                 f"{self.dampers - self.passed - self.failed}, errors {self.failed}; outliers: "
-                f"{', '.join(self.outliers) or 'none'}; {self.elapsed_s:.1f} s\n"
+                f"{', '.join(self.outliers) or 'none'}"
+                + (f"; moved beyond the lot's scatter since their last record: "
+                   f"{', '.join(self.drifted) or 'none'} ({self.recorded} recorded)"
+                   if self.recorded else "")
+                + f"; {self.elapsed_s:.1f} s\n"
                 f"wrote {self.out}/fleet.parquet, fleet.csv, cards/, report/report.html")
 
 
@@ -464,6 +483,9 @@ def run_batch(root, spec_path, out=None, options: BatchOptions | None = None,
     rows = sorted((r for r in rows if r["serial"] in serials), key=lambda r: r["serial"])
     try:
         table = fleet_table(rows)
+        recorded = 0
+        if o.store is not None:
+            recorded = _history(table, dict(items), {s for s, _, _ in todo}, o, out, root)
         _write_tables(table, out)
         report = write_fleet_report(table, spec, out / "report")
     finally:
@@ -476,7 +498,39 @@ def run_batch(root, spec_path, out=None, options: BatchOptions | None = None,
         outliers=[r["serial"] for r in table if r.get("outlier")], where=where, out=str(out),
         report_path=str(report), lost_workers=lost, cluster_ended=cluster_ended,
         cluster_log=None if helper is None else str(helper.log),
-        elapsed_s=time.perf_counter() - t0)
+        elapsed_s=time.perf_counter() - t0,
+        drifted=[r["serial"] for r in table if r.get("drifted")], recorded=recorded)
+
+
+def _history(table: list[dict], paths: dict, processed: set, o: BatchOptions,
+             out: Path, root: Path) -> int:
+    """The batch against the history store: each damper's fitted parameters compared with its
+    last record (:func:`dampfit.acceptance.history.drift_flags`: ``drift``, ``drifted`` in
+    its row), then a record of every damper processed now (not the unchanged ones, already
+    recorded) without error.  Returns the records written."""
+    from dampfit import models
+    from dampfit.acceptance.history import Store, drift_flags, record_of_row
+
+    model = models.get_model(o.model)
+    names = [n for n in fitted_columns(table) if n in model.params.names()]
+    lot = o.lot or Path(root).resolve().name
+    good = [r for r in table if r["verdict"] != "error"]
+    with Store(o.store) as st:
+        last = {r["serial"]: st.last(r["serial"]) for r in good if r["serial"] in processed}
+        flags = drift_flags(good, {k: v for k, v in last.items() if v is not None}, names)
+        for r in table:
+            f = flags.get(r["serial"])
+            r["drift"] = f["drift"] if f else ""
+            r["drifted"] = bool(f and f["drifted"])
+        n = 0
+        for r in good:
+            if r["serial"] not in processed:
+                continue
+            card = out / "cards" / f"{r['serial']}.json"
+            st.add(record_of_row(r, model, paths[r["serial"]], lot=lot),
+                   card=card.read_text(encoding="utf-8") if card.exists() else None)
+            n += 1
+    return n
 
 
 def _rig_text(rig) -> str:
@@ -682,12 +736,12 @@ def fitted_columns(rows: list[dict]) -> list[str]:
     Returns
     -------
     list of str
-        Every key that is not bookkeeping (serial, verdict, metrics, outlier flags), not a
+        Every key that is not bookkeeping (serial, verdict, metrics, outlier and drift flags), not a
         standard error (``*_stderr``) and not a measured force (``*mms_kn``).
     """
     skip = {"serial", "verdict", "error", "tests", "nrmse", "converged", "failed_checks",
             "temperature_c", "test_date", "warnings", "hash", "elapsed_s", "outlier",
-            "outlier_z", "outlier_params"}
+            "outlier_z", "outlier_params", "drift", "drifted"}
     cols = []
     for r in rows:
         for k in r:

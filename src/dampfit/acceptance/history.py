@@ -18,6 +18,11 @@ once: the file is in write-ahead-log mode and a writer waits up to ``TIMEOUT_S``
 other's transaction to end, so nothing is lost.  A store of another schema version is refused
 with a message saying which (there is one version so far; a later one will migrate it).
 A server database (PostgreSQL) by URL is not supported yet: such a URL is refused by name.
+
+What writes records: ``dampfit fit``, ``diagnose`` (the final model's fit), ``accept`` (the
+verdict, and the card's parameters with ``--card``) with ``--serial``/``--store``, and
+``dampfit batch --store`` (every damper processed, after :func:`drift_flags` compared it with
+its last record).  ``dampfit history --lot`` adds the lot's drift (:func:`lot_drift`).
 """
 from __future__ import annotations
 
@@ -266,6 +271,21 @@ class Store:
                 out[rid].params[name] = {"value": value, "stderr": stderr, "unit": unit}
         return list(out.values())
 
+    def last(self, serial: str) -> Record | None:
+        """A damper's latest record (None: none yet).
+
+        Parameters
+        ----------
+        serial : str
+            The serial number.
+
+        Returns
+        -------
+        Record or None
+        """
+        recs = self.history(serial)
+        return recs[-1] if recs else None
+
     def count(self) -> int:
         """The number of records.
 
@@ -303,6 +323,216 @@ def record_of_fit(serial: str, res, data_paths, command: str = "fit",
     return Record(serial=serial, time="", command=command, model=res.model.name, params=params,
                   campaign_digest=digest_of(data_paths),
                   nrmse=float(res.metrics["nrmse"]), lot=lot)
+
+
+def record_of_acceptance(serial: str, acc, data_paths, card=None,
+                         lot: str | None = None) -> Record:
+    """The record of an acceptance: its verdict, and the card's parameters when one was given.
+
+    Parameters
+    ----------
+    serial : str
+        The damper's serial number.
+    acc : Acceptance
+        The verdict (:func:`dampfit.acceptance.verdict.accept`).
+    data_paths : iterable
+        The data judged (for the campaign digest).
+    card : Card, optional
+        The card judged beside the tests.
+    lot : str, optional
+        Its lot.
+
+    Returns
+    -------
+    Record
+    """
+    params = {} if card is None else {
+        n: {"value": float(r["value"]), "stderr": r.get("stderr"), "unit": r.get("unit")}
+        for n, r in card.params.items()}
+    nrmse = None
+    if card is not None:
+        nrmse = (card.provenance.get("fit") or {}).get("nrmse")
+    return Record(serial=serial, time="", command="accept",
+                  model=None if card is None else card.model, params=params,
+                  campaign_digest=digest_of(data_paths), nrmse=nrmse, verdict=acc.verdict,
+                  lot=lot)
+
+
+def record_of_row(row: dict, model, data_path, lot: str | None = None) -> Record:
+    """The record of one damper of a batch (a fleet table row).
+
+    Parameters
+    ----------
+    row : dict
+        The damper's row (``serial``, ``verdict``, ``nrmse``, each fitted parameter and its
+        ``_stderr``).
+    model : DamperModel
+        The model fitted (the parameters' units).
+    data_path : str or pathlib.Path
+        The damper's campaign.
+    lot : str, optional
+        The lot.
+
+    Returns
+    -------
+    Record
+    """
+    params = {n: {"value": float(row[n]), "stderr": row.get(f"{n}_stderr"),
+                  "unit": model.params[n].unit}
+              for n in model.params.names() if row.get(n) is not None}
+    return Record(serial=row["serial"], time="", command="batch", model=model.name,
+                  params=params, campaign_digest=digest_of([data_path]),
+                  nrmse=row.get("nrmse"), verdict=row.get("verdict"), lot=lot)
+
+
+def drift_flags(rows: list[dict], last: dict, names: list[str]) -> dict:
+    """Which dampers moved more than the lot's scatter since their last record.
+
+    For each fitted parameter p, the lot's scatter is the sample standard deviation of p over
+    the rows (three dampers at least); a damper is flagged for p when its change since its
+    last record exceeds that scatter and twice the change's own uncertainty (the two
+    records' standard errors combined), so that neither the lot's spread nor the fits'
+    noise reads as a drift.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The batch's rows (``serial``, each parameter and its ``_stderr``).
+    last : dict
+        Serial -> its previous :class:`Record` (dampers without one are left out).
+    names : list of str
+        The parameters compared.
+
+    Returns
+    -------
+    dict
+        Serial -> ``{"drift": text, "drifted": bool, "moves": [{param, before, after,
+        change_pct, lot_scatter, sigmas}]}`` for every damper with a previous record.
+    """
+    import numpy as np
+
+    scatter = {}
+    for n in names:
+        vals = [r[n] for r in rows if r.get(n) is not None]
+        scatter[n] = float(np.std(vals, ddof=1)) if len(vals) >= 3 else None
+    out = {}
+    for r in rows:
+        prev = last.get(r["serial"])
+        if prev is None:
+            continue
+        moves = []
+        for n in names:
+            if r.get(n) is None or n not in prev.params or prev.params[n]["value"] is None:
+                continue
+            before, after = prev.params[n]["value"], float(r[n])
+            d = after - before
+            se = [x for x in (prev.params[n].get("stderr"), r.get(f"{n}_stderr"))
+                  if x is not None]
+            u = float(np.hypot(*se)) if len(se) == 2 else (se[0] if se else 0.0)
+            sc = scatter[n]
+            flagged = sc is not None and abs(d) > sc and abs(d) > 2.0 * u
+            moves.append({"param": n, "before": before, "after": after,
+                          "change_pct": 100.0 * d / before if before else None,
+                          "lot_scatter": sc, "sigmas": abs(d) / sc if sc else None,
+                          "flagged": bool(flagged)})
+        bad = [m for m in moves if m["flagged"]]
+        text = "; ".join(f"{m['param']} {m['change_pct']:+.1f} % since {prev.time[:10]} "
+                         f"({m['sigmas']:.1f} x the lot's scatter)" for m in bad)
+        out[r["serial"]] = {"drift": text, "drifted": bool(bad), "moves": moves}
+    return out
+
+
+@dataclass
+class LotDrift:
+    """A lot's drift: each damper's key parameters at its first and its last record.
+
+    Attributes
+    ----------
+    lot : str
+        The lot.
+    names : list of str
+        The parameters followed.
+    dampers : list of dict
+        Per serial: ``serial``, ``first`` and ``last`` (times), ``records``, and per parameter
+        ``changes[name] = {"first", "last", "change_pct"}``.
+    mean_change_pct : dict
+        Per parameter: the lot's mean change [%] over the dampers with two records or more.
+    """
+
+    lot: str
+    names: list
+    dampers: list
+    mean_change_pct: dict
+
+    def to_dict(self) -> dict:
+        """The drift as JSON.
+
+        Returns
+        -------
+        dict
+        """
+        return dict(self.__dict__)
+
+    def report(self) -> str:
+        """The drift table: per damper its first and last date and each parameter's change.
+
+        Returns
+        -------
+        str
+        """
+        out = [f"drift of lot {self.lot}: first to last record of each damper [%]",
+               f"{'serial':<16} {'first':<11} {'last':<11} {'n':>3}  "
+               + "  ".join(f"{n:>14}" for n in self.names)]
+        for d in self.dampers:
+            cells = []
+            for n in self.names:
+                c = d["changes"].get(n)
+                cells.append(f"{'-':>14}" if c is None or c["change_pct"] is None
+                             else f"{c['change_pct']:+14.2f}")
+            out.append(f"{d['serial'][:16]:<16} {d['first'][:10]:<11} {d['last'][:10]:<11} "
+                       f"{d['records']:>3}  " + "  ".join(cells))
+        out.append(f"{'lot mean':<16} {'':<11} {'':<11} {'':>3}  " + "  ".join(
+            f"{'-':>14}" if self.mean_change_pct.get(n) is None
+            else f"{self.mean_change_pct[n]:+14.2f}" for n in self.names))
+        return "\n".join(out)
+
+
+def lot_drift(records: list[Record], lot: str, names: list[str] | None = None) -> LotDrift:
+    """A lot's drift from its records (:meth:`Store.history` with ``lot``).
+
+    Parameters
+    ----------
+    records : list of Record
+        The lot's records, in time order.
+    lot : str
+        The lot.
+    names : list of str, optional
+        The parameters followed (default those of the first record, at most six).
+
+    Returns
+    -------
+    LotDrift
+    """
+    names = names or (list(records[0].params)[:6] if records else [])
+    by: dict[str, list[Record]] = {}
+    for r in records:
+        by.setdefault(r.serial, []).append(r)
+    rows, sums = [], {n: [] for n in names}
+    for serial in sorted(by):
+        rs = by[serial]
+        a, b = rs[0], rs[-1]
+        ch = {}
+        for n in names:
+            if n in a.params and n in b.params and a.params[n]["value"] is not None:
+                v0, v1 = a.params[n]["value"], b.params[n]["value"]
+                pct = 100.0 * (v1 - v0) / v0 if v0 else None
+                ch[n] = {"first": v0, "last": v1, "change_pct": pct}
+                if len(rs) >= 2 and pct is not None:
+                    sums[n].append(pct)
+        rows.append({"serial": serial, "first": a.time, "last": b.time, "records": len(rs),
+                     "changes": ch})
+    mean = {n: (sum(v) / len(v) if v else None) for n, v in sums.items()}
+    return LotDrift(lot=lot, names=names, dampers=rows, mean_change_pct=mean)
 
 
 def history_text(records: list[Record], names: list[str] | None = None) -> str:

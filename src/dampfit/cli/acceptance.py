@@ -4,11 +4,13 @@
 program (:mod:`dampfit.cli.main`)."""
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
 from dampfit.cli.bench import add_ingest_flags, ingest_options
-from dampfit.cli.util import UserError, emit_json, say
+from dampfit.cli.util import (UserError, add_history_flags, check_history_flags, emit_json,
+                              keep_record, say)
 from dampfit.common.output import refuse_existing
 
 
@@ -36,6 +38,7 @@ def cmd_accept(args) -> int:
 
     refuse_existing(args.json, args.report and Path(args.report) / "report.html",
                     force=args.force)
+    keep = check_history_flags(args)
     spec = load_spec(args.spec)
     card = None
     if args.card:
@@ -52,6 +55,13 @@ def cmd_accept(args) -> int:
     emit_json(doc.to_dict(), args.json, args.force)
     if args.report:
         say(args, f"wrote report {write_report(doc, camp, args.report, force=args.force)}")
+    if keep:
+        from dampfit.acceptance.history import record_of_acceptance
+        from dampfit.cli.bench import data_paths
+        from dampfit.models.card import dumps
+
+        rec = record_of_acceptance(args.serial, doc, data_paths(args, camp), card, lot=args.lot)
+        keep_record(args, rec, None if card is None else dumps(card.to_dict()), "verdict")
     return 0 if doc.verdict == "pass" else 1
 
 
@@ -79,8 +89,11 @@ def cmd_batch(args) -> int:
 
     if args.workers < 0:
         raise UserError(f"--workers {args.workers}: expected 0 (no Dask) or more")
+    if args.lot and not args.store:
+        raise UserError("--lot: give the history --store too")
     s = run_batch(args.root, args.spec, out=args.out, model=args.model, workers=args.workers,
-                  scheduler=args.scheduler, progress=not args.quiet, rig=args.rig)
+                  scheduler=args.scheduler, progress=not args.quiet, rig=args.rig,
+                  store=args.store, lot=args.lot)
     for w in s.warnings():
         print(w, file=sys.stderr)
     print(s.report())
@@ -130,6 +143,10 @@ def cmd_compare(args) -> int:
     before = read_side(args.before, args.model, opts)
     after = read_side(args.after, args.model, opts)
     cmp = compare(before, after, velocities, args.tolerance, where)
+    if args.diagnose:
+        from dampfit.acceptance.compare import diagnosed_changes
+
+        cmp.diagnosis = diagnosed_changes(before, after, args.time_budget, args.tolerance)
     if args.json != "-":
         print(cmp.report())
     undecided = [c.label() for c in cmp.changes if c.verdict == "undecided"]
@@ -158,7 +175,7 @@ def cmd_history(args) -> int:
         0; 1 when the store holds no record of it; bad input raises a user error (exit 2).
     """
     from dampfit.acceptance.history import (DEFAULT_STORE, Store, history_json,
-                                            history_text)
+                                            history_text, lot_drift)
 
     refuse_existing(args.json, args.plot, force=args.force)
     if (args.serial is None) == (args.lot is None):
@@ -169,14 +186,21 @@ def cmd_history(args) -> int:
                         "makes one)")
     with Store(store) as st:
         recs = st.history(args.serial, args.lot)
+    drift = lot_drift(recs, args.lot) if args.lot and recs else None
     if args.json != "-":
         print(f"{len(recs)} record(s) of " + (f"damper {args.serial}" if args.serial else
                                               f"lot {args.lot}") + f" in {store}")
         print(history_text(recs))
+        if drift is not None:
+            print(drift.report())
     if args.json:
         from dampfit.common.output import atomic_write
 
         text = history_json(recs) + "\n"
+        if drift is not None:
+            doc = json.loads(text)
+            doc["drift"] = drift.to_dict()
+            text = json.dumps(doc, indent=2) + "\n"
         if args.json == "-":
             sys.stdout.write(text)
         else:
@@ -220,6 +244,7 @@ def register(sub) -> None:
                         "and is checked against the spec's card limits")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--report", metavar="DIR", help="F-v plot with the tolerance band (HTML)")
+    add_history_flags(p, "the verdict")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")
     p.set_defaults(func=cmd_accept)
     p = sub.add_parser("batch", help="a lot of dampers: ingest, fit, card and acceptance each, "
@@ -236,6 +261,11 @@ def register(sub) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="an existing Dask cluster, e.g. tcp://10.0.0.5:8786 (the workers must "
                         "see ROOT)")
+    p.add_argument("--store", metavar="FILE.sqlite", help="the history store: every damper's "
+                   "record, and a flag on a damper that moved more than the lot's scatter since "
+                   "its last record there")
+    p.add_argument("--lot", metavar="LOT", help="the lot's name in the store (default ROOT's "
+                   "folder name)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.set_defaults(func=cmd_batch)
     p = sub.add_parser("compare", help="one damper before and after (endurance run, overhaul): "
@@ -252,6 +282,11 @@ def register(sub) -> None:
                    "the EN 13802-style ladder 10-300 mm/s within the speeds both sides tested)")
     p.add_argument("--tolerance", type=float, metavar="PCT", help="the change allowed [%%]: "
                    "exit 1 when one exceeds it beyond its uncertainty")
+    p.add_argument("--diagnose", action="store_true", help="also what changed in physical "
+                   "terms: each campaign diagnosed, both fitted with one model, each effect's "
+                   "size before and after")
+    p.add_argument("--time-budget", type=float, default=25.0, metavar="S",
+                   help="seconds of effect search per diagnosis with --diagnose (default 25)")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--report", metavar="DIR", help="HTML report: the table and before/after "
                    "F-v curves and loops over each other")

@@ -11,7 +11,8 @@ from dampfit import models  # lazy (models/__init__.py): nothing heavy is loaded
 from dampfit.common.notes import Note
 from dampfit.cli.bench import add_ingest_flags, data_paths, ingest_options
 from dampfit.common.output import refuse_existing
-from dampfit.cli.util import UserError, emit_json, say
+from dampfit.cli.util import (UserError, add_history_flags, check_history_flags, emit_json,
+                              keep_record, say)
 
 
 def _with_data_warnings(doc: dict, camp) -> dict:
@@ -75,6 +76,7 @@ def cmd_fit(args) -> int:
     refuse_existing(args.card, args.json, args.report and Path(args.report) / "report.html",
                     getattr(args, "plot", None), force=args.force)
     model = models.get_model(args.model)  # an unknown model fails before any reading
+    keep = check_history_flags(args)
     if getattr(args, "plot", None) and not getattr(args, "by_control", False):
         raise UserError("--plot draws the parameters against the control input: it goes with "
                         "--by-control")
@@ -111,25 +113,21 @@ def cmd_fit(args) -> int:
 
         p = write_fit_report(res, doc, args.report, force=args.force)
         say(args, f"wrote report {p}")
-    if getattr(args, "serial", None) or getattr(args, "store", None):
-        _record(args, res, camp, doc)
+    if keep:
+        _record(args, res, camp, doc, "fit")
     return 0 if res.converged else 1
 
 
-def _record(args, res, camp, doc) -> None:
-    """``--serial`` / ``--store``: the fit kept in the damper's history
-    (:mod:`dampfit.acceptance.history`)."""
-    from dampfit.acceptance.history import DEFAULT_STORE, Store, record_of_fit
+def _record(args, res, camp, doc, command: str) -> None:
+    """``--serial`` / ``--store``: the fit (of ``fit``, or the final model of ``diagnose``)
+    kept in the damper's history (:mod:`dampfit.acceptance.history`)."""
+    from dampfit.acceptance.history import record_of_fit
     from dampfit.models.card import dumps
 
-    if not args.serial:
-        raise UserError("--store: give the damper's --serial too")
     paths = data_paths(args, camp)
-    rec = record_of_fit(args.serial, res, paths, "fit", lot=args.lot)
-    with Store(args.store or DEFAULT_STORE) as st:
-        rid = st.add(rec, dumps(res.card(paths, doc).to_dict()))
-    say(args, f"recorded the fit of {args.serial} in {args.store or DEFAULT_STORE} "
-              f"(record {rid})")
+    rec = record_of_fit(args.serial, res, paths, command, lot=args.lot)
+    keep_record(args, rec, dumps(res.card(paths, doc).to_dict()),
+                "fit" if command == "fit" else "diagnosis's final fit")
 
 
 def _fit_joint(args, camp, t0) -> int:
@@ -260,6 +258,7 @@ def cmd_diagnose(args) -> int:
     refuse_existing(args.card, args.json, args.report and Path(args.report) / "report.html",
                     force=args.force)
     models.get_model(args.base)
+    keep = check_history_flags(args)
     t0 = _time.perf_counter()
     opts = ingest_options(args)
     # held-out data within a test needs two cycles: a settle cycle is evaluated rather than
@@ -287,6 +286,9 @@ def cmd_diagnose(args) -> int:
 
         p = write_diagnosis_report(d, doc, Path(args.report), force=args.force)
         say(args, f"wrote report {p}")
+    if keep:
+        _record(args, d.final_fit, camp, d.final_fit.to_dict(camp.warnings, doc["elapsed_s"]),
+                "diagnose")
     return 0
 
 
@@ -307,11 +309,7 @@ def register(sub) -> None:
                    help="load-cell offset per test (default), one shared, or none")
     p.add_argument("--points-per-cycle", type=int, default=100, help="decimation for the fit")
     p.add_argument("--card", metavar="CARD.json", help="write the damper card")
-    p.add_argument("--serial", metavar="SERIAL", help="keep the fit in this damper's history "
-                   "(see dampfit history)")
-    p.add_argument("--lot", metavar="LOT", help="the lot the damper belongs to (with --serial)")
-    p.add_argument("--store", metavar="FILE.sqlite", help="the history store (an SQLite file; "
-                   "default dampfit-history.sqlite here)")
+    add_history_flags(p, "the fit")
     p.add_argument("--report", metavar="DIR", help="write the HTML report and PNGs")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--conf-interval", action="store_true",
@@ -356,6 +354,7 @@ def register(sub) -> None:
                    help="carry a second partial model from the first step whose runner-up "
                         "also passes, the better held out kept (about twice the time)")
     p.add_argument("--card", metavar="CARD.json", help="card of the final model")
+    add_history_flags(p, "the final model's fit")
     p.add_argument("--report", metavar="DIR")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--quiet", action="store_true")

@@ -180,3 +180,66 @@ def model_or_card(args, params: dict) -> tuple:
     if not args.model:
         raise UserError("which damper? give --model NAME or --card CARD.json")
     return args.model, params
+
+
+def add_history_flags(p, what: str) -> None:
+    """``--serial``, ``--lot`` and ``--store``: keep the command's result in a damper's history
+    (:mod:`dampfit.acceptance.history`).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    what : str
+        What is kept, in words (``"the fit"``).
+    """
+    p.add_argument("--serial", metavar="SERIAL", help=f"keep {what} in this damper's history "
+                   "(see dampfit history)")
+    p.add_argument("--lot", metavar="LOT", help="the lot the damper belongs to (with --serial)")
+    p.add_argument("--store", metavar="FILE.sqlite", help="the history store (an SQLite file; "
+                   "default dampfit-history.sqlite here)")
+
+
+def check_history_flags(args) -> bool:
+    """Whether the command keeps its result in a history, checked before any work.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``serial``, ``lot``, ``store``).
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    UserError
+        ``--store`` or ``--lot`` without ``--serial``.
+    """
+    serial, lot, store = (getattr(args, k, None) for k in ("serial", "lot", "store"))
+    if (store or lot) and not serial:
+        raise UserError(f"{'--store' if store else '--lot'}: give the damper's --serial too")
+    return bool(serial)
+
+
+def keep_record(args, record, card_json: str | None, what: str) -> None:
+    """Write ``record`` to the history store of ``args`` and say so.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``serial``, ``store``, ``quiet``).
+    record : Record
+        The record (:mod:`dampfit.acceptance.history`).
+    card_json : str or None
+        The card kept with it.
+    what : str
+        What was recorded, in words (``"fit"``).
+    """
+    from dampfit.acceptance.history import DEFAULT_STORE, Store
+
+    where = args.store or DEFAULT_STORE
+    with Store(where) as st:
+        rid = st.add(record, card_json)
+    say(args, f"recorded the {what} of {args.serial} in {where} (record {rid})")
