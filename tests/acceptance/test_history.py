@@ -71,6 +71,7 @@ def test_two_processes_writing_at_once_lose_nothing(tmp_path):
 
 
 def test_another_schema_version_a_url_and_a_foreign_file_are_refused(tmp_path):
+    """(and a server that is not there, named as such)"""
     store = tmp_path / "old.sqlite"
     Store(store).close()
     con = sqlite3.connect(store)
@@ -79,8 +80,10 @@ def test_another_schema_version_a_url_and_a_foreign_file_are_refused(tmp_path):
     con.close()
     with pytest.raises(StoreError, match=r"schema version 7.*version 1"):
         Store(store)
-    with pytest.raises(StoreError, match="not supported yet"):
-        Store("postgresql://lab/dampers")
+    with pytest.raises(StoreError, match="must be PostgreSQL"):
+        Store("mysql://lab/dampers")
+    with pytest.raises(StoreError, match="cannot reach the PostgreSQL server"):
+        Store("postgresql://nobody@127.0.0.1:1/dampers")
     junk = tmp_path / "junk.sqlite"
     junk.write_bytes(b"this is not a database at all" * 100)
     with pytest.raises(StoreError, match="not a dampfit history store"):

@@ -17,7 +17,12 @@ A record is written in one transaction (all its rows or none).  Two processes ma
 once: the file is in write-ahead-log mode and a writer waits up to ``TIMEOUT_S`` for the
 other's transaction to end, so nothing is lost.  A store of another schema version is refused
 with a message saying which (there is one version so far; a later one will migrate it).
-A server database (PostgreSQL) by URL is not supported yet: such a URL is refused by name.
+
+**A server database** for a lab with several benches: a PostgreSQL URL
+(``postgresql://user@host/dbname``, or ``postgresql:///dbname?host=/run/postgresql``) in
+place of the file, through psycopg, with the same tables (``id`` a ``BIGSERIAL``, the reals
+``DOUBLE PRECISION``); the schema is made under an advisory lock, so that two benches
+starting at once do not race, and the server's own transactions keep two writers apart.
 
 What writes records: ``dampfit fit``, ``diagnose`` (the final model's fit), ``accept`` (the
 verdict, and the card's parameters with ``--card``) with ``--serial``/``--store``, and
@@ -65,6 +70,10 @@ CREATE TABLE IF NOT EXISTS params (
 CREATE INDEX IF NOT EXISTS records_serial_time ON records (serial, time);
 CREATE INDEX IF NOT EXISTS records_lot_time ON records (lot, time);
 """
+# the same schema in PostgreSQL (its REAL is single precision; ids from a sequence)
+_SCHEMA_PG = (_SCHEMA.replace("id INTEGER PRIMARY KEY", "id BIGSERIAL PRIMARY KEY")
+              .replace("record_id INTEGER", "record_id BIGINT").replace(" REAL", " DOUBLE PRECISION"))
+_PG_LOCK = 4142_0041   # the advisory lock the schema is made under
 
 
 class StoreError(InputError):
@@ -152,21 +161,36 @@ class Store:
     Parameters
     ----------
     where : str or pathlib.Path
-        An SQLite file (made when missing).
+        An SQLite file (made when missing), or a PostgreSQL URL (``postgresql://...``).
 
     Raises
     ------
     StoreError
-        A URL of a server database, a file that is no SQLite database, a store of another
-        schema version.
+        A URL of another database, a server that cannot be reached, a file that is no SQLite
+        database, a store of another schema version.
     """
 
     def __init__(self, where) -> None:
         text = str(where)
-        if "://" in text:
-            raise StoreError(f"{text}: a server database by URL is not supported yet; give an "
-                             "SQLite file")
-        self.path = Path(text)
+        self.pg = text.startswith(("postgresql://", "postgres://"))
+        if "://" in text and not self.pg:
+            raise StoreError(f"{text}: a database by URL must be PostgreSQL "
+                             "(postgresql://...); or give an SQLite file")
+        self.path = text if self.pg else Path(text)
+        self._q = "%s" if self.pg else "?"
+        if self.pg:
+            try:
+                import psycopg
+            except ImportError:  # pragma: no cover - a dependency of dampfit
+                raise StoreError(f"{text}: a PostgreSQL store needs psycopg "
+                                 "(pip install 'psycopg[binary]')") from None
+            try:
+                self.con = psycopg.connect(text, autocommit=True, connect_timeout=10)
+            except psycopg.Error as exc:
+                raise StoreError(f"{text}: cannot reach the PostgreSQL server "
+                                 f"({str(exc).strip().splitlines()[0]})") from None
+            self._init()
+            return
         try:
             self.con = sqlite3.connect(self.path, timeout=TIMEOUT_S, isolation_level=None)
             self.con.execute("PRAGMA journal_mode=WAL")
@@ -175,17 +199,25 @@ class Store:
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a dampfit history store ({exc})") from None
 
+    def _sql(self, text: str) -> str:
+        return text.replace("?", self._q)
+
+    def _begin(self) -> None:
+        self.con.execute("BEGIN" if self.pg else "BEGIN IMMEDIATE")
+
     def _init(self) -> None:
         con = self.con
-        con.execute("BEGIN IMMEDIATE")
+        self._begin()
         try:
-            for stmt in filter(str.strip, _SCHEMA.split(";")):
+            if self.pg:
+                con.execute(f"SELECT pg_advisory_xact_lock({_PG_LOCK})")
+            for stmt in filter(str.strip, (_SCHEMA_PG if self.pg else _SCHEMA).split(";")):
                 con.execute(stmt)
             row = con.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
             if row is None:
                 now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-                con.execute("INSERT INTO meta VALUES ('schema_version', ?), ('created', ?)",
-                            (str(SCHEMA_VERSION), now))
+                con.execute(self._sql("INSERT INTO meta VALUES ('schema_version', ?), "
+                                      "('created', ?)"), (str(SCHEMA_VERSION), now))
             elif row[0] != str(SCHEMA_VERSION):
                 raise StoreError(f"{self.path}: a history store of schema version {row[0]}; "
                                  f"this dampfit reads and writes version {SCHEMA_VERSION} "
@@ -224,18 +256,25 @@ class Store:
 
         t = record.time or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         con = self.con
-        con.execute("BEGIN IMMEDIATE")
+        self._begin()
         try:
-            cur = con.execute(
+            cur = con.execute(self._sql(
                 "INSERT INTO records (serial, lot, time, command, campaign_digest, model, "
-                "nrmse, verdict, tool_version, card) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                "nrmse, verdict, tool_version, card) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
+                + (" RETURNING id" if self.pg else "")),
                 (record.serial, record.lot, t, record.command, record.campaign_digest,
                  record.model, record.nrmse, record.verdict,
                  record.tool_version or tool_version(), card))
-            rid = cur.lastrowid
-            con.executemany("INSERT INTO params VALUES (?, ?, ?, ?, ?)",
-                            [(rid, n, p.get("value"), p.get("stderr"), p.get("unit"))
-                             for n, p in record.params.items()])
+            rid = cur.fetchone()[0] if self.pg else cur.lastrowid
+            rows = [(rid, n, p.get("value"), p.get("stderr"), p.get("unit"))
+                    for n, p in record.params.items()]
+            if rows:
+                sql = self._sql("INSERT INTO params VALUES (?, ?, ?, ?, ?)")
+                if self.pg:
+                    with con.cursor() as c:
+                        c.executemany(sql, rows)
+                else:
+                    con.executemany(sql, rows)
             con.execute("COMMIT")
         except BaseException:
             con.execute("ROLLBACK")
@@ -257,16 +296,16 @@ class Store:
         list of Record
         """
         col, key = ("serial", serial) if serial is not None else ("lot", lot)
-        rows = self.con.execute(
+        rows = self.con.execute(self._sql(
             f"SELECT id, serial, time, command, model, campaign_digest, nrmse, verdict, lot, "
-            f"tool_version FROM records WHERE {col} = ? ORDER BY time, id", (key,)).fetchall()
+            f"tool_version FROM records WHERE {col} = ? ORDER BY time, id"), (key,)).fetchall()
         out = {r[0]: Record(serial=r[1], time=r[2], command=r[3], model=r[4],
                             campaign_digest=r[5], nrmse=r[6], verdict=r[7], lot=r[8],
                             tool_version=r[9], id=r[0]) for r in rows}
         if out:
-            q = self.con.execute(
+            q = self.con.execute(self._sql(
                 f"SELECT p.record_id, p.name, p.value, p.stderr, p.unit FROM params p JOIN "
-                f"records r ON r.id = p.record_id WHERE r.{col} = ?", (key,))
+                f"records r ON r.id = p.record_id WHERE r.{col} = ?"), (key,)).fetchall()
             for rid, name, value, stderr, unit in q:
                 out[rid].params[name] = {"value": value, "stderr": stderr, "unit": unit}
         return list(out.values())

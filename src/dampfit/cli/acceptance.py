@@ -181,7 +181,7 @@ def cmd_history(args) -> int:
     if (args.serial is None) == (args.lot is None):
         raise UserError("history: give a SERIAL or --lot LOT")
     store = args.store or DEFAULT_STORE
-    if not Path(store).exists():
+    if "://" not in store and not Path(store).exists():
         raise UserError(f"{store}: no such history store (dampfit fit --serial S --store FILE "
                         "makes one)")
     with Store(store) as st:
@@ -261,7 +261,8 @@ def register(sub) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="an existing Dask cluster, e.g. tcp://10.0.0.5:8786 (the workers must "
                         "see ROOT)")
-    p.add_argument("--store", metavar="FILE.sqlite", help="the history store: every damper's "
+    p.add_argument("--store", metavar="FILE.sqlite|URL", help="the history store (an SQLite "
+                   "file or a PostgreSQL URL): every damper's "
                    "record, and a flag on a damper that moved more than the lot's scatter since "
                    "its last record there")
     p.add_argument("--lot", metavar="LOT", help="the lot's name in the store (default ROOT's "
@@ -297,8 +298,8 @@ def register(sub) -> None:
                        "--serial), or a lot's")
     p.add_argument("serial", nargs="?", metavar="SERIAL")
     p.add_argument("--lot", metavar="LOT", help="the lot's records instead of one damper's")
-    p.add_argument("--store", metavar="FILE.sqlite", help="the history store (default "
-                   "dampfit-history.sqlite here)")
+    p.add_argument("--store", metavar="FILE.sqlite|URL", help="the history store: an SQLite "
+                   "file (default dampfit-history.sqlite here) or a PostgreSQL URL")
     p.add_argument("--json", metavar="FILE|-")
     p.add_argument("--plot", metavar="PNG", help="the key parameters against date")
     p.add_argument("--force", action="store_true", help="overwrite existing outputs")

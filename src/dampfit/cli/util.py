@@ -196,8 +196,9 @@ def add_history_flags(p, what: str) -> None:
     p.add_argument("--serial", metavar="SERIAL", help=f"keep {what} in this damper's history "
                    "(see dampfit history)")
     p.add_argument("--lot", metavar="LOT", help="the lot the damper belongs to (with --serial)")
-    p.add_argument("--store", metavar="FILE.sqlite", help="the history store (an SQLite file; "
-                   "default dampfit-history.sqlite here)")
+    p.add_argument("--store", metavar="FILE.sqlite|URL", help="the history store: an SQLite "
+                   "file (default dampfit-history.sqlite here) or a PostgreSQL URL "
+                   "(postgresql://user@host/db)")
 
 
 def check_history_flags(args) -> bool:
