@@ -117,3 +117,41 @@ def test_a_play_that_grew_is_said_with_both_sizes(tmp_path, capsys):
     assert c["after"] == pytest.approx(0.5e-3, rel=0.15)
     assert c["verdict"] == "significant" and c["change_pct"] > 100.0
     assert "backlash" in play["said"] and "->" in play["said"]
+
+
+@pytest.mark.slow
+def test_two_oil_temperatures_are_referred_to_one(tmp_path, capsys):
+    """The same damper (a fade of 0.6 %/K) measured with its oil starting at 20 and at 40 degC:
+    as measured it reads 12 % weaker; referred to one temperature through the fade fitted
+    from each campaign's own tests (and with a stated fade alike) the characteristic does not
+    move, and the note says how."""
+    keep = {"small-2hz", "large-0.3hz", "speed25-1.2hz", "speed25-2.5hz", "fast-8hz",
+            "stroke-20mm", "hot-run"}
+    tests = [s for s in ind.programme() if s.name in keep]
+    a = ind.write_campaign(tmp_path / "cold", {"kappa": 0.006}, seed=61, tests=tests,
+                           temp0=293.15)
+    b = ind.write_campaign(tmp_path / "warm", {"kappa": 0.006}, seed=62, tests=tests,
+                           temp0=313.15)
+
+    def rows(*flags):
+        assert main(["compare", str(a), str(b), "--json", "-", "--quiet", *flags]) in (0, 1)
+        doc = json.loads(capsys.readouterr().out)
+        return doc, [r["change_pct"] for r in doc["rows"]]
+
+    doc, raw = rows("--no-temperature-correction")
+    assert all(c == pytest.approx(-12.0, abs=1.0) for c in raw), raw
+    assert "temperature_correction" not in doc
+    doc, fitted = rows()
+    assert all(abs(c) < 1.0 for c in fitted), fitted
+    tc = doc["temperature_correction"]
+    assert tc["reference_c"] == pytest.approx(30.0, abs=2.0)
+    assert all(k == pytest.approx(0.006, rel=0.15) for k in tc["kappa_per_k"].values())
+    assert "fade fitted from the" in tc["before"] and "corrected from" in tc["after"]
+    # the measured loops referred through each side's model: even above the Maxwell corner
+    # (fast-8hz), where a weaker law dissipates more, not less
+    for q in ("energy per cycle", "measured force (half the rebound-compression range)"):
+        got = [c["change_pct"] for c in doc["changes"] if c["quantity"] == q]
+        assert len(got) >= 6 and all(abs(e) < 1.0 for e in got), (q, got)
+    doc, stated = rows("--fade", "0.6", "--reference-temperature", "20")
+    assert all(abs(c) < 1.0 for c in stated), stated
+    assert "the stated fade 0.6 %/K" in doc["temperature_correction"]["after"]

@@ -208,9 +208,10 @@ def damper_force(s: Stroke, p: dict, h_max: float = 1e-3, temp0: float = T_REF,
 
 
 def measure(s: Stroke, p: dict, rng: np.random.Generator, offset: float,
-            h_max: float = 1e-3) -> dict:
-    """The recorded channels of test ``s``: displacement [m], force [N], temperature [K]."""
-    t, F, T, tf, Ff = damper_force(s, p, h_max=h_max)
+            h_max: float = 1e-3, temp0: float = T_REF) -> dict:
+    """The recorded channels of test ``s``: displacement [m], force [N], temperature [K]
+    (the oil at ``temp0`` when the test starts)."""
+    t, F, T, tf, Ff = damper_force(s, p, h_max=h_max, temp0=temp0)
     x, _, a = drive(s, t)
     mass, delay = p.get("mass", 0.0), p.get("delay", 0.0)
     if delay:
@@ -230,15 +231,16 @@ def measure(s: Stroke, p: dict, rng: np.random.Generator, offset: float,
 
 
 def write_campaign(folder: Path, truth: dict, seed: int, h_max: float = 1e-3,
-                   tests: list[Stroke] | None = None) -> Path:
+                   tests: list[Stroke] | None = None, temp0: float = T_REF) -> Path:
     """One CSV per test in ``folder`` (time [s], displacement [mm], force [kN], temperature
-    [degC]); the load-cell offset is drawn once, with a small drift per file."""
+    [degC]); the load-cell offset is drawn once, with a small drift per file; each test starts
+    with the oil at ``temp0`` [K]."""
     rng = np.random.default_rng(seed)
     p = {**BASE, **truth}
     offset = float(rng.uniform(-300.0, 300.0))
     folder.mkdir(parents=True, exist_ok=True)
     for i, s in enumerate(tests or programme()):
-        m = measure(s, p, rng, offset + float(rng.normal(0.0, 5.0)), h_max=h_max)
+        m = measure(s, p, rng, offset + float(rng.normal(0.0, 5.0)), h_max=h_max, temp0=temp0)
         rows = np.column_stack([m["t"], 1e3 * m["x"], 1e-3 * m["force"],
                                 m["temperature"] - 273.15])
         path = folder / f"{i + 1:02d}_{s.name}.csv"

@@ -26,9 +26,11 @@ the edge of its uncertainty), **within** when |d| + 2 u_d <= T, else **undecided
 characterisations do not tell).
 
 **Temperature.**  Where the tests logged one, each side's mean over its evaluated cycles is
-reported.  The characteristic and the stiffness are the fitted model's at its reference
-temperature only for a model with ``thermal_fade`` (its law refers to ``t_ref``); otherwise no
-correction is made and the two sides' temperatures are said beside the changes.
+reported; where both campaigns logged one, both are referred to one reference temperature
+through the law's thermal fade (:func:`read_sides`: each fitted with ``thermal_fade`` at that
+``t_ref``, its fade fitted from its own tests or stated; the measured forces and energies
+referred through the side's fitted model).  Otherwise (cards, a side without temperatures,
+``correct=False``) no correction is made and the temperatures are said beside the changes.
 """
 from __future__ import annotations
 
@@ -42,6 +44,8 @@ from dampfit.common.errors import InputError
 
 LADDER_MMS = (10.0, 30.0, 60.0, 100.0, 150.0, 200.0, 300.0)   # the en13802-routine preset's
 MATCH = 0.05        # tests match when amplitude and frequency agree within 5 %
+FADE_RANGE_K = 3.0  # a campaign's tests must span this much temperature to fit its own fade
+AUTO_REFERENCE_K = 2.0  # sides whose mean temperatures differ by more are corrected by default
 SIGNIFICANT = 2.0   # a change beyond this many combined standard uncertainties
 
 
@@ -63,12 +67,60 @@ class Side:
         The tests, for a campaign (None for a card).
     temperature_c : float or None
         Mean temperature over the evaluated cycles [degC], where logged.
+    reference_c : float or None
+        The reference temperature [degC] the side is corrected to (None: not corrected).
+    kappa : float or None
+        The thermal fade [1/K] the correction used (fitted or stated).
+    correction : str or None
+        How the side was corrected, or why not, in words.
     """
 
     label: str
     card: object
     campaign: object = None
     temperature_c: float | None = None
+    reference_c: float | None = None
+    kappa: float | None = None
+    correction: str | None = None
+
+    def referral(self, test) -> tuple[float, float]:
+        """What a measured quantity of ``test`` is multiplied by to refer it to the reference
+        temperature: (energy per cycle, half force range), each the ratio of the side's own
+        fitted model run on the test's stroke at the reference temperature to the same run at
+        the test's logged temperature (1, 1 when the side is not corrected).  Through the
+        model, not the fade factor alone: above the Maxwell corner a weaker law dissipates
+        more, not less.
+
+        Parameters
+        ----------
+        test : Test
+            One of the side's tests.
+
+        Returns
+        -------
+        (float, float)
+        """
+        if self.kappa is None or self.reference_c is None or test.temperature is None:
+            return 1.0, 1.0
+        from dataclasses import replace
+
+        from dampfit import models
+        from dampfit.bench.characteristics import characteristics
+
+        model, values = self.card.build()
+        t0, t1 = test.evaluated if test.evaluated else (test.t[0], test.t[-1])
+        sel = (test.t >= t0) & (test.t <= t1)
+        out = []
+        for temp in (np.full(len(test.t), self.reference_c + 273.15),
+                     np.asarray(test.temperature, float)):
+            f = models.simulate(model, values, test.t, test.x, temperature=temp)
+            e = loop_energy(test.t[sel], test.x[sel], f[sel], test.nominal.frequency)
+            # the half range at mid-stroke, read as ingest reads the measured one
+            c = characteristics(replace(test, force=f, quality=[], meta={}))
+            fr, fc = c.get("peak_force_rebound_n"), c.get("peak_force_compression_n")
+            out.append((e, 0.5 * (fr - fc) if fr is not None and fc is not None else 0.0))
+        (e_ref, h_ref), (e_t, h_t) = out
+        return (e_ref / e_t if e_t else 1.0), (h_ref / h_t if h_t else 1.0)
 
     def speed_range(self) -> tuple[float, float] | None:
         """(slowest, fastest) peak speed of its tests [m/s], or the card's fitted range."""
@@ -78,7 +130,77 @@ class Side:
         return self.card.fitted_speed_range()
 
 
-def read_side(path, model: str = "maxwell", ingest_options=None, label: str | None = None) -> Side:
+def _temperatures(camp) -> tuple[float, float, float] | None:
+    """Mean, lowest and highest temperature over the evaluated cycles [degC], or None."""
+    vals = []
+    for t in camp.tests:
+        if t.temperature is not None:
+            t0, t1 = t.evaluated if t.evaluated else (t.t[0], t.t[-1])
+            sel = (t.t >= t0) & (t.t <= t1)
+            vals.append(np.asarray(t.temperature)[sel] - 273.15)
+    if not vals:
+        return None
+    means = [float(np.mean(v)) for v in vals]
+    return (float(np.mean(means)), float(min(np.min(v) for v in vals)),
+            float(max(np.max(v) for v in vals)))
+
+
+def _load(path, ingest_options):
+    """A card read, or a campaign ingested: (card or None, campaign or None)."""
+    p = Path(path)
+    if not p.exists():
+        raise CompareError(f"{p}: no such file or folder")
+    if p.is_file() and p.suffix.lower() == ".json":
+        from dampfit.models.card import load_card
+
+        return load_card(p), None
+    from dampfit.bench.ingest import ingest
+
+    return None, ingest([p], ingest_options)
+
+
+def _fit_side(label, path, camp, model: str, reference_c, fade) -> Side:
+    """A campaign fitted, corrected to ``reference_c`` [degC] through the thermal fade law when
+    it is given (module docstring)."""
+    from dampfit import models
+    from dampfit.fitting.identify import identify
+
+    temps = _temperatures(camp)
+    mean_c = temps[0] if temps else None
+    if reference_c is None:
+        res = identify(camp, model, progress=False)
+        return Side(label, res.card([path]), camp, mean_c)
+    if temps is None:
+        res = identify(camp, model, progress=False)
+        return Side(label, res.card([path]), camp, None,
+                    correction="not corrected: its tests logged no temperature")
+    m = models.get_model(model)
+    if not m.has("thermal_fade"):
+        m = m.extend("thermal_fade")
+    fixed = {"t_ref": reference_c + 273.15}
+    span = temps[2] - temps[1]
+    if fade is not None:
+        fixed["kappa"] = fade
+        how = f"the stated fade {100 * fade:.3g} %/K"
+    elif span >= FADE_RANGE_K:
+        how = f"its fade fitted from the {span:.1f} K its tests span"
+    else:
+        res = identify(camp, model, progress=False)
+        return Side(label, res.card([path]), camp, mean_c, correction=(
+            f"not corrected: its tests span {span:.1f} K, too little to measure the fade "
+            f"(at least {FADE_RANGE_K:g} K); state one with --fade"))
+    res = identify(camp, m, progress=False, fixed=fixed)
+    kappa = float(res.values["kappa"])
+    se = res.stderr.get("kappa")
+    how += (f": kappa {100 * kappa:.3g}" + (f" +- {100 * se:.2g}" if se else "") + " %/K"
+            if fade is None else "")
+    return Side(label, res.card([path]), camp, mean_c, reference_c, kappa,
+                f"corrected from {mean_c:.1f} to {reference_c:.1f} degC through the law's "
+                f"thermal fade 1 - kappa (T - T_ref), {how}")
+
+
+def read_side(path, model: str = "maxwell", ingest_options=None, label: str | None = None,
+              reference_c: float | None = None, fade: float | None = None) -> Side:
     """A side of the comparison: a card (``.json``) read, or a campaign ingested and fitted.
 
     Parameters
@@ -91,6 +213,10 @@ def read_side(path, model: str = "maxwell", ingest_options=None, label: str | No
         How a campaign is read.
     label : str, optional
         Its name in the results (default the path).
+    reference_c : float, optional
+        Correct the campaign to this temperature [degC] (:func:`read_sides`).
+    fade : float, optional
+        A stated thermal fade [1/K] for the correction (default fitted from the tests).
 
     Returns
     -------
@@ -101,26 +227,65 @@ def read_side(path, model: str = "maxwell", ingest_options=None, label: str | No
     CompareError
         A path that does not exist.
     """
-    p = Path(path)
-    if not p.exists():
-        raise CompareError(f"{p}: no such file or folder")
-    label = label or str(p)
-    if p.is_file() and p.suffix.lower() == ".json":
-        from dampfit.models.card import load_card
+    card, camp = _load(path, ingest_options)
+    label = label or str(path)
+    if card is not None:
+        return Side(label, card)
+    return _fit_side(label, Path(path), camp, model, reference_c, fade)
 
-        return Side(label, load_card(p))
-    from dampfit.bench.ingest import ingest
-    from dampfit.fitting.identify import identify
 
-    camp = ingest([p], ingest_options)
-    res = identify(camp, model, progress=False)
-    temps = []
-    for t in camp.tests:
-        if t.temperature is not None:
-            t0, t1 = t.evaluated if t.evaluated else (t.t[0], t.t[-1])
-            sel = (t.t >= t0) & (t.t <= t1)
-            temps.append(float(np.mean(np.asarray(t.temperature)[sel])) - 273.15)
-    return Side(label, res.card([p]), camp, float(np.mean(temps)) if temps else None)
+def read_sides(before, after, model: str = "maxwell", ingest_options=None,
+               reference_c: float | None = None, fade: float | None = None,
+               correct: bool = True) -> tuple[Side, Side]:
+    """Both sides of a comparison, corrected to one reference temperature where their tests
+    logged one.
+
+    The reference is ``reference_c``, or by default, when both campaigns logged temperatures
+    whose means differ by more than ``AUTO_REFERENCE_K``, the mean of the two.  Each campaign
+    is then fitted with its model and the thermal fade ``1 - kappa (T - T_ref)`` at that
+    ``T_ref``: its law (the characteristic, the stiffness) is the damper's at the reference.
+    kappa is fitted from the campaign's own tests when they span ``FADE_RANGE_K`` or more
+    (each sample at its logged temperature), else taken from ``fade`` when stated, else the
+    side is not corrected (said).  The measured forces and the energies per cycle of each test
+    are referred through the side's fitted model (:meth:`Side.referral`: its run on the test's
+    stroke at the reference temperature over its run at the test's).  A card is not corrected
+    (a card with ``thermal_fade`` refers to its own ``t_ref``).
+
+    Parameters
+    ----------
+    before, after : str or pathlib.Path
+        The two characterisations (cards or campaigns).
+    model : str
+        The model a campaign is fitted with.
+    ingest_options : IngestOptions, optional
+        How a campaign is read.
+    reference_c : float, optional
+        The reference temperature [degC].
+    fade : float, optional
+        A stated thermal fade [1/K].
+    correct : bool
+        False: no correction at all (the temperatures are still said).
+
+    Returns
+    -------
+    (Side, Side)
+    """
+    loaded = [_load(p, ingest_options) for p in (before, after)]
+    if correct and reference_c is None:
+        temps = [_temperatures(camp) if camp is not None else None for _, camp in loaded]
+        if all(t is not None for t in temps) and abs(temps[0][0] - temps[1][0]) > AUTO_REFERENCE_K:
+            reference_c = round(0.5 * (temps[0][0] + temps[1][0]), 1)
+    out = []
+    for path, (card, camp) in zip((before, after), loaded):
+        if card is not None:
+            side = Side(str(path), card)
+            if correct and reference_c is not None:
+                side.correction = "not corrected: a card (its law refers to its own t_ref)"
+            out.append(side)
+        else:
+            out.append(_fit_side(str(path), Path(path), camp, model,
+                                 reference_c if correct else None, fade))
+    return out[0], out[1]
 
 
 def _covariance(card, names: list[str]) -> np.ndarray | None:
@@ -275,6 +440,29 @@ def _change(quantity, where, unit, b, ub, a, ua, tol) -> Change:
                   None if u is None else 100 * u, verdict)
 
 
+def loop_energy(t, x, f, frequency: float) -> float:
+    """The mean energy per cycle [J] of a loop record over its whole cycles.
+
+    Parameters
+    ----------
+    t, x, f : ndarray
+        Time [s], displacement [m], force [N].
+    frequency : float
+        The cycle frequency [Hz].
+
+    Returns
+    -------
+    float
+    """
+    from dampfit.models.signals import loop_work
+
+    n = int(math.floor((t[-1] - t[0]) * frequency + 1e-6))
+    if n < 1:
+        return float(loop_work(x, f))
+    sel = t <= t[0] + n / frequency
+    return float(loop_work(x[sel], f[sel])) / n
+
+
 def _cycle_energies(test) -> np.ndarray:
     """The energy dissipated in each evaluated cycle [J] (the loop's area, cycle by cycle)."""
     from dampfit.models.signals import loop_work
@@ -310,16 +498,18 @@ def _measured_forces(cmp, pairs, before, after, tol) -> None:
     of the damper), reported and not judged."""
     from dampfit.bench.ingest import summary_rows
 
-    rb = {r["name"]: r for r in summary_rows(before)}
-    ra = {r["name"]: r for r in summary_rows(after)}
+    rb = {r["name"]: r for r in summary_rows(before.campaign)}
+    ra = {r["name"]: r for r in summary_rows(after.campaign)}
     moved = []
     for tb, ta in pairs:
         got = []
-        for r in (rb[tb.name], ra[ta.name]):
+        for r, side, t in ((rb[tb.name], before, tb), (ra[ta.name], after, ta)):
             fr, fc = r.get("peak_force_rebound_n"), r.get("peak_force_compression_n")
             if fr is None or fc is None or not (math.isfinite(fr) and math.isfinite(fc)):
                 break
-            got.append((0.5 * (fr - fc), 0.5 * (fr + fc)))
+            # the damping's half range referred to the reference temperature (the static
+            # mean is no damping: not scaled)
+            got.append((0.5 * (fr - fc) * side.referral(t)[1], 0.5 * (fr + fc)))
         if len(got) < 2:
             continue
         (hb, sb), (ha, sa) = got
@@ -382,6 +572,12 @@ class Comparison:
                 "model": {"before": self.before.card.model, "after": self.after.card.model},
                 "temperature_c": {"before": self.before.temperature_c,
                                   "after": self.after.temperature_c},
+                **({"temperature_correction": {
+                    "reference_c": next((s.reference_c for s in (self.before, self.after)
+                                         if s.reference_c is not None), None),
+                    "kappa_per_k": {"before": self.before.kappa, "after": self.after.kappa},
+                    "before": self.before.correction, "after": self.after.correction}}
+                   if self.before.correction or self.after.correction else {}),
                 "tolerance_pct": self.tolerance_pct, "velocities_from": self.velocities_from,
                 "rows": [c.row() for c in self.changes if c.velocity is not None],
                 "changes": [c.to_dict() for c in self.changes],
@@ -640,9 +836,10 @@ def compare(before: Side, after: Side, velocities=None, tolerance_pct: float | N
             cmp.changes.append(_change(what, name, unit, b, ub, a, ua, tol))
     if before.campaign is not None and after.campaign is not None:
         pairs = _shared_tests(before.campaign, after.campaign)
-        _measured_forces(cmp, pairs, before.campaign, after.campaign, tol)
+        _measured_forces(cmp, pairs, before, after, tol)
         for tb, ta in pairs:
-            eb, ea = _cycle_energies(tb), _cycle_energies(ta)
+            eb = _cycle_energies(tb) * before.referral(tb)[0]
+            ea = _cycle_energies(ta) * after.referral(ta)[0]
             if len(eb) and len(ea):
                 u = [float(np.std(e, ddof=1) / math.sqrt(len(e))) if len(e) > 1 else None
                      for e in (eb, ea)]
@@ -657,7 +854,18 @@ def compare(before: Side, after: Side, velocities=None, tolerance_pct: float | N
         cmp.notes.append("a card on one side: the energies per cycle (measured loops) are "
                          "compared between campaigns only")
     tb_, ta_ = before.temperature_c, after.temperature_c
-    if tb_ is not None or ta_ is not None:
+    if before.correction or after.correction:
+        ref = next((s.reference_c for s in (before, after) if s.reference_c is not None), None)
+        cmp.notes.append("temperatures over the evaluated cycles: before "
+                         + ("-" if tb_ is None else f"{tb_:.1f} degC") + ", after "
+                         + ("-" if ta_ is None else f"{ta_:.1f} degC")
+                         + ("" if ref is None else f"; both referred to {ref:.1f} degC")
+                         + f"; before {before.correction or 'not corrected'}; after "
+                         f"{after.correction or 'not corrected'}"
+                         + ("; the measured forces and energies per cycle of each test "
+                            "referred through the side's model (its run at the reference "
+                            "temperature over its run at the test's)" if ref is not None else ""))
+    elif tb_ is not None or ta_ is not None:
         cmp.notes.append("temperatures over the evaluated cycles: before "
                          + ("-" if tb_ is None else f"{tb_:.1f} degC") + ", after "
                          + ("-" if ta_ is None else f"{ta_:.1f} degC")

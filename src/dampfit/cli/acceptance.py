@@ -119,7 +119,7 @@ def cmd_compare(args) -> int:
     int
         0, or 1 when a change exceeds ``--tolerance``; bad input raises a user error (exit 2).
     """
-    from dampfit.acceptance.compare import compare, read_side, write_report
+    from dampfit.acceptance.compare import compare, read_sides, write_report
     from dampfit.cli.util import parse_floats
 
     refuse_existing(args.json, args.report and Path(args.report) / "report.html",
@@ -140,8 +140,12 @@ def cmd_compare(args) -> int:
         where = f"the points of {args.spec}"
     args.data = [args.before, args.after]   # what the shared reading flags read
     opts = ingest_options(args)
-    before = read_side(args.before, args.model, opts)
-    after = read_side(args.after, args.model, opts)
+    if args.fade is not None and not 0.0 <= args.fade < 10.0:
+        raise UserError(f"--fade {args.fade:g}: expected a loss of damping in %/K, 0 to 10")
+    before, after = read_sides(args.before, args.after, args.model, opts,
+                               reference_c=args.reference_temperature,
+                               fade=None if args.fade is None else args.fade / 100.0,
+                               correct=not args.no_temperature_correction)
     cmp = compare(before, after, velocities, args.tolerance, where)
     if args.diagnose:
         from dampfit.acceptance.compare import diagnosed_changes
@@ -283,6 +287,14 @@ def register(sub) -> None:
                    "the EN 13802-style ladder 10-300 mm/s within the speeds both sides tested)")
     p.add_argument("--tolerance", type=float, metavar="PCT", help="the change allowed [%%]: "
                    "exit 1 when one exceeds it beyond its uncertainty")
+    p.add_argument("--reference-temperature", type=float, metavar="DEGC", help="refer both "
+                   "campaigns to this oil temperature through the thermal fade (default: the "
+                   "mean of the two when their logged temperatures differ by more than 2 K)")
+    p.add_argument("--fade", type=float, metavar="PCT_PER_K", help="the damper's loss of "
+                   "damping per kelvin [%%/K] for the correction, where a campaign's tests span "
+                   "too little temperature to measure it")
+    p.add_argument("--no-temperature-correction", action="store_true",
+                   help="compare as measured (the temperatures are still said)")
     p.add_argument("--diagnose", action="store_true", help="also what changed in physical "
                    "terms: each campaign diagnosed, both fitted with one model, each effect's "
                    "size before and after")
