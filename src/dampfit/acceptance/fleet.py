@@ -924,6 +924,11 @@ def write_fleet_report(rows: list[dict], spec, folder: Path) -> Path:
                + (", ".join(H.esc(f"{r['serial']} ({r['outlier_params']}, z = "
                                   f"{r['outlier_z']:+.1f})") for r in outl) or "none")
                + "</p>")
+    if any("drifted" in r for r in rows):
+        moved = [r for r in rows if r.get("drifted")]
+        summary += ("<p>moved more than the lot's scatter since their last record in the "
+                    "history store: " + ("; ".join(H.esc(f"{r['serial']}: {r['drift']}")
+                                                    for r in moved) or "none") + "</p>")
     sections = [("", summary)]
     errs = [r for r in rows if r["verdict"] == "error"]
     if errs:
