@@ -243,3 +243,14 @@ def test_a_fit_recovers_the_device_from_independently_made_loops():
     for k, v in truth.items():
         tol = 0.10 if k == "vs_lg" else 0.05
         assert fit.values[k] == pytest.approx(v, rel=tol), (k, fit.values[k])
+
+
+def test_on_the_vehicle_it_is_its_bristles_behind_its_play():
+    """In the linear vehicle a LuGre device is, in small motion, its bristle spring sigma0
+    behind its free play (its friction locked at rest), as a friction damper on its series
+    spring is."""
+    from dampfit.vehicle.model import yaw_damper
+
+    d = yaw_damper("lugre_play", DEV, "fd")
+    assert d.k_s == DEV["sigma0_lg"] and d.play == DEV["play_lg"]
+    assert d.c0 > 1e3 * DEV["sigma2"]          # locked: the sliding law's step at rest

@@ -665,6 +665,9 @@ def yaw_damper(model=None, values: dict | None = None, name: str = "") -> YawDam
 
     k_s is the mean of the model's k_t and k_c (``None`` for a rigid model); c0 is the central
     difference of the quasi-static law over +-1e-6 m/s (+-1e-4 m/s across a friction ramp).
+    A LuGre friction device (rigid, ``lugre``) is, in small motion, its bristles: k_s their
+    stiffness sigma0 and the free play its ``play_lg``, in series with its friction, locked at
+    rest (the slope of its sliding law there).
 
     Parameters
     ----------
@@ -704,9 +707,12 @@ def yaw_damper(model=None, values: dict | None = None, name: str = "") -> YawDam
     # slope at rest (across a friction ramp or sigmoid: over +-0.1 mm/s)
     h = 1e-4 if (p[K.P_FC] or p[K.P_FCC]) else 1e-6
     c0 = float((law(np.array([h]))[0] - law(np.array([-h]))[0]) / (2 * h))
+    play = float(p[K.P_PLAY])
+    if p[K.P_LG] > 0:
+        # pre-sliding: F = sigma0 z with z the rod's travel past the play (kernel.lg_advance)
+        k_s, play = float(p[K.P_LGS0]), float(p[K.P_LGB])
     # (a model refuses a free play without a series stiffness to sit in)
-    return YawDamper(name or m.name, k_s, c0, law, m, vals, float(p[K.P_PLAY]),
-                     float(p[K.P_KPAR]))
+    return YawDamper(name or m.name, k_s, c0, law, m, vals, play, float(p[K.P_KPAR]))
 
 
 def load_transfer_per_acceleration(veh: Vehicle) -> float:
