@@ -672,13 +672,14 @@ def _found(side: Side, budget: float | None):
         from dampfit.fitting.diagnosis import diagnose
 
         d = diagnose(side.campaign, progress=False, time_budget=budget)
-        return [f.effect for f in d.findings], d.final_fit.model, d.final_fit.values
+        return ([f.effect for f in d.findings], d.final_fit.model, d.final_fit.values,
+                d.final_fit.stderr)
     model, values = side.card.build()
     base_elems = {"series_stiffness", "bilinear"}
     found = [name for name, e in EFFECTS.items()
              if e.elements and all(el and model.has(el) for el in e.elements)
              and not set(e.elements) <= base_elems]
-    return found, model, values
+    return found, model, values, {n: r.get("stderr") for n, r in side.card.params.items()}
 
 
 def _words(effect: str, found: str, changes: list) -> str:
@@ -686,9 +687,18 @@ def _words(effect: str, found: str, changes: list) -> str:
         return f"{effect}: found {found}; no size of it to compare"
     parts = []
     for c in changes:
+        name = c.quantity.split(": ", 1)[-1]
+        if c.u_before is None or c.u_after is None:
+            # a parameter one side's fit does not determine (the effect does not show in its
+            # tests: a by-pass that never opens there) has no size to compare
+            which = " and ".join(w for w, u in (("before", c.u_before), ("after", c.u_after))
+                                 if u is None)
+            parts.append(f"{name} {c.before:.4g} -> {c.after:.4g} {c.unit} (not determined "
+                         f"{which}: its tests do not show it)")
+            continue
         u = "" if c.uncertainty_pct is None else f" +- {2 * c.uncertainty_pct:.1f} %"
-        parts.append(f"{c.quantity.split(': ', 1)[-1]} {c.before:.4g} -> {c.after:.4g} "
-                     f"{c.unit} ({c.change_pct:+.1f} %{u}, {c.verdict})")
+        parts.append(f"{name} {c.before:.4g} -> {c.after:.4g} {c.unit} "
+                     f"({c.change_pct:+.1f} %{u}, {c.verdict})")
     head = {"both": "found before and after", "before only": "found before only (gone after?)",
             "after only": "found after only (new)"}[found]
     return f"{effect}: {head}: " + "; ".join(parts)
@@ -725,8 +735,8 @@ def diagnosed_changes(before: Side, after: Side, budget: float | None = 25.0,
     from dampfit.models.params import ModelError
 
     tol = None if tolerance_pct is None else tolerance_pct / 100.0
-    fb, mb, vb = _found(before, budget)
-    fa, _, va = _found(after, budget)
+    fb, mb, vb, sb = _found(before, budget)
+    fa, _, va, sa = _found(after, budget)
     notes = []
     union = mb
     for e in fa:
@@ -749,16 +759,30 @@ def diagnosed_changes(before: Side, after: Side, budget: float | None = 25.0,
                 notes.append(f"{side.label} is a card of {model.name}: the effects its model "
                              "lacks are said without a size")
     effects = []
+    own = ((fb, vb, sb), (fa, va, sa))   # each side's own diagnosis: its effects and fit
+
+    def sized(side: int, e: str, p: str, fit) -> tuple:
+        """A parameter's value and standard error on one side: the common fit's, else (a
+        common fit that could not size it: its covariance singular) the side's own
+        diagnosis's, when that found the effect."""
+        v, se, _ = fit
+        if p in v and se.get(p) is not None:
+            return float(v[p]), se.get(p)
+        found, ov, os_ = own[side]
+        if e in found and p in ov and os_.get(p) is not None:
+            return float(ov[p]), os_.get(p)
+        return (float(v[p]) if p in v else None), None
+
     for e in dict.fromkeys(fb + fa):
         found = "both" if e in fb and e in fa else "before only" if e in fb else "after only"
         changes = []
         for p in EFFECTS[e].params if e in EFFECTS else ():
-            (v0, s0, m0), (v1, s1, _) = fits
-            if p not in v0 or p not in v1:
+            (b, ub), (a, ua) = sized(0, e, p, fits[0]), sized(1, e, p, fits[1])
+            if b is None or a is None:
                 continue
+            m0 = fits[0][2]
             unit = m0.params[p].unit if p in m0.params else ""
-            changes.append(_change(f"{e}: {p}", "diagnosis", unit, float(v0[p]), s0.get(p),
-                                   float(v1[p]), s1.get(p), tol))
+            changes.append(_change(f"{e}: {p}", "diagnosis", unit, b, ub, a, ua, tol))
         effects.append({"effect": e, "found": found, "changes": [c.to_dict() for c in changes],
                         "said": _words(e, found, changes)})
     return DiagnosedChanges(found_before=fb, found_after=fa, model=union.name, effects=effects,
