@@ -136,6 +136,8 @@ def _brfd(real_data, name):
 def _level(d):
     p = d["final_params"]
     if "fc_lg" in p:     # the friction family's own model (LuGre) kept: its sliding level
+        if "fc_lg_compression" in p:
+            return 0.5 * (p["fc_lg"]["value"] + p["fc_lg_compression"]["value"])
         return p["fc_lg"]["value"]
     if "f_c_rebound" in p:
         return 0.5 * (p["f_c_rebound"]["value"] + p["f_c_compression"]["value"])

@@ -22,7 +22,12 @@ DEV = {"sigma0_lg": 2e6, "fc_lg": 1000.0, "fs_lg": 1600.0, "vs_lg": 0.01, "play_
 
 
 def level(p, v):
-    return p["fc_lg"] + (p["fs_lg"] - p["fc_lg"]) * np.exp(-(v / p["vs_lg"]) ** 2)
+    e = np.exp(-(v / p["vs_lg"]) ** 2)
+    g = p["fc_lg"] + (p["fs_lg"] - p["fc_lg"]) * e
+    if "fc_lg_compression" in p:
+        gc = p["fc_lg_compression"] + (p["fs_lg_compression"] - p["fc_lg_compression"]) * e
+        g = np.where(np.asarray(v) < 0, gc, g)
+    return g
 
 
 def reference_force(p, t, X, f):
@@ -254,3 +259,39 @@ def test_on_the_vehicle_it_is_its_bristles_behind_its_play():
     d = yaw_damper("lugre_play", DEV, "fd")
     assert d.k_s == DEV["sigma0_lg"] and d.play == DEV["play_lg"]
     assert d.c0 > 1e3 * DEV["sigma2"]          # locked: the sliding law's step at rest
+
+
+ASYM = {**DEV, "fc_lg_compression": 700.0, "fs_lg_compression": 1100.0}
+
+
+def test_levels_per_direction_match_the_independent_integration_and_converge():
+    errs = []
+    for fs in (250.0, 500.0, 1000.0):
+        t, x = drive(fs)
+        F = models.simulate("lugre_play_asymmetric", ASYM, t, x)
+        errs.append(rel(F, reference_force(ASYM, t, 0.01, 1.0), t))
+    assert errs[-1] < 2e-3, errs
+    assert errs[0] / errs[1] > 2.5 and errs[1] / errs[2] > 2.5, errs
+    from dampfit.models.simulation import quasi_static_force
+
+    spec = models.get_model("lugre_play_asymmetric").compile(ASYM)
+    v = np.array([-0.1, -0.005, 0.005, 0.1])
+    np.testing.assert_allclose(quasi_static_force(spec, v),
+                               np.sign(v) * level(ASYM, v) + ASYM["sigma2"] * v, rtol=1e-12)
+    with pytest.raises(ModelError, match="goes with lugre"):
+        models.get_model("bingham+lugre_asymmetry").compile({})
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="no gcc on this machine")
+def test_fmu_and_modelica_of_the_levels_per_direction(tmp_path):
+    from tests.models.test_exporters import modelica_ok, run_fmu_lowlevel
+
+    card = Card.from_values("lugre_play_asymmetric", ASYM, characterise=False)
+    text = export(card, "modelica", tmp_path / "FA.mo").read_text()
+    assert modelica_ok(text) == "FA" and "else lg_fc_c + (lg_fs_c - lg_fc_c)" in text
+    p = export(card, "fmu", tmp_path / "fa.fmu")
+    t, x = drive(1000.0, seconds=2.0)
+    model, values = card.build()
+    ref = models.simulate(model, values, t, x)
+    got = run_fmu_lowlevel(p, t, x)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())

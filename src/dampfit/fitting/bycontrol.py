@@ -172,6 +172,8 @@ def start_values(model: models.DamperModel, tests: list[Test]) -> dict[str, floa
             out["sigma2"] = b["c0"]
         if model.params["play_lg"].vary:
             out["play_lg"] = 0.01 * amp
+        if "fc_lg_compression" in names:
+            out.update({"fc_lg_compression": b["f_c"], "fs_lg_compression": 1.2 * b["f_c"]})
     return out
 
 

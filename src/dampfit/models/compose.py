@@ -19,6 +19,7 @@ Named models
 ``bouc_wen``      MR device with pre-yield hysteresis: F = alpha k x + (1 - alpha) k z + c0 x'
 ``lugre``         friction device (LuGre): F = sigma0 z + sigma2 x', Stribeck breakaway
 ``lugre_play``    the same driven through a free play of half-width play_lg
+``lugre_play_asymmetric``  the same with its friction levels per direction
 ``active_yaw``    maxwell + a commanded force actuator (seed 004's ADD, models.actuator):
                   F = k_s (x - x_d) + F_a,  tau F_a' = sigma(x) clip(F_cmd, +-F_max) - F_a
 """
@@ -134,6 +135,11 @@ register_model("lugre_play", [("linear", {"c": "sigma2"}, {"c": 100.0}),
                               ("lugre", {}, {"play_lg": 0.2e-3}, ("play_lg",))],
                "LuGre friction device driven through a free play of half-width play_lg (zero "
                "force while the rod crosses the gap)")
+register_model("lugre_play_asymmetric",
+               [("linear", {"c": "sigma2"}, {"c": 100.0}),
+                ("lugre", {}, {"play_lg": 0.2e-3}, ("play_lg",)), "lugre_asymmetry"],
+               "LuGre friction device through a free play with its levels per direction "
+               "(fc_lg, fs_lg forwards; fc_lg_compression, fs_lg_compression backwards)")
 register_model("active_yaw", ["series_stiffness", "bilinear", "actuator"],
                "active yaw damper (seed 004's ADD): Maxwell damper + a commanded force "
                "F_a, tau_act F_a' = clip(F_cmd, +-f_max) - F_a, 0 beyond +-stroke_limit")

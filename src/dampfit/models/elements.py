@@ -918,6 +918,45 @@ class LuGre(Element):
 
 
 @register_element
+class LuGreAsymmetry(Element):
+    r"""The LuGre device's levels per direction: :math:`g(v)` of :class:`LuGre` with
+    ``fc_lg``, ``fs_lg`` when the slider moves forwards (rebound, extension) and
+    ``fc_lg_compression``, ``fs_lg_compression`` backwards (a band or a shoe that grips
+    harder one way).  Goes with ``lugre``."""
+
+    name = "lugre_asymmetry"
+    role = "parallel"
+    doc = "LuGre friction levels per direction (compression levels of their own)"
+    params = (
+        Param("fc_lg_compression", "N", 1e3, 1e-3, 1e7,
+              doc="Coulomb friction level in compression"),
+        Param("fs_lg_compression", "N", 1.2e3, 1e-3, 1e7,
+              doc="breakaway (static) friction level in compression"),
+    )
+
+    def apply(self, spec, g):
+        """Set the compression levels fc_lg_compression, fs_lg_compression [N].
+
+        Raises
+        ------
+        ModelError
+            If the model has no ``lugre`` element before it.
+
+        Parameters
+        ----------
+        spec : KernelSpec
+            The kernel specification being filled (changed in place).
+        g : callable
+            ``g(canonical_name) -> float``: the element's parameter values (SI).
+        """
+        if not spec.p[K.P_LG] > 0:
+            raise ModelError("lugre_asymmetry goes with lugre (after it)")
+        spec.p[K.P_LGAS] = 1.0
+        spec.p[K.P_LGFCC] = g("fc_lg_compression")
+        spec.p[K.P_LGFSC] = g("fs_lg_compression")
+
+
+@register_element
 class GasSpring(Element):
     r"""Gas spring :math:`F = f_{gas} + k_{gas} x_d` (preload at mid position + stiffness)."""
 

@@ -104,7 +104,7 @@ from dampfit.models.layout import (  # noqa: F401  (the layout is part of the ke
     S_TIN, S_TPREV, S_VD, S_X, S_XD, S_XPREV, S_CL, S_Z, S_U, S_UIN, REC_Z, REC_U, P_BW, P_BWK, P_BWAL, P_BWA,
     P_BWB, P_BWG, P_BWN, P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN,
     P_SPALB, P_SPC0B, P_SPC1B, P_SPETA, P_LG, P_LGS0, P_LGFC, P_LGFS, P_LGVS, P_LGB, S_LGE,
-    S_LGC)
+    S_LGC, P_LGAS, P_LGFCC, P_LGFSC)
 
 
 def dependency_key() -> str:
@@ -125,7 +125,7 @@ def dependency_key() -> str:
 # friction table and the layout's indices as constants: a change there, with this file as it
 # was, would load the code compiled for the old ones (a checkout, or an upgrade that leaves
 # __pycache__ behind).  This key is part of the text: change it with them.
-DEPENDENCY_KEY = "5ef74b5799592038"
+DEPENDENCY_KEY = "1f562b577bcf5db0"
 if dependency_key() != DEPENDENCY_KEY:  # a developer's slip, caught before any compiled code
     raise ImportError(
         f"dampfit.models.kernel: DEPENDENCY_KEY is {DEPENDENCY_KEY!r} but the friction table "
@@ -751,7 +751,7 @@ def ptuple(p):
             p[13], p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22], p[23], p[24],
             p[25], p[26], p[27], p[28], p[29], p[30], p[31], p[32], p[33], p[34], p[35], p[36],
             p[37], p[38], p[39], p[40], p[41], p[42], p[43], p[44], p[45], p[46], p[47], p[48],
-            p[49], p[50], p[51], p[52], p[53], p[54], p[55], p[56])
+            p[49], p[50], p[51], p[52], p[53], p[54], p[55], p[56], p[57], p[58], p[59])
 
 
 @njit(cache=True, error_model="numpy")
@@ -995,9 +995,13 @@ def sp_advance(p, w, z, dt, U0, U1, hinv, u0, v0, v1):
 
 # ---- LuGre friction through a free play ------------------------------------------------------
 @njit(cache=True, error_model="numpy")
-def lg_level(p, v):
-    """The LuGre friction level g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2) [N] (Stribeck)."""
+def lg_level(p, v, dirn):
+    """The LuGre friction level g(v) = F_c + (F_s - F_c) exp(-(v / v_s)^2) [N] (Stribeck) of
+    sliding in the direction ``dirn`` (+1 forwards; -1 backwards: the compression levels when
+    they differ)."""
     r = v / p[P_LGVS]
+    if dirn < 0.0 and p[P_LGAS] > 0.0:
+        return p[P_LGFCC] + (p[P_LGFSC] - p[P_LGFCC]) * math.exp(-r * r)
     return p[P_LGFC] + (p[P_LGFS] - p[P_LGFC]) * math.exp(-r * r)
 
 
@@ -1015,13 +1019,16 @@ def lg_advance(p, z, e, side, dx, v):
     crosses the gap of 2 play at zero force before it meets the slider's other side."""
     if dx == 0.0:
         return z, e, side
-    zg = lg_level(p, v) / p[P_LGS0]   # the bristle's sliding deflection g / sigma0
+    # the bristle's sliding deflection g / sigma0, in each direction of sliding
+    zgp = lg_level(p, v, 1.0) / p[P_LGS0]
+    zgn = lg_level(p, v, -1.0) / p[P_LGS0]
     hb = p[P_LGB]
     rest = dx
     for _ in range(4):   # at most: unload, cross the gap, load
         if rest == 0.0:
             break
         sgn = 1.0 if rest > 0.0 else -1.0
+        zg = zgp if sgn > 0.0 else zgn
         if side == 0.0:
             room = sgn * hb - e
             if abs(rest) < abs(room):

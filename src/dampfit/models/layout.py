@@ -36,7 +36,10 @@ P_SPALB, P_SPC0B, P_SPC1B, P_SPETA = range(47, 51)
 # velocity v_s [m/s] and the half-width of the free play [m] between the rod and the slider;
 # the bristle deflection is kept in S_Z, the gap in S_LGE, the side in contact in S_LGC
 P_LG, P_LGS0, P_LGFC, P_LGFS, P_LGVS, P_LGB = range(51, 57)
-NP = 57
+# ... its levels in compression (lugre_asymmetry): 1 when they differ, F_c and F_s [N] of
+# the slider's motion backwards (P_LGFC, P_LGFS: forwards)
+P_LGAS, P_LGFCC, P_LGFSC = range(57, 60)
+NP = 60
 
 LAW_PWL, LAW_POWER, LAW_SMOOTH = 0, 1, 2
 

@@ -58,8 +58,11 @@ def quasi_static_force(spec: KernelSpec, v) -> np.ndarray:
         f = f + np.sign(v) * bouc_wen_yield_force(spec)
     if p[K.P_LG] > 0:
         # LuGre sliding: the bristles at their steady deflection, F = g(v) sign v (Stribeck)
-        f = f + np.sign(v) * (p[K.P_LGFC] + (p[K.P_LGFS] - p[K.P_LGFC])
-                              * np.exp(-(v / p[K.P_LGVS]) ** 2))
+        e = np.exp(-(v / p[K.P_LGVS]) ** 2)
+        g = p[K.P_LGFC] + (p[K.P_LGFS] - p[K.P_LGFC]) * e
+        if p[K.P_LGAS] > 0:
+            g = np.where(v < 0, p[K.P_LGFCC] + (p[K.P_LGFSC] - p[K.P_LGFCC]) * e, g)
+        f = f + np.sign(v) * g
     if p[K.P_SP] > 0:
         # Spencer's model over a stroke (k0 w small against the rest: k0 lets the force relax
         # to c1 v only over (c0 + c1) / k0, seconds): z at z_y, (c0 + c1) y' = alpha z_y + c0 v

@@ -28,12 +28,15 @@ def friction_levels(values: dict) -> tuple[float, float] | None:
     Returns
     -------
     (float, float) or None
-        Rebound and compression friction levels [N]; None without friction in the model.
+        Rebound and compression friction levels [N] (LuGre's sliding levels); None without
+        friction in the model.
     """
     if "f_c_rebound" in values:
         return values["f_c_rebound"], values["f_c_compression"]
     if "f_c" in values:
         return values["f_c"], values["f_c"]
+    if "fc_lg" in values:   # LuGre's sliding levels
+        return values["fc_lg"], values.get("fc_lg_compression", values["fc_lg"])
     return None
 
 
@@ -144,11 +147,25 @@ def _lugre_summary(fit: FitResult) -> str:
     """The friction family's own model in words: its levels, play and viscous share."""
     v = fit.values
     f_c, f_s = v["fc_lg"], v["fs_lg"]
+    if "fc_lg_compression" in v:
+        # levels per direction: said both ways, the mean carried on as the friction
+        parts = [f"LuGre dry friction {_force(f_c)} sliding in rebound (breaking away at "
+                 f"{_force(f_s)}), {_force(v['fc_lg_compression'])} in compression (at "
+                 f"{_force(v['fs_lg_compression'])}), below {1e3 * v['vs_lg']:.2g} mm/s, "
+                 f"pre-sliding stiffness {v['sigma0_lg'] / 1e6:.3g} MN/m"]
+        f_c = 0.5 * (f_c + v["fc_lg_compression"])
+        return _lugre_rest(fit, parts, f_c)
     parts = [f"LuGre dry friction {_force(f_c)} sliding, "
              + (f"breaking away at {_force(f_s)} below {1e3 * v['vs_lg']:.2g} mm/s"
                 if f_s > f_c else f"{_force(f_s)} at low speed (no breakaway: the level rises "
                                   f"with the speed, over {1e3 * v['vs_lg']:.2g} mm/s)")
              + f", pre-sliding stiffness {v['sigma0_lg'] / 1e6:.3g} MN/m"]
+    return _lugre_rest(fit, parts, f_c)
+
+
+def _lugre_rest(fit: FitResult, parts: list, f_c: float) -> str:
+    """The LuGre summary's play and viscous share."""
+    v = fit.values
     if v.get("play_lg", 0.0) > 0.0:
         parts.append(f"free play {2e3 * v['play_lg']:.3g} mm in all "
                      f"({1e3 * v['play_lg']:.3g} mm either side)")

@@ -7,7 +7,8 @@ Maxwell family); the MR family's models are Bouc-Wen and Spencer's modified Bouc
 it, :func:`dampfit.fitting.bycontrol.spencer_from_bouc_wen`); a friction device is what an MR-type model
 becomes when its viscous branch carries next to nothing (the Dahl model of dry friction with
 pre-sliding is Bouc-Wen with n = 1 and no elastic share).  The friction family's own model,
-LuGre friction through a free play (``lugre_play``), is fitted beside them; for a friction
+LuGre friction through a free play (``lugre_play``, and ``lugre_play_asymmetric`` with its
+levels per direction; the better held out is the family's), is fitted beside them; for a friction
 device the effects are then searched on it as well as on the hydraulic base, and the route
 that predicts the held-out cycles better by ``BEAM_GAIN`` is kept
 (:meth:`dampfit.fitting.diagnosis.search.EffectSearch.rival_family`).  Every candidate is judged on the
@@ -48,7 +49,7 @@ MR_MODELS = ("bouc_wen", "spencer")
 # the friction family's own model: LuGre through a free play (tried beside the MR models; for
 # a friction device the effects are then searched on it as on the hydraulic base, the better
 # held out kept: EffectSearch.rival_family)
-FRICTION_MODELS = ("lugre_play",)
+FRICTION_MODELS = ("lugre_play", "lugre_play_asymmetric")
 
 
 def first_knee(fit: FitResult) -> float | None:
@@ -231,7 +232,7 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
             # a friction device's own model: a rival of the hydraulic base with its effects,
             # never an MR device's base
             rows.append(_row("friction", name, ho, fit, fit.yield_force()))
-            if fam == "friction" and ho < search.ho_base:
+            if fam == "friction" and ho < search.ho_base and (lugre is None or ho < lugre[2]):
                 lugre = (name, fit, ho)
             continue
         rows.append(_row(fam, name, ho, fit, fit.yield_force()))

@@ -40,13 +40,17 @@ class Proposing:
         """The catalogue's candidates for the current model (those an earlier step screened
         out left out; for a friction device, the effects that scale the law)."""
         cands = candidates(self.fit.model)
-        if friction_device(self.fit):
-            # the dashpot law carries next to nothing: effects that act by scaling it (valves,
-            # oil temperature) could only re-inflate it; not this device's physics
+        lugre = self.fit.model.has("lugre")
+        if lugre or friction_device(self.fit):
+            # the dashpot law carries next to nothing (or, on the friction family's own
+            # model, is its viscous friction): effects that act by scaling it (valves, oil
+            # temperature) are not this device's physics
             gone = [e.name for e in cands if e.name in LAW_SCALING]
             cands = [e for e in cands if e.name not in LAW_SCALING]
             if gone:
                 self.history.append({"step": self.step + 1, "not_candidates": gone, "why": (
+                    "the friction family's LuGre model: its law is the viscous friction, "
+                    "and these effects act by scaling a hydraulic law" if lugre else
                     "a friction device: the dashpot law carries under 10 % of the friction, "
                     "and these effects act by scaling it")})
         return [e for e in cands if e.name not in self.screened_out]

@@ -17,7 +17,7 @@ enum { P_KT, P_KC, P_PLAY, P_MASS, P_KPAR, P_FPAR, P_LAW, P_FC, P_VEPS,
        P_BW, P_BWK, P_BWAL, P_BWA, P_BWB, P_BWG, P_BWN, P_DXINV, P_HSET,
        P_SP, P_SPAL, P_SPC0, P_SPK0, P_SPC1, P_SPA, P_SPG, P_SPBR, P_SPN,
        P_SPALB, P_SPC0B, P_SPC1B, P_SPETA,
-       P_LG, P_LGS0, P_LGFC, P_LGFS, P_LGVS, P_LGB, NP };
+       P_LG, P_LGS0, P_LGFC, P_LGFS, P_LGVS, P_LGB, P_LGAS, P_LGFCC, P_LGFSC, NP };
 
 enum { S_T, S_X, S_TPREV, S_XPREV, S_XD, S_VD, S_G, S_Q, S_SF, S_DIR, S_SP, S_TEMP, S_TIN,
        S_F, S_N, S_DV, S_EE, S_EL, S_CL, S_Z, S_U, S_UIN, S_LGE, S_LGC, NS };
@@ -561,18 +561,22 @@ static double df_bw_advance(double z, double dx, double A, double beta, double g
 
 /* kernel.lg_level, lg_advance: LuGre friction through a free play, a closed-form map of the
  * rod's travel (the Stribeck level held at the interval's mean speed) */
-static double df_lg_level(const double *p, double v) {
+static double df_lg_level(const double *p, double v, double dirn) {
     double r = v / p[P_LGVS];
+    if (dirn < 0.0 && p[P_LGAS] > 0.0)
+        return p[P_LGFCC] + (p[P_LGFSC] - p[P_LGFCC]) * exp(-r * r);
     return p[P_LGFC] + (p[P_LGFS] - p[P_LGFC]) * exp(-r * r);
 }
 
 static void df_lg_advance(const double *p, double *z, double *e, double *side, double dx,
                           double v) {
     if (dx == 0.0) return;
-    double zg = df_lg_level(p, v) / p[P_LGS0], hb = p[P_LGB], rest = dx;
+    double zgp = df_lg_level(p, v, 1.0) / p[P_LGS0], zgn = df_lg_level(p, v, -1.0) / p[P_LGS0];
+    double hb = p[P_LGB], rest = dx;
     for (int i = 0; i < 4; ++i) {
         if (rest == 0.0) break;
         double sgn = rest > 0.0 ? 1.0 : -1.0;
+        double zg = sgn > 0.0 ? zgp : zgn;
         if (*side == 0.0) {
             double room = sgn * hb - *e;
             if (fabs(rest) < fabs(room)) { *e += rest; rest = 0.0; }

@@ -311,7 +311,10 @@ def _equations(p, parts: _Parts) -> list[str]:
         elif lg:
             # kernel.lg_advance: the slider moves with the rod while in contact; the contact
             # opens where the bristles' force reaches zero, and closes across the gap 2 lg_play
-            L += ["  lg_g = lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2);",
+            L += [("  lg_g = if v_d >= 0 then lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2)"
+                   " else lg_fc_c + (lg_fs_c - lg_fc_c) * exp(-(v_d / lg_vs) ^ 2);")
+                  if p[K.P_LGAS] > 0 else
+                  "  lg_g = lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2);",
                   "  der(lg_z) = if lg_side <> 0 then v_d - lg_sigma0 * abs(v_d) * lg_z / lg_g"
                   " else 0;",
                   "  der(lg_e) = if lg_side == 0 then v_d else 0;",
@@ -453,6 +456,9 @@ def text(card, name: str | None = None) -> str:
         par("lg_fs", p[K.P_LGFS], "N", "LuGre: breakaway level")
         par("lg_vs", p[K.P_LGVS], "m/s", "LuGre: Stribeck velocity")
         par("lg_play", p[K.P_LGB], "m", "LuGre: free play (half-width) between rod and slider")
+        if p[K.P_LGAS] > 0:
+            par("lg_fc_c", p[K.P_LGFCC], "N", "LuGre: Coulomb level in compression")
+            par("lg_fs_c", p[K.P_LGFSC], "N", "LuGre: breakaway level in compression")
     if spn:
         par("sp_alpha", p[K.P_SPAL], "N/m", "Spencer: Bouc-Wen stiffness on z")
         par("sp_c0", p[K.P_SPC0], "N.s/m", "Spencer: damping at large velocities")
