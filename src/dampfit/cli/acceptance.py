@@ -8,7 +8,7 @@ import json
 import sys
 from pathlib import Path
 
-from dampfit.cli.bench import add_ingest_flags, ingest_options
+from dampfit.cli.bench import add_ingest_flags, data_paths, ingest_options
 from dampfit.cli.util import (UserError, add_history_flags, check_history_flags, emit_json,
                               keep_record, say)
 from dampfit.common.output import refuse_existing
@@ -57,7 +57,6 @@ def cmd_accept(args) -> int:
         say(args, f"wrote report {write_report(doc, camp, args.report, force=args.force)}")
     if keep:
         from dampfit.acceptance.history import record_of_acceptance
-        from dampfit.cli.bench import data_paths
         from dampfit.models.card import dumps
 
         rec = record_of_acceptance(args.serial, doc, data_paths(args, camp), card, lot=args.lot)
