@@ -290,12 +290,23 @@ def _row(sd: _Side, ysl: float, ysr: float, Q: float, guess: float | None = None
     return out
 
 
-def _newton(sd: _Side, y: float, ys: float, phi: float, uR: float, H0: float, kr: float,
-            Q: float):
+@dataclass(frozen=True)
+class _Sweep:
+    """What stays fixed along one sweep of the tables: the wheel load Q [N], the centred
+    running's lateral load H0 of the left wheel [N] and the rails' lateral stiffness kr [N/m]."""
+
+    Q: float
+    H0: float
+    kr: float
+
+
+def _newton(sd: _Side, sw: _Sweep, y: float, ys: float, phi: float, uR: float):
     """Newton's method on (ys, phi) together from the predicted row (most rows): the two
     wheels' drops equal and ys + (H_L - H0) / k_r = y, the Jacobian by differences.  None
     when it does not converge in 8 steps (a contact taking or losing load: the bracketed
     search of :func:`_at` then)."""
+    Q, H0, kr = sw.Q, sw.H0, sw.kr
+
     def res(a, b):
         dl, pl = _drop(sd, a, b, Q)
         dr, _pr = _drop(sd, -y - uR, -b, Q)
@@ -326,8 +337,7 @@ def _newton(sd: _Side, y: float, ys: float, phi: float, uR: float, H0: float, kr
     return out, ys
 
 
-def _at(sd: _Side, y: float, ys0: float, guess: float, uR: float, phi: float, H0: float,
-        kr: float, Q: float):
+def _at(sd: _Side, sw: _Sweep, y: float, ys0: float, guess: float, uR: float, phi: float):
     """The row at the wheelset's absolute displacement y: the left wheel's displacement
     towards its rail ys solves ys + (H_L(ys) - H0) / k_r = y (its rail deflected by its own
     lateral load), bracketed from ``guess`` outwards within 1 mm below ``ys0`` (the row
@@ -336,7 +346,8 @@ def _at(sd: _Side, y: float, ys0: float, guess: float, uR: float, phi: float, H0
     deflection now), or None when no ys gives y: the flange climbs."""
     from scipy.optimize import brentq
 
-    quick = _newton(sd, y, guess, phi, uR, H0, kr, Q)
+    Q, H0, kr = sw.Q, sw.H0, sw.kr
+    quick = _newton(sd, sw, y, guess, phi, uR)
     if quick is not None and abs(quick[1] - guess) < SNAP:
         r, root = quick
         r["u"] = (y - root, uR)
@@ -684,9 +695,10 @@ def _compute(wheel, rail, track, c: PointSettings) -> PointTables:
     yabs.append(0.0)
     climb, jumps = None, []
     ys, ys_prev, uR, phi = 0.0, 0.0, 0.0, centre["phi"]
+    sw = _Sweep(Q=Q, H0=H0, kr=kr)
     for y in np.arange(1, int(round(y_max / ROW_Y)) + 1) * ROW_Y:
         try:
-            got = _at(sd, float(y), ys, 2 * ys - ys_prev, uR, phi, H0, kr, Q)
+            got = _at(sd, sw, float(y), ys, 2 * ys - ys_prev, uR, phi)
         except ValueError:         # the wheel off the rail's head: the tables end here
             break
         if got is None:

@@ -239,11 +239,102 @@ def _variables(parts: _Parts) -> list[str]:
     return L
 
 
+def _fsd_equations() -> list[str]:
+    """The FSD valve's events and state, as kernel._fsd_direction: the stroke's sign, 1 once
+    armed (its speed passed v_rev), 0.5 before; an armed stroke reverses when its speed
+    reaches zero, one not yet armed when its speed crosses zero; the first stroke from rest
+    starts at v_rev."""
+    return ["  when abs(pre(fsd_dir)) < 0.25 and v_d > fsd_v_rev then",
+            "    fsd_dir = 1;",
+            "    fsd_t_rev = time;",
+            "  elsewhen abs(pre(fsd_dir)) < 0.25 and v_d < -fsd_v_rev then",
+            "    fsd_dir = -1;",
+            "    fsd_t_rev = time;",
+            "  elsewhen pre(fsd_dir) > 0.75 and v_d <= 1e-3 * fsd_v_rev then",
+            "    fsd_dir = -0.5;",
+            "    fsd_t_rev = time;",
+            "  elsewhen pre(fsd_dir) < -0.75 and v_d >= -1e-3 * fsd_v_rev then",
+            "    fsd_dir = 0.5;",
+            "    fsd_t_rev = time;",
+            "  elsewhen pre(fsd_dir) > 0.25 and pre(fsd_dir) < 0.75 and v_d < -1e-3 * fsd_v_rev "
+            "then",
+            "    fsd_dir = -0.5;",
+            "    fsd_t_rev = time;",
+            "  elsewhen pre(fsd_dir) < -0.25 and pre(fsd_dir) > -0.75 and v_d > 1e-3 * fsd_v_rev "
+            "then",
+            "    fsd_dir = 0.5;",
+            "    fsd_t_rev = time;",
+            "  elsewhen pre(fsd_dir) > 0.25 and pre(fsd_dir) < 0.75 and v_d > fsd_v_rev then",
+            "    fsd_dir = 1;",
+            "  elsewhen pre(fsd_dir) < -0.25 and pre(fsd_dir) > -0.75 and v_d < -fsd_v_rev "
+            "then",
+            "    fsd_dir = -1;",
+            "  end when;",
+            "  fsd_q = if fsd_dir == 0 then 0 else (time - fsd_t_rev) / fsd_t_open;",
+            "  der(fsd_s) = ((if fsd_q >= 1 then 1 else 0) - fsd_s) / fsd_tau;"]
+
+
+def _rigid_equations(p, parts: _Parts) -> list[str]:
+    """The force of a rigid model (no series spring): the dashpot's with the parallel
+    spring, and the Bouc-Wen, LuGre or Spencer element's own state and force."""
+    bw, spn, spu, lg = parts.bw, parts.spn, parts.spu, parts.lg
+    if bw:
+        return ["  der(bw_z) = bw_A * v_d - bw_beta * abs(v_d) * abs(bw_z) ^ bw_n * sign(bw_z)"
+                " - bw_gamma * v_d * abs(bw_z) ^ bw_n;",
+                "  f = f_damp + k_parallel * x + f_parallel"
+                " + bw_k * (bw_alpha * x + (1 - bw_alpha) * bw_z);"]
+    if lg:
+        # kernel.lg_advance: the slider moves with the rod while in contact; the contact
+        # opens where the bristles' force reaches zero, and closes across the gap 2 lg_play
+        return [("  lg_g = if v_d >= 0 then lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2)"
+                 " else lg_fc_c + (lg_fs_c - lg_fc_c) * exp(-(v_d / lg_vs) ^ 2);")
+                if p[K.P_LGAS] > 0 else
+                "  lg_g = lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2);",
+                "  der(lg_z) = if lg_side <> 0 then v_d - lg_sigma0 * abs(v_d) * lg_z / lg_g"
+                " else 0;",
+                "  der(lg_e) = if lg_side == 0 then v_d else 0;",
+                "  when pre(lg_side) == 0 and lg_e > lg_play then",
+                "    lg_side = 1;",
+                "    reinit(lg_e, lg_play);",
+                "  elsewhen pre(lg_side) == 0 and lg_e < -lg_play then",
+                "    lg_side = -1;",
+                "    reinit(lg_e, -lg_play);",
+                "  elsewhen pre(lg_side) > 0 and lg_z < 0 then",
+                "    lg_side = 0;",
+                "    reinit(lg_z, 0);",
+                "  elsewhen pre(lg_side) < 0 and lg_z > 0 then",
+                "    lg_side = 0;",
+                "    reinit(lg_z, 0);",
+                "  end when;",
+                "  f = f_damp + k_parallel * x + f_parallel + lg_sigma0 * lg_z;"]
+    if spu:
+        return ["  if sp_eta > 0 then",
+                "    der(sp_u) = -sp_eta * (sp_u - u_cmd);",
+                "  else",
+                "    sp_u = u_cmd;",
+                "  end if;",
+                "  sp_al = max(sp_alpha + sp_alpha_b * sp_u, 0);",
+                "  sp_c0u = max(sp_c0 + sp_c0_b * sp_u, 0);",
+                "  sp_c1u = max(sp_c1 + sp_c1_b * sp_u, 1);",
+                "  sp_wd = (sp_c1u * v_d - sp_al * sp_z - sp_k0 * sp_w) / (sp_c0u + sp_c1u);",
+                "  der(sp_w) = sp_wd;",
+                "  der(sp_z) = -sp_gamma * abs(sp_wd) * sp_z * abs(sp_z) ^ (sp_n - 1)"
+                " - sp_beta * sp_wd * abs(sp_z) ^ sp_n + sp_A * sp_wd;",
+                "  f = f_damp + k_parallel * x + f_parallel + sp_c1u * (v_d - sp_wd);"]
+    if spn:
+        return ["  sp_wd = (sp_c1 * v_d - sp_alpha * sp_z - sp_k0 * sp_w) / (sp_c0 + sp_c1);",
+                "  der(sp_w) = sp_wd;",
+                "  der(sp_z) = -sp_gamma * abs(sp_wd) * sp_z * abs(sp_z) ^ (sp_n - 1)"
+                " - sp_beta * sp_wd * abs(sp_z) ^ sp_n + sp_A * sp_wd;",
+                "  f = f_damp + k_parallel * x + f_parallel + sp_c1 * (v_d - sp_wd);"]
+    return ["  f = f_damp + k_parallel * x + f_parallel;"]
+
+
 def _equations(p, parts: _Parts) -> list[str]:
     """The model's equations: the displacement, the law's scale (temperature and valves),
     the dashpot's force, and the series spring (or the rigid element's own: Bouc-Wen,
     Spencer) to the force between the flanges; ``p`` the kernel's parameter vector."""
-    rigid, thermal, fsd, pos, lag, bw, spn, spu, lg = astuple(parts)
+    rigid, thermal, fsd, pos, lag = parts.rigid, parts.thermal, parts.fsd, parts.pos, parts.lag
     L = []
     L.append("equation")
     L.append("  x = s_rel - s_rel0;")
@@ -252,37 +343,7 @@ def _equations(p, parts: _Parts) -> list[str]:
         sc.append("max(1 - fade_kappa * (T_oil - fade_t_ref), 0.05)")
     if fsd:
         sc.append("(1 - fsd_s * (1 - fsd_ratio))")
-        # kernel._fsd_direction: the stroke's sign, 1 once armed (its speed passed v_rev),
-        # 0.5 before; an armed stroke reverses when its speed reaches zero, one not yet armed
-        # when its speed crosses zero; the first stroke from rest starts at v_rev
-        L += ["  when abs(pre(fsd_dir)) < 0.25 and v_d > fsd_v_rev then",
-              "    fsd_dir = 1;",
-              "    fsd_t_rev = time;",
-              "  elsewhen abs(pre(fsd_dir)) < 0.25 and v_d < -fsd_v_rev then",
-              "    fsd_dir = -1;",
-              "    fsd_t_rev = time;",
-              "  elsewhen pre(fsd_dir) > 0.75 and v_d <= 1e-3 * fsd_v_rev then",
-              "    fsd_dir = -0.5;",
-              "    fsd_t_rev = time;",
-              "  elsewhen pre(fsd_dir) < -0.75 and v_d >= -1e-3 * fsd_v_rev then",
-              "    fsd_dir = 0.5;",
-              "    fsd_t_rev = time;",
-              "  elsewhen pre(fsd_dir) > 0.25 and pre(fsd_dir) < 0.75 and v_d < -1e-3 * fsd_v_rev "
-              "then",
-              "    fsd_dir = -0.5;",
-              "    fsd_t_rev = time;",
-              "  elsewhen pre(fsd_dir) < -0.25 and pre(fsd_dir) > -0.75 and v_d > 1e-3 * fsd_v_rev "
-              "then",
-              "    fsd_dir = 0.5;",
-              "    fsd_t_rev = time;",
-              "  elsewhen pre(fsd_dir) > 0.25 and pre(fsd_dir) < 0.75 and v_d > fsd_v_rev then",
-              "    fsd_dir = 1;",
-              "  elsewhen pre(fsd_dir) < -0.25 and pre(fsd_dir) > -0.75 and v_d < -fsd_v_rev "
-              "then",
-              "    fsd_dir = -1;",
-              "  end when;",
-              "  fsd_q = if fsd_dir == 0 then 0 else (time - fsd_t_rev) / fsd_t_open;",
-              "  der(fsd_s) = ((if fsd_q >= 1 then 1 else 0) - fsd_s) / fsd_tau;"]
+        L += _fsd_equations()
     if pos:
         xd = "x" if rigid else "x_d"
         sc.append("(1 - pos_s * (1 - pos_ratio))")
@@ -303,57 +364,7 @@ def _equations(p, parts: _Parts) -> list[str]:
                 "v_d / sqrt(v_d * v_d + v_eps * v_eps);"))
     if rigid:
         L += ["  v_d = der(x);"]
-        if bw:
-            L += ["  der(bw_z) = bw_A * v_d - bw_beta * abs(v_d) * abs(bw_z) ^ bw_n * sign(bw_z)"
-                  " - bw_gamma * v_d * abs(bw_z) ^ bw_n;",
-                  "  f = f_damp + k_parallel * x + f_parallel"
-                  " + bw_k * (bw_alpha * x + (1 - bw_alpha) * bw_z);"]
-        elif lg:
-            # kernel.lg_advance: the slider moves with the rod while in contact; the contact
-            # opens where the bristles' force reaches zero, and closes across the gap 2 lg_play
-            L += [("  lg_g = if v_d >= 0 then lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2)"
-                   " else lg_fc_c + (lg_fs_c - lg_fc_c) * exp(-(v_d / lg_vs) ^ 2);")
-                  if p[K.P_LGAS] > 0 else
-                  "  lg_g = lg_fc + (lg_fs - lg_fc) * exp(-(v_d / lg_vs) ^ 2);",
-                  "  der(lg_z) = if lg_side <> 0 then v_d - lg_sigma0 * abs(v_d) * lg_z / lg_g"
-                  " else 0;",
-                  "  der(lg_e) = if lg_side == 0 then v_d else 0;",
-                  "  when pre(lg_side) == 0 and lg_e > lg_play then",
-                  "    lg_side = 1;",
-                  "    reinit(lg_e, lg_play);",
-                  "  elsewhen pre(lg_side) == 0 and lg_e < -lg_play then",
-                  "    lg_side = -1;",
-                  "    reinit(lg_e, -lg_play);",
-                  "  elsewhen pre(lg_side) > 0 and lg_z < 0 then",
-                  "    lg_side = 0;",
-                  "    reinit(lg_z, 0);",
-                  "  elsewhen pre(lg_side) < 0 and lg_z > 0 then",
-                  "    lg_side = 0;",
-                  "    reinit(lg_z, 0);",
-                  "  end when;",
-                  "  f = f_damp + k_parallel * x + f_parallel + lg_sigma0 * lg_z;"]
-        elif spu:
-            L += ["  if sp_eta > 0 then",
-                  "    der(sp_u) = -sp_eta * (sp_u - u_cmd);",
-                  "  else",
-                  "    sp_u = u_cmd;",
-                  "  end if;",
-                  "  sp_al = max(sp_alpha + sp_alpha_b * sp_u, 0);",
-                  "  sp_c0u = max(sp_c0 + sp_c0_b * sp_u, 0);",
-                  "  sp_c1u = max(sp_c1 + sp_c1_b * sp_u, 1);",
-                  "  sp_wd = (sp_c1u * v_d - sp_al * sp_z - sp_k0 * sp_w) / (sp_c0u + sp_c1u);",
-                  "  der(sp_w) = sp_wd;",
-                  "  der(sp_z) = -sp_gamma * abs(sp_wd) * sp_z * abs(sp_z) ^ (sp_n - 1)"
-                  " - sp_beta * sp_wd * abs(sp_z) ^ sp_n + sp_A * sp_wd;",
-                  "  f = f_damp + k_parallel * x + f_parallel + sp_c1u * (v_d - sp_wd);"]
-        elif spn:
-            L += ["  sp_wd = (sp_c1 * v_d - sp_alpha * sp_z - sp_k0 * sp_w) / (sp_c0 + sp_c1);",
-                  "  der(sp_w) = sp_wd;",
-                  "  der(sp_z) = -sp_gamma * abs(sp_wd) * sp_z * abs(sp_z) ^ (sp_n - 1)"
-                  " - sp_beta * sp_wd * abs(sp_z) ^ sp_n + sp_A * sp_wd;",
-                  "  f = f_damp + k_parallel * x + f_parallel + sp_c1 * (v_d - sp_wd);"]
-        else:
-            L += ["  f = f_damp + k_parallel * x + f_parallel;"]
+        L += _rigid_equations(p, parts)
     else:
         L += ["  der(x_d) = v_d;",
               "  f = if x - x_d > play_half then k_tension * (x - x_d - play_half) else if "
@@ -365,69 +376,14 @@ def _equations(p, parts: _Parts) -> list[str]:
     return L
 
 
-def text(card, name: str | None = None) -> str:
-    """The card as a Modelica model of the whole damper.
-
-    Series spring (with free play), the dashpot law as its table (or Spencer's MR model as
-    its equations), friction, gas spring and the
-    valve states, in SI units; input the displacement x [m], output the force F [N].
-
-    Parameters
-    ----------
-    card : Card
-        The damper card.
-    name : str, optional
-        Model name in the file (from the file name when written).
-
-    Returns
-    -------
-    str
-        The ``.mo`` text.
-    """
-    model, values = card.build()
-    spec = model.compile(values)
-    p = spec.p
-    lp = spec.law_params
-    n = int(lp[0])
-    vp, fp = lp[1:1 + n], lp[1 + n:1 + 2 * n]
-    s_lo, s_hi = lp[1 + 2 * n], lp[2 + 2 * n]
-    mname = _ident(name or ("Damper_" + card.model))
-    parts = _Parts.of(model, spec)
-    rigid, thermal, fsd, pos, lag, bw, spn, spu, lg = astuple(parts)
-    L = [f"model {mname} {_str('dampfit card ' + card.model + ' (generated by dampfit)')}"]
-    L += [f"  // {one_line(x, 300)}" for x in summary_lines(card, whole_model=True)]
-    L.append("  extends Modelica.Mechanics.Translational.Interfaces.PartialCompliant;")
-    L.append("  // card parameters (SI)")
-    for pname, rec in card.params.items():
-        unit = UNITS.get(rec.get("unit", ""), rec.get("unit", ""))
-        L.append(f"  parameter Real {_ident(pname)}(unit = {_str(unit)}) = "
-                 f"{float(rec['value']):.17g} {_str(rec.get('doc', pname))};")
-    L += _kstar_grid_tables(card)
-    L.append("  // kernel values derived from them (equal to the card's)")
-    declared = {_ident(n): float(r["value"]) for n, r in card.params.items()}
-
-    def par(nm, val, unit, doc):
-        if nm in declared:  # a card parameter of that name (friction_transition's v_eps)
-            if not math.isclose(declared[nm], float(val), rel_tol=1e-12, abs_tol=1e-300):
-                raise ValueError(f"Modelica export: kernel value {nm} = {float(val):.17g} "
-                                 f"differs from the card parameter {nm} = {declared[nm]:.17g}")
-            return  # the card's declaration serves
-        declared[nm] = float(val)
-        L.append(f"  parameter Real {nm}(unit = {_str(unit)}) = {float(val):.17g} {_str(doc)};")
-    par("k_tension", p[K.P_KT], "N/m", "series stiffness in tension")
-    par("k_compression", p[K.P_KC], "N/m", "series stiffness in compression")
-    par("play_half", p[K.P_PLAY], "m", "free play (half-width)")
-    par("m_piston", p[K.P_MASS], "kg", "internal (piston) mass")
-    par("k_parallel", p[K.P_KPAR], "N/m", "parallel (gas) stiffness")
-    par("f_parallel", p[K.P_FPAR], "N", "parallel (gas) preload")
-    par("f_coulomb", p[K.P_FC], "N", "dry friction in rebound (v_d > 0)")
-    par("f_coulomb_compression", p[K.P_FCC], "N", "dry friction in compression (v_d < 0)")
-    par("v_eps", p[K.P_VEPS], "m/s", "friction smoothing velocity")
-    par("s_rel0", 0.0, "m", "length at which the damper displacement x is zero")
-    L.append(f"  parameter Real law_v[:](each unit = \"m/s\") = {_vec(vp)} \"law table: velocity\";")
-    L.append(f"  parameter Real law_f[:](each unit = \"N\") = {_vec(fp)} \"law table: force\";")
-    par("law_slope_below", s_lo, "N.s/m", "law slope below the table")
-    par("law_slope_above", s_hi, "N.s/m", "law slope above the table")
+def _element_parameters(card, p, parts: _Parts, law, par, L: list[str]) -> None:
+    """Declare the kernel values of the valves, friction elements, MR elements and the
+    thermal fade (through ``par``, which skips what the card declares), and their inputs
+    (appended to ``L``); ``law`` the table (vp, fp, s_lo, s_hi)."""
+    vp, fp, s_lo, s_hi = law
+    fsd, pos, lag, bw, spn, spu, lg = (parts.fsd, parts.pos, parts.lag, parts.bw, parts.spn,
+                                       parts.spu, parts.lg)
+    thermal = parts.thermal
     if fsd:
         par("fsd_t_open", p[K.P_TOPEN], "s", "FSD reservoir time after a reversal")
         par("fsd_ratio", p[K.P_FSDR], "1", "force ratio with the FSD valve open")
@@ -481,6 +437,72 @@ def text(card, name: str | None = None) -> str:
         par("fade_kappa", p[K.P_KAPPA], "1/K", "loss of damping per kelvin")
         par("fade_t_ref", p[K.P_TREF], "K", "reference temperature")
         L.append("  Modelica.Blocks.Interfaces.RealInput T_oil(unit = \"K\") \"oil temperature\";")
+
+
+def text(card, name: str | None = None) -> str:
+    """The card as a Modelica model of the whole damper.
+
+    Series spring (with free play), the dashpot law as its table (or Spencer's MR model as
+    its equations), friction, gas spring and the
+    valve states, in SI units; input the displacement x [m], output the force F [N].
+
+    Parameters
+    ----------
+    card : Card
+        The damper card.
+    name : str, optional
+        Model name in the file (from the file name when written).
+
+    Returns
+    -------
+    str
+        The ``.mo`` text.
+    """
+    model, values = card.build()
+    spec = model.compile(values)
+    p = spec.p
+    lp = spec.law_params
+    n = int(lp[0])
+    vp, fp = lp[1:1 + n], lp[1 + n:1 + 2 * n]
+    s_lo, s_hi = lp[1 + 2 * n], lp[2 + 2 * n]
+    mname = _ident(name or ("Damper_" + card.model))
+    parts = _Parts.of(model, spec)
+    rigid, lag, spu = parts.rigid, parts.lag, parts.spu
+    L = [f"model {mname} {_str('dampfit card ' + card.model + ' (generated by dampfit)')}"]
+    L += [f"  // {one_line(x, 300)}" for x in summary_lines(card, whole_model=True)]
+    L.append("  extends Modelica.Mechanics.Translational.Interfaces.PartialCompliant;")
+    L.append("  // card parameters (SI)")
+    for pname, rec in card.params.items():
+        unit = UNITS.get(rec.get("unit", ""), rec.get("unit", ""))
+        L.append(f"  parameter Real {_ident(pname)}(unit = {_str(unit)}) = "
+                 f"{float(rec['value']):.17g} {_str(rec.get('doc', pname))};")
+    L += _kstar_grid_tables(card)
+    L.append("  // kernel values derived from them (equal to the card's)")
+    declared = {_ident(n): float(r["value"]) for n, r in card.params.items()}
+
+    def par(nm, val, unit, doc):
+        if nm in declared:  # a card parameter of that name (friction_transition's v_eps)
+            if not math.isclose(declared[nm], float(val), rel_tol=1e-12, abs_tol=1e-300):
+                raise ValueError(f"Modelica export: kernel value {nm} = {float(val):.17g} "
+                                 f"differs from the card parameter {nm} = {declared[nm]:.17g}")
+            return  # the card's declaration serves
+        declared[nm] = float(val)
+        L.append(f"  parameter Real {nm}(unit = {_str(unit)}) = {float(val):.17g} {_str(doc)};")
+    par("k_tension", p[K.P_KT], "N/m", "series stiffness in tension")
+    par("k_compression", p[K.P_KC], "N/m", "series stiffness in compression")
+    par("play_half", p[K.P_PLAY], "m", "free play (half-width)")
+    par("m_piston", p[K.P_MASS], "kg", "internal (piston) mass")
+    par("k_parallel", p[K.P_KPAR], "N/m", "parallel (gas) stiffness")
+    par("f_parallel", p[K.P_FPAR], "N", "parallel (gas) preload")
+    par("f_coulomb", p[K.P_FC], "N", "dry friction in rebound (v_d > 0)")
+    par("f_coulomb_compression", p[K.P_FCC], "N", "dry friction in compression (v_d < 0)")
+    par("v_eps", p[K.P_VEPS], "m/s", "friction smoothing velocity")
+    par("s_rel0", 0.0, "m", "length at which the damper displacement x is zero")
+    L.append(f"  parameter Real law_v[:](each unit = \"m/s\") = {_vec(vp)} \"law table: velocity\";")
+    L.append(f"  parameter Real law_f[:](each unit = \"N\") = {_vec(fp)} \"law table: force\";")
+    par("law_slope_below", s_lo, "N.s/m", "law slope below the table")
+    par("law_slope_above", s_hi, "N.s/m", "law slope above the table")
+    _element_parameters(card, p, parts, (vp, fp, s_lo, s_hi), par, L)
     L += _variables(parts)
     L += _functions(lag)
     if not rigid:  # start at rest in static equilibrium (as dampfit simulate does)
