@@ -97,3 +97,28 @@ def test_local_medians_are_np_median_window_by_window():
         amp = rng.uniform(size=n)
         want = [np.median(amp[max(0, k - 3):k + 4]) for k in range(n)]
         assert np.array_equal(_local_medians(amp), want)
+
+
+def test_noise_sigma_is_np_medians_of_the_second_difference():
+    """The noise estimate partitions one scratch array in place: np.median's numbers, to the
+    last bit, on odd and even lengths, quantised, constant and non-finite signals."""
+    import math
+
+    from dampfit.bench.condition import noise_sigma
+
+    def numpy_medians(x):
+        d2 = np.diff(x, 2)
+        return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+    rng = np.random.default_rng(4)
+    for i in range(400):
+        n = int(rng.integers(5, 4000))
+        x = np.sin(np.linspace(0, rng.uniform(1, 50), n)) + rng.normal(0, rng.uniform(0, .1), n)
+        if i % 5 == 0:
+            x = np.round(x, 2)
+        if i % 7 == 0:
+            x[:] = 1.0
+        assert noise_sigma(x) == numpy_medians(x)
+    x = np.ones(10)
+    x[3] = np.nan
+    assert math.isnan(noise_sigma(x))

@@ -77,36 +77,36 @@ def test_heat_gun_runs_against_the_temperature_channel(real_data):
 
 
 @pytest.mark.slow
-def test_heat_gun_fade_is_a_finding_and_the_story_holds_together(real_data):
+@pytest.mark.parametrize("name, fades", [
+    ("t2_3_3_12_12_s5_n100_100psi_with_heat_gun.csv", True),
+    ("t1_3_3_24_24_s5_n100_100psi_with_heat_gun.csv", False)], ids=["t2-fades", "t1-heats"])
+def test_heat_gun_fade_is_a_finding_and_the_story_holds_together(real_data, name, fades):
     """The temperature channel is independent evidence: the heat-gun run t2 whose energy per
     cycle falls with it gets thermal_fade as a finding, kappa as the channel says (0.1-1 %/K)
     and a held-out gain; the heat-gun run t1, which heats without fading, gets none; a cause
     the description names is a finding or rejected with its measured gain; in 90 s."""
     import time
 
-    for name, fades in (("t2_3_3_12_12_s5_n100_100psi_with_heat_gun.csv", True),
-                        ("t1_3_3_24_24_s5_n100_100psi_with_heat_gun.csv", False)):
-        t0 = time.perf_counter()
-        d = diagnosis_document(diagnose(ingest([real_data / "fsae-dyno" / name]),
-                                        progress=False))
-        # about 45 s here: a guard against the blow-ups of stiff or odd data (minutes), with
-        # room for a slower machine
-        assert time.perf_counter() - t0 < 90.0
-        fade = [f for f in d["findings"] if f["effect"] == "thermal_fade"]
-        if fades:
-            assert fade, [f["effect"] for f in d["findings"]]
-            kappa = fade[0]["params"]["kappa"]["value"]
-            assert 1e-3 < kappa < 1e-2
-            assert fade[0]["gain"]["holdout_nrmse_after"] < fade[0]["gain"]["holdout_nrmse_before"]
-            assert "corroborated" in fade[0]["evidence"]
-        else:
-            assert not fade
-        # every cause named in "what is wrong" is a finding or rejected with its gain
-        named = {"thermal_fade" for w in d["wrong"] if w.get("fade")}
-        named |= {"friction" for w in d["wrong"] if "law_step" in w}
-        decided = {f["effect"] for f in d["findings"]} | {r["effect"] for r in d["rejected"]}
-        assert named <= decided
-        assert all("holdout_nrmse_after" in r for r in d["rejected"])
+    t0 = time.perf_counter()
+    d = diagnosis_document(diagnose(ingest([real_data / "fsae-dyno" / name]), progress=False))
+    # about 45 s here: a guard against the blow-ups of stiff or odd data (minutes), with
+    # room for a slower machine
+    assert time.perf_counter() - t0 < 90.0
+    fade = [f for f in d["findings"] if f["effect"] == "thermal_fade"]
+    if fades:
+        assert fade, [f["effect"] for f in d["findings"]]
+        kappa = fade[0]["params"]["kappa"]["value"]
+        assert 1e-3 < kappa < 1e-2
+        assert fade[0]["gain"]["holdout_nrmse_after"] < fade[0]["gain"]["holdout_nrmse_before"]
+        assert "corroborated" in fade[0]["evidence"]
+    else:
+        assert not fade
+    # every cause named in "what is wrong" is a finding or rejected with its gain
+    named = {"thermal_fade" for w in d["wrong"] if w.get("fade")}
+    named |= {"friction" for w in d["wrong"] if "law_step" in w}
+    decided = {f["effect"] for f in d["findings"]} | {r["effect"] for r in d["rejected"]}
+    assert named <= decided
+    assert all("holdout_nrmse_after" in r for r in d["rejected"])
 
 
 @pytest.mark.slow

@@ -422,7 +422,23 @@ def noise_sigma(x: np.ndarray) -> float:
     if len(x) < 5:
         return 0.0
     d2 = np.diff(x, 2)
-    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+    if not np.isfinite(d2).all():
+        return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+    # np.median's numbers, on the one scratch array (partitioned in place, no copies)
+    med = _median_in_place(d2)
+    np.subtract(d2, med, out=d2)
+    np.abs(d2, out=d2)
+    return float(1.4826 * _median_in_place(d2) / math.sqrt(6.0))
+
+
+def _median_in_place(a: np.ndarray) -> float:
+    """The median of a finite 1-D array as np.median computes it, reordering ``a``."""
+    k = a.size // 2
+    if a.size % 2:
+        a.partition(k)
+        return a[k]
+    a.partition([k - 1, k])
+    return (a[k - 1] + a[k]) / 2.0
 
 
 @dataclass

@@ -116,7 +116,8 @@ def assess(test: Test) -> dict:
         notes.append(f"{int(gaps.sum())} dropout(s) in the time base, longest "
                      f"{dt.max() * 1e3:.1f} ms")
     s = test.steady()
-    amp_f = 0.5 * float(np.percentile(s.force, 99.5) - np.percentile(s.force, 0.5))
+    hi, lo = np.percentile(s.force, [99.5, 0.5])  # one partition for both (the same numbers)
+    amp_f = 0.5 * float(hi - lo)
     for ch, y, unit, scale in (("force", test.force, "N", 1.0),
                                ("displacement", test.x, "mm", 1e3)):
         for name, val in (("max", y.max()), ("min", y.min())):
