@@ -297,3 +297,45 @@ def test_modelica_has_the_input_and_its_filter_when_the_coefficients_follow_it(t
     one = export(Card.from_values("spencer", MR, characterise=False), "modelica",
                  tmp_path / "Spencer1.mo").read_text()
     assert "u_cmd" not in one
+
+
+def test_the_implicit_stage_is_the_root_of_its_residual_also_where_z_is_saturated():
+    """kernel.sp_stage against scipy's brentq on its residual
+    R(w) = (w - aw) / q - (c1 x' - alpha z(w) - k0 w) / (c0 + c1), z(w) by bw_stage, over
+    stages drawn at random (dissipative sets, Spencer's n = 2), a third of them starting on
+    the yield surface |az| = z_y and travelling further along it (the saturated hysteretic
+    force, where the root lies on the bounding line and a step lands on it to within
+    rounding): the same root to rounding."""
+    from scipy.optimize import brentq
+
+    from dampfit.models.kernel import bw_stage, sp_stage
+
+    rng = np.random.default_rng(5)
+    n = 2.0
+    for i in range(600):
+        A = 10 ** rng.uniform(1, 3)
+        gam = 10 ** rng.uniform(3, 12)            # the |w'| term
+        bet = gam * rng.uniform(-1, 1)            # the w' term (dissipative: gam >= |bet|)
+        zy = math.sqrt(A / (gam + bet))
+        al = 10 ** rng.uniform(3, 8)
+        k0 = 10 ** rng.uniform(0, 4)
+        dd = 10 ** rng.uniform(3, 6)
+        q = 10 ** rng.uniform(-5, -3)
+        aw = rng.uniform(-1, 1) * 1e-2
+        c1xd = rng.uniform(-1, 1) * dd * 0.2
+        az = (rng.choice([-1.0, 1.0]) * zy) if i % 3 == 0 else rng.uniform(-1, 1) * zy
+
+        def R(w, aw=aw, az=az, q=q, c1xd=c1xd, al=al, k0=k0, dd=dd, A=A, gam=gam, bet=bet):
+            b = w - aw
+            z = bw_stage(az, b, 1.0 if b >= 0 else -1.0, A, gam, bet, n, az)
+            return b / q - (c1xd - al * z - k0 * w) / dd
+
+        zb = max(abs(az), zy)
+        slope, base = 1.0 / q + k0 / dd, aw / q + c1xd / dd
+        lo, hi = (base - al * zb / dd) / slope, (base + al * zb / dd) / slope
+        span = abs(hi - lo) + 1e-12
+        pad = 1e-9 * span + 1e-12 * (abs(lo) + abs(hi))   # a root on a bound, to rounding
+        want = brentq(R, lo - pad, hi + pad, xtol=1e-18 * span + 1e-300, rtol=1e-15,
+                      maxiter=500)
+        got, _z = sp_stage(aw, az, q, c1xd, al, k0, dd, A, gam, bet, n)
+        assert got == pytest.approx(want, rel=1e-11, abs=1e-12 * span), (i, A, gam, bet, az)

@@ -908,7 +908,11 @@ def sp_stage(aw, az, q, c1xd, al, k0, dd, A, beta, gamma, n):
     (the hysteretic variable over the stage's travel w - aw, solved by :func:`bw_stage`).
     R is increasing but for the z term, which is bounded by max(|az|, z_y): the root lies
     between the two lines that bound R, and a safeguarded Newton finds it whatever the
-    stiffness (alpha A + k0) / (c0 + c1).  Returns (w, z)."""
+    stiffness (alpha A + k0) / (c0 + c1).  A Newton step beyond the bracket goes first to the
+    bound it passed, then the bracket is halved: where z stays on its bound |az| over the stage
+    (a saturated hysteretic force) the bounding line is exact and the root lies on it, which a
+    step lands on to within rounding (halving from there took some 35 iterations, a third of
+    the stages of a stiff device).  Returns (w, z)."""
     zy = A / (beta + gamma)
     zy = zy if n == 1.0 else (math.sqrt(zy) if n == 2.0 else zy ** (1.0 / n))
     zb = max(abs(az), zy)
@@ -920,6 +924,8 @@ def sp_stage(aw, az, q, c1xd, al, k0, dd, A, beta, gamma, n):
     if not (lo <= w <= hi):
         w = 0.5 * (lo + hi)
     z = az
+    at_lo = False
+    at_hi = False
     for _ in range(100):
         b = w - aw
         s = 1.0 if b >= 0.0 else -1.0
@@ -945,7 +951,12 @@ def sp_stage(aw, az, q, c1xd, al, k0, dd, A, beta, gamma, n):
             z = bw_stage(az, b, 1.0 if b >= 0.0 else -1.0, A, beta, gamma, n, z)
             return wn, z
         if not (lo < wn < hi):
-            wn = 0.5 * (lo + hi)
+            if wn <= lo and not at_lo:
+                wn, at_lo = lo, True
+            elif wn >= hi and not at_hi:
+                wn, at_hi = hi, True
+            else:
+                wn = 0.5 * (lo + hi)
         w = wn
     return w, z
 

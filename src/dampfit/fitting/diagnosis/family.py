@@ -89,6 +89,10 @@ class FamilyChoice:
         ``(model name, fit, held-out NRMSE)`` of the friction family's own model (LuGre) for a
         friction device on the hydraulic base: the search runs the effects on it too and keeps
         the better (None: no rival).
+    folds : dict
+        Each candidate's held-out fold fits (FitResult per fold, by model name), from the
+        starts it was judged from: a model taken as the base keeps them as its folds' fits
+        (the parents of its effects' folds) rather than fitting its folds again.
     """
 
     family: str
@@ -98,6 +102,7 @@ class FamilyChoice:
     fit: FitResult | None = None
     holdout: float = float("nan")
     rival: tuple | None = None
+    folds: dict = field(default_factory=dict, repr=False)
 
     def to_dict(self) -> dict:
         """``device`` of the diagnosis JSON (without its ``summary``).
@@ -196,6 +201,7 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
     best = None
     bw_fit = None
     lugre = None
+    folds: dict = {}
     with_input = controlled(search.camp)
     for name in MR_MODELS + FRICTION_MODELS:
         if name == "spencer" and not with_input:
@@ -222,7 +228,8 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
                 bw_fit = fit
             # each fold from its own training cycles (Spencer: from their Bouc-Wen fit)
             make = spencer_from_bouc_wen if name == "spencer" else start_values
-            ho = search.holdout.nrmse(m, lambda train, m=m, make=make: make(m, train))[0]
+            ho, _, folds[name] = search.holdout.fold_fits(
+                m, lambda i, train, m=m, make=make: [make(m, train)])
         except (FitError, models.ModelError) as exc:
             rows.append({"family": "mr", "model": name, "holdout_nrmse": None, "nrmse": None,
                          "yield_force_n": None, "error": str(exc)})
@@ -252,10 +259,10 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
                     "dry friction and free play the effects then take on the hydraulic base"
                     + _rival_words(lugre))
             return FamilyChoice("friction", base_model.name, rows, why, None, search.ho_base,
-                                rival=lugre)
+                                rival=lugre, folds=folds)
         if not with_input:
             why += NO_INPUT_CAVEAT
-        return FamilyChoice("mr", name, rows, why, fit, ho)
+        return FamilyChoice("mr", name, rows, why, fit, ho, folds=folds)
     said = (f"no MR model predicts the held-out cycles {100 * FAMILY_GAIN:.0f} % "
             f"better than the hydraulic law's {100 * search.ho_base:.2f} % "
             f"(tried: {tried or 'none could be fitted'})")
@@ -272,6 +279,7 @@ def choose_family(search, base_model, base_fit: FitResult, law_step: bool = Fals
             why += NO_INPUT_CAVEAT
         rival = lugre if fam == "friction" else None
         why += _rival_words(rival)
-        return FamilyChoice(fam, base_model.name, rows, why, None, search.ho_base, rival=rival)
+        return FamilyChoice(fam, base_model.name, rows, why, None, search.ho_base, rival=rival,
+                            folds=folds)
     why = f"hydraulic: {reason}, but {said}"
     return FamilyChoice("hydraulic", base_model.name, rows, why, None, search.ho_base)

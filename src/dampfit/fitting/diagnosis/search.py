@@ -161,7 +161,8 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
         self.family = choose_family(self, model, fit, law_step=bool(law_degeneracy(fit)))
         rival = self.snapshot() if self.family.rival is not None else None
         if self.family.fit is not None:
-            self.adopt_base(self.family.model, self.family.fit, self.family.holdout)
+            self.adopt_base(self.family.model, self.family.fit, self.family.holdout,
+                            self.family.folds.get(self.family.model))
         self.start_from(self.base_fit)
         self.extend()
         if self.branch is not None and not self.over_budget():
@@ -186,7 +187,8 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
         if len(self.accepted) >= 2 and not self.over_budget():
             self.joint_refit()
 
-    def adopt_base(self, name: str, fit: FitResult, holdout: float) -> None:
+    def adopt_base(self, name: str, fit: FitResult, holdout: float,
+                   folds: list | None = None) -> None:
         """Take another family's model as the base the effects are searched on.
 
         Parameters
@@ -197,14 +199,18 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
             Its fit to all cycles.
         holdout : float
             Its held-out NRMSE.
+        folds : list of FitResult, optional
+            Its fold fits as the family stage judged it (each from its own training cycles);
+            None: fitted here from the data-read starts.
         """
         model = models.get_model(name)
         self.base, self.base_fit, self.ho_base = name, fit, holdout
         if self.leak_free:
-            # the family's folds again, each from its own training cycles as it was judged
-            from dampfit.fitting.bycontrol import start_values
-            _, _, folds = self.holdout.fold_fits(
-                model, lambda i, train: [start_values(model, train)])
+            if folds is None or len(folds) != len(self.holdout.folds):
+                # the family's folds, each from its own training cycles
+                from dampfit.fitting.bycontrol import start_values
+                _, _, folds = self.holdout.fold_fits(
+                    model, lambda i, train: [start_values(model, train)])
             self.folds_of[id(fit)] = (fit, folds)
             self.base_fold_fits = self.fold_fits = folds
 
@@ -234,7 +240,7 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
         """
         name, fit, ho = self.family.rival
         other.branch, other.beam = ("taken",), False
-        other.adopt_base(name, fit, ho)
+        other.adopt_base(name, fit, ho, self.family.folds.get(name))
         other.start_from(fit)
         other.extend()
         rows = [{"base": b.base, "findings": [f.effect for f in b.findings],

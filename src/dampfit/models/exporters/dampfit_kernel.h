@@ -750,6 +750,7 @@ static void df_sp_stage(double aw, double az, double q, double c1xd, double al, 
     double lo = (base - al * zb / dd) / slope, hi = (base + al * zb / dd) / slope;
     double w = aw + q * (c1xd - al * az - k0 * aw) / dd / (1.0 + q * k0 / dd), z = az;
     if (!(lo <= w && w <= hi)) w = 0.5 * (lo + hi);
+    int at_lo = 0, at_hi = 0;   /* a step beyond the bracket: to the bound it passed first */
     for (int it = 0; it < 100; ++it) {
         double b = w - aw, s = b >= 0.0 ? 1.0 : -1.0;
         z = df_bw_stage(az, b, s, A, beta, gamma, n, z);
@@ -769,7 +770,11 @@ static void df_sp_stage(double aw, double az, double q, double c1xd, double al, 
             *wout = wn;
             return;
         }
-        if (!(lo < wn && wn < hi)) wn = 0.5 * (lo + hi);
+        if (!(lo < wn && wn < hi)) {
+            if (wn <= lo && !at_lo) { wn = lo; at_lo = 1; }
+            else if (wn >= hi && !at_hi) { wn = hi; at_hi = 1; }
+            else wn = 0.5 * (lo + hi);
+        }
         w = wn;
     }
     *wout = w; *zout = z;
