@@ -224,6 +224,25 @@ def test_the_lab_s_filter_is_undone_and_the_device_recovered(tmp_path):
     assert abs(naive.values["f_c"] / 400.0 - 1) > 0.1
 
 
+def test_the_diagnosis_says_the_lab_s_preprocessing_it_modelled(tmp_path):
+    """The diagnosis JSON's lab_preprocessing (and its text line) names what the lab's
+    software did and on how many fitted tests; nothing for files exported unfiltered."""
+    from dampfit.fitting.diagnosis.document import lab_preprocessing
+    from dampfit.fitting.identify import identify
+
+    rows = _write_runs(tmp_path)
+    (tmp_path / "tests.csv").write_text(
+        "file,current [A],preprocessing\n"
+        + "".join(f"{fn},0.5,moving_average:{n}\n" for fn, a, f, n in rows))
+    fit = identify(ingest([tmp_path]), "bingham", progress=False)
+    said = lab_preprocessing([fit, fit])           # a test in two fits is counted once
+    kinds = sorted(r["preprocessing"] for r in said)
+    assert kinds == sorted({f"moving_average:{n}" for *_, n in rows})
+    assert sum(r["tests"] for r in said) == len(rows)
+    bare = identify(ingest(sorted(tmp_path.glob("run*.csv"))), "bingham", progress=False)
+    assert lab_preprocessing([bare]) == []
+
+
 def test_a_folder_s_matrix_decides_what_is_read(tmp_path):
     rows = _write_runs(tmp_path)
     (tmp_path / "notes.txt").write_text("the bench was warm\n")

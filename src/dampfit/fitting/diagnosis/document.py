@@ -2,6 +2,8 @@
 (:func:`diagnosis_document`, the document of ``dampfit diagnose --json``) and its text."""
 from __future__ import annotations
 
+import re
+
 from dataclasses import dataclass, field
 
 from dampfit.fitting.diagnosis.residual import static_forces, temperature_trends
@@ -126,6 +128,9 @@ class Diagnosis:
         if dev.get("summary"):
             L.append(f"device: {dev['summary']}")
         L.append(f"static force: {doc['static_force']['text']}")
+        L += [f"lab's preprocessing: {r['preprocessing']} on {r['tests']} of the fitted tests; "
+              "the simulated force and stroke go through it before they are compared"
+              for r in doc.get("lab_preprocessing") or []]
         L += [f"temperature: {tr['text']}" for tr in doc["temperature"] if not tr["fade"]]
         if doc["unexplained"]:
             L.append(f"unexplained: {doc['unexplained']}")
@@ -137,7 +142,7 @@ class Diagnosis:
         kinds = list(doc.get("warning_kinds") or [])
         kinds += [""] * (len(doc["warnings"]) - len(kinds))
         L += [f"warning ({_warning_subject(k, self.control is not None)}): {w}"
-              for w, k in zip(doc["warnings"], kinds)]
+              for w, k in collapse_file_warnings(doc["warnings"], kinds)]
         return "\n".join(L)
 
 
@@ -145,6 +150,56 @@ class Diagnosis:
 _FAMILY_WORDS = {"hydraulic": "a hydraulic damper", "friction": "a dry-friction device",
                  "mr": "an MR (magnetorheological) device",
                  "elastic": "not a damper: an elastic element"}
+
+
+_FILE_WARNING = re.compile(r"^(?P<file>[^:\s][^:]*\.[A-Za-z0-9]+): (?P<text>.+)$", re.S)
+SAME_WARNING_FILES = 3   # the same warning on this many files or more is said once
+
+
+def collapse_file_warnings(warnings: list[str], kinds: list[str]) -> list[tuple[str, str]]:
+    """The warnings as the text says them: one that names a file and says the same of
+    :data:`SAME_WARNING_FILES` or more files (a campaign read with one missing unit) is said
+    once, with how many files and the first two; the others as they are, in their order.
+    A file's warning of unknown kind is about the data.
+
+    Parameters
+    ----------
+    warnings : list of str
+    kinds : list of str
+        Each warning's kind (as long as ``warnings``).
+
+    Returns
+    -------
+    list of (str, str)
+        (text, kind) pairs.
+
+    Examples
+    --------
+    >>> w = [f"run{i}.dat: no unit for time: assumed s" for i in range(4)] + ["a fit note"]
+    >>> collapse_file_warnings(w, ["other"] * 4 + ["fit"])[0][0]
+    'no unit for time: assumed s (4 files: run0.dat, run1.dat, ...)'
+    """
+    groups: dict = {}
+    order = []
+    for w, k in zip(warnings, kinds):
+        m = _FILE_WARNING.match(w)
+        key = (k, m.group("text")) if m else (k, w, len(order))
+        if key not in groups:
+            groups[key] = []
+            order.append(key)
+        groups[key].append(m.group("file") if m else w)
+    out = []
+    for key in order:
+        k, text = key[0], key[1]
+        files = groups[key]
+        data_kind = "ingest" if (k in ("", "other") and len(key) == 2) else k
+        if len(key) == 2 and len(files) >= SAME_WARNING_FILES:
+            out.append((f"{text} ({len(files)} files: {files[0]}, {files[1]}, ...)", data_kind))
+        elif len(key) == 2:
+            out += [(f"{f}: {text}", data_kind) for f in files]
+        else:
+            out.append((text, k))
+    return out
 
 
 def _warning_subject(kind: str, control: bool = False) -> str:
@@ -281,5 +336,33 @@ def diagnosis_document(d: Diagnosis) -> dict:
         "warnings": d.warnings,
         "warning_kinds": [kind_of(w) for w in d.warnings],
         "elapsed_s": d.elapsed_s,
+        "lab_preprocessing": lab_preprocessing(
+            [d.final_fit] + ([g.result for g in d.control.groups] if d.control is not None
+                             else [])),
     }
+
+
+def lab_preprocessing(fits: list[FitResult]) -> list[dict]:
+    """What the lab's software did to the fitted tests' signals, as the fits modelled it (the
+    simulated force and stroke through the same processing): one row per kind of processing.
+
+    Parameters
+    ----------
+    fits : list of FitResult
+        The final fit (and, with a control input, the fit at every operating point).
+
+    Returns
+    -------
+    list of dict
+        ``preprocessing`` (as the manifest or rig file states it), ``tests`` (how many),
+        ``names`` (which); empty when every file was exported unfiltered.
+    """
+    rows: dict[str, list[str]] = {}
+    for fit in fits:
+        for ft in fit.tests:
+            lf = (getattr(ft.test, "meta", None) or {}).get("lab_filter")
+            if lf and lf.get("text") and lf["text"] != "none" \
+                    and ft.name not in rows.get(lf["text"], []):
+                rows.setdefault(lf["text"], []).append(ft.name)
+    return [{"preprocessing": k, "tests": len(v), "names": v} for k, v in rows.items()]
 
