@@ -12,6 +12,7 @@ from dampfit.cli.bench import add_ingest_flags, data_paths, ingest_options
 from dampfit.cli.util import (UserError, add_history_flags, check_history_flags, emit_json,
                               keep_record, say)
 from dampfit.common.output import refuse_existing
+from dampfit.common.notes import said_once
 
 
 def cmd_accept(args) -> int:
@@ -50,7 +51,7 @@ def cmd_accept(args) -> int:
     doc.warnings = list(camp.warnings)
     if args.json != "-":
         print(doc.report())
-        for w in camp.warnings:
+        for w in said_once(camp.warnings):
             print(f"warning: {w}")
     emit_json(doc.to_dict(), args.json, args.force)
     if args.report:

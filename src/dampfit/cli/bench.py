@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from dampfit.common.output import atomic_write, refuse_existing
+from dampfit.common.notes import said_once
 from dampfit.cli.util import (UserError, emit_json, model_or_card, parse_assign, parse_floats,
                             parse_params, say)
 
@@ -592,7 +593,7 @@ def cmd_ingest(args) -> int:
                   f"{'-' if fr is None else f'{fr / 1e3:10.3f}':>10} "
                   f"{'-' if fc is None else f'{fc / 1e3:10.3f}':>10} "
                   f"{_kns(r['c_eq_ns_per_m']):>12}  {'; '.join(flags) or 'ok'}")
-        for w in camp.warnings:
+        for w in said_once(camp.warnings):
             print(f"warning: {w}")
     emit_json({"tests": rows, "warnings": camp.warnings, "fv_table": camp.meta.get("fv_table"),
                "skipped": camp.meta.get("skipped", [])},

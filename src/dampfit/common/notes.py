@@ -8,6 +8,8 @@ provenance).  Kinds are short stable identifiers, ``area.what`` (``fit.not_ident
 ``ingest.skipped``); :data:`KINDS` lists those the code emits with what each means."""
 from __future__ import annotations
 
+import re
+
 KINDS = {
     # fits
     "fit.not_identified": "a parameter (or a pair) the tests cannot identify",
@@ -123,3 +125,70 @@ def note(kind: str, text: str) -> Note:
         ``Note(kind, text)``.
     """
     return Note(kind, text)
+
+
+_FILE_WARNING = re.compile(r"^(?P<file>[^:\s][^:]*\.[A-Za-z0-9]+): (?P<text>.+)$", re.S)
+SAME_WARNING_FILES = 3   # the same warning on this many files or more is said once
+
+
+def collapse_file_warnings(warnings: list[str], kinds: list[str] | None = None
+                           ) -> list[tuple[str, str]]:
+    """The warnings as the text says them: one that names a file and says the same of
+    :data:`SAME_WARNING_FILES` or more files (a campaign read with one missing unit) is said
+    once, with how many files and the first two; the others as they are, in their order.
+    A file's warning of unknown kind is about the data.
+
+    Parameters
+    ----------
+    warnings : list of str
+    kinds : list of str, optional
+        Each warning's kind (as long as ``warnings``; by default :func:`kind_of` each).
+
+    Returns
+    -------
+    list of (str, str)
+        (text, kind) pairs.
+
+    Examples
+    --------
+    >>> w = [f"run{i}.dat: no unit for time: assumed s" for i in range(4)] + ["a fit note"]
+    >>> collapse_file_warnings(w, ["other"] * 4 + ["fit"])[0][0]
+    'no unit for time: assumed s (4 files: run0.dat, run1.dat, ...)'
+    """
+    if kinds is None:
+        kinds = [kind_of(w) for w in warnings]
+    groups: dict = {}
+    order = []
+    for w, k in zip(warnings, kinds):
+        m = _FILE_WARNING.match(w)
+        key = (k, m.group("text")) if m else (k, w, len(order))
+        if key not in groups:
+            groups[key] = []
+            order.append(key)
+        groups[key].append(m.group("file") if m else w)
+    out = []
+    for key in order:
+        k, text = key[0], key[1]
+        files = groups[key]
+        data_kind = "ingest" if (k in ("", "other") and len(key) == 2) else k
+        if len(key) == 2 and len(files) >= SAME_WARNING_FILES:
+            out.append((f"{text} ({len(files)} files: {files[0]}, {files[1]}, ...)", data_kind))
+        elif len(key) == 2:
+            out += [(f"{f}: {text}", data_kind) for f in files]
+        else:
+            out.append((text, k))
+    return out
+
+
+def said_once(warnings: list[str]) -> list[str]:
+    """The warnings' sentences as a person reads them: :func:`collapse_file_warnings`'s texts.
+
+    Parameters
+    ----------
+    warnings : list of str
+
+    Returns
+    -------
+    list of str
+    """
+    return [w for w, _k in collapse_file_warnings(list(warnings))]

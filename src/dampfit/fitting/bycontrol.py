@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from dampfit import models
-from dampfit.common.notes import Note, kind_of
+from dampfit.common.notes import Note, kind_of, said_once
 from dampfit.bench.campaign import Campaign, Test
 from dampfit.models.control import QUANTITY_UNIT, ControlLaw, ParamLaw
 
@@ -395,7 +395,7 @@ class ControlFit:
             else:
                 lines.append(f"    {k}: table at {len(law.points)} inputs")
             lines.append(f"      {doc['monotonic'][k]} with the {self.quantity}")
-        lines += [f"warning: {w}" for w in doc["warnings"]]
+        lines += [f"warning: {w}" for w in said_once(doc["warnings"])]
         return "\n".join(lines)
 
     def plot(self, path, force: bool = False) -> Path:

@@ -9,7 +9,7 @@ import lmfit
 import numpy as np
 
 from dampfit import models
-from dampfit.common.notes import kind_of
+from dampfit.common.notes import kind_of, said_once
 from dampfit.fitting.prepare import FitTest
 
 
@@ -163,7 +163,7 @@ class FitResult:
         for p in self.per_test:
             lines.append(f"  {p['name'][:22]:<22} {100 * p['nrmse']:6.2f}% "
                          f"{100 * p['peak_force_error']:+8.2f}% {p['offset_n']:10.1f}")
-        lines += [f"warning: {w}" for w in doc["warnings"]]
+        lines += [f"warning: {w}" for w in said_once(doc["warnings"])]
         return "\n".join(lines)
 
     def rig(self) -> dict | None:

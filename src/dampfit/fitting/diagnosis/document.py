@@ -2,13 +2,11 @@
 (:func:`diagnosis_document`, the document of ``dampfit diagnose --json``) and its text."""
 from __future__ import annotations
 
-import re
-
 from dataclasses import dataclass, field
 
 from dampfit.fitting.diagnosis.residual import static_forces, temperature_trends
 from dampfit.common.errors import InputError
-from dampfit.common.notes import kind_of
+from dampfit.common.notes import collapse_file_warnings, kind_of
 from dampfit.fitting.result import FitResult
 
 
@@ -150,56 +148,6 @@ class Diagnosis:
 _FAMILY_WORDS = {"hydraulic": "a hydraulic damper", "friction": "a dry-friction device",
                  "mr": "an MR (magnetorheological) device",
                  "elastic": "not a damper: an elastic element"}
-
-
-_FILE_WARNING = re.compile(r"^(?P<file>[^:\s][^:]*\.[A-Za-z0-9]+): (?P<text>.+)$", re.S)
-SAME_WARNING_FILES = 3   # the same warning on this many files or more is said once
-
-
-def collapse_file_warnings(warnings: list[str], kinds: list[str]) -> list[tuple[str, str]]:
-    """The warnings as the text says them: one that names a file and says the same of
-    :data:`SAME_WARNING_FILES` or more files (a campaign read with one missing unit) is said
-    once, with how many files and the first two; the others as they are, in their order.
-    A file's warning of unknown kind is about the data.
-
-    Parameters
-    ----------
-    warnings : list of str
-    kinds : list of str
-        Each warning's kind (as long as ``warnings``).
-
-    Returns
-    -------
-    list of (str, str)
-        (text, kind) pairs.
-
-    Examples
-    --------
-    >>> w = [f"run{i}.dat: no unit for time: assumed s" for i in range(4)] + ["a fit note"]
-    >>> collapse_file_warnings(w, ["other"] * 4 + ["fit"])[0][0]
-    'no unit for time: assumed s (4 files: run0.dat, run1.dat, ...)'
-    """
-    groups: dict = {}
-    order = []
-    for w, k in zip(warnings, kinds):
-        m = _FILE_WARNING.match(w)
-        key = (k, m.group("text")) if m else (k, w, len(order))
-        if key not in groups:
-            groups[key] = []
-            order.append(key)
-        groups[key].append(m.group("file") if m else w)
-    out = []
-    for key in order:
-        k, text = key[0], key[1]
-        files = groups[key]
-        data_kind = "ingest" if (k in ("", "other") and len(key) == 2) else k
-        if len(key) == 2 and len(files) >= SAME_WARNING_FILES:
-            out.append((f"{text} ({len(files)} files: {files[0]}, {files[1]}, ...)", data_kind))
-        elif len(key) == 2:
-            out += [(f"{f}: {text}", data_kind) for f in files]
-        else:
-            out.append((text, k))
-    return out
 
 
 def _warning_subject(kind: str, control: bool = False) -> str:
