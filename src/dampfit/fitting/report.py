@@ -15,6 +15,7 @@ import numpy as np
 
 from dampfit.common import html as H
 from dampfit.common.output import atomic_write
+from dampfit.common.notes import collapse_file_warnings, said_once
 from dampfit.common.figures import png as _png
 from dampfit.common.figures import pyplot as _plt
 from dampfit.models.signals import time_since_reversal
@@ -237,7 +238,7 @@ def fit_sections(res, doc: dict) -> list[tuple[str, str]]:
          ("Parameters (SI)", H.table(rows, ["parameter", "value", "unit", "std. error",
                                            "relative"]))]
     if doc["warnings"]:
-        s.append(("Warnings", H.notes(doc["warnings"])))
+        s.append(("Warnings", H.notes(said_once(doc["warnings"]))))
     pt = [[p["name"], f"{p['amplitude_mm']:.3g}", f"{p['frequency_hz']:.4g}",
            f"{p['velocity_mms']:.4g}", f"{100 * p['nrmse']:.2f}",
            f"{100 * p['peak_force_error']:+.2f}",
@@ -398,6 +399,12 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
                                  "alternatives", "evidence"]) if doc["findings"] else
              "<p>no effect accepted</p>"),
             ("Static force", f"<p>{H.esc(doc['static_force']['text'])}</p>"),
+            ("The lab's preprocessing", "<ul>" + "".join(
+                f"<li>{H.esc(r['preprocessing'])} on {r['tests']} of the fitted tests: the "
+                "simulated force and stroke go through it before they are compared</li>"
+                for r in doc["lab_preprocessing"]) + "</ul>"
+             if doc.get("lab_preprocessing") else "<p>none stated: the files are taken as "
+                                                  "exported unfiltered</p>"),
             ("Temperature", "<ul>" + "".join(f"<li>{H.esc(t['text'])}</li>"
                                              for t in doc["temperature"]) + "</ul>"
              if doc["temperature"] else "<p>no test changed temperature by more than "
@@ -423,7 +430,7 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
         by: dict[str, list[str]] = {}
         kinds = list(doc.get("warning_kinds") or [])
         kinds += [""] * (len(doc["warnings"]) - len(kinds))
-        for w_, k in zip(doc["warnings"], kinds):
+        for w_, k in collapse_file_warnings(doc["warnings"], kinds):
             by.setdefault(k.split(".", 1)[0], []).append(w_)
         heads = {"fit": ("Warnings on the base model's fit (not on the final card)"
                          if d.control is None else "Warnings on the fits"),
