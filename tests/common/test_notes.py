@@ -75,3 +75,16 @@ def test_a_warning_the_same_for_many_files_is_said_once_with_the_count():
                         "k_s and k1 are correlated (rho = 0.99): not identified separately"]
     kinds = [k for _t, k in collapse_file_warnings(w, ["other"] * 7 + ["fit"] + ["other"])]
     assert kinds == ["ingest", "ingest", "ingest", "fit"]
+
+
+def test_a_remark_the_same_at_every_operating_point_is_said_once_with_the_points():
+    from dampfit.common.notes import said_once
+
+    w = [f"at {u:g} A: beta_ratio_sp ended on its bound (1)" for u in (0, 0.25, 0.5)]
+    w += ["at 0 A: k0_sp and k1 are correlated (rho = -0.998)",
+          "at 0.25 A: k0_sp and k1 are correlated (rho = -0.992)",
+          "at 1.98 V: c0 ended on its bound", "at 2.18 V: c0 ended on its bound"]
+    assert said_once(w) == ["at 0, 0.25, 0.5 A: beta_ratio_sp ended on its bound (1)",
+                            "at 0 A: k0_sp and k1 are correlated (rho = -0.998)",
+                            "at 0.25 A: k0_sp and k1 are correlated (rho = -0.992)",
+                            "at 1.98 V: c0 ended on its bound", "at 2.18 V: c0 ended on its bound"]

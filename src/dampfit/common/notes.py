@@ -128,14 +128,17 @@ def note(kind: str, text: str) -> Note:
 
 
 _FILE_WARNING = re.compile(r"^(?P<file>[^:\s][^:]*\.[A-Za-z0-9]+): (?P<text>.+)$", re.S)
-SAME_WARNING_FILES = 3   # the same warning on this many files or more is said once
+# a fit's remark at one operating point of a control input (fitting.bycontrol)
+_POINT_WARNING = re.compile(r"^at (?P<point>[-+0-9.eE]+) (?P<unit>A|V): (?P<text>.+)$", re.S)
+SAME_WARNING_FILES = 3   # the same warning on this many files (or operating points) is said once
 
 
 def collapse_file_warnings(warnings: list[str], kinds: list[str] | None = None
                            ) -> list[tuple[str, str]]:
     """The warnings as the text says them: one that names a file and says the same of
     :data:`SAME_WARNING_FILES` or more files (a campaign read with one missing unit) is said
-    once, with how many files and the first two; the others as they are, in their order.
+    once, with how many files and the first two; a fit's remark the same at as many operating
+    points of a control input once, with the points; the others as they are, in their order.
     A file's warning of unknown kind is about the data.
 
     Parameters
@@ -161,15 +164,27 @@ def collapse_file_warnings(warnings: list[str], kinds: list[str] | None = None
     order = []
     for w, k in zip(warnings, kinds):
         m = _FILE_WARNING.match(w)
-        key = (k, m.group("text")) if m else (k, w, len(order))
+        mp = None if m else _POINT_WARNING.match(w)
+        if m:
+            key, item = (k, m.group("text")), m.group("file")
+        elif mp:
+            key, item = (k, mp.group("text"), "at", mp.group("unit")), mp.group("point")
+        else:
+            key, item = (k, w, len(order)), w
         if key not in groups:
             groups[key] = []
             order.append(key)
-        groups[key].append(m.group("file") if m else w)
+        groups[key].append(item)
     out = []
     for key in order:
         k, text = key[0], key[1]
         files = groups[key]
+        if len(key) == 4:      # the same remark at several operating points
+            if len(files) >= SAME_WARNING_FILES:
+                out.append((f"at {', '.join(files)} {key[3]}: {text}", k))
+            else:
+                out += [(f"at {u} {key[3]}: {text}", k) for u in files]
+            continue
         data_kind = "ingest" if (k in ("", "other") and len(key) == 2) else k
         if len(key) == 2 and len(files) >= SAME_WARNING_FILES:
             out.append((f"{text} ({len(files)} files: {files[0]}, {files[1]}, ...)", data_kind))
