@@ -61,7 +61,7 @@ def test_a_fit_says_what_each_warning_is_about_and_the_card_keeps_it(tmp_path):
 
 
 def test_a_warning_the_same_for_many_files_is_said_once_with_the_count():
-    from dampfit.common.notes import collapse_file_warnings, said_once
+    from dampfit.common.notes import collapse_warnings, said_once
 
     w = ([f"data/run{i}.dat: no unit for time column 'column 1': assumed s" for i in range(5)]
          + ["a.csv: 3 lines dropped", "b.csv: 3 lines dropped",
@@ -73,7 +73,7 @@ def test_a_warning_the_same_for_many_files_is_said_once_with_the_count():
     # two files are said as they are; a sentence about no file stays where it was
     assert said[1:] == ["a.csv: 3 lines dropped", "b.csv: 3 lines dropped",
                         "k_s and k1 are correlated (rho = 0.99): not identified separately"]
-    kinds = [k for _t, k in collapse_file_warnings(w, ["other"] * 7 + ["fit"] + ["other"])]
+    kinds = [k for _t, k in collapse_warnings(w, ["other"] * 7 + ["fit"] + ["other"])]
     assert kinds == ["ingest", "ingest", "ingest", "fit"]
 
 

@@ -133,8 +133,8 @@ _POINT_WARNING = re.compile(r"^at (?P<point>[-+0-9.eE]+) (?P<unit>A|V): (?P<text
 SAME_WARNING_FILES = 3   # the same warning on this many files (or operating points) is said once
 
 
-def collapse_file_warnings(warnings: list[str], kinds: list[str] | None = None
-                           ) -> list[tuple[str, str]]:
+def collapse_warnings(warnings: list[str], kinds: list[str] | None = None
+                      ) -> list[tuple[str, str]]:
     """The warnings as the text says them: one that names a file and says the same of
     :data:`SAME_WARNING_FILES` or more files (a campaign read with one missing unit) is said
     once, with how many files and the first two; a fit's remark the same at as many operating
@@ -155,48 +155,36 @@ def collapse_file_warnings(warnings: list[str], kinds: list[str] | None = None
     Examples
     --------
     >>> w = [f"run{i}.dat: no unit for time: assumed s" for i in range(4)] + ["a fit note"]
-    >>> collapse_file_warnings(w, ["other"] * 4 + ["fit"])[0][0]
+    >>> collapse_warnings(w, ["other"] * 4 + ["fit"])[0][0]
     'no unit for time: assumed s (4 files: run0.dat, run1.dat, ...)'
     """
     if kinds is None:
         kinds = [kind_of(w) for w in warnings]
-    groups: dict = {}
-    order = []
-    for w, k in zip(warnings, kinds):
-        m = _FILE_WARNING.match(w)
-        mp = None if m else _POINT_WARNING.match(w)
-        if m:
-            key, item = (k, m.group("text")), m.group("file")
-        elif mp:
-            key, item = (k, mp.group("text"), "at", mp.group("unit")), mp.group("point")
+    groups: dict[tuple, list[str]] = {}     # (what, kind, sentence, unit) -> files or points
+    for i, (w, k) in enumerate(zip(warnings, kinds)):
+        if m := _FILE_WARNING.match(w):
+            kind = "ingest" if k in ("", "other") else k
+            groups.setdefault(("file", kind, m["text"], ""), []).append(m["file"])
+        elif m := _POINT_WARNING.match(w):
+            groups.setdefault(("point", k, m["text"], m["unit"]), []).append(m["point"])
         else:
-            key, item = (k, w, len(order)), w
-        if key not in groups:
-            groups[key] = []
-            order.append(key)
-        groups[key].append(item)
+            groups[("one", k, w, str(i))] = [w]
     out = []
-    for key in order:
-        k, text = key[0], key[1]
-        files = groups[key]
-        if len(key) == 4:      # the same remark at several operating points
-            if len(files) >= SAME_WARNING_FILES:
-                out.append((f"at {', '.join(files)} {key[3]}: {text}", k))
-            else:
-                out += [(f"at {u} {key[3]}: {text}", k) for u in files]
-            continue
-        data_kind = "ingest" if (k in ("", "other") and len(key) == 2) else k
-        if len(key) == 2 and len(files) >= SAME_WARNING_FILES:
-            out.append((f"{text} ({len(files)} files: {files[0]}, {files[1]}, ...)", data_kind))
-        elif len(key) == 2:
-            out += [(f"{f}: {text}", data_kind) for f in files]
-        else:
+    for (what, k, text, unit), items in groups.items():
+        if what == "one":
             out.append((text, k))
+        elif len(items) < SAME_WARNING_FILES:
+            out += [(f"{f}: {text}" if what == "file" else f"at {f} {unit}: {text}", k)
+                    for f in items]
+        elif what == "file":
+            out.append((f"{text} ({len(items)} files: {items[0]}, {items[1]}, ...)", k))
+        else:
+            out.append((f"at {', '.join(items)} {unit}: {text}", k))
     return out
 
 
 def said_once(warnings: list[str]) -> list[str]:
-    """The warnings' sentences as a person reads them: :func:`collapse_file_warnings`'s texts.
+    """The warnings' sentences as a person reads them: `collapse_warnings`'s texts.
 
     Parameters
     ----------
@@ -206,4 +194,4 @@ def said_once(warnings: list[str]) -> list[str]:
     -------
     list of str
     """
-    return [w for w, _k in collapse_file_warnings(list(warnings))]
+    return [w for w, _k in collapse_warnings(list(warnings))]

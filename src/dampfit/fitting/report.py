@@ -15,7 +15,7 @@ import numpy as np
 
 from dampfit.common import html as H
 from dampfit.common.output import atomic_write
-from dampfit.common.notes import collapse_file_warnings, said_once
+from dampfit.common.notes import collapse_warnings, said_once
 from dampfit.common.figures import png as _png
 from dampfit.common.figures import pyplot as _plt
 from dampfit.models.signals import time_since_reversal
@@ -400,9 +400,7 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
              "<p>no effect accepted</p>"),
             ("Static force", f"<p>{H.esc(doc['static_force']['text'])}</p>"),
             ("The lab's preprocessing", "<ul>" + "".join(
-                f"<li>{H.esc(r['preprocessing'])} on {r['tests']} of the fitted tests: the "
-                "simulated force and stroke go through it before they are compared</li>"
-                for r in doc["lab_preprocessing"]) + "</ul>"
+                f"<li>{H.esc(r['text'])}</li>" for r in doc["lab_preprocessing"]) + "</ul>"
              if doc.get("lab_preprocessing") else "<p>none stated: the files are taken as "
                                                   "exported unfiltered</p>"),
             ("Temperature", "<ul>" + "".join(f"<li>{H.esc(t['text'])}</li>"
@@ -430,7 +428,7 @@ def write_diagnosis_report(d, doc: dict, folder: Path, force: bool = False) -> P
         by: dict[str, list[str]] = {}
         kinds = list(doc.get("warning_kinds") or [])
         kinds += [""] * (len(doc["warnings"]) - len(kinds))
-        for w_, k in collapse_file_warnings(doc["warnings"], kinds):
+        for w_, k in collapse_warnings(doc["warnings"], kinds):
             by.setdefault(k.split(".", 1)[0], []).append(w_)
         heads = {"fit": ("Warnings on the base model's fit (not on the final card)"
                          if d.control is None else "Warnings on the fits"),

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 from dampfit.fitting.diagnosis.residual import static_forces, temperature_trends
 from dampfit.common.errors import InputError
-from dampfit.common.notes import collapse_file_warnings, kind_of
+from dampfit.common.notes import collapse_warnings, kind_of
 from dampfit.fitting.result import FitResult
 
 
@@ -126,9 +126,7 @@ class Diagnosis:
         if dev.get("summary"):
             L.append(f"device: {dev['summary']}")
         L.append(f"static force: {doc['static_force']['text']}")
-        L += [f"lab's preprocessing: {r['preprocessing']} on {r['tests']} of the fitted tests; "
-              "the simulated force and stroke go through it before they are compared"
-              for r in doc.get("lab_preprocessing") or []]
+        L += [f"lab's preprocessing: {r['text']}" for r in doc.get("lab_preprocessing") or []]
         L += [f"temperature: {tr['text']}" for tr in doc["temperature"] if not tr["fade"]]
         if doc["unexplained"]:
             L.append(f"unexplained: {doc['unexplained']}")
@@ -140,7 +138,7 @@ class Diagnosis:
         kinds = list(doc.get("warning_kinds") or [])
         kinds += [""] * (len(doc["warnings"]) - len(kinds))
         L += [f"warning ({_warning_subject(k, self.control is not None)}): {w}"
-              for w, k in collapse_file_warnings(doc["warnings"], kinds)]
+              for w, k in collapse_warnings(doc["warnings"], kinds)]
         return "\n".join(L)
 
 
@@ -303,14 +301,16 @@ def lab_preprocessing(fits: list[FitResult]) -> list[dict]:
     -------
     list of dict
         ``preprocessing`` (as the manifest or rig file states it), ``tests`` (how many),
-        ``names`` (which); empty when every file was exported unfiltered.
+        ``names`` (which), ``text`` (the sentence the report says); empty when every file
+        was exported unfiltered.
     """
-    rows: dict[str, list[str]] = {}
+    rows: dict[str, dict[str, None]] = {}      # preprocessing -> test names (ordered set)
     for fit in fits:
         for ft in fit.tests:
             lf = (getattr(ft.test, "meta", None) or {}).get("lab_filter")
-            if lf and lf.get("text") and lf["text"] != "none" \
-                    and ft.name not in rows.get(lf["text"], []):
-                rows.setdefault(lf["text"], []).append(ft.name)
-    return [{"preprocessing": k, "tests": len(v), "names": v} for k, v in rows.items()]
+            if lf and lf.get("text") and lf["text"] != "none":
+                rows.setdefault(lf["text"], {})[ft.name] = None
+    return [{"preprocessing": k, "tests": len(v), "names": list(v),
+             "text": f"{k} on {len(v)} of the fitted tests: the simulated force and stroke go "
+                     "through it before they are compared"} for k, v in rows.items()]
 

@@ -162,7 +162,7 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
         rival = self.snapshot() if self.family.rival is not None else None
         if self.family.fit is not None:
             self.adopt_base(self.family.model, self.family.fit, self.family.holdout,
-                            self.family.folds.get(self.family.model))
+                            self.family.folds[self.family.model])
         self.start_from(self.base_fit)
         self.extend()
         if self.branch is not None and not self.over_budget():
@@ -187,8 +187,7 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
         if len(self.accepted) >= 2 and not self.over_budget():
             self.joint_refit()
 
-    def adopt_base(self, name: str, fit: FitResult, holdout: float,
-                   folds: list | None = None) -> None:
+    def adopt_base(self, name: str, fit: FitResult, holdout: float, folds: list) -> None:
         """Take another family's model as the base the effects are searched on.
 
         Parameters
@@ -199,18 +198,11 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
             Its fit to all cycles.
         holdout : float
             Its held-out NRMSE.
-        folds : list of FitResult, optional
-            Its fold fits as the family stage judged it (each from its own training cycles);
-            None: fitted here from the data-read starts.
+        folds : list of FitResult
+            Its fold fits as the family stage judged it (each from its own training cycles).
         """
-        model = models.get_model(name)
         self.base, self.base_fit, self.ho_base = name, fit, holdout
         if self.leak_free:
-            if folds is None or len(folds) != len(self.holdout.folds):
-                # the family's folds, each from its own training cycles
-                from dampfit.fitting.bycontrol import start_values
-                _, _, folds = self.holdout.fold_fits(
-                    model, lambda i, train: [start_values(model, train)])
             self.folds_of[id(fit)] = (fit, folds)
             self.base_fold_fits = self.fold_fits = folds
 
@@ -240,7 +232,7 @@ class EffectSearch(Proposing, Judging, Accepting, Pruning, Verdict):
         """
         name, fit, ho = self.family.rival
         other.branch, other.beam = ("taken",), False
-        other.adopt_base(name, fit, ho, self.family.folds.get(name))
+        other.adopt_base(name, fit, ho, self.family.folds[name])
         other.start_from(fit)
         other.extend()
         rows = [{"base": b.base, "findings": [f.effect for f in b.findings],
